@@ -1,0 +1,25 @@
+"""quadtraj: quadrotor trajectories, from waypoints to flight.
+
+The public API is re-exported here.
+"""
+
+from .errors import InfeasibleError, InvalidInputError, NumericalError, QuadtrajError
+from .planning import BatchPlanResult, MinimumDerivativeProblem, PlanResult, plan, plan_batch
+from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
+
+__all__ = [
+    "BatchPlanResult",
+    "MinimumDerivativeProblem",
+    "PlanResult",
+    "plan",
+    "plan_batch",
+    "Extrema",
+    "InfeasibleError",
+    "InvalidInputError",
+    "NormMaximum",
+    "NumericalError",
+    "PiecewisePolynomial",
+    "QuadtrajError",
+]
+
+__version__ = "0.1.0"

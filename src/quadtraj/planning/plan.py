@@ -1,0 +1,104 @@
+"""The planning entry points: ``plan`` and ``plan_batch``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .problem import MinimumDerivativeProblem
+from .result import BatchPlanResult, PlanResult
+from .solver import solve
+
+__all__ = ["plan", "plan_batch"]
+
+
+def plan(
+    waypoints,
+    times,
+    order="snap",
+    *,
+    start="rest",
+    end="rest",
+    derivatives: Mapping | None = None,
+) -> PlanResult:
+    """Plan the minimum-jerk or minimum-snap trajectory through waypoints.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, D)
+        Points to pass, one row per node (x, y, z in metres and yaw in radians is
+        typical; any D works, each axis independent).
+    times : array_like, shape (n,)
+        Strictly increasing node times, seconds (the paper's ``[0, 1, 3, 5]``).
+    order : {"jerk", "snap"} or int, optional
+        Minimised derivative r: "jerk" (3, quintic pieces), "snap" (4, septic pieces,
+        the default) or an integer 1..8 (degree 2r - 1).
+    start, end : "rest", "free" or mapping, optional
+        End conditions; see :class:`MinimumDerivativeProblem`. Default rest to rest.
+        ``start={1: [1, 0, 0]}`` starts at 1 m/s along x with every higher derivative zero.
+    derivatives : mapping, optional
+        Interior constraints ``{node: {k: value}}``, e.g. ``{2: {1: [0, 1, 0]}}`` passes
+        node 2 at 1 m/s along y.
+
+    Returns
+    -------
+    PlanResult
+        ``.trajectory`` (a :class:`~quadtraj.PiecewisePolynomial`), ``.cost``,
+        ``.residual`` and the node derivatives.
+
+    Examples
+    --------
+    The paper's first case (Eqs. 9-10), minimum snap:
+
+    >>> import numpy as np
+    >>> import quadtraj
+    >>> nodes = np.array([0.0, 2.0, 3.0, 1.0])
+    >>> result = quadtraj.plan(np.tile(nodes[:, None], 4), [0, 1, 3, 5], order="snap")
+    >>> result.trajectory(1.0).round(12).tolist()
+    [2.0, 2.0, 2.0, 2.0]
+    """
+    problem = MinimumDerivativeProblem(
+        waypoints, times, order, start=start, end=end, derivatives=derivatives
+    )
+    if problem.batched:
+        from ..errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"`waypoints` must have shape (n, D) for `plan`; got {problem.waypoints.shape} "
+            "(use `plan_batch` for a batch)"
+        )
+    return solve(problem)
+
+
+def plan_batch(
+    waypoints,
+    times,
+    order="snap",
+    *,
+    start="rest",
+    end="rest",
+    derivatives: Mapping | None = None,
+) -> BatchPlanResult:
+    """Plan many problems of one size in one vectorised solve.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (B, n, D)
+        ``B`` problems of ``n`` waypoints each.
+    times : array_like, shape (n,) or (B, n)
+        Node times shared by all problems, or per problem, seconds.
+    order, start, end, derivatives
+        As in :func:`plan`; fixed derivative values may have shape (D,) or (B, D).
+
+    Returns
+    -------
+    BatchPlanResult
+        Arrays of coefficients, costs and residuals; ``result[b]`` is one PlanResult.
+    """
+    from .._checks import as_float_array
+    from ..errors import InvalidInputError
+
+    w = as_float_array("waypoints", waypoints, ndim=(2, 3))
+    if w.ndim != 3:
+        raise InvalidInputError(f"`waypoints` must have shape (B, n, D) for `plan_batch`; got {w.shape}")
+    problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
+    return solve(problem)

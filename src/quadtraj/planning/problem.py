@@ -1,0 +1,308 @@
+"""The minimum-derivative problem as a validated specification.
+
+The problem (the paper's Sections II-III, Fig. 1): through ``n`` waypoints at node times
+``t_0 < ... < t_{n-1}``, find the piecewise polynomial of degree ``2r - 1`` that minimises
+
+    J = sum_d integral_{t_0}^{t_{n-1}} (x_d^(r)(t))**2 dt
+
+subject to the waypoints, continuity, and derivative constraints at the nodes.
+``r = 3`` is minimum jerk (quintic pieces), ``r = 4`` minimum snap (septic pieces).
+
+Derivative constraints are given per node for the orders ``1 .. r-1``: each is either
+*fixed* to a value or *free*. At a free interior node the optimum is C^(2r-2); at a free
+end the natural boundary conditions hold. Defaults: rest to rest (every derivative
+``1 .. r-1`` zero at both ends), every interior derivative free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from .._checks import as_float_array, require_increasing
+from ..errors import InvalidInputError
+
+__all__ = [
+    "MAX_DURATION",
+    "MAX_DURATION_RATIO",
+    "MAX_ORDER",
+    "MIN_DURATION",
+    "MinimumDerivativeProblem",
+    "parse_order",
+]
+
+#: Largest supported order r (degree 2r - 1 = 15).
+MAX_ORDER = 8
+#: Shortest and longest supported piece, seconds. The solve is scale-invariant in
+#: exact arithmetic; these bounds keep every power T**(1 - 2r) .. T**(2r - 1) in range.
+MIN_DURATION = 1e-4
+MAX_DURATION = 1e4
+#: Largest supported ratio of two adjacent piece durations; beyond it the
+#: optimality conditions are no longer met to the accuracy the solver checks.
+MAX_DURATION_RATIO = 1e4
+
+_ORDER_NAMES = {
+    "velocity": 1,
+    "acceleration": 2,
+    "jerk": 3,
+    "snap": 4,
+    "crackle": 5,
+    "pop": 6,
+}
+
+
+def parse_order(order) -> int:
+    """The derivative order r from a name ("jerk", "snap", ...) or an integer."""
+    if isinstance(order, str):
+        key = order.strip().lower()
+        if key not in _ORDER_NAMES:
+            raise InvalidInputError(
+                f"`order` must be one of {sorted(_ORDER_NAMES, key=_ORDER_NAMES.get)} "
+                f"or an integer 1..{MAX_ORDER}; got {order!r}"
+            )
+        return _ORDER_NAMES[key]
+    if isinstance(order, bool) or not isinstance(order, int | np.integer):
+        raise InvalidInputError(f"`order` must be a name or an integer; got {order!r}")
+    if not 1 <= order <= MAX_ORDER:
+        raise InvalidInputError(f"`order` must be between 1 and {MAX_ORDER}; got {order!r}")
+    return int(order)
+
+
+class MinimumDerivativeProblem:
+    """A validated minimum-derivative problem, for one trajectory or a batch.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, D) or (B, n, D)
+        Positions the trajectory passes at the node times (any units, typically
+        metres for x, y, z and radians for yaw). A leading axis ``B`` makes a batch of
+        problems of one size.
+    times : array_like, shape (n,) or (B, n)
+        Strictly increasing node times, seconds.
+    order : {"jerk", "snap"} or int, optional
+        The minimised derivative r (degree 2r - 1). Default "snap".
+    start, end : "rest", "free" or mapping, optional
+        Derivatives at the first and last node. ``"rest"`` (default): all of
+        ``1 .. r-1`` zero. ``"free"``: all free (natural boundary conditions).
+        A mapping ``{k: value}`` fixes derivative ``k`` to ``value`` (shape (D,), or
+        (B, D) in a batch) or frees it with the string ``"free"``; orders not named stay
+        zero.
+    derivatives : mapping, optional
+        Constraints at other nodes: ``{node: {k: value}}`` with the node's index
+        (negative counts from the end). Orders not named are free.
+
+    Raises
+    ------
+    InvalidInputError
+        Fewer than 2 waypoints, non-increasing times, NaN or inf, mismatched shapes, an
+        unsupported order, a derivative order outside ``1 .. r-1``, a node given twice,
+        piece durations outside the supported range, or constraints that leave the
+        optimum non-unique.
+    """
+
+    def __init__(
+        self,
+        waypoints,
+        times,
+        order="snap",
+        *,
+        start="rest",
+        end="rest",
+        derivatives: Mapping | None = None,
+    ) -> None:
+        r = parse_order(order)
+        w = as_float_array("waypoints", waypoints, ndim=(2, 3))
+        batched = w.ndim == 3
+        W = w if batched else w[None]
+        B, n, D = W.shape
+        if n < 2:
+            raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {n}")
+        if D < 1:
+            raise InvalidInputError(f"`waypoints` must have at least one axis; got shape {w.shape}")
+        t = as_float_array("times", times, ndim=(1, 2))
+        T = np.broadcast_to(t, (B, t.shape[-1])) if t.ndim == 1 else t
+        if T.shape != (B, n):
+            raise InvalidInputError(
+                f"`times` must have one entry per waypoint: {n} (shape (n,) or ({B}, {n})); "
+                f"got shape {t.shape}"
+            )
+        for b in range(T.shape[0] if t.ndim == 2 else 1):
+            require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
+        self._check_durations(np.diff(T, axis=1))
+
+        m = r - 1
+        fixed = np.zeros((n, m), dtype=bool)
+        values = np.zeros((B, n, m, D))
+        given: dict[int, str] = {}
+
+        def apply(node: int, spec, label: str, default_fixed: bool) -> None:
+            if node in given:
+                raise InvalidInputError(
+                    f"`{label}` constrains node {node}, which `{given[node]}` already constrains"
+                )
+            given[node] = label
+            fixed[node, :] = default_fixed
+            if isinstance(spec, str):
+                if spec == "rest":
+                    fixed[node, :] = True
+                elif spec == "free":
+                    fixed[node, :] = False
+                else:
+                    raise InvalidInputError(f"`{label}` must be 'rest', 'free' or a mapping; got {spec!r}")
+                return
+            if not isinstance(spec, Mapping):
+                raise InvalidInputError(
+                    f"`{label}` must be 'rest', 'free' or a mapping {{order: value}}; got {spec!r}"
+                )
+            for k, val in spec.items():
+                if isinstance(k, bool) or not isinstance(k, int | np.integer):
+                    raise InvalidInputError(f"`{label}` keys must be derivative orders; got {k!r}")
+                if k == 0:
+                    raise InvalidInputError(
+                        f"`{label}[0]`: the position at a node is its waypoint; change `waypoints`"
+                    )
+                if not 1 <= k <= m:
+                    raise InvalidInputError(
+                        f"`{label}[{k}]`: with order r={r} only derivatives 1..{m} can be fixed at "
+                        f"a node (derivatives {r}..{2 * r - 2} are set by optimality); got order {k}"
+                    )
+                if isinstance(val, str):
+                    if val != "free":
+                        raise InvalidInputError(f"`{label}[{k}]` must be a value or 'free'; got {val!r}")
+                    fixed[node, k - 1] = False
+                    continue
+                v = as_float_array(f"{label}[{k}]", val, ndim=(1, 2))
+                if v.shape[-1] != D or (v.ndim == 2 and v.shape[0] != B):
+                    want = f"({D},)" + (f" or ({B}, {D})" if batched else "")
+                    raise InvalidInputError(f"`{label}[{k}]` must have shape {want}; got {v.shape}")
+                fixed[node, k - 1] = True
+                values[:, node, k - 1, :] = v
+
+        apply(0, start, "start", True)
+        apply(n - 1, end, "end", True)
+        for node, spec in (derivatives or {}).items():
+            if isinstance(node, bool) or not isinstance(node, int | np.integer):
+                raise InvalidInputError(f"`derivatives` keys must be node indices; got {node!r}")
+            if not -n <= node < n:
+                raise InvalidInputError(f"`derivatives[{node}]`: node index out of range for {n} waypoints")
+            idx = int(node) % n
+            if idx in (0, n - 1):
+                raise InvalidInputError(
+                    f"`derivatives[{node}]` is an end node; give its constraints in "
+                    f"`{'start' if idx == 0 else 'end'}`"
+                )
+            apply(idx, spec, f"derivatives[{node}]", False)
+        values[:, ~fixed, :] = 0.0
+
+        self._order = r
+        self._batched = batched
+        self._waypoints = W
+        self._times = np.ascontiguousarray(T)
+        self._fixed = fixed
+        self._values = values
+        self._check_unique()
+        for arr in (self._waypoints, self._times, self._fixed, self._values):
+            arr.flags.writeable = False
+
+    @staticmethod
+    def _check_durations(dur: np.ndarray) -> None:
+        lo, hi = dur.min(), dur.max()
+        if lo < MIN_DURATION or hi > MAX_DURATION:
+            bad = np.unravel_index(np.argmin(dur) if lo < MIN_DURATION else np.argmax(dur), dur.shape)
+            raise InvalidInputError(
+                f"`times`: piece {bad[-1]} lasts {dur[bad]!r} s, outside the supported range "
+                f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
+            )
+        if dur.shape[-1] > 1:
+            ratio = np.maximum(dur[:, 1:] / dur[:, :-1], dur[:, :-1] / dur[:, 1:])
+            if ratio.max() > MAX_DURATION_RATIO:
+                bad = np.unravel_index(np.argmax(ratio), ratio.shape)
+                i = bad[-1]
+                raise InvalidInputError(
+                    f"`times`: pieces {i} and {i + 1} last {dur[bad[0], i]!r} s and "
+                    f"{dur[bad[0], i + 1]!r} s; adjacent durations may differ by a factor of at "
+                    f"most {MAX_DURATION_RATIO:g}"
+                )
+
+    def _check_unique(self) -> None:
+        """Raise if a non-zero polynomial of degree < r meets every constraint at zero.
+
+        Zero cost forces one global polynomial of degree < r; n >= r distinct positions
+        already pin it down, so only short problems need the rank test.
+        """
+        r, n = self._order, self.num_waypoints
+        if n >= r:
+            return
+        t = self._times[0]
+        s = (t - t[0]) / (t[-1] - t[0])
+        rows = []
+        for i in range(n):
+            for k in range(r):
+                if k == 0 or self._fixed[i, k - 1]:
+                    rows.append([math.perm(j, k) * s[i] ** (j - k) if j >= k else 0.0 for j in range(r)])
+        if np.linalg.matrix_rank(np.array(rows), tol=1e-10) < r:
+            raise InvalidInputError(
+                f"the constraints do not determine a unique trajectory: with order r={r} and "
+                f"{n} waypoints, fix more end derivatives (`start`/`end`) or add waypoints"
+            )
+
+    # ------------------------------------------------------------------ accessors
+    @property
+    def order(self) -> int:
+        """The minimised derivative r."""
+        return self._order
+
+    @property
+    def degree(self) -> int:
+        """Polynomial degree of the pieces, 2r - 1."""
+        return 2 * self._order - 1
+
+    @property
+    def batched(self) -> bool:
+        """Whether this is a batch of problems (waypoints given as (B, n, D))."""
+        return self._batched
+
+    @property
+    def batch_size(self) -> int:
+        return self._waypoints.shape[0]
+
+    @property
+    def num_waypoints(self) -> int:
+        return self._waypoints.shape[1]
+
+    @property
+    def num_segments(self) -> int:
+        return self._waypoints.shape[1] - 1
+
+    @property
+    def dimension(self) -> int:
+        return self._waypoints.shape[2]
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        """Waypoints, shape (n, D), or (B, n, D) for a batch."""
+        return self._waypoints if self._batched else self._waypoints[0]
+
+    @property
+    def times(self) -> np.ndarray:
+        """Node times, shape (n,), or (B, n) for a batch, seconds."""
+        return self._times if self._batched else self._times[0]
+
+    @property
+    def fixed(self) -> np.ndarray:
+        """``fixed[i, k-1]``: whether derivative k is fixed at node i, shape (n, r-1)."""
+        return self._fixed
+
+    @property
+    def fixed_values(self) -> np.ndarray:
+        """Values of the fixed derivatives (zero where free), shape (B, n, r-1, D)."""
+        return self._values
+
+    def __repr__(self) -> str:
+        b = f"batch={self.batch_size}, " if self._batched else ""
+        return (
+            f"MinimumDerivativeProblem({b}waypoints={self.num_waypoints}, "
+            f"dimension={self.dimension}, order={self._order})"
+        )

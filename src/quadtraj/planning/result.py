@@ -1,0 +1,94 @@
+"""Result types of the minimum-derivative solve."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..polynomial import PiecewisePolynomial
+
+__all__ = ["BatchPlanResult", "PlanResult"]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned trajectory with its diagnostics.
+
+    Attributes
+    ----------
+    trajectory : PiecewisePolynomial
+        The optimal piecewise polynomial (degree 2r - 1, one axis per waypoint column).
+    order : int
+        The minimised derivative r (3 jerk, 4 snap).
+    cost : float
+        ``sum_d integral (x_d^(r))**2 dt``, the paper's ``p^T Q p`` (units**2 / s**(2r-1)).
+    cost_per_axis : ndarray, shape (D,)
+        The same integral for each axis.
+    residual : float
+        Largest relative defect of the returned coefficients: waypoints, continuity up to
+        derivative 2r - 2 at free nodes, and the linear system's backward error.
+    node_derivatives : ndarray, shape (n, r, D)
+        Derivatives 0 .. r-1 of the trajectory at every node.
+    """
+
+    trajectory: PiecewisePolynomial
+    order: int
+    cost: float
+    cost_per_axis: np.ndarray
+    residual: float
+    node_derivatives: np.ndarray
+
+
+@dataclass(frozen=True)
+class BatchPlanResult:
+    """Many planned trajectories of one size, as arrays.
+
+    Attributes
+    ----------
+    order : int
+        The minimised derivative r.
+    breaks : ndarray, shape (B, M + 1)
+        Node times per problem, seconds.
+    coefficients : ndarray, shape (B, M, 2r, D)
+        Ascending local-time coefficients, as in :class:`PiecewisePolynomial`.
+    cost_per_axis : ndarray, shape (B, D)
+        Cost of each problem and axis.
+    residual : ndarray, shape (B,)
+        Relative residual of each problem (see :class:`PlanResult`).
+    node_derivatives : ndarray, shape (B, n, r, D)
+        Derivatives 0 .. r-1 at the nodes.
+    """
+
+    order: int
+    breaks: np.ndarray
+    coefficients: np.ndarray
+    cost_per_axis: np.ndarray
+    residual: np.ndarray
+    node_derivatives: np.ndarray
+
+    @property
+    def cost(self) -> np.ndarray:
+        """Cost of each problem summed over axes, shape (B,)."""
+        return self.cost_per_axis.sum(axis=1)
+
+    def __len__(self) -> int:
+        return self.coefficients.shape[0]
+
+    def __getitem__(self, b: int) -> PlanResult:
+        """The ``b``-th problem's result as a :class:`PlanResult`."""
+        B = len(self)
+        if isinstance(b, bool) or not isinstance(b, int | np.integer) or not -B <= b < B:
+            raise InvalidInputError(f"batch index must be an integer in [-{B}, {B}); got {b!r}")
+        traj = PiecewisePolynomial._trusted(
+            np.array(self.breaks[b], dtype=float), np.array(self.coefficients[b], dtype=float)
+        )
+        return PlanResult(
+            trajectory=traj,
+            order=self.order,
+            cost=float(self.cost_per_axis[b].sum()),
+            cost_per_axis=self.cost_per_axis[b],
+            residual=float(self.residual[b]),
+            node_derivatives=self.node_derivatives[b],
+        )

@@ -1,0 +1,553 @@
+"""PiecewisePolynomial: the one trajectory value type of quadtraj.
+
+A trajectory is ``M`` polynomial pieces over the breaks ``t_0 < t_1 < ... < t_M``
+(seconds). Piece ``i`` is written in its *local* time ``tau = t - t_i``::
+
+    x(t) = sum_j coefficients[i, j, :] * tau**j        for t in [t_i, t_{i+1})
+
+so ``coefficients`` has shape ``(M, degree + 1, D)`` in **ascending** powers, the order
+of the Crazyflie CSV and ROS ``PolynomialSegment`` formats. (scipy's ``PPoly`` stores
+descending powers; :meth:`PiecewisePolynomial.to_ppoly` converts.)
+
+Edge semantics
+--------------
+* Piece ``i`` covers the half-open interval ``[t_i, t_{i+1})``; the last piece also
+  covers its right end ``t_M``. At a break the piece on the right is evaluated.
+* Outside ``[t_0, t_M]`` the policy ``outside`` decides, set per object and overridable
+  per call: ``"raise"`` (the default) raises :class:`~quadtraj.errors.InvalidInputError`;
+  ``"hold"`` holds the end state (position at ``t_0`` before, at ``t_M`` after, every
+  derivative zero), as the Crazyflie firmware does when a trajectory finishes;
+  ``"extrapolate"`` continues the first and last polynomials. Nothing is clipped silently.
+
+Objects are immutable: every time operation returns a new object, and the arrays
+they expose are read-only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ._checks import as_float_array, require_increasing, require_positive
+from .errors import InvalidInputError
+
+__all__ = ["Extrema", "NormMaximum", "PiecewisePolynomial"]
+
+_OUTSIDE_POLICIES = ("raise", "hold", "extrapolate")
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr.flags.writeable = False
+    return arr
+
+
+def _falling_factorials(degree: int, k: int) -> np.ndarray:
+    """``j! / (j - k)!`` for ``j = k .. degree`` (the factor of the k-th derivative)."""
+    return np.array([math.perm(j, k) for j in range(k, degree + 1)], dtype=float)
+
+
+def _derive_coefficients(coef: np.ndarray, k: int) -> np.ndarray:
+    """Coefficients ``(..., K+1, D)`` of the k-th derivative, ascending powers."""
+    degree = coef.shape[-2] - 1
+    if k == 0:
+        return coef
+    if k > degree:
+        return np.zeros((*coef.shape[:-2], 1, coef.shape[-1]))
+    return coef[..., k:, :] * _falling_factorials(degree, k)[:, None]
+
+
+def _taylor_shift(coef: np.ndarray, a: float) -> np.ndarray:
+    """Re-expand ``sum_j c_j tau**j`` about ``tau = a``: coefficients of ``p(a + s)``."""
+    degree = coef.shape[0] - 1
+    out = np.zeros_like(coef)
+    for j in range(degree + 1):
+        for k in range(j, degree + 1):
+            out[j] += coef[k] * (math.comb(k, j) * a ** (k - j))
+    return out
+
+
+def real_roots_unit_interval(c: np.ndarray) -> np.ndarray:
+    """Real roots in ``[0, 1]`` of many polynomials at once.
+
+    Parameters
+    ----------
+    c : ndarray, shape (N, m + 1)
+        Ascending coefficients of ``N`` polynomials in ``s``.
+
+    Returns
+    -------
+    ndarray, shape (N, m)
+        The real roots that lie in ``[0, 1]``, NaN-padded. Roots are eigenvalues of the
+        companion matrices (batched by effective degree); a root whose imaginary part is
+        within 1e-7 of zero counts as real, which can only add harmless candidates.
+    """
+    n, width = c.shape
+    m = width - 1
+    out = np.full((n, max(m, 1)), np.nan)
+    if m < 1 or n == 0:
+        return out
+    mag = np.abs(c)
+    scale = mag.max(axis=1)
+    significant = mag > 1e-12 * scale[:, None]
+    # effective degree: index of the highest significant coefficient (-1: zero polynomial)
+    eff = np.where(significant.any(axis=1), width - 1 - np.argmax(significant[:, ::-1], axis=1), -1)
+    for d in range(1, m + 1):
+        rows = np.nonzero(eff == d)[0]
+        if rows.size == 0:
+            continue
+        monic = c[rows, :d] / c[rows, d : d + 1]
+        comp = np.zeros((rows.size, d, d))
+        if d > 1:
+            comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+        comp[:, :, -1] = -monic
+        roots = np.linalg.eigvals(comp)
+        real = np.abs(roots.imag) <= 1e-7 * (1.0 + np.abs(roots.real))
+        vals = roots.real
+        keep = real & (vals >= -1e-12) & (vals <= 1.0 + 1e-12)
+        out[rows, :d] = np.where(keep, np.clip(vals, 0.0, 1.0), np.nan)
+    return out
+
+
+@dataclass(frozen=True)
+class Extrema:
+    """Exact per-axis extrema of one derivative of a trajectory.
+
+    Attributes
+    ----------
+    derivative : int
+        Which derivative (0 position, 1 velocity, ...).
+    minimum, maximum : ndarray, shape (D,)
+        Smallest and largest value on ``[t_0, t_M]``, per axis (units of the
+        trajectory divided by seconds**derivative).
+    argmin, argmax : ndarray, shape (D,)
+        Times (s) at which they occur.
+    """
+
+    derivative: int
+    minimum: np.ndarray
+    argmin: np.ndarray
+    maximum: np.ndarray
+    argmax: np.ndarray
+
+    @property
+    def max_abs(self) -> np.ndarray:
+        """Largest absolute value per axis, shape (D,)."""
+        return np.maximum(np.abs(self.minimum), np.abs(self.maximum))
+
+
+@dataclass(frozen=True)
+class NormMaximum:
+    """The exact maximum of the Euclidean norm of one derivative over all axes.
+
+    Attributes
+    ----------
+    derivative : int
+        Which derivative.
+    value : float
+        ``max_t ||x^(derivative)(t)||``.
+    time : float
+        Time (s) at which it occurs.
+    """
+
+    derivative: int
+    value: float
+    time: float
+
+
+class PiecewisePolynomial:
+    """An immutable piecewise polynomial in ascending powers of local time.
+
+    Parameters
+    ----------
+    breaks : array_like, shape (M + 1,)
+        Strictly increasing break times, seconds.
+    coefficients : array_like, shape (M, degree + 1, D)
+        ``coefficients[i, j, d]`` multiplies ``(t - breaks[i])**j`` on piece ``i`` of
+        axis ``d``.
+    outside : {"raise", "hold", "extrapolate"}, optional
+        What evaluation outside ``[breaks[0], breaks[-1]]`` does; see the module notes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from quadtraj import PiecewisePolynomial
+    >>> line = PiecewisePolynomial([0.0, 2.0], np.array([[[1.0], [0.5]]]))
+    >>> float(line(1.0)[0]), float(line(1.0, derivative=1)[0])
+    (1.5, 0.5)
+    """
+
+    __slots__ = ("__dict__", "_breaks", "_coefficients", "_outside")
+
+    def __init__(self, breaks, coefficients, *, outside: str = "raise") -> None:
+        b = as_float_array("breaks", breaks, ndim=1)
+        if b.size < 2:
+            raise InvalidInputError(f"`breaks` must hold at least 2 times; got {b.size}")
+        require_increasing("breaks", b)
+        c = as_float_array("coefficients", coefficients, ndim=3)
+        if c.shape[0] != b.size - 1:
+            raise InvalidInputError(
+                f"`coefficients` must have one row per piece: shape[0]={c.shape[0]} but "
+                f"`breaks` has {b.size} entries ({b.size - 1} pieces)"
+            )
+        if c.shape[1] < 1 or c.shape[2] < 1:
+            raise InvalidInputError(f"`coefficients` has an empty axis; shape {c.shape}")
+        self._init(b.copy(), c.copy(), _check_outside(outside))
+
+    def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
+        self._breaks = _readonly(breaks)
+        self._coefficients = _readonly(coefficients)
+        self._outside = outside
+
+    @classmethod
+    def _trusted(
+        cls, breaks: np.ndarray, coefficients: np.ndarray, outside: str = "raise"
+    ) -> PiecewisePolynomial:
+        """Build without validation from arrays this package made and owns."""
+        obj = cls.__new__(cls)
+        obj._init(breaks, coefficients, outside)
+        return obj
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def breaks(self) -> np.ndarray:
+        """Break times, shape (M + 1,), seconds (read-only)."""
+        return self._breaks
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """Coefficients, shape (M, degree + 1, D), ascending local powers (read-only)."""
+        return self._coefficients
+
+    @cached_property
+    def durations(self) -> np.ndarray:
+        """Piece durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
+        return _readonly(np.diff(self._breaks))
+
+    @property
+    def num_segments(self) -> int:
+        """Number of pieces M."""
+        return self._coefficients.shape[0]
+
+    @property
+    def degree(self) -> int:
+        """Polynomial degree of the pieces (the stored one; leading terms may be zero)."""
+        return self._coefficients.shape[1] - 1
+
+    @property
+    def dimension(self) -> int:
+        """Number of axes D (x, y, z, yaw is typical)."""
+        return self._coefficients.shape[2]
+
+    @property
+    def start_time(self) -> float:
+        """``breaks[0]``, seconds."""
+        return float(self._breaks[0])
+
+    @property
+    def end_time(self) -> float:
+        """``breaks[-1]``, seconds."""
+        return float(self._breaks[-1])
+
+    @property
+    def duration(self) -> float:
+        """``end_time - start_time``, seconds."""
+        return float(self._breaks[-1] - self._breaks[0])
+
+    @property
+    def outside(self) -> str:
+        """The policy outside ``[start_time, end_time]``."""
+        return self._outside
+
+    def __repr__(self) -> str:
+        return (
+            f"PiecewisePolynomial(pieces={self.num_segments}, degree={self.degree}, "
+            f"dimension={self.dimension}, t=[{self.start_time:g}, {self.end_time:g}], "
+            f"outside={self._outside!r})"
+        )
+
+    # ------------------------------------------------------------------ evaluation
+    def segment_index(self, t) -> np.ndarray:
+        """Index of the piece that evaluates each time (right piece at a break)."""
+        t = np.asarray(t, dtype=float)
+        idx = np.searchsorted(self._breaks, t, side="right") - 1
+        return np.clip(idx, 0, self.num_segments - 1)
+
+    def __call__(self, t, derivative: int = 0, *, outside: str | None = None) -> np.ndarray:
+        """Evaluate the ``derivative``-th derivative at the times ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, seconds.
+        derivative : int, optional
+            0 for the value, 1 for its rate, and so on.
+        outside : {"raise", "hold", "extrapolate"}, optional
+            Overrides the object's policy for this call.
+
+        Returns
+        -------
+        ndarray, shape ``np.shape(t) + (D,)``
+        """
+        k = _check_derivative(derivative)
+        policy = self._outside if outside is None else _check_outside(outside)
+        tt = np.asarray(t, dtype=float)
+        if not np.all(np.isfinite(tt)):
+            bad = tuple(np.argwhere(~np.isfinite(tt))[0]) if tt.ndim else ()
+            raise InvalidInputError(f"`t` must be finite; t{list(bad) if bad else ''}={tt[bad]}")
+        t0, t1 = self._breaks[0], self._breaks[-1]
+        below = tt < t0
+        above = tt > t1
+        any_out = bool(np.any(below) or np.any(above))
+        if any_out and policy == "raise":
+            bad = tt[below | above].flat[0]
+            raise InvalidInputError(
+                f"`t`={bad!r} is outside the trajectory's time range [{t0!r}, {t1!r}]; "
+                "pass outside='hold' or 'extrapolate' to evaluate there"
+            )
+        coef = self._derivative_table(k)
+        if any_out and policy == "hold":
+            tq = np.clip(tt, t0, t1)
+        else:
+            tq = tt
+        idx = np.clip(np.searchsorted(self._breaks, tq, side="right") - 1, 0, self.num_segments - 1)
+        tau = (tq - self._breaks[idx])[..., None]
+        c = coef[idx]
+        out = c[..., -1, :].copy()
+        for j in range(c.shape[-2] - 2, -1, -1):
+            out *= tau
+            out += c[..., j, :]
+        if any_out and policy == "hold" and k > 0:
+            out[below | above] = 0.0
+        return out
+
+    def _derivative_table(self, k: int) -> np.ndarray:
+        cache = self.__dict__.setdefault("_dcache", {})
+        if k not in cache:
+            cache[k] = _readonly(_derive_coefficients(self._coefficients, k))
+        return cache[k]
+
+    def derivative(self, k: int = 1) -> PiecewisePolynomial:
+        """The ``k``-th derivative as a new PiecewisePolynomial (degree drops by ``k``)."""
+        k = _check_derivative(k)
+        table = self._derivative_table(k).copy()
+        return PiecewisePolynomial._trusted(self._breaks, table, self._outside)
+
+    def with_outside(self, outside: str) -> PiecewisePolynomial:
+        """The same trajectory with another policy outside its time range."""
+        return PiecewisePolynomial._trusted(self._breaks, self._coefficients, _check_outside(outside))
+
+    def select(self, axes) -> PiecewisePolynomial:
+        """The trajectory restricted to the given axes (an index, slice or list of them)."""
+        idx = np.arange(self.dimension)[axes]
+        idx = np.atleast_1d(idx)
+        return PiecewisePolynomial._trusted(
+            self._breaks, _readonly(self._coefficients[:, :, idx].copy()), self._outside
+        )
+
+    # ------------------------------------------------------------------ cost
+    def segment_costs(self, order: int) -> np.ndarray:
+        """Exact ``integral (x^(order))**2 dt`` per piece and axis, shape (M, D)."""
+        k = _check_derivative(order, name="order")
+        d = self._derivative_table(k)
+        T = self.durations
+        powers = T[:, None] ** np.arange(d.shape[1])[None, :]
+        e = d * powers[:, :, None]  # normalised-time coefficients
+        n = d.shape[1]
+        hilbert = 1.0 / (np.arange(n)[:, None] + np.arange(n)[None, :] + 1.0)
+        return np.einsum("mjd,jl,mld->md", e, hilbert, e) * T[:, None]
+
+    def cost(self, order: int) -> float:
+        """Exact ``integral sum_d (x_d^(order)(t))**2 dt`` over the whole time range.
+
+        This is the paper's ``p^T Q p`` for ``order`` 3 (jerk) or 4 (snap).
+        """
+        return float(self.segment_costs(order).sum())
+
+    # ------------------------------------------------------------------ extrema
+    def _critical_times(self, k: int) -> np.ndarray:
+        """Breaks plus every real root of derivative ``k + 1`` of any axis, as times (s)."""
+        d1 = self._derivative_table(k + 1)
+        M, n, D = d1.shape
+        T = self.durations
+        normalized = d1 * (T[:, None] ** np.arange(n))[:, :, None]
+        roots = real_roots_unit_interval(normalized.transpose(0, 2, 1).reshape(M * D, n))
+        times = (self._breaks[:-1, None] + roots.reshape(M, -1) * T[:, None]).ravel()
+        return np.concatenate([self._breaks, times[~np.isnan(times)]])
+
+    def extrema(self, derivative: int = 0) -> Extrema:
+        """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
+
+        Candidates are the breaks and the real roots of the next derivative on every
+        piece (companion-matrix eigenvalues in normalised time), evaluated exactly. An
+        axis evaluated at another axis's candidate is still a point of the trajectory,
+        so taking the extremes over the union is exact.
+        """
+        k = _check_derivative(derivative)
+        cand = self._critical_times(k)
+        vals = self(cand, k, outside="extrapolate")
+        i_min = np.argmin(vals, axis=0)
+        i_max = np.argmax(vals, axis=0)
+        cols = np.arange(self.dimension)
+        return Extrema(k, vals[i_min, cols], cand[i_min], vals[i_max, cols], cand[i_max])
+
+    def max_norm(self, derivative: int = 0, axes=None) -> NormMaximum:
+        """Exact maximum over time of the Euclidean norm of a derivative.
+
+        Parameters
+        ----------
+        derivative : int
+            0 position, 1 velocity (speed), 2 acceleration, ...
+        axes : index, slice or list, optional
+            The axes that enter the norm (default all; ``slice(0, 3)`` for x, y, z).
+        """
+        k = _check_derivative(derivative)
+        traj = self if axes is None else self.select(axes)
+        y = traj._derivative_table(k)
+        yp = traj._derivative_table(k + 1)
+        T = traj.durations
+        ny, nyp = y.shape[1], yp.shape[1]
+        ys = y * (T[:, None] ** np.arange(ny))[:, :, None]
+        yps = yp * (T[:, None] ** np.arange(nyp))[:, :, None]
+        # d/ds of ||y||^2 / 2 = sum_d y_d * y_d' (normalised time), a product polynomial
+        prod = np.zeros((traj.num_segments, ny + nyp - 1))
+        for j in range(nyp):
+            prod[:, j : j + ny] += np.einsum("md,mid->mi", yps[:, j, :], ys)
+        roots = real_roots_unit_interval(prod)
+        times = (traj._breaks[:-1, None] + roots * T[:, None]).ravel()
+        cand = np.concatenate([traj._breaks, times[~np.isnan(times)]])
+        vals = np.linalg.norm(traj(cand, k, outside="extrapolate"), axis=-1)
+        i = int(np.argmax(vals))
+        return NormMaximum(k, float(vals[i]), float(cand[i]))
+
+    # ------------------------------------------------------------------ time operations
+    def shift(self, dt: float) -> PiecewisePolynomial:
+        """The same trajectory started ``dt`` seconds later (breaks + dt)."""
+        dt = float(as_float_array("dt", dt, ndim=0))
+        return PiecewisePolynomial._trusted(
+            _readonly(self._breaks + dt), self._coefficients, self._outside
+        )
+
+    def scale_time(self, factor: float) -> PiecewisePolynomial:
+        """The same path flown ``factor`` times slower, keeping the start time.
+
+        New breaks are ``t_0 + factor * (breaks - t_0)``; the k-th derivative is divided
+        by ``factor**k``. ``factor > 1`` slows down, ``factor < 1`` speeds up.
+        """
+        f = require_positive("factor", factor)
+        b = self._breaks
+        new_b = b[0] + (b - b[0]) * f
+        scale = f ** -np.arange(self.degree + 1, dtype=float)
+        return PiecewisePolynomial._trusted(
+            _readonly(new_b), _readonly(self._coefficients * scale[None, :, None]), self._outside
+        )
+
+    def slice(self, t_start: float, t_end: float) -> PiecewisePolynomial:
+        """The part of the trajectory on ``[t_start, t_end]`` as a new object.
+
+        Pieces cut by ``t_start`` are re-expanded about the new start (exact up to
+        rounding); ``t_start < t_end`` must both lie in ``[start_time, end_time]``.
+        """
+        a = float(as_float_array("t_start", t_start, ndim=0))
+        z = float(as_float_array("t_end", t_end, ndim=0))
+        b = self._breaks
+        if not b[0] <= a < z <= b[-1]:
+            raise InvalidInputError(
+                f"`slice` needs start_time <= t_start < t_end <= end_time; got t_start={a!r}, "
+                f"t_end={z!r} for [{b[0]!r}, {b[-1]!r}]"
+            )
+        i0 = int(np.searchsorted(b, a, side="right") - 1)
+        i1 = int(np.searchsorted(b, z, side="left") - 1)
+        i1 = max(i1, i0)
+        new_b = np.concatenate([[a], b[i0 + 1 : i1 + 1], [z]])
+        coef = self._coefficients[i0 : i1 + 1].copy()
+        if a > b[i0]:
+            coef[0] = _taylor_shift(coef[0], a - b[i0])
+        return PiecewisePolynomial._trusted(_readonly(new_b), _readonly(coef), self._outside)
+
+    @staticmethod
+    def concatenate(
+        pieces: Sequence[PiecewisePolynomial], *, tolerance: float = 1e-9
+    ) -> PiecewisePolynomial:
+        """Join trajectories end to start into one.
+
+        Each trajectory must start where the previous one ends (within ``tolerance``
+        seconds; use :meth:`shift` first otherwise) and all must have the same dimension.
+        Lower degrees are zero-padded. Continuity of the values is not required and is
+        not enforced. The policy outside the range is the first one's.
+        """
+        pieces = list(pieces)
+        if not pieces:
+            raise InvalidInputError("`pieces` must hold at least one PiecewisePolynomial; got []")
+        for i, p in enumerate(pieces):
+            if not isinstance(p, PiecewisePolynomial):
+                raise InvalidInputError(f"`pieces[{i}]` must be a PiecewisePolynomial; got {type(p).__name__}")
+        dims = {p.dimension for p in pieces}
+        if len(dims) > 1:
+            raise InvalidInputError(f"`pieces` must share one dimension; got {[p.dimension for p in pieces]}")
+        for i in range(1, len(pieces)):
+            gap = pieces[i].start_time - pieces[i - 1].end_time
+            if abs(gap) > tolerance:
+                raise InvalidInputError(
+                    f"`pieces[{i}]` starts at {pieces[i].start_time!r} but pieces[{i - 1}] ends at "
+                    f"{pieces[i - 1].end_time!r}; shift it first"
+                )
+        degree = max(p.degree for p in pieces)
+        D = dims.pop()
+        coef = np.concatenate(
+            [
+                np.pad(p.coefficients, ((0, 0), (0, degree - p.degree), (0, 0)))
+                for p in pieces
+            ]
+        )
+        breaks = np.concatenate([pieces[0].breaks] + [p.breaks[1:] for p in pieces[1:]])
+        # keep the first piece's break times, re-anchoring later pieces exactly
+        require_increasing("breaks", breaks)
+        return PiecewisePolynomial._trusted(
+            _readonly(breaks), _readonly(coef.reshape(-1, degree + 1, D)), pieces[0].outside
+        )
+
+    # ------------------------------------------------------------------ scipy interop
+    def to_ppoly(self, axis: int | None = None):
+        """A :class:`scipy.interpolate.PPoly` of the same trajectory.
+
+        scipy stores **descending** powers, ``c`` of shape ``(degree + 1, M, D)``
+        (or ``(degree + 1, M)`` for one ``axis``), which gives roots, integrals and
+        antiderivatives for free. ``extrapolate`` follows this object's policy
+        (``True`` only for ``"extrapolate"``; otherwise scipy returns NaN outside).
+        """
+        from scipy.interpolate import PPoly
+
+        c = self._coefficients[:, ::-1, :].transpose(1, 0, 2)
+        if axis is not None:
+            c = c[:, :, axis]
+        return PPoly(np.ascontiguousarray(c), self._breaks.copy(), extrapolate=self._outside == "extrapolate")
+
+    @classmethod
+    def from_ppoly(cls, ppoly, *, outside: str = "raise") -> PiecewisePolynomial:
+        """Build from a :class:`scipy.interpolate.PPoly` with increasing ``x``.
+
+        ``c`` of shape ``(k + 1, M)`` gives D = 1; ``(k + 1, M, D)`` gives D axes.
+        """
+        c = np.asarray(ppoly.c, dtype=float)
+        x = np.asarray(ppoly.x, dtype=float)
+        if c.ndim == 2:
+            c = c[:, :, None]
+        if c.ndim != 3:
+            raise InvalidInputError(f"`ppoly.c` must have 2 or 3 dimensions; got shape {c.shape}")
+        return cls(x, c[::-1].transpose(1, 0, 2), outside=outside)
+
+
+def _check_outside(outside: str) -> str:
+    if outside not in _OUTSIDE_POLICIES:
+        raise InvalidInputError(f"`outside` must be one of {_OUTSIDE_POLICIES}; got {outside!r}")
+    return outside
+
+
+def _check_derivative(k, name: str = "derivative") -> int:
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 0:
+        raise InvalidInputError(f"`{name}` must be a non-negative integer; got {k!r}")
+    return int(k)
