@@ -1,0 +1,397 @@
+"""Validation of a mission's plain structure, with key paths in every error (private).
+
+Used by :mod:`quadtraj.io.mission`; every method raises the mission's error class with
+``"<source>: <key path>: <what is wrong>"``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+import numpy as np
+
+__all__ = ["Parser", "derivative_order", "freeze", "order_value", "thaw"]
+
+_NAMED_DERIVATIVES = {"velocity": 1, "acceleration": 2, "jerk": 3, "snap": 4}
+_ORDERS = {"jerk": 3, "snap": 4}
+_ROW_KEYS = ("position", "yaw", "time", "derivatives", *_NAMED_DERIVATIVES)
+
+
+def freeze(value):
+    """Nested dicts and lists as read-only mappings and tuples."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: freeze(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(freeze(v) for v in value)
+    return value
+
+
+def thaw(value):
+    """The inverse of :func:`freeze`: plain dicts and lists (strings pass through)."""
+    if isinstance(value, Mapping):
+        return {k: thaw(v) for k, v in value.items()}
+    if isinstance(value, tuple | list):
+        return [thaw(v) for v in value]
+    return value
+
+
+def _join(path: str, key) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+class Parser:
+    """Checks one mission's values, naming ``source`` and the key path on failure."""
+
+    def __init__(self, source: str, error: type[Exception]) -> None:
+        self.source = source
+        self.error = error
+
+    def fail(self, path: str, message: str):
+        raise self.error(f"{self.source}: {path}: {message}" if path else
+                         f"{self.source}: {message}")
+
+    # ------------------------------------------------------------ primitives
+    def mapping(self, value, path, *, required=(), allowed=None) -> dict:
+        if not isinstance(value, Mapping):
+            self.fail(path, f"expected a mapping, got {type(value).__name__}: {value!r}")
+        keys = [str(k) for k in value]
+        if allowed is not None:
+            unknown = [k for k in keys if k not in allowed]
+            if unknown:
+                self.fail(_join(path, unknown[0]),
+                          f"unknown key; expected one of {', '.join(allowed)}")
+        for k in required:
+            if k not in keys:
+                self.fail(_join(path, k), "missing")
+        return {str(k): v for k, v in value.items()}
+
+    def number(self, value, path, *, positive=False, nonnegative=False) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(path, f"expected a number, got {value!r}")
+        v = float(value)
+        if not np.isfinite(v):
+            self.fail(path, f"expected a finite number, got {value!r}")
+        if positive and v <= 0:
+            self.fail(path, f"expected a positive number, got {value!r}")
+        if nonnegative and v < 0:
+            self.fail(path, f"expected a number >= 0, got {value!r}")
+        return v
+
+    def vector(self, value, path, length=None, *, what="numbers") -> tuple[float, ...]:
+        if not isinstance(value, list | tuple):
+            self.fail(path, f"expected a list of {what}, got {value!r}")
+        if length is not None and len(value) != length:
+            self.fail(path, f"expected {length} {what}, got {len(value)}")
+        return tuple(self.number(v, _join(path, i)) for i, v in enumerate(value))
+
+    def integer(self, value, path, *, low=None, high=None) -> int:
+        if isinstance(value, str) and value.strip().lstrip("-").isdigit():
+            value = int(value)  # JSON keys are strings
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(path, f"expected an integer, got {value!r}")
+        if (low is not None and value < low) or (high is not None and value > high):
+            self.fail(path, f"expected an integer in [{low}, {high}], got {value}")
+        return value
+
+    def text(self, value, path) -> str | None:
+        if value is not None and not isinstance(value, str):
+            self.fail(path, f"expected text, got {value!r}")
+        return value
+
+    def choice(self, value, path, options) -> str:
+        if value not in options:
+            self.fail(path, f"expected one of {', '.join(options)}, got {value!r}")
+        return value
+
+    def _nested_numbers(self, value, path):
+        if isinstance(value, list | tuple):
+            return tuple(self._nested_numbers(v, _join(path, i)) for i, v in enumerate(value))
+        return self.number(value, path)
+
+    def named_values(self, value, path, *, allow_text=False) -> dict:
+        """A mapping of identifier -> number or (nested) list of numbers."""
+        out = {}
+        for key, v in self.mapping(value, path).items():
+            where = _join(path, key)
+            if not key.isidentifier():
+                self.fail(where, "expected a name made of letters, digits and _")
+            if allow_text and isinstance(v, bool | str):
+                out[key] = v
+            else:
+                out[key] = self._nested_numbers(v, where)
+        return out
+
+    # ------------------------------------------------------------ waypoints
+    def _row(self, value, path):
+        """One waypoint: (coordinates, time or None, raw derivatives)."""
+        if isinstance(value, list | tuple):
+            if len(value) not in (3, 4):
+                self.fail(path, f"expected 3 or 4 numbers, got {len(value)}")
+            return list(self.vector(value, path)), None, {}
+        row = self.mapping(value, path, required=("position",), allowed=_ROW_KEYS)
+        coords = list(self.vector(row["position"], _join(path, "position"), 3))
+        if "yaw" in row:
+            coords.append(self.number(row["yaw"], _join(path, "yaw")))
+        time = self.number(row["time"], _join(path, "time")) if "time" in row else None
+        raw = {k: row[k] for k in _NAMED_DERIVATIVES if k in row}
+        if "derivatives" in row:
+            for k, v in self.mapping(row["derivatives"], _join(path, "derivatives")).items():
+                if k in raw:
+                    self.fail(_join(path, f"derivatives.{k}"), "given twice")
+                raw[k] = v
+        return coords, time, raw
+
+    def _columns(self, value) -> list:
+        cols = self.mapping(value, "waypoints", required=("x", "y", "z"),
+                            allowed=("x", "y", "z", "yaw"))
+        names = [a for a in ("x", "y", "z", "yaw") if a in cols]
+        data = [self.vector(cols[a], f"waypoints.{a}") for a in names]
+        for a, d in zip(names, data, strict=True):
+            if len(d) != len(data[0]):
+                self.fail(f"waypoints.{a}", f"expected {len(data[0])} numbers like "
+                          f"waypoints.x, got {len(d)}")
+        return [list(r) for r in zip(*data, strict=True)]
+
+    def waypoints(self, value, order):
+        """Rows (n lists of D numbers), times (list or None), derivatives {node: {k: vec}}."""
+        if isinstance(value, Mapping):
+            rows, times, raws = self._columns(value), None, []
+        else:
+            if not isinstance(value, list):
+                self.fail("waypoints", f"expected a list of waypoints, got {value!r}")
+            parsed = [self._row(v, f"waypoints[{i}]") for i, v in enumerate(value)]
+            rows = [p[0] for p in parsed]
+            times = [p[1] for p in parsed]
+            raws = [p[2] for p in parsed]
+            given = [t is not None for t in times]
+            if any(given) and not all(given):
+                i = given.index(not given[0])
+                self.fail(f"waypoints[{i}]", "`time` must be given for every waypoint or none "
+                          f"(waypoints[0] {'has' if given[0] else 'has none'})")
+            times = times if all(given) and times else None
+        if len(rows) < 2:
+            self.fail("waypoints", f"expected at least 2 waypoints, got {len(rows)}")
+        for i, r in enumerate(rows):
+            if len(r) != len(rows[0]):
+                self.fail(f"waypoints[{i}]", f"expected {len(rows[0])} numbers like "
+                          f"waypoints[0] (yaw on every waypoint or none), got {len(r)}")
+        dim = len(rows[0])
+        derivs = {}
+        for i, raw in enumerate(raws):
+            if raw:
+                derivs[i] = self.derivative_map(raw, f"waypoints[{i}]", dim, order)
+        return rows, times, derivs
+
+    # ------------------------------------------------------------ derivatives
+    def derivative_map(self, value, path, dim, order) -> dict:
+        out = {}
+        for key, vec in self.mapping(value, path).items():
+            where = _join(path, key)
+            k = derivative_order(self, key, where, order)
+            if k in out:
+                self.fail(where, f"derivative {k} given twice")
+            out[k] = self.vector(vec, where, dim,
+                                 what="numbers (one per axis" + (", yaw included)" if dim == 4
+                                                                  else ")"))
+        return dict(sorted(out.items()))
+
+    def node_derivatives(self, value, n, dim, order) -> dict:
+        if value is None:
+            return {}
+        out = {}
+        for key, spec in self.mapping(value, "derivatives").items():
+            node = self.integer(key, f"derivatives.{key}", low=0, high=n - 1)
+            out[node] = self.derivative_map(spec, f"derivatives.{key}", dim, order)
+        return dict(sorted(out.items()))
+
+    def end_condition(self, value, path, dim, order):
+        if isinstance(value, str):
+            return self.choice(value, path, ("rest", "free"))
+        return MappingProxyType(self.derivative_map(value, path, dim, order))
+
+    # ------------------------------------------------------------ sections
+    def timing(self, value, times, row_times, rows):
+        from .mission import TimingSpec
+
+        n = len(rows)
+        if isinstance(value, str):
+            value = {"mode": value}
+        spec = {} if value is None else self.mapping(value, "timing", allowed=(
+            "mode", "times", "speed", "t0", "tf", "bounds", "min_duration", "max_duration",
+            "k_tau"))
+        sources = [(name, t) for name, t in (("times", times), ("waypoints[*].time", row_times),
+                                              ("timing.times", spec.get("times")))
+                   if t is not None]
+        if len(sources) > 1:
+            self.fail(sources[1][0], f"node times given twice (also in {sources[0][0]})")
+        mode = spec.get("mode", "fixed" if sources else None)
+        if mode is None:
+            self.fail("timing", "no node times: give `times`, a `time` per waypoint, or a "
+                      "`timing` section (mode fixed, heuristic or optimize)")
+        mode = self.choice(mode, "timing.mode", ("fixed", "heuristic", "optimize"))
+        if mode == "fixed":
+            if not sources:
+                self.fail("timing.times", "missing (mode is fixed)")
+            extra = [k for k in spec if k not in ("mode", "times")]
+            if extra:
+                self.fail(f"timing.{extra[0]}", "not used by mode fixed")
+            t = self.vector(sources[0][1], sources[0][0], n, what="times (one per waypoint)")
+            steps = np.diff(t)
+            if np.any(steps <= 0):
+                i = int(np.argmax(steps <= 0)) + 1
+                self.fail(f"{sources[0][0]}[{i}]",
+                          f"times must be strictly increasing; {t[i]!r} <= {t[i - 1]!r}")
+            return TimingSpec("fixed", times=t, t0=t[0])
+        if sources:
+            self.fail(sources[0][0], f"node times are not used by timing mode {mode!r}")
+        t0 = self.number(spec.get("t0", 0.0), "timing.t0")
+        if mode == "heuristic":
+            extra = [k for k in spec if k not in ("mode", "speed", "t0")]
+            if extra:
+                self.fail(f"timing.{extra[0]}", "not used by mode heuristic")
+            speed = self.number(spec.get("speed", 1.0), "timing.speed", positive=True)
+            return TimingSpec("heuristic", speed=speed, t0=t0)
+        return self._optimize(spec, n, t0)
+
+    def _per_segment(self, value, path, m):
+        if isinstance(value, list):
+            return self.vector(value, path, m, what="durations (one per segment)")
+        return (self.number(value, path),) * m
+
+    def _optimize(self, spec, n, t0):
+        from .mission import TimingSpec
+
+        if "speed" in spec:
+            self.fail("timing.speed", "not used by mode optimize")
+        m = n - 1
+        lo = hi = None
+        if "bounds" in spec:
+            if "min_duration" in spec or "max_duration" in spec:
+                self.fail("timing.bounds", "give bounds or min_duration/max_duration, not both")
+            b = self.vector(spec["bounds"], "timing.bounds", 2, what="numbers [min, max] (s)")
+            lo, hi = (b[0],) * m, (b[1],) * m
+        else:
+            if "min_duration" in spec:
+                lo = self._per_segment(spec["min_duration"], "timing.min_duration", m)
+            if "max_duration" in spec:
+                hi = self._per_segment(spec["max_duration"], "timing.max_duration", m)
+        where = "timing.bounds" if "bounds" in spec else "timing.min_duration"
+        if lo is not None and min(lo) <= 0:
+            self.fail(where, f"segment durations must be positive; got minimum {min(lo)!r}")
+        if lo is not None and hi is not None:
+            for i, (a, b) in enumerate(zip(lo, hi, strict=True)):
+                if a > b:
+                    self.fail(where, f"segment {i}: minimum {a!r} s exceeds maximum {b!r} s")
+        tf = None
+        if spec.get("tf") is not None:
+            tf = self.number(spec["tf"], "timing.tf")
+            total = tf - t0
+            if total <= 0:
+                self.fail("timing.tf", f"must exceed t0={t0!r}; got {tf!r}")
+            if lo is not None and sum(lo) > total * (1 + 1e-12):
+                self.fail(where, f"the minima add up to {sum(lo)!r} s, more than tf - t0 = "
+                          f"{total!r} s")
+            if hi is not None and sum(hi) < total * (1 - 1e-12):
+                self.fail(where, f"the maxima add up to {sum(hi)!r} s, less than tf - t0 = "
+                          f"{total!r} s")
+        k_tau = self.number(spec.get("k_tau", 1.0), "timing.k_tau", nonnegative=True)
+        return TimingSpec("optimize", t0=t0, tf=tf, min_duration=lo, max_duration=hi,
+                          k_tau=k_tau)
+
+    def hoops(self, value):
+        from .mission import HoopSpec
+
+        if value is None:
+            return ()
+        if not isinstance(value, list):
+            self.fail("hoops", f"expected a list of hoops, got {value!r}")
+        out = []
+        for i, h in enumerate(value):
+            path = f"hoops[{i}]"
+            d = self.mapping(h, path, required=("center", "radius"),
+                             allowed=("center", "radius", "normal", "name"))
+            normal = None
+            if d.get("normal") is not None:
+                normal = self.vector(d["normal"], f"{path}.normal", 3)
+                if not np.linalg.norm(normal) > 0:
+                    self.fail(f"{path}.normal", f"must be non-zero; got {list(normal)}")
+            out.append(HoopSpec(
+                center=self.vector(d["center"], f"{path}.center", 3),
+                radius=self.number(d["radius"], f"{path}.radius", positive=True),
+                normal=normal, name=self.text(d.get("name"), f"{path}.name")))
+        return tuple(out)
+
+    def vehicle(self, value):
+        from .mission import VehicleSpec
+
+        if value is None:
+            return None
+        if isinstance(value, str):
+            return VehicleSpec(preset=value)
+        d = self.mapping(value, "vehicle")
+        preset = self.text(d.pop("preset", None), "vehicle.preset")
+        return VehicleSpec(preset=preset, params=freeze(self.named_values(d, "vehicle")))
+
+    def controller(self, value):
+        from .mission import ControllerSpec
+
+        if value is None:
+            return None
+        if isinstance(value, str):
+            value = {"type": value}
+        d = self.mapping(value, "controller", required=("type",),
+                         allowed=("type", "gains", "options"))
+        return ControllerSpec(
+            type=self.choice(d["type"], "controller.type", ("pd", "geometric")),
+            gains=freeze(self.named_values(d.get("gains") or {}, "controller.gains")),
+            options=freeze(self.named_values(d.get("options") or {}, "controller.options",
+                                             allow_text=True)))
+
+    def simulation(self, value):
+        from .mission import SimulationSpec
+
+        if value is None:
+            return None
+        d = self.mapping(value, "simulation", allowed=(
+            "control_rate_hz", "integrator_step", "duration", "after_end", "initial_offset",
+            "seed"))
+
+        def pos(key):
+            v = d.get(key)
+            return None if v is None else self.number(v, f"simulation.{key}", positive=True)
+
+        offset = d.get("initial_offset")
+        seed = d.get("seed")
+        return SimulationSpec(
+            control_rate_hz=pos("control_rate_hz"), integrator_step=pos("integrator_step"),
+            duration=pos("duration"),
+            after_end=None if d.get("after_end") is None else self.choice(
+                d["after_end"], "simulation.after_end", ("hold", "raise")),
+            initial_offset=None if offset is None else self.vector(
+                offset, "simulation.initial_offset", 3),
+            seed=None if seed is None else self.integer(seed, "simulation.seed", low=0))
+
+
+def order_value(parser: Parser, value) -> int:
+    """The minimised derivative from ``jerk``/``snap``/an integer 1..8."""
+    if isinstance(value, str):
+        return _ORDERS.get(value) or parser.fail(
+            "order", f"expected jerk, snap or an integer 1..8, got {value!r}")
+    return parser.integer(value, "order", low=1, high=8)
+
+
+def derivative_order(parser: Parser, key, path: str, order: int) -> int:
+    """A derivative's order from its name (velocity, ...) or number, 1 .. 2*order - 1."""
+    if isinstance(key, str) and key in _NAMED_DERIVATIVES:
+        k = _NAMED_DERIVATIVES[key]
+    elif isinstance(key, int) or (isinstance(key, str) and key.isdigit()):
+        k = int(key)
+    else:
+        return parser.fail(path, "expected velocity, acceleration, jerk, snap or a "
+                           "derivative order (1, 2, ...)")
+    if not 1 <= k <= 2 * order - 1:
+        parser.fail(path, f"derivative {k} is out of range 1..{2 * order - 1} for order {order}")
+    return k

@@ -1,0 +1,417 @@
+"""Mission files: what to fly, how to time it, what to fly it with.
+
+A mission is YAML (or the same structure in JSON)::
+
+    name: paper_nodes_0231
+    waypoints:                 # rows [x, y, z] or [x, y, z, yaw] (m, rad), or
+      - [0, 0, 0, 0]           #   {position: [x, y, z], yaw:, time:, velocity:, ...},
+      - [2, 2, 2, 2]           #   or columns {x: [...], y: [...], z: [...], yaw: [...]}
+    times: [0, 1, 3, 5]        # s; or `time:` per waypoint, or timing.times
+    order: snap                # jerk | snap | an integer 1..8 (the minimised derivative)
+    start: rest                # rest | free | {velocity: [...], acceleration: [...]}
+    end: rest
+    derivatives:               # interior constraints {node: {derivative: vector}}
+      2: {velocity: [0, 1, 0, 0]}
+    timing:                    # instead of times: one of
+      mode: optimize           #   fixed (times), heuristic (speed m/s, t0),
+      t0: 0                    #   optimize (t0, tf, bounds [min, max] s per segment
+      tf: 6                    #   or lists, k_tau)
+      bounds: [1, 3]
+      k_tau: 1
+    hoops:
+      - {center: [1, 1, 0], normal: [1, 1, 0], radius: 0.5}
+    vehicle: paper             # a preset name, or {preset: paper, mass: 0.2, ...}
+    controller:                # pd | geometric, or with gains and options
+      type: pd
+      gains: {kp_pos: [4.5, 4.5, 4.5], ...}
+    simulation: {control_rate_hz: 500, duration: 6, after_end: hold}
+
+Derivatives are named ``velocity``, ``acceleration``, ``jerk``, ``snap`` or given by
+their order (1, 2, ...); their vectors have one number per axis (yaw included).
+Unknown keys are errors (a typo is never ignored) and every error names the file
+and the key path: ``mission.yaml: waypoints[3]: expected 3 or 4 numbers, got 2``.
+
+The Crazyflie tools' waypoint CSVs load too (see :func:`mission_from_waypoint_csv`):
+``x,y,z`` rows without a header (uav_trajectories' ``waypoints1.csv``; timed by the
+distance heuristic at 1 m/s, the default ``v_max`` of its genTrajectory) and
+``t,x,y,z,yaw`` with a header (``timed_waypoints_helix_yaw.csv``; fixed times).
+
+The records hold validated plain values; the planner, the time allocation, the
+vehicle presets and the controllers interpret them (names and gains are checked
+there).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+import yaml
+
+from ..errors import InvalidInputError
+from ._common import read_text
+from ._mission_parse import Parser, freeze, order_value, thaw
+
+__all__ = [
+    "ControllerSpec",
+    "HoopSpec",
+    "Mission",
+    "MissionError",
+    "SimulationSpec",
+    "TimingSpec",
+    "VehicleSpec",
+    "dump_mission",
+    "load_mission",
+    "mission_from_dict",
+    "mission_from_waypoint_csv",
+    "mission_to_dict",
+]
+
+_EMPTY = MappingProxyType({})
+_DERIVATIVE_NAMES = {1: "velocity", 2: "acceleration", 3: "jerk", 4: "snap"}
+
+
+class MissionError(InvalidInputError):
+    """A mission file or dictionary is malformed; the message names the file and key path."""
+
+
+@dataclass(frozen=True)
+class TimingSpec:
+    """How the node times are found.
+
+    Attributes
+    ----------
+    mode : {"fixed", "heuristic", "optimize"}
+    times : tuple of float or None
+        ``fixed``: the node times, seconds, strictly increasing.
+    speed : float or None
+        ``heuristic``: average speed, m/s (segment time = distance / speed).
+    t0 : float
+        Start time, seconds (``fixed``: ``times[0]``).
+    tf : float or None
+        ``optimize``: the end time, seconds; ``None`` leaves the total free.
+    min_duration, max_duration : tuple of float or None
+        ``optimize``: bounds on each segment's duration, seconds, one per segment.
+    k_tau : float or None
+        ``optimize``: the weight of the total time, the paper's ``K_tau`` (Eq. 4).
+    """
+
+    mode: str
+    times: tuple[float, ...] | None = None
+    speed: float | None = None
+    t0: float = 0.0
+    tf: float | None = None
+    min_duration: tuple[float, ...] | None = None
+    max_duration: tuple[float, ...] | None = None
+    k_tau: float | None = None
+
+
+@dataclass(frozen=True)
+class HoopSpec:
+    """A hoop to fly through: a disc of ``radius`` m at ``center`` (m, ENU).
+
+    ``normal`` is the disc's axis as given (any non-zero length), or ``None`` to let
+    the planner choose it (facing the direction of travel, say).
+    """
+
+    center: tuple[float, float, float]
+    radius: float
+    normal: tuple[float, float, float] | None = None
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """A vehicle: a preset name and/or parameters (SI units) that override it."""
+
+    preset: str | None = None
+    params: MappingProxyType = field(default_factory=lambda: _EMPTY)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller: its type (``pd`` or ``geometric``), gains and options."""
+
+    type: str
+    gains: MappingProxyType = field(default_factory=lambda: _EMPTY)
+    options: MappingProxyType = field(default_factory=lambda: _EMPTY)
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """Simulation settings; ``None`` leaves the simulator's default.
+
+    Attributes
+    ----------
+    control_rate_hz : float or None
+        Controller update rate, Hz.
+    integrator_step : float or None
+        Integration step, seconds.
+    duration : float or None
+        Simulated time, seconds (default: the trajectory's duration).
+    after_end : {"hold", "raise"} or None
+        What the reference does after its end.
+    initial_offset : tuple of 3 float or None
+        Initial position error, m (ENU).
+    seed : int or None
+        For anything random.
+    """
+
+    control_rate_hz: float | None = None
+    integrator_step: float | None = None
+    duration: float | None = None
+    after_end: str | None = None
+    initial_offset: tuple[float, float, float] | None = None
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A parsed, validated mission (see the module notes for the file format).
+
+    Attributes
+    ----------
+    waypoints : tuple of tuples
+        ``n`` rows of D = 3 (x, y, z; m) or 4 (and yaw; rad) numbers.
+    order : int
+        The minimised derivative r (3 jerk, 4 snap).
+    timing : TimingSpec
+    start, end : "rest", "free" or mapping {derivative order: D-vector}
+    derivatives : mapping {node: {derivative order: D-vector}}
+    hoops : tuple of HoopSpec
+    vehicle, controller, simulation : spec or None
+    name, description : str or None
+    source : str or None
+        Where the mission came from (not compared).
+    """
+
+    waypoints: tuple[tuple[float, ...], ...]
+    order: int = 4
+    timing: TimingSpec = TimingSpec("heuristic", speed=1.0)
+    start: str | MappingProxyType = "rest"
+    end: str | MappingProxyType = "rest"
+    derivatives: MappingProxyType = field(default_factory=lambda: _EMPTY)
+    hoops: tuple[HoopSpec, ...] = ()
+    vehicle: VehicleSpec | None = None
+    controller: ControllerSpec | None = None
+    simulation: SimulationSpec | None = None
+    name: str | None = None
+    description: str | None = None
+    source: str | None = field(default=None, compare=False)
+
+    @property
+    def dimension(self) -> int:
+        """Axes per waypoint: 3 (x, y, z) or 4 (with yaw)."""
+        return len(self.waypoints[0])
+
+    @property
+    def has_yaw(self) -> bool:
+        """Whether the waypoints carry yaw."""
+        return self.dimension == 4
+
+    @property
+    def waypoint_array(self) -> np.ndarray:
+        """The waypoints, shape (n, D)."""
+        return np.array(self.waypoints, dtype=float)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """The waypoint positions, shape (n, 3), metres."""
+        return self.waypoint_array[:, :3]
+
+    @property
+    def order_name(self) -> str:
+        """``"jerk"``, ``"snap"`` or the order as text."""
+        return {3: "jerk", 4: "snap"}.get(self.order, str(self.order))
+
+    def plan_arguments(self) -> dict:
+        """Keyword arguments of :func:`quadtraj.plan` for a mission with fixed times.
+
+        Raises
+        ------
+        MissionError
+            When the timing is not ``fixed`` (allocate the times first).
+        """
+        if self.timing.mode != "fixed":
+            raise MissionError(
+                f"{self.source or '<mission>'}: timing: the mission's times come from the "
+                f"{self.timing.mode!r} timing; allocate them before planning"
+            )
+        return {
+            "waypoints": self.waypoint_array,
+            "times": np.array(self.timing.times),
+            "order": self.order,
+            "start": thaw(self.start),
+            "end": thaw(self.end),
+            "derivatives": thaw(self.derivatives) or None,
+        }
+
+
+# ---------------------------------------------------------------------- building
+def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
+    """Validate a mission's plain structure (parsed YAML or JSON) into a :class:`Mission`.
+
+    Errors are :class:`MissionError` with ``source`` and the key path in the message.
+    """
+    p = Parser(source, MissionError)
+    root = p.mapping(data, "", required=("waypoints",), allowed=(
+        "version", "name", "description", "waypoints", "times", "order", "start", "end",
+        "derivatives", "timing", "hoops", "vehicle", "controller", "simulation"))
+    if root.get("version", 1) != 1:
+        p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
+    order = order_value(p, root.get("order", "snap"))
+    rows, row_times, row_derivs = p.waypoints(root["waypoints"], order)
+    n, dim = len(rows), len(rows[0])
+    derivs = p.node_derivatives(root.get("derivatives"), n, dim, order)
+    for node, ks in row_derivs.items():
+        for k in ks:
+            if k in derivs.get(node, {}):
+                p.fail(f"derivatives.{node}", f"derivative {k} also given in waypoints[{node}]")
+        derivs.setdefault(node, {}).update(ks)
+    timing = p.timing(root.get("timing"), root.get("times"), row_times, rows)
+    return Mission(
+        waypoints=tuple(tuple(r) for r in rows),
+        order=order,
+        timing=timing,
+        start=p.end_condition(root.get("start", "rest"), "start", dim, order),
+        end=p.end_condition(root.get("end", "rest"), "end", dim, order),
+        derivatives=freeze(derivs),
+        hoops=p.hoops(root.get("hoops")),
+        vehicle=p.vehicle(root.get("vehicle")),
+        controller=p.controller(root.get("controller")),
+        simulation=p.simulation(root.get("simulation")),
+        name=p.text(root.get("name"), "name"),
+        description=p.text(root.get("description"), "description"),
+        source=source,
+    )
+
+
+def mission_from_waypoint_csv(text: str, *, source: str = "<csv>", speed: float = 1.0) -> Mission:
+    """A minimum-snap mission from a Crazyflie tools' waypoint CSV.
+
+    Without a header, each row is ``x,y,z`` (m) and the times come from the distance
+    heuristic at ``speed`` m/s. With a header, its columns are named from ``t, x, y, z,
+    yaw`` (any order; ``x, y, z`` required); ``t`` (s) gives fixed times, ``yaw`` (rad)
+    a fourth axis.
+    """
+    lines = [(i, ln.strip()) for i, ln in enumerate(text.splitlines(), 1) if ln.strip()]
+    if not lines:
+        raise MissionError(f"{source}: empty waypoint file")
+    header = None
+    if any(ch.isalpha() for ch in lines[0][1]):
+        header = [c.strip().lower() for c in lines[0][1].lstrip("#").split(",")]
+        lines = lines[1:]
+        bad = [c for c in header if c not in ("t", "x", "y", "z", "yaw")] or [
+            c for c in ("x", "y", "z") if c not in header]
+        if bad or len(set(header)) != len(header):
+            raise MissionError(
+                f"{source}: line 1: the header must name columns from t, x, y, z, yaw "
+                f"(x, y, z required, each once); got {header}"
+            )
+    width = len(header) if header else 3
+    table = []
+    for lineno, line in lines:
+        cells = line.split(",")
+        if len(cells) != width:
+            hint = "" if header or len(cells) != 4 else (
+                " (a header line is needed to tell t,x,y,z from x,y,z,yaw)")
+            raise MissionError(
+                f"{source}: line {lineno}: expected {width} numbers, got {len(cells)}{hint}")
+        try:
+            table.append([float(c) for c in cells])
+        except ValueError as exc:
+            raise MissionError(f"{source}: line {lineno}: not a number: {exc}") from exc
+    cols = dict(zip(header or ["x", "y", "z"], np.array(table).T, strict=True))
+    axes = ["x", "y", "z"] + (["yaw"] if "yaw" in cols else [])
+    data: dict = {"waypoints": np.column_stack([cols[a] for a in axes]).tolist()}
+    if "t" in cols:
+        data["times"] = cols["t"].tolist()
+    else:
+        data["timing"] = {"mode": "heuristic", "speed": speed}
+    return mission_from_dict(data, source=source)
+
+
+def load_mission(path) -> Mission:
+    """Read a mission file: YAML (``.yaml``/``.yml``), JSON (``.json``) or a waypoint CSV."""
+    p = Path(path)
+    text = read_text(p, "mission")
+    suffix = p.suffix.lower()
+    if suffix == ".csv":
+        return mission_from_waypoint_csv(text, source=str(path))
+    try:
+        data = json.loads(text) if suffix == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        kind = "JSON" if suffix == ".json" else "YAML"
+        raise MissionError(f"{path}: not valid {kind}: {exc}") from exc
+    return mission_from_dict(data, source=str(path))
+
+
+# ---------------------------------------------------------------------- writing
+def _derivative_dict(spec) -> dict:
+    return {_DERIVATIVE_NAMES.get(k, k): list(v) for k, v in spec.items()}
+
+
+def _drop_none(d: dict) -> dict:
+    return {k: v for k, v in d.items() if v is not None}
+
+
+def mission_to_dict(mission: Mission) -> dict:
+    """The canonical plain structure of a mission (what :func:`dump_mission` writes)."""
+    t = mission.timing
+    timing = _drop_none({"mode": t.mode, "times": t.times and list(t.times), "speed": t.speed,
+                         "t0": t.t0, "tf": t.tf, "k_tau": t.k_tau,
+                         "min_duration": t.min_duration and list(t.min_duration),
+                         "max_duration": t.max_duration and list(t.max_duration)})
+    if t.mode == "fixed":
+        timing.pop("t0")
+    out: dict = _drop_none({"version": 1, "name": mission.name,
+                            "description": mission.description})
+    out["waypoints"] = [list(r) for r in mission.waypoints]
+    out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
+    out["timing"] = timing
+    for key in ("start", "end"):
+        v = getattr(mission, key)
+        out[key] = v if isinstance(v, str) else _derivative_dict(v)
+    if mission.derivatives:
+        out["derivatives"] = {n: _derivative_dict(d) for n, d in mission.derivatives.items()}
+    if mission.hoops:
+        out["hoops"] = [_drop_none({"name": h.name, "center": list(h.center), "radius": h.radius,
+                                    "normal": h.normal and list(h.normal)})
+                        for h in mission.hoops]
+    if mission.vehicle is not None:
+        out["vehicle"] = _drop_none({"preset": mission.vehicle.preset,
+                                     **thaw(mission.vehicle.params)})
+    if mission.controller is not None:
+        c = mission.controller
+        out["controller"] = {"type": c.type, "gains": thaw(c.gains), "options": thaw(c.options)}
+    if mission.simulation is not None:
+        s = mission.simulation
+        out["simulation"] = _drop_none({
+            "control_rate_hz": s.control_rate_hz, "integrator_step": s.integrator_step,
+            "duration": s.duration, "after_end": s.after_end, "seed": s.seed,
+            "initial_offset": s.initial_offset and list(s.initial_offset)})
+    return out
+
+
+def dump_mission(mission: Mission, path=None, *, fmt: str | None = None) -> str:
+    """The mission as YAML (default) or JSON text, written to ``path`` when given.
+
+    The format follows ``fmt`` or the suffix of ``path`` (``.json`` gives JSON).
+    Reading the text back gives an equal :class:`Mission`.
+    """
+    if fmt is None:
+        fmt = "json" if path is not None and Path(path).suffix.lower() == ".json" else "yaml"
+    if fmt not in ("yaml", "json"):
+        raise InvalidInputError(f"`fmt` must be 'yaml' or 'json'; got {fmt!r}")
+    data = mission_to_dict(mission)
+    if fmt == "json":
+        text = json.dumps(data, indent=1) + "\n"
+    else:
+        text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+    if path is not None:
+        Path(path).write_text(text, encoding="utf-8")
+    return text
+

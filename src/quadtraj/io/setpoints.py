@@ -1,0 +1,229 @@
+"""Sampled setpoints: position, velocity, acceleration, yaw and yaw rate at a fixed rate.
+
+For flight stacks that take a stream of setpoints rather than polynomials (PX4's
+``TrajectorySetpoint`` over ROS 2 or MAVLink offboard, a Crazyflie's full-state
+setpoints). One header line names each column with its frame and unit, then one row
+per sample, numbers repr-exact.
+
+Frames
+------
+quadtraj works in ENU (x east, y north, z up; yaw counter-clockwise from east).
+``frame="NED"`` converts at this export boundary to PX4's local NED (x north,
+y east, z down; yaw clockwise from north):
+
+* every vector ``(x, y, z)`` becomes ``(y, x, -z)``;
+* ``yaw_ned = pi/2 - yaw_enu``, wrapped to ``[-pi, pi)``; ``yaw_rate_ned = -yaw_rate_enu``.
+
+ENU yaw is written as the trajectory holds it (not wrapped).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .._checks import require_positive
+from ..errors import InvalidInputError
+from ..polynomial import PiecewisePolynomial
+from ._common import check_trajectory, exact_number, read_text
+
+__all__ = [
+    "FRAMES",
+    "Setpoints",
+    "enu_to_ned_vectors",
+    "enu_to_ned_yaw",
+    "format_setpoints_csv",
+    "parse_setpoints_csv",
+    "read_setpoints_csv",
+    "sample_setpoints",
+    "setpoints_header",
+    "write_setpoints_csv",
+]
+
+FRAMES = ("ENU", "NED")
+_AXIS_NAMES = {"ENU": ("x_east", "y_north", "z_up"), "NED": ("x_north", "y_east", "z_down")}
+
+
+@dataclass(frozen=True, eq=False)
+class Setpoints:
+    """Setpoints sampled from a trajectory.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, seconds (the trajectory's own clock).
+    position, velocity, acceleration : ndarray, shape (N, 3)
+        m, m/s, m/s^2 in ``frame``.
+    yaw, yaw_rate : ndarray, shape (N,)
+        rad and rad/s in ``frame`` (see the module notes).
+    frame : {"ENU", "NED"}
+        The frame of every column.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    frame: str
+
+    def table(self) -> np.ndarray:
+        """All columns side by side, shape (N, 12), in the CSV's order."""
+        return np.column_stack(
+            [self.t, self.position, self.velocity, self.acceleration, self.yaw, self.yaw_rate]
+        )
+
+
+def enu_to_ned_vectors(vectors) -> np.ndarray:
+    """ENU vectors ``(..., 3)`` as NED: ``(x, y, z) -> (y, x, -z)``."""
+    v = np.asarray(vectors, dtype=float)
+    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
+
+
+def enu_to_ned_yaw(yaw) -> np.ndarray:
+    """ENU yaw (rad, counter-clockwise from east) as NED yaw, wrapped to ``[-pi, pi)``."""
+    y = np.pi / 2 - np.asarray(yaw, dtype=float)
+    return (y + np.pi) % (2 * np.pi) - np.pi
+
+
+def _check_frame(frame: str) -> str:
+    if frame not in FRAMES:
+        raise InvalidInputError(f"`frame` must be one of {FRAMES}; got {frame!r}")
+    return frame
+
+
+def _sample_times(t0: float, t1: float, rate_hz: float, include_end: bool) -> np.ndarray:
+    n = int(np.floor((t1 - t0) * rate_hz * (1 + 1e-12) + 1e-9))
+    t = t0 + np.arange(n + 1) / rate_hz
+    t = t[t <= t1]
+    if include_end and t1 - t[-1] > 1e-9 * max(1.0, abs(t1)):
+        t = np.append(t, t1)
+    return t
+
+
+def sample_setpoints(
+    trajectory: PiecewisePolynomial,
+    rate_hz: float,
+    *,
+    frame: str = "ENU",
+    yaw_if_missing: float | None = 0.0,
+    include_end: bool = True,
+) -> Setpoints:
+    """Sample a trajectory at ``rate_hz``.
+
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+        3 axes (x, y, z in m, ENU) or 4 (and yaw in rad).
+    rate_hz : float
+        Samples per second; times are ``t_0 + k / rate_hz`` up to the end time.
+    frame : {"ENU", "NED"}, optional
+        Frame of the output; see the module notes for the NED conversion.
+    yaw_if_missing : float or None, optional
+        Constant ENU yaw (rad) for a 3-axis trajectory (yaw rate 0); ``None`` makes
+        a 3-axis trajectory an error.
+    include_end : bool, optional
+        Append the end time when it is not on the grid (default), so the last
+        setpoint is the final state; ``False`` keeps a strictly uniform grid.
+
+    Returns
+    -------
+    Setpoints
+    """
+    traj = check_trajectory(trajectory)
+    rate = require_positive("rate_hz", rate_hz)
+    frame = _check_frame(frame)
+    if traj.dimension not in (3, 4):
+        raise InvalidInputError(
+            f"setpoints need x, y, z[, yaw]: `trajectory` must have 3 or 4 axes; "
+            f"got {traj.dimension}"
+        )
+    t = _sample_times(traj.start_time, traj.end_time, rate, include_end)
+    pos, vel, acc = (traj(t, k) for k in range(3))
+    if traj.dimension == 4:
+        yaw, yaw_rate = pos[:, 3], vel[:, 3]
+    elif yaw_if_missing is None:
+        raise InvalidInputError(
+            "`trajectory` has 3 axes (no yaw) and `yaw_if_missing` is None; pass a constant "
+            "yaw in radians, e.g. yaw_if_missing=0.0"
+        )
+    else:
+        yaw, yaw_rate = np.full(t.shape, float(yaw_if_missing)), np.zeros(t.shape)
+    pos, vel, acc = pos[:, :3], vel[:, :3], acc[:, :3]
+    if frame == "NED":
+        pos, vel, acc = (enu_to_ned_vectors(v) for v in (pos, vel, acc))
+        yaw, yaw_rate = enu_to_ned_yaw(yaw), -yaw_rate
+    return Setpoints(t, pos, vel, acc, np.asarray(yaw), np.asarray(yaw_rate), frame)
+
+
+def setpoints_header(frame: str = "ENU") -> str:
+    """The CSV header line for ``frame``: names with frame and unit, e.g. ``x_east[m]``."""
+    ax = _AXIS_NAMES[_check_frame(frame)]
+    f = frame.lower()
+    cols = ["t[s]"]
+    cols += [f"{a}[m]" for a in ax]
+    cols += [f"v{a}[m/s]" for a in ax]
+    cols += [f"a{a}[m/s^2]" for a in ax]
+    cols += [f"yaw_{f}[rad]", f"yaw_rate_{f}[rad/s]"]
+    return ",".join(cols)
+
+
+def format_setpoints_csv(setpoints: Setpoints) -> str:
+    """CSV text of sampled setpoints (header, then one repr-exact row per sample)."""
+    lines = [setpoints_header(setpoints.frame)]
+    lines += [",".join(exact_number(v) for v in row) for row in setpoints.table()]
+    return "\n".join(lines) + "\n"
+
+
+def write_setpoints_csv(
+    trajectory: PiecewisePolynomial,
+    path,
+    *,
+    rate_hz: float = 100.0,
+    frame: str = "ENU",
+    yaw_if_missing: float | None = 0.0,
+    include_end: bool = True,
+) -> Setpoints:
+    """Sample ``trajectory`` (see :func:`sample_setpoints`) and write the CSV to ``path``.
+
+    Returns the written :class:`Setpoints`.
+    """
+    sp = sample_setpoints(
+        trajectory, rate_hz, frame=frame, yaw_if_missing=yaw_if_missing, include_end=include_end
+    )
+    Path(path).write_text(format_setpoints_csv(sp), encoding="utf-8")
+    return sp
+
+
+def parse_setpoints_csv(text: str, *, source: str = "<text>") -> Setpoints:
+    """Read setpoints CSV text written by :func:`format_setpoints_csv`."""
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    if not lines:
+        raise InvalidInputError(f"{source}: empty setpoints file")
+    frame = next((f for f in FRAMES if lines[0] == setpoints_header(f)), None)
+    if frame is None:
+        raise InvalidInputError(
+            f"{source}: line 1: expected the ENU or NED setpoints header, e.g. "
+            f"{setpoints_header('ENU')!r}; got {lines[0]!r}"
+        )
+    rows = []
+    for i, line in enumerate(lines[1:], start=2):
+        cells = line.split(",")
+        if len(cells) != 12:
+            raise InvalidInputError(f"{source}: row {i}: expected 12 numbers, got {len(cells)}")
+        try:
+            rows.append([float(c) for c in cells])
+        except ValueError as exc:
+            raise InvalidInputError(f"{source}: row {i}: not a number: {exc}") from exc
+    if not rows:
+        raise InvalidInputError(f"{source}: no samples")
+    a = np.array(rows)
+    return Setpoints(a[:, 0], a[:, 1:4], a[:, 4:7], a[:, 7:10], a[:, 10], a[:, 11], frame)
+
+
+def read_setpoints_csv(path) -> Setpoints:
+    """Read a setpoints CSV file; see :func:`parse_setpoints_csv`."""
+    return parse_setpoints_csv(read_text(path, "setpoints CSV"), source=str(path))
