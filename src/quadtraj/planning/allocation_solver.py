@@ -1,0 +1,351 @@
+"""The numerical core of time allocation: the objective, L-BFGS-B, and a Newton polish.
+
+Stage 1 minimises ``E(T) + w sum T`` in logarithmic coordinates ``u = log T`` with
+scipy's L-BFGS-B (the cost behaves like ``T**(1-2r)``, so steps in ``u`` are better
+scaled; every iterate stays inside the box). A fixed total adds one round of a
+bound-constrained augmented Lagrangian on ``sum T / S - 1`` (Nocedal and Wright,
+*Numerical Optimization*, 2nd ed., Sec. 17.4).
+
+Stage 2 polishes with projected Newton steps on the segments whose bounds are not
+active, the total (when fixed or active) entering as a bordered equality. The Hessian
+is approximated by coloured forward differences of the exact gradient (Curtis, Powell
+and Reid, 1974): ``2b + 1`` solves give every entry within ``b`` of the diagonal;
+the entries of the true, dense Hessian decay fast away from the diagonal. A step is
+accepted when it lowers the KKT residual, which the L-BFGS-B line search cannot drive
+below about 1e-5 on long courses because it works with function values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize, minimize_scalar
+
+from .plan import plan
+from .problem import parse_order
+from .result import PlanResult
+from .sensitivity import duration_gradient
+
+__all__ = [
+    "Energy",
+    "OptimiserRun",
+    "fit_total",
+    "kkt_residual",
+    "optimise",
+]
+
+#: Augmented-Lagrangian rounds before the Newton polish takes over a fixed total.
+AL_ROUNDS = 1
+#: Projected-gradient tolerance of the L-BFGS-B stage (scaled objective, log durations).
+COARSE_GTOL = 1e-5
+
+
+def kkt_residual(
+    energy_gradient,
+    time_weight: float,
+    durations,
+    lower,
+    upper,
+    total: float | None = None,
+    total_kind: str = "none",
+    *,
+    active_tol: float = 1e-9,
+) -> tuple[float, float]:
+    """Relative KKT residual of a point of the box-and-sum constrained problem.
+
+    With ``g = dE/dT + time_weight`` and the constraints ``lower <= T <= upper`` and
+    ``sum T = total`` (``total_kind="equal"``), ``sum T <= total`` ("upper") or none
+    ("none"), the KKT conditions read ``g + nu = mu_lower - mu_upper`` with
+    ``mu >= 0`` zero off the active bounds (a bound is active within the relative
+    tolerance ``active_tol``). The residual is the largest violation, minimised over the
+    total's multiplier ``nu`` (free for "equal", ``nu >= 0`` when "upper" is active,
+    0 otherwise), divided by ``max |dE/dT| + time_weight``: a dimensionless number, 0
+    at an exact KKT point.
+
+    Parameters
+    ----------
+    energy_gradient : array_like, shape (M,)
+        ``dE/dT``, e.g. from :func:`duration_gradient`.
+    time_weight : float
+        ``K_tau``, units of E per second.
+    durations, lower, upper : array_like, shape (M,)
+        The point and its bounds, seconds.
+    total : float, optional
+        The total-duration constraint's value, seconds.
+    total_kind : {"none", "equal", "upper"}
+        The kind of total-duration constraint.
+
+    Returns
+    -------
+    residual : float
+        The relative residual.
+    nu : float
+        The minimising multiplier of the total constraint (units of E per second).
+    """
+    de = np.asarray(energy_gradient, dtype=float)
+    g = de + time_weight
+    t = np.asarray(durations, dtype=float)
+    at_lo = t <= np.asarray(lower) * (1.0 + active_tol)
+    at_hi = t >= np.asarray(upper) * (1.0 - active_tol)
+
+    def violation(nu: float) -> float:
+        s = g + nu
+        v = np.where(at_lo, np.maximum(-s, 0.0), np.abs(s))
+        v = np.where(at_hi, np.maximum(s, 0.0), v)
+        v = np.where(at_lo & at_hi, 0.0, v)
+        return float(v.max(initial=0.0))
+
+    scale = float(np.abs(de).max(initial=0.0)) + float(time_weight)
+    scale = scale if scale > 0 else 1.0
+    active = total_kind == "equal" or (
+        total_kind == "upper" and total is not None and t.sum() >= total * (1.0 - active_tol)
+    )
+    nu = 0.0
+    if active:
+        span = float(np.abs(g).max(initial=0.0)) * 2.0 + 1e-300
+        lo_nu = 0.0 if total_kind == "upper" else -span
+        res = minimize_scalar(
+            violation, bounds=(lo_nu, span), method="bounded", options={"xatol": 1e-15 * span}
+        )
+        nu = float(res.x) if violation(float(res.x)) < violation(0.0) else 0.0
+    return violation(nu) / scale, nu
+
+
+class Energy:
+    """``E`` and ``dE/dT`` at given durations, with a one-entry cache and a solve count."""
+
+    def __init__(self, waypoints, order, start, end, derivatives, start_time: float) -> None:
+        self.args = (waypoints, order)
+        self.order = parse_order(order)
+        self.kwargs = {"start": start, "end": end, "derivatives": derivatives}
+        self.start_time = start_time
+        self.count = 0
+        self._key: bytes | None = None
+        self._value: tuple[PlanResult, float, np.ndarray] | None = None
+
+    def times(self, durations: np.ndarray) -> np.ndarray:
+        return self.start_time + np.concatenate([[0.0], np.cumsum(durations)])
+
+    def __call__(self, durations: np.ndarray) -> tuple[PlanResult, float, np.ndarray]:
+        key = np.asarray(durations, dtype=float).tobytes()
+        if key != self._key:
+            result = plan(self.args[0], self.times(durations), self.args[1], **self.kwargs)
+            self.count += 1
+            self._key, self._value = key, (result, result.cost, duration_gradient(result))
+        return self._value
+
+
+def fit_total(shape: np.ndarray, lo, hi, total: float) -> np.ndarray:
+    """``clip(a * shape, lo, hi)`` with the scale ``a`` that makes the sum ``total``."""
+    from scipy.optimize import brentq
+
+    def excess(log_a: float) -> float:
+        return float(np.clip(np.exp(log_a) * shape, lo, hi).sum()) - total
+
+    a_lo = float(np.log(np.min(lo / shape))) - 1.0
+    a_hi = float(np.log(np.max(hi / shape))) + 1.0
+    if excess(a_lo) >= 0:
+        return lo.copy()
+    if excess(a_hi) <= 0:
+        return hi.copy()
+    log_a = brentq(excess, a_lo, a_hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    return np.clip(np.exp(log_a) * shape, lo, hi)
+
+
+@dataclass
+class OptimiserRun:
+    """Mutable bookkeeping of one optimisation."""
+
+    iterations: int = 0
+    message: str = ""
+
+
+def box_minimise(
+    energy, weight, lo, hi, t0, run, fscale, *, total=None, lam=0.0, rho=0.0, gtol, maxiter
+):
+    """L-BFGS-B in ``u = log T`` on the (augmented) objective divided by ``fscale``."""
+
+    def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
+        t = np.clip(np.exp(u), lo, hi)
+        _, e, de = energy(t)
+        f = (e + weight * t.sum()) / fscale
+        g = t * (de + weight) / fscale
+        if total is not None:
+            c = t.sum() / total - 1.0
+            f += lam * c + 0.5 * rho * c * c
+            g = g + (lam + rho * c) * t / total
+        return f, g
+
+    res = minimize(
+        fun,
+        np.log(t0),
+        jac=True,
+        method="L-BFGS-B",
+        bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
+        options={"maxiter": maxiter, "maxcor": 30, "ftol": 1e-15, "gtol": gtol},
+    )
+    run.iterations += int(res.nit)
+    run.message = str(res.message)
+    return np.clip(np.exp(res.x), lo, hi)
+
+
+def fixed_total(energy, weight, lo, hi, t0, total, run, fscale, *, gtol, maxiter) -> np.ndarray:
+    """Bound-constrained augmented Lagrangian for ``sum T = total`` (N&W Alg. 17.4)."""
+    lam, rho, c_prev = 0.0, 100.0, np.inf
+    t = fit_total(t0, lo, hi, total)
+    for _ in range(AL_ROUNDS):
+        t = box_minimise(
+            energy,
+            weight,
+            lo,
+            hi,
+            t,
+            run,
+            fscale,
+            total=total,
+            lam=lam,
+            rho=rho,
+            gtol=gtol,
+            maxiter=maxiter,
+        )
+        c = t.sum() / total - 1.0
+        if abs(c) <= 1e-6:
+            break
+        if abs(c) > 0.25 * c_prev:
+            rho *= 10.0
+        else:
+            lam += rho * c
+        c_prev = abs(c)
+    return fit_total(t, lo, hi, total)
+
+
+#: Half-bandwidth of the finite-difference Hessian used by the Newton polish.
+HESSIAN_BAND = 8
+
+
+def _banded_hessian(energy, t, free, lo, hi, band: int) -> np.ndarray:
+    """Banded approximation of ``d2E/dT2`` by coloured forward differences of the gradient.
+
+    Segments ``band * 2 + 1`` apart share one perturbation (Curtis, Powell and Reid,
+    1974), so ``2 band + 1`` solves give every entry within ``band`` of the diagonal.
+    The true Hessian is dense but its entries decay quickly away from the diagonal.
+    Returns the lower band in LAPACK storage, shape (band + 1, M), symmetrised.
+    """
+    m = t.size
+    _, _, g0 = energy(t)
+    step = 1e-6 * t
+    step = np.where(t + step > hi, -step, step)
+    width = 2 * band + 1
+    full = np.zeros((band + 1, m))  # full[k, j] ~ H[j + k, j]
+    upper = np.zeros((band + 1, m))  # upper[k, j] ~ H[j, j + k]
+    idx = np.arange(m)
+    for colour in range(min(width, m)):
+        cols = idx[(idx % width == colour) & free]
+        if cols.size == 0:
+            continue
+        tp = t.copy()
+        tp[cols] += step[cols]
+        _, _, g1 = energy(tp)
+        dg = g1 - g0
+        for k in range(band + 1):
+            rows = cols + k
+            ok = rows < m
+            full[k, cols[ok]] = dg[rows[ok]] / step[cols[ok]]
+            rows = cols - k
+            ok = rows >= 0
+            upper[k, rows[ok]] = dg[rows[ok]] / step[cols[ok]]
+    return 0.5 * (full + upper)
+
+
+def _newton_step(hband, grad, free, equality: bool, slack: float) -> tuple[np.ndarray, float]:
+    """Newton step on the free durations, bordered by ``sum d = slack`` if ``equality``."""
+    from scipy.linalg import LinAlgError, solveh_banded
+
+    f = np.nonzero(free)[0]
+    # the reduced Hessian on the free segments: entries k apart in the reduced order
+    # are the original ones f[a + k] - f[a] apart, dropped beyond the computed band
+    rows = min(hband.shape[0], f.size)
+    sub = np.zeros((rows, f.size))
+    for k in range(rows):
+        dist = f[k:] - f[: f.size - k]
+        ok = dist < hband.shape[0]
+        sub[k, : f.size - k] = np.where(
+            ok, hband[np.minimum(dist, hband.shape[0] - 1), f[: f.size - k]], 0.0
+        )
+    rhs = np.stack([grad[f], np.ones(f.size)], axis=1)
+    shift = 0.0
+    diag = np.abs(sub[0]).max(initial=1.0)
+    for _ in range(12):
+        try:
+            ab = sub.copy()
+            ab[0] += shift
+            x = solveh_banded(ab, rhs, lower=True)
+            break
+        except (LinAlgError, ValueError):
+            shift = max(shift * 10.0, 1e-8 * diag)
+    else:
+        raise LinAlgError("the banded Hessian could not be made positive definite")
+    nu = 0.0
+    if equality:
+        nu = (-slack - x[:, 0].sum()) / x[:, 1].sum()
+    d = np.zeros(grad.size)
+    d[f] = -(x[:, 0] + nu * x[:, 1])
+    return d, nu
+
+
+def polish(energy, weight, t, lo, hi, total, kind, run, tol, max_steps: int = 30):
+    """Projected Newton steps with a banded Hessian until the KKT residual meets ``tol``."""
+    equality = kind == "equal" or (kind == "upper" and t.sum() >= total * (1.0 - 1e-9))
+    best_t = t
+    _, _, de = energy(t)
+    best, nu = kkt_residual(de, weight, t, lo, hi, total, "equal" if equality else "none")
+    for _ in range(max_steps):
+        if best <= 0.1 * tol:
+            break
+        g = de + weight
+        at_lo = (t <= lo * (1 + 1e-9)) & (g + nu > 0)
+        at_hi = (t >= hi * (1 - 1e-9)) & (g + nu < 0)
+        free = ~(at_lo | at_hi)
+        if not free.any():
+            break
+        hband = _banded_hessian(energy, t, free, lo, hi, HESSIAN_BAND)
+        slack = (total - t.sum()) if equality else 0.0
+        d, _ = _newton_step(hband, g, free, equality, slack)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(d > 0, (hi - t) / d, np.where(d < 0, (lo - t) / d, np.inf))
+        alpha = min(1.0, float(room.min()))
+        improved = False
+        for _ in range(8):
+            trial = np.clip(t + alpha * d, lo, hi)
+            _, _, de_trial = energy(trial)
+            res, nu_trial = kkt_residual(
+                de_trial, weight, trial, lo, hi, total, "equal" if equality else "none"
+            )
+            if res < best:
+                t, de, best, nu, improved = trial, de_trial, res, nu_trial, True
+                break
+            alpha *= 0.5
+        run.iterations += 1
+        if not improved:
+            break
+        best_t = t
+    if equality:
+        best_t = fit_total(best_t, lo, hi, total)
+    return best_t
+
+
+def optimise(energy, weight, lo, hi, t0, total, kind, *, tol, maxiter):
+    """Both stages from ``t0``; returns the durations and the run's bookkeeping."""
+    _, e0, _ = energy(t0)
+    fscale = max(e0 + weight * t0.sum(), np.finfo(float).tiny)
+    gtol = COARSE_GTOL / max(1.0, t0.size)
+    run = OptimiserRun()
+    opts = {"gtol": gtol, "maxiter": maxiter}
+    if kind == "equal":
+        t = fixed_total(energy, weight, lo, hi, t0, total, run, fscale, **opts)
+    else:
+        t = box_minimise(energy, weight, lo, hi, t0, run, fscale, **opts)
+        if kind == "upper" and t.sum() > total:
+            t = fixed_total(energy, weight, lo, hi, t, total, run, fscale, **opts)
+    return polish(energy, weight, t, lo, hi, total, kind, run, tol), run

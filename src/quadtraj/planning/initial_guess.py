@@ -1,0 +1,179 @@
+"""Heuristic segment durations: the usual first guesses for time allocation.
+
+Each function maps waypoints to one duration per segment from the straight-line distance
+between consecutive waypoints (Euclidean norm over every column given; pass only the
+position columns if the waypoints also hold yaw). They ignore the curvature the
+polynomial will have and are meant as starting points for
+:func:`quadtraj.planning.allocation.allocate_times`, or as quick allocations on their own.
+
+* :func:`constant_speed_durations`: distance / speed, the rule RotorPy's minimum-snap
+  trajectory uses (average speed).
+* :func:`trapezoidal_durations`: the time of a rest-to-rest trapezoidal (or, for short
+  segments, triangular) velocity profile under a speed and an acceleration limit, the
+  "velocity ramp" estimate of mav_trajectory_generation.
+* :func:`nfabian_durations`: the empirical estimate that mav_trajectory_generation
+  (ETH Zurich ASL; Burri, Oleynikova, Achtelik and Siegwart, and the polynomial
+  planning of Richter, Bry and Roy, ISRR 2013) calls "Nfabian": twice the cruise time
+  ``d / v_max``, inflated by a factor that is large for short segments and decays
+  exponentially with the cruise time, with the tuning constant 6.5 found there by
+  experiment. The multiplier is ``1 + c * (v_max / a_max) * exp(-2 d / v_max)``.
+
+Zero-length segments (a waypoint repeated to hover) have no distance-based duration;
+each function raises unless ``min_duration`` gives them a floor, and never changes a
+duration silently otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._checks import as_float_array, require_positive
+from ..errors import InvalidInputError
+
+__all__ = [
+    "NFABIAN_CONSTANT",
+    "constant_speed_durations",
+    "nfabian_durations",
+    "segment_lengths",
+    "trapezoidal_durations",
+]
+
+#: The tuning constant of mav_trajectory_generation's Nfabian estimate.
+NFABIAN_CONSTANT = 6.5
+
+
+def segment_lengths(waypoints) -> np.ndarray:
+    """Straight-line distance between consecutive waypoints.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, D)
+        Waypoints, one row per node (metres for positions).
+
+    Returns
+    -------
+    ndarray, shape (n - 1,)
+        Euclidean distances, metres.
+    """
+    w = as_float_array("waypoints", waypoints, ndim=2)
+    if w.shape[0] < 2:
+        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
+    return np.linalg.norm(np.diff(w, axis=0), axis=1)
+
+
+def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration: float) -> np.ndarray:
+    if min_duration < 0 or not np.isfinite(min_duration):
+        raise InvalidInputError(f"`min_duration` must be finite and >= 0; got {min_duration!r}")
+    out = np.maximum(durations, min_duration)
+    if np.any(out <= 0):
+        i = int(np.argmax(out <= 0))
+        raise InvalidInputError(
+            f"`waypoints`: segment {i} has length {lengths[i]!r} m, so its duration would be "
+            "0 s; remove the repeated waypoint or pass `min_duration` > 0"
+        )
+    return out
+
+
+def constant_speed_durations(waypoints, speed: float, *, min_duration: float = 0.0) -> np.ndarray:
+    """Durations at a constant speed: ``max(distance / speed, min_duration)``.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, D)
+        Waypoints, metres.
+    speed : float
+        Average speed, m/s (> 0).
+    min_duration : float, optional
+        Floor on every duration, seconds (default 0: zero-length segments raise).
+
+    Returns
+    -------
+    ndarray, shape (n - 1,)
+        Segment durations, seconds.
+
+    Examples
+    --------
+    >>> constant_speed_durations([[0, 0, 0], [3, 4, 0]], speed=2.0).tolist()
+    [2.5]
+    """
+    v = require_positive("speed", speed)
+    d = segment_lengths(waypoints)
+    return _floored(d / v, d, float(min_duration))
+
+
+def trapezoidal_durations(
+    waypoints, v_max: float, a_max: float, *, min_duration: float = 0.0
+) -> np.ndarray:
+    """Durations of rest-to-rest trapezoidal velocity profiles.
+
+    A segment of length ``d`` accelerates at ``a_max`` to ``v_max``, cruises and brakes
+    at ``a_max``: ``T = d / v_max + v_max / a_max`` when ``d >= v_max**2 / a_max``,
+    otherwise the triangular profile ``T = 2 sqrt(d / a_max)`` (never reaches v_max).
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, D)
+        Waypoints, metres.
+    v_max : float
+        Speed limit, m/s (> 0).
+    a_max : float
+        Acceleration limit, m/s**2 (> 0).
+    min_duration : float, optional
+        Floor on every duration, seconds.
+
+    Returns
+    -------
+    ndarray, shape (n - 1,)
+        Segment durations, seconds.
+
+    Examples
+    --------
+    >>> trapezoidal_durations([[0.0], [1.0], [5.0]], v_max=2.0, a_max=1.0).tolist()
+    [2.0, 4.0]
+    """
+    v = require_positive("v_max", v_max)
+    a = require_positive("a_max", a_max)
+    d = segment_lengths(waypoints)
+    t = np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
+    return _floored(t, d, float(min_duration))
+
+
+def nfabian_durations(
+    waypoints,
+    v_max: float,
+    a_max: float,
+    *,
+    constant: float = NFABIAN_CONSTANT,
+    min_duration: float = 0.0,
+) -> np.ndarray:
+    """The Nfabian estimate of mav_trajectory_generation (see the module notes).
+
+    ``T = 2 (d / v_max) (1 + constant * (v_max / a_max) * exp(-2 d / v_max))``.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, D)
+        Waypoints, metres.
+    v_max : float
+        Speed limit, m/s (> 0).
+    a_max : float
+        Acceleration limit, m/s**2 (> 0).
+    constant : float, optional
+        The empirical constant, 6.5 in mav_trajectory_generation (>= 0).
+    min_duration : float, optional
+        Floor on every duration, seconds.
+
+    Returns
+    -------
+    ndarray, shape (n - 1,)
+        Segment durations, seconds.
+    """
+    v = require_positive("v_max", v_max)
+    a = require_positive("a_max", a_max)
+    c = float(as_float_array("constant", constant, ndim=0))
+    if c < 0:
+        raise InvalidInputError(f"`constant` must be >= 0; got {constant!r}")
+    d = segment_lengths(waypoints)
+    cruise = d / v
+    t = 2.0 * cruise * (1.0 + c * (v / a) * np.exp(-2.0 * cruise))
+    return _floored(t, d, float(min_duration))
