@@ -51,7 +51,7 @@ def as_float_array(
     if not np.all(np.isfinite(arr)):
         bad = tuple(np.argwhere(~np.isfinite(arr))[0])
         raise InvalidInputError(
-            f"`{name}` must be finite; {_index_text(name, bad)}={arr[bad] if bad else arr}"
+            f"`{name}` must be finite; {_index_text(name, bad)}={float(arr[bad])!r}"
         )
     return arr
 
@@ -63,7 +63,7 @@ def require_increasing(name: str, arr: np.ndarray) -> None:
         i = int(np.argmax(steps <= 0))
         raise InvalidInputError(
             f"`{name}` must be strictly increasing; "
-            f"{name}[{i + 1}]={arr[i + 1]!r} <= {name}[{i}]={arr[i]!r}"
+            f"{name}[{i + 1}]={float(arr[i + 1])!r} <= {name}[{i}]={float(arr[i])!r}"
         )
 
 

@@ -297,15 +297,16 @@ class PiecewisePolynomial:
         tt = np.asarray(t, dtype=float)
         if not np.all(np.isfinite(tt)):
             bad = tuple(np.argwhere(~np.isfinite(tt))[0]) if tt.ndim else ()
-            raise InvalidInputError(f"`t` must be finite; t{list(bad) if bad else ''}={tt[bad]}")
+            where = f"t[{', '.join(map(str, bad))}]" if bad else "t"
+            raise InvalidInputError(f"`t` must be finite; {where}={float(tt[bad])!r}")
         t0, t1 = self._breaks[0], self._breaks[-1]
         below = tt < t0
         above = tt > t1
         any_out = bool(np.any(below) or np.any(above))
         if any_out and policy == "raise":
-            bad = tt[below | above].flat[0]
+            bad = float(tt[below | above].flat[0])
             raise InvalidInputError(
-                f"`t`={bad!r} is outside the trajectory's time range [{t0!r}, {t1!r}]; "
+                f"`t`={bad!r} is outside the trajectory's time range [{float(t0)!r}, {float(t1)!r}]; "
                 "pass outside='hold' or 'extrapolate' to evaluate there"
             )
         coef = self._derivative_table(k)
@@ -368,31 +369,45 @@ class PiecewisePolynomial:
         return float(self.segment_costs(order).sum())
 
     # ------------------------------------------------------------------ extrema
-    def _critical_times(self, k: int) -> np.ndarray:
-        """Breaks plus every real root of derivative ``k + 1`` of any axis, as times (s)."""
-        d1 = self._derivative_table(k + 1)
-        M, n, D = d1.shape
-        T = self.durations
-        normalized = d1 * (T[:, None] ** np.arange(n))[:, :, None]
-        roots = real_roots_unit_interval(normalized.transpose(0, 2, 1).reshape(M * D, n))
-        times = (self._breaks[:-1, None] + roots.reshape(M, -1) * T[:, None]).ravel()
-        return np.concatenate([self._breaks, times[~np.isnan(times)]])
+    def _normalized_table(self, k: int) -> np.ndarray:
+        """Derivative k as a polynomial in s = tau / T (values unchanged), (M, K+1-k, D)."""
+        d = self._derivative_table(k)
+        return d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
+
+    def _local_candidates(self, derivative_coef: np.ndarray, roots_of: np.ndarray):
+        """Per piece: s in {0, 1, roots in [0, 1]} and the values of ``derivative_coef``.
+
+        Each piece is evaluated with its own polynomial, so at a break both one-sided
+        limits are candidates (they differ only for discontinuous trajectories).
+        """
+        M = self.num_segments
+        roots = real_roots_unit_interval(roots_of).reshape(M, -1)
+        s = np.concatenate([np.zeros((M, 1)), np.ones((M, 1)), roots], axis=1)
+        s_safe = np.nan_to_num(s, nan=0.0)
+        vals = derivative_coef[:, -1:, :] * np.ones((1, s.shape[1], 1))
+        for j in range(derivative_coef.shape[1] - 2, -1, -1):
+            vals = vals * s_safe[:, :, None] + derivative_coef[:, j : j + 1, :]
+        times = self._breaks[:-1, None] + s_safe * self.durations[:, None]
+        return times.ravel(), vals.reshape(-1, vals.shape[-1]), np.isnan(s).ravel()
 
     def extrema(self, derivative: int = 0) -> Extrema:
         """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
 
-        Candidates are the breaks and the real roots of the next derivative on every
-        piece (companion-matrix eigenvalues in normalised time), evaluated exactly. An
-        axis evaluated at another axis's candidate is still a point of the trajectory,
-        so taking the extremes over the union is exact.
+        Candidates are both ends of every piece and the real roots of the next
+        derivative (companion-matrix eigenvalues in normalised time), each evaluated with
+        its own piece. For a discontinuous trajectory the bound includes one-sided limits
+        at the breaks (the supremum, not necessarily attained).
         """
         k = _check_derivative(derivative)
-        cand = self._critical_times(k)
-        vals = self(cand, k, outside="extrapolate")
-        i_min = np.argmin(vals, axis=0)
-        i_max = np.argmax(vals, axis=0)
-        cols = np.arange(self.dimension)
-        return Extrema(k, vals[i_min, cols], cand[i_min], vals[i_max, cols], cand[i_max])
+        nd = self._normalized_table(k + 1)
+        M, n, D = nd.shape
+        rows = nd.transpose(0, 2, 1).reshape(M * D, n)
+        times, vals, pad = self._local_candidates(self._normalized_table(k), rows)
+        lo = np.where(pad[:, None], np.inf, vals)
+        hi = np.where(pad[:, None], -np.inf, vals)
+        i_min, i_max = np.argmin(lo, axis=0), np.argmax(hi, axis=0)
+        cols = np.arange(D)
+        return Extrema(k, lo[i_min, cols], times[i_min], hi[i_max, cols], times[i_max])
 
     def max_norm(self, derivative: int = 0, axes=None) -> NormMaximum:
         """Exact maximum over time of the Euclidean norm of a derivative.
@@ -406,22 +421,18 @@ class PiecewisePolynomial:
         """
         k = _check_derivative(derivative)
         traj = self if axes is None else self.select(axes)
-        y = traj._derivative_table(k)
-        yp = traj._derivative_table(k + 1)
-        T = traj.durations
-        ny, nyp = y.shape[1], yp.shape[1]
-        ys = y * (T[:, None] ** np.arange(ny))[:, :, None]
-        yps = yp * (T[:, None] ** np.arange(nyp))[:, :, None]
+        ys = traj._normalized_table(k)
+        yps = traj._normalized_table(k + 1)
+        ny, nyp = ys.shape[1], yps.shape[1]
         # d/ds of ||y||^2 / 2 = sum_d y_d * y_d' (normalised time), a product polynomial
         prod = np.zeros((traj.num_segments, ny + nyp - 1))
         for j in range(nyp):
             prod[:, j : j + ny] += np.einsum("md,mid->mi", yps[:, j, :], ys)
-        roots = real_roots_unit_interval(prod)
-        times = (traj._breaks[:-1, None] + roots * T[:, None]).ravel()
-        cand = np.concatenate([traj._breaks, times[~np.isnan(times)]])
-        vals = np.linalg.norm(traj(cand, k, outside="extrapolate"), axis=-1)
-        i = int(np.argmax(vals))
-        return NormMaximum(k, float(vals[i]), float(cand[i]))
+        times, vals, pad = traj._local_candidates(ys, prod)
+        norms = np.linalg.norm(vals, axis=1)
+        norms[pad] = -np.inf
+        i = int(np.argmax(norms))
+        return NormMaximum(k, float(norms[i]), float(times[i]))
 
     # ------------------------------------------------------------------ time operations
     def shift(self, dt: float) -> PiecewisePolynomial:
@@ -457,7 +468,7 @@ class PiecewisePolynomial:
         if not b[0] <= a < z <= b[-1]:
             raise InvalidInputError(
                 f"`slice` needs start_time <= t_start < t_end <= end_time; got t_start={a!r}, "
-                f"t_end={z!r} for [{b[0]!r}, {b[-1]!r}]"
+                f"t_end={z!r} for [{float(b[0])!r}, {float(b[-1])!r}]"
             )
         i0 = int(np.searchsorted(b, a, side="right") - 1)
         i1 = int(np.searchsorted(b, z, side="left") - 1)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -54,7 +54,7 @@ class HermiteTables:
     end_derivative: np.ndarray  # (2r-1, 2r): y^(q)(1) = end_derivative[q] @ c
 
 
-@lru_cache(maxsize=None)
+@cache
 def hermite_tables(r: int) -> HermiteTables:
     """The constant matrices of order ``r`` (cached)."""
     n = 2 * r

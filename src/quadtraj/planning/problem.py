@@ -35,13 +35,17 @@ __all__ = [
 
 #: Largest supported order r (degree 2r - 1 = 15).
 MAX_ORDER = 8
-#: Shortest and longest supported piece, seconds. The solve is scale-invariant in
-#: exact arithmetic; these bounds keep every power T**(1 - 2r) .. T**(2r - 1) in range.
-MIN_DURATION = 1e-4
-MAX_DURATION = 1e4
-#: Largest supported ratio of two adjacent piece durations; beyond it the
-#: optimality conditions are no longer met to the accuracy the solver checks.
-MAX_DURATION_RATIO = 1e4
+#: Shortest and longest supported piece, seconds. The solve is invariant to a common
+#: time scale (checked against a 90-digit reference at 1e-6 s and 1e6 s pieces, relative
+#: error below 1e-12 for r <= 6); the bounds keep every power T**(1-2r) in float range.
+MIN_DURATION = 1e-6
+MAX_DURATION = 1e6
+#: Largest supported ratio of two adjacent piece durations, per order r. What limits
+#: accuracy is a short piece between long ones: the Hessian's condition number grows
+#: like ratio**(2r) there. At these limits the coefficients agree with a 90-digit dense
+#: KKT solve to about 1e-9 relative (r <= 6) and 1e-7 (r = 7, 8), worst case measured on
+#: geometric duration sequences; beyond them the solve refuses rather than lose digits.
+MAX_DURATION_RATIO = {1: np.inf, 2: 1e4, 3: 300.0, 4: 30.0, 5: 10.0, 6: 4.0, 7: 2.0, 8: 2.0}
 
 _ORDER_NAMES = {
     "velocity": 1,
@@ -130,7 +134,7 @@ class MinimumDerivativeProblem:
             )
         for b in range(T.shape[0] if t.ndim == 2 else 1):
             require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
-        self._check_durations(np.diff(T, axis=1))
+        self._check_durations(np.diff(T, axis=1), r)
 
         m = r - 1
         fixed = np.zeros((n, m), dtype=bool)
@@ -207,23 +211,24 @@ class MinimumDerivativeProblem:
             arr.flags.writeable = False
 
     @staticmethod
-    def _check_durations(dur: np.ndarray) -> None:
+    def _check_durations(dur: np.ndarray, r: int) -> None:
         lo, hi = dur.min(), dur.max()
         if lo < MIN_DURATION or hi > MAX_DURATION:
             bad = np.unravel_index(np.argmin(dur) if lo < MIN_DURATION else np.argmax(dur), dur.shape)
             raise InvalidInputError(
-                f"`times`: piece {bad[-1]} lasts {dur[bad]!r} s, outside the supported range "
+                f"`times`: piece {bad[-1]} lasts {float(dur[bad]):.6g} s, outside the supported range "
                 f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
             )
         if dur.shape[-1] > 1:
             ratio = np.maximum(dur[:, 1:] / dur[:, :-1], dur[:, :-1] / dur[:, 1:])
-            if ratio.max() > MAX_DURATION_RATIO:
+            limit = MAX_DURATION_RATIO[r]
+            if ratio.max() > limit:
                 bad = np.unravel_index(np.argmax(ratio), ratio.shape)
                 i = bad[-1]
                 raise InvalidInputError(
-                    f"`times`: pieces {i} and {i + 1} last {dur[bad[0], i]!r} s and "
-                    f"{dur[bad[0], i + 1]!r} s; adjacent durations may differ by a factor of at "
-                    f"most {MAX_DURATION_RATIO:g}"
+                    f"`times`: pieces {i} and {i + 1} last {float(dur[bad[0], i]):.6g} s and "
+                    f"{float(dur[bad[0], i + 1]):.6g} s; for order {r} adjacent durations may differ "
+                    f"by a factor of at most {limit:g} before the solve loses accuracy"
                 )
 
     def _check_unique(self) -> None:

@@ -21,7 +21,7 @@ system's componentwise backward error. A relative residual above
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy.linalg.lapack import dpbsv
@@ -35,10 +35,10 @@ from .result import BatchPlanResult, PlanResult
 __all__ = ["RESIDUAL_TOLERANCE", "solve"]
 
 #: Largest accepted relative residual of the computed trajectory (see the module notes).
-RESIDUAL_TOLERANCE = 1e-7
+RESIDUAL_TOLERANCE = 1e-9
 
 
-@lru_cache(maxsize=None)
+@cache
 def _band_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
     """Matrices that map powers of the durations to the lower band of the Hessian.
 
@@ -123,7 +123,8 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     cost_axes *= dur[..., None] ** (1 - 2 * r)
     cost_axes = cost_axes.sum(axis=1)  # (B, D)
 
-    residual = _trajectory_residual(problem, cn, scale, nodes)
+    cn_mag = np.matmul(np.abs(tables.hermite_inverse), np.abs(h))  # rounding scale of cn
+    residual = _trajectory_residual(problem, cn, cn_mag, scale, nodes)
     worst = float(np.max(np.maximum(residual, backward_error)))
     if not worst <= RESIDUAL_TOLERANCE:
         raise NumericalError(
@@ -151,14 +152,11 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     )
 
 
-def _solve_free_derivatives(
-    problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray
-) -> tuple[np.ndarray, float]:
-    """Solve the banded system for the free derivatives; returns them (B, n, m, D)."""
+def _assemble(problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray):
+    """The band (2m, N) in LAPACK lower storage and the right-hand side (N, D)."""
     r = problem.order
     m = r - 1
     B, n, _, D = nodes.shape
-    M = n - 1
     N = B * n * m
     pw = _duration_powers(dur, r)  # (B, M, 2r-1)
     prev_t, cur_t = _band_tables(r)
@@ -181,16 +179,25 @@ def _solve_free_derivatives(
     rhs[:, 1:] -= grad[:, :, m:]
 
     fixed = np.broadcast_to(problem._fixed, (B, n, m)).reshape(N)
+    rhs = rhs.reshape(N, D)
     if fixed.any():
         keep = (~fixed).astype(float)
         band *= keep
         for o in range(1, 2 * m):
             band[o, : N - o] *= keep[o:]
         band[0, fixed] = 1.0
-        rhs_flat = rhs.reshape(N, D)
-        rhs_flat[fixed] = problem._values.reshape(N, D)[fixed]
-    rhs = rhs.reshape(N, D)
-    factor, x, info = dpbsv(band, rhs, lower=1)
+        rhs[fixed] = problem._values.reshape(N, D)[fixed]
+    return band, rhs
+
+
+def _solve_free_derivatives(
+    problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """Solve the banded system for the free derivatives; returns them (B, n, m, D)."""
+    B, n, _, D = nodes.shape
+    m = problem.order - 1
+    band, rhs = _assemble(problem, nodes, dur)
+    _, x, info = dpbsv(band, rhs, lower=1)
     if info > 0:
         raise NumericalError(
             f"the minimum-derivative Hessian is not positive definite (LAPACK dpbsv info={info}); "
@@ -202,55 +209,62 @@ def _solve_free_derivatives(
     return x.reshape(B, n, m, D), berr
 
 
-def _band_backward_error(band: np.ndarray, x: np.ndarray, rhs: np.ndarray) -> float:
-    """Componentwise backward error ``max |A x - b| / (|A| |x| + |b|)`` (Oettli-Prager)."""
+def _band_matvec(band: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``A @ x`` for the symmetric band ``A`` in lower storage."""
     N = x.shape[0]
-    res = band[0][:, None] * x - rhs
-    mag = np.abs(band[0])[:, None] * np.abs(x) + np.abs(rhs)
+    out = band[0][:, None] * x
     for o in range(1, band.shape[0]):
         a = band[o, : N - o][:, None]
-        res[o:] += a * x[: N - o]
-        res[: N - o] += a * x[o:]
-        mag[o:] += np.abs(a) * np.abs(x[: N - o])
-        mag[: N - o] += np.abs(a) * np.abs(x[o:])
+        out[o:] += a * x[: N - o]
+        out[: N - o] += a * x[o:]
+    return out
+
+
+def _band_backward_error(band: np.ndarray, x: np.ndarray, rhs: np.ndarray) -> float:
+    """Componentwise backward error ``max |A x - b| / (|A| |x| + |b|)`` (Oettli-Prager)."""
+    res = np.abs(_band_matvec(band, x) - rhs)
+    mag = _band_matvec(np.abs(band), np.abs(x)) + np.abs(rhs)
     with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.where(mag > 0, np.abs(res) / mag, np.where(res == 0, 0.0, np.inf))
+        ratio = np.where(mag > 0, res / mag, np.where(res == 0, 0.0, np.inf))
     return float(ratio.max()) if ratio.size else 0.0
 
 
 def _trajectory_residual(
-    problem: MinimumDerivativeProblem, cn: np.ndarray, scale: np.ndarray, nodes: np.ndarray
+    problem: MinimumDerivativeProblem,
+    cn: np.ndarray,
+    cn_mag: np.ndarray,
+    scale: np.ndarray,
+    nodes: np.ndarray,
 ) -> np.ndarray:
     """Per problem, the largest relative defect of the coefficients, shape (B,).
 
     Checks, from the normalised coefficients ``cn`` (B, M, 2r, D): every piece starts
     and ends on its node data (waypoints and derivatives 0..r-1), and at interior nodes
     the derivatives r..2r-2 that optimality makes continuous are continuous.
-    Each defect is divided by the size of the derivative it measures (the largest
-    magnitude of that derivative at the nodes, per axis).
+    Each defect is divided by the magnitude at which the value is computed from the node
+    data, ``|E_q| |V^{-1}| |h| / T**q`` (``cn_mag = |V^{-1}| |h|``), so the measure sits at
+    the rounding level of the computation: about 1e-15 for a correct solve, order 1 for a
+    wrong one.
     """
     r = problem.order
     tables = hermite_tables(r)
-    q = np.arange(2 * r - 1)
-    fact = np.array([float(np.prod(np.arange(1, k + 1))) for k in q])
-    start = cn[:, :, : 2 * r - 1, :] * fact[:, None]  # y^(q)(0), normalised
-    end = np.matmul(tables.end_derivative, cn)  # y^(q)(1), normalised
-    inv = 1.0 / scale[..., : 2 * r - 1, None]
-    start = start * inv  # physical derivatives at the piece's start
-    end = end * inv
-    B, n = nodes.shape[:2]
-    size = np.maximum(np.abs(start).max(axis=1), np.abs(end).max(axis=1))  # (B, 2r-1, D)
-    floor = np.finfo(float).tiny + 1e-300
-    with np.errstate(invalid="ignore", divide="ignore"):
-        denom = size[:, None] + floor
-        d_start = np.abs(start[:, :, :r] - nodes[:, :-1]) / denom[:, :, :r]
-        d_end = np.abs(end[:, :, :r] - nodes[:, 1:]) / denom[:, :, :r]
-        worst = np.maximum(d_start.max(axis=(1, 2, 3)), d_end.max(axis=(1, 2, 3)))
-        if n > 2 and r > 1:
-            jump = np.abs(end[:, :-1, r:] - start[:, 1:, r:]) / denom[:, :, r:]  # (B, M-1, r-1, D)
-            # derivative q = 2r-1-k is continuous where derivative k is free (k = 1..r-1)
-            free = ~problem._fixed[1:-1]  # (n-2, m), column k-1
-            mask = free[:, ::-1]  # column q - r for q = r .. 2r-2 <-> k = 2r-1-q
-            jump = np.where(mask[None, :, :, None], jump, 0.0)
-            worst = np.maximum(worst, jump.max(axis=(1, 2, 3)))
+    nq = 2 * r - 1
+    fact = tables.end_derivative[np.arange(nq), np.arange(nq)]  # q!
+    inv = 1.0 / scale[..., :nq, None]
+    start = cn[:, :, :nq, :] * fact[:, None] * inv  # physical derivatives at piece starts
+    end = np.matmul(tables.end_derivative, cn) * inv
+    start_mag = cn_mag[:, :, :nq, :] * fact[:, None] * inv
+    end_mag = np.matmul(tables.end_derivative, cn_mag) * inv
+    tiny = np.finfo(float).tiny
+    n = nodes.shape[1]
+    d_start = np.abs(start[:, :, :r] - nodes[:, :-1]) / (start_mag[:, :, :r] + np.abs(nodes[:, :-1]) + tiny)
+    d_end = np.abs(end[:, :, :r] - nodes[:, 1:]) / (end_mag[:, :, :r] + np.abs(nodes[:, 1:]) + tiny)
+    worst = np.maximum(d_start.max(axis=(1, 2, 3)), d_end.max(axis=(1, 2, 3)))
+    if n > 2 and r > 1:
+        jump = np.abs(end[:, :-1, r:] - start[:, 1:, r:])
+        jump /= end_mag[:, :-1, r:] + start_mag[:, 1:, r:] + tiny  # (B, M-1, r-1, D)
+        # derivative q = 2r-1-k is continuous where derivative k is free (k = 1..r-1)
+        mask = (~problem._fixed[1:-1])[:, ::-1]  # column q - r  <->  k = 2r-1-q
+        jump = np.where(mask[None, :, :, None], jump, 0.0)
+        worst = np.maximum(worst, jump.max(axis=(1, 2, 3)))
     return np.where(np.isnan(worst), np.inf, worst)

@@ -1,0 +1,163 @@
+"""Dense reference formulations of the paper's QP (Sec. II-III, Fig. 1), for tests only.
+
+The unknowns are every piece's polynomial coefficients, the cost is ``p^T Q p`` and the
+constraints are the waypoints at both ends of every piece, continuity of derivatives
+``1 .. continuity`` at interior nodes and the fixed derivatives: nothing is shared with
+the banded solver but the problem statement.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def cost_matrix(r: int, T, *, arith=float):
+    """``Q`` of one piece in local time: ``Q[j, l] = j!/(j-r)! l!/(l-r)! T^(j+l-2r+1)/(j+l-2r+1)``."""
+    n = 2 * r
+    Q = [[arith(0)] * n for _ in range(n)]
+    for j in range(r, n):
+        for l in range(r, n):
+            e = j + l - 2 * r + 1
+            Q[j][l] = arith(math.perm(j, r) * math.perm(l, r)) * T**e / e
+    return Q
+
+
+def derivative_row(r: int, k: int, tau, *, arith=float):
+    """Row ``a`` with ``a @ c = x^(k)(tau)`` for ascending coefficients ``c`` of degree 2r-1."""
+    return [arith(math.perm(j, k)) * tau ** (j - k) if j >= k else arith(0) for j in range(2 * r)]
+
+
+def constraints(waypoints_1d, durations, r, fixed, *, continuity=None, arith=float):
+    """Equality constraints ``A p = b`` over all pieces' local-time coefficients.
+
+    ``fixed`` maps ``(node, k)`` to a value.
+    """
+    M = len(durations)
+    n = 2 * r
+    cont = r - 1 if continuity is None else continuity
+    rows, rhs = [], []
+
+    def row_for(piece, k, tau):
+        row = [arith(0)] * (M * n)
+        row[piece * n : (piece + 1) * n] = derivative_row(r, k, tau, arith=arith)
+        return row
+
+    for i in range(M):
+        rows.append(row_for(i, 0, arith(0)))
+        rhs.append(arith(waypoints_1d[i]))
+        rows.append(row_for(i, 0, durations[i]))
+        rhs.append(arith(waypoints_1d[i + 1]))
+    for i in range(1, M):
+        for k in range(1, cont + 1):
+            left = row_for(i - 1, k, durations[i - 1])
+            right = row_for(i, k, arith(0))
+            rows.append([a - b for a, b in zip(left, right, strict=True)])
+            rhs.append(arith(0))
+    for (node, k), value in fixed.items():
+        if node < M:
+            rows.append(row_for(node, k, arith(0)))
+        else:
+            rows.append(row_for(M - 1, k, durations[M - 1]))
+        rhs.append(arith(value))
+    return rows, rhs
+
+
+def solve_kkt(waypoints_1d, durations, r, fixed, continuity=None):
+    """Solve the dense QP by its KKT system in float64 (local-time coefficients (M, 2r))."""
+    M = len(durations)
+    n = 2 * r
+    Q = np.zeros((M * n, M * n))
+    for i, T in enumerate(durations):
+        Q[i * n : (i + 1) * n, i * n : (i + 1) * n] = np.array(cost_matrix(r, float(T)))
+    A, b = constraints(waypoints_1d, [float(T) for T in durations], r, fixed, continuity=continuity)
+    A = np.array(A)
+    b = np.array(b)
+    # equilibrate columns (powers of T) so the dense solve stays accurate
+    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
+    Qs = Q * scale[:, None] * scale[None, :]
+    As = A * scale[None, :]
+    k = As.shape[0]
+    rows = np.abs(As).max(axis=1)
+    As, b = As / rows[:, None], b / rows
+    qs = np.abs(Qs).max()
+    kkt = np.block([[2 * Qs / qs, As.T], [As, np.zeros((k, k))]])
+    sol = np.linalg.solve(kkt, np.concatenate([np.zeros(M * n), b]))
+    return (sol[: M * n] * scale).reshape(M, n)
+
+
+def solve_nullspace(waypoints_1d, durations, r, fixed):
+    """Solve the dense QP by the null-space method: p = p0 + Z y, then the reduced system."""
+    from scipy.linalg import lstsq, null_space
+
+    M = len(durations)
+    n = 2 * r
+    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
+    Q = np.zeros((M * n, M * n))
+    for i, T in enumerate(durations):
+        Q[i * n : (i + 1) * n, i * n : (i + 1) * n] = np.array(cost_matrix(r, float(T)))
+    A, b = constraints(waypoints_1d, [float(T) for T in durations], r, fixed)
+    Qs = Q * scale[:, None] * scale[None, :]
+    As = np.array(A) * scale[None, :]
+    p0 = lstsq(As, np.array(b, float))[0]
+    Z = null_space(As)
+    y = np.linalg.solve(Z.T @ Qs @ Z, -Z.T @ Qs @ p0)
+    return ((p0 + Z @ y) * scale).reshape(M, n)
+
+
+def solve_clarabel(waypoints_1d, durations, r, fixed):
+    """Solve the same QP with the generic conic solver clarabel (equality cone)."""
+    import clarabel
+    from scipy import sparse
+
+    M = len(durations)
+    n = 2 * r
+    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
+    Q = np.zeros((M * n, M * n))
+    for i, T in enumerate(durations):
+        Q[i * n : (i + 1) * n, i * n : (i + 1) * n] = np.array(cost_matrix(r, float(T)))
+    A, b = constraints(waypoints_1d, [float(T) for T in durations], r, fixed)
+    P = sparse.csc_matrix(np.triu(2 * Q * scale[:, None] * scale[None, :]))
+    As = sparse.csc_matrix(np.array(A) * scale[None, :])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = 1e-12
+    settings.tol_gap_rel = 1e-12
+    settings.tol_feas = 1e-12
+    settings.static_regularization_constant = 1e-14
+    settings.iterative_refinement_reltol = 1e-15
+    settings.iterative_refinement_abstol = 1e-15
+    settings.iterative_refinement_max_iter = 50
+    solver = clarabel.DefaultSolver(
+        P, np.zeros(M * n), As, np.array(b, float), [clarabel.ZeroConeT(len(b))], settings
+    )
+    sol = solver.solve()
+    return (np.array(sol.x) * scale).reshape(M, n), str(sol.status)
+
+
+def solve_mpmath(waypoints_1d, durations, r, fixed, dps=60):
+    """The dense KKT system in mpmath at ``dps`` digits, for accuracy at extreme durations."""
+    import mpmath
+
+    mp = mpmath.mp
+    mp.dps = dps
+    arith = mpmath.mpf
+    M = len(durations)
+    n = 2 * r
+    T = [arith(repr(float(t))) for t in durations]
+    A, b = constraints([repr(float(w)) for w in waypoints_1d], T, r, fixed, arith=arith)
+    size = M * n + len(b)
+    K = mpmath.zeros(size, size)
+    for i in range(M):
+        Q = cost_matrix(r, T[i], arith=arith)
+        for j in range(n):
+            for l in range(n):
+                K[i * n + j, i * n + l] = 2 * Q[j][l]
+    for c, row in enumerate(A):
+        for j, v in enumerate(row):
+            K[M * n + c, j] = v
+            K[j, M * n + c] = v
+    rhs = mpmath.matrix([0] * (M * n) + list(b))
+    sol = mpmath.lu_solve(K, rhs)
+    return np.array([float(sol[i]) for i in range(M * n)]).reshape(M, n)
