@@ -9,17 +9,17 @@ from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
 
 __all__ = [
     "BatchPlanResult",
-    "MinimumDerivativeProblem",
-    "PlanResult",
-    "plan",
-    "plan_batch",
     "Extrema",
     "InfeasibleError",
     "InvalidInputError",
+    "MinimumDerivativeProblem",
     "NormMaximum",
     "NumericalError",
     "PiecewisePolynomial",
+    "PlanResult",
     "QuadtrajError",
+    "plan",
+    "plan_batch",
 ]
 
 __version__ = "0.1.0"
