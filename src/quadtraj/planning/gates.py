@@ -1,0 +1,333 @@
+"""Gate-aware planning: fly from a start through an ordered list of hoops to a goal.
+
+Beyond the paper, whose nodes were picked by hand in a GUI: the crossing point of every
+hoop and the segment durations are chosen automatically. The trajectory has one node
+per hoop, lying in the hoop's plane at in-plane coordinates ``q_j`` (metres, in the
+hoop's :attr:`~quadtraj.planning.hoops.Hoop.basis`), and solves
+
+    min_{T, q}  E(T, q) + time_weight * sum(T)
+    s.t.        |q_j| <= rho_j = radius_j - vehicle_radius - margin,
+                lo <= T <= hi,  and optionally sum(T) = S or sum(T) <= S,
+
+where ``E`` is the minimum-derivative cost through ``start, c_j + B_j^T q_j, goal``.
+The exact gradients with respect to ``T`` and ``q`` come from the envelope theorem
+(:mod:`quadtraj.planning.sensitivity`), and the problem is solved jointly by scipy's
+SLSQP (sized for courses of up to a few dozen hoops), starting from the hoop centres
+with durations from :func:`~quadtraj.planning.allocation.allocate_times`. The durations
+are then polished by ``allocate_times`` at the chosen crossing points, the KKT
+residuals of both blocks are reported, and the result is verified with
+:func:`~quadtraj.planning.hoops.check_hoops`: every hoop is passed, in order, with at
+least the requested margin.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .._checks import as_float_array
+from ..errors import InfeasibleError, InvalidInputError
+from ..polynomial import PiecewisePolynomial
+from .allocation import AllocationResult, _duration_bounds, _total_constraint, allocate_times
+from .hoops import Hoop, HoopCheck, check_hoops
+from .plan import plan
+from .sensitivity import duration_gradient, waypoint_gradient
+
+__all__ = ["GatePlan", "plan_through_hoops"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class GatePlan:
+    """A trajectory through an ordered course of hoops.
+
+    Attributes
+    ----------
+    trajectory : PiecewisePolynomial
+        The optimal trajectory, one node per hoop (x, y, z, metres).
+    waypoints : ndarray, shape (H + 2, 3)
+        Start, the chosen crossing point of every hoop, goal; metres.
+    times : ndarray, shape (H + 2,)
+        Node times, seconds.
+    durations : ndarray, shape (H + 1,)
+        Segment durations, seconds.
+    energy : float
+        The minimum-derivative cost ``E``.
+    objective : float
+        ``E + time_weight * sum(durations)``.
+    margins : ndarray, shape (H,)
+        Clearance at every hoop, ``radius - offset - vehicle_radius``, metres; each is at
+        least the requested margin.
+    check : HoopCheck
+        The exact verification of the passages.
+    kkt_residual : float
+        The larger of the durations' KKT residual (see
+        :func:`~quadtraj.planning.allocation.kkt_residual`) and the crossing points'
+        (stationarity on the discs, relative to the largest waypoint gradient).
+    iterations : int
+        SLSQP iterations of the joint solve.
+    status : str
+        "converged" when ``kkt_residual`` meets the tolerance, else "not_converged".
+    allocation : AllocationResult
+        The final time allocation at the chosen crossing points.
+    """
+
+    trajectory: PiecewisePolynomial
+    waypoints: np.ndarray
+    times: np.ndarray
+    durations: np.ndarray
+    energy: float
+    objective: float
+    margins: np.ndarray
+    check: HoopCheck
+    kkt_residual: float
+    iterations: int
+    status: str
+    allocation: AllocationResult
+
+
+def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float) -> np.ndarray:
+    rho = np.array([h.radius for h in hoops]) - vehicle_radius - margin
+    if np.any(rho <= 0):
+        j = int(np.argmin(rho))
+        raise InfeasibleError(
+            f"hoop {j} cannot be passed: its radius {hoops[j].radius!r} m does not exceed "
+            f"vehicle_radius + margin = {vehicle_radius + margin!r} m"
+        )
+    return rho
+
+
+class _JointObjective:
+    """``E + w sum T`` and its exact gradient in the joint variables ``[T, q]``."""
+
+    def __init__(self, ends, hoops, order, conditions, weight, scale) -> None:
+        self.ends = ends
+        self.centers = np.array([h.center for h in hoops])
+        self.bases = np.array([h.basis for h in hoops])  # (H, 2, 3)
+        self.order, self.conditions, self.weight, self.scale = order, conditions, weight, scale
+        self.m = len(hoops) + 1
+
+    def waypoints(self, q: np.ndarray) -> np.ndarray:
+        pts = self.centers + np.einsum("hk,hkd->hd", q.reshape(-1, 2), self.bases)
+        return np.vstack([self.ends[0], pts, self.ends[1]])
+
+    def __call__(self, z: np.ndarray) -> tuple[float, np.ndarray]:
+        t, q = z[: self.m], z[self.m :]
+        times = np.concatenate([[0.0], np.cumsum(t)])
+        res = plan(self.waypoints(q), times, self.order, **self.conditions)
+        g_w = waypoint_gradient(res)[1:-1]
+        g_q = np.einsum("hkd,hd->hk", self.bases, g_w).ravel()
+        g_t = duration_gradient(res) + self.weight
+        f = (res.cost + self.weight * t.sum()) / self.scale
+        return f, np.concatenate([g_t, g_q]) / self.scale
+
+
+def _disc_residual(objective: _JointObjective, plan_result, q: np.ndarray, rho) -> float:
+    """Stationarity of the crossing points on their discs, relative."""
+    g_w = waypoint_gradient(plan_result)
+    g = np.einsum("hkd,hd->hk", objective.bases, g_w[1:-1])
+    q = q.reshape(-1, 2)
+    scale = float(np.linalg.norm(g_w, axis=1).max()) or 1.0
+    out = 0.0
+    for j in range(q.shape[0]):
+        r = float(np.linalg.norm(q[j]))
+        if r < rho[j] * (1.0 - 1e-7):
+            out = max(out, float(np.linalg.norm(g[j])))
+        else:  # on the rim: the gradient must point inwards along the radius
+            u = q[j] / r
+            radial = float(g[j] @ u)
+            out = max(out, max(radial, 0.0) + float(np.linalg.norm(g[j] - radial * u)))
+    return out / scale
+
+
+def plan_through_hoops(
+    start,
+    goal,
+    hoops: Sequence[Hoop],
+    *,
+    order="snap",
+    time_weight: float = 1.0,
+    margin: float = 0.05,
+    vehicle_radius: float = 0.0,
+    min_duration=None,
+    max_duration=None,
+    total_duration: float | None = None,
+    max_total_duration: float | None = None,
+    start_derivatives="rest",
+    goal_derivatives="rest",
+    tol: float = 1e-6,
+    max_iterations: int = 200,
+) -> GatePlan:
+    """Plan through hoops with the crossing points and the durations optimised.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        First and last position, metres (world frame ENU).
+    hoops : sequence of Hoop
+        The course, in flying order (at least one).
+    order : {"jerk", "snap"} or int, optional
+        The minimised derivative. Default "snap".
+    time_weight : float, optional
+        ``K_tau``, the price of one second in units of the energy (>= 0).
+    margin : float, optional
+        Clearance required at every hoop beyond the vehicle's radius, metres (>= 0).
+    vehicle_radius : float, optional
+        Radius of the vehicle's bounding sphere, metres (>= 0).
+    min_duration, max_duration, total_duration, max_total_duration
+        Bounds on the ``H + 1`` segment durations and their sum, seconds, as in
+        :func:`~quadtraj.planning.allocation.allocate_times`.
+    start_derivatives, goal_derivatives : "rest", "free" or mapping, optional
+        Derivative conditions at the start and the goal, as ``start``/``end`` of
+        :func:`quadtraj.plan`. Default rest to rest.
+    tol : float, optional
+        KKT tolerance for the "converged" status.
+    max_iterations : int, optional
+        SLSQP iteration limit.
+
+    Returns
+    -------
+    GatePlan
+        The trajectory, the crossing points, times, margins and diagnostics.
+
+    Raises
+    ------
+    InvalidInputError
+        Malformed positions, hoops, bounds or conditions.
+    InfeasibleError
+        A hoop whose radius does not exceed ``vehicle_radius + margin`` (no point of it
+        can be crossed with the margin), bounds that cannot meet the total, or a result
+        that fails the exact passage check.
+    """
+    ends = np.stack(
+        [as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))]
+    )
+    hoops = tuple(hoops)
+    if not hoops or not all(isinstance(h, Hoop) for h in hoops):
+        raise InvalidInputError(f"`hoops` must be a non-empty sequence of Hoop; got {hoops!r}")
+    vr, mg = (
+        float(as_float_array(n, v, ndim=0))
+        for n, v in (("vehicle_radius", vehicle_radius), ("margin", margin))
+    )
+    if vr < 0 or mg < 0:
+        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {vr!r}, {mg!r} m")
+    rho = _usable_radii(hoops, vr, mg)
+    m = len(hoops) + 1
+    lo, hi = _duration_bounds(m, min_duration, max_duration)
+    total, kind = _total_constraint(lo, hi, total_duration, max_total_duration)
+    conditions = {"start": start_derivatives, "end": goal_derivatives}
+    limits = {
+        "min_duration": min_duration,
+        "max_duration": max_duration,
+        "total_duration": total_duration,
+        "max_total_duration": max_total_duration,
+    }
+    centres = np.vstack([ends[0], [h.center for h in hoops], ends[1]])
+    first = allocate_times(
+        centres,
+        order,
+        time_weight,
+        **limits,
+        start=start_derivatives,
+        end=goal_derivatives,
+        tol=tol,
+    )
+    objective = _JointObjective(
+        ends,
+        hoops,
+        order,
+        conditions,
+        float(time_weight),
+        max(first.objective, np.finfo(float).tiny),
+    )
+    z0 = np.concatenate([first.durations, np.zeros(2 * len(hoops))])
+    res = minimize(
+        objective,
+        z0,
+        jac=True,
+        method="SLSQP",
+        bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
+        constraints=_constraints(m, rho, total, kind),
+        options={"maxiter": int(max_iterations), "ftol": 1e-14},
+    )
+    q = _onto_discs(res.x[m:], rho)
+    waypoints = objective.waypoints(q)
+    t_init = np.clip(res.x[:m], lo, hi)
+    final = allocate_times(
+        waypoints,
+        order,
+        time_weight,
+        **limits,
+        start=start_derivatives,
+        end=goal_derivatives,
+        initial=t_init,
+        tol=tol,
+    )
+    residual = max(final.kkt_residual, _disc_residual(objective, final.plan, q, rho))
+    check = check_hoops(final.trajectory, hoops, vehicle_radius=vr)
+    if not check.passed or np.any(check.margins < mg - 1e-9):
+        j = int(np.argmin(check.margins))
+        raise InfeasibleError(
+            f"the optimised trajectory misses hoop {j}: margin {check.margins[j]!r} m < {mg!r} m"
+        )
+    status = "converged" if residual <= tol else "not_converged"
+    if status != "converged":
+        logger.warning(
+            "plan_through_hoops: KKT residual %.3g > tol %.3g (%s)", residual, tol, res.message
+        )
+    return GatePlan(
+        trajectory=final.trajectory,
+        waypoints=waypoints,
+        times=final.times,
+        durations=final.durations,
+        energy=final.energy,
+        objective=final.objective,
+        margins=check.margins,
+        check=check,
+        kkt_residual=float(residual),
+        iterations=int(res.nit),
+        status=status,
+        allocation=final,
+    )
+
+
+def _constraints(m: int, rho: np.ndarray, total, kind) -> list[dict]:
+    """SLSQP constraints: the discs ``1 - |q_j|^2 / rho_j^2 >= 0`` and the total."""
+    inv = 1.0 / rho**2
+
+    def disc(z):
+        q = z[m:].reshape(-1, 2)
+        return 1.0 - (q**2).sum(axis=1) * inv
+
+    def disc_jac(z):
+        q = z[m:].reshape(-1, 2)
+        jac = np.zeros((q.shape[0], z.size))
+        for j in range(q.shape[0]):
+            jac[j, m + 2 * j : m + 2 * j + 2] = -2.0 * q[j] * inv[j]
+        return jac
+
+    cons = [{"type": "ineq", "fun": disc, "jac": disc_jac}]
+    if kind != "none":
+        row = np.concatenate([np.full(m, -1.0 / total), np.zeros(2 * rho.size)])
+        cons.append(
+            {
+                "type": "eq" if kind == "equal" else "ineq",
+                "fun": lambda z: 1.0 - z[:m].sum() / total,
+                "jac": lambda z: row,
+            }
+        )
+    return cons
+
+
+def _onto_discs(q: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """Pull crossing points that SLSQP left a rounding error outside back onto the rim."""
+    q = q.reshape(-1, 2).copy()
+    r = np.linalg.norm(q, axis=1)
+    over = r > rho
+    q[over] *= (rho[over] / r[over])[:, None]
+    return q.ravel()
