@@ -181,21 +181,27 @@ class Parser:
         dim = len(rows[0])
         derivs = {}
         for i, raw in enumerate(raws):
+            if raw and i in (0, len(rows) - 1):
+                self.fail(f"waypoints[{i}]", "give the derivatives of the "
+                          f"{'first' if i == 0 else 'last'} waypoint in "
+                          f"`{'start' if i == 0 else 'end'}`")
             if raw:
                 derivs[i] = self.derivative_map(raw, f"waypoints[{i}]", dim, order)
         return rows, times, derivs
 
     # ------------------------------------------------------------ derivatives
-    def derivative_map(self, value, path, dim, order) -> dict:
+    def derivative_map(self, value, path, dim, order, *, allow_free=False) -> dict:
         out = {}
+        what = "numbers (one per axis" + (", yaw included)" if dim == 4 else ")")
         for key, vec in self.mapping(value, path).items():
             where = _join(path, key)
             k = derivative_order(self, key, where, order)
             if k in out:
                 self.fail(where, f"derivative {k} given twice")
-            out[k] = self.vector(vec, where, dim,
-                                 what="numbers (one per axis" + (", yaw included)" if dim == 4
-                                                                  else ")"))
+            if allow_free and vec == "free":
+                out[k] = "free"
+            else:
+                out[k] = self.vector(vec, where, dim, what=what)
         return dict(sorted(out.items()))
 
     def node_derivatives(self, value, n, dim, order) -> dict:
@@ -203,14 +209,14 @@ class Parser:
             return {}
         out = {}
         for key, spec in self.mapping(value, "derivatives").items():
-            node = self.integer(key, f"derivatives.{key}", low=0, high=n - 1)
+            node = self.integer(key, f"derivatives.{key}", low=1, high=n - 2)
             out[node] = self.derivative_map(spec, f"derivatives.{key}", dim, order)
         return dict(sorted(out.items()))
 
     def end_condition(self, value, path, dim, order):
         if isinstance(value, str):
             return self.choice(value, path, ("rest", "free"))
-        return MappingProxyType(self.derivative_map(value, path, dim, order))
+        return MappingProxyType(self.derivative_map(value, path, dim, order, allow_free=True))
 
     # ------------------------------------------------------------ sections
     def timing(self, value, times, row_times, rows):
@@ -384,7 +390,10 @@ def order_value(parser: Parser, value) -> int:
 
 
 def derivative_order(parser: Parser, key, path: str, order: int) -> int:
-    """A derivative's order from its name (velocity, ...) or number, 1 .. 2*order - 1."""
+    """A derivative's order from its name (velocity, ...) or number, 1 .. order - 1.
+
+    Derivatives ``order .. 2*order - 2`` are set by optimality and cannot be fixed.
+    """
     if isinstance(key, str) and key in _NAMED_DERIVATIVES:
         k = _NAMED_DERIVATIVES[key]
     elif isinstance(key, int) or (isinstance(key, str) and key.isdigit()):
@@ -392,6 +401,7 @@ def derivative_order(parser: Parser, key, path: str, order: int) -> int:
     else:
         return parser.fail(path, "expected velocity, acceleration, jerk, snap or a "
                            "derivative order (1, 2, ...)")
-    if not 1 <= k <= 2 * order - 1:
-        parser.fail(path, f"derivative {k} is out of range 1..{2 * order - 1} for order {order}")
+    if not 1 <= k <= order - 1:
+        parser.fail(path, f"derivative {k} is out of range 1..{order - 1} for order {order} "
+                    "(higher ones are set by optimality)")
     return k

@@ -10,7 +10,7 @@ A mission is YAML (or the same structure in JSON)::
     order: snap                # jerk | snap | an integer 1..8 (the minimised derivative)
     start: rest                # rest | free | {velocity: [...], acceleration: [...]}
     end: rest
-    derivatives:               # interior constraints {node: {derivative: vector}}
+    derivatives:               # interior nodes: {node: {derivative: vector}}
       2: {velocity: [0, 1, 0, 0]}
     timing:                    # instead of times: one of
       mode: optimize           #   fixed (times), heuristic (speed m/s, t0),
@@ -26,8 +26,11 @@ A mission is YAML (or the same structure in JSON)::
       gains: {kp_pos: [4.5, 4.5, 4.5], ...}
     simulation: {control_rate_hz: 500, duration: 6, after_end: hold}
 
-Derivatives are named ``velocity``, ``acceleration``, ``jerk``, ``snap`` or given by
-their order (1, 2, ...); their vectors have one number per axis (yaw included).
+Derivatives are named ``velocity``, ``acceleration``, ``jerk`` or given by their order
+``1 .. r-1`` (the higher ones are set by optimality); their vectors have one number per
+axis (yaw included). ``derivatives`` holds interior nodes only; the first and last
+waypoints' derivatives go in ``start`` and ``end``, whose mappings fix the named orders,
+free those set to ``free`` and keep the others at zero (as :func:`quadtraj.plan`).
 Unknown keys are errors (a typo is never ignored) and every error names the file
 and the key path: ``mission.yaml: waypoints[3]: expected 3 or 4 numbers, got 2``.
 
@@ -351,7 +354,8 @@ def load_mission(path) -> Mission:
 
 # ---------------------------------------------------------------------- writing
 def _derivative_dict(spec) -> dict:
-    return {_DERIVATIVE_NAMES.get(k, k): list(v) for k, v in spec.items()}
+    return {_DERIVATIVE_NAMES.get(k, k): v if isinstance(v, str) else list(v)
+            for k, v in spec.items()}
 
 
 def _drop_none(d: dict) -> dict:

@@ -1,0 +1,127 @@
+"""One registry of the trajectory file formats, so an export is a single lookup.
+
+======================  ========  ===================================================
+name                    suffix    what
+======================  ========  ===================================================
+``crazyflie-csv``       .csv      uav_trajectories polynomial CSV (cflib, Crazyswarm)
+``poly4d``              .bin      raw bytes of a Crazyflie's trajectory memory
+``setpoints-csv``       .csv      sampled setpoints at a rate (ENU or PX4 NED)
+``mav-yaml``            .yaml     mav_trajectory_generation segment file
+``json``                .json     quadtraj's own lossless trajectory file
+``ros-json``            .json     mav_planning_msgs/PolynomialTrajectory4D as JSON
+======================  ========  ===================================================
+
+>>> from quadtraj.io.formats import export_trajectory
+>>> export_trajectory(traj, "out.csv", "setpoints-csv", rate_hz=50, frame="NED")  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+from types import MappingProxyType
+
+from ..errors import InvalidInputError
+from ..polynomial import PiecewisePolynomial
+from . import crazyflie, mav, setpoints, trajectory_json
+
+__all__ = ["FORMATS", "TrajectoryFormat", "export_trajectory", "get_format", "read_as"]
+
+
+@dataclass(frozen=True)
+class TrajectoryFormat:
+    """A file format a trajectory can be written in.
+
+    Attributes
+    ----------
+    name : str
+        The registry key (``--format`` on the command line).
+    suffix : str
+        The usual file suffix.
+    description : str
+        One line for help texts.
+    write : callable
+        ``write(trajectory, path, **options)``.
+    options : tuple of str
+        The keyword options ``write`` accepts.
+    read : callable or None
+        ``read(path) -> PiecewisePolynomial``, or None when the format cannot be read
+        back into a trajectory (sampled setpoints).
+    binary : bool
+        Whether the file is binary.
+    """
+
+    name: str
+    suffix: str
+    description: str
+    write: Callable[..., object]
+    options: tuple[str, ...]
+    read: Callable[..., PiecewisePolynomial] | None
+    binary: bool = False
+
+
+_CF_OPTIONS = ("yaw_if_missing", "capacity")
+
+FORMATS = MappingProxyType({
+    f.name: f
+    for f in (
+        TrajectoryFormat(
+            "crazyflie-csv", ".csv", "Crazyflie polynomial CSV (uav_trajectories layout)",
+            crazyflie.write_crazyflie_csv, _CF_OPTIONS, crazyflie.read_crazyflie_csv),
+        TrajectoryFormat(
+            "poly4d", ".bin", "Crazyflie trajectory-memory bytes (cflib Poly4D, float32)",
+            crazyflie.write_poly4d, _CF_OPTIONS, crazyflie.read_poly4d, binary=True),
+        TrajectoryFormat(
+            "setpoints-csv", ".csv", "sampled position/velocity/acceleration/yaw setpoints",
+            setpoints.write_setpoints_csv,
+            ("rate_hz", "frame", "yaw_if_missing", "include_end"), None),
+        TrajectoryFormat(
+            "mav-yaml", ".yaml", "mav_trajectory_generation segments YAML",
+            mav.write_mav_yaml, (), mav.read_mav_yaml),
+        TrajectoryFormat(
+            "json", ".json", "quadtraj trajectory JSON (lossless)",
+            partial(trajectory_json.write_trajectory, fmt="json"), ("axes", "metadata"),
+            trajectory_json.read_trajectory),
+        TrajectoryFormat(
+            "ros-json", ".json", "mav_planning_msgs/PolynomialTrajectory4D as JSON",
+            mav.write_ros_json, ("frame_id", "stamp"), mav.read_ros_json),
+    )
+})
+"""Format name -> :class:`TrajectoryFormat` (read-only)."""
+
+
+def get_format(name: str) -> TrajectoryFormat:
+    """The registered format called ``name``, or an error listing the known ones."""
+    try:
+        return FORMATS[name]
+    except (KeyError, TypeError):
+        raise InvalidInputError(
+            f"`format` must be one of {', '.join(FORMATS)}; got {name!r}"
+        ) from None
+
+
+def export_trajectory(trajectory: PiecewisePolynomial, path, format: str, **options) -> None:
+    """Write ``trajectory`` to ``path`` in the registered ``format``.
+
+    ``options`` go to the format's writer; an option it does not accept is an error
+    (see :attr:`TrajectoryFormat.options`).
+    """
+    fmt = get_format(format)
+    unknown = sorted(set(options) - set(fmt.options))
+    if unknown:
+        raise InvalidInputError(
+            f"format {fmt.name!r} takes the options {list(fmt.options)}; got {unknown}"
+        )
+    fmt.write(trajectory, path, **options)
+
+
+def read_as(path, format: str) -> PiecewisePolynomial:
+    """Read a trajectory file written in the registered ``format``."""
+    fmt = get_format(format)
+    if fmt.read is None:
+        raise InvalidInputError(
+            f"format {fmt.name!r} holds samples, not polynomials; it cannot be read back "
+            "into a trajectory"
+        )
+    return fmt.read(path)
