@@ -20,6 +20,7 @@ shape ``(N,)`` through the same equations.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -264,7 +265,10 @@ def _plan(reference, duration, control_rate, integration_step, after_end, ground
             f"(control_rate={control_rate!r} Hz); the input is held over a control period"
         )
     substeps = _count("integration_step", period, h)
-    n = _count("duration", dur, period)
+    if duration is None:  # the last control instant at or before the reference's end
+        n = max(1, math.floor(dur / period * (1.0 + 1e-12) + 1e-9))
+    else:
+        n = _count("duration", dur, period)
     if after_end not in ("raise", "hold"):
         raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {after_end!r}")
     t = t0 + period * np.arange(n + 1)
@@ -341,7 +345,8 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
         What to track; the flight starts at its ``start_time``.
     params : VehicleParams
     duration : float, optional
-        s; default the reference's duration. Must be a multiple of the control period.
+        s; must be a multiple of the control period. Default: the reference's
+        duration, ending at the last control instant at or before its end.
     control_rate : float, optional
         Hz (default 500).
     integration_step : float, optional

@@ -1,0 +1,67 @@
+"""The paper's flight experiments (Section VI-C)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from quadtraj.experiments.flight import fly_trajectory, helix_geometric, helix_pd
+from quadtraj.planning import plan
+
+HOOP_WAYPOINTS = np.column_stack(
+    [[0.0426, 1.3905, 1.7822, 3.4758], [-0.0743, 1.2813, 2.3309, 3.4679], [-0.5, 0.25, 0.75, 0.0]]
+)
+HOOP_TIMES = [0.0, 1.9557, 3.0, 5.9999]
+
+
+@pytest.fixture(scope="module")
+def pd_paper():
+    return helix_pd()
+
+
+@pytest.fixture(scope="module")
+def pd_tilt():
+    return helix_pd(tilt_compensation=True)
+
+
+def test_paper_pd_loses_height_between_5_and_9_s(pd_paper):
+    r = pd_paper
+    assert r.status == "completed" and r.saturation_count == 0
+    assert 0.1 <= r.z_error_window_max_m <= 0.5
+    assert 5.0 <= r.max_error_time_s[2] <= 9.0
+    assert r.max_error_m[2] > max(r.max_error_m[:2])
+    assert r.evidence.z_error[np.argmax(np.abs(r.evidence.z_error))] > 0  # the vehicle is low
+
+
+def test_tilt_explains_the_z_error(pd_paper):
+    ev = pd_paper.evidence
+    assert np.degrees(ev.max_tilt_rad) > 20.0
+    peak = np.max(np.abs(ev.z_error))
+    assert ev.prediction_max_mismatch_m < 0.01 * peak
+    assert np.corrcoef(ev.z_error, ev.predicted_z_error)[0, 1] > 0.999
+
+
+def test_tilt_compensation_removes_the_z_error(pd_paper, pd_tilt):
+    assert pd_tilt.tilt_compensation and not pd_paper.tilt_compensation
+    assert pd_tilt.z_error_window_max_m < 0.01 * pd_paper.z_error_window_max_m
+    assert np.max(np.abs(pd_tilt.evidence.vertical_deficit)) < 1e-9
+    assert np.allclose(pd_tilt.max_error_m[:2], pd_paper.max_error_m[:2], rtol=0.3)
+
+
+def test_geometric_controller_tracks_the_helix():
+    r = helix_geometric()
+    assert r.status == "completed" and np.all(r.max_error_m < 1e-3)
+    assert np.all(r.rms_error_m <= r.max_error_m)
+
+
+def test_both_controllers_on_the_hoop_course(pd_paper):
+    traj = plan(HOOP_WAYPOINTS, HOOP_TIMES, order="snap").trajectory
+    flights = fly_trajectory(traj, label="hoop course")
+    for f in (flights.pd, flights.pd_tilt, flights.geometric):
+        assert f.status == "completed"
+        assert f.simulation.time[-1] <= traj.end_time
+    assert np.all(flights.geometric.max_error_m < 1e-3)
+    assert np.all(flights.pd.max_error_m < 0.2)
+    summary = json.loads(json.dumps({"hoops": flights.summary(), "helix_pd": pd_paper.summary()}))
+    assert set(summary["hoops"]) == {"pd", "pd_tilt", "geometric"}
+    assert len(summary["helix_pd"]["max_error_m"]) == 3

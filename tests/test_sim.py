@@ -1,0 +1,185 @@
+"""The closed-loop simulator: equilibrium, accuracy, exit statuses, batch mode, errors."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from quadtraj.control.base import evaluate_controller
+from quadtraj.control.geometric import GeometricController
+from quadtraj.control.pd import PDController, PDGains
+from quadtraj.errors import InvalidInputError
+from quadtraj.polynomial import PiecewisePolynomial
+from quadtraj.references import HelixReference
+from quadtraj.sim import perturbed_initial_states, simulate, simulate_batch
+from quadtraj.vehicle.dynamics import actuate, hover_state, state_derivative
+from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
+
+P = PAPER_VEHICLE
+HELIX = HelixReference()
+
+
+def _constant(point, duration=2.0):
+    coef = np.zeros((1, 1, 3))
+    coef[0, 0] = point
+    return PiecewisePolynomial([0.0, duration], coef)
+
+
+@dataclass(frozen=True)
+class _Constant:
+    """A test controller that always commands the same wrench."""
+
+    wrench: tuple
+    name: str = "constant"
+
+    def command(self, state, reference, vehicle, xp):
+        return self.wrench
+
+
+@pytest.mark.parametrize("controller", [PDController(), GeometricController()], ids=str)
+def test_hover_is_held_exactly(controller):
+    res = simulate(controller, _constant((1.0, 2.0, 3.0)), P)
+    assert res.status == "completed"
+    assert np.max(np.abs(res.state - hover_state((1.0, 2.0, 3.0)))) < 1e-12
+    assert np.allclose(res.command, [P.weight, 0, 0, 0], atol=1e-15)
+
+
+def test_result_histories_and_metrics_are_consistent():
+    res = simulate(PDController(), HELIX, P, control_rate=100.0)
+    n = res.command.shape[0]
+    assert n == 1200 and res.state.shape == (1201, 13) and res.time[-1] == pytest.approx(12.0)
+    err = res.desired.position - res.state[:, :3]
+    assert np.allclose(res.rms_error_m, np.sqrt(np.mean(err**2, axis=0)))
+    assert np.allclose(res.max_error_m, np.abs(err).max(axis=0))
+    i = np.argmax(np.abs(err), axis=0)
+    assert np.allclose(res.metrics.max_error_time_s, res.time[i])
+    again = actuate(res.command[:, 0], res.command[:, 1:], P)
+    assert np.allclose(again.wrench, res.wrench) and np.allclose(again.rotor_forces, res.rotor_forces)
+    assert np.allclose(np.linalg.norm(res.quat_xyzw, axis=1), 1.0, atol=1e-14)
+
+
+def test_closed_loop_agrees_with_solve_ivp():
+    """An independent loop: scipy integrates each zero-order-hold period at rtol 1e-12."""
+    ctl, rate, n = GeometricController(), 100.0, 100
+    res = simulate(ctl, HELIX, P, control_rate=rate, duration=n / rate)
+    x = res.state[0].copy()
+    rows = res.desired.stacked()
+    for k in range(n):
+        u = evaluate_controller(ctl, x, rows[k], P)
+        w = actuate(u[0], u[1:], P).wrench
+        sol = solve_ivp(lambda t, y, w=w: state_derivative(t, y, w, P), (0, 1 / rate), x,
+                        method="DOP853", rtol=1e-12, atol=1e-13)
+        x = sol.y[:, -1]
+        x[6:10] /= np.linalg.norm(x[6:10])
+    assert np.max(np.abs(x - res.state[-1])) < 1e-9
+
+
+def test_closed_loop_integration_converges_at_fourth_order():
+    ctl, ref = PDController(), HelixReference(duration=4.0)
+    def run(m):
+        return simulate(ctl, ref, P, control_rate=25.0, integration_step=0.04 / m).state[-1]
+    best = run(64)
+    errs = np.array([np.max(np.abs(run(m) - best)) for m in (1, 2, 4)])
+    orders = np.log2(errs[:-1] / errs[1:])
+    assert np.all((orders > 3.5) & (orders < 4.5)), orders
+
+
+def test_after_end_hold_holds_the_final_position():
+    res = simulate(GeometricController(), HELIX, P, duration=14.0, after_end="hold")
+    late = res.time > 12.0
+    assert np.allclose(res.desired.position[late], [5.0, 0.0, 2.5], atol=1e-12)
+    assert np.all(res.desired.velocity[late] == 0.0)
+    assert np.max(np.abs(res.position[-1] - [5.0, 0.0, 2.5])) < 1e-3
+
+
+def test_diverging_controller_ends_with_a_status_not_nans():
+    wild = PDController(PDGains(kp_attitude=(3e4, 3e4, 3e4), kd_attitude=(300.0, 300.0, 300.0)))
+    res = simulate(wild, HELIX, P, control_rate=50.0)
+    assert res.status == "diverged" and "t=" in res.message
+    assert np.all(np.isfinite(res.state)) and res.time[-1] < 12.0
+
+
+def test_falling_vehicle_crashes_at_the_ground():
+    res = simulate(_Constant((0.0, 0.0, 0.0, 0.0)), _constant((0.0, 0.0, 1.0)), P,
+                   initial_state=hover_state((0, 0, 1.0)), ground_height=0.0)
+    assert res.status == "crashed"
+    assert res.time[-1] == pytest.approx(np.sqrt(2 / 9.81), abs=0.002)
+    assert res.position[-1, 2] >= 0.0
+
+
+def test_saturation_is_counted():
+    res = simulate(_Constant((10.0, 0.0, 0.0, 0.0)), _constant((0.0, 0.0, 0.0), 0.5), P,
+                   max_position_error=1e3)
+    assert res.saturation_count == res.command.shape[0] == 250
+    assert np.allclose(res.wrench[:, 0], 4 * P.rotor_force_max)
+    assert np.allclose(res.rotor_forces, P.rotor_force_max)
+
+
+def test_batch_matches_single_flights_with_different_vehicles():
+    X = perturbed_initial_states(HELIX, P, 3, position_std=0.05, velocity_std=0.05,
+                                 attitude_std=0.02, seed=11)
+    params = [P, P.replace(mass=0.2), P.replace(inertia=P.inertia * 1.2)]
+    ctl = PDController()
+    batch = simulate_batch(ctl, HELIX, params, X, control_rate=100.0, duration=3.0)
+    for i in range(3):
+        one = simulate(ctl, HELIX, params[i], control_rate=100.0, duration=3.0,
+                       initial_state=X[i])
+        assert np.max(np.abs(batch.state[i] - one.state)) < 1e-12
+        assert np.allclose(batch.rms_error_m[i], one.rms_error_m)
+    assert list(batch.status) == ["completed"] * 3
+
+
+def test_batch_freezes_failed_vehicles_and_reports_them():
+    X = perturbed_initial_states(HELIX, P, 4, seed=1)
+    X[2, 0] += 0.5
+    res = simulate_batch(PDController(), HELIX, P, X, control_rate=100.0, duration=2.0,
+                         max_position_error=0.45)
+    assert list(res.status) == ["completed", "completed", "diverged", "completed"]
+    assert res.end_time[2] == 0.0 and np.all(np.isfinite(res.state))
+    assert np.all(res.state[2] == res.state[2, 0])
+
+
+def test_perturbed_states_are_seeded():
+    a = perturbed_initial_states(HELIX, P, 5, position_std=0.1, attitude_std=0.1, seed=3)
+    b = perturbed_initial_states(HELIX, P, 5, position_std=0.1, attitude_std=0.1,
+                                 seed=np.random.default_rng(3))
+    c = perturbed_initial_states(HELIX, P, 5, position_std=0.1, attitude_std=0.1, seed=4)
+    assert np.array_equal(a, b) and not np.allclose(a, c)
+    assert np.allclose(np.linalg.norm(a[:, 6:10], axis=1), 1.0)
+    assert np.allclose(np.std(a[:, :3] - [5, 0, 0]), 0.1, rtol=0.8)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"duration": 13.0}, "after_end='hold'"),
+        ({"integration_step": 0.003}, "larger than the control period"),
+        ({"integration_step": 0.0015}, "divide evenly"),
+        ({"duration": 1.0001}, "divide evenly"),
+        ({"control_rate": 0.0}, "control_rate"),
+        ({"after_end": "clip"}, "after_end"),
+        ({"initial_state": np.zeros(12)}, "initial_state"),
+        ({"initial_state": np.zeros(13)}, "zero quaternion"),
+        ({"max_body_rate": -1.0}, "max_body_rate"),
+    ],
+)
+def test_bad_simulation_arguments_raise(kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        simulate(PDController(), HELIX, P, **kwargs)
+
+
+def test_bad_controller_params_and_batch_arguments_raise():
+    with pytest.raises(InvalidInputError, match="controller"):
+        simulate(object(), HELIX, P)
+    with pytest.raises(InvalidInputError, match="params"):
+        simulate(PDController(), HELIX, {"mass": 1.0})
+    with pytest.raises(InvalidInputError, match="reference"):
+        simulate(PDController(), [1, 2, 3], P)
+    X = perturbed_initial_states(HELIX, P, 2, seed=0)
+    with pytest.raises(InvalidInputError, match="sequence of 2"):
+        simulate_batch(PDController(), HELIX, [P], X)
+    with pytest.raises(InvalidInputError, match="yaw moment"):
+        simulate_batch(PDController(), HELIX, [P, CRAZYFLIE_2], X)
+    with pytest.raises(InvalidInputError, match="initial_states"):
+        simulate_batch(PDController(), HELIX, P, X[:, :12])
