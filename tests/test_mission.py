@@ -78,9 +78,14 @@ def test_paper_hoops_case_is_section_6b():
     assert [h.center for h in m.hoops] == [(1.0, 1.0, 0.0), (3.0, 3.0, 0.5)]
     assert all(h.radius == 0.5 for h in m.hoops)
     assert m.vehicle.preset == "paper" and m.controller.type == "pd"
-    assert m.controller.gains["kp_att"] == (75.0, 100.0, 20.0)
+    assert m.controller.gains["kp_attitude"] == (75.0, 100.0, 20.0)
     with pytest.raises(MissionError, match="'optimize' timing; allocate"):
         m.plan_arguments()
+    args = m.allocation_arguments()
+    assert (args["time_weight"], args["total_duration"], args["start_time"]) == (1.0, 6.0, 0.0)
+    np.testing.assert_array_equal(args["min_duration"], [1.0, 1.0, 1.0])
+    with pytest.raises(MissionError, match="mode is 'fixed', not 'optimize'"):
+        load_mission(MISSIONS / "paper_nodes_0231.yaml").allocation_arguments()
 
 
 # ---------------------------------------------------------------------- forms
@@ -194,6 +199,19 @@ def test_optimizer_bounds_that_cannot_be_met():
           r"timing\.tf: must exceed t0=0\.0")
     fails({"waypoints": wp, "timing": {"mode": "heuristic", "speed": 0}},
           r"timing\.speed: expected a positive number, got 0")
+
+
+def test_yaml_exponents_are_numbers_and_arrays_are_accepted(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text("waypoints: [[0, 0, 0], [1e-3, 0, 2E+1]]\n"
+                    "timing: {mode: heuristic, speed: 5e-1}\n")
+    m = load_mission(path)
+    assert m.waypoints[1] == (1e-3, 0.0, 20.0) and m.timing.speed == 0.5
+    path.write_text("waypoints: [[0, 0, 0], [1, 0, 2]]\ntimes: [0, '1']\n")
+    with pytest.raises(MissionError, match=r"times\[1\]: expected a number, got '1'"):
+        load_mission(path)
+    m2 = mission_from_dict({"waypoints": np.eye(3), "times": np.arange(3.0)})
+    assert m2.waypoints[2] == (0.0, 0.0, 1.0) and m2.timing.times == (0.0, 1.0, 2.0)
 
 
 def test_time_on_some_waypoints_only():

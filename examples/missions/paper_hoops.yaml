@@ -26,9 +26,9 @@ vehicle: paper
 controller:
   type: pd
   gains:               # Eq. 13
-    kd_pos: [0.5, 0.5, 0.5]
-    kp_pos: [4.5, 4.5, 4.5]
-    kd_att: [0.5, 0.5, 0.5]
-    kp_att: [75.0, 100.0, 20.0]
+    kd_position: [0.5, 0.5, 0.5]
+    kp_position: [4.5, 4.5, 4.5]
+    kd_attitude: [0.5, 0.5, 0.5]
+    kp_attitude: [75.0, 100.0, 20.0]
 simulation:
   after_end: hold

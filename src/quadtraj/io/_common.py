@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import logging
+import re
 import warnings
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
@@ -17,6 +19,7 @@ __all__ = [
     "check_trajectory",
     "exact_number",
     "flight_axes",
+    "load_yaml",
     "number_list",
     "over_capacity",
     "read_text",
@@ -133,3 +136,19 @@ def number_list(value: object, where: str, length: int | None = None) -> list[fl
     if length is not None and len(value) != length:
         raise InvalidInputError(f"{where}: expected {length} numbers, got {len(value)}")
     return [as_number(v, f"{where}[{i}]") for i, v in enumerate(value)]
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader that also reads ``1e-5`` as a float, as YAML 1.2 does."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def load_yaml(text: str):
+    """Parse YAML text safely; numbers like ``1e-5`` are floats (PyYAML alone reads text)."""
+    return yaml.load(text, Loader=_Loader)

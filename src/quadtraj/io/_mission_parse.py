@@ -69,6 +69,8 @@ class Parser:
         return {str(k): v for k, v in value.items()}
 
     def number(self, value, path, *, positive=False, nonnegative=False) -> float:
+        if isinstance(value, np.generic):
+            value = value.item()
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(path, f"expected a number, got {value!r}")
         v = float(value)
@@ -81,6 +83,8 @@ class Parser:
         return v
 
     def vector(self, value, path, length=None, *, what="numbers") -> tuple[float, ...]:
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
         if not isinstance(value, list | tuple):
             self.fail(path, f"expected a list of {what}, got {value!r}")
         if length is not None and len(value) != length:
@@ -157,6 +161,8 @@ class Parser:
 
     def waypoints(self, value, order):
         """Rows (n lists of D numbers), times (list or None), derivatives {node: {k: vec}}."""
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
         if isinstance(value, Mapping):
             rows, times, raws = self._columns(value), None, []
         else:

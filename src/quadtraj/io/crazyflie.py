@@ -11,7 +11,8 @@ Crazyswarm load. One header line, then one row per piece with 33 columns::
 ``Duration`` is the piece's length in seconds; each axis has 8 coefficients in
 **ascending** powers of the piece's local time (the order of
 :class:`~quadtraj.PiecewisePolynomial`), x, y, z in metres and yaw in radians.
-Polynomials of degree below 7 are zero-padded; degree above 7 is an error. Numbers are
+Polynomials of degree below 7 are zero-padded; degree above 7 is an error (stored
+coefficients above degree 7 that are exactly zero are dropped, which loses nothing). Numbers are
 written with Python's ``repr``, the shortest text that reads back to the same float64:
 the ``%.6f`` of the uav_trajectories Python script rounds ``x^7`` to 1e-6, which on a
 7 s piece moves the end point by up to ``0.5e-6 * 7**7`` = 0.4 m.

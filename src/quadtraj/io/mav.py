@@ -43,7 +43,7 @@ import yaml
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import as_number, check_trajectory, number_list, read_text, yaml_number
+from ._common import as_number, check_trajectory, load_yaml, number_list, read_text, yaml_number
 
 __all__ = [
     "format_mav_yaml",
@@ -132,7 +132,7 @@ def parse_mav_yaml(
     ``start_time`` (s) is the first break; errors name ``source`` and the key path.
     """
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as exc:
         raise InvalidInputError(f"{source}: not valid YAML: {exc}") from exc
     if not isinstance(data, dict) or "segments" not in data:

@@ -23,7 +23,7 @@ A mission is YAML (or the same structure in JSON)::
     vehicle: paper             # a preset name, or {preset: paper, mass: 0.2, ...}
     controller:                # pd | geometric, or with gains and options
       type: pd
-      gains: {kp_pos: [4.5, 4.5, 4.5], ...}
+      gains: {kp_position: [4.5, 4.5, 4.5], ...}
     simulation: {control_rate_hz: 500, duration: 6, after_end: hold}
 
 Derivatives are named ``velocity``, ``acceleration``, ``jerk`` or given by their order
@@ -55,7 +55,7 @@ import numpy as np
 import yaml
 
 from ..errors import InvalidInputError
-from ._common import read_text
+from ._common import load_yaml, read_text
 from ._mission_parse import Parser, freeze, order_value, thaw
 
 __all__ = [
@@ -91,7 +91,8 @@ class TimingSpec:
     times : tuple of float or None
         ``fixed``: the node times, seconds, strictly increasing.
     speed : float or None
-        ``heuristic``: average speed, m/s (segment time = distance / speed).
+        ``heuristic``: average speed, m/s (segment time = distance between the
+        positions, yaw excluded, / speed; RotorPy's rule).
     t0 : float
         Start time, seconds (``fixed``: ``times[0]``).
     tf : float or None
@@ -252,6 +253,35 @@ class Mission:
             "derivatives": thaw(self.derivatives) or None,
         }
 
+    def allocation_arguments(self) -> dict:
+        """Keyword arguments of :func:`quadtraj.planning.allocation.allocate_times`.
+
+        For a mission with ``optimize`` timing: ``K_tau`` becomes ``time_weight``,
+        ``tf - t0`` the ``total_duration`` (None when free), ``t0`` the ``start_time``.
+
+        Raises
+        ------
+        MissionError
+            When the timing is not ``optimize``.
+        """
+        t = self.timing
+        if t.mode != "optimize":
+            raise MissionError(
+                f"{self.source or '<mission>'}: timing: mode is {t.mode!r}, not 'optimize'"
+            )
+        return {
+            "waypoints": self.waypoint_array,
+            "order": self.order,
+            "time_weight": t.k_tau,
+            "min_duration": None if t.min_duration is None else np.array(t.min_duration),
+            "max_duration": None if t.max_duration is None else np.array(t.max_duration),
+            "total_duration": None if t.tf is None else t.tf - t.t0,
+            "start_time": t.t0,
+            "start": thaw(self.start),
+            "end": thaw(self.end),
+            "derivatives": thaw(self.derivatives) or None,
+        }
+
 
 # ---------------------------------------------------------------------- building
 def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
@@ -345,7 +375,7 @@ def load_mission(path) -> Mission:
     if suffix == ".csv":
         return mission_from_waypoint_csv(text, source=str(path))
     try:
-        data = json.loads(text) if suffix == ".json" else yaml.safe_load(text)
+        data = json.loads(text) if suffix == ".json" else load_yaml(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
         kind = "JSON" if suffix == ".json" else "YAML"
         raise MissionError(f"{path}: not valid {kind}: {exc}") from exc

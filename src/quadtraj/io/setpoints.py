@@ -150,6 +150,8 @@ def sample_setpoints(
             "`trajectory` has 3 axes (no yaw) and `yaw_if_missing` is None; pass a constant "
             "yaw in radians, e.g. yaw_if_missing=0.0"
         )
+    elif not np.isfinite(yaw_if_missing):
+        raise InvalidInputError(f"`yaw_if_missing` must be finite; got {yaw_if_missing!r}")
     else:
         yaw, yaw_rate = np.full(t.shape, float(yaw_if_missing)), np.zeros(t.shape)
     pos, vel, acc = pos[:, :3], vel[:, :3], acc[:, :3]

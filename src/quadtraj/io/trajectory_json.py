@@ -35,7 +35,7 @@ import yaml
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_trajectory, read_text
+from ._common import check_trajectory, load_yaml, read_text
 
 __all__ = [
     "FORMAT_NAME",
@@ -232,7 +232,7 @@ def loads_trajectory(text: str, *, source: str = "<text>") -> TrajectoryDocument
         data = json.loads(text)
     except json.JSONDecodeError:
         try:
-            data = yaml.safe_load(text)
+            data = load_yaml(text)
         except yaml.YAMLError as exc:
             raise InvalidInputError(f"{source}: neither JSON nor YAML: {exc}") from exc
     return trajectory_from_dict(data, source=source)
