@@ -22,8 +22,10 @@ Before timing, every peer's positions (dense samples) and snap cost are compared
 ours on a small case. Times are medians of several repeats (the garbage collector off
 while timing, as in ``timeit``); each repeat of a fast call loops it for at least 20 ms.
 A peer is skipped at a size where one run is estimated (from its scaling between its two
-previous sizes, exponent at least 1) to take longer than ``--budget`` seconds. Peak
-memory is the maximum resident set size (``getrusage``) of a fresh subprocess that makes
+previous sizes, exponent at least 1) to take longer than ``--budget`` seconds; where the
+estimate is within a factor 10 of the budget, the first run goes to a subprocess that is
+stopped at the budget (the estimate from small sizes can be far too low). Peak
+memory is the peak resident set size (VmHWM) of a fresh subprocess that makes
 the problem and solves it once, so it includes C and C++ allocations; the increment over
 the resident size just before the call is printed too.
 
@@ -38,7 +40,6 @@ import json
 import math
 import os
 import platform
-import resource
 import subprocess
 import sys
 import time
@@ -131,10 +132,15 @@ def fit_exponent(points: list[tuple[int, float]]) -> float | None:
 
 
 # -------------------------------------------------------------------------- memory
-def _rss_mb() -> float:
+def _status_mb(field: str) -> float:
+    """A size field of /proc/self/status (VmRSS now, VmHWM peak), in MB.
+
+    VmHWM, not ``getrusage``: Linux carries ``ru_maxrss`` over ``exec`` from the forked
+    copy of the parent, so a child's ``ru_maxrss`` is at least the parent's size.
+    """
     with open("/proc/self/status") as f:
         for line in f:
-            if line.startswith("VmRSS:"):
+            if line.startswith(field + ":"):
                 return int(line.split()[1]) / 1024
     return float("nan")  # pragma: no cover - not Linux
 
@@ -149,12 +155,11 @@ def child(peer_index: int, case: str, segments: int) -> None:
         waypoints, times = make_case(case, segments)
         prepared, solve = peer.prepare(waypoints, times), peer.solve
     gc.collect()
-    before = _rss_mb()
-    peak_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    before, peak_before = _status_mb("VmRSS"), _status_mb("VmHWM")
     t0 = time.perf_counter()
     solve(prepared)
     seconds = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = _status_mb("VmHWM")
     print(json.dumps({"seconds": seconds, "peak_mb": peak, "before_mb": before,
                       "peak_before_mb": peak_before}))
 
@@ -239,12 +244,12 @@ def run_sizes(peers, sizes, repeat, budget, memory) -> dict:
 
 
 def probe_run(index, case, segments, est, budget, memory) -> dict:
-    """One run in a subprocess, for its memory, or (with a timeout of ``budget``) when
-    the estimate is within a factor 4 of the budget: a slow run is stopped, not waited for."""
-    risky = est is not None and est > budget / 4
+    """One run in a subprocess with a timeout of ``budget``, for its memory, or when the
+    estimate is within a factor 10 of the budget: a slow run is stopped, not waited for."""
+    risky = est is not None and est > budget / 10
     if case == "paper" or not (memory or risky):
         return {}
-    rec = memory_run(index, case, segments, timeout=budget if risky else 2 * budget)
+    rec = memory_run(index, case, segments, timeout=budget)
     if not memory and "error" not in rec:
         rec = {"seconds": rec["seconds"]}
     return rec
@@ -255,7 +260,7 @@ def run_batch(peers, repeat, budget, memory) -> dict:
     waypoints = paper_batch()
     out = {"batch": measure(lambda a: ours_batch(*a), (waypoints, PAPER_TIMES), repeat, budget)}
     if memory:
-        out["batch"].update(memory_run(-1, "batch", BATCH, timeout=2 * budget))
+        out["batch"].update(memory_run(-1, "batch", BATCH, timeout=budget))
     batch = ours_batch(waypoints, PAPER_TIMES)
     ours = peers[0]
     sub = 1000  # loops are timed on the first 1000 problems and scaled to 10^4
