@@ -15,7 +15,8 @@ Polynomials of degree below 7 are zero-padded; degree above 7 is an error (store
 coefficients above degree 7 that are exactly zero are dropped, which loses nothing). Numbers are
 written with Python's ``repr``, the shortest text that reads back to the same float64:
 the ``%.6f`` of the uav_trajectories Python script rounds ``x^7`` to 1e-6, which on a
-7 s piece moves the end point by up to ``0.5e-6 * 7**7`` = 0.4 m.
+7 s piece moves the end point by up to ``0.5e-6 * 7**7`` = 0.4 m (0.35 m measured on a
+10 m rest-to-rest piece); its C++ genTrajectory prints 6 significant digits.
 
 poly4d bytes
 ------------

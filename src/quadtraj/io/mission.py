@@ -176,6 +176,9 @@ class SimulationSpec:
 class Mission:
     """A parsed, validated mission (see the module notes for the file format).
 
+    Build it with :func:`load_mission` or :func:`mission_from_dict`, which validate;
+    the constructor itself checks nothing.
+
     Attributes
     ----------
     waypoints : tuple of tuples
