@@ -1,0 +1,106 @@
+"""3-D figure of a course: trajectories, their nodes and the hoops drawn as circles.
+
+In the manner of the paper's Fig. 7. matplotlib is imported lazily; the functions take
+``ax=None`` (a new figure with a 3-D axes is made), return the axes, and never show.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..planning.hoops import Hoop
+from ..polynomial import PiecewisePolynomial
+
+__all__ = ["hoop_circle", "plot_course", "set_equal_3d"]
+
+
+def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
+    """Points on a hoop's rim, shape (points, 3), metres."""
+    angle = np.linspace(0.0, 2.0 * np.pi, points)
+    ring = np.stack([np.cos(angle), np.sin(angle)], axis=1) * hoop.radius
+    return hoop.center + ring @ hoop.basis
+
+
+def set_equal_3d(ax, points: np.ndarray) -> None:
+    """Give a 3-D axes equal scales on x, y and z around ``points`` (N, 3)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (lo + hi), 0.5 * float((hi - lo).max()) or 0.5
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
+
+
+def plot_course(
+    trajectories: PiecewisePolynomial | Sequence[PiecewisePolynomial],
+    hoops: Sequence[Hoop] = (),
+    *,
+    labels: Sequence[str] | None = None,
+    waypoints: Sequence[np.ndarray] | None = None,
+    ax=None,
+    samples: int = 400,
+    title: str | None = "Trajectory through the hoops",
+):
+    """Draw trajectories through a course of hoops in 3-D with equal axes.
+
+    Parameters
+    ----------
+    trajectories : PiecewisePolynomial or sequence of them
+        Trajectories whose first three axes are x, y, z (metres, world ENU).
+    hoops : sequence of Hoop, optional
+        Drawn as circles, each with its centre marked.
+    labels : sequence of str, optional
+        Legend entries, one per trajectory.
+    waypoints : sequence of arrays (n, 3), optional
+        Nodes to mark, one array per trajectory (e.g. the paper's GUI nodes).
+    ax : mpl_toolkits.mplot3d.Axes3D, optional
+        Axes to draw into; a new figure is made when omitted.
+    samples : int, optional
+        Evaluation points per trajectory.
+    title : str or None, optional
+        Axes title.
+
+    Returns
+    -------
+    Axes3D
+        The axes (``ax.figure`` is the figure).
+    """
+    import matplotlib.pyplot as plt
+
+    trajs = [trajectories] if isinstance(trajectories, PiecewisePolynomial) else list(trajectories)
+    if not trajs or not all(isinstance(t, PiecewisePolynomial) for t in trajs):
+        raise InvalidInputError("`trajectories` must be PiecewisePolynomial objects")
+    if labels is not None and len(labels) != len(trajs):
+        raise InvalidInputError(
+            f"`labels` must have one entry per trajectory ({len(trajs)}); got {len(labels)}"
+        )
+    if ax is None:
+        fig = plt.figure(figsize=(6.5, 5.5))
+        ax = fig.add_subplot(projection="3d")
+    extent = []
+    for k, traj in enumerate(trajs):
+        t = np.linspace(traj.start_time, traj.end_time, samples)
+        p = traj(t)[:, :3]
+        extent.append(p)
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], label=None if labels is None else labels[k])
+        if waypoints is not None and k < len(waypoints):
+            w = np.asarray(waypoints[k], dtype=float)[:, :3]
+            ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=18, marker="o")
+    for j, hoop in enumerate(hoops):
+        rim = hoop_circle(hoop)
+        extent.append(rim)
+        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", linewidth=2.0)
+        ax.scatter(*hoop.center, color="k", marker="+", s=30)
+        ax.text(*(hoop.center + hoop.radius * hoop.basis[1]), f"hoop {j + 1}", fontsize=8)
+    set_equal_3d(ax, np.vstack(extent))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    if title:
+        ax.set_title(title)
+    if labels is not None:
+        ax.legend(loc="upper left", fontsize=8)
+    return ax
