@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from quadtraj.errors import InvalidInputError
 from quadtraj.experiments.flight import fly_trajectory, helix_geometric, helix_pd
 from quadtraj.planning import plan
 
@@ -65,3 +66,34 @@ def test_both_controllers_on_the_hoop_course(pd_paper):
     summary = json.loads(json.dumps({"hoops": flights.summary(), "helix_pd": pd_paper.summary()}))
     assert set(summary["hoops"]) == {"pd", "pd_tilt", "geometric"}
     assert len(summary["helix_pd"]["max_error_m"]) == 3
+
+
+def test_flight_figures(pd_paper, tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib.pyplot as plt
+
+    from quadtraj.plotting.flight import plot_flight_3d, plot_position_error, plot_tracking
+
+    fig, ax = plot_flight_3d(pd_paper)
+    spans = [np.diff(lim)[0] for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
+    assert np.allclose(spans, spans[0])  # equal axis scales
+    fig2, axes = plot_tracking(pd_paper, "velocity")
+    assert len(axes) == 3
+    flown = axes[2].get_lines()[1].get_ydata()
+    assert np.allclose(flown, pd_paper.simulation.velocity[:, 2])
+    fig3, _ = plot_position_error(pd_paper, window=(5.0, 9.0))
+    with pytest.raises(InvalidInputError, match="quantity"):
+        plot_tracking(pd_paper, "attitude")
+    for f in (fig, fig2, fig3):
+        plt.close(f)
+
+
+def test_animated_gif(tmp_path):
+    pytest.importorskip("matplotlib")
+    PIL = pytest.importorskip("PIL.Image")
+    from quadtraj.plotting.flight import animate_flight
+
+    r = helix_geometric(control_rate=50.0)
+    out = animate_flight(r, tmp_path / "helix.gif", fps=2, speed=4.0, dpi=30)
+    with PIL.open(out) as im:
+        assert im.n_frames == len(range(0, r.simulation.time.size, 100))  # 4 s of flight a frame

@@ -19,8 +19,8 @@ Two readings the paper leaves open are fixed as in its reference [2] (the UPenn
 course) and in Michael et al. 2010: the desired rates are ``p_d = q_d = 0`` and
 ``r_d = psi_T'``; and ``u2`` is an angular acceleration, so the moment is
 ``M = J u2``. (Read as a moment in N m, the gains of equation (13) would ask
-the 0.18 kg vehicle for 100 N m per radian, several hundred times what its rotors
-can give.) The yaw error ``psi_d - psi`` is taken modulo ``2 pi`` into
+the 0.18 kg vehicle for 100 N m per radian of pitch error, while its rotors give at
+most 0.086 m x 0.88 N = 0.076 N m.) The yaw error ``psi_d - psi`` is taken modulo ``2 pi`` into
 ``(-pi, pi]``.
 
 ``tilt_compensation=True`` is *not* in the paper: it divides ``u1`` by

@@ -1,0 +1,205 @@
+"""Figures of simulated flights: the 3-D path and comparisons with the reference.
+
+The paper's Figs. 8-10 are :func:`plot_flight_3d`, :func:`plot_tracking` with
+``quantity="position"`` and with ``quantity="velocity"``. Every function takes a
+:class:`~quadtraj.sim.SimulationResult` (or anything with a ``simulation`` attribute
+holding one, such as the experiments' results), accepts existing axes, returns its
+figure and axes, and never shows a window. matplotlib is imported on first use;
+:func:`animate_flight` also needs Pillow.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..vehicle.rotations import quat_to_rotation
+
+__all__ = ["animate_flight", "plot_flight_3d", "plot_position_error", "plot_tracking"]
+
+_AXES = ("x", "y", "z")
+
+
+def _sim(result):
+    sim = getattr(result, "simulation", result)
+    if not hasattr(sim, "state") or not hasattr(sim, "desired"):
+        raise InvalidInputError(
+            f"`result` must be a SimulationResult or hold one; got {type(result).__name__}"
+        )
+    return sim
+
+
+def _pyplot():
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("plotting needs matplotlib: pip install 'quadtraj[plot]'") from exc
+    return plt
+
+
+def _equal_3d(ax, points: np.ndarray) -> None:
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre, half = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1e-3)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+
+
+def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
+    """The flown path in 3-D with equal axis scales (the paper's Fig. 8).
+
+    Parameters
+    ----------
+    result : SimulationResult or FlightResult
+    ax : mpl_toolkits.mplot3d.Axes3D, optional
+        Drawn into if given; otherwise a new figure is made.
+    show_reference : bool, optional
+        Also draw the reference (dashed).
+
+    Returns
+    -------
+    (Figure, Axes3D)
+    """
+    sim = _sim(result)
+    plt = _pyplot()
+    if ax is None:
+        fig = plt.figure(figsize=(6, 5))
+        ax = fig.add_subplot(projection="3d")
+    fig = ax.figure
+    p, d = sim.position, sim.desired.position
+    if show_reference:
+        ax.plot(d[:, 0], d[:, 1], d[:, 2], "--", color="0.5", lw=1.0, label="reference")
+    ax.plot(p[:, 0], p[:, 1], p[:, 2], color="C0", lw=1.5, label=f"flown ({sim.controller})")
+    ax.scatter(*p[0], color="C2", s=20, label="start")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    _equal_3d(ax, np.vstack([p, d]))
+    ax.legend(loc="upper left", fontsize="small")
+    return fig, ax
+
+
+def _three_axes(axes, title: str):
+    plt = _pyplot()
+    if axes is None:
+        fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6))
+        fig.suptitle(title)
+    axes = np.asarray(axes).ravel()
+    if axes.size != 3:
+        raise InvalidInputError(f"`axes` must hold 3 axes (x, y, z); got {axes.size}")
+    return axes[0].figure, axes
+
+
+def plot_tracking(result, quantity: str = "position", axes=None):
+    """Desired and flown position or velocity per axis against time (Figs. 9, 10).
+
+    Parameters
+    ----------
+    result : SimulationResult or FlightResult
+    quantity : {"position", "velocity"}
+    axes : sequence of 3 Axes, optional
+
+    Returns
+    -------
+    (Figure, ndarray of 3 Axes)
+    """
+    if quantity not in ("position", "velocity"):
+        raise InvalidInputError(f"`quantity` must be 'position' or 'velocity'; got {quantity!r}")
+    sim = _sim(result)
+    fig, axes = _three_axes(axes, f"{quantity}: reference and flight ({sim.controller})")
+    flown = sim.position if quantity == "position" else sim.velocity
+    want = getattr(sim.desired, quantity)
+    unit = "m" if quantity == "position" else "m/s"
+    for i, ax in enumerate(axes):
+        ax.plot(sim.time, want[:, i], "--", color="0.4", label="reference")
+        ax.plot(sim.time, flown[:, i], color="C0", label="flown")
+        ax.set_ylabel(f"{_AXES[i]} ({unit})")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time (s)")
+    return fig, axes
+
+
+def plot_position_error(result, ax=None, *, window=None):
+    """Reference minus flown position per axis against time.
+
+    Parameters
+    ----------
+    result : SimulationResult or FlightResult
+    ax : Axes, optional
+    window : (float, float), optional
+        A time interval to shade (e.g. the paper's 5-9 s).
+
+    Returns
+    -------
+    (Figure, Axes)
+    """
+    sim = _sim(result)
+    plt = _pyplot()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3))
+    err = sim.position_error
+    for i in range(3):
+        ax.plot(sim.time, err[:, i], label=f"e_{_AXES[i]}")
+    if window is not None:
+        ax.axvspan(*window, color="0.9", zorder=0)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("position error (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return ax.figure, ax
+
+
+def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_length=None,
+                   dpi: int = 72) -> Path:  # fmt: skip
+    """Write an animated GIF of the flight (path so far and the vehicle's arms).
+
+    Parameters
+    ----------
+    result : SimulationResult or FlightResult
+    path : str or Path
+        Output file (``.gif``).
+    fps : int, optional
+        Frames per second of the GIF.
+    speed : float, optional
+        Playback speed relative to real time.
+    arm_length : float, optional
+        Drawn arm length, m (default 4 % of the path's extent, for visibility).
+    dpi : int, optional
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    if fps < 1 or speed <= 0:
+        raise InvalidInputError(f"`fps` must be >= 1 and `speed` > 0; got {fps!r}, {speed!r}")
+    sim = _sim(result)
+    plt = _pyplot()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    fig, ax = plot_flight_3d(sim)
+    p, R = sim.position, quat_to_rotation(sim.quat_xyzw)
+    extent = float(np.max(np.ptp(np.vstack([p, sim.desired.position]), axis=0)))
+    arm = arm_length if arm_length is not None else 0.04 * max(extent, 1e-3)
+    step = max(1, round(speed / (fps * sim.control_period)))
+    frames = range(0, p.shape[0], step)
+    trail, = ax.plot([], [], [], color="C3", lw=2.0)
+    arms = [ax.plot([], [], [], color="k", lw=2.0)[0] for _ in range(2)]
+
+    def draw(k):
+        trail.set_data_3d(p[: k + 1, 0], p[: k + 1, 1], p[: k + 1, 2])
+        for j, body_axis in enumerate((0, 1)):
+            a = R[k][:, body_axis] * arm
+            seg = np.array([p[k] - a, p[k] + a])
+            arms[j].set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
+        return [trail, *arms]
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    out = Path(path)
+    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
+    plt.close(fig)
+    return out
