@@ -114,12 +114,12 @@ def _duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np
         arr = np.broadcast_to(arr, (m,)).astype(float)
         if np.any(arr <= 0):
             i = int(np.argmax(arr <= 0))
-            raise InvalidInputError(f"`{name}` must be positive; {name}[{i}]={arr[i]!r} s")
+            raise InvalidInputError(f"`{name}` must be positive; {name}[{i}]={float(arr[i])!r} s")
         bad = (arr < MIN_DURATION) | (arr > MAX_DURATION)
         if np.any(bad):
             i = int(np.argmax(bad))
             raise InvalidInputError(
-                f"`{name}[{i}]`={arr[i]!r} s is outside the planner's supported range "
+                f"`{name}[{i}]`={float(arr[i])!r} s is outside the planner's supported range "
                 f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
             )
         return arr
@@ -129,7 +129,7 @@ def _duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np
     if np.any(lo > hi):
         i = int(np.argmax(lo > hi))
         raise InvalidInputError(
-            f"`min_duration` exceeds `max_duration` for segment {i}: {lo[i]!r} s > {hi[i]!r} s"
+            f"`min_duration` exceeds `max_duration` for segment {i}: {float(lo[i])!r} s > {float(hi[i])!r} s"
         )
     return lo, hi
 
@@ -149,16 +149,31 @@ def _total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float
         raise InvalidInputError(f"`{name}` must be positive; got {value!r} s")
     if lo.sum() > s * (1.0 + 1e-12):
         raise InfeasibleError(
-            f"the sum of the minimum durations, {lo.sum()!r} s, exceeds `{name}`={s!r} s"
+            f"the sum of the minimum durations, {float(lo.sum())!r} s, exceeds `{name}`={s!r} s"
         )
     if total_duration is not None and hi.sum() < s * (1.0 - 1e-12):
         raise InfeasibleError(
-            f"the sum of the maximum durations, {hi.sum()!r} s, is below `total_duration`={s!r} s"
+            f"the sum of the maximum durations, {float(hi.sum())!r} s, is below `total_duration`={s!r} s"
         )
     return s, "equal" if total_duration is not None else "upper"
 
 
 _INITIAL_NAMES = ("nfabian", "trapezoid", "constant_speed")
+
+
+def _limit_ratio(shape: np.ndarray, limit: float) -> np.ndarray:
+    """Raise short durations so adjacent ones differ by at most ``sqrt(limit)``.
+
+    Keeps a heuristic starting point well inside the planner's accepted ratio; the
+    optimiser is then free to move up to the limit itself.
+    """
+    step = np.sqrt(limit)
+    out = shape.copy()
+    for i in range(1, out.size):
+        out[i] = max(out[i], out[i - 1] / step)
+    for i in range(out.size - 2, -1, -1):
+        out[i] = max(out[i], out[i + 1] / step)
+    return out
 
 
 def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) -> np.ndarray:
@@ -171,7 +186,7 @@ def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) 
         if np.any(t0 < lo) or np.any(t0 > hi):
             i = int(np.argmax((t0 < lo) | (t0 > hi)))
             raise InvalidInputError(
-                f"`initial[{i}]`={t0[i]!r} s lies outside its bounds [{lo[i]!r}, {hi[i]!r}] s"
+                f"`initial[{i}]`={float(t0[i])!r} s lies outside its bounds [{float(lo[i])!r}, {float(hi[i])!r}] s"
             )
         return t0
     name = "nfabian" if initial is None else initial
@@ -189,6 +204,7 @@ def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) 
         shape = initial_guess.trapezoidal_durations(pts, 1.0, 1.0)
     else:
         shape = initial_guess.constant_speed_durations(pts, 1.0)
+    shape = _limit_ratio(shape, energy.ratio_limit)
     if kind == "equal":
         return fit_total(shape, lo, hi, total)
     # the scale minimising a**(1-2r) E + w a S when E is homogeneous (zero fixed derivatives)

@@ -13,17 +13,24 @@ and Reid, 1974): ``2b + 1`` solves give every entry within ``b`` of the diagonal
 the entries of the true, dense Hessian decay fast away from the diagonal. A step is
 accepted when it lowers the KKT residual, which the L-BFGS-B line search cannot drive
 below about 1e-5 on long courses because it works with function values.
+
+The planner refuses adjacent durations whose ratio exceeds its accuracy limit
+(``MAX_DURATION_RATIO``, 30 for minimum snap). That limit is not modelled as a
+constraint: a trial point beyond it is refused (a large objective makes the line search
+step back; the polish halves its step), so a course whose optimum lies beyond the
+limit ends "not_converged" near it, with a logged warning, rather than with an error.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 from .plan import plan
-from .problem import parse_order
+from .problem import MAX_DURATION_RATIO, parse_order
 from .result import PlanResult
 from .sensitivity import duration_gradient
 
@@ -112,6 +119,20 @@ def kkt_residual(
     return violation(nu) / scale, nu
 
 
+def duration_ratio_limit(order: int) -> float:
+    """The planner's largest accepted ratio of adjacent durations for order ``r``."""
+    limit = MAX_DURATION_RATIO
+    return float(limit[order]) if isinstance(limit, Mapping) else float(limit)
+
+
+class _RatioLimit(Exception):
+    """A finite-difference point fell outside the planner's duration-ratio limit."""
+
+
+#: Scaled objective returned for a trial point the planner would refuse (see the notes).
+_REFUSED = 1e10
+
+
 class Energy:
     """``E`` and ``dE/dT`` at given durations, with a one-entry cache and a solve count."""
 
@@ -124,8 +145,17 @@ class Energy:
         self._key: bytes | None = None
         self._value: tuple[PlanResult, float, np.ndarray] | None = None
 
+        self.ratio_limit = duration_ratio_limit(self.order)
+
     def times(self, durations: np.ndarray) -> np.ndarray:
         return self.start_time + np.concatenate([[0.0], np.cumsum(durations)])
+
+    def admissible(self, durations: np.ndarray) -> bool:
+        """Whether the planner accepts these durations (its adjacent-ratio limit)."""
+        if durations.size < 2:
+            return True
+        ratio = np.maximum(durations[1:] / durations[:-1], durations[:-1] / durations[1:])
+        return bool(ratio.max() <= self.ratio_limit * (1.0 - 1e-12))
 
     def __call__(self, durations: np.ndarray) -> tuple[PlanResult, float, np.ndarray]:
         key = np.asarray(durations, dtype=float).tobytes()
@@ -168,6 +198,8 @@ def box_minimise(
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
+        if not energy.admissible(t):
+            return _REFUSED, np.zeros_like(u)
         _, e, de = energy(t)
         f = (e + weight * t.sum()) / fscale
         g = t * (de + weight) / fscale
@@ -246,6 +278,11 @@ def _banded_hessian(energy, t, free, lo, hi, band: int) -> np.ndarray:
             continue
         tp = t.copy()
         tp[cols] += step[cols]
+        if not energy.admissible(tp):
+            tp[cols] -= 2.0 * step[cols]
+            step[cols] = -step[cols]
+        if not energy.admissible(tp):
+            raise _RatioLimit
         _, _, g1 = energy(tp)
         dg = g1 - g0
         for k in range(band + 1):
@@ -309,7 +346,11 @@ def polish(energy, weight, t, lo, hi, total, kind, run, tol, max_steps: int = 30
         free = ~(at_lo | at_hi)
         if not free.any():
             break
-        hband = _banded_hessian(energy, t, free, lo, hi, HESSIAN_BAND)
+        try:
+            hband = _banded_hessian(energy, t, free, lo, hi, HESSIAN_BAND)
+        except _RatioLimit:
+            run.message = "Newton polish stopped at the planner's duration-ratio limit"
+            break
         slack = (total - t.sum()) if equality else 0.0
         d, _ = _newton_step(hband, g, free, equality, slack)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -318,6 +359,9 @@ def polish(energy, weight, t, lo, hi, total, kind, run, tol, max_steps: int = 30
         improved = False
         for _ in range(8):
             trial = np.clip(t + alpha * d, lo, hi)
+            if not energy.admissible(trial):
+                alpha *= 0.5
+                continue
             _, _, de_trial = energy(trial)
             res, nu_trial = kkt_residual(
                 de_trial, weight, trial, lo, hi, total, "equal" if equality else "none"

@@ -273,7 +273,7 @@ def plan_through_hoops(
     if not check.passed or np.any(check.margins < mg - 1e-9):
         j = int(np.argmin(check.margins))
         raise InfeasibleError(
-            f"the optimised trajectory misses hoop {j}: margin {check.margins[j]!r} m < {mg!r} m"
+            f"the optimised trajectory misses hoop {j}: margin {float(check.margins[j])!r} m < {mg!r} m"
         )
     status = "converged" if residual <= tol else "not_converged"
     if status != "converged":

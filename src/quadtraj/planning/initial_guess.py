@@ -68,7 +68,7 @@ def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration: float) ->
     if np.any(out <= 0):
         i = int(np.argmax(out <= 0))
         raise InvalidInputError(
-            f"`waypoints`: segment {i} has length {lengths[i]!r} m, so its duration would be "
+            f"`waypoints`: segment {i} has length {float(lengths[i])!r} m, so its duration would be "
             "0 s; remove the repeated waypoint or pass `min_duration` > 0"
         )
     return out

@@ -1,0 +1,225 @@
+"""Time allocation: exact gradients, KKT points, bounds, search and errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from quadtraj.errors import InfeasibleError, InvalidInputError
+from quadtraj.planning.allocation import KKT_TOLERANCE, allocate_times, kkt_residual
+from quadtraj.planning.allocation_solver import duration_ratio_limit
+from quadtraj.planning.plan import plan
+from quadtraj.planning.problem import MIN_DURATION
+from quadtraj.planning.sensitivity import duration_gradient, waypoint_gradient
+
+PAPER_NODES = np.array(
+    [[0.0426, -0.0743, -0.5], [1.3905, 1.2813, 0.25], [1.7822, 2.3309, 0.75], [3.4758, 3.4679, 0.0]]
+)
+
+
+def _energy(waypoints, durations, order="snap", **kw) -> float:
+    return plan(waypoints, np.r_[0.0, np.cumsum(durations)], order, **kw).cost
+
+
+def _fd_gradient(waypoints, durations, order="snap", rel=1e-5, **kw) -> np.ndarray:
+    """Central differences of the planner's cost, independent of the analytic formula."""
+    g = np.zeros(durations.size)
+    for i in range(durations.size):
+        h = rel * durations[i]
+        up, dn = durations.copy(), durations.copy()
+        up[i] += h
+        dn[i] -= h
+        g[i] = (_energy(waypoints, up, order, **kw) - _energy(waypoints, dn, order, **kw)) / (2 * h)
+    return g
+
+
+CONDITIONS = [
+    {},
+    {"start": {1: [0.5, -0.2, 0.1]}, "end": "free"},
+    {"derivatives": {2: {1: [0.0, 1.0, 0.0]}}},
+]
+
+
+@pytest.mark.parametrize("order", ["jerk", "snap", 2, 5])
+@pytest.mark.parametrize("conditions", CONDITIONS)
+def test_duration_gradient_matches_finite_differences(order, conditions):
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        w = rng.normal(size=(6, 3))
+        t = rng.uniform(0.4, 2.5, size=5)
+        res = plan(w, np.r_[0.0, np.cumsum(t)], order, **conditions)
+        exact = duration_gradient(res)
+        fd = _fd_gradient(w, t, order, **conditions)
+        np.testing.assert_allclose(exact, fd, rtol=2e-6, atol=2e-6 * np.abs(exact).max())
+
+
+def test_waypoint_gradient_matches_finite_differences():
+    rng = np.random.default_rng(3)
+    w = rng.normal(size=(5, 2))
+    times = np.r_[0.0, np.cumsum(rng.uniform(0.5, 2.0, size=4))]
+    kw = {"start": {1: [1.0, 0.0]}}
+    exact = waypoint_gradient(plan(w, times, **kw))
+    fd = np.zeros_like(w)
+    for i in range(w.shape[0]):
+        for d in range(w.shape[1]):
+            up, dn = w.copy(), w.copy()
+            up[i, d] += 1e-6
+            dn[i, d] -= 1e-6
+            fd[i, d] = (plan(up, times, **kw).cost - plan(dn, times, **kw).cost) / 2e-6
+    np.testing.assert_allclose(exact, fd, rtol=1e-6, atol=1e-6 * np.abs(exact).max())
+
+
+def _check_kkt_by_finite_differences(res, w, lo, hi, weight, total=None, tol=1e-5):
+    """KKT conditions from an independent finite-difference gradient."""
+    t = res.durations
+    g = _fd_gradient(w, t) + weight
+    at_lo = np.isclose(t, lo, rtol=1e-9, atol=0)
+    at_hi = np.isclose(t, hi, rtol=1e-9, atol=0)
+    free = ~(at_lo | at_hi)
+    scale = np.abs(g - weight).max() + weight
+    nu = -np.median(g[free]) if (total is not None and free.any()) else 0.0
+    assert np.all(np.abs(g[free] + nu) <= tol * scale)
+    assert np.all(g[at_lo] + nu >= -tol * scale)  # pushing against the lower bound
+    assert np.all(g[at_hi] + nu <= tol * scale)
+
+
+def test_free_total_optimum_is_a_kkt_point_with_the_scaling_identity():
+    rng = np.random.default_rng(11)
+    w = np.cumsum(rng.normal(size=(8, 3)), axis=0)
+    res = allocate_times(w, "snap", time_weight=2.0)
+    assert res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
+    _check_kkt_by_finite_differences(res, w, 1e-4, 1e4, 2.0)
+    # rest to rest the energy scales as a**(1 - 2r) with the durations; stationarity in
+    # the common scale gives E = w * sum(T) / (2r - 1) exactly at the optimum
+    assert res.energy == pytest.approx(2.0 * res.durations.sum() / 7.0, rel=1e-7)
+    assert res.objective == pytest.approx(res.energy + 2.0 * res.durations.sum(), rel=1e-14)
+    assert res.energy == pytest.approx(res.trajectory.cost(4), rel=1e-10)
+    np.testing.assert_allclose(res.times, np.r_[0.0, np.cumsum(res.durations)], rtol=1e-14)
+
+
+def test_bounds_and_fixed_total_hold_on_the_papers_course():
+    res = allocate_times(PAPER_NODES, "snap", 1.0, 1.0, 3.0, total_duration=6.0)
+    assert res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
+    assert np.all(res.durations >= 1.0) and np.all(res.durations <= 3.0)
+    assert res.times[-1] == pytest.approx(6.0, abs=1e-12)
+    _check_kkt_by_finite_differences(res, PAPER_NODES, 1.0, 3.0, 1.0, total=6.0)
+    assert res.durations[1] == pytest.approx(1.0, abs=1e-12)  # the lower bound is active
+
+
+def test_grid_search_finds_no_better_point_with_a_fixed_total():
+    w = PAPER_NODES
+    res = allocate_times(w, "snap", 1.0, 1.0, 3.0, total_duration=6.0)
+    best = np.inf
+    for t1 in np.linspace(1.0, 3.0, 41):
+        for t2 in np.linspace(1.0, 3.0, 41):
+            t3 = 6.0 - t1 - t2
+            if 1.0 <= t3 <= 3.0:
+                best = min(best, _energy(w, np.array([t1, t2, t3])))
+    assert res.energy <= best + 1e-9
+
+
+def test_grid_search_finds_no_better_point_with_a_free_total():
+    w = np.array([[0.0, 0.0], [1.0, 0.5], [1.5, 2.0]])
+    res = allocate_times(w, "jerk", 0.5, 0.3, 4.0)
+    grid = np.linspace(0.3, 4.0, 75)
+    best = min(_energy(w, np.array([a, b]), "jerk") + 0.5 * (a + b) for a in grid for b in grid)
+    assert res.objective <= best + 1e-9
+
+
+def test_multi_start_finds_no_better_point():
+    rng = np.random.default_rng(5)
+    w = np.cumsum(rng.normal(size=(5, 3)), axis=0)
+    res = allocate_times(w, "snap", 1.0, 0.5, 4.0, total_duration=8.0)
+    for _ in range(6):
+        x0 = rng.dirichlet(np.ones(4)) * 8.0
+        x0 = np.clip(x0, 0.5, 4.0)
+        other = minimize(
+            lambda t: _energy(w, t),
+            x0,
+            method="SLSQP",
+            bounds=[(0.5, 4.0)] * 4,
+            constraints=[{"type": "eq", "fun": lambda t: t.sum() - 8.0}],
+            options={"ftol": 1e-12, "maxiter": 300},
+        )
+        assert res.energy <= other.fun + 1e-7 * other.fun
+
+
+def test_upper_bound_on_the_total():
+    rng = np.random.default_rng(2)
+    w = np.cumsum(rng.normal(size=(5, 3)), axis=0)
+    free = allocate_times(w, "snap", 1.0)
+    loose = allocate_times(w, "snap", 1.0, max_total_duration=2.0 * free.durations.sum())
+    np.testing.assert_allclose(loose.durations, free.durations, rtol=1e-5)
+    cap = 0.8 * free.durations.sum()
+    tight = allocate_times(w, "snap", 1.0, max_total_duration=cap)
+    fixed = allocate_times(w, "snap", 1.0, total_duration=cap)
+    assert tight.durations.sum() == pytest.approx(cap, rel=1e-12)
+    np.testing.assert_allclose(tight.durations, fixed.durations, rtol=1e-5)
+    assert tight.status == "converged"
+
+
+@pytest.mark.parametrize("initial", ["nfabian", "trapezoid", "constant_speed", None])
+def test_initial_guesses_reach_the_same_optimum(initial):
+    w = PAPER_NODES
+    res = allocate_times(w, "snap", 1.0, 0.5, 5.0, initial=initial)
+    ref = allocate_times(w, "snap", 1.0, 0.5, 5.0, initial=[1.0, 1.0, 1.0])
+    np.testing.assert_allclose(res.durations, ref.durations, rtol=1e-5)
+
+
+def test_long_course_converges():
+    rng = np.random.default_rng(0)
+    w = np.cumsum(rng.normal(size=(201, 3)), axis=0)
+    res = allocate_times(w, "snap", 1.0, 0.2, 5.0, total_duration=300.0)
+    assert res.status == "converged"
+    assert res.durations.sum() == pytest.approx(300.0, rel=1e-13)
+    assert np.all((res.durations >= 0.2) & (res.durations <= 5.0))
+
+
+def test_kkt_residual_detects_a_non_stationary_point():
+    res = plan(PAPER_NODES, [0.0, 2.0, 4.0, 6.0])
+    value, _ = kkt_residual(duration_gradient(res), 1.0, np.full(3, 2.0), 1.0, 3.0, 6.0, "equal")
+    assert value > 0.1
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"min_duration": 2.5, "total_duration": 6.0}, InfeasibleError, "sum of the minimum"),
+        ({"max_duration": 1.5, "total_duration": 6.0}, InfeasibleError, "sum of the maximum"),
+        ({"min_duration": 2.5, "max_total_duration": 6.0}, InfeasibleError, "sum of the minimum"),
+        ({"min_duration": 2.0, "max_duration": 1.0}, InvalidInputError, "exceeds `max_duration`"),
+        ({"min_duration": 0.0}, InvalidInputError, r"`min_duration` must be positive"),
+        ({"max_duration": [1.0, -1.0, 2.0]}, InvalidInputError, r"max_duration\[1\]=-1.0"),
+        ({"min_duration": [1.0, 1.0]}, InvalidInputError, r"shape \(3,\)"),
+        ({"min_duration": MIN_DURATION / 10}, InvalidInputError, "supported range"),
+        ({"total_duration": -1.0}, InvalidInputError, "`total_duration` must be positive"),
+        ({"total_duration": 6.0, "max_total_duration": 7.0}, InvalidInputError, "at most one"),
+        ({"time_weight": -1.0}, InvalidInputError, "`time_weight` must be >= 0"),
+        ({"time_weight": 0.0}, InvalidInputError, "no minimiser"),
+        ({"initial": [1.0, 0.0, 1.0]}, InvalidInputError, r"initial\[1\]"),
+        ({"initial": "magic"}, InvalidInputError, "`initial` must be"),
+    ],
+)
+def test_bad_input_raises(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        allocate_times(PAPER_NODES, "snap", **kwargs)
+
+
+def test_single_waypoint_raises():
+    with pytest.raises(InvalidInputError, match="at least 2 points"):
+        allocate_times([[0.0, 0.0]])
+
+
+def test_optimum_beyond_the_planners_ratio_limit_is_reported_not_raised(caplog):
+    # a 1 mm hop next to a 100 m leg: the optimal snap durations would differ by more
+    # than the planner accepts, so the optimiser stops near the limit and says so
+    limit = duration_ratio_limit(4)
+    w = np.array([[0.0], [1e-3], [100.0]])
+    jerk = allocate_times(w, "jerk", 1.0)  # its optimum shows how uneven they want to be
+    assert jerk.status == "converged"
+    assert jerk.durations.max() / jerk.durations.min() > limit
+    with caplog.at_level("WARNING"):
+        res = allocate_times(w, "snap", 1.0, max_iterations=50)
+    assert res.status == "not_converged" and "KKT residual" in caplog.text
+    assert res.durations.max() / res.durations.min() <= limit
