@@ -291,6 +291,22 @@ def cell(rec: dict, key: str = "median") -> str:
     return rec.get("skip", "-") if key not in rec else fmt_time(rec[key])
 
 
+def source_info() -> str:
+    """Where the timed quadtraj comes from, with its git commit and whether src/ is modified."""
+    import quadtraj
+
+    root = Path(quadtraj.__file__).resolve().parents[2]
+    try:
+        git = ["git", "-C", str(root)]
+        head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run([*git, "status", "--porcelain", "--", "src"], capture_output=True,
+                               text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return f"quadtraj from {root} (not a git checkout)"
+    return f"quadtraj from {root} at {head}" + (" with uncommitted changes in src/" if dirty else "")
+
+
 def machine_info() -> str:
     import scipy
 
@@ -310,7 +326,8 @@ def print_tables(peers, records, batch, command) -> None:
     names = [p.name for p in peers]
     print("## Time per call (median); ratio = peer / quadtraj (> 1: quadtraj faster)\n")
     print(f"Command: `{command}`  ")
-    print(f"Machine: {machine_info()}\n")
+    print(f"Machine: {machine_info()}  ")
+    print(f"Source: {source_info()}\n")
     head = "| segments | " + " | ".join(
         [names[0]] + [f"{n} | ratio" for n in names[1:]]) + " |"
     print(head)

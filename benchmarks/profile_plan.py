@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_plan import paper_case, random_walk
+from bench_plan import PAPER_TIMES, paper_batch, paper_case, random_walk
 from quadtraj import polynomial
-from quadtraj.planning import MinimumDerivativeProblem, plan, solve
+from quadtraj.planning import MinimumDerivativeProblem, plan, plan_batch, solve
 from quadtraj.planning import problem as problem_module
 from quadtraj.planning import solver as solver_module
 
@@ -64,7 +64,7 @@ def cprofile(waypoints, times, calls: int, top: int = 18) -> None:
     print(text[text.index("   ncalls"):].rstrip() if "   ncalls" in text else text)
 
 
-def line_profile(waypoints, times, calls: int) -> None:
+def line_profile(waypoints, times, calls: int, entry=plan) -> None:
     try:
         from line_profiler import LineProfiler
     except ImportError:
@@ -78,11 +78,21 @@ def line_profile(waypoints, times, calls: int) -> None:
     lp.add_function(problem_module.MinimumDerivativeProblem.__init__)
     lp.add_function(problem_module.MinimumDerivativeProblem._check_durations)
     lp.add_function(polynomial.PiecewisePolynomial._init)
-    wrapped = lp(plan)
+    wrapped = lp(entry)
     for _ in range(calls):
         wrapped(waypoints, times)
     out = io.StringIO()
-    lp.print_stats(stream=out, output_unit=1e-6, stripzeros=True)
+    try:
+        lp.print_stats(stream=out, output_unit=1e-6, stripzeros=True)
+    except Exception as exc:  # the source changed under the profiler: print raw line times
+        out = io.StringIO()
+        print(f"(source unreadable: {exc}; line numbers and microseconds only)", file=out)
+        for (filename, _, name), lines in lp.get_stats().timings.items():
+            if lines:
+                print(f"{Path(filename).name}:{name}", file=out)
+                for lineno, hits, total in lines:
+                    print(f"  line {lineno}: {hits} hits, {total * lp.get_stats().unit * 1e6:.0f} us",
+                          file=out)
     print(out.getvalue())
 
 
@@ -91,6 +101,8 @@ def main(argv=None) -> None:
     parser.add_argument("--segments", type=int, nargs="+", default=[3, 100_000, 1_000_000])
     parser.add_argument("--calls", type=int, default=2000, help="calls for the paper's case")
     parser.add_argument("--no-lines", action="store_true", help="skip the per-line profile")
+    parser.add_argument("--batch", type=int, default=0,
+                        help="also profile plan_batch on this many paper-size problems")
     args = parser.parse_args(argv)
     for m in args.segments:
         waypoints, times = paper_case() if m == 3 else random_walk(m)
@@ -103,6 +115,27 @@ def main(argv=None) -> None:
         print()
         if not args.no_lines:
             line_profile(waypoints, times, calls)
+    if args.batch:
+        profile_batch(args.batch, not args.no_lines)
+
+
+def profile_batch(size: int, lines: bool) -> None:
+    waypoints = paper_batch(size)
+    print(f"# plan_batch, {size} paper-size problems (4 nodes, 3 axes), 5 calls\n")
+    run = lambda w, t: plan_batch(w, t)  # noqa: E731
+    run(waypoints, PAPER_TIMES)
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(5):
+        run(waypoints, PAPER_TIMES)
+    prof.disable()
+    out = io.StringIO()
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(18)
+    text = out.getvalue()
+    print(text[text.index("   ncalls"):].rstrip() if "   ncalls" in text else text)
+    print()
+    if lines:
+        line_profile(waypoints, PAPER_TIMES, 5, entry=plan_batch)
 
 
 if __name__ == "__main__":
