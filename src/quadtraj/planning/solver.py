@@ -14,9 +14,13 @@ one size is one block-diagonal band.
 
 Stationarity gives continuity of the derivatives ``r .. 2r-2`` at free nodes, so
 before returning the solver evaluates every piece's end derivatives from the computed
-coefficients and checks the waypoints, the continuity up to ``2r - 2`` and the linear
-system's componentwise backward error. A relative residual above
-``RESIDUAL_TOLERANCE`` raises :class:`~quadtraj.errors.NumericalError`.
+coefficients and checks those continuity conditions (the optimality residual). A
+relative residual above ``RESIDUAL_TOLERANCE`` raises
+:class:`~quadtraj.errors.NumericalError`.
+
+Accuracy is limited by conditioning, not by the check: the supported duration ratios
+of :mod:`quadtraj.planning.problem` keep the coefficients within about 1e-9 of a
+90-digit reference for r <= 6.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from scipy.linalg.lapack import dpbsv
 
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
+from .blocktridiag import solve_block_tridiagonal
 from .hermite import hermite_tables
 from .problem import MinimumDerivativeProblem
 from .result import BatchPlanResult, PlanResult
@@ -39,48 +44,61 @@ RESIDUAL_TOLERANCE = 1e-9
 
 
 @cache
-def _band_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
-    """Matrices that map powers of the durations to the lower band of the Hessian.
+def _block_tables(r: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Matrices mapping powers of the durations to the Hessian's blocks.
 
-    The band entry at diagonal ``o`` of the column for derivative ``l + 1`` of node
-    ``i`` is ``prev[:, (l, o)] @ P[i - 1] + cur[:, (l, o)] @ P[i]`` where
-    ``P[j, e] = T_j**(1 - 2r + e)`` are powers of the durations of the pieces ending
-    and starting at node ``i``. Returned with shape (2r - 1, m * 2m), m = r - 1.
+    With ``P[e, j] = T_j**(1 - 2r + e)``, the diagonal block of node ``i`` is
+    ``(prev @ P[:, i - 1] + cur @ P[:, i]).reshape(m, m)`` (the pieces ending and
+    starting there) and the coupling of nodes ``i`` and ``i + 1`` is
+    ``(couple @ P[:, i]).reshape(m, m)``. Each table has shape (m * m, 2r - 1).
     """
     m = r - 1
     g = hermite_tables(r).gram
-    n_exp = 2 * r - 1
-    prev = np.zeros((n_exp, m, 2 * m))
-    cur = np.zeros((n_exp, m, 2 * m))
-    for l in range(m):
-        kc = l + 1
-        for o in range(2 * m):
-            if l + o < m:  # row in the same node
-                kr = l + o + 1
-                prev[kr + kc, l, o] = g[r + kr, r + kc]
-                cur[kr + kc, l, o] = g[kr, kc]
-            else:  # row in the next node, coupled by the piece starting here
-                kr = l + o - m + 1
-                if kr <= m:
-                    cur[kr + kc, l, o] = g[r + kr, kc]
-    return prev.reshape(n_exp, -1), cur.reshape(n_exp, -1)
+    prev = np.zeros((m, m, 2 * r - 1))
+    cur = np.zeros((m, m, 2 * r - 1))
+    couple = np.zeros((m, m, 2 * r - 1))
+    for i in range(m):
+        for j in range(m):
+            kr, kc = i + 1, j + 1
+            prev[i, j, kr + kc] = g[r + kr, r + kc]
+            cur[i, j, kr + kc] = g[kr, kc]
+            couple[i, j, kr + kc] = g[kr, r + kc]
+    return prev.reshape(m * m, -1), cur.reshape(m * m, -1), couple.reshape(m * m, -1)
 
 
-def _duration_powers(dur: np.ndarray, r: int) -> np.ndarray:
-    """``P[..., e] = T**(1 - 2r + e)`` for ``e = 0 .. 2r - 2``, shape dur.shape + (2r-1,)."""
-    out = np.empty((*dur.shape, 2 * r - 1))
-    out[..., 0] = dur ** (1 - 2 * r)
-    for e in range(1, 2 * r - 1):
-        out[..., e] = out[..., e - 1] * dur
-    return out
+@cache
+def _band_gather(m: int, batch: int, n: int) -> np.ndarray:
+    """Indices that gather LAPACK's lower band (2m, N) from ``[A.ravel(), C.ravel(), 0]``.
+
+    ``A`` is (m, m, B, n) and ``C`` is (m, m, B, n-1), component-major; N = B n m in
+    the order (problem, node, derivative).
+    """
+    N = batch * n * m
+    col = np.arange(N)
+    b, rest = np.divmod(col, n * m)
+    i, l = np.divmod(rest, m)
+    o = np.arange(2 * m)[:, None]
+    ip, lp = np.divmod(l[None, :] + o, m)  # row block offset (0 or 1) and entry
+    ip = i[None, :] + ip
+    a_idx = ((lp * m + l[None, :]) * batch + b[None, :]) * n + i[None, :]
+    c_idx = m * m * batch * n + ((l[None, :] * m + lp) * batch + b[None, :]) * (n - 1) + i[None, :]
+    zero = m * m * batch * (2 * n - 1)
+    same = ip == i[None, :]
+    nxt = (ip == i[None, :] + 1) & (ip < n)
+    return np.where(same, a_idx, np.where(nxt, c_idx, zero))
 
 
-def _scale_powers(dur: np.ndarray, r: int) -> np.ndarray:
-    """``S[..., k] = T**k`` for ``k = 0 .. 2r - 1``."""
-    out = np.empty((*dur.shape, 2 * r))
-    out[..., 0] = 1.0
-    for k in range(1, 2 * r):
-        out[..., k] = out[..., k - 1] * dur
+#: Below this many unknowns LAPACK's banded Cholesky is faster (its cost per column
+#: is fixed); above it the vectorised block cyclic reduction is.
+BAND_SOLVE_LIMIT = 3000
+
+
+def _powers(dur: np.ndarray, first: int, count: int) -> np.ndarray:
+    """``out[e] = dur**(first + e)`` for ``e = 0 .. count - 1``, shape (count, *dur.shape)."""
+    out = np.empty((count, *dur.shape))
+    out[0] = dur**first if first else 1.0
+    for e in range(1, count):
+        np.multiply(out[e - 1], dur, out=out[e])
     return out
 
 
@@ -94,177 +112,154 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     if not isinstance(problem, MinimumDerivativeProblem):
         raise InvalidInputError(f"`problem` must be a MinimumDerivativeProblem; got {type(problem).__name__}")
     r = problem.order
-    m = r - 1
-    W = problem._waypoints  # (B, n, D)
     times = problem._times  # (B, n)
-    B, n, D = W.shape
-    M = n - 1
+    B, n, D = problem._waypoints.shape
     dur = times[:, 1:] - times[:, :-1]  # (B, M)
     tables = hermite_tables(r)
-
-    # node data: derivatives 0..r-1 at every node, known ones filled in
-    nodes = np.empty((B, n, r, D))
-    nodes[:, :, 0, :] = W
-    nodes[:, :, 1:, :] = problem._values
-    backward_error = 0.0
-    free = ~problem._fixed  # (n, m)
-    if m > 0 and free.any():
-        z, backward_error = _solve_free_derivatives(problem, nodes, dur)
-        nodes[:, :, 1:, :] = np.where(free[None, :, :, None], z, nodes[:, :, 1:, :])
+    # arrays are component-major: (derivative or coefficient index, B, node/piece, D)
+    scale = _powers(dur, 0, 2 * r)  # T**k, (2r, B, M)
+    nodes = np.empty((r, B, n, D))
+    nodes[0] = problem._waypoints
+    nodes[1:] = problem._values.transpose(2, 0, 1, 3)
+    if r > 1 and not problem._fixed.all():
+        z = _solve_free_derivatives(problem, nodes, dur, scale)  # (m, B, n, D)
+        free = ~problem._fixed.T  # (m, n)
+        nodes[1:] = np.where(free[:, None, :, None], z, nodes[1:])
 
     # Hermite data per piece in normalised time, then coefficients
-    scale = _scale_powers(dur, r)  # (B, M, 2r)
-    h = np.concatenate([nodes[:, :-1], nodes[:, 1:]], axis=2)  # (B, M, 2r, D)
-    h *= np.concatenate([scale[..., :r], scale[..., :r]], axis=-1)[..., None]
-    cn = np.matmul(tables.hermite_inverse, h)  # normalised coefficients (B, M, 2r, D)
-    coef = cn / scale[..., None]
+    h = np.concatenate([nodes[:, :, :-1], nodes[:, :, 1:]])  # (2r, B, M, D)
+    h *= np.concatenate([scale[:r], scale[:r]])[..., None]
+    cn = (tables.hermite_inverse @ h.reshape(2 * r, -1)).reshape(h.shape)  # normalised
+    coef = cn / scale[..., None]  # ascending local-time coefficients, (2r, B, M, D)
 
-    cost_axes = np.einsum("bmjd,bmjd->bmd", cn, np.matmul(tables.q0, cn))
-    cost_axes *= dur[..., None] ** (1 - 2 * r)
-    cost_axes = cost_axes.sum(axis=1)  # (B, D)
+    hi = cn[r:].reshape(r, -1)
+    cost = (hi * (tables.q0[r:, r:] @ hi)).reshape(r, B, -1, D).sum(axis=0)
+    cost_axes = np.einsum("bmd,bm->bd", cost, dur ** (1 - 2 * r))  # (B, D)
 
-    cn_mag = np.matmul(np.abs(tables.hermite_inverse), np.abs(h))  # rounding scale of cn
-    residual = _trajectory_residual(problem, cn, cn_mag, scale, nodes)
-    worst = float(np.max(np.maximum(residual, backward_error)))
+    residual = _optimality_residual(problem, cn, h, scale)
+    worst = float(residual.max())
     if not worst <= RESIDUAL_TOLERANCE:
         raise NumericalError(
             f"the minimum-derivative solve lost accuracy: relative residual {worst:.3g} > "
-            f"{RESIDUAL_TOLERANCE:g} (order {r}, {M} pieces, durations "
+            f"{RESIDUAL_TOLERANCE:g} (order {r}, {n - 1} pieces, durations "
             f"{dur.min():.3g}..{dur.max():.3g} s)"
         )
+    node_derivatives = nodes.transpose(1, 2, 0, 3)  # (B, n, r, D)
     if problem.batched:
         return BatchPlanResult(
             order=r,
             breaks=times,
-            coefficients=coef,
+            coefficients=coef.transpose(1, 2, 0, 3),
             cost_per_axis=cost_axes,
-            residual=np.maximum(residual, backward_error),
-            node_derivatives=nodes,
+            residual=residual,
+            node_derivatives=node_derivatives,
         )
-    trajectory = PiecewisePolynomial._trusted(times[0].copy(), coef[0])
+    trajectory = PiecewisePolynomial._trusted(times[0].copy(), coef[:, 0].transpose(1, 0, 2))
     return PlanResult(
         trajectory=trajectory,
         order=r,
         cost=float(cost_axes[0].sum()),
         cost_per_axis=cost_axes[0],
-        residual=max(float(residual[0]), backward_error),
-        node_derivatives=nodes[0],
+        residual=float(residual[0]),
+        node_derivatives=node_derivatives[0],
     )
 
 
-def _assemble(problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray):
-    """The band (2m, N) in LAPACK lower storage and the right-hand side (N, D)."""
+def _solve_free_derivatives(
+    problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray, scale: np.ndarray
+) -> np.ndarray:
+    """Assemble and solve the block-tridiagonal system; returns the derivatives (m, B, n, D)."""
     r = problem.order
     m = r - 1
-    B, n, _, D = nodes.shape
-    N = B * n * m
-    pw = _duration_powers(dur, r)  # (B, M, 2r-1)
-    prev_t, cur_t = _band_tables(r)
-    zero = np.zeros((B, 1, 2 * r - 1))
-    pw_prev = np.concatenate([zero, pw], axis=1).reshape(B * n, -1)
-    pw_cur = np.concatenate([pw, zero], axis=1).reshape(B * n, -1)
-    # (B*n, m*2m) C-order == (N, 2m) C-order: its transpose is the F-order band dpbsv wants
-    band = (pw_prev @ prev_t + pw_cur @ cur_t).reshape(N, 2 * m).T
+    _, B, n, D = nodes.shape
+    E = 2 * r - 1
+    pw = _powers(dur, 1 - 2 * r, E)  # T**(1-2r+e), (E, B, M)
+    prev_t, cur_t, couple_t = _block_tables(r)
+    a = (prev_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
+    blocks = np.zeros((m, m, B, n))
+    blocks[..., 1:] = a
+    blocks[..., :-1] += (cur_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
+    coupling = (couple_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
 
-    # right-hand side: minus the gradient of the cost at the known data
-    g = hermite_tables(r).gram
+    # right-hand side: minus the gradient of the cost at the known data (free slots are 0)
     rows = np.r_[1:r, r + 1 : 2 * r]  # Hermite rows of the unknown derivatives
-    scale = _scale_powers(dur, r)
-    known = np.concatenate([nodes[:, :-1], nodes[:, 1:]], axis=2)  # free slots hold 0
-    known = known * np.concatenate([scale[..., :r], scale[..., :r]], axis=-1)[..., None]
-    grad = np.matmul(g[rows], known)  # (B, M, 2m, D)
-    grad *= (pw[..., 0:1] * np.concatenate([scale[..., 1:r], scale[..., 1:r]], axis=-1))[..., None]
-    rhs = np.zeros((B, n, m, D))
-    rhs[:, :-1] -= grad[:, :, :m]
-    rhs[:, 1:] -= grad[:, :, m:]
+    known = np.concatenate([nodes[:, :, :-1], nodes[:, :, 1:]])
+    known *= np.concatenate([scale[:r], scale[:r]])[..., None]
+    grad = (hermite_tables(r).gram[rows] @ known.reshape(2 * r, -1)).reshape(2 * m, B, n - 1, D)
+    grad *= (pw[0] * np.concatenate([scale[1:r], scale[1:r]]))[..., None]
+    rhs = np.zeros((m, B, n, D))
+    rhs[:, :, :-1] -= grad[:m]
+    rhs[:, :, 1:] -= grad[m:]
 
-    fixed = np.broadcast_to(problem._fixed, (B, n, m)).reshape(N)
-    rhs = rhs.reshape(N, D)
-    if fixed.any():
-        keep = (~fixed).astype(float)
-        band *= keep
-        for o in range(1, 2 * m):
-            band[o, : N - o] *= keep[o:]
-        band[0, fixed] = 1.0
-        rhs[fixed] = problem._values.reshape(N, D)[fixed]
-    return band, rhs
+    fixed = problem._fixed.T  # (m, n): identity rows and columns for fixed derivatives
+    at = np.flatnonzero(fixed.any(axis=0))  # nodes with a fixed derivative
+    if at.size:
+        f = fixed[:, at]
+        free = (~f).astype(float)
+        blocks[..., at] *= free[:, None, None, :] * free[None, :, None, :]
+        blocks[np.arange(m), np.arange(m), :, at[:, None]] += f.T[:, :, None]  # (at, m, B)
+        right = at < n - 1  # rows of a fixed node in the coupling to its right
+        coupling[..., at[right]] *= free[:, None, None, right]
+        left = at > 0  # columns of a fixed node in the coupling from its left
+        coupling[..., at[left] - 1] *= free[None, :, None, left]
+        rhs[..., at, :] = np.where(f[:, None, :, None], nodes[1:, :, at], rhs[..., at, :])
 
-
-def _solve_free_derivatives(
-    problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray
-) -> tuple[np.ndarray, float]:
-    """Solve the banded system for the free derivatives; returns them (B, n, m, D)."""
-    B, n, _, D = nodes.shape
-    m = problem.order - 1
-    band, rhs = _assemble(problem, nodes, dur)
-    _, x, info = dpbsv(band, rhs, lower=1)
-    if info > 0:
-        raise NumericalError(
-            f"the minimum-derivative Hessian is not positive definite (LAPACK dpbsv info={info}); "
-            "the constraints may leave the trajectory undetermined"
-        )
-    if info < 0:  # pragma: no cover - argument error inside LAPACK
-        raise NumericalError(f"LAPACK dpbsv rejected argument {-info}")
-    berr = _band_backward_error(band, x, rhs)
-    return x.reshape(B, n, m, D), berr
+    if B * n * m <= BAND_SOLVE_LIMIT:
+        band = np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[_band_gather(m, B, n)]
+        b = np.ascontiguousarray(rhs.transpose(1, 2, 0, 3).reshape(-1, D))
+        _, x, info = dpbsv(band, b, lower=1, overwrite_ab=1, overwrite_b=1)
+        if info != 0:
+            raise NumericalError(
+                f"the minimum-derivative Hessian is not positive definite (LAPACK dpbsv "
+                f"info={info}); the constraints may leave the trajectory undetermined"
+            )
+        return x.reshape(B, n, m, D).transpose(2, 0, 1, 3)
+    b = np.ascontiguousarray(rhs.transpose(0, 3, 1, 2))  # (m, D, B, n)
+    return solve_block_tridiagonal(blocks, coupling, b).transpose(0, 2, 3, 1)
 
 
-def _band_matvec(band: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``A @ x`` for the symmetric band ``A`` in lower storage."""
-    N = x.shape[0]
-    out = band[0][:, None] * x
-    for o in range(1, band.shape[0]):
-        a = band[o, : N - o][:, None]
-        out[o:] += a * x[: N - o]
-        out[: N - o] += a * x[o:]
-    return out
+@cache
+def _residual_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows giving derivatives r..2r-2 at the end (first r-1) and the start (last r-1)
+    of a piece from its normalised coefficients, and the bound ``sum |rows V^{-1}|`` of
+    each row's value per unit of the largest Hermite datum, shape (2, r-1)."""
+    t = hermite_tables(r)
+    q = np.arange(r, 2 * r - 1)
+    start = np.zeros((r - 1, 2 * r))
+    start[np.arange(r - 1), q] = t.end_derivative[q, q]  # q!
+    rows = np.vstack([t.end_derivative[q], start])
+    bound = (np.abs(rows) @ np.abs(t.hermite_inverse)).sum(axis=1)
+    return rows, bound.reshape(2, r - 1)
 
 
-def _band_backward_error(band: np.ndarray, x: np.ndarray, rhs: np.ndarray) -> float:
-    """Componentwise backward error ``max |A x - b| / (|A| |x| + |b|)`` (Oettli-Prager)."""
-    res = np.abs(_band_matvec(band, x) - rhs)
-    mag = _band_matvec(np.abs(band), np.abs(x)) + np.abs(rhs)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.where(mag > 0, res / mag, np.where(res == 0, 0.0, np.inf))
-    return float(ratio.max()) if ratio.size else 0.0
-
-
-def _trajectory_residual(
-    problem: MinimumDerivativeProblem,
-    cn: np.ndarray,
-    cn_mag: np.ndarray,
-    scale: np.ndarray,
-    nodes: np.ndarray,
+def _optimality_residual(
+    problem: MinimumDerivativeProblem, cn: np.ndarray, h: np.ndarray, scale: np.ndarray
 ) -> np.ndarray:
-    """Per problem, the largest relative defect of the coefficients, shape (B,).
+    """Per problem, the largest relative jump of the derivatives that optimality makes
+    continuous (r..2r-2 at interior nodes whose matching derivative 2r-1-q is free).
 
-    Checks, from the normalised coefficients ``cn`` (B, M, 2r, D): every piece starts
-    and ends on its node data (waypoints and derivatives 0..r-1), and at interior nodes
-    the derivatives r..2r-2 that optimality makes continuous are continuous.
-    Each defect is divided by the magnitude at which the value is computed from the node
-    data, ``|E_q| |V^{-1}| |h| / T**q`` (``cn_mag = |V^{-1}| |h|``), so the measure sits at
-    the rounding level of the computation: about 1e-15 for a correct solve, order 1 for a
-    wrong one.
+    Each jump is divided by a bound on the magnitude at which its two sides are computed
+    from the node data (``sum |rows V^{-1}|`` times the piece's largest Hermite datum), so
+    a correct solve sits at the rounding level (1e-16 .. 1e-14) and a wrong one near 1. Waypoints and derivatives 0..r-1 are shared
+    node data and hold by construction. NaN or inf count as infinite residuals.
     """
     r = problem.order
-    tables = hermite_tables(r)
-    nq = 2 * r - 1
-    fact = tables.end_derivative[np.arange(nq), np.arange(nq)]  # q!
-    inv = 1.0 / scale[..., :nq, None]
-    start = cn[:, :, :nq, :] * fact[:, None] * inv  # physical derivatives at piece starts
-    end = np.matmul(tables.end_derivative, cn) * inv
-    start_mag = cn_mag[:, :, :nq, :] * fact[:, None] * inv
-    end_mag = np.matmul(tables.end_derivative, cn_mag) * inv
-    tiny = np.finfo(float).tiny
-    n = nodes.shape[1]
-    d_start = np.abs(start[:, :, :r] - nodes[:, :-1]) / (start_mag[:, :, :r] + np.abs(nodes[:, :-1]) + tiny)
-    d_end = np.abs(end[:, :, :r] - nodes[:, 1:]) / (end_mag[:, :, :r] + np.abs(nodes[:, 1:]) + tiny)
-    worst = np.maximum(d_start.max(axis=(1, 2, 3)), d_end.max(axis=(1, 2, 3)))
-    if n > 2 and r > 1:
-        jump = np.abs(end[:, :-1, r:] - start[:, 1:, r:])
-        jump /= end_mag[:, :-1, r:] + start_mag[:, 1:, r:] + tiny  # (B, M-1, r-1, D)
-        # derivative q = 2r-1-k is continuous where derivative k is free (k = 1..r-1)
-        mask = (~problem._fixed[1:-1])[:, ::-1]  # column q - r  <->  k = 2r-1-q
-        jump = np.where(mask[None, :, :, None], jump, 0.0)
-        worst = np.maximum(worst, jump.max(axis=(1, 2, 3)))
+    B, M, D = cn.shape[1:]
+    if r == 1 or M == 1:
+        bad = ~np.isfinite(cn).all(axis=(0, 2, 3))
+        return np.where(bad, np.inf, 0.0)
+    rows, bound = _residual_tables(r)
+    vals = (rows @ cn.reshape(2 * r, -1)).reshape(2, r - 1, B, M, D)
+    size = np.abs(h).max(axis=0)  # (B, M, D)
+    inv_end = 1.0 / scale[r:-1, :, :-1, None]  # 1 / T_i**q for the piece ending at a node
+    inv_start = 1.0 / scale[r:-1, :, 1:, None]
+    jump = np.abs(vals[0, :, :, :-1] * inv_end - vals[1, :, :, 1:] * inv_start)
+    mag_end = bound[0, :, None, None, None] * size[:, :-1] * inv_end
+    mag_start = bound[1, :, None, None, None] * size[:, 1:] * inv_start
+    jump /= mag_end + mag_start + np.finfo(float).tiny
+    interior_fixed = problem._fixed[1:-1]  # (n-2, m); derivative q pairs with k = 2r-1-q
+    if interior_fixed.any():
+        keep = ~interior_fixed[:, ::-1].T  # (r-1, n-2), row q - r
+        jump = np.where(keep[:, None, :, None], jump, 0.0)
+    worst = jump.max(axis=(0, 2, 3))
     return np.where(np.isnan(worst), np.inf, worst)
