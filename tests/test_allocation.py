@@ -223,3 +223,25 @@ def test_optimum_beyond_the_planners_ratio_limit_is_reported_not_raised(caplog):
         res = allocate_times(w, "snap", 1.0, max_iterations=50)
     assert res.status == "not_converged" and "KKT residual" in caplog.text
     assert res.durations.max() / res.durations.min() <= limit
+
+
+@pytest.mark.parametrize("kind", ["equal", "upper", "none"])
+def test_kkt_residual_minimises_over_the_multiplier(kind):
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        g = rng.normal(size=6)
+        t = rng.choice([1.0, 2.0, 3.0], size=6)  # lower bound 1, upper 3, else free
+        value, nu = kkt_residual(g, 0.5, t, 1.0, 3.0, t.sum(), kind)
+        s = g + 0.5
+
+        def worst(n, s=s, t=t):
+            x = s + np.asarray(n, dtype=float)[..., None]
+            v = np.where(t == 1.0, np.maximum(-x, 0), np.abs(x))
+            return np.where(t == 3.0, np.maximum(x, 0), v).max(axis=-1)
+
+        grid = np.linspace(-5, 5, 20001)
+        grid = {"equal": grid, "upper": grid[grid >= 0], "none": np.array([0.0])}[kind]
+        brute = worst(grid).min()
+        scale = np.abs(g).max() + 0.5
+        assert value == pytest.approx(worst(nu) / scale, abs=1e-14)
+        assert value <= brute / scale + 1e-12

@@ -27,7 +27,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar
+from scipy.optimize import minimize
 
 from .plan import plan
 from .problem import MAX_DURATION_RATIO, parse_order
@@ -45,7 +45,7 @@ __all__ = [
 #: Augmented-Lagrangian rounds before the Newton polish takes over a fixed total.
 AL_ROUNDS = 1
 #: Projected-gradient tolerance of the L-BFGS-B stage (scaled objective, log durations).
-COARSE_GTOL = 1e-5
+COARSE_GTOL = 1e-4
 
 
 def kkt_residual(
@@ -96,12 +96,19 @@ def kkt_residual(
     at_lo = t <= np.asarray(lower) * (1.0 + active_tol)
     at_hi = t >= np.asarray(upper) * (1.0 - active_tol)
 
+    # every violation is one of max(0, -(g_i + nu)) (lower side: free or at a lower
+    # bound) and max(0, g_i + nu) (upper side: free or at an upper bound), so the worst
+    # is max(0, A - nu, B + nu), minimised exactly at nu = (A - B) / 2
+    fixed = at_lo & at_hi
+    lower_side = ~at_hi | fixed
+    upper_side = ~at_lo | fixed
+    lower_side &= ~fixed
+    upper_side &= ~fixed
+    a = float((-g[lower_side]).max(initial=-np.inf))
+    b = float(g[upper_side].max(initial=-np.inf))
+
     def violation(nu: float) -> float:
-        s = g + nu
-        v = np.where(at_lo, np.maximum(-s, 0.0), np.abs(s))
-        v = np.where(at_hi, np.maximum(s, 0.0), v)
-        v = np.where(at_lo & at_hi, 0.0, v)
-        return float(v.max(initial=0.0))
+        return max(0.0, a - nu, b + nu)
 
     scale = float(np.abs(de).max(initial=0.0)) + float(time_weight)
     scale = scale if scale > 0 else 1.0
@@ -109,13 +116,12 @@ def kkt_residual(
         total_kind == "upper" and total is not None and t.sum() >= total * (1.0 - active_tol)
     )
     nu = 0.0
-    if active:
-        span = float(np.abs(g).max(initial=0.0)) * 2.0 + 1e-300
-        lo_nu = 0.0 if total_kind == "upper" else -span
-        res = minimize_scalar(
-            violation, bounds=(lo_nu, span), method="bounded", options={"xatol": 1e-15 * span}
-        )
-        nu = float(res.x) if violation(float(res.x)) < violation(0.0) else 0.0
+    if active and np.isfinite(a) and np.isfinite(b):
+        nu = 0.5 * (a - b)
+    elif active:  # one side empty: any nu far enough removes its violations
+        nu = a if np.isfinite(a) else (-b if np.isfinite(b) else 0.0)
+    if total_kind == "upper":
+        nu = max(nu, 0.0)
     return violation(nu) / scale, nu
 
 
