@@ -245,3 +245,11 @@ def test_kkt_residual_minimises_over_the_multiplier(kind):
         scale = np.abs(g).max() + 0.5
         assert value == pytest.approx(worst(nu) / scale, abs=1e-14)
         assert value <= brute / scale + 1e-12
+
+
+def test_zero_time_weight_with_an_upper_total_fills_it():
+    res = allocate_times(PAPER_NODES, "snap", 0.0, max_total_duration=7.0)
+    assert res.durations.sum() == pytest.approx(7.0, rel=1e-12)
+    assert res.status == "converged"
+    assert res.objective == pytest.approx(res.energy)
+    assert not res.durations.flags.writeable

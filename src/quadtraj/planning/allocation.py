@@ -76,11 +76,12 @@ class AllocationResult:
     kkt_residual : float
         Relative first-order optimality residual (see :func:`kkt_residual`).
     iterations : int
-        L-BFGS-B iterations, summed over the augmented-Lagrangian rounds.
+        L-BFGS-B iterations plus Newton polish steps.
     evaluations : int
         Trajectory solves (cost and gradient evaluations).
     status : str
-        ``"converged"`` when ``kkt_residual <= KKT_TOLERANCE``, else ``"not_converged"``.
+        ``"converged"`` when ``kkt_residual <= tol`` (default :data:`KKT_TOLERANCE`),
+        else ``"not_converged"``.
     message : str
         The optimiser's last message.
     plan : PlanResult
@@ -98,6 +99,11 @@ class AllocationResult:
     status: str
     message: str
     plan: PlanResult
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr.flags.writeable = False
+    return arr
 
 
 def _duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.ndarray]:
@@ -257,7 +263,7 @@ def allocate_times(
         ``K_tau >= 0``, the price of one second in units of the energy. Default 1.
     min_duration, max_duration : float or array_like of shape (n - 1,), optional
         Bounds on every segment's duration, seconds. Default: the planner's supported
-        range ``[1e-4, 1e4]`` s.
+        range ``[MIN_DURATION, MAX_DURATION]`` of :mod:`quadtraj.planning.problem`.
     total_duration : float, optional
         Fix ``sum(T)``, seconds (the paper's ``t_f - t_0``). The time term is then
         constant and only the energy is minimised.
@@ -293,6 +299,13 @@ def allocate_times(
         The bounds cannot meet the total: ``sum(min_duration) > total`` or
         ``sum(max_duration) < total_duration``.
 
+    Notes
+    -----
+    The planner accepts adjacent durations whose ratio is at most its accuracy limit
+    (30 for minimum snap); the optimiser does not cross that limit, so a course whose
+    optimum lies beyond it (a very short segment next to a very long one) ends
+    "not_converged" next to the limit. Minimum jerk allows ratios up to 300.
+
     Examples
     --------
     >>> res = allocate_times([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], time_weight=1.0)
@@ -308,11 +321,13 @@ def allocate_times(
     m = w.shape[0] - 1
     lo, hi = _duration_bounds(m, min_duration, max_duration)
     total, kind = _total_constraint(lo, hi, total_duration, max_total_duration)
-    if weight == 0 and kind != "equal" and max_duration is None:
+    if weight == 0 and kind == "none" and max_duration is None:
         raise InvalidInputError(
-            "`time_weight`=0 with no `total_duration` and no `max_duration` has no minimiser: "
+            "`time_weight`=0 with no total and no `max_duration` has no minimiser: "
             "the energy decreases as the durations grow"
         )
+    if not tol > 0:
+        raise InvalidInputError(f"`tol` must be positive; got {tol!r}")
     t_start = float(as_float_array("start_time", start_time, ndim=0))
     energy = Energy(w, order, start, end, derivatives, t_start)
     t0 = _initial_durations(initial, w, lo, hi, total, kind, energy, weight)
@@ -334,8 +349,8 @@ def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResul
             run.message,
         )
     return AllocationResult(
-        times=energy.times(t),
-        durations=t,
+        times=_readonly(energy.times(t)),
+        durations=_readonly(np.array(t, dtype=float)),
         trajectory=result.trajectory,
         energy=float(e),
         objective=float(e + weight * t.sum()),
