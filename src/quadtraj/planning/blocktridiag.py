@@ -119,8 +119,8 @@ def solve_block_tridiagonal(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.n
         xl = _substitute(factor, _transpose(c_left))
         xr = _substitute(factor, c_right)
         xb = _substitute(factor, np.ascontiguousarray(b[..., 1::2]))
-        a_even = np.ascontiguousarray(a[..., 0::2])
-        b_even = np.ascontiguousarray(b[..., 0::2])
+        a_even = a[..., 0::2].copy()  # copies: updated in place below
+        b_even = b[..., 0::2].copy()
         a_even[..., :k] -= _product(c_left, xl)
         b_even[..., :k] -= _product(c_left, xb)
         c_prev = _transpose(c_right[..., : ke - 1])  # C_{j-1}^T for even j >= 2
