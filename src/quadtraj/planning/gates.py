@@ -25,6 +25,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from scipy.optimize import minimize
@@ -204,96 +205,61 @@ def plan_through_hoops(
         can be crossed with the margin), bounds that cannot meet the total, or a result
         that fails the exact passage check.
     """
-    ends = np.stack(
-        [as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))]
-    )
+    ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
     hoops = tuple(hoops)
     if not hoops or not all(isinstance(h, Hoop) for h in hoops):
         raise InvalidInputError(f"`hoops` must be a non-empty sequence of Hoop; got {hoops!r}")
-    vr, mg = (
-        float(as_float_array(n, v, ndim=0))
-        for n, v in (("vehicle_radius", vehicle_radius), ("margin", margin))
-    )
+    vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
+    mg = float(as_float_array("margin", margin, ndim=0))
     if vr < 0 or mg < 0:
         raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {vr!r}, {mg!r} m")
     rho = _usable_radii(hoops, vr, mg)
     m = len(hoops) + 1
     lo, hi = _duration_bounds(m, min_duration, max_duration)
     total, kind = _total_constraint(lo, hi, total_duration, max_total_duration)
-    conditions = {"start": start_derivatives, "end": goal_derivatives}
-    limits = {
-        "min_duration": min_duration,
-        "max_duration": max_duration,
-        "total_duration": total_duration,
-        "max_total_duration": max_total_duration,
-    }
-    centres = np.vstack([ends[0], [h.center for h in hoops], ends[1]])
-    first = allocate_times(
-        centres,
-        order,
-        time_weight,
-        **limits,
-        start=start_derivatives,
-        end=goal_derivatives,
+    allocate = partial(
+        allocate_times, order=order, time_weight=time_weight, min_duration=min_duration,
+        max_duration=max_duration, total_duration=total_duration,
+        max_total_duration=max_total_duration, start=start_derivatives, end=goal_derivatives,
         tol=tol,
-    )
-    objective = _JointObjective(
-        ends,
-        hoops,
-        order,
-        conditions,
-        float(time_weight),
-        max(first.objective, np.finfo(float).tiny),
-    )
-    z0 = np.concatenate([first.durations, np.zeros(2 * len(hoops))])
+    )  # fmt: skip
+    first = allocate(np.vstack([ends[0], [h.center for h in hoops], ends[1]]))
+    conditions = {"start": start_derivatives, "end": goal_derivatives}
+    scale = max(first.objective, np.finfo(float).tiny)
+    objective = _JointObjective(ends, hoops, order, conditions, float(time_weight), scale)
     res = minimize(
-        objective,
-        z0,
-        jac=True,
-        method="SLSQP",
-        bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
+        objective, np.concatenate([first.durations, np.zeros(2 * len(hoops))]), jac=True,
+        method="SLSQP", bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
         constraints=_constraints(m, rho, total, kind),
         options={"maxiter": int(max_iterations), "ftol": 1e-14},
-    )
+    )  # fmt: skip
     q = _onto_discs(res.x[m:], rho)
     waypoints = objective.waypoints(q)
-    t_init = np.clip(res.x[:m], lo, hi)
-    final = allocate_times(
-        waypoints,
-        order,
-        time_weight,
-        **limits,
-        start=start_derivatives,
-        end=goal_derivatives,
-        initial=t_init,
-        tol=tol,
-    )
+    final = allocate(waypoints, initial=np.clip(res.x[:m], lo, hi))
     residual = max(final.kkt_residual, _disc_residual(objective, final.plan, q, rho))
-    check = check_hoops(final.trajectory, hoops, vehicle_radius=vr)
-    if not check.passed or np.any(check.margins < mg - 1e-9):
-        j = int(np.argmin(check.margins))
-        raise InfeasibleError(
-            f"the optimised trajectory misses hoop {j}: margin {float(check.margins[j])!r} m < {mg!r} m"
-        )
+    check = _verify(final.trajectory, hoops, vr, mg)
     status = "converged" if residual <= tol else "not_converged"
     if status != "converged":
-        logger.warning(
-            "plan_through_hoops: KKT residual %.3g > tol %.3g (%s)", residual, tol, res.message
-        )
+        logger.warning("plan_through_hoops: KKT residual %.3g > tol %.3g (%s)", residual, tol,
+                       res.message)  # fmt: skip
     return GatePlan(
-        trajectory=final.trajectory,
-        waypoints=waypoints,
-        times=final.times,
-        durations=final.durations,
-        energy=final.energy,
-        objective=final.objective,
-        margins=check.margins,
-        check=check,
-        kkt_residual=float(residual),
-        iterations=int(res.nit),
-        status=status,
-        allocation=final,
-    )
+        trajectory=final.trajectory, waypoints=waypoints, times=final.times,
+        durations=final.durations, energy=final.energy, objective=final.objective,
+        margins=check.margins, check=check, kkt_residual=float(residual),
+        iterations=int(res.nit), status=status, allocation=final,
+    )  # fmt: skip
+
+
+def _verify(trajectory, hoops, vehicle_radius: float, margin: float) -> HoopCheck:
+    """The exact passage check; raises unless every hoop passes with ``margin``."""
+    check = check_hoops(trajectory, hoops, vehicle_radius=vehicle_radius)
+    if not check.passed or np.any(check.margins < margin - 1e-9):
+        j = int(np.argmin(check.margins))
+        raise InfeasibleError(
+            f"the optimised trajectory misses hoop {j}: margin "
+            f"{float(check.margins[j])!r} m < {margin!r} m"
+        )
+    return check
 
 
 def _constraints(m: int, rho: np.ndarray, total, kind) -> list[dict]:
