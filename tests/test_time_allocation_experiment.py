@@ -48,6 +48,8 @@ def test_energies_agree_with_an_independent_absolute_time_solve(result):
 def test_fmincon_like_runs_reach_our_optimum(result):
     runs = [h for h in result.hypotheses if h.name.startswith("fmincon-like")]
     assert len(runs) == 3
+    runs += [h for h in result.hypotheses if h.name.startswith("interior-point")]
+    assert len(runs) == 4
     for h in runs:
         np.testing.assert_allclose(h.node_times, result.node_times, atol=1e-3)
         assert h.energy >= result.energy - 1e-6  # the baseline is never better

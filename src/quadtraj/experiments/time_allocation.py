@@ -27,10 +27,11 @@ course does not depend on any solution. Margins are reported for a vehicle of ra
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar
+from scipy.optimize import Bounds, LinearConstraint, minimize, minimize_scalar
 
 from ..planning.allocation import AllocationResult, allocate_times, kkt_residual
 from ..planning.gates import GatePlan, plan_through_hoops
@@ -265,6 +266,30 @@ def _fmincon_like(start) -> Hypothesis:
     )  # fmt: skip
 
 
+def _interior_point(start) -> Hypothesis:
+    """scipy's trust-constr (an interior-point method, like fmincon's default) on FD."""
+    lo, hi = DURATION_BOUNDS
+
+    def energy(t):
+        return global_time_energy(np.r_[0.0, np.cumsum(t)], PAPER_WAYPOINTS)
+
+    cons = LinearConstraint(np.ones((1, 3)), TOTAL_DURATION, TOTAL_DURATION)
+    with warnings.catch_warnings():  # its quasi-Newton update warns on flat steps
+        warnings.simplefilter("ignore")
+        res = minimize(
+            energy, np.asarray(start, dtype=float), method="trust-constr",
+            bounds=Bounds(lo, hi), constraints=[cons], options={"maxiter": 1000},
+        )  # fmt: skip
+    times = np.r_[0.0, np.cumsum(res.x)]
+    return Hypothesis(
+        f"interior-point from {list(start)}",
+        "trust-constr (interior point, as fmincon's default), finite-difference gradients, "
+        f"absolute-time energy, started at durations {list(start)} s",
+        times, float(res.fun), global_time_energy(PAPER_NODE_TIMES, PAPER_WAYPOINTS),
+        float("nan"), float(np.abs(times - PAPER_NODE_TIMES).max()), int(res.nfev),
+    )  # fmt: skip
+
+
 def _hypotheses() -> tuple[Hypothesis, ...]:
     w = PAPER_WAYPOINTS
     chord = np.diff(w[:, :2], axis=0)
@@ -292,6 +317,7 @@ def _hypotheses() -> tuple[Hypothesis, ...]:
         _clearance_hypothesis(),
     ]
     out += [_fmincon_like(s) for s in ((2.0, 1.0, 3.0), (2.0, 2.0, 2.0), (1.5, 1.5, 3.0))]
+    out.append(_interior_point((2.0, 1.0, 3.0)))
     return tuple(out)
 
 
@@ -385,17 +411,20 @@ class TimeAllocationResult:
         """The comparison with the paper in words, with the numbers."""
         ratio = self.paper_energy / self.energy
         closest = min(self.hypotheses, key=lambda h: h.max_time_error)
-        fmincon = [h for h in self.hypotheses if h.name.startswith("fmincon-like")]
+        fmincon = [h for h in self.hypotheses if h.name.startswith(("fmincon-like", "interior"))]
+        round_number = plan(PAPER_WAYPOINTS, [0.0, 2.0, 3.0, 6.0]).cost
         reached = max(float(np.abs(h.node_times - self.node_times).max()) for h in fmincon)
         return (
             f"Our optimum {np.round(self.node_times, 4).tolist()} s has snap energy "
             f"{self.energy:.2f} (objective {self.objective:.2f}, KKT residual "
             f"{self.kkt_residual:.1e}). The paper's {self.paper_node_times.tolist()} s give "
             f"{self.paper_energy:.2f} ({ratio:.2f} times ours) and are not stationary: "
-            f"relative KKT residual {self.paper_kkt_residual:.2f}. No tested variant "
+            f"relative KKT residual {self.paper_kkt_residual:.2f}; even the round "
+            f"allocation [0, 2, 3, 6] s gives less, {round_number:.2f}. No tested variant "
             f"reproduces them; the closest, '{closest.name}', misses by "
-            f"{closest.max_time_error:.3f} s. fmincon-like runs (finite differences on an "
-            f"independent absolute-time energy) from three starts all end within "
+            f"{closest.max_time_error:.3f} s. fmincon-like runs (SLSQP from three starts "
+            f"and an interior-point method, finite differences on an independent "
+            f"absolute-time energy) all end within "
             f"{reached:.1e} s of our optimum, so ill-conditioning does not explain the "
             "difference either: the paper's run most likely stopped before convergence, "
             "or minimised something other than its Eq. 4."
