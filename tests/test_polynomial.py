@@ -213,3 +213,17 @@ def test_invalid_evaluation():
         traj(1.0, derivative=-1)
     with pytest.raises(InvalidInputError, match="`t` must be finite"):
         traj([1.0, np.nan])
+
+
+def test_per_piece_extrema_match_dense_sampling():
+    rng = np.random.default_rng(8)
+    times = np.array([0.0, 1.0, 2.5, 3.0])
+    traj = plan(rng.normal(size=(4, 2)), times, "snap").trajectory
+    ext = traj.extrema(1, per_piece=True)
+    assert ext.maximum.shape == (3, 2)
+    for i in range(3):
+        ts = np.linspace(times[i], times[i + 1], 20_001)
+        vals = traj(ts, 1)
+        np.testing.assert_allclose(ext.maximum[i], vals.max(axis=0), rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(ext.minimum[i], vals.min(axis=0), rtol=1e-7, atol=1e-9)
+        assert np.all((ext.argmax[i] >= times[i]) & (ext.argmax[i] <= times[i + 1]))

@@ -120,10 +120,10 @@ class Extrema:
     ----------
     derivative : int
         Which derivative (0 position, 1 velocity, ...).
-    minimum, maximum : ndarray, shape (D,)
-        Smallest and largest value on ``[t_0, t_M]``, per axis (units of the
-        trajectory divided by seconds**derivative).
-    argmin, argmax : ndarray, shape (D,)
+    minimum, maximum : ndarray, shape (D,) or (M, D)
+        Smallest and largest value on ``[t_0, t_M]`` (or on each piece), per axis
+        (units of the trajectory divided by seconds**derivative).
+    argmin, argmax : ndarray, shape (D,) or (M, D)
         Times (s) at which they occur.
     """
 
@@ -390,13 +390,20 @@ class PiecewisePolynomial:
         times = self._breaks[:-1, None] + s_safe * self.durations[:, None]
         return times.ravel(), vals.reshape(-1, vals.shape[-1]), np.isnan(s).ravel()
 
-    def extrema(self, derivative: int = 0) -> Extrema:
+    def extrema(self, derivative: int = 0, *, per_piece: bool = False) -> Extrema:
         """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
 
         Candidates are both ends of every piece and the real roots of the next
         derivative (companion-matrix eigenvalues in normalised time), each evaluated with
         its own piece. For a discontinuous trajectory the bound includes one-sided limits
         at the breaks (the supremum, not necessarily attained).
+
+        Parameters
+        ----------
+        derivative : int
+            0 position, 1 velocity, ...
+        per_piece : bool
+            If true, the extremes of every piece: arrays of shape (M, D) instead of (D,).
         """
         k = _check_derivative(derivative)
         nd = self._normalized_table(k + 1)
@@ -405,6 +412,16 @@ class PiecewisePolynomial:
         times, vals, pad = self._local_candidates(self._normalized_table(k), rows)
         lo = np.where(pad[:, None], np.inf, vals)
         hi = np.where(pad[:, None], -np.inf, vals)
+        if per_piece:
+            C = times.size // M
+            lo, hi, times = lo.reshape(M, C, D), hi.reshape(M, C, D), times.reshape(M, C)
+            i_min, i_max = np.argmin(lo, axis=1), np.argmax(hi, axis=1)
+            rows_m = np.arange(M)[:, None]
+            cols = np.arange(D)[None, :]
+            return Extrema(
+                k, lo[rows_m, i_min, cols], times[rows_m, i_min],
+                hi[rows_m, i_max, cols], times[rows_m, i_max],
+            )
         i_min, i_max = np.argmin(lo, axis=0), np.argmax(hi, axis=0)
         cols = np.arange(D)
         return Extrema(k, lo[i_min, cols], times[i_min], hi[i_max, cols], times[i_max])

@@ -1,0 +1,29 @@
+"""The paper's experiments (Section VI), one function each, returning typed results."""
+
+from .comparison import ComparisonResult, OrderSummary, compare_orders, paper_comparison_cases
+from .flight import (
+    FlightResult,
+    HelixPDResult,
+    TrajectoryFlights,
+    ZErrorEvidence,
+    fly_trajectory,
+    helix_geometric,
+    helix_pd,
+)
+from .time_allocation import TimeAllocationResult, time_allocation
+
+__all__ = [
+    "ComparisonResult",
+    "FlightResult",
+    "HelixPDResult",
+    "OrderSummary",
+    "TimeAllocationResult",
+    "TrajectoryFlights",
+    "ZErrorEvidence",
+    "compare_orders",
+    "fly_trajectory",
+    "helix_geometric",
+    "helix_pd",
+    "paper_comparison_cases",
+    "time_allocation",
+]

@@ -1,0 +1,29 @@
+"""File formats: missions, trajectories and what quadrotors fly."""
+
+from .crazyflie import decode_poly4d, encode_poly4d, read_crazyflie_csv, write_crazyflie_csv
+from .formats import FORMATS, export_trajectory, get_format, read_as
+from .mission import Mission, MissionError, dump_mission, load_mission, mission_from_dict
+from .rotorpy_adapter import RotorPyTrajectory
+from .setpoints import sample_setpoints, write_setpoints_csv
+from .trajectory_json import read_trajectory, write_trajectory
+
+__all__ = [
+    "FORMATS",
+    "Mission",
+    "MissionError",
+    "RotorPyTrajectory",
+    "decode_poly4d",
+    "dump_mission",
+    "encode_poly4d",
+    "export_trajectory",
+    "get_format",
+    "load_mission",
+    "mission_from_dict",
+    "read_as",
+    "read_crazyflie_csv",
+    "read_trajectory",
+    "sample_setpoints",
+    "write_crazyflie_csv",
+    "write_setpoints_csv",
+    "write_trajectory",
+]
