@@ -20,7 +20,9 @@ jerk zero at both ends), the same node times for every planner:
 
 Before timing, every peer's positions (dense samples) and snap cost are compared with
 ours on a small case. Times are medians of several repeats (the garbage collector off
-while timing, as in ``timeit``); each repeat of a fast call loops it for at least 20 ms.
+while timing, as in ``timeit``), taken round robin over the planners so that a slow
+phase of a shared machine hits them alike; each repeat of a fast call loops it for at
+least 20 ms.
 A peer is skipped at a size where one run is estimated (from its scaling between its two
 previous sizes, exponent at least 1) to take longer than ``--budget`` seconds; where the
 estimate is within a factor 10 of the budget, the first run goes to a subprocess that is
@@ -86,29 +88,51 @@ def paper_batch(size: int = BATCH, seed: int = SEED) -> np.ndarray:
 
 
 # -------------------------------------------------------------------------- timing
-def measure(fn, arg, repeat: int, budget: float) -> dict:
-    """Median seconds per call of ``fn(arg)`` after one warm-up call."""
+def measure_group(calls: dict, repeat: int, budget: float) -> dict:
+    """Median seconds per call of each ``fn(arg)`` in ``calls`` ({name: (fn, arg)}).
+
+    After one warm-up call each, the repeats go round robin over the planners, so a
+    slow phase of a noisy machine hits them alike. A call that raises is reported as
+    ``{"skip": ...}``.
+    """
     gc.collect()
     enabled = gc.isenabled()
     gc.disable()
+    out, plan_ = {}, {}
     try:
-        t0 = time.perf_counter()
-        fn(arg)
-        first = time.perf_counter() - t0
-        number = max(1, math.ceil(MIN_SAMPLE_SECONDS / max(first, 1e-9)))
-        reps = min(repeat, int(CELL_BUDGET_FACTOR * budget // (first * number)))
-        if reps < 1:
-            return {"median": first, "samples": 1, "number": 1, "warm": False}
-        samples = []
-        for _ in range(reps):
+        for name, (fn, arg) in calls.items():
             t0 = time.perf_counter()
-            for _ in range(number):
+            try:
                 fn(arg)
-            samples.append((time.perf_counter() - t0) / number)
+            except Exception as exc:
+                out[name] = {"skip": f"failed: {type(exc).__name__}: {exc}"}
+                continue
+            first = time.perf_counter() - t0
+            number = max(1, math.ceil(MIN_SAMPLE_SECONDS / max(first, 1e-9)))
+            reps = min(repeat, int(CELL_BUDGET_FACTOR * budget // (first * number)))
+            if reps < 1:
+                out[name] = {"median": first, "samples": 1, "number": 1, "warm": False}
+            else:
+                plan_[name] = (fn, arg, number, reps, [])
+        for rep in range(max((p[3] for p in plan_.values()), default=0)):
+            for fn, arg, number, reps, samples in plan_.values():
+                if rep < reps:
+                    t0 = time.perf_counter()
+                    for _ in range(number):
+                        fn(arg)
+                    samples.append((time.perf_counter() - t0) / number)
     finally:
         if enabled:
             gc.enable()
-    return {"median": float(np.median(samples)), "samples": reps, "number": number, "warm": True}
+    for name, (_, _, number, reps, samples) in plan_.items():
+        out[name] = {"median": float(np.median(samples)), "samples": reps, "number": number,
+                     "warm": True}
+    return out
+
+
+def measure(fn, arg, repeat: int, budget: float) -> dict:
+    """Median seconds per call of ``fn(arg)`` after one warm-up call."""
+    return measure_group({"call": (fn, arg)}, repeat, budget)["call"]
 
 
 def estimate(history: list[tuple[int, float]], segments: int) -> float | None:
@@ -208,37 +232,42 @@ def run_sizes(peers, sizes, repeat, budget, memory) -> dict:
     history: dict[str, list] = {p.name: [] for p in peers}
     for case, segments in [("paper", 3)] + [("walk", m) for m in sizes]:
         key = "paper" if case == "paper" else segments
-        records[key] = {}
+        row = records[key] = {}
         waypoints, times = make_case(case, segments)
+        calls = {}
         for index, peer in enumerate(peers):
             if peer.reason:
-                records[key][peer.name] = {"skip": "not importable"}
+                row[peer.name] = {"skip": "not importable"}
                 continue
             est = None if case == "paper" else estimate(history[peer.name], segments)
             if est is not None and est > budget:
-                records[key][peer.name] = {"skip": f"skipped (est. {est:.3g} s)"}
+                row[peer.name] = {"skip": f"skipped (est. {est:.3g} s)"}
                 continue
             rec = probe_run(index, case, segments, est, budget, memory)
             if "error" in rec:
                 note = f"; est. {est:.3g} s" if est is not None else ""
-                records[key][peer.name] = {"skip": f"skipped ({rec['error']}{note})"}
+                row[peer.name] = {"skip": f"skipped ({rec['error']}{note})"}
                 if rec.get("timeout"):  # a lower bound for the later sizes' estimates
                     history[peer.name].append((segments, budget))
                 continue
+            row[peer.name] = rec
             if rec.get("seconds", 0.0) > CELL_BUDGET_FACTOR * budget:  # too slow to repeat
                 rec.update(median=rec["seconds"], samples=1, number=1, warm=False)
-            else:
-                try:
-                    rec.update(measure(peer.solve, peer.prepare(waypoints, times), repeat, budget))
-                except Exception as exc:
-                    records[key][peer.name] = {"skip": f"failed: {type(exc).__name__}: {exc}"}
-                    continue
-            records[key][peer.name] = rec
-            if case != "paper":
-                history[peer.name].append((segments, rec["median"]))
-            print(f"  {key!s:>8} {peer.name:<22} {fmt_time(rec['median'])}"
-                  f" (median of {rec['samples']} x {rec['number']})", flush=True)
-        del waypoints, times
+                continue
+            try:
+                calls[peer.name] = (peer.solve, peer.prepare(waypoints, times))
+            except Exception as exc:
+                row[peer.name] = {"skip": f"failed: {type(exc).__name__}: {exc}"}
+        for name, timed in measure_group(calls, repeat, budget).items():
+            row[name] = {**row[name], **timed} if "skip" not in timed else timed
+        for peer in peers:
+            rec = row[peer.name]
+            if "median" in rec:
+                if case != "paper":
+                    history[peer.name].append((segments, rec["median"]))
+                print(f"  {key!s:>8} {peer.name:<22} {fmt_time(rec['median'])}"
+                      f" (median of {rec['samples']} x {rec['number']})", flush=True)
+        del waypoints, times, calls
         gc.collect()
     return records
 
