@@ -132,9 +132,11 @@ class MinimumDerivativeProblem:
                 f"`times` must have one entry per waypoint: {n} (shape (n,) or ({B}, {n})); "
                 f"got shape {t.shape}"
             )
-        for b in range(T.shape[0] if t.ndim == 2 else 1):
-            require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
-        self._check_durations(np.diff(T, axis=1), r)
+        dur = np.diff(t, axis=-1)
+        if not dur.min() > 0:
+            for b in range(T.shape[0] if t.ndim == 2 else 1):
+                require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
+        self._check_durations(np.atleast_2d(dur), r)
 
         m = r - 1
         fixed = np.zeros((n, m), dtype=bool)
@@ -198,7 +200,6 @@ class MinimumDerivativeProblem:
                     f"`{'start' if idx == 0 else 'end'}`"
                 )
             apply(idx, spec, f"derivatives[{node}]", False)
-        values[:, ~fixed, :] = 0.0
 
         self._order = r
         self._batched = batched
@@ -219,9 +220,9 @@ class MinimumDerivativeProblem:
                 f"`times`: piece {bad[-1]} lasts {float(dur[bad]):.6g} s, outside the supported range "
                 f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
             )
-        if dur.shape[-1] > 1:
+        limit = MAX_DURATION_RATIO[r]
+        if dur.shape[-1] > 1 and limit < np.inf:
             ratio = np.maximum(dur[:, 1:] / dur[:, :-1], dur[:, :-1] / dur[:, 1:])
-            limit = MAX_DURATION_RATIO[r]
             if ratio.max() > limit:
                 bad = np.unravel_index(np.argmax(ratio), ratio.shape)
                 i = bad[-1]

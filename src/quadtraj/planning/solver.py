@@ -25,7 +25,8 @@ of :mod:`quadtraj.planning.problem` keep the coefficients within about 1e-9 of a
 
 from __future__ import annotations
 
-from functools import cache
+from dataclasses import dataclass
+from functools import cache, lru_cache
 
 import numpy as np
 from scipy.linalg.lapack import dpbsv
@@ -44,13 +45,14 @@ RESIDUAL_TOLERANCE = 1e-9
 
 
 @cache
-def _block_tables(r: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _block_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
     """Matrices mapping powers of the durations to the Hessian's blocks.
 
     With ``P[e, j] = T_j**(1 - 2r + e)``, the diagonal block of node ``i`` is
     ``(prev @ P[:, i - 1] + cur @ P[:, i]).reshape(m, m)`` (the pieces ending and
     starting there) and the coupling of nodes ``i`` and ``i + 1`` is
-    ``(couple @ P[:, i]).reshape(m, m)``. Each table has shape (m * m, 2r - 1).
+    ``(couple @ P[:, i]).reshape(m, m)``. Returned as ``[prev | cur]`` of shape
+    (m * m, 2 (2r - 1)) and ``couple`` of shape (m * m, 2r - 1).
     """
     m = r - 1
     g = hermite_tables(r).gram
@@ -63,7 +65,8 @@ def _block_tables(r: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             prev[i, j, kr + kc] = g[r + kr, r + kc]
             cur[i, j, kr + kc] = g[kr, kc]
             couple[i, j, kr + kc] = g[kr, r + kc]
-    return prev.reshape(m * m, -1), cur.reshape(m * m, -1), couple.reshape(m * m, -1)
+    node = np.concatenate([prev.reshape(m * m, -1), cur.reshape(m * m, -1)], axis=1)
+    return node, couple.reshape(m * m, -1)
 
 
 @cache
@@ -93,12 +96,11 @@ def _band_gather(m: int, batch: int, n: int) -> np.ndarray:
 BAND_SOLVE_LIMIT = 3000
 
 
-def _powers(dur: np.ndarray, first: int, count: int) -> np.ndarray:
-    """``out[e] = dur**(first + e)`` for ``e = 0 .. count - 1``, shape (count, *dur.shape)."""
+def _powers(dur: np.ndarray, count: int) -> np.ndarray:
+    """``out[k] = dur**k`` for ``k = 0 .. count - 1``, shape (count, *dur.shape)."""
     out = np.empty((count, *dur.shape))
-    out[0] = dur**first if first else 1.0
-    for e in range(1, count):
-        np.multiply(out[e - 1], dur, out=out[e])
+    out[0] = 1.0
+    np.cumprod(np.broadcast_to(dur, (count - 1, *dur.shape)), axis=0, out=out[1:])
     return out
 
 
@@ -117,7 +119,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     dur = times[:, 1:] - times[:, :-1]  # (B, M)
     tables = hermite_tables(r)
     # arrays are component-major: (derivative or coefficient index, B, node/piece, D)
-    scale = _powers(dur, 0, 2 * r)  # T**k, (2r, B, M)
+    scale = _powers(dur, 2 * r)  # T**k, (2r, B, M)
     nodes = np.empty((r, B, n, D))
     nodes[0] = problem._waypoints
     nodes[1:] = problem._values.transpose(2, 0, 1, 3)
@@ -173,39 +175,44 @@ def _solve_free_derivatives(
     m = r - 1
     _, B, n, D = nodes.shape
     E = 2 * r - 1
-    pw = _powers(dur, 1 - 2 * r, E)  # T**(1-2r+e), (E, B, M)
-    prev_t, cur_t, couple_t = _block_tables(r)
-    a = (prev_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
-    blocks = np.zeros((m, m, B, n))
-    blocks[..., 1:] = a
-    blocks[..., :-1] += (cur_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
+    pw = scale[:E] * dur ** (1 - 2 * r)  # T**(1-2r+e), (E, B, M)
+    node_t, couple_t = _block_tables(r)
+    ends = np.zeros((2 * E, B, n))  # powers of the piece ending (first E) and starting at a node
+    ends[:E, :, 1:] = pw
+    ends[E:, :, :-1] = pw
+    blocks = (node_t @ ends.reshape(2 * E, -1)).reshape(m, m, B, n)
     coupling = (couple_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
 
     # right-hand side: minus the gradient of the cost at the known data (free slots are 0)
-    rows = np.r_[1:r, r + 1 : 2 * r]  # Hermite rows of the unknown derivatives
     known = np.concatenate([nodes[:, :, :-1], nodes[:, :, 1:]])
     known *= np.concatenate([scale[:r], scale[:r]])[..., None]
-    grad = (hermite_tables(r).gram[rows] @ known.reshape(2 * r, -1)).reshape(2 * m, B, n - 1, D)
-    grad *= (pw[0] * np.concatenate([scale[1:r], scale[1:r]]))[..., None]
+    grad = (_gradient_rows(r) @ known.reshape(2 * r, -1)).reshape(2 * m, B, n - 1, D)
+    grad *= np.concatenate([pw[1:r], pw[1:r]])[..., None]  # T**(1-2r) T**k
     rhs = np.zeros((m, B, n, D))
     rhs[:, :, :-1] -= grad[:m]
     rhs[:, :, 1:] -= grad[m:]
 
-    fixed = problem._fixed.T  # (m, n): identity rows and columns for fixed derivatives
-    at = np.flatnonzero(fixed.any(axis=0))  # nodes with a fixed derivative
-    if at.size:
-        f = fixed[:, at]
-        free = (~f).astype(float)
-        blocks[..., at] *= free[:, None, None, :] * free[None, :, None, :]
-        blocks[np.arange(m), np.arange(m), :, at[:, None]] += f.T[:, :, None]  # (at, m, B)
-        right = at < n - 1  # rows of a fixed node in the coupling to its right
-        coupling[..., at[right]] *= free[:, None, None, right]
-        left = at > 0  # columns of a fixed node in the coupling from its left
-        coupling[..., at[left] - 1] *= free[None, :, None, left]
-        rhs[..., at, :] = np.where(f[:, None, :, None], nodes[1:, :, at], rhs[..., at, :])
+    # fully fixed end nodes leave the system; other fixed entries become identity rows
+    fixed = _FixedRows.of(problem._fixed)
+    lo, hi = fixed.span
+    blocks, coupling, rhs = blocks[..., lo:hi], coupling[..., lo : hi - 1], rhs[:, :, lo:hi]
+    if fixed.at.size:
+        at = fixed.at
+        blocks[..., at] *= fixed.block_mask
+        blocks[fixed.diag_rows, fixed.diag_rows, :, fixed.diag_nodes] += 1.0
+        coupling[..., fixed.right_nodes] *= fixed.right_mask
+        coupling[..., fixed.left_nodes] *= fixed.left_mask
+        rhs[..., at, :] = np.where(fixed.values_mask, nodes[1:, :, lo + at], rhs[..., at, :])
+    z = np.zeros((m, B, n, D))
+    z[:, :, lo:hi] = _solve_blocks(blocks, coupling, rhs)
+    return z
 
-    if B * n * m <= BAND_SOLVE_LIMIT:
-        band = np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[_band_gather(m, B, n)]
+
+def _solve_blocks(blocks: np.ndarray, coupling: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the SPD block-tridiagonal system; blocks (m, m, B, k), rhs (m, B, k, D)."""
+    m, B, k, D = rhs.shape
+    if B * k * m <= BAND_SOLVE_LIMIT:
+        band = np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[_band_gather(m, B, k)]
         b = np.ascontiguousarray(rhs.transpose(1, 2, 0, 3).reshape(-1, D))
         _, x, info = dpbsv(band, b, lower=1, overwrite_ab=1, overwrite_b=1)
         if info != 0:
@@ -213,9 +220,62 @@ def _solve_free_derivatives(
                 f"the minimum-derivative Hessian is not positive definite (LAPACK dpbsv "
                 f"info={info}); the constraints may leave the trajectory undetermined"
             )
-        return x.reshape(B, n, m, D).transpose(2, 0, 1, 3)
-    b = np.ascontiguousarray(rhs.transpose(0, 3, 1, 2))  # (m, D, B, n)
-    return solve_block_tridiagonal(blocks, coupling, b).transpose(0, 2, 3, 1)
+        return x.reshape(B, k, m, D).transpose(2, 0, 1, 3)
+    b = np.ascontiguousarray(rhs.transpose(0, 3, 1, 2))  # (m, D, B, k)
+    a, c = np.ascontiguousarray(blocks), np.ascontiguousarray(coupling)
+    return solve_block_tridiagonal(a, c, b).transpose(0, 2, 3, 1)
+
+
+@cache
+def _gradient_rows(r: int) -> np.ndarray:
+    """Rows of the Hermite Gram matrix for the unknown derivatives 1..r-1 of both ends."""
+    return hermite_tables(r).gram[np.r_[1:r, r + 1 : 2 * r]]
+
+
+@dataclass(frozen=True)
+class _FixedRows:
+    """Where a fixed-derivative mask (n, m) puts identity rows, precomputed per mask."""
+
+    span: tuple[int, int]  # nodes lo .. hi-1 enter the system (the others are all fixed)
+    at: np.ndarray  # nodes (relative to lo) with a fixed derivative
+    block_mask: np.ndarray  # (m, m, 1, len(at)): zero rows and columns of fixed entries
+    diag_rows: np.ndarray
+    diag_nodes: np.ndarray
+    right_nodes: np.ndarray
+    right_mask: np.ndarray
+    left_nodes: np.ndarray
+    left_mask: np.ndarray
+    values_mask: np.ndarray  # (m, 1, len(at), 1)
+
+    @staticmethod
+    def of(fixed: np.ndarray) -> _FixedRows:
+        return _fixed_rows(fixed.tobytes(), fixed.shape)
+
+
+@lru_cache(maxsize=64)
+def _fixed_rows(key: bytes, shape: tuple[int, int]) -> _FixedRows:
+    fixed = np.frombuffer(key, dtype=bool).reshape(shape).T  # (m, n)
+    some_free = np.flatnonzero(~fixed.all(axis=0))
+    lo, hi = int(some_free[0]), int(some_free[-1]) + 1
+    fixed = fixed[:, lo:hi]
+    n = hi - lo
+    at = np.flatnonzero(fixed.any(axis=0))
+    f = fixed[:, at]
+    free = (~f).astype(float)
+    rows, cols = np.nonzero(f)
+    right, left = at < n - 1, at > 0
+    return _FixedRows(
+        span=(lo, hi),
+        at=at,
+        block_mask=(free[:, None, None, :] * free[None, :, None, :]),
+        diag_rows=rows,
+        diag_nodes=at[cols],
+        right_nodes=at[right],
+        right_mask=free[:, None, None, right],
+        left_nodes=at[left] - 1,
+        left_mask=free[None, :, None, left],
+        values_mask=f[:, None, :, None],
+    )
 
 
 @cache
