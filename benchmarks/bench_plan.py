@@ -47,10 +47,21 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+
+def _threads_from_argv(argv: list[str]) -> None:
+    """``--threads N`` caps the BLAS thread pools; it must act before numpy is imported."""
+    if "--threads" in argv:
+        value = argv[argv.index("--threads") + 1]
+        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ[var] = value  # inherited by the memory subprocesses
+
+
+_threads_from_argv(sys.argv)
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _peers import PEERS, ours_batch, version_of
+from _peers import PEERS, ours_batch, version_of  # noqa: E402
 
 DEFAULT_SIZES = (10, 100, 1_000, 10_000, 100_000, 1_000_000)
 PAPER_TIMES = np.array([0.0, 1.0, 3.0, 5.0])
@@ -332,7 +343,9 @@ def source_info() -> str:
         dirty = subprocess.run([*git, "status", "--porcelain", "--", "src"], capture_output=True,
                                text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
-        return f"quadtraj from {root} (not a git checkout)"
+        note = root / "SNAPSHOT"  # a `git archive` copy may say what it is
+        what = note.read_text().strip() if note.is_file() else "not a git checkout"
+        return f"quadtraj from {root} ({what})"
     return f"quadtraj from {root} at {head}" + (" with uncommitted changes in src/" if dirty else "")
 
 
@@ -345,7 +358,9 @@ def machine_info() -> str:
             cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
     except (OSError, StopIteration):
         pass
-    return (f"{cpu}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "default")
+    return (f"{cpu}, {os.cpu_count()} CPUs, BLAS threads {threads}, "
+            f"Python {platform.python_version()}, "
             f"numpy {np.__version__}, scipy {scipy.__version__}, "
             + ", ".join(f"{d} {version_of(d)}" for d in
                         ("quadtraj", "minsnap-trajectories", "rotorpy", "spline-trajectory")))
@@ -446,6 +461,8 @@ def main(argv=None) -> None:
     parser.add_argument("--quick", action="store_true",
                         help="sizes 10 100 1000, 3 repeats, no memory runs")
     parser.add_argument("--no-memory", action="store_true", help="skip the subprocess memory runs")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="cap the BLAS thread pools (OPENBLAS/OMP/MKL_NUM_THREADS) at N")
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import importlib
 import inspect
 import io
 import pstats
@@ -71,7 +72,12 @@ def line_profile(waypoints, times, calls: int, entry=plan) -> None:
         print("(line_profiler not installed: no per-line times)")
         return
     lp = LineProfiler()
-    for module in (solver_module, problem_module):  # every function the modules define
+    modules = [solver_module, problem_module]
+    try:  # the block-tridiagonal kernel, in the versions of the solver that have one
+        modules.append(importlib.import_module("quadtraj.planning.blocktridiag"))
+    except ImportError:
+        pass
+    for module in modules:  # every function the modules define
         for fn in vars(module).values():
             if inspect.isfunction(fn) and fn.__module__ == module.__name__:
                 lp.add_function(fn)
