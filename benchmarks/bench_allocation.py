@@ -109,6 +109,8 @@ def baseline(case: dict, max_seconds: float | None = None):
             options={"ftol": 1e-10, "maxiter": 500}, callback=callback,
         )  # fmt: skip
         x, msg, nfev = res.x, str(res.message), int(res.nfev)
+        if "StopIteration" in msg:  # scipy catches the callback's StopIteration itself
+            msg = f"stopped at the {max_seconds:g} s budget after {res.nit} iterations"
     except StopIteration:
         x, msg, nfev = state["best"], f"stopped at the {max_seconds:g} s budget", -1
     return x, objective(x), nfev, msg

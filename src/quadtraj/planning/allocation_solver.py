@@ -1,6 +1,8 @@
 """The numerical core of time allocation: the objective, L-BFGS-B, and a Newton polish.
 
-Stage 1 minimises ``E(T) + w sum T`` in logarithmic coordinates ``u = log T`` with
+Stage 1 on short courses (up to ``SQP_MAX_SEGMENTS``) is scipy's SLSQP in log
+durations with the exact gradient, the bounds and the total entering natively. On
+longer ones it minimises ``E(T) + w sum T`` in logarithmic coordinates ``u = log T`` with
 scipy's L-BFGS-B (the cost behaves like ``T**(1-2r)``, so steps in ``u`` are better
 scaled; every iterate stays inside the box). A fixed total adds one round of a
 bound-constrained augmented Lagrangian on ``sum T / S - 1`` (Nocedal and Wright,
@@ -150,11 +152,23 @@ class Energy:
         self.count = 0
         self._key: bytes | None = None
         self._value: tuple[PlanResult, float, np.ndarray] | None = None
+        self.best: tuple[float, np.ndarray] | None = None  # lowest E + w sum T seen
 
         self.ratio_limit = duration_ratio_limit(self.order)
 
     def times(self, durations: np.ndarray) -> np.ndarray:
         return self.start_time + np.concatenate([[0.0], np.cumsum(durations)])
+
+    def record(self, objective: float, durations: np.ndarray) -> None:
+        """Remember the best objective seen, the fallback when an optimiser ends refused."""
+        if self.best is None or objective < self.best[0]:
+            self.best = (float(objective), np.array(durations, dtype=float))
+
+    def fallback(self, durations: np.ndarray) -> np.ndarray:
+        """``durations`` if the planner accepts them, else the best point seen."""
+        if self.admissible(durations) or self.best is None:
+            return durations
+        return self.best[1].copy()
 
     def admissible(self, durations: np.ndarray) -> bool:
         """Whether the planner accepts these durations (its adjacent-ratio limit)."""
@@ -207,6 +221,8 @@ def box_minimise(
         if not energy.admissible(t):
             return _REFUSED, np.zeros_like(u)
         _, e, de = energy(t)
+        if total is None or abs(t.sum() - total) <= 1e-9 * total:
+            energy.record(e + weight * t.sum(), t)
         f = (e + weight * t.sum()) / fscale
         g = t * (de + weight) / fscale
         if total is not None:
@@ -225,7 +241,7 @@ def box_minimise(
     )
     run.iterations += int(res.nit)
     run.message = str(res.message)
-    return np.clip(np.exp(res.x), lo, hi)
+    return energy.fallback(np.clip(np.exp(res.x), lo, hi))
 
 
 def fixed_total(energy, weight, lo, hi, t0, total, run, fscale, *, gtol, maxiter) -> np.ndarray:
@@ -385,17 +401,62 @@ def polish(energy, weight, t, lo, hi, total, kind, run, tol, max_steps: int = 30
     return best_t
 
 
+def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxiter):
+    """SLSQP in ``u = log T`` with the exact gradient, for short courses.
+
+    Its dense quadratic subproblems cost O(M^3) per iteration, so it is used up to
+    :data:`SQP_MAX_SEGMENTS` segments; the bounds and the total enter natively.
+    """
+
+    def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
+        t = np.clip(np.exp(u), lo, hi)
+        if not energy.admissible(t):
+            return _REFUSED, np.zeros_like(u)
+        _, e, de = energy(t)
+        if kind == "none" or abs(t.sum() - total) <= 1e-9 * total or t.sum() < total:
+            energy.record(e + weight * t.sum(), t)
+        return (e + weight * t.sum()) / fscale, t * (de + weight) / fscale
+
+    cons = []
+    if kind != "none":
+        cons = [{
+            "type": "eq" if kind == "equal" else "ineq",
+            "fun": lambda u: 1.0 - np.exp(u).sum() / total,
+            "jac": lambda u: -np.exp(u) / total,
+        }]  # fmt: skip
+    res = minimize(
+        fun, np.log(t0), jac=True, method="SLSQP",
+        bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
+        constraints=cons, options={"maxiter": maxiter, "ftol": 1e-15},
+    )  # fmt: skip
+    run.iterations += int(res.nit)
+    run.message = str(res.message)
+    t = np.clip(np.exp(res.x), lo, hi)
+    t = fit_total(t, lo, hi, total) if kind == "equal" else t
+    return energy.fallback(t)
+
+
+#: Longest course (segments) whose first stage is SLSQP rather than L-BFGS-B: measured
+#: on random courses, SLSQP needs fewer solves up to about 5 segments, more beyond.
+SQP_MAX_SEGMENTS = 5
+
+
 def optimise(energy, weight, lo, hi, t0, total, kind, *, tol, maxiter):
     """Both stages from ``t0``; returns the durations and the run's bookkeeping."""
     _, e0, _ = energy(t0)
+    if kind == "none" or t0.sum() <= total * (1.0 + 1e-9):
+        energy.record(e0 + weight * t0.sum(), t0)
     fscale = max(e0 + weight * t0.sum(), np.finfo(float).tiny)
     gtol = COARSE_GTOL / max(1.0, t0.size)
     run = OptimiserRun()
     opts = {"gtol": gtol, "maxiter": maxiter}
-    if kind == "equal":
+    if t0.size <= SQP_MAX_SEGMENTS:
+        t = sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, maxiter=maxiter)
+    elif kind == "equal":
         t = fixed_total(energy, weight, lo, hi, t0, total, run, fscale, **opts)
     else:
         t = box_minimise(energy, weight, lo, hi, t0, run, fscale, **opts)
         if kind == "upper" and t.sum() > total:
             t = fixed_total(energy, weight, lo, hi, t, total, run, fscale, **opts)
+    t = energy.fallback(t)
     return polish(energy, weight, t, lo, hi, total, kind, run, tol), run
