@@ -160,3 +160,15 @@ def test_plot_course_draws_circles_with_equal_axes():
     import matplotlib.pyplot as plt
 
     plt.close(ax.figure)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_crossing_exactly_at_a_node_is_found_once(seed):
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=(5, 3))
+    traj = plan(w, [0.0, 1.0, 2.0, 3.0, 4.0]).trajectory
+    hoop = Hoop(w[2], traj(2.0, 1) + 0.3 * rng.normal(size=3), 0.5)  # plane through node 2
+    near = [c for c in plane_crossings(traj, hoop) if abs(c.time - 2.0) < 1e-3]
+    assert len(near) == 1
+    assert near[0].time == pytest.approx(2.0, abs=1e-9)
+    assert near[0].offset == pytest.approx(0.0, abs=1e-9)

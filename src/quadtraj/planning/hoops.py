@@ -188,9 +188,13 @@ def plane_crossings(
     normalised = poly * T[:, None] ** np.arange(poly.shape[1])
     roots = real_roots_unit_interval(normalised)
     times = (traj.breaks[:-1, None] + roots * T[:, None]).ravel()
-    times = np.unique(times[~np.isnan(times)])
+    # a root at a break may fall a rounding error outside both pieces' [0, 1]: breaks
+    # that lie in the plane are candidates too (the sign test below decides)
+    at_breaks = hoop.signed_distance(traj(traj.breaks))
+    near = np.abs(at_breaks) <= 1e-10 * max(1.0, float(np.abs(at_breaks).max()))
+    times = np.unique(np.concatenate([times[~np.isnan(times)], traj.breaks[near]]))
     t0, t1 = traj.start_time, traj.end_time
-    tol = 1e-12 * max(1.0, abs(t1))
+    tol = 1e-9 * (t1 - t0)
     times = times[(times > t0 + tol) & (times < t1 - tol)]
     if times.size:  # merge roots found twice at a break
         keep = np.concatenate([[True], np.diff(times) > tol])
