@@ -1,0 +1,492 @@
+"""The ``quadtraj`` command: plan, compare, simulate, export and reproduce.
+
+Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
+
+    quadtraj plan MISSION -o OUT.json          a trajectory file from a mission
+    quadtraj compare MISSION [--figure F.png]  minimum jerk against minimum snap
+    quadtraj simulate MISSION [--controller pd|geometric] [--out DIR] [--gif]
+    quadtraj export TRAJ --format FORMAT -o OUT
+    quadtraj reproduce --out DIR               the paper's Section VI, figures and report
+
+``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission`) or a
+Crazyflie waypoint CSV. ``TRAJ`` is a trajectory file (quadtraj JSON/YAML, Crazyflie
+CSV, poly4d bytes, mav YAML, ROS JSON) or a mission, planned on the fly. ``--json``
+prints one JSON document on stdout instead of the text summary; progress lines go
+to stderr (``--quiet`` silences them). Errors are one line on stderr, exit code 2.
+
+How a mission becomes a trajectory: ``fixed`` times are planned as given,
+``heuristic`` timing takes each segment's length over the mission's speed, and
+``optimize`` timing runs :func:`quadtraj.allocate_times` (Eq. 4). A hoop without a
+normal faces the trajectory's direction of travel where it passes closest to the
+centre. The vehicle preset names are :data:`VEHICLE_PRESETS`.
+
+This is the only module of quadtraj that prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .control.geometric import GeometricController
+from .control.pd import PDController, PDGains
+from .errors import InvalidInputError, QuadtrajError
+from .io._common import load_yaml
+from .io._mission_parse import thaw as _thawed
+from .io.formats import FORMATS, export_trajectory, read_as
+from .io.mission import Mission, MissionError, TimingSpec, load_mission
+from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
+from .planning.allocation import allocate_times
+from .planning.hoops import Hoop, check_hoops
+from .planning.initial_guess import constant_speed_durations
+from .planning.plan import plan
+from .polynomial import PiecewisePolynomial
+from .references import PolynomialReference
+from .vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
+
+__all__ = ["VEHICLE_PRESETS", "main"]
+
+EXIT_ERROR = 2
+VEHICLE_PRESETS = {"paper": PAPER_VEHICLE, "crazyflie": CRAZYFLIE_2, "crazyflie2": CRAZYFLIE_2}
+"""Mission ``vehicle`` names and the parameters they stand for."""
+_MISSION_SUFFIXES = (".yaml", ".yml", ".json", ".csv")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line on stderr and exit code 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+
+
+class _Output:
+    """Where text goes: results on stdout, progress on stderr."""
+
+    def __init__(self, args) -> None:
+        self.json = getattr(args, "json", False)
+        self.quiet = getattr(args, "quiet", False)
+
+    def progress(self, text: str) -> None:
+        if not self.quiet:
+            print(text, file=sys.stderr, flush=True)
+
+    def emit(self, data: dict, lines: list[str]) -> None:
+        if self.json:
+            print(json.dumps(_plain(data), indent=1))
+        else:
+            print("\n".join(lines))
+
+
+def _plain(value):
+    """JSON-safe values: numpy to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _vec(values, digits: int = 4) -> str:
+    return "[" + ", ".join(f"{float(v):.{digits}g}" for v in values) + "]"
+
+
+# ---------------------------------------------------------------------- missions
+@dataclasses.dataclass(frozen=True)
+class _Planned:
+    """A mission's trajectory and how it was timed."""
+
+    trajectory: PiecewisePolynomial
+    times: np.ndarray
+    cost: float
+    residual: float
+    timing: str
+
+
+def _plan_mission(mission: Mission) -> _Planned:
+    """Plan a mission by its timing (fixed, heuristic or optimize)."""
+    t = mission.timing
+    if t.mode == "optimize":
+        args = mission.allocation_arguments()
+        if args["time_weight"] is None:
+            args["time_weight"] = 1.0
+        res = allocate_times(**args)
+        return _Planned(res.trajectory, res.times, res.energy, res.plan.residual,
+                        f"optimized ({res.status})")  # fmt: skip
+    if t.mode == "heuristic":
+        durations = constant_speed_durations(mission.positions, t.speed)
+        times = t.t0 + np.r_[0.0, np.cumsum(durations)]
+        mission = dataclasses.replace(mission, timing=TimingSpec("fixed", times=tuple(times)))
+    res = plan(**mission.plan_arguments())
+    return _Planned(res.trajectory, np.array(mission.timing.times), res.cost, res.residual,
+                    "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s")  # fmt: skip
+
+
+def _hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoop]:
+    """The mission's hoops; a missing normal faces the travel at the closest approach."""
+    out = []
+    grid = np.linspace(trajectory.start_time, trajectory.end_time, 2001)
+    path = trajectory(grid)[:, :3]
+    for spec in mission.hoops:
+        normal = spec.normal
+        if normal is None:
+            i = int(np.argmin(np.linalg.norm(path - np.asarray(spec.center), axis=1)))
+            normal = trajectory(grid[i], 1)[:3]
+        out.append(Hoop(spec.center, normal, spec.radius))
+    return out
+
+
+def _vehicle(mission: Mission) -> VehicleParams:
+    spec = mission.vehicle
+    where = f"{mission.source or '<mission>'}: vehicle"
+    if spec is None:
+        return PAPER_VEHICLE
+    params = {k: np.asarray(v, dtype=float) if isinstance(v, tuple) else v
+              for k, v in spec.params.items()}  # fmt: skip
+    allowed = {f.name for f in dataclasses.fields(VehicleParams) if f.init} - {"name", "source"}
+    unknown = sorted(set(params) - allowed)
+    if unknown:
+        raise MissionError(f"{where}: unknown parameters {unknown}; expected some of {sorted(allowed)}")
+    if spec.preset is None:
+        missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
+        if missing:
+            raise MissionError(f"{where}: no preset, so {missing} must be given")
+        return VehicleParams(name=mission.name or "mission vehicle", **params)
+    if spec.preset not in VEHICLE_PRESETS:
+        raise MissionError(
+            f"{where}.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
+        )
+    base = VEHICLE_PRESETS[spec.preset]
+    return base.replace(**params) if params else base
+
+
+def _controller(mission: Mission, kind: str | None):
+    """The controller: ``kind`` or the mission's type; the mission's gains when it matches."""
+    spec = mission.controller
+    kind = kind or (spec.type if spec is not None else "pd")
+    use = spec is not None and spec.type == kind
+    gains = dict(spec.gains) if use else {}
+    options = dict(spec.options) if use else {}
+    where = f"{mission.source or '<mission>'}: controller"
+    try:
+        if kind == "pd":
+            tilt = options.pop("tilt_compensation", False)
+            if options:
+                raise TypeError(f"unexpected options {sorted(options)}")
+            return PDController(PDGains(**gains), tilt_compensation=bool(tilt))
+        return GeometricController(**gains, **options)
+    except TypeError as exc:
+        raise MissionError(f"{where}: {exc}") from None
+
+
+def _simulation_options(mission: Mission) -> dict:
+    s = mission.simulation
+    if s is None:
+        return {}
+    out = {"duration": s.duration, "control_rate": s.control_rate_hz,
+           "integration_step": s.integrator_step, "after_end": s.after_end}  # fmt: skip
+    return {k: v for k, v in out.items() if v is not None}
+
+
+def _initial_state(mission: Mission, reference, params: VehicleParams):
+    """The flat state at the start, shifted by the mission's initial offset (or None)."""
+    s = mission.simulation
+    if s is None or s.initial_offset is None:
+        return None
+    from .vehicle.flatness import flat_to_state
+
+    flat = reference.sample(np.array([reference.start_time]))
+    state = flat_to_state(flat, params)
+    x0 = np.array(state.state[0], dtype=float)
+    x0[:3] += np.asarray(s.initial_offset)
+    return x0
+
+
+# ---------------------------------------------------------------------- summaries
+def _trajectory_summary(traj: PiecewisePolynomial, planned: _Planned | None, hoops) -> dict:
+    axes = slice(0, min(3, traj.dimension))
+    out = {"duration_s": traj.duration, "pieces": traj.num_segments, "degree": traj.degree,
+           "dimension": traj.dimension, "start_time_s": traj.start_time}  # fmt: skip
+    if planned is not None:
+        out.update(cost=planned.cost, residual=planned.residual, timing=planned.timing,
+                   node_times_s=planned.times.tolist())  # fmt: skip
+    for k, name in ((1, "speed"), (2, "acceleration"), (3, "jerk")):
+        nm = traj.max_norm(k, axes=axes)
+        out[f"max_{name}"] = {"value": nm.value, "time_s": nm.time}
+    if hoops:
+        check = check_hoops(traj, hoops)
+        out["hoops"] = {"passed": check.passed, "margins_m": check.margins.tolist(),
+                        "times_s": check.times.tolist()}  # fmt: skip
+    return out
+
+
+def _summary_lines(s: dict) -> list[str]:
+    lines = [f"duration      {s['duration_s']:.4f} s ({s['pieces']} pieces, degree {s['degree']})"]
+    if "cost" in s:
+        lines += [f"node times    {_vec(s['node_times_s'], 5)} s ({s['timing']})",
+                  f"cost          {s['cost']:.6g}"]  # fmt: skip
+    units = {"speed": "m/s", "acceleration": "m/s^2", "jerk": "m/s^3"}
+    for name, unit in units.items():
+        p = s[f"max_{name}"]
+        lines.append(f"max {name:<13} {p['value']:.4g} {unit} at {p['time_s']:.3f} s")
+    if "hoops" in s:
+        h = s["hoops"]
+        lines.append(f"hoops         {'all passed' if h['passed'] else 'NOT all passed'}, "
+                     f"margins {_vec(h['margins_m'])} m")  # fmt: skip
+    return lines
+
+
+# ---------------------------------------------------------------------- subcommands
+def _cmd_plan(args, out: _Output) -> int:
+    mission = load_mission(args.mission)
+    planned = _plan_mission(mission)
+    hoops = _hoops(mission, planned.trajectory)
+    summary = _trajectory_summary(planned.trajectory, planned, hoops)
+    meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
+            "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
+    write_trajectory(planned.trajectory, args.output, metadata=meta)
+    summary["output"] = str(args.output)
+    out.emit(summary, [*_summary_lines(summary), f"wrote         {args.output}"])
+    return 0
+
+
+def _cmd_compare(args, out: _Output) -> int:
+    from .experiments.comparison import compare_orders
+
+    mission = load_mission(args.mission)
+    times = _plan_mission(mission).times
+    result = compare_orders(
+        mission.waypoint_array, times, start=_thawed(mission.start), end=_thawed(mission.end),
+        derivatives=_thawed(mission.derivatives) or None,
+        axis_names=("x", "y", "z", "yaw")[: mission.dimension],
+    )  # fmt: skip
+    summary = result.summary()
+    lines = [f"node times {_vec(times, 5)} s"]
+    for order in ("jerk", "snap"):
+        s = summary[order]
+        pk = s["peaks"]
+        lines += [
+            f"minimum {order}: cost {s['cost']:.6g}; peaks |v| {pk['speed']['value']:.4g}, "
+            f"|a| {pk['acceleration']['value']:.4g}, |j| {pk['jerk']['value']:.4g}, "
+            f"|s| {pk['snap']['value']:.4g}",
+            *(f"  overshoot {axis:<4} per piece {_vec(v)}"
+              for axis, v in s["overshoot_per_piece"].items()),
+        ]  # fmt: skip
+    more = [a for a, v in summary["snap_overshoots_more"].items() if v]
+    lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'}")
+    if args.figure is not None:
+        _save_comparison_figure(result, args.figure, mission.name)
+        summary["figure"] = str(args.figure)
+        lines.append(f"wrote {args.figure}")
+    out.emit(summary, lines)
+    return 0
+
+
+def _save_comparison_figure(result, path, title) -> None:
+    import matplotlib.pyplot as plt
+
+    from .plotting.report import plot_comparison_grid
+
+    fig, _ = plot_comparison_grid(result, unit="m", title=title)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _cmd_simulate(args, out: _Output) -> int:
+    from .sim import simulate
+
+    if args.gif and args.out is None:
+        raise InvalidInputError("--gif needs --out DIR to write the animation into")
+    mission = load_mission(args.mission)
+    out.progress("[1/3] planning the mission's trajectory ...")
+    planned = _plan_mission(mission)
+    params, ctl = _vehicle(mission), _controller(mission, args.controller)
+    reference = PolynomialReference(planned.trajectory)
+    out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
+    sim = simulate(ctl, reference, params, initial_state=_initial_state(mission, reference, params),
+                   **_simulation_options(mission))  # fmt: skip
+    m = sim.metrics
+    summary = {"controller": ctl.name, "vehicle": params.name, "status": sim.status,
+               "message": sim.message, "flown_s": float(sim.time[-1] - sim.time[0]),
+               "max_error_m": m.max_error_m.tolist(), "rms_error_m": m.rms_error_m.tolist(),
+               "max_error_time_s": m.max_error_time_s.tolist(),
+               "saturation_count": sim.saturation_count}  # fmt: skip
+    if args.out is not None:
+        out.progress("[3/3] writing figures" + (" and the animation" if args.gif else "") + " ...")
+        summary["files"] = _flight_files(sim, Path(args.out), args.gif)
+    lines = [f"{ctl.name} on {params.name}: {sim.status} after {summary['flown_s']:.3f} s",
+             f"max error [x, y, z] {_vec(m.max_error_m)} m at {_vec(m.max_error_time_s)} s",
+             f"rms error [x, y, z] {_vec(m.rms_error_m)} m",
+             f"saturated control periods {sim.saturation_count}"]  # fmt: skip
+    lines += [f"wrote {f}" for f in summary.get("files", [])]
+    out.emit(summary, lines)
+    return 0
+
+
+def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
+    import matplotlib.pyplot as plt
+
+    from .plotting.flight import animate_flight, plot_flight_3d, plot_position_error, plot_tracking
+
+    folder.mkdir(parents=True, exist_ok=True)
+    figures = {"flight_3d.png": plot_flight_3d(sim)[0],
+               "position.png": plot_tracking(sim, "position")[0],
+               "velocity.png": plot_tracking(sim, "velocity")[0],
+               "position_error.png": plot_position_error(sim)[0]}  # fmt: skip
+    written = []
+    for name, fig in figures.items():
+        fig.savefig(folder / name, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(str(folder / name))
+    if gif:
+        written.append(str(animate_flight(sim, folder / "flight.gif")))
+    return written
+
+
+def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str, Mission | None]:
+    """A trajectory file of any readable format, or a mission planned on the fly."""
+    if not path.is_file():
+        raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
+    suffix = path.suffix.lower()
+    if suffix == ".bin":
+        return read_as(path, "poly4d"), "poly4d", None
+    if suffix not in _MISSION_SUFFIXES:
+        raise InvalidInputError(
+            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv or .bin"
+        )
+    text = path.read_text(encoding="utf-8")
+    if suffix == ".csv":
+        if text.lstrip().lower().startswith("duration"):
+            return read_as(path, "crazyflie-csv"), "crazyflie-csv", None
+    else:
+        data = _parse_document(text, path)
+        if isinstance(data, dict) and data.get("format") == FORMAT_NAME:
+            return read_trajectory(path), "json", None
+        if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
+            kind = "ros-json" if "header" in data else "mav-yaml"
+            return read_as(path, kind), kind, None
+    mission = load_mission(path)
+    return _plan_mission(mission).trajectory, "mission", mission
+
+
+def _parse_document(text: str, path: Path):
+    try:
+        return json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
+    except ValueError as exc:
+        raise InvalidInputError(f"{path}: not valid JSON: {exc}") from None
+    except Exception as exc:  # yaml.YAMLError and its subclasses
+        raise InvalidInputError(f"{path}: not valid YAML: {exc}".replace("\n", " ")) from None
+
+
+def _cmd_export(args, out: _Output) -> int:
+    traj, kind, _ = _load_any_trajectory(Path(args.traj))
+    fmt = FORMATS[args.format]
+    options = {}
+    if args.rate is not None:
+        options["rate_hz"] = args.rate
+    if args.frame is not None:
+        options["frame"] = args.frame
+    if args.yaw is not None:
+        options["yaw_if_missing"] = args.yaw
+    if args.capacity is not None:
+        options["capacity"] = args.capacity
+    if fmt.name == "setpoints-csv" and "rate_hz" not in options:
+        options["rate_hz"] = 100.0
+    export_trajectory(traj, args.output, fmt.name, **options)
+    summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
+               "output": str(args.output), "pieces": traj.num_segments,
+               "duration_s": traj.duration, "bytes": Path(args.output).stat().st_size,
+               "options": options}  # fmt: skip
+    out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
+                       f" -> {args.output} ({fmt.name}, {summary['bytes']} bytes)"])  # fmt: skip
+    return 0
+
+
+def _cmd_reproduce(args, out: _Output) -> int:
+    from .experiments.reproduce import reproduce
+
+    results = reproduce(args.out, progress=out.progress)
+    folder = Path(args.out)
+    summary = {"out": str(folder), "files": results["files"], "run": results["run"],
+               "node_times": results["time_allocation"]["node_times"],
+               "helix_pd_max_error_m": results["helix_pd"]["max_error_m"]}  # fmt: skip
+    lines = [f"wrote {len(results['files'])} files into {folder} in "
+             f"{results['run']['wall_s']:.1f} s ({results['run']['cpu_s']:.1f} s CPU)",
+             f"report: {folder / 'report.md'}"]  # fmt: skip
+    out.emit(summary, lines)
+    return 0
+
+
+# ---------------------------------------------------------------------- parser
+def _parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    common = _Parser(add_help=False)
+    common.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    common.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
+    p = _Parser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.")
+    p.add_argument("--version", action="version", version=f"quadtraj {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    s = sub.add_parser("plan", parents=[common], help="plan a mission into a trajectory file")
+    s.add_argument("mission", help="mission file (.yaml, .yml, .json) or waypoint .csv")
+    s.add_argument("-o", "--output", required=True, help="trajectory file (.json, or .yaml/.yml)")
+    s.set_defaults(run=_cmd_plan)
+    s = sub.add_parser("compare", parents=[common], help="minimum jerk against minimum snap")
+    s.add_argument("mission")
+    s.add_argument("--figure", help="write a figure of every axis (PNG, PDF, SVG)")
+    s.set_defaults(run=_cmd_compare)
+    s = sub.add_parser("simulate", parents=[common], help="fly a mission in closed loop")
+    s.add_argument("mission")
+    s.add_argument("--controller", choices=("pd", "geometric"),
+                   help="default: the mission's controller, else pd")  # fmt: skip
+    s.add_argument("--out", help="folder for the figures (3-D path, position, velocity, error)")
+    s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
+    s.set_defaults(run=_cmd_simulate)
+    s = sub.add_parser("export", parents=[common], help="write a trajectory in a flight format")
+    s.add_argument("traj", help="trajectory file or mission")
+    s.add_argument("--format", required=True, choices=tuple(FORMATS))
+    s.add_argument("-o", "--output", required=True)
+    s.add_argument("--rate", type=float, help="setpoints-csv: samples per second (default 100)")
+    s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
+    s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
+    s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
+                   help="Crazyflie formats: what to do beyond the 31 pieces a Crazyflie holds")  # fmt: skip
+    s.set_defaults(run=_cmd_export)
+    s = sub.add_parser("reproduce", parents=[common], help="the paper's Section VI, with a report")
+    s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
+    s.set_defaults(run=_cmd_reproduce)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version and usage errors
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_ERROR
+    out = _Output(args)
+    try:
+        return args.run(args, out)
+    except (QuadtrajError, OSError) as exc:
+        message = str(exc) if isinstance(exc, QuadtrajError) else _os_message(exc)
+        print(f"quadtraj {args.command}: error: {' '.join(message.split())}", file=sys.stderr)
+        return EXIT_ERROR
+
+
+def _os_message(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    return f"{exc.strerror or exc}: {str(name)!r}" if name else str(exc)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
