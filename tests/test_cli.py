@@ -1,0 +1,255 @@
+"""The quadtraj command, run in process through ``main(argv)``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from quadtraj.cli import main
+from quadtraj.io.formats import read_as
+from quadtraj.io.mission import load_mission
+from quadtraj.io.setpoints import read_setpoints_csv
+from quadtraj.io.trajectory_json import read_trajectory, read_trajectory_document
+from quadtraj.planning.hoops import Hoop
+from quadtraj.planning.plan import plan
+
+MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+ALL_MISSIONS = sorted(p.name for p in MISSIONS.iterdir() if p.suffix in (".yaml", ".csv"))
+FIXED = "paper_sine_cosine.yaml"
+
+
+def run(capsys, *argv) -> tuple[int, str, str]:
+    code = main([str(a) for a in argv])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def run_json(capsys, *argv) -> dict:
+    code, out, err = run(capsys, *argv, "--json", "--quiet")
+    assert code == 0, err
+    assert err == ""
+    return json.loads(out)
+
+
+def write_mission(tmp_path: Path, data: dict, name: str = "m.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+def dense(traj, k: int = 0, n: int = 20001) -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(traj.start_time, traj.end_time, n)
+    return t, traj(t, k)
+
+
+# ---------------------------------------------------------------------- plan
+@pytest.mark.parametrize("name", ALL_MISSIONS)
+def test_plan_writes_a_trajectory_through_the_missions_waypoints(capsys, tmp_path, name):
+    out = tmp_path / "traj.json"
+    summary = run_json(capsys, "plan", MISSIONS / name, "-o", out)
+    traj = read_trajectory(out)
+    mission = load_mission(MISSIONS / name)
+    times = np.array(summary["node_times_s"])
+    np.testing.assert_allclose(traj(times), mission.waypoint_array, atol=1e-9)
+    assert summary["duration_s"] == pytest.approx(times[-1] - times[0])
+    # the exact maxima agree with dense sampling (and are never below it)
+    for k, key in ((1, "max_speed"), (2, "max_acceleration"), (3, "max_jerk")):
+        _, d = dense(traj, k)
+        sampled = np.linalg.norm(d[:, :3], axis=1).max()
+        assert summary[key]["value"] >= sampled - 1e-9
+        assert summary[key]["value"] == pytest.approx(sampled, rel=1e-4)
+
+
+def test_plan_text_summary_and_yaml_output(capsys, tmp_path):
+    out = tmp_path / "traj.yaml"
+    code, text, err = run(capsys, "plan", MISSIONS / FIXED, "-o", out)
+    assert code == 0 and err == ""
+    for word in ("duration", "cost", "max speed", "max acceleration", "max jerk", str(out)):
+        assert word in text
+    doc = read_trajectory_document(out)
+    direct = plan([[0, 0, 1], [2, 1, 0], [0, 0, -1], [-2, -1, 0]], [0, 1.5, 4.5, 6], "snap")
+    np.testing.assert_allclose(doc.trajectory.coefficients, direct.trajectory.coefficients,
+                               rtol=1e-10, atol=1e-10)  # fmt: skip
+    assert doc.metadata["cost"] == pytest.approx(direct.cost)
+    assert yaml.safe_load(out.read_text())["format"] == "quadtraj-trajectory"
+
+
+def test_plan_reports_hoop_margins_that_dense_sampling_confirms(capsys, tmp_path):
+    out = tmp_path / "traj.json"
+    summary = run_json(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", out)
+    hoops = summary["hoops"]
+    assert hoops["passed"] and len(hoops["margins_m"]) == 2
+    traj = read_trajectory(out)
+    spec = yaml.safe_load((MISSIONS / "paper_hoops.yaml").read_text())["hoops"]
+    t, p = dense(traj)
+    for h, margin, when in zip(spec, hoops["margins_m"], hoops["times_s"], strict=True):
+        hoop = Hoop(h["center"], h["normal"], h["radius"])
+        side = hoop.signed_distance(p)
+        i = int(np.argmin(np.abs(t - when)))
+        assert np.sign(side[max(i - 2, 0)]) != np.sign(side[min(i + 2, t.size - 1)])
+        assert hoop.radius - hoop.offset(p[i]) == pytest.approx(margin, abs=1e-3)
+
+
+def test_plan_optimizes_the_times_of_an_optimize_mission(capsys, tmp_path):
+    summary = run_json(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", tmp_path / "t.json")
+    times = np.array(summary["node_times_s"])
+    assert times[0] == 0.0 and times[-1] == pytest.approx(6.0)
+    assert np.all((np.diff(times) >= 1.0 - 1e-9) & (np.diff(times) <= 3.0 + 1e-9))
+    w = load_mission(MISSIONS / "paper_hoops.yaml").waypoint_array
+    # the optimum beats the paper's fmincon times on the same objective (Eq. 4, tf fixed)
+    assert summary["cost"] < plan(w, [0.0, 1.9557, 3.0, 5.9999], "snap").cost
+
+
+# ---------------------------------------------------------------------- compare
+def test_compare_measures_overshoot_and_peaks_like_dense_sampling(capsys, tmp_path):
+    fig = tmp_path / "cmp.png"
+    s = run_json(capsys, "compare", MISSIONS / FIXED, "--figure", fig)
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    w = np.array([[0, 0, 1], [2, 1, 0], [0, 0, -1], [-2, -1, 0]], dtype=float)
+    for order in ("jerk", "snap"):
+        traj = plan(w, [0, 1.5, 4.5, 6], order).trajectory
+        t, p = dense(traj)
+        piece = np.minimum(np.searchsorted(traj.breaks, t, side="right") - 1, 2)
+        for d, axis in enumerate("xyz"):
+            lo = np.minimum(w[piece, d], w[piece + 1, d])
+            hi = np.maximum(w[piece, d], w[piece + 1, d])
+            sampled = np.maximum(0, np.maximum(p[:, d] - hi, lo - p[:, d])).max()
+            assert max(s[order]["overshoot_per_piece"][axis]) == pytest.approx(sampled, abs=1e-6)
+        _, v = dense(traj, 1)
+        assert s[order]["peaks"]["speed"]["value"] == pytest.approx(
+            np.linalg.norm(v, axis=1).max(), rel=1e-5)
+    assert s["snap_overshoots_more"] == {"x": True, "y": True, "z": True}
+
+
+def test_compare_text_names_both_orders(capsys):
+    code, text, _ = run(capsys, "compare", MISSIONS / "paper_nodes_0231.yaml")
+    assert code == 0
+    assert "minimum jerk: cost" in text and "minimum snap: cost" in text and "overshoot" in text
+
+
+# ---------------------------------------------------------------------- simulate
+def test_simulate_pd_writes_figures_and_consistent_metrics(capsys, tmp_path):
+    code, out, err = run(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--out", tmp_path,
+                         "--json")  # fmt: skip
+    assert code == 0
+    s = json.loads(out)
+    assert "[2/3]" in err  # progress on stderr, stdout stays JSON
+    assert s["status"] == "completed" and s["controller"] == "pd"
+    assert np.all(np.array(s["rms_error_m"]) <= np.array(s["max_error_m"]))
+    assert 1e-3 < max(s["max_error_m"]) < 0.2
+    for name in ("flight_3d.png", "position.png", "velocity.png", "position_error.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_geometric_controller_tracks_closer_than_pd(capsys):
+    pd = run_json(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--controller", "pd")
+    geo = run_json(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--controller", "geometric")
+    assert geo["controller"] == "geometric" and max(geo["max_error_m"]) < 1e-3
+    assert max(geo["max_error_m"]) < 0.01 * max(pd["max_error_m"])
+
+
+def test_simulate_gif_on_a_short_crazyflie_mission(capsys, tmp_path):
+    mission = write_mission(tmp_path, {
+        "waypoints": [[0, 0, 1], [0, 0, 1]], "times": [0, 1], "vehicle": "crazyflie",
+        "controller": {"type": "pd", "options": {"tilt_compensation": True}},
+        "simulation": {"control_rate_hz": 250, "initial_offset": [0.02, 0, 0]}})  # fmt: skip
+    s = run_json(capsys, "simulate", mission, "--out", tmp_path / "out", "--gif")
+    assert s["vehicle"] == "Crazyflie 2.x" and s["controller"] == "pd+tilt"
+    # hovering with an initial offset: the largest error is the offset, at the start
+    assert s["max_error_m"][0] == pytest.approx(0.02, rel=1e-9)
+    assert s["max_error_time_s"][0] == 0.0 and max(s["max_error_m"][1:]) < 0.02
+    assert (tmp_path / "out" / "flight.gif").read_bytes()[:6] == b"GIF89a"
+
+
+# ---------------------------------------------------------------------- export
+def _planned(name: str = FIXED):
+    return plan(**load_mission(MISSIONS / name).plan_arguments()).trajectory
+
+
+@pytest.mark.parametrize(("fmt", "suffix", "atol"), [
+    ("crazyflie-csv", ".csv", 1e-12), ("poly4d", ".bin", 1e-4), ("mav-yaml", ".yaml", 1e-9),
+    ("json", ".json", 0.0), ("ros-json", ".json", 1e-9)])  # fmt: skip
+def test_export_round_trips_through_the_readers(capsys, tmp_path, fmt, suffix, atol):
+    out = tmp_path / f"out{suffix}"
+    s = run_json(capsys, "export", MISSIONS / "paper_nodes_0231.yaml", "--format", fmt, "-o", out)
+    assert s["format"] == fmt and s["input_kind"] == "mission" and s["bytes"] == out.stat().st_size
+    want = _planned("paper_nodes_0231.yaml")
+    back = read_as(out, fmt)
+    t = np.linspace(0.0, want.duration, 501)
+    scale = np.abs(want(t)).max()
+    np.testing.assert_allclose(back(t - want.start_time + back.start_time), want(t),
+                               atol=max(atol, 1e-12) * scale * 10)  # fmt: skip
+    # and the written file is itself a valid input of export
+    again = tmp_path / "again.json"
+    assert run_json(capsys, "export", out, "--format", "json", "-o", again)["input_kind"] in (fmt, "json")
+
+
+def test_export_setpoints_in_ned(capsys, tmp_path):
+    src = tmp_path / "traj.json"
+    run_json(capsys, "plan", MISSIONS / FIXED, "-o", src)
+    out = tmp_path / "sp.csv"
+    s = run_json(capsys, "export", src, "--format", "setpoints-csv", "-o", out, "--rate", 50,
+                 "--frame", "NED", "--yaw", 0.0)  # fmt: skip
+    assert s["input_kind"] == "json" and s["options"]["rate_hz"] == 50
+    sp = read_setpoints_csv(out)
+    traj = read_trajectory(src)
+    np.testing.assert_allclose(np.diff(sp.t), 0.02, atol=1e-12)
+    enu = traj(sp.t)
+    np.testing.assert_allclose(sp.position, np.column_stack([enu[:, 1], enu[:, 0], -enu[:, 2]]),
+                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(sp.yaw, np.pi / 2, atol=1e-12)
+
+
+# ---------------------------------------------------------------------- errors
+def _bad_yaml(tmp_path: Path) -> Path:
+    p = tmp_path / "bad.yaml"
+    p.write_text("waypoints: [[0, 0, 0], [1, 1\n", encoding="utf-8")
+    return p
+
+
+ERRORS = [
+    (lambda tp: ["plan", tp / "missing.yaml", "-o", tp / "o.json"], "mission file not found"),
+    (lambda tp: ["plan", write_mission(tp, {"waypoints": [[0, 0, 0], [1, 1]], "times": [0, 1]}),
+                 "-o", tp / "o.json"], r"waypoints\[1\]: expected 3 or 4 numbers, got 2"),
+    (lambda tp: ["plan", _bad_yaml(tp), "-o", tp / "o.json"], "not valid YAML"),
+    (lambda tp: ["plan", write_mission(tp, {"waypoints": [[0, 0, 0], [1, 1, 1]], "times": [0, 1],
+                                            "colour": "red"}), "-o", tp / "o.json"], "colour"),
+    (lambda tp: ["export", MISSIONS / FIXED, "--format", "png", "-o", tp / "o"],
+     "argument --format: invalid choice: 'png'"),
+    (lambda tp: ["export", tp / "none.json", "--format", "json", "-o", tp / "o.json"],
+     "trajectory file not found"),
+    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "no" / "dir" / "o.json"],
+     "No such file or directory"),
+    (lambda tp: ["simulate", MISSIONS / FIXED, "--gif"], "--gif needs --out"),
+    (lambda tp: ["simulate", write_mission(tp, {"waypoints": [[0, 0, 1], [1, 0, 1]], "times": [0, 1],
+                                                "vehicle": "blimp"})], "vehicle.preset: expected one of"),
+    (lambda tp: ["simulate", write_mission(tp, {"waypoints": [[0, 0, 1], [1, 0, 1]], "times": [0, 1],
+                                                "controller": {"type": "pd", "gains": {"kq": 1}}})],
+     "controller: .*kq"),
+    (lambda tp: ["plan", MISSIONS / FIXED], "the following arguments are required: -o/--output"),
+    (lambda tp: ["fly", MISSIONS / FIXED], "invalid choice: 'fly'"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("argv", "pattern"), ERRORS)
+def test_errors_are_one_stderr_line_and_exit_code_2(capsys, tmp_path, argv, pattern):
+    import re
+
+    code, out, err = run(capsys, *argv(tmp_path))
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("quadtraj") and "error:" in lines[0]
+    assert re.search(pattern, lines[0]), lines[0]
+
+
+def test_help_and_version_exit_zero(capsys):
+    assert main(["--help"]) == 0
+    assert "reproduce" in capsys.readouterr().out
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("quadtraj ")
