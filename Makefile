@@ -24,7 +24,7 @@ $(VENV)/.bench-installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 demo: $(VENV)/.demo-installed
-	MPLBACKEND=Agg $(BIN)/python examples/01_plan_paper_case.py --out $(OUT)
+	MPLBACKEND=Agg $(BIN)/quadtraj reproduce --out $(OUT)
 
 test: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
