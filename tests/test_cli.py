@@ -185,7 +185,7 @@ def test_export_round_trips_through_the_readers(capsys, tmp_path, fmt, suffix, a
                                atol=max(atol, 1e-12) * scale * 10)  # fmt: skip
     # and the written file is itself a valid input of export
     again = tmp_path / "again.json"
-    assert run_json(capsys, "export", out, "--format", "json", "-o", again)["input_kind"] in (fmt, "json")
+    assert run_json(capsys, "export", out, "--format", "json", "-o", again)["input_kind"] == fmt
 
 
 def test_export_setpoints_in_ned(capsys, tmp_path):
@@ -211,6 +211,16 @@ def _bad_yaml(tmp_path: Path) -> Path:
     return p
 
 
+def _binary(tmp_path: Path) -> Path:
+    p = tmp_path / "binary.json"
+    p.write_bytes(b"\xff\xfe\x00\x81")
+    return p
+
+
+def _hover(tmp_path: Path, **extra) -> Path:
+    return write_mission(tmp_path, {"waypoints": [[0, 0, 1], [1, 0, 1]], "times": [0, 1], **extra})
+
+
 ERRORS = [
     (lambda tp: ["plan", tp / "missing.yaml", "-o", tp / "o.json"], "mission file not found"),
     (lambda tp: ["plan", write_mission(tp, {"waypoints": [[0, 0, 0], [1, 1]], "times": [0, 1]}),
@@ -222,13 +232,16 @@ ERRORS = [
      "argument --format: invalid choice: 'png'"),
     (lambda tp: ["export", tp / "none.json", "--format", "json", "-o", tp / "o.json"],
      "trajectory file not found"),
-    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "no" / "dir" / "o.json"],
+    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "no" / "o.json"],
      "No such file or directory"),
+    (lambda tp: ["export", _binary(tp), "--format", "json", "-o", tp / "o.json"], "not UTF-8"),
+    (lambda tp: ["export", MISSIONS / FIXED, "--format", "poly4d", "-o", tp / "o.bin",
+                 "--yaw", "nan"], "yaw_if_missing"),
     (lambda tp: ["simulate", MISSIONS / FIXED, "--gif"], "--gif needs --out"),
-    (lambda tp: ["simulate", write_mission(tp, {"waypoints": [[0, 0, 1], [1, 0, 1]], "times": [0, 1],
-                                                "vehicle": "blimp"})], "vehicle.preset: expected one of"),
-    (lambda tp: ["simulate", write_mission(tp, {"waypoints": [[0, 0, 1], [1, 0, 1]], "times": [0, 1],
-                                                "controller": {"type": "pd", "gains": {"kq": 1}}})],
+    (lambda tp: ["simulate", _hover(tp, vehicle="blimp")], "vehicle.preset: expected one of"),
+    (lambda tp: ["simulate", _hover(tp, vehicle={"preset": "paper", "wings": 2})],
+     r"vehicle: unknown parameters \['wings'\]"),
+    (lambda tp: ["simulate", _hover(tp, controller={"type": "pd", "gains": {"kq": 1}})],
      "controller: .*kq"),
     (lambda tp: ["plan", MISSIONS / FIXED], "the following arguments are required: -o/--output"),
     (lambda tp: ["fly", MISSIONS / FIXED], "invalid choice: 'fly'"),
@@ -246,6 +259,22 @@ def test_errors_are_one_stderr_line_and_exit_code_2(capsys, tmp_path, argv, patt
     assert len(lines) == 1, err
     assert lines[0].startswith("quadtraj") and "error:" in lines[0]
     assert re.search(pattern, lines[0]), lines[0]
+
+
+def test_warnings_are_one_line(capsys, tmp_path):
+    n = 40  # more pieces than the 31 a stock Crazyflie holds
+    angle = np.linspace(0, 2 * np.pi, n + 1)
+    mission = write_mission(tmp_path, {
+        "waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
+        "times": np.arange(n + 1.0).tolist()})  # fmt: skip
+    code, out, err = run(capsys, "export", mission, "--format", "crazyflie-csv",
+                         "-o", tmp_path / "cf.csv", "--capacity", "warn")  # fmt: skip
+    assert code == 0 and "->" in out
+    assert err.strip().splitlines() == [err.strip()] and err.startswith("quadtraj: warning:")
+    assert "40 pieces" in err and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
+    code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
+                       tmp_path / "cf2.csv")  # fmt: skip
+    assert code == 2 and "capacity='warn'" in err
 
 
 def test_help_and_version_exit_zero(capsys):

@@ -30,9 +30,11 @@ import dataclasses
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from .control.geometric import GeometricController
 from .control.pd import PDController, PDGains
@@ -155,7 +157,9 @@ def _vehicle(mission: Mission) -> VehicleParams:
     allowed = {f.name for f in dataclasses.fields(VehicleParams) if f.init} - {"name", "source"}
     unknown = sorted(set(params) - allowed)
     if unknown:
-        raise MissionError(f"{where}: unknown parameters {unknown}; expected some of {sorted(allowed)}")
+        raise MissionError(
+            f"{where}: unknown parameters {unknown}; expected some of {sorted(allowed)}"
+        )
     if spec.preset is None:
         missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
         if missing:
@@ -307,9 +311,9 @@ def _cmd_simulate(args, out: _Output) -> int:
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
     mission = load_mission(args.mission)
+    params, ctl = _vehicle(mission), _controller(mission, args.controller)
     out.progress("[1/3] planning the mission's trajectory ...")
     planned = _plan_mission(mission)
-    params, ctl = _vehicle(mission), _controller(mission, args.controller)
     reference = PolynomialReference(planned.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
     sim = simulate(ctl, reference, params, initial_state=_initial_state(mission, reference, params),
@@ -363,7 +367,10 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str, Mission 
         raise InvalidInputError(
             f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv or .bin"
         )
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
     if suffix == ".csv":
         if text.lstrip().lower().startswith("duration"):
             return read_as(path, "crazyflie-csv"), "crazyflie-csv", None
@@ -381,10 +388,10 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str, Mission 
 def _parse_document(text: str, path: Path):
     try:
         return json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
-    except ValueError as exc:
+    except json.JSONDecodeError as exc:
         raise InvalidInputError(f"{path}: not valid JSON: {exc}") from None
-    except Exception as exc:  # yaml.YAMLError and its subclasses
-        raise InvalidInputError(f"{path}: not valid YAML: {exc}".replace("\n", " ")) from None
+    except yaml.YAMLError as exc:
+        raise InvalidInputError(f"{path}: not valid YAML: {exc}") from None
 
 
 def _cmd_export(args, out: _Output) -> int:
@@ -459,7 +466,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
     s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
     s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
-                   help="Crazyflie formats: what to do beyond the 31 pieces a Crazyflie holds")  # fmt: skip
+                   help="Crazyflie formats: beyond the 31 pieces a Crazyflie holds")  # fmt: skip
     s.set_defaults(run=_cmd_export)
     s = sub.add_parser("reproduce", parents=[common], help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
@@ -476,11 +483,17 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_ERROR
     out = _Output(args)
     try:
-        return args.run(args, out)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
+            return args.run(args, out)
     except (QuadtrajError, OSError) as exc:
         message = str(exc) if isinstance(exc, QuadtrajError) else _os_message(exc)
         print(f"quadtraj {args.command}: error: {' '.join(message.split())}", file=sys.stderr)
         return EXIT_ERROR
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"quadtraj: warning: {' '.join(str(message).split())}", file=sys.stderr)
 
 
 def _os_message(exc: OSError) -> str:

@@ -44,7 +44,7 @@ FIGURES = {
     "fig04_sine_cosine_y.png": "Fig. 4: y through the nodes [0, 1, 0, -1]",
     "fig05_sine_cosine_z.png": "Fig. 5: z through the nodes [1, 0, -1, 0]",
     "fig06_paths_3d.png": "Fig. 6: minimum jerk and minimum snap in 3-D (Eq. 11 nodes)",
-    "fig07_hoop_course.png": "Fig. 7: minimum snap through the two hoops, the paper's times and ours",
+    "fig07_hoop_course.png": "Fig. 7: minimum snap through the two hoops, paper's times and ours",
     "fig07b_hoop_course_gates.png": "Fig. 7 (extension): the gate-aware plan chooses the crossings",
     "fig08_helix_3d.png": "Fig. 8: the PD controller's 3-D flight on the course helix",
     "fig09_position.png": "Fig. 9: position, flown and desired",
@@ -294,7 +294,8 @@ def _allocation_section(r: dict, explanation: str) -> list[str]:
         "reaches and the largest distance to the paper's, s):", "",
         *_table(["hypothesis", "node times (s)", "max difference (s)"], hyp),
         "The paper gives only the hoops' centres; their radius "
-        f"({_f(ta['hoop_radius'])} m) and normals {', '.join(_vec(n) for n in ta['hoop_normals'])} are "
+        f"({_f(ta['hoop_radius'])} m) and normals "
+        f"{', '.join(_vec(n) for n in ta['hoop_normals'])} are "
         "ours (the paper's trajectory's direction of travel at the centres). Both "
         "trajectories pass both hoops with positive margin (hoop radius minus the offset "
         f"from the centre minus a vehicle radius of {_f(ta['vehicle_radius'])} m): "
@@ -345,15 +346,18 @@ def _flight_section(r: dict) -> list[str]:
         f"Why ours is larger: with k_p = {_f(z['kp_z'])} the static part is "
         f"{_f(z['static_error_m'])} m; the paper's 0.1 m would need a deficit of "
         f"{_f(z['deficit_for_paper_error_mps2'])} m/s^2, a bank of about "
-        f"{_f(z['tilt_for_paper_error_deg'])} deg, i.e. a gentler helix than the one we fly "
-        "(the paper does not give its helix's size or duration; we use the course "
-        "simulator's defaults). The paper's text gives no other number to check.", "",
+        f"{_f(z['tilt_for_paper_error_deg'])} deg instead of our {_f(pd['max_tilt_deg'])} deg: "
+        "a gentler helix than the one we fly, or a thrust that already makes up part of the "
+        "tilt. The paper names only \"the inbuilt helix\" of its reference [2], without its "
+        f"size or duration (we fly radius {_f(helix['radius_m'])} m, "
+        f"{_f(helix['height_m'])} m climb, {_f(helix['duration_s'])} s); its \"about 0.1m\" "
+        "reads like a value taken off its Fig. 9, and it gives no other number to check.", "",
         *_figure("fig11_z_error.png"),
         f'x and y: the paper says "{PAPER["xy_tracking"]}". Ours are off by at most '
         f"{_f(pd['max_error_m'][0])} m and {_f(pd['max_error_m'][1])} m, {_f(share[0], 2)} % "
-        f"and {_f(share[1], 2)} % of the {_f(helix['radius_m'])} m radius: indistinguishable at the scale of Fig. 9, not exact in numbers. The PD "
-        "controller asks for zero roll and pitch rates and uses the hover-linearised attitude "
-        "map, so it lags on a banked turn; the geometric controller with flatness "
+        f"and {_f(share[1], 2)} % of the {_f(helix['radius_m'])} m radius: indistinguishable "
+        "at the scale of Fig. 9, not exact in numbers. The PD controller asks for zero roll "
+        "and pitch rates and uses the hover-linearised attitude map, so it lags on a banked turn; the geometric controller with flatness "
         f"feed-forward tracks the same helix to {_f(max(geo['max_error_m']))} m, so the "
         "residual is the controller's, not the simulator's.", "",
     ]  # fmt: skip

@@ -30,7 +30,8 @@ def plot_comparison_grid(result, axes=None, *, unit: str = "units", title: str |
         One per axis of the trajectories (D); a new figure with a column of D axes
         is made when omitted.
     unit : str, optional
-        The nodes' unit, for the axis labels (the paper's nodes are in "units").
+        The nodes' unit, for the axis labels (the paper's nodes are in "units"); with
+        ``"m"``, an axis named yaw or heading is labelled in radians.
     title : str, optional
         Figure title.
 
@@ -48,7 +49,8 @@ def plot_comparison_grid(result, axes=None, *, unit: str = "units", title: str |
         raise InvalidInputError(f"`axes` must hold one Axes per axis ({dim}); got {axes.size}")
     for d, ax in enumerate(axes):
         name = names[d] if d < len(names) else f"axis {d}"
-        plot_axis_comparison(result, d, ax, unit=unit, name=name)
+        angle = name in ("yaw", "heading") and unit == "m"
+        plot_axis_comparison(result, d, ax, unit="rad" if angle else unit, name=name)
         if d:
             ax.get_legend().remove()
         if d < dim - 1:
@@ -80,7 +82,8 @@ def plot_z_error_comparison(pd_result, compensated=None, ax=None, *, window=(5.0
     ev = getattr(pd_result, "evidence", None)
     if ev is None:
         raise InvalidInputError(
-            f"`pd_result` must carry z-error evidence (a HelixPDResult); got {type(pd_result).__name__}"
+            "`pd_result` must carry z-error evidence (a HelixPDResult); "
+            f"got {type(pd_result).__name__}"
         )
     plt = pyplot()
     if ax is None:
