@@ -29,6 +29,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -57,7 +58,6 @@ __all__ = ["VEHICLE_PRESETS", "main"]
 EXIT_ERROR = 2
 VEHICLE_PRESETS = {"paper": PAPER_VEHICLE, "crazyflie": CRAZYFLIE_2, "crazyflie2": CRAZYFLIE_2}
 """Mission ``vehicle`` names and the parameters they stand for."""
-_MISSION_SUFFIXES = (".yaml", ".yml", ".json", ".csv")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -192,27 +192,20 @@ def _controller(mission: Mission, kind: str | None):
         raise MissionError(f"{where}: {exc}") from None
 
 
-def _simulation_options(mission: Mission) -> dict:
+def _simulation_options(mission: Mission, reference, params: VehicleParams) -> dict:
+    """:func:`quadtraj.simulate` keywords from the mission's simulation settings."""
+    from .vehicle.flatness import flat_to_state
+
     s = mission.simulation
     if s is None:
         return {}
     out = {"duration": s.duration, "control_rate": s.control_rate_hz,
            "integration_step": s.integrator_step, "after_end": s.after_end}  # fmt: skip
+    if s.initial_offset is not None:  # the flat state at the start, shifted
+        flat = reference.sample(np.array([reference.start_time]))
+        out["initial_state"] = np.array(flat_to_state(flat, params).state[0], dtype=float)
+        out["initial_state"][:3] += np.asarray(s.initial_offset)
     return {k: v for k, v in out.items() if v is not None}
-
-
-def _initial_state(mission: Mission, reference, params: VehicleParams):
-    """The flat state at the start, shifted by the mission's initial offset (or None)."""
-    s = mission.simulation
-    if s is None or s.initial_offset is None:
-        return None
-    from .vehicle.flatness import flat_to_state
-
-    flat = reference.sample(np.array([reference.start_time]))
-    state = flat_to_state(flat, params)
-    x0 = np.array(state.state[0], dtype=float)
-    x0[:3] += np.asarray(s.initial_offset)
-    return x0
 
 
 # ---------------------------------------------------------------------- summaries
@@ -296,6 +289,7 @@ def _cmd_compare(args, out: _Output) -> int:
 
 
 def _save_comparison_figure(result, path, title) -> None:
+    _file_backend()
     import matplotlib.pyplot as plt
 
     from .plotting.report import plot_comparison_grid
@@ -316,8 +310,7 @@ def _cmd_simulate(args, out: _Output) -> int:
     planned = _plan_mission(mission)
     reference = PolynomialReference(planned.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
-    sim = simulate(ctl, reference, params, initial_state=_initial_state(mission, reference, params),
-                   **_simulation_options(mission))  # fmt: skip
+    sim = simulate(ctl, reference, params, **_simulation_options(mission, reference, params))
     m = sim.metrics
     summary = {"controller": ctl.name, "vehicle": params.name, "status": sim.status,
                "message": sim.message, "flown_s": float(sim.time[-1] - sim.time[0]),
@@ -337,6 +330,7 @@ def _cmd_simulate(args, out: _Output) -> int:
 
 
 def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
+    _file_backend()
     import matplotlib.pyplot as plt
 
     from .plotting.flight import animate_flight, plot_flight_3d, plot_position_error, plot_tracking
@@ -356,14 +350,14 @@ def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
     return written
 
 
-def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str, Mission | None]:
+def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
     """A trajectory file of any readable format, or a mission planned on the fly."""
     if not path.is_file():
         raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
     suffix = path.suffix.lower()
     if suffix == ".bin":
-        return read_as(path, "poly4d"), "poly4d", None
-    if suffix not in _MISSION_SUFFIXES:
+        return read_as(path, "poly4d"), "poly4d"
+    if suffix not in (".yaml", ".yml", ".json", ".csv"):
         raise InvalidInputError(
             f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv or .bin"
         )
@@ -373,16 +367,15 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str, Mission 
         raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
     if suffix == ".csv":
         if text.lstrip().lower().startswith("duration"):
-            return read_as(path, "crazyflie-csv"), "crazyflie-csv", None
+            return read_as(path, "crazyflie-csv"), "crazyflie-csv"
     else:
         data = _parse_document(text, path)
         if isinstance(data, dict) and data.get("format") == FORMAT_NAME:
-            return read_trajectory(path), "json", None
+            return read_trajectory(path), "json"
         if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
             kind = "ros-json" if "header" in data else "mav-yaml"
-            return read_as(path, kind), kind, None
-    mission = load_mission(path)
-    return _plan_mission(mission).trajectory, "mission", mission
+            return read_as(path, kind), kind
+    return _plan_mission(load_mission(path)).trajectory, "mission"
 
 
 def _parse_document(text: str, path: Path):
@@ -395,19 +388,13 @@ def _parse_document(text: str, path: Path):
 
 
 def _cmd_export(args, out: _Output) -> int:
-    traj, kind, _ = _load_any_trajectory(Path(args.traj))
+    traj, kind = _load_any_trajectory(Path(args.traj))
     fmt = FORMATS[args.format]
-    options = {}
-    if args.rate is not None:
-        options["rate_hz"] = args.rate
-    if args.frame is not None:
-        options["frame"] = args.frame
-    if args.yaw is not None:
-        options["yaw_if_missing"] = args.yaw
-    if args.capacity is not None:
-        options["capacity"] = args.capacity
-    if fmt.name == "setpoints-csv" and "rate_hz" not in options:
-        options["rate_hz"] = 100.0
+    given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
+             "capacity": args.capacity}  # fmt: skip
+    options = {k: v for k, v in given.items() if v is not None}
+    if fmt.name == "setpoints-csv":
+        options.setdefault("rate_hz", 100.0)
     export_trajectory(traj, args.output, fmt.name, **options)
     summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
                "output": str(args.output), "pieces": traj.num_segments,
@@ -421,6 +408,7 @@ def _cmd_export(args, out: _Output) -> int:
 def _cmd_reproduce(args, out: _Output) -> int:
     from .experiments.reproduce import reproduce
 
+    _file_backend()
     results = reproduce(args.out, progress=out.progress)
     folder = Path(args.out)
     summary = {"out": str(folder), "files": results["files"], "run": results["run"],
@@ -486,19 +474,32 @@ def main(argv: list[str] | None = None) -> int:
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning
             return args.run(args, out)
-    except (QuadtrajError, OSError) as exc:
-        message = str(exc) if isinstance(exc, QuadtrajError) else _os_message(exc)
-        print(f"quadtraj {args.command}: error: {' '.join(message.split())}", file=sys.stderr)
+    except BrokenPipeError:  # stdout closed early (quadtraj ... | head): stop quietly
+        _silence_stdout()
+        return 1
+    except (QuadtrajError, OSError) as exc:  # e.g. "[Errno 2] No such file or directory: 'x'"
+        print(f"quadtraj {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_ERROR
+
+
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real file descriptor (in process)
+        pass
+
+
+def _file_backend() -> None:
+    """Draw into files: matplotlib's Agg backend unless MPLBACKEND chooses another."""
+    if "MPLBACKEND" not in os.environ:
+        import matplotlib
+
+        matplotlib.use("Agg")
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
     print(f"quadtraj: warning: {' '.join(str(message).split())}", file=sys.stderr)
-
-
-def _os_message(exc: OSError) -> str:
-    name = exc.filename if exc.filename is not None else ""
-    return f"{exc.strerror or exc}: {str(name)!r}" if name else str(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

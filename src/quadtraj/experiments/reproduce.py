@@ -67,7 +67,7 @@ PAPER = {
 }
 """What the paper says (quoted from its Section VI), for the report and results.json."""
 
-_STEPS = 9
+_STEPS = 8
 
 
 class _Steps:
@@ -391,6 +391,33 @@ def _render_report(r: dict, explanation: str) -> str:
     return "\n".join(head + body + files)
 
 
+def _flights(step, ta, paper_traj, out: Path, files: list[str]) -> dict:
+    """Section VI-C and the hoop-course flights, their figures and their numbers."""
+    step("flying the helix with the paper's PD controller, as written and tilt-compensated")
+    helix = HelixReference()
+    pd = helix_pd(reference=helix)
+    pd_tilt = helix_pd(tilt_compensation=True, reference=helix)
+    step("flying the helix with the geometric controller")
+    geo = helix_geometric(reference=helix)
+    step("flying the hoop course: paper's times, our optimum, the gate-aware plan")
+    course = {
+        "paper_times": fly_trajectory(paper_traj, label="hoop course (paper's times)"),
+        "optimum": fly_trajectory(ta.allocation.trajectory, label="hoop course (our times)"),
+        "gate": fly_trajectory(ta.gate.trajectory, label="hoop course (gate-aware)"),
+    }
+    step("figures 8-11, results.json and report.md")
+    _flight_figures(pd, pd_tilt, out, files)
+    return {
+        "helix_pd": pd.summary(),
+        "helix_pd_tilt": pd_tilt.summary(),
+        "helix_geometric": geo.summary(),
+        "helix": {"radius_m": helix.radius, "height_m": helix.height,
+                  "duration_s": helix.duration, "turns": helix.turns},
+        "z_error_budget": _z_error_budget(pd),
+        "hoop_course_flights": {k: v.summary() for k, v in course.items()},
+    }
+
+
 def reproduce(out_dir, *, progress: Callable[[str], object] | None = None) -> dict:
     """Run Section VI's experiments and write figures, ``results.json`` and ``report.md``.
 
@@ -425,32 +452,11 @@ def reproduce(out_dir, *, progress: Callable[[str], object] | None = None) -> di
     paper_traj = plan(PAPER_WAYPOINTS, PAPER_NODE_TIMES, "snap").trajectory
     step("figure 7")
     _course_figures(ta, paper_traj, out, files)
-    step("flying the helix with the paper's PD controller, as written and tilt-compensated")
-    helix = HelixReference()
-    pd = helix_pd(reference=helix)
-    pd_tilt = helix_pd(tilt_compensation=True, reference=helix)
-    step("flying the helix with the geometric controller")
-    geo = helix_geometric(reference=helix)
-    step("flying the hoop course: paper's times, our optimum, the gate-aware plan")
-    course = {
-        "paper_times": fly_trajectory(paper_traj, label="hoop course (paper's times)"),
-        "optimum": fly_trajectory(ta.allocation.trajectory, label="hoop course (our times)"),
-        "gate": fly_trajectory(ta.gate.trajectory, label="hoop course (gate-aware)"),
-    }
-    step("figures 8-11")
-    _flight_figures(pd, pd_tilt, out, files)
-    step("results.json and report.md")
     results = {
         "paper": PAPER,
         "comparison": {k: _comparison_numbers(r) for k, r in cases.items()},
         "time_allocation": ta.summary(),
-        "helix_pd": pd.summary(),
-        "helix_pd_tilt": pd_tilt.summary(),
-        "helix_geometric": geo.summary(),
-        "helix": {"radius_m": helix.radius, "height_m": helix.height,
-                  "duration_s": helix.duration, "turns": helix.turns},
-        "z_error_budget": _z_error_budget(pd),
-        "hoop_course_flights": {k: v.summary() for k, v in course.items()},
+        **_flights(step, ta, paper_traj, out, files),
         "files": [*files, "results.json", "report.md"],
         "run": {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu},
     }
