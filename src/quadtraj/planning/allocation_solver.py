@@ -427,7 +427,7 @@ def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxite
     res = minimize(
         fun, np.log(t0), jac=True, method="SLSQP",
         bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-        constraints=cons, options={"maxiter": maxiter, "ftol": 1e-15},
+        constraints=cons, options={"maxiter": maxiter, "ftol": 1e-10},
     )  # fmt: skip
     run.iterations += int(res.nit)
     run.message = str(res.message)
