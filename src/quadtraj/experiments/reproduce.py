@@ -357,9 +357,11 @@ def _flight_section(r: dict) -> list[str]:
         f"{_f(pd['max_error_m'][0])} m and {_f(pd['max_error_m'][1])} m, {_f(share[0], 2)} % "
         f"and {_f(share[1], 2)} % of the {_f(helix['radius_m'])} m radius: indistinguishable "
         "at the scale of Fig. 9, not exact in numbers. The PD controller asks for zero roll "
-        "and pitch rates and uses the hover-linearised attitude map, so it lags on a banked turn; the geometric controller with flatness "
-        f"feed-forward tracks the same helix to {_f(max(geo['max_error_m']))} m, so the "
-        "residual is the controller's, not the simulator's.", "",
+        "and pitch rates and uses the hover-linearised attitude map of Eq. (7); the "
+        f"tilt-compensated variant keeps x and y errors of {_vec(tilt['max_error_m'][:2])} m, "
+        "while the geometric controller with flatness feed-forward tracks the same helix "
+        f"to {_f(max(geo['max_error_m']))} m: the residual comes from the PD controller's "
+        "attitude loop, not from the simulator or the reference.", "",
     ]  # fmt: skip
 
 
