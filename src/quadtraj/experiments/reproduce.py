@@ -216,7 +216,7 @@ def _summary_section(r: dict) -> list[str]:
     ta, pd, geo = r["time_allocation"], r["helix_pd"], r["helix_geometric"]
     dt = max(abs(a - b) for a, b in zip(ta["node_times"], PAPER["node_times_s"], strict=True))
     zmax, zmean = pd["z_error_window_max_m"], pd["z_error_window_mean_m"]
-    z_agree = "agree" if 0.05 <= zmax <= 0.2 else "agree on where and why; ours is larger"
+    z_agree = "agree" if 0.05 <= zmax <= 0.2 else "agree on where; ours is larger (section C)"
     rows = [
         ["minimum snap overshoots more than minimum jerk", f'"{PAPER["overshoot"]}"',
          f"on {'every' if every else 'not every'} axis of both cases; snap's largest overshoot "
@@ -227,7 +227,8 @@ def _summary_section(r: dict) -> list[str]:
          f"margins at the paper's times {_vec(ta['paper_margins'])} m, at ours "
          f"{_vec(ta['optimum_margins'])} m (hoops of radius {_f(ta['hoop_radius'])} m, "
          f"vehicle radius {_f(ta['vehicle_radius'])} m)",
-         "agree" if min(ta["paper_margins"]) > 0 else "differ"],
+         "agree (with our hoop size and normals)" if min(ta["paper_margins"]) > 0
+         else "differ"],
         ["x and y tracking of the PD controller", f'"{PAPER["xy_tracking"]}"',
          f"max error x {_f(pd['max_error_m'][0])} m, y {_f(pd['max_error_m'][1])} m "
          f"(rms {_f(pd['rms_error_m'][0])}, {_f(pd['rms_error_m'][1])} m) on a "
