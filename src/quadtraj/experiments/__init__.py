@@ -10,9 +10,12 @@ from .flight import (
     helix_geometric,
     helix_pd,
 )
+from .reproduce import FIGURES, PAPER, reproduce
 from .time_allocation import TimeAllocationResult, time_allocation
 
 __all__ = [
+    "FIGURES",
+    "PAPER",
     "ComparisonResult",
     "FlightResult",
     "HelixPDResult",
@@ -25,5 +28,6 @@ __all__ = [
     "helix_geometric",
     "helix_pd",
     "paper_comparison_cases",
+    "reproduce",
     "time_allocation",
 ]

@@ -121,7 +121,7 @@ def _comparison_figures(cases: dict[str, ComparisonResult], out: Path, files: li
         fig, ax = plot_axis_comparison(second, d, name=name)
         ax.set_title(f"{name} nodes {nodes} at t = [0, 1.5, 4.5, 6]")
         _save(fig, out, f"fig0{3 + d}_sine_cosine_{name}.png", files)
-    fig, ax = plot_paths_3d(second)
+    fig, ax = plot_paths_3d(second, unit="units")
     ax.set_title("Minimum jerk and minimum snap, Eq. 11 nodes")
     _save(fig, out, "fig06_paths_3d.png", files)
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..vehicle.rotations import quat_to_rotation
+from ._common import pyplot, set_equal_3d
 
 __all__ = ["animate_flight", "plot_flight_3d", "plot_position_error", "plot_tracking"]
 
@@ -29,23 +30,6 @@ def _sim(result):
             f"`result` must be a SimulationResult or hold one; got {type(result).__name__}"
         )
     return sim
-
-
-def _pyplot():
-    try:
-        import matplotlib.pyplot as plt
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("plotting needs matplotlib: pip install 'quadtraj[plot]'") from exc
-    return plt
-
-
-def _equal_3d(ax, points: np.ndarray) -> None:
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1e-3)
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1, 1, 1))
 
 
 def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
@@ -64,7 +48,7 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
     (Figure, Axes3D)
     """
     sim = _sim(result)
-    plt = _pyplot()
+    plt = pyplot()
     if ax is None:
         fig = plt.figure(figsize=(6, 5))
         ax = fig.add_subplot(projection="3d")
@@ -77,13 +61,13 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
-    _equal_3d(ax, np.vstack([p, d]))
+    set_equal_3d(ax, np.vstack([p, d]))
     ax.legend(loc="upper left", fontsize="small")
     return fig, ax
 
 
 def _three_axes(axes, title: str):
-    plt = _pyplot()
+    plt = pyplot()
     if axes is None:
         fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6))
         fig.suptitle(title)
@@ -138,7 +122,7 @@ def plot_position_error(result, ax=None, *, window=None):
     (Figure, Axes)
     """
     sim = _sim(result)
-    plt = _pyplot()
+    plt = pyplot()
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3))
     err = sim.position_error
@@ -178,7 +162,7 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
     if fps < 1 or speed <= 0:
         raise InvalidInputError(f"`fps` must be >= 1 and `speed` > 0; got {fps!r}, {speed!r}")
     sim = _sim(result)
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     fig, ax = plot_flight_3d(sim)

@@ -13,8 +13,9 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..planning.hoops import Hoop
 from ..polynomial import PiecewisePolynomial
+from ._common import pyplot, set_equal_3d
 
-__all__ = ["hoop_circle", "plot_course", "set_equal_3d"]
+__all__ = ["hoop_circle", "plot_course"]
 
 
 def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
@@ -22,16 +23,6 @@ def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
     angle = np.linspace(0.0, 2.0 * np.pi, points)
     ring = np.stack([np.cos(angle), np.sin(angle)], axis=1) * hoop.radius
     return hoop.center + ring @ hoop.basis
-
-
-def set_equal_3d(ax, points: np.ndarray) -> None:
-    """Give a 3-D axes equal scales on x, y and z around ``points`` (N, 3)."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = 0.5 * (lo + hi), 0.5 * float((hi - lo).max()) or 0.5
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1.0, 1.0, 1.0))
 
 
 def plot_course(
@@ -68,7 +59,7 @@ def plot_course(
     Axes3D
         The axes (``ax.figure`` is the figure).
     """
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     trajs = [trajectories] if isinstance(trajectories, PiecewisePolynomial) else list(trajectories)
     if not trajs or not all(isinstance(t, PiecewisePolynomial) for t in trajs):

@@ -90,8 +90,11 @@ def plot_derivatives(traj: PiecewisePolynomial, axis: int = 0, axes=None, *, ord
     return axes[0].figure, axes
 
 
-def plot_paths_3d(result, ax=None, *, waypoints=None):
-    """Several 3-D paths (first three axes) with equal scales and the nodes."""
+def plot_paths_3d(result, ax=None, *, waypoints=None, unit: str = "m"):
+    """Several 3-D paths (first three axes) with equal scales and the nodes.
+
+    ``unit`` labels the axes (the paper's nodes are in "units").
+    """
     plt = pyplot()
     trajs = _trajectories(result)
     if ax is None:
@@ -107,8 +110,8 @@ def plot_paths_3d(result, ax=None, *, waypoints=None):
     nodes = np.asarray(waypoints if waypoints is not None else next(iter(trajs.values()))(next(iter(trajs.values())).breaks))[:, :3]
     ax.scatter(nodes[:, 0], nodes[:, 1], nodes[:, 2], color="k", label="nodes")
     set_equal_3d(ax, np.vstack([*pts, nodes]))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+    ax.set_xlabel(f"x [{unit}]")
+    ax.set_ylabel(f"y [{unit}]")
+    ax.set_zlabel(f"z [{unit}]")
     ax.legend(loc="best")
     return ax.figure, ax
