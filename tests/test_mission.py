@@ -266,7 +266,7 @@ def test_dump_is_canonical_and_complete():
     d = mission_to_dict(m)
     assert d["timing"]["min_duration"] == [1.0, 1.0, 1.0]
     assert d["hoops"][1] == {"name": "hoop2", "center": [3.0, 3.0, 0.5], "radius": 0.5,
-                             "normal": [1.0, 1.0, 0.0]}
+                             "normal": [0.843, 0.39, -0.371]}
     assert mission_from_dict(json.loads(dump_mission(m, fmt="json"))) == m
     with pytest.raises(InvalidInputError, match="`fmt` must be 'yaml' or 'json'"):
         dump_mission(m, fmt="toml")

@@ -1,8 +1,9 @@
 # The paper's two-hoop course (Sec. VI-B, Eq. 12): the nodes it picked by hand,
 # minimum snap, t0 = 0 s and tf = 6 s, every segment between 1 and 3 s, K_tau = 1.
 # The paper reports the node times [0, 1.9557, 3.0000, 5.9999] from fmincon.
-# It gives neither the hoops' radius nor their orientation: 0.5 m, facing the
-# direction of travel of the course (the diagonal x = y), are our choice.
+# It gives neither the hoops' radius nor their orientation: 0.5 m, and normals along
+# the paper's trajectory's direction of travel at the hoop centres (as in
+# quadtraj.experiments.time_allocation.HOOP_NORMALS), are our choice.
 version: 1
 name: paper_hoops
 description: "Sec. VI-B: minimum snap through two hoops with time allocation (K_tau = 1)"
@@ -20,8 +21,8 @@ timing:
   bounds: [1.0, 3.0]   # s, per segment
   k_tau: 1.0
 hoops:
-  - {name: hoop1, center: [1.0, 1.0, 0.0], normal: [1.0, 1.0, 0.0], radius: 0.5}
-  - {name: hoop2, center: [3.0, 3.0, 0.5], normal: [1.0, 1.0, 0.0], radius: 0.5}
+  - {name: hoop1, center: [1.0, 1.0, 0.0], normal: [0.604, 0.690, 0.399], radius: 0.5}
+  - {name: hoop2, center: [3.0, 3.0, 0.5], normal: [0.843, 0.390, -0.371], radius: 0.5}
 vehicle: paper
 controller:
   type: pd
