@@ -300,39 +300,16 @@ def test_result_is_checked_and_inputs_untouched():
     assert result.node_derivatives.shape == (3, 4, 2)
 
 
-@pytest.mark.parametrize("batch", [False, True])
-def test_cyclic_reduction_and_banded_cholesky_agree(monkeypatch, batch):
-    from quadtraj.planning import solver
-
+def test_batch_with_constraints_matches_single_solves():
     rng = np.random.default_rng(21)
-    shape = (6, 9, 3) if batch else (9, 3)
-    wp = rng.normal(size=shape)
+    wp = rng.normal(size=(6, 9, 3))
     times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.7, 1.4, 8))])
     kwargs = {"start": {1: np.ones(3)}, "end": "free", "derivatives": {3: {2: [0.1, 0.0, -0.2]}, 5: {1: "free"}}}
-    run = plan_batch if batch else plan
     for r in (3, 4, 6):
-        monkeypatch.setattr(solver, "BAND_SOLVE_LIMIT", 10**9)
-        banded = run(wp, times, r, **kwargs)
-        monkeypatch.setattr(solver, "BAND_SOLVE_LIMIT", 0)
-        reduced = run(wp, times, r, **kwargs)
-        a = banded.coefficients if batch else banded.trajectory.coefficients
-        b = reduced.coefficients if batch else reduced.trajectory.coefficients
-        tol = 1e-9 if r <= 4 else 1e-6  # r = 6: both at their conditioning limit
-        np.testing.assert_allclose(b, a, rtol=tol, atol=tol * np.abs(a).max())
-
-
-def test_block_tridiagonal_solver_against_dense():
-    from quadtraj.planning.blocktridiag import solve_block_tridiagonal
-
-    rng = np.random.default_rng(4)
-    for n in (1, 2, 3, 6, 11):
-        m = 3
-        N = n * m
-        R = rng.normal(size=(N, N))
-        band = np.abs(np.arange(N)[:, None] // m - np.arange(N)[None, :] // m) <= 1
-        H = (R @ R.T) * band + N * np.eye(N)
-        a = np.stack([H[i * m : (i + 1) * m, i * m : (i + 1) * m] for i in range(n)], axis=-1)
-        c = np.stack([H[i * m : (i + 1) * m, (i + 1) * m : (i + 2) * m] for i in range(n - 1)] or [np.zeros((m, m))], axis=-1)[..., : n - 1]
-        b = rng.normal(size=(N, 2))
-        x = solve_block_tridiagonal(a, c, b.reshape(n, m, 2).transpose(1, 2, 0))
-        np.testing.assert_allclose(x.transpose(2, 0, 1).reshape(N, 2), np.linalg.solve(H, b), rtol=1e-12, atol=1e-12)
+        batch = plan_batch(wp, times, r, **kwargs)
+        for b in (0, 5):
+            single = plan(wp[b], times, r, **kwargs)
+            np.testing.assert_allclose(batch.coefficients[b], single.trajectory.coefficients, rtol=1e-12, atol=1e-12)
+        traj = batch[2].trajectory
+        np.testing.assert_allclose(traj(times[3], 2), [0.1, 0.0, -0.2], atol=1e-9)
+        np.testing.assert_allclose(traj(times[0], 1), np.ones(3), atol=1e-9)

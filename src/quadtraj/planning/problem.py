@@ -126,7 +126,7 @@ class MinimumDerivativeProblem:
         if D < 1:
             raise InvalidInputError(f"`waypoints` must have at least one axis; got shape {w.shape}")
         t = as_float_array("times", times, ndim=(1, 2))
-        T = np.broadcast_to(t, (B, t.shape[-1])) if t.ndim == 1 else t
+        T = t if t.ndim == 2 else (t[None] if B == 1 else np.broadcast_to(t, (B, t.shape[-1])))
         if T.shape != (B, n):
             raise InvalidInputError(
                 f"`times` must have one entry per waypoint: {n} (shape (n,) or ({B}, {n})); "

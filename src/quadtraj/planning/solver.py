@@ -6,11 +6,14 @@ Each piece is parametrised by its Hermite data, the derivatives ``0 .. r-1`` at 
 ends, so waypoints and continuity up to ``r - 1`` hold by construction and the only
 unknowns are the free derivatives ``1 .. r-1`` at the nodes. The cost is a quadratic
 form in them whose Hessian is block-tridiagonal over the nodes (blocks of size r-1),
-symmetric positive definite when the optimum is unique. It is assembled directly in
-LAPACK's symmetric band storage (bandwidth 2r - 3) with two small matrix products and
-solved by one banded Cholesky factorisation (``dpbsv``) for all axes at once: O(M r^2)
-time and O(M r) memory. Fixed derivatives become identity rows. A batch of problems of
-one size is one block-diagonal band.
+symmetric positive definite when the optimum is unique. Its blocks come from two small
+matrix products with the powers of the durations; they are copied into LAPACK's
+symmetric band storage (bandwidth 2r - 3) and solved by one banded Cholesky
+factorisation (``dpbsv``) for all axes at once: O(M r^2) time and O(M r) memory. End
+nodes whose derivatives are all fixed leave the system; other fixed derivatives become
+identity rows. A batch of problems of one size is one block-diagonal band. (A
+vectorised block cyclic reduction in numpy was measured slower than ``dpbsv`` at every
+size from 10^3 to 10^5 pieces and for batches, and is not used.)
 
 Stationarity gives continuity of the derivatives ``r .. 2r-2`` at free nodes, so
 before returning the solver evaluates every piece's end derivatives from the computed
@@ -33,12 +36,13 @@ from scipy.linalg.lapack import dpbsv
 
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
-from .blocktridiag import solve_block_tridiagonal
 from .hermite import hermite_tables
 from .problem import MinimumDerivativeProblem
 from .result import BatchPlanResult, PlanResult
 
 __all__ = ["RESIDUAL_TOLERANCE", "solve"]
+
+_TINY = float(np.finfo(float).tiny)
 
 #: Largest accepted relative residual of the computed trajectory (see the module notes).
 RESIDUAL_TOLERANCE = 1e-9
@@ -69,38 +73,48 @@ def _block_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
     return node, couple.reshape(m * m, -1)
 
 
-@cache
-def _band_gather(m: int, batch: int, n: int) -> np.ndarray:
-    """Indices that gather LAPACK's lower band (2m, N) from ``[A.ravel(), C.ravel(), 0]``.
+@lru_cache(maxsize=256)
+def _band_index(m: int, B: int, k: int) -> np.ndarray:
+    """Where :func:`_band` takes each entry from ``[blocks.ravel(), coupling.ravel(), 0]``."""
+    flat = np.arange(m * m * B * k, dtype=float).reshape(m, m, B, k)
+    after = m * m * B * k + np.arange(m * m * B * (k - 1), dtype=float).reshape(m, m, B, k - 1)
+    zero = float(m * m * B * (2 * k - 1))
+    index = _band_slices(flat, after, fill=zero)
+    return index.astype(np.intp)
 
-    ``A`` is (m, m, B, n) and ``C`` is (m, m, B, n-1), component-major; N = B n m in
-    the order (problem, node, derivative).
+
+def _band(blocks: np.ndarray, coupling: np.ndarray) -> np.ndarray:
+    """LAPACK's lower band (2m, N) of the block-tridiagonal matrix, N = B k m.
+
+    ``blocks`` (m, m, B, k) and ``coupling`` (m, m, B, k-1) are component-major; the
+    unknowns are ordered (problem, node, derivative). Entry ``band[o, (b, i, l)]`` is
+    the matrix entry at row ``(i, l) + o``: within the node's block while ``l + o < m``,
+    in the coupling to node ``i + 1`` after that.
     """
-    N = batch * n * m
-    col = np.arange(N)
-    b, rest = np.divmod(col, n * m)
-    i, l = np.divmod(rest, m)
-    o = np.arange(2 * m)[:, None]
-    ip, lp = np.divmod(l[None, :] + o, m)  # row block offset (0 or 1) and entry
-    ip = i[None, :] + ip
-    a_idx = ((lp * m + l[None, :]) * batch + b[None, :]) * n + i[None, :]
-    c_idx = m * m * batch * n + ((l[None, :] * m + lp) * batch + b[None, :]) * (n - 1) + i[None, :]
-    zero = m * m * batch * (2 * n - 1)
-    same = ip == i[None, :]
-    nxt = (ip == i[None, :] + 1) & (ip < n)
-    return np.where(same, a_idx, np.where(nxt, c_idx, zero))
+    m, _, B, k = blocks.shape
+    if B * k <= 64:  # small: one gather instead of 2m^2 slice copies
+        return np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[_band_index(m, B, k)]
+    return _band_slices(blocks, coupling)
 
 
-#: Below this many unknowns LAPACK's banded Cholesky is faster (its cost per column
-#: is fixed); above it the vectorised block cyclic reduction is.
-BAND_SOLVE_LIMIT = 3000
+def _band_slices(blocks: np.ndarray, coupling: np.ndarray, fill: float = 0.0) -> np.ndarray:
+    m, _, B, k = blocks.shape
+    band = np.full((2 * m, B, k, m), fill)
+    for l in range(m):
+        for o in range(2 * m - l):
+            if l + o < m:
+                band[o, :, :, l] = blocks[l + o, l]
+            else:
+                band[o, :, : k - 1, l] = coupling[l, l + o - m]
+    return band.reshape(2 * m, -1)
 
 
 def _powers(dur: np.ndarray, count: int) -> np.ndarray:
     """``out[k] = dur**k`` for ``k = 0 .. count - 1``, shape (count, *dur.shape)."""
     out = np.empty((count, *dur.shape))
     out[0] = 1.0
-    np.cumprod(np.broadcast_to(dur, (count - 1, *dur.shape)), axis=0, out=out[1:])
+    out[1:] = dur
+    np.cumprod(out[1:], axis=0, out=out[1:])
     return out
 
 
@@ -120,23 +134,25 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     tables = hermite_tables(r)
     # arrays are component-major: (derivative or coefficient index, B, node/piece, D)
     scale = _powers(dur, 2 * r)  # T**k, (2r, B, M)
+    hermite_scale = np.concatenate([scale[:r], scale[:r]])[..., None]  # both ends
+    inv_t = dur ** (1 - 2 * r)
     nodes = np.empty((r, B, n, D))
     nodes[0] = problem._waypoints
     nodes[1:] = problem._values.transpose(2, 0, 1, 3)
     if r > 1 and not problem._fixed.all():
-        z = _solve_free_derivatives(problem, nodes, dur, scale)  # (m, B, n, D)
+        z = _solve_free_derivatives(problem, nodes, scale * inv_t, hermite_scale)
         free = ~problem._fixed.T  # (m, n)
         nodes[1:] = np.where(free[:, None, :, None], z, nodes[1:])
 
     # Hermite data per piece in normalised time, then coefficients
     h = np.concatenate([nodes[:, :, :-1], nodes[:, :, 1:]])  # (2r, B, M, D)
-    h *= np.concatenate([scale[:r], scale[:r]])[..., None]
+    h *= hermite_scale
     cn = (tables.hermite_inverse @ h.reshape(2 * r, -1)).reshape(h.shape)  # normalised
     coef = cn / scale[..., None]  # ascending local-time coefficients, (2r, B, M, D)
 
     hi = cn[r:].reshape(r, -1)
     cost = (hi * (tables.q0[r:, r:] @ hi)).reshape(r, B, -1, D).sum(axis=0)
-    cost_axes = np.einsum("bmd,bm->bd", cost, dur ** (1 - 2 * r))  # (B, D)
+    cost_axes = np.einsum("bmd,bm->bd", cost, inv_t)  # (B, D)
 
     residual = _optimality_residual(problem, cn, h, scale)
     worst = float(residual.max())
@@ -168,14 +184,18 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
 
 
 def _solve_free_derivatives(
-    problem: MinimumDerivativeProblem, nodes: np.ndarray, dur: np.ndarray, scale: np.ndarray
+    problem: MinimumDerivativeProblem, nodes: np.ndarray, pw: np.ndarray, hermite_scale: np.ndarray
 ) -> np.ndarray:
-    """Assemble and solve the block-tridiagonal system; returns the derivatives (m, B, n, D)."""
+    """Assemble and solve the block-tridiagonal system; returns the derivatives (m, B, n, D).
+
+    ``pw[e] = T**(1 - 2r + e)`` (2r, B, M); ``hermite_scale`` scales node data to
+    normalised Hermite data (2r, B, M, 1).
+    """
     r = problem.order
     m = r - 1
     _, B, n, D = nodes.shape
     E = 2 * r - 1
-    pw = scale[:E] * dur ** (1 - 2 * r)  # T**(1-2r+e), (E, B, M)
+    pw = pw[:E]
     node_t, couple_t = _block_tables(r)
     ends = np.zeros((2 * E, B, n))  # powers of the piece ending (first E) and starting at a node
     ends[:E, :, 1:] = pw
@@ -185,7 +205,7 @@ def _solve_free_derivatives(
 
     # right-hand side: minus the gradient of the cost at the known data (free slots are 0)
     known = np.concatenate([nodes[:, :, :-1], nodes[:, :, 1:]])
-    known *= np.concatenate([scale[:r], scale[:r]])[..., None]
+    known *= hermite_scale
     grad = (_gradient_rows(r) @ known.reshape(2 * r, -1)).reshape(2 * m, B, n - 1, D)
     grad *= np.concatenate([pw[1:r], pw[1:r]])[..., None]  # T**(1-2r) T**k
     rhs = np.zeros((m, B, n, D))
@@ -211,19 +231,14 @@ def _solve_free_derivatives(
 def _solve_blocks(blocks: np.ndarray, coupling: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve the SPD block-tridiagonal system; blocks (m, m, B, k), rhs (m, B, k, D)."""
     m, B, k, D = rhs.shape
-    if B * k * m <= BAND_SOLVE_LIMIT:
-        band = np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[_band_gather(m, B, k)]
-        b = np.ascontiguousarray(rhs.transpose(1, 2, 0, 3).reshape(-1, D))
-        _, x, info = dpbsv(band, b, lower=1, overwrite_ab=1, overwrite_b=1)
-        if info != 0:
-            raise NumericalError(
-                f"the minimum-derivative Hessian is not positive definite (LAPACK dpbsv "
-                f"info={info}); the constraints may leave the trajectory undetermined"
-            )
-        return x.reshape(B, k, m, D).transpose(2, 0, 1, 3)
-    b = np.ascontiguousarray(rhs.transpose(0, 3, 1, 2))  # (m, D, B, k)
-    a, c = np.ascontiguousarray(blocks), np.ascontiguousarray(coupling)
-    return solve_block_tridiagonal(a, c, b).transpose(0, 2, 3, 1)
+    b = np.ascontiguousarray(rhs.transpose(1, 2, 0, 3).reshape(-1, D))
+    _, x, info = dpbsv(_band(blocks, coupling), b, lower=1, overwrite_ab=1, overwrite_b=1)
+    if info != 0:
+        raise NumericalError(
+            f"the minimum-derivative Hessian is not positive definite (LAPACK dpbsv "
+            f"info={info}); the constraints may leave the trajectory undetermined"
+        )
+    return x.reshape(B, k, m, D).transpose(2, 0, 1, 3)
 
 
 @cache
@@ -316,7 +331,7 @@ def _optimality_residual(
     jump = np.abs(vals[0, :, :, :-1] * inv_end - vals[1, :, :, 1:] * inv_start)
     mag_end = bound[0, :, None, None, None] * size[:, :-1] * inv_end
     mag_start = bound[1, :, None, None, None] * size[:, 1:] * inv_start
-    jump /= mag_end + mag_start + np.finfo(float).tiny
+    jump /= mag_end + mag_start + _TINY
     interior_fixed = problem._fixed[1:-1]  # (n-2, m); derivative q pairs with k = 2r-1-q
     if interior_fixed.any():
         keep = ~interior_fixed[:, ::-1].T  # (r-1, n-2), row q - r
