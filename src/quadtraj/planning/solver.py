@@ -99,13 +99,15 @@ def _band(blocks: np.ndarray, coupling: np.ndarray) -> np.ndarray:
 
 def _band_slices(blocks: np.ndarray, coupling: np.ndarray, fill: float = 0.0) -> np.ndarray:
     m, _, B, k = blocks.shape
-    band = np.full((2 * m, B, k, m), fill)
+    band = np.empty((2 * m, B, k, m))
     for l in range(m):
+        band[2 * m - l :, :, :, l] = fill  # rows two nodes down: outside the band
         for o in range(2 * m - l):
             if l + o < m:
                 band[o, :, :, l] = blocks[l + o, l]
             else:
                 band[o, :, : k - 1, l] = coupling[l, l + o - m]
+                band[o, :, k - 1, l] = fill  # the last node has no right neighbour
     return band.reshape(2 * m, -1)
 
 
@@ -203,17 +205,23 @@ def _solve_free_derivatives(
     blocks = (node_t @ ends.reshape(2 * E, -1)).reshape(m, m, B, n)
     coupling = (couple_t @ pw.reshape(E, -1)).reshape(m, m, B, n - 1)
 
-    # right-hand side: minus the gradient of the cost at the known data (free slots are 0)
-    known = np.concatenate([nodes[:, :, :-1], nodes[:, :, 1:]])
-    known *= hermite_scale
-    grad = (_gradient_rows(r) @ known.reshape(2 * r, -1)).reshape(2 * m, B, n - 1, D)
+    # right-hand side: minus the gradient of the cost at the known data, i.e. the
+    # waypoints on every piece and the fixed derivatives on the pieces next to them
+    g = _gradient_rows(r)  # (2m, 2r)
+    fixed = _FixedRows.of(problem._fixed)
+    ends_pos = np.stack([nodes[0, :, :-1], nodes[0, :, 1:]]).reshape(2, -1)
+    grad = (g[:, [0, r]] @ ends_pos).reshape(2 * m, B, n - 1, D)
+    p = fixed.pieces
+    if p.size:
+        data = np.concatenate([nodes[1:, :, p], nodes[1:, :, p + 1]])  # (2m, B, |p|, D)
+        data *= hermite_scale[np.r_[1:r, r + 1 : 2 * r]][:, :, p]
+        grad[:, :, p] += (g[:, np.r_[1:r, r + 1 : 2 * r]] @ data.reshape(2 * m, -1)).reshape(data.shape)
     grad *= np.concatenate([pw[1:r], pw[1:r]])[..., None]  # T**(1-2r) T**k
     rhs = np.zeros((m, B, n, D))
     rhs[:, :, :-1] -= grad[:m]
     rhs[:, :, 1:] -= grad[m:]
 
     # fully fixed end nodes leave the system; other fixed entries become identity rows
-    fixed = _FixedRows.of(problem._fixed)
     lo, hi = fixed.span
     blocks, coupling, rhs = blocks[..., lo:hi], coupling[..., lo : hi - 1], rhs[:, :, lo:hi]
     if fixed.at.size:
@@ -251,6 +259,7 @@ def _gradient_rows(r: int) -> np.ndarray:
 class _FixedRows:
     """Where a fixed-derivative mask (n, m) puts identity rows, precomputed per mask."""
 
+    pieces: np.ndarray  # pieces with a fixed derivative at either end
     span: tuple[int, int]  # nodes lo .. hi-1 enter the system (the others are all fixed)
     at: np.ndarray  # nodes (relative to lo) with a fixed derivative
     block_mask: np.ndarray  # (m, m, 1, len(at)): zero rows and columns of fixed entries
@@ -270,6 +279,8 @@ class _FixedRows:
 @lru_cache(maxsize=64)
 def _fixed_rows(key: bytes, shape: tuple[int, int]) -> _FixedRows:
     fixed = np.frombuffer(key, dtype=bool).reshape(shape).T  # (m, n)
+    touched = fixed.any(axis=0)
+    pieces = np.flatnonzero(touched[:-1] | touched[1:])
     some_free = np.flatnonzero(~fixed.all(axis=0))
     lo, hi = int(some_free[0]), int(some_free[-1]) + 1
     fixed = fixed[:, lo:hi]
@@ -280,6 +291,7 @@ def _fixed_rows(key: bytes, shape: tuple[int, int]) -> _FixedRows:
     rows, cols = np.nonzero(f)
     right, left = at < n - 1, at > 0
     return _FixedRows(
+        pieces=pieces,
         span=(lo, hi),
         at=at,
         block_mask=(free[:, None, None, :] * free[None, :, None, :]),
@@ -325,7 +337,7 @@ def _optimality_residual(
         return np.where(bad, np.inf, 0.0)
     rows, bound = _residual_tables(r)
     vals = (rows @ cn.reshape(2 * r, -1)).reshape(2, r - 1, B, M, D)
-    size = np.abs(h).max(axis=0)  # (B, M, D)
+    size = np.abs(h, out=h).max(axis=0)  # (B, M, D); h is not needed afterwards
     inv_end = 1.0 / scale[r:-1, :, :-1, None]  # 1 / T_i**q for the piece ending at a node
     inv_start = 1.0 / scale[r:-1, :, 1:, None]
     jump = np.abs(vals[0, :, :, :-1] * inv_end - vals[1, :, :, 1:] * inv_start)
