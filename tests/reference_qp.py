@@ -64,20 +64,23 @@ def constraints(waypoints_1d, durations, r, fixed, *, continuity=None, arith=flo
     return rows, rhs
 
 
-def solve_kkt(waypoints_1d, durations, r, fixed, continuity=None):
-    """Solve the dense QP by its KKT system in float64 (local-time coefficients (M, 2r))."""
+def _scaled_dense(waypoints_1d, durations, r, fixed, continuity=None):
+    """``Q`` and ``A, b`` over all pieces, columns scaled by ``T**-j`` (normalised time)."""
     M = len(durations)
     n = 2 * r
+    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
     Q = np.zeros((M * n, M * n))
     for i, T in enumerate(durations):
         Q[i * n : (i + 1) * n, i * n : (i + 1) * n] = np.array(cost_matrix(r, float(T)))
     A, b = constraints(waypoints_1d, [float(T) for T in durations], r, fixed, continuity=continuity)
-    A = np.array(A)
-    b = np.array(b)
-    # equilibrate columns (powers of T) so the dense solve stays accurate
-    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
     Qs = Q * scale[:, None] * scale[None, :]
-    As = A * scale[None, :]
+    return Qs, np.array(A) * scale[None, :], np.array(b, float), scale
+
+
+def solve_kkt(waypoints_1d, durations, r, fixed, continuity=None):
+    """Solve the dense QP by its KKT system in float64 (local-time coefficients (M, 2r))."""
+    M, n = len(durations), 2 * r
+    Qs, As, b, scale = _scaled_dense(waypoints_1d, durations, r, fixed, continuity)
     k = As.shape[0]
     rows = np.abs(As).max(axis=1)
     As, b = As / rows[:, None], b / rows
@@ -87,39 +90,13 @@ def solve_kkt(waypoints_1d, durations, r, fixed, continuity=None):
     return (sol[: M * n] * scale).reshape(M, n)
 
 
-def solve_nullspace(waypoints_1d, durations, r, fixed):
-    """Solve the dense QP by the null-space method: p = p0 + Z y, then the reduced system."""
-    from scipy.linalg import lstsq, null_space
-
-    M = len(durations)
-    n = 2 * r
-    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
-    Q = np.zeros((M * n, M * n))
-    for i, T in enumerate(durations):
-        Q[i * n : (i + 1) * n, i * n : (i + 1) * n] = np.array(cost_matrix(r, float(T)))
-    A, b = constraints(waypoints_1d, [float(T) for T in durations], r, fixed)
-    Qs = Q * scale[:, None] * scale[None, :]
-    As = np.array(A) * scale[None, :]
-    p0 = lstsq(As, np.array(b, float))[0]
-    Z = null_space(As)
-    y = np.linalg.solve(Z.T @ Qs @ Z, -Z.T @ Qs @ p0)
-    return ((p0 + Z @ y) * scale).reshape(M, n)
-
-
 def solve_clarabel(waypoints_1d, durations, r, fixed):
     """Solve the same QP with the generic conic solver clarabel (equality cone)."""
     import clarabel
     from scipy import sparse
 
-    M = len(durations)
-    n = 2 * r
-    scale = np.concatenate([np.array(durations, float)[i] ** -np.arange(n) for i in range(M)])
-    Q = np.zeros((M * n, M * n))
-    for i, T in enumerate(durations):
-        Q[i * n : (i + 1) * n, i * n : (i + 1) * n] = np.array(cost_matrix(r, float(T)))
-    A, b = constraints(waypoints_1d, [float(T) for T in durations], r, fixed)
-    P = sparse.csc_matrix(np.triu(2 * Q * scale[:, None] * scale[None, :]))
-    As = sparse.csc_matrix(np.array(A) * scale[None, :])
+    M, n = len(durations), 2 * r
+    Qs, As, b, scale = _scaled_dense(waypoints_1d, durations, r, fixed)
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = 1e-12
@@ -130,7 +107,8 @@ def solve_clarabel(waypoints_1d, durations, r, fixed):
     settings.iterative_refinement_abstol = 1e-15
     settings.iterative_refinement_max_iter = 50
     solver = clarabel.DefaultSolver(
-        P, np.zeros(M * n), As, np.array(b, float), [clarabel.ZeroConeT(len(b))], settings
+        sparse.csc_matrix(np.triu(2 * Qs)), np.zeros(M * n), sparse.csc_matrix(As), b,
+        [clarabel.ZeroConeT(len(b))], settings,
     )
     sol = solver.solve()
     return (np.array(sol.x) * scale).reshape(M, n), str(sol.status)

@@ -47,6 +47,9 @@ def test_paper_case_against_dense_kkt():
         for d in range(4):
             assert_coefficients_close(result.trajectory.coefficients[:, :, d], want, np.diff(times), 1e-10)
         assert result.residual < 1e-12
+        # imposing continuity up to 2r-2 as constraints (the paper's Fig. 1) changes nothing
+        stiff = solve_kkt(nodes, np.diff(times), r, rest_fixed(4, r), continuity=2 * r - 2)
+        assert_coefficients_close(stiff, want, np.diff(times), 1e-9)
 
 
 @st.composite
