@@ -46,7 +46,8 @@ def as_float_array(
             want is None or want == got for want, got in zip(shape, arr.shape, strict=True)
         )
         if not ok:
-            want_text = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
+            parts = ["*" if s is None else str(s) for s in shape]
+            want_text = f"({parts[0]},)" if len(parts) == 1 else "(" + ", ".join(parts) + ")"
             raise InvalidInputError(f"`{name}` must have shape {want_text}; got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         bad = tuple(np.argwhere(~np.isfinite(arr))[0])
