@@ -207,15 +207,15 @@ def _solve_free_derivatives(
 
     # right-hand side: minus the gradient of the cost at the known data, i.e. the
     # waypoints on every piece and the fixed derivatives on the pieces next to them
-    g = _gradient_rows(r)  # (2m, 2r)
+    g_pos, g_der, der_rows = _gradient_rows(r)
     fixed = _FixedRows.of(problem._fixed)
     ends_pos = np.stack([nodes[0, :, :-1], nodes[0, :, 1:]]).reshape(2, -1)
-    grad = (g[:, [0, r]] @ ends_pos).reshape(2 * m, B, n - 1, D)
+    grad = (g_pos @ ends_pos).reshape(2 * m, B, n - 1, D)
     p = fixed.pieces
     if p.size:
         data = np.concatenate([nodes[1:, :, p], nodes[1:, :, p + 1]])  # (2m, B, |p|, D)
-        data *= hermite_scale[np.r_[1:r, r + 1 : 2 * r]][:, :, p]
-        grad[:, :, p] += (g[:, np.r_[1:r, r + 1 : 2 * r]] @ data.reshape(2 * m, -1)).reshape(data.shape)
+        data *= hermite_scale[der_rows][:, :, p]
+        grad[:, :, p] += (g_der @ data.reshape(2 * m, -1)).reshape(data.shape)
     grad *= np.concatenate([pw[1:r], pw[1:r]])[..., None]  # T**(1-2r) T**k
     rhs = np.zeros((m, B, n, D))
     rhs[:, :, :-1] -= grad[:m]
@@ -250,9 +250,13 @@ def _solve_blocks(blocks: np.ndarray, coupling: np.ndarray, rhs: np.ndarray) -> 
 
 
 @cache
-def _gradient_rows(r: int) -> np.ndarray:
-    """Rows of the Hermite Gram matrix for the unknown derivatives 1..r-1 of both ends."""
-    return hermite_tables(r).gram[np.r_[1:r, r + 1 : 2 * r]]
+def _gradient_rows(r: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Hermite Gram matrix's rows for the unknown derivatives 1..r-1 of both ends,
+    split into the columns of the two positions (2m, 2) and of the derivatives (2m, 2m),
+    and the Hermite indices of those derivatives."""
+    der = np.r_[1:r, r + 1 : 2 * r]
+    rows = hermite_tables(r).gram[der]
+    return rows[:, [0, r]], rows[:, der], der
 
 
 @dataclass(frozen=True)
