@@ -227,3 +227,22 @@ def test_per_piece_extrema_match_dense_sampling():
         np.testing.assert_allclose(ext.maximum[i], vals.max(axis=0), rtol=1e-7, atol=1e-9)
         np.testing.assert_allclose(ext.minimum[i], vals.min(axis=0), rtol=1e-7, atol=1e-9)
         assert np.all((ext.argmax[i] >= times[i]) & (ext.argmax[i] <= times[i + 1]))
+
+
+def test_real_roots_on_the_unit_interval_against_numpy():
+    from quadtraj.roots import real_roots_unit_interval
+
+    rng = np.random.default_rng(3)
+    coef = rng.normal(size=(200, 6))
+    coef[:20, 4:] = 0.0  # lower effective degree
+    coef[20:25] = 0.0  # the zero polynomial has no roots to report
+    coef[25] = np.polynomial.polynomial.polyfromroots([0.3, 0.3, 0.7, 2.0, -1.0])  # a double root
+    got = real_roots_unit_interval(coef)
+    for row, roots in zip(coef, got, strict=True):
+        found = np.sort(roots[~np.isnan(roots)])
+        if not np.any(row):
+            assert found.size == 0
+            continue
+        want = np.polynomial.polynomial.polyroots(np.trim_zeros(row, "b"))
+        want = np.sort(want.real[(np.abs(want.imag) < 1e-7) & (want.real >= 0) & (want.real <= 1)])
+        np.testing.assert_allclose(found, want, atol=1e-6)

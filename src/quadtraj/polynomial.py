@@ -34,6 +34,7 @@ import numpy as np
 
 from ._checks import as_float_array, require_increasing, require_positive
 from .errors import InvalidInputError
+from .roots import real_roots_unit_interval
 
 __all__ = ["Extrema", "NormMaximum", "PiecewisePolynomial"]
 
@@ -67,48 +68,6 @@ def _taylor_shift(coef: np.ndarray, a: float) -> np.ndarray:
     for j in range(degree + 1):
         for k in range(j, degree + 1):
             out[j] += coef[k] * (math.comb(k, j) * a ** (k - j))
-    return out
-
-
-def real_roots_unit_interval(c: np.ndarray) -> np.ndarray:
-    """Real roots in ``[0, 1]`` of many polynomials at once.
-
-    Parameters
-    ----------
-    c : ndarray, shape (N, m + 1)
-        Ascending coefficients of ``N`` polynomials in ``s``.
-
-    Returns
-    -------
-    ndarray, shape (N, m)
-        The real roots that lie in ``[0, 1]``, NaN-padded. Roots are eigenvalues of the
-        companion matrices (batched by effective degree); a root whose imaginary part is
-        within 1e-7 of zero counts as real, which can only add harmless candidates.
-    """
-    n, width = c.shape
-    m = width - 1
-    out = np.full((n, max(m, 1)), np.nan)
-    if m < 1 or n == 0:
-        return out
-    mag = np.abs(c)
-    scale = mag.max(axis=1)
-    significant = mag > 1e-12 * scale[:, None]
-    # effective degree: index of the highest significant coefficient (-1: zero polynomial)
-    eff = np.where(significant.any(axis=1), width - 1 - np.argmax(significant[:, ::-1], axis=1), -1)
-    for d in range(1, m + 1):
-        rows = np.nonzero(eff == d)[0]
-        if rows.size == 0:
-            continue
-        monic = c[rows, :d] / c[rows, d : d + 1]
-        comp = np.zeros((rows.size, d, d))
-        if d > 1:
-            comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
-        comp[:, :, -1] = -monic
-        roots = np.linalg.eigvals(comp)
-        real = np.abs(roots.imag) <= 1e-7 * (1.0 + np.abs(roots.real))
-        vals = roots.real
-        keep = real & (vals >= -1e-12) & (vals <= 1.0 + 1e-12)
-        out[rows, :d] = np.where(keep, np.clip(vals, 0.0, 1.0), np.nan)
     return out
 
 

@@ -4,7 +4,7 @@ A :class:`Hoop` is a disc: a centre, a unit normal and a radius (metres, world f
 ENU). A trajectory *crosses* the hoop's plane where ``n . (x(t) - c)`` changes sign; on
 every piece that function is a polynomial, so the crossing times are its real roots in
 the piece (companion-matrix eigenvalues in normalised time, via
-:func:`quadtraj.polynomial.real_roots_unit_interval`), not a sampled approximation.
+:func:`quadtraj.roots.real_roots_unit_interval`), not a sampled approximation.
 At a crossing the *offset* is the distance from the centre within the plane and the
 *margin* is ``radius - offset - vehicle_radius`` (metres): the clearance left between
 the vehicle's bounding sphere and the rim.
@@ -24,7 +24,8 @@ import numpy as np
 
 from .._checks import as_float_array, require_positive
 from ..errors import InvalidInputError
-from ..polynomial import PiecewisePolynomial, real_roots_unit_interval
+from ..polynomial import PiecewisePolynomial
+from ..roots import real_roots_unit_interval
 
 __all__ = [
     "Hoop",
