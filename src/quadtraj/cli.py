@@ -14,11 +14,8 @@ CSV, poly4d bytes, mav YAML, ROS JSON) or a mission, planned on the fly. ``--jso
 prints one JSON document on stdout instead of the text summary; progress lines go
 to stderr (``--quiet`` silences them). Errors are one line on stderr, exit code 2.
 
-How a mission becomes a trajectory: ``fixed`` times are planned as given,
-``heuristic`` timing takes each segment's length over the mission's speed, and
-``optimize`` timing runs :func:`quadtraj.allocate_times` (Eq. 4). A hoop without a
-normal faces the trajectory's direction of travel where it passes closest to the
-centre. The vehicle preset names are :data:`VEHICLE_PRESETS`.
+How a mission becomes a trajectory, a vehicle and a controller is
+:mod:`quadtraj.missions`.
 
 This is the only module of quadtraj that prints.
 """
@@ -26,7 +23,6 @@ This is the only module of quadtraj that prints.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -37,27 +33,27 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .control.geometric import GeometricController
-from .control.pd import PDController, PDGains
 from .errors import InvalidInputError, QuadtrajError
 from .io._common import load_yaml
 from .io._mission_parse import thaw as _thawed
 from .io.formats import FORMATS, export_trajectory, read_as
-from .io.mission import Mission, MissionError, TimingSpec, load_mission
+from .io.mission import load_mission
 from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
-from .planning.allocation import allocate_times
-from .planning.hoops import Hoop, check_hoops
-from .planning.initial_guess import constant_speed_durations
-from .planning.plan import plan
+from .missions import (
+    PlannedMission,
+    mission_controller,
+    mission_hoops,
+    mission_simulation_options,
+    mission_vehicle,
+    plan_mission,
+)
+from .planning.hoops import check_hoops
 from .polynomial import PiecewisePolynomial
 from .references import PolynomialReference
-from .vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
 
-__all__ = ["VEHICLE_PRESETS", "main"]
+__all__ = ["main"]
 
 EXIT_ERROR = 2
-VEHICLE_PRESETS = {"paper": PAPER_VEHICLE, "crazyflie": CRAZYFLIE_2, "crazyflie2": CRAZYFLIE_2}
-"""Mission ``vehicle`` names and the parameters they stand for."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -102,114 +98,8 @@ def _vec(values, digits: int = 4) -> str:
     return "[" + ", ".join(f"{float(v):.{digits}g}" for v in values) + "]"
 
 
-# ---------------------------------------------------------------------- missions
-@dataclasses.dataclass(frozen=True)
-class _Planned:
-    """A mission's trajectory and how it was timed."""
-
-    trajectory: PiecewisePolynomial
-    times: np.ndarray
-    cost: float
-    residual: float
-    timing: str
-
-
-def _plan_mission(mission: Mission) -> _Planned:
-    """Plan a mission by its timing (fixed, heuristic or optimize)."""
-    t = mission.timing
-    if t.mode == "optimize":
-        args = mission.allocation_arguments()
-        if args["time_weight"] is None:
-            args["time_weight"] = 1.0
-        res = allocate_times(**args)
-        return _Planned(res.trajectory, res.times, res.energy, res.plan.residual,
-                        f"optimized ({res.status})")  # fmt: skip
-    if t.mode == "heuristic":
-        durations = constant_speed_durations(mission.positions, t.speed)
-        times = t.t0 + np.r_[0.0, np.cumsum(durations)]
-        mission = dataclasses.replace(mission, timing=TimingSpec("fixed", times=tuple(times)))
-    res = plan(**mission.plan_arguments())
-    return _Planned(res.trajectory, np.array(mission.timing.times), res.cost, res.residual,
-                    "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s")  # fmt: skip
-
-
-def _hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoop]:
-    """The mission's hoops; a missing normal faces the travel at the closest approach."""
-    out = []
-    grid = np.linspace(trajectory.start_time, trajectory.end_time, 2001)
-    path = trajectory(grid)[:, :3]
-    for spec in mission.hoops:
-        normal = spec.normal
-        if normal is None:
-            i = int(np.argmin(np.linalg.norm(path - np.asarray(spec.center), axis=1)))
-            normal = trajectory(grid[i], 1)[:3]
-        out.append(Hoop(spec.center, normal, spec.radius))
-    return out
-
-
-def _vehicle(mission: Mission) -> VehicleParams:
-    spec = mission.vehicle
-    where = f"{mission.source or '<mission>'}: vehicle"
-    if spec is None:
-        return PAPER_VEHICLE
-    params = {k: np.asarray(v, dtype=float) if isinstance(v, tuple) else v
-              for k, v in spec.params.items()}  # fmt: skip
-    allowed = {f.name for f in dataclasses.fields(VehicleParams) if f.init} - {"name", "source"}
-    unknown = sorted(set(params) - allowed)
-    if unknown:
-        raise MissionError(
-            f"{where}: unknown parameters {unknown}; expected some of {sorted(allowed)}"
-        )
-    if spec.preset is None:
-        missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
-        if missing:
-            raise MissionError(f"{where}: no preset, so {missing} must be given")
-        return VehicleParams(name=mission.name or "mission vehicle", **params)
-    if spec.preset not in VEHICLE_PRESETS:
-        raise MissionError(
-            f"{where}.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
-        )
-    base = VEHICLE_PRESETS[spec.preset]
-    return base.replace(**params) if params else base
-
-
-def _controller(mission: Mission, kind: str | None):
-    """The controller: ``kind`` or the mission's type; the mission's gains when it matches."""
-    spec = mission.controller
-    kind = kind or (spec.type if spec is not None else "pd")
-    use = spec is not None and spec.type == kind
-    gains = dict(spec.gains) if use else {}
-    options = dict(spec.options) if use else {}
-    where = f"{mission.source or '<mission>'}: controller"
-    try:
-        if kind == "pd":
-            tilt = options.pop("tilt_compensation", False)
-            if options:
-                raise TypeError(f"unexpected options {sorted(options)}")
-            return PDController(PDGains(**gains), tilt_compensation=bool(tilt))
-        return GeometricController(**gains, **options)
-    except TypeError as exc:
-        raise MissionError(f"{where}: {exc}") from None
-
-
-def _simulation_options(mission: Mission, reference, params: VehicleParams) -> dict:
-    """:func:`quadtraj.simulate` keywords from the mission's simulation settings."""
-    from .vehicle.flatness import flat_to_state
-
-    s = mission.simulation
-    if s is None:
-        return {}
-    out = {"duration": s.duration, "control_rate": s.control_rate_hz,
-           "integration_step": s.integrator_step, "after_end": s.after_end}  # fmt: skip
-    if s.initial_offset is not None:  # the flat state at the start, shifted
-        flat = reference.sample(np.array([reference.start_time]))
-        out["initial_state"] = np.array(flat_to_state(flat, params).state[0], dtype=float)
-        out["initial_state"][:3] += np.asarray(s.initial_offset)
-    return {k: v for k, v in out.items() if v is not None}
-
-
 # ---------------------------------------------------------------------- summaries
-def _trajectory_summary(traj: PiecewisePolynomial, planned: _Planned | None, hoops) -> dict:
+def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops) -> dict:
     axes = slice(0, min(3, traj.dimension))
     out = {"duration_s": traj.duration, "pieces": traj.num_segments, "degree": traj.degree,
            "dimension": traj.dimension, "start_time_s": traj.start_time}  # fmt: skip
@@ -245,8 +135,8 @@ def _summary_lines(s: dict) -> list[str]:
 # ---------------------------------------------------------------------- subcommands
 def _cmd_plan(args, out: _Output) -> int:
     mission = load_mission(args.mission)
-    planned = _plan_mission(mission)
-    hoops = _hoops(mission, planned.trajectory)
+    planned = plan_mission(mission)
+    hoops = mission_hoops(mission, planned.trajectory)
     summary = _trajectory_summary(planned.trajectory, planned, hoops)
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
@@ -260,7 +150,7 @@ def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
     mission = load_mission(args.mission)
-    times = _plan_mission(mission).times
+    times = plan_mission(mission).times
     result = compare_orders(
         mission.waypoint_array, times, start=_thawed(mission.start), end=_thawed(mission.end),
         derivatives=_thawed(mission.derivatives) or None,
@@ -305,12 +195,12 @@ def _cmd_simulate(args, out: _Output) -> int:
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
     mission = load_mission(args.mission)
-    params, ctl = _vehicle(mission), _controller(mission, args.controller)
+    params, ctl = mission_vehicle(mission), mission_controller(mission, args.controller)
     out.progress("[1/3] planning the mission's trajectory ...")
-    planned = _plan_mission(mission)
+    planned = plan_mission(mission)
     reference = PolynomialReference(planned.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
-    sim = simulate(ctl, reference, params, **_simulation_options(mission, reference, params))
+    sim = simulate(ctl, reference, params, **mission_simulation_options(mission, reference, params))
     m = sim.metrics
     summary = {"controller": ctl.name, "vehicle": params.name, "status": sim.status,
                "message": sim.message, "flown_s": float(sim.time[-1] - sim.time[0]),
@@ -375,7 +265,7 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
         if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
             kind = "ros-json" if "header" in data else "mav-yaml"
             return read_as(path, kind), kind
-    return _plan_mission(load_mission(path)).trajectory, "mission"
+    return plan_mission(load_mission(path)).trajectory, "mission"
 
 
 def _parse_document(text: str, path: Path):

@@ -1,0 +1,150 @@
+"""From a mission file's specification to the library's objects.
+
+A :class:`~quadtraj.io.mission.Mission` holds validated plain values; these functions
+turn them into a trajectory, hoops, a vehicle, a controller and simulation options:
+
+* ``fixed`` times are planned as given, ``heuristic`` timing takes each segment's
+  length over the mission's speed, and ``optimize`` timing runs
+  :func:`quadtraj.allocate_times` (the paper's Eq. 4, K_tau = 1 unless given);
+* a hoop without a normal faces the trajectory's direction of travel where it passes
+  closest to the centre;
+* vehicle presets are named in :data:`VEHICLE_PRESETS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .control.geometric import GeometricController
+from .control.pd import PDController, PDGains
+from .io.mission import Mission, MissionError, TimingSpec
+from .planning.allocation import allocate_times
+from .planning.hoops import Hoop
+from .planning.initial_guess import constant_speed_durations
+from .planning.plan import plan
+from .polynomial import PiecewisePolynomial
+from .vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
+
+__all__ = [
+    "DEFAULT_TIME_WEIGHT",
+    "VEHICLE_PRESETS",
+    "PlannedMission",
+    "mission_controller",
+    "mission_hoops",
+    "mission_simulation_options",
+    "mission_vehicle",
+    "plan_mission",
+]
+
+VEHICLE_PRESETS = {"paper": PAPER_VEHICLE, "crazyflie": CRAZYFLIE_2, "crazyflie2": CRAZYFLIE_2}
+"""Mission ``vehicle`` names and the parameters they stand for."""
+
+#: K_tau when an ``optimize`` mission gives none (the paper's value).
+DEFAULT_TIME_WEIGHT = 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannedMission:
+    """A mission's trajectory and how it was timed."""
+
+    trajectory: PiecewisePolynomial
+    times: np.ndarray
+    cost: float
+    residual: float
+    timing: str
+
+
+def plan_mission(mission: Mission) -> PlannedMission:
+    """Plan a mission by its timing (fixed, heuristic or optimize)."""
+    t = mission.timing
+    if t.mode == "optimize":
+        args = mission.allocation_arguments()
+        if args["time_weight"] is None:  # the paper's K_tau
+            args["time_weight"] = DEFAULT_TIME_WEIGHT
+        res = allocate_times(**args)
+        return PlannedMission(res.trajectory, res.times, res.energy, res.plan.residual,
+                        f"optimized ({res.status})")  # fmt: skip
+    if t.mode == "heuristic":
+        durations = constant_speed_durations(mission.positions, t.speed)
+        times = t.t0 + np.r_[0.0, np.cumsum(durations)]
+        mission = dataclasses.replace(mission, timing=TimingSpec("fixed", times=tuple(times)))
+    res = plan(**mission.plan_arguments())
+    return PlannedMission(res.trajectory, np.array(mission.timing.times), res.cost, res.residual,
+                    "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s")  # fmt: skip
+
+
+def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoop]:
+    """The mission's hoops; a missing normal faces the travel at the closest approach."""
+    out = []
+    grid = np.linspace(trajectory.start_time, trajectory.end_time, 2001)
+    path = trajectory(grid)[:, :3]
+    for spec in mission.hoops:
+        normal = spec.normal
+        if normal is None:
+            i = int(np.argmin(np.linalg.norm(path - np.asarray(spec.center), axis=1)))
+            normal = trajectory(grid[i], 1)[:3]
+        out.append(Hoop(spec.center, normal, spec.radius))
+    return out
+
+
+def mission_vehicle(mission: Mission) -> VehicleParams:
+    spec = mission.vehicle
+    where = f"{mission.source or '<mission>'}: vehicle"
+    if spec is None:
+        return PAPER_VEHICLE
+    params = {k: np.asarray(v, dtype=float) if isinstance(v, tuple) else v
+              for k, v in spec.params.items()}  # fmt: skip
+    allowed = {f.name for f in dataclasses.fields(VehicleParams) if f.init} - {"name", "source"}
+    unknown = sorted(set(params) - allowed)
+    if unknown:
+        raise MissionError(
+            f"{where}: unknown parameters {unknown}; expected some of {sorted(allowed)}"
+        )
+    if spec.preset is None:
+        missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
+        if missing:
+            raise MissionError(f"{where}: no preset, so {missing} must be given")
+        return VehicleParams(name=mission.name or "mission vehicle", **params)
+    if spec.preset not in VEHICLE_PRESETS:
+        raise MissionError(
+            f"{where}.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
+        )
+    base = VEHICLE_PRESETS[spec.preset]
+    return base.replace(**params) if params else base
+
+
+def mission_controller(mission: Mission, kind: str | None):
+    """The controller: ``kind`` or the mission's type; the mission's gains when it matches."""
+    spec = mission.controller
+    kind = kind or (spec.type if spec is not None else "pd")
+    use = spec is not None and spec.type == kind
+    gains = dict(spec.gains) if use else {}
+    options = dict(spec.options) if use else {}
+    where = f"{mission.source or '<mission>'}: controller"
+    try:
+        if kind == "pd":
+            tilt = options.pop("tilt_compensation", False)
+            if options:
+                raise TypeError(f"unexpected options {sorted(options)}")
+            return PDController(PDGains(**gains), tilt_compensation=bool(tilt))
+        return GeometricController(**gains, **options)
+    except TypeError as exc:
+        raise MissionError(f"{where}: {exc}") from None
+
+
+def mission_simulation_options(mission: Mission, reference, params: VehicleParams) -> dict:
+    """:func:`quadtraj.simulate` keywords from the mission's simulation settings."""
+    from .vehicle.flatness import flat_to_state
+
+    s = mission.simulation
+    if s is None:
+        return {}
+    out = {"duration": s.duration, "control_rate": s.control_rate_hz,
+           "integration_step": s.integrator_step, "after_end": s.after_end}  # fmt: skip
+    if s.initial_offset is not None:  # the flat state at the start, shifted
+        flat = reference.sample(np.array([reference.start_time]))
+        out["initial_state"] = np.array(flat_to_state(flat, params).state[0], dtype=float)
+        out["initial_state"][:3] += np.asarray(s.initial_offset)
+    return {k: v for k, v in out.items() if v is not None}
