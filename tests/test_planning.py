@@ -261,6 +261,8 @@ def test_orders_by_name_and_number():
         ({"order": 9}, "between 1 and 8"),
         ({"order": 2.5}, "a name or an integer"),
         ({"start": {4: [0.0, 0.0]}}, r"only derivatives 1..3 can be fixed"),
+        ({"order": 1, "start": {1: [0.0, 0.0]}}, "piecewise linear and fixes no derivative"),
+        ({"times": [[0.0, 1.0, 2.0]]}, "`times` must have 1 dimension"),
         ({"start": {0: [0.0, 0.0]}}, "position at a node is its waypoint"),
         ({"start": {1: [0.0, 0.0, 0.0]}}, r"`start\[1\]` must have shape \(2,\)"),
         ({"start": "moving"}, "'rest', 'free' or a mapping"),

@@ -125,7 +125,7 @@ class MinimumDerivativeProblem:
             raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {n}")
         if D < 1:
             raise InvalidInputError(f"`waypoints` must have at least one axis; got shape {w.shape}")
-        t = as_float_array("times", times, ndim=(1, 2))
+        t = as_float_array("times", times, ndim=(1, 2) if batched else 1)
         T = t if t.ndim == 2 else (t[None] if B == 1 else np.broadcast_to(t, (B, t.shape[-1])))
         if T.shape != (B, n):
             raise InvalidInputError(
@@ -168,6 +168,11 @@ class MinimumDerivativeProblem:
                 if k == 0:
                     raise InvalidInputError(
                         f"`{label}[0]`: the position at a node is its waypoint; change `waypoints`"
+                    )
+                if m == 0:
+                    raise InvalidInputError(
+                        f"`{label}[{k}]`: order 1 is piecewise linear and fixes no derivative "
+                        "at a node"
                     )
                 if not 1 <= k <= m:
                     raise InvalidInputError(
