@@ -75,6 +75,16 @@ def test_impassable_course_raises():
         plan_through_hoops(START, GOAL, [HOOPS[0], small], vehicle_radius=0.05, margin=0.05)
 
 
+def test_joint_solve_does_not_cross_the_planners_ratio_limit():
+    # two hoops 0.1 m apart on a 20 m line: the joint solve's trial durations would
+    # differ by more than snap's factor 30, which the planner refuses
+    hoops = [Hoop([x, 0.0, 0.0], [1.0, 0.0, 0.0], 0.3) for x in (0.05, 10.0, 10.1)]
+    g = plan_through_hoops([0.0, 0.0, 0.0], [20.0, 0.0, 0.0], hoops)
+    ratio = np.maximum(g.durations[1:] / g.durations[:-1], g.durations[:-1] / g.durations[1:])
+    assert ratio.max() <= 30.0
+    assert check_hoops(g.trajectory, hoops).passed
+
+
 def test_bounds_that_cannot_meet_the_total_raise():
     with pytest.raises(InfeasibleError, match="sum of the minimum durations"):
         plan_through_hoops(START, GOAL, HOOPS, min_duration=3.0, total_duration=6.0)

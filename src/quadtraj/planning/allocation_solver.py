@@ -42,6 +42,7 @@ __all__ = [
     "fit_total",
     "kkt_residual",
     "optimise",
+    "within_ratio_limit",
 ]
 
 #: Augmented-Lagrangian rounds before the Newton polish takes over a fixed total.
@@ -133,12 +134,20 @@ def duration_ratio_limit(order: int) -> float:
     return float(limit[order]) if isinstance(limit, Mapping) else float(limit)
 
 
+def within_ratio_limit(durations: np.ndarray, limit: float) -> bool:
+    """Whether adjacent ``durations`` differ by at most the factor ``limit`` (the planner's)."""
+    if durations.size < 2:
+        return True
+    ratio = np.maximum(durations[1:] / durations[:-1], durations[:-1] / durations[1:])
+    return bool(ratio.max() <= limit * (1.0 - 1e-12))
+
+
 class _RatioLimit(Exception):
     """A finite-difference point fell outside the planner's duration-ratio limit."""
 
 
 #: Scaled objective returned for a trial point the planner would refuse (see the notes).
-_REFUSED = 1e10
+REFUSED = 1e10
 
 
 class Energy:
@@ -172,10 +181,7 @@ class Energy:
 
     def admissible(self, durations: np.ndarray) -> bool:
         """Whether the planner accepts these durations (its adjacent-ratio limit)."""
-        if durations.size < 2:
-            return True
-        ratio = np.maximum(durations[1:] / durations[:-1], durations[:-1] / durations[1:])
-        return bool(ratio.max() <= self.ratio_limit * (1.0 - 1e-12))
+        return within_ratio_limit(durations, self.ratio_limit)
 
     def __call__(self, durations: np.ndarray) -> tuple[PlanResult, float, np.ndarray]:
         key = np.asarray(durations, dtype=float).tobytes()
@@ -219,7 +225,7 @@ def box_minimise(
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
         if not energy.admissible(t):
-            return _REFUSED, np.zeros_like(u)
+            return REFUSED, np.zeros_like(u)
         _, e, de = energy(t)
         if total is None or abs(t.sum() - total) <= 1e-9 * total:
             energy.record(e + weight * t.sum(), t)
@@ -411,7 +417,7 @@ def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxite
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
         if not energy.admissible(t):
-            return _REFUSED, np.zeros_like(u)
+            return REFUSED, np.zeros_like(u)
         _, e, de = energy(t)
         if kind == "none" or abs(t.sum() - total) <= 1e-9 * total or t.sum() < total:
             energy.record(e + weight * t.sum(), t)

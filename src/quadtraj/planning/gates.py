@@ -34,8 +34,10 @@ from .._checks import as_float_array
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, _duration_bounds, _total_constraint, allocate_times
+from .allocation_solver import REFUSED, duration_ratio_limit, within_ratio_limit
 from .hoops import Hoop, HoopCheck, check_hoops
 from .plan import plan
+from .problem import parse_order
 from .sensitivity import duration_gradient, waypoint_gradient
 
 __all__ = ["GatePlan", "plan_through_hoops"]
@@ -104,7 +106,12 @@ def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float)
 
 
 class _JointObjective:
-    """``E + w sum T`` and its exact gradient in the joint variables ``[T, q]``."""
+    """``E + w sum T`` and its exact gradient in the joint variables ``[T, q]``.
+
+    Durations the planner refuses (adjacent ratio beyond its accuracy limit) get a
+    large objective, as in :mod:`quadtraj.planning.allocation_solver`, so the line
+    search steps back; :attr:`best` keeps the best accepted point.
+    """
 
     def __init__(self, ends, hoops, order, conditions, weight, scale) -> None:
         self.ends = ends
@@ -112,12 +119,19 @@ class _JointObjective:
         self.bases = np.array([h.basis for h in hoops])  # (H, 2, 3)
         self.order, self.conditions, self.weight, self.scale = order, conditions, weight, scale
         self.m = len(hoops) + 1
+        self.ratio_limit = duration_ratio_limit(parse_order(order))
+        self.best: tuple[float, np.ndarray] | None = None
+
+    def admissible(self, z: np.ndarray) -> bool:
+        return within_ratio_limit(z[: self.m], self.ratio_limit)
 
     def waypoints(self, q: np.ndarray) -> np.ndarray:
         pts = self.centers + np.einsum("hk,hkd->hd", q.reshape(-1, 2), self.bases)
         return np.vstack([self.ends[0], pts, self.ends[1]])
 
     def __call__(self, z: np.ndarray) -> tuple[float, np.ndarray]:
+        if not self.admissible(z):
+            return REFUSED, np.zeros_like(z)
         t, q = z[: self.m], z[self.m :]
         times = np.concatenate([[0.0], np.cumsum(t)])
         res = plan(self.waypoints(q), times, self.order, **self.conditions)
@@ -125,6 +139,8 @@ class _JointObjective:
         g_q = np.einsum("hkd,hd->hk", self.bases, g_w).ravel()
         g_t = duration_gradient(res) + self.weight
         f = (res.cost + self.weight * t.sum()) / self.scale
+        if self.best is None or f < self.best[0]:
+            self.best = (f, np.array(z, dtype=float))
         return f, np.concatenate([g_t, g_q]) / self.scale
 
 
@@ -233,9 +249,10 @@ def plan_through_hoops(
         constraints=_constraints(m, rho, total, kind),
         options={"maxiter": int(max_iterations), "ftol": 1e-14},
     )  # fmt: skip
-    q = _onto_discs(res.x[m:], rho)
+    z = res.x if objective.admissible(res.x) or objective.best is None else objective.best[1]
+    q = _onto_discs(z[m:], rho)
     waypoints = objective.waypoints(q)
-    final = allocate(waypoints, initial=np.clip(res.x[:m], lo, hi))
+    final = allocate(waypoints, initial=np.clip(z[:m], lo, hi))
     residual = max(final.kkt_residual, _disc_residual(objective, final.plan, q, rho))
     check = _verify(final.trajectory, hoops, vr, mg)
     status = "converged" if residual <= tol else "not_converged"
