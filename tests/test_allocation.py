@@ -199,6 +199,7 @@ def test_kkt_residual_detects_a_non_stationary_point():
         ({"time_weight": 0.0}, InvalidInputError, "no minimiser"),
         ({"initial": [1.0, 0.0, 1.0]}, InvalidInputError, r"initial\[1\]"),
         ({"initial": "magic"}, InvalidInputError, "`initial` must be"),
+        ({"initial": [0.05, 2.0, 1.0]}, InvalidInputError, r"`initial`: adjacent .* limit factor 30"),
     ],
 )
 def test_bad_input_raises(kwargs, error, match):

@@ -194,6 +194,14 @@ def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) 
             raise InvalidInputError(
                 f"`initial[{i}]`={float(t0[i])!r} s lies outside its bounds [{float(lo[i])!r}, {float(hi[i])!r}] s"
             )
+        if not energy.admissible(t0):
+            ratio = np.maximum(t0[1:] / t0[:-1], t0[:-1] / t0[1:])
+            i = int(np.argmax(ratio))
+            raise InvalidInputError(
+                f"`initial`: adjacent durations initial[{i}]={float(t0[i])!r} s and "
+                f"initial[{i + 1}]={float(t0[i + 1])!r} s differ by more than the planner's "
+                f"limit factor {energy.ratio_limit:g} for order {energy.order}"
+            )
         return t0
     name = "nfabian" if initial is None else initial
     if name not in _INITIAL_NAMES:
