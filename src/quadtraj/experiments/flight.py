@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from ..control.geometric import GeometricController
 from ..control.pd import PDController, PDGains
@@ -166,6 +165,8 @@ class HelixPDResult(FlightResult):
 def _z_evidence(sim: SimulationResult, gains: PDGains, mass: float,
                 gravity: float) -> ZErrorEvidence:  # fmt: skip
     """Tilt, vertical deficit, and the z error the linear error dynamics predict from it."""
+    from scipy import signal  # imported here: scipy.signal is slow to import
+
     R33 = quat_to_rotation(sim.quat_xyzw)[:, 2, 2]
     n = sim.command.shape[0]
     t = sim.time[:n]

@@ -29,7 +29,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .plan import plan
 from .problem import MAX_DURATION_RATIO, parse_order
@@ -221,6 +220,7 @@ def box_minimise(
     energy, weight, lo, hi, t0, run, fscale, *, total=None, lam=0.0, rho=0.0, gtol, maxiter
 ):
     """L-BFGS-B in ``u = log T`` on the (augmented) objective divided by ``fscale``."""
+    from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
@@ -413,6 +413,7 @@ def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxite
     Its dense quadratic subproblems cost O(M^3) per iteration, so it is used up to
     :data:`SQP_MAX_SEGMENTS` segments; the bounds and the total enter natively.
     """
+    from scipy.optimize import minimize
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)

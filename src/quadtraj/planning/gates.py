@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .._checks import as_float_array
 from ..errors import InfeasibleError, InvalidInputError
@@ -221,6 +220,8 @@ def plan_through_hoops(
         can be crossed with the margin), bounds that cannot meet the total, or a result
         that fails the exact passage check.
     """
+    from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
+
     ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
     hoops = tuple(hoops)
     if not hoops or not all(isinstance(h, Hoop) for h in hoops):
