@@ -199,6 +199,9 @@ def test_kkt_residual_detects_a_non_stationary_point():
         ({"time_weight": 0.0}, InvalidInputError, "no minimiser"),
         ({"initial": [1.0, 0.0, 1.0]}, InvalidInputError, r"initial\[1\]"),
         ({"initial": "magic"}, InvalidInputError, "`initial` must be"),
+        ({"max_iterations": 0}, InvalidInputError, "`max_iterations` must be a positive integer"),
+        ({"max_iterations": 2.5}, InvalidInputError, "`max_iterations` must be a positive integer"),
+        ({"tol": "tight"}, InvalidInputError, "`tol` must be an array of numbers"),
         ({"initial": [0.05, 2.0, 1.0]}, InvalidInputError, r"`initial`: adjacent .* limit factor 30"),
     ],
 )

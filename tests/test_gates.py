@@ -97,6 +97,8 @@ def test_bounds_that_cannot_meet_the_total_raise():
         ({"hoops": [[1.0, 1.0, 0.0]]}, "non-empty sequence of Hoop"),
         ({"margin": -0.1}, "must be >= 0"),
         ({"start": [0.0, 0.0]}, r"`start` must have shape"),
+        ({"hoops": iter(HOOPS)}, "non-empty sequence of Hoop"),
+        ({"max_iterations": 0}, "`max_iterations` must be a positive integer"),
     ],
 )
 def test_bad_input_raises(kwargs, match):

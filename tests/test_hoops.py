@@ -121,6 +121,14 @@ def test_check_hoops_requires_the_order():
     assert backwards.passages[1].best_margin == -np.inf and np.isnan(backwards.times[1])
 
 
+def test_check_hoops_needs_a_sequence_of_hoops():
+    traj = _two_hoop_course()[0]
+    with pytest.raises(InvalidInputError, match="`hoops` must be a sequence of Hoop; got NoneType"):
+        check_hoops(traj, None)
+    with pytest.raises(InvalidInputError, match="at least one Hoop"):
+        check_hoops(traj, [])
+
+
 def test_vehicle_radius_and_a_crossing_outside_the_disc():
     traj, a, _ = _two_hoop_course()
     np.testing.assert_allclose(check_hoops(traj, [a], vehicle_radius=0.1).margins, [0.2])

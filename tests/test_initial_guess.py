@@ -65,6 +65,14 @@ def test_zero_length_segment_needs_a_floor():
         (lambda: nfabian_durations(WAYPOINTS, 1.0, 1.0, constant=-1.0), "`constant` must be"),
         (lambda: constant_speed_durations([[0.0, 1.0]], 1.0), "at least 2 points"),
         (lambda: constant_speed_durations(WAYPOINTS, 1.0, min_duration=-1), "min_duration"),
+        (
+            lambda: trapezoidal_durations(WAYPOINTS, 1.0, 1.0, min_duration=None),
+            "`min_duration` must be an array of numbers; got None",
+        ),
+        (
+            lambda: nfabian_durations(WAYPOINTS, 1.0, 1.0, min_duration="short"),
+            "`min_duration` must be an array of numbers",
+        ),
     ],
 )
 def test_bad_input_raises(call, match):

@@ -183,3 +183,22 @@ def test_bad_controller_params_and_batch_arguments_raise():
         simulate_batch(PDController(), HELIX, [P, CRAZYFLIE_2], X)
     with pytest.raises(InvalidInputError, match="initial_states"):
         simulate_batch(PDController(), HELIX, P, X[:, :12])
+    with pytest.raises(InvalidInputError, match="sequence of 2"):
+        simulate_batch(PDController(), HELIX, 5, X)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n": True}, "`n` must be a positive integer"),
+        ({"n": 0}, "`n` must be a positive integer"),
+        ({"params": None}, "`params` must be a VehicleParams"),
+        ({"position_std": -0.1}, r"`position_std` must be >= 0; got -0\.1"),
+        ({"attitude_std": "big"}, "`attitude_std` must be an array of numbers"),
+        ({"velocity_std": float("nan")}, "`velocity_std` must be finite"),
+    ],
+)
+def test_bad_perturbation_arguments_raise(kwargs, match):
+    args = {"params": P, "n": 3, **kwargs}
+    with pytest.raises(InvalidInputError, match=match):
+        perturbed_initial_states(HELIX, args.pop("params"), args.pop("n"), **args)

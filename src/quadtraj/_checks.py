@@ -10,7 +10,14 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["as_float_array", "require_increasing", "require_positive"]
+__all__ = [
+    "as_float_array",
+    "readonly",
+    "require_increasing",
+    "require_nonnegative",
+    "require_positive",
+    "require_positive_int",
+]
 
 
 def _index_text(name: str, index: tuple[int, ...]) -> str:
@@ -31,6 +38,8 @@ def as_float_array(
     ``shape`` entries set to ``None`` match any length.
     """
     try:
+        if value is None:  # np.asarray(None, dtype=float) is nan, not an error
+            raise TypeError("None")
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"`{name}` must be an array of numbers; got {value!r}") from exc
@@ -77,3 +86,24 @@ def require_positive(name: str, value: float) -> float:
     if not np.isfinite(v) or v <= 0:
         raise InvalidInputError(f"`{name}` must be a positive finite number; got {value!r}")
     return v
+
+
+def require_nonnegative(name: str, value: float) -> float:
+    """Return ``value`` as a float if it is finite and >= 0, else raise."""
+    v = float(as_float_array(name, value, ndim=0))
+    if v < 0:
+        raise InvalidInputError(f"`{name}` must be >= 0; got {value!r}")
+    return v
+
+
+def require_positive_int(name: str, value: object) -> int:
+    """Return ``value`` as an int if it is an integer (not a bool) >= 1, else raise."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise InvalidInputError(f"`{name}` must be a positive integer; got {value!r}")
+    return int(value)
+
+
+def readonly(arr: np.ndarray) -> np.ndarray:
+    """Mark ``arr`` read-only (for arrays held by frozen records) and return it."""
+    arr.flags.writeable = False
+    return arr

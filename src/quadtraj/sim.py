@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, require_positive
+from ._checks import as_float_array, require_nonnegative, require_positive, require_positive_int
 from .control.base import Controller, vehicle_constants
 from .errors import InvalidInputError
 from .references import as_reference
@@ -439,15 +440,17 @@ def perturbed_initial_states(
     -------
     ndarray, shape (n, 13)
     """
-    if not isinstance(n, int | np.integer) or n < 1:
-        raise InvalidInputError(f"`n` must be a positive integer; got {n!r}")
+    n = require_positive_int("n", n)
+    _check_params(params)
+    std = [require_nonnegative(k, v) for k, v in (("position_std", position_std),
+           ("velocity_std", velocity_std), ("attitude_std", attitude_std))]  # fmt: skip
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     ref = as_reference(reference)
     base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
     X = np.repeat(base[None, :], n, axis=0)
-    X[:, 0:3] += rng.normal(0.0, float(position_std), (n, 3))
-    X[:, 3:6] += rng.normal(0.0, float(velocity_std), (n, 3))
-    rv = rng.normal(0.0, float(attitude_std), (n, 3))
+    X[:, 0:3] += rng.normal(0.0, std[0], (n, 3))
+    X[:, 3:6] += rng.normal(0.0, std[1], (n, 3))
+    rv = rng.normal(0.0, std[2], (n, 3))
     ang = np.linalg.norm(rv, axis=1)
     axis = np.where(ang[:, None] > 0, rv / np.maximum(ang, 1e-300)[:, None], 0.0)
     dq = np.column_stack([axis * np.sin(ang / 2)[:, None], np.cos(ang / 2)])
@@ -464,7 +467,10 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _batch_consts(params, n: int):
     """Dynamics, actuator and controller constants of N vehicles (arrays where they differ)."""
-    plist = [params] * n if isinstance(params, VehicleParams) else list(params)
+    if isinstance(params, VehicleParams):
+        plist = [params] * n
+    else:
+        plist = list(params) if isinstance(params, Sequence) else []
     if len(plist) != n or not all(isinstance(p, VehicleParams) for p in plist):
         raise InvalidInputError(
             f"`params` must be a VehicleParams or a sequence of {n} of them (one per state)"

@@ -19,6 +19,7 @@ Controllers hold no internal state between calls.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -55,7 +56,7 @@ def vehicle_constants(params) -> VehicleConstants:
     """Constants of one vehicle (floats) or of a sequence of vehicles ((N,) arrays)."""
     if isinstance(params, VehicleParams):
         return VehicleConstants(params.mass, params.gravity, tuple(params.inertia.ravel().tolist()))
-    plist = list(params)
+    plist = list(params) if isinstance(params, Sequence) else []
     if not plist or not all(isinstance(p, VehicleParams) for p in plist):
         raise InvalidInputError("`params` must be a VehicleParams or a sequence of them")
     J = np.stack([p.inertia.ravel() for p in plist])

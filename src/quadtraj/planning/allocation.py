@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import as_float_array, readonly, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
@@ -99,11 +99,6 @@ class AllocationResult:
     status: str
     message: str
     plan: PlanResult
-
-
-def _readonly(arr: np.ndarray) -> np.ndarray:
-    arr.flags.writeable = False
-    return arr
 
 
 def _duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.ndarray]:
@@ -334,12 +329,17 @@ def allocate_times(
             "`time_weight`=0 with no total and no `max_duration` has no minimiser: "
             "the energy decreases as the durations grow"
         )
+    tol = float(as_float_array("tol", tol, ndim=0))
     if not tol > 0:
         raise InvalidInputError(f"`tol` must be positive; got {tol!r}")
     t_start = float(as_float_array("start_time", start_time, ndim=0))
     energy = Energy(w, order, start, end, derivatives, t_start)
     t0 = _initial_durations(initial, w, lo, hi, total, kind, energy, weight)
-    maxiter = int(max_iterations) if max_iterations is not None else max(200, 5 * m)
+    maxiter = (
+        max(200, 5 * m)
+        if max_iterations is None
+        else require_positive_int("max_iterations", max_iterations)
+    )
     t, run = optimise(energy, weight, lo, hi, t0, total, kind, tol=tol, maxiter=maxiter)
     return _finish(energy, weight, t, lo, hi, total, kind, run, tol)
 
@@ -357,8 +357,8 @@ def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResul
             run.message,
         )
     return AllocationResult(
-        times=_readonly(energy.times(t)),
-        durations=_readonly(np.array(t, dtype=float)),
+        times=readonly(energy.times(t)),
+        durations=readonly(np.array(t, dtype=float)),
         trajectory=result.trajectory,
         energy=float(e),
         objective=float(e + weight * t.sum()),

@@ -29,7 +29,7 @@ from functools import partial
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import as_float_array, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, _duration_bounds, _total_constraint, allocate_times
@@ -223,9 +223,10 @@ def plan_through_hoops(
     from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
 
     ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
-    hoops = tuple(hoops)
-    if not hoops or not all(isinstance(h, Hoop) for h in hoops):
+    if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
         raise InvalidInputError(f"`hoops` must be a non-empty sequence of Hoop; got {hoops!r}")
+    hoops = tuple(hoops)
+    maxiter = require_positive_int("max_iterations", max_iterations)
     vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
     mg = float(as_float_array("margin", margin, ndim=0))
     if vr < 0 or mg < 0:
@@ -248,7 +249,7 @@ def plan_through_hoops(
         objective, np.concatenate([first.durations, np.zeros(2 * len(hoops))]), jac=True,
         method="SLSQP", bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
         constraints=_constraints(m, rho, total, kind),
-        options={"maxiter": int(max_iterations), "ftol": 1e-14},
+        options={"maxiter": maxiter, "ftol": 1e-14},
     )  # fmt: skip
     z = res.x if objective.admissible(res.x) or objective.best is None else objective.best[1]
     q = _onto_discs(z[m:], rho)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive
+from .._checks import as_float_array, readonly, require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
@@ -35,11 +35,6 @@ __all__ = [
     "check_hoops",
     "plane_crossings",
 ]
-
-
-def _readonly(arr: np.ndarray) -> np.ndarray:
-    arr.flags.writeable = False
-    return arr
 
 
 @dataclass(frozen=True)
@@ -80,8 +75,8 @@ class Hoop:
         if not length > 0:
             raise InvalidInputError(f"`normal` must be a non-zero vector; got {n.tolist()}")
         r = require_positive("radius", self.radius)
-        object.__setattr__(self, "center", _readonly(c))
-        object.__setattr__(self, "normal", _readonly(n / length))
+        object.__setattr__(self, "center", readonly(c))
+        object.__setattr__(self, "normal", readonly(n / length))
         object.__setattr__(self, "radius", r)
 
     @property
@@ -214,7 +209,7 @@ def plane_crossings(
             out.append(
                 HoopCrossing(
                     time=float(t),
-                    point=_readonly(points[k].copy()),
+                    point=readonly(points[k].copy()),
                     offset=float(offsets[k]),
                     margin=float(hoop.radius - offsets[k] - vr),
                     direction=int(sign[k + 1]),
@@ -297,6 +292,8 @@ def check_hoops(
     -------
     HoopCheck
     """
+    if not isinstance(hoops, Sequence):
+        raise InvalidInputError(f"`hoops` must be a sequence of Hoop; got {type(hoops).__name__}")
     hoops = tuple(hoops)
     if not hoops:
         raise InvalidInputError("`hoops` must hold at least one Hoop; got an empty sequence")
@@ -318,6 +315,6 @@ def check_hoops(
     return HoopCheck(
         passages=tuple(passages),
         passed=all(p.passed for p in passages),
-        margins=_readonly(margins),
-        times=_readonly(times),
+        margins=readonly(margins),
+        times=readonly(times),
     )

@@ -61,8 +61,9 @@ def segment_lengths(waypoints) -> np.ndarray:
     return np.linalg.norm(np.diff(w, axis=0), axis=1)
 
 
-def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration: float) -> np.ndarray:
-    if min_duration < 0 or not np.isfinite(min_duration):
+def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration) -> np.ndarray:
+    min_duration = float(as_float_array("min_duration", min_duration, ndim=0))
+    if min_duration < 0:
         raise InvalidInputError(f"`min_duration` must be finite and >= 0; got {min_duration!r}")
     out = np.maximum(durations, min_duration)
     if np.any(out <= 0):
@@ -98,7 +99,7 @@ def constant_speed_durations(waypoints, speed: float, *, min_duration: float = 0
     """
     v = require_positive("speed", speed)
     d = segment_lengths(waypoints)
-    return _floored(d / v, d, float(min_duration))
+    return _floored(d / v, d, min_duration)
 
 
 def trapezoidal_durations(
@@ -135,7 +136,7 @@ def trapezoidal_durations(
     a = require_positive("a_max", a_max)
     d = segment_lengths(waypoints)
     t = np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
-    return _floored(t, d, float(min_duration))
+    return _floored(t, d, min_duration)
 
 
 def nfabian_durations(
@@ -176,4 +177,4 @@ def nfabian_durations(
     d = segment_lengths(waypoints)
     cruise = d / v
     t = 2.0 * cruise * (1.0 + c * (v / a) * np.exp(-2.0 * cruise))
-    return _floored(t, d, float(min_duration))
+    return _floored(t, d, min_duration)
