@@ -126,6 +126,8 @@ def test_lower_degree_is_zero_padded_and_three_axes_get_yaw_zero():
 def test_three_axes_without_a_yaw_default_is_an_error():
     with pytest.raises(InvalidInputError, match=r"3 axes.*yaw_if_missing"):
         crazyflie_rows(hoop_course(yaw=False), yaw_if_missing=None)
+    with pytest.raises(InvalidInputError, match="`yaw_if_missing` must be an array of numbers"):
+        crazyflie_rows(hoop_course(yaw=False), yaw_if_missing="north")
 
 
 def test_other_dimensions_are_errors():
@@ -177,6 +179,8 @@ def test_reader_errors_name_the_line():
         parse_crazyflie_csv(CSV_HEADER + "\n")
     with pytest.raises(InvalidInputError, match="not found"):
         read_crazyflie_csv("/nonexistent/file.csv")
+    with pytest.raises(InvalidInputError, match="poly4d file not found"):
+        read_poly4d("/nonexistent/file.bin")
 
 
 # ---------------------------------------------------------------------- poly4d

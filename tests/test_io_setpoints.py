@@ -102,6 +102,10 @@ def test_three_axes_get_a_constant_yaw_or_an_error():
     np.testing.assert_array_equal(sp.yaw_rate, 0.0)
     with pytest.raises(InvalidInputError, match=r"3 axes.*yaw_if_missing"):
         sample_setpoints(traj, 10.0, yaw_if_missing=None)
+    with pytest.raises(InvalidInputError, match="`yaw_if_missing` must be an array of numbers"):
+        sample_setpoints(traj, 10.0, yaw_if_missing="east")
+    with pytest.raises(InvalidInputError, match="`yaw_if_missing` must be finite"):
+        sample_setpoints(traj, 10.0, yaw_if_missing=float("inf"))
 
 
 def test_bad_input():

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .._checks import as_float_array
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 
@@ -17,11 +18,13 @@ __all__ = [
     "CAPACITY_POLICIES",
     "as_number",
     "check_trajectory",
+    "constant_yaw",
     "exact_number",
     "flight_axes",
     "load_yaml",
     "number_list",
     "over_capacity",
+    "read_bytes",
     "read_text",
     "yaml_number",
 ]
@@ -62,18 +65,21 @@ def flight_axes(
         raise InvalidInputError(
             f"{fmt} holds x, y, z and yaw: `trajectory` must have 3 or 4 axes; got {dim}"
         )
+    yaw = constant_yaw(yaw_if_missing, fmt)
+    logger.info("%s: trajectory has 3 axes; writing a constant yaw of %r rad", fmt, yaw)
+    yaw_coef = np.zeros((trajectory.num_segments, trajectory.degree + 1, 1))
+    yaw_coef[:, 0, 0] = yaw
+    return np.concatenate([np.asarray(coef, dtype=float), yaw_coef], axis=2)
+
+
+def constant_yaw(yaw_if_missing: float | None, fmt: str) -> float:
+    """The yaw (rad) to write for a 3-axis trajectory; ``None`` is an error naming ``fmt``."""
     if yaw_if_missing is None:
         raise InvalidInputError(
             f"{fmt}: `trajectory` has 3 axes (no yaw) and `yaw_if_missing` is None; "
             "pass a constant yaw in radians, e.g. yaw_if_missing=0.0"
         )
-    yaw = float(yaw_if_missing)
-    if not np.isfinite(yaw):
-        raise InvalidInputError(f"`yaw_if_missing` must be finite; got {yaw_if_missing!r}")
-    logger.info("%s: trajectory has 3 axes; writing a constant yaw of %r rad", fmt, yaw)
-    yaw_coef = np.zeros((trajectory.num_segments, trajectory.degree + 1, 1))
-    yaw_coef[:, 0, 0] = yaw
-    return np.concatenate([np.asarray(coef, dtype=float), yaw_coef], axis=2)
+    return float(as_float_array("yaw_if_missing", yaw_if_missing, ndim=0))
 
 
 def over_capacity(message: str, policy: str) -> None:
@@ -88,8 +94,17 @@ def over_capacity(message: str, policy: str) -> None:
         logger.warning("%s (capacity='ignore')", message)
 
 
+def read_bytes(path, what: str) -> bytes:
+    """Read a file's bytes, turning a missing file into InvalidInputError."""
+    p = Path(path)
+    try:
+        return p.read_bytes()
+    except FileNotFoundError as exc:
+        raise InvalidInputError(f"{what} file not found: {str(p)!r}") from exc
+
+
 def read_text(path, what: str) -> str:
-    """Read a text file, turning a missing file into InvalidInputError."""
+    """Read a UTF-8 text file, turning a missing or undecodable file into InvalidInputError."""
     p = Path(path)
     try:
         return p.read_text(encoding="utf-8")

@@ -41,7 +41,14 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_trajectory, exact_number, flight_axes, over_capacity, read_text
+from ._common import (
+    check_trajectory,
+    exact_number,
+    flight_axes,
+    over_capacity,
+    read_bytes,
+    read_text,
+)
 
 __all__ = [
     "CSV_HEADER",
@@ -317,9 +324,6 @@ def write_poly4d(
 
 def read_poly4d(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:
     """Read a poly4d file; see :func:`decode_poly4d`."""
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError as exc:
-        raise InvalidInputError(f"poly4d file not found: {str(path)!r}") from exc
+    data = read_bytes(path, "poly4d")
     return decode_poly4d(data, start_time=start_time, outside=outside)
 

@@ -27,7 +27,7 @@ import numpy as np
 from .._checks import require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_trajectory, exact_number, read_text
+from ._common import check_trajectory, constant_yaw, exact_number, read_text
 
 __all__ = [
     "FRAMES",
@@ -145,15 +145,9 @@ def sample_setpoints(
     pos, vel, acc = (traj(t, k) for k in range(3))
     if traj.dimension == 4:
         yaw, yaw_rate = pos[:, 3], vel[:, 3]
-    elif yaw_if_missing is None:
-        raise InvalidInputError(
-            "`trajectory` has 3 axes (no yaw) and `yaw_if_missing` is None; pass a constant "
-            "yaw in radians, e.g. yaw_if_missing=0.0"
-        )
-    elif not np.isfinite(yaw_if_missing):
-        raise InvalidInputError(f"`yaw_if_missing` must be finite; got {yaw_if_missing!r}")
     else:
-        yaw, yaw_rate = np.full(t.shape, float(yaw_if_missing)), np.zeros(t.shape)
+        yaw0 = constant_yaw(yaw_if_missing, "setpoints")
+        yaw, yaw_rate = np.full(t.shape, yaw0), np.zeros(t.shape)
     pos, vel, acc = pos[:, :3], vel[:, :3], acc[:, :3]
     if frame == "NED":
         pos, vel, acc = (enu_to_ned_vectors(v) for v in (pos, vel, acc))
