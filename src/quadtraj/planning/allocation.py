@@ -13,8 +13,9 @@ Method
 ------
 The exact gradient ``dE/dT`` comes from the envelope theorem in O(M)
 (:func:`quadtraj.planning.sensitivity.duration_gradient`). The durations are optimised
-by L-BFGS-B in log coordinates (one augmented-Lagrangian round for a fixed total) and
-then polished by projected Newton steps with a banded finite-difference Hessian; see
+in log coordinates, by SLSQP on courses of up to five segments and by L-BFGS-B on
+longer ones (one augmented-Lagrangian round for a fixed total), and then polished by
+projected Newton steps with a banded finite-difference Hessian; see
 :mod:`quadtraj.planning.allocation_solver`. The returned KKT residual is computed
 independently of the optimiser from the exact gradient (:func:`kkt_residual`), and the
 total is met exactly.
@@ -76,7 +77,7 @@ class AllocationResult:
     kkt_residual : float
         Relative first-order optimality residual (see :func:`kkt_residual`).
     iterations : int
-        L-BFGS-B iterations plus Newton polish steps.
+        Iterations of the first stage (SLSQP or L-BFGS-B) plus Newton polish steps.
     evaluations : int
         Trajectory solves (cost and gradient evaluations).
     status : str
@@ -283,7 +284,8 @@ def allocate_times(
     tol : float, optional
         KKT residual below which the result is "converged". Default 1e-6.
     max_iterations : int, optional
-        L-BFGS-B iteration limit per round (default ``max(200, 5 (n - 1))``).
+        Iteration limit of the first stage's SLSQP or of each L-BFGS-B round, a positive
+        integer (default ``max(200, 5 (n - 1))``).
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""The numerical core of time allocation: the objective, L-BFGS-B, and a Newton polish.
+"""The numerical core of time allocation: the objective, SLSQP or L-BFGS-B, and a Newton polish.
 
 Stage 1 on short courses (up to ``SQP_MAX_SEGMENTS``) is scipy's SLSQP in log
 durations with the exact gradient, the bounds and the total entering natively. On
@@ -101,11 +101,9 @@ def kkt_residual(
     # every violation is one of max(0, -(g_i + nu)) (lower side: free or at a lower
     # bound) and max(0, g_i + nu) (upper side: free or at an upper bound), so the worst
     # is max(0, A - nu, B + nu), minimised exactly at nu = (A - B) / 2
-    fixed = at_lo & at_hi
-    lower_side = ~at_hi | fixed
-    upper_side = ~at_lo | fixed
-    lower_side &= ~fixed
-    upper_side &= ~fixed
+    # a segment with lo == hi is at both bounds and on neither side
+    lower_side = ~at_hi
+    upper_side = ~at_lo
     a = float((-g[lower_side]).max(initial=-np.inf))
     b = float(g[upper_side].max(initial=-np.inf))
 
