@@ -1,0 +1,137 @@
+"""Settings shared by the single and batch simulators: validation, time grid, metrics."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import as_float_array, require_positive
+from ..control.base import Controller
+from ..errors import InvalidInputError
+from ..references import as_reference
+from ..vehicle.flatness import FlatOutputs
+from ..vehicle.params import VehicleParams
+
+__all__ = ["STATUSES", "TrackingMetrics"]
+
+#: Flight statuses, in the order of the batch simulator's status codes.
+STATUSES = ("completed", "diverged", "crashed")
+
+
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """Per-axis position tracking error (reference minus actual) over a flight.
+
+    Attributes
+    ----------
+    rms_error_m : ndarray, shape (3,)
+        Root mean square over the control instants, m (x, y, z).
+    max_error_m : ndarray, shape (3,)
+        Largest absolute error, m.
+    max_error_time_s : ndarray, shape (3,)
+        When it occurs, s.
+    """
+
+    rms_error_m: np.ndarray
+    max_error_m: np.ndarray
+    max_error_time_s: np.ndarray
+
+    @classmethod
+    def from_errors(cls, time: np.ndarray, error: np.ndarray) -> TrackingMetrics:
+        """Metrics of ``error`` (shape (n, 3)) sampled at ``time`` (n,)."""
+        ab = np.abs(error)
+        i = np.argmax(ab, axis=0)
+        return cls(np.sqrt(np.mean(error**2, axis=0)), ab[i, [0, 1, 2]], time[i])
+
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Validated settings shared by the single and batch simulators."""
+
+    time: np.ndarray
+    desired: FlatOutputs
+    ref_rows: np.ndarray
+    substeps: int
+    step: float
+    period: float
+    ground_height: float | None
+    max_position_error: float
+    max_body_rate: float
+
+
+def _hold_after(flat: FlatOutputs, t: np.ndarray) -> FlatOutputs:
+    """Extend ``flat`` to ``t`` holding its last position and yaw, derivatives zero."""
+    k = t.size - flat.time.size
+    z3, z1 = np.zeros((k, 3)), np.zeros(k)
+    return FlatOutputs(
+        t,
+        np.vstack([flat.position, np.repeat(flat.position[-1:], k, axis=0)]),
+        *(np.vstack([getattr(flat, a), z3]) for a in ("velocity", "acceleration", "jerk", "snap")),
+        np.concatenate([flat.yaw, np.full(k, flat.yaw[-1])]),
+        np.concatenate([flat.yaw_rate, z1]),
+        np.concatenate([flat.yaw_acceleration, z1]),
+    )
+
+
+def _count(name: str, whole: float, part: float) -> int:
+    ratio = whole / part
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-6 * max(1.0, ratio):
+        raise InvalidInputError(
+            f"`{name}` must divide evenly: {whole!r} / {part!r} = {ratio!r} is not a positive "
+            "integer"
+        )
+    return n
+
+
+def _plan(reference, duration, control_rate, integration_step, after_end, ground_height,
+          max_position_error, max_body_rate) -> _Plan:  # fmt: skip
+    ref = as_reference(reference)
+    t0, t_end = float(ref.start_time), float(ref.end_time)
+    dur = t_end - t0 if duration is None else require_positive("duration", duration)
+    period = 1.0 / require_positive("control_rate", control_rate)
+    h = period if integration_step is None else require_positive("integration_step",
+                                                                 integration_step)  # fmt: skip
+    if h > period * (1.0 + 1e-9):
+        raise InvalidInputError(
+            f"`integration_step`={h!r} s is larger than the control period {period!r} s "
+            f"(control_rate={control_rate!r} Hz); the input is held over a control period"
+        )
+    substeps = _count("integration_step", period, h)
+    if duration is None:  # the last control instant at or before the reference's end
+        n = max(1, math.floor(dur / period * (1.0 + 1e-12) + 1e-9))
+    else:
+        n = _count("duration", dur, period)
+    if after_end not in ("raise", "hold"):
+        raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {after_end!r}")
+    t = t0 + period * np.arange(n + 1)
+    inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))
+    if not np.all(inside) and after_end == "raise":
+        raise InvalidInputError(
+            f"the simulation ends at {t[-1]!r} s, after the reference ends at {t_end!r} s; "
+            "pass after_end='hold' to hold the final position, or a shorter `duration`"
+        )
+    desired = ref.sample(t[inside])
+    if not np.all(inside):
+        desired = _hold_after(desired, t)
+    if ground_height is not None:
+        ground_height = float(as_float_array("ground_height", ground_height, ndim=0))
+    return _Plan(t, desired, desired.stacked(), substeps, period / substeps, period, ground_height,
+                 require_positive("max_position_error", max_position_error),
+                 require_positive("max_body_rate", max_body_rate))  # fmt: skip
+
+
+def _check_controller(controller) -> None:
+    if not isinstance(controller, Controller):
+        raise InvalidInputError(
+            "`controller` must have a `name` and a `command(state, reference, vehicle, xp)` "
+            f"method; got {type(controller).__name__}"
+        )
+
+
+def _check_params(params) -> None:
+    if not isinstance(params, VehicleParams):
+        raise InvalidInputError(f"`params` must be a VehicleParams; got {type(params).__name__}")

@@ -1,0 +1,225 @@
+"""``N`` simulated flights at once, vectorised over the vehicles (Monte-Carlo runs)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import as_float_array, require_nonnegative, require_positive_int
+from ..control.base import Controller, vehicle_constants
+from ..errors import InvalidInputError
+from ..references import as_reference
+from ..vehicle import _algebra as al
+from ..vehicle.dynamics import STATE_SIZE, _actuate_components, _actuator_consts, _consts, _rk4
+from ..vehicle.flatness import FlatOutputs, flat_to_state
+from ..vehicle.params import VehicleParams
+from ._setup import STATUSES, TrackingMetrics, _check_controller, _check_params, _Plan, _plan
+
+__all__ = ["BatchSimulationResult", "perturbed_initial_states", "simulate_batch"]
+
+
+@dataclass(frozen=True)
+class BatchSimulationResult:
+    """``N`` flights of the same reference, sampled at the shared control instants.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n + 1,)
+    state : ndarray, shape (N, n + 1, 13)
+        After a vehicle's flight ends its state is held at its last valid value.
+    desired : FlatOutputs
+    saturation_count : ndarray of int, shape (N,)
+    status : ndarray of str, shape (N,)
+    end_time : ndarray, shape (N,)
+        When each flight ended, s.
+    rms_error_m, max_error_m, max_error_time_s : ndarray, shape (N, 3)
+        Per vehicle and axis, over the valid part of each flight.
+    """
+
+    time: np.ndarray
+    state: np.ndarray
+    desired: FlatOutputs
+    saturation_count: np.ndarray
+    status: np.ndarray
+    end_time: np.ndarray
+    rms_error_m: np.ndarray
+    max_error_m: np.ndarray
+    max_error_time_s: np.ndarray
+
+    @property
+    def position(self) -> np.ndarray:
+        """Actual positions, shape (N, n + 1, 3), m."""
+        return self.state[:, :, 0:3]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Actual velocities, shape (N, n + 1, 3), m/s."""
+        return self.state[:, :, 3:6]
+
+
+def perturbed_initial_states(
+    reference, params: VehicleParams, n: int, *, position_std=0.0, velocity_std=0.0,
+    attitude_std=0.0, seed=None,
+) -> np.ndarray:  # fmt: skip
+    """Initial states scattered about the reference's start, for Monte-Carlo runs.
+
+    Parameters
+    ----------
+    reference : Reference or PiecewisePolynomial
+    params : VehicleParams
+    n : int
+        Number of states.
+    position_std, velocity_std : float, optional
+        Standard deviation per axis of the offsets, m and m/s.
+    attitude_std : float, optional
+        Standard deviation of a random rotation vector per axis, rad.
+    seed : int or numpy.random.Generator, optional
+        The only source of randomness.
+
+    Returns
+    -------
+    ndarray, shape (n, 13)
+    """
+    n = require_positive_int("n", n)
+    _check_params(params)
+    std = [require_nonnegative(k, v) for k, v in (("position_std", position_std),
+           ("velocity_std", velocity_std), ("attitude_std", attitude_std))]  # fmt: skip
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    ref = as_reference(reference)
+    base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
+    X = np.repeat(base[None, :], n, axis=0)
+    X[:, 0:3] += rng.normal(0.0, std[0], (n, 3))
+    X[:, 3:6] += rng.normal(0.0, std[1], (n, 3))
+    rv = rng.normal(0.0, std[2], (n, 3))
+    ang = np.linalg.norm(rv, axis=1)
+    axis = np.where(ang[:, None] > 0, rv / np.maximum(ang, 1e-300)[:, None], 0.0)
+    dq = np.column_stack([axis * np.sin(ang / 2)[:, None], np.cos(ang / 2)])
+    X[:, 6:10] = _quat_mul(X[:, 6:10], dq)
+    return X
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of ``xyzw`` quaternions, shape (n, 4)."""
+    av, aw, bv, bw = a[:, :3], a[:, 3:], b[:, :3], b[:, 3:]
+    vec = aw * bv + bw * av + np.cross(av, bv)
+    return np.column_stack([vec, aw * bw - np.sum(av * bv, axis=1, keepdims=True)])
+
+
+def _batch_consts(params, n: int):
+    """Dynamics, actuator and controller constants of N vehicles (arrays where they differ)."""
+    if isinstance(params, VehicleParams):
+        plist = [params] * n
+    else:
+        plist = list(params) if isinstance(params, Sequence) else []
+    if len(plist) != n or not all(isinstance(p, VehicleParams) for p in plist):
+        raise InvalidInputError(
+            f"`params` must be a VehicleParams or a sequence of {n} of them (one per state)"
+        )
+    if len({p.yaw_from_rotors for p in plist}) != 1:
+        raise InvalidInputError("`params` must agree on whether the rotors produce the yaw moment")
+    if all(p is plist[0] for p in plist):
+        return _consts(plist[0]), _actuator_consts(plist[0]), vehicle_constants(plist[0]), plist
+    m = np.array([p.mass for p in plist])
+    g = np.array([p.gravity for p in plist])
+    J = tuple(np.stack([p.inertia.ravel() for p in plist]).T)
+    Ji = tuple(np.stack([p.inertia_inv.ravel() for p in plist]).T)
+    mix = np.stack([p.mixer for p in plist], axis=-1)
+    alloc = np.stack([p.allocation for p in plist], axis=-1)
+    act = ([list(r) for r in mix], [list(r) for r in alloc],
+           np.array([p.rotor_force_min for p in plist]),
+           np.array([p.rotor_force_max for p in plist]), plist[0].yaw_from_rotors)  # fmt: skip
+    return (m, g, J, Ji), act, vehicle_constants(plist), plist
+
+
+def _batch_verdict(s, r, plan: _Plan):
+    """Per-vehicle status codes after a step: 0 fine, 1 diverged, 2 crashed."""
+    finite = np.ones(s[0].shape, dtype=bool)
+    for v in s:
+        finite &= np.isfinite(v)
+    err2 = (s[0] - r[0]) ** 2 + (s[1] - r[1]) ** 2 + (s[2] - r[2]) ** 2
+    rate2 = s[10] ** 2 + s[11] ** 2 + s[12] ** 2
+    code = np.where(~finite | (err2 > plan.max_position_error**2)
+                    | (rate2 > plan.max_body_rate**2), 1, 0)  # fmt: skip
+    if plan.ground_height is not None:
+        code = np.where((code == 0) & (s[2] < plan.ground_height), 2, code)
+    return code
+
+
+def simulate_batch(controller: Controller, reference, params, initial_states, *, duration=None,
+                   control_rate: float = 500.0, integration_step=None, after_end: str = "raise",
+                   ground_height=None, max_position_error: float = 100.0,
+                   max_body_rate: float = 200.0) -> BatchSimulationResult:  # fmt: skip
+    """Fly ``N`` vehicles at once (vectorised over vehicles), e.g. for Monte-Carlo runs.
+
+    Parameters
+    ----------
+    controller : Controller
+    reference : Reference or PiecewisePolynomial
+        Shared by all vehicles.
+    params : VehicleParams or sequence of N VehicleParams
+        One vehicle for all, or one per vehicle (mass, inertia, limits may differ).
+    initial_states : array_like, shape (N, 13)
+        See :func:`perturbed_initial_states` for seeded random scatter.
+    duration, control_rate, integration_step, after_end, ground_height, \
+max_position_error, max_body_rate
+        As in :func:`simulate`.
+
+    Returns
+    -------
+    BatchSimulationResult
+    """
+    _check_controller(controller)
+    X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE)).copy()
+    N = X0.shape[0]
+    norms = np.linalg.norm(X0[:, 6:10], axis=1)
+    if np.any(norms == 0):
+        raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
+    X0[:, 6:10] /= norms[:, None]
+    c, act, veh, _ = _batch_consts(params, N)
+    plan = _plan(reference, duration, control_rate, integration_step, after_end, ground_height,
+                 max_position_error, max_body_rate)  # fmt: skip
+    out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
+    statuses = np.array(STATUSES)[code]
+    state = np.ascontiguousarray(out.transpose(2, 0, 1))
+    rms, mx, mxt = np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3))
+    for i in range(N):
+        k = end_step[i] + 1
+        err = plan.desired.position[:k] - state[i, :k, :3]
+        m = TrackingMetrics.from_errors(plan.time[:k], err)
+        rms[i], mx[i], mxt[i] = m.rms_error_m, m.max_error_m, m.max_error_time_s
+    return BatchSimulationResult(plan.time, state, plan.desired, sat_count, statuses,
+                                 plan.time[end_step], rms, mx, mxt)  # fmt: skip
+
+
+def _loop_batch(controller, plan: _Plan, X0, c, act, veh):
+    """The inner loop on arrays of shape (N,); failed vehicles are frozen."""
+    xp, h, sub, command = al.ARRAY, plan.step, plan.substeps, controller.command
+    N, K = X0.shape[0], plan.time.size - 1
+    rows = plan.ref_rows.tolist()  # floats broadcast against the (N,) state arrays
+    out = np.empty((K + 1, STATE_SIZE, N))
+    out[0] = X0.T
+    s = list(X0.T.copy())
+    code = np.zeros(N, dtype=int)
+    end_step = np.full(N, K)
+    sat_count = np.zeros(N, dtype=int)
+    alive = np.ones(N, dtype=bool)
+    with np.errstate(all="ignore"):
+        for k in range(K):
+            cmd = command(s, rows[k], veh, xp)
+            _, w, sat = _actuate_components(cmd, act, xp)
+            new = s
+            for _ in range(sub):
+                new = _rk4(new, w, h, c, xp)
+            sat_count += sat & alive
+            verdict = _batch_verdict(new, rows[k + 1], plan)
+            failed = alive & (verdict > 0)
+            if failed.any():
+                code[failed], end_step[failed] = verdict[failed], k
+                alive &= ~failed
+            if not alive.all():
+                new = [np.where(alive, a, b) for a, b in zip(new, s, strict=True)]
+            out[k + 1] = new
+            s = new
+    return out, sat_count, code, end_step

@@ -1,0 +1,234 @@
+"""One simulated flight on plain Python floats."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import as_float_array
+from ..control.base import Controller, vehicle_constants
+from ..errors import InvalidInputError
+from ..vehicle import _algebra as al
+from ..vehicle.dynamics import STATE_SIZE, _actuate_components, _actuator_consts, _consts, _rk4
+from ..vehicle.flatness import FlatOutputs, flat_to_state
+from ..vehicle.params import VehicleParams
+from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
+from ._setup import TrackingMetrics, _check_controller, _check_params, _Plan, _plan
+
+__all__ = ["SimulationResult", "simulate"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One simulated flight, sampled at the control instants ``t_0, t_0 + T, ...``.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n + 1,)
+        s; shorter than requested if the flight ended early.
+    state : ndarray, shape (n + 1, 13)
+        Position, velocity, quaternion ``xyzw``, body rates (see
+        :mod:`quadtraj.vehicle.dynamics`).
+    desired : FlatOutputs
+        The reference at ``time``.
+    command : ndarray, shape (n, 4)
+        Commanded ``[thrust, M_x, M_y, M_z]`` at each control instant (N, N m).
+    wrench : ndarray, shape (n, 4)
+        Wrench applied after clamping the rotors.
+    rotor_forces : ndarray, shape (n, 4)
+        Clamped rotor forces, N.
+    saturated : ndarray of bool, shape (n,)
+        Whether any rotor was clamped in that period.
+    status : {"completed", "diverged", "crashed"}
+    message : str
+        Why the flight ended.
+    metrics : TrackingMetrics
+    controller : str
+    vehicle : str
+    control_period, integration_step : float
+        s.
+    """
+
+    time: np.ndarray
+    state: np.ndarray
+    desired: FlatOutputs
+    command: np.ndarray
+    wrench: np.ndarray
+    rotor_forces: np.ndarray
+    saturated: np.ndarray
+    status: str
+    message: str
+    metrics: TrackingMetrics
+    controller: str
+    vehicle: str
+    control_period: float
+    integration_step: float
+
+    @property
+    def position(self) -> np.ndarray:
+        """Actual position, shape (n + 1, 3), m."""
+        return self.state[:, 0:3]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Actual velocity, shape (n + 1, 3), m/s."""
+        return self.state[:, 3:6]
+
+    @property
+    def quat_xyzw(self) -> np.ndarray:
+        """Attitude quaternions, shape (n + 1, 4)."""
+        return self.state[:, 6:10]
+
+    @property
+    def body_rates(self) -> np.ndarray:
+        """Body rates ``[p, q, r]``, shape (n + 1, 3), rad/s."""
+        return self.state[:, 10:13]
+
+    @property
+    def euler_zxy(self) -> np.ndarray:
+        """Roll, pitch, yaw (ZXY convention), shape (n + 1, 3), rad."""
+        return euler_zxy_from_rotation(quat_to_rotation(self.quat_xyzw))
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """Reference minus actual position, shape (n + 1, 3), m."""
+        return self.desired.position - self.position
+
+    @property
+    def velocity_error(self) -> np.ndarray:
+        """Reference minus actual velocity, shape (n + 1, 3), m/s."""
+        return self.desired.velocity - self.velocity
+
+    @property
+    def rms_error_m(self) -> np.ndarray:
+        """Per-axis RMS position error, shape (3,), m."""
+        return self.metrics.rms_error_m
+
+    @property
+    def max_error_m(self) -> np.ndarray:
+        """Per-axis largest absolute position error, shape (3,), m."""
+        return self.metrics.max_error_m
+
+    @property
+    def saturation_count(self) -> int:
+        """Number of control periods in which a rotor was clamped."""
+        return int(np.count_nonzero(self.saturated))
+
+
+def _start_state(initial_state, desired: FlatOutputs, params: VehicleParams) -> np.ndarray:
+    if initial_state is not None:
+        x0 = as_float_array("initial_state", initial_state, shape=(STATE_SIZE,)).copy()
+        n = np.linalg.norm(x0[6:10])
+        if n == 0:
+            raise InvalidInputError("`initial_state` has a zero quaternion (entries 6:10)")
+        x0[6:10] /= n
+        return x0
+    return flat_to_state(_head(desired, 1), params).state[0]
+
+
+def _head(flat: FlatOutputs, n: int) -> FlatOutputs:
+    """The first ``n`` samples of ``flat``."""
+    return FlatOutputs(*(getattr(flat, f)[:n] for f in FlatOutputs.__dataclass_fields__))
+
+
+def _verdict(s, r, plan: _Plan, xp):
+    """Whether the state is valid; else ("diverged"|"crashed", reason)."""
+    if not all(xp.isfinite(v) for v in s):
+        return "diverged", "the state is not finite"
+    ex, ey, ez = s[0] - r[0], s[1] - r[1], s[2] - r[2]
+    if ex * ex + ey * ey + ez * ez > plan.max_position_error**2:
+        return "diverged", f"position error exceeds max_position_error={plan.max_position_error} m"
+    if s[10] * s[10] + s[11] * s[11] + s[12] * s[12] > plan.max_body_rate**2:
+        return "diverged", f"body rate exceeds max_body_rate={plan.max_body_rate} rad/s"
+    if plan.ground_height is not None and s[2] < plan.ground_height:
+        return "crashed", f"altitude below ground_height={plan.ground_height} m"
+    return None
+
+
+def simulate(controller: Controller, reference, params: VehicleParams, *, duration=None,
+             control_rate: float = 500.0, integration_step=None, initial_state=None,
+             after_end: str = "raise", ground_height=None, max_position_error: float = 100.0,
+             max_body_rate: float = 200.0) -> SimulationResult:  # fmt: skip
+    """Fly one vehicle along a reference with a fixed-rate controller.
+
+    Parameters
+    ----------
+    controller : Controller
+        E.g. :class:`~quadtraj.control.pd.PDController`.
+    reference : Reference or PiecewisePolynomial
+        What to track; the flight starts at its ``start_time``.
+    params : VehicleParams
+    duration : float, optional
+        s; must be a multiple of the control period. Default: the reference's
+        duration, ending at the last control instant at or before its end.
+    control_rate : float, optional
+        Hz (default 500).
+    integration_step : float, optional
+        RK4 step, s; at most the control period and dividing it (default: equal).
+    initial_state : array_like, shape (13,), optional
+        Default: the flat state of the reference at its start (on the trajectory).
+    after_end : {"raise", "hold"}, optional
+        What a ``duration`` beyond the reference's end means: an error (default) or
+        holding the final position with zero derivatives.
+    ground_height : float, optional
+        z (m) below which the flight ends as ``"crashed"``; default no ground.
+    max_position_error : float, optional
+        Distance from the reference (m) beyond which the flight is ``"diverged"``.
+    max_body_rate : float, optional
+        Body-rate norm (rad/s) beyond which the flight is ``"diverged"``.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    _check_controller(controller)
+    _check_params(params)
+    plan = _plan(reference, duration, control_rate, integration_step, after_end, ground_height,
+                 max_position_error, max_body_rate)  # fmt: skip
+    x0 = _start_state(initial_state, plan.desired, params)
+    states, cmds, wrenches, forces, sats, status, message = _loop_single(
+        controller, params, plan, x0
+    )
+    n = len(cmds)
+    time = plan.time[: n + 1]
+    desired = _head(plan.desired, n + 1)
+    state = np.array(states)
+    metrics = TrackingMetrics.from_errors(time, desired.position - state[:, :3])
+    as4 = lambda rows: np.array(rows, dtype=float).reshape(n, 4)  # noqa: E731
+    logger.debug("flight %s/%s: %s after %d steps", controller.name, params.name, status, n)
+    return SimulationResult(time, state, desired, as4(cmds), as4(wrenches), as4(forces),
+                            np.array(sats, dtype=bool), status, message, metrics,
+                            controller.name, params.name, plan.period, plan.step)  # fmt: skip
+
+
+def _loop_single(controller, params, plan: _Plan, x0):
+    """The inner loop on Python floats."""
+    veh, act, c = vehicle_constants(params), _actuator_consts(params), _consts(params)
+    xp, h, sub, command = al.SCALAR, plan.step, plan.substeps, controller.command
+    rows = plan.ref_rows.tolist()
+    s = x0.tolist()
+    states, cmds, wrenches, forces, sats = [s], [], [], [], []
+    status, message = "completed", "reached the end of the requested duration"
+    for k in range(len(rows) - 1):
+        try:
+            cmd = command(s, rows[k], veh, xp)
+            f, w, sat = _actuate_components(cmd, act, xp)
+            for _ in range(sub):
+                s = _rk4(s, w, h, c, xp)
+            bad = _verdict(s, rows[k + 1], plan, xp)
+        except (ArithmeticError, ValueError) as exc:
+            bad = ("diverged", f"numerical failure: {exc}")
+        if bad is not None:
+            status, reason = bad
+            message = f"{reason} at t={plan.time[k + 1]:.6g} s"
+            break
+        states.append(s)
+        cmds.append(cmd)
+        wrenches.append(w)
+        forces.append(f)
+        sats.append(sat)
+    return states, cmds, wrenches, forces, sats, status, message
