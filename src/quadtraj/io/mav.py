@@ -86,6 +86,16 @@ def _from_ns(
     return PiecewisePolynomial(breaks, coef, outside=outside)
 
 
+def _parse_segments(data: object, parse_one, source: str) -> list[tuple[int, np.ndarray]]:
+    """``parse_one`` applied to every entry of ``data["segments"]``, a non-empty list."""
+    if not isinstance(data, dict) or "segments" not in data:
+        raise InvalidInputError(f"{source}: expected a mapping with a `segments` list")
+    segs = data["segments"]
+    if not isinstance(segs, list) or not segs:
+        raise InvalidInputError(f"{source}: segments: expected a non-empty list")
+    return [parse_one(s, f"{source}: segments[{i}]") for i, s in enumerate(segs)]
+
+
 # ---------------------------------------------------------------------- mav YAML
 def format_mav_yaml(trajectory: PiecewisePolynomial) -> str:
     """The mav_trajectory_generation YAML text of ``trajectory`` (see the module notes)."""
@@ -135,12 +145,7 @@ def parse_mav_yaml(
         data = load_yaml(text)
     except yaml.YAMLError as exc:
         raise InvalidInputError(f"{source}: not valid YAML: {exc}") from exc
-    if not isinstance(data, dict) or "segments" not in data:
-        raise InvalidInputError(f"{source}: expected a mapping with a `segments` list")
-    segs = data["segments"]
-    if not isinstance(segs, list) or not segs:
-        raise InvalidInputError(f"{source}: segments: expected a non-empty list")
-    parsed = [_mav_segment(s, f"{source}: segments[{i}]") for i, s in enumerate(segs)]
+    parsed = _parse_segments(data, _mav_segment, source)
     dims = {c.shape[1] for _, c in parsed}
     if len(dims) > 1:
         raise InvalidInputError(
@@ -236,12 +241,7 @@ def ros_dict_to_trajectory(
     Three axes when every ``yaw`` list is empty, four when none is; ``start_time`` (s)
     is the first break (the header stamp is not used).
     """
-    if not isinstance(data, dict) or "segments" not in data:
-        raise InvalidInputError(f"{source}: expected a mapping with a `segments` list")
-    segs = data["segments"]
-    if not isinstance(segs, list) or not segs:
-        raise InvalidInputError(f"{source}: segments: expected a non-empty list")
-    parsed = [_ros_segment(s, f"{source}: segments[{i}]") for i, s in enumerate(segs)]
+    parsed = _parse_segments(data, _ros_segment, source)
     dims = [c.shape[1] for _, c in parsed]
     if len(set(dims)) > 1:
         raise InvalidInputError(f"{source}: some segments have a yaw polynomial and some not")
