@@ -147,6 +147,8 @@ def test_position_axes_are_selected():
     assert check_hoops(yaw, [a], axes=[1, 2, 3]).passed
     with pytest.raises(InvalidInputError, match="3 position axes"):
         plane_crossings(traj.select([0, 1]), a, axes=slice(0, 3))
+    with pytest.raises(InvalidInputError, match=r"`axes` must index the trajectory's 3 axes; got \[1, 2, 3\]"):
+        plane_crossings(traj, a, axes=[1, 2, 3])
     with pytest.raises(InvalidInputError, match="at least one Hoop"):
         check_hoops(traj, [])
     with pytest.raises(InvalidInputError, match="`vehicle_radius` must be >= 0"):

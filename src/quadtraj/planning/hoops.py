@@ -135,7 +135,12 @@ def _position_axes(trajectory: PiecewisePolynomial, axes) -> PiecewisePolynomial
         raise InvalidInputError(
             f"`trajectory` must be a PiecewisePolynomial; got {type(trajectory).__name__}"
         )
-    traj = trajectory.select(axes)
+    try:
+        traj = trajectory.select(axes)
+    except (IndexError, TypeError) as exc:
+        raise InvalidInputError(
+            f"`axes` must index the trajectory's {trajectory.dimension} axes; got {axes!r}"
+        ) from exc
     if traj.dimension != 3:
         raise InvalidInputError(
             f"`axes` must pick 3 position axes of the trajectory; got {traj.dimension} axes"
