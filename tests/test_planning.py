@@ -240,6 +240,19 @@ def test_batch_matches_individual_solves():
         np.testing.assert_allclose(batch[b].trajectory(times[b]), wp[b], atol=1e-12)
 
 
+def test_batch_leaves_the_callers_arrays_writeable_and_unchanged():
+    rng = np.random.default_rng(6)
+    wp = rng.normal(size=(3, 4, 2))
+    times = np.tile(np.arange(4.0), (3, 1))
+    before = (wp.copy(), times.copy())
+    batch = plan_batch(wp, times)
+    assert wp.flags.writeable and times.flags.writeable
+    np.testing.assert_array_equal(wp, before[0])
+    np.testing.assert_array_equal(times, before[1])
+    wp[0, 0, 0] += 1.0  # the result does not share the caller's memory
+    np.testing.assert_allclose(batch.coefficients[0, 0, 0], before[0][0, 0], atol=1e-12)
+
+
 def test_orders_by_name_and_number():
     wp, t = [[0.0], [1.0], [0.0]], [0.0, 1.0, 2.0]
     assert plan(wp, t, "snap").trajectory.degree == 7
