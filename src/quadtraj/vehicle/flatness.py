@@ -155,8 +155,9 @@ def flat_to_state(flat: FlatOutputs, params: VehicleParams) -> FlatState:
     Raises
     ------
     InvalidInputError
-        Where the thrust vanishes (free fall: ``r'' = -g e3``), which leaves the
-        attitude undefined.
+        Where the thrust vanishes (free fall: ``r'' = -g e3``) or points along the yaw
+        heading ``(cos yaw, sin yaw, 0)`` (pitched 90 degrees), which leaves the attitude
+        undefined.
     """
     g = params.gravity
     a = flat.acceleration
@@ -165,8 +166,18 @@ def flat_to_state(flat: FlatOutputs, params: VehicleParams) -> FlatState:
     if np.any(tn < 1e-9 * g):
         i = int(np.argmax(tn < 1e-9 * g))
         raise InvalidInputError(
-            f"the thrust vanishes at time[{i}]={flat.time[i]!r}: acceleration "
+            f"the thrust vanishes at time[{i}]={float(flat.time[i])!r}: acceleration "
             f"{a[i].tolist()} equals -g e3, so the attitude is undefined"
+        )
+    # z_B x x_C vanishes when the thrust is horizontal along the heading: y_B undefined
+    cy, sy = np.cos(flat.yaw), np.sin(flat.yaw)
+    side = np.sqrt((t_vec[2] * cy) ** 2 + (t_vec[2] * sy) ** 2 + (t_vec[0] * sy - t_vec[1] * cy) ** 2)
+    if np.any(side < 1e-9 * tn):
+        i = int(np.argmax(side < 1e-9 * tn))
+        raise InvalidInputError(
+            f"the thrust points along the heading at time[{i}]={float(flat.time[i])!r} (acceleration "
+            f"{a[i].tolist()}, yaw {float(flat.yaw[i])!r} rad): pitched 90 degrees, the attitude is "
+            "undefined"
         )
     (xb, yb, zb), c, w, alpha = flat_core(
         t_vec, tuple(flat.jerk.T), tuple(flat.snap.T), flat.yaw, flat.yaw_rate,
