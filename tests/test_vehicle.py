@@ -130,6 +130,7 @@ def test_crazyflie_mixer_inverts_its_allocation():
         ({"inertia": np.eye(2)}, "inertia"),
         ({"rotor_force_max": 0.0}, "rotor_force_max"),
         ({"rotor_force_min": 1.0}, "rotor_force_min"),
+        ({"rotor_force_min": "none"}, "`rotor_force_min` must be an array of numbers"),
         ({"rotor_positions": np.zeros((4, 2))}, "rotor_positions"),
         ({"rotor_yaw_signs": [1, 1, 2, 1]}, "rotor_yaw_signs"),
         ({"yaw_torque_coefficient": -0.01}, "yaw_torque_coefficient"),

@@ -93,7 +93,7 @@ class VehicleParams:
         pos = as_float_array("rotor_positions", self.rotor_positions, shape=(4, 2))
         put(self, "rotor_positions", _readonly(pos))
         fmax = require_positive("rotor_force_max", self.rotor_force_max)
-        fmin = float(self.rotor_force_min)
+        fmin = float(as_float_array("rotor_force_min", self.rotor_force_min, ndim=0))
         if not np.isfinite(fmin) or fmin < 0 or fmin >= fmax:
             raise InvalidInputError(
                 f"`rotor_force_min` must be finite, >= 0 and < rotor_force_max={fmax!r}; "
