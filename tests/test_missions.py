@@ -46,6 +46,15 @@ def test_hoop_without_normal_faces_the_travel():
     np.testing.assert_allclose(np.abs(hoop.normal), [1.0, 0.0, 0.0], atol=1e-9)
 
 
+def test_hoop_without_normal_at_a_rest_point_raises():
+    m = mission_from_dict({
+        "waypoints": [[0, 0, 0], [2, 0, 0]], "timing": {"mode": "fixed", "times": [0, 2]},
+        "hoops": [{"center": [1, 0, 0], "radius": 0.3}, {"center": [-1, 0, 0], "radius": 0.3}],
+    })
+    with pytest.raises(MissionError, match=r"hoops\[1\]: no `normal` given .* at rest .*t=0 s"):
+        mission_hoops(m, plan_mission(m).trajectory)
+
+
 def test_vehicle_and_controller_specs():
     base = {"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]}
     assert mission_vehicle(mission_from_dict(base)) is PAPER_VEHICLE

@@ -80,11 +80,18 @@ def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoo
     out = []
     grid = np.linspace(trajectory.start_time, trajectory.end_time, 2001)
     path = trajectory(grid)[:, :3]
-    for spec in mission.hoops:
+    speed_scale = float(np.linalg.norm(trajectory(grid, 1)[:, :3], axis=1).max())
+    for j, spec in enumerate(mission.hoops):
         normal = spec.normal
         if normal is None:
             i = int(np.argmin(np.linalg.norm(path - np.asarray(spec.center), axis=1)))
             normal = trajectory(grid[i], 1)[:3]
+            if not np.linalg.norm(normal) > 1e-9 * max(speed_scale, 1e-300):
+                raise MissionError(
+                    f"{mission.source or '<mission>'}: hoops[{j}]: no `normal` given and the "
+                    f"trajectory is at rest where it passes closest (t={float(grid[i]):.6g} s), "
+                    "so the direction of travel is undefined; give the hoop a normal"
+                )
         out.append(Hoop(spec.center, normal, spec.radius))
     return out
 
