@@ -73,7 +73,7 @@ class AllocationResult:
     energy : float
         ``E``, the minimum-derivative cost (units**2 / s**(2r-1)).
     objective : float
-        ``E + time_weight * sum(durations)``.
+        ``E + time_weight * sum(durations)``, units of ``E``.
     kkt_residual : float
         Relative first-order optimality residual (see :func:`kkt_residual`).
     iterations : int

@@ -59,9 +59,9 @@ class GatePlan:
     durations : ndarray, shape (H + 1,)
         Segment durations, seconds.
     energy : float
-        The minimum-derivative cost ``E``.
+        The minimum-derivative cost ``E``, m**2 / s**(2r-1).
     objective : float
-        ``E + time_weight * sum(durations)``.
+        ``E + time_weight * sum(durations)``, units of ``E``.
     margins : ndarray, shape (H,)
         Clearance at every hoop, ``radius - offset - vehicle_radius``, metres; each is at
         least the requested margin.

@@ -27,11 +27,16 @@ class BatchSimulationResult:
     Attributes
     ----------
     time : ndarray, shape (n + 1,)
+        The control instants, s.
     state : ndarray, shape (N, n + 1, 13)
-        After a vehicle's flight ends its state is held at its last valid value.
+        As :attr:`~quadtraj.sim.SimulationResult.state`; after a vehicle's flight ends its state is
+        held at its last valid value.
     desired : FlatOutputs
+        The reference at ``time``.
     saturation_count : ndarray of int, shape (N,)
+        Control periods in which a rotor was clamped, per vehicle.
     status : ndarray of str, shape (N,)
+        "completed", "diverged" or "crashed" per vehicle.
     end_time : ndarray, shape (N,)
         When each flight ended, s.
     rms_error_m, max_error_m, max_error_time_s : ndarray, shape (N, 3)
