@@ -27,8 +27,10 @@ class PlanResult:
     cost_per_axis : ndarray, shape (D,)
         The same integral for each axis.
     residual : float
-        Largest relative defect of the returned coefficients: waypoints, continuity up to
-        derivative 2r - 2 at free nodes, and the linear system's backward error.
+        Largest relative jump, at the interior nodes, of the derivatives ``r .. 2r - 2``
+        that optimality makes continuous (evaluated from the returned coefficients,
+        dimensionless; see :mod:`quadtraj.planning.solver`). Waypoints and derivatives
+        ``0 .. r - 1`` are shared node data and hold by construction.
     node_derivatives : ndarray, shape (n, r, D)
         Derivatives 0 .. r-1 of the trajectory at every node.
     """
