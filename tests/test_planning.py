@@ -331,3 +331,19 @@ def test_batch_with_constraints_matches_single_solves():
         traj = batch[2].trajectory
         np.testing.assert_allclose(traj(times[3], 2), [0.1, 0.0, -0.2], atol=1e-9)
         np.testing.assert_allclose(traj(times[0], 1), np.ones(3), atol=1e-9)
+
+
+def test_problem_owns_copies_of_its_inputs():
+    wp = np.zeros((2, 3, 2))
+    wp[:, 1] = 1.0
+    wp[:, 2] = [2.0, 0.0]
+    times = np.array([[0.0, 1.0, 2.0], [0.0, 1.5, 3.0]])
+    problem = MinimumDerivativeProblem(wp, times)
+    assert wp.flags.writeable and times.flags.writeable
+    wp[0, 1, 0] = 5.0
+    times[1, 2] = 9.0
+    assert problem.waypoints[0, 1, 0] == 1.0 and problem.times[1, 2] == 3.0
+    single = np.array([[0.0], [1.0]])
+    p1 = MinimumDerivativeProblem(single, [0.0, 1.0])
+    single[1, 0] = 7.0
+    assert p1.waypoints[1, 0] == 1.0

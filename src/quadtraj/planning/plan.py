@@ -100,10 +100,5 @@ def plan_batch(
     w = as_float_array("waypoints", waypoints, ndim=(2, 3))
     if w.ndim != 3:
         raise InvalidInputError(f"`waypoints` must have shape (B, n, D) for `plan_batch`; got {w.shape}")
-    # copies: the problem marks the arrays it holds read-only, and a (B, n, D) float
-    # array (or (B, n) times) would otherwise be the caller's own array
-    t = as_float_array("times", times).copy()
-    problem = MinimumDerivativeProblem(
-        w.copy(), t, order, start=start, end=end, derivatives=derivatives
-    )
+    problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
     return solve(problem)

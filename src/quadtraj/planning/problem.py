@@ -208,8 +208,9 @@ class MinimumDerivativeProblem:
 
         self._order = r
         self._batched = batched
-        self._waypoints = W
-        self._times = np.ascontiguousarray(T)
+        # own copies: the problem is immutable and must not freeze or follow the caller's
+        self._waypoints = np.array(W, copy=True)
+        self._times = np.array(T, copy=True, order="C")
         self._fixed = fixed
         self._values = values
         self._check_unique()
