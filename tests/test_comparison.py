@@ -78,3 +78,20 @@ def test_figures_return_handles(cases):
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def test_figure_labels_follow_the_arguments(cases):
+    import matplotlib.pyplot as plt
+
+    result = cases["nodes_0231"]  # four axes: x, y, z, heading
+    _, ax = plot_axis_comparison(result, 3, name="yaw", unit="rad")
+    assert ax.get_ylabel() == "yaw [rad]"  # the name held for axis 3 too
+    _, ax = plot_axis_comparison(result, 3)
+    assert ax.get_ylabel() == "heading [units]"
+    _, axes = plot_derivatives(result.snap.trajectory, 3, orders=(0, 2), unit="rad")
+    assert [a.get_ylabel() for a in axes] == ["position\n[rad]", "acceleration\n[rad/s^2]"]
+    with pytest.raises(InvalidInputError, match=r"`axis` must be in \[0, 4\); got 4"):
+        plot_derivatives(result.snap.trajectory, 4)
+    with pytest.raises(InvalidInputError, match="one Axes per derivative"):
+        plot_derivatives(result.snap.trajectory, 0, axes=axes)
+    plt.close("all")

@@ -67,24 +67,40 @@ def plot_axis_comparison(result, axis: int = 0, ax=None, *, unit: str = "units",
     for b in first.breaks[1:-1]:
         ax.axvline(b, color="0.8", lw=0.8, zorder=0)
     ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"{name or 'xyz'[axis] if axis < 3 else 'heading'} [{unit}]")
+    ax.set_ylabel(f"{name or ('xyz'[axis] if axis < 3 else 'heading')} [{unit}]")
     ax.legend(loc="best")
     ax.grid(True, alpha=0.3)
     return fig, ax
 
 
-def plot_derivatives(traj: PiecewisePolynomial, axis: int = 0, axes=None, *, orders=(0, 1, 2, 3, 4)):
-    """Position and its derivatives of one axis, stacked, with piece breaks."""
+def plot_derivatives(
+    traj: PiecewisePolynomial, axis: int = 0, axes=None, *, orders=(0, 1, 2, 3, 4), unit: str = "m"
+):
+    """One axis and its derivatives against time, stacked, with piece breaks.
+
+    ``orders`` are the derivatives drawn (one Axes each, or the given ``axes``), and
+    ``unit`` the axis's unit ("m" for a position, "rad" for yaw): derivative ``k`` is
+    labelled in ``unit/s^k``.
+    """
     plt = pyplot()
+    if not isinstance(traj, PiecewisePolynomial):
+        raise InvalidInputError(f"`traj` must be a PiecewisePolynomial; got {type(traj).__name__}")
+    if not 0 <= axis < traj.dimension:
+        raise InvalidInputError(f"`axis` must be in [0, {traj.dimension}); got {axis!r}")
     if axes is None:
         _, axes = plt.subplots(len(orders), 1, sharex=True, figsize=(6.4, 1.6 * len(orders)))
-    axes = np.atleast_1d(axes)
+    axes = np.atleast_1d(axes).ravel()
+    if axes.size != len(orders):
+        raise InvalidInputError(
+            f"`axes` must hold one Axes per derivative in `orders` ({len(orders)}); got {axes.size}"
+        )
     t = _samples(traj)
     for a, k in zip(axes, orders, strict=True):
         a.plot(t, traj(t, k)[:, axis])
         for b in traj.breaks[1:-1]:
             a.axvline(b, color="0.8", lw=0.8, zorder=0)
-        a.set_ylabel(f"{_DERIVATIVE_LABELS[k] if k < 5 else f'd^{k}'}\n[m/s^{k}]" if k else "position\n[m]")
+        label = _DERIVATIVE_LABELS[k] if k < 5 else f"d^{k}"
+        a.set_ylabel(f"{label}\n[{unit}/s^{k}]" if k else f"{label}\n[{unit}]")
         a.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
     return axes[0].figure, axes
