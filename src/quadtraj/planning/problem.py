@@ -213,6 +213,7 @@ class MinimumDerivativeProblem:
         self._times = np.array(T, copy=True, order="C")
         self._fixed = fixed
         self._values = values
+        self._has_fixed_values = bool(values.any())
         self._check_unique()
         for arr in (self._waypoints, self._times, self._fixed, self._values):
             arr.flags.writeable = False

@@ -113,6 +113,8 @@ def _band_slices(blocks: np.ndarray, coupling: np.ndarray, fill: float = 0.0) ->
 
 def _powers(dur: np.ndarray, count: int) -> np.ndarray:
     """``out[k] = dur**k`` for ``k = 0 .. count - 1``, shape (count, *dur.shape)."""
+    if dur.size <= 256:  # one call; the running product below is cheaper for large arrays
+        return dur[None] ** np.arange(count).reshape(-1, *([1] * dur.ndim))
     out = np.empty((count, *dur.shape))
     out[0] = 1.0
     out[1:] = dur
@@ -154,7 +156,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
 
     hi = cn[r:].reshape(r, -1)
     cost = (hi * (tables.q0[r:, r:] @ hi)).reshape(r, B, -1, D).sum(axis=0)
-    cost_axes = np.einsum("bmd,bm->bd", cost, inv_t)  # (B, D)
+    cost_axes = np.matmul(inv_t[:, None, :], cost)[:, 0]  # (B, D)
 
     residual = _optimality_residual(problem, cn, h, scale)
     worst = float(residual.max())
@@ -209,10 +211,12 @@ def _solve_free_derivatives(
     # waypoints on every piece and the fixed derivatives on the pieces next to them
     g_pos, g_der, der_rows = _gradient_rows(r)
     fixed = _FixedRows.of(problem._fixed)
-    ends_pos = np.stack([nodes[0, :, :-1], nodes[0, :, 1:]]).reshape(2, -1)
-    grad = (g_pos @ ends_pos).reshape(2 * m, B, n - 1, D)
+    ends_pos = np.empty((2, B, n - 1, D))
+    ends_pos[0] = nodes[0, :, :-1]
+    ends_pos[1] = nodes[0, :, 1:]
+    grad = (g_pos @ ends_pos.reshape(2, -1)).reshape(2 * m, B, n - 1, D)
     p = fixed.pieces
-    if p.size:
+    if p.size and problem._has_fixed_values:
         data = np.concatenate([nodes[1:, :, p], nodes[1:, :, p + 1]])  # (2m, B, |p|, D)
         data *= hermite_scale[der_rows][:, :, p]
         grad[:, :, p] += (g_der @ data.reshape(2 * m, -1)).reshape(data.shape)
@@ -264,6 +268,7 @@ class _FixedRows:
     """Where a fixed-derivative mask (n, m) puts identity rows, precomputed per mask."""
 
     pieces: np.ndarray  # pieces with a fixed derivative at either end
+    continuous: np.ndarray | None  # (r-1, n-2): where optimality makes q = r..2r-2 continuous
     span: tuple[int, int]  # nodes lo .. hi-1 enter the system (the others are all fixed)
     at: np.ndarray  # nodes (relative to lo) with a fixed derivative
     block_mask: np.ndarray  # (m, m, 1, len(at)): zero rows and columns of fixed entries
@@ -285,8 +290,10 @@ def _fixed_rows(key: bytes, shape: tuple[int, int]) -> _FixedRows:
     fixed = np.frombuffer(key, dtype=bool).reshape(shape).T  # (m, n)
     touched = fixed.any(axis=0)
     pieces = np.flatnonzero(touched[:-1] | touched[1:])
+    interior = fixed[:, 1:-1]  # row k-1; derivative q = 2r-1-k is continuous where k is free
+    continuous = ~interior[::-1] if interior.any() else None
     some_free = np.flatnonzero(~fixed.all(axis=0))
-    lo, hi = int(some_free[0]), int(some_free[-1]) + 1
+    lo, hi = (int(some_free[0]), int(some_free[-1]) + 1) if some_free.size else (0, 0)
     fixed = fixed[:, lo:hi]
     n = hi - lo
     at = np.flatnonzero(fixed.any(axis=0))
@@ -296,6 +303,7 @@ def _fixed_rows(key: bytes, shape: tuple[int, int]) -> _FixedRows:
     right, left = at < n - 1, at > 0
     return _FixedRows(
         pieces=pieces,
+        continuous=continuous,
         span=(lo, hi),
         at=at,
         block_mask=(free[:, None, None, :] * free[None, :, None, :]),
@@ -331,8 +339,8 @@ def _optimality_residual(
 
     Each jump is divided by a bound on the magnitude at which its two sides are computed
     from the node data (``sum |rows V^{-1}|`` times the piece's largest Hermite datum), so
-    a correct solve sits at the rounding level (1e-16 .. 1e-14) and a wrong one near 1. Waypoints and derivatives 0..r-1 are shared
-    node data and hold by construction. NaN or inf count as infinite residuals.
+    a correct solve sits at the rounding level (1e-16 .. 1e-14) and a wrong one near 1.
+    Waypoints and derivatives 0..r-1 are shared node data and hold by construction. NaN or inf count as infinite residuals.
     """
     r = problem.order
     B, M, D = cn.shape[1:]
@@ -342,15 +350,14 @@ def _optimality_residual(
     rows, bound = _residual_tables(r)
     vals = (rows @ cn.reshape(2 * r, -1)).reshape(2, r - 1, B, M, D)
     size = np.abs(h, out=h).max(axis=0)  # (B, M, D); h is not needed afterwards
-    inv_end = 1.0 / scale[r:-1, :, :-1, None]  # 1 / T_i**q for the piece ending at a node
-    inv_start = 1.0 / scale[r:-1, :, 1:, None]
+    inv = 1.0 / scale[r:-1, :, :, None]
+    inv_end, inv_start = inv[:, :, :-1], inv[:, :, 1:]  # 1 / T**q, pieces ending / starting
     jump = np.abs(vals[0, :, :, :-1] * inv_end - vals[1, :, :, 1:] * inv_start)
     mag_end = bound[0, :, None, None, None] * size[:, :-1] * inv_end
     mag_start = bound[1, :, None, None, None] * size[:, 1:] * inv_start
     jump /= mag_end + mag_start + _TINY
-    interior_fixed = problem._fixed[1:-1]  # (n-2, m); derivative q pairs with k = 2r-1-q
-    if interior_fixed.any():
-        keep = ~interior_fixed[:, ::-1].T  # (r-1, n-2), row q - r
+    keep = _FixedRows.of(problem._fixed).continuous  # derivative q pairs with k = 2r-1-q
+    if keep is not None:
         jump = np.where(keep[:, None, :, None], jump, 0.0)
     worst = jump.max(axis=(0, 2, 3))
     return np.where(np.isnan(worst), np.inf, worst)
