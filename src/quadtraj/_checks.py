@@ -58,7 +58,7 @@ def as_float_array(
             parts = ["*" if s is None else str(s) for s in shape]
             want_text = f"({parts[0]},)" if len(parts) == 1 else "(" + ", ".join(parts) + ")"
             raise InvalidInputError(f"`{name}` must have shape {want_text}; got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         bad = tuple(np.argwhere(~np.isfinite(arr))[0])
         raise InvalidInputError(
             f"`{name}` must be finite; {_index_text(name, bad)}={float(arr[bad])!r}"

@@ -132,11 +132,11 @@ class MinimumDerivativeProblem:
                 f"`times` must have one entry per waypoint: {n} (shape (n,) or ({B}, {n})); "
                 f"got shape {t.shape}"
             )
-        dur = np.diff(t, axis=-1)
+        dur = T[:, 1:] - T[:, :-1]
         if not dur.min() > 0:
             for b in range(T.shape[0] if t.ndim == 2 else 1):
                 require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
-        self._check_durations(np.atleast_2d(dur), r)
+        self._check_durations(dur, r)
 
         m = r - 1
         fixed = np.zeros((n, m), dtype=bool)
