@@ -249,8 +249,13 @@ def test_poly4d_limits_and_bad_bytes():
         assert len(encode_poly4d(traj, capacity="warn")) == n * POLY4D_PIECE_BYTES > 4096
     with pytest.raises(InvalidInputError, match="multiple of 132 bytes; got 131"):
         decode_poly4d(bytes(131))
-    with pytest.raises(InvalidInputError, match="non-positive duration"):
+    with pytest.raises(InvalidInputError, match=r"non-positive duration 0\.0$"):
         decode_poly4d(bytes(132))
+    with pytest.raises(InvalidInputError, match="poly4d `data` must be bytes; got str"):
+        decode_poly4d("0" * 132)
+    one = encode_poly4d(PiecewisePolynomial([0.0, 1.0], np.ones((1, 2, 4))))
+    with pytest.raises(InvalidInputError, match="`start_time` must be an array of numbers"):
+        decode_poly4d(one, start_time="now")
     huge = PiecewisePolynomial([0.0, 1.0], np.full((1, 2, 4), 1e39))
     with pytest.raises(InvalidInputError, match="float32"):
         encode_poly4d(huge)

@@ -87,6 +87,8 @@ def test_mav_yaml_errors_name_the_key_path():
         parse_mav_yaml(good.replace("time: 2999900000", "time: 0"))
     with pytest.raises(InvalidInputError, match="`segments` list"):
         parse_mav_yaml("foo: 1\n")
+    with pytest.raises(InvalidInputError, match="`start_time` must be finite"):
+        parse_mav_yaml(good, start_time=float("nan"))
     with pytest.raises(InvalidInputError, match="1 ns"):
         format_mav_yaml(PiecewisePolynomial([0.0, 1e-10], np.ones((1, 1, 1))))
 

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import as_float_array
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import (
@@ -198,7 +199,7 @@ def _parse_row(line: str, lineno: int, source: str) -> list[float]:
 
 def _from_rows(rows: np.ndarray, start_time: float, outside: str) -> PiecewisePolynomial:
     """PiecewisePolynomial (4 axes, degree 7) from rows ``[duration, 32 coefficients]``."""
-    t0 = float(start_time)
+    t0 = float(as_float_array("start_time", start_time, ndim=0))
     breaks = t0 + np.concatenate([[0.0], np.cumsum(rows[:, 0])])
     coef = rows[:, 1:].reshape(rows.shape[0], 4, MAX_DEGREE + 1).transpose(0, 2, 1)
     return PiecewisePolynomial(breaks, coef, outside=outside)
@@ -291,6 +292,8 @@ def decode_poly4d(
     The float32 values become float64 exactly; breaks are ``start_time`` plus the
     cumulative sums of the durations (in float64).
     """
+    if not isinstance(data, bytes | bytearray | memoryview):
+        raise InvalidInputError(f"poly4d `data` must be bytes; got {type(data).__name__}")
     buf = bytes(data)
     if len(buf) == 0 or len(buf) % POLY4D_PIECE_BYTES:
         raise InvalidInputError(
@@ -304,7 +307,7 @@ def decode_poly4d(
     if np.any(table[:, -1] <= 0.0):
         i = int(np.argmax(table[:, -1] <= 0.0))
         raise InvalidInputError(
-            f"poly4d piece {i} has a non-positive duration {table[i, -1]!r}"
+            f"poly4d piece {i} has a non-positive duration {float(table[i, -1])!r}"
         )
     rows = np.column_stack([table[:, -1], table[:, :-1]])
     return _from_rows(rows, start_time, outside)

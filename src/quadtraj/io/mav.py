@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .._checks import as_float_array
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import as_number, check_trajectory, load_yaml, number_list, read_text, yaml_number
@@ -82,7 +83,7 @@ def _from_ns(
     for i, c in enumerate(coefficients):
         coef[i, : c.shape[0]] = c
     ticks = np.concatenate([[0], np.cumsum(durations_ns)])
-    breaks = float(start_time) + ticks / _NS
+    breaks = float(as_float_array("start_time", start_time, ndim=0)) + ticks / _NS
     return PiecewisePolynomial(breaks, coef, outside=outside)
 
 
