@@ -76,7 +76,7 @@ def test_bad_references_raise():
     three = PiecewisePolynomial([0.0, 1.0], np.zeros((1, 2, 3)))
     with pytest.raises(InvalidInputError, match="spans"):
         PolynomialReference(three, yaw=PiecewisePolynomial([0.0, 2.0], np.zeros((1, 2, 1))))
-    with pytest.raises(InvalidInputError, match="outside the reference"):
+    with pytest.raises(InvalidInputError, match=r"`t`=12\.5 is outside the reference"):
         HelixReference().sample([12.5])
     with pytest.raises(InvalidInputError, match="radius"):
         HelixReference(radius=0.0)

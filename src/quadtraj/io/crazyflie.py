@@ -279,7 +279,7 @@ def encode_poly4d(
     if np.any(too_big):
         i, j = (int(v) for v in np.argwhere(too_big)[0])
         raise InvalidInputError(
-            f"poly4d stores float32: piece {i} value {table[i, j]!r} exceeds {_FLOAT32_MAX:.3e}"
+            f"poly4d stores float32: piece {i} value {float(table[i, j])!r} exceeds {_FLOAT32_MAX:.3e}"
         )
     return table.astype("<f4").tobytes()
 

@@ -68,7 +68,7 @@ def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
     if min(durations) < 1:
         i = int(np.argmin(durations))
         raise InvalidInputError(
-            f"piece {i} of `trajectory` lasts {trajectory.durations[i]!r} s, under the 1 ns "
+            f"piece {i} of `trajectory` lasts {float(trajectory.durations[i])!r} s, under the 1 ns "
             "resolution of the format"
         )
     return durations

@@ -144,7 +144,7 @@ def _check_inertia(value) -> np.ndarray:
     eig = np.linalg.eigvalsh(0.5 * (J + J.T))
     if eig[0] <= 0:
         raise InvalidInputError(
-            f"`inertia` must be positive definite; its smallest eigenvalue is {eig[0]!r}"
+            f"`inertia` must be positive definite; its smallest eigenvalue is {float(eig[0])!r}"
         )
     return J
 
