@@ -102,7 +102,7 @@ class AllocationResult:
     plan: PlanResult
 
 
-def _duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.ndarray]:
+def duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.ndarray]:
     """Per-segment bounds (M,), validated; defaults are the planner's supported range."""
 
     def resolve(name: str, value, default: float) -> np.ndarray:
@@ -136,7 +136,8 @@ def _duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np
     return lo, hi
 
 
-def _total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float | None, str]:
+def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float | None, str]:
+    """The validated total and its kind ("none", "equal" or "upper"), as gates use it too."""
     if total_duration is not None and max_total_duration is not None:
         raise InvalidInputError(
             "give at most one of `total_duration` and `max_total_duration`; got "
@@ -324,8 +325,8 @@ def allocate_times(
     if weight < 0:
         raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
     m = w.shape[0] - 1
-    lo, hi = _duration_bounds(m, min_duration, max_duration)
-    total, kind = _total_constraint(lo, hi, total_duration, max_total_duration)
+    lo, hi = duration_bounds(m, min_duration, max_duration)
+    total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
     if weight == 0 and kind == "none" and max_duration is None:
         raise InvalidInputError(
             "`time_weight`=0 with no total and no `max_duration` has no minimiser: "

@@ -32,7 +32,7 @@ import numpy as np
 from .._checks import as_float_array, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from .allocation import AllocationResult, _duration_bounds, _total_constraint, allocate_times
+from .allocation import AllocationResult, allocate_times, duration_bounds, total_constraint
 from .allocation_solver import REFUSED, duration_ratio_limit, within_ratio_limit
 from .hoops import Hoop, HoopCheck, check_hoops
 from .plan import plan
@@ -233,8 +233,8 @@ def plan_through_hoops(
         raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {vr!r}, {mg!r} m")
     rho = _usable_radii(hoops, vr, mg)
     m = len(hoops) + 1
-    lo, hi = _duration_bounds(m, min_duration, max_duration)
-    total, kind = _total_constraint(lo, hi, total_duration, max_total_duration)
+    lo, hi = duration_bounds(m, min_duration, max_duration)
+    total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
     allocate = partial(
         allocate_times, order=order, time_weight=time_weight, min_duration=min_duration,
         max_duration=max_duration, total_duration=total_duration,

@@ -14,7 +14,14 @@ from ..references import as_reference
 from ..vehicle.flatness import FlatOutputs
 from ..vehicle.params import VehicleParams
 
-__all__ = ["STATUSES", "TrackingMetrics"]
+__all__ = [
+    "STATUSES",
+    "FlightSettings",
+    "TrackingMetrics",
+    "check_controller",
+    "check_params",
+    "flight_settings",
+]
 
 #: Flight statuses, in the order of the batch simulator's status codes.
 STATUSES = ("completed", "diverged", "crashed")
@@ -48,7 +55,7 @@ class TrackingMetrics:
 
 
 @dataclass(frozen=True)
-class _Plan:
+class FlightSettings:
     """Validated settings shared by the single and batch simulators."""
 
     time: np.ndarray
@@ -87,8 +94,9 @@ def _count(name: str, whole: float, part: float) -> int:
     return n
 
 
-def _plan(reference, duration, control_rate, integration_step, after_end, ground_height,
-          max_position_error, max_body_rate) -> _Plan:  # fmt: skip
+def flight_settings(reference, duration, control_rate, integration_step, after_end,
+                    ground_height, max_position_error, max_body_rate) -> FlightSettings:  # fmt: skip
+    """Validate the simulator's keywords and sample the reference at the control instants."""
     ref = as_reference(reference)
     t0, t_end = float(ref.start_time), float(ref.end_time)
     dur = t_end - t0 if duration is None else require_positive("duration", duration)
@@ -119,12 +127,13 @@ def _plan(reference, duration, control_rate, integration_step, after_end, ground
         desired = _hold_after(desired, t)
     if ground_height is not None:
         ground_height = float(as_float_array("ground_height", ground_height, ndim=0))
-    return _Plan(t, desired, desired.stacked(), substeps, period / substeps, period, ground_height,
+    return FlightSettings(t, desired, desired.stacked(), substeps, period / substeps, period, ground_height,
                  require_positive("max_position_error", max_position_error),
                  require_positive("max_body_rate", max_body_rate))  # fmt: skip
 
 
-def _check_controller(controller) -> None:
+def check_controller(controller) -> None:
+    """Raise unless ``controller`` follows the :class:`~quadtraj.control.base.Controller` protocol."""
     if not isinstance(controller, Controller):
         raise InvalidInputError(
             "`controller` must have a `name` and a `command(state, reference, vehicle, xp)` "
@@ -132,6 +141,7 @@ def _check_controller(controller) -> None:
         )
 
 
-def _check_params(params) -> None:
+def check_params(params) -> None:
+    """Raise unless ``params`` is a :class:`~quadtraj.vehicle.params.VehicleParams`."""
     if not isinstance(params, VehicleParams):
         raise InvalidInputError(f"`params` must be a VehicleParams; got {type(params).__name__}")

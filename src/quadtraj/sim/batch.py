@@ -12,10 +12,23 @@ from ..control.base import Controller, vehicle_constants
 from ..errors import InvalidInputError
 from ..references import as_reference
 from ..vehicle import _algebra as al
-from ..vehicle.dynamics import STATE_SIZE, _actuate_components, _actuator_consts, _consts, _rk4
+from ..vehicle.dynamics import (
+    STATE_SIZE,
+    actuate_components,
+    actuator_constants,
+    dynamics_constants,
+    rk4_step,
+)
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
-from ._setup import STATUSES, TrackingMetrics, _check_controller, _check_params, _Plan, _plan
+from ._setup import (
+    STATUSES,
+    FlightSettings,
+    TrackingMetrics,
+    check_controller,
+    check_params,
+    flight_settings,
+)
 
 __all__ = ["BatchSimulationResult", "perturbed_initial_states", "simulate_batch"]
 
@@ -88,7 +101,7 @@ def perturbed_initial_states(
     ndarray, shape (n, 13)
     """
     n = require_positive_int("n", n)
-    _check_params(params)
+    check_params(params)
     std = [require_nonnegative(k, v) for k, v in (("position_std", position_std),
            ("velocity_std", velocity_std), ("attitude_std", attitude_std))]  # fmt: skip
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -125,7 +138,7 @@ def _batch_consts(params, n: int):
     if len({p.yaw_from_rotors for p in plist}) != 1:
         raise InvalidInputError("`params` must agree on whether the rotors produce the yaw moment")
     if all(p is plist[0] for p in plist):
-        return _consts(plist[0]), _actuator_consts(plist[0]), vehicle_constants(plist[0]), plist
+        return dynamics_constants(plist[0]), actuator_constants(plist[0]), vehicle_constants(plist[0]), plist
     m = np.array([p.mass for p in plist])
     g = np.array([p.gravity for p in plist])
     J = tuple(np.stack([p.inertia.ravel() for p in plist]).T)
@@ -138,7 +151,7 @@ def _batch_consts(params, n: int):
     return (m, g, J, Ji), act, vehicle_constants(plist), plist
 
 
-def _batch_verdict(s, r, plan: _Plan):
+def _batch_verdict(s, r, plan: FlightSettings):
     """Per-vehicle status codes after a step: 0 fine, 1 diverged, 2 crashed."""
     finite = np.ones(s[0].shape, dtype=bool)
     for v in s:
@@ -175,7 +188,7 @@ max_position_error, max_body_rate
     -------
     BatchSimulationResult
     """
-    _check_controller(controller)
+    check_controller(controller)
     X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE)).copy()
     N = X0.shape[0]
     norms = np.linalg.norm(X0[:, 6:10], axis=1)
@@ -183,7 +196,7 @@ max_position_error, max_body_rate
         raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
     X0[:, 6:10] /= norms[:, None]
     c, act, veh, _ = _batch_consts(params, N)
-    plan = _plan(reference, duration, control_rate, integration_step, after_end, ground_height,
+    plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
     out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
     statuses = np.array(STATUSES)[code]
@@ -198,7 +211,7 @@ max_position_error, max_body_rate
                                  plan.time[end_step], rms, mx, mxt)  # fmt: skip
 
 
-def _loop_batch(controller, plan: _Plan, X0, c, act, veh):
+def _loop_batch(controller, plan: FlightSettings, X0, c, act, veh):
     """The inner loop on arrays of shape (N,); failed vehicles are frozen."""
     xp, h, sub, command = al.ARRAY, plan.step, plan.substeps, controller.command
     N, K = X0.shape[0], plan.time.size - 1
@@ -213,10 +226,10 @@ def _loop_batch(controller, plan: _Plan, X0, c, act, veh):
     with np.errstate(all="ignore"):
         for k in range(K):
             cmd = command(s, rows[k], veh, xp)
-            _, w, sat = _actuate_components(cmd, act, xp)
+            _, w, sat = actuate_components(cmd, act, xp)
             new = s
             for _ in range(sub):
-                new = _rk4(new, w, h, c, xp)
+                new = rk4_step(new, w, h, c, xp)
             sat_count += sat & alive
             verdict = _batch_verdict(new, rows[k + 1], plan)
             failed = alive & (verdict > 0)

@@ -11,11 +11,17 @@ from .._checks import as_float_array
 from ..control.base import Controller, vehicle_constants
 from ..errors import InvalidInputError
 from ..vehicle import _algebra as al
-from ..vehicle.dynamics import STATE_SIZE, _actuate_components, _actuator_consts, _consts, _rk4
+from ..vehicle.dynamics import (
+    STATE_SIZE,
+    actuate_components,
+    actuator_constants,
+    dynamics_constants,
+    rk4_step,
+)
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
-from ._setup import TrackingMetrics, _check_controller, _check_params, _Plan, _plan
+from ._setup import FlightSettings, TrackingMetrics, check_controller, check_params, flight_settings
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -135,7 +141,7 @@ def _head(flat: FlatOutputs, n: int) -> FlatOutputs:
     return FlatOutputs(*(getattr(flat, f)[:n] for f in FlatOutputs.__dataclass_fields__))
 
 
-def _verdict(s, r, plan: _Plan, xp):
+def _verdict(s, r, plan: FlightSettings, xp):
     """Whether the state is valid; else ("diverged"|"crashed", reason)."""
     if not all(xp.isfinite(v) for v in s):
         return "diverged", "the state is not finite"
@@ -185,9 +191,9 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
     -------
     SimulationResult
     """
-    _check_controller(controller)
-    _check_params(params)
-    plan = _plan(reference, duration, control_rate, integration_step, after_end, ground_height,
+    check_controller(controller)
+    check_params(params)
+    plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
     x0 = _start_state(initial_state, plan.desired, params)
     states, cmds, wrenches, forces, sats, status, message = _loop_single(
@@ -205,9 +211,9 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
                             controller.name, params.name, plan.period, plan.step)  # fmt: skip
 
 
-def _loop_single(controller, params, plan: _Plan, x0):
+def _loop_single(controller, params, plan: FlightSettings, x0):
     """The inner loop on Python floats."""
-    veh, act, c = vehicle_constants(params), _actuator_consts(params), _consts(params)
+    veh, act, c = vehicle_constants(params), actuator_constants(params), dynamics_constants(params)
     xp, h, sub, command = al.SCALAR, plan.step, plan.substeps, controller.command
     rows = plan.ref_rows.tolist()
     s = x0.tolist()
@@ -216,9 +222,9 @@ def _loop_single(controller, params, plan: _Plan, x0):
     for k in range(len(rows) - 1):
         try:
             cmd = command(s, rows[k], veh, xp)
-            f, w, sat = _actuate_components(cmd, act, xp)
+            f, w, sat = actuate_components(cmd, act, xp)
             for _ in range(sub):
-                s = _rk4(s, w, h, c, xp)
+                s = rk4_step(s, w, h, c, xp)
             bad = _verdict(s, rows[k + 1], plan, xp)
         except (ArithmeticError, ValueError) as exc:
             bad = ("diverged", f"numerical failure: {exc}")

@@ -66,8 +66,16 @@ def hover_state(position=(0.0, 0.0, 0.0), yaw: float = 0.0) -> np.ndarray:
     return make_state(position, quat_xyzw=(0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)))
 
 
-def _consts(params: VehicleParams):
-    """The dynamics constants as plain floats: (mass, g, J (9), J^-1 (9))."""
+# The component-level kernels below (``dynamics_constants``, ``rk4_step``,
+# ``actuate_components``, ``actuator_constants``) also run the loops of
+# :mod:`quadtraj.sim` on floats or (N,) arrays; the array API above wraps them.
+
+
+def dynamics_constants(params: VehicleParams):
+    """The dynamics constants as plain floats: (mass, g, J (9), J^-1 (9)).
+
+    :func:`quadtraj.sim.simulate_batch` builds the same tuple with (N,) arrays.
+    """
     return (params.mass, params.gravity, tuple(params.inertia.ravel().tolist()),
             tuple(params.inertia_inv.ravel().tolist()))  # fmt: skip
 
@@ -92,7 +100,7 @@ def _rhs(s, u, c, xp):
     return (s[3], s[4], s[5], ax, ay, az, dqx, dqy, dqz, dqw, alpha[0], alpha[1], alpha[2])
 
 
-def _rk4(s, u, h, c, xp):
+def rk4_step(s, u, h, c, xp):
     """One RK4 step of length ``h`` with ``u`` held; renormalises the quaternion."""
     k1 = _rhs(s, u, c, xp)
     hh = 0.5 * h
@@ -130,7 +138,7 @@ def state_derivative(t, x, u, params: VehicleParams) -> np.ndarray:
         raise InvalidInputError(f"`x` must have shape (..., 13); got {x.shape}")
     if u.shape[-1:] != (4,):
         raise InvalidInputError(f"`u` must have shape (..., 4); got {u.shape}")
-    comps = _rhs(np.moveaxis(x, -1, 0), np.moveaxis(u, -1, 0), _consts(params), al.ARRAY)
+    comps = _rhs(np.moveaxis(x, -1, 0), np.moveaxis(u, -1, 0), dynamics_constants(params), al.ARRAY)
     return np.stack(np.broadcast_arrays(*comps), axis=-1)
 
 
@@ -153,7 +161,7 @@ class Actuation:
     saturated: np.ndarray
 
 
-def _actuate_components(cmd, params_act, xp):
+def actuate_components(cmd, params_act, xp):
     """Mix, clamp and re-allocate on components; returns (forces(4), wrench(4), saturated)."""
     mixer, alloc, fmin, fmax, yaw_rotors = params_act
     n_in = 4 if yaw_rotors else 3
@@ -168,7 +176,8 @@ def _actuate_components(cmd, params_act, xp):
     return forces, wrench, sat
 
 
-def _actuator_consts(params: VehicleParams):
+def actuator_constants(params: VehicleParams):
+    """(mixer rows, allocation rows, f_min, f_max, yaw_from_rotors) for :func:`actuate_components`."""
     return (params.mixer.tolist(), params.allocation.tolist(), params.rotor_force_min,
             params.rotor_force_max, params.yaw_from_rotors)  # fmt: skip
 
@@ -196,7 +205,7 @@ def actuate(thrust, moments, params: VehicleParams) -> Actuation:
     if M.shape[-1:] != (3,):
         raise InvalidInputError(f"`moments` must have shape (..., 3); got {M.shape}")
     T, Mx, My, Mz = np.broadcast_arrays(T, M[..., 0], M[..., 1], M[..., 2])
-    forces, wrench, sat = _actuate_components((T, Mx, My, Mz), _actuator_consts(params), al.ARRAY)
+    forces, wrench, sat = actuate_components((T, Mx, My, Mz), actuator_constants(params), al.ARRAY)
     return Actuation(np.stack(forces, axis=-1), np.stack(wrench, axis=-1), np.asarray(sat))
 
 
@@ -227,12 +236,12 @@ def integrate_open_loop(x0, inputs, period: float, params: VehicleParams, *,
     if not isinstance(substeps, int | np.integer) or substeps < 1:
         raise InvalidInputError(f"`substeps` must be a positive integer; got {substeps!r}")
     h = T / substeps
-    c = _consts(params)
+    c = dynamics_constants(params)
     out = np.empty((U.shape[0] + 1, STATE_SIZE))
     s = x.tolist()
     out[0] = s
     for k, u in enumerate(U.tolist()):
         for _ in range(substeps):
-            s = _rk4(s, u, h, c, al.SCALAR)
+            s = rk4_step(s, u, h, c, al.SCALAR)
         out[k + 1] = s
     return out
