@@ -161,6 +161,14 @@ def test_rotations_agree_with_scipy():
     assert np.allclose(np.abs(np.sum(back * q, axis=1)), 1.0, atol=1e-12)
 
 
+def test_rotation_conversions_reject_degenerate_input():
+    q = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
+    with pytest.raises(InvalidInputError, match=r"zero quaternion at index \(1,\)"):
+        quat_to_rotation(q)
+    with pytest.raises(InvalidInputError, match=r"`R` must have shape \(\.\.\., 3, 3\)"):
+        rotation_to_quat(np.eye(4))
+
+
 def test_zxy_euler_round_trip_and_convention():
     rng = np.random.default_rng(4)
     ang = rng.uniform([-1.2, -3.0, -3.0], [1.2, 3.0, 3.0], (40, 3))

@@ -42,7 +42,11 @@ def quat_to_rotation(quat_xyzw) -> np.ndarray:
     q = as_float_array("quat_xyzw", quat_xyzw)
     if q.shape[-1:] != (4,):
         raise InvalidInputError(f"`quat_xyzw` must have shape (..., 4); got {q.shape}")
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    norm = np.linalg.norm(q, axis=-1, keepdims=True)
+    if np.any(norm == 0):
+        bad = tuple(int(i) for i in np.argwhere(norm[..., 0] == 0)[0])
+        raise InvalidInputError(f"`quat_xyzw` has a zero quaternion at index {bad}")
+    q = q / norm
     x, y, z, w = np.moveaxis(q, -1, 0)
     R = np.empty((*q.shape[:-1], 3, 3))
     R[..., 0, 0] = 1 - 2 * (y * y + z * z)
@@ -62,7 +66,9 @@ def rotation_to_quat(R) -> np.ndarray:
 
     Uses the largest-diagonal branch for accuracy (Shepperd's method).
     """
-    R = np.asarray(R, dtype=float)
+    R = as_float_array("R", R)
+    if R.shape[-2:] != (3, 3):
+        raise InvalidInputError(f"`R` must have shape (..., 3, 3); got {R.shape}")
     m = R.reshape(-1, 3, 3)
     tr = np.trace(m, axis1=1, axis2=2)
     cand = np.stack([tr, m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
