@@ -90,6 +90,8 @@ def test_bad_files_are_refused_with_the_reason():
         trajectory_to_dict(course(), axes=["x"])
     with pytest.raises(InvalidInputError, match="plain values"):
         trajectory_to_dict(course(), metadata={"f": object()})
+    with pytest.raises(InvalidInputError, match=r"`metadata\.cost\[1\]` must be finite .*nan"):
+        trajectory_to_dict(course(), metadata={"cost": [1.0, np.float64("nan")]})
     with pytest.raises(InvalidInputError, match="neither JSON nor YAML"):
         loads_trajectory("{: [")
 

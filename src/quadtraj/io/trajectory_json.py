@@ -90,7 +90,11 @@ def _plain(value: object, where: str) -> object:
     if isinstance(value, np.ndarray):
         return _plain(value.tolist(), where)
     if isinstance(value, np.generic):
-        return value.item()
+        return _plain(value.item(), where)
+    if isinstance(value, float) and not np.isfinite(value):
+        raise InvalidInputError(
+            f"`{where}` must be finite (JSON has no NaN or infinity); got {value!r}"
+        )
     if isinstance(value, Mapping):
         return {str(k): _plain(v, f"{where}.{k}") for k, v in value.items()}
     if isinstance(value, list | tuple):
