@@ -36,6 +36,10 @@ def test_after_the_end_holds_or_raises():
         strict.update(12.5)
     with pytest.raises(InvalidInputError, match="before the trajectory starts"):
         adapter.update(-0.1)
+    with pytest.raises(InvalidInputError, match="`t` must be a time in seconds; got nan"):
+        adapter.update(np.nan)
+    with pytest.raises(InvalidInputError, match="`t` must be a time in seconds; got 'now'"):
+        adapter.update("now")
     with pytest.raises(InvalidInputError, match="after_end"):
         RotorPyTrajectory(HelixReference(), after_end="clip")
 

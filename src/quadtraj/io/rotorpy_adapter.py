@@ -61,9 +61,14 @@ class RotorPyTrajectory:
 
     def update(self, t) -> dict:
         """RotorPy's flat-output dict at time ``t`` (s)."""
-        t = float(t)
+        try:
+            t = float(t)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"`t` must be a time in seconds; got {t!r}") from exc
         start, end = self.reference.start_time, self.reference.end_time
-        if math.isnan(t) or t < start:
+        if math.isnan(t):
+            raise InvalidInputError(f"`t` must be a time in seconds; got {t!r}")
+        if t < start:
             raise InvalidInputError(f"`t`={t!r} is before the trajectory starts at {start!r}")
         if t > end:
             if self.after_end == "raise":
