@@ -246,3 +246,14 @@ def test_real_roots_on_the_unit_interval_against_numpy():
         want = np.polynomial.polynomial.polyroots(np.trim_zeros(row, "b"))
         want = np.sort(want.real[(np.abs(want.imag) < 1e-7) & (want.real >= 0) & (want.real <= 1)])
         np.testing.assert_allclose(found, want, atol=1e-6)
+
+
+def test_select_and_from_ppoly_errors():
+    traj = random_traj(D=3)
+    assert traj.select([0, 2]).dimension == 2
+    with pytest.raises(InvalidInputError, match="`axes` must index the trajectory's 3 axes"):
+        traj.select(5)
+    with pytest.raises(InvalidInputError, match="`axes` selects no axis"):
+        traj.select(slice(3, 3))
+    with pytest.raises(InvalidInputError, match=r"`ppoly` must be a scipy\.interpolate\.PPoly"):
+        PiecewisePolynomial.from_ppoly([1, 2, 3])

@@ -32,18 +32,13 @@ from functools import cached_property
 
 import numpy as np
 
-from ._checks import as_float_array, require_increasing, require_positive
+from ._checks import as_float_array, readonly, require_increasing, require_positive
 from .errors import InvalidInputError
 from .roots import real_roots_unit_interval
 
 __all__ = ["Extrema", "NormMaximum", "PiecewisePolynomial"]
 
 _OUTSIDE_POLICIES = ("raise", "hold", "extrapolate")
-
-
-def _readonly(arr: np.ndarray) -> np.ndarray:
-    arr.flags.writeable = False
-    return arr
 
 
 def _falling_factorials(degree: int, k: int) -> np.ndarray:
@@ -157,8 +152,8 @@ class PiecewisePolynomial:
         self._init(b.copy(), c.copy(), _check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
-        self._breaks = _readonly(breaks)
-        self._coefficients = _readonly(coefficients)
+        self._breaks = readonly(breaks)
+        self._coefficients = readonly(coefficients)
         self._outside = outside
 
     @classmethod
@@ -184,7 +179,7 @@ class PiecewisePolynomial:
     @cached_property
     def durations(self) -> np.ndarray:
         """Piece durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
-        return _readonly(np.diff(self._breaks))
+        return readonly(np.diff(self._breaks))
 
     @property
     def num_segments(self) -> int:
@@ -287,7 +282,7 @@ class PiecewisePolynomial:
     def _derivative_table(self, k: int) -> np.ndarray:
         cache = self.__dict__.setdefault("_dcache", {})
         if k not in cache:
-            cache[k] = _readonly(_derive_coefficients(self._coefficients, k))
+            cache[k] = readonly(_derive_coefficients(self._coefficients, k))
         return cache[k]
 
     def derivative(self, k: int = 1) -> PiecewisePolynomial:
@@ -302,10 +297,16 @@ class PiecewisePolynomial:
 
     def select(self, axes) -> PiecewisePolynomial:
         """The trajectory restricted to the given axes (an index, slice or list of them)."""
-        idx = np.arange(self.dimension)[axes]
-        idx = np.atleast_1d(idx)
+        try:
+            idx = np.atleast_1d(np.arange(self.dimension)[axes])
+        except (IndexError, TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"`axes` must index the trajectory's {self.dimension} axes; got {axes!r}"
+            ) from exc
+        if idx.size == 0:
+            raise InvalidInputError(f"`axes` selects no axis; got {axes!r}")
         return PiecewisePolynomial._trusted(
-            self._breaks, _readonly(self._coefficients[:, :, idx].copy()), self._outside
+            self._breaks, readonly(self._coefficients[:, :, idx].copy()), self._outside
         )
 
     # ------------------------------------------------------------------ cost
@@ -415,7 +416,7 @@ class PiecewisePolynomial:
         """The same trajectory started ``dt`` seconds later (breaks + dt)."""
         dt = float(as_float_array("dt", dt, ndim=0))
         return PiecewisePolynomial._trusted(
-            _readonly(self._breaks + dt), self._coefficients, self._outside
+            readonly(self._breaks + dt), self._coefficients, self._outside
         )
 
     def scale_time(self, factor: float) -> PiecewisePolynomial:
@@ -429,7 +430,7 @@ class PiecewisePolynomial:
         new_b = b[0] + (b - b[0]) * f
         scale = f ** -np.arange(self.degree + 1, dtype=float)
         return PiecewisePolynomial._trusted(
-            _readonly(new_b), _readonly(self._coefficients * scale[None, :, None]), self._outside
+            readonly(new_b), readonly(self._coefficients * scale[None, :, None]), self._outside
         )
 
     def slice(self, t_start: float, t_end: float) -> PiecewisePolynomial:
@@ -453,7 +454,7 @@ class PiecewisePolynomial:
         coef = self._coefficients[i0 : i1 + 1].copy()
         if a > b[i0]:
             coef[0] = _taylor_shift(coef[0], a - b[i0])
-        return PiecewisePolynomial._trusted(_readonly(new_b), _readonly(coef), self._outside)
+        return PiecewisePolynomial._trusted(readonly(new_b), readonly(coef), self._outside)
 
     @staticmethod
     def concatenate(
@@ -463,6 +464,8 @@ class PiecewisePolynomial:
 
         Each trajectory must start where the previous one ends (within ``tolerance``
         seconds; use :meth:`shift` first otherwise) and all must have the same dimension.
+        Within the tolerance a later trajectory starts exactly where the previous one ends,
+        so its first piece lasts longer or shorter by the gap.
         Lower degrees are zero-padded. Continuity of the values is not required and is
         not enforced. The policy outside the range is the first one's.
         """
@@ -491,10 +494,9 @@ class PiecewisePolynomial:
             ]
         )
         breaks = np.concatenate([pieces[0].breaks] + [p.breaks[1:] for p in pieces[1:]])
-        # keep the first piece's break times, re-anchoring later pieces exactly
         require_increasing("breaks", breaks)
         return PiecewisePolynomial._trusted(
-            _readonly(breaks), _readonly(coef.reshape(-1, degree + 1, D)), pieces[0].outside
+            readonly(breaks), readonly(coef.reshape(-1, degree + 1, D)), pieces[0].outside
         )
 
     # ------------------------------------------------------------------ scipy interop
@@ -519,6 +521,10 @@ class PiecewisePolynomial:
 
         ``c`` of shape ``(k + 1, M)`` gives D = 1; ``(k + 1, M, D)`` gives D axes.
         """
+        if not (hasattr(ppoly, "c") and hasattr(ppoly, "x")):
+            raise InvalidInputError(
+                f"`ppoly` must be a scipy.interpolate.PPoly; got {type(ppoly).__name__}"
+            )
         c = np.asarray(ppoly.c, dtype=float)
         x = np.asarray(ppoly.x, dtype=float)
         if c.ndim == 2:

@@ -72,4 +72,7 @@ def hermite_tables(r: int) -> HermiteTables:
     gram = _matmul(_matmul(vinv_t, q0), vinv)
     end = np.array([[math.perm(j, q) for j in range(n)] for q in range(n - 1)], dtype=float)
     as_float = lambda m: np.array([[float(x) for x in row] for row in m])  # noqa: E731
-    return HermiteTables(r, as_float(vinv), as_float(gram), as_float(q0), end)
+    tables = HermiteTables(r, as_float(vinv), as_float(gram), as_float(q0), end)
+    for arr in (tables.hermite_inverse, tables.gram, tables.q0, tables.end_derivative):
+        arr.flags.writeable = False  # shared by every solve through the cache
+    return tables

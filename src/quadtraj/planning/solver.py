@@ -34,6 +34,7 @@ from functools import cache, lru_cache
 import numpy as np
 from scipy.linalg.lapack import dpbsv
 
+from .._checks import readonly
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from .hermite import hermite_tables
@@ -181,9 +182,9 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
         trajectory=trajectory,
         order=r,
         cost=float(cost_axes[0].sum()),
-        cost_per_axis=cost_axes[0],
+        cost_per_axis=readonly(cost_axes[0]),
         residual=float(residual[0]),
-        node_derivatives=node_derivatives[0],
+        node_derivatives=readonly(node_derivatives[0]),
     )
 
 
