@@ -347,3 +347,37 @@ def test_problem_owns_copies_of_its_inputs():
     p1 = MinimumDerivativeProblem(single, [0.0, 1.0])
     single[1, 0] = 7.0
     assert p1.waypoints[1, 0] == 1.0
+
+
+def test_band_storage_gather_and_slices_agree_with_the_dense_matrix():
+    from quadtraj.planning import solver
+
+    rng = np.random.default_rng(2)
+    m, B, k = 3, 2, 5
+    blocks = rng.normal(size=(m, m, B, k))
+    coupling = rng.normal(size=(m, m, B, k - 1))
+    gathered = np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[solver._band_index(m, B, k)]
+    sliced = solver._band_slices(blocks, coupling)
+    np.testing.assert_array_equal(gathered, sliced)
+    N = k * m
+    for b in range(B):  # lower band of the dense matrix, problem by problem
+        H = np.zeros((N, N))
+        for i in range(k):
+            H[i * m : (i + 1) * m, i * m : (i + 1) * m] = np.tril(blocks[:, :, b, i])
+            if i < k - 1:
+                H[(i + 1) * m : (i + 2) * m, i * m : (i + 1) * m] = coupling[:, :, b, i].T
+        for o in range(2 * m):
+            want = np.concatenate([np.diagonal(H, -o), np.zeros(o)])
+            np.testing.assert_array_equal(sliced[o, b * N : (b + 1) * N], want)
+
+
+def test_a_long_plan_passes_its_waypoints_and_is_smooth():
+    rng = np.random.default_rng(9)
+    M = 1500  # above the gather threshold: the band is filled by slices
+    wp = np.cumsum(rng.normal(size=(M + 1, 3)), axis=0)
+    times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.8, 1.2, M))])
+    traj = plan(wp, times).trajectory
+    np.testing.assert_allclose(traj(times), wp, atol=1e-9)
+    for q in range(7):
+        jump, size = jumps_from_coefficients(traj, q)
+        assert np.all(jump <= 1e-8 * (1 + size.max()))

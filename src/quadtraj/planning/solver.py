@@ -74,7 +74,7 @@ def _block_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
     return node, couple.reshape(m * m, -1)
 
 
-@lru_cache(maxsize=256)
+@lru_cache(maxsize=32)
 def _band_index(m: int, B: int, k: int) -> np.ndarray:
     """Where :func:`_band` takes each entry from ``[blocks.ravel(), coupling.ravel(), 0]``."""
     flat = np.arange(m * m * B * k, dtype=float).reshape(m, m, B, k)
@@ -93,7 +93,7 @@ def _band(blocks: np.ndarray, coupling: np.ndarray) -> np.ndarray:
     in the coupling to node ``i + 1`` after that.
     """
     m, _, B, k = blocks.shape
-    if B * k <= 64:  # small: one gather instead of 2m^2 slice copies
+    if B * k <= 1024:  # small: one cached gather instead of 2m^2 slice copies
         return np.concatenate([blocks.ravel(), coupling.ravel(), [0.0]])[_band_index(m, B, k)]
     return _band_slices(blocks, coupling)
 
