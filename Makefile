@@ -34,7 +34,7 @@ lint: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
 
 bench: $(VENV)/.bench-installed
-	$(BIN)/python benchmarks/bench_plan.py
+	$(BIN)/python benchmarks/bench_plan.py --threads 1
 
 clean:
 	rm -rf $(VENV) $(OUT)
