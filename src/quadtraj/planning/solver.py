@@ -341,7 +341,8 @@ def _optimality_residual(
     Each jump is divided by a bound on the magnitude at which its two sides are computed
     from the node data (``sum |rows V^{-1}|`` times the piece's largest Hermite datum), so
     a correct solve sits at the rounding level (1e-16 .. 1e-14) and a wrong one near 1.
-    Waypoints and derivatives 0..r-1 are shared node data and hold by construction. NaN or inf count as infinite residuals.
+    Waypoints and derivatives 0..r-1 are shared node data and hold by construction. A
+    NaN anywhere makes the residual NaN, which the caller's check rejects.
     """
     r = problem.order
     B, M, D = cn.shape[1:]
@@ -360,5 +361,4 @@ def _optimality_residual(
     keep = _FixedRows.of(problem._fixed).continuous  # derivative q pairs with k = 2r-1-q
     if keep is not None:
         jump = np.where(keep[:, None, :, None], jump, 0.0)
-    worst = jump.max(axis=(0, 2, 3))
-    return np.where(np.isnan(worst), np.inf, worst)
+    return jump.max(axis=(0, 2, 3))  # NaN stays NaN and fails the caller's check
