@@ -206,7 +206,8 @@ def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) 
             f"`initial` must be durations of shape ({m},) or one of {_INITIAL_NAMES}; "
             f"got {initial!r}"
         )
-    d = segment_lengths(np.asarray(waypoints, dtype=float))
+    # lengths in the position axes only: a heading column (radians) is not a distance
+    d = segment_lengths(np.asarray(waypoints, dtype=float)[:, :3])
     floor = 1e-3 * d.max() if d.max() > 0 else 1.0
     pts = np.concatenate([[0.0], np.cumsum(np.maximum(d, floor))])[:, None]
     if name == "nfabian":

@@ -172,10 +172,10 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
         return BatchPlanResult(
             order=r,
             breaks=times,
-            coefficients=coef.transpose(1, 2, 0, 3),
-            cost_per_axis=cost_axes,
-            residual=residual,
-            node_derivatives=node_derivatives,
+            coefficients=readonly(coef.transpose(1, 2, 0, 3)),
+            cost_per_axis=readonly(cost_axes),
+            residual=readonly(residual),
+            node_derivatives=readonly(node_derivatives),
         )
     trajectory = PiecewisePolynomial._trusted(times[0].copy(), coef[:, 0].transpose(1, 0, 2))
     return PlanResult(
