@@ -144,8 +144,9 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     nodes = np.empty((r, B, n, D))
     nodes[0] = problem._waypoints
     nodes[1:] = problem._values.transpose(2, 0, 1, 3)
+    fixed = _FixedRows.of(problem._fixed)  # identity rows, spans and masks, cached per mask
     if r > 1 and not problem._fixed.all():
-        z = _solve_free_derivatives(problem, nodes, scale * inv_t, hermite_scale)
+        z = _solve_free_derivatives(problem, fixed, nodes, scale * inv_t, hermite_scale)
         free = ~problem._fixed.T  # (m, n)
         nodes[1:] = np.where(free[:, None, :, None], z, nodes[1:])
 
@@ -159,7 +160,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     cost = (hi * (tables.q0[r:, r:] @ hi)).reshape(r, B, -1, D).sum(axis=0)
     cost_axes = np.matmul(inv_t[:, None, :], cost)[:, 0]  # (B, D)
 
-    residual = _optimality_residual(problem, cn, h, scale)
+    residual = _optimality_residual(problem, fixed.continuous, cn, h, scale)
     worst = float(residual.max())
     if not worst <= RESIDUAL_TOLERANCE:
         raise NumericalError(
@@ -189,7 +190,11 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
 
 
 def _solve_free_derivatives(
-    problem: MinimumDerivativeProblem, nodes: np.ndarray, pw: np.ndarray, hermite_scale: np.ndarray
+    problem: MinimumDerivativeProblem,
+    fixed: _FixedRows,
+    nodes: np.ndarray,
+    pw: np.ndarray,
+    hermite_scale: np.ndarray,
 ) -> np.ndarray:
     """Assemble and solve the block-tridiagonal system; returns the derivatives (m, B, n, D).
 
@@ -211,7 +216,6 @@ def _solve_free_derivatives(
     # right-hand side: minus the gradient of the cost at the known data, i.e. the
     # waypoints on every piece and the fixed derivatives on the pieces next to them
     g_pos, g_der, der_rows = _gradient_rows(r)
-    fixed = _FixedRows.of(problem._fixed)
     ends_pos = np.empty((2, B, n - 1, D))
     ends_pos[0] = nodes[0, :, :-1]
     ends_pos[1] = nodes[0, :, 1:]
@@ -333,7 +337,11 @@ def _residual_tables(r: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _optimality_residual(
-    problem: MinimumDerivativeProblem, cn: np.ndarray, h: np.ndarray, scale: np.ndarray
+    problem: MinimumDerivativeProblem,
+    keep: np.ndarray | None,
+    cn: np.ndarray,
+    h: np.ndarray,
+    scale: np.ndarray,
 ) -> np.ndarray:
     """Per problem, the largest relative jump of the derivatives that optimality makes
     continuous (r..2r-2 at interior nodes whose matching derivative 2r-1-q is free).
@@ -358,7 +366,6 @@ def _optimality_residual(
     mag_end = bound[0, :, None, None, None] * size[:, :-1] * inv_end
     mag_start = bound[1, :, None, None, None] * size[:, 1:] * inv_start
     jump /= mag_end + mag_start + _TINY
-    keep = _FixedRows.of(problem._fixed).continuous  # derivative q pairs with k = 2r-1-q
-    if keep is not None:
+    if keep is not None:  # (r-1, n-2): derivative q pairs with k = 2r-1-q
         jump = np.where(keep[:, None, :, None], jump, 0.0)
     return jump.max(axis=(0, 2, 3))  # NaN stays NaN and fails the caller's check
