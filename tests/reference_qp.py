@@ -139,3 +139,58 @@ def solve_mpmath(waypoints_1d, durations, r, fixed, dps=60):
     rhs = mpmath.matrix([0] * (M * n) + list(b))
     sol = mpmath.lu_solve(K, rhs)
     return np.array([float(sol[i]) for i in range(M * n)]).reshape(M, n)
+
+
+def solve_conditions_mpmath(waypoints_1d, durations, r, fixed, free_ends=(), dps=100):
+    """The optimality conditions as a dense system in mpmath at ``dps`` digits.
+
+    Unknowns: every piece's local-time coefficients. Rows: the waypoints at both ends of
+    every piece; at interior nodes continuity of derivatives 1..2r-2, except that a fixed
+    derivative k (``fixed[(node, k)] = value``) is imposed on both sides and the
+    continuity of 2r-1-k is dropped; at an end node, a fixed derivative k is imposed and a
+    free one (``(node, k)`` in ``free_ends``) gives the natural condition x^(2r-1-k) = 0.
+    An independent statement of the optimum (the Euler-Lagrange conditions of the paper's
+    Eq. 2 with the constraints of Fig. 1), solved with no shared code or scaling.
+    Returns local-time coefficients (M, 2r) as floats.
+    """
+    import mpmath
+
+    ctx = mpmath.mp.clone()
+    ctx.dps = dps
+    M, n = len(durations), 2 * r
+    T = [ctx.mpf(repr(float(t))) for t in durations]
+    w = [ctx.mpf(repr(float(x))) for x in waypoints_1d]
+    rows, rhs = [], []
+
+    def deriv(piece, k, at_end):
+        row = [ctx.mpf(0)] * (M * n)
+        for j in range(k, n):
+            row[piece * n + j] = ctx.mpf(math.perm(j, k)) * (T[piece] ** (j - k) if at_end else (1 if j == k else 0))
+        return row
+
+    for p in range(M):
+        rows.append(deriv(p, 0, False))
+        rhs.append(w[p])
+        rows.append(deriv(p, 0, True))
+        rhs.append(w[p + 1])
+    for node in range(1, M):
+        dropped = {2 * r - 1 - k for k in range(1, r) if (node, k) in fixed}
+        for k in range(1, 2 * r - 1):
+            if (node, k) in fixed:
+                v = ctx.mpf(repr(float(fixed[(node, k)])))
+                rows += [deriv(node - 1, k, True), deriv(node, k, False)]
+                rhs += [v, v]
+            elif k not in dropped:
+                left, right = deriv(node - 1, k, True), deriv(node, k, False)
+                rows.append([a - b for a, b in zip(left, right, strict=True)])
+                rhs.append(ctx.mpf(0))
+    for node, piece, at_end in ((0, 0, False), (M, M - 1, True)):
+        for k in range(1, r):
+            if (node, k) in free_ends:
+                rows.append(deriv(piece, 2 * r - 1 - k, at_end))
+                rhs.append(ctx.mpf(0))
+            else:
+                rows.append(deriv(piece, k, at_end))
+                rhs.append(ctx.mpf(repr(float(fixed.get((node, k), 0.0)))))
+    sol = ctx.lu_solve(ctx.matrix(rows), ctx.matrix(rhs))
+    return np.array([float(sol[i]) for i in range(M * n)]).reshape(M, n)

@@ -202,7 +202,7 @@ def test_kkt_residual_detects_a_non_stationary_point():
         ({"max_iterations": 0}, InvalidInputError, "`max_iterations` must be a positive integer"),
         ({"max_iterations": 2.5}, InvalidInputError, "`max_iterations` must be a positive integer"),
         ({"tol": "tight"}, InvalidInputError, "`tol` must be an array of numbers"),
-        ({"initial": [0.05, 2.0, 1.0]}, InvalidInputError, r"`initial`: adjacent .* limit factor 30"),
+        ({"initial": [1e-4, 2.0, 1.0]}, InvalidInputError, r"`initial`: adjacent .* limit factor 10000"),
     ],
 )
 def test_bad_input_raises(kwargs, error, match):
@@ -216,15 +216,15 @@ def test_single_waypoint_raises():
 
 
 def test_optimum_beyond_the_planners_ratio_limit_is_reported_not_raised(caplog):
-    # a 1 mm hop next to a 100 m leg: the optimal snap durations would differ by more
-    # than the planner accepts, so the optimiser stops near the limit and says so
-    limit = duration_ratio_limit(4)
+    # a 1 mm hop next to a 100 m leg: minimum snap wants durations 42x apart, which it
+    # now reaches; order 8 wants more than its limit, so the optimiser stops there and says so
     w = np.array([[0.0], [1e-3], [100.0]])
-    jerk = allocate_times(w, "jerk", 1.0)  # its optimum shows how uneven they want to be
-    assert jerk.status == "converged"
-    assert jerk.durations.max() / jerk.durations.min() > limit
+    snap = allocate_times(w, "snap", 1.0)
+    assert snap.status == "converged" and snap.kkt_residual < 1e-6
+    assert snap.durations.max() / snap.durations.min() > 30  # the old limit of snap
+    limit = duration_ratio_limit(8)
     with caplog.at_level("WARNING"):
-        res = allocate_times(w, "snap", 1.0, max_iterations=50)
+        res = allocate_times(w, 8, 1.0, max_iterations=50)
     assert res.status == "not_converged" and "KKT residual" in caplog.text
     assert res.durations.max() / res.durations.min() <= limit
 

@@ -9,6 +9,7 @@ from quadtraj.errors import InfeasibleError, InvalidInputError
 from quadtraj.planning.allocation import allocate_times
 from quadtraj.planning.gates import plan_through_hoops
 from quadtraj.planning.hoops import Hoop, check_hoops
+from quadtraj.planning.problem import MAX_DURATION_RATIO
 
 START = np.array([0.0426, -0.0743, -0.5])
 GOAL = np.array([3.4758, 3.4679, 0.0])
@@ -76,12 +77,12 @@ def test_impassable_course_raises():
 
 
 def test_joint_solve_does_not_cross_the_planners_ratio_limit():
-    # two hoops 0.1 m apart on a 20 m line: the joint solve's trial durations would
-    # differ by more than snap's factor 30, which the planner refuses
+    # two hoops 0.1 m apart on a 20 m line: uneven trial durations, which the planner
+    # accepts up to its limit for the order
     hoops = [Hoop([x, 0.0, 0.0], [1.0, 0.0, 0.0], 0.3) for x in (0.05, 10.0, 10.1)]
     g = plan_through_hoops([0.0, 0.0, 0.0], [20.0, 0.0, 0.0], hoops)
     ratio = np.maximum(g.durations[1:] / g.durations[:-1], g.durations[:-1] / g.durations[1:])
-    assert ratio.max() <= 30.0
+    assert ratio.max() <= MAX_DURATION_RATIO[4]
     assert check_hoops(g.trajectory, hoops).passed
 
 

@@ -32,6 +32,7 @@ from functools import cached_property
 
 import numpy as np
 
+from . import _core
 from ._checks import as_float_array, readonly, require_increasing, require_positive
 from .errors import InvalidInputError
 from .roots import real_roots_unit_interval
@@ -263,21 +264,16 @@ class PiecewisePolynomial:
                 f"`t`={bad!r} is outside the trajectory's time range [{float(t0)!r}, {float(t1)!r}]; "
                 "pass outside='hold' or 'extrapolate' to evaluate there"
             )
-        coef = self._derivative_table(k)
-        if any_out and policy == "hold":
-            tq = np.clip(tt, t0, t1)
-        else:
-            tq = tt
-        idx = np.clip(np.searchsorted(self._breaks, tq, side="right") - 1, 0, self.num_segments - 1)
-        tau = (tq - self._breaks[idx])[..., None]
-        c = coef[idx]
-        out = c[..., -1, :].copy()
-        for j in range(c.shape[-2] - 2, -1, -1):
-            out *= tau
-            out += c[..., j, :]
-        if any_out and policy == "hold" and k > 0:
-            out[below | above] = 0.0
-        return out
+        flat = np.ascontiguousarray(tt, dtype=float).reshape(-1)
+        breaks, coef = self._contiguous
+        out = _core.evaluate(breaks, coef, flat, k, any_out and policy == "hold")
+        return out.reshape(*tt.shape, self.dimension)
+
+    @cached_property
+    def _contiguous(self) -> tuple[np.ndarray, np.ndarray]:
+        """Breaks and coefficients as C-contiguous float64 arrays (for the compiled core)."""
+        as_c = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+        return as_c(self._breaks), as_c(self._coefficients)
 
     def _derivative_table(self, k: int) -> np.ndarray:
         cache = self.__dict__.setdefault("_dcache", {})

@@ -17,7 +17,7 @@ accepted when it lowers the KKT residual, which the L-BFGS-B line search cannot 
 below about 1e-5 on long courses because it works with function values.
 
 The planner refuses adjacent durations whose ratio exceeds its accuracy limit
-(``MAX_DURATION_RATIO``, 30 for minimum snap). That limit is not modelled as a
+(``MAX_DURATION_RATIO``, 1e4 for minimum snap). That limit is not modelled as a
 constraint: a trial point beyond it is refused (a large objective makes the line search
 step back; the polish halves its step), so a course whose optimum lies beyond the
 limit ends "not_converged" near it, with a logged warning, rather than with an error.

@@ -21,7 +21,7 @@ from functools import cache
 
 import numpy as np
 
-__all__ = ["HermiteTables", "hermite_tables"]
+__all__ = ["HermiteTables", "duration_table", "hermite_tables"]
 
 
 def _exact_inverse(a: list[list[Fraction]]) -> list[list[Fraction]]:
@@ -76,3 +76,20 @@ def hermite_tables(r: int) -> HermiteTables:
     for arr in (tables.hermite_inverse, tables.gram, tables.q0, tables.end_derivative):
         arr.flags.writeable = False  # shared by every solve through the cache
     return tables
+
+
+@cache
+def duration_table(r: int) -> np.ndarray:
+    """``N = V^{-1} diag(k) V`` (2r, 2r), exact then rounded: the rate of change of the
+    normalised coefficients, ``T da/dT = N a``, when the duration changes at fixed
+    physical end derivatives (``k`` the derivative order of each Hermite datum)."""
+    n = 2 * r
+    v = [[Fraction(0)] * n for _ in range(n)]
+    for k in range(r):
+        v[k][k] = Fraction(math.factorial(k))
+        for j in range(k, n):
+            v[r + k][j] = Fraction(math.perm(j, k))
+    kv = [[Fraction(i % r) * x for x in row] for i, row in enumerate(v)]
+    table = np.array([[float(x) for x in row] for row in _matmul(_exact_inverse(v), kv)])
+    table.flags.writeable = False
+    return table

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 
-from .._checks import as_float_array, require_increasing
+from .._checks import as_float_array, readonly, require_increasing
 from ..errors import InvalidInputError
 
 __all__ = [
@@ -30,22 +31,32 @@ __all__ = [
     "MAX_ORDER",
     "MIN_DURATION",
     "MinimumDerivativeProblem",
+    "SolverArrays",
     "parse_order",
 ]
 
 #: Largest supported order r (degree 2r - 1 = 15).
 MAX_ORDER = 8
 #: Shortest and longest supported piece, seconds. The solve is invariant to a common
-#: time scale (checked against a 90-digit reference at 1e-6 s and 1e6 s pieces, relative
-#: error below 1e-12 for r <= 6); the bounds keep every power T**(1-2r) in float range.
+#: time scale; the bounds keep every power T**k (k <= 2r - 1) of a duration in float range.
 MIN_DURATION = 1e-6
 MAX_DURATION = 1e6
-#: Largest supported ratio of two adjacent piece durations, per order r. What limits
-#: accuracy is a short piece between long ones: the Hessian's condition number grows
-#: like ratio**(2r) there. At these limits the coefficients agree with a 90-digit dense
-#: KKT solve to about 1e-9 relative (r <= 6) and 1e-7 (r = 7, 8), worst case measured on
-#: geometric duration sequences; beyond them the solve refuses rather than lose digits.
-MAX_DURATION_RATIO = {1: np.inf, 2: 1e4, 3: 300.0, 4: 30.0, 5: 10.0, 6: 4.0, 7: 2.0, 8: 2.0}
+#: Largest supported ratio of two adjacent piece durations, per order r: where the
+#: estimated error of the refined solve stays below 1e-11 on two-piece, alternating and
+#: graded duration patterns with rest or free ends, and the coefficients agree with a
+#: 120-digit reference (``tests/test_planning_accuracy.py``). One step further (10x) the
+#: error reaches 1e-7 .. 1e-1 for r >= 4, so the solve refuses there.
+MAX_DURATION_RATIO = {1: np.inf, 2: 1e5, 3: 1e5, 4: 1e4, 5: 1e3, 6: 100.0, 7: 10.0, 8: 10.0}
+
+
+class SolverArrays(NamedTuple):
+    """The problem as the compiled solver takes it: C-contiguous arrays."""
+
+    times: np.ndarray  # (B, n) float64, seconds
+    waypoints: np.ndarray  # (B, n, D) float64
+    fixed: np.ndarray  # (n, r-1) uint8: derivative k fixed at node i
+    values: np.ndarray  # (B, n, r-1, D) float64: the fixed values (zero where free)
+
 
 _ORDER_NAMES = {
     "velocity": 1,
@@ -209,11 +220,11 @@ class MinimumDerivativeProblem:
         self._order = r
         self._batched = batched
         # own copies: the problem is immutable and must not freeze or follow the caller's
-        self._waypoints = np.array(W, copy=True)
-        self._times = np.array(T, copy=True, order="C")
+        self._waypoints = np.array(W, dtype=float, copy=True, order="C")
+        self._times = np.array(T, dtype=float, copy=True, order="C")
         self._fixed = fixed
         self._values = values
-        self._has_fixed_values = bool(values.any())
+        self._arrays: SolverArrays | None = None
         self._check_unique()
         for arr in (self._waypoints, self._times, self._fixed, self._values):
             arr.flags.writeable = False
@@ -307,6 +318,16 @@ class MinimumDerivativeProblem:
     def fixed(self) -> np.ndarray:
         """``fixed[i, k-1]``: whether derivative k is fixed at node i, shape (n, r-1)."""
         return self._fixed
+
+    def solver_arrays(self) -> SolverArrays:
+        """The arrays of the compiled solver (shared, read-only; cached)."""
+        arrays = self._arrays
+        if arrays is None:
+            arrays = SolverArrays(
+                self._times, self._waypoints, readonly(self._fixed.astype(np.uint8)), self._values
+            )
+            self._arrays = arrays
+        return arrays
 
     @property
     def fixed_values(self) -> np.ndarray:

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .hermite import hermite_tables
+from .. import _core
+from .hermite import duration_table, hermite_tables
 from .result import PlanResult
 
 __all__ = ["duration_gradient", "waypoint_gradient"]
@@ -47,15 +48,14 @@ def duration_gradient(result: PlanResult) -> np.ndarray:
     -------
     ndarray, shape (M,)
         ``dE/dT_i`` in units**2 / s**(2r), holding the waypoints and the fixed
-        derivatives constant. See the module notes for the formula.
+        derivatives constant. See the module notes for the formula; computed in the
+        compiled core from the normalised coefficients ``a`` of each piece as
+        ``T**(-2r) [(1 - 2r) a^T Q0 a + 2 a^T Q0 N a]`` with ``N`` of
+        :func:`~quadtraj.planning.hermite.duration_table`.
     """
-    r = result.order
-    h, dur = _hermite_data(result)
-    gh = np.matmul(hermite_tables(r).gram, h)
-    k = np.tile(np.arange(r, dtype=float), 2)
-    hgh = np.einsum("mjd,mjd->m", h, gh)
-    khgh = np.einsum("j,mjd,mjd->m", k, h, gh)
-    return dur ** (-2 * r) * ((1 - 2 * r) * hgh + 2.0 * khgh)
+    traj = result.trajectory
+    breaks, coef = traj._contiguous
+    return _core.duration_gradient(np.diff(breaks), coef, duration_table(result.order))
 
 
 def waypoint_gradient(result: PlanResult) -> np.ndarray:

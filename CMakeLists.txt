@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.18...3.31)
+project(quadtraj_core LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADTRAJ_NATIVE "Optimise for this machine's processor (-march=native)" OFF)
+option(QUADTRAJ_WERROR "Treat compiler warnings as errors" OFF)
+
+find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+find_package(nanobind CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+nanobind_add_module(_core NB_STATIC cpp/bindings.cpp)
+target_include_directories(_core PRIVATE cpp/include)
+target_link_libraries(_core PRIVATE Threads::Threads)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(_core PRIVATE -O3 -Wall -Wextra -Wpedantic)
+  if(QUADTRAJ_WERROR)
+    target_compile_options(_core PRIVATE -Werror)
+  endif()
+  if(QUADTRAJ_NATIVE)
+    target_compile_options(_core PRIVATE -march=native)
+  endif()
+endif()
+
+install(TARGETS _core LIBRARY DESTINATION quadtraj)

@@ -1,0 +1,100 @@
+// Evaluation of a piecewise polynomial (ascending powers of local time) and the exact
+// gradient of the minimum-derivative cost with respect to the piece durations.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+namespace quadtraj {
+
+// Piece i covers [breaks[i], breaks[i+1]); the last piece also its right end, and times
+// outside the range use the first or last piece (extrapolation). With `hold`, times
+// outside are clamped to the range and every derivative k > 0 is zero there.
+inline void evaluate_piecewise(const double* breaks, std::size_t M, const double* coef, int K,
+                               int D, const double* t, std::size_t N, int k, bool hold,
+                               double* out) {
+    std::vector<double> fall(static_cast<std::size_t>(std::max(K, 1)), 0.0);
+    for (int j = k; j < K; ++j) {
+        double f = 1.0;
+        for (int i = 0; i < k; ++i) f *= static_cast<double>(j - i);
+        fall[j] = f;
+    }
+    const double t0 = breaks[0], t1 = breaks[M];
+    std::size_t piece = 0;
+    for (std::size_t n = 0; n < N; ++n) {
+        double tt = t[n];
+        double* o = out + n * D;
+        if (hold && (tt < t0 || tt > t1)) {
+            if (k > 0) {
+                std::fill(o, o + D, 0.0);
+                continue;
+            }
+            tt = tt < t0 ? t0 : t1;
+        }
+        // sorted times walk forward from the previous piece; others search
+        if (!(tt >= breaks[piece] && (piece + 1 == M || tt < breaks[piece + 1]))) {
+            const double* it = std::upper_bound(breaks, breaks + M + 1, tt);
+            std::ptrdiff_t i = (it - breaks) - 1;
+            piece = static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(i, 0, static_cast<std::ptrdiff_t>(M) - 1));
+        }
+        const double tau = tt - breaks[piece];
+        const double* c = coef + piece * K * D;
+        if (k >= K) {
+            std::fill(o, o + D, 0.0);
+            continue;
+        }
+        for (int d = 0; d < D; ++d) o[d] = fall[K - 1] * c[(K - 1) * D + d];
+        for (int j = K - 2; j >= k; --j)
+            for (int d = 0; d < D; ++d) o[d] = o[d] * tau + fall[j] * c[j * D + d];
+    }
+}
+
+// dE/dT_i of the optimal cost E = sum_i T_i^(1-2r) a_i^T Q0 a_i (a: normalised coefficients)
+// at fixed node derivatives 0 .. r-1 (the envelope theorem): with N = V^-1 diag(k) V the
+// change of normalised coefficients under a change of T at fixed Hermite data,
+// dE/dT = T^(-2r) [(1 - 2r) a^T Q0 a + 2 a^T Q0 N a], summed over the axes.
+inline void duration_gradient(const double* durations, std::size_t M, const double* coef, int r,
+                              int D, const double* N, double* out) {
+    const int K = 2 * r;
+    std::vector<double> q0(static_cast<std::size_t>(K) * K, 0.0), a(static_cast<std::size_t>(K));
+    auto falling = [](int j, int k) {
+        double f = 1.0;
+        for (int i = 0; i < k; ++i) f *= static_cast<double>(j - i);
+        return f;
+    };
+    for (int j = r; j < K; ++j)
+        for (int l = r; l < K; ++l) q0[j * K + l] = falling(j, r) * falling(l, r) / (j + l - 2 * r + 1);
+    std::vector<double> na(static_cast<std::size_t>(K));
+    for (std::size_t p = 0; p < M; ++p) {
+        const double T = durations[p];
+        double g = 0.0;
+        for (int d = 0; d < D; ++d) {
+            double s = 1.0;
+            for (int j = 0; j < K; ++j) {
+                a[j] = coef[(p * K + j) * D + d] * s;
+                s *= T;
+            }
+            for (int j = 0; j < K; ++j) {
+                double v = 0.0;
+                for (int l = 0; l < K; ++l) v += N[j * K + l] * a[l];
+                na[j] = v;
+            }
+            double aqa = 0.0, aqn = 0.0;
+            for (int j = r; j < K; ++j) {
+                double qa = 0.0, qn = 0.0;
+                for (int l = r; l < K; ++l) {
+                    qa += q0[j * K + l] * a[l];
+                    qn += q0[j * K + l] * na[l];
+                }
+                aqa += a[j] * qa;
+                aqn += a[j] * qn;
+            }
+            g += (1 - 2 * r) * aqa + 2.0 * aqn;
+        }
+        out[p] = g * std::pow(T, -2 * r);
+    }
+}
+
+}  // namespace quadtraj
