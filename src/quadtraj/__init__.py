@@ -7,17 +7,25 @@ from .control import Controller, GeometricController, PDController, PDGains
 from .errors import InfeasibleError, InvalidInputError, NumericalError, QuadtrajError
 from .io import MissionError, export_trajectory, load_mission, read_trajectory, write_trajectory
 from .planning import (
+    CRAZYFLIE_2_LIMITS,
+    PAPER_VEHICLE_LIMITS,
     AllocationResult,
     BatchPlanResult,
     GatePlan,
     Hoop,
+    LimitCheck,
+    Limits,
+    LimitsReport,
     MinimumDerivativeProblem,
     PlanResult,
+    ScaledTrajectory,
     allocate_times,
     check_hoops,
+    check_limits,
     plan,
     plan_batch,
     plan_through_hoops,
+    scale_to_limits,
 )
 from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
 from .references import HelixReference, PolynomialReference, Reference
@@ -33,7 +41,9 @@ from .vehicle import (
 
 __all__ = [
     "CRAZYFLIE_2",
+    "CRAZYFLIE_2_LIMITS",
     "PAPER_VEHICLE",
+    "PAPER_VEHICLE_LIMITS",
     "AllocationResult",
     "BatchPlanResult",
     "BatchSimulationResult",
@@ -47,6 +57,9 @@ __all__ = [
     "Hoop",
     "InfeasibleError",
     "InvalidInputError",
+    "LimitCheck",
+    "Limits",
+    "LimitsReport",
     "MinimumDerivativeProblem",
     "MissionError",
     "NormMaximum",
@@ -58,11 +71,13 @@ __all__ = [
     "PolynomialReference",
     "QuadtrajError",
     "Reference",
+    "ScaledTrajectory",
     "SimulationResult",
     "TrackingMetrics",
     "VehicleParams",
     "allocate_times",
     "check_hoops",
+    "check_limits",
     "export_trajectory",
     "flat_to_state",
     "load_mission",
@@ -70,6 +85,7 @@ __all__ = [
     "plan_batch",
     "plan_through_hoops",
     "read_trajectory",
+    "scale_to_limits",
     "simulate",
     "simulate_batch",
     "write_trajectory",

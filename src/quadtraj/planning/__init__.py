@@ -4,13 +4,19 @@ from .allocation import AllocationResult, allocate_times
 from .gates import GatePlan, plan_through_hoops
 from .hoops import Hoop, HoopCheck, HoopCrossing, HoopPassage, check_hoops, plane_crossings
 from .initial_guess import constant_speed_durations, nfabian_durations, trapezoidal_durations
+from .limit_check import LimitCheck, LimitsReport, check_limits
+from .limits import CRAZYFLIE_2_LIMITS, LIMIT_PRESETS, PAPER_VEHICLE_LIMITS, Limits
 from .plan import plan, plan_batch
 from .problem import MinimumDerivativeProblem, parse_order
 from .result import BatchPlanResult, PlanResult
 from .sensitivity import duration_gradient
 from .solver import solve
+from .time_scaling import ScaledTrajectory, scale_to_limits
 
 __all__ = [
+    "CRAZYFLIE_2_LIMITS",
+    "LIMIT_PRESETS",
+    "PAPER_VEHICLE_LIMITS",
     "AllocationResult",
     "BatchPlanResult",
     "GatePlan",
@@ -18,10 +24,15 @@ __all__ = [
     "HoopCheck",
     "HoopCrossing",
     "HoopPassage",
+    "LimitCheck",
+    "Limits",
+    "LimitsReport",
     "MinimumDerivativeProblem",
     "PlanResult",
+    "ScaledTrajectory",
     "allocate_times",
     "check_hoops",
+    "check_limits",
     "constant_speed_durations",
     "duration_gradient",
     "nfabian_durations",
@@ -30,6 +41,7 @@ __all__ = [
     "plan_batch",
     "plan_through_hoops",
     "plane_crossings",
+    "scale_to_limits",
     "solve",
     "trapezoidal_durations",
 ]

@@ -1,0 +1,380 @@
+"""Exact checks of a trajectory against :class:`~quadtraj.Limits`, over continuous time.
+
+Nothing is sampled. For every limited quantity the peak over a piece is attained at an
+end of the piece or at a real root of a *critical* polynomial, and the quantity equals
+its bound only at roots of a *crossing* polynomial
+(:mod:`quadtraj.planning.limit_polynomials` lists both for each check). Speed,
+acceleration and jerk (norms and boxes), thrust, tilt, roll/pitch body rate and yaw
+rate are all polynomial or algebraic in the trajectory's polynomials, so every check is
+exact up to the accuracy of polynomial roots (companion-matrix eigenvalues in
+normalised time, then two Newton steps on the crossing roots); the peaks are values of
+the quantity itself at the candidate times, so a root error ``e`` changes a peak by
+``O(e^2)`` only.
+
+A bound counts as violated where the quantity exceeds it by more than
+:data:`RELATIVE_TOLERANCE` times the bound (rounding); the violation intervals are the
+maximal time intervals between consecutive crossing roots on which it does. At a break
+each piece's own polynomial is used, so for a trajectory whose derivative jumps there
+the one-sided limits count too (the supremum).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..polynomial import PiecewisePolynomial
+from ..roots import real_roots_unit_interval
+from ..vehicle.params import VehicleParams
+from .limit_polynomials import KINDS, LimitKind, PieceTables
+from .limits import Limits
+
+__all__ = [
+    "RELATIVE_TOLERANCE",
+    "LimitCheck",
+    "LimitsReport",
+    "check_limits",
+    "limit_kinds",
+    "resolve_limits",
+    "run_check",
+]
+
+#: Excess over a bound, relative to it, below which a bound still counts as met.
+RELATIVE_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True)
+class LimitCheck:
+    """One limit checked over the whole trajectory.
+
+    Attributes
+    ----------
+    name : str
+        One of :data:`quadtraj.planning.limits.LIMIT_NAMES`.
+    unit : str
+        Unit of ``peak``, ``limit`` and ``margin`` ("" for the boxes, whose value is the
+        largest ratio ``|r_d^(k)| / box_d``, limit 1).
+    limit : float
+        The upper bound.
+    peak, peak_time : float
+        Largest value over the trajectory and when (s).
+    margin : float
+        ``limit - peak``; for the thrust the smaller of that and ``trough - lower_limit``.
+        Negative when violated.
+    violations : ndarray, shape (K, 2)
+        Start and end times (s) of the maximal intervals where the bound is violated.
+    lower_limit, trough, trough_time : float
+        Thrust only: the lower bound, the smallest value and when; NaN otherwise.
+    """
+
+    name: str
+    unit: str
+    limit: float
+    peak: float
+    peak_time: float
+    margin: float
+    violations: np.ndarray
+    lower_limit: float = float("nan")
+    trough: float = float("nan")
+    trough_time: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        """Whether the bound holds for all time."""
+        return self.violations.shape[0] == 0
+
+
+@dataclass(frozen=True)
+class LimitsReport:
+    """The result of :func:`check_limits`.
+
+    Attributes
+    ----------
+    checks : mapping of str to LimitCheck
+        One per limit given, by name, in :data:`~quadtraj.planning.limits.LIMIT_NAMES`
+        order.
+    ok : bool
+        Every limit holds for all time.
+    """
+
+    checks: MappingProxyType
+    ok: bool
+
+    def __getitem__(self, name: str) -> LimitCheck:
+        try:
+            return self.checks[name]
+        except KeyError:
+            raise InvalidInputError(
+                f"no limit named {name!r} was checked; checked: {list(self.checks)}"
+            ) from None
+
+    @property
+    def violated(self) -> tuple[str, ...]:
+        """Names of the violated limits."""
+        return tuple(n for n, c in self.checks.items() if not c.ok)
+
+
+def limit_kinds(limits: Limits, names=None) -> list[LimitKind]:
+    """The checks that ``limits`` asks for (optionally only ``names``), as LimitKinds."""
+    out = []
+    for name in limits.names if names is None else names:
+        cls, k = KINDS[name]
+        if name in ("speed", "acceleration", "jerk"):
+            bound = getattr(limits, f"max_{name}")
+            out.append(cls(name, bound, param=k))
+        elif name.endswith("_box"):
+            out.append(cls(name, 1.0, param=(k, getattr(limits, name))))
+        elif name == "thrust":
+            lo, hi = limits.thrust_range
+            out.append(cls(name, hi, lo))
+        else:
+            out.append(cls(name, getattr(limits, f"max_{name}")))
+    return out
+
+
+def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
+    if not isinstance(traj, PiecewisePolynomial):
+        raise InvalidInputError(f"`traj` must be a PiecewisePolynomial; got {type(traj).__name__}")
+    if vehicle is not None and not isinstance(vehicle, VehicleParams):
+        raise InvalidInputError(f"`vehicle` must be a VehicleParams; got {type(vehicle).__name__}")
+    if limits is None:
+        if vehicle is None:
+            raise InvalidInputError("`limits` is None and no `vehicle` gives them")
+        limits = Limits.from_vehicle(vehicle)
+    if not isinstance(limits, Limits):
+        raise InvalidInputError(f"`limits` must be a quadtraj.Limits; got {type(limits).__name__}")
+    g = limits.gravity
+    if vehicle is not None:
+        if abs(vehicle.gravity - g) > 1e-12 * g:
+            raise InvalidInputError(
+                f"`limits.gravity`={g!r} differs from `vehicle.gravity`={vehicle.gravity!r}"
+            )
+        if limits.thrust_range is None:
+            limits = limits.replace(thrust_range=Limits.from_vehicle(vehicle).thrust_range)
+    needs_3d = {"tilt", "thrust", "body_rate"} & set(limits.names)
+    if needs_3d and traj.dimension < 3:
+        raise InvalidInputError(
+            f"the {sorted(needs_3d)} limits need x, y, z axes; the trajectory has {traj.dimension}"
+        )
+    return limits, g
+
+
+def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
+    """``s`` in {0, 1, roots of each polynomial in [0, 1]}, NaN-padded, shape (M, C)."""
+    cols = [np.zeros((m, 1)), np.ones((m, 1))]
+    cols += [real_roots_unit_interval(p) for p in polys]
+    return np.concatenate(cols, axis=1)
+
+
+def _polish(poly: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Two Newton steps on the roots ``s`` (M, C) of ``poly`` (M, n), kept in [0, 1]."""
+    from .limit_polynomials import poly_derivative
+
+    dpoly = poly_derivative(poly)
+    out = s.copy()
+    for _ in range(2):
+        f = _eval(poly, out)
+        df = _eval(dpoly, out)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(np.abs(df) > 0, f / df, 0.0)
+        trial = out - step
+        # keep a step only if it stays near and lowers |f| (a double root may not)
+        better = np.isfinite(trial) & (np.abs(_eval(poly, trial)) < np.abs(f))
+        out = np.where(better & (np.abs(step) < 1e-3), np.clip(trial, 0.0, 1.0), out)
+    return out
+
+
+def _eval(poly: np.ndarray, s: np.ndarray) -> np.ndarray:
+    out = np.broadcast_to(poly[:, -1:], s.shape).copy()
+    for j in range(poly.shape[1] - 2, -1, -1):
+        out = out * s + poly[:, j : j + 1]
+    return out
+
+
+def _excess(kind: LimitKind, values: np.ndarray) -> np.ndarray:
+    """How far values exceed the bound(s), in the quantity's units."""
+    out = values - kind.bound
+    if kind.lower is not None:
+        out = np.maximum(out, kind.lower - values)
+    return out
+
+
+def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> list[tuple[float, float]]:
+    """Violation intervals (times) on the given pieces, from the crossing roots."""
+    sub = tables.take(pieces)
+    cross = kind.crossing(sub)
+    roots = []
+    for p in cross:
+        raw = real_roots_unit_interval(p)
+        roots.append(np.where(np.isnan(raw), np.nan, _polish(p, np.nan_to_num(raw, nan=0.5))))
+    bounds = np.concatenate([np.zeros((len(pieces), 1)), np.ones((len(pieces), 1)), *roots], axis=1)
+    bounds = np.sort(np.where(np.isnan(bounds), 1.0, bounds), axis=1)
+    mids = 0.5 * (bounds[:, :-1] + bounds[:, 1:])
+    ex_mid = _excess(kind, kind.measure(sub, mids))
+    tol = RELATIVE_TOLERANCE * kind.bound
+    out = []
+    for row, piece in enumerate(pieces):
+        sc, ex_c = s_crit[piece], _excess(kind, v_crit[piece])
+        for k in np.nonzero(ex_mid[row] > 0)[0]:
+            a, b = bounds[row, k], bounds[row, k + 1]
+            inside = (sc >= a) & (sc <= b)
+            worst = max(float(ex_mid[row, k]), float(ex_c[inside].max(initial=-np.inf)))
+            if worst > tol:
+                t0, dt = tables.starts[piece], tables.durations[piece]
+                out.append((float(t0 + a * dt), float(t0 + b * dt)))
+    return out
+
+
+def _merge(intervals: list[tuple[float, float]], span: float) -> np.ndarray:
+    if not intervals:
+        return np.zeros((0, 2))
+    intervals.sort()
+    merged = [list(intervals[0])]
+    for a, b in intervals[1:]:
+        if a <= merged[-1][1] + 1e-12 * span:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return np.array(merged)
+
+
+def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values = kind.measure(tables, np.where(valid, s, 0.0))
+    if not np.all(np.isfinite(values[valid])):
+        i = np.argwhere(valid & ~np.isfinite(values))[0]
+        t = float(tables.starts[i[0]] + s[i[0], i[1]] * tables.durations[i[0]])
+        raise InvalidInputError(
+            f"the `{kind.name}` limit is undefined at t={t!r} s: the thrust r'' + g e3 vanishes there"
+        )
+    return values
+
+
+def _pieces_to_solve(kind, tables, high: float, low: float, peak_only: bool) -> np.ndarray:
+    """Pieces that may hold the peak (trough) or a violation, by Bernstein bounds.
+
+    A piece whose bound on the measure lies below both ``high`` (the largest value seen
+    so far) and the limit can neither hold the peak nor violate the limit. With
+    ``peak_only`` only the peak (and trough) matter.
+    """
+    tol = RELATIVE_TOLERANCE * kind.bound
+    need = kind.upper_bound(tables) > (high if peak_only else min(high, kind.bound + tol))
+    if kind.lower is not None:
+        need |= kind.lower_bound(tables) < (low if peak_only else max(low, kind.lower - tol))
+    return np.nonzero(need)[0]
+
+
+#: Rounds of cutting the remaining pieces in SPLIT_PARTS before solving for roots.
+REFINE_ROUNDS = 2
+SPLIT_PARTS = 4
+#: Fewer remaining pieces than this are solved without further cutting.
+REFINE_MIN_PIECES = 16
+
+
+def _end_values(kind, tables):
+    s = np.tile([0.0, 1.0], (tables.num_pieces, 1))
+    v = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
+    return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
+
+
+def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
+    """The sub-pieces left to solve, and every (value, time) evaluated on the way."""
+    values, times = _end_values(kind, tables)
+    seen_v, seen_t = [values], [times]
+    sub = tables.take(_pieces_to_solve(kind, tables, values.max(), values.min(), peak_only))
+    for _ in range(REFINE_ROUNDS):
+        if sub.num_pieces < REFINE_MIN_PIECES:
+            break
+        sub = sub.split(SPLIT_PARTS)
+        values, times = _end_values(kind, sub)
+        seen_v.append(values)
+        seen_t.append(times)
+        high = max(float(v.max()) for v in seen_v)
+        low = min(float(v.min()) for v in seen_v)
+        sub = sub.take(_pieces_to_solve(kind, sub, high, low, peak_only))
+    return sub, seen_v, seen_t
+
+
+def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -> LimitCheck:
+    """Check one limit on prepared tables (see :func:`check_limits`).
+
+    Pieces that provably hold neither the peak nor a violation (Bernstein bounds, after
+    up to :data:`REFINE_ROUNDS` rounds of cutting) are skipped; the rest are solved
+    exactly. With ``intervals=False`` only the peak, trough and margin are exact: a
+    violation is marked by one degenerate interval at the worst point.
+    """
+    sub, seen_v, seen_t = _prune(kind, tables, not intervals)
+    s = _candidates(kind.critical(sub), sub.num_pieces)
+    valid = ~np.isnan(s)
+    values = _measure_checked(kind, sub, s, valid)
+    times = sub.starts[:, None] + np.where(valid, s, 0.0) * sub.durations[:, None]
+    all_v = np.concatenate([*seen_v, values[valid]])
+    all_t = np.concatenate([*seen_t, times[valid]])
+    i_hi = int(np.argmax(all_v))
+    peak, peak_time = float(all_v[i_hi]), float(all_t[i_hi])
+    margin = kind.bound - peak
+    extra = {}
+    if kind.lower is not None:
+        i_lo = int(np.argmin(all_v))
+        extra = {"lower_limit": kind.lower, "trough": float(all_v[i_lo]),
+                 "trough_time": float(all_t[i_lo])}  # fmt: skip
+        margin = min(margin, extra["trough"] - kind.lower)
+    tol = RELATIVE_TOLERANCE * kind.bound
+    excess = np.where(valid, _excess(kind, values), -np.inf)
+    bad = np.nonzero(excess.max(axis=1, initial=-np.inf) > tol)[0]
+    found = np.zeros((0, 2))
+    if bad.size and intervals:
+        found = _merge(_piece_intervals(kind, sub, bad, s, values), tables.span)
+    if -margin > tol and found.shape[0] == 0:  # unresolved, or not asked for: the worst point
+        t = peak_time if kind.bound - peak <= margin else extra["trough_time"]
+        found = np.array([[t, t]])
+    found.flags.writeable = False
+    return LimitCheck(kind.name, kind.unit, kind.bound, peak, peak_time, float(margin), found,
+                      **extra)  # fmt: skip
+
+
+def check_limits(
+    traj: PiecewisePolynomial, limits: Limits | None, vehicle: VehicleParams | None = None
+) -> LimitsReport:
+    """Check a trajectory against limits, exactly, over its whole time range.
+
+    Parameters
+    ----------
+    traj : PiecewisePolynomial
+        The trajectory: axes 0..2 are x, y, z (m, world ENU), axis 3 (if any) the yaw
+        (rad). A trajectory with fewer than 3 axes can be checked for its speed,
+        acceleration, jerk and boxes only.
+    limits : Limits or None
+        The bounds. ``None`` takes :meth:`Limits.from_vehicle` of ``vehicle``.
+    vehicle : VehicleParams, optional
+        Supplies the gravity (it must equal ``limits.gravity``) and, when ``limits``
+        has no ``thrust_range``, the collective thrust range from its rotor forces.
+
+    Returns
+    -------
+    LimitsReport
+        ``.ok`` and, per limit name, its peak, peak time, margin and violation
+        intervals. See the module notes for how each is found (exactly, not sampled).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad arguments, or a tilt or body-rate limit where the thrust vanishes (free
+        fall, where the attitude is undefined).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from quadtraj import Limits, PiecewisePolynomial, check_limits
+    >>> line = PiecewisePolynomial([0.0, 1.0], np.array([[[0.0, 0, 0], [2.0, 0, 0]]]))
+    >>> report = check_limits(line, Limits(max_speed=1.5))
+    >>> report.ok, report["speed"].peak
+    (False, 2.0)
+    """
+    limits, g = resolve_limits(traj, limits, vehicle)
+    tables = PieceTables.from_trajectory(traj, g)
+    checks = {kind.name: run_check(kind, tables) for kind in limit_kinds(limits)}
+    return LimitsReport(MappingProxyType(checks), all(c.ok for c in checks.values()))

@@ -1,0 +1,428 @@
+"""The polynomials behind the exact limit checks, per piece in normalised time.
+
+On piece ``i`` of duration ``T_i`` every derivative of the trajectory is a polynomial in
+``s = (t - t_i) / T_i in [0, 1]`` (values unchanged). Each limited quantity ``m(t)`` is
+either a norm of such polynomials or an algebraic function of them, and two families of
+polynomials locate everything a check needs:
+
+* *critical* polynomials, whose real roots in ``[0, 1]`` together with ``s = 0, 1``
+  contain every local extremum of ``m`` on the piece (the exact peak is the largest
+  value there);
+* *crossing* polynomials, whose roots contain every point where ``m`` equals its
+  bound (the ends of the violation intervals).
+
+With ``t = r'' + g e3`` (the mass-normalised thrust vector), ``P = |t|^2``, ``j = r'''``
+and ``N = |t x j|^2``:
+
+============  ==============================  =============================  ======================
+quantity      m(s)                            critical                       crossing
+============  ==============================  =============================  ======================
+speed (k=1)   ``|r^(k)|``                     ``(|r^(k)|^2)'``               ``|r^(k)|^2 - L^2``
+box (k)       ``max_d |r_d^(k)| / b_d``       ``r_d^(k)'`` for each d        ``r_d^(k) -+ b_d``
+thrust        ``sqrt(P)``                     ``P'``                         ``P - hi^2, P - lo^2``
+tilt          ``atan2(|t_xy|, t_z)``          ``2 t_z' P - t_z P'``          ``t_z^2 - cos^2 L P, t_z``
+body rate     ``sqrt(N) / P``                 ``N' P - 2 N P'``              ``N - L^2 P^2``
+yaw rate      ``|psi'|``                      ``psi''``                      ``psi' -+ L``
+============  ==============================  =============================  ======================
+
+The tilt's critical polynomial is the numerator of ``d/ds cos(tilt) = d/ds (t_z /
+sqrt(P))``. The roll/pitch body rate: the flatness map (Mellinger and Kumar 2011) gives
+``h = (j - (z_B . j) z_B) / |t|`` and ``p = -h . y_B``, ``q = h . x_B`` with ``x_B, y_B``
+an orthonormal basis of the plane normal to ``z_B``, so ``p^2 + q^2 = |h|^2 =
+|t x j|^2 / |t|^4`` whatever the yaw. Its extrema are the roots of the numerator of
+``d/ds (N / P^2)`` (``P`` > 0 wherever the attitude is defined). Every check is thus
+exact up to the accuracy of polynomial roots; none samples.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..polynomial import PiecewisePolynomial
+
+__all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_range", "poly_add_constant", "poly_derivative", "poly_mul"]
+
+
+# ---------------------------------------------------------------------- batched algebra
+def poly_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Products of ``M`` pairs of polynomials, ascending coefficients (M, na), (M, nb)."""
+    if a.shape[1] < b.shape[1]:
+        a, b = b, a
+    out = np.zeros((a.shape[0], a.shape[1] + b.shape[1] - 1))
+    for j in range(b.shape[1]):
+        out[:, j : j + a.shape[1]] += a * b[:, j : j + 1]
+    return out
+
+
+def _add(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    n = max(a.shape[1], b.shape[1])
+    out = np.zeros((a.shape[0], n))
+    out[:, : a.shape[1]] += a
+    out[:, : b.shape[1]] += b
+    return out
+
+
+def poly_derivative(a: np.ndarray) -> np.ndarray:
+    """d/ds of ``M`` polynomials (M, n) -> (M, max(n - 1, 1))."""
+    if a.shape[1] == 1:
+        return np.zeros_like(a)
+    return a[:, 1:] * np.arange(1, a.shape[1], dtype=float)
+
+
+def poly_add_constant(a: np.ndarray, c: float) -> np.ndarray:
+    """``a + c`` for ``M`` polynomials."""
+    out = a.copy()
+    out[:, 0] += c
+    return out
+
+
+def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Sum over the last axis of products: (M, n, 3) . (M, m, 3) -> (M, n + m - 1)."""
+    out = poly_mul(x[:, :, 0], y[:, :, 0])
+    for d in range(1, x.shape[2]):
+        out = _add(out, poly_mul(x[:, :, d], y[:, :, d]))
+    return out
+
+
+def _cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    comps = [
+        _add(poly_mul(x[:, :, 1], y[:, :, 2]), -poly_mul(x[:, :, 2], y[:, :, 1])),
+        _add(poly_mul(x[:, :, 2], y[:, :, 0]), -poly_mul(x[:, :, 0], y[:, :, 2])),
+        _add(poly_mul(x[:, :, 0], y[:, :, 1]), -poly_mul(x[:, :, 1], y[:, :, 0])),
+    ]
+    return np.stack(comps, axis=-1)
+
+
+_BERNSTEIN: dict[int, np.ndarray] = {}
+
+
+def bernstein_range(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of ``M`` polynomials (M, n) on ``s in [0, 1]``, shape (M,) each.
+
+    The smallest and largest Bernstein coefficients bound a polynomial on the unit
+    interval (the convex-hull property): ``b_k = sum_{j <= k} C(k, j) / C(n, j) a_j``.
+    """
+    n = a.shape[1]
+    if n not in _BERNSTEIN:
+        w = np.zeros((n, n))
+        for k in range(n):
+            for j in range(k + 1):
+                w[k, j] = math.comb(k, j) / math.comb(n - 1, j)
+        _BERNSTEIN[n] = w
+    b = a @ _BERNSTEIN[n].T
+    return b.min(axis=1), b.max(axis=1)
+
+
+def _horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Values of (M, n, ...) polynomials at (M, C) points -> (M, C, ...)."""
+    extra = (None,) * (c.ndim - 2)
+    ss = s[(..., *extra)]
+    out = np.broadcast_to(c[:, None, -1], (c.shape[0], s.shape[1], *c.shape[2:])).copy()
+    for j in range(c.shape[1] - 2, -1, -1):
+        out *= ss
+        out += c[:, None, j]
+    return out
+
+
+# ---------------------------------------------------------------------- tables
+_SPLIT: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _split_matrices(n: int, parts: int) -> np.ndarray:
+    """(parts, n, n): coefficients of ``p((i + u) / parts)`` in ``u`` from those of ``p(s)``."""
+    key = (n, parts)
+    if key not in _SPLIT:
+        out = np.zeros((parts, n, n))
+        h = 1.0 / parts
+        for i in range(parts):
+            a = i * h
+            for j in range(n):
+                for k in range(j, n):
+                    out[i, j, k] = math.comb(k, j) * a ** (k - j) * h**j
+        _SPLIT[key] = out
+    return _SPLIT[key]
+
+
+def _split(c: np.ndarray, parts: int) -> np.ndarray:
+    """Re-expand (M, n, ...) piece polynomials on ``parts`` equal sub-pieces each."""
+    mats = _split_matrices(c.shape[1], parts)
+    out = np.einsum("pjk,mk...->mpj...", mats, c)
+    return out.reshape(c.shape[0] * parts, *c.shape[1:])
+
+
+class PieceTables:
+    """Normalised-time tables of a trajectory's derivatives, with lazily built products.
+
+    Build with :meth:`from_trajectory`. ``tables[k]`` (k = 1, 2, 3) has shape
+    (M, n, A): derivative k of the A <= 3 position axes as polynomials in ``s`` on
+    each piece; ``yaw`` (M, n) is the yaw rate (zero without a yaw axis).
+    """
+
+    def __init__(self, starts, durations, tables: dict, gravity: float, span: float) -> None:
+        self.starts = starts
+        self.durations = durations
+        self.gravity = gravity
+        self.span = span
+        self.num_pieces = starts.size
+        self._cache: dict = dict(tables)
+
+    @classmethod
+    def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> PieceTables:
+        """Tables of a trajectory: axes 0..2 are x, y, z (m), axis 3 (if any) the yaw (rad)."""
+        dur = trajectory.durations
+        axes = slice(0, min(3, trajectory.dimension))
+        tables = {}
+        for k in (1, 2, 3):
+            c = trajectory.derivative(k).coefficients
+            scale = dur[:, None] ** np.arange(c.shape[1])
+            tables[k] = c[:, :, axes] * scale[:, :, None]
+            if k == 1:
+                has_yaw = trajectory.dimension >= 4
+                tables["yaw"] = c[:, :, 3] * scale if has_yaw else np.zeros((dur.size, 1))
+        return cls(trajectory.breaks[:-1], dur, tables, gravity, trajectory.duration)
+
+    def derivative(self, k: int) -> np.ndarray:
+        """Derivative ``k`` (1, 2 or 3) of the position axes in ``s``, shape (M, n, A)."""
+        return self._cache[k]
+
+    def yaw_rate(self) -> np.ndarray:
+        """``psi'`` in ``s``, shape (M, n); zero when the trajectory has no yaw axis."""
+        return self._cache["yaw"]
+
+    def product(self, name: str) -> np.ndarray:
+        """``thrust`` (M, n, 3), ``P``, ``N`` (M, n) polynomials, built once."""
+        if name not in self._cache:
+            if name == "thrust":
+                t = self.derivative(2).copy()
+                t[:, 0, 2] += self.gravity
+                value = t
+            elif name == "P":
+                t = self.product("thrust")
+                value = _dot(t, t)
+            else:  # "N"
+                c = _cross(self.product("thrust"), self.derivative(3))
+                value = _dot(c, c)
+            self._cache[name] = value
+        return self._cache[name]
+
+    def values(self, k: int, s: np.ndarray) -> np.ndarray:
+        """Derivative ``k`` of the position axes at points ``s`` (M, C) -> (M, C, A)."""
+        return _horner(self.derivative(k), s)
+
+    def thrust_values(self, s: np.ndarray) -> np.ndarray:
+        """The thrust vector ``r'' + g e3`` at ``s`` (M, C) -> (M, C, 3), m/s^2."""
+        return _horner(self.product("thrust"), s)
+
+    def take(self, pieces: np.ndarray) -> PieceTables:
+        """The tables of some pieces only (products kept)."""
+        tables = {k: v[pieces] for k, v in self._cache.items()}
+        return PieceTables(self.starts[pieces], self.durations[pieces], tables, self.gravity,
+                           self.span)  # fmt: skip
+
+    def scaled(self, factor: float) -> PieceTables:
+        """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
+        tables = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
+        tables["yaw"] = self._cache["yaw"] / factor
+        t0 = self.starts[0] if self.num_pieces else 0.0
+        return PieceTables(t0 + (self.starts - t0) * factor, self.durations * factor, tables,
+                           self.gravity, self.span * factor)  # fmt: skip
+
+    def split(self, parts: int) -> PieceTables:
+        """Every piece cut into ``parts`` equal sub-pieces (products rebuilt on demand)."""
+        tables = {k: _split(self._cache[k], parts) for k in (1, 2, 3, "yaw")}
+        dur = np.repeat(self.durations / parts, parts)
+        starts = (self.starts[:, None] + self.durations[:, None] * np.arange(parts) / parts).ravel()
+        return PieceTables(starts, dur, tables, self.gravity, self.span)
+
+
+# ---------------------------------------------------------------------- kinds
+class LimitKind:
+    """One limited quantity: its measure, critical and crossing polynomials.
+
+    ``bound`` is the upper bound, ``lower`` the lower one (thrust only, else None).
+    """
+
+    unit = ""
+
+    def __init__(self, name: str, bound: float, lower: float | None = None, *, param=None) -> None:
+        self.name = name
+        self.bound = bound
+        self.lower = lower
+        self.param = param
+
+    def measure(self, tables: PieceTables, s: np.ndarray) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+    def critical(self, tables: PieceTables) -> list[np.ndarray]:  # pragma: no cover
+        raise NotImplementedError
+
+    def upper_bound(self, tables: PieceTables) -> np.ndarray:  # pragma: no cover
+        """A bound (M,) on the measure over each piece, cheap and conservative."""
+        raise NotImplementedError
+
+    def lower_bound(self, tables: PieceTables) -> np.ndarray:
+        """A lower bound (M,) on the measure over each piece (two-sided limits)."""
+        return np.zeros(tables.num_pieces)
+
+    def crossing(self, tables: PieceTables) -> list[np.ndarray]:  # pragma: no cover
+        raise NotImplementedError
+
+
+class _Norm(LimitKind):
+    """``|r^(k)|`` with ``k = param``."""
+
+    def measure(self, tables, s):
+        return np.linalg.norm(tables.values(self.param, s), axis=-1)
+
+    def _square(self, tables):
+        x = tables.derivative(self.param)
+        return _dot(x, x)
+
+    def critical(self, tables):
+        return [poly_derivative(self._square(tables))]
+
+    def upper_bound(self, tables):
+        return np.sqrt(np.maximum(bernstein_range(self._square(tables))[1], 0.0))
+
+    def crossing(self, tables):
+        return [poly_add_constant(self._square(tables), -self.bound**2)]
+
+
+class _Box(LimitKind):
+    """``max_d |r_d^(k)| / box_d``: ``param = (k, box)``, bound 1."""
+
+    def measure(self, tables, s):
+        k, box = self.param
+        v = tables.values(k, s)
+        return np.max(np.abs(v) / np.asarray(box)[: v.shape[-1]], axis=-1)
+
+    def critical(self, tables):
+        x = tables.derivative(self.param[0])
+        return [poly_derivative(x[:, :, d]) for d in range(x.shape[2])]
+
+    def upper_bound(self, tables):
+        k, box = self.param
+        x = tables.derivative(k)
+        out = np.zeros(tables.num_pieces)
+        for d in range(x.shape[2]):
+            lo, hi = bernstein_range(x[:, :, d])
+            out = np.maximum(out, np.maximum(-lo, hi) / box[d])
+        return out
+
+    def crossing(self, tables):
+        k, box = self.param
+        x = tables.derivative(k)
+        return [poly_add_constant(x[:, :, d], sign * box[d])
+                for d in range(x.shape[2]) for sign in (-1.0, 1.0)]  # fmt: skip
+
+
+class _Thrust(LimitKind):
+    unit = "m/s^2"
+
+    def measure(self, tables, s):
+        return np.linalg.norm(tables.thrust_values(s), axis=-1)
+
+    def critical(self, tables):
+        return [poly_derivative(tables.product("P"))]
+
+    def upper_bound(self, tables):
+        return np.sqrt(np.maximum(bernstein_range(tables.product("P"))[1], 0.0))
+
+    def lower_bound(self, tables):
+        return np.sqrt(np.maximum(bernstein_range(tables.product("P"))[0], 0.0))
+
+    def crossing(self, tables):
+        p = tables.product("P")
+        out = [poly_add_constant(p, -self.bound**2)]
+        if self.lower:
+            out.append(poly_add_constant(p, -self.lower**2))
+        return out
+
+
+class _Tilt(LimitKind):
+    unit = "rad"
+
+    def measure(self, tables, s):
+        t = tables.thrust_values(s)
+        return np.arctan2(np.hypot(t[..., 0], t[..., 1]), t[..., 2])
+
+    def critical(self, tables):
+        tz = tables.product("thrust")[:, :, 2]
+        p = tables.product("P")
+        return [_add(2.0 * poly_mul(poly_derivative(tz), p), -poly_mul(tz, poly_derivative(p)))]
+
+    def upper_bound(self, tables):
+        # tan(tilt) = |t_xy| / t_z <= sqrt(max |t_xy|^2) / min t_z when min t_z > 0
+        t = tables.product("thrust")
+        tz_lo = bernstein_range(t[:, :, 2])[0]
+        xy_hi = bernstein_range(_dot(t[:, :, :2], t[:, :, :2]))[1]
+        bound = np.arctan2(np.sqrt(np.maximum(xy_hi, 0.0)), tz_lo)
+        return np.where(tz_lo > 0, bound, np.pi)
+
+    def crossing(self, tables):
+        tz = tables.product("thrust")[:, :, 2]
+        p = tables.product("P")
+        return [_add(poly_mul(tz, tz), -math.cos(self.bound) ** 2 * p), tz]
+
+
+class _BodyRate(LimitKind):
+    unit = "rad/s"
+
+    def measure(self, tables, s):
+        t = tables.thrust_values(s)
+        j = tables.values(3, s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.linalg.norm(np.cross(t, j), axis=-1) / np.sum(t * t, axis=-1)
+
+    def critical(self, tables):
+        n, p = tables.product("N"), tables.product("P")
+        return [_add(poly_mul(poly_derivative(n), p), -2.0 * poly_mul(n, poly_derivative(p)))]
+
+    def upper_bound(self, tables):
+        n_hi = bernstein_range(tables.product("N"))[1]
+        p_lo = bernstein_range(tables.product("P"))[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(p_lo > 0, np.sqrt(np.maximum(n_hi, 0.0)) / p_lo, np.inf)
+
+    def crossing(self, tables):
+        n, p = tables.product("N"), tables.product("P")
+        return [_add(n, -self.bound**2 * poly_mul(p, p))]
+
+
+class _YawRate(LimitKind):
+    unit = "rad/s"
+
+    def measure(self, tables, s):
+        return np.abs(_horner(tables.yaw_rate(), s))
+
+    def critical(self, tables):
+        return [poly_derivative(tables.yaw_rate())]
+
+    def upper_bound(self, tables):
+        lo, hi = bernstein_range(tables.yaw_rate())
+        return np.maximum(-lo, hi)
+
+    def crossing(self, tables):
+        y = tables.yaw_rate()
+        return [poly_add_constant(y, -self.bound), poly_add_constant(y, self.bound)]
+
+
+def _norm_kind(unit: str):
+    return type(f"_Norm_{unit}", (_Norm,), {"unit": unit})
+
+
+KINDS = {
+    "speed": (_norm_kind("m/s"), 1),
+    "acceleration": (_norm_kind("m/s^2"), 2),
+    "jerk": (_norm_kind("m/s^3"), 3),
+    "velocity_box": (_Box, 1),
+    "acceleration_box": (_Box, 2),
+    "jerk_box": (_Box, 3),
+    "tilt": (_Tilt, None),
+    "thrust": (_Thrust, None),
+    "body_rate": (_BodyRate, None),
+    "yaw_rate": (_YawRate, None),
+}
+"""Each check's class and the derivative it limits (None for the algebraic ones)."""

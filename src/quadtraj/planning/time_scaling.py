@@ -1,0 +1,205 @@
+"""Uniform time scaling: the smallest stretch of a trajectory that meets its limits.
+
+Flying the same path ``k`` times slower (:meth:`PiecewisePolynomial.scale_time`)
+divides derivative ``n`` by ``k**n``. The limits on speed, acceleration, jerk (norms and
+boxes) and yaw rate are therefore met exactly from ``k_n = (peak_n / bound_n)**(1/n)``
+on, in closed form. Thrust, tilt and body rate involve gravity and are not homogeneous in
+``k``: with ``u = 1 / k**2`` the thrust vector is ``g e3 + u r''``, a point moving along a
+straight line from ``g e3``, so
+
+* its tilt from vertical grows monotonically with ``u`` (a tilt bound holds for every
+  ``k`` above a threshold), and
+* its length is convex in ``u`` with value ``g`` at ``u = 0`` (so does an upper thrust
+  bound above ``g``);
+
+the lower thrust bound and the body rate have no such guarantee. Above the closed-form
+``k_h`` the smallest stretch is found on the exact margin ``f(k)`` of those limits (the
+exact check of :mod:`quadtraj.planning.limit_check` at each trial): doubling from ``k_h``
+until ``f >= 0``, then Brent's method on the last bracket to ``1e-13`` relative, and the
+returned factor is the first one above the root that the exact check accepts. For the
+monotone limits this is the smallest feasible stretch; for the others it is the
+smallest one within the bracket that doubling found.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import InfeasibleError, InvalidInputError
+from ..polynomial import PiecewisePolynomial
+from ..vehicle.params import VehicleParams
+from .limit_check import LimitsReport, check_limits, limit_kinds, resolve_limits, run_check
+from .limit_polynomials import PieceTables
+from .limits import Limits
+
+__all__ = ["ScaledTrajectory", "scale_to_limits"]
+
+#: The derivative each homogeneous limit bounds (yaw rate: the first).
+_ORDERS = {"speed": 1, "acceleration": 2, "jerk": 3, "velocity_box": 1, "acceleration_box": 2,
+           "jerk_box": 3, "yaw_rate": 1}  # fmt: skip
+_GRAVITY_LIMITS = ("tilt", "thrust", "body_rate")
+#: Doublings (or halvings) of the stretch tried before giving up: a factor of 2**60.
+MAX_DOUBLINGS = 60
+
+
+@dataclass(frozen=True)
+class ScaledTrajectory:
+    """The result of :func:`scale_to_limits`.
+
+    Attributes
+    ----------
+    factor : float
+        The stretch ``k``: the new trajectory is ``traj.scale_time(k)`` (``k > 1`` slower,
+        ``k < 1`` faster).
+    trajectory : PiecewisePolynomial
+        The stretched trajectory.
+    report : LimitsReport
+        :func:`check_limits` of the stretched trajectory (``report.ok`` is true).
+    binding : str
+        The limit that sets the factor.
+    evaluations : int
+        Exact checks of the gravity-dependent limits made by the 1-D search.
+    """
+
+    factor: float
+    trajectory: PiecewisePolynomial
+    report: LimitsReport
+    binding: str
+    evaluations: int
+
+
+def _homogeneous(tables: PieceTables, limits: Limits) -> tuple[float, str]:
+    """The closed-form smallest stretch of the homogeneous limits and which one sets it."""
+    best, name = 0.0, ""
+    for kind in limit_kinds(limits, [n for n in limits.names if n in _ORDERS]):
+        peak = run_check(kind, tables, intervals=False).peak
+        k = (peak / kind.bound) ** (1.0 / _ORDERS[kind.name]) if peak > 0 else 0.0
+        if k > best:
+            best, name = k, kind.name
+    return best, name
+
+
+class _Margin:
+    """The smallest relative margin of the gravity-dependent limits at a stretch."""
+
+    def __init__(self, tables: PieceTables, limits: Limits) -> None:
+        self.tables = tables
+        self.kinds = limit_kinds(limits, [n for n in limits.names if n in _GRAVITY_LIMITS])
+        self.count = 0
+        self.worst = ""
+
+    def __call__(self, k: float) -> float:
+        self.count += 1
+        scaled = self.tables.scaled(k)
+        worst = math.inf
+        for kind in self.kinds:
+            c = run_check(kind, scaled, intervals=False)
+            if c.margin / kind.bound < worst:
+                worst, self.worst = c.margin / kind.bound, kind.name
+        return worst
+
+
+def _bracket(margin: _Margin, k_h: float) -> tuple[float, float]:
+    """``(a, b)``: margin(a) < 0 <= margin(b), b <= 2 a, a >= k_h (a = b when k_h works)."""
+    if k_h > 0:
+        if margin(k_h) >= 0:
+            return k_h, k_h
+        a = k_h
+    else:
+        a = 1.0
+        if margin(a) >= 0:
+            for _ in range(MAX_DOUBLINGS):
+                if margin(a / 2) < 0:
+                    return a / 2, a
+                a /= 2
+            raise InvalidInputError(
+                "the limits allow any speed-up of this trajectory: no smallest stretch exists"
+            )
+    for _ in range(MAX_DOUBLINGS):
+        if margin(2 * a) >= 0:
+            return a, 2 * a
+        a *= 2
+    raise InfeasibleError(
+        f"no time stretch up to {a:.3g} meets the `{margin.worst}` limit (a thrust range that "
+        "excludes g cannot be met by slowing down)"
+    )
+
+
+def scale_to_limits(
+    traj: PiecewisePolynomial, limits: Limits | None, vehicle: VehicleParams | None = None
+) -> ScaledTrajectory:
+    """The smallest uniform time stretch of a trajectory that meets every limit.
+
+    Parameters
+    ----------
+    traj : PiecewisePolynomial
+        The trajectory (x, y, z in axes 0..2, m; yaw in axis 3, rad).
+    limits, vehicle
+        As in :func:`quadtraj.check_limits`.
+
+    Returns
+    -------
+    ScaledTrajectory
+        ``.factor`` and the stretched ``.trajectory`` with its limit report. See the
+        module notes for the method; the factor is exact to about 1e-12 relative.
+
+    Raises
+    ------
+    InfeasibleError
+        When no stretch meets the limits: a thrust range that does not contain ``g``,
+        or a bound no stretch within a factor ``2**60`` reaches.
+    InvalidInputError
+        Bad arguments, or limits that bound nothing that depends on the stretch.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from quadtraj import Limits, PiecewisePolynomial, scale_to_limits
+    >>> line = PiecewisePolynomial([0.0, 1.0], np.array([[[0.0, 0, 0], [2.0, 0, 0]]]))
+    >>> round(scale_to_limits(line, Limits(max_speed=0.5)).factor, 12)
+    4.0
+    """
+    limits, g = resolve_limits(traj, limits, vehicle)
+    if not limits.names:
+        raise InvalidInputError("`limits` bounds nothing: give at least one limit")
+    if limits.thrust_range is not None and not limits.thrust_range[0] < g < limits.thrust_range[1]:
+        raise InfeasibleError(
+            f"`thrust_range`={list(limits.thrust_range)} m/s^2 does not contain g={g!r}: "
+            "no time stretch meets it"
+        )
+    tables = PieceTables.from_trajectory(traj, g)
+    k_h, binding = _homogeneous(tables, limits)
+    margin = _Margin(tables, limits)
+    k = k_h
+    if margin.kinds:
+        a, b = _bracket(margin, k_h)
+        k = b if a == b else _solve(margin, a, b)
+        if k > k_h:
+            binding = margin.worst or binding
+    if k <= 0:
+        raise InvalidInputError("the limits bound no derivative of this trajectory: no stretch is needed")
+    scaled = traj.scale_time(k)
+    report = check_limits(scaled, limits)
+    for _ in range(8):  # rounding: step to the first factor the exact check accepts
+        if report.ok:
+            break
+        k *= 1.0 + 1e-12
+        scaled = traj.scale_time(k)
+        report = check_limits(scaled, limits)
+    if not report.ok:
+        raise InfeasibleError(f"no stretch near {k!r} meets the limits {list(report.violated)}")
+    return ScaledTrajectory(k, scaled, report, binding, margin.count)
+
+
+def _solve(margin: _Margin, a: float, b: float) -> float:
+    """The root of the margin in ``[a, b]`` (margin(a) < 0 <= margin(b)), feasible side."""
+    from scipy.optimize import brentq
+
+    root = brentq(margin, a, b, xtol=1e-14 * b, rtol=1e-13, maxiter=200)
+    k = root
+    for _ in range(8):
+        if margin(k) >= 0:
+            return k
+        k *= 1.0 + 1e-13
+    return b
