@@ -270,6 +270,11 @@ class LimitKind:
         raise NotImplementedError
 
 
+def _thrust_vanishes(t: np.ndarray, gravity: float) -> np.ndarray:
+    """Where the thrust vector is below 1e-9 g: the attitude is undefined (free fall)."""
+    return np.sum(t * t, axis=-1) < (1e-9 * gravity) ** 2
+
+
 class _Norm(LimitKind):
     """``|r^(k)|`` with ``k = param``."""
 
@@ -346,7 +351,8 @@ class _Tilt(LimitKind):
 
     def measure(self, tables, s):
         t = tables.thrust_values(s)
-        return np.arctan2(np.hypot(t[..., 0], t[..., 1]), t[..., 2])
+        tilt = np.arctan2(np.hypot(t[..., 0], t[..., 1]), t[..., 2])
+        return np.where(_thrust_vanishes(t, tables.gravity), np.nan, tilt)
 
     def critical(self, tables):
         tz = tables.product("thrust")[:, :, 2]
@@ -374,7 +380,8 @@ class _BodyRate(LimitKind):
         t = tables.thrust_values(s)
         j = tables.values(3, s)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.linalg.norm(np.cross(t, j), axis=-1) / np.sum(t * t, axis=-1)
+            rate = np.linalg.norm(np.cross(t, j), axis=-1) / np.sum(t * t, axis=-1)
+        return np.where(_thrust_vanishes(t, tables.gravity), np.nan, rate)
 
     def critical(self, tables):
         n, p = tables.product("N"), tables.product("P")
