@@ -43,6 +43,7 @@ from .missions import (
     PlannedMission,
     mission_controller,
     mission_hoops,
+    mission_limits,
     mission_simulation_options,
     mission_vehicle,
     plan_mission,
@@ -132,17 +133,52 @@ def _summary_lines(s: dict) -> list[str]:
     return lines
 
 
+def _limits_summary(traj: PiecewisePolynomial, limits) -> dict:
+    from .planning.limit_check import check_limits
+
+    report = check_limits(traj, limits)
+    checks = {name: {"peak": c.peak, "time_s": c.peak_time, "limit": c.limit, "unit": c.unit,
+                     "margin": c.margin, "ok": c.ok, "violations_s": c.violations.tolist()}
+              for name, c in report.checks.items()}  # fmt: skip
+    if "thrust" in report.checks:
+        c = report["thrust"]
+        checks["thrust"].update(trough=c.trough, trough_time_s=c.trough_time, lower_limit=c.lower_limit)
+    return {"name": limits.name, "ok": report.ok, "checks": checks}
+
+
+def _limits_lines(s: dict) -> list[str]:
+    bad = [n for n, c in s["checks"].items() if not c["ok"]]
+    label = f"{s['name']}: " if s["name"] else ""
+    lines = [f"limits        {label}{'all met' if s['ok'] else 'VIOLATED: ' + ', '.join(bad)}"]
+    for name, c in s["checks"].items():
+        unit = f" {c['unit']}" if c["unit"] else " x box"
+        text = (f"  {name:<16} peak {c['peak']:.4g}{unit} at {c['time_s']:.3f} s, "
+                f"limit {c['limit']:.4g}{unit}, margin {c['margin']:.3g}")  # fmt: skip
+        if "lower_limit" in c:
+            text += f", low {c['trough']:.4g} (>= {c['lower_limit']:.4g})"
+        if c["violations_s"]:
+            spans = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in c["violations_s"][:3])
+            more = len(c["violations_s"]) - 3
+            text += f"; violated on {spans}{f' and {more} more' if more > 0 else ''} s"
+        lines.append(text)
+    return lines
+
+
 # ---------------------------------------------------------------------- subcommands
 def _cmd_plan(args, out: _Output) -> int:
     mission = load_mission(args.mission)
     planned = plan_mission(mission)
     hoops = mission_hoops(mission, planned.trajectory)
     summary = _trajectory_summary(planned.trajectory, planned, hoops)
+    limits = mission_limits(mission)
+    if limits is not None:
+        summary["limits"] = _limits_summary(planned.trajectory, limits)
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
     write_trajectory(planned.trajectory, args.output, metadata=meta)
     summary["output"] = str(args.output)
-    out.emit(summary, [*_summary_lines(summary), f"wrote         {args.output}"])
+    lines = _summary_lines(summary) + (_limits_lines(summary["limits"]) if limits else [])
+    out.emit(summary, [*lines, f"wrote         {args.output}"])
     return 0
 
 

@@ -19,10 +19,12 @@ import numpy as np
 
 from .control.geometric import GeometricController
 from .control.pd import PDController, PDGains
+from .errors import InvalidInputError
 from .io.mission import Mission, MissionError, TimingSpec
 from .planning.allocation import allocate_times
 from .planning.hoops import Hoop
 from .planning.initial_guess import constant_speed_durations
+from .planning.limits import LIMIT_PRESETS, Limits
 from .planning.plan import plan
 from .polynomial import PiecewisePolynomial
 from .vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
@@ -33,6 +35,7 @@ __all__ = [
     "PlannedMission",
     "mission_controller",
     "mission_hoops",
+    "mission_limits",
     "mission_simulation_options",
     "mission_vehicle",
     "plan_mission",
@@ -120,6 +123,27 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
         )
     base = VEHICLE_PRESETS[spec.preset]
     return base.replace(**params) if params else base
+
+
+def mission_limits(mission: Mission) -> Limits | None:
+    """The mission's limits: a preset of :data:`~quadtraj.planning.limits.LIMIT_PRESETS`
+    with the given bounds replacing its own, or the bounds alone; None without a block."""
+    spec = mission.limits
+    if spec is None:
+        return None
+    where = f"{mission.source or '<mission>'}: limits"
+    if spec.preset is not None and spec.preset not in LIMIT_PRESETS:
+        raise MissionError(
+            f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {spec.preset!r}"
+        )
+    base = LIMIT_PRESETS[spec.preset] if spec.preset is not None else Limits(name="mission")
+    if not spec.params:
+        return base
+    name = f"{base.name} (adjusted)" if spec.preset is not None else base.name
+    try:
+        return base.replace(name=name, **dict(spec.params))
+    except InvalidInputError as exc:
+        raise MissionError(f"{where}: {exc}") from None
 
 
 def mission_controller(mission: Mission, kind: str | None):

@@ -347,6 +347,17 @@ class Parser:
         preset = self.text(d.pop("preset", None), "vehicle.preset")
         return VehicleSpec(preset=preset, params=freeze(self.named_values(d, "vehicle")))
 
+    def limits(self, value):
+        from .mission import LIMIT_KEYS, LimitsSpec
+
+        if value is None:
+            return None
+        if isinstance(value, str):
+            return LimitsSpec(preset=value)
+        d = self.mapping(value, "limits", allowed=("preset", *LIMIT_KEYS))
+        preset = self.text(d.pop("preset", None), "limits.preset")
+        return LimitsSpec(preset=preset, params=freeze(self.named_values(d, "limits")))
+
     def controller(self, value):
         from .mission import ControllerSpec
 

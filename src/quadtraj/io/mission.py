@@ -25,6 +25,11 @@ A mission is YAML (or the same structure in JSON)::
       type: pd
       gains: {kp_position: [4.5, 4.5, 4.5], ...}
     simulation: {control_rate_hz: 500, duration: 6, after_end: hold}
+    limits:                    # a preset name (paper | crazyflie), or
+      preset: crazyflie        #   a preset and/or bounds (SI units, see quadtraj.Limits):
+      max_speed: 2.0           #   max_speed, max_acceleration, max_jerk, velocity_box,
+      max_tilt: 0.5            #   acceleration_box, jerk_box, max_tilt (rad), thrust_range
+                               #   (m/s^2), max_body_rate, max_yaw_rate (rad/s), gravity
 
 Derivatives are named ``velocity``, ``acceleration``, ``jerk`` or given by their order
 ``1 .. r-1`` (the higher ones are set by optimality); their vectors have one number per
@@ -59,8 +64,10 @@ from ._common import load_yaml, read_text
 from ._mission_parse import Parser, freeze, order_value, thaw
 
 __all__ = [
+    "LIMIT_KEYS",
     "ControllerSpec",
     "HoopSpec",
+    "LimitsSpec",
     "Mission",
     "MissionError",
     "SimulationSpec",
@@ -135,6 +142,19 @@ class VehicleSpec:
     params: MappingProxyType = field(default_factory=lambda: _EMPTY)
 
 
+#: The bounds a mission's ``limits`` block may give (the fields of :class:`quadtraj.Limits`).
+LIMIT_KEYS = ("max_speed", "max_acceleration", "max_jerk", "velocity_box", "acceleration_box",
+              "jerk_box", "max_tilt", "thrust_range", "max_body_rate", "max_yaw_rate", "gravity")
+
+
+@dataclass(frozen=True)
+class LimitsSpec:
+    """Limits: a preset name and/or bounds (SI units) that override it."""
+
+    preset: str | None = None
+    params: MappingProxyType = field(default_factory=lambda: _EMPTY)
+
+
 @dataclass(frozen=True)
 class ControllerSpec:
     """A controller: its type (``pd`` or ``geometric``), gains and options."""
@@ -189,7 +209,7 @@ class Mission:
     start, end : "rest", "free" or mapping {derivative order: D-vector}
     derivatives : mapping {node: {derivative order: D-vector}}
     hoops : tuple of HoopSpec
-    vehicle, controller, simulation : spec or None
+    vehicle, controller, simulation, limits : spec or None
     name, description : str or None
     source : str or None
         Where the mission came from (not compared).
@@ -208,6 +228,7 @@ class Mission:
     name: str | None = None
     description: str | None = None
     source: str | None = field(default=None, compare=False)
+    limits: LimitsSpec | None = None
 
     @property
     def dimension(self) -> int:
@@ -295,7 +316,7 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     p = Parser(source, MissionError)
     root = p.mapping(data, "", required=("waypoints",), allowed=(
         "version", "name", "description", "waypoints", "times", "order", "start", "end",
-        "derivatives", "timing", "hoops", "vehicle", "controller", "simulation"))
+        "derivatives", "timing", "hoops", "vehicle", "controller", "simulation", "limits"))
     if root.get("version", 1) != 1:
         p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
     order = order_value(p, root.get("order", "snap"))
@@ -322,6 +343,7 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
         name=p.text(root.get("name"), "name"),
         description=p.text(root.get("description"), "description"),
         source=source,
+        limits=p.limits(root.get("limits")),
     )
 
 
@@ -430,6 +452,8 @@ def mission_to_dict(mission: Mission) -> dict:
             "control_rate_hz": s.control_rate_hz, "integrator_step": s.integrator_step,
             "duration": s.duration, "after_end": s.after_end, "seed": s.seed,
             "initial_offset": s.initial_offset and list(s.initial_offset)})
+    if mission.limits is not None:
+        out["limits"] = _drop_none({"preset": mission.limits.preset, **thaw(mission.limits.params)})
     return out
 
 
