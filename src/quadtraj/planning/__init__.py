@@ -6,6 +6,7 @@ from .hoops import Hoop, HoopCheck, HoopCrossing, HoopPassage, check_hoops, plan
 from .initial_guess import constant_speed_durations, nfabian_durations, trapezoidal_durations
 from .limit_check import LimitCheck, LimitsReport, check_limits
 from .limits import CRAZYFLIE_2_LIMITS, LIMIT_PRESETS, PAPER_VEHICLE_LIMITS, Limits
+from .min_time import LimitedAllocationResult, allocate_times_under_limits
 from .plan import plan, plan_batch
 from .problem import MinimumDerivativeProblem, parse_order
 from .result import BatchPlanResult, PlanResult
@@ -25,12 +26,14 @@ __all__ = [
     "HoopCrossing",
     "HoopPassage",
     "LimitCheck",
+    "LimitedAllocationResult",
     "Limits",
     "LimitsReport",
     "MinimumDerivativeProblem",
     "PlanResult",
     "ScaledTrajectory",
     "allocate_times",
+    "allocate_times_under_limits",
     "check_hoops",
     "check_limits",
     "constant_speed_durations",

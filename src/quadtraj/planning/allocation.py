@@ -250,6 +250,7 @@ def allocate_times(
     start_time: float = 0.0,
     tol: float = KKT_TOLERANCE,
     max_iterations: int | None = None,
+    limits=None,
 ) -> AllocationResult:
     """Minimise energy plus weighted total time over the segment durations.
 
@@ -288,6 +289,11 @@ def allocate_times(
     max_iterations : int, optional
         Iteration limit of the first stage's SLSQP or of each L-BFGS-B round, a positive
         integer (default ``max(200, 5 (n - 1))``).
+    limits : quadtraj.Limits, optional
+        Bounds every segment must meet for all time. The problem is then solved by
+        :func:`quadtraj.planning.min_time.allocate_times_under_limits` (``time_weight=None``
+        minimises the total time) and its :class:`LimitedAllocationResult` is returned;
+        a total or its bound cannot be combined with limits.
 
     Returns
     -------
@@ -319,6 +325,10 @@ def allocate_times(
     >>> res.status, bool(res.kkt_residual < 1e-6)
     ('converged', True)
     """
+    if limits is not None:
+        return _under_limits(waypoints, order, time_weight, min_duration, max_duration,
+                             total_duration, max_total_duration, initial, start, end,
+                             derivatives, start_time, tol, max_iterations, limits)  # fmt: skip
     w = as_float_array("waypoints", waypoints, ndim=2)
     if w.shape[0] < 2:
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
@@ -346,6 +356,26 @@ def allocate_times(
     )
     t, run = optimise(energy, weight, lo, hi, t0, total, kind, tol=tol, maxiter=maxiter)
     return _finish(energy, weight, t, lo, hi, total, kind, run, tol)
+
+
+def _under_limits(waypoints, order, weight, lo, hi, total, max_total, initial, start, end,
+                  derivatives, start_time, tol, max_iterations, limits):
+    """``allocate_times(..., limits=...)``: the limited problem of :mod:`.min_time`."""
+    from .min_time import allocate_times_under_limits
+
+    if total is not None or max_total is not None:
+        raise InvalidInputError(
+            "`limits` cannot be combined with `total_duration` or `max_total_duration`; got "
+            f"{total!r} and {max_total!r}"
+        )
+    if isinstance(initial, str) and initial != "nfabian":
+        raise InvalidInputError(f"with `limits`, `initial` must be durations or 'nfabian'; got {initial!r}")
+    return allocate_times_under_limits(
+        waypoints, limits, order, time_weight=weight, min_duration=lo, max_duration=hi,
+        initial=None if isinstance(initial, str) else initial, start=start, end=end,
+        derivatives=derivatives, start_time=start_time, tol=tol,
+        max_iterations=100 if max_iterations is None else require_positive_int("max_iterations", max_iterations),
+    )  # fmt: skip
 
 
 def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResult:

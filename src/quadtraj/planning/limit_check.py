@@ -40,6 +40,7 @@ __all__ = [
     "limit_kinds",
     "resolve_limits",
     "run_check",
+    "segment_extremes",
 ]
 
 #: Excess over a bound, relative to it, below which a bound still counts as met.
@@ -334,6 +335,14 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
     found.flags.writeable = False
     return LimitCheck(kind.name, kind.unit, kind.bound, peak, peak_time, float(margin), found,
                       **extra)  # fmt: skip
+
+
+def segment_extremes(kind: LimitKind, tables: PieceTables) -> tuple[np.ndarray, np.ndarray]:
+    """Exact largest and smallest value of one limited quantity on every piece, (M,) each."""
+    s = _candidates(kind.critical(tables), tables.num_pieces)
+    valid = ~np.isnan(s)
+    values = _measure_checked(kind, tables, s, valid)
+    return np.where(valid, values, -np.inf).max(axis=1), np.where(valid, values, np.inf).min(axis=1)
 
 
 def check_limits(
