@@ -203,43 +203,47 @@ def _excess(kind: LimitKind, values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> list[tuple[float, float]]:
-    """Violation intervals (times) on the given pieces, from the crossing roots."""
+def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> np.ndarray:
+    """Violation intervals (times, shape (K, 2), sorted) on the given pieces.
+
+    Between consecutive crossing roots the excess keeps its sign, so a sub-interval
+    violates when its midpoint exceeds the bound; it is kept when its largest excess (the
+    midpoint or a critical point inside) is above the rounding tolerance.
+    """
     sub = tables.take(pieces)
-    cross = kind.crossing(sub)
     roots = []
-    for p in cross:
+    for p in kind.crossing(sub):
         raw = real_roots_unit_interval(p)
         roots.append(np.where(np.isnan(raw), np.nan, _polish(p, np.nan_to_num(raw, nan=0.5))))
-    bounds = np.concatenate([np.zeros((len(pieces), 1)), np.ones((len(pieces), 1)), *roots], axis=1)
+    r = len(pieces)
+    bounds = np.concatenate([np.zeros((r, 1)), np.ones((r, 1)), *roots], axis=1)
     bounds = np.sort(np.where(np.isnan(bounds), 1.0, bounds), axis=1)
     mids = 0.5 * (bounds[:, :-1] + bounds[:, 1:])
-    ex_mid = _excess(kind, kind.measure(sub, mids))
-    tol = RELATIVE_TOLERANCE * kind.bound
-    out = []
-    for row, piece in enumerate(pieces):
-        sc, ex_c = s_crit[piece], _excess(kind, v_crit[piece])
-        for k in np.nonzero(ex_mid[row] > 0)[0]:
-            a, b = bounds[row, k], bounds[row, k + 1]
-            inside = (sc >= a) & (sc <= b)
-            worst = max(float(ex_mid[row, k]), float(ex_c[inside].max(initial=-np.inf)))
-            if worst > tol:
-                t0, dt = tables.starts[piece], tables.durations[piece]
-                out.append((float(t0 + a * dt), float(t0 + b * dt)))
-    return out
+    worst = _excess(kind, kind.measure(sub, mids))
+    sc = np.where(np.isnan(s_crit[pieces]), -1.0, s_crit[pieces])
+    ex_c = np.where(np.isnan(s_crit[pieces]), -np.inf, _excess(kind, v_crit[pieces]))
+    # the sub-interval of each critical point: bounds[k] <= s <= bounds[k + 1]
+    k = np.clip((bounds[:, None, :] <= sc[:, :, None]).sum(axis=2) - 1, 0, bounds.shape[1] - 2)
+    rows = np.broadcast_to(np.arange(r)[:, None], k.shape)
+    ok = sc >= 0
+    peak_in = np.full(worst.shape, -np.inf)
+    np.maximum.at(peak_in, (rows[ok], k[ok]), ex_c[ok])
+    keep = (worst > 0) & (np.maximum(worst, peak_in) > RELATIVE_TOLERANCE * kind.bound)
+    i, j = np.nonzero(keep)
+    t0, dt = sub.starts[i], sub.durations[i]
+    out = np.column_stack([t0 + bounds[i, j] * dt, t0 + bounds[i, j + 1] * dt])
+    return out[np.argsort(out[:, 0], kind="stable")]
 
 
-def _merge(intervals: list[tuple[float, float]], span: float) -> np.ndarray:
-    if not intervals:
+def _merge(intervals: np.ndarray, span: float) -> np.ndarray:
+    """Merge sorted intervals (K, 2) that touch or overlap (within 1e-12 of the span)."""
+    if intervals.shape[0] == 0:
         return np.zeros((0, 2))
-    intervals.sort()
-    merged = [list(intervals[0])]
-    for a, b in intervals[1:]:
-        if a <= merged[-1][1] + 1e-12 * span:
-            merged[-1][1] = max(merged[-1][1], b)
-        else:
-            merged.append([a, b])
-    return np.array(merged)
+    ends = np.maximum.accumulate(intervals[:, 1])
+    new = np.r_[True, intervals[1:, 0] > ends[:-1] + 1e-12 * span]
+    starts = intervals[new, 0]
+    last = np.r_[np.nonzero(new)[0][1:] - 1, intervals.shape[0] - 1]
+    return np.column_stack([starts, ends[last]])
 
 
 def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid) -> np.ndarray:
