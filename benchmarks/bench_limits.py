@@ -89,12 +89,33 @@ def _sampled_check(traj, limits, n: int = 100_000) -> dict:
 
 def bench_check(repeat: int) -> list[dict]:
     traj = _walk(1000)
-    t_ours, report = _median(lambda: check_limits(traj, ALL), repeat)
     t_samp, sampled = _median(lambda: _sampled_check(traj, ALL), max(1, repeat // 3))
-    gaps = {k: report[k].peak - sampled[k] for k in sampled}
-    return [{"case": "check_limits, 1000 pieces, 10 limits", "ours_ms": 1e3 * t_ours,
-             "peer": "10^5-point sampling + flatness map", "peer_ms": 1e3 * t_samp,
-             "note": "exact peak - sampled peak: " + ", ".join(f"{k} {v:.1e}" for k, v in gaps.items())}]  # fmt: skip
+    rows = []
+    report = check_limits(traj, ALL)
+    # the same ten limits set 10% above this trajectory's peaks: all met (the common case)
+    loose = ALL.replace(**{f: _loosened(ALL, report, f) for f in _FIELDS})
+    for label, limits in (("violated on many pieces", ALL), ("all met", loose)):
+        t_ours, report = _median(lambda limits=limits: check_limits(traj, limits), repeat)
+        gaps = {k: report[k].peak - sampled[k] for k in sampled}
+        rows.append({"case": f"check_limits, 1000 pieces, 10 limits, {label}", "ours_ms": 1e3 * t_ours,
+                     "peer": "10^5-point sampling + flatness map", "peer_ms": 1e3 * t_samp,
+                     "note": "exact - sampled peak: " + ", ".join(f"{k} {v:.1e}" for k, v in gaps.items())})  # fmt: skip
+    return rows
+
+
+_FIELDS = {"max_speed": "speed", "max_acceleration": "acceleration", "max_jerk": "jerk",
+           "velocity_box": "velocity_box", "acceleration_box": "acceleration_box",
+           "jerk_box": "jerk_box", "max_tilt": "tilt", "max_body_rate": "body_rate",
+           "max_yaw_rate": "yaw_rate", "thrust_range": "thrust"}  # fmt: skip
+
+
+def _loosened(limits, report, field):
+    value, peak = getattr(limits, field), report[_FIELDS[field]].peak
+    if field.endswith("_box"):
+        return tuple(1.1 * peak * b for b in value)
+    if field == "thrust_range":
+        return (0.9 * report["thrust"].trough, 1.1 * peak)
+    return min(1.1 * peak, 3.14) if field == "max_tilt" else 1.1 * peak
 
 
 def bench_scale(repeat: int) -> list[dict]:
