@@ -1,6 +1,7 @@
 """Planning: minimum-derivative trajectories through waypoints, their timing and hoops."""
 
 from .allocation import AllocationResult, allocate_times
+from .corridors import Box, CorridorPlan, Polytope, plan_in_corridors
 from .gates import GatePlan, plan_through_hoops
 from .hoops import Hoop, HoopCheck, HoopCrossing, HoopPassage, check_hoops, plane_crossings
 from .initial_guess import constant_speed_durations, nfabian_durations, trapezoidal_durations
@@ -20,6 +21,8 @@ __all__ = [
     "PAPER_VEHICLE_LIMITS",
     "AllocationResult",
     "BatchPlanResult",
+    "Box",
+    "CorridorPlan",
     "GatePlan",
     "Hoop",
     "HoopCheck",
@@ -31,6 +34,7 @@ __all__ = [
     "LimitsReport",
     "MinimumDerivativeProblem",
     "PlanResult",
+    "Polytope",
     "ScaledTrajectory",
     "allocate_times",
     "allocate_times_under_limits",
@@ -42,6 +46,7 @@ __all__ = [
     "parse_order",
     "plan",
     "plan_batch",
+    "plan_in_corridors",
     "plan_through_hoops",
     "plane_crossings",
     "scale_to_limits",
