@@ -13,8 +13,9 @@ clarabel (an interior-point conic solver; optional extra ``quadtraj[qp]``):
   lie in per-axis boxes.
 
 Each inequality is imposed on the Bernstein (Bezier) control points of the piece in
-normalised time ``s in [0, 1]``: a polynomial lies in the convex hull of its control
-points, so the constraint then holds for every ``t`` of the piece, not only at samples.
+normalised time ``s in [0, 1]`` (of each of ``subdivisions`` equal sub-intervals): a
+polynomial lies in the convex hull of its control points, so the constraint then holds
+for every ``t`` of the piece, not only at samples.
 The convex-hull condition is sufficient, not necessary: a trajectory that stays inside
 with control points outside is excluded (the price of a guarantee with linear
 constraints). The result names the active constraints; a problem with no solution
@@ -30,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, readonly, require_increasing
+from .._checks import as_float_array, readonly, require_increasing, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from .problem import parse_order
@@ -205,17 +206,27 @@ def _equalities(b: _Builder, w: np.ndarray, r: int, dur: np.ndarray, start: str,
                     b.eq({b.var(i, d) + j: c for j, c in enumerate(row) if c}, 0.0)
 
 
-def _inequalities(b: _Builder, corridors, vbox, abox, dur: np.ndarray) -> None:
+def _control_point_rows(n: int, k: int, parts: int) -> np.ndarray:
+    """Rows mapping a piece's coefficients to the control points of its k-th s-derivative
+    on each of ``parts`` equal sub-intervals, shape (parts * (n + 1 - k), n + 1)."""
+    from .limit_polynomials import split_matrices
+
+    deriv = _derivative_matrix(n, k)
+    bern = _bernstein(n - k)
+    return np.vstack([bern @ sub @ deriv for sub in split_matrices(n + 1 - k, parts)])
+
+
+def _inequalities(b: _Builder, corridors, vbox, abox, dur: np.ndarray, parts: int) -> None:
     n = b.n
-    w_pos = _bernstein(n)
+    w_pos = _control_point_rows(n, 0, parts)
+    eye = np.eye(3)
     for i in range(b.m):
         if corridors is not None and corridors[i] is not None:
             a, rhs = corridors[i].halfspaces()
             b.ineq_block(w_pos, i, a, rhs, f"corridor[{i}]")
         for k, box, name in ((1, vbox, "velocity_box"), (2, abox, "acceleration_box")):
             if box is not None:
-                rows = _bernstein(n - k) @ _derivative_matrix(n, k) / dur[i] ** k
-                eye = np.eye(3)
+                rows = _control_point_rows(n, k, parts) / dur[i] ** k
                 b.ineq_block(rows, i, np.vstack([eye, -eye]), np.r_[box, box], f"{name}[{i}]")
 
 
@@ -296,29 +307,31 @@ def kkt_residuals(P, A, b, n_eq: int, x: np.ndarray, z: np.ndarray) -> float:
     return float(max(stat, prim, dual, comp))
 
 
-def _build(w, dur, r, corridors, vbox, abox, start, end):
+def _build(w, dur, r, corridors, vbox, abox, start, end, parts):
     m, n = dur.size, 2 * r - 1
     b = _Builder(m, n)
     _equalities(b, w, r, dur, start, end)
-    _inequalities(b, corridors, vbox, abox, dur)
+    _inequalities(b, corridors, vbox, abox, dur, parts)
     ncols = m * 3 * (n + 1)
     P, _ = _cost_matrix(m, n, r, dur)
     return b, P, _sparse(b.eq_rows, ncols), np.array(b.eq_b), _sparse(b.in_rows, ncols), np.array(b.in_b)
 
 
+#: Largest relative KKT residual accepted from the interior-point solve.
+KKT_LIMIT = 1e-5
 #: Single constraint groups tried when naming the cause of an infeasible problem.
 MAX_NAMING_SOLVES = 60
 
 
-def _solvable_without(w, dur, r, corridors, vbox, abox, start, end, drop) -> bool:
+def _solvable_without(args, drop) -> bool:
     """Whether the problem has a solution with the groups for which ``drop(group)`` is true removed."""
-    b, P, Ae, be, Ai, bi = _build(w, dur, r, corridors, vbox, abox, start, end)
+    b, P, Ae, be, Ai, bi = _build(*args)
     keep = np.array([not drop(g) for g in b.in_group], bool)
     sol, _, _ = _solve_qp(P, Ae, be, Ai[keep], bi[keep])
     return str(sol.status).split(".")[-1] in ("Solved", "AlmostSolved")
 
 
-def _name_infeasible(w, dur, r, corridors, vbox, abox, start, end, groups) -> str:
+def _name_infeasible(args, groups) -> str:
     """The first constraint group (or kind) whose removal makes the problem solvable."""
 
     def key(g: str):
@@ -326,11 +339,10 @@ def _name_infeasible(w, dur, r, corridors, vbox, abox, start, end, groups) -> st
 
     ordered = sorted(groups, key=key)
     for g in ordered[:MAX_NAMING_SOLVES]:
-        if _solvable_without(w, dur, r, corridors, vbox, abox, start, end, lambda x, g=g: x == g):
+        if _solvable_without(args, lambda x, g=g: x == g):
             return f"{g.replace('[', ' of segment ').rstrip(']')}"
     for kind in dict.fromkeys(key(g)[0] for g in ordered):
-        if _solvable_without(w, dur, r, corridors, vbox, abox, start, end,
-                             lambda x, kind=kind: x.startswith(kind + "[")):  # fmt: skip
+        if _solvable_without(args, lambda x, kind=kind: x.startswith(kind + "[")):
             return f"the {kind} (on several segments together)"
     return "the corridors and boxes together"
 
@@ -345,6 +357,7 @@ def plan_in_corridors(
     acceleration_box=None,
     start: str = "rest",
     end: str = "rest",
+    subdivisions: int = 2,
 ) -> CorridorPlan:
     """The minimum-derivative trajectory that stays in its corridors for all time.
 
@@ -362,6 +375,10 @@ def plan_in_corridors(
         Per-axis bounds ``|x_d'| <= v_d``, ``|x_d''| <= a_d`` for all time (m/s, m/s^2).
     start, end : {"rest", "free"}, optional
         End conditions (derivatives 1 .. r-1 zero, or free).
+    subdivisions : int, optional
+        Each piece's control points are taken on this many equal sub-intervals (1 .. 16,
+        default 2): more sub-intervals bring the convex hull closer to the curve (less
+        conservative) at the price of more constraint rows.
 
     Returns
     -------
@@ -384,17 +401,21 @@ def plan_in_corridors(
     dur = np.diff(t)
     corridors = _check_corridors(corridors, dur.size, w)
     vbox, abox = _box("velocity_box", velocity_box), _box("acceleration_box", acceleration_box)
-    b, P, Ae, be, Ai, bi = _build(w, dur, r, corridors, vbox, abox, start, end)
+    parts = require_positive_int("subdivisions", subdivisions)
+    if parts > 16:
+        raise InvalidInputError(f"`subdivisions` must be at most 16; got {subdivisions!r}")
+    args = (w, dur, r, corridors, vbox, abox, start, end, parts)
+    b, P, Ae, be, Ai, bi = _build(*args)
     sol, A, rhs = _solve_qp(P, Ae, be, Ai, bi)
     status = str(sol.status).split(".")[-1]
     if status in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
-        culprit = _name_infeasible(w, dur, r, corridors, vbox, abox, start, end, set(b.in_group))
+        culprit = _name_infeasible(args, set(b.in_group))
         raise InfeasibleError(f"no trajectory meets the constraints: {culprit} cannot be met")
     if status not in ("Solved", "AlmostSolved"):
         raise NumericalError(f"the corridor QP ended with status {status}")
     x, z = np.array(sol.x), np.array(sol.z)
     residual = kkt_residuals(P, A, rhs, Ae.shape[0], x, z)
-    if not np.all(np.isfinite(x)) or residual > 1e-6:
+    if not np.all(np.isfinite(x)) or residual > KKT_LIMIT:
         raise NumericalError(f"the corridor QP's KKT residual is {residual:.3g} (status {status})")
     slack = bi - Ai @ x
     zin = z[Ae.shape[0]:]

@@ -42,7 +42,8 @@ import numpy as np
 
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_range", "poly_add_constant", "poly_derivative", "poly_mul"]
+__all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_range", "poly_add_constant", "poly_derivative", "poly_mul",
+           "split_matrices"]
 
 
 # ---------------------------------------------------------------------- batched algebra
@@ -130,7 +131,7 @@ def _horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
 _SPLIT: dict[tuple[int, int], np.ndarray] = {}
 
 
-def _split_matrices(n: int, parts: int) -> np.ndarray:
+def split_matrices(n: int, parts: int) -> np.ndarray:
     """(parts, n, n): coefficients of ``p((i + u) / parts)`` in ``u`` from those of ``p(s)``."""
     key = (n, parts)
     if key not in _SPLIT:
@@ -147,7 +148,7 @@ def _split_matrices(n: int, parts: int) -> np.ndarray:
 
 def _split(c: np.ndarray, parts: int) -> np.ndarray:
     """Re-expand (M, n, ...) piece polynomials on ``parts`` equal sub-pieces each."""
-    mats = _split_matrices(c.shape[1], parts)
+    mats = split_matrices(c.shape[1], parts)
     out = np.einsum("pjk,mk...->mpj...", mats, c)
     return out.reshape(c.shape[0] * parts, *c.shape[1:])
 
