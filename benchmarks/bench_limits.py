@@ -16,7 +16,9 @@ Rows:
    toppra's time-optimal re-timing of the same geometric path under the same boxes
    (``toppra`` 0.6, TOPP-RA with a cubic spline through 400 arc-length samples of our
    path), and to a uniform stretch.
-4. Rest-to-rest per-axis limited motion (velocity, acceleration, jerk boxes) next to
+4. A corridor QP: 100 pieces of a random 3-D walk, each in the bounding box of its end
+   points grown by 5 cm, with a velocity box (clarabel), next to the unconstrained plan.
+5. Rest-to-rest per-axis limited motion (velocity, acceleration, jerk boxes) next to
    ruckig 0.x's time-optimal jerk-limited profile (its community version handles one
    segment; for the course it stops at every node).
 
@@ -171,6 +173,23 @@ def bench_min_time(repeat: int) -> list[dict]:
     return rows
 
 
+def bench_corridors(repeat: int) -> list[dict]:
+    from quadtraj import Box, plan_in_corridors
+
+    rng = np.random.default_rng(SEED)
+    steps = rng.normal(size=(100, 3))
+    steps *= rng.uniform(0.5, 1.5, (100, 1)) / np.linalg.norm(steps, axis=1, keepdims=True)
+    pts = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    times = np.r_[0.0, np.cumsum(np.linalg.norm(steps, axis=1))]
+    boxes = [Box(np.minimum(pts[i], pts[i + 1]) - 0.05, np.maximum(pts[i], pts[i + 1]) + 0.05)
+             for i in range(100)]  # fmt: skip
+    t, res = _median(lambda: plan_in_corridors(pts, times, corridors=boxes, velocity_box=[3.0] * 3), repeat)
+    t_free, _ = _median(lambda: plan(pts, times), repeat)
+    return [{"case": "corridor QP, 100 pieces, 3-D boxes + velocity box (clarabel)", "ours_ms": 1e3 * t,
+             "peer": "unconstrained plan", "peer_ms": 1e3 * t_free,
+             "note": f"{len(res.active)} active groups, {res.iterations} iterations, KKT {res.kkt_residual:.1e}"}]  # fmt: skip
+
+
 def _ruckig_time(p0, p1, vbox, abox, jbox) -> float:
     from ruckig import InputParameter, Result, Ruckig, Trajectory
 
@@ -213,7 +232,7 @@ def main() -> None:
     check_limits(_walk(5), ALL)  # warm imports (scipy.optimize) outside the timed region
     scale_to_limits(_walk(5), CRAZYFLIE_2_LIMITS)
     rows = bench_check(args.repeat) + bench_scale(args.repeat) + bench_min_time(args.repeat)
-    rows += bench_ruckig()
+    rows += bench_corridors(args.repeat) + bench_ruckig()
     print(f"{'case':<64} {'ours':>10} {'peer':>10}  peer / note")
     for r in rows:
         ours = f"{r['ours_ms']:.1f} ms" if "ours_ms" in r else f"{r.get('ours_s', float('nan')):.4f} s"

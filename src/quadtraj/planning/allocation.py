@@ -49,6 +49,7 @@ __all__ = [
     "allocate_times",
     "duration_gradient",
     "kkt_residual",
+    "limit_ratio",
     "waypoint_gradient",
 ]
 
@@ -164,7 +165,7 @@ def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float 
 _INITIAL_NAMES = ("nfabian", "trapezoid", "constant_speed")
 
 
-def _limit_ratio(shape: np.ndarray, limit: float) -> np.ndarray:
+def limit_ratio(shape: np.ndarray, limit: float) -> np.ndarray:
     """Raise short durations so adjacent ones differ by at most ``sqrt(limit)``.
 
     Keeps a heuristic starting point well inside the planner's accepted ratio; the
@@ -216,7 +217,7 @@ def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) 
         shape = initial_guess.trapezoidal_durations(pts, 1.0, 1.0)
     else:
         shape = initial_guess.constant_speed_durations(pts, 1.0)
-    shape = _limit_ratio(shape, energy.ratio_limit)
+    shape = limit_ratio(shape, energy.ratio_limit)
     if kind == "equal":
         return fit_total(shape, lo, hi, total)
     # the scale minimising a**(1-2r) E + w a S when E is homogeneous (zero fixed derivatives)

@@ -135,7 +135,8 @@ class _Builder:
     def __init__(self, m: int, n: int) -> None:
         self.m, self.n, self.w = m, n, n + 1
         self.eq_rows, self.eq_b = [], []
-        self.in_rows, self.in_b, self.in_group = [], [], []
+        self.in_coo: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.in_b, self.in_group = [], []
 
     def var(self, i: int, d: int) -> int:
         return (i * 3 + d) * self.w
@@ -146,16 +147,17 @@ class _Builder:
 
     def ineq_block(self, rows: np.ndarray, i: int, axes_coef: np.ndarray, b: np.ndarray, group: str):
         """``sum_d axes_coef[f, d] * (rows @ c_{i,d}) <= b[f]`` for every row and face f."""
-        for f in range(axes_coef.shape[0]):
-            for row in rows:
-                entries = {}
-                for d in range(3):
-                    if axes_coef[f, d] != 0.0:
-                        for j in np.nonzero(row)[0]:
-                            entries[self.var(i, d) + int(j)] = axes_coef[f, d] * row[j]
-                self.in_rows.append(entries)
-                self.in_b.append(float(b[f]))
-                self.in_group.append(group)
+        nf, nr = axes_coef.shape[0], rows.shape[0]
+        # values (face, row, axis, coefficient) and their column indices
+        vals = axes_coef[:, None, :, None] * rows[None, :, None, :]
+        cols = np.broadcast_to((self.var(i, 0) + np.arange(3)[:, None] * self.w
+                                + np.arange(self.w)[None, :]), vals.shape)  # fmt: skip
+        first = len(self.in_b)
+        row_ids = np.broadcast_to((first + np.arange(nf * nr)).reshape(nf, nr, 1, 1), vals.shape)
+        keep = vals != 0.0
+        self.in_coo.append((row_ids[keep], cols[keep], vals[keep]))
+        self.in_b.extend(np.repeat(b, nr).tolist())
+        self.in_group.extend([group] * (nf * nr))
 
 
 def _sparse(rows: list[dict], ncols: int):
@@ -168,6 +170,15 @@ def _sparse(rows: list[dict], ncols: int):
             c.append(j)
             v.append(val)
     return csc_matrix((v, (r, c)), shape=(len(rows), ncols))
+
+
+def _coo(blocks, nrows: int, ncols: int):
+    from scipy.sparse import csc_matrix
+
+    if not blocks:
+        return csc_matrix((nrows, ncols))
+    r, c, v = (np.concatenate(parts) for parts in zip(*blocks, strict=True))
+    return csc_matrix((v, (r, c)), shape=(nrows, ncols))
 
 
 def _cost_matrix(m: int, n: int, r: int, durations: np.ndarray):
@@ -314,7 +325,7 @@ def _build(w, dur, r, corridors, vbox, abox, start, end, parts):
     _inequalities(b, corridors, vbox, abox, dur, parts)
     ncols = m * 3 * (n + 1)
     P, _ = _cost_matrix(m, n, r, dur)
-    return b, P, _sparse(b.eq_rows, ncols), np.array(b.eq_b), _sparse(b.in_rows, ncols), np.array(b.in_b)
+    return b, P, _sparse(b.eq_rows, ncols), np.array(b.eq_b), _coo(b.in_coo, len(b.in_b), ncols), np.array(b.in_b)
 
 
 #: Largest relative KKT residual accepted from the interior-point solve.

@@ -117,12 +117,15 @@ class _Problem:
     def __init__(self, waypoints, order, kwargs, limits: Limits, weight, start_time) -> None:
         self.waypoints, self.order, self.kwargs = waypoints, order, kwargs
         self.kinds = limit_kinds(limits)
+        m = waypoints.shape[0] - 1
+        self.labels = [f"{k.name}{suffix}[{i}]" for k in self.kinds
+                       for suffix in ("", "_low") if suffix == "" or k.lower
+                       for i in range(m)]  # fmt: skip
         self.gravity = limits.gravity
         self.weight = weight
         self.start_time = start_time
         self.count = 0
         self._cache: dict[bytes, tuple] = {}
-        self.labels: list[str] = []
         self.ratio_limit = duration_ratio_limit(parse_order(order))
 
     def times(self, t: np.ndarray) -> np.ndarray:
@@ -135,19 +138,16 @@ class _Problem:
             if len(self._cache) > 256:
                 self._cache.clear()
             if not within_ratio_limit(t, self.ratio_limit):  # a trial step of the optimiser
-                return None, np.full(len(self.labels) or 1, -1.0)
+                return None, np.full(len(self.labels), -1.0)
             result = plan(self.waypoints, self.times(t), self.order, **self.kwargs)
             self.count += 1
             tables = PieceTables.from_trajectory(result.trajectory, self.gravity)
-            cons, labels = [], []
+            cons = []
             for kind in self.kinds:
                 hi, lo = segment_extremes(kind, tables)
                 cons.append(1.0 - hi / kind.bound)
-                labels += [f"{kind.name}[{i}]" for i in range(t.size)]
                 if kind.lower:
                     cons.append((lo - kind.lower) / kind.bound)
-                    labels += [f"{kind.name}_low[{i}]" for i in range(t.size)]
-            self.labels = labels
             self._cache[key] = (result, np.concatenate(cons))
         return self._cache[key]
 
@@ -185,15 +185,16 @@ def _start(waypoints, limits, order, kwargs, initial, lo, hi, start_time, weight
     energy, else the nfabian heuristic) is stretched uniformly to the limits; with an
     energy objective a feasible shape is not sped up.
     """
-    from .allocation import allocate_times
+    from .allocation import allocate_times, limit_ratio
     from .initial_guess import nfabian_durations
 
     m = waypoints.shape[0] - 1
     if initial is None and weight is not None:
         shape = np.array(allocate_times(waypoints, order, weight, lo, hi, start_time=start_time,
                                         **kwargs).durations)  # fmt: skip
-    elif initial is None:
-        shape = nfabian_durations(waypoints[:, :3], 1.0, 1.0)
+    elif initial is None:  # kept within the planner's ratio limit, as allocate_times does
+        shape = limit_ratio(nfabian_durations(waypoints[:, :3], 1.0, 1.0),
+                            duration_ratio_limit(parse_order(order)))  # fmt: skip
     else:
         shape = as_float_array("initial", initial, shape=(m,))
         if np.any(shape <= 0):
