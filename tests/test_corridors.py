@@ -156,3 +156,24 @@ def test_bad_corridors_are_named():
         Box([0, 0, 0], [1, 0, 1])
     with pytest.raises(InvalidInputError, match="velocity_box"):
         plan_in_corridors(W, T, velocity_box=[1.0, -1.0, 1.0])
+
+
+def test_a_hoop_node_crosses_within_radius_minus_margin():
+    from quadtraj import Hoop, check_hoops
+
+    hoop = Hoop([1.3, 0.6, 0.4], [1.0, 0.0, 0.2], 0.3)
+    assert check_hoops(plan(W, T).trajectory, [hoop]).margins[0] < 0  # the free plan misses it
+    res = plan_in_corridors(W, T, hoop_nodes={1: (hoop, 0.05)})
+    node = res.trajectory(1.0)
+    assert abs(hoop.signed_distance(node)) < 1e-9
+    assert hoop.offset(node) <= hoop.radius - 0.05 + 1e-9
+    assert check_hoops(res.trajectory, [hoop]).margins[0] >= 0.05 - 1e-9
+    assert res.active == ("hoop[1]",)
+    # no placement of the node inside the disc does better, e.g. at the hoop's centre
+    at_centre = W.copy()
+    at_centre[1] = hoop.center
+    assert res.cost <= plan(at_centre, T).cost
+    with pytest.raises(InvalidInputError, match="interior node"):
+        plan_in_corridors(W, T, hoop_nodes={0: hoop})
+    with pytest.raises(InvalidInputError, match="margin"):
+        plan_in_corridors(W, T, hoop_nodes={1: (hoop, 0.4)})

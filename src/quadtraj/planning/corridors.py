@@ -9,8 +9,9 @@ clarabel (an interior-point conic solver; optional extra ``quadtraj[qp]``):
   ``1 .. r - 1`` at interior nodes (at the optimum without active inequalities the
   trajectory is ``C^(2r-2)`` and equals :func:`quadtraj.plan`'s), and the end conditions;
 * inequalities: on each piece the position lies in its corridor (an axis-aligned
-  :class:`Box` or a convex :class:`Polytope` ``A x <= b``), and velocity and acceleration
-  lie in per-axis boxes.
+  :class:`Box` or a convex :class:`Polytope` ``A x <= b``), velocity and acceleration
+  lie in per-axis boxes, and a node assigned to a hoop crosses its plane within
+  ``radius - margin`` of the centre.
 
 Each inequality is imposed on the Bernstein (Bezier) control points of the piece in
 normalised time ``s in [0, 1]`` (of each of ``subdivisions`` equal sub-intervals): a
@@ -92,7 +93,8 @@ class CorridorPlan:
         Its cost ``sum integral (x^(r))^2 dt``.
     active : tuple of str
         Constraint groups with at least one active control-point constraint:
-        ``"corridor[i]"``, ``"velocity_box[i]"``, ``"acceleration_box[i]"`` (segment i).
+        ``"corridor[i]"``, ``"velocity_box[i]"``, ``"acceleration_box[i]"`` (segment i),
+        ``"hoop[j]"`` (node j on its hoop's rim polygon).
     kkt_residual : float
         Largest of the relative stationarity, primal and complementarity residuals of
         the returned primal-dual point.
@@ -193,13 +195,22 @@ def _cost_matrix(m: int, n: int, r: int, durations: np.ndarray):
     return block_diag(blocks, format="csc"), q
 
 
-def _equalities(b: _Builder, w: np.ndarray, r: int, dur: np.ndarray, start: str, end: str) -> None:
+def _equalities(b: _Builder, w, r: int, dur, start: str, end: str, hoops: dict) -> None:
     m, n = b.m, b.n
     for i in range(m):
         for d in range(3):
             v = b.var(i, d)
-            b.eq({v + j: c for j, c in enumerate(_derivative_rows(n, 0, 0.0)) if c}, w[i, d])
-            b.eq({v + j: c for j, c in enumerate(_derivative_rows(n, 0, 1.0)) if c}, w[i + 1, d])
+            if i not in hoops:
+                b.eq({v: 1.0}, w[i, d])
+            if i + 1 not in hoops:
+                b.eq({v + j: 1.0 for j in range(n + 1)}, w[i + 1, d])
+    for node, (hoop, _) in hoops.items():  # a free node: continuous, in the hoop's plane
+        for d in range(3):
+            entries = {b.var(node - 1, d) + j: 1.0 for j in range(n + 1)}
+            entries[b.var(node, d)] = -1.0
+            b.eq(entries, 0.0)
+        b.eq({b.var(node, d): float(hoop.normal[d]) for d in range(3) if hoop.normal[d]},
+             float(hoop.normal @ hoop.center))  # fmt: skip
     for i in range(m - 1):  # continuity of derivatives 1 .. r-1 in t at node i+1
         for k in range(1, r):
             left, right = _derivative_rows(n, k, 1.0) / dur[i] ** k, _derivative_rows(n, k, 0.0) / dur[i + 1] ** k
@@ -227,6 +238,23 @@ def _control_point_rows(n: int, k: int, parts: int) -> np.ndarray:
     return np.vstack([bern @ sub @ deriv for sub in split_matrices(n + 1 - k, parts)])
 
 
+#: Sides of the polygon inscribed in a hoop's disc (radius minus margin).
+HOOP_POLYGON_SIDES = 16
+
+
+def _hoop_rows(b: _Builder, hoops: dict) -> None:
+    """The node inside the regular polygon inscribed in the disc of radius ``R - margin``."""
+    k = HOOP_POLYGON_SIDES
+    first = np.zeros((1, b.w))
+    first[0, 0] = 1.0  # the piece's position at s = 0
+    for node, (hoop, margin) in hoops.items():
+        e1, e2 = hoop.basis
+        ang = 2 * np.pi * np.arange(k) / k
+        faces = np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2
+        rho = (hoop.radius - margin) * np.cos(np.pi / k)
+        b.ineq_block(first, node, faces, faces @ hoop.center + rho, f"hoop[{node}]")
+
+
 def _inequalities(b: _Builder, corridors, vbox, abox, dur: np.ndarray, parts: int) -> None:
     n = b.n
     w_pos = _control_point_rows(n, 0, parts)
@@ -241,7 +269,28 @@ def _inequalities(b: _Builder, corridors, vbox, abox, dur: np.ndarray, parts: in
                 b.ineq_block(rows, i, np.vstack([eye, -eye]), np.r_[box, box], f"{name}[{i}]")
 
 
-def _check_corridors(corridors, m: int, w: np.ndarray):
+def _check_hoop_nodes(hoop_nodes, n: int) -> dict:
+    from .hoops import Hoop
+
+    if hoop_nodes is None:
+        return {}
+    out = {}
+    for node, spec in dict(hoop_nodes).items():
+        if isinstance(node, bool) or not isinstance(node, int | np.integer) or not 0 < node < n - 1:
+            raise InvalidInputError(f"`hoop_nodes` keys must be interior node indices 1 .. {n - 2}; got {node!r}")
+        hoop, margin = spec if isinstance(spec, tuple) else (spec, 0.0)
+        if not isinstance(hoop, Hoop):
+            raise InvalidInputError(f"`hoop_nodes[{node}]` must be a Hoop or (Hoop, margin); got {spec!r}")
+        margin = float(as_float_array(f"hoop_nodes[{node}] margin", margin, ndim=0))
+        if not 0 <= margin < hoop.radius:
+            raise InvalidInputError(
+                f"`hoop_nodes[{node}]` margin must lie in [0, radius={hoop.radius!r}); got {margin!r}"
+            )
+        out[int(node)] = (hoop, margin)
+    return out
+
+
+def _check_corridors(corridors, m: int, w: np.ndarray, free: set):
     if corridors is None:
         return None
     if not isinstance(corridors, Sequence) or len(corridors) != m:
@@ -251,7 +300,7 @@ def _check_corridors(corridors, m: int, w: np.ndarray):
             raise InvalidInputError(f"`corridors[{i}]` must be a Box, a Polytope or None; got {type(c).__name__}")
         if c is not None:
             a, rhs = c.halfspaces()
-            for node in (i, i + 1):
+            for node in {i, i + 1} - free:
                 excess = a @ w[node] - rhs
                 if np.any(excess > 1e-12 * (1 + np.abs(rhs))):
                     raise InfeasibleError(
@@ -318,11 +367,12 @@ def kkt_residuals(P, A, b, n_eq: int, x: np.ndarray, z: np.ndarray) -> float:
     return float(max(stat, prim, dual, comp))
 
 
-def _build(w, dur, r, corridors, vbox, abox, start, end, parts):
+def _build(w, dur, r, corridors, vbox, abox, start, end, parts, hoops):
     m, n = dur.size, 2 * r - 1
     b = _Builder(m, n)
-    _equalities(b, w, r, dur, start, end)
+    _equalities(b, w, r, dur, start, end, hoops)
     _inequalities(b, corridors, vbox, abox, dur, parts)
+    _hoop_rows(b, hoops)
     ncols = m * 3 * (n + 1)
     P, _ = _cost_matrix(m, n, r, dur)
     return b, P, _sparse(b.eq_rows, ncols), np.array(b.eq_b), _coo(b.in_coo, len(b.in_b), ncols), np.array(b.in_b)
@@ -369,6 +419,7 @@ def plan_in_corridors(
     start: str = "rest",
     end: str = "rest",
     subdivisions: int = 2,
+    hoop_nodes=None,
 ) -> CorridorPlan:
     """The minimum-derivative trajectory that stays in its corridors for all time.
 
@@ -390,6 +441,11 @@ def plan_in_corridors(
         Each piece's control points are taken on this many equal sub-intervals (1 .. 16,
         default 2): more sub-intervals bring the convex hull closer to the curve (less
         conservative) at the price of more constraint rows.
+    hoop_nodes : mapping of int to Hoop or (Hoop, margin), optional
+        Interior nodes whose position is free but must lie in the hoop's plane, within
+        ``radius - margin`` of its centre (m): the crossing point is then a hard
+        constraint, imposed through the regular polygon of :data:`HOOP_POLYGON_SIDES` sides
+        inscribed in that disc. The waypoint rows of these nodes are not used.
 
     Returns
     -------
@@ -410,12 +466,13 @@ def plan_in_corridors(
     require_increasing("times", t)
     r = parse_order(order)
     dur = np.diff(t)
-    corridors = _check_corridors(corridors, dur.size, w)
+    corridors = _check_corridors(corridors, dur.size, w, set(hoop_nodes or ()))
     vbox, abox = _box("velocity_box", velocity_box), _box("acceleration_box", acceleration_box)
     parts = require_positive_int("subdivisions", subdivisions)
     if parts > 16:
         raise InvalidInputError(f"`subdivisions` must be at most 16; got {subdivisions!r}")
-    args = (w, dur, r, corridors, vbox, abox, start, end, parts)
+    hoops = _check_hoop_nodes(hoop_nodes, w.shape[0])
+    args = (w, dur, r, corridors, vbox, abox, start, end, parts, hoops)
     b, P, Ae, be, Ai, bi = _build(*args)
     sol, A, rhs = _solve_qp(P, Ae, be, Ai, bi)
     status = str(sol.status).split(".")[-1]
