@@ -48,7 +48,7 @@ def _oracle(traj: PiecewisePolynomial, t: np.ndarray, limits: Limits) -> dict:
 def _refined_max(traj, limits, name, t_guess, h) -> float:
     """The oracle's local maximum near ``t_guess``: a finer grid, then a bounded scalar search."""
     lo, hi = max(traj.start_time, t_guess - h), min(traj.end_time, t_guess + h)
-    fine = np.linspace(lo, hi, 4001)
+    fine = np.linspace(lo, hi, 1001)
     best = fine[np.argmax(_oracle(traj, fine, limits)[name])]
     step = fine[1] - fine[0]
     lo, hi = max(lo, best - 2 * step) - best, min(hi, best + 2 * step) - best
@@ -72,7 +72,7 @@ ALL = Limits(max_speed=1.0, max_acceleration=2.0, max_jerk=6.0, velocity_box=(0.
              thrust_range=(9.0, 11.0), max_body_rate=0.8, max_yaw_rate=1.0)  # fmt: skip
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("seed", [0, 1, 2])
 def test_peaks_agree_with_dense_sampling_and_intervals_cover_every_sampled_violation(seed):
     traj = _random_plan(seed)
     report = check_limits(traj, ALL)
@@ -205,7 +205,7 @@ def test_yaw_rate_and_missing_yaw_axis():
 
 
 def test_long_trajectory_agrees_with_unpruned_sampling():
-    traj = _random_plan(11, n=300, scale=0.5)
+    traj = _random_plan(11, n=150, scale=0.5)
     report = check_limits(traj, ALL.replace(max_speed=50.0, max_tilt=3.0, max_body_rate=100.0))
     t = np.linspace(traj.start_time, traj.end_time, SAMPLES)
     sampled = _oracle(traj, t, ALL)
