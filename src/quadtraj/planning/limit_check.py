@@ -38,6 +38,7 @@ __all__ = [
     "LimitsReport",
     "check_limits",
     "limit_kinds",
+    "limit_profiles",
     "resolve_limits",
     "run_check",
     "segment_extremes",
@@ -347,6 +348,29 @@ def segment_extremes(kind: LimitKind, tables: PieceTables) -> tuple[np.ndarray, 
     valid = ~np.isnan(s)
     values = _measure_checked(kind, tables, s, valid)
     return np.where(valid, values, -np.inf).max(axis=1), np.where(valid, values, np.inf).min(axis=1)
+
+
+def limit_profiles(traj: PiecewisePolynomial, limits: Limits | None, vehicle=None, *,
+                   samples_per_piece: int = 64) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each limited quantity sampled on every piece, for display (not for checking).
+
+    Returns ``{name: (times, values)}`` with ``samples_per_piece`` points per piece
+    (1 .. 4096), both ends included, in the units of :class:`LimitCheck`.
+    """
+    from .._checks import require_positive_int
+
+    limits, g = resolve_limits(traj, limits, vehicle)
+    k = require_positive_int("samples_per_piece", samples_per_piece)
+    if k > 4096:
+        raise InvalidInputError(f"`samples_per_piece` must be at most 4096; got {k}")
+    tables = PieceTables.from_trajectory(traj, g)
+    s = np.tile(np.linspace(0.0, 1.0, max(k, 2)), (tables.num_pieces, 1))
+    t = (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
+    out = {}
+    for kind in limit_kinds(limits):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[kind.name] = (t, kind.measure(tables, s).ravel())
+    return out
 
 
 def check_limits(

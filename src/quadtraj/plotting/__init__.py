@@ -3,6 +3,7 @@ their figure and axes; nothing here shows a window or decides where files go."""
 
 from .flight import animate_flight, plot_flight_3d, plot_position_error, plot_tracking
 from .hoops import hoop_circle, plot_course
+from .limits import plot_limits
 from .report import plot_comparison_grid, plot_z_error_comparison
 from .trajectory import plot_axis_comparison, plot_derivatives, plot_paths_3d
 
@@ -14,6 +15,7 @@ __all__ = [
     "plot_course",
     "plot_derivatives",
     "plot_flight_3d",
+    "plot_limits",
     "plot_paths_3d",
     "plot_position_error",
     "plot_tracking",
