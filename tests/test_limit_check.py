@@ -240,3 +240,17 @@ def test_bad_arguments_and_free_fall_are_named():
         check_limits(PiecewisePolynomial([0.0, 1.0], coef), Limits(max_tilt=0.5))
     with pytest.raises(InvalidInputError, match="x, y, z"):
         check_limits(traj.select([0, 1]), Limits(max_tilt=0.5))
+
+
+@pytest.mark.parametrize("excess", [1e-10, 1e-6])
+def test_a_barely_exceeded_peak_is_reported_around_its_time(excess):
+    # speed 1 + 4 tau (1 - tau): peak 2 at tau = 0.5
+    traj = _from_velocity([0.0, 1.0], [[1.0, 4.0, -4.0]])
+    check = check_limits(traj, Limits(max_speed=2.0 / (1 + excess)))["speed"]
+    assert not check.ok and check.peak_time == pytest.approx(0.5, abs=1e-12)
+    (a, b), = check.violations
+    half = math.sqrt(2.0 * excess / (1 + excess)) / 2  # exact half-width of the interval
+    assert a <= 0.5 <= b
+    assert b - a == pytest.approx(2 * half, rel=1e-3)
+    within = check_limits(traj, Limits(max_speed=2.0 * (1 + 1e-13)))["speed"]
+    assert within.ok and within.violations.shape == (0, 2)

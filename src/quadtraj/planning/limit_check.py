@@ -236,6 +236,22 @@ def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> np.ndarray:
     return out[np.argsort(out[:, 0], kind="stable")]
 
 
+def _cover_worst(found: np.ndarray, worst: np.ndarray, span: float) -> np.ndarray:
+    """Add a degenerate interval at each piece's worst point that no interval contains.
+
+    A safety net for crossing roots too close to resolve (a violation by little more than
+    the tolerance): every violating piece then has its worst point reported.
+    """
+    eps = 1e-12 * span
+    inside = ((found[:, 0][None, :] - eps <= worst[:, None])
+              & (worst[:, None] <= found[:, 1][None, :] + eps)).any(axis=1)  # fmt: skip
+    if inside.all():
+        return found
+    extra = np.repeat(worst[~inside], 2).reshape(-1, 2)
+    both = np.concatenate([found, extra])
+    return _merge(both[np.argsort(both[:, 0], kind="stable")], span)
+
+
 def _merge(intervals: np.ndarray, span: float) -> np.ndarray:
     """Merge sorted intervals (K, 2) that touch or overlap (within 1e-12 of the span)."""
     if intervals.shape[0] == 0:
@@ -334,6 +350,7 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
     found = np.zeros((0, 2))
     if bad.size and intervals:
         found = _merge(_piece_intervals(kind, sub, bad, s, values), tables.span)
+        found = _cover_worst(found, times[bad, np.argmax(excess[bad], axis=1)], tables.span)
     if -margin > tol and found.shape[0] == 0:  # unresolved, or not asked for: the worst point
         t = peak_time if kind.bound - peak <= margin else extra["trough_time"]
         found = np.array([[t, t]])
