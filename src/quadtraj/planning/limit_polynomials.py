@@ -47,14 +47,22 @@ __all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_range", "poly_add_con
 
 
 # ---------------------------------------------------------------------- batched algebra
+_CONVOLUTION: dict[tuple[int, int], np.ndarray] = {}
+
+
 def poly_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Products of ``M`` pairs of polynomials, ascending coefficients (M, na), (M, nb)."""
-    if a.shape[1] < b.shape[1]:
-        a, b = b, a
-    out = np.zeros((a.shape[0], a.shape[1] + b.shape[1] - 1))
-    for j in range(b.shape[1]):
-        out[:, j : j + a.shape[1]] += a * b[:, j : j + 1]
-    return out
+    """Products of ``M`` pairs of polynomials, ascending coefficients (M, na), (M, nb).
+
+    The outer products of the coefficients summed along anti-diagonals: one matrix
+    product with a 0/1 matrix of shape (na nb, na + nb - 1).
+    """
+    na, nb = a.shape[1], b.shape[1]
+    if (na, nb) not in _CONVOLUTION:
+        sums = np.zeros((na * nb, na + nb - 1))
+        sums[np.arange(na * nb), (np.arange(na)[:, None] + np.arange(nb)[None, :]).ravel()] = 1.0
+        _CONVOLUTION[(na, nb)] = sums
+    outer = (a[:, :, None] * b[:, None, :]).reshape(a.shape[0], na * nb)
+    return outer @ _CONVOLUTION[(na, nb)]
 
 
 def _add(a: np.ndarray, b: np.ndarray) -> np.ndarray:
