@@ -95,3 +95,35 @@ def test_figure_labels_follow_the_arguments(cases):
     with pytest.raises(InvalidInputError, match="one Axes per derivative"):
         plot_derivatives(result.snap.trajectory, 0, axes=axes)
     plt.close("all")
+
+
+def test_rounding_level_overshoots_count_as_none():
+    """On the hoop course x and y only touch their nodes: excursions of 1e-14 are none."""
+    from quadtraj.experiments.comparison import OVERSHOOT_RTOL
+    from quadtraj.experiments.time_allocation import PAPER_WAYPOINTS
+
+    times = np.array([0.0, 2.3898, 3.3898, 6.0])
+    result = compare_orders(PAPER_WAYPOINTS, times)
+    spacing = np.abs(np.diff(PAPER_WAYPOINTS, axis=0)).max(axis=0)
+    np.testing.assert_allclose(result.tolerance, OVERSHOOT_RTOL * spacing)
+    for s in (result.jerk, result.snap):
+        for i in range(s.trajectory.num_segments):  # independent: dense sampling
+            t = np.linspace(times[i], times[i + 1], 20_001)
+            x = s.trajectory(t)
+            w = PAPER_WAYPOINTS
+            out = np.maximum(x.max(axis=0) - np.maximum(w[i], w[i + 1]),
+                             np.minimum(w[i], w[i + 1]) - x.min(axis=0))
+            assert np.all(out[:2] < 1e-3 * result.tolerance[:2])  # x, y: rounding only
+            np.testing.assert_allclose(s.overshoot[i, 2], max(out[2], 0.0), atol=1e-6)
+        assert np.all(s.overshoot[:, :2] == 0.0)
+    summary = result.summary()
+    assert not summary["snap_overshoots_more"]["x"] and not summary["snap_overshoots_more"]["y"]
+    assert summary["overshoot_tolerance"] == dict(zip("xyz", result.tolerance.tolist(), strict=True))
+
+
+def test_overshoot_tolerance_of_a_constant_axis_uses_the_largest_step():
+    from quadtraj.experiments.comparison import OVERSHOOT_RTOL, overshoot_tolerance
+
+    w = np.array([[0.0, 1.0], [2.0, 1.0], [3.0, 1.0]])
+    np.testing.assert_allclose(overshoot_tolerance(w), [2 * OVERSHOOT_RTOL, 2 * OVERSHOOT_RTOL])
+    assert np.all(overshoot_tolerance(np.zeros((3, 2))) == OVERSHOOT_RTOL)

@@ -108,3 +108,17 @@ def test_report_links_every_figure_and_quotes_the_paper(run):
     ours = results["time_allocation"]["node_times"]
     assert f"{ours[1]:.4f}" in text  # our numbers beside the paper's
     assert "**Agree.**" in text and "**Differ.**" in text
+
+
+def test_results_json_is_strict_json(run):
+    """No bare NaN or Infinity: strict parsers (JSON.parse, jq) reject them."""
+    _, _, _, out, results = run
+
+    def refuse(token):
+        raise AssertionError(f"non-standard JSON constant {token!r} in results.json")
+
+    strict = json.loads((out / "results.json").read_text(encoding="utf-8"), parse_constant=refuse)
+    # the paper's KKT residual is undefined under the changed formulation: null, not NaN
+    hypotheses = strict["time_allocation"]["hypotheses"]
+    assert any(h["paper_kkt_residual"] is None for h in hypotheses)
+    assert strict == results

@@ -24,15 +24,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import warnings
 from pathlib import Path
 
-import numpy as np
 import yaml
 
+from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
 from .io._common import load_yaml
 from .io._mission_parse import thaw as _thawed
@@ -76,22 +75,9 @@ class _Output:
 
     def emit(self, data: dict, lines: list[str]) -> None:
         if self.json:
-            print(json.dumps(_plain(data), indent=1))
+            print(dumps_strict(data, indent=1))
         else:
             print("\n".join(lines))
-
-
-def _plain(value):
-    """JSON-safe values: numpy to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _vec(values, digits: int = 4) -> str:
@@ -169,7 +155,9 @@ def _cmd_compare(args, out: _Output) -> int:
               for axis, v in s["overshoot_per_piece"].items()),
         ]  # fmt: skip
     more = [a for a, v in summary["snap_overshoots_more"].items() if v]
-    lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'}")
+    tol = _vec(summary["overshoot_tolerance"].values(), 2)
+    lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'} "
+                 f"(overshoots up to {tol} per axis, 1e-9 of the node spacing, count as 0)")
     if args.figure is not None:
         _save_comparison_figure(result, args.figure, mission.name)
         summary["figure"] = str(args.figure)

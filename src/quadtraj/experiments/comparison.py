@@ -11,6 +11,12 @@ the piece's two end nodes,
 computed from the exact extrema of each piece (polynomial roots, not sampling), together
 with the peak speed, acceleration, jerk and snap (exact maxima of the Euclidean norm over
 the position axes) and the cost of each order.
+
+Rounding leaves excursions of about 1e-16 times the node values where a piece only
+touches its end nodes. An overshoot counts only when it exceeds
+:data:`OVERSHOOT_RTOL` times the axis's *node spacing* (its largest node-to-node step;
+for an axis whose nodes are all equal, the largest step of any axis); smaller ones are
+reported as exactly 0, and the tolerance is part of the summary.
 """
 
 from __future__ import annotations
@@ -23,7 +29,17 @@ from ..planning import plan
 from ..planning.problem import parse_order
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["ComparisonResult", "OrderSummary", "compare_orders", "paper_comparison_cases"]
+__all__ = [
+    "OVERSHOOT_RTOL",
+    "ComparisonResult",
+    "OrderSummary",
+    "compare_orders",
+    "overshoot_tolerance",
+    "paper_comparison_cases",
+]
+
+OVERSHOOT_RTOL = 1e-9
+"""Overshoots at or below this fraction of an axis's node spacing count as none."""
 
 _DERIVATIVE_NAMES = ("speed", "acceleration", "jerk", "snap")
 
@@ -69,10 +85,14 @@ class ComparisonResult:
     jerk: OrderSummary
     snap: OrderSummary
     axis_names: tuple[str, ...]
+    tolerance: np.ndarray
+    """Per axis, the overshoot below which none is counted (see the module notes)."""
 
     def summary(self) -> dict:
         """JSON-ready numbers: per order the cost and overshoot per axis, and the peaks."""
-        out: dict = {"times": self.times.tolist(), "axes": list(self.axis_names)}
+        out: dict = {"times": self.times.tolist(), "axes": list(self.axis_names),
+                     "overshoot_tolerance": dict(zip(self.axis_names, self.tolerance.tolist(),
+                                                     strict=True))}  # fmt: skip
         for name in ("jerk", "snap"):
             s: OrderSummary = getattr(self, name)
             out[name] = {
@@ -96,11 +116,24 @@ class ComparisonResult:
         return out
 
 
+def overshoot_tolerance(waypoints) -> np.ndarray:
+    """Per axis, :data:`OVERSHOOT_RTOL` times the node spacing, shape (D,).
+
+    The node spacing of an axis is its largest ``|w[i+1] - w[i]|``; an axis whose nodes
+    are all equal takes the largest step of any axis (and 1 when every node is equal).
+    """
+    w = np.asarray(waypoints, dtype=float)
+    steps = np.abs(np.diff(w, axis=0)).max(axis=0)
+    fallback = steps.max() if steps.max() > 0 else 1.0
+    return OVERSHOOT_RTOL * np.where(steps > 0, steps, fallback)
+
+
 def _summarise(order: int, traj: PiecewisePolynomial, waypoints: np.ndarray, cost_axes, position_axes) -> OrderSummary:
     ext = traj.extrema(0, per_piece=True)
     lo = np.minimum(waypoints[:-1], waypoints[1:])
     hi = np.maximum(waypoints[:-1], waypoints[1:])
     overshoot = np.maximum(0.0, np.maximum(ext.maximum - hi, lo - ext.minimum))
+    overshoot[overshoot <= overshoot_tolerance(waypoints)] = 0.0
     peaks = {}
     for k, name in enumerate(_DERIVATIVE_NAMES, start=1):
         nm = traj.max_norm(k, axes=position_axes)
@@ -134,6 +167,8 @@ def compare_orders(
         The axes whose norm gives speed, acceleration, jerk and snap.
     axis_names : tuple of str, optional
         Names for the summary (default x, y, z, heading, then a4, a5...).
+
+    Overshoots at or below :func:`overshoot_tolerance` are reported as 0.
     """
     w = np.asarray(waypoints, dtype=float)
     results = {
@@ -145,7 +180,8 @@ def compare_orders(
         name: _summarise(parse_order(name), r.trajectory, w, r.cost_per_axis, position_axes)
         for name, r in results.items()
     }
-    return ComparisonResult(w, np.asarray(times, float), summaries["jerk"], summaries["snap"], names)
+    return ComparisonResult(w, np.asarray(times, float), summaries["jerk"], summaries["snap"], names,
+                            overshoot_tolerance(w))
 
 
 def paper_comparison_cases() -> dict[str, tuple[np.ndarray, np.ndarray]]:

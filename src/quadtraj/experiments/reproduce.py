@@ -18,7 +18,6 @@ near-hover PD controller); its claims are quoted in :data:`PAPER`.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from collections.abc import Callable
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._json import dumps_strict
 from ..control.pd import PDGains
 from ..planning.plan import plan
 from ..references import HelixReference
@@ -179,12 +179,18 @@ def _z_error_budget(pd) -> dict:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=1, allow_nan=True) + "\n", encoding="utf-8")
+    """Strict JSON: an undefined number (the paper's KKT residual, say) is ``null``."""
+    path.write_text(dumps_strict(data, indent=1) + "\n", encoding="utf-8")
 
 
 # ---------------------------------------------------------------------- report.md
 def _f(value, digits: int = 3) -> str:
-    """A number for the report: ``digits`` significant figures, small ones in e-notation."""
+    """A number for the report: ``digits`` significant figures, small ones in e-notation.
+
+    An undefined number (``None`` or NaN) is written as ``n/a``.
+    """
+    if value is None or not np.isfinite(float(value)):
+        return "n/a"
     v = float(value)
     return f"{v:.{digits}g}" if v == 0 or 1e-3 <= abs(v) < 1e5 else f"{v:.{digits - 1}e}"
 
