@@ -84,14 +84,16 @@ def test_plan_reports_hoop_margins_that_dense_sampling_confirms(capsys, tmp_path
     hoops = summary["hoops"]
     assert hoops["passed"] and len(hoops["margins_m"]) == 2
     traj = read_trajectory(out)
-    spec = yaml.safe_load((MISSIONS / "paper_hoops.yaml").read_text())["hoops"]
+    data = yaml.safe_load((MISSIONS / "paper_hoops.yaml").read_text())
+    spec, vehicle_radius = data["hoops"], data["vehicle"]["radius"]
+    assert hoops["vehicle_radius_m"] == vehicle_radius == 0.1  # explicit, as in the report
     t, p = dense(traj)
     for h, margin, when in zip(spec, hoops["margins_m"], hoops["times_s"], strict=True):
         hoop = Hoop(h["center"], h["normal"], h["radius"])
         side = hoop.signed_distance(p)
         i = int(np.argmin(np.abs(t - when)))
         assert np.sign(side[max(i - 2, 0)]) != np.sign(side[min(i + 2, t.size - 1)])
-        assert hoop.radius - hoop.offset(p[i]) == pytest.approx(margin, abs=1e-3)
+        assert hoop.radius - hoop.offset(p[i]) - vehicle_radius == pytest.approx(margin, abs=1e-3)
 
 
 def test_plan_optimizes_the_times_of_an_optimize_mission(capsys, tmp_path):
@@ -240,9 +242,30 @@ ERRORS = [
     (lambda tp: ["simulate", MISSIONS / FIXED, "--gif"], "--gif needs --out"),
     (lambda tp: ["simulate", _hover(tp, vehicle="blimp")], "vehicle.preset: expected one of"),
     (lambda tp: ["simulate", _hover(tp, vehicle={"preset": "paper", "wings": 2})],
-     r"vehicle: unknown parameters \['wings'\]"),
+     r"vehicle\.wings: unknown parameter"),
     (lambda tp: ["simulate", _hover(tp, controller={"type": "pd", "gains": {"kq": 1}})],
-     "controller: .*kq"),
+     r"controller\.gains\.kq: unknown gain of the pd controller; expected one of kd_attitude"),
+    # the whole mission is checked by every command, not only by simulate
+    (lambda tp: ["plan", _hover(tp, vehicle="crazyflie3"), "-o", tp / "o.json"],
+     "vehicle.preset: expected one of paper, crazyflie, crazyflie2, got 'crazyflie3'"),
+    (lambda tp: ["compare", _hover(tp, vehicle="crazyflie3")], "vehicle.preset: expected"),
+    (lambda tp: ["export", _hover(tp, vehicle="crazyflie3"), "--format", "json", "-o",
+                 tp / "o.json"], "vehicle.preset: expected"),
+    (lambda tp: ["plan", _hover(tp, controller={"type": "pd", "gains": {"kp_postion": [1] * 3}}),
+                 "-o", tp / "o.json"], r"controller\.gains\.kp_postion: unknown gain"),
+    (lambda tp: ["plan", _hover(tp, controller={"type": "pd", "gains": {"kp_position": [1, 2]}}),
+                 "-o", tp / "o.json"], r"controller\.gains\.kp_position: .*shape \(3,\)"),
+    (lambda tp: ["plan", _hover(tp, controller={"type": "geometric", "options": {"ff": 1}}),
+                 "-o", tp / "o.json"], r"controller\.options\.ff: unknown option"),
+    (lambda tp: ["plan", _hover(tp, vehicle={"preset": "paper", "radius": -1}), "-o",
+                 tp / "o.json"], r"vehicle\.radius: expected a number >= 0"),
+    # the output's suffix must fit what is written
+    (lambda tp: ["plan", MISSIONS / FIXED, "-o", tp / "x.csv"],
+     r"-o/--output: .*x\.csv' has suffix '\.csv'; plan writes a quadtraj trajectory file"),
+    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "x.csv"],
+     r"does not end in '\.json', the suffix of format 'json'"),
+    (lambda tp: ["export", MISSIONS / FIXED, "-o", tp / "x.csv"],
+     "fits crazyflie-csv and setpoints-csv; choose one"),
     (lambda tp: ["plan", MISSIONS / FIXED], "the following arguments are required: -o/--output"),
     (lambda tp: ["fly", MISSIONS / FIXED], "invalid choice: 'fly'"),
 ]  # fmt: skip
@@ -282,3 +305,36 @@ def test_help_and_version_exit_zero(capsys):
     assert "reproduce" in capsys.readouterr().out
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.startswith("quadtraj ")
+
+
+# ---------------------------------------------------------------------- exit codes
+def test_exit_code_table(capsys, tmp_path):
+    """0 passed, 1 the result fails its check (files still written), 2 bad input."""
+    ok = run(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", tmp_path / "ok.json")
+    assert ok[0] == 0
+    missed = write_mission(tmp_path, {
+        "waypoints": [[0, 0, 0], [2, 0, 0]], "times": [0, 2],
+        "hoops": [{"center": [1, 0, 0], "normal": [1, 0, 0], "radius": 0.5},
+                  {"center": [1, 3, 0], "normal": [1, 0, 0], "radius": 0.5}]})  # fmt: skip
+    code, out, _ = run(capsys, "plan", missed, "-o", tmp_path / "missed.json")
+    assert code == 1 and "NOT all passed" in out
+    assert read_trajectory(tmp_path / "missed.json").num_segments == 1  # still written
+    # the paper's first node set with the PD controller diverges (91 m error)
+    code, out, _ = run(capsys, "simulate", MISSIONS / "paper_nodes_0231.yaml", "--quiet")
+    assert code == 1 and "diverged" in out
+    code, _, err = run(capsys, "plan", tmp_path / "missing.yaml", "-o", tmp_path / "o.json")
+    assert code == 2 and "error:" in err
+
+
+def test_help_and_readme_document_the_exit_codes(capsys):
+    from quadtraj.cli import EXIT_CODES
+
+    assert sorted(EXIT_CODES) == [0, 1, 2]
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    for argv in (["--help"], ["simulate", "--help"], ["plan", "--help"]):
+        code, out, _ = run(capsys, *argv)
+        assert code == 0
+        for k, meaning in EXIT_CODES.items():
+            assert f"  {k}  {meaning}" in out
+    for k in EXIT_CODES:
+        assert f"| {k} |" in readme

@@ -3,7 +3,8 @@
 # The paper reports the node times [0, 1.9557, 3.0000, 5.9999] from fmincon.
 # It gives neither the hoops' radius nor their orientation: 0.5 m, and normals along
 # the paper's trajectory's direction of travel at the hoop centres (as in
-# quadtraj.experiments.time_allocation.HOOP_NORMALS), are our choice.
+# quadtraj.experiments.time_allocation.HOOP_NORMALS), are our choice, as is the
+# vehicle radius of 0.1 m that every hoop margin subtracts (as in the report).
 version: 1
 name: paper_hoops
 description: "Sec. VI-B: minimum snap through two hoops with time allocation (K_tau = 1)"
@@ -23,7 +24,9 @@ timing:
 hoops:
   - {name: hoop1, center: [1.0, 1.0, 0.0], normal: [0.604, 0.690, 0.399], radius: 0.5}
   - {name: hoop2, center: [3.0, 3.0, 0.5], normal: [0.843, 0.390, -0.371], radius: 0.5}
-vehicle: paper
+vehicle:
+  preset: paper
+  radius: 0.1          # m, bounding sphere; hoop margins subtract it
 controller:
   type: pd
   gains:               # Eq. 13

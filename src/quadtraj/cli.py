@@ -12,7 +12,12 @@ Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
 Crazyflie waypoint CSV. ``TRAJ`` is a trajectory file (quadtraj JSON/YAML, Crazyflie
 CSV, poly4d bytes, mav YAML, ROS JSON) or a mission, planned on the fly. ``--json``
 prints one JSON document on stdout instead of the text summary; progress lines go
-to stderr (``--quiet`` silences them). Errors are one line on stderr, exit code 2.
+to stderr (``--quiet`` silences them).
+
+Exit codes (:data:`EXIT_CODES`): 0 the command ran and its result passed its check;
+1 it ran but the result fails its check (``plan``: a hoop is missed; ``simulate``: the
+flight diverged or crashed), the files and the summary are still written; 2 bad usage
+or bad input (one line on stderr naming the flag, the file or the mission key).
 
 How a mission becomes a trajectory, a vehicle and a controller is
 :mod:`quadtraj.missions`.
@@ -36,14 +41,16 @@ from .errors import InvalidInputError, QuadtrajError
 from .io._common import load_yaml
 from .io._mission_parse import thaw as _thawed
 from .io.formats import FORMATS, export_trajectory, read_as
-from .io.mission import load_mission
+from .io.mission import Mission, load_mission
 from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
 from .missions import (
     PlannedMission,
+    check_mission,
     mission_controller,
     mission_hoops,
     mission_simulation_options,
     mission_vehicle,
+    mission_vehicle_radius,
     plan_mission,
 )
 from .planning.hoops import check_hoops
@@ -52,7 +59,14 @@ from .references import PolynomialReference
 
 __all__ = ["main"]
 
-EXIT_ERROR = 2
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_ERROR = 0, 1, 2
+EXIT_CODES = {
+    EXIT_OK: "ok: the result passed its check",
+    EXIT_CHECK_FAILED: "the result fails its check (a hoop missed, a flight diverged or "
+    "crashed); files and summary are still written",
+    EXIT_ERROR: "bad usage or bad input (one line on stderr)",
+}
+"""Exit code -> meaning, as in ``quadtraj --help``."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -85,7 +99,8 @@ def _vec(values, digits: int = 4) -> str:
 
 
 # ---------------------------------------------------------------------- summaries
-def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops) -> dict:
+def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops,
+                        vehicle_radius: float = 0.0) -> dict:
     axes = slice(0, min(3, traj.dimension))
     out = {"duration_s": traj.duration, "pieces": traj.num_segments, "degree": traj.degree,
            "dimension": traj.dimension, "start_time_s": traj.start_time}  # fmt: skip
@@ -96,9 +111,10 @@ def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | Non
         nm = traj.max_norm(k, axes=axes)
         out[f"max_{name}"] = {"value": nm.value, "time_s": nm.time}
     if hoops:
-        check = check_hoops(traj, hoops)
+        check = check_hoops(traj, hoops, vehicle_radius=vehicle_radius)
         out["hoops"] = {"passed": check.passed, "margins_m": check.margins.tolist(),
-                        "times_s": check.times.tolist()}  # fmt: skip
+                        "times_s": check.times.tolist(), "vehicle_radius_m": vehicle_radius,
+                        "hoop_radii_m": [h.radius for h in hoops]}  # fmt: skip
     return out
 
 
@@ -114,28 +130,45 @@ def _summary_lines(s: dict) -> list[str]:
     if "hoops" in s:
         h = s["hoops"]
         lines.append(f"hoops         {'all passed' if h['passed'] else 'NOT all passed'}, "
-                     f"margins {_vec(h['margins_m'])} m")  # fmt: skip
+                     f"margins {_vec(h['margins_m'])} m (hoop radius - offset - vehicle "
+                     f"radius {h['vehicle_radius_m']:g} m)")  # fmt: skip
     return lines
 
 
 # ---------------------------------------------------------------------- subcommands
+def _mission(path) -> Mission:
+    """A mission file, read and checked whole (vehicle and controller included)."""
+    return check_mission(load_mission(path))
+
+
+_PLAN_SUFFIXES = (".json", ".yaml", ".yml")
+
+
 def _cmd_plan(args, out: _Output) -> int:
-    mission = load_mission(args.mission)
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in _PLAN_SUFFIXES:
+        raise InvalidInputError(
+            f"-o/--output: {args.output!r} has suffix {suffix or '(none)'!r}; plan writes a "
+            f"quadtraj trajectory file ({', '.join(_PLAN_SUFFIXES)}); for a flight format use "
+            f"`quadtraj export {args.mission} --format FORMAT -o {args.output}`"
+        )
+    mission = _mission(args.mission)
     planned = plan_mission(mission)
     hoops = mission_hoops(mission, planned.trajectory)
-    summary = _trajectory_summary(planned.trajectory, planned, hoops)
+    summary = _trajectory_summary(planned.trajectory, planned, hoops,
+                                  mission_vehicle_radius(mission))  # fmt: skip
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
     write_trajectory(planned.trajectory, args.output, metadata=meta)
     summary["output"] = str(args.output)
     out.emit(summary, [*_summary_lines(summary), f"wrote         {args.output}"])
-    return 0
+    return EXIT_CHECK_FAILED if hoops and not summary["hoops"]["passed"] else EXIT_OK
 
 
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
-    mission = load_mission(args.mission)
+    mission = _mission(args.mission)
     times = plan_mission(mission).times
     result = compare_orders(
         mission.waypoint_array, times, start=_thawed(mission.start), end=_thawed(mission.end),
@@ -182,7 +215,7 @@ def _cmd_simulate(args, out: _Output) -> int:
 
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
-    mission = load_mission(args.mission)
+    mission = _mission(args.mission)
     params, ctl = mission_vehicle(mission), mission_controller(mission, args.controller)
     out.progress("[1/3] planning the mission's trajectory ...")
     planned = plan_mission(mission)
@@ -204,7 +237,7 @@ def _cmd_simulate(args, out: _Output) -> int:
              f"saturated control periods {sim.saturation_count}"]  # fmt: skip
     lines += [f"wrote {f}" for f in summary.get("files", [])]
     out.emit(summary, lines)
-    return 0
+    return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
 
 
 def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
@@ -253,7 +286,7 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
         if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
             kind = "ros-json" if "header" in data else "mav-yaml"
             return read_as(path, kind), kind
-    return plan_mission(load_mission(path)).trajectory, "mission"
+    return plan_mission(_mission(path)).trajectory, "mission"
 
 
 def _parse_document(text: str, path: Path):
@@ -265,9 +298,34 @@ def _parse_document(text: str, path: Path):
         raise InvalidInputError(f"{path}: not valid YAML: {exc}") from None
 
 
+def _export_format(fmt_name: str | None, output: str):
+    """The export format: ``--format``, or the only one with the output's suffix.
+
+    A suffix that does not match the given format is refused (``-o x.csv --format
+    json`` would write JSON into a ``.csv``).
+    """
+    suffix = Path(output).suffix.lower()
+    suffix = ".yaml" if suffix == ".yml" else suffix
+    if fmt_name is None:
+        matches = [f.name for f in FORMATS.values() if f.suffix == suffix]
+        if len(matches) != 1:
+            raise InvalidInputError(
+                f"--format: not given, and the suffix {suffix or '(none)'!r} of -o "
+                f"{output!r} " + (f"fits {' and '.join(matches)}; choose one" if matches else
+                                  f"fits no format ({', '.join(FORMATS)})"))  # fmt: skip
+        return FORMATS[matches[0]]
+    fmt = FORMATS[fmt_name]
+    if suffix != fmt.suffix:
+        raise InvalidInputError(
+            f"-o/--output: {output!r} does not end in {fmt.suffix!r}, the suffix of format "
+            f"{fmt.name!r}; rename the output or choose another --format"
+        )
+    return fmt
+
+
 def _cmd_export(args, out: _Output) -> int:
+    fmt = _export_format(args.format, args.output)
     traj, kind = _load_any_trajectory(Path(args.traj))
-    fmt = FORMATS[args.format]
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
              "capacity": args.capacity}  # fmt: skip
     options = {k: v for k, v in given.items() if v is not None}
@@ -306,27 +364,33 @@ def _parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)
     common.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     common.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
-    p = _Parser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.")
+    epilog = "exit codes:\n" + "\n".join(f"  {k}  {v}" for k, v in EXIT_CODES.items())
+    p = _Parser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.",
+                epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
+    kw = {"parents": [common], "epilog": epilog,
+          "formatter_class": argparse.RawDescriptionHelpFormatter}
     p.add_argument("--version", action="version", version=f"quadtraj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    s = sub.add_parser("plan", parents=[common], help="plan a mission into a trajectory file")
+    s = sub.add_parser("plan", **kw, help="plan a mission into a trajectory file")
     s.add_argument("mission", help="mission file (.yaml, .yml, .json) or waypoint .csv")
     s.add_argument("-o", "--output", required=True, help="trajectory file (.json, or .yaml/.yml)")
     s.set_defaults(run=_cmd_plan)
-    s = sub.add_parser("compare", parents=[common], help="minimum jerk against minimum snap")
+    s = sub.add_parser("compare", **kw, help="minimum jerk against minimum snap")
     s.add_argument("mission")
     s.add_argument("--figure", help="write a figure of every axis (PNG, PDF, SVG)")
     s.set_defaults(run=_cmd_compare)
-    s = sub.add_parser("simulate", parents=[common], help="fly a mission in closed loop")
+    s = sub.add_parser("simulate", **kw, help="fly a mission in closed loop")
     s.add_argument("mission")
     s.add_argument("--controller", choices=("pd", "geometric"),
                    help="default: the mission's controller, else pd")  # fmt: skip
     s.add_argument("--out", help="folder for the figures (3-D path, position, velocity, error)")
     s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
     s.set_defaults(run=_cmd_simulate)
-    s = sub.add_parser("export", parents=[common], help="write a trajectory in a flight format")
+    s = sub.add_parser("export", **kw, help="write a trajectory in a flight format")
     s.add_argument("traj", help="trajectory file or mission")
-    s.add_argument("--format", required=True, choices=tuple(FORMATS))
+    s.add_argument("--format", choices=tuple(FORMATS),
+                   help="default: the only format whose suffix the output has "
+                        "(.bin poly4d, .yaml mav-yaml); a mismatched suffix is refused")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--rate", type=float, help="setpoints-csv: samples per second (default 100)")
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
@@ -334,7 +398,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
                    help="Crazyflie formats: beyond the 31 pieces a Crazyflie holds")  # fmt: skip
     s.set_defaults(run=_cmd_export)
-    s = sub.add_parser("reproduce", parents=[common], help="the paper's Section VI, with a report")
+    s = sub.add_parser("reproduce", **kw, help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
     s.set_defaults(run=_cmd_reproduce)
     return p

@@ -8,17 +8,25 @@ turn them into a trajectory, hoops, a vehicle, a controller and simulation optio
   :func:`quadtraj.allocate_times` (the paper's Eq. 4, K_tau = 1 unless given);
 * a hoop without a normal faces the trajectory's direction of travel where it passes
   closest to the centre;
-* vehicle presets are named in :data:`VEHICLE_PRESETS`.
+* vehicle presets are named in :data:`VEHICLE_PRESETS`;
+* the vehicle's ``radius`` (m, default 0) is subtracted in every hoop margin
+  (:func:`mission_vehicle_radius`).
+
+:func:`check_mission` builds the vehicle and the controller of a mission once, so that
+an unknown preset or a misspelt gain is an error in every command, not only in the
+ones that fly.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 
 from .control.geometric import GeometricController
 from .control.pd import PDController, PDGains
+from .errors import InvalidInputError
 from .io.mission import Mission, MissionError, TimingSpec
 from .planning.allocation import allocate_times
 from .planning.hoops import Hoop
@@ -31,10 +39,12 @@ __all__ = [
     "DEFAULT_TIME_WEIGHT",
     "VEHICLE_PRESETS",
     "PlannedMission",
+    "check_mission",
     "mission_controller",
     "mission_hoops",
     "mission_simulation_options",
     "mission_vehicle",
+    "mission_vehicle_radius",
     "plan_mission",
 ]
 
@@ -97,8 +107,15 @@ def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoo
 
 
 def mission_vehicle(mission: Mission) -> VehicleParams:
+    """The mission's vehicle: the paper's by default, a preset, or a preset with overrides.
+
+    Raises
+    ------
+    MissionError
+        For an unknown preset or parameter, naming its key path.
+    """
     spec = mission.vehicle
-    where = f"{mission.source or '<mission>'}: vehicle"
+    src = mission.source or "<mission>"
     if spec is None:
         return PAPER_VEHICLE
     params = {k: np.asarray(v, dtype=float) if isinstance(v, tuple) else v
@@ -107,38 +124,98 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
     unknown = sorted(set(params) - allowed)
     if unknown:
         raise MissionError(
-            f"{where}: unknown parameters {unknown}; expected some of {sorted(allowed)}"
+            f"{src}: vehicle.{unknown[0]}: unknown parameter; expected preset, radius or one "
+            f"of {', '.join(sorted(allowed))}"
         )
     if spec.preset is None:
         missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
         if missing:
-            raise MissionError(f"{where}: no preset, so {missing} must be given")
-        return VehicleParams(name=mission.name or "mission vehicle", **params)
+            raise MissionError(f"{src}: vehicle: no preset, so {missing} must be given")
+        return _built(lambda: VehicleParams(name=mission.name or "mission vehicle", **params),
+                      f"{src}: vehicle")  # fmt: skip
     if spec.preset not in VEHICLE_PRESETS:
         raise MissionError(
-            f"{where}.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
+            f"{src}: vehicle.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
         )
     base = VEHICLE_PRESETS[spec.preset]
-    return base.replace(**params) if params else base
+    return _built(lambda: base.replace(**params), f"{src}: vehicle") if params else base
+
+
+def mission_vehicle_radius(mission: Mission) -> float:
+    """The vehicle's radius for hoop margins, metres: ``vehicle.radius``, else 0."""
+    spec = mission.vehicle
+    return 0.0 if spec is None or spec.radius is None else float(spec.radius)
+
+
+_CONTROLLER_KEYS = {
+    "pd": ({f.name for f in dataclasses.fields(PDGains)}, {"tilt_compensation"}),
+    "geometric": ({"kp_position", "kd_position", "k_attitude", "k_rate"}, {"feedforward"}),
+}
 
 
 def mission_controller(mission: Mission, kind: str | None):
-    """The controller: ``kind`` or the mission's type; the mission's gains when it matches."""
+    """The controller: ``kind`` or the mission's type; the mission's gains when it matches.
+
+    Raises
+    ------
+    MissionError
+        For an unknown gain or option, or a bad value, naming its key path
+        (``controller.gains.kp_postion: unknown gain; expected one of ...``).
+    """
     spec = mission.controller
     kind = kind or (spec.type if spec is not None else "pd")
     use = spec is not None and spec.type == kind
     gains = dict(spec.gains) if use else {}
     options = dict(spec.options) if use else {}
-    where = f"{mission.source or '<mission>'}: controller"
+    src = mission.source or "<mission>"
+    gain_names, option_names = _CONTROLLER_KEYS[kind]
+    for section, given, names in (("gains", gains, gain_names),
+                                  ("options", options, option_names)):  # fmt: skip
+        unknown = sorted(set(given) - names)
+        if unknown:
+            raise MissionError(
+                f"{src}: controller.{section}.{unknown[0]}: unknown "
+                f"{section[:-1]} of the {kind} controller; expected one of {', '.join(sorted(names))}"
+            )
+    where = f"{src}: controller"
+    keys = {**{k: f"controller.gains.{k}" for k in gains},
+            **{k: f"controller.options.{k}" for k in options}}
+    if kind == "pd":
+        tilt = options.get("tilt_compensation", False)
+        return _built(lambda: PDController(PDGains(**gains), tilt_compensation=bool(tilt)),
+                      where, keys)  # fmt: skip
+    return _built(lambda: GeometricController(**gains, **options), where, keys)
+
+
+def _built(make, where: str, keys: dict | None = None):
+    """``make()``, its InvalidInputError or TypeError as a MissionError naming ``where``.
+
+    When the message names an argument (```name```) found in ``keys``, the key path
+    ``keys[name]`` replaces ``where``'s section.
+    """
     try:
-        if kind == "pd":
-            tilt = options.pop("tilt_compensation", False)
-            if options:
-                raise TypeError(f"unexpected options {sorted(options)}")
-            return PDController(PDGains(**gains), tilt_compensation=bool(tilt))
-        return GeometricController(**gains, **options)
-    except TypeError as exc:
-        raise MissionError(f"{where}: {exc}") from None
+        return make()
+    except (InvalidInputError, TypeError) as exc:
+        text = " ".join(str(exc).split())
+        named = re.search(r"`(\w+)`", text)
+        if keys and named and named.group(1) in keys:
+            where = f"{where.rsplit(': ', 1)[0]}: {keys[named.group(1)]}"
+        raise MissionError(f"{where}: {text}") from None
+
+
+def check_mission(mission: Mission) -> Mission:
+    """Build the mission's vehicle and controller once; return the mission unchanged.
+
+    Raises
+    ------
+    MissionError
+        For an unknown vehicle preset or parameter, or a controller gain or option that
+        is unknown or malformed, naming the key path.
+    """
+    mission_vehicle(mission)
+    if mission.controller is not None:
+        mission_controller(mission, None)
+    return mission
 
 
 def mission_simulation_options(mission: Mission, reference, params: VehicleParams) -> dict:

@@ -345,7 +345,11 @@ class Parser:
             return VehicleSpec(preset=value)
         d = self.mapping(value, "vehicle")
         preset = self.text(d.pop("preset", None), "vehicle.preset")
-        return VehicleSpec(preset=preset, params=freeze(self.named_values(d, "vehicle")))
+        radius = d.pop("radius", None)
+        if radius is not None:
+            radius = self.number(radius, "vehicle.radius", nonnegative=True)
+        return VehicleSpec(preset=preset, params=freeze(self.named_values(d, "vehicle")),
+                           radius=radius)
 
     def controller(self, value):
         from .mission import ControllerSpec

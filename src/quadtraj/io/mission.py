@@ -20,7 +20,7 @@ A mission is YAML (or the same structure in JSON)::
       k_tau: 1
     hoops:
       - {center: [1, 1, 0], normal: [1, 1, 0], radius: 0.5}
-    vehicle: paper             # a preset name, or {preset: paper, mass: 0.2, ...}
+    vehicle: paper             # a preset name, or {preset: paper, radius: 0.1, mass: 0.2, ...}
     controller:                # pd | geometric, or with gains and options
       type: pd
       gains: {kp_position: [4.5, 4.5, 4.5], ...}
@@ -129,10 +129,15 @@ class HoopSpec:
 
 @dataclass(frozen=True)
 class VehicleSpec:
-    """A vehicle: a preset name and/or parameters (SI units) that override it."""
+    """A vehicle: a preset name and/or parameters (SI units) that override it.
+
+    ``radius`` (m) is the radius of the vehicle's bounding sphere, subtracted in every
+    hoop margin; ``None`` when the mission gives none (margins then use 0).
+    """
 
     preset: str | None = None
     params: MappingProxyType = field(default_factory=lambda: _EMPTY)
+    radius: float | None = None
 
 
 @dataclass(frozen=True)
@@ -420,6 +425,7 @@ def mission_to_dict(mission: Mission) -> dict:
                         for h in mission.hoops]
     if mission.vehicle is not None:
         out["vehicle"] = _drop_none({"preset": mission.vehicle.preset,
+                                     "radius": mission.vehicle.radius,
                                      **thaw(mission.vehicle.params)})
     if mission.controller is not None:
         c = mission.controller
