@@ -18,6 +18,7 @@ from .planning import (
     plan,
     plan_batch,
     plan_through_hoops,
+    unwrap_yaw,
 )
 from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
 from .references import HelixReference, PolynomialReference, Reference
@@ -72,6 +73,7 @@ __all__ = [
     "read_trajectory",
     "simulate",
     "simulate_batch",
+    "unwrap_yaw",
     "write_trajectory",
 ]
 

@@ -28,6 +28,7 @@ This is the only module of quadtraj that prints.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -136,9 +137,16 @@ def _summary_lines(s: dict) -> list[str]:
 
 
 # ---------------------------------------------------------------------- subcommands
-def _mission(path) -> Mission:
-    """A mission file, read and checked whole (vehicle and controller included)."""
-    return check_mission(load_mission(path))
+def _mission(path, args=None) -> Mission:
+    """A mission file, read and checked whole (vehicle and controller included).
+
+    ``--yaw-policy``, when given, replaces the mission's yaw policy.
+    """
+    mission = check_mission(load_mission(path))
+    policy = getattr(args, "yaw_policy", None)
+    if policy is not None:
+        mission = dataclasses.replace(mission, yaw_policy=policy.replace("-", "_"))
+    return mission
 
 
 _PLAN_SUFFIXES = (".json", ".yaml", ".yml")
@@ -152,26 +160,33 @@ def _cmd_plan(args, out: _Output) -> int:
             f"quadtraj trajectory file ({', '.join(_PLAN_SUFFIXES)}); for a flight format use "
             f"`quadtraj export {args.mission} --format FORMAT -o {args.output}`"
         )
-    mission = _mission(args.mission)
+    mission = _mission(args.mission, args)
     planned = plan_mission(mission)
     hoops = mission_hoops(mission, planned.trajectory)
     summary = _trajectory_summary(planned.trajectory, planned, hoops,
                                   mission_vehicle_radius(mission))  # fmt: skip
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
+            "yaw_policy": mission.yaw_policy,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
     write_trajectory(planned.trajectory, args.output, metadata=meta)
     summary["output"] = str(args.output)
-    out.emit(summary, [*_summary_lines(summary), f"wrote         {args.output}"])
+    lines = _summary_lines(summary)
+    if mission.has_yaw:
+        summary["yaw_policy"] = mission.yaw_policy
+        lines.append(f"yaw           {mission.yaw_policy.replace('_', ' ')} "
+                     f"(yaws planned {_vec(planned.waypoints[:, 3])} rad)")  # fmt: skip
+    out.emit(summary, [*lines, f"wrote         {args.output}"])
     return EXIT_CHECK_FAILED if hoops and not summary["hoops"]["passed"] else EXIT_OK
 
 
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
-    mission = _mission(args.mission)
-    times = plan_mission(mission).times
+    mission = _mission(args.mission, args)
+    planned = plan_mission(mission)
+    times = planned.times
     result = compare_orders(
-        mission.waypoint_array, times, start=_thawed(mission.start), end=_thawed(mission.end),
+        planned.waypoints, times, start=_thawed(mission.start), end=_thawed(mission.end),
         derivatives=_thawed(mission.derivatives) or None,
         axis_names=("x", "y", "z", "yaw")[: mission.dimension],
     )  # fmt: skip
@@ -215,7 +230,7 @@ def _cmd_simulate(args, out: _Output) -> int:
 
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
-    mission = _mission(args.mission)
+    mission = _mission(args.mission, args)
     params, ctl = mission_vehicle(mission), mission_controller(mission, args.controller)
     out.progress("[1/3] planning the mission's trajectory ...")
     planned = plan_mission(mission)
@@ -374,10 +389,12 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plan", **kw, help="plan a mission into a trajectory file")
     s.add_argument("mission", help="mission file (.yaml, .yml, .json) or waypoint .csv")
     s.add_argument("-o", "--output", required=True, help="trajectory file (.json, or .yaml/.yml)")
+    _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_plan)
     s = sub.add_parser("compare", **kw, help="minimum jerk against minimum snap")
     s.add_argument("mission")
     s.add_argument("--figure", help="write a figure of every axis (PNG, PDF, SVG)")
+    _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_compare)
     s = sub.add_parser("simulate", **kw, help="fly a mission in closed loop")
     s.add_argument("mission")
@@ -385,6 +402,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="default: the mission's controller, else pd")  # fmt: skip
     s.add_argument("--out", help="folder for the figures (3-D path, position, velocity, error)")
     s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
+    _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_simulate)
     s = sub.add_parser("export", **kw, help="write a trajectory in a flight format")
     s.add_argument("traj", help="trajectory file or mission")
@@ -402,6 +420,13 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
     s.set_defaults(run=_cmd_reproduce)
     return p
+
+
+def _yaw_policy_flag(parser) -> None:
+    parser.add_argument(
+        "--yaw-policy", choices=("shortest", "as-given"),
+        help="waypoint yaws: the shortest turn between waypoints, or as written (warns on a "
+             "step over pi); default: the mission's yaw_policy, else shortest")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

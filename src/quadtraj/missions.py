@@ -9,6 +9,8 @@ turn them into a trajectory, hoops, a vehicle, a controller and simulation optio
 * a hoop without a normal faces the trajectory's direction of travel where it passes
   closest to the centre;
 * vehicle presets are named in :data:`VEHICLE_PRESETS`;
+* the waypoint yaws follow the mission's ``yaw_policy`` (:func:`mission_waypoints`):
+  the shortest turn between waypoints by default;
 * the vehicle's ``radius`` (m, default 0) is subtracted in every hoop margin
   (:func:`mission_vehicle_radius`).
 
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import warnings
 
 import numpy as np
 
@@ -32,6 +35,7 @@ from .planning.allocation import allocate_times
 from .planning.hoops import Hoop
 from .planning.initial_guess import constant_speed_durations
 from .planning.plan import plan
+from .planning.yaw import long_yaw_steps, unwrap_yaw
 from .polynomial import PiecewisePolynomial
 from .vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
 
@@ -45,6 +49,7 @@ __all__ = [
     "mission_simulation_options",
     "mission_vehicle",
     "mission_vehicle_radius",
+    "mission_waypoints",
     "plan_mission",
 ]
 
@@ -57,17 +62,50 @@ DEFAULT_TIME_WEIGHT = 1.0
 
 @dataclasses.dataclass(frozen=True)
 class PlannedMission:
-    """A mission's trajectory and how it was timed."""
+    """A mission's trajectory and how it was timed.
+
+    ``waypoints`` (n, D) are the ones planned through: the mission's, yaw column under
+    its yaw policy.
+    """
 
     trajectory: PiecewisePolynomial
     times: np.ndarray
     cost: float
     residual: float
     timing: str
+    waypoints: np.ndarray
+
+
+def mission_waypoints(mission: Mission) -> np.ndarray:
+    """The waypoints the planner flies through, shape (n, D), under the yaw policy.
+
+    ``shortest``: the yaw column through :func:`quadtraj.unwrap_yaw` (same headings,
+    each turn at most pi). ``as_given``: as written; a step over pi between
+    consecutive waypoints then warns (:class:`UserWarning`), as it spins the long way.
+    """
+    w = mission.waypoint_array
+    if not mission.has_yaw:
+        return w
+    if mission.yaw_policy == "shortest":
+        w[:, 3] = unwrap_yaw(w[:, 3])
+        return w
+    long = long_yaw_steps(w[:, 3])
+    if long.size:
+        i = int(long[0])
+        warnings.warn(
+            f"{mission.source or '<mission>'}: waypoints[{i + 1}]: yaw steps "
+            f"{w[i + 1, 3] - w[i, 3]:+.4g} rad from waypoints[{i}] (more than pi, the long "
+            f"way round; {long.size} such step(s)); yaw_policy: shortest turns the short way",
+            stacklevel=2,
+        )
+    return w
 
 
 def plan_mission(mission: Mission) -> PlannedMission:
-    """Plan a mission by its timing (fixed, heuristic or optimize)."""
+    """Plan a mission by its timing (fixed, heuristic or optimize), under its yaw policy."""
+    if mission.has_yaw:
+        rows = tuple(tuple(r) for r in mission_waypoints(mission).tolist())
+        mission = dataclasses.replace(mission, waypoints=rows, yaw_policy="as_given")
     t = mission.timing
     if t.mode == "optimize":
         args = mission.allocation_arguments()
@@ -75,14 +113,15 @@ def plan_mission(mission: Mission) -> PlannedMission:
             args["time_weight"] = DEFAULT_TIME_WEIGHT
         res = allocate_times(**args)
         return PlannedMission(res.trajectory, res.times, res.energy, res.plan.residual,
-                        f"optimized ({res.status})")  # fmt: skip
+                              f"optimized ({res.status})", mission.waypoint_array)  # fmt: skip
     if t.mode == "heuristic":
         durations = constant_speed_durations(mission.positions, t.speed)
         times = t.t0 + np.r_[0.0, np.cumsum(durations)]
         mission = dataclasses.replace(mission, timing=TimingSpec("fixed", times=tuple(times)))
     res = plan(**mission.plan_arguments())
     return PlannedMission(res.trajectory, np.array(mission.timing.times), res.cost, res.residual,
-                    "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s")  # fmt: skip
+                          "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s",
+                          mission.waypoint_array)  # fmt: skip
 
 
 def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoop]:

@@ -8,6 +8,8 @@ A mission is YAML (or the same structure in JSON)::
       - [2, 2, 2, 2]           #   or columns {x: [...], y: [...], z: [...], yaw: [...]}
     times: [0, 1, 3, 5]        # s; or `time:` per waypoint, or timing.times
     order: snap                # jerk | snap | an integer 1..8 (the minimised derivative)
+    yaw_policy: shortest       # shortest (default): each yaw step taken the short way
+                               #   round (2 pi added as needed); as_given: as written
     start: rest                # rest | free | {velocity: [...], acceleration: [...]}
     end: rest
     derivatives:               # interior nodes: {node: {derivative: vector}}
@@ -195,6 +197,9 @@ class Mission:
     derivatives : mapping {node: {derivative order: D-vector}}
     hoops : tuple of HoopSpec
     vehicle, controller, simulation : spec or None
+    yaw_policy : {"shortest", "as_given"}
+        How the planner treats the waypoint yaws (see :func:`quadtraj.unwrap_yaw`);
+        the waypoints themselves are kept as written.
     name, description : str or None
     source : str or None
         Where the mission came from (not compared).
@@ -210,6 +215,7 @@ class Mission:
     vehicle: VehicleSpec | None = None
     controller: ControllerSpec | None = None
     simulation: SimulationSpec | None = None
+    yaw_policy: str = "shortest"
     name: str | None = None
     description: str | None = None
     source: str | None = field(default=None, compare=False)
@@ -300,7 +306,7 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     p = Parser(source, MissionError)
     root = p.mapping(data, "", required=("waypoints",), allowed=(
         "version", "name", "description", "waypoints", "times", "order", "start", "end",
-        "derivatives", "timing", "hoops", "vehicle", "controller", "simulation"))
+        "derivatives", "timing", "hoops", "vehicle", "controller", "simulation", "yaw_policy"))
     if root.get("version", 1) != 1:
         p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
     order = order_value(p, root.get("order", "snap"))
@@ -324,6 +330,8 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
         vehicle=p.vehicle(root.get("vehicle")),
         controller=p.controller(root.get("controller")),
         simulation=p.simulation(root.get("simulation")),
+        yaw_policy=p.choice(root.get("yaw_policy", "shortest"), "yaw_policy",
+                            ("shortest", "as_given")),
         name=p.text(root.get("name"), "name"),
         description=p.text(root.get("description"), "description"),
         source=source,
@@ -414,6 +422,7 @@ def mission_to_dict(mission: Mission) -> dict:
     out["waypoints"] = [list(r) for r in mission.waypoints]
     out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
     out["timing"] = timing
+    out["yaw_policy"] = mission.yaw_policy
     for key in ("start", "end"):
         v = getattr(mission, key)
         out[key] = v if isinstance(v, str) else _derivative_dict(v)

@@ -9,8 +9,10 @@ from .problem import MinimumDerivativeProblem, parse_order
 from .result import BatchPlanResult, PlanResult
 from .sensitivity import duration_gradient
 from .solver import solve
+from .yaw import YAW_POLICIES, long_yaw_steps, unwrap_yaw
 
 __all__ = [
+    "YAW_POLICIES",
     "AllocationResult",
     "BatchPlanResult",
     "GatePlan",
@@ -24,6 +26,7 @@ __all__ = [
     "check_hoops",
     "constant_speed_durations",
     "duration_gradient",
+    "long_yaw_steps",
     "nfabian_durations",
     "parse_order",
     "plan",
@@ -32,4 +35,5 @@ __all__ = [
     "plane_crossings",
     "solve",
     "trapezoidal_durations",
+    "unwrap_yaw",
 ]
