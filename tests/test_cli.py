@@ -203,7 +203,15 @@ def test_export_setpoints_in_ned(capsys, tmp_path):
     enu = traj(sp.t)
     np.testing.assert_allclose(sp.position, np.column_stack([enu[:, 1], enu[:, 0], -enu[:, 2]]),
                                atol=1e-9)  # fmt: skip
-    np.testing.assert_allclose(sp.yaw, np.pi / 2, atol=1e-12)
+    # PX4's heading: that of the body x axis of quadtraj's attitude (yaw 0 ENU)
+    from quadtraj.references import PolynomialReference
+    from quadtraj.vehicle.flatness import flat_to_state
+    from quadtraj.vehicle.params import PAPER_VEHICLE
+
+    R = flat_to_state(PolynomialReference(traj, yaw=0.0).sample(sp.t), PAPER_VEHICLE).rotation
+    heading = np.arctan2(R[:, 0, 0], R[:, 1, 0])  # (east, north) of x_B
+    np.testing.assert_allclose(sp.yaw, heading, atol=1e-12)
+    assert np.abs(sp.yaw - np.pi / 2).max() > 1e-3  # not the level-flight value
 
 
 # ---------------------------------------------------------------------- errors

@@ -59,16 +59,12 @@ def test_ned_conversion_swaps_axes_flips_z_and_turns_yaw():
         np.testing.assert_array_equal(b[:, 0], a[:, 1])
         np.testing.assert_array_equal(b[:, 1], a[:, 0])
         np.testing.assert_array_equal(b[:, 2], -a[:, 2])
-    # the ENU heading vector (cos, sin) is (north, east) = (sin, cos) in NED
-    expected = np.arctan2(np.cos(enu.yaw), np.sin(enu.yaw))
-    diff = (ned.yaw - expected + np.pi) % (2 * np.pi) - np.pi
-    np.testing.assert_allclose(diff, 0.0, atol=1e-12)
+    # the yaw is PX4's heading (tested against PX4's formula below), wrapped
     assert ned.yaw.min() >= -np.pi and ned.yaw.max() < np.pi
-    np.testing.assert_array_equal(ned.yaw_rate, -enu.yaw_rate)
     h = ned.t[1] - ned.t[0]
     unwrapped = np.unwrap(ned.yaw)
     np.testing.assert_allclose(ned.yaw_rate[1:-1], (unwrapped[2:] - unwrapped[:-2]) / (2 * h),
-                               atol=1e-3)
+                               rtol=1e-3, atol=1e-3)
 
 
 def test_ned_yaw_of_east_is_ninety_degrees():
@@ -123,3 +119,76 @@ def test_bad_input():
         parse_setpoints_csv("\n".join(lines), source="s.csv")
     with pytest.raises(InvalidInputError, match="line 1: expected the ENU or NED"):
         parse_setpoints_csv("t,x,y\n1,2,3\n")
+
+
+# ---------------------------------------------------------------------- PX4's heading
+def px4_body_z_to_attitude(body_z, yaw_sp):
+    """PX4's ControlMath::bodyzToAttitude, written out (NED world, FRD body).
+
+    y_C = (-sin yaw, cos yaw, 0); body_x = y_C x body_z, negated when body_z(2) < 0;
+    body_y = body_z x body_x; the columns of R are body_x, body_y, body_z.
+    """
+    z = body_z / np.linalg.norm(body_z)
+    y_c = np.array([-np.sin(yaw_sp), np.cos(yaw_sp), 0.0])
+    x = np.cross(y_c, z)
+    if z[2] < 0:
+        x = -x
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+ENU_TO_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+def _tilted_course(scale: float) -> PiecewisePolynomial:
+    nodes = NODES.copy()
+    nodes[:, :2] *= scale
+    return plan(nodes, [0.0, 1.5, 4.5, 6.0], order="snap").trajectory
+
+
+@pytest.mark.parametrize("scale", [0.3, 1.0, 2.0])
+def test_ned_yaw_makes_px4_build_quadtrajs_attitude(scale):
+    from quadtraj.io.setpoints import GRAVITY
+    from quadtraj.references import PolynomialReference
+    from quadtraj.vehicle.flatness import flat_to_state
+    from quadtraj.vehicle.params import PAPER_VEHICLE
+
+    assert PAPER_VEHICLE.gravity == GRAVITY
+    traj = _tilted_course(scale)
+    ned = sample_setpoints(traj, 50.0, frame="NED")
+    ours = flat_to_state(PolynomialReference(traj).sample(ned.t), PAPER_VEHICLE).rotation
+    tilt, worst_old = [], 0.0
+    for i in range(ned.t.size):
+        thrust_ned = ned.acceleration[i] - np.array([0.0, 0.0, GRAVITY])  # a - g, NED
+        expected = ENU_TO_NED @ ours[i] @ FRD_TO_FLU  # quadtraj's attitude, NED/FRD
+        R = px4_body_z_to_attitude(-thrust_ned, ned.yaw[i])
+        np.testing.assert_allclose(R, expected, atol=1e-9)
+        # the level-flight formula pi/2 - yaw is what PX4 would get wrong
+        enu_yaw = traj(ned.t[i])[3]
+        R_old = px4_body_z_to_attitude(-thrust_ned, np.pi / 2 - enu_yaw)
+        angle = np.arccos(np.clip((np.trace(R_old.T @ expected) - 1) / 2, -1, 1))
+        worst_old = max(worst_old, angle)
+        tilt.append(np.arccos(-thrust_ned[2] / np.linalg.norm(thrust_ned)))
+    if max(tilt) > np.radians(20):  # quadtraj's ZXY yaw is not PX4's heading under tilt
+        assert np.degrees(worst_old) > 1.0
+
+
+def test_ned_yaw_is_the_level_formula_in_level_flight_and_its_rate_is_the_derivative():
+    slow = plan(NODES * [0.01, 0.01, 0.0, 1.0], [0.0, 15.0, 45.0, 60.0]).trajectory
+    ned = sample_setpoints(slow, 20.0, frame="NED")
+    enu = sample_setpoints(slow, 20.0)
+    diff = (ned.yaw - enu_to_ned_yaw(enu.yaw) + np.pi) % (2 * np.pi) - np.pi
+    assert np.abs(diff).max() < 1e-4  # tilt below 1e-4 rad
+    fast = sample_setpoints(_tilted_course(2.0), 2000.0, frame="NED")
+    h = 1 / 2000.0
+    y = np.unwrap(fast.yaw)
+    np.testing.assert_allclose(fast.yaw_rate[1:-1], (y[2:] - y[:-2]) / (2 * h), atol=2e-3)
+
+
+def test_ned_heading_is_undefined_in_free_fall():
+    from quadtraj.io.setpoints import GRAVITY
+
+    fall = PiecewisePolynomial([0.0, 1.0], [[[0, 0, 10, 0], [0, 0, 0, 0], [0, 0, -GRAVITY / 2, 0]]])
+    with pytest.raises(InvalidInputError, match=r"PX4 heading undefined at time 0\.0 s"):
+        sample_setpoints(fall, 10.0, frame="NED")

@@ -4,7 +4,7 @@ from .crazyflie import decode_poly4d, encode_poly4d, read_crazyflie_csv, write_c
 from .formats import FORMATS, export_trajectory, get_format, read_as
 from .mission import Mission, MissionError, dump_mission, load_mission, mission_from_dict
 from .rotorpy_adapter import RotorPyTrajectory
-from .setpoints import sample_setpoints, write_setpoints_csv
+from .setpoints import Setpoints, read_setpoints_csv, sample_setpoints, write_setpoints_csv
 from .trajectory_json import read_trajectory, write_trajectory
 
 __all__ = [
@@ -12,6 +12,7 @@ __all__ = [
     "Mission",
     "MissionError",
     "RotorPyTrajectory",
+    "Setpoints",
     "decode_poly4d",
     "dump_mission",
     "encode_poly4d",
@@ -21,6 +22,7 @@ __all__ = [
     "mission_from_dict",
     "read_as",
     "read_crazyflie_csv",
+    "read_setpoints_csv",
     "read_trajectory",
     "sample_setpoints",
     "write_crazyflie_csv",

@@ -12,7 +12,21 @@ quadtraj works in ENU (x east, y north, z up; yaw counter-clockwise from east).
 y east, z down; yaw clockwise from north):
 
 * every vector ``(x, y, z)`` becomes ``(y, x, -z)``;
-* ``yaw_ned = pi/2 - yaw_enu``, wrapped to ``[-pi, pi)``; ``yaw_rate_ned = -yaw_rate_enu``.
+* the yaw is PX4's heading (:func:`px4_heading`), wrapped to ``[-pi, pi)``, and the
+  yaw rate its time derivative.
+
+quadtraj's yaw is the ZXY Euler angle of the attitude (Mellinger and Kumar's
+convention: the body y axis is perpendicular to the heading ``(cos yaw, sin yaw, 0)``),
+while PX4 builds the attitude from the thrust direction and its yaw setpoint with
+``ControlMath::bodyzToAttitude``, whose body *x* axis is perpendicular to
+``(-sin yaw, cos yaw, 0)`` (NED): the ZYX Euler yaw. The two agree in level flight
+and differ with tilt (0.3-0.5 degrees at 7 degrees of tilt, about 25 at 51). The NED
+yaw written is the one for which PX4's construction, given the thrust direction of
+the trajectory's acceleration (``a - g``, NED), reproduces quadtraj's attitude:
+the heading of the body x axis, ``atan2(x_B,east, x_B,north)``. (PX4 configured to
+decouple horizontal and vertical acceleration builds the thrust direction with ``g``
+alone; its attitude then differs from quadtraj's by the vertical acceleration, not by
+the heading.) In level flight this is ``pi/2 - yaw_enu``.
 
 ENU yaw is written as the trajectory holds it (not wrapped).
 """
@@ -27,6 +41,7 @@ import numpy as np
 from .._checks import require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
+from ..vehicle.flatness import flat_core
 from ._common import check_trajectory, constant_yaw, exact_number, read_text
 
 __all__ = [
@@ -36,6 +51,7 @@ __all__ = [
     "enu_to_ned_yaw",
     "format_setpoints_csv",
     "parse_setpoints_csv",
+    "px4_heading",
     "read_setpoints_csv",
     "sample_setpoints",
     "setpoints_header",
@@ -43,6 +59,8 @@ __all__ = [
 ]
 
 FRAMES = ("ENU", "NED")
+GRAVITY = 9.81
+"""m/s^2, for the thrust direction of the NED heading (as :class:`quadtraj.VehicleParams`)."""
 _AXIS_NAMES = {"ENU": ("x_east", "y_north", "z_up"), "NED": ("x_north", "y_east", "z_down")}
 
 
@@ -87,6 +105,58 @@ def enu_to_ned_yaw(yaw) -> np.ndarray:
     """ENU yaw (rad, counter-clockwise from east) as NED yaw, wrapped to ``[-pi, pi)``."""
     y = np.pi / 2 - np.asarray(yaw, dtype=float)
     return (y + np.pi) % (2 * np.pi) - np.pi
+
+
+def px4_heading(acceleration, jerk, yaw, yaw_rate, *, gravity: float = GRAVITY, time=None):
+    """PX4's NED heading and its rate for quadtraj's (ENU, ZXY) yaw; see the module notes.
+
+    Parameters
+    ----------
+    acceleration, jerk : array_like, shape (N, 3)
+        ENU, m/s^2 and m/s^3.
+    yaw, yaw_rate : array_like, shape (N,)
+        quadtraj's yaw (rad, ENU, ZXY Euler) and its rate (rad/s).
+    gravity : float, optional
+        m/s^2 (default 9.81, as :class:`quadtraj.VehicleParams`).
+    time : array_like, shape (N,), optional
+        Sample times, s, only to name a failing sample.
+
+    Returns
+    -------
+    heading, heading_rate : ndarray, shape (N,)
+        The yaw setpoint PX4's ``bodyzToAttitude`` needs (rad, NED, clockwise from
+        north, in ``[-pi, pi)``) and its time derivative (rad/s).
+
+    Raises
+    ------
+    InvalidInputError
+        Where the thrust vanishes (free fall) or the body x axis is vertical, which
+        leaves the heading undefined.
+    """
+    a, j = np.asarray(acceleration, float), np.asarray(jerk, float)
+    t_vec = (a[:, 0], a[:, 1], a[:, 2] + gravity)
+    norm = np.sqrt(t_vec[0] ** 2 + t_vec[1] ** 2 + t_vec[2] ** 2)
+    bad = norm < 1e-9 * gravity
+    if not np.any(bad):
+        zero = np.zeros(norm.shape)
+        (xb, yb, zb), _, (_, q, r), _ = flat_core(
+            t_vec, (j[:, 0], j[:, 1], j[:, 2]), (zero, zero, zero),
+            np.asarray(yaw, float), np.asarray(yaw_rate, float), zero, np)  # fmt: skip
+        east, north = xb[0], xb[1]
+        level = east**2 + north**2
+        bad = level < 1e-18
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        when = f"time {float(time[i])!r} s" if time is not None else f"sample {i}"
+        raise InvalidInputError(
+            f"PX4 heading undefined at {when}: the thrust vanishes or the body x axis is "
+            f"vertical (acceleration {a[i].tolist()} m/s^2)"
+        )
+    # d x_B / dt = omega x x_B = r y_B - q z_B (world frame)
+    d_east, d_north = r * yb[0] - q * zb[0], r * yb[1] - q * zb[1]
+    heading = np.arctan2(east, north)
+    rate = (north * d_east - east * d_north) / level
+    return (heading + np.pi) % (2 * np.pi) - np.pi, rate
 
 
 def _check_frame(frame: str) -> str:
@@ -142,7 +212,7 @@ def sample_setpoints(
             f"got {traj.dimension}"
         )
     t = _sample_times(traj.start_time, traj.end_time, rate, include_end)
-    pos, vel, acc = (traj(t, k) for k in range(3))
+    pos, vel, acc, jerk = (traj(t, k) for k in range(4))
     if traj.dimension == 4:
         yaw, yaw_rate = pos[:, 3], vel[:, 3]
     else:
@@ -150,8 +220,8 @@ def sample_setpoints(
         yaw, yaw_rate = np.full(t.shape, yaw0), np.zeros(t.shape)
     pos, vel, acc = pos[:, :3], vel[:, :3], acc[:, :3]
     if frame == "NED":
+        yaw, yaw_rate = px4_heading(acc, jerk[:, :3], yaw, yaw_rate, time=t)
         pos, vel, acc = (enu_to_ned_vectors(v) for v in (pos, vel, acc))
-        yaw, yaw_rate = enu_to_ned_yaw(yaw), -yaw_rate
     return Setpoints(t, pos, vel, acc, np.asarray(yaw), np.asarray(yaw_rate), frame)
 
 
