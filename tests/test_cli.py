@@ -292,20 +292,40 @@ def test_errors_are_one_stderr_line_and_exit_code_2(capsys, tmp_path, argv, patt
     assert re.search(pattern, lines[0]), lines[0]
 
 
-def test_warnings_are_one_line(capsys, tmp_path):
-    n = 40  # more pieces than the 31 a stock Crazyflie holds
+def _circle_mission(tmp_path, n=40):
     angle = np.linspace(0, 2 * np.pi, n + 1)
-    mission = write_mission(tmp_path, {
+    return write_mission(tmp_path, {
         "waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
         "times": np.arange(n + 1.0).tolist()})  # fmt: skip
-    code, out, err = run(capsys, "export", mission, "--format", "crazyflie-csv",
-                         "-o", tmp_path / "cf.csv", "--capacity", "warn")  # fmt: skip
+
+
+def test_warnings_are_one_line(capsys, tmp_path):
+    n = 40  # more pieces than the 31 a stock Crazyflie holds
+    mission = _circle_mission(tmp_path, n)
+    code, out, err = run(capsys, "export", mission, "--format", "poly4d",
+                         "-o", tmp_path / "cf.bin", "--capacity", "warn")  # fmt: skip
     assert code == 0 and "->" in out
     assert err.strip().splitlines() == [err.strip()] and err.startswith("quadtraj: warning:")
-    assert "40 pieces" in err and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
-    code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
-                       tmp_path / "cf2.csv")  # fmt: skip
+    assert "40 pieces" in err and (tmp_path / "cf.bin").stat().st_size == n * 132
+    code, _, err = run(capsys, "export", mission, "--format", "poly4d", "-o",
+                       tmp_path / "cf2.bin")  # fmt: skip
     assert code == 2 and "capacity='warn'" in err
+    # a CSV is not an upload: any number of pieces, no warning
+    code, out, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
+                         tmp_path / "cf.csv")  # fmt: skip
+    assert code == 0 and err == "" and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
+
+
+def test_split_writes_uploads_of_at_most_31_pieces(capsys, tmp_path):
+    mission = _circle_mission(tmp_path, 40)
+    s = run_json(capsys, "export", mission, "-o", tmp_path / "up.bin", "--split")
+    assert s["format"] == "poly4d"
+    assert s["files"] == [str(tmp_path / "up_1.bin"), str(tmp_path / "up_2.bin")]
+    whole = read_as(tmp_path / "up_1.bin", "poly4d"), read_as(tmp_path / "up_2.bin", "poly4d")
+    assert [w.num_segments for w in whole] == [31, 9]
+    code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
+                       tmp_path / "x.csv", "--split")  # fmt: skip
+    assert code == 2 and "--split" in err
 
 
 def test_help_and_version_exit_zero(capsys):

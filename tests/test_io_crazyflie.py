@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from quadtraj.io.crazyflie import (
     parse_crazyflie_csv,
     read_crazyflie_csv,
     read_poly4d,
+    split_uploads,
     write_crazyflie_csv,
     write_poly4d,
 )
@@ -95,12 +97,13 @@ def test_csv_round_trip_is_bit_exact_on_a_planned_course(tmp_path):
 
 
 def test_percent_6f_loses_decimetres_and_repr_does_not(tmp_path):
-    # one 7 s rest-to-rest minimum-snap piece over 10 m: x^7 is about -2.4e-4
-    traj = plan(np.array([[0.0, 0.0, 1.0], [10.0, 5.0, 1.0]]), [0.0, 7.0]).trajectory
+    # two 7 s minimum-snap pieces over 10 m each: x^7 is about 1e-4
+    traj = plan(np.array([[0.0, 0.0, 1.0], [10.0, 5.0, 1.0], [0.0, 10.0, 1.0]]),
+                [0.0, 7.0, 14.0]).trajectory
     rows = crazyflie_rows(traj)
     lossy = tmp_path / "lossy.csv"
     np.savetxt(lossy, rows, fmt="%.6f", delimiter=",", header=CSV_HEADER.lower())
-    t = np.linspace(0.0, 7.0, 141)
+    t = np.linspace(0.0, 14.0, 281)
     err_lossy = np.abs(read_crazyflie_csv(lossy)(t)[:, :3] - traj(t)).max()
     exact = tmp_path / "exact.csv"
     write_crazyflie_csv(traj, exact)
@@ -147,17 +150,48 @@ def test_degree_above_seven_is_an_error_but_zero_leading_terms_are_dropped():
     assert rows[0, 16] == 2.0  # y^7
 
 
-def test_more_pieces_than_the_memory_holds_raises_or_warns():
-    n = MAX_PIECES + 1
+def test_csv_holds_any_number_of_pieces_and_only_uploads_are_bounded(tmp_path):
+    n = MAX_PIECES + 1  # as crazyswarm2's own traj0.csv
     nodes = np.column_stack([np.arange(n + 1.0), np.zeros(n + 1), np.ones(n + 1)])
     traj = plan(nodes, np.arange(n + 1.0)).trajectory
-    with pytest.raises(InvalidInputError, match="32 pieces; a stock Crazyflie holds 31"):
-        format_crazyflie_csv(traj)
-    with pytest.warns(UserWarning, match="32 pieces"):
-        text = format_crazyflie_csv(traj, capacity="warn")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        text = format_crazyflie_csv(traj)
     assert len(text.splitlines()) == n + 1
+    with pytest.raises(InvalidInputError, match="32 pieces; a stock Crazyflie holds 31"):
+        encode_poly4d(traj)
     with pytest.raises(InvalidInputError, match="capacity"):
-        format_crazyflie_csv(traj, capacity="maybe")
+        encode_poly4d(traj, capacity="maybe")
+    parts = split_uploads(traj)
+    assert [p.num_segments for p in parts] == [31, 1]
+    assert parts[0].start_time == 0.0 and parts[1].start_time == parts[0].end_time == 31.0
+    for p in parts:
+        t = np.linspace(p.start_time, p.end_time, 301)
+        np.testing.assert_allclose(p(t), traj(t), rtol=0, atol=1e-12)  # same pieces
+        assert len(encode_poly4d(p)) == p.num_segments * POLY4D_PIECE_BYTES <= 4096
+    assert [p.num_segments for p in split_uploads(traj, 10)] == [10, 10, 10, 2]
+    with pytest.raises(InvalidInputError, match="`max_pieces` must be a positive integer"):
+        split_uploads(traj, 0)
+
+
+def test_one_piece_csv_is_two_value_identical_pieces_that_crazyswarm_loads(tmp_path):
+    traj = plan(np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 2.0, 1.5, 1.0]]), [0.0, 3.0]).trajectory
+    assert traj.num_segments == 1
+    path = tmp_path / "one.csv"
+    write_crazyflie_csv(traj, path)
+    # the crazyswarm / crazyswarm2 loader: np.loadtxt without ndmin=2, then one row per piece
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=range(33))
+    assert data.shape == (2, 33)
+    durations = [float(row[0]) for row in data]
+    assert durations == [1.5, 1.5]
+    t = np.linspace(0.0, 3.0, 601)
+    back = read_crazyflie_csv(path)
+    np.testing.assert_allclose(back(t), traj(t), rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(data[0, 1:9], traj.coefficients[0, :, 0])  # first half as is
+    # the second half evaluated by hand from its row, as the loaders do
+    local = t[t >= 1.5] - 1.5
+    x = np.polynomial.polynomial.polyval(local, data[1, 1:9])
+    np.testing.assert_allclose(x, traj(t[t >= 1.5])[:, 0], rtol=0, atol=1e-13)
 
 
 def test_reader_accepts_savetxt_headers_and_trailing_commas():

@@ -338,21 +338,41 @@ def _export_format(fmt_name: str | None, output: str):
     return fmt
 
 
+_UPLOAD_FORMATS = ("poly4d",)
+
+
 def _cmd_export(args, out: _Output) -> int:
     fmt = _export_format(args.format, args.output)
+    if args.split and fmt.name not in _UPLOAD_FORMATS:
+        raise InvalidInputError(
+            f"--split: only the upload formats ({', '.join(_UPLOAD_FORMATS)}) are bounded by "
+            f"the Crazyflie's memory; got --format {fmt.name}"
+        )
     traj, kind = _load_any_trajectory(Path(args.traj))
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
              "capacity": args.capacity}  # fmt: skip
     options = {k: v for k, v in given.items() if v is not None}
     if fmt.name == "setpoints-csv":
         options.setdefault("rate_hz", 100.0)
-    export_trajectory(traj, args.output, fmt.name, **options)
+    output = Path(args.output)
+    if args.split:
+        from .io.crazyflie import split_uploads
+
+        parts = split_uploads(traj)
+        files = [output.with_name(f"{output.stem}_{k}{output.suffix}")
+                 for k in range(1, len(parts) + 1)]  # fmt: skip
+    else:
+        parts, files = [traj], [output]
+    for part, path in zip(parts, files, strict=True):
+        export_trajectory(part, path, fmt.name, **options)
+    size = sum(f.stat().st_size for f in files)
     summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
                "output": str(args.output), "pieces": traj.num_segments,
-               "duration_s": traj.duration, "bytes": Path(args.output).stat().st_size,
-               "options": options}  # fmt: skip
+               "duration_s": traj.duration, "bytes": size, "options": options,
+               "files": [str(f) for f in files]}  # fmt: skip
+    where = ", ".join(str(f) for f in files)
     out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
-                       f" -> {args.output} ({fmt.name}, {summary['bytes']} bytes)"])  # fmt: skip
+                       f" -> {where} ({fmt.name}, {size} bytes)"])  # fmt: skip
     return 0
 
 
@@ -414,7 +434,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
     s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
     s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
-                   help="Crazyflie formats: beyond the 31 pieces a Crazyflie holds")  # fmt: skip
+                   help="poly4d: beyond the 31 pieces a stock Crazyflie holds")  # fmt: skip
+    s.add_argument("--split", action="store_true",
+                   help="poly4d: write uploads of at most 31 pieces, OUT_1.bin, OUT_2.bin, ...")
     s.set_defaults(run=_cmd_export)
     s = sub.add_parser("reproduce", **kw, help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")

@@ -29,8 +29,19 @@ room for 31 pieces.
 
 Both formats hold exactly four axes. A trajectory with 3 axes (x, y, z) is written
 with the constant yaw ``yaw_if_missing`` (0 rad by default; ``None`` makes it an
-error); other dimensions are errors. A trajectory longer than a stock Crazyflie holds
-raises, warns or is only logged according to ``capacity``.
+error); other dimensions are errors.
+
+Only the upload is bounded: poly4d bytes longer than a stock Crazyflie's memory (31
+pieces) raise, warn or are only logged according to ``capacity``, and
+:func:`split_uploads` cuts a long trajectory into uploads of at most 31 pieces. A CSV
+is a file on the ground station and holds any number of pieces (crazyswarm2's own
+``traj0.csv`` has 32).
+
+A one-piece trajectory is written to CSV as two pieces, its halves, that describe the
+same polynomial (the second re-expanded about the midpoint; the values agree to
+rounding, below 1e-13 relative). The crazyswarm and crazyswarm2 loaders read the file
+with ``numpy.loadtxt`` without ``ndmin=2``, which turns a single row into a 1-D array
+and makes them fail; every two-waypoint mission would produce such a file.
 """
 
 from __future__ import annotations
@@ -39,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import as_float_array, require_positive_int
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import (
@@ -64,6 +75,7 @@ __all__ = [
     "parse_crazyflie_csv",
     "read_crazyflie_csv",
     "read_poly4d",
+    "split_uploads",
     "write_crazyflie_csv",
     "write_poly4d",
 ]
@@ -86,9 +98,12 @@ _FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 def _padded_axes(
-    trajectory: PiecewisePolynomial, yaw_if_missing: float | None, capacity: str, fmt: str
+    trajectory: PiecewisePolynomial, yaw_if_missing: float | None, capacity: str | None, fmt: str
 ) -> np.ndarray:
-    """Coefficients (M, 8, 4) after the degree, dimension and capacity checks."""
+    """Coefficients (M, 8, 4) after the degree, dimension and capacity checks.
+
+    ``capacity=None`` skips the capacity check (files that are not uploads).
+    """
     traj = check_trajectory(trajectory)
     coef = flight_axes(traj, yaw_if_missing, fmt)
     nonzero = np.nonzero(np.any(coef != 0.0, axis=(0, 2)))[0]
@@ -101,7 +116,7 @@ def _padded_axes(
     width = min(coef.shape[1], MAX_DEGREE + 1)
     out = np.zeros((coef.shape[0], MAX_DEGREE + 1, 4))
     out[:, :width, :] = coef[:, :width, :]
-    if traj.num_segments > MAX_PIECES:
+    if capacity is not None and traj.num_segments > MAX_PIECES:
         over_capacity(
             f"{fmt}: `trajectory` has {traj.num_segments} pieces; a stock Crazyflie holds "
             f"{MAX_PIECES} ({TRAJECTORY_MEMORY_BYTES} bytes / {POLY4D_PIECE_BYTES} per piece)",
@@ -110,41 +125,49 @@ def _padded_axes(
     return out
 
 
+def _two_halves(traj: PiecewisePolynomial) -> PiecewisePolynomial:
+    """A one-piece trajectory as its two halves (same polynomial); others unchanged."""
+    if traj.num_segments != 1:
+        return traj
+    mid = 0.5 * (traj.start_time + traj.end_time)
+    halves = [traj.slice(traj.start_time, mid), traj.slice(mid, traj.end_time)]
+    return PiecewisePolynomial.concatenate(halves)
+
+
 def crazyflie_rows(
     trajectory: PiecewisePolynomial,
     *,
     yaw_if_missing: float | None = 0.0,
-    capacity: str = "raise",
 ) -> np.ndarray:
     """The rows of the Crazyflie CSV as numbers.
 
     Parameters
     ----------
     trajectory : PiecewisePolynomial
-        3 axes (x, y, z; m) or 4 (x, y, z, yaw; m and rad), degree at most 7.
+        3 axes (x, y, z; m) or 4 (x, y, z, yaw; m and rad), degree at most 7; any
+        number of pieces. One piece is written as its two halves (see the module notes).
     yaw_if_missing : float or None, optional
         Constant yaw (rad) written for a 3-axis trajectory; ``None`` makes that an error.
-    capacity : {"raise", "warn", "ignore"}, optional
-        What happens when the trajectory has more than :data:`MAX_PIECES` pieces.
 
     Returns
     -------
-    ndarray, shape (M, 33)
+    ndarray, shape (max(M, 2), 33)
         ``[duration, x^0..x^7, y^0..y^7, z^0..z^7, yaw^0..yaw^7]`` per piece.
     """
-    coef = _padded_axes(trajectory, yaw_if_missing, capacity, "Crazyflie CSV")
+    check_trajectory(trajectory)
+    traj = _two_halves(trajectory)
+    coef = _padded_axes(traj, yaw_if_missing, None, "Crazyflie CSV")
     per_axis = coef.transpose(0, 2, 1).reshape(coef.shape[0], -1)
-    return np.column_stack([trajectory.durations, per_axis])
+    return np.column_stack([traj.durations, per_axis])
 
 
 def format_crazyflie_csv(
     trajectory: PiecewisePolynomial,
     *,
     yaw_if_missing: float | None = 0.0,
-    capacity: str = "raise",
 ) -> str:
     """The Crazyflie CSV text (header and rows, numbers repr-exact); see :func:`crazyflie_rows`."""
-    rows = crazyflie_rows(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
+    rows = crazyflie_rows(trajectory, yaw_if_missing=yaw_if_missing)
     lines = [CSV_HEADER] + [",".join(exact_number(v) for v in row) for row in rows]
     return "\n".join(lines) + "\n"
 
@@ -154,14 +177,39 @@ def write_crazyflie_csv(
     path,
     *,
     yaw_if_missing: float | None = 0.0,
-    capacity: str = "raise",
 ) -> None:
     """Write the Crazyflie CSV of ``trajectory`` to ``path``; see :func:`crazyflie_rows`.
 
     The trajectory's start time is not stored (the format holds durations only).
     """
-    text = format_crazyflie_csv(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
+    text = format_crazyflie_csv(trajectory, yaw_if_missing=yaw_if_missing)
     Path(path).write_text(text, encoding="utf-8")
+
+
+def split_uploads(
+    trajectory: PiecewisePolynomial, max_pieces: int = MAX_PIECES
+) -> list[PiecewisePolynomial]:
+    """Consecutive parts of at most ``max_pieces`` pieces each, to upload one at a time.
+
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+    max_pieces : int, optional
+        Pieces per part (default 31, a stock Crazyflie's memory), 1 .. 10**6.
+
+    Returns
+    -------
+    list of PiecewisePolynomial
+        ``ceil(M / max_pieces)`` parts; part ``k`` holds pieces ``k * max_pieces ..``
+        with their own breaks, so each starts where the previous one ends.
+    """
+    traj = check_trajectory(trajectory)
+    n = require_positive_int("max_pieces", max_pieces)
+    if n > 10**6:
+        raise InvalidInputError(f"`max_pieces` must be at most 10**6; got {n}")
+    b = traj.breaks
+    return [traj.slice(b[i], b[min(i + n, traj.num_segments)])
+            for i in range(0, traj.num_segments, n)]  # fmt: skip
 
 
 def _is_header(line: str) -> bool:

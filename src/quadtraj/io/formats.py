@@ -68,7 +68,7 @@ FORMATS = MappingProxyType({
     for f in (
         TrajectoryFormat(
             "crazyflie-csv", ".csv", "Crazyflie polynomial CSV (uav_trajectories layout)",
-            crazyflie.write_crazyflie_csv, _CF_OPTIONS, crazyflie.read_crazyflie_csv),
+            crazyflie.write_crazyflie_csv, ("yaw_if_missing",), crazyflie.read_crazyflie_csv),
         TrajectoryFormat(
             "poly4d", ".bin", "Crazyflie trajectory-memory bytes (cflib Poly4D, float32)",
             crazyflie.write_poly4d, _CF_OPTIONS, crazyflie.read_poly4d, binary=True),

@@ -10,7 +10,11 @@ aerodynamics for education and research", 2023) asks its trajectory object for
 RotorPy's default termination rule asks for ``update(numpy.inf)`` to learn the
 final hover state, so the adapter holds the end state after the trajectory's end by
 default (``after_end="hold"``: final position and yaw, every derivative zero, as the
-Crazyflie firmware does); pass ``after_end="raise"`` to forbid it.
+Crazyflie firmware does); pass ``after_end="raise"`` to forbid it. Before the
+trajectory's start the adapter holds the first state (first position and yaw, every
+derivative zero), as RotorPy's own trajectories do before their first waypoint time, so
+RotorPy's simulator, which starts its clock at 0, flies a trajectory that starts
+later; ``before_start="raise"`` forbids it.
 """
 
 from __future__ import annotations
@@ -35,20 +39,29 @@ class RotorPyTrajectory:
     reference : Reference or PiecewisePolynomial
         What to fly (3 axes, or 4 with yaw).
     after_end : {"hold", "raise"}, optional
-        Behaviour for ``t`` after the end (see the module notes). Times before the
-        start always raise.
+        Behaviour for ``t`` after the end (see the module notes).
+    before_start : {"hold", "raise"}, optional
+        Behaviour for ``t`` before the start: hold the first position and yaw with
+        every derivative zero (default), or raise.
     """
 
-    def __init__(self, reference, *, after_end: str = "hold") -> None:
-        if after_end not in ("hold", "raise"):
-            raise InvalidInputError(f"`after_end` must be 'hold' or 'raise'; got {after_end!r}")
+    def __init__(self, reference, *, after_end: str = "hold", before_start: str = "hold") -> None:
+        for name, value in (("after_end", after_end), ("before_start", before_start)):
+            if value not in ("hold", "raise"):
+                raise InvalidInputError(f"`{name}` must be 'hold' or 'raise'; got {value!r}")
         self.reference = as_reference(reference)
         self.after_end = after_end
-        end = self.reference.sample([self.reference.end_time])
-        self._final = self._as_dict(end, 0)
+        self.before_start = before_start
+        self._final = self._held(self.reference.end_time)
+        self._first = self._held(self.reference.start_time)
+
+    def _held(self, t: float) -> dict:
+        """The state at ``t`` with every derivative zero."""
+        out = self._as_dict(self.reference.sample([t]), 0)
         for key in _KEYS[1:]:
-            self._final[key] = np.zeros(3)
-        self._final["yaw_dot"] = self._final["yaw_ddot"] = 0.0
+            out[key] = np.zeros(3)
+        out["yaw_dot"] = out["yaw_ddot"] = 0.0
+        return out
 
     @staticmethod
     def _as_dict(flat, i: int) -> dict:
@@ -69,7 +82,12 @@ class RotorPyTrajectory:
         if math.isnan(t):
             raise InvalidInputError(f"`t` must be a time in seconds; got {t!r}")
         if t < start:
-            raise InvalidInputError(f"`t`={t!r} is before the trajectory starts at {start!r}")
+            if self.before_start == "raise":
+                raise InvalidInputError(
+                    f"`t`={t!r} is before the trajectory starts at {start!r}; use "
+                    "before_start='hold'"
+                )
+            return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._first.items()}
         if t > end:
             if self.after_end == "raise":
                 raise InvalidInputError(
