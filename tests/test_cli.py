@@ -328,6 +328,19 @@ def test_split_writes_uploads_of_at_most_31_pieces(capsys, tmp_path):
     assert code == 2 and "--split" in err
 
 
+def test_export_compressed_reads_back_within_a_millimetre(capsys, tmp_path):
+    src = tmp_path / "traj.json"
+    run_json(capsys, "plan", MISSIONS / FIXED, "-o", src)
+    s = run_json(capsys, "export", src, "-o", tmp_path / "c.cbin")
+    assert s["format"] == "crazyflie-compressed"
+    traj, back = read_trajectory(src), read_as(tmp_path / "c.cbin", "crazyflie-compressed")
+    t = np.linspace(0.0, traj.end_time, 501)
+    assert np.abs(back(t)[:, :3] - traj(t)).max() < 1e-3
+    again = run_json(capsys, "export", tmp_path / "c.cbin", "--format", "json", "-o",
+                     tmp_path / "again.json")
+    assert again["input_kind"] == "crazyflie-compressed"
+
+
 def test_help_and_version_exit_zero(capsys):
     assert main(["--help"]) == 0
     assert "reproduce" in capsys.readouterr().out

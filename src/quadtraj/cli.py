@@ -41,6 +41,8 @@ from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
 from .io._common import load_yaml
 from .io._mission_parse import thaw as _thawed
+from .io.crazyflie import MAX_PIECES
+from .io.crazyflie_compressed import MAX_COMPRESSED_PIECES
 from .io.formats import FORMATS, export_trajectory, read_as
 from .io.mission import Mission, load_mission
 from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
@@ -283,9 +285,12 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
     suffix = path.suffix.lower()
     if suffix == ".bin":
         return read_as(path, "poly4d"), "poly4d"
+    if suffix == ".cbin":
+        return read_as(path, "crazyflie-compressed"), "crazyflie-compressed"
     if suffix not in (".yaml", ".yml", ".json", ".csv"):
         raise InvalidInputError(
-            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv or .bin"
+            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
+            "or .cbin"
         )
     try:
         text = path.read_text(encoding="utf-8")
@@ -338,7 +343,8 @@ def _export_format(fmt_name: str | None, output: str):
     return fmt
 
 
-_UPLOAD_FORMATS = ("poly4d",)
+_UPLOAD_FORMATS = {"poly4d": MAX_PIECES, "crazyflie-compressed": MAX_COMPRESSED_PIECES}
+"""Formats bounded by the Crazyflie's memory, and the pieces per upload of ``--split``."""
 
 
 def _cmd_export(args, out: _Output) -> int:
@@ -358,7 +364,7 @@ def _cmd_export(args, out: _Output) -> int:
     if args.split:
         from .io.crazyflie import split_uploads
 
-        parts = split_uploads(traj)
+        parts = split_uploads(traj, _UPLOAD_FORMATS[fmt.name])
         files = [output.with_name(f"{output.stem}_{k}{output.suffix}")
                  for k in range(1, len(parts) + 1)]  # fmt: skip
     else:
@@ -434,9 +440,11 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
     s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
     s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
-                   help="poly4d: beyond the 31 pieces a stock Crazyflie holds")  # fmt: skip
+                   help="poly4d, crazyflie-compressed: beyond what a stock Crazyflie "
+                        "holds (4096 bytes)")  # fmt: skip
     s.add_argument("--split", action="store_true",
-                   help="poly4d: write uploads of at most 31 pieces, OUT_1.bin, OUT_2.bin, ...")
+                   help="poly4d (31 pieces per upload), crazyflie-compressed (69): write "
+                        "uploads OUT_1.bin, OUT_2.bin, ...")  # fmt: skip
     s.set_defaults(run=_cmd_export)
     s = sub.add_parser("reproduce", **kw, help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")

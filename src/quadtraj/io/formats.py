@@ -1,15 +1,16 @@
 """One registry of the trajectory file formats, so an export is a single lookup.
 
-======================  ========  ===================================================
-name                    suffix    what
-======================  ========  ===================================================
-``crazyflie-csv``       .csv      uav_trajectories polynomial CSV (cflib, Crazyswarm)
-``poly4d``              .bin      raw bytes of a Crazyflie's trajectory memory
-``setpoints-csv``       .csv      sampled setpoints at a rate (ENU or PX4 NED)
-``mav-yaml``            .yaml     mav_trajectory_generation segment file
-``json``                .json     quadtraj's own lossless trajectory file
-``ros-json``            .json     mav_planning_msgs/PolynomialTrajectory4D as JSON
-======================  ========  ===================================================
+==========================  ========  ====================================================
+name                        suffix    what
+==========================  ========  ====================================================
+``crazyflie-csv``           .csv      uav_trajectories polynomial CSV (cflib, Crazyswarm)
+``poly4d``                  .bin      raw bytes of a Crazyflie's trajectory memory
+``crazyflie-compressed``    .cbin     the firmware's compressed bytes (Bezier points, mm)
+``setpoints-csv``           .csv      sampled setpoints at a rate (ENU or PX4 NED)
+``mav-yaml``                .yaml     mav_trajectory_generation segment file
+``json``                    .json     quadtraj's own lossless trajectory file
+``ros-json``                .json     mav_planning_msgs/PolynomialTrajectory4D as JSON
+==========================  ========  ====================================================
 
 >>> from quadtraj.io.formats import export_trajectory
 >>> export_trajectory(traj, "out.csv", "setpoints-csv", rate_hz=50, frame="NED")  # doctest: +SKIP
@@ -24,7 +25,7 @@ from types import MappingProxyType
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from . import crazyflie, mav, setpoints, trajectory_json
+from . import crazyflie, crazyflie_compressed, mav, setpoints, trajectory_json
 
 __all__ = ["FORMATS", "TrajectoryFormat", "export_trajectory", "get_format", "read_as"]
 
@@ -72,6 +73,11 @@ FORMATS = MappingProxyType({
         TrajectoryFormat(
             "poly4d", ".bin", "Crazyflie trajectory-memory bytes (cflib Poly4D, float32)",
             crazyflie.write_poly4d, _CF_OPTIONS, crazyflie.read_poly4d, binary=True),
+        TrajectoryFormat(
+            "crazyflie-compressed", ".cbin",
+            "Crazyflie compressed trajectory bytes (Bezier control points, mm, 0.1 deg, ms)",
+            crazyflie_compressed.write_compressed, _CF_OPTIONS,
+            crazyflie_compressed.read_compressed, binary=True),
         TrajectoryFormat(
             "setpoints-csv", ".csv", "sampled position/velocity/acceleration/yaw setpoints",
             setpoints.write_setpoints_csv,
