@@ -379,3 +379,38 @@ def test_help_and_readme_document_the_exit_codes(capsys):
             assert f"  {k}  {meaning}" in out
     for k in EXIT_CODES:
         assert f"| {k} |" in readme
+
+
+# ---------------------------------------------------------------------- flights from files
+def test_simulate_flies_an_exported_trajectory_file_with_vehicle_and_controller(capsys, tmp_path):
+    from quadtraj.control.geometric import GeometricController
+    from quadtraj.sim import simulate
+    from quadtraj.vehicle.params import CRAZYFLIE_2
+
+    src = tmp_path / "traj.json"
+    run_json(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", src)
+    csv = tmp_path / "traj.csv"
+    run_json(capsys, "export", src, "--format", "crazyflie-csv", "-o", csv)
+    log = tmp_path / "flight.npz"
+    s = run_json(capsys, "simulate", csv, "--controller", "geometric", "--vehicle", "crazyflie",
+                 "--log", log)  # fmt: skip
+    assert s["input_kind"] == "crazyflie-csv" and s["vehicle"] == CRAZYFLIE_2.name
+    assert s["controller"] == "geometric" and s["status"] == "completed"
+    # the same flight run through the library
+    direct = simulate(GeometricController(), read_as(csv, "crazyflie-csv"), CRAZYFLIE_2)
+    np.testing.assert_allclose(s["max_error_m"], direct.metrics.max_error_m, rtol=1e-12)
+    from quadtraj.io.flight_log import read_flight_log
+
+    logged = read_flight_log(log)
+    np.testing.assert_array_equal(logged["x"], direct.position[:, 0])
+    assert s["files"] == [str(log)] and "max_tilt_deg" in s and "max_yaw_error_rad" in s
+
+
+def test_simulate_writes_attitude_and_hoops_figures(capsys, tmp_path):
+    s = run_json(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--out", tmp_path / "f",
+                 "--log", tmp_path / "f.csv")  # fmt: skip
+    names = sorted(Path(f).name for f in s["files"])
+    assert names == ["attitude.png", "f.csv", "flight_3d.png", "position.png",
+                     "position_error.png", "velocity.png"]  # fmt: skip
+    code, _, err = run(capsys, "simulate", MISSIONS / FIXED, "--log", tmp_path / "x.txt")
+    assert code == 2 and "--log" in err and ".csv or .npz" in err

@@ -97,3 +97,36 @@ def test_animated_gif(tmp_path):
     out = animate_flight(r, tmp_path / "helix.gif", fps=2, speed=4.0, dpi=30)
     with PIL.open(out) as im:
         assert im.n_frames == len(range(0, r.simulation.time.size, 100))  # 4 s of flight a frame
+
+
+def test_helix_flights_start_at_rest_as_the_course_does(pd_paper):
+    from quadtraj.references import HelixReference
+    from quadtraj.vehicle.flatness import flat_to_state
+    from quadtraj.vehicle.params import PAPER_VEHICLE
+
+    x0 = pd_paper.simulation.state[0]
+    np.testing.assert_array_equal(x0, [5, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0])
+    flat = helix_pd(start="flat")
+    helix = HelixReference()
+    expected = flat_to_state(helix.sample(np.array([0.0])), PAPER_VEHICLE).state[0]
+    np.testing.assert_allclose(flat.simulation.state[0], expected, atol=1e-15)
+    assert np.linalg.norm(expected[10:13]) > 0.05  # the flat state turns (the jerk at t = 0)
+    # the start moves the y error by millimetres, not more
+    assert 1e-3 < abs(flat.max_error_m[1] - pd_paper.max_error_m[1]) < 1e-2
+    with pytest.raises(InvalidInputError, match="`start` must be one of"):
+        helix_geometric(start="hover")
+
+
+def test_gif_draws_the_hoops(tmp_path):
+    PIL = pytest.importorskip("PIL.Image")
+    from quadtraj.planning.hoops import Hoop
+    from quadtraj.plotting.flight import animate_flight
+
+    r = helix_geometric(control_rate=50.0)
+    plain = animate_flight(r, tmp_path / "plain.gif", fps=2, speed=4.0, dpi=60)
+    hoop = Hoop([0.0, 5.0, 1.25], [1.0, 0.0, 0.0], 1.0)
+    ringed = animate_flight(r, tmp_path / "hoop.gif", fps=2, speed=4.0, dpi=60, hoops=[hoop])
+    with PIL.open(plain) as a, PIL.open(ringed) as b:
+        fa, fb = np.asarray(a.convert("RGB")), np.asarray(b.convert("RGB"))
+    dark = lambda im: np.count_nonzero(im.sum(axis=2) < 150)  # noqa: E731
+    assert dark(fb) > dark(fa) + 40  # the black ring adds dark pixels (145 -> 218)

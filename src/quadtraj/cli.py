@@ -47,6 +47,7 @@ from .io.formats import FORMATS, export_trajectory, read_as
 from .io.mission import Mission, load_mission
 from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
 from .missions import (
+    VEHICLE_PRESETS,
     PlannedMission,
     check_mission,
     mission_controller,
@@ -184,16 +185,29 @@ def _cmd_plan(args, out: _Output) -> int:
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
-    mission = _mission(args.mission, args)
-    planned = plan_mission(mission)
-    times = planned.times
-    result = compare_orders(
-        planned.waypoints, times, start=_thawed(mission.start), end=_thawed(mission.end),
-        derivatives=_thawed(mission.derivatives) or None,
-        axis_names=("x", "y", "z", "yaw")[: mission.dimension],
-    )  # fmt: skip
+    loaded = _load_any_trajectory(Path(args.mission), args)
+    if loaded.mission is not None:
+        mission, planned = loaded.mission, loaded.planned
+        times, name = planned.times, mission.name
+        result = compare_orders(
+            planned.waypoints, times, start=_thawed(mission.start), end=_thawed(mission.end),
+            derivatives=_thawed(mission.derivatives) or None,
+            axis_names=("x", "y", "z", "yaw")[: mission.dimension],
+        )  # fmt: skip
+        note = []
+    else:  # a trajectory file: its breaks as nodes, its ends' velocity and acceleration
+        traj = loaded.trajectory
+        if traj.dimension not in (3, 4):
+            raise InvalidInputError(f"compare needs 3 or 4 axes; {args.mission} has {traj.dimension}")
+        times, name = traj.breaks, Path(args.mission).stem
+        ends = [{k: traj(t, k).tolist() for k in (1, 2)} for t in (times[0], times[-1])]
+        result = compare_orders(traj(times), times, start=ends[0], end=ends[1],
+                                axis_names=("x", "y", "z", "yaw")[: traj.dimension])  # fmt: skip
+        note = [f"{args.mission} ({loaded.kind}): compared through its {times.size} breaks, "
+                "with its velocity and acceleration at both ends"]
     summary = result.summary()
-    lines = [f"node times {_vec(times, 5)} s"]
+    summary["input_kind"] = loaded.kind
+    lines = [*note, f"node times {_vec(times, 5)} s"]
     for order in ("jerk", "snap"):
         s = summary[order]
         pk = s["peaks"]
@@ -209,7 +223,7 @@ def _cmd_compare(args, out: _Output) -> int:
     lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'} "
                  f"(overshoots up to {tol} per axis, 1e-9 of the node spacing, count as 0)")
     if args.figure is not None:
-        _save_comparison_figure(result, args.figure, mission.name)
+        _save_comparison_figure(result, args.figure, name)
         summary["figure"] = str(args.figure)
         lines.append(f"wrote {args.figure}")
     out.emit(summary, lines)
@@ -227,66 +241,116 @@ def _save_comparison_figure(result, path, title) -> None:
     plt.close(fig)
 
 
+def _flight_setup(args, loaded: _Loaded):
+    """Vehicle, controller, simulation options and hoops for ``simulate``."""
+    from .control.geometric import GeometricController
+    from .control.pd import PDController
+
+    mission = loaded.mission
+    vehicle = VEHICLE_PRESETS[args.vehicle] if args.vehicle is not None else None
+    if mission is None:
+        ctl = GeometricController() if args.controller == "geometric" else PDController()
+        return vehicle or VEHICLE_PRESETS["paper"], ctl, {}, []
+    params = vehicle or mission_vehicle(mission)
+    reference = PolynomialReference(loaded.trajectory)
+    options = mission_simulation_options(mission, reference, params)
+    return (params, mission_controller(mission, args.controller), options,
+            mission_hoops(mission, loaded.trajectory))  # fmt: skip
+
+
 def _cmd_simulate(args, out: _Output) -> int:
     from .sim import simulate
+    from .sim.attitude import attitude_history
 
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
-    mission = _mission(args.mission, args)
-    params, ctl = mission_vehicle(mission), mission_controller(mission, args.controller)
-    out.progress("[1/3] planning the mission's trajectory ...")
-    planned = plan_mission(mission)
-    reference = PolynomialReference(planned.trajectory)
+    if args.log is not None:
+        from .io.flight_log import write_flight_log
+
+        if Path(args.log).suffix.lower() not in (".csv", ".npz"):
+            raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
+    loaded = _load_any_trajectory(Path(args.mission), args)
+    params, ctl, options, hoops = _flight_setup(args, loaded)
+    out.progress(f"[1/3] {'planned the mission' if loaded.mission else 'read'} "
+                 f"{args.mission} ({loaded.trajectory.num_segments} pieces)")
+    reference = PolynomialReference(loaded.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
-    sim = simulate(ctl, reference, params, **mission_simulation_options(mission, reference, params))
+    sim = simulate(ctl, reference, params, **options)
     m = sim.metrics
-    summary = {"controller": ctl.name, "vehicle": params.name, "status": sim.status,
-               "message": sim.message, "flown_s": float(sim.time[-1] - sim.time[0]),
+    attitude = attitude_history(sim, params)
+    summary = {"input_kind": loaded.kind, "controller": ctl.name, "vehicle": params.name,
+               "status": sim.status, "message": sim.message,
+               "flown_s": float(sim.time[-1] - sim.time[0]),
                "max_error_m": m.max_error_m.tolist(), "rms_error_m": m.rms_error_m.tolist(),
                "max_error_time_s": m.max_error_time_s.tolist(),
-               "saturation_count": sim.saturation_count}  # fmt: skip
+               "saturation_count": sim.saturation_count, **attitude.metrics()}  # fmt: skip
+    files = []
+    if args.log is not None:
+        files.append(str(write_flight_log(sim, args.log)))
     if args.out is not None:
         out.progress("[3/3] writing figures" + (" and the animation" if args.gif else "") + " ...")
-        summary["files"] = _flight_files(sim, Path(args.out), args.gif)
+        files += _flight_files(sim, attitude, Path(args.out), args.gif, hoops)
+    if files:
+        summary["files"] = files
     lines = [f"{ctl.name} on {params.name}: {sim.status} after {summary['flown_s']:.3f} s",
              f"max error [x, y, z] {_vec(m.max_error_m)} m at {_vec(m.max_error_time_s)} s",
              f"rms error [x, y, z] {_vec(m.rms_error_m)} m",
+             f"yaw error   max {summary['max_yaw_error_rad']:.4g} rad, rms "
+             f"{summary['rms_yaw_error_rad']:.4g} rad; max tilt {summary['max_tilt_deg']:.3g} deg "
+             f"at {summary['max_tilt_time_s']:.3f} s",
              f"saturated control periods {sim.saturation_count}"]  # fmt: skip
-    lines += [f"wrote {f}" for f in summary.get("files", [])]
+    lines += [f"wrote {f}" for f in files]
     out.emit(summary, lines)
     return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
 
 
-def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
+def _flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
     _file_backend()
     import matplotlib.pyplot as plt
 
-    from .plotting.flight import animate_flight, plot_flight_3d, plot_position_error, plot_tracking
+    from .plotting.flight import (
+        animate_flight,
+        plot_attitude,
+        plot_flight_3d,
+        plot_position_error,
+        plot_tracking,
+    )
 
     folder.mkdir(parents=True, exist_ok=True)
-    figures = {"flight_3d.png": plot_flight_3d(sim)[0],
+    figures = {"flight_3d.png": plot_flight_3d(sim, hoops=hoops)[0],
                "position.png": plot_tracking(sim, "position")[0],
                "velocity.png": plot_tracking(sim, "velocity")[0],
-               "position_error.png": plot_position_error(sim)[0]}  # fmt: skip
+               "position_error.png": plot_position_error(sim)[0],
+               "attitude.png": plot_attitude(attitude)[0]}  # fmt: skip
     written = []
     for name, fig in figures.items():
         fig.savefig(folder / name, dpi=110, bbox_inches="tight")
         plt.close(fig)
         written.append(str(folder / name))
     if gif:
-        written.append(str(animate_flight(sim, folder / "flight.gif")))
+        written.append(str(animate_flight(sim, folder / "flight.gif", hoops=hoops)))
     return written
 
 
-def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
+@dataclasses.dataclass(frozen=True)
+class _Loaded:
+    """A trajectory read from a file, and the mission it was planned from (if any)."""
+
+    trajectory: PiecewisePolynomial
+    kind: str
+    mission: Mission | None = None
+    planned: PlannedMission | None = None
+
+
+def _load_any_trajectory(path: Path, args=None) -> _Loaded:
     """A trajectory file of any readable format, or a mission planned on the fly."""
     if not path.is_file():
         raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
     suffix = path.suffix.lower()
     if suffix == ".bin":
-        return read_as(path, "poly4d"), "poly4d"
+        return _Loaded(read_as(path, "poly4d"), "poly4d")
     if suffix == ".cbin":
-        return read_as(path, "crazyflie-compressed"), "crazyflie-compressed"
+        return _Loaded(read_as(path, "crazyflie-compressed"), "crazyflie-compressed")
     if suffix not in (".yaml", ".yml", ".json", ".csv"):
         raise InvalidInputError(
             f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
@@ -298,15 +362,17 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
         raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
     if suffix == ".csv":
         if text.lstrip().lower().startswith("duration"):
-            return read_as(path, "crazyflie-csv"), "crazyflie-csv"
+            return _Loaded(read_as(path, "crazyflie-csv"), "crazyflie-csv")
     else:
         data = _parse_document(text, path)
         if isinstance(data, dict) and data.get("format") == FORMAT_NAME:
-            return read_trajectory(path), "json"
+            return _Loaded(read_trajectory(path), "json")
         if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
             kind = "ros-json" if "header" in data else "mav-yaml"
-            return read_as(path, kind), kind
-    return plan_mission(_mission(path)).trajectory, "mission"
+            return _Loaded(read_as(path, kind), kind)
+    mission = _mission(path, args)
+    planned = plan_mission(mission)
+    return _Loaded(planned.trajectory, "mission", mission, planned)
 
 
 def _parse_document(text: str, path: Path):
@@ -354,7 +420,8 @@ def _cmd_export(args, out: _Output) -> int:
             f"--split: only the upload formats ({', '.join(_UPLOAD_FORMATS)}) are bounded by "
             f"the Crazyflie's memory; got --format {fmt.name}"
         )
-    traj, kind = _load_any_trajectory(Path(args.traj))
+    loaded = _load_any_trajectory(Path(args.traj))
+    traj, kind = loaded.trajectory, loaded.kind
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
              "capacity": args.capacity}  # fmt: skip
     options = {k: v for k, v in given.items() if v is not None}
@@ -418,12 +485,17 @@ def _parser() -> argparse.ArgumentParser:
     _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_plan)
     s = sub.add_parser("compare", **kw, help="minimum jerk against minimum snap")
-    s.add_argument("mission")
+    s.add_argument("mission", help="mission file, or a trajectory file (compared through its "
+                                   "breaks)")
     s.add_argument("--figure", help="write a figure of every axis (PNG, PDF, SVG)")
     _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_compare)
-    s = sub.add_parser("simulate", **kw, help="fly a mission in closed loop")
-    s.add_argument("mission")
+    s = sub.add_parser("simulate", **kw, help="fly a mission or a trajectory file in closed loop")
+    s.add_argument("mission", help="mission file, or a trajectory file (planned or exported)")
+    s.add_argument("--vehicle", choices=tuple(VEHICLE_PRESETS),
+                   help="vehicle preset (default: the mission's, else paper)")
+    s.add_argument("--log", help="write the flight's states, commands and errors (.csv or .npz, "
+                                 "units in the header)")
     s.add_argument("--controller", choices=("pd", "geometric"),
                    help="default: the mission's controller, else pd")  # fmt: skip
     s.add_argument("--out", help="folder for the figures (3-D path, position, velocity, error)")

@@ -14,6 +14,13 @@
   (``tilt_compensation=True``) removes it.
 * :func:`helix_geometric`: the SE(3) controller with flatness feed-forward on the
   same helix.
+
+Both helix flights start **at rest** by default, as the course simulator does: at the
+helix's first point, level, with the reference yaw, zero velocity and zero body
+rates (:func:`rest_state`). ``start="flat"`` starts instead in the helix's flat state
+(its attitude and body rates at t = 0: the rest-to-rest quintic has a non-zero jerk
+there, so the flat state turns at about -0.11 rad/s); the two starts differ by a few
+millimetres in the tracking errors (the y error most).
 * :func:`fly_trajectory`: both controllers on a given trajectory (e.g. the
   minimum-snap trajectory through the paper's hoops).
 """
@@ -26,6 +33,7 @@ import numpy as np
 
 from ..control.geometric import GeometricController
 from ..control.pd import PDController, PDGains
+from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..references import HelixReference, PolynomialReference
 from ..sim import SimulationResult, simulate
@@ -40,7 +48,11 @@ __all__ = [
     "fly_trajectory",
     "helix_geometric",
     "helix_pd",
+    "rest_state",
 ]
+
+STARTS = ("rest", "flat")
+"""How a helix flight starts: at rest (the course's) or in the reference's flat state."""
 
 Z_ERROR_WINDOW_S = (5.0, 9.0)
 """The interval in which the paper reports the z error, s."""
@@ -188,9 +200,29 @@ def _z_evidence(sim: SimulationResult, gains: PDGains, mass: float,
                           float(sim.time[i]))  # fmt: skip
 
 
+def rest_state(reference) -> np.ndarray:
+    """At rest at the reference's start: its position and yaw, level, still; shape (13,).
+
+    Position (m), zero velocity, the quaternion ``xyzw`` of the start yaw about world
+    z, zero body rates: how the course simulator starts its flights.
+    """
+    flat = reference.sample(np.array([reference.start_time]))
+    half = 0.5 * float(flat.yaw[0])
+    x0 = np.zeros(13)
+    x0[:3] = flat.position[0]
+    x0[6:10] = [0.0, 0.0, np.sin(half), np.cos(half)]
+    return x0
+
+
+def _initial_state(start: str, reference):
+    if start not in STARTS:
+        raise InvalidInputError(f"`start` must be one of {STARTS}; got {start!r}")
+    return rest_state(reference) if start == "rest" else None  # None: the flat state
+
+
 def helix_pd(*, tilt_compensation: bool = False, gains: PDGains | None = None,
              params: VehicleParams = PAPER_VEHICLE, control_rate: float = 500.0,
-             reference: HelixReference | None = None) -> HelixPDResult:  # fmt: skip
+             reference: HelixReference | None = None, start: str = "rest") -> HelixPDResult:  # fmt: skip
     """The paper's PD controller on the course helix (Section VI-C, Figs. 8-10).
 
     Parameters
@@ -206,6 +238,9 @@ def helix_pd(*, tilt_compensation: bool = False, gains: PDGains | None = None,
         Hz.
     reference : HelixReference, optional
         Default: the course helix.
+    start : {"rest", "flat"}, optional
+        At rest, as the course simulator starts (default), or in the helix's flat
+        state (see the module notes).
 
     Returns
     -------
@@ -213,7 +248,9 @@ def helix_pd(*, tilt_compensation: bool = False, gains: PDGains | None = None,
     """
     gains = PDGains() if gains is None else gains
     ctl = PDController(gains, tilt_compensation=tilt_compensation)
-    sim = simulate(ctl, reference or HelixReference(), params, control_rate=control_rate)
+    ref = reference or HelixReference()
+    sim = simulate(ctl, ref, params, control_rate=control_rate,
+                   initial_state=_initial_state(start, ref))  # fmt: skip
     ev = _z_evidence(sim, gains, params.mass, params.gravity)
     lo, hi = Z_ERROR_WINDOW_S
     w = (sim.time >= lo) & (sim.time <= hi)
@@ -227,10 +264,16 @@ def helix_pd(*, tilt_compensation: bool = False, gains: PDGains | None = None,
 
 def helix_geometric(*, controller: GeometricController | None = None,
                     params: VehicleParams = PAPER_VEHICLE, control_rate: float = 500.0,
-                    reference: HelixReference | None = None) -> FlightResult:  # fmt: skip
-    """The geometric SE(3) controller with flatness feed-forward on the course helix."""
+                    reference: HelixReference | None = None,
+                    start: str = "rest") -> FlightResult:  # fmt: skip
+    """The geometric SE(3) controller with flatness feed-forward on the course helix.
+
+    ``start`` as in :func:`helix_pd`.
+    """
     ctl = controller or GeometricController()
-    sim = simulate(ctl, reference or HelixReference(), params, control_rate=control_rate)
+    ref = reference or HelixReference()
+    sim = simulate(ctl, ref, params, control_rate=control_rate,
+                   initial_state=_initial_state(start, ref))  # fmt: skip
     return FlightResult.from_simulation(f"{ctl.name} on the course helix", sim)
 
 

@@ -18,7 +18,8 @@ from ..errors import InvalidInputError
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 
-__all__ = ["animate_flight", "plot_flight_3d", "plot_position_error", "plot_tracking"]
+__all__ = ["animate_flight", "plot_attitude", "plot_flight_3d", "plot_position_error",
+           "plot_tracking"]
 
 _AXES = ("x", "y", "z")
 
@@ -32,7 +33,7 @@ def _sim(result):
     return sim
 
 
-def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
+def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=()):
     """The flown path in 3-D with equal axis scales (the paper's Fig. 8).
 
     Parameters
@@ -42,11 +43,15 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
         Drawn into if given; otherwise a new figure is made.
     show_reference : bool, optional
         Also draw the reference (dashed).
+    hoops : sequence of Hoop, optional
+        Drawn as black rings.
 
     Returns
     -------
     (Figure, Axes3D)
     """
+    from .hoops import hoop_circle
+
     sim = _sim(result)
     plt = pyplot()
     if ax is None:
@@ -58,10 +63,16 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True):
         ax.plot(d[:, 0], d[:, 1], d[:, 2], "--", color="0.5", lw=1.0, label="reference")
     ax.plot(p[:, 0], p[:, 1], p[:, 2], color="C0", lw=1.5, label=f"flown ({sim.controller})")
     ax.scatter(*p[0], color="C2", s=20, label="start")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    set_equal_3d(ax, np.vstack([p, d]))
+    extent = [p, d]
+    for j, hoop in enumerate(hoops):
+        rim = hoop_circle(hoop)
+        extent.append(rim)
+        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", lw=2.0,
+                label="hoops" if j == 0 else None)  # fmt: skip
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    set_equal_3d(ax, np.vstack(extent))
     ax.legend(loc="upper left", fontsize="small")
     return fig, ax
 
@@ -100,10 +111,10 @@ def plot_tracking(result, quantity: str = "position", axes=None):
     for i, ax in enumerate(axes):
         ax.plot(sim.time, want[:, i], "--", color="0.4", label="reference")
         ax.plot(sim.time, flown[:, i], color="C0", label="flown")
-        ax.set_ylabel(f"{_AXES[i]} ({unit})")
+        ax.set_ylabel(f"{_AXES[i]} [{unit}]")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="best", fontsize="small")
-    axes[-1].set_xlabel("time (s)")
+    axes[-1].set_xlabel("time [s]")
     return fig, axes
 
 
@@ -130,16 +141,48 @@ def plot_position_error(result, ax=None, *, window=None):
         ax.plot(sim.time, err[:, i], label=f"e_{_AXES[i]}")
     if window is not None:
         ax.axvspan(*window, color="0.9", zorder=0)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("position error (m)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("position error [m]")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     return ax.figure, ax
 
 
+def plot_attitude(history, axes=None):
+    """Roll, pitch and yaw, flown and reference, against time.
+
+    Parameters
+    ----------
+    history : quadtraj.sim.attitude.AttitudeHistory
+        From :func:`quadtraj.sim.attitude.attitude_history`.
+    axes : sequence of 3 Axes, optional
+
+    Returns
+    -------
+    (Figure, ndarray of 3 Axes)
+    """
+    fig, axes = _three_axes(axes, "attitude (ZXY Euler angles): reference and flight")
+    for i, (ax, name) in enumerate(zip(axes, ("roll", "pitch", "yaw"), strict=True)):
+        ax.plot(history.time, np.degrees(history.reference[:, i]), "--", color="0.4",
+                label="reference")  # fmt: skip
+        flown = history.flown[:, i]
+        if i == 2:  # the flown yaw, unwrapped next to the reference's
+            flown = history.reference[:, 2] - history.yaw_error
+        ax.plot(history.time, np.degrees(flown), color="C0", label="flown")
+        ax.set_ylabel(f"{name} [deg]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    return fig, axes
+
+
 def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_length=None,
-                   dpi: int = 72) -> Path:  # fmt: skip
+                   dpi: int = 72, hoops=()) -> Path:  # fmt: skip
     """Write an animated GIF of the flight (path so far and the vehicle's arms).
+
+    The static scene (reference, flown path, hoops, axes) is rendered once; each
+    frame restores it and draws only the moving trail and arms (matplotlib's
+    blitting), and Pillow encodes the frames against one shared palette.
 
     Parameters
     ----------
@@ -147,43 +190,71 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
     path : str or Path
         Output file (``.gif``).
     fps : int, optional
-        Frames per second of the GIF.
+        Frames per second of the GIF, 1 .. 100.
     speed : float, optional
         Playback speed relative to real time.
     arm_length : float, optional
         Drawn arm length, m (default 4 % of the path's extent, for visibility).
     dpi : int, optional
+    hoops : sequence of Hoop, optional
+        Drawn as rings (see :func:`plot_flight_3d`).
 
     Returns
     -------
     Path
         The file written.
     """
-    if fps < 1 or speed <= 0:
-        raise InvalidInputError(f"`fps` must be >= 1 and `speed` > 0; got {fps!r}, {speed!r}")
+    if not 1 <= fps <= 100 or not speed > 0:
+        raise InvalidInputError(f"`fps` must be in 1..100 and `speed` > 0; got {fps!r}, {speed!r}")
     sim = _sim(result)
     plt = pyplot()
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    fig, ax = plot_flight_3d(sim)
+    fig, ax = plot_flight_3d(sim, hoops=hoops)
+    fig.set_dpi(dpi)
+    canvas = FigureCanvasAgg(fig)
     p, R = sim.position, quat_to_rotation(sim.quat_xyzw)
     extent = float(np.max(np.ptp(np.vstack([p, sim.desired.position]), axis=0)))
     arm = arm_length if arm_length is not None else 0.04 * max(extent, 1e-3)
     step = max(1, round(speed / (fps * sim.control_period)))
-    frames = range(0, p.shape[0], step)
-    trail, = ax.plot([], [], [], color="C3", lw=2.0)
-    arms = [ax.plot([], [], [], color="k", lw=2.0)[0] for _ in range(2)]
-
-    def draw(k):
-        trail.set_data_3d(p[: k + 1, 0], p[: k + 1, 1], p[: k + 1, 2])
-        for j, body_axis in enumerate((0, 1)):
-            a = R[k][:, body_axis] * arm
+    trail, = ax.plot([], [], [], color="C3", lw=2.0, animated=True)
+    arms = [ax.plot([], [], [], color="k", lw=2.0, animated=True)[0] for _ in range(2)]
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames, last = [], 0
+    for k in range(0, p.shape[0], step):
+        # the trail so far stays painted in the background: draw only its new part
+        canvas.restore_region(background)
+        trail.set_data_3d(p[last : k + 1, 0], p[last : k + 1, 1], p[last : k + 1, 2])
+        ax.draw_artist(trail)
+        background, last = canvas.copy_from_bbox(fig.bbox), k
+        for j in (0, 1):
+            a = R[k][:, j] * arm
             seg = np.array([p[k] - a, p[k] + a])
             arms[j].set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
-        return [trail, *arms]
-
-    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
-    out = Path(path)
-    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
+            ax.draw_artist(arms[j])
+        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
     plt.close(fig)
+    return _write_gif(frames, Path(path), fps)
+
+
+def _write_gif(frames: list[np.ndarray], out: Path, fps: int) -> Path:
+    """Encode RGB frames (H, W, 3) as a looping GIF with one palette, written atomically."""
+    import os
+    import tempfile
+
+    from PIL import Image
+
+    first = Image.fromarray(frames[0]).quantize(colors=255, dither=Image.Dither.NONE)
+    images = [first] + [Image.fromarray(f).quantize(palette=first, dither=Image.Dither.NONE)
+                        for f in frames[1:]]  # fmt: skip
+    fd, tmp = tempfile.mkstemp(suffix=".gif", dir=out.parent if str(out.parent) else ".")
+    os.close(fd)
+    try:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=round(1000 / fps), loop=0)  # fmt: skip
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return out
