@@ -438,7 +438,7 @@ def _cmd_export(args, out: _Output) -> int:
         parts, files = [traj], [output]
     for part, path in zip(parts, files, strict=True):
         export_trajectory(part, path, fmt.name, **options)
-    size = sum(f.stat().st_size for f in files)
+    size = sum(_size(f) for f in files)
     summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
                "output": str(args.output), "pieces": traj.num_segments,
                "duration_s": traj.duration, "bytes": size, "options": options,
@@ -447,6 +447,13 @@ def _cmd_export(args, out: _Output) -> int:
     out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
                        f" -> {where} ({fmt.name}, {size} bytes)"])  # fmt: skip
     return 0
+
+
+def _size(path: Path) -> int:
+    """Bytes of a file, or of the files in a folder (a rosbag2 bag)."""
+    if path.is_dir():
+        return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    return path.stat().st_size
 
 
 def _cmd_reproduce(args, out: _Output) -> int:
@@ -508,7 +515,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="default: the only format whose suffix the output has "
                         "(.bin poly4d, .yaml mav-yaml); a mismatched suffix is refused")
     s.add_argument("-o", "--output", required=True)
-    s.add_argument("--rate", type=float, help="setpoints-csv: samples per second (default 100)")
+    s.add_argument("--rate", type=float, help="setpoints-csv (default 100), rosbag2 (default "
+                                              "50): samples per second")
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
     s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
     s.add_argument("--capacity", choices=("raise", "warn", "ignore"),

@@ -112,7 +112,7 @@ def _comparison_figures(cases: dict[str, ComparisonResult], out: Path, files: li
     from ..plotting.trajectory import plot_axis_comparison, plot_paths_3d
 
     first, second = cases["nodes_0231"], cases["sine_cosine"]
-    fig, ax = plot_axis_comparison(first, 0, name="x (= y = z = heading)")
+    fig, ax = plot_axis_comparison(first, 0, name="x (= y = z = heading)", unit="m or rad")
     ax.set_title("Nodes [0, 2, 3, 1] at t = [0, 1, 3, 5]")
     _save(fig, out, "fig02_nodes_0231.png", files)
     for d, (name, nodes) in enumerate(
@@ -121,7 +121,7 @@ def _comparison_figures(cases: dict[str, ComparisonResult], out: Path, files: li
         fig, ax = plot_axis_comparison(second, d, name=name)
         ax.set_title(f"{name} nodes {nodes} at t = [0, 1.5, 4.5, 6]")
         _save(fig, out, f"fig0{3 + d}_sine_cosine_{name}.png", files)
-    fig, ax = plot_paths_3d(second, unit="units")
+    fig, ax = plot_paths_3d(second, unit="m")
     ax.set_title("Minimum jerk and minimum snap, Eq. 11 nodes")
     _save(fig, out, "fig06_paths_3d.png", files)
 
@@ -150,13 +150,17 @@ def _flight_figures(pd, pd_tilt, out: Path, files: list[str]) -> None:
     from ..plotting.flight import plot_flight_3d, plot_tracking
     from ..plotting.report import plot_z_error_comparison
 
-    fig, ax = plot_flight_3d(pd)
-    ax.set_title("PD controller (Eq. 13 gains) on the course helix")
+    fig, ax = plot_flight_3d(pd, equal=False)
+    ax.set_title("PD controller (Eq. 13 gains) on the course helix\n(z axis stretched: the "
+                 "height error shows)")
     _save(fig, out, "fig08_helix_3d.png", files)
+    lo, hi = PAPER["z_error_window_s"]
     for name, quantity in (("fig09_position.png", "position"), ("fig10_velocity.png", "velocity")):
         fig, axes = plot_tracking(pd, quantity)
         for a in axes:
-            a.axvspan(*PAPER["z_error_window_s"], color="0.93", zorder=0)
+            a.axvspan(lo, hi, color="0.93", zorder=0,
+                      label=f"{lo:g}-{hi:g} s: where the paper reports the z error")
+        axes[0].legend(loc="lower left", fontsize="small")
         _save(fig, out, name, files)
     fig, ax = plot_z_error_comparison(pd, pd_tilt, window=tuple(PAPER["z_error_window_s"]))
     ax.set_title("Height error on the helix: cause and remedy")

@@ -10,6 +10,7 @@ name                        suffix    what
 ``mav-yaml``                .yaml     mav_trajectory_generation segment file
 ``json``                    .json     quadtraj's own lossless trajectory file
 ``ros-json``                .json     mav_planning_msgs/PolynomialTrajectory4D as JSON
+``rosbag2``                 (folder)  ROS 2 bag: nav_msgs/Path, MultiDOFJointTrajectory
 ==========================  ========  ====================================================
 
 >>> from quadtraj.io.formats import export_trajectory
@@ -25,7 +26,7 @@ from types import MappingProxyType
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from . import crazyflie, crazyflie_compressed, mav, setpoints, trajectory_json
+from . import crazyflie, crazyflie_compressed, mav, rosbag, setpoints, trajectory_json
 
 __all__ = ["FORMATS", "TrajectoryFormat", "export_trajectory", "get_format", "read_as"]
 
@@ -92,6 +93,10 @@ FORMATS = MappingProxyType({
         TrajectoryFormat(
             "ros-json", ".json", "mav_planning_msgs/PolynomialTrajectory4D as JSON",
             mav.write_ros_json, ("frame_id", "stamp"), mav.read_ros_json),
+        TrajectoryFormat(
+            "rosbag2", "", "ROS 2 bag (nav_msgs/Path and MultiDOFJointTrajectory, sampled)",
+            rosbag.write_rosbag, ("rate_hz", "frame_id", "stamp", "yaw_if_missing"), None,
+            binary=True),
     )
 })
 """Format name -> :class:`TrajectoryFormat` (read-only)."""

@@ -33,7 +33,8 @@ def _sim(result):
     return sim
 
 
-def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=()):
+def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(),
+                   equal: bool = True):
     """The flown path in 3-D with equal axis scales (the paper's Fig. 8).
 
     Parameters
@@ -45,6 +46,10 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=()):
         Also draw the reference (dashed).
     hoops : sequence of Hoop, optional
         Drawn as black rings.
+    equal : bool, optional
+        Equal scales on x, y and z (default). ``False`` fits each axis to the data
+        and gives z 60 % of the box's width, so that a small height error on a wide
+        path shows (the z axis is then stretched; say so in the title).
 
     Returns
     -------
@@ -72,7 +77,16 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=()):
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
-    set_equal_3d(ax, np.vstack(extent))
+    if equal:
+        set_equal_3d(ax, np.vstack(extent))
+    else:
+        pts = np.vstack(extent)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.05 * np.maximum(hi - lo, 1e-3)
+        ax.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+        ax.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
+        ax.set_zlim(lo[2] - pad[2], hi[2] + pad[2])
+        ax.set_box_aspect((1.0, 1.0, 0.6))
     ax.legend(loc="upper left", fontsize="small")
     return fig, ax
 

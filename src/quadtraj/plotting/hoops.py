@@ -34,6 +34,7 @@ def plot_course(
     ax=None,
     samples: int = 400,
     title: str | None = "Trajectory through the hoops",
+    view: tuple[float, float] | None = None,
 ):
     """Draw trajectories through a course of hoops in 3-D with equal axes.
 
@@ -53,6 +54,9 @@ def plot_course(
         Evaluation points per trajectory.
     title : str or None, optional
         Axes title.
+    view : (elevation, azimuth) in degrees, optional
+        The camera. Default with hoops: looking along the hoops' mean normal (raised
+        by 15 degrees), so that every ring is seen open rather than edge-on.
 
     Returns
     -------
@@ -79,19 +83,29 @@ def plot_course(
         ax.plot(p[:, 0], p[:, 1], p[:, 2], label=None if labels is None else labels[k])
         if waypoints is not None and k < len(waypoints):
             w = np.asarray(waypoints[k], dtype=float)[:, :3]
-            ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=18, marker="o")
+            ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=18, marker="o", color=f"C{k}",
+                       label="nodes" + ("" if labels is None else f" ({labels[k].split()[0]})"))
     for j, hoop in enumerate(hoops):
         rim = hoop_circle(hoop)
         extent.append(rim)
-        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", linewidth=2.0)
+        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", linewidth=2.0,
+                label="hoops" if j == 0 else None)  # fmt: skip
         ax.scatter(*hoop.center, color="k", marker="+", s=30)
-        ax.text(*(hoop.center + hoop.radius * hoop.basis[1]), f"hoop {j + 1}", fontsize=8)
+        top = hoop.center + np.array([0.0, 0.0, 1.15 * hoop.radius])  # above the ring
+        ax.text(*top, f"hoop {j + 1}", fontsize=8, ha="center")
     set_equal_3d(ax, np.vstack(extent))
+    if view is None and hoops:
+        n = np.mean([h.normal for h in hoops], axis=0)
+        n = n / max(np.linalg.norm(n), 1e-12)
+        view = (float(np.degrees(np.arcsin(np.clip(n[2], -1, 1)))) + 15.0,
+                float(np.degrees(np.arctan2(n[1], n[0]))))  # fmt: skip
+    if view is not None:
+        ax.view_init(elev=view[0], azim=view[1])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     if title:
         ax.set_title(title)
-    if labels is not None:
+    if labels is not None or hoops or waypoints is not None:
         ax.legend(loc="upper left", fontsize=8)
     return ax

@@ -19,7 +19,7 @@ from .trajectory import plot_axis_comparison
 __all__ = ["plot_comparison_grid", "plot_z_error_comparison"]
 
 
-def plot_comparison_grid(result, axes=None, *, unit: str = "units", title: str | None = None):
+def plot_comparison_grid(result, axes=None, *, unit: str = "m", title: str | None = None):
     """Every axis of a :class:`~quadtraj.experiments.comparison.ComparisonResult`.
 
     Parameters
@@ -30,8 +30,8 @@ def plot_comparison_grid(result, axes=None, *, unit: str = "units", title: str |
         One per axis of the trajectories (D); a new figure with a column of D axes
         is made when omitted.
     unit : str, optional
-        The nodes' unit, for the axis labels (the paper's nodes are in "units"); with
-        ``"m"``, an axis named yaw or heading is labelled in radians.
+        The nodes' unit, for the axis labels (default metres); with ``"m"``, an axis
+        named yaw or heading is labelled in radians.
     title : str, optional
         Figure title.
 
@@ -97,8 +97,10 @@ def plot_z_error_comparison(pd_result, compensated=None, ax=None, *, window=(5.0
         sim = compensated.simulation
         ax.plot(sim.time, sim.position_error[:, 2], color="C2", label="PD with tilt compensation")
     ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("z error, reference - flown (m)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("z error, reference - flown [m]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    # below the axes, so that it never covers a curve
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize="small",
+              frameon=False)  # fmt: skip
     return ax.figure, ax

@@ -40,7 +40,7 @@ def _style(label: str) -> dict:
     return next((v for k, v in _STYLES.items() if k in label), {})
 
 
-def plot_axis_comparison(result, axis: int = 0, ax=None, *, unit: str = "units", name: str | None = None):
+def plot_axis_comparison(result, axis: int = 0, ax=None, *, unit: str = "m", name: str | None = None):
     """One axis of several trajectories against time, with the nodes and piece breaks.
 
     Parameters
@@ -50,7 +50,7 @@ def plot_axis_comparison(result, axis: int = 0, ax=None, *, unit: str = "units",
         Which axis to draw.
     ax : matplotlib Axes, optional
     unit, name : str
-        Axis label parts (the paper's nodes are in "units").
+        Axis label parts: ``name [unit]`` (default metres).
     """
     plt = pyplot()
     trajs = _trajectories(result)
@@ -109,7 +109,7 @@ def plot_derivatives(
 def plot_paths_3d(result, ax=None, *, waypoints=None, unit: str = "m"):
     """Several 3-D paths (first three axes) with equal scales and the nodes.
 
-    ``unit`` labels the axes (the paper's nodes are in "units").
+    ``unit`` labels the axes (default metres).
     """
     plt = pyplot()
     trajs = _trajectories(result)

@@ -1,0 +1,186 @@
+"""ROS 2 bags: a trajectory sampled as ``nav_msgs/Path`` and
+``trajectory_msgs/MultiDOFJointTrajectory``, written with ``rosbags`` (pure Python, no
+ROS installation; the optional extra ``quadtraj[ros]``).
+
+:func:`write_rosbag` samples the trajectory at ``rate_hz`` (the times of
+:func:`quadtraj.io.setpoints.sample_setpoints`, ENU, yaw as the trajectory holds it) and
+writes one rosbag2 folder (sqlite3 storage, CDR) with two messages, both stamped
+``stamp`` (s):
+
+* ``<prefix>/path``, ``nav_msgs/msg/Path``: one ``PoseStamped`` per sample, stamped
+  ``stamp + t``, position in ``frame_id`` and the yaw as a quaternion about z;
+* ``<prefix>/trajectory``, ``trajectory_msgs/msg/MultiDOFJointTrajectory`` with the one
+  joint ``joint_name``: per sample a ``Transform`` (position, yaw quaternion), a
+  ``Twist`` of velocities (linear m/s; angular z the yaw rate) and one of accelerations
+  (m/s^2; angular z the yaw acceleration), ``time_from_start = t - t_0``.
+
+:func:`read_rosbag` reads both back. Positions, velocities and accelerations come back
+bit for bit (CDR float64); times to the nanosecond (``builtin_interfaces`` stores
+whole nanoseconds); yaw from its quaternion to rounding (about 1e-16 rad), in
+``(-pi, pi]``.
+
+mav_planning_msgs' ``PolynomialTrajectory`` (the polynomial itself) is not a message
+type ``rosbags`` knows without its definition; quadtraj writes it as ``ros-json``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .._checks import require_positive
+from ..errors import InvalidInputError
+from ..polynomial import PiecewisePolynomial
+from ._common import check_trajectory, constant_yaw
+
+__all__ = ["RosbagTrajectory", "read_rosbag", "write_rosbag"]
+
+_PATH, _TRAJ = "nav_msgs/msg/Path", "trajectory_msgs/msg/MultiDOFJointTrajectory"
+
+
+def _rosbags():
+    try:
+        from rosbags.rosbag2 import Reader, Writer
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError as exc:
+        raise ImportError("ROS 2 bags need rosbags: pip install 'quadtraj[ros]'") from exc
+    return Reader, Writer, get_typestore(Stores.ROS2_HUMBLE)
+
+
+@dataclass(frozen=True, eq=False)
+class RosbagTrajectory:
+    """What :func:`read_rosbag` returns.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, s (``stamp`` plus ``time_from_start``).
+    position, velocity, acceleration : ndarray, shape (N, 3)
+        From the MultiDOFJointTrajectory, ENU, m, m/s, m/s^2.
+    yaw, yaw_rate, yaw_acceleration : ndarray, shape (N,)
+        rad, rad/s, rad/s^2.
+    path_t, path_position, path_yaw : ndarray
+        The nav_msgs/Path poses: stamps (s), positions (N, 3) and yaws.
+    frame_id, joint_name : str
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    yaw_acceleration: np.ndarray
+    path_t: np.ndarray
+    path_position: np.ndarray
+    path_yaw: np.ndarray
+    frame_id: str
+    joint_name: str
+
+
+def _ns(seconds: float) -> tuple[int, int]:
+    total = round(seconds * 1e9)
+    return total // 1_000_000_000, total % 1_000_000_000
+
+
+def _samples(traj: PiecewisePolynomial, rate_hz: float, yaw_if_missing):
+    from .setpoints import _sample_times
+
+    t = _sample_times(traj.start_time, traj.end_time, require_positive("rate_hz", rate_hz), True)
+    d = [traj(t, k) for k in range(3)]
+    if traj.dimension == 4:
+        yaw = [dk[:, 3] for dk in d]
+    elif traj.dimension == 3:
+        y0 = constant_yaw(yaw_if_missing, "rosbag2")
+        yaw = [np.full(t.shape, y0), np.zeros(t.shape), np.zeros(t.shape)]
+    else:
+        raise InvalidInputError(
+            f"a ROS 2 bag needs x, y, z[, yaw]: `trajectory` must have 3 or 4 axes; "
+            f"got {traj.dimension}"
+        )
+    return t, [dk[:, :3] for dk in d], yaw
+
+
+def write_rosbag(trajectory: PiecewisePolynomial, path, *, rate_hz: float = 50.0,
+                 frame_id: str = "map", stamp: float = 0.0, joint_name: str = "base_link",
+                 topic_prefix: str = "/quadtraj", yaw_if_missing: float | None = 0.0) -> Path:  # fmt: skip
+    """Write ``trajectory`` sampled at ``rate_hz`` into a new rosbag2 folder ``path``.
+
+    See the module notes for the topics and messages. ``path`` must not exist yet
+    (rosbag2 writes a folder). Returns the folder.
+    """
+    _, Writer, ts = _rosbags()
+    traj = check_trajectory(trajectory)
+    out = Path(path)
+    if out.exists():
+        raise InvalidInputError(f"rosbag2 output {str(out)!r} exists; rosbag2 writes a new folder")
+    if not np.isfinite(stamp) or stamp < 0:
+        raise InvalidInputError(f"`stamp` must be a finite time >= 0 s; got {stamp!r}")
+    t, (pos, vel, acc), (yaw, yaw_rate, yaw_acc) = _samples(traj, rate_hz, yaw_if_missing)
+    M = ts.types
+    header = lambda s: M["std_msgs/msg/Header"](stamp=M["builtin_interfaces/msg/Time"](*_ns(s)),  # noqa: E731
+                                                frame_id=frame_id)
+    vec = lambda v: M["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))  # noqa: E731
+    quat = lambda a: M["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=float(np.sin(a / 2)),  # noqa: E731
+                                                       w=float(np.cos(a / 2)))
+    poses = [M["geometry_msgs/msg/PoseStamped"](header=header(stamp + tk - t[0]), pose=M[
+        "geometry_msgs/msg/Pose"](position=M["geometry_msgs/msg/Point"](
+            x=float(p[0]), y=float(p[1]), z=float(p[2])), orientation=quat(a)))
+             for tk, p, a in zip(t, pos, yaw, strict=True)]  # fmt: skip
+    points = [M["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
+        transforms=[M["geometry_msgs/msg/Transform"](translation=vec(p), rotation=quat(a))],
+        velocities=[M["geometry_msgs/msg/Twist"](linear=vec(v), angular=vec([0, 0, w]))],
+        accelerations=[M["geometry_msgs/msg/Twist"](linear=vec(c), angular=vec([0, 0, e]))],
+        time_from_start=M["builtin_interfaces/msg/Duration"](*_ns(tk - t[0])))
+        for tk, p, v, c, a, w, e in zip(t, pos, vel, acc, yaw, yaw_rate, yaw_acc, strict=True)]  # fmt: skip
+    messages = ((f"{topic_prefix}/path", _PATH, M[_PATH](header=header(stamp), poses=poses)),
+                (f"{topic_prefix}/trajectory", _TRAJ, M[_TRAJ](
+                    header=header(stamp), joint_names=[joint_name], points=points)))  # fmt: skip
+    stamp_ns = round(stamp * 1e9)
+    with Writer(out, version=8) as writer:
+        for topic, msgtype, msg in messages:
+            conn = writer.add_connection(topic, msgtype, typestore=ts)
+            writer.write(conn, stamp_ns, ts.serialize_cdr(msg, msgtype))
+    return out
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _yaw(q) -> float:
+    return float(2.0 * np.arctan2(q.z, q.w) + 0.0)
+
+
+def read_rosbag(path, *, topic_prefix: str = "/quadtraj") -> RosbagTrajectory:
+    """Read a bag written by :func:`write_rosbag` (see the module notes for the precision)."""
+    Reader, _, ts = _rosbags()
+    if not Path(path).is_dir():
+        raise InvalidInputError(f"rosbag2 folder not found: {str(path)!r}")
+    found = {}
+    with Reader(path) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic in (f"{topic_prefix}/path", f"{topic_prefix}/trajectory"):
+                found[conn.topic.rsplit("/", 1)[1]] = ts.deserialize_cdr(raw, conn.msgtype)
+    missing = [k for k in ("path", "trajectory") if k not in found]
+    if missing:
+        raise InvalidInputError(f"{path}: no {topic_prefix}/{missing[0]} message in the bag")
+    tr, pa = found["trajectory"], found["path"]
+    t0 = _seconds(tr.header.stamp)
+    pts = tr.points
+    xyz = lambda v: [v.x, v.y, v.z]  # noqa: E731
+    return RosbagTrajectory(
+        t=np.array([t0 + _seconds(p.time_from_start) for p in pts]),
+        position=np.array([xyz(p.transforms[0].translation) for p in pts]),
+        velocity=np.array([xyz(p.velocities[0].linear) for p in pts]),
+        acceleration=np.array([xyz(p.accelerations[0].linear) for p in pts]),
+        yaw=np.array([_yaw(p.transforms[0].rotation) for p in pts]),
+        yaw_rate=np.array([p.velocities[0].angular.z for p in pts]),
+        yaw_acceleration=np.array([p.accelerations[0].angular.z for p in pts]),
+        path_t=np.array([_seconds(p.header.stamp) for p in pa.poses]),
+        path_position=np.array([xyz(p.pose.position) for p in pa.poses]),
+        path_yaw=np.array([_yaw(p.pose.orientation) for p in pa.poses]),
+        frame_id=tr.header.frame_id, joint_name=tr.joint_names[0],
+    )  # fmt: skip
