@@ -8,22 +8,30 @@ OUT ?= results
 .PHONY: demo test lint bench clean
 
 $(BIN)/python:
+	@echo "creating the virtual environment $(VENV) and upgrading pip ..."
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
 $(VENV)/.demo-installed: pyproject.toml | $(BIN)/python
+	@echo "installing quadtraj with numpy, scipy, PyYAML, matplotlib and Pillow into $(VENV)"
+	@echo "(once; about a minute) ..."
 	$(BIN)/python -m pip install -q -e '.[plot]'
 	touch $@
 
 $(VENV)/.test-installed: pyproject.toml | $(BIN)/python
+	@echo "installing quadtraj and its test tools (pytest, hypothesis, clarabel, mpmath, cflib,"
+	@echo "rosbags, ruff) into $(VENV) (once; a minute or two) ..."
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $@
 
 $(VENV)/.bench-installed: pyproject.toml | $(BIN)/python
+	@echo "installing quadtraj and the benchmark peers (minsnap-trajectories, RotorPy,"
+	@echo "spline-trajectory) into $(VENV) ..."
 	$(BIN)/python -m pip install -q -e '.[plot,bench]'
 	touch $@
 
 demo: $(VENV)/.demo-installed
+	@echo "running the paper's experiments into $(OUT)/ ..."
 	MPLBACKEND=Agg $(BIN)/quadtraj reproduce --out $(OUT)
 
 test: $(VENV)/.test-installed

@@ -1,12 +1,14 @@
 """Example 04: plan a minimum-snap trajectory and write what a Crazyflie flies.
 
 Writes the uav_trajectories CSV layout and cflib's raw poly4d bytes into a folder.
-Run: ``python examples/04_export_crazyflie.py OUT_DIR``.
+Run: ``python examples/04_export_crazyflie.py [OUT_DIR]`` (default: a new temporary
+folder, so that nothing is written into the repository).
 """
 
 from __future__ import annotations
 
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -25,5 +27,6 @@ def main(out: Path) -> list[Path]:
 
 
 if __name__ == "__main__":
-    for path in main(Path(sys.argv[1] if len(sys.argv) > 1 else "crazyflie_out")):
+    folder = sys.argv[1] if len(sys.argv) > 1 else tempfile.mkdtemp(prefix="quadtraj-crazyflie-")
+    for path in main(Path(folder)):
         print(f"wrote {path} ({path.stat().st_size} bytes)")

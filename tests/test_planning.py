@@ -253,6 +253,14 @@ def test_batch_leaves_the_callers_arrays_writeable_and_unchanged():
     np.testing.assert_allclose(batch.coefficients[0, 0, 0], before[0][0, 0], atol=1e-12)
 
 
+def test_a_flat_list_is_one_axis():
+    """The paper's [0, 2, 3, 1] as a plain list plans the same as the column (n, 1)."""
+    flat = plan([0, 2, 3, 1], [0, 1, 3, 5]).trajectory
+    column = plan(np.array([[0.0], [2.0], [3.0], [1.0]]), [0, 1, 3, 5]).trajectory
+    assert flat.dimension == 1
+    np.testing.assert_array_equal(flat.coefficients, column.coefficients)
+
+
 def test_orders_by_name_and_number():
     wp, t = [[0.0], [1.0], [0.0]], [0.0, 1.0, 2.0]
     assert plan(wp, t, "snap").trajectory.degree == 7
@@ -269,7 +277,7 @@ def test_orders_by_name_and_number():
         ({"waypoints": [[0.0, 0.0], [np.nan, 1.0], [2.0, 2.0]]}, r"`waypoints` must be finite; waypoints\[1, 0\]=nan"),
         ({"times": [0.0, np.inf, 3.0]}, r"times\[1\]=inf"),
         ({"times": [0.0, 1.0]}, r"one entry per waypoint: 3"),
-        ({"waypoints": [0.0, 1.0, 2.0]}, "must have 2 or 3 dimension"),
+        ({"waypoints": 5.0}, "must have 2 or 3 dimension"),
         ({"order": "crackles"}, "`order` must be one of"),
         ({"order": 9}, "between 1 and 8"),
         ({"order": 2.5}, "a name or an integer"),

@@ -160,7 +160,8 @@ def _flight_figures(pd, pd_tilt, out: Path, files: list[str]) -> None:
         for a in axes:
             a.axvspan(lo, hi, color="0.93", zorder=0,
                       label=f"{lo:g}-{hi:g} s: where the paper reports the z error")
-        axes[0].legend(loc="lower left", fontsize="small")
+        axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=3, fontsize="small",
+                       frameon=False)  # above the plot, clear of the curves
         _save(fig, out, name, files)
     fig, ax = plot_z_error_comparison(pd, pd_tilt, window=tuple(PAPER["z_error_window_s"]))
     ax.set_title("Height error on the helix: cause and remedy")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+
 from .problem import MinimumDerivativeProblem
 from .result import BatchPlanResult, PlanResult
 from .solver import solve
@@ -24,9 +26,10 @@ def plan(
 
     Parameters
     ----------
-    waypoints : array_like, shape (n, D)
+    waypoints : array_like, shape (n, D) or (n,)
         Points to pass, one row per node (x, y, z in metres and yaw in radians is
-        typical; any D works, each axis independent).
+        typical; any D works, each axis independent). A flat list such as the
+        paper's ``[0, 2, 3, 1]`` is one axis, shape (n, 1).
     times : array_like, shape (n,)
         Strictly increasing node times, seconds (the paper's ``[0, 1, 3, 5]``).
     order : {"jerk", "snap"} or int, optional
@@ -55,7 +58,13 @@ def plan(
     >>> result = quadtraj.plan(np.tile(nodes[:, None], 4), [0, 1, 3, 5], order="snap")
     >>> result.trajectory(1.0).round(12).tolist()
     [2.0, 2.0, 2.0, 2.0]
+
+    One axis from a flat list:
+
+    >>> quadtraj.plan([0, 2, 3, 1], [0, 1, 3, 5]).trajectory.dimension
+    1
     """
+    waypoints = _one_axis_as_column(waypoints)
     problem = MinimumDerivativeProblem(
         waypoints, times, order, start=start, end=end, derivatives=derivatives
     )
@@ -67,6 +76,15 @@ def plan(
             "(use `plan_batch` for a batch)"
         )
     return solve(problem)
+
+
+def _one_axis_as_column(waypoints):
+    """A flat sequence of numbers (n,) as one axis (n, 1); anything else unchanged."""
+    try:
+        arr = np.asarray(waypoints, dtype=float)
+    except (TypeError, ValueError):
+        return waypoints  # the problem names what is wrong
+    return arr[:, None] if arr.ndim == 1 else waypoints
 
 
 def plan_batch(

@@ -55,8 +55,9 @@ def plot_course(
     title : str or None, optional
         Axes title.
     view : (elevation, azimuth) in degrees, optional
-        The camera. Default with hoops: looking along the hoops' mean normal (raised
-        by 15 degrees), so that every ring is seen open rather than edge-on.
+        The camera. Default with hoops: 55 degrees in azimuth from the hoops' mean
+        normal and 20 degrees up, so that the rings are seen open (not edge-on) while
+        the path through them is seen from the side (not end-on).
 
     Returns
     -------
@@ -97,8 +98,7 @@ def plot_course(
     if view is None and hoops:
         n = np.mean([h.normal for h in hoops], axis=0)
         n = n / max(np.linalg.norm(n), 1e-12)
-        view = (float(np.degrees(np.arcsin(np.clip(n[2], -1, 1)))) + 15.0,
-                float(np.degrees(np.arctan2(n[1], n[0]))))  # fmt: skip
+        view = (20.0, float(np.degrees(np.arctan2(n[1], n[0]))) - 55.0)
     if view is not None:
         ax.view_init(elev=view[0], azim=view[1])
     ax.set_xlabel("x [m]")

@@ -89,7 +89,8 @@ def plot_z_error_comparison(pd_result, compensated=None, ax=None, *, window=(5.0
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3.4))
     if window is not None:
-        ax.axvspan(*window, color="0.92", zorder=0, label=f"{window[0]:g}-{window[1]:g} s")
+        ax.axvspan(*window, color="0.92", zorder=0,
+                   label=f"{window[0]:g}-{window[1]:g} s: where the paper reports the z error")
     ax.plot(ev.time, ev.z_error, color="C0", label="PD, Eq. (8) as written")
     ax.plot(ev.time, ev.predicted_z_error, "--", color="C1",
             label="predicted from the tilt: e'' + k_d e' + k_p e = d(t)")  # fmt: skip
