@@ -3,9 +3,10 @@
 Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
 
     quadtraj plan MISSION -o OUT.json          a trajectory file from a mission
-    quadtraj compare MISSION [--figure F.png]  minimum jerk against minimum snap
-    quadtraj simulate MISSION [--controller pd|geometric] [--out DIR] [--gif]
-    quadtraj export TRAJ --format FORMAT -o OUT
+    quadtraj compare MISSION|TRAJ [--figure F.png]  minimum jerk against minimum snap
+    quadtraj simulate MISSION|TRAJ [--controller pd|geometric] [--vehicle PRESET]
+                      [--out DIR] [--gif] [--log FLIGHT.csv|.npz]
+    quadtraj export TRAJ [--format FORMAT] -o OUT [--split]
     quadtraj reproduce --out DIR               the paper's Section VI, figures and report
 
 ``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission`) or a

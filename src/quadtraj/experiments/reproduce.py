@@ -330,6 +330,7 @@ def _flight_rows(flights: dict) -> list[list[str]]:
 
 def _flight_section(r: dict) -> list[str]:
     pd, tilt, geo, z = r["helix_pd"], r["helix_pd_tilt"], r["helix_geometric"], r["z_error_budget"]
+    flat = r["helix_pd_flat_start"]
     helix = r["helix"]
     share = [100 * e / helix["radius_m"] for e in pd["max_error_m"][:2]]
     header = ["flight", "status", "max error [x, y, z] (m)", "rms error [x, y, z] (m)"]
@@ -338,7 +339,10 @@ def _flight_section(r: dict) -> list[str]:
         "The paper's near-hover PD controller with the gains of Eq. (13) on the course "
         f"helix (radius {_f(helix['radius_m'])} m, {_f(helix['height_m'])} m climb, "
         f"{_f(helix['duration_s'])} s), the paper's vehicle ({_f(PAPER_VEHICLE.mass)} kg), "
-        "control at 500 Hz.", "",
+        "control at 500 Hz. Every helix flight starts at rest at the helix's first point "
+        "(level, still), as the course simulator does; started instead in the helix's flat "
+        "state (its attitude and body rates at t = 0, `start=\"flat\"`), the PD flight's "
+        f"max error is {_vec(flat['max_error_m'])} m against {_vec(pd['max_error_m'])} m.", "",
         *_figure("fig08_helix_3d.png"), *_figure("fig09_position.png"),
         *_figure("fig10_velocity.png"),
         *_table(header, _flight_rows([pd, tilt, geo])),
@@ -409,7 +413,8 @@ def _flights(step, ta, paper_traj, out: Path, files: list[str]) -> dict:
     """Section VI-C and the hoop-course flights, their figures and their numbers."""
     step("flying the helix with the paper's PD controller, as written and tilt-compensated")
     helix = HelixReference()
-    pd = helix_pd(reference=helix)
+    pd = helix_pd(reference=helix)  # at rest, as the course simulator starts
+    pd_flat = helix_pd(reference=helix, start="flat")
     pd_tilt = helix_pd(tilt_compensation=True, reference=helix)
     step("flying the helix with the geometric controller")
     geo = helix_geometric(reference=helix)
@@ -423,6 +428,7 @@ def _flights(step, ta, paper_traj, out: Path, files: list[str]) -> dict:
     _flight_figures(pd, pd_tilt, out, files)
     return {
         "helix_pd": pd.summary(),
+        "helix_pd_flat_start": pd_flat.summary(),
         "helix_pd_tilt": pd_tilt.summary(),
         "helix_geometric": geo.summary(),
         "helix": {"radius_m": helix.radius, "height_m": helix.height,
@@ -450,7 +456,8 @@ def reproduce(out_dir, *, progress: Callable[[str], object] | None = None) -> di
         for the cases ``nodes_0231`` and ``sine_cosine``, ``time_allocation`` (with
         ``node_times``), ``helix_pd``, ``helix_pd_tilt`` and ``helix_geometric``
         (each with ``max_error_m`` and ``rms_error_m``, [x, y, z] m),
-        ``z_error_budget``, ``hoop_course_flights`` (per trajectory and controller),
+        ``helix_pd_flat_start`` (the PD flight started in the flat state instead of at
+        rest), ``z_error_budget``, ``hoop_course_flights`` (per trajectory and controller),
         ``files`` and ``run`` (wall and CPU seconds).
     """
     out = Path(out_dir)
