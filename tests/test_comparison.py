@@ -87,7 +87,7 @@ def test_figure_labels_follow_the_arguments(cases):
     _, ax = plot_axis_comparison(result, 3, name="yaw", unit="rad")
     assert ax.get_ylabel() == "yaw [rad]"  # the name held for axis 3 too
     _, ax = plot_axis_comparison(result, 3)
-    assert ax.get_ylabel() == "heading [units]"
+    assert ax.get_ylabel() == "heading [m]"  # metres by default, as every figure
     _, axes = plot_derivatives(result.snap.trajectory, 3, orders=(0, 2), unit="rad")
     assert [a.get_ylabel() for a in axes] == ["position\n[rad]", "acceleration\n[rad/s^2]"]
     with pytest.raises(InvalidInputError, match=r"`axis` must be in \[0, 4\); got 4"):

@@ -97,9 +97,9 @@ def test_bad_files_are_refused_with_the_reason():
 
 
 # ---------------------------------------------------------------------- registry
-def test_registry_holds_the_six_formats():
-    assert set(FORMATS) == {"crazyflie-csv", "poly4d", "setpoints-csv", "mav-yaml", "json",
-                            "ros-json"}
+def test_registry_holds_the_eight_formats():
+    assert set(FORMATS) == {"crazyflie-csv", "poly4d", "crazyflie-compressed", "setpoints-csv",
+                            "mav-yaml", "json", "ros-json", "rosbag2"}
     assert get_format("poly4d").binary and not get_format("json").binary
 
 
