@@ -29,28 +29,27 @@ This is the only module of quadtraj that prints.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import os
 import sys
 import warnings
 from pathlib import Path
 
-import yaml
-
+from ._cli_files import (
+    UPLOAD_FORMATS,
+    LoadedTrajectory,
+    export_format,
+    load_any_trajectory,
+    load_checked_mission,
+    output_size,
+)
 from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
-from .io._common import load_yaml
 from .io._mission_parse import thaw as _thawed
-from .io.crazyflie import MAX_PIECES
-from .io.crazyflie_compressed import MAX_COMPRESSED_PIECES
-from .io.formats import FORMATS, export_trajectory, read_as
-from .io.mission import Mission, load_mission
-from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
+from .io.formats import FORMATS, export_trajectory
+from .io.trajectory_json import write_trajectory
 from .missions import (
     VEHICLE_PRESETS,
     PlannedMission,
-    check_mission,
     mission_controller,
     mission_hoops,
     mission_simulation_options,
@@ -141,18 +140,6 @@ def _summary_lines(s: dict) -> list[str]:
 
 
 # ---------------------------------------------------------------------- subcommands
-def _mission(path, args=None) -> Mission:
-    """A mission file, read and checked whole (vehicle and controller included).
-
-    ``--yaw-policy``, when given, replaces the mission's yaw policy.
-    """
-    mission = check_mission(load_mission(path))
-    policy = getattr(args, "yaw_policy", None)
-    if policy is not None:
-        mission = dataclasses.replace(mission, yaw_policy=policy.replace("-", "_"))
-    return mission
-
-
 _PLAN_SUFFIXES = (".json", ".yaml", ".yml")
 
 
@@ -164,7 +151,7 @@ def _cmd_plan(args, out: _Output) -> int:
             f"quadtraj trajectory file ({', '.join(_PLAN_SUFFIXES)}); for a flight format use "
             f"`quadtraj export {args.mission} --format FORMAT -o {args.output}`"
         )
-    mission = _mission(args.mission, args)
+    mission = load_checked_mission(args.mission, args)
     planned = plan_mission(mission)
     hoops = mission_hoops(mission, planned.trajectory)
     summary = _trajectory_summary(planned.trajectory, planned, hoops,
@@ -186,7 +173,7 @@ def _cmd_plan(args, out: _Output) -> int:
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
-    loaded = _load_any_trajectory(Path(args.mission), args)
+    loaded = load_any_trajectory(Path(args.mission), args)
     if loaded.mission is not None:
         mission, planned = loaded.mission, loaded.planned
         times, name = planned.times, mission.name
@@ -242,7 +229,7 @@ def _save_comparison_figure(result, path, title) -> None:
     plt.close(fig)
 
 
-def _flight_setup(args, loaded: _Loaded):
+def _flight_setup(args, loaded: LoadedTrajectory):
     """Vehicle, controller, simulation options and hoops for ``simulate``."""
     from .control.geometric import GeometricController
     from .control.pd import PDController
@@ -270,7 +257,7 @@ def _cmd_simulate(args, out: _Output) -> int:
 
         if Path(args.log).suffix.lower() not in (".csv", ".npz"):
             raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
-    loaded = _load_any_trajectory(Path(args.mission), args)
+    loaded = load_any_trajectory(Path(args.mission), args)
     params, ctl, options, hoops = _flight_setup(args, loaded)
     out.progress(f"[1/3] {'planned the mission' if loaded.mission else 'read'} "
                  f"{args.mission} ({loaded.trajectory.num_segments} pieces)")
@@ -333,95 +320,14 @@ def _flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
     return written
 
 
-@dataclasses.dataclass(frozen=True)
-class _Loaded:
-    """A trajectory read from a file, and the mission it was planned from (if any)."""
-
-    trajectory: PiecewisePolynomial
-    kind: str
-    mission: Mission | None = None
-    planned: PlannedMission | None = None
-
-
-def _load_any_trajectory(path: Path, args=None) -> _Loaded:
-    """A trajectory file of any readable format, or a mission planned on the fly."""
-    if not path.is_file():
-        raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
-    suffix = path.suffix.lower()
-    if suffix == ".bin":
-        return _Loaded(read_as(path, "poly4d"), "poly4d")
-    if suffix == ".cbin":
-        return _Loaded(read_as(path, "crazyflie-compressed"), "crazyflie-compressed")
-    if suffix not in (".yaml", ".yml", ".json", ".csv"):
-        raise InvalidInputError(
-            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
-            "or .cbin"
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
-    if suffix == ".csv":
-        if text.lstrip().lower().startswith("duration"):
-            return _Loaded(read_as(path, "crazyflie-csv"), "crazyflie-csv")
-    else:
-        data = _parse_document(text, path)
-        if isinstance(data, dict) and data.get("format") == FORMAT_NAME:
-            return _Loaded(read_trajectory(path), "json")
-        if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
-            kind = "ros-json" if "header" in data else "mav-yaml"
-            return _Loaded(read_as(path, kind), kind)
-    mission = _mission(path, args)
-    planned = plan_mission(mission)
-    return _Loaded(planned.trajectory, "mission", mission, planned)
-
-
-def _parse_document(text: str, path: Path):
-    try:
-        return json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError(f"{path}: not valid JSON: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise InvalidInputError(f"{path}: not valid YAML: {exc}") from None
-
-
-def _export_format(fmt_name: str | None, output: str):
-    """The export format: ``--format``, or the only one with the output's suffix.
-
-    A suffix that does not match the given format is refused (``-o x.csv --format
-    json`` would write JSON into a ``.csv``).
-    """
-    suffix = Path(output).suffix.lower()
-    suffix = ".yaml" if suffix == ".yml" else suffix
-    if fmt_name is None:
-        matches = [f.name for f in FORMATS.values() if f.suffix == suffix]
-        if len(matches) != 1:
-            raise InvalidInputError(
-                f"--format: not given, and the suffix {suffix or '(none)'!r} of -o "
-                f"{output!r} " + (f"fits {' and '.join(matches)}; choose one" if matches else
-                                  f"fits no format ({', '.join(FORMATS)})"))  # fmt: skip
-        return FORMATS[matches[0]]
-    fmt = FORMATS[fmt_name]
-    if suffix != fmt.suffix:
-        raise InvalidInputError(
-            f"-o/--output: {output!r} does not end in {fmt.suffix!r}, the suffix of format "
-            f"{fmt.name!r}; rename the output or choose another --format"
-        )
-    return fmt
-
-
-_UPLOAD_FORMATS = {"poly4d": MAX_PIECES, "crazyflie-compressed": MAX_COMPRESSED_PIECES}
-"""Formats bounded by the Crazyflie's memory, and the pieces per upload of ``--split``."""
-
-
 def _cmd_export(args, out: _Output) -> int:
-    fmt = _export_format(args.format, args.output)
-    if args.split and fmt.name not in _UPLOAD_FORMATS:
+    fmt = export_format(args.format, args.output)
+    if args.split and fmt.name not in UPLOAD_FORMATS:
         raise InvalidInputError(
-            f"--split: only the upload formats ({', '.join(_UPLOAD_FORMATS)}) are bounded by "
+            f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
             f"the Crazyflie's memory; got --format {fmt.name}"
         )
-    loaded = _load_any_trajectory(Path(args.traj))
+    loaded = load_any_trajectory(Path(args.traj))
     traj, kind = loaded.trajectory, loaded.kind
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
              "capacity": args.capacity}  # fmt: skip
@@ -432,14 +338,14 @@ def _cmd_export(args, out: _Output) -> int:
     if args.split:
         from .io.crazyflie import split_uploads
 
-        parts = split_uploads(traj, _UPLOAD_FORMATS[fmt.name])
+        parts = split_uploads(traj, UPLOAD_FORMATS[fmt.name])
         files = [output.with_name(f"{output.stem}_{k}{output.suffix}")
                  for k in range(1, len(parts) + 1)]  # fmt: skip
     else:
         parts, files = [traj], [output]
     for part, path in zip(parts, files, strict=True):
         export_trajectory(part, path, fmt.name, **options)
-    size = sum(_size(f) for f in files)
+    size = sum(output_size(f) for f in files)
     summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
                "output": str(args.output), "pieces": traj.num_segments,
                "duration_s": traj.duration, "bytes": size, "options": options,
@@ -448,13 +354,6 @@ def _cmd_export(args, out: _Output) -> int:
     out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
                        f" -> {where} ({fmt.name}, {size} bytes)"])  # fmt: skip
     return 0
-
-
-def _size(path: Path) -> int:
-    """Bytes of a file, or of the files in a folder (a rosbag2 bag)."""
-    if path.is_dir():
-        return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
-    return path.stat().st_size
 
 
 def _cmd_reproduce(args, out: _Output) -> int:
