@@ -40,6 +40,10 @@ def test_round_trip_is_exact(tmp_path):
     np.testing.assert_array_equal(back.path_position, back.position)
     np.testing.assert_allclose(back.path_t, back.t, atol=1e-9)
     np.testing.assert_allclose(back.path_yaw, back.yaw, atol=1e-15)
+    # the polynomial itself: coefficients bit for bit, breaks to the nanosecond
+    np.testing.assert_array_equal(back.polynomial.coefficients, traj.coefficients)
+    np.testing.assert_allclose(back.polynomial.breaks, traj.breaks - traj.start_time + 100.0,
+                               rtol=0, atol=1e-9)
 
 
 def test_bag_is_read_by_rosbags_own_reader(tmp_path):
@@ -50,9 +54,10 @@ def test_bag_is_read_by_rosbags_own_reader(tmp_path):
     write_rosbag(course(), tmp_path / "bag")
     with Reader(tmp_path / "bag") as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
-        assert reader.message_count == 2
+        assert reader.message_count == 3
     assert topics == {"/quadtraj/path": "nav_msgs/msg/Path",
-                      "/quadtraj/trajectory": "trajectory_msgs/msg/MultiDOFJointTrajectory"}
+                      "/quadtraj/trajectory": "trajectory_msgs/msg/MultiDOFJointTrajectory",
+                      "/quadtraj/polynomial": "mav_planning_msgs/msg/PolynomialTrajectory4D"}
 
 
 def test_errors(tmp_path):
@@ -83,3 +88,14 @@ def test_cli_exports_a_bag_by_its_suffixless_name(tmp_path, capsys):
     back, traj = read_rosbag(tmp_path / "bag"), read_trajectory(src)
     t = traj.start_time + np.arange(back.t.size) / 10.0  # the sample times, not the ns stamps
     np.testing.assert_array_equal(back.position, traj(np.minimum(t, traj.end_time))[:, :3])
+
+
+def test_three_axes_get_a_constant_yaw_and_keep_three_in_the_polynomial(tmp_path):
+    from quadtraj.io.rosbag import read_rosbag, write_rosbag
+
+    traj = plan(NODES[:, :3], [0.0, 1.0, 2.0]).trajectory
+    back = read_rosbag(write_rosbag(traj, tmp_path / "bag", yaw_if_missing=0.5))
+    np.testing.assert_allclose(back.yaw, 0.5, atol=1e-15)
+    assert np.all(back.yaw_rate == 0.0)
+    assert back.polynomial.dimension == 3
+    np.testing.assert_array_equal(back.polynomial.coefficients, traj.coefficients)

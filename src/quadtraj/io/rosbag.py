@@ -14,13 +14,16 @@ writes one rosbag2 folder (sqlite3 storage, CDR) with two messages, both stamped
   ``Twist`` of velocities (linear m/s; angular z the yaw rate) and one of accelerations
   (m/s^2; angular z the yaw acceleration), ``time_from_start = t - t_0``.
 
-:func:`read_rosbag` reads both back. Positions, velocities and accelerations come back
-bit for bit (CDR float64); times to the nanosecond (``builtin_interfaces`` stores
-whole nanoseconds); yaw from its quaternion to rounding (about 1e-16 rad), in
-``(-pi, pi]``.
+* ``<prefix>/polynomial``, ``mav_planning_msgs/msg/PolynomialTrajectory4D``: the
+  polynomial itself, one ``PolynomialSegment4D`` per piece (coefficients ascending,
+  ``segment_time`` in whole nanoseconds; the layout of :mod:`quadtraj.io.mav`'s
+  ``ros-json``). ``rosbags`` does not ship this type; it is registered from its
+  definition (:data:`MAV_PLANNING_MSGS`), which a reader needs too.
 
-mav_planning_msgs' ``PolynomialTrajectory`` (the polynomial itself) is not a message
-type ``rosbags`` knows without its definition; quadtraj writes it as ``ros-json``.
+:func:`read_rosbag` reads all three back. Positions, velocities, accelerations and
+the polynomial's coefficients come back bit for bit (CDR float64); times and segment
+durations to the nanosecond (``builtin_interfaces`` stores whole nanoseconds); yaw
+from its quaternion to rounding (about 1e-16 rad), in ``(-pi, pi]``.
 """
 
 from __future__ import annotations
@@ -35,18 +38,29 @@ from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import check_trajectory, constant_yaw
 
-__all__ = ["RosbagTrajectory", "read_rosbag", "write_rosbag"]
+__all__ = ["MAV_PLANNING_MSGS", "RosbagTrajectory", "read_rosbag", "write_rosbag"]
 
 _PATH, _TRAJ = "nav_msgs/msg/Path", "trajectory_msgs/msg/MultiDOFJointTrajectory"
+_POLY, _SEG = "mav_planning_msgs/msg/PolynomialTrajectory4D", "mav_planning_msgs/msg/PolynomialSegment4D"
+
+MAV_PLANNING_MSGS = {
+    _SEG: "std_msgs/Header header\nint32 num_coeffs\nbuiltin_interfaces/Duration segment_time\n"
+          "float64[] x\nfloat64[] y\nfloat64[] z\nfloat64[] yaw\n",
+    _POLY: "std_msgs/Header header\nmav_planning_msgs/PolynomialSegment4D[] segments\n",
+}
+"""The two mav_planning_msgs definitions (ROS 2 field types) the bag's polynomial uses."""
 
 
 def _rosbags():
     try:
         from rosbags.rosbag2 import Reader, Writer
-        from rosbags.typesys import Stores, get_typestore
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     except ImportError as exc:
         raise ImportError("ROS 2 bags need rosbags: pip install 'quadtraj[ros]'") from exc
-    return Reader, Writer, get_typestore(Stores.ROS2_HUMBLE)
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    for name, text in MAV_PLANNING_MSGS.items():
+        ts.register(get_types_from_msg(text, name))
+    return Reader, Writer, ts
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +77,8 @@ class RosbagTrajectory:
         rad, rad/s, rad/s^2.
     path_t, path_position, path_yaw : ndarray
         The nav_msgs/Path poses: stamps (s), positions (N, 3) and yaws.
+    polynomial : PiecewisePolynomial
+        The PolynomialTrajectory4D, its first break at the header stamp (s).
     frame_id, joint_name : str
     """
 
@@ -76,6 +92,7 @@ class RosbagTrajectory:
     path_t: np.ndarray
     path_position: np.ndarray
     path_yaw: np.ndarray
+    polynomial: PiecewisePolynomial
     frame_id: str
     joint_name: str
 
@@ -137,13 +154,40 @@ def write_rosbag(trajectory: PiecewisePolynomial, path, *, rate_hz: float = 50.0
         for tk, p, v, c, a, w, e in zip(t, pos, vel, acc, yaw, yaw_rate, yaw_acc, strict=True)]  # fmt: skip
     messages = ((f"{topic_prefix}/path", _PATH, M[_PATH](header=header(stamp), poses=poses)),
                 (f"{topic_prefix}/trajectory", _TRAJ, M[_TRAJ](
-                    header=header(stamp), joint_names=[joint_name], points=points)))  # fmt: skip
+                    header=header(stamp), joint_names=[joint_name], points=points)),
+                (f"{topic_prefix}/polynomial", _POLY, _polynomial_message(traj, M, header(stamp))))  # fmt: skip
     stamp_ns = round(stamp * 1e9)
     with Writer(out, version=8) as writer:
         for topic, msgtype, msg in messages:
             conn = writer.add_connection(topic, msgtype, typestore=ts)
             writer.write(conn, stamp_ns, ts.serialize_cdr(msg, msgtype))
     return out
+
+
+def _polynomial_message(traj: PiecewisePolynomial, M, header):
+    """The PolynomialTrajectory4D of ``traj`` (via quadtraj.io.mav's ROS dictionary)."""
+    from .mav import trajectory_to_ros_dict
+
+    data = trajectory_to_ros_dict(traj, frame_id=header.frame_id)
+    segments = [M[_SEG](
+        header=header, num_coeffs=seg["num_coeffs"],
+        segment_time=M["builtin_interfaces/msg/Duration"](seg["segment_time"]["secs"],
+                                                          seg["segment_time"]["nsecs"]),
+        **{a: np.array(seg[a], dtype=np.float64) for a in ("x", "y", "z", "yaw")})
+        for seg in data["segments"]]  # fmt: skip
+    return M[_POLY](header=header, segments=segments)
+
+
+def _polynomial_from(msg, start_time: float) -> PiecewisePolynomial:
+    from .mav import ros_dict_to_trajectory
+
+    segments = [{"num_coeffs": int(seg.num_coeffs),
+                 "segment_time": {"sec": int(seg.segment_time.sec),
+                                  "nanosec": int(seg.segment_time.nanosec)},
+                 **{a: np.asarray(getattr(seg, a)).tolist() for a in ("x", "y", "z", "yaw")}}
+                for seg in msg.segments]  # fmt: skip
+    return ros_dict_to_trajectory({"segments": segments}, start_time=start_time,
+                                  source="PolynomialTrajectory4D")  # fmt: skip
 
 
 def _seconds(stamp) -> float:
@@ -162,9 +206,9 @@ def read_rosbag(path, *, topic_prefix: str = "/quadtraj") -> RosbagTrajectory:
     found = {}
     with Reader(path) as reader:
         for conn, _, raw in reader.messages():
-            if conn.topic in (f"{topic_prefix}/path", f"{topic_prefix}/trajectory"):
+            if conn.topic.rsplit("/", 1)[0] == topic_prefix:
                 found[conn.topic.rsplit("/", 1)[1]] = ts.deserialize_cdr(raw, conn.msgtype)
-    missing = [k for k in ("path", "trajectory") if k not in found]
+    missing = [k for k in ("path", "trajectory", "polynomial") if k not in found]
     if missing:
         raise InvalidInputError(f"{path}: no {topic_prefix}/{missing[0]} message in the bag")
     tr, pa = found["trajectory"], found["path"]
@@ -182,5 +226,6 @@ def read_rosbag(path, *, topic_prefix: str = "/quadtraj") -> RosbagTrajectory:
         path_t=np.array([_seconds(p.header.stamp) for p in pa.poses]),
         path_position=np.array([xyz(p.pose.position) for p in pa.poses]),
         path_yaw=np.array([_yaw(p.pose.orientation) for p in pa.poses]),
+        polynomial=_polynomial_from(found["polynomial"], _seconds(found["polynomial"].header.stamp)),
         frame_id=tr.header.frame_id, joint_name=tr.joint_names[0],
     )  # fmt: skip
