@@ -99,3 +99,20 @@ def test_three_axes_get_a_constant_yaw_and_keep_three_in_the_polynomial(tmp_path
     assert np.all(back.yaw_rate == 0.0)
     assert back.polynomial.dimension == 3
     np.testing.assert_array_equal(back.polynomial.coefficients, traj.coefficients)
+
+
+def test_a_bag_is_a_trajectory_input_of_the_cli(tmp_path, capsys):
+    import json
+
+    from quadtraj.cli import main
+    from quadtraj.io.rosbag import write_rosbag
+
+    traj = course()
+    write_rosbag(traj, tmp_path / "bag")
+    code = main(["export", str(tmp_path / "bag"), "--format", "json", "-o",
+                 str(tmp_path / "back.json"), "--json", "-q"])  # fmt: skip
+    assert code == 0 and json.loads(capsys.readouterr().out)["input_kind"] == "rosbag2"
+    from quadtraj.io.trajectory_json import read_trajectory
+
+    np.testing.assert_array_equal(read_trajectory(tmp_path / "back.json").coefficients,
+                                  traj.coefficients)

@@ -59,6 +59,8 @@ class LoadedTrajectory:
 
 def load_any_trajectory(path: Path, args=None) -> LoadedTrajectory:
     """A trajectory file of any readable format, or a mission planned on the fly."""
+    if path.is_dir() and (path / "metadata.yaml").is_file():  # a rosbag2 folder
+        return LoadedTrajectory(read_as(path, "rosbag2"), "rosbag2")
     if not path.is_file():
         raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
     suffix = path.suffix.lower()

@@ -95,8 +95,8 @@ FORMATS = MappingProxyType({
             mav.write_ros_json, ("frame_id", "stamp"), mav.read_ros_json),
         TrajectoryFormat(
             "rosbag2", "", "ROS 2 bag (nav_msgs/Path and MultiDOFJointTrajectory, sampled)",
-            rosbag.write_rosbag, ("rate_hz", "frame_id", "stamp", "yaw_if_missing"), None,
-            binary=True),
+            rosbag.write_rosbag, ("rate_hz", "frame_id", "stamp", "yaw_if_missing"),
+            rosbag.read_rosbag_polynomial, binary=True),
     )
 })
 """Format name -> :class:`TrajectoryFormat` (read-only)."""

@@ -38,7 +38,8 @@ from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import check_trajectory, constant_yaw
 
-__all__ = ["MAV_PLANNING_MSGS", "RosbagTrajectory", "read_rosbag", "write_rosbag"]
+__all__ = ["MAV_PLANNING_MSGS", "RosbagTrajectory", "read_rosbag", "read_rosbag_polynomial",
+           "write_rosbag"]
 
 _PATH, _TRAJ = "nav_msgs/msg/Path", "trajectory_msgs/msg/MultiDOFJointTrajectory"
 _POLY, _SEG = "mav_planning_msgs/msg/PolynomialTrajectory4D", "mav_planning_msgs/msg/PolynomialSegment4D"
@@ -229,3 +230,8 @@ def read_rosbag(path, *, topic_prefix: str = "/quadtraj") -> RosbagTrajectory:
         polynomial=_polynomial_from(found["polynomial"], _seconds(found["polynomial"].header.stamp)),
         frame_id=tr.header.frame_id, joint_name=tr.joint_names[0],
     )  # fmt: skip
+
+
+def read_rosbag_polynomial(path, *, topic_prefix: str = "/quadtraj") -> PiecewisePolynomial:
+    """The PolynomialTrajectory4D of a bag written by :func:`write_rosbag`."""
+    return read_rosbag(path, topic_prefix=topic_prefix).polynomial
