@@ -405,7 +405,8 @@ def _parser() -> argparse.ArgumentParser:
                                  "units in the header)")
     s.add_argument("--controller", choices=("pd", "geometric"),
                    help="default: the mission's controller, else pd")  # fmt: skip
-    s.add_argument("--out", help="folder for the figures (3-D path, position, velocity, error)")
+    s.add_argument("--out", help="folder for the figures (3-D path with hoops, position, "
+                                 "velocity, error, attitude)")
     s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
     _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_simulate)
