@@ -45,7 +45,7 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(),
     show_reference : bool, optional
         Also draw the reference (dashed).
     hoops : sequence of Hoop, optional
-        Drawn as black rings.
+        Drawn as black rings, seen from :func:`quadtraj.plotting.hoops.course_view`.
     equal : bool, optional
         Equal scales on x, y and z (default). ``False`` fits each axis to the data
         and gives z 60 % of the box's width, so that a small height error on a wide
@@ -55,7 +55,7 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(),
     -------
     (Figure, Axes3D)
     """
-    from .hoops import hoop_circle
+    from .hoops import course_view, hoop_circle
 
     sim = _sim(result)
     plt = pyplot()
@@ -87,6 +87,8 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(),
         ax.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
         ax.set_zlim(lo[2] - pad[2], hi[2] + pad[2])
         ax.set_box_aspect((1.0, 1.0, 0.6))
+    if len(hoops):
+        ax.view_init(*course_view(hoops))
     ax.legend(loc="upper left", fontsize="small")
     return fig, ax
 
@@ -253,15 +255,18 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
 
 
 def _write_gif(frames: list[np.ndarray], out: Path, fps: int) -> Path:
-    """Encode RGB frames (H, W, 3) as a looping GIF with one palette, written atomically."""
+    """Encode RGB frames (H, W, 3) as a looping GIF with one palette, written atomically.
+
+    The palette is the last frame's, which holds every colour (the whole trail).
+    """
     import os
     import tempfile
 
     from PIL import Image
 
-    first = Image.fromarray(frames[0]).quantize(colors=255, dither=Image.Dither.NONE)
-    images = [first] + [Image.fromarray(f).quantize(palette=first, dither=Image.Dither.NONE)
-                        for f in frames[1:]]  # fmt: skip
+    palette = Image.fromarray(frames[-1]).quantize(colors=255, dither=Image.Dither.NONE)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
+              for f in frames]  # fmt: skip
     fd, tmp = tempfile.mkstemp(suffix=".gif", dir=out.parent if str(out.parent) else ".")
     os.close(fd)
     try:

@@ -15,7 +15,7 @@ from ..planning.hoops import Hoop
 from ..polynomial import PiecewisePolynomial
 from ._common import pyplot, set_equal_3d
 
-__all__ = ["hoop_circle", "plot_course"]
+__all__ = ["course_view", "hoop_circle", "plot_course"]
 
 
 def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
@@ -23,6 +23,16 @@ def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
     angle = np.linspace(0.0, 2.0 * np.pi, points)
     ring = np.stack([np.cos(angle), np.sin(angle)], axis=1) * hoop.radius
     return hoop.center + ring @ hoop.basis
+
+
+def course_view(hoops: Sequence[Hoop]) -> tuple[float, float]:
+    """A camera ``(elevation, azimuth)`` in degrees that shows every ring open.
+
+    55 degrees in azimuth from the hoops' mean normal and 20 degrees up: the rings are
+    not seen edge-on, and the path through them (along the normals) not end-on.
+    """
+    n = np.mean([h.normal for h in hoops], axis=0)
+    return 20.0, float(np.degrees(np.arctan2(n[1], n[0]))) - 55.0
 
 
 def plot_course(
@@ -55,9 +65,7 @@ def plot_course(
     title : str or None, optional
         Axes title.
     view : (elevation, azimuth) in degrees, optional
-        The camera. Default with hoops: 55 degrees in azimuth from the hoops' mean
-        normal and 20 degrees up, so that the rings are seen open (not edge-on) while
-        the path through them is seen from the side (not end-on).
+        The camera. Default with hoops: :func:`course_view`.
 
     Returns
     -------
@@ -96,9 +104,7 @@ def plot_course(
         ax.text(*top, f"hoop {j + 1}", fontsize=8, ha="center")
     set_equal_3d(ax, np.vstack(extent))
     if view is None and hoops:
-        n = np.mean([h.normal for h in hoops], axis=0)
-        n = n / max(np.linalg.norm(n), 1e-12)
-        view = (20.0, float(np.degrees(np.arctan2(n[1], n[0]))) - 55.0)
+        view = course_view(hoops)
     if view is not None:
         ax.view_init(elev=view[0], azim=view[1])
     ax.set_xlabel("x [m]")
