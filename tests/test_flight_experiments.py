@@ -130,3 +130,8 @@ def test_gif_draws_the_hoops(tmp_path):
         fa, fb = np.asarray(a.convert("RGB")), np.asarray(b.convert("RGB"))
     dark = lambda im: np.count_nonzero(im.sum(axis=2) < 150)  # noqa: E731
     assert dark(fb) > dark(fa) + 40  # the black ring adds dark pixels (145 -> 218)
+    with PIL.open(ringed) as b:  # the trail keeps its colour (C3, red) in the palette
+        b.seek(b.n_frames - 1)
+        last = np.asarray(b.convert("RGB")).astype(int)
+    red = (last[..., 0] > 150) & (last[..., 1] < 90) & (last[..., 2] < 90)
+    assert np.count_nonzero(red) > 50
