@@ -84,14 +84,16 @@ def test_plan_reports_hoop_margins_that_dense_sampling_confirms(capsys, tmp_path
     hoops = summary["hoops"]
     assert hoops["passed"] and len(hoops["margins_m"]) == 2
     traj = read_trajectory(out)
-    spec = yaml.safe_load((MISSIONS / "paper_hoops.yaml").read_text())["hoops"]
+    data = yaml.safe_load((MISSIONS / "paper_hoops.yaml").read_text())
+    spec, vehicle_radius = data["hoops"], data["vehicle"]["radius"]
+    assert hoops["vehicle_radius_m"] == vehicle_radius == 0.1  # explicit, as in the report
     t, p = dense(traj)
     for h, margin, when in zip(spec, hoops["margins_m"], hoops["times_s"], strict=True):
         hoop = Hoop(h["center"], h["normal"], h["radius"])
         side = hoop.signed_distance(p)
         i = int(np.argmin(np.abs(t - when)))
         assert np.sign(side[max(i - 2, 0)]) != np.sign(side[min(i + 2, t.size - 1)])
-        assert hoop.radius - hoop.offset(p[i]) == pytest.approx(margin, abs=1e-3)
+        assert hoop.radius - hoop.offset(p[i]) - vehicle_radius == pytest.approx(margin, abs=1e-3)
 
 
 def test_plan_optimizes_the_times_of_an_optimize_mission(capsys, tmp_path):
@@ -201,7 +203,15 @@ def test_export_setpoints_in_ned(capsys, tmp_path):
     enu = traj(sp.t)
     np.testing.assert_allclose(sp.position, np.column_stack([enu[:, 1], enu[:, 0], -enu[:, 2]]),
                                atol=1e-9)  # fmt: skip
-    np.testing.assert_allclose(sp.yaw, np.pi / 2, atol=1e-12)
+    # PX4's heading: that of the body x axis of quadtraj's attitude (yaw 0 ENU)
+    from quadtraj.references import PolynomialReference
+    from quadtraj.vehicle.flatness import flat_to_state
+    from quadtraj.vehicle.params import PAPER_VEHICLE
+
+    R = flat_to_state(PolynomialReference(traj, yaw=0.0).sample(sp.t), PAPER_VEHICLE).rotation
+    heading = np.arctan2(R[:, 0, 0], R[:, 1, 0])  # (east, north) of x_B
+    np.testing.assert_allclose(sp.yaw, heading, atol=1e-12)
+    assert np.abs(sp.yaw - np.pi / 2).max() > 1e-3  # not the level-flight value
 
 
 # ---------------------------------------------------------------------- errors
@@ -240,9 +250,30 @@ ERRORS = [
     (lambda tp: ["simulate", MISSIONS / FIXED, "--gif"], "--gif needs --out"),
     (lambda tp: ["simulate", _hover(tp, vehicle="blimp")], "vehicle.preset: expected one of"),
     (lambda tp: ["simulate", _hover(tp, vehicle={"preset": "paper", "wings": 2})],
-     r"vehicle: unknown parameters \['wings'\]"),
+     r"vehicle\.wings: unknown parameter"),
     (lambda tp: ["simulate", _hover(tp, controller={"type": "pd", "gains": {"kq": 1}})],
-     "controller: .*kq"),
+     r"controller\.gains\.kq: unknown gain of the pd controller; expected one of kd_attitude"),
+    # the whole mission is checked by every command, not only by simulate
+    (lambda tp: ["plan", _hover(tp, vehicle="crazyflie3"), "-o", tp / "o.json"],
+     "vehicle.preset: expected one of paper, crazyflie, crazyflie2, got 'crazyflie3'"),
+    (lambda tp: ["compare", _hover(tp, vehicle="crazyflie3")], "vehicle.preset: expected"),
+    (lambda tp: ["export", _hover(tp, vehicle="crazyflie3"), "--format", "json", "-o",
+                 tp / "o.json"], "vehicle.preset: expected"),
+    (lambda tp: ["plan", _hover(tp, controller={"type": "pd", "gains": {"kp_postion": [1] * 3}}),
+                 "-o", tp / "o.json"], r"controller\.gains\.kp_postion: unknown gain"),
+    (lambda tp: ["plan", _hover(tp, controller={"type": "pd", "gains": {"kp_position": [1, 2]}}),
+                 "-o", tp / "o.json"], r"controller\.gains\.kp_position: .*shape \(3,\)"),
+    (lambda tp: ["plan", _hover(tp, controller={"type": "geometric", "options": {"ff": 1}}),
+                 "-o", tp / "o.json"], r"controller\.options\.ff: unknown option"),
+    (lambda tp: ["plan", _hover(tp, vehicle={"preset": "paper", "radius": -1}), "-o",
+                 tp / "o.json"], r"vehicle\.radius: expected a number >= 0"),
+    # the output's suffix must fit what is written
+    (lambda tp: ["plan", MISSIONS / FIXED, "-o", tp / "x.csv"],
+     r"-o/--output: .*x\.csv' has suffix '\.csv'; plan writes a quadtraj trajectory file"),
+    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "x.csv"],
+     r"does not end in '\.json', the suffix of format 'json'"),
+    (lambda tp: ["export", MISSIONS / FIXED, "-o", tp / "x.csv"],
+     "fits crazyflie-csv and setpoints-csv; choose one"),
     (lambda tp: ["plan", MISSIONS / FIXED], "the following arguments are required: -o/--output"),
     (lambda tp: ["fly", MISSIONS / FIXED], "invalid choice: 'fly'"),
 ]  # fmt: skip
@@ -261,20 +292,53 @@ def test_errors_are_one_stderr_line_and_exit_code_2(capsys, tmp_path, argv, patt
     assert re.search(pattern, lines[0]), lines[0]
 
 
-def test_warnings_are_one_line(capsys, tmp_path):
-    n = 40  # more pieces than the 31 a stock Crazyflie holds
+def _circle_mission(tmp_path, n=40):
     angle = np.linspace(0, 2 * np.pi, n + 1)
-    mission = write_mission(tmp_path, {
+    return write_mission(tmp_path, {
         "waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
         "times": np.arange(n + 1.0).tolist()})  # fmt: skip
-    code, out, err = run(capsys, "export", mission, "--format", "crazyflie-csv",
-                         "-o", tmp_path / "cf.csv", "--capacity", "warn")  # fmt: skip
+
+
+def test_warnings_are_one_line(capsys, tmp_path):
+    n = 40  # more pieces than the 31 a stock Crazyflie holds
+    mission = _circle_mission(tmp_path, n)
+    code, out, err = run(capsys, "export", mission, "--format", "poly4d",
+                         "-o", tmp_path / "cf.bin", "--capacity", "warn")  # fmt: skip
     assert code == 0 and "->" in out
     assert err.strip().splitlines() == [err.strip()] and err.startswith("quadtraj: warning:")
-    assert "40 pieces" in err and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
-    code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
-                       tmp_path / "cf2.csv")  # fmt: skip
+    assert "40 pieces" in err and (tmp_path / "cf.bin").stat().st_size == n * 132
+    code, _, err = run(capsys, "export", mission, "--format", "poly4d", "-o",
+                       tmp_path / "cf2.bin")  # fmt: skip
     assert code == 2 and "capacity='warn'" in err
+    # a CSV is not an upload: any number of pieces, no warning
+    code, out, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
+                         tmp_path / "cf.csv")  # fmt: skip
+    assert code == 0 and err == "" and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
+
+
+def test_split_writes_uploads_of_at_most_31_pieces(capsys, tmp_path):
+    mission = _circle_mission(tmp_path, 40)
+    s = run_json(capsys, "export", mission, "-o", tmp_path / "up.bin", "--split")
+    assert s["format"] == "poly4d"
+    assert s["files"] == [str(tmp_path / "up_1.bin"), str(tmp_path / "up_2.bin")]
+    whole = read_as(tmp_path / "up_1.bin", "poly4d"), read_as(tmp_path / "up_2.bin", "poly4d")
+    assert [w.num_segments for w in whole] == [31, 9]
+    code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
+                       tmp_path / "x.csv", "--split")  # fmt: skip
+    assert code == 2 and "--split" in err
+
+
+def test_export_compressed_reads_back_within_a_millimetre(capsys, tmp_path):
+    src = tmp_path / "traj.json"
+    run_json(capsys, "plan", MISSIONS / FIXED, "-o", src)
+    s = run_json(capsys, "export", src, "-o", tmp_path / "c.cbin")
+    assert s["format"] == "crazyflie-compressed"
+    traj, back = read_trajectory(src), read_as(tmp_path / "c.cbin", "crazyflie-compressed")
+    t = np.linspace(0.0, traj.end_time, 501)
+    assert np.abs(back(t)[:, :3] - traj(t)).max() < 1e-3
+    again = run_json(capsys, "export", tmp_path / "c.cbin", "--format", "json", "-o",
+                     tmp_path / "again.json")
+    assert again["input_kind"] == "crazyflie-compressed"
 
 
 def test_help_and_version_exit_zero(capsys):
@@ -282,3 +346,71 @@ def test_help_and_version_exit_zero(capsys):
     assert "reproduce" in capsys.readouterr().out
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.startswith("quadtraj ")
+
+
+# ---------------------------------------------------------------------- exit codes
+def test_exit_code_table(capsys, tmp_path):
+    """0 passed, 1 the result fails its check (files still written), 2 bad input."""
+    ok = run(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", tmp_path / "ok.json")
+    assert ok[0] == 0
+    missed = write_mission(tmp_path, {
+        "waypoints": [[0, 0, 0], [2, 0, 0]], "times": [0, 2],
+        "hoops": [{"center": [1, 0, 0], "normal": [1, 0, 0], "radius": 0.5},
+                  {"center": [1, 3, 0], "normal": [1, 0, 0], "radius": 0.5}]})  # fmt: skip
+    code, out, _ = run(capsys, "plan", missed, "-o", tmp_path / "missed.json")
+    assert code == 1 and "NOT all passed" in out
+    assert read_trajectory(tmp_path / "missed.json").num_segments == 1  # still written
+    # the paper's first node set with the PD controller diverges (91 m error)
+    code, out, _ = run(capsys, "simulate", MISSIONS / "paper_nodes_0231.yaml", "--quiet")
+    assert code == 1 and "diverged" in out
+    code, _, err = run(capsys, "plan", tmp_path / "missing.yaml", "-o", tmp_path / "o.json")
+    assert code == 2 and "error:" in err
+
+
+def test_help_and_readme_document_the_exit_codes(capsys):
+    from quadtraj.cli import EXIT_CODES
+
+    assert sorted(EXIT_CODES) == [0, 1, 2]
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    for argv in (["--help"], ["simulate", "--help"], ["plan", "--help"]):
+        code, out, _ = run(capsys, *argv)
+        assert code == 0
+        for k, meaning in EXIT_CODES.items():
+            assert f"  {k}  {meaning}" in out
+    for k in EXIT_CODES:
+        assert f"| {k} |" in readme
+
+
+# ---------------------------------------------------------------------- flights from files
+def test_simulate_flies_an_exported_trajectory_file_with_vehicle_and_controller(capsys, tmp_path):
+    from quadtraj.control.geometric import GeometricController
+    from quadtraj.sim import simulate
+    from quadtraj.vehicle.params import CRAZYFLIE_2
+
+    src = tmp_path / "traj.json"
+    run_json(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", src)
+    csv = tmp_path / "traj.csv"
+    run_json(capsys, "export", src, "--format", "crazyflie-csv", "-o", csv)
+    log = tmp_path / "flight.npz"
+    s = run_json(capsys, "simulate", csv, "--controller", "geometric", "--vehicle", "crazyflie",
+                 "--log", log)  # fmt: skip
+    assert s["input_kind"] == "crazyflie-csv" and s["vehicle"] == CRAZYFLIE_2.name
+    assert s["controller"] == "geometric" and s["status"] == "completed"
+    # the same flight run through the library
+    direct = simulate(GeometricController(), read_as(csv, "crazyflie-csv"), CRAZYFLIE_2)
+    np.testing.assert_allclose(s["max_error_m"], direct.metrics.max_error_m, rtol=1e-12)
+    from quadtraj.io.flight_log import read_flight_log
+
+    logged = read_flight_log(log)
+    np.testing.assert_array_equal(logged["x"], direct.position[:, 0])
+    assert s["files"] == [str(log)] and "max_tilt_deg" in s and "max_yaw_error_rad" in s
+
+
+def test_simulate_writes_attitude_and_hoops_figures(capsys, tmp_path):
+    s = run_json(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--out", tmp_path / "f",
+                 "--log", tmp_path / "f.csv")  # fmt: skip
+    names = sorted(Path(f).name for f in s["files"])
+    assert names == ["attitude.png", "f.csv", "flight_3d.png", "position.png",
+                     "position_error.png", "velocity.png"]  # fmt: skip
+    code, _, err = run(capsys, "simulate", MISSIONS / FIXED, "--log", tmp_path / "x.txt")
+    assert code == 2 and "--log" in err and ".csv or .npz" in err

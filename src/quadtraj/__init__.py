@@ -32,6 +32,7 @@ from .planning import (
     plan_in_corridors,
     plan_through_hoops,
     scale_to_limits,
+    unwrap_yaw,
 )
 from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
 from .references import HelixReference, PolynomialReference, Reference
@@ -100,6 +101,7 @@ __all__ = [
     "scale_to_limits",
     "simulate",
     "simulate_batch",
+    "unwrap_yaw",
     "write_trajectory",
 ]
 

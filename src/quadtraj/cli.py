@@ -3,16 +3,22 @@
 Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
 
     quadtraj plan MISSION -o OUT.json          a trajectory file from a mission
-    quadtraj compare MISSION [--figure F.png]  minimum jerk against minimum snap
-    quadtraj simulate MISSION [--controller pd|geometric] [--out DIR] [--gif]
-    quadtraj export TRAJ --format FORMAT -o OUT
+    quadtraj compare MISSION|TRAJ [--figure F.png]  minimum jerk against minimum snap
+    quadtraj simulate MISSION|TRAJ [--controller pd|geometric] [--vehicle PRESET]
+                      [--out DIR] [--gif] [--log FLIGHT.csv|.npz]
+    quadtraj export TRAJ [--format FORMAT] -o OUT [--split]
     quadtraj reproduce --out DIR               the paper's Section VI, figures and report
 
 ``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission`) or a
 Crazyflie waypoint CSV. ``TRAJ`` is a trajectory file (quadtraj JSON/YAML, Crazyflie
 CSV, poly4d bytes, mav YAML, ROS JSON) or a mission, planned on the fly. ``--json``
 prints one JSON document on stdout instead of the text summary; progress lines go
-to stderr (``--quiet`` silences them). Errors are one line on stderr, exit code 2.
+to stderr (``--quiet`` silences them).
+
+Exit codes (:data:`EXIT_CODES`): 0 the command ran and its result passed its check;
+1 it ran but the result fails its check (``plan``: a hoop is missed; ``simulate``: the
+flight diverged or crashed), the files and the summary are still written; 2 bad usage
+or bad input (one line on stderr naming the flag, the file or the mission key).
 
 How a mission becomes a trajectory, a vehicle and a controller is
 :mod:`quadtraj.missions`.
@@ -23,29 +29,33 @@ This is the only module of quadtraj that prints.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import sys
 import warnings
 from pathlib import Path
 
-import numpy as np
-import yaml
-
+from ._cli_files import (
+    UPLOAD_FORMATS,
+    LoadedTrajectory,
+    export_format,
+    load_any_trajectory,
+    load_checked_mission,
+    output_size,
+)
+from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
-from .io._common import load_yaml
 from .io._mission_parse import thaw as _thawed
-from .io.formats import FORMATS, export_trajectory, read_as
-from .io.mission import load_mission
-from .io.trajectory_json import FORMAT_NAME, read_trajectory, write_trajectory
+from .io.formats import FORMATS, export_trajectory
+from .io.trajectory_json import write_trajectory
 from .missions import (
+    VEHICLE_PRESETS,
     PlannedMission,
     mission_controller,
     mission_hoops,
     mission_limits,
     mission_simulation_options,
     mission_vehicle,
+    mission_vehicle_radius,
     plan_mission,
 )
 from .planning.hoops import check_hoops
@@ -54,7 +64,14 @@ from .references import PolynomialReference
 
 __all__ = ["main"]
 
-EXIT_ERROR = 2
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_ERROR = 0, 1, 2
+EXIT_CODES = {
+    EXIT_OK: "ok: the result passed its check",
+    EXIT_CHECK_FAILED: "the result fails its check (a hoop missed, a flight diverged or "
+    "crashed); files and summary are still written",
+    EXIT_ERROR: "bad usage or bad input (one line on stderr)",
+}
+"""Exit code -> meaning, as in ``quadtraj --help``."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -77,22 +94,9 @@ class _Output:
 
     def emit(self, data: dict, lines: list[str]) -> None:
         if self.json:
-            print(json.dumps(_plain(data), indent=1))
+            print(dumps_strict(data, indent=1))
         else:
             print("\n".join(lines))
-
-
-def _plain(value):
-    """JSON-safe values: numpy to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _vec(values, digits: int = 4) -> str:
@@ -100,7 +104,8 @@ def _vec(values, digits: int = 4) -> str:
 
 
 # ---------------------------------------------------------------------- summaries
-def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops) -> dict:
+def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops,
+                        vehicle_radius: float = 0.0) -> dict:
     axes = slice(0, min(3, traj.dimension))
     out = {"duration_s": traj.duration, "pieces": traj.num_segments, "degree": traj.degree,
            "dimension": traj.dimension, "start_time_s": traj.start_time}  # fmt: skip
@@ -111,9 +116,10 @@ def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | Non
         nm = traj.max_norm(k, axes=axes)
         out[f"max_{name}"] = {"value": nm.value, "time_s": nm.time}
     if hoops:
-        check = check_hoops(traj, hoops)
+        check = check_hoops(traj, hoops, vehicle_radius=vehicle_radius)
         out["hoops"] = {"passed": check.passed, "margins_m": check.margins.tolist(),
-                        "times_s": check.times.tolist()}  # fmt: skip
+                        "times_s": check.times.tolist(), "vehicle_radius_m": vehicle_radius,
+                        "hoop_radii_m": [h.radius for h in hoops]}  # fmt: skip
     return out
 
 
@@ -129,7 +135,8 @@ def _summary_lines(s: dict) -> list[str]:
     if "hoops" in s:
         h = s["hoops"]
         lines.append(f"hoops         {'all passed' if h['passed'] else 'NOT all passed'}, "
-                     f"margins {_vec(h['margins_m'])} m")  # fmt: skip
+                     f"margins {_vec(h['margins_m'])} m (hoop radius - offset - vehicle "
+                     f"radius {h['vehicle_radius_m']:g} m)")  # fmt: skip
     return lines
 
 
@@ -165,35 +172,65 @@ def _limits_lines(s: dict) -> list[str]:
 
 
 # ---------------------------------------------------------------------- subcommands
+_PLAN_SUFFIXES = (".json", ".yaml", ".yml")
+
+
 def _cmd_plan(args, out: _Output) -> int:
-    mission = load_mission(args.mission)
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in _PLAN_SUFFIXES:
+        raise InvalidInputError(
+            f"-o/--output: {args.output!r} has suffix {suffix or '(none)'!r}; plan writes a "
+            f"quadtraj trajectory file ({', '.join(_PLAN_SUFFIXES)}); for a flight format use "
+            f"`quadtraj export {args.mission} --format FORMAT -o {args.output}`"
+        )
+    mission = load_checked_mission(args.mission, args)
     planned = plan_mission(mission)
     hoops = mission_hoops(mission, planned.trajectory)
-    summary = _trajectory_summary(planned.trajectory, planned, hoops)
+    summary = _trajectory_summary(planned.trajectory, planned, hoops,
+                                  mission_vehicle_radius(mission))  # fmt: skip
     limits = mission_limits(mission)
     if limits is not None:
         summary["limits"] = _limits_summary(planned.trajectory, limits)
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
+            "yaw_policy": mission.yaw_policy,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
     write_trajectory(planned.trajectory, args.output, metadata=meta)
     summary["output"] = str(args.output)
     lines = _summary_lines(summary) + (_limits_lines(summary["limits"]) if limits else [])
+    if mission.has_yaw:
+        summary["yaw_policy"] = mission.yaw_policy
+        lines.append(f"yaw           {mission.yaw_policy.replace('_', ' ')} "
+                     f"(yaws planned {_vec(planned.waypoints[:, 3])} rad)")  # fmt: skip
     out.emit(summary, [*lines, f"wrote         {args.output}"])
-    return 0
+    return EXIT_CHECK_FAILED if hoops and not summary["hoops"]["passed"] else EXIT_OK
 
 
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
-    mission = load_mission(args.mission)
-    times = plan_mission(mission).times
-    result = compare_orders(
-        mission.waypoint_array, times, start=_thawed(mission.start), end=_thawed(mission.end),
-        derivatives=_thawed(mission.derivatives) or None,
-        axis_names=("x", "y", "z", "yaw")[: mission.dimension],
-    )  # fmt: skip
+    loaded = load_any_trajectory(Path(args.mission), args)
+    if loaded.mission is not None:
+        mission, planned = loaded.mission, loaded.planned
+        times, name = planned.times, mission.name
+        result = compare_orders(
+            planned.waypoints, times, start=_thawed(mission.start), end=_thawed(mission.end),
+            derivatives=_thawed(mission.derivatives) or None,
+            axis_names=("x", "y", "z", "yaw")[: mission.dimension],
+        )  # fmt: skip
+        note = []
+    else:  # a trajectory file: its breaks as nodes, its ends' velocity and acceleration
+        traj = loaded.trajectory
+        if traj.dimension not in (3, 4):
+            raise InvalidInputError(f"compare needs 3 or 4 axes; {args.mission} has {traj.dimension}")
+        times, name = traj.breaks, Path(args.mission).stem
+        ends = [{k: traj(t, k).tolist() for k in (1, 2)} for t in (times[0], times[-1])]
+        result = compare_orders(traj(times), times, start=ends[0], end=ends[1],
+                                axis_names=("x", "y", "z", "yaw")[: traj.dimension])  # fmt: skip
+        note = [f"{args.mission} ({loaded.kind}): compared through its {times.size} breaks, "
+                "with its velocity and acceleration at both ends"]
     summary = result.summary()
-    lines = [f"node times {_vec(times, 5)} s"]
+    summary["input_kind"] = loaded.kind
+    lines = [*note, f"node times {_vec(times, 5)} s"]
     for order in ("jerk", "snap"):
         s = summary[order]
         pk = s["peaks"]
@@ -205,9 +242,11 @@ def _cmd_compare(args, out: _Output) -> int:
               for axis, v in s["overshoot_per_piece"].items()),
         ]  # fmt: skip
     more = [a for a, v in summary["snap_overshoots_more"].items() if v]
-    lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'}")
+    tol = _vec(summary["overshoot_tolerance"].values(), 2)
+    lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'} "
+                 f"(overshoots up to {tol} per axis, 1e-9 of the node spacing, count as 0)")
     if args.figure is not None:
-        _save_comparison_figure(result, args.figure, mission.name)
+        _save_comparison_figure(result, args.figure, name)
         summary["figure"] = str(args.figure)
         lines.append(f"wrote {args.figure}")
     out.emit(summary, lines)
@@ -225,109 +264,130 @@ def _save_comparison_figure(result, path, title) -> None:
     plt.close(fig)
 
 
+def _flight_setup(args, loaded: LoadedTrajectory):
+    """Vehicle, controller, simulation options and hoops for ``simulate``."""
+    from .control.geometric import GeometricController
+    from .control.pd import PDController
+
+    mission = loaded.mission
+    vehicle = VEHICLE_PRESETS[args.vehicle] if args.vehicle is not None else None
+    if mission is None:
+        ctl = GeometricController() if args.controller == "geometric" else PDController()
+        return vehicle or VEHICLE_PRESETS["paper"], ctl, {}, []
+    params = vehicle or mission_vehicle(mission)
+    reference = PolynomialReference(loaded.trajectory)
+    options = mission_simulation_options(mission, reference, params)
+    return (params, mission_controller(mission, args.controller), options,
+            mission_hoops(mission, loaded.trajectory))  # fmt: skip
+
+
 def _cmd_simulate(args, out: _Output) -> int:
     from .sim import simulate
+    from .sim.attitude import attitude_history
 
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
-    mission = load_mission(args.mission)
-    params, ctl = mission_vehicle(mission), mission_controller(mission, args.controller)
-    out.progress("[1/3] planning the mission's trajectory ...")
-    planned = plan_mission(mission)
-    reference = PolynomialReference(planned.trajectory)
+    if args.log is not None:
+        from .io.flight_log import write_flight_log
+
+        if Path(args.log).suffix.lower() not in (".csv", ".npz"):
+            raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
+    loaded = load_any_trajectory(Path(args.mission), args)
+    params, ctl, options, hoops = _flight_setup(args, loaded)
+    out.progress(f"[1/3] {'planned the mission' if loaded.mission else 'read'} "
+                 f"{args.mission} ({loaded.trajectory.num_segments} pieces)")
+    reference = PolynomialReference(loaded.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
-    sim = simulate(ctl, reference, params, **mission_simulation_options(mission, reference, params))
+    sim = simulate(ctl, reference, params, **options)
     m = sim.metrics
-    summary = {"controller": ctl.name, "vehicle": params.name, "status": sim.status,
-               "message": sim.message, "flown_s": float(sim.time[-1] - sim.time[0]),
+    attitude = attitude_history(sim, params)
+    summary = {"input_kind": loaded.kind, "controller": ctl.name, "vehicle": params.name,
+               "status": sim.status, "message": sim.message,
+               "flown_s": float(sim.time[-1] - sim.time[0]),
                "max_error_m": m.max_error_m.tolist(), "rms_error_m": m.rms_error_m.tolist(),
                "max_error_time_s": m.max_error_time_s.tolist(),
-               "saturation_count": sim.saturation_count}  # fmt: skip
+               "saturation_count": sim.saturation_count, **attitude.metrics()}  # fmt: skip
+    files = []
+    if args.log is not None:
+        files.append(str(write_flight_log(sim, args.log)))
     if args.out is not None:
         out.progress("[3/3] writing figures" + (" and the animation" if args.gif else "") + " ...")
-        summary["files"] = _flight_files(sim, Path(args.out), args.gif)
+        files += _flight_files(sim, attitude, Path(args.out), args.gif, hoops)
+    if files:
+        summary["files"] = files
     lines = [f"{ctl.name} on {params.name}: {sim.status} after {summary['flown_s']:.3f} s",
              f"max error [x, y, z] {_vec(m.max_error_m)} m at {_vec(m.max_error_time_s)} s",
              f"rms error [x, y, z] {_vec(m.rms_error_m)} m",
+             f"yaw error   max {summary['max_yaw_error_rad']:.4g} rad, rms "
+             f"{summary['rms_yaw_error_rad']:.4g} rad; max tilt {summary['max_tilt_deg']:.3g} deg "
+             f"at {summary['max_tilt_time_s']:.3f} s",
              f"saturated control periods {sim.saturation_count}"]  # fmt: skip
-    lines += [f"wrote {f}" for f in summary.get("files", [])]
+    lines += [f"wrote {f}" for f in files]
     out.emit(summary, lines)
-    return 0
+    return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
 
 
-def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
+def _flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
     _file_backend()
     import matplotlib.pyplot as plt
 
-    from .plotting.flight import animate_flight, plot_flight_3d, plot_position_error, plot_tracking
+    from .plotting.flight import (
+        animate_flight,
+        plot_attitude,
+        plot_flight_3d,
+        plot_position_error,
+        plot_tracking,
+    )
 
     folder.mkdir(parents=True, exist_ok=True)
-    figures = {"flight_3d.png": plot_flight_3d(sim)[0],
+    figures = {"flight_3d.png": plot_flight_3d(sim, hoops=hoops)[0],
                "position.png": plot_tracking(sim, "position")[0],
                "velocity.png": plot_tracking(sim, "velocity")[0],
-               "position_error.png": plot_position_error(sim)[0]}  # fmt: skip
+               "position_error.png": plot_position_error(sim)[0],
+               "attitude.png": plot_attitude(attitude)[0]}  # fmt: skip
     written = []
     for name, fig in figures.items():
         fig.savefig(folder / name, dpi=110, bbox_inches="tight")
         plt.close(fig)
         written.append(str(folder / name))
     if gif:
-        written.append(str(animate_flight(sim, folder / "flight.gif")))
+        written.append(str(animate_flight(sim, folder / "flight.gif", hoops=hoops)))
     return written
 
 
-def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
-    """A trajectory file of any readable format, or a mission planned on the fly."""
-    if not path.is_file():
-        raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
-    suffix = path.suffix.lower()
-    if suffix == ".bin":
-        return read_as(path, "poly4d"), "poly4d"
-    if suffix not in (".yaml", ".yml", ".json", ".csv"):
-        raise InvalidInputError(
-            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv or .bin"
-        )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
-    if suffix == ".csv":
-        if text.lstrip().lower().startswith("duration"):
-            return read_as(path, "crazyflie-csv"), "crazyflie-csv"
-    else:
-        data = _parse_document(text, path)
-        if isinstance(data, dict) and data.get("format") == FORMAT_NAME:
-            return read_trajectory(path), "json"
-        if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
-            kind = "ros-json" if "header" in data else "mav-yaml"
-            return read_as(path, kind), kind
-    return plan_mission(load_mission(path)).trajectory, "mission"
-
-
-def _parse_document(text: str, path: Path):
-    try:
-        return json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError(f"{path}: not valid JSON: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise InvalidInputError(f"{path}: not valid YAML: {exc}") from None
-
-
 def _cmd_export(args, out: _Output) -> int:
-    traj, kind = _load_any_trajectory(Path(args.traj))
-    fmt = FORMATS[args.format]
+    fmt = export_format(args.format, args.output)
+    if args.split and fmt.name not in UPLOAD_FORMATS:
+        raise InvalidInputError(
+            f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
+            f"the Crazyflie's memory; got --format {fmt.name}"
+        )
+    loaded = load_any_trajectory(Path(args.traj))
+    traj, kind = loaded.trajectory, loaded.kind
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
              "capacity": args.capacity}  # fmt: skip
     options = {k: v for k, v in given.items() if v is not None}
     if fmt.name == "setpoints-csv":
         options.setdefault("rate_hz", 100.0)
-    export_trajectory(traj, args.output, fmt.name, **options)
+    output = Path(args.output)
+    if args.split:
+        from .io.crazyflie import split_uploads
+
+        parts = split_uploads(traj, UPLOAD_FORMATS[fmt.name])
+        files = [output.with_name(f"{output.stem}_{k}{output.suffix}")
+                 for k in range(1, len(parts) + 1)]  # fmt: skip
+    else:
+        parts, files = [traj], [output]
+    for part, path in zip(parts, files, strict=True):
+        export_trajectory(part, path, fmt.name, **options)
+    size = sum(output_size(f) for f in files)
     summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
                "output": str(args.output), "pieces": traj.num_segments,
-               "duration_s": traj.duration, "bytes": Path(args.output).stat().st_size,
-               "options": options}  # fmt: skip
+               "duration_s": traj.duration, "bytes": size, "options": options,
+               "files": [str(f) for f in files]}  # fmt: skip
+    where = ", ".join(str(f) for f in files)
     out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
-                       f" -> {args.output} ({fmt.name}, {summary['bytes']} bytes)"])  # fmt: skip
+                       f" -> {where} ({fmt.name}, {size} bytes)"])  # fmt: skip
     return 0
 
 
@@ -354,38 +414,65 @@ def _parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)
     common.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     common.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
-    p = _Parser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.")
+    epilog = "exit codes:\n" + "\n".join(f"  {k}  {v}" for k, v in EXIT_CODES.items())
+    p = _Parser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.",
+                epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
+    kw = {"parents": [common], "epilog": epilog,
+          "formatter_class": argparse.RawDescriptionHelpFormatter}
     p.add_argument("--version", action="version", version=f"quadtraj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    s = sub.add_parser("plan", parents=[common], help="plan a mission into a trajectory file")
+    s = sub.add_parser("plan", **kw, help="plan a mission into a trajectory file")
     s.add_argument("mission", help="mission file (.yaml, .yml, .json) or waypoint .csv")
     s.add_argument("-o", "--output", required=True, help="trajectory file (.json, or .yaml/.yml)")
+    _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_plan)
-    s = sub.add_parser("compare", parents=[common], help="minimum jerk against minimum snap")
-    s.add_argument("mission")
+    s = sub.add_parser("compare", **kw, help="minimum jerk against minimum snap")
+    s.add_argument("mission", help="mission file, or a trajectory file (compared through its "
+                                   "breaks)")
     s.add_argument("--figure", help="write a figure of every axis (PNG, PDF, SVG)")
+    _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_compare)
-    s = sub.add_parser("simulate", parents=[common], help="fly a mission in closed loop")
-    s.add_argument("mission")
+    s = sub.add_parser("simulate", **kw, help="fly a mission or a trajectory file in closed loop")
+    s.add_argument("mission", help="mission file, or a trajectory file (planned or exported)")
+    s.add_argument("--vehicle", choices=tuple(VEHICLE_PRESETS),
+                   help="vehicle preset (default: the mission's, else paper)")
+    s.add_argument("--log", help="write the flight's states, commands and errors (.csv or .npz, "
+                                 "units in the header)")
     s.add_argument("--controller", choices=("pd", "geometric"),
                    help="default: the mission's controller, else pd")  # fmt: skip
-    s.add_argument("--out", help="folder for the figures (3-D path, position, velocity, error)")
+    s.add_argument("--out", help="folder for the figures (3-D path with hoops, position, "
+                                 "velocity, error, attitude)")
     s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
+    _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_simulate)
-    s = sub.add_parser("export", parents=[common], help="write a trajectory in a flight format")
+    s = sub.add_parser("export", **kw, help="write a trajectory in a flight format")
     s.add_argument("traj", help="trajectory file or mission")
-    s.add_argument("--format", required=True, choices=tuple(FORMATS))
+    s.add_argument("--format", choices=tuple(FORMATS),
+                   help="default: the only format whose suffix the output has "
+                        "(.bin poly4d, .yaml mav-yaml); a mismatched suffix is refused")
     s.add_argument("-o", "--output", required=True)
-    s.add_argument("--rate", type=float, help="setpoints-csv: samples per second (default 100)")
+    s.add_argument("--rate", type=float, help="setpoints-csv (default 100), rosbag2 (default "
+                                              "50): samples per second")
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
     s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
     s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
-                   help="Crazyflie formats: beyond the 31 pieces a Crazyflie holds")  # fmt: skip
+                   help="poly4d, crazyflie-compressed: beyond what a stock Crazyflie "
+                        "holds (4096 bytes)")  # fmt: skip
+    s.add_argument("--split", action="store_true",
+                   help="poly4d (31 pieces per upload), crazyflie-compressed (69): write "
+                        "uploads OUT_1.bin, OUT_2.bin, ...")  # fmt: skip
     s.set_defaults(run=_cmd_export)
-    s = sub.add_parser("reproduce", parents=[common], help="the paper's Section VI, with a report")
+    s = sub.add_parser("reproduce", **kw, help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
     s.set_defaults(run=_cmd_reproduce)
     return p
+
+
+def _yaw_policy_flag(parser) -> None:
+    parser.add_argument(
+        "--yaw-policy", choices=("shortest", "as-given"),
+        help="waypoint yaws: the shortest turn between waypoints, or as written (warns on a "
+             "step over pi); default: the mission's yaw_policy, else shortest")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

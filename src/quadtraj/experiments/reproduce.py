@@ -18,7 +18,6 @@ near-hover PD controller); its claims are quoted in :data:`PAPER`.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from collections.abc import Callable
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._json import dumps_strict
 from ..control.pd import PDGains
 from ..planning.plan import plan
 from ..references import HelixReference
@@ -112,7 +112,7 @@ def _comparison_figures(cases: dict[str, ComparisonResult], out: Path, files: li
     from ..plotting.trajectory import plot_axis_comparison, plot_paths_3d
 
     first, second = cases["nodes_0231"], cases["sine_cosine"]
-    fig, ax = plot_axis_comparison(first, 0, name="x (= y = z = heading)")
+    fig, ax = plot_axis_comparison(first, 0, name="x (= y = z = heading)", unit="m or rad")
     ax.set_title("Nodes [0, 2, 3, 1] at t = [0, 1, 3, 5]")
     _save(fig, out, "fig02_nodes_0231.png", files)
     for d, (name, nodes) in enumerate(
@@ -121,7 +121,7 @@ def _comparison_figures(cases: dict[str, ComparisonResult], out: Path, files: li
         fig, ax = plot_axis_comparison(second, d, name=name)
         ax.set_title(f"{name} nodes {nodes} at t = [0, 1.5, 4.5, 6]")
         _save(fig, out, f"fig0{3 + d}_sine_cosine_{name}.png", files)
-    fig, ax = plot_paths_3d(second, unit="units")
+    fig, ax = plot_paths_3d(second, unit="m")
     ax.set_title("Minimum jerk and minimum snap, Eq. 11 nodes")
     _save(fig, out, "fig06_paths_3d.png", files)
 
@@ -150,13 +150,18 @@ def _flight_figures(pd, pd_tilt, out: Path, files: list[str]) -> None:
     from ..plotting.flight import plot_flight_3d, plot_tracking
     from ..plotting.report import plot_z_error_comparison
 
-    fig, ax = plot_flight_3d(pd)
-    ax.set_title("PD controller (Eq. 13 gains) on the course helix")
+    fig, ax = plot_flight_3d(pd, equal=False)
+    ax.set_title("PD controller (Eq. 13 gains) on the course helix\n(z axis stretched: the "
+                 "height error shows)")
     _save(fig, out, "fig08_helix_3d.png", files)
+    lo, hi = PAPER["z_error_window_s"]
     for name, quantity in (("fig09_position.png", "position"), ("fig10_velocity.png", "velocity")):
         fig, axes = plot_tracking(pd, quantity)
         for a in axes:
-            a.axvspan(*PAPER["z_error_window_s"], color="0.93", zorder=0)
+            a.axvspan(lo, hi, color="0.93", zorder=0,
+                      label=f"{lo:g}-{hi:g} s: where the paper reports the z error")
+        axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=3, fontsize="small",
+                       frameon=False)  # above the plot, clear of the curves
         _save(fig, out, name, files)
     fig, ax = plot_z_error_comparison(pd, pd_tilt, window=tuple(PAPER["z_error_window_s"]))
     ax.set_title("Height error on the helix: cause and remedy")
@@ -179,12 +184,18 @@ def _z_error_budget(pd) -> dict:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=1, allow_nan=True) + "\n", encoding="utf-8")
+    """Strict JSON: an undefined number (the paper's KKT residual, say) is ``null``."""
+    path.write_text(dumps_strict(data, indent=1) + "\n", encoding="utf-8")
 
 
 # ---------------------------------------------------------------------- report.md
 def _f(value, digits: int = 3) -> str:
-    """A number for the report: ``digits`` significant figures, small ones in e-notation."""
+    """A number for the report: ``digits`` significant figures, small ones in e-notation.
+
+    An undefined number (``None`` or NaN) is written as ``n/a``.
+    """
+    if value is None or not np.isfinite(float(value)):
+        return "n/a"
     v = float(value)
     return f"{v:.{digits}g}" if v == 0 or 1e-3 <= abs(v) < 1e5 else f"{v:.{digits - 1}e}"
 
@@ -319,6 +330,7 @@ def _flight_rows(flights: dict) -> list[list[str]]:
 
 def _flight_section(r: dict) -> list[str]:
     pd, tilt, geo, z = r["helix_pd"], r["helix_pd_tilt"], r["helix_geometric"], r["z_error_budget"]
+    flat = r["helix_pd_flat_start"]
     helix = r["helix"]
     share = [100 * e / helix["radius_m"] for e in pd["max_error_m"][:2]]
     header = ["flight", "status", "max error [x, y, z] (m)", "rms error [x, y, z] (m)"]
@@ -327,7 +339,10 @@ def _flight_section(r: dict) -> list[str]:
         "The paper's near-hover PD controller with the gains of Eq. (13) on the course "
         f"helix (radius {_f(helix['radius_m'])} m, {_f(helix['height_m'])} m climb, "
         f"{_f(helix['duration_s'])} s), the paper's vehicle ({_f(PAPER_VEHICLE.mass)} kg), "
-        "control at 500 Hz.", "",
+        "control at 500 Hz. Every helix flight starts at rest at the helix's first point "
+        "(level, still), as the course simulator does; started instead in the helix's flat "
+        "state (its attitude and body rates at t = 0, `start=\"flat\"`), the PD flight's "
+        f"max error is {_vec(flat['max_error_m'])} m against {_vec(pd['max_error_m'])} m.", "",
         *_figure("fig08_helix_3d.png"), *_figure("fig09_position.png"),
         *_figure("fig10_velocity.png"),
         *_table(header, _flight_rows([pd, tilt, geo])),
@@ -398,7 +413,8 @@ def _flights(step, ta, paper_traj, out: Path, files: list[str]) -> dict:
     """Section VI-C and the hoop-course flights, their figures and their numbers."""
     step("flying the helix with the paper's PD controller, as written and tilt-compensated")
     helix = HelixReference()
-    pd = helix_pd(reference=helix)
+    pd = helix_pd(reference=helix)  # at rest, as the course simulator starts
+    pd_flat = helix_pd(reference=helix, start="flat")
     pd_tilt = helix_pd(tilt_compensation=True, reference=helix)
     step("flying the helix with the geometric controller")
     geo = helix_geometric(reference=helix)
@@ -412,6 +428,7 @@ def _flights(step, ta, paper_traj, out: Path, files: list[str]) -> dict:
     _flight_figures(pd, pd_tilt, out, files)
     return {
         "helix_pd": pd.summary(),
+        "helix_pd_flat_start": pd_flat.summary(),
         "helix_pd_tilt": pd_tilt.summary(),
         "helix_geometric": geo.summary(),
         "helix": {"radius_m": helix.radius, "height_m": helix.height,
@@ -439,7 +456,8 @@ def reproduce(out_dir, *, progress: Callable[[str], object] | None = None) -> di
         for the cases ``nodes_0231`` and ``sine_cosine``, ``time_allocation`` (with
         ``node_times``), ``helix_pd``, ``helix_pd_tilt`` and ``helix_geometric``
         (each with ``max_error_m`` and ``rms_error_m``, [x, y, z] m),
-        ``z_error_budget``, ``hoop_course_flights`` (per trajectory and controller),
+        ``helix_pd_flat_start`` (the PD flight started in the flat state instead of at
+        rest), ``z_error_budget``, ``hoop_course_flights`` (per trajectory and controller),
         ``files`` and ``run`` (wall and CPU seconds).
     """
     out = Path(out_dir)

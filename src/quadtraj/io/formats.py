@@ -1,15 +1,17 @@
 """One registry of the trajectory file formats, so an export is a single lookup.
 
-======================  ========  ===================================================
-name                    suffix    what
-======================  ========  ===================================================
-``crazyflie-csv``       .csv      uav_trajectories polynomial CSV (cflib, Crazyswarm)
-``poly4d``              .bin      raw bytes of a Crazyflie's trajectory memory
-``setpoints-csv``       .csv      sampled setpoints at a rate (ENU or PX4 NED)
-``mav-yaml``            .yaml     mav_trajectory_generation segment file
-``json``                .json     quadtraj's own lossless trajectory file
-``ros-json``            .json     mav_planning_msgs/PolynomialTrajectory4D as JSON
-======================  ========  ===================================================
+==========================  ========  ====================================================
+name                        suffix    what
+==========================  ========  ====================================================
+``crazyflie-csv``           .csv      uav_trajectories polynomial CSV (cflib, Crazyswarm)
+``poly4d``                  .bin      raw bytes of a Crazyflie's trajectory memory
+``crazyflie-compressed``    .cbin     the firmware's compressed bytes (Bezier points, mm)
+``setpoints-csv``           .csv      sampled setpoints at a rate (ENU or PX4 NED)
+``mav-yaml``                .yaml     mav_trajectory_generation segment file
+``json``                    .json     quadtraj's own lossless trajectory file
+``ros-json``                .json     mav_planning_msgs/PolynomialTrajectory4D as JSON
+``rosbag2``                 (folder)  ROS 2 bag: nav_msgs/Path, MultiDOFJointTrajectory
+==========================  ========  ====================================================
 
 >>> from quadtraj.io.formats import export_trajectory
 >>> export_trajectory(traj, "out.csv", "setpoints-csv", rate_hz=50, frame="NED")  # doctest: +SKIP
@@ -24,7 +26,7 @@ from types import MappingProxyType
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from . import crazyflie, mav, setpoints, trajectory_json
+from . import crazyflie, crazyflie_compressed, mav, rosbag, setpoints, trajectory_json
 
 __all__ = ["FORMATS", "TrajectoryFormat", "export_trajectory", "get_format", "read_as"]
 
@@ -68,10 +70,15 @@ FORMATS = MappingProxyType({
     for f in (
         TrajectoryFormat(
             "crazyflie-csv", ".csv", "Crazyflie polynomial CSV (uav_trajectories layout)",
-            crazyflie.write_crazyflie_csv, _CF_OPTIONS, crazyflie.read_crazyflie_csv),
+            crazyflie.write_crazyflie_csv, ("yaw_if_missing",), crazyflie.read_crazyflie_csv),
         TrajectoryFormat(
             "poly4d", ".bin", "Crazyflie trajectory-memory bytes (cflib Poly4D, float32)",
             crazyflie.write_poly4d, _CF_OPTIONS, crazyflie.read_poly4d, binary=True),
+        TrajectoryFormat(
+            "crazyflie-compressed", ".cbin",
+            "Crazyflie compressed trajectory bytes (Bezier control points, mm, 0.1 deg, ms)",
+            crazyflie_compressed.write_compressed, _CF_OPTIONS,
+            crazyflie_compressed.read_compressed, binary=True),
         TrajectoryFormat(
             "setpoints-csv", ".csv", "sampled position/velocity/acceleration/yaw setpoints",
             setpoints.write_setpoints_csv,
@@ -86,6 +93,10 @@ FORMATS = MappingProxyType({
         TrajectoryFormat(
             "ros-json", ".json", "mav_planning_msgs/PolynomialTrajectory4D as JSON",
             mav.write_ros_json, ("frame_id", "stamp"), mav.read_ros_json),
+        TrajectoryFormat(
+            "rosbag2", "", "ROS 2 bag (nav_msgs/Path and MultiDOFJointTrajectory, sampled)",
+            rosbag.write_rosbag, ("rate_hz", "frame_id", "stamp", "yaw_if_missing"),
+            rosbag.read_rosbag_polynomial, binary=True),
     )
 })
 """Format name -> :class:`TrajectoryFormat` (read-only)."""

@@ -14,11 +14,13 @@ from .result import BatchPlanResult, PlanResult
 from .sensitivity import duration_gradient
 from .solver import solve
 from .time_scaling import ScaledTrajectory, scale_to_limits
+from .yaw import YAW_POLICIES, long_yaw_steps, unwrap_yaw
 
 __all__ = [
     "CRAZYFLIE_2_LIMITS",
     "LIMIT_PRESETS",
     "PAPER_VEHICLE_LIMITS",
+    "YAW_POLICIES",
     "AllocationResult",
     "BatchPlanResult",
     "Box",
@@ -42,6 +44,7 @@ __all__ = [
     "check_limits",
     "constant_speed_durations",
     "duration_gradient",
+    "long_yaw_steps",
     "nfabian_durations",
     "parse_order",
     "plan",
@@ -52,4 +55,5 @@ __all__ = [
     "scale_to_limits",
     "solve",
     "trapezoidal_durations",
+    "unwrap_yaw",
 ]

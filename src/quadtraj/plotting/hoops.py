@@ -15,7 +15,7 @@ from ..planning.hoops import Hoop
 from ..polynomial import PiecewisePolynomial
 from ._common import pyplot, set_equal_3d
 
-__all__ = ["hoop_circle", "plot_course"]
+__all__ = ["course_view", "hoop_circle", "plot_course"]
 
 
 def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
@@ -23,6 +23,16 @@ def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
     angle = np.linspace(0.0, 2.0 * np.pi, points)
     ring = np.stack([np.cos(angle), np.sin(angle)], axis=1) * hoop.radius
     return hoop.center + ring @ hoop.basis
+
+
+def course_view(hoops: Sequence[Hoop]) -> tuple[float, float]:
+    """A camera ``(elevation, azimuth)`` in degrees that shows every ring open.
+
+    55 degrees in azimuth from the hoops' mean normal and 20 degrees up: the rings are
+    not seen edge-on, and the path through them (along the normals) not end-on.
+    """
+    n = np.mean([h.normal for h in hoops], axis=0)
+    return 20.0, float(np.degrees(np.arctan2(n[1], n[0]))) - 55.0
 
 
 def plot_course(
@@ -34,6 +44,7 @@ def plot_course(
     ax=None,
     samples: int = 400,
     title: str | None = "Trajectory through the hoops",
+    view: tuple[float, float] | None = None,
 ):
     """Draw trajectories through a course of hoops in 3-D with equal axes.
 
@@ -53,6 +64,8 @@ def plot_course(
         Evaluation points per trajectory.
     title : str or None, optional
         Axes title.
+    view : (elevation, azimuth) in degrees, optional
+        The camera. Default with hoops: :func:`course_view`.
 
     Returns
     -------
@@ -79,19 +92,26 @@ def plot_course(
         ax.plot(p[:, 0], p[:, 1], p[:, 2], label=None if labels is None else labels[k])
         if waypoints is not None and k < len(waypoints):
             w = np.asarray(waypoints[k], dtype=float)[:, :3]
-            ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=18, marker="o")
+            ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=18, marker="o", color=f"C{k}",
+                       label="nodes" + ("" if labels is None else f" ({labels[k].split()[0]})"))
     for j, hoop in enumerate(hoops):
         rim = hoop_circle(hoop)
         extent.append(rim)
-        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", linewidth=2.0)
+        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", linewidth=2.0,
+                label="hoops" if j == 0 else None)  # fmt: skip
         ax.scatter(*hoop.center, color="k", marker="+", s=30)
-        ax.text(*(hoop.center + hoop.radius * hoop.basis[1]), f"hoop {j + 1}", fontsize=8)
+        top = hoop.center + np.array([0.0, 0.0, 1.15 * hoop.radius])  # above the ring
+        ax.text(*top, f"hoop {j + 1}", fontsize=8, ha="center")
     set_equal_3d(ax, np.vstack(extent))
+    if view is None and hoops:
+        view = course_view(hoops)
+    if view is not None:
+        ax.view_init(elev=view[0], azim=view[1])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     if title:
         ax.set_title(title)
-    if labels is not None:
+    if labels is not None or hoops or waypoints is not None:
         ax.legend(loc="upper left", fontsize=8)
     return ax
