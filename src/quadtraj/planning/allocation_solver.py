@@ -30,10 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .plan import plan
-from .problem import MAX_DURATION_RATIO, parse_order
+from .problem import MAX_DURATION_RATIO, MinimumDerivativeProblem, parse_order
 from .result import PlanResult
 from .sensitivity import duration_gradient
+from .solver import solve
 
 __all__ = [
     "Energy",
@@ -161,6 +161,7 @@ class Energy:
         self.best: tuple[float, np.ndarray] | None = None  # lowest E + w sum T seen
 
         self.ratio_limit = duration_ratio_limit(self.order)
+        self._problem: MinimumDerivativeProblem | None = None  # validated once, re-timed
 
     def times(self, durations: np.ndarray) -> np.ndarray:
         return self.start_time + np.concatenate([[0.0], np.cumsum(durations)])
@@ -183,7 +184,13 @@ class Energy:
     def __call__(self, durations: np.ndarray) -> tuple[PlanResult, float, np.ndarray]:
         key = np.asarray(durations, dtype=float).tobytes()
         if key != self._key:
-            result = plan(self.args[0], self.times(durations), self.args[1], **self.kwargs)
+            times = self.times(durations)
+            if self._problem is None:
+                self._problem = MinimumDerivativeProblem(self.args[0], times, self.args[1], **self.kwargs)
+                problem = self._problem
+            else:
+                problem = self._problem.with_times(times)
+            result = solve(problem)
             self.count += 1
             self._key, self._value = key, (result, result.cost, duration_gradient(result))
         return self._value

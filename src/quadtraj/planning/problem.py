@@ -319,6 +319,30 @@ class MinimumDerivativeProblem:
         """``fixed[i, k-1]``: whether derivative k is fixed at node i, shape (n, r-1)."""
         return self._fixed
 
+    def with_times(self, times) -> MinimumDerivativeProblem:
+        """The same problem at other node times (validated; the rest is shared, not re-parsed).
+
+        For optimisers over the durations, which solve one problem at many times.
+        """
+        t = as_float_array("times", times, ndim=self._times.ndim - (0 if self._batched else 1))
+        T = t if t.ndim == 2 else t[None]
+        if T.shape[-1] != self.num_waypoints or T.shape[0] not in (1, self.batch_size):
+            raise InvalidInputError(
+                f"`times` must have one entry per waypoint: {self.num_waypoints}; got shape {t.shape}"
+            )
+        T = np.array(np.broadcast_to(T, self._times.shape), dtype=float, order="C")
+        dur = T[:, 1:] - T[:, :-1]
+        if not dur.min() > 0:
+            for b in range(T.shape[0]):
+                require_increasing("times" if T.shape[0] == 1 else f"times[{b}]", T[b])
+        self._check_durations(dur, self._order)
+        other = object.__new__(MinimumDerivativeProblem)
+        other.__dict__.update(self.__dict__)
+        other._times = readonly(T)
+        other._arrays = None
+        other._check_unique()
+        return other
+
     def solver_arrays(self) -> SolverArrays:
         """The arrays of the compiled solver (shared, read-only; cached)."""
         arrays = self._arrays
