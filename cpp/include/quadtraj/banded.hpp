@@ -63,7 +63,7 @@ public:
         auto load = [&](int s) {
             row(next_row, view);
             double* v = &vals_[static_cast<std::size_t>(s) * ring_];
-            std::fill(v, v + ring_, 0.0);
+            for (int c = 0; c < ring_; ++c) v[c] = 0.0;
             for (int c = 0; c < view.count; ++c) v[(view.first + c) & mask_] = view.values[c];
             std::copy(view.rhs, view.rhs + nrhs, &rhs_[static_cast<std::size_t>(s) * nrhs]);
             ++next_row;

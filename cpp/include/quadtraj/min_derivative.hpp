@@ -90,7 +90,7 @@ public:
 
     // Fill `view` with row i (valid until the next call).
     void operator()(std::size_t i, RowViewT<S>& view) {
-        std::fill(rhs_.begin(), rhs_.end(), S(0));
+        for (int d = 0; d < D_; ++d) rhs_[d] = S(0);  // a loop: memset costs more at D = 3
         view.values = vals_.data();
         view.rhs = rhs_.data();
         const std::size_t s0 = static_cast<std::size_t>(r_ - 1);
