@@ -4,6 +4,7 @@ The public API is re-exported here; submodules hold the rest.
 """
 
 from .control import Controller, GeometricController, PDController, PDGains
+from .editor import edit
 from .errors import InfeasibleError, InvalidInputError, NumericalError, QuadtrajError
 from .io import MissionError, export_trajectory, load_mission, read_trajectory, write_trajectory
 from .planning import (
@@ -63,6 +64,7 @@ __all__ = [
     "VehicleParams",
     "allocate_times",
     "check_hoops",
+    "edit",
     "export_trajectory",
     "flat_to_state",
     "load_mission",

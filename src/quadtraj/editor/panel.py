@@ -1,0 +1,121 @@
+"""The editor's side panel: its viser GUI elements, made once and refreshed per snapshot.
+
+The panel edits one selected waypoint and one selected hoop at a time (picked by index,
+or by dragging its handle in the scene); a table lists every waypoint. The elements are
+shared by every page open on the server, so all pages show the same values.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from .files import EXPORTS
+from .flight import CONTROLLERS
+from .state import Snapshot
+
+__all__ = ["build_panel", "refresh_panel", "waypoint_table"]
+
+
+def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
+    """Create every element; returns them by name."""
+    p = SimpleNamespace()
+    p.status = gui.add_markdown("")
+    p.error = gui.add_markdown("")
+    with gui.add_folder("Waypoint"):
+        n = len(snap.mission.waypoints)
+        p.index = gui.add_number("index", 0, min=0, max=n - 1, step=1)
+        p.position = gui.add_vector3("x, y, z (m)", (0.0, 0.0, 0.0), step=0.001)
+        p.yaw = gui.add_number("yaw (rad)", 0.0, step=0.001, disabled=not snap.mission.has_yaw)
+        p.time = gui.add_number("node time (s)", 0.0, step=0.001)
+        p.waypoint_actions = gui.add_button_group("", ("insert after", "delete", "up", "down"))
+    with gui.add_folder("Waypoints", expand_by_default=False):
+        p.table = gui.add_markdown("")
+    with gui.add_folder("Planning"):
+        p.order = gui.add_dropdown("minimise", ("snap", "jerk"),
+                                   initial_value="jerk" if snap.mission.order == 3 else "snap")
+        p.show_other = gui.add_checkbox("also show the other", True)
+        p.speed_legend = gui.add_markdown("")
+    with gui.add_folder("Timing"):
+        p.timing = gui.add_markdown("")
+        t = snap.mission.timing
+        lo = min(t.min_duration) if t.min_duration else 0.5
+        hi = max(t.max_duration) if t.max_duration else 5.0
+        p.k_tau = gui.add_number("K_tau", t.k_tau if t.k_tau is not None else 1.0, min=0.0,
+                                 step=0.01)  # fmt: skip
+        p.min_duration = gui.add_number("min segment (s)", lo, min=0.001, step=0.01)
+        p.max_duration = gui.add_number("max segment (s)", hi, min=0.001, step=0.01)
+        p.tf = gui.add_number("end time tf (s, 0 = free)", t.tf or 0.0, min=0.0, step=0.01)
+        p.allocate = gui.add_button("allocate times")
+        p.fix_times = gui.add_button("fix these times")
+    with gui.add_folder("Hoops"):
+        p.hoop_index = gui.add_number("hoop", 0, min=0, max=max(len(snap.mission.hoops) - 1, 0),
+                                      step=1)  # fmt: skip
+        p.hoop_center = gui.add_vector3("centre (m)", (0.0, 0.0, 0.0), step=0.001)
+        p.hoop_normal = gui.add_vector3("normal", (0.0, 0.0, 1.0), step=0.001)
+        p.hoop_radius = gui.add_number("radius (m)", 0.5, min=0.001, step=0.01)
+        p.hoop_actions = gui.add_button_group("", ("add", "delete"))
+        p.hoop_margins = gui.add_markdown("")
+    with gui.add_folder("Fly"):
+        p.controller = gui.add_dropdown("controller", CONTROLLERS)
+        p.fly = gui.add_button("fly")
+        p.play = gui.add_button("play")
+        p.flight_time = gui.add_slider("t (s)", 0.0, 1.0, 0.01, 0.0)
+        p.flight = gui.add_markdown("not flown yet")
+        p.error_plot = gui.add_uplot(
+            (np.zeros(2), np.zeros(2)), ({"label": "t (s)"}, {"label": "|error| (m)",
+                                                             "stroke": "red"}),
+            title="tracking error", aspect=2.0)  # fmt: skip
+    with gui.add_folder("File"):
+        p.file = gui.add_markdown("")
+        p.save = gui.add_button("save mission")
+        p.export_name = gui.add_text("export name", export_stem)
+        p.export = gui.add_button_group("export", tuple(EXPORTS))
+        p.written = gui.add_markdown("")
+    return p
+
+
+def waypoint_table(snap: Snapshot) -> str:
+    """A markdown table of the waypoints and node times."""
+    yaw = snap.mission.has_yaw
+    head = "| # | x | y | z |" + (" yaw |" if yaw else "") + " t (s) |"
+    rule = "|---" * (5 + yaw) + "|"
+    rows = [f"| {i} | " + " | ".join(f"{v:.3f}" for v in w) + f" | {snap.times[i]:.3f} |"
+            for i, w in enumerate(snap.mission.waypoints)]
+    return "\n".join([head, rule, *rows])
+
+
+def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> None:
+    """Set every element from ``snap``, with waypoint ``wp`` and hoop ``hoop`` selected."""
+    m = snap.mission
+    p.index.max = len(m.waypoints) - 1
+    p.index.value = wp
+    p.position.value = tuple(float(v) for v in m.waypoints[wp][:3])
+    if m.has_yaw:
+        p.yaw.value = float(m.waypoints[wp][3])
+    p.time.value = float(snap.times[wp])
+    p.table.content = waypoint_table(snap)
+    peak = float(snap.curve.speed.max())
+    p.speed_legend.content = (f"path coloured by speed: blue 0 → red {peak:.2f} m/s  \n"
+                              f"cost ({snap.curve.name}) {snap.curve.cost:.6g}"
+                              + (f"; grey: minimum {snap.other.name}, cost {snap.other.cost:.6g}"
+                                 if snap.other is not None else ""))  # fmt: skip
+    if snap.limits is not None:
+        p.speed_legend.content += f"  \nlimits: {snap.limits.note} (magenta on the path)"
+    p.timing.content = f"timing: **{snap.timing}**, node times " + ", ".join(
+        f"{t:.3f}" for t in snap.times) + " s"
+    p.hoop_index.max = max(len(m.hoops) - 1, 0)
+    if m.hoops:
+        h = snap.hoops[hoop]
+        p.hoop_index.value = hoop
+        p.hoop_center.value = tuple(float(v) for v in h.center)
+        p.hoop_normal.value = tuple(float(v) for v in h.normal)
+        p.hoop_radius.value = float(h.radius)
+    if snap.hoop_check is not None:
+        p.hoop_margins.content = "  \n".join(
+            f"hoop {j}: {'passed' if ps.passed else '**missed**'}, margin {ps.crossing.margin if ps.passed else ps.best_margin:.3f} m"
+            + (f" at t = {ps.crossing.time:.3f} s" if ps.passed else "")
+            for j, ps in enumerate(snap.hoop_check.passages))  # fmt: skip
+    else:
+        p.hoop_margins.content = "no hoops"
