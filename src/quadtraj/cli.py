@@ -7,6 +7,8 @@ Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
     quadtraj simulate MISSION [--controller pd|geometric] [--out DIR] [--gif]
     quadtraj export TRAJ --format FORMAT -o OUT
     quadtraj reproduce --out DIR               the paper's Section VI, figures and report
+    quadtraj edit [MISSION] [--port N] [--no-open] [--host ADDR] [--output FILE]
+                                               the browser editor (needs quadtraj[editor])
 
 ``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission`) or a
 Crazyflie waypoint CSV. ``TRAJ`` is a trajectory file (quadtraj JSON/YAML, Crazyflie
@@ -311,6 +313,51 @@ def _cmd_reproduce(args, out: _Output) -> int:
     return 0
 
 
+def _cmd_edit(args, out: _Output) -> int:
+    from .editor import edit
+
+    if args.host not in ("127.0.0.1", "localhost", "::1"):
+        out.progress(f"quadtraj edit: warning: listening on {args.host}, not only this "
+                     "machine: anyone who can reach it can edit and save the mission")
+    try:
+        editor = edit(args.mission, output=args.output, host=args.host, port=args.port,
+                      open_browser=False, block=False)  # fmt: skip
+    except ImportError as exc:  # the editor extra is not installed: say how to install it
+        print(f"quadtraj edit: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    try:
+        if args.port not in (0, editor.port):
+            out.progress(f"quadtraj edit: port {args.port} is busy; using {editor.port}")
+        out.progress(f"quadtraj edit: serving {editor.save_path or 'a new mission'} at "
+                     f"{editor.url} (Ctrl-C stops)")  # fmt: skip
+        if not args.no_open:
+            import webbrowser
+
+            webbrowser.open(editor.url)
+        _serve_until_interrupted()
+    finally:
+        editor.stop()
+    if editor.state.dirty:
+        out.progress("quadtraj edit: stopped with unsaved changes (the file on disk is the "
+                     "last one saved)")
+    return 0
+
+
+def _serve_until_interrupted() -> None:
+    import signal
+    import threading
+
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        while not stop.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 # ---------------------------------------------------------------------- parser
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
@@ -349,6 +396,14 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("reproduce", parents=[common], help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
     s.set_defaults(run=_cmd_reproduce)
+    s = sub.add_parser("edit", help="edit a mission in the browser (needs quadtraj[editor])")
+    s.add_argument("mission", nargs="?", help="mission file (created on save if new)")
+    s.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: any free)")
+    s.add_argument("--host", default="127.0.0.1",
+                   help="address to listen on (default 127.0.0.1, this machine only)")
+    s.add_argument("--no-open", action="store_true", help="do not open a browser")
+    s.add_argument("-o", "--output", help="save to this file instead of MISSION")
+    s.set_defaults(run=_cmd_edit)
     return p
 
 

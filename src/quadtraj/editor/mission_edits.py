@@ -63,8 +63,8 @@ def set_waypoint(mission: Mission, i: int, *, position=None, yaw=None, time=None
     """Change waypoint ``i``'s position (3 numbers, m), yaw (rad) and/or node time (s).
 
     A node time needs ``current_times`` (the times in use, shape (n,)) when the
-    mission's timing is not ``fixed``; the timing then becomes ``fixed`` at those times
-    with the one changed.
+    mission's timing is not ``fixed``; a time different from the one in use makes the
+    timing ``fixed`` at those times with the one changed.
     """
     n = len(mission.waypoints)
     i = _index("index", i, n)
@@ -84,8 +84,9 @@ def set_waypoint(mission: Mission, i: int, *, position=None, yaw=None, time=None
     timing = mission.timing
     if time is not None:
         times = list(_times_in_use(mission, current_times))
-        times[i] = float(time)
-        timing = _fixed(mission, times)
+        if float(time) != times[i]:  # the same time keeps the timing as it is
+            times[i] = float(time)
+            timing = _fixed(mission, times)
     return validated(dataclasses.replace(mission, waypoints=tuple(rows), timing=timing))
 
 

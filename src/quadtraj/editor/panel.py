@@ -66,7 +66,7 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.error_plot = gui.add_uplot(
             (np.zeros(2), np.zeros(2)), ({"label": "t (s)"}, {"label": "|error| (m)",
                                                              "stroke": "red"}),
-            title="tracking error", aspect=2.0)  # fmt: skip
+            title="tracking error", aspect=2.0, scales={"x": {"time": False}})  # fmt: skip
     with gui.add_folder("File"):
         p.file = gui.add_markdown("")
         p.save = gui.add_button("save mission")

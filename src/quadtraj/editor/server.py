@@ -66,6 +66,7 @@ class Editor:
                                         verbose=False)  # fmt: skip
         self.server.gui.configure_theme(control_width="large")
         snap = state.snapshot
+        self._aim_camera(snap)
         self.drawer = SceneDrawer(self.server.scene)
         stem = self.save_path.stem if self.save_path else "trajectory"
         self.panel = build_panel(self.server.gui, snap, stem)
@@ -90,6 +91,19 @@ class Editor:
         shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
         return f"http://{shown}:{self.port}/"
 
+    def _aim_camera(self, snap: Snapshot) -> None:
+        """Start the view from above one side of the path, across its longest extent."""
+        pts = snap.curve.position
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        center, size = 0.5 * (lo + hi), max(float(np.linalg.norm(hi - lo)), 1.0)
+        xy = pts[:, :2] - pts[:, :2].mean(axis=0)
+        along = np.linalg.svd(xy, full_matrices=False)[2][0] if np.any(xy) else np.array([1, 0])
+        side = np.array([along[1], -along[0], 0.0])
+        cam = self.server.initial_camera
+        cam.up = (0.0, 0.0, 1.0)
+        cam.look_at = center
+        cam.position = center + size * (0.9 * side + np.array([0.0, 0.0, 0.6]))
+
     def stop(self) -> None:
         """Stop playback and the server."""
         self._play_stop.set()
@@ -101,6 +115,7 @@ class Editor:
         self._edit_started = time.perf_counter()
         try:
             edit()
+            self._edit_started = None  # an edit that changed nothing drew nothing
             self.panel.error.content = ""
             return True
         except QuadtrajError as exc:
@@ -241,7 +256,7 @@ class Editor:
         def show_other(v):
             def edit():
                 st.show_other = bool(v)
-                st.apply(lambda m: m)
+                st.replan()
             return edit
 
         on(p.show_other, show_other)

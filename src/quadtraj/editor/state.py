@@ -222,11 +222,24 @@ class EditorState:
     def apply(self, edit: Callable[[Mission], Mission]) -> Snapshot:
         """Apply ``edit(mission) -> new mission``, plan it and make it current.
 
-        Raises whatever the edit or the plan raises; the state is then unchanged.
+        An edit that leaves the mission as it is returns the current snapshot (no new
+        version). Raises whatever the edit or the plan raises; the state is then unchanged.
         """
         with self._lock:
             old = self._snapshot
-            new = self._plan(edit(old.mission), old.version + 1, old)
+            mission = edit(old.mission)
+            if mission == old.mission:
+                return old
+            return self._commit(self._plan(mission, old.version + 1, old))
+
+    def replan(self) -> Snapshot:
+        """Plan the current mission again as a new version (after :attr:`show_other` changes)."""
+        with self._lock:
+            old = self._snapshot
+            return self._commit(self._plan(old.mission, old.version + 1, old))
+
+    def _commit(self, new: Snapshot) -> Snapshot:
+        with self._lock:
             self._snapshot = new
             for listener in list(self._listeners):
                 listener(new)

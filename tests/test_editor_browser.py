@@ -1,0 +1,273 @@
+"""The editor end to end in a real headless Chromium (Debian's package, driven by Playwright).
+
+Skipped, with the reason, when viser, Playwright or /usr/bin/chromium is missing, or the
+browser cannot start. The server runs on 127.0.0.1 on a free port; edits go through
+the page's panel (typing into its inputs, clicking its buttons), and the server's
+re-planned trajectory is checked against :func:`quadtraj.plan` on the edited waypoints.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("viser", reason="the editor extra (viser) is not installed")
+sync_api = pytest.importorskip("playwright.sync_api",
+                               reason="playwright is not installed (pip install playwright)")
+
+import quadtraj  # noqa: E402
+from quadtraj.editor.scene import speed_colors  # noqa: E402
+from quadtraj.io.formats import read_as  # noqa: E402
+from quadtraj.io.mission import load_mission  # noqa: E402
+
+CHROMIUM = Path("/usr/bin/chromium")
+MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+VIEW = {"width": 640, "height": 480}  # small: the scene renders in software
+SHOT_VIEW = {"width": 1000, "height": 700}
+SCREENSHOT = os.environ.get("QUADTRAJ_EDITOR_SCREENSHOT")  # where to keep the picture
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not CHROMIUM.exists():
+        pytest.skip("no /usr/bin/chromium (apt-get install chromium)")
+    pw = sync_api.sync_playwright().start()
+    try:
+        b = pw.chromium.launch(executable_path=str(CHROMIUM))
+    except Exception as exc:  # a browser that cannot start here: say why
+        pw.stop()
+        pytest.skip(f"chromium does not start: {' '.join(str(exc).split())[:200]}")
+    yield b
+    b.close()
+    pw.stop()
+
+
+@pytest.fixture
+def editor(tmp_path):
+    shutil.copy(MISSIONS / "paper_hoops.yaml", tmp_path / "course.yaml")
+    ed = quadtraj.edit(tmp_path / "course.yaml", port=0, open_browser=False, block=False)
+    yield ed
+    ed.stop()
+
+
+def _open(browser, url, view=VIEW):
+    """A page on the editor, with the 3-D canvas hidden until :func:`_show_scene`.
+
+    The scene renders in software here (SwiftShader), a frame taking up to seconds on a
+    loaded machine; hidden, the page still receives and applies every scene update.
+    """
+    page = browser.new_page(viewport=view)
+    page.set_default_timeout(120_000)  # a loaded machine: slow, but never silently skipped
+    page.add_init_script("document.addEventListener('DOMContentLoaded', () => {"
+                         "const s = document.createElement('style'); s.id = 'hide-scene';"
+                         "s.textContent = 'canvas { display: none !important; }';"
+                         "document.head.appendChild(s); });")  # fmt: skip
+    page.goto(url)
+    _wait_text(page, "version 0", timeout=120_000)
+    return page
+
+
+def _show_scene(page) -> None:
+    page.evaluate("document.getElementById('hide-scene')?.remove()")
+
+
+def _wait_text(page, text: str, timeout: float = 60_000):
+    """Wait until the page shows ``text``; polls on a timer (frames are slow in software)."""
+    return page.wait_for_function("t => document.body.innerText.includes(t)", arg=text,
+                                  polling=50, timeout=timeout)  # fmt: skip
+
+
+def _inputs(page, handle, label: str | None = None) -> list:
+    """The page's inputs of a panel element (a vector's are consecutive).
+
+    Found by the element's id, or by its label's text (``label``, or the handle's: a
+    server in another process, whose handles are not at hand).
+    """
+    index = page.evaluate("""([id, text]) => {
+        const all = [...document.querySelectorAll('input, textarea')];
+        let i = all.findIndex(e => e.id === id);
+        if (i < 0) {
+            const l = [...document.querySelectorAll('label')].find(e => e.innerText === text);
+            let box = l;  // the nearest enclosing box that holds an input
+            while (box && !box.querySelector('input, textarea')) box = box.parentElement;
+            i = box ? all.indexOf(box.querySelector('input, textarea')) : -1;
+        }
+        return i; }""", [handle._impl.uuid if handle is not None else "",
+                         label or handle.label])  # fmt: skip
+    assert index >= 0, "panel element not on the page"
+    return [page.locator("input, textarea").nth(index + k) for k in range(3)]
+
+
+def _type(field, value) -> None:
+    field.fill(str(value), force=True)
+    field.press("Enter")
+
+
+def _wait_version(page, version: int) -> None:
+    _wait_text(page, f"version {version} ")
+
+
+def _click(page, text: str) -> None:
+    page.get_by_role("button", name=text, exact=True).click(force=True)
+
+
+def test_panel_edit_replans_saves_and_draws(browser, editor, tmp_path):
+    page = _open(browser, editor.url, SHOT_VIEW)
+    p = editor.panel
+    _type(_inputs(page, p.time)[0], 0.0)  # the time it has: no new version
+    x = _inputs(page, p.index)[0]
+    _type(x, 1)
+    pos = _inputs(page, p.position)
+    _type(pos[2], 0.4)  # z of waypoint 1
+    _wait_version(page, 1)
+    snap = editor.state.snapshot
+    assert snap.version == 1
+    assert snap.mission.waypoints[1][2] == pytest.approx(0.4)
+    # the server's trajectory is quadtraj.plan's on the edited waypoints and its times
+    ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
+    np.testing.assert_allclose(snap.curve.trajectory.coefficients, ref.trajectory.coefficients,
+                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    # the allocation re-ran on the edit: it matches a cold one on the edited mission
+    cold = quadtraj.allocate_times(**snap.mission.allocation_arguments())
+    np.testing.assert_allclose(snap.times, cold.times, atol=1e-4)
+    _check_screenshot(page, tmp_path)
+    # save through the page, read the YAML back
+    _click(page, "save mission")
+    _wait_text(page, "saved version 1")
+    assert load_mission(tmp_path / "course.yaml") == snap.mission
+    # export through the page: the Crazyflie CSV holds the server's trajectory
+    _click(page, "Crazyflie CSV")
+    _wait_text(page, "wrote")
+    cf = read_as(tmp_path / "course.csv", "crazyflie-csv")
+    np.testing.assert_allclose(cf(snap.curve.time)[:, :3], snap.curve.position, atol=1e-9)
+    page.close()
+
+
+def _check_screenshot(page, tmp_path) -> None:
+    from PIL import Image
+
+    path = Path(SCREENSHOT) if SCREENSHOT else tmp_path / "editor.png"
+    _show_scene(page)
+    page.wait_for_timeout(3000)  # a few frames
+    page.screenshot(path=str(path), timeout=90_000)
+    img = np.asarray(Image.open(path).convert("RGB")).astype(float)
+    scene = img[:, : int(0.55 * img.shape[1])]  # left of the panel
+    assert scene.reshape(-1, 3).std(axis=0).max() > 10, "blank screenshot"
+    # pixels of the speed colours away from green (the rings are green)
+    palette = speed_colors(np.r_[np.linspace(0, 0.3, 20), np.linspace(0.65, 1, 20)], 1.0)
+    d = np.linalg.norm(scene[:, :, None, :] - palette[None, None].astype(float), axis=-1)
+    assert (d.min(axis=-1) < 25).sum() > 50, "no pixels of the speed-coloured path"
+
+
+def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_path):
+    a, b = _open(browser, editor.url), _open(browser, editor.url)
+    p = editor.panel
+    before = editor.state.snapshot
+    _type(_inputs(a, p.index)[0], 2)
+    _type(_inputs(a, p.time)[0], 0.5)  # before node 1's time: out of order
+    _wait_text(a, "refused:")
+    assert "strictly increasing" in a.inner_text("body")
+    assert editor.state.snapshot.version == before.version
+    assert editor.state.mission == before.mission
+    # two pages edit at once: both edits apply, one after the other, and both pages see them
+    _type(_inputs(b, p.index)[0], 1)
+    za, zb = _inputs(a, p.position)[2], _inputs(b, p.position)[2]
+    za.fill("0.3", force=True)
+    zb.fill("0.35", force=True)
+    za.press("Enter")
+    zb.press("Enter")
+    _wait_version(a, 2)
+    _wait_version(b, 2)
+    snap = editor.state.snapshot
+    assert snap.version == 2
+    assert snap.mission.waypoints[1][2] in (pytest.approx(0.3), pytest.approx(0.35))
+    for page in (a, b):
+        page.wait_for_function("z => [...document.querySelectorAll('input')].some("
+                               "e => e.value === z)", arg=str(snap.mission.waypoints[1][2]),
+                               polling=50, timeout=60_000)  # fmt: skip
+    # an export name with ../ stays in the mission's folder
+    name = _inputs(a, p.export_name)[0]
+    name.fill("../../escape", force=True)
+    _click(a, "setpoints")
+    _wait_text(a, "escape.csv")
+    assert (tmp_path / "escape.csv").is_file()
+    assert not (tmp_path.parent / "escape.csv").exists()
+    assert not (tmp_path.parent.parent / "escape.csv").exists()
+    a.close()
+    b.close()
+
+
+def test_round_trip_20_waypoints(browser, tmp_path, capsys):
+    """Edit -> new curve on the page, 20 waypoints, measured in the browser (printed)."""
+    rng = np.random.default_rng(3)
+    w = np.cumsum(rng.uniform(-1, 1, size=(20, 3)), axis=0)
+    mission = quadtraj.io.mission.mission_from_dict(
+        {"waypoints": w.tolist(), "times": np.arange(20.0).tolist()})
+    ed = quadtraj.edit(mission, output=tmp_path / "m.yaml", port=0, open_browser=False,
+                       block=False)  # fmt: skip
+    try:
+        page = _open(browser, ed.url)
+        z = _inputs(page, ed.panel.position)[2]
+        trips = []
+        for k in range(1, 8):
+            z.fill(f"{0.1 * k:.1f}", force=True)
+            t0 = page.evaluate("performance.now()")
+            z.press("Enter")
+            t1 = page.wait_for_function(
+                "v => document.body.innerText.includes('version ' + v + ' ') && performance.now()",
+                arg=k, polling=10, timeout=60_000).json_value()  # fmt: skip
+            trips.append(t1 - t0)
+        snap = ed.state.snapshot
+        ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
+        np.testing.assert_allclose(snap.curve.trajectory.coefficients,
+                                   ref.trajectory.coefficients, rtol=1e-9, atol=1e-9)
+        with capsys.disabled():
+            print(f"\neditor round trip, 20 waypoints: browser median {np.median(trips):.1f} ms "
+                  f"(max {max(trips):.1f}); server plan+scene median "
+                  f"{np.median(ed.round_trips_ms):.1f} ms")
+        page.close()
+    finally:
+        ed.stop()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_cli_server_killed_after_save_keeps_the_file(browser, tmp_path):
+    shutil.copy(MISSIONS / "paper_nodes_0231.yaml", tmp_path / "nodes.yaml")
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "quadtraj.cli", "edit",
+                             str(tmp_path / "nodes.yaml"), "--port", str(port), "--no-open"],
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        line = proc.stderr.readline()
+        assert f"http://127.0.0.1:{port}/" in line, line
+        page = _open(browser, f"http://127.0.0.1:{port}/")
+        x = _inputs(page, None, "x, y, z (m)")[0]
+        _type(x, 0.25)
+        _wait_version(page, 1)
+        _click(page, "save mission")
+        _wait_text(page, "saved version 1")
+        _type(x, 0.75)
+        _wait_version(page, 2)  # edited after the save, then killed
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        saved = load_mission(tmp_path / "nodes.yaml")
+        assert saved.waypoints[0][0] == pytest.approx(0.25)
+        assert [f.name for f in tmp_path.iterdir()] == ["nodes.yaml"]  # no temp file left
+        page.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
