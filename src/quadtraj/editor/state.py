@@ -21,7 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import QuadtrajError
-from ..io.mission import Mission
+from ..io.mission import Mission, TimingSpec
 from ..missions import mission_hoops, plan_mission
 from ..planning.allocation import allocate_times
 from ..planning.hoops import Hoop, HoopCheck, check_hoops
@@ -209,7 +209,7 @@ class EditorState:
         order = _OTHER.get(mission.order)
         if order is None:
             return None
-        args = dataclasses.replace(mission, timing=edits.TimingSpec(
+        args = dataclasses.replace(mission, timing=TimingSpec(
             "fixed", times=tuple(times))).plan_arguments()
         args["order"] = order
         try:
@@ -247,9 +247,8 @@ class EditorState:
 
     def set_waypoint(self, i: int, *, position=None, yaw=None, time=None) -> Snapshot:
         """Change waypoint ``i`` (position m, yaw rad, node time s)."""
-        times = self._snapshot.times
-        return self.apply(lambda m: edits.set_waypoint(m, i, position=position, yaw=yaw,
-                                                       time=time, current_times=times))
+        return self.apply(lambda m: edits.set_waypoint(  # under the lock: current times
+            m, i, position=position, yaw=yaw, time=time, current_times=self._snapshot.times))
 
     def insert_waypoint(self, after: int) -> Snapshot:
         return self.apply(lambda m: edits.insert_waypoint(m, after))
@@ -275,8 +274,7 @@ class EditorState:
 
     def fix_times(self) -> Snapshot:
         """Freeze the node times in use as fixed times."""
-        times = self._snapshot.times
-        return self.apply(lambda m: edits.set_times(m, times))
+        return self.apply(lambda m: edits.set_times(m, self._snapshot.times))
 
     def set_hoop(self, j: int, *, center=None, normal=None, radius=None) -> Snapshot:
         if normal is None and center is not None and self.mission.hoops[j].normal is None:
