@@ -181,7 +181,10 @@ class EditorState:
                                          planned.timing)  # fmt: skip
         curve = Curve.sample(order, traj, cost)
         other = self._other(mission, times) if self.show_other else None
-        hoops = tuple(mission_hoops(mission, traj)) if mission.hoops else ()
+        if all(h.normal is not None for h in mission.hoops):  # no facing to find
+            hoops = tuple(Hoop(h.center, h.normal, h.radius) for h in mission.hoops)
+        else:
+            hoops = tuple(mission_hoops(mission, traj))
         check = check_hoops(traj, hoops) if hoops else None
         limits = self._limits(traj, mission) if self._limits is not None else None
         return Snapshot(version, mission, np.asarray(times, dtype=float), timing, curve, other,
