@@ -93,7 +93,7 @@ def _inputs(page, handle, label: str | None = None) -> list:
     """
     index = page.evaluate("""([id, text]) => {
         const all = [...document.querySelectorAll('input, textarea')];
-        let i = all.findIndex(e => e.id === id);
+        let i = id ? all.findIndex(e => e.id === id) : -1;
         if (i < 0) {
             const l = [...document.querySelectorAll('label')].find(e => e.innerText === text);
             let box = l;  // the nearest enclosing box that holds an input
@@ -216,23 +216,29 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
     try:
         page = _open(browser, ed.url)
         z = _inputs(page, ed.panel.position)[2]
-        trips = []
-        for k in range(1, 8):
-            z.fill(f"{0.1 * k:.1f}", force=True)
+        # the page's clock: the time the status line shows a new version (same update as
+        # the scene's new curve), from just before the new value is typed
+        page.evaluate("""() => { window.seen = {}; new MutationObserver(() => {
+            const m = document.body.innerText.match(/version (\\d+) /);
+            if (m && !(m[1] in window.seen)) window.seen[m[1]] = performance.now(); })
+            .observe(document.body, {subtree: true, childList: true, characterData: true}); }""")
+        trips = {"canvas hidden": [], "canvas drawn": []}
+        for k in range(1, 15):
+            if k == 8:
+                _show_scene(page)  # the same with the scene rendered (in software) too
             t0 = page.evaluate("performance.now()")
-            z.press("Enter")
-            t1 = page.wait_for_function(
-                "v => document.body.innerText.includes('version ' + v + ' ') && performance.now()",
-                arg=k, polling=10, timeout=60_000).json_value()  # fmt: skip
-            trips.append(t1 - t0)
+            _type(z, f"{0.1 * k:.1f}")
+            page.wait_for_function("v => v in window.seen", arg=str(k), polling=20)
+            trips["canvas hidden" if k < 8 else "canvas drawn"].append(
+                page.evaluate("v => window.seen[v]", str(k)) - t0)
         snap = ed.state.snapshot
         ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
         np.testing.assert_allclose(snap.curve.trajectory.coefficients,
                                    ref.trajectory.coefficients, rtol=1e-9, atol=1e-9)
         with capsys.disabled():
-            print(f"\neditor round trip, 20 waypoints: browser median {np.median(trips):.1f} ms "
-                  f"(max {max(trips):.1f}); server plan+scene median "
-                  f"{np.median(ed.round_trips_ms):.1f} ms")
+            print("\neditor round trip, 20 waypoints, medians: " + ", ".join(
+                f"page ({k}) {np.median(v):.1f} ms" for k, v in trips.items())
+                + f", server plan+scene {np.median(ed.round_trips_ms):.1f} ms")
         page.close()
     finally:
         ed.stop()

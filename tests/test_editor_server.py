@@ -1,0 +1,100 @@
+"""The editor's server wiring without a browser: drags, refusals, save, export, flight."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("viser", reason="the editor extra (viser) is not installed")
+
+import quadtraj
+from quadtraj.editor.scene import wxyz_from_z_axis
+from quadtraj.io.mission import load_mission
+
+MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+
+
+class Client:
+    """Stands in for a page: records the notifications it is sent."""
+
+    def __init__(self) -> None:
+        self.notes = []
+
+    def add_notification(self, title, body, **_):
+        self.notes.append((title, body))
+
+
+@pytest.fixture
+def editor(tmp_path):
+    shutil.copy(MISSIONS / "paper_hoops.yaml", tmp_path / "course.yaml")
+    ed = quadtraj.edit(tmp_path / "course.yaml", port=0, open_browser=False, block=False)
+    yield ed
+    ed.stop()
+
+
+def _drag(handle, client, position, wxyz=(1.0, 0.0, 0.0, 0.0)):
+    event = SimpleNamespace(client=client, phase="update",
+                            target=SimpleNamespace(position=np.asarray(position, float),
+                                                   wxyz=np.asarray(wxyz, float)))  # fmt: skip
+    for cb in handle._impl_aux.update_cb:
+        cb(event)
+
+
+def test_binds_localhost_and_a_free_port(editor):
+    assert editor.host == "127.0.0.1" and editor.port > 0
+    assert editor.url == f"http://127.0.0.1:{editor.port}/"
+
+
+def test_dragging_a_handle_replans(editor):
+    c = Client()
+    _drag(editor._wp_handles[2], c, [1.8, 2.4, 0.9])
+    snap = editor.state.snapshot
+    assert snap.version == 1 and snap.mission.waypoints[2] == (1.8, 2.4, 0.9)
+    ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
+    np.testing.assert_allclose(snap.curve.trajectory.coefficients, ref.trajectory.coefficients,
+                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    assert editor.panel.position.value == pytest.approx((1.8, 2.4, 0.9))
+    normal = np.array([0.0, 1.0, 0.0])
+    _drag(editor._hoop_handles[0], c, [1.0, 1.2, 0.0], wxyz_from_z_axis(normal))
+    hoop = editor.state.mission.hoops[0]
+    np.testing.assert_allclose(hoop.center, [1.0, 1.2, 0.0])
+    np.testing.assert_allclose(hoop.normal, normal, atol=1e-12)
+    assert len(editor.round_trips_ms) == 2 and not c.notes
+
+
+def test_a_refused_edit_is_shown_and_the_panel_restored(editor):
+    c = Client()
+    before = editor.state.snapshot
+    editor._wp = 2
+    assert not editor._run(c, lambda: editor.state.set_waypoint(2, time=-1.0))
+    assert editor.state.snapshot is before
+    assert "strictly increasing" in c.notes[0][1]
+    assert "refused:" in editor.panel.error.content
+    assert editor.panel.time.value == pytest.approx(before.times[2])
+
+
+def test_save_export_and_fly(editor, tmp_path):
+    editor.state.set_waypoint(1, position=[1.3, 1.2, 0.3])
+    assert editor.state.dirty
+    assert editor.save() == (tmp_path / "course.yaml").resolve()
+    assert load_mission(tmp_path / "course.yaml") == editor.state.mission
+    assert not editor.state.dirty
+    path = editor.export("../up/../../x", "poly4d")
+    assert path == (tmp_path / "x.bin").resolve()
+    flight = editor.fly("geometric")
+    assert flight.result.status == "completed" and flight.version == 1
+    assert editor.panel.flight_time.max == pytest.approx(float(flight.time[-1]))
+
+
+def test_no_file_means_no_save(tmp_path):
+    ed = quadtraj.edit(None, port=0, open_browser=False, block=False)
+    try:
+        with pytest.raises(quadtraj.InvalidInputError, match="no mission file to save to"):
+            ed.save()
+    finally:
+        ed.stop()
+    assert list(tmp_path.iterdir()) == []
