@@ -76,7 +76,9 @@ def _open(browser, url, view=VIEW):
 
 
 def _show_scene(page) -> None:
-    page.evaluate("document.getElementById('hide-scene')?.remove()")
+    page.evaluate("document.getElementById('hide-scene')?.remove();"
+                  "document.querySelectorAll('.mantine-Notification-closeButton')"
+                  ".forEach(b => b.click())")  # fmt: skip
 
 
 def _wait_text(page, text: str, timeout: float = 60_000):
@@ -239,6 +241,55 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
             print("\neditor round trip, 20 waypoints, medians: " + ", ".join(
                 f"page ({k}) {np.median(v):.1f} ms" for k, v in trips.items())
                 + f", server plan+scene {np.median(ed.round_trips_ms):.1f} ms")
+        page.close()
+    finally:
+        ed.stop()
+
+
+def _screen_point(camera, point) -> tuple[float, float]:
+    """Pixel (u, v) of a world point (m) in the page's view, from the camera it reports.
+
+    viser's camera pose maps camera to world coordinates, OpenCV-style (x right, y down,
+    looking along +z); ``fov`` is vertical, in radians.
+    """
+    from scipy.spatial.transform import Rotation
+
+    w, x, y, z = camera.wxyz
+    p = Rotation.from_quat([x, y, z, w]).inv().apply(np.asarray(point) - camera.position)
+    f = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
+    return 0.5 * camera.image_width + f * p[0] / p[2], 0.5 * camera.image_height + f * p[1] / p[2]
+
+
+def test_mouse_drag_moves_a_waypoint(browser, tmp_path):
+    shutil.copy(MISSIONS / "paper_nodes_0231.yaml", tmp_path / "nodes.yaml")
+    ed = quadtraj.edit(tmp_path / "nodes.yaml", port=0, open_browser=False, block=False)
+    try:
+        page = _open(browser, ed.url, SHOT_VIEW)
+        _show_scene(page)
+        page.wait_for_function("() => document.querySelector('canvas')?.clientWidth > 0",
+                               polling=100)  # fmt: skip
+        page.wait_for_timeout(2000)  # the page reports its camera
+        (client,) = ed.server.get_clients().values()
+        start = np.array(ed.state.mission.positions[1])
+        # grab the handle's vertical arrow and pull it up by half a metre
+        grab = _screen_point(client.camera, start + np.array([0, 0, 0.18]))
+        drop = _screen_point(client.camera, start + np.array([0, 0, 0.68]))
+        page.mouse.move(*grab)
+        page.mouse.down()
+        for k in range(1, 11):
+            page.mouse.move(grab[0] + (drop[0] - grab[0]) * k / 10,
+                            grab[1] + (drop[1] - grab[1]) * k / 10)  # fmt: skip
+            page.wait_for_timeout(100)
+        page.mouse.up()
+        page.wait_for_function("() => !document.body.innerText.includes('version 0 ')",
+                               polling=50)  # fmt: skip
+        page.wait_for_timeout(1000)
+        snap = ed.state.snapshot
+        moved = np.array(snap.mission.positions[1]) - start
+        assert moved[2] > 0.2 and np.abs(moved[:2]).max() < 1e-9, moved  # up, along z only
+        ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
+        np.testing.assert_allclose(snap.curve.trajectory.coefficients,
+                                   ref.trajectory.coefficients, rtol=1e-9, atol=1e-9)
         page.close()
     finally:
         ed.stop()
