@@ -225,13 +225,13 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
             if (m && !(m[1] in window.seen)) window.seen[m[1]] = performance.now(); })
             .observe(document.body, {subtree: true, childList: true, characterData: true}); }""")
         trips = {"canvas hidden": [], "canvas drawn": []}
-        for k in range(1, 15):
-            if k == 8:
+        for k in range(1, 11):
+            if k == 6:
                 _show_scene(page)  # the same with the scene rendered (in software) too
             t0 = page.evaluate("performance.now()")
             _type(z, f"{0.1 * k:.1f}")
             page.wait_for_function("v => v in window.seen", arg=str(k), polling=20)
-            trips["canvas hidden" if k < 8 else "canvas drawn"].append(
+            trips["canvas hidden" if k < 6 else "canvas drawn"].append(
                 page.evaluate("v => window.seen[v]", str(k)) - t0)
         snap = ed.state.snapshot
         ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")

@@ -99,10 +99,12 @@ class Editor:
         xy = pts[:, :2] - pts[:, :2].mean(axis=0)
         along = np.linalg.svd(xy, full_matrices=False)[2][0] if np.any(xy) else np.array([1, 0])
         side = np.array([along[1], -along[0], 0.0])
+        right = np.cross(-side, [0.0, 0.0, 1.0])  # on screen; the panel covers the right
+        aim = center + 0.3 * size * right
         cam = self.server.initial_camera
         cam.up = (0.0, 0.0, 1.0)
-        cam.look_at = center
-        cam.position = center + size * (0.9 * side + np.array([0.0, 0.0, 0.6]))
+        cam.look_at = aim
+        cam.position = aim + size * (0.9 * side + np.array([0.0, 0.0, 0.6]))
 
     def stop(self) -> None:
         """Stop playback and the server."""
