@@ -48,6 +48,8 @@ def validated(mission: Mission) -> Mission:
 
 
 def _index(name: str, i, n: int) -> int:
+    if n == 0:
+        raise InvalidInputError(f"`{name}`: the mission has none; got {name} {i!r}")
     if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < n:
         raise InvalidInputError(f"`{name}` must be an integer in [0, {n - 1}]; got {i!r}")
     return int(i)

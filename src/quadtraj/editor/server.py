@@ -276,6 +276,10 @@ class Editor:
             return edit
 
         on(p.hoop_index, select_hoop)
+        self._wire_buttons()
+
+    def _wire_buttons(self) -> None:
+        p, st = self.panel, self.state
         p.waypoint_actions.on_click(lambda e: self._run(e.client, self._waypoint_action(
             e.target.value)))
         p.hoop_actions.on_click(lambda e: self._run(e.client, self._hoop_action(e.target.value)))

@@ -280,7 +280,8 @@ class EditorState:
         return self.apply(lambda m: edits.set_times(m, self._snapshot.times))
 
     def set_hoop(self, j: int, *, center=None, normal=None, radius=None) -> Snapshot:
-        if normal is None and center is not None and self.mission.hoops[j].normal is None:
+        known = isinstance(j, int) and 0 <= j < len(self.mission.hoops)
+        if normal is None and center is not None and known and self.mission.hoops[j].normal is None:
             normal = self._snapshot.hoops[j].normal  # moving keeps the facing shown
         return self.apply(lambda m: edits.set_hoop(m, j, center=center, normal=normal,
                                                    radius=radius))
