@@ -207,6 +207,16 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     b.close()
 
 
+_SET_INPUT = """([i, value]) => {
+    const el = document.querySelectorAll('input')[i];
+    const set = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
+    el.focus();
+    window.t0 = performance.now();
+    set.call(el, value);
+    el.dispatchEvent(new Event('input', {bubbles: true}));
+    el.dispatchEvent(new KeyboardEvent('keydown', {key: 'Enter', bubbles: true})); }"""
+
+
 def test_round_trip_20_waypoints(browser, tmp_path, capsys):
     """Edit -> new curve on the page, 20 waypoints, measured in the browser (printed)."""
     rng = np.random.default_rng(3)
@@ -217,22 +227,24 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
                        block=False)  # fmt: skip
     try:
         page = _open(browser, ed.url)
-        z = _inputs(page, ed.panel.position)[2]
-        # the page's clock: the time the status line shows a new version (same update as
-        # the scene's new curve), from just before the new value is typed
+        # on the page's clock, from the input event that carries the new value (set in the
+        # page, as typing does, without the driver's own round trips) to the status line
+        # showing the new version, which comes in the same flushed batch as the new curve
         page.evaluate("""() => { window.seen = {}; new MutationObserver(() => {
             const m = document.body.innerText.match(/version (\\d+) /);
             if (m && !(m[1] in window.seen)) window.seen[m[1]] = performance.now(); })
             .observe(document.body, {subtree: true, childList: true, characterData: true}); }""")
+        index = page.evaluate("id => [...document.querySelectorAll('input')].findIndex("
+                              "e => e.id === id)", ed.panel.position._impl.uuid) + 2  # z
         trips = {"canvas hidden": [], "canvas drawn": []}
         for k in range(1, 11):
             if k == 6:
                 _show_scene(page)  # the same with the scene rendered (in software) too
-            t0 = page.evaluate("performance.now()")
-            _type(z, f"{0.1 * k:.1f}")
+            page.evaluate(_SET_INPUT, [index, f"{0.1 * k:.1f}"])
             page.wait_for_function("v => v in window.seen", arg=str(k), polling=20)
             trips["canvas hidden" if k < 6 else "canvas drawn"].append(
-                page.evaluate("v => window.seen[v]", str(k)) - t0)
+                page.evaluate("v => window.seen[v] - window.t0", str(k)))
+        assert ed.state.mission.waypoints[0][2] == pytest.approx(1.0)
         snap = ed.state.snapshot
         ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
         np.testing.assert_allclose(snap.curve.trajectory.coefficients,
