@@ -98,3 +98,18 @@ def test_no_file_means_no_save(tmp_path):
     finally:
         ed.stop()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_autosave_writes_every_accepted_edit(tmp_path):
+    shutil.copy(MISSIONS / "paper_nodes_0231.yaml", tmp_path / "nodes.yaml")
+    ed = quadtraj.edit(tmp_path / "nodes.yaml", port=0, open_browser=False, block=False,
+                       autosave=True)  # fmt: skip
+    try:
+        ed.state.set_waypoint(2, position=[3.0, 2.5, 3.0])
+        assert load_mission(tmp_path / "nodes.yaml") == ed.state.mission
+        assert not ed.state.dirty
+        before = (tmp_path / "nodes.yaml").read_bytes()
+        assert not ed._run(Client(), lambda: ed.state.set_waypoint(2, time=0.1))  # refused
+        assert (tmp_path / "nodes.yaml").read_bytes() == before
+    finally:
+        ed.stop()

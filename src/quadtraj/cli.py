@@ -7,7 +7,7 @@ Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
     quadtraj simulate MISSION [--controller pd|geometric] [--out DIR] [--gif]
     quadtraj export TRAJ --format FORMAT -o OUT
     quadtraj reproduce --out DIR               the paper's Section VI, figures and report
-    quadtraj edit [MISSION] [--port N] [--no-open] [--host ADDR] [--output FILE]
+    quadtraj edit [MISSION] [--port N] [--no-open] [--host ADDR] [--output FILE] [--autosave]
                                                the browser editor (needs quadtraj[editor])
 
 ``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission`) or a
@@ -321,7 +321,7 @@ def _cmd_edit(args, out: _Output) -> int:
                      "machine: anyone who can reach it can edit and save the mission")
     try:
         editor = edit(args.mission, output=args.output, host=args.host, port=args.port,
-                      open_browser=False, block=False)  # fmt: skip
+                      open_browser=False, block=False, autosave=args.autosave)  # fmt: skip
     except ImportError as exc:  # the editor extra is not installed: say how to install it
         print(f"quadtraj edit: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
@@ -403,6 +403,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="address to listen on (default 127.0.0.1, this machine only)")
     s.add_argument("--no-open", action="store_true", help="do not open a browser")
     s.add_argument("-o", "--output", help="save to this file instead of MISSION")
+    s.add_argument("--autosave", action="store_true", help="save after every accepted edit")
     s.set_defaults(run=_cmd_edit)
     return p
 

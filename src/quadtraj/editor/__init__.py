@@ -70,7 +70,7 @@ def editor_mission(mission=None, output=None) -> tuple[Mission, Path | None]:
 
 
 def edit(mission=None, *, output=None, host: str = "127.0.0.1", port: int = 8080,
-         open_browser: bool = True, block: bool = True):  # fmt: skip
+         open_browser: bool = True, block: bool = True, autosave: bool = False):  # fmt: skip
     """Serve the editor for a mission; by default until interrupted (Ctrl-C).
 
     Parameters
@@ -86,6 +86,8 @@ def edit(mission=None, *, output=None, host: str = "127.0.0.1", port: int = 8080
         Port (default 8080; 0 picks a free one; a busy one makes viser try the next).
     open_browser : bool, optional
         Open the page in the default web browser.
+    autosave : bool, optional
+        Save the mission file after every accepted edit (default: only on Save).
     block : bool, optional
         Serve until interrupted and then stop; False returns the running
         :class:`~quadtraj.editor.server.Editor` (call ``.stop()``).
@@ -107,7 +109,8 @@ def edit(mission=None, *, output=None, host: str = "127.0.0.1", port: int = 8080
     if host not in _LOCAL_HOSTS:
         logger.warning("the editor listens on %s: anyone who can reach it can edit and save "
                        "%s", host, save or "the mission")  # fmt: skip
-    editor = Editor(EditorState(start), save_path=save, host=host, port=port)
+    editor = Editor(EditorState(start), save_path=save, host=host, port=port,
+                    autosave=autosave)  # fmt: skip
     if port not in (0, editor.port):
         logger.warning("port %d is busy; the editor listens on %d", port, editor.port)
     logger.info("editor at %s", editor.url)

@@ -70,6 +70,7 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
     with gui.add_folder("File"):
         p.file = gui.add_markdown("")
         p.save = gui.add_button("save mission")
+        p.autosave = gui.add_checkbox("save after every edit", False)
         p.export_name = gui.add_text("export name", export_stem)
         p.export = gui.add_button_group("export", tuple(EXPORTS))
         p.written = gui.add_markdown("")

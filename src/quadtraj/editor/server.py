@@ -45,13 +45,16 @@ class Editor:
     port : int
         Port to bind; 0 picks a free one. A busy port makes viser try the next ones;
         :attr:`port` is the one bound.
+    autosave : bool
+        Save after every accepted edit (so stopping the server loses nothing).
     """
 
     def __init__(self, state: EditorState, *, save_path: Path | None, host: str = "127.0.0.1",
-                 port: int = 8080) -> None:  # fmt: skip
+                 port: int = 8080, autosave: bool = False) -> None:  # fmt: skip
         import viser
 
         self.state = state
+        self.autosave = bool(autosave) and save_path is not None
         self.save_path = None if save_path is None else Path(save_path).resolve()
         self.round_trips_ms: list[float] = []
         self._wp = 0
@@ -70,6 +73,7 @@ class Editor:
         self.drawer = SceneDrawer(self.server.scene)
         stem = self.save_path.stem if self.save_path else "trajectory"
         self.panel = build_panel(self.server.gui, snap, stem)
+        self.panel.autosave.value = self.autosave
         self._wp_handles: list = []
         self._hoop_handles: list = []
         self._wire_panel()
@@ -162,6 +166,8 @@ class Editor:
         if self._edit_started is not None:
             self.round_trips_ms.append(1e3 * (time.perf_counter() - self._edit_started))
             self._edit_started = None
+        if self.autosave and snap.version != self.state.saved_version:
+            self.save()
 
     def _refresh(self, snap: Snapshot) -> None:
         refresh_panel(self.panel, snap, self._wp, self._hoop)
@@ -288,6 +294,12 @@ class Editor:
             max_duration=p.max_duration.value, tf=p.tf.value or None)))
         p.fix_times.on_click(lambda e: self._run(e.client, st.fix_times))
         p.save.on_click(lambda e: self._run(e.client, self.save))
+
+        @p.autosave.on_update
+        def _(event) -> None:
+            if event.client is not None:
+                self.autosave = bool(event.target.value) and self.save_path is not None
+                p.autosave.value = self.autosave
         p.export.on_click(lambda e: self._run(e.client, lambda: self.export(
             p.export_name.value, e.target.value)))
         p.fly.on_click(lambda e: self._run(e.client, lambda: self.fly(p.controller.value)))
