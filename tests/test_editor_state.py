@@ -234,14 +234,13 @@ def test_speed_colours_and_orientations():
 
 
 def test_limit_marks_from_a_limits_result(nodes):
-    class Entry:
-        def __init__(self, iv):
-            self.intervals = iv
-
     from types import SimpleNamespace
 
-    result = SimpleNamespace(ok=False, limits={"speed": Entry([[1.0, 2.0]]), "tilt": Entry([]),
-                                               "thrust": Entry([[4.0, 4.5]])})  # fmt: skip
+    def check(iv):
+        return SimpleNamespace(violations=np.array(iv, dtype=float).reshape(-1, 2))
+
+    result = SimpleNamespace(ok=False, checks={"speed": check([[1.0, 2.0]]), "tilt": check([]),
+                                               "thrust": check([[4.0, 4.5]])})  # fmt: skip
     marks = marks_from_result(result)
     assert marks.ok is False and sorted(marks.intervals) == ["speed", "thrust"]
     np.testing.assert_array_equal(marks.violated_at([0.5, 1.5, 4.2, 5.0]),

@@ -1,17 +1,18 @@
 """Marking limit violations on the drawn path, when the library's limits check exists.
 
 The editor does not check limits itself. When ``quadtraj.check_limits`` and
-``quadtraj.Limits`` are importable, :func:`find_limits_checker` returns a checker that
-runs them on each re-planned trajectory and turns the result into
+``quadtraj.missions.mission_limits`` are importable, :func:`find_limits_checker` returns
+a checker that runs on each re-planned trajectory and turns the report into
 :class:`LimitMarks`: the violated limits by name and their time intervals, which the
-page draws in red over the path. Without them the editor shows no limit marks and
-says so.
+page draws in magenta over the path. Without them the page says that limits are not
+checked.
 
-The checker expects the limits result to have ``ok`` and, per limit, an entry with
-``intervals`` (pairs of start and end times, s); the limits come from the mission's
-``limits`` (when missions carry them) or from ``Limits.from_vehicle`` of the mission's
-vehicle. Anything else is reported as "limits unavailable" with the reason, never as
-"within limits".
+The checker follows the limits API: ``check_limits(trajectory, limits, vehicle=...)``
+returning a report with ``ok`` and ``checks`` (limit name -> check whose ``violations``
+are (start, end) time pairs, s); the limits are the mission's own
+(``missions.mission_limits``) or, without a ``limits`` block, those of its vehicle
+(``check_limits`` with ``limits=None``). A check that fails is reported as "limits
+unavailable" with the reason, never as "within limits".
 """
 
 from __future__ import annotations
@@ -56,13 +57,10 @@ class LimitMarks:
 
 
 def marks_from_result(result) -> LimitMarks:
-    """:class:`LimitMarks` from a limits result (``ok`` and per-limit ``intervals``)."""
-    entries = getattr(result, "limits", None) or getattr(result, "entries", None) or {}
-    if not hasattr(entries, "items"):
-        entries = {getattr(e, "name", str(i)): e for i, e in enumerate(entries)}
+    """:class:`LimitMarks` from a limits report (``ok``, ``checks`` with ``violations``)."""
     intervals = {}
-    for name, entry in entries.items():
-        iv = np.asarray(getattr(entry, "intervals", ()), dtype=float).reshape(-1, 2)
+    for name, check in result.checks.items():
+        iv = np.asarray(check.violations, dtype=float).reshape(-1, 2)
         if iv.size:
             intervals[str(name)] = iv
     ok = bool(result.ok)
@@ -73,20 +71,20 @@ def marks_from_result(result) -> LimitMarks:
 def find_limits_checker() -> Callable | None:
     """The library's limits check as ``checker(trajectory, mission) -> LimitMarks``, or None."""
     try:
-        from .. import Limits, check_limits  # type: ignore[attr-defined]
+        from .. import check_limits  # type: ignore[attr-defined]
+        from ..missions import mission_limits  # type: ignore[attr-defined]
     except ImportError:
         return None
+    from ..errors import QuadtrajError
     from ..missions import mission_vehicle
 
     def checker(trajectory, mission) -> LimitMarks:
         try:
-            limits = getattr(mission, "limits", None)
             vehicle = mission_vehicle(mission)
-            if limits is None:
-                limits = Limits.from_vehicle(vehicle)
-            return marks_from_result(check_limits(trajectory, limits, vehicle=vehicle))
-        except Exception as exc:  # a limits API other than the one expected: say so
+            report = check_limits(trajectory, mission_limits(mission), vehicle=vehicle)
+            return marks_from_result(report)
+        except (QuadtrajError, AttributeError, TypeError) as exc:  # shown, not hidden
             logger.warning("limits check unavailable: %s", exc)
-            return LimitMarks(None, {}, f"limits unavailable: {exc}")
+            return LimitMarks(None, {}, f"limits unavailable: {' '.join(str(exc).split())}")
 
     return checker

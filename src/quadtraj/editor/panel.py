@@ -102,8 +102,9 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
                               f"cost ({snap.curve.name}) {snap.curve.cost:.6g}"
                               + (f"; grey: minimum {snap.other.name}, cost {snap.other.cost:.6g}"
                                  if snap.other is not None else ""))  # fmt: skip
-    if snap.limits is not None:
-        p.speed_legend.content += f"  \nlimits: {snap.limits.note} (magenta on the path)"
+    p.speed_legend.content += ("  \nlimits: not checked (this quadtraj has no limits check)"
+                               if snap.limits is None else
+                               f"  \nlimits: {snap.limits.note} (magenta on the path)")  # fmt: skip
     p.timing.content = f"timing: **{snap.timing}**, node times " + ", ".join(
         f"{t:.3f}" for t in snap.times) + " s"
     p.hoop_index.max = max(len(m.hoops) - 1, 0)
