@@ -54,15 +54,22 @@ class HermiteTables:
     end_derivative: np.ndarray  # (2r-1, 2r): y^(q)(1) = end_derivative[q] @ c
 
 
-@cache
-def hermite_tables(r: int) -> HermiteTables:
-    """The constant matrices of order ``r`` (cached)."""
+def _hermite_matrix(r: int) -> list[list[Fraction]]:
+    """``V`` (2r, 2r), exact: Hermite data ``h = V c`` of normalised coefficients ``c``."""
     n = 2 * r
     v = [[Fraction(0)] * n for _ in range(n)]
     for k in range(r):
         v[k][k] = Fraction(math.factorial(k))
         for j in range(k, n):
             v[r + k][j] = Fraction(math.perm(j, k))
+    return v
+
+
+@cache
+def hermite_tables(r: int) -> HermiteTables:
+    """The constant matrices of order ``r`` (cached)."""
+    n = 2 * r
+    v = _hermite_matrix(r)
     vinv = _exact_inverse(v)
     q0 = [[Fraction(0)] * n for _ in range(n)]
     for j in range(r, n):
@@ -83,12 +90,7 @@ def duration_table(r: int) -> np.ndarray:
     """``N = V^{-1} diag(k) V`` (2r, 2r), exact then rounded: the rate of change of the
     normalised coefficients, ``T da/dT = N a``, when the duration changes at fixed
     physical end derivatives (``k`` the derivative order of each Hermite datum)."""
-    n = 2 * r
-    v = [[Fraction(0)] * n for _ in range(n)]
-    for k in range(r):
-        v[k][k] = Fraction(math.factorial(k))
-        for j in range(k, n):
-            v[r + k][j] = Fraction(math.perm(j, k))
+    v = _hermite_matrix(r)
     kv = [[Fraction(i % r) * x for x in row] for i, row in enumerate(v)]
     table = np.array([[float(x) for x in row] for row in _matmul(_exact_inverse(v), kv)])
     table.flags.writeable = False
