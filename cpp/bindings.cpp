@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <cstdint>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "quadtraj/evaluate.hpp"
+#include "quadtraj/flight.hpp"
 #include "quadtraj/min_derivative.hpp"
 
 namespace nb = nanobind;
@@ -125,6 +127,200 @@ Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {
     return out_a;
 }
 
+
+// ==== flight (closed-loop simulation) ====================================================
+// Flat arrays from quadtraj.sim._native: vehicle (55,) = [mass, g, J (9), J^-1 (9),
+// mixer (4x4, zero padded), allocation (4x4, zero padded), f_min, f_max, yaw_from_rotors];
+// PD gains (13,) = [kp (3), kd (3), kp_att (3), kd_att (3), tilt]; settings (8,) = [t0,
+// period, substeps, steps, max_position_error, max_body_rate, has_ground, ground_height];
+// reference: kind 0 rows (n + 1, 18), 1 helix (4,) = [radius, height, duration, turns],
+// 2 polynomial (breaks (M + 1,), coefficients (M, K, 3 or 4), constant yaw).
+
+namespace fl = quadtraj::flight;
+
+template <class T, std::size_t N>
+using OutT = nb::ndarray<nb::numpy, T, nb::ndim<N>>;
+
+template <class T, std::size_t N>
+OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data) {
+    std::size_t size = 1;
+    for (auto s : shape) size *= s;
+    data = new T[std::max<std::size_t>(size, 1)]();
+    nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
+    return OutT<T, N>(data, shape, owner);
+}
+
+fl::Vehicle flight_vehicle(In<1> v) {
+    if (v.shape(0) != 55) throw std::invalid_argument("flight: the vehicle array must have 55 entries");
+    const double* p = v.data();
+    fl::Vehicle c;
+    c.mass = p[0];
+    c.gravity = p[1];
+    std::copy(p + 2, p + 11, c.J);
+    std::copy(p + 11, p + 20, c.Jinv);
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) {
+            c.mixer[i][j] = p[20 + 4 * i + j];
+            c.alloc[i][j] = p[36 + 4 * i + j];
+        }
+    c.fmin = p[52];
+    c.fmax = p[53];
+    c.yaw_from_rotors = p[54] != 0.0;
+    return c;
+}
+
+fl::PDGains flight_pd_gains(In<1> g) {
+    if (g.shape(0) != 13) throw std::invalid_argument("flight: the PD gain array must have 13 entries");
+    const double* p = g.data();
+    fl::PDGains k;
+    std::copy(p, p + 3, k.kp);
+    std::copy(p + 3, p + 6, k.kd);
+    std::copy(p + 6, p + 9, k.kp_att);
+    std::copy(p + 9, p + 12, k.kd_att);
+    k.tilt_compensation = p[12] != 0.0;
+    return k;
+}
+
+fl::Settings flight_settings(In<1> a) {
+    if (a.shape(0) != 8) throw std::invalid_argument("flight: the settings array must have 8 entries");
+    const double* p = a.data();
+    fl::Settings st;
+    st.t0 = p[0];
+    st.period = p[1];
+    st.substeps = static_cast<int>(p[2]);
+    st.steps = static_cast<std::size_t>(p[3]);
+    st.max_position_error = p[4];
+    st.max_body_rate = p[5];
+    st.has_ground = p[6] != 0.0;
+    st.ground_height = p[7];
+    if (st.substeps < 1 || !(st.period > 0.0)) throw std::invalid_argument("flight: invalid settings");
+    return st;
+}
+
+fl::Reference flight_reference(int kind, In<2> rows, In<1> helix, In<1> breaks, In<3> coef, double yaw,
+                               const fl::Settings& st) {
+    fl::Reference ref;
+    if (kind == 0) {
+        if (rows.shape(0) != st.steps + 1 || rows.shape(1) != fl::kRef)
+            throw std::invalid_argument("flight: the reference rows must have shape (steps + 1, 18)");
+        ref.rows = rows.data();
+    } else if (kind == 1) {
+        if (helix.shape(0) != 4) throw std::invalid_argument("flight: the helix array must have 4 entries");
+        ref.kind = fl::ReferenceKind::Helix;
+        ref.helix = fl::Helix{helix.data()[0], helix.data()[1], helix.data()[2], helix.data()[3]};
+    } else if (kind == 2) {
+        const std::size_t M = coef.shape(0);
+        if (M < 1 || breaks.shape(0) != M + 1 || (coef.shape(2) != 3 && coef.shape(2) != 4))
+            throw std::invalid_argument("flight: inconsistent polynomial reference shapes");
+        ref.kind = fl::ReferenceKind::Polynomial;
+        ref.polynomial = fl::Polynomial{breaks.data(), M, coef.data(), static_cast<int>(coef.shape(1)),
+                                        static_cast<int>(coef.shape(2)), yaw};
+    } else {
+        throw std::invalid_argument("flight: unknown reference kind");
+    }
+    return ref;
+}
+
+// One flight with its histories: (status, steps, saturation count, state, command, wrench,
+// forces, saturated); the arrays are sized for the full flight (trim to `steps`).
+nb::tuple fly_pd(In<1> x0, In<1> vehicle, In<1> gains, In<1> settings, int ref_kind, In<2> rows, In<1> helix,
+                 In<1> breaks, In<3> coef, double yaw) {
+    if (x0.shape(0) != fl::kState) throw std::invalid_argument("fly_pd: x0 must have 13 entries");
+    const fl::Vehicle c = flight_vehicle(vehicle);
+    const fl::PDGains k = flight_pd_gains(gains);
+    const fl::Settings st = flight_settings(settings);
+    const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
+    const std::size_t n = st.steps;
+    fl::Record rec;
+    auto state = new_array_of<double, 2>({n + 1, 13}, rec.state);
+    auto command = new_array_of<double, 2>({n, 4}, rec.command);
+    auto wrench = new_array_of<double, 2>({n, 4}, rec.wrench);
+    auto forces = new_array_of<double, 2>({n, 4}, rec.forces);
+    auto saturated = new_array_of<std::uint8_t, 1>({n}, rec.saturated);
+    fl::Outcome o;
+    {
+        nb::gil_scoped_release release;
+        o = fl::fly_pd(x0.data(), ref, c, k, st, rec);
+    }
+    return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated);
+}
+
+// N flights from the initial states X0 (N, 13), split over `threads`: (status (N,), steps (N,),
+// saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
+// state (N, steps + 1, 13) or None); after a flight ends its state is held.
+nb::tuple fly_pd_batch(In<2> X0, In<1> vehicle, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
+                       In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads) {
+    if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_pd_batch: X0 must have shape (N, 13)");
+    const fl::Vehicle c = flight_vehicle(vehicle);
+    const fl::PDGains k = flight_pd_gains(gains);
+    const fl::Settings st = flight_settings(settings);
+    const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
+    const std::size_t N = X0.shape(0), n = st.steps;
+    std::int64_t *status, *steps, *sat;
+    double *fin, *met, *hist = nullptr;
+    auto status_a = new_array_of<std::int64_t, 1>({N}, status);
+    auto steps_a = new_array_of<std::int64_t, 1>({N}, steps);
+    auto sat_a = new_array_of<std::int64_t, 1>({N}, sat);
+    auto fin_a = new_array_of<double, 2>({N, 13}, fin);
+    auto met_a = new_array_of<double, 2>({N, 9}, met);
+    nb::object hist_o = nb::none();
+    if (histories) hist_o = nb::cast(new_array_of<double, 3>({N, n + 1, 13}, hist));
+    const double* x = X0.data();
+    {
+        nb::gil_scoped_release release;
+        for_each_problem(N, threads, [&](std::size_t b) {
+            fl::Record rec;
+            if (hist) rec.state = hist + b * (n + 1) * fl::kState;
+            const fl::Outcome o = fl::fly_pd(x + b * fl::kState, ref, c, k, st, rec);
+            if (hist)
+                for (std::size_t i = o.steps + 1; i <= n; ++i)
+                    std::copy(o.final_state, o.final_state + fl::kState, rec.state + i * fl::kState);
+            status[b] = o.status;
+            steps[b] = static_cast<std::int64_t>(o.steps);
+            sat[b] = static_cast<std::int64_t>(o.saturation_count);
+            std::copy(o.final_state, o.final_state + fl::kState, fin + b * fl::kState);
+            std::copy(o.rms_error, o.rms_error + 3, met + 9 * b);
+            std::copy(o.max_error, o.max_error + 3, met + 9 * b + 3);
+            std::copy(o.max_error_time, o.max_error_time + 3, met + 9 * b + 6);
+        });
+    }
+    return nb::make_tuple(status_a, steps_a, sat_a, fin_a, met_a, hist_o);
+}
+
+// The reference rows (n, 18) at the times t (n,), evaluated here (kind 1 or 2).
+Out<2> flight_reference_rows(In<1> t, int ref_kind, In<1> helix, In<1> breaks, In<3> coef, double yaw) {
+    fl::Settings st;
+    In<2> none;
+    const fl::Reference ref = flight_reference(ref_kind, none, helix, breaks, coef, yaw, st);
+    if (ref.kind == fl::ReferenceKind::Sampled) throw std::invalid_argument("reference_rows: kind 1 or 2");
+    const std::size_t n = t.shape(0);
+    double* out;
+    auto out_a = new_array<2>({n, static_cast<std::size_t>(fl::kRef)}, out);
+    for (std::size_t i = 0; i < n; ++i) ref.row(i, t.data()[i], out + i * fl::kRef);
+    return out_a;
+}
+
+// Derivative (13,) of the rigid-body model and one RK4 step, for the tests.
+Out<1> flight_rhs(In<1> s, In<1> u, In<1> vehicle) {
+    if (s.shape(0) != 13 || u.shape(0) != 4) throw std::invalid_argument("flight_rhs: shapes (13,), (4,)");
+    const fl::Vehicle c = flight_vehicle(vehicle);
+    double* out;
+    auto out_a = new_array<1>({13}, out);
+    fl::rhs(s.data(), u.data(), c, out);
+    return out_a;
+}
+
+Out<1> flight_rk4(In<1> s, In<1> u, double h, int substeps, In<1> vehicle) {
+    if (s.shape(0) != 13 || u.shape(0) != 4) throw std::invalid_argument("flight_rk4: shapes (13,), (4,)");
+    const fl::Vehicle c = flight_vehicle(vehicle);
+    double* out;
+    auto out_a = new_array<1>({13}, out);
+    std::copy(s.data(), s.data() + 13, out);
+    for (int i = 0; i < substeps; ++i) fl::rk4_step(out, u.data(), h, c);
+    return out_a;
+}
+
+// ==== end flight ==========================================================================
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -150,4 +346,16 @@ NB_MODULE(_core, m) {
           "Values (N, D) of derivative k at the times t (N,) of a piecewise polynomial.");
     m.def("duration_gradient", &duration_gradient, "durations"_a, "coefficients"_a, "table"_a,
           "dE/dT (M,) of the optimal cost at fixed node derivatives.");
+    // ==== flight ====
+    m.def("fly_pd", &fly_pd, "x0"_a, "vehicle"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
+          "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop PD flight with its histories.");
+    m.def("fly_pd_batch", &fly_pd_batch, "x0"_a, "vehicle"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
+          "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1,
+          "N closed-loop PD flights from the initial states x0 (N, 13), split over threads.");
+    m.def("flight_reference_rows", &flight_reference_rows, "t"_a, "ref_kind"_a, "helix"_a, "breaks"_a,
+          "coefficients"_a, "yaw"_a, "Reference rows (n, 18) at the times t evaluated in the core.");
+    m.def("flight_rhs", &flight_rhs, "state"_a, "wrench"_a, "vehicle"_a, "The rigid-body model's derivative.");
+    m.def("flight_rk4", &flight_rk4, "state"_a, "wrench"_a, "h"_a, "substeps"_a, "vehicle"_a,
+          "RK4 steps of length h under a held wrench.");
+    // ==== end flight ====
 }

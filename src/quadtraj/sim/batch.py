@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ from ..vehicle.dynamics import (
 )
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
+from ._native import fly_batch, native_gains
 from ._setup import (
     STATUSES,
     FlightSettings,
@@ -54,6 +56,8 @@ class BatchSimulationResult:
         When each flight ended, s.
     rms_error_m, max_error_m, max_error_time_s : ndarray, shape (N, 3)
         Per vehicle and axis, over the valid part of each flight.
+    final_state : ndarray, shape (N, 13)
+        Each vehicle's last valid state.
     """
 
     time: np.ndarray
@@ -65,6 +69,7 @@ class BatchSimulationResult:
     rms_error_m: np.ndarray
     max_error_m: np.ndarray
     max_error_time_s: np.ndarray
+    final_state: np.ndarray | None = None
 
     @property
     def position(self) -> np.ndarray:
@@ -168,7 +173,8 @@ def _batch_verdict(s, r, plan: FlightSettings):
 def simulate_batch(controller: Controller, reference, params, initial_states, *, duration=None,
                    control_rate: float = 500.0, integration_step=None, after_end: str = "raise",
                    ground_height=None, max_position_error: float = 100.0,
-                   max_body_rate: float = 200.0) -> BatchSimulationResult:  # fmt: skip
+                   max_body_rate: float = 200.0, histories: bool = True,
+                   threads=None) -> BatchSimulationResult:  # fmt: skip
     """Fly ``N`` vehicles at once (vectorised over vehicles), e.g. for Monte-Carlo runs.
 
     Parameters
@@ -183,6 +189,13 @@ def simulate_batch(controller: Controller, reference, params, initial_states, *,
     duration, control_rate, integration_step, after_end, ground_height, \
 max_position_error, max_body_rate
         As in :func:`simulate`.
+    histories : bool, optional
+        Keep every state (default). False keeps only the metrics and the final states
+        (``state`` is None), for large batches; it needs a controller that flies in the
+        compiled core (the built-in :class:`~quadtraj.control.pd.PDController`) and one
+        ``VehicleParams`` for all.
+    threads : int, optional
+        Threads of the compiled loop (default: the machine's cores); at most 1024.
 
     Returns
     -------
@@ -198,6 +211,16 @@ max_position_error, max_body_rate
     c, act, veh, _ = _batch_consts(params, N)
     plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
+    gains = native_gains(controller)
+    if not isinstance(histories, bool):
+        raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
+    if gains is not None and isinstance(params, VehicleParams):
+        return _batch_native(gains, params, plan, X0, histories, _threads(threads, N))
+    if not histories:
+        raise InvalidInputError(
+            "`histories`=False needs the built-in PDController and one VehicleParams for all "
+            f"vehicles; got {type(controller).__name__} and {type(params).__name__}"
+        )
     out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
     statuses = np.array(STATUSES)[code]
     state = np.ascontiguousarray(out.transpose(2, 0, 1))
@@ -208,7 +231,29 @@ max_position_error, max_body_rate
         m = TrackingMetrics.from_errors(plan.time[:k], err)
         rms[i], mx[i], mxt[i] = m.rms_error_m, m.max_error_m, m.max_error_time_s
     return BatchSimulationResult(plan.time, state, plan.desired, sat_count, statuses,
-                                 plan.time[end_step], rms, mx, mxt)  # fmt: skip
+                                 plan.time[end_step], rms, mx, mxt, state[:, -1].copy())  # fmt: skip
+
+
+def _threads(threads, n: int) -> int:
+    if threads is None:
+        return max(1, min(os.cpu_count() or 1, n))
+    t = require_positive_int("threads", threads)
+    if t > 1024:
+        raise InvalidInputError(f"`threads` must be at most 1024; got {threads!r}")
+    return t
+
+
+#: Status names of the compiled loop's codes (0 completed, 4 crashed, else diverged).
+_NATIVE_STATUS = np.array(["completed", "diverged", "diverged", "diverged", "crashed", "diverged"])
+
+
+def _batch_native(gains, params, plan: FlightSettings, X0, histories: bool, threads: int):
+    """The compiled batch on the rows sampled in ``plan``."""
+    rows = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
+    code, steps, sat, final, met, state = fly_batch(gains, params, plan, X0, rows,
+                                                    histories=histories, threads=threads)  # fmt: skip
+    return BatchSimulationResult(plan.time, state, plan.desired, sat, _NATIVE_STATUS[code],
+                                 plan.time[steps], met[:, 0:3], met[:, 3:6], met[:, 6:9], final)  # fmt: skip
 
 
 def _loop_batch(controller, plan: FlightSettings, X0, c, act, veh):

@@ -21,6 +21,8 @@ from ..vehicle.dynamics import (
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
+from ._native import STATUS_REASONS, native_gains
+from ._native import fly as fly_native
 from ._setup import FlightSettings, TrackingMetrics, check_controller, check_params, flight_settings
 
 __all__ = ["SimulationResult", "simulate"]
@@ -196,19 +198,45 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
     plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
     x0 = _start_state(initial_state, plan.desired, params)
+    gains = native_gains(controller)
+    if gains is not None:
+        state, cmds, wrenches, forces, sats, status, message = _fly_native(gains, params, plan, x0)
+    else:
+        state, cmds, wrenches, forces, sats, status, message = _fly_python(
+            controller, params, plan, x0
+        )
+    n = cmds.shape[0]
+    time = plan.time[: n + 1]
+    desired = _head(plan.desired, n + 1)
+    metrics = TrackingMetrics.from_errors(time, desired.position - state[:, :3])
+    logger.debug("flight %s/%s: %s after %d steps", controller.name, params.name, status, n)
+    return SimulationResult(time, state, desired, cmds, wrenches, forces, sats, status, message,
+                            metrics, controller.name, params.name, plan.period, plan.step)  # fmt: skip
+
+
+def _fly_native(gains, params, plan: FlightSettings, x0):
+    """The compiled loop on the rows sampled in ``plan`` (the same arithmetic as the Python loop)."""
+    rows = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
+    code, n, state, cmds, wrenches, forces, sats = fly_native(gains, params, plan, x0, rows)
+    if code == 0:
+        status, message = "completed", "reached the end of the requested duration"
+    else:
+        status, reason = STATUS_REASONS[code]
+        reason = reason.format(max_position_error=plan.max_position_error,
+                               max_body_rate=plan.max_body_rate, ground_height=plan.ground_height)  # fmt: skip
+        message = f"{reason} at t={plan.time[n + 1]:.6g} s"
+    return state, cmds, wrenches, forces, sats, status, message
+
+
+def _fly_python(controller, params, plan: FlightSettings, x0):
+    """The Python loop, its histories as arrays."""
     states, cmds, wrenches, forces, sats, status, message = _loop_single(
         controller, params, plan, x0
     )
     n = len(cmds)
-    time = plan.time[: n + 1]
-    desired = _head(plan.desired, n + 1)
-    state = np.array(states)
-    metrics = TrackingMetrics.from_errors(time, desired.position - state[:, :3])
     as4 = lambda rows: np.array(rows, dtype=float).reshape(n, 4)  # noqa: E731
-    logger.debug("flight %s/%s: %s after %d steps", controller.name, params.name, status, n)
-    return SimulationResult(time, state, desired, as4(cmds), as4(wrenches), as4(forces),
-                            np.array(sats, dtype=bool), status, message, metrics,
-                            controller.name, params.name, plan.period, plan.step)  # fmt: skip
+    return (np.array(states), as4(cmds), as4(wrenches), as4(forces), np.array(sats, dtype=bool),
+            status, message)  # fmt: skip
 
 
 def _loop_single(controller, params, plan: FlightSettings, x0):

@@ -1,0 +1,342 @@
+// Closed-loop flight of one quadrotor: the Newton-Euler rigid body (world ENU, body FLU,
+// quaternion xyzw), the rotor mixer with clamped forces, classical RK4 under a zero-order
+// hold with substeps, the near-hover PD controller and three references (sampled rows,
+// the course helix, a piecewise polynomial). Every formula mirrors the NumPy
+// implementation operation by operation (quadtraj.vehicle.dynamics, quadtraj.control.pd,
+// quadtraj.references), so that without contracted multiply-adds the two agree bit for bit.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "quadtraj/evaluate.hpp"
+
+namespace quadtraj::flight {
+
+constexpr int kState = 13;
+constexpr int kRef = 18;  // p, v, a, j, s (3 each), yaw, yaw rate, yaw acceleration
+constexpr double kPi = 3.141592653589793;  // the double nearest pi (Python's math.pi)
+
+struct Vehicle {
+    double mass = 1.0, gravity = 9.81;
+    double J[9] = {}, Jinv[9] = {};
+    double mixer[4][4] = {};  // rotor forces from [thrust, M_x, M_y(, M_z)]
+    double alloc[4][4] = {};  // [thrust, M_x, M_y(, M_z)] from rotor forces
+    double fmin = 0.0, fmax = 1.0;
+    bool yaw_from_rotors = false;
+};
+
+struct PDGains {
+    double kp[3] = {}, kd[3] = {}, kp_att[3] = {}, kd_att[3] = {};
+    bool tilt_compensation = false;
+};
+
+inline double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+// ---- the rigid body -------------------------------------------------------------------
+
+inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) {
+    const double qx = s[6], qy = s[7], qz = s[8], qw = s[9];
+    const double w0 = s[10], w1 = s[11], w2 = s[12];
+    const double f = u[0] / c.mass;
+    d[0] = s[3];
+    d[1] = s[4];
+    d[2] = s[5];
+    d[3] = f * 2.0 * (qx * qz + qw * qy);
+    d[4] = f * 2.0 * (qy * qz - qw * qx);
+    d[5] = f * (1.0 - 2.0 * (qx * qx + qy * qy)) - c.gravity;
+    const double qc0 = qy * w2 - qz * w1, qc1 = qz * w0 - qx * w2, qc2 = qx * w1 - qy * w0;
+    d[6] = 0.5 * (qw * w0 + qc0);
+    d[7] = 0.5 * (qw * w1 + qc1);
+    d[8] = 0.5 * (qw * w2 + qc2);
+    d[9] = -0.5 * (qx * w0 + qy * w1 + qz * w2);
+    const double* J = c.J;
+    const double j0 = J[0] * w0 + J[1] * w1 + J[2] * w2;
+    const double j1 = J[3] * w0 + J[4] * w1 + J[5] * w2;
+    const double j2 = J[6] * w0 + J[7] * w1 + J[8] * w2;
+    const double m0 = u[1] - (w1 * j2 - w2 * j1);
+    const double m1 = u[2] - (w2 * j0 - w0 * j2);
+    const double m2 = u[3] - (w0 * j1 - w1 * j0);
+    const double* Ji = c.Jinv;
+    d[10] = Ji[0] * m0 + Ji[1] * m1 + Ji[2] * m2;
+    d[11] = Ji[3] * m0 + Ji[4] * m1 + Ji[5] * m2;
+    d[12] = Ji[6] * m0 + Ji[7] * m1 + Ji[8] * m2;
+}
+
+// One RK4 step of length h with the wrench u held, then the quaternion renormalised.
+// Returns false when the quaternion norm is zero (the state is left unnormalised).
+inline bool rk4_step(double* s, const double* u, double h, const Vehicle& c) {
+    double k1[kState], k2[kState], k3[kState], k4[kState], y[kState];
+    const double hh = 0.5 * h;
+    rhs(s, u, c, k1);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k1[i];
+    rhs(y, u, c, k2);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k2[i];
+    rhs(y, u, c, k3);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + h * k3[i];
+    rhs(y, u, c, k4);
+    const double h6 = h / 6.0;
+    for (int i = 0; i < kState; ++i) s[i] = s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    const double n = std::sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9]);
+    if (n == 0.0) return false;
+    for (int i = 6; i < 10; ++i) s[i] = s[i] / n;
+    return true;
+}
+
+// Rotor forces for a commanded wrench, clamped, and the wrench they apply; true if clamped.
+inline bool actuate(const double* cmd, const Vehicle& c, double* forces, double* wrench) {
+    const int n_in = c.yaw_from_rotors ? 4 : 3;
+    bool sat = false;
+    for (int i = 0; i < 4; ++i) {
+        double raw = c.mixer[i][0] * cmd[0];
+        for (int j = 1; j < n_in; ++j) raw = raw + c.mixer[i][j] * cmd[j];
+        forces[i] = clip(raw, c.fmin, c.fmax);
+        sat = sat || (raw != forces[i]);
+    }
+    for (int i = 0; i < n_in; ++i) {
+        double w = c.alloc[i][0] * forces[0];
+        for (int j = 1; j < 4; ++j) w = w + c.alloc[i][j] * forces[j];
+        wrench[i] = w;
+    }
+    if (!c.yaw_from_rotors) wrench[3] = cmd[3];
+    return sat;
+}
+
+// ---- the controller -------------------------------------------------------------------
+
+inline void quat_to_matrix(double qx, double qy, double qz, double qw, double* R) {
+    const double xx = qx * qx, yy = qy * qy, zz = qz * qz;
+    const double xy = qx * qy, xz = qx * qz, yz = qy * qz;
+    const double wx = qw * qx, wy = qw * qy, wz = qw * qz;
+    R[0] = 1.0 - 2.0 * (yy + zz);
+    R[1] = 2.0 * (xy - wz);
+    R[2] = 2.0 * (xz + wy);
+    R[3] = 2.0 * (xy + wz);
+    R[4] = 1.0 - 2.0 * (xx + zz);
+    R[5] = 2.0 * (yz - wx);
+    R[6] = 2.0 * (xz - wy);
+    R[7] = 2.0 * (yz + wx);
+    R[8] = 1.0 - 2.0 * (xx + yy);
+}
+
+// The paper's near-hover PD controller (its equations 5-8): commanded [thrust, M_x, M_y, M_z].
+inline void pd_command(const double* s, const double* r, const Vehicle& c, const PDGains& k,
+                       double* cmd) {
+    double a[3];
+    for (int i = 0; i < 3; ++i) a[i] = r[6 + i] + k.kd[i] * (r[3 + i] - s[3 + i]) + k.kp[i] * (r[i] - s[i]);
+    const double g = c.gravity, psi_t = r[15];
+    const double cp = std::cos(psi_t), sp = std::sin(psi_t);
+    const double phi_d = (a[0] * sp - a[1] * cp) / g;
+    const double theta_d = (a[0] * cp + a[1] * sp) / g;
+    double R[9];
+    quat_to_matrix(s[6], s[7], s[8], s[9], R);
+    const double phi = std::asin(clip(R[7], -1.0, 1.0));
+    const double theta = std::atan2(-R[6], R[8]);
+    const double psi = std::atan2(-R[1], R[4]);
+    const double d_psi = psi_t - psi;
+    const double e_psi = std::atan2(std::sin(d_psi), std::cos(d_psi));
+    double u1 = c.mass * (g + a[2]);
+    if (k.tilt_compensation) u1 = u1 / clip(R[8], 0.2, 1.0);
+    const double u2[3] = {k.kp_att[0] * (phi_d - phi) + k.kd_att[0] * (0.0 - s[10]),
+                          k.kp_att[1] * (theta_d - theta) + k.kd_att[1] * (0.0 - s[11]),
+                          k.kp_att[2] * e_psi + k.kd_att[2] * (r[16] - s[12])};
+    const double* J = c.J;
+    cmd[0] = u1;
+    cmd[1] = J[0] * u2[0] + J[1] * u2[1] + J[2] * u2[2];
+    cmd[2] = J[3] * u2[0] + J[4] * u2[1] + J[5] * u2[2];
+    cmd[3] = J[6] * u2[0] + J[7] * u2[1] + J[8] * u2[2];
+}
+
+// ---- references -----------------------------------------------------------------------
+
+// The course helix: x + i y = R exp(i theta), z = H s, theta = 2 pi n s, s the rest-to-rest
+// quintic of t / T; yaw zero. Times are clamped to [0, T].
+struct Helix {
+    double radius = 5.0, height = 2.5, duration = 12.0, turns = 1.0;
+
+    void row(double t, double* r) const {
+        const double T = duration;
+        t = clip(t, 0.0, T);
+        const double tau = t / T, t2 = tau * tau;
+        double s[5] = {t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2), 30.0 * t2 * (1.0 - 2.0 * tau + t2),
+                       60.0 * tau - 180.0 * t2 + 120.0 * t2 * tau, 60.0 - 360.0 * tau + 360.0 * t2,
+                       -360.0 + 720.0 * tau};
+        for (int k = 1; k < 5; ++k) s[k] = s[k] / std::pow(T, static_cast<double>(k));
+        const double two_pi_n = 2.0 * kPi * turns;
+        double th[5];
+        for (int k = 0; k < 5; ++k) th[k] = two_pi_n * s[k];
+        const double w1 = th[1], w2 = th[2], w3 = th[3], w4 = th[4];
+        // P_k with d^k/dt^k exp(i theta) = P_k exp(i theta) (real, imaginary parts)
+        const double w1sq = w1 * w1;
+        const double P[5][2] = {
+            {1.0, 0.0},
+            {0.0, w1},
+            {-w1sq, w2},
+            {-(3.0 * w1 * w2), w3 - std::pow(w1, 3.0)},
+            {-(4.0 * w1 * w3) - 3.0 * (w2 * w2) + std::pow(w1, 4.0), w4 - 6.0 * w1sq * w2},
+        };
+        const double zr = radius * std::cos(th[0]), zi = radius * std::sin(th[0]);
+        for (int k = 0; k < 5; ++k) {
+            r[3 * k] = P[k][0] * zr - P[k][1] * zi;
+            r[3 * k + 1] = P[k][0] * zi + P[k][1] * zr;
+            r[3 * k + 2] = height * s[k];
+        }
+        r[15] = r[16] = r[17] = 0.0;
+    }
+};
+
+// A piecewise polynomial in ascending powers of local time (coefficients (M, K, D), D = 3
+// with a constant yaw or D = 4 with yaw as the fourth axis), held outside its range.
+struct Polynomial {
+    const double* breaks = nullptr;
+    std::size_t pieces = 0;
+    const double* coef = nullptr;
+    int K = 1, D = 3;
+    double yaw = 0.0;
+
+    void row(double t, double* r) const {
+        double v[4];
+        for (int k = 0; k < 5; ++k) {
+            evaluate_piecewise(breaks, pieces, coef, K, D, &t, 1, k, true, v);
+            for (int d = 0; d < 3; ++d) r[3 * k + d] = v[d];
+            if (D == 4 && k < 3) r[15 + k] = v[3];
+        }
+        if (D != 4) {
+            r[15] = yaw;
+            r[16] = r[17] = 0.0;
+        }
+    }
+};
+
+enum class ReferenceKind { Sampled, Helix, Polynomial };
+
+// What to track: rows (n + 1, 18) sampled at the control instants, or a reference evaluated here.
+struct Reference {
+    ReferenceKind kind = ReferenceKind::Sampled;
+    const double* rows = nullptr;
+    Helix helix;
+    Polynomial polynomial;
+
+    void row(std::size_t k, double t, double* r) const {
+        switch (kind) {
+            case ReferenceKind::Sampled:
+                std::copy(rows + k * kRef, rows + (k + 1) * kRef, r);
+                break;
+            case ReferenceKind::Helix:
+                helix.row(t, r);
+                break;
+            case ReferenceKind::Polynomial:
+                polynomial.row(t, r);
+                break;
+        }
+    }
+};
+
+// ---- one flight -----------------------------------------------------------------------
+
+// How a flight ended; the codes are shared with quadtraj.sim.
+enum Status : int {
+    Completed = 0,
+    NotFinite = 1,
+    PositionError = 2,
+    BodyRate = 3,
+    Crashed = 4,
+    ZeroQuaternion = 5,
+};
+
+struct Settings {
+    double t0 = 0.0, period = 0.002;
+    int substeps = 1;
+    std::size_t steps = 0;  // control periods
+    double max_position_error = 100.0, max_body_rate = 200.0;
+    bool has_ground = false;
+    double ground_height = 0.0;
+};
+
+// The verdict on a state against the reference row r at the same instant.
+inline int verdict(const double* s, const double* r, const Settings& st) {
+    for (int i = 0; i < kState; ++i)
+        if (!std::isfinite(s[i])) return NotFinite;
+    const double ex = s[0] - r[0], ey = s[1] - r[1], ez = s[2] - r[2];
+    if (ex * ex + ey * ey + ez * ez > st.max_position_error * st.max_position_error) return PositionError;
+    if (s[10] * s[10] + s[11] * s[11] + s[12] * s[12] > st.max_body_rate * st.max_body_rate) return BodyRate;
+    if (st.has_ground && s[2] < st.ground_height) return Crashed;
+    return Completed;
+}
+
+// Histories of one flight; any pointer may be null (not recorded). Sizes: state
+// (steps + 1, 13), command, wrench, forces (steps, 4), saturated (steps,), error
+// (steps + 1, 3) the reference minus the actual position.
+struct Record {
+    double* state = nullptr;
+    double* command = nullptr;
+    double* wrench = nullptr;
+    double* forces = nullptr;
+    std::uint8_t* saturated = nullptr;
+    double* error = nullptr;
+};
+
+struct Outcome {
+    int status = Completed;
+    std::size_t steps = 0;  // control periods flown with a valid state
+    std::size_t saturation_count = 0;
+    double final_state[kState] = {};
+    double rms_error[3] = {}, max_error[3] = {}, max_error_time[3] = {};
+};
+
+// Fly the PD controller from x0 for st.steps control periods; stops at the first invalid state.
+inline Outcome fly_pd(const double* x0, const Reference& ref, const Vehicle& c, const PDGains& k,
+                      const Settings& st, const Record& rec) {
+    Outcome out;
+    double s[kState], next[kState], r[kRef], r_next[kRef], cmd[4], f[4], w[4];
+    std::copy(x0, x0 + kState, s);
+    double sum2[3] = {0.0, 0.0, 0.0};
+    auto track = [&](std::size_t i, const double* row, const double* x) {
+        const double t = st.t0 + st.period * static_cast<double>(i);
+        for (int d = 0; d < 3; ++d) {
+            const double e = row[d] - x[d], a = std::fabs(e);
+            if (rec.error) rec.error[3 * i + d] = e;
+            sum2[d] += e * e;
+            if (i == 0 || a > out.max_error[d]) {
+                out.max_error[d] = a;
+                out.max_error_time[d] = t;
+            }
+        }
+    };
+    if (rec.state) std::copy(s, s + kState, rec.state);
+    ref.row(0, st.t0, r);
+    track(0, r, s);
+    const double h = st.period / st.substeps;
+    for (std::size_t i = 0; i < st.steps; ++i) {
+        pd_command(s, r, c, k, cmd);
+        const bool sat = actuate(cmd, c, f, w);
+        std::copy(s, s + kState, next);
+        int code = Completed;
+        for (int j = 0; j < st.substeps && code == Completed; ++j)
+            if (!rk4_step(next, w, h, c)) code = ZeroQuaternion;
+        ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), r_next);
+        if (code == Completed) code = verdict(next, r_next, st);
+        if (code != Completed) {
+            out.status = code;
+            break;
+        }
+        if (rec.command) std::copy(cmd, cmd + 4, rec.command + 4 * i);
+        if (rec.wrench) std::copy(w, w + 4, rec.wrench + 4 * i);
+        if (rec.forces) std::copy(f, f + 4, rec.forces + 4 * i);
+        if (rec.saturated) rec.saturated[i] = sat ? 1 : 0;
+        if (rec.state) std::copy(next, next + kState, rec.state + kState * (i + 1));
+        out.saturation_count += sat ? 1 : 0;
+        std::copy(next, next + kState, s);
+        std::copy(r_next, r_next + kRef, r);
+        out.steps = i + 1;
+        track(i + 1, r, s);
+    }
+    std::copy(s, s + kState, out.final_state);
+    for (int d = 0; d < 3; ++d) out.rms_error[d] = std::sqrt(sum2[d] / static_cast<double>(out.steps + 1));
+    return out;
+}
+
+}  // namespace quadtraj::flight

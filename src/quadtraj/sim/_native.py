@@ -1,0 +1,98 @@
+"""The compiled flight loop: which flights it can fly, and its flat-array interface.
+
+The built-in :class:`~quadtraj.control.pd.PDController` (exactly that class) flies in
+the compiled core, one whole flight per call; any other controller runs in the Python
+loop of :mod:`.single` or :mod:`.batch`. The compiled loop computes the same operations in
+the same order as the Python loop, so the states agree bit for bit (checked in the tests).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _core
+from ..control.pd import PDController
+from ..polynomial import PiecewisePolynomial
+from ..references import HelixReference, PolynomialReference
+from ..vehicle.params import VehicleParams
+from ._setup import FlightSettings
+
+__all__ = ["STATUS_REASONS", "native_gains", "reference_spec", "settings_array", "vehicle_array"]
+
+#: (status, reason) per status code of the compiled loop (0 is "completed").
+STATUS_REASONS = {
+    1: ("diverged", "the state is not finite"),
+    2: ("diverged", "position error exceeds max_position_error={max_position_error} m"),
+    3: ("diverged", "body rate exceeds max_body_rate={max_body_rate} rad/s"),
+    4: ("crashed", "altitude below ground_height={ground_height} m"),
+    5: ("diverged", "numerical failure: float division by zero"),
+}
+
+_EMPTY_ROWS = np.zeros((0, 18))
+_EMPTY_HELIX = np.zeros(4)
+_EMPTY_BREAKS = np.zeros(2)
+_EMPTY_COEF = np.zeros((1, 1, 3))
+
+
+def native_gains(controller) -> np.ndarray | None:
+    """PD gains as a (13,) array when ``controller`` flies natively, else None."""
+    if type(controller) is not PDController:
+        return None
+    g = controller.gains
+    return np.array([*g.kp_position, *g.kd_position, *g.kp_attitude, *g.kd_attitude,
+                     float(controller.tilt_compensation)])  # fmt: skip
+
+
+def vehicle_array(params: VehicleParams) -> np.ndarray:
+    """The vehicle as a (55,) array (see cpp/bindings.cpp)."""
+    mixer, alloc = np.zeros((4, 4)), np.zeros((4, 4))
+    mixer[:, : params.mixer.shape[1]] = params.mixer
+    alloc[: params.allocation.shape[0]] = params.allocation
+    return np.concatenate([[params.mass, params.gravity], params.inertia.ravel(),
+                           params.inertia_inv.ravel(), mixer.ravel(), alloc.ravel(),
+                           [params.rotor_force_min, params.rotor_force_max,
+                            float(params.yaw_from_rotors)]])  # fmt: skip
+
+
+def settings_array(plan: FlightSettings) -> np.ndarray:
+    """The flight settings as an (8,) array."""
+    ground = plan.ground_height
+    return np.array([plan.time[0], plan.period, plan.substeps, plan.time.size - 1,
+                     plan.max_position_error, plan.max_body_rate, float(ground is not None),
+                     0.0 if ground is None else ground])  # fmt: skip
+
+
+def reference_spec(reference, plan: FlightSettings) -> tuple:
+    """Arguments ``(kind, rows, helix, breaks, coefficients, yaw)`` of the compiled loop.
+
+    The helix and polynomial references are evaluated in the core when the flight
+    stays inside their time range; otherwise (and for other references) the rows
+    sampled in ``plan`` are passed.
+    """
+    t_end = plan.time[-1]
+    sampled = (0, np.ascontiguousarray(plan.ref_rows), _EMPTY_HELIX, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
+    if isinstance(reference, HelixReference) and t_end <= reference.duration:
+        h = np.array([reference.radius, reference.height, reference.duration, reference.turns])
+        return (1, _EMPTY_ROWS, h, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
+    if isinstance(reference, PiecewisePolynomial):
+        reference = PolynomialReference(reference)
+    if (isinstance(reference, PolynomialReference) and not isinstance(reference.yaw, PiecewisePolynomial)
+            and t_end <= reference.end_time):  # fmt: skip
+        tr = reference.trajectory
+        return (2, _EMPTY_ROWS, _EMPTY_HELIX, np.ascontiguousarray(tr.breaks),
+                np.ascontiguousarray(tr.coefficients), float(reference.yaw))
+    return sampled
+
+
+def fly(gains: np.ndarray, params: VehicleParams, plan: FlightSettings, x0: np.ndarray, ref: tuple):
+    """One compiled flight: (status code, steps, state, command, wrench, forces, saturated)."""
+    code, n, _, state, cmd, wrench, forces, sat = _core.fly_pd(
+        np.ascontiguousarray(x0, dtype=float), vehicle_array(params), gains, settings_array(plan), *ref
+    )
+    return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
+
+
+def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int):
+    """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states)."""
+    return _core.fly_pd_batch(np.ascontiguousarray(X0, dtype=float), vehicle_array(params), gains,
+                              settings_array(plan), *ref, histories, threads)  # fmt: skip
