@@ -1,0 +1,232 @@
+"""The compiled flight loop against a NumPy model written out here and against the Python loop."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from quadtraj import _core
+from quadtraj.control.pd import PDController, PDGains
+from quadtraj.errors import InvalidInputError
+from quadtraj.polynomial import PiecewisePolynomial
+from quadtraj.references import HelixReference, PolynomialReference
+from quadtraj.sim import _native, perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim._setup import flight_settings
+from quadtraj.vehicle.dynamics import hover_state
+from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
+
+P = PAPER_VEHICLE
+HELIX = HelixReference()
+
+
+# ---- a pure-NumPy reference of the model, written independently of quadtraj ----------
+
+
+def _rotation(q):
+    """Rotation of a quaternion xyzw as I + 2 w [v]x + 2 [v]x^2 (the model's form off the unit sphere)."""
+    v, w = q[:3], q[3]
+    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + 2.0 * w * vx + 2.0 * vx @ vx
+
+
+def _hamilton(a, b):
+    av, aw, bv, bw = a[:3], a[3], b[:3], b[3]
+    return np.concatenate([aw * bv + bw * av + np.cross(av, bv), [aw * bw - av @ bv]])
+
+
+def _model(x, u, params):
+    """Newton-Euler: p' = v, m v' = T R e3 - m g e3, q' = q (x) (w, 0) / 2, J w' = M - w x J w."""
+    q, w = x[6:10], x[10:13]
+    J = params.inertia
+    acc = u[0] / params.mass * _rotation(q)[:, 2] - np.array([0.0, 0.0, params.gravity])
+    dq = 0.5 * _hamilton(q, np.concatenate([w, [0.0]]))
+    dw = np.linalg.solve(J, u[1:] - np.cross(w, J @ w))
+    return np.concatenate([x[3:6], acc, dq, dw])
+
+
+def _rk4(x, u, h, params):
+    k1 = _model(x, u, params)
+    k2 = _model(x + h / 2 * k1, u, params)
+    k3 = _model(x + h / 2 * k2, u, params)
+    k4 = _model(x + h * k3, u, params)
+    y = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    y[6:10] /= np.linalg.norm(y[6:10])
+    return y
+
+
+def _random_states(rng, n):
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return np.column_stack([rng.normal(0, 3, (n, 3)), rng.normal(0, 3, (n, 3)), q,
+                            rng.normal(0, 5, (n, 3))])  # fmt: skip
+
+
+def _random_inputs(rng, n):
+    return np.column_stack([rng.uniform(0, 4, n), rng.normal(0, 0.01, (n, 3))])
+
+
+@pytest.mark.parametrize("params", [P, CRAZYFLIE_2], ids=lambda p: p.name)
+def test_native_model_matches_numpy_reference_on_random_states(params):
+    rng = np.random.default_rng(8)
+    X, U = _random_states(rng, 200), _random_inputs(rng, 200)
+    veh = _native.vehicle_array(params)
+    for x, u in zip(X, U, strict=True):
+        ref = _model(x, u, params)
+        got = _core.flight_rhs(x, u, veh)
+        assert np.all(np.abs(got - ref) <= 1e-12 * (1.0 + np.abs(ref)))
+        step = _core.flight_rk4(x, u, 1e-3, 1, veh)
+        assert np.max(np.abs(step - _rk4(x, u, 1e-3, params))) < 1e-12
+
+
+def test_native_rk4_converges_at_fourth_order():
+    rng = np.random.default_rng(3)
+    x, u = _random_states(rng, 1)[0], np.array([2.0, 1e-4, -2e-4, 5e-5])
+    veh = _native.vehicle_array(P)
+    def run(m):
+        return _core.flight_rk4(x, u, 0.2 / m, m, veh)
+    best = run(512)
+    errs = np.array([np.max(np.abs(run(m) - best)) for m in (8, 16, 32)])
+    orders = np.log2(errs[:-1] / errs[1:])
+    assert np.all((orders > 3.7) & (orders < 4.3)), orders
+
+
+# ---- the compiled loop against the Python loop ----------------------------------------
+
+
+@dataclass(frozen=True)
+class _InPython:
+    """The same PD controller seen as a user-defined one: flies in the Python loop."""
+
+    inner: PDController
+    name: str = "pd (Python loop)"
+
+    def command(self, state, reference, vehicle, xp):
+        return self.inner.command(state, reference, vehicle, xp)
+
+
+def _assert_same_flight(ctl, reference, params, **kw):
+    native = simulate(ctl, reference, params, **kw)
+    python = simulate(_InPython(ctl), reference, params, **kw)
+    for name in ("time", "state", "command", "wrench", "rotor_forces", "saturated"):
+        assert np.array_equal(getattr(native, name), getattr(python, name)), name
+    assert (native.status, native.message) == (python.status, python.message)
+    return native
+
+
+def test_paper_helix_is_reproduced_bit_for_bit():
+    res = _assert_same_flight(PDController(), HELIX, P)
+    assert res.status == "completed" and res.state.shape == (6001, 13)
+    assert np.allclose(res.max_error_m, [0.178, 0.091, 0.271], atol=5e-4)
+
+
+def _yawing_polynomial():
+    """Four axes (x, y, z, yaw), two cubic pieces."""
+    rng = np.random.default_rng(5)
+    return PiecewisePolynomial([0.0, 1.0, 2.0], 0.3 * rng.normal(size=(2, 4, 4)))
+
+
+@pytest.mark.parametrize(
+    "ctl, reference, params, kw",
+    [
+        (PDController(tilt_compensation=True), HELIX, P, {"control_rate": 200.0}),
+        (PDController(), _yawing_polynomial(), CRAZYFLIE_2, {"integration_step": 0.0005}),
+        (PDController(PDGains(kp_position=2.0)), HELIX, P,
+         {"duration": 14.0, "after_end": "hold", "control_rate": 100.0}),
+    ],
+    ids=["tilt", "crazyflie-yaw-substeps", "hold-after-end"],
+)  # fmt: skip
+def test_native_flights_equal_the_python_loop(ctl, reference, params, kw):
+    _assert_same_flight(ctl, reference, params, **kw)
+
+
+def test_failed_flights_have_the_same_status_and_message():
+    wild = PDController(PDGains(kp_attitude=(3e4, 3e4, 3e4), kd_attitude=(300.0, 300.0, 300.0)))
+    res = _assert_same_flight(wild, HELIX, P, control_rate=50.0)
+    assert res.status == "diverged" and res.saturation_count > 0
+    low = PiecewisePolynomial([0.0, 3.0], np.array([[[0.0, 0.0, -1.0]]]))
+    res = _assert_same_flight(PDController(), low, P, initial_state=hover_state((0, 0, 0.5)),
+                              ground_height=0.0)  # fmt: skip
+    assert res.status == "crashed" and "ground_height=0.0" in res.message
+    x0 = hover_state((5.5, 0.0, 0.0))
+    res = _assert_same_flight(PDController(), HELIX, P, initial_state=x0, max_position_error=0.45)
+    assert res.status == "diverged" and "max_position_error" in res.message
+    assert res.command.shape == (0, 4)
+
+
+# ---- references evaluated in the core -------------------------------------------------
+
+
+def test_native_helix_and_polynomial_rows_match_python_sampling():
+    t = np.linspace(0.0, 12.0, 1201)
+    args = (np.zeros(2), np.zeros((1, 1, 3)), 0.0)
+    rows = _core.flight_reference_rows(t, 1, np.array([5.0, 2.5, 12.0, 1.0]), *args)
+    want = HELIX.sample(t).stacked()
+    assert np.max(np.abs(rows - want)) <= 1e-12 * max(1.0, np.abs(want).max())
+    for poly, yaw in ((_yawing_polynomial(), None), (_yawing_polynomial().select([0, 1, 2]), 0.7)):
+        ref = PolynomialReference(poly, yaw)
+        tt = np.linspace(0.0, 2.0, 301)
+        got = _core.flight_reference_rows(tt, 2, np.zeros(4), np.ascontiguousarray(poly.breaks),
+                                          np.ascontiguousarray(poly.coefficients), yaw or 0.0)  # fmt: skip
+        assert np.max(np.abs(got - ref.sample(tt).stacked())) < 1e-12
+
+
+def test_flight_on_the_native_helix_matches_the_sampled_rows():
+    plan = flight_settings(HELIX, None, 500.0, None, "raise", None, 100.0, 200.0)
+    x0 = simulate(PDController(), HELIX, P, duration=0.002).state[0]
+    gains = _native.native_gains(PDController())
+    spec = _native.reference_spec(HELIX, plan)
+    assert spec[0] == 1
+    got = _native.fly(gains, P, plan, x0, spec)
+    want = simulate(PDController(), HELIX, P)
+    assert got[0] == 0 and got[1] == 6000
+    assert np.max(np.abs(got[2] - want.state)) < 1e-12
+
+
+# ---- batches --------------------------------------------------------------------------
+
+
+def test_native_batch_equals_single_flights_and_metrics_only_agrees():
+    X = perturbed_initial_states(HELIX, P, 5, position_std=0.05, velocity_std=0.1,
+                                 attitude_std=0.05, seed=2)  # fmt: skip
+    X[3, 0] += 1.0
+    kw = {"control_rate": 100.0, "duration": 3.0, "max_position_error": 0.55}
+    full = simulate_batch(PDController(), HELIX, P, X, threads=2, **kw)
+    lean = simulate_batch(PDController(), HELIX, P, X, histories=False, threads=1, **kw)
+    assert lean.state is None
+    for i in range(5):
+        one = simulate(PDController(), HELIX, P, initial_state=X[i], **kw)
+        k = one.state.shape[0]
+        assert np.array_equal(full.state[i, :k], one.state)
+        assert np.all(full.state[i, k:] == one.state[-1])
+        assert full.status[i] == one.status and full.saturation_count[i] == one.saturation_count
+        assert full.end_time[i] == one.time[-1]
+        for res in (full, lean):
+            assert np.array_equal(res.final_state[i], one.state[-1])
+            assert np.allclose(res.rms_error_m[i], one.rms_error_m, rtol=1e-12, atol=0)
+            assert np.array_equal(res.max_error_m[i], one.max_error_m)
+            assert np.array_equal(res.max_error_time_s[i], one.metrics.max_error_time_s)
+    assert list(full.status) == ["completed"] * 3 + ["diverged", "completed"]
+
+
+def test_ten_thousand_flights_metrics_only():
+    n = 10_000
+    X = perturbed_initial_states(HELIX, P, n, position_std=0.05, velocity_std=0.05, seed=4)
+    kw = {"control_rate": 100.0, "duration": 0.5}
+    res = simulate_batch(PDController(), HELIX, P, X, histories=False, **kw)
+    assert res.state is None and res.final_state.shape == (n, 13)
+    assert np.all(res.status == "completed") and np.all(np.isfinite(res.rms_error_m))
+    for i in (0, 4321, n - 1):
+        one = simulate(PDController(), HELIX, P, initial_state=X[i], **kw)
+        assert np.array_equal(res.final_state[i], one.state[-1])
+        assert np.array_equal(res.max_error_m[i], one.max_error_m)
+
+
+def test_bad_batch_options_raise():
+    X = perturbed_initial_states(HELIX, P, 2, seed=1)
+    with pytest.raises(InvalidInputError, match="histories"):
+        simulate_batch(_InPython(PDController()), HELIX, P, X, histories=False, duration=0.1)
+    with pytest.raises(InvalidInputError, match="histories"):
+        simulate_batch(PDController(), HELIX, P, X, histories="no", duration=0.1)
+    for bad in (0, 2000, 1.5):
+        with pytest.raises(InvalidInputError, match="threads"):
+            simulate_batch(PDController(), HELIX, P, X, threads=bad, duration=0.1)
