@@ -20,6 +20,13 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   comparable case), and with the paper's PD controller on the paper's vehicle.
 - quadtraj batch: ``simulate_batch`` flying 100 helix flights at once (initial
   positions scattered with 5 cm standard deviation, seed 2024).
+- native vs Python loop: the built-in PD controller flies in the compiled core; the same
+  controller wrapped as a user-defined one flies in the Python loop (what any Python
+  controller costs). ``core call`` is the compiled flight alone (one call, the helix
+  evaluated in the core, no Python setup or result assembly). The batch rows compare the
+  compiled batch (``threads`` threads, with histories and metrics only) with the NumPy
+  batch of the wrapped controller. The column ``Python/ours`` is the time per flight of
+  the Python loop (single or batch) over the row's.
 
 Times are medians over repeats, wall clock, garbage collector off while timing. This
 is a script, not a test: it prints a table and never asserts on a time.
@@ -33,6 +40,7 @@ import importlib.metadata
 import platform
 import statistics
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,7 +48,8 @@ from quadtraj.control.geometric import GeometricController
 from quadtraj.control.pd import PDController
 from quadtraj.io.rotorpy_adapter import RotorPyTrajectory
 from quadtraj.references import HelixReference
-from quadtraj.sim import perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim import _native, perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim._setup import flight_settings
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
 
 RATE = 500.0
@@ -105,6 +114,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="repeats of each quadtraj case")
     ap.add_argument("--peer-repeat", type=int, default=3, help="repeats of each RotorPy case")
     ap.add_argument("--batch", type=int, default=100, help="vehicles in the batch case")
+    ap.add_argument("--threads", type=int, default=2, help="threads of the compiled batch")
     args = ap.parse_args()
 
     helix = HelixReference()
@@ -120,13 +130,47 @@ def main() -> None:
     pd = lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE)  # noqa: E731
     t_pd, res = _timed(pd, args.repeat)
     rows.append(("quadtraj PD (paper), paper vehicle", t_pd, 1, res.max_error_m))
+    py = lambda: simulate(_InPython(PDController()), helix, PAPER_VEHICLE, control_rate=RATE)  # noqa: E731
+    t_py, res = _timed(py, max(1, args.repeat // 2))
+    rows.append(("quadtraj PD, Python loop", t_py, 1, res.max_error_m))
+    t_core, out = _timed(_core_call(helix), args.repeat * 10)
+    rows.append(("quadtraj PD, core call", t_core, 1, out))
     X = perturbed_initial_states(helix, PAPER_VEHICLE, args.batch, position_std=0.05, seed=SEED)
-    for name, ctl in (("PD (paper)", PDController()), ("geometric", GeometricController())):
-        batch = lambda ctl=ctl: simulate_batch(ctl, helix, PAPER_VEHICLE, X, control_rate=RATE)  # noqa: E731
+    cases = (("PD native", PDController(), True), ("PD native metrics", PDController(), False),
+             ("PD Python loop", _InPython(PDController()), True),
+             ("geometric", GeometricController(), True))  # fmt: skip
+    for name, ctl, keep in cases:
+        batch = lambda ctl=ctl, keep=keep: simulate_batch(  # noqa: E731
+            ctl, helix, PAPER_VEHICLE, X, control_rate=RATE, histories=keep, threads=args.threads)
         t_b, res = _timed(batch, max(1, args.repeat // 2))
         rows.append((f"quadtraj batch {name} x{args.batch}", t_b, args.batch,
                      res.max_error_m.max(axis=0)))  # fmt: skip
     _print(rows, run_rp is not None, reason, adapter_s, args)
+
+
+@dataclass(frozen=True)
+class _InPython:
+    """The paper's PD controller as a user-defined controller (flies in the Python loop)."""
+
+    inner: PDController
+    name: str = "pd (Python)"
+
+    def command(self, state, reference, vehicle, xp):
+        return self.inner.command(state, reference, vehicle, xp)
+
+
+def _core_call(helix: HelixReference):
+    """The compiled flight alone: returns a function giving the max |error| per axis."""
+    plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
+    x0 = simulate(PDController(), helix, PAPER_VEHICLE, duration=1 / RATE).state[0]
+    gains, spec = _native.native_gains(PDController()), _native.reference_spec(helix, plan)
+    X0 = x0[None, :]
+
+    def run():
+        out = _native.fly_batch(gains, PAPER_VEHICLE, plan, X0, spec, histories=False, threads=1)
+        return out[4][0, 3:6]
+
+    return run
 
 
 def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
@@ -140,14 +184,18 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
     if not have_peer:
         print(f"RotorPy skipped: {reason}")
     ref = rows[0][1] if have_peer else None
-    head = f"{'case':<40} {'median s':>9} {'s/flight':>9} {'RotorPy/ours':>13} {'max |e| x, y, z (m)':>30}"
+    py = {name.startswith("quadtraj batch"): t / n for name, t, n, _ in rows if "Python loop" in name}
+    head = (f"{'case':<40} {'median s':>9} {'ms/flight':>10} {'RotorPy/ours':>13} {'Python/ours':>12} "
+            f"{'max |e| x, y, z (m)':>30}")
     print(head)
     print("-" * len(head))
     for name, t, n, err in rows:
         per = t / n
         ratio = f"{ref / per:13.1f}" if ref is not None else f"{'-':>13}"
+        base = py.get(name.startswith("quadtraj batch")) if name.startswith("quadtraj") else None
+        vs_py = f"{base / per:12.1f}" if base is not None else f"{'-':>12}"
         errs = ", ".join(f"{e:.2e}" for e in err)
-        print(f"{name:<40} {t:9.3f} {per:9.4f} {ratio} {errs:>30}")
+        print(f"{name:<40} {t:9.4f} {1e3 * per:10.3f} {ratio} {vs_py} {errs:>30}")
     if have_peer:
         print(f"RotorPy's time includes {adapter_s:.3f} s in the quadtraj trajectory adapter "
               f"(6001 update calls); without it RotorPy/ours (geometric) = "
