@@ -131,7 +131,8 @@ Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {
 // ==== flight (closed-loop simulation) ====================================================
 // Flat arrays from quadtraj.sim._native: vehicle (55,) = [mass, g, J (9), J^-1 (9),
 // mixer (4x4, zero padded), allocation (4x4, zero padded), f_min, f_max, yaw_from_rotors];
-// PD gains (13,) = [kp (3), kd (3), kp_att (3), kd_att (3), tilt]; settings (8,) = [t0,
+// controller kind 0 PD with gains (13,) = [kp (3), kd (3), kp_att (3), kd_att (3), tilt], kind 1
+// geometric with [kp (3), kd (3), k_attitude (3), k_rate (3), feedforward]; settings (8,) = [t0,
 // period, substeps, steps, max_position_error, max_body_rate, has_ground, ground_height];
 // reference: kind 0 rows (n + 1, 18), 1 helix (4,) = [radius, height, duration, turns],
 // 2 polynomial (breaks (M + 1,), coefficients (M, K, 3 or 4), constant yaw).
@@ -169,15 +170,26 @@ fl::Vehicle flight_vehicle(In<1> v) {
     return c;
 }
 
-fl::PDGains flight_pd_gains(In<1> g) {
-    if (g.shape(0) != 13) throw std::invalid_argument("flight: the PD gain array must have 13 entries");
+fl::Controller flight_controller(int kind, In<1> g) {
+    if (g.shape(0) != 13) throw std::invalid_argument("flight: the gain array must have 13 entries");
     const double* p = g.data();
-    fl::PDGains k;
-    std::copy(p, p + 3, k.kp);
-    std::copy(p + 3, p + 6, k.kd);
-    std::copy(p + 6, p + 9, k.kp_att);
-    std::copy(p + 9, p + 12, k.kd_att);
-    k.tilt_compensation = p[12] != 0.0;
+    fl::Controller k;
+    if (kind == 0) {
+        std::copy(p, p + 3, k.pd.kp);
+        std::copy(p + 3, p + 6, k.pd.kd);
+        std::copy(p + 6, p + 9, k.pd.kp_att);
+        std::copy(p + 9, p + 12, k.pd.kd_att);
+        k.pd.tilt_compensation = p[12] != 0.0;
+    } else if (kind == 1) {
+        k.kind = fl::Controller::Geometric;
+        std::copy(p, p + 3, k.geometric.kp);
+        std::copy(p + 3, p + 6, k.geometric.kd);
+        std::copy(p + 6, p + 9, k.geometric.k_att);
+        std::copy(p + 9, p + 12, k.geometric.k_rate);
+        k.geometric.feedforward = p[12] != 0.0;
+    } else {
+        throw std::invalid_argument("flight: unknown controller kind");
+    }
     return k;
 }
 
@@ -223,11 +235,11 @@ fl::Reference flight_reference(int kind, In<2> rows, In<1> helix, In<1> breaks, 
 
 // One flight with its histories: (status, steps, saturation count, state, command, wrench,
 // forces, saturated); the arrays are sized for the full flight (trim to `steps`).
-nb::tuple fly_pd(In<1> x0, In<1> vehicle, In<1> gains, In<1> settings, int ref_kind, In<2> rows, In<1> helix,
+nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows, In<1> helix,
                  In<1> breaks, In<3> coef, double yaw) {
-    if (x0.shape(0) != fl::kState) throw std::invalid_argument("fly_pd: x0 must have 13 entries");
+    if (x0.shape(0) != fl::kState) throw std::invalid_argument("fly: x0 must have 13 entries");
     const fl::Vehicle c = flight_vehicle(vehicle);
-    const fl::PDGains k = flight_pd_gains(gains);
+    const fl::Controller k = flight_controller(controller, gains);
     const fl::Settings st = flight_settings(settings);
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
     const std::size_t n = st.steps;
@@ -240,7 +252,7 @@ nb::tuple fly_pd(In<1> x0, In<1> vehicle, In<1> gains, In<1> settings, int ref_k
     fl::Outcome o;
     {
         nb::gil_scoped_release release;
-        o = fl::fly_pd(x0.data(), ref, c, k, st, rec);
+        o = fl::fly(x0.data(), ref, c, k, st, rec);
     }
     return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated);
 }
@@ -248,11 +260,11 @@ nb::tuple fly_pd(In<1> x0, In<1> vehicle, In<1> gains, In<1> settings, int ref_k
 // N flights from the initial states X0 (N, 13), split over `threads`: (status (N,), steps (N,),
 // saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
 // state (N, steps + 1, 13) or None); after a flight ends its state is held.
-nb::tuple fly_pd_batch(In<2> X0, In<1> vehicle, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
+nb::tuple fly_batch(In<2> X0, In<1> vehicle, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
                        In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads) {
-    if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_pd_batch: X0 must have shape (N, 13)");
+    if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_batch: X0 must have shape (N, 13)");
     const fl::Vehicle c = flight_vehicle(vehicle);
-    const fl::PDGains k = flight_pd_gains(gains);
+    const fl::Controller k = flight_controller(controller, gains);
     const fl::Settings st = flight_settings(settings);
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
     const std::size_t N = X0.shape(0), n = st.steps;
@@ -271,7 +283,7 @@ nb::tuple fly_pd_batch(In<2> X0, In<1> vehicle, In<1> gains, In<1> settings, int
         for_each_problem(N, threads, [&](std::size_t b) {
             fl::Record rec;
             if (hist) rec.state = hist + b * (n + 1) * fl::kState;
-            const fl::Outcome o = fl::fly_pd(x + b * fl::kState, ref, c, k, st, rec);
+            const fl::Outcome o = fl::fly(x + b * fl::kState, ref, c, k, st, rec);
             if (hist)
                 for (std::size_t i = o.steps + 1; i <= n; ++i)
                     std::copy(o.final_state, o.final_state + fl::kState, rec.state + i * fl::kState);
@@ -347,11 +359,11 @@ NB_MODULE(_core, m) {
     m.def("duration_gradient", &duration_gradient, "durations"_a, "coefficients"_a, "table"_a,
           "dE/dT (M,) of the optimal cost at fixed node derivatives.");
     // ==== flight ====
-    m.def("fly_pd", &fly_pd, "x0"_a, "vehicle"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
-          "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop PD flight with its histories.");
-    m.def("fly_pd_batch", &fly_pd_batch, "x0"_a, "vehicle"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
+    m.def("fly", &fly, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
+          "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop flight of a built-in controller with its histories.");
+    m.def("fly_batch", &fly_batch, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
           "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1,
-          "N closed-loop PD flights from the initial states x0 (N, 13), split over threads.");
+          "N closed-loop flights from the initial states x0 (N, 13), split over threads.");
     m.def("flight_reference_rows", &flight_reference_rows, "t"_a, "ref_kind"_a, "helix"_a, "breaks"_a,
           "coefficients"_a, "yaw"_a, "Reference rows (n, 18) at the times t evaluated in the core.");
     m.def("flight_rhs", &flight_rhs, "state"_a, "wrench"_a, "vehicle"_a, "The rigid-body model's derivative.");

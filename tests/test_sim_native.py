@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from quadtraj import _core
+from quadtraj.control.geometric import GeometricController
 from quadtraj.control.pd import PDController, PDGains
 from quadtraj.errors import InvalidInputError
 from quadtraj.polynomial import PiecewisePolynomial
@@ -95,9 +96,9 @@ def test_native_rk4_converges_at_fourth_order():
 
 @dataclass(frozen=True)
 class _InPython:
-    """The same PD controller seen as a user-defined one: flies in the Python loop."""
+    """A built-in controller seen as a user-defined one: flies in the Python loop."""
 
-    inner: PDController
+    inner: object
     name: str = "pd (Python loop)"
 
     def command(self, state, reference, vehicle, xp):
@@ -132,11 +133,16 @@ def _yawing_polynomial():
         (PDController(), _yawing_polynomial(), CRAZYFLIE_2, {"integration_step": 0.0005}),
         (PDController(PDGains(kp_position=2.0)), HELIX, P,
          {"duration": 14.0, "after_end": "hold", "control_rate": 100.0}),
+        (GeometricController(), HELIX, CRAZYFLIE_2, {}),
+        (GeometricController(), _yawing_polynomial(), P, {"integration_step": 0.001}),
+        (GeometricController(feedforward=False, kp_position=(9.0, 9.0, 16.0)), HELIX, P,
+         {"control_rate": 200.0}),
     ],
-    ids=["tilt", "crazyflie-yaw-substeps", "hold-after-end"],
+    ids=["tilt", "crazyflie-yaw-substeps", "hold-after-end", "geometric", "geometric-yaw-substeps",
+         "geometric-no-feedforward"],
 )  # fmt: skip
 def test_native_flights_equal_the_python_loop(ctl, reference, params, kw):
-    _assert_same_flight(ctl, reference, params, **kw)
+    assert _assert_same_flight(ctl, reference, params, **kw).status == "completed"
 
 
 def test_failed_flights_have_the_same_status_and_message():

@@ -1,6 +1,6 @@
 // Closed-loop flight of one quadrotor: the Newton-Euler rigid body (world ENU, body FLU,
 // quaternion xyzw), the rotor mixer with clamped forces, classical RK4 under a zero-order
-// hold with substeps, the near-hover PD controller and three references (sampled rows,
+// hold with substeps, the near-hover PD and the geometric controllers and three references (sampled rows,
 // the course helix, a piecewise polynomial). Every formula mirrors the NumPy
 // implementation operation by operation (quadtraj.vehicle.dynamics, quadtraj.control.pd,
 // quadtraj.references), so that without contracted multiply-adds the two agree bit for bit.
@@ -150,6 +150,122 @@ inline void pd_command(const double* s, const double* r, const Vehicle& c, const
     cmd[3] = J[6] * u2[0] + J[7] * u2[1] + J[8] * u2[2];
 }
 
+// Gains of the geometric SE(3) controller (Lee et al. 2010) with flatness feed-forward.
+struct GeometricGains {
+    double kp[3] = {}, kd[3] = {}, k_att[3] = {}, k_rate[3] = {};
+    bool feedforward = true;
+};
+
+inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+inline void cross3(const double* a, const double* b, double* o) {
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+inline double normalize3(const double* a, double* o) {
+    const double n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    for (int i = 0; i < 3; ++i) o[i] = a[i] / n;
+    return n;
+}
+
+// The flatness map (quadtraj.vehicle.flatness.flat_core): body axes, mass-normalised thrust,
+// body rates w and angular acceleration a from the thrust vector, jerk, snap and yaw.
+inline void flat_core(const double* t_vec, const double* jerk, const double* snap, double yaw,
+                      double yaw_rate, double yaw_acc, double* xb, double* yb, double* zb, double* w_b,
+                      double* a_b) {
+    const double c = normalize3(t_vec, zb);
+    const double cy = std::cos(yaw), sy = std::sin(yaw);
+    const double xc[3] = {cy, sy, 0.0 * cy}, yc[3] = {-sy, cy, 0.0 * cy};
+    double tmp[3];
+    cross3(zb, xc, tmp);
+    normalize3(tmp, yb);
+    cross3(yb, zb, xb);
+    const double cdot = dot3(zb, jerk);
+    double h[3];
+    for (int i = 0; i < 3; ++i) h[i] = 1.0 / c * (jerk[i] - cdot * zb[i]);
+    const double p = -dot3(h, yb), q = dot3(h, xb);
+    double xcdot[3];
+    for (int i = 0; i < 3; ++i) xcdot[i] = yaw_rate * yc[i];
+    const double xbxc = dot3(xb, xc), zbxc = dot3(zb, xc);
+    const double r = (p * zbxc + dot3(yb, xcdot)) / xbxc;
+    double w[3], zbdot[3], wz[3], v[3];
+    for (int i = 0; i < 3; ++i) w[i] = p * xb[i] + q * yb[i] + r * zb[i];
+    cross3(w, zb, zbdot);
+    cross3(w, zbdot, wz);
+    for (int i = 0; i < 3; ++i) v[i] = 1.0 / c * (snap[i] - 2.0 * cdot * zbdot[i]) - wz[i];
+    const double ax = -dot3(yb, v), ay = dot3(xb, v);
+    double ybdot[3], wyb[3], xcddot[3];
+    cross3(w, yb, ybdot);
+    for (int i = 0; i < 3; ++i) xcddot[i] = yaw_acc * yc[i] - yaw_rate * yaw_rate * xc[i];
+    cross3(w, ybdot, wyb);
+    const double az = (ax * zbxc + dot3(wyb, xc) + 2.0 * dot3(ybdot, xcdot) + dot3(yb, xcddot)) / xbxc;
+    w_b[0] = p;
+    w_b[1] = q;
+    w_b[2] = r;
+    a_b[0] = ax;
+    a_b[1] = ay;
+    a_b[2] = az;
+}
+
+// M v and M^T v for a row-major 3x3 M.
+inline void mat_vec(const double* m, const double* v, double* o) {
+    for (int i = 0; i < 3; ++i) o[i] = m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
+}
+
+inline void mat_t_vec(const double* m, const double* v, double* o) {
+    for (int i = 0; i < 3; ++i) o[i] = m[i] * v[0] + m[3 + i] * v[1] + m[6 + i] * v[2];
+}
+
+// The geometric controller (quadtraj.control.geometric): commanded [thrust, M_x, M_y, M_z].
+inline void geometric_command(const double* s, const double* r, const Vehicle& c, const GeometricGains& k,
+                              double* cmd) {
+    double t_vec[3];
+    for (int i = 0; i < 3; ++i) t_vec[i] = r[6 + i] + k.kd[i] * (r[3 + i] - s[3 + i]) + k.kp[i] * (r[i] - s[i]);
+    t_vec[2] = t_vec[2] + c.gravity;
+    double xb[3], yb[3], zb[3], w_d[3], a_d[3];
+    flat_core(t_vec, r + 9, r + 12, r[15], r[16], r[17], xb, yb, zb, w_d, a_d);
+    double R[9];
+    quat_to_matrix(s[6], s[7], s[8], s[9], R);
+    cmd[0] = c.mass * (t_vec[0] * R[2] + t_vec[1] * R[5] + t_vec[2] * R[8]);
+    const double Rd[9] = {xb[0], yb[0], zb[0], xb[1], yb[1], zb[1], xb[2], yb[2], zb[2]};
+    auto e = [&](int i, int j) { return Rd[i] * R[j] + Rd[3 + i] * R[3 + j] + Rd[6 + i] * R[6 + j]; };
+    const double e_rot[3] = {0.5 * (e(2, 1) - e(1, 2)), 0.5 * (e(0, 2) - e(2, 0)), 0.5 * (e(1, 0) - e(0, 1))};
+    const double w[3] = {s[10], s[11], s[12]};
+    double wd_b[3] = {0.0, 0.0, 0.0}, ad_b[3] = {0.0, 0.0, 0.0}, tmp[3];
+    if (k.feedforward) {
+        mat_vec(Rd, w_d, tmp);
+        mat_t_vec(R, tmp, wd_b);
+        mat_vec(Rd, a_d, tmp);
+        mat_t_vec(R, tmp, ad_b);
+    }
+    double w_wd[3], acc[3], Jacc[3], Jw[3], gyro[3];
+    cross3(w, wd_b, w_wd);
+    for (int i = 0; i < 3; ++i) {
+        const double e_w = w[i] - wd_b[i], ff = ad_b[i] - w_wd[i];
+        acc[i] = -k.k_att[i] * e_rot[i] - k.k_rate[i] * e_w + ff;
+    }
+    mat_vec(c.J, acc, Jacc);
+    mat_vec(c.J, w, Jw);
+    cross3(w, Jw, gyro);
+    for (int i = 0; i < 3; ++i) cmd[1 + i] = Jacc[i] + gyro[i];
+}
+
+// Which built-in controller flies, with its gains.
+struct Controller {
+    enum Kind { PD = 0, Geometric = 1 } kind = PD;
+    PDGains pd;
+    GeometricGains geometric;
+
+    void command(const double* s, const double* r, const Vehicle& c, double* cmd) const {
+        if (kind == PD)
+            pd_command(s, r, c, pd, cmd);
+        else
+            geometric_command(s, r, c, geometric, cmd);
+    }
+};
+
 // ---- references -----------------------------------------------------------------------
 
 // The course helix: x + i y = R exp(i theta), z = H s, theta = 2 pi n s, s the rest-to-rest
@@ -287,9 +403,9 @@ struct Outcome {
     double rms_error[3] = {}, max_error[3] = {}, max_error_time[3] = {};
 };
 
-// Fly the PD controller from x0 for st.steps control periods; stops at the first invalid state.
-inline Outcome fly_pd(const double* x0, const Reference& ref, const Vehicle& c, const PDGains& k,
-                      const Settings& st, const Record& rec) {
+// Fly from x0 for st.steps control periods; stops at the first invalid state.
+inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, const Controller& k,
+                   const Settings& st, const Record& rec) {
     Outcome out;
     double s[kState], next[kState], r[kRef], r_next[kRef], cmd[4], f[4], w[4];
     std::copy(x0, x0 + kState, s);
@@ -311,7 +427,7 @@ inline Outcome fly_pd(const double* x0, const Reference& ref, const Vehicle& c, 
     track(0, r, s);
     const double h = st.period / st.substeps;
     for (std::size_t i = 0; i < st.steps; ++i) {
-        pd_command(s, r, c, k, cmd);
+        k.command(s, r, c, cmd);
         const bool sat = actuate(cmd, c, f, w);
         std::copy(s, s + kState, next);
         int code = Completed;

@@ -1,6 +1,7 @@
 """The compiled flight loop: which flights it can fly, and its flat-array interface.
 
-The built-in :class:`~quadtraj.control.pd.PDController` (exactly that class) flies in
+The built-in :class:`~quadtraj.control.pd.PDController` and
+:class:`~quadtraj.control.geometric.GeometricController` (exactly these classes) fly in
 the compiled core, one whole flight per call; any other controller runs in the Python
 loop of :mod:`.single` or :mod:`.batch`. The compiled loop computes the same operations in
 the same order as the Python loop, so the states agree bit for bit (checked in the tests).
@@ -11,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
+from ..control.geometric import GeometricController
 from ..control.pd import PDController
 from ..polynomial import PiecewisePolynomial
 from ..references import HelixReference, PolynomialReference
@@ -34,13 +36,17 @@ _EMPTY_BREAKS = np.zeros(2)
 _EMPTY_COEF = np.zeros((1, 1, 3))
 
 
-def native_gains(controller) -> np.ndarray | None:
-    """PD gains as a (13,) array when ``controller`` flies natively, else None."""
-    if type(controller) is not PDController:
-        return None
-    g = controller.gains
-    return np.array([*g.kp_position, *g.kd_position, *g.kp_attitude, *g.kd_attitude,
-                     float(controller.tilt_compensation)])  # fmt: skip
+def native_gains(controller) -> tuple[int, np.ndarray] | None:
+    """(controller kind, gains (13,)) when ``controller`` flies natively, else None."""
+    if type(controller) is PDController:
+        g = controller.gains
+        return 0, np.array([*g.kp_position, *g.kd_position, *g.kp_attitude, *g.kd_attitude,
+                            float(controller.tilt_compensation)])  # fmt: skip
+    if type(controller) is GeometricController:
+        c = controller
+        return 1, np.array([*c.kp_position, *c.kd_position, *c.k_attitude, *c.k_rate,
+                            float(c.feedforward)])  # fmt: skip
+    return None
 
 
 def vehicle_array(params: VehicleParams) -> np.ndarray:
@@ -84,15 +90,16 @@ def reference_spec(reference, plan: FlightSettings) -> tuple:
     return sampled
 
 
-def fly(gains: np.ndarray, params: VehicleParams, plan: FlightSettings, x0: np.ndarray, ref: tuple):
+def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarray, ref: tuple):
     """One compiled flight: (status code, steps, state, command, wrench, forces, saturated)."""
-    code, n, _, state, cmd, wrench, forces, sat = _core.fly_pd(
-        np.ascontiguousarray(x0, dtype=float), vehicle_array(params), gains, settings_array(plan), *ref
+    code, n, _, state, cmd, wrench, forces, sat = _core.fly(
+        np.ascontiguousarray(x0, dtype=float), vehicle_array(params), *gains, settings_array(plan),
+        *ref,
     )
     return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
 
 
 def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int):
     """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states)."""
-    return _core.fly_pd_batch(np.ascontiguousarray(X0, dtype=float), vehicle_array(params), gains,
-                              settings_array(plan), *ref, histories, threads)  # fmt: skip
+    return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicle_array(params), *gains,
+                           settings_array(plan), *ref, histories, threads)  # fmt: skip

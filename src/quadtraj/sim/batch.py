@@ -192,7 +192,8 @@ max_position_error, max_body_rate
     histories : bool, optional
         Keep every state (default). False keeps only the metrics and the final states
         (``state`` is None), for large batches; it needs a controller that flies in the
-        compiled core (the built-in :class:`~quadtraj.control.pd.PDController`) and one
+        compiled core (the built-in :class:`~quadtraj.control.pd.PDController` or
+        :class:`~quadtraj.control.geometric.GeometricController`) and one
         ``VehicleParams`` for all.
     threads : int, optional
         Threads of the compiled loop (default: the machine's cores); at most 1024.
@@ -218,7 +219,8 @@ max_position_error, max_body_rate
         return _batch_native(gains, params, plan, X0, histories, _threads(threads, N))
     if not histories:
         raise InvalidInputError(
-            "`histories`=False needs the built-in PDController and one VehicleParams for all "
+            "`histories`=False needs a built-in controller (PDController, GeometricController) "
+            "and one VehicleParams for all "
             f"vehicles; got {type(controller).__name__} and {type(params).__name__}"
         )
     out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
