@@ -11,7 +11,7 @@ from quadtraj.control.pd import PDController, PDGains
 from quadtraj.errors import InvalidInputError
 from quadtraj.polynomial import PiecewisePolynomial
 from quadtraj.references import HelixReference, PolynomialReference
-from quadtraj.sim import _native, perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
 from quadtraj.sim._setup import flight_settings
 from quadtraj.vehicle.dynamics import hover_state
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
@@ -236,3 +236,37 @@ def test_bad_batch_options_raise():
     for bad in (0, 2000, 1.5):
         with pytest.raises(InvalidInputError, match="threads"):
             simulate_batch(PDController(), HELIX, P, X, threads=bad, duration=0.1)
+
+
+# ---- Monte Carlo ----------------------------------------------------------------------
+
+
+def test_monte_carlo_is_seeded_and_equals_single_flights():
+    perturb = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02}
+    kw = {"control_rate": 100.0, "duration": 2.0}
+    a = monte_carlo(HELIX, PDController(), P, 50, perturb=perturb, seed=7, **kw)
+    b = monte_carlo(HELIX, PDController(), P, 50, perturb=perturb, seed=7, threads=1, **kw)
+    c = monte_carlo(HELIX, PDController(), P, 50, perturb=perturb, seed=8, **kw)
+    for name in ("initial_states", "status", "rms_error_m", "max_error_m", "final_state"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert not np.array_equal(a.max_error_m, c.max_error_m)
+    assert np.array_equal(a.initial_states, perturbed_initial_states(HELIX, P, 50, seed=7, **perturb))
+    one = simulate(PDController(), HELIX, P, initial_state=a.initial_states[17], **kw)
+    assert np.array_equal(a.max_error_m[17], one.max_error_m)
+    q = a.quantiles((0.1, 0.5, 0.9))
+    assert q["max_error_m"].shape == (3, 3) and a.completed_fraction == 1.0
+    assert np.array_equal(q["max_error_m"], np.quantile(a.max_error_m, [0.1, 0.5, 0.9], axis=0))
+    py = monte_carlo(HELIX, _InPython(PDController()), P, 50, perturb=perturb, seed=7, **kw)
+    assert np.allclose(py.rms_error_m, a.rms_error_m, rtol=1e-12, atol=0)
+    assert np.allclose(py.max_error_m, a.max_error_m, rtol=1e-12, atol=0)
+
+
+def test_bad_monte_carlo_arguments_raise():
+    with pytest.raises(InvalidInputError, match="mass_scale"):
+        monte_carlo(HELIX, PDController(), P, 2, perturb={"mass_scale": 0.1})
+    for n in (0, 10**7):
+        with pytest.raises(InvalidInputError, match="`n`"):
+            monte_carlo(HELIX, PDController(), P, n)
+    res = monte_carlo(HELIX, PDController(), P, 2, duration=0.1)
+    with pytest.raises(InvalidInputError, match="`q`"):
+        res.quantiles([1.5])

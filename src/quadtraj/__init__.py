@@ -21,7 +21,15 @@ from .planning import (
 )
 from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
 from .references import HelixReference, PolynomialReference, Reference
-from .sim import BatchSimulationResult, SimulationResult, TrackingMetrics, simulate, simulate_batch
+from .sim import (
+    BatchSimulationResult,
+    MonteCarloResult,
+    SimulationResult,
+    TrackingMetrics,
+    monte_carlo,
+    simulate,
+    simulate_batch,
+)
 from .vehicle import (
     CRAZYFLIE_2,
     PAPER_VEHICLE,
@@ -49,6 +57,7 @@ __all__ = [
     "InvalidInputError",
     "MinimumDerivativeProblem",
     "MissionError",
+    "MonteCarloResult",
     "NormMaximum",
     "NumericalError",
     "PDController",
@@ -66,6 +75,7 @@ __all__ = [
     "export_trajectory",
     "flat_to_state",
     "load_mission",
+    "monte_carlo",
     "plan",
     "plan_batch",
     "plan_through_hoops",

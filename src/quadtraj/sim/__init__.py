@@ -15,17 +15,23 @@ finite or leaves the stated envelope (``"diverged"``), or goes below
 :func:`simulate` (:mod:`.single`) flies one vehicle with plain Python floats (no array
 allocation in the loop); :func:`simulate_batch` (:mod:`.batch`) flies ``N`` vehicles at
 once with numpy arrays of shape ``(N,)`` through the same equations. Both validate
-their settings and sample the reference in :mod:`._setup`.
+their settings and sample the reference in :mod:`._setup`. The built-in controllers fly
+in the compiled core (:mod:`._native`), bit for bit the Python loop's arithmetic; any
+other controller runs in the Python loop. :func:`monte_carlo` flies seeded random starts
+and keeps only the metrics.
 """
 
 from ._setup import TrackingMetrics
 from .batch import BatchSimulationResult, perturbed_initial_states, simulate_batch
+from .monte_carlo import MonteCarloResult, monte_carlo
 from .single import SimulationResult, simulate
 
 __all__ = [
     "BatchSimulationResult",
+    "MonteCarloResult",
     "SimulationResult",
     "TrackingMetrics",
+    "monte_carlo",
     "perturbed_initial_states",
     "simulate",
     "simulate_batch",
