@@ -22,6 +22,8 @@ target_include_directories(_core PRIVATE cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(_core PRIVATE -O3 -Wall -Wextra -Wpedantic)
+  # no fused multiply-adds: the flight loop reproduces the Python arithmetic bit for bit
+  target_compile_options(_core PRIVATE -ffp-contract=off)
   if(QUADTRAJ_WERROR)
     target_compile_options(_core PRIVATE -Werror)
   endif()

@@ -26,7 +26,8 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   evaluated in the core, no Python setup or result assembly). The batch rows compare the
   compiled batch (``threads`` threads, with histories and metrics only) with the NumPy
   batch of the wrapped controller. The column ``Python/ours`` is the time per flight of
-  the Python loop (single or batch) over the row's.
+  the Python loop (single or batch) over the row's. ``monte_carlo`` flies ``--monte-carlo``
+  perturbed starts (5 cm, 5 cm/s, 0.02 rad standard deviations), metrics only, once.
 
 Times are medians over repeats, wall clock, garbage collector off while timing. This
 is a script, not a test: it prints a table and never asserts on a time.
@@ -48,7 +49,7 @@ from quadtraj.control.geometric import GeometricController
 from quadtraj.control.pd import PDController
 from quadtraj.io.rotorpy_adapter import RotorPyTrajectory
 from quadtraj.references import HelixReference
-from quadtraj.sim import _native, perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
 from quadtraj.sim._setup import flight_settings
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
 
@@ -115,6 +116,8 @@ def main() -> None:
     ap.add_argument("--peer-repeat", type=int, default=3, help="repeats of each RotorPy case")
     ap.add_argument("--batch", type=int, default=100, help="vehicles in the batch case")
     ap.add_argument("--threads", type=int, default=2, help="threads of the compiled batch")
+    ap.add_argument("--monte-carlo", type=int, default=1000,
+                    help="flights of the metrics-only Monte-Carlo case (0: skip)")
     args = ap.parse_args()
 
     helix = HelixReference()
@@ -144,6 +147,13 @@ def main() -> None:
             ctl, helix, PAPER_VEHICLE, X, control_rate=RATE, histories=keep, threads=args.threads)
         t_b, res = _timed(batch, max(1, args.repeat // 2))
         rows.append((f"quadtraj batch {name} x{args.batch}", t_b, args.batch,
+                     res.max_error_m.max(axis=0)))  # fmt: skip
+    if args.monte_carlo > 0:
+        perturb = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02}
+        mc = lambda: monte_carlo(helix, PDController(), PAPER_VEHICLE, args.monte_carlo,  # noqa: E731
+                                 perturb=perturb, seed=SEED, threads=args.threads, control_rate=RATE)
+        t_mc, res = _timed(mc, 1)
+        rows.append((f"quadtraj monte_carlo PD x{args.monte_carlo}", t_mc, args.monte_carlo,
                      res.max_error_m.max(axis=0)))  # fmt: skip
     _print(rows, run_rp is not None, reason, adapter_s, args)
 
