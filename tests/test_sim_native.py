@@ -270,3 +270,32 @@ def test_bad_monte_carlo_arguments_raise():
     res = monte_carlo(HELIX, PDController(), P, 2, duration=0.1)
     with pytest.raises(InvalidInputError, match="`q`"):
         res.quantiles([1.5])
+
+
+# ---- one error policy -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Faulty:
+    """A user controller with a bug that shows at its fourth call."""
+
+    name: str = "faulty"
+    calls: list = None
+
+    def command(self, state, reference, vehicle, xp):
+        self.calls.append(1)
+        if len(self.calls) == 4:
+            raise ValueError("a typo in the user's controller")
+        return PDController().command(state, reference, vehicle, xp)
+
+
+@pytest.mark.parametrize("batch", [False, True], ids=["simulate", "simulate_batch"])
+def test_user_controller_errors_propagate_with_step_and_time(batch):
+    ctl = _Faulty(calls=[])
+    with pytest.raises(ValueError, match="typo") as info:
+        if batch:
+            simulate_batch(ctl, HELIX, P, perturbed_initial_states(HELIX, P, 2, seed=1),
+                           control_rate=100.0, duration=1.0)  # fmt: skip
+        else:
+            simulate(ctl, HELIX, P, control_rate=100.0, duration=1.0)
+    assert any("control step 3, t=0.03 s" in note for note in info.value.__notes__)

@@ -18,6 +18,7 @@ __all__ = [
     "STATUSES",
     "FlightSettings",
     "TrackingMetrics",
+    "call_controller",
     "check_controller",
     "check_params",
     "flight_settings",
@@ -130,6 +131,16 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
     return FlightSettings(t, desired, desired.stacked(), substeps, period / substeps, period, ground_height,
                  require_positive("max_position_error", max_position_error),
                  require_positive("max_body_rate", max_body_rate))  # fmt: skip
+
+
+def call_controller(controller, command, state, row, vehicle, xp, step: int, time: float):
+    """``command(state, row, vehicle, xp)``; an exception gets a note with the step and time."""
+    try:
+        return command(state, row, vehicle, xp)
+    except Exception as exc:
+        exc.add_note(f"raised by controller {controller.name!r} at control step {step}, "
+                     f"t={time:.6g} s")  # fmt: skip
+        raise
 
 
 def check_controller(controller) -> None:

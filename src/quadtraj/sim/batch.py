@@ -27,6 +27,7 @@ from ._setup import (
     STATUSES,
     FlightSettings,
     TrackingMetrics,
+    call_controller,
     check_controller,
     check_params,
     flight_settings,
@@ -272,7 +273,7 @@ def _loop_batch(controller, plan: FlightSettings, X0, c, act, veh):
     alive = np.ones(N, dtype=bool)
     with np.errstate(all="ignore"):
         for k in range(K):
-            cmd = command(s, rows[k], veh, xp)
+            cmd = call_controller(controller, command, s, rows[k], veh, xp, k, plan.time[k])
             _, w, sat = actuate_components(cmd, act, xp)
             new = s
             for _ in range(sub):

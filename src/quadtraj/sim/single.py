@@ -23,7 +23,14 @@ from ..vehicle.params import VehicleParams
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
 from ._native import STATUS_REASONS, native_gains
 from ._native import fly as fly_native
-from ._setup import FlightSettings, TrackingMetrics, check_controller, check_params, flight_settings
+from ._setup import (
+    FlightSettings,
+    TrackingMetrics,
+    call_controller,
+    check_controller,
+    check_params,
+    flight_settings,
+)
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -192,6 +199,12 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    Exception
+        Whatever a user-defined controller raises propagates unchanged, with a note
+        naming the control step and time; a failed flight is decided from the state only.
     """
     check_controller(controller)
     check_params(params)
@@ -248,14 +261,15 @@ def _loop_single(controller, params, plan: FlightSettings, x0):
     states, cmds, wrenches, forces, sats = [s], [], [], [], []
     status, message = "completed", "reached the end of the requested duration"
     for k in range(len(rows) - 1):
+        cmd = call_controller(controller, command, s, rows[k], veh, xp, k, plan.time[k])
+        f, w, sat = actuate_components(cmd, act, xp)
         try:
-            cmd = command(s, rows[k], veh, xp)
-            f, w, sat = actuate_components(cmd, act, xp)
             for _ in range(sub):
                 s = rk4_step(s, w, h, c, xp)
-            bad = _verdict(s, rows[k + 1], plan, xp)
-        except (ArithmeticError, ValueError) as exc:
+        except ZeroDivisionError as exc:  # a zero quaternion norm
             bad = ("diverged", f"numerical failure: {exc}")
+        else:
+            bad = _verdict(s, rows[k + 1], plan, xp)
         if bad is not None:
             status, reason = bad
             message = f"{reason} at t={plan.time[k + 1]:.6g} s"
