@@ -151,9 +151,7 @@ OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data) {
     return OutT<T, N>(data, shape, owner);
 }
 
-fl::Vehicle flight_vehicle(In<1> v) {
-    if (v.shape(0) != 55) throw std::invalid_argument("flight: the vehicle array must have 55 entries");
-    const double* p = v.data();
+fl::Vehicle flight_vehicle_at(const double* p) {
     fl::Vehicle c;
     c.mass = p[0];
     c.gravity = p[1];
@@ -168,6 +166,11 @@ fl::Vehicle flight_vehicle(In<1> v) {
     c.fmax = p[53];
     c.yaw_from_rotors = p[54] != 0.0;
     return c;
+}
+
+fl::Vehicle flight_vehicle(In<1> v) {
+    if (v.shape(0) != 55) throw std::invalid_argument("flight: the vehicle array must have 55 entries");
+    return flight_vehicle_at(v.data());
 }
 
 fl::Controller flight_controller(int kind, In<1> g) {
@@ -257,13 +260,17 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
     return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated);
 }
 
-// N flights from the initial states X0 (N, 13), split over `threads`: (status (N,), steps (N,),
+// N flights from the initial states X0 (N, 13) with one vehicle (1, 55) or one each (N, 55),
+// split over `threads`: (status (N,), steps (N,),
 // saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
 // state (N, steps + 1, 13) or None); after a flight ends its state is held.
-nb::tuple fly_batch(In<2> X0, In<1> vehicle, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
+nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
                        In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads) {
     if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_batch: X0 must have shape (N, 13)");
-    const fl::Vehicle c = flight_vehicle(vehicle);
+    if (vehicles.shape(1) != 55 || (vehicles.shape(0) != 1 && vehicles.shape(0) != X0.shape(0)))
+        throw std::invalid_argument("fly_batch: vehicles must have shape (1, 55) or (N, 55)");
+    std::vector<fl::Vehicle> cs;
+    for (std::size_t i = 0; i < vehicles.shape(0); ++i) cs.push_back(flight_vehicle_at(vehicles.data() + 55 * i));
     const fl::Controller k = flight_controller(controller, gains);
     const fl::Settings st = flight_settings(settings);
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
@@ -283,7 +290,7 @@ nb::tuple fly_batch(In<2> X0, In<1> vehicle, int controller, In<1> gains, In<1> 
         for_each_problem(N, threads, [&](std::size_t b) {
             fl::Record rec;
             if (hist) rec.state = hist + b * (n + 1) * fl::kState;
-            const fl::Outcome o = fl::fly(x + b * fl::kState, ref, c, k, st, rec);
+            const fl::Outcome o = fl::fly(x + b * fl::kState, ref, cs[cs.size() == 1 ? 0 : b], k, st, rec);
             if (hist)
                 for (std::size_t i = o.steps + 1; i <= n; ++i)
                     std::copy(o.final_state, o.final_state + fl::kState, rec.state + i * fl::kState);
@@ -361,7 +368,7 @@ NB_MODULE(_core, m) {
     // ==== flight ====
     m.def("fly", &fly, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
           "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop flight of a built-in controller with its histories.");
-    m.def("fly_batch", &fly_batch, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
+    m.def("fly_batch", &fly_batch, "x0"_a, "vehicles"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
           "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1,
           "N closed-loop flights from the initial states x0 (N, 13), split over threads.");
     m.def("flight_reference_rows", &flight_reference_rows, "t"_a, "ref_kind"_a, "helix"_a, "breaks"_a,

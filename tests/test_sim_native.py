@@ -264,6 +264,8 @@ def test_monte_carlo_is_seeded_and_equals_single_flights():
 def test_bad_monte_carlo_arguments_raise():
     with pytest.raises(InvalidInputError, match="mass_scale"):
         monte_carlo(HELIX, PDController(), P, 2, perturb={"mass_scale": 0.1})
+    with pytest.raises(InvalidInputError, match="mass_scale_std"):
+        monte_carlo(HELIX, PDController(), P, 2, perturb={"mass_scale_std": -0.1})
     for n in (0, 10**7):
         with pytest.raises(InvalidInputError, match="`n`"):
             monte_carlo(HELIX, PDController(), P, n)
@@ -299,3 +301,30 @@ def test_user_controller_errors_propagate_with_step_and_time(batch):
         else:
             simulate(ctl, HELIX, P, control_rate=100.0, duration=1.0)
     assert any("control step 3, t=0.03 s" in note for note in info.value.__notes__)
+
+
+def test_native_batch_with_one_vehicle_per_flight_equals_single_flights():
+    X = perturbed_initial_states(HELIX, P, 3, position_std=0.05, seed=11)
+    params = [P, P.replace(mass=0.2), P.replace(inertia=P.inertia * 1.2)]
+    kw = {"control_rate": 100.0, "duration": 3.0}
+    for ctl in (PDController(), GeometricController()):
+        res = simulate_batch(ctl, HELIX, params, X, **kw)
+        lean = simulate_batch(ctl, HELIX, params, X, histories=False, **kw)
+        for i in range(3):
+            one = simulate(ctl, HELIX, params[i], initial_state=X[i], **kw)
+            assert np.array_equal(res.state[i], one.state)
+            assert np.array_equal(lean.max_error_m[i], one.max_error_m)
+
+
+def test_monte_carlo_perturbs_mass_and_inertia():
+    perturb = {"position_std": 0.02, "mass_scale_std": 0.1, "inertia_scale_std": 0.2}
+    kw = {"control_rate": 100.0, "duration": 1.0}
+    res = monte_carlo(HELIX, PDController(), P, 20, perturb=perturb, seed=3, **kw)
+    assert np.all(res.mass_scale > 0) and np.std(np.log(res.mass_scale)) > 0.03
+    assert not np.allclose(res.mass_scale, res.inertia_scale)
+    i = 9
+    v = P.replace(mass=P.mass * res.mass_scale[i], inertia=P.inertia * res.inertia_scale[i])
+    one = simulate(PDController(), HELIX, v, initial_state=res.initial_states[i], **kw)
+    assert np.array_equal(res.final_state[i], one.state[-1])
+    again = monte_carlo(HELIX, PDController(), P, 20, perturb=perturb, seed=3, **kw)
+    assert np.array_equal(again.final_state, res.final_state)

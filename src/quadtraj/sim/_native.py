@@ -100,6 +100,13 @@ def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarra
 
 
 def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int):
-    """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states)."""
-    return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicle_array(params), *gains,
+    """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states).
+
+    ``params`` is one VehicleParams for all flights or a sequence of N, one per flight.
+    """
+    if isinstance(params, VehicleParams) or all(p is params[0] for p in params):
+        vehicles = vehicle_array(params if isinstance(params, VehicleParams) else params[0])[None, :]
+    else:
+        vehicles = np.stack([vehicle_array(p) for p in params])
+    return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicles, *gains,
                            settings_array(plan), *ref, histories, threads)  # fmt: skip

@@ -194,8 +194,7 @@ max_position_error, max_body_rate
         Keep every state (default). False keeps only the metrics and the final states
         (``state`` is None), for large batches; it needs a controller that flies in the
         compiled core (the built-in :class:`~quadtraj.control.pd.PDController` or
-        :class:`~quadtraj.control.geometric.GeometricController`) and one
-        ``VehicleParams`` for all.
+        :class:`~quadtraj.control.geometric.GeometricController`).
     threads : int, optional
         Threads of the compiled loop (default: the machine's cores); at most 1024.
 
@@ -210,19 +209,18 @@ max_position_error, max_body_rate
     if np.any(norms == 0):
         raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
     X0[:, 6:10] /= norms[:, None]
-    c, act, veh, _ = _batch_consts(params, N)
+    c, act, veh, plist = _batch_consts(params, N)
     plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
     gains = native_gains(controller)
     if not isinstance(histories, bool):
         raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
-    if gains is not None and isinstance(params, VehicleParams):
-        return _batch_native(gains, params, plan, X0, histories, _threads(threads, N))
+    if gains is not None:
+        return _batch_native(gains, plist, plan, X0, histories, _threads(threads, N))
     if not histories:
         raise InvalidInputError(
-            "`histories`=False needs a built-in controller (PDController, GeometricController) "
-            "and one VehicleParams for all "
-            f"vehicles; got {type(controller).__name__} and {type(params).__name__}"
+            "`histories`=False needs a built-in controller (PDController, GeometricController); "
+            f"got {type(controller).__name__}"
         )
     out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
     statuses = np.array(STATUSES)[code]

@@ -6,9 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import require_positive_int
+from .._checks import require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._native import native_gains
+from ._setup import check_params
 from .batch import perturbed_initial_states, simulate_batch
 
 __all__ = ["MAX_FLIGHTS", "MonteCarloResult", "monte_carlo"]
@@ -16,7 +17,8 @@ __all__ = ["MAX_FLIGHTS", "MonteCarloResult", "monte_carlo"]
 #: The largest number of flights one call accepts.
 MAX_FLIGHTS = 1_000_000
 
-_PERTURBATIONS = ("position_std", "velocity_std", "attitude_std")
+_STATE_PERTURBATIONS = ("position_std", "velocity_std", "attitude_std")
+_PERTURBATIONS = (*_STATE_PERTURBATIONS, "mass_scale_std", "inertia_scale_std")
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,8 @@ class MonteCarloResult:
     saturation_count : ndarray of int, shape (n,)
         Control periods with a clamped rotor.
     final_state : ndarray, shape (n, 13)
+    mass_scale, inertia_scale : ndarray, shape (n,)
+        The factors applied to the vehicle's mass and inertia tensor per flight.
     seed : int or None
     """
 
@@ -43,6 +47,8 @@ class MonteCarloResult:
     max_error_m: np.ndarray
     saturation_count: np.ndarray
     final_state: np.ndarray
+    mass_scale: np.ndarray
+    inertia_scale: np.ndarray
     seed: int | None
 
     @property
@@ -84,8 +90,11 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     n : int
         Number of flights, 1 .. :data:`MAX_FLIGHTS`.
     perturb : dict, optional
-        Standard deviations per axis: ``position_std`` (m), ``velocity_std`` (m/s),
-        ``attitude_std`` (rad, a random rotation vector). Missing keys are 0.
+        Standard deviations per axis of the start: ``position_std`` (m),
+        ``velocity_std`` (m/s), ``attitude_std`` (rad, a random rotation vector); and of
+        the vehicle: ``mass_scale_std`` and ``inertia_scale_std``, the mass and the whole
+        inertia tensor multiplied by ``exp(N(0, std))`` per flight (log-normal, so
+        always positive). Missing keys are 0.
     seed : int, optional
         The only source of randomness: the same seed gives the same flights.
     threads : int, optional
@@ -110,9 +119,21 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
         raise InvalidInputError(
             f"`perturb` has unknown key {unknown[0]!r}; the keys are {', '.join(_PERTURBATIONS)}"
         )
-    X0 = perturbed_initial_states(reference, params, n, seed=seed, **perturb)
+    check_params(params)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    X0 = perturbed_initial_states(reference, params, n, seed=rng,
+                                  **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS})
+    scales = []
+    for key in ("mass_scale_std", "inertia_scale_std"):
+        std = require_nonnegative(key, perturb.get(key, 0.0))
+        scales.append(np.exp(rng.normal(0.0, std, n)) if std > 0 else np.ones(n))
+    vehicles = params
+    if np.any(scales[0] != 1.0) or np.any(scales[1] != 1.0):
+        vehicles = [params.replace(mass=params.mass * m, inertia=params.inertia * j)
+                    for m, j in zip(scales[0].tolist(), scales[1].tolist(), strict=True)]  # fmt: skip
     lean = native_gains(controller) is not None
-    res = simulate_batch(controller, reference, params, X0, histories=not lean, threads=threads,
+    res = simulate_batch(controller, reference, vehicles, X0, histories=not lean, threads=threads,
                          **simulate_options)  # fmt: skip
     return MonteCarloResult(X0, res.status, res.rms_error_m, res.max_error_m, res.saturation_count,
-                            res.final_state, seed if isinstance(seed, int) else None)  # fmt: skip
+                            res.final_state, scales[0], scales[1],
+                            seed if isinstance(seed, int) else None)  # fmt: skip
