@@ -263,9 +263,11 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
 // N flights from the initial states X0 (N, 13) with one vehicle (1, 55) or one each (N, 55),
 // split over `threads`: (status (N,), steps (N,),
 // saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
-// state (N, steps + 1, 13) or None); after a flight ends its state is held.
+// state (N, steps / stride + 1, 13) at every stride-th instant, or None); after a flight ends
+// its state is held.
 nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
-                       In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads) {
+                       In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads,
+                       std::size_t stride) {
     if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_batch: X0 must have shape (N, 13)");
     if (vehicles.shape(1) != 55 || (vehicles.shape(0) != 1 && vehicles.shape(0) != X0.shape(0)))
         throw std::invalid_argument("fly_batch: vehicles must have shape (1, 55) or (N, 55)");
@@ -275,6 +277,8 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<1> gains, In<1>
     const fl::Settings st = flight_settings(settings);
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
     const std::size_t N = X0.shape(0), n = st.steps;
+    if (stride < 1 || stride > std::max<std::size_t>(n, 1)) throw std::invalid_argument("fly_batch: invalid stride");
+    const std::size_t rows_kept = n / stride + 1;
     std::int64_t *status, *steps, *sat;
     double *fin, *met, *hist = nullptr;
     auto status_a = new_array_of<std::int64_t, 1>({N}, status);
@@ -283,17 +287,18 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<1> gains, In<1>
     auto fin_a = new_array_of<double, 2>({N, 13}, fin);
     auto met_a = new_array_of<double, 2>({N, 9}, met);
     nb::object hist_o = nb::none();
-    if (histories) hist_o = nb::cast(new_array_of<double, 3>({N, n + 1, 13}, hist));
+    if (histories) hist_o = nb::cast(new_array_of<double, 3>({N, rows_kept, 13}, hist));
     const double* x = X0.data();
     {
         nb::gil_scoped_release release;
         for_each_problem(N, threads, [&](std::size_t b) {
             fl::Record rec;
-            if (hist) rec.state = hist + b * (n + 1) * fl::kState;
+            rec.stride = stride;
+            if (hist) rec.state = hist + b * rows_kept * fl::kState;
             const fl::Outcome o = fl::fly(x + b * fl::kState, ref, cs[cs.size() == 1 ? 0 : b], k, st, rec);
             if (hist)
-                for (std::size_t i = o.steps + 1; i <= n; ++i)
-                    std::copy(o.final_state, o.final_state + fl::kState, rec.state + i * fl::kState);
+                for (std::size_t j = o.steps / stride + 1; j < rows_kept; ++j)
+                    std::copy(o.final_state, o.final_state + fl::kState, rec.state + j * fl::kState);
             status[b] = o.status;
             steps[b] = static_cast<std::int64_t>(o.steps);
             sat[b] = static_cast<std::int64_t>(o.saturation_count);
@@ -369,7 +374,7 @@ NB_MODULE(_core, m) {
     m.def("fly", &fly, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
           "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop flight of a built-in controller with its histories.");
     m.def("fly_batch", &fly_batch, "x0"_a, "vehicles"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
-          "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1,
+          "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1, "stride"_a = 1,
           "N closed-loop flights from the initial states x0 (N, 13), split over threads.");
     m.def("flight_reference_rows", &flight_reference_rows, "t"_a, "ref_kind"_a, "helix"_a, "breaks"_a,
           "coefficients"_a, "yaw"_a, "Reference rows (n, 18) at the times t evaluated in the core.");

@@ -328,3 +328,19 @@ def test_monte_carlo_perturbs_mass_and_inertia():
     assert np.array_equal(res.final_state[i], one.state[-1])
     again = monte_carlo(HELIX, PDController(), P, 20, perturb=perturb, seed=3, **kw)
     assert np.array_equal(again.final_state, res.final_state)
+
+
+@pytest.mark.parametrize("ctl", [PDController(), _InPython(PDController())], ids=["native", "python"])
+def test_batch_stride_keeps_every_kth_state(ctl):
+    X = perturbed_initial_states(HELIX, P, 3, position_std=0.05, seed=5)
+    X[1, 0] += 1.0
+    kw = {"control_rate": 100.0, "duration": 1.0, "max_position_error": 0.5}
+    full = simulate_batch(ctl, HELIX, P, X, **kw)
+    some = simulate_batch(ctl, HELIX, P, X, stride=7, **kw)
+    assert some.state.shape == (3, 15, 13) and np.array_equal(some.time, full.time[::7])
+    assert np.array_equal(some.state, full.state[:, ::7])
+    assert np.array_equal(some.desired.position, full.desired.position[::7])
+    assert np.array_equal(some.final_state, full.final_state)
+    assert np.array_equal(some.max_error_m, full.max_error_m) and some.status[1] == "diverged"
+    with pytest.raises(InvalidInputError, match="stride"):
+        simulate_batch(ctl, HELIX, P, X, stride=101, **kw)

@@ -385,8 +385,10 @@ inline int verdict(const double* s, const double* r, const Settings& st) {
 
 // Histories of one flight; any pointer may be null (not recorded). Sizes: state
 // (steps + 1, 13), command, wrench, forces (steps, 4), saturated (steps,), error
-// (steps + 1, 3) the reference minus the actual position.
+// (steps + 1, 3) the reference minus the actual position. With `stride` s > 1 the state is
+// kept at the instants 0, s, 2 s, ... only (steps / s + 1 rows).
 struct Record {
+    std::size_t stride = 1;
     double* state = nullptr;
     double* command = nullptr;
     double* wrench = nullptr;
@@ -443,7 +445,8 @@ inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, con
         if (rec.wrench) std::copy(w, w + 4, rec.wrench + 4 * i);
         if (rec.forces) std::copy(f, f + 4, rec.forces + 4 * i);
         if (rec.saturated) rec.saturated[i] = sat ? 1 : 0;
-        if (rec.state) std::copy(next, next + kState, rec.state + kState * (i + 1));
+        if (rec.state && (i + 1) % rec.stride == 0)
+            std::copy(next, next + kState, rec.state + kState * ((i + 1) / rec.stride));
         out.saturation_count += sat ? 1 : 0;
         std::copy(next, next + kState, s);
         std::copy(r_next, r_next + kRef, r);

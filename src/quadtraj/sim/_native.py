@@ -99,7 +99,7 @@ def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarra
     return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
 
 
-def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int):
+def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int, stride: int = 1):
     """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states).
 
     ``params`` is one VehicleParams for all flights or a sequence of N, one per flight.
@@ -109,4 +109,4 @@ def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int):
     else:
         vehicles = np.stack([vehicle_array(p) for p in params])
     return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicles, *gains,
-                           settings_array(plan), *ref, histories, threads)  # fmt: skip
+                           settings_array(plan), *ref, histories, threads, stride)  # fmt: skip

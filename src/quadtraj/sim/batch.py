@@ -43,10 +43,10 @@ class BatchSimulationResult:
     Attributes
     ----------
     time : ndarray, shape (n + 1,)
-        The control instants, s.
-    state : ndarray, shape (N, n + 1, 13)
+        The control instants, s (every ``stride``-th of them).
+    state : ndarray, shape (N, n + 1, 13) or None
         As :attr:`~quadtraj.sim.SimulationResult.state`; after a vehicle's flight ends its state is
-        held at its last valid value.
+        held at its last valid value. None when flown with ``histories=False``.
     desired : FlatOutputs
         The reference at ``time``.
     saturation_count : ndarray of int, shape (N,)
@@ -174,7 +174,7 @@ def _batch_verdict(s, r, plan: FlightSettings):
 def simulate_batch(controller: Controller, reference, params, initial_states, *, duration=None,
                    control_rate: float = 500.0, integration_step=None, after_end: str = "raise",
                    ground_height=None, max_position_error: float = 100.0,
-                   max_body_rate: float = 200.0, histories: bool = True,
+                   max_body_rate: float = 200.0, histories: bool = True, stride: int = 1,
                    threads=None) -> BatchSimulationResult:  # fmt: skip
     """Fly ``N`` vehicles at once (vectorised over vehicles), e.g. for Monte-Carlo runs.
 
@@ -195,6 +195,9 @@ max_position_error, max_body_rate
         (``state`` is None), for large batches; it needs a controller that flies in the
         compiled core (the built-in :class:`~quadtraj.control.pd.PDController` or
         :class:`~quadtraj.control.geometric.GeometricController`).
+    stride : int, optional
+        Keep the states (and ``time``, ``desired``) at every ``stride``-th control
+        instant only (default 1, all); the metrics still use every instant.
     threads : int, optional
         Threads of the compiled loop (default: the machine's cores); at most 1024.
 
@@ -215,8 +218,14 @@ max_position_error, max_body_rate
     gains = native_gains(controller)
     if not isinstance(histories, bool):
         raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
+    stride = require_positive_int("stride", stride)
+    if stride > plan.time.size - 1:
+        raise InvalidInputError(
+            f"`stride` must be at most the number of control periods {plan.time.size - 1}; "
+            f"got {stride}"
+        )
     if gains is not None:
-        return _batch_native(gains, plist, plan, X0, histories, _threads(threads, N))
+        return _batch_native(gains, plist, plan, X0, histories, stride, _threads(threads, N))
     if not histories:
         raise InvalidInputError(
             "`histories`=False needs a built-in controller (PDController, GeometricController); "
@@ -231,8 +240,17 @@ max_position_error, max_body_rate
         err = plan.desired.position[:k] - state[i, :k, :3]
         m = TrackingMetrics.from_errors(plan.time[:k], err)
         rms[i], mx[i], mxt[i] = m.rms_error_m, m.max_error_m, m.max_error_time_s
-    return BatchSimulationResult(plan.time, state, plan.desired, sat_count, statuses,
-                                 plan.time[end_step], rms, mx, mxt, state[:, -1].copy())  # fmt: skip
+    final = state[np.arange(N), end_step].copy()
+    return BatchSimulationResult(plan.time[::stride], state[:, ::stride].copy(),
+                                 _every(plan.desired, stride), sat_count, statuses,
+                                 plan.time[end_step], rms, mx, mxt, final)  # fmt: skip
+
+
+def _every(flat: FlatOutputs, stride: int) -> FlatOutputs:
+    """Every ``stride``-th sample of ``flat``."""
+    if stride == 1:
+        return flat
+    return FlatOutputs(*(getattr(flat, f)[::stride] for f in FlatOutputs.__dataclass_fields__))
 
 
 def _threads(threads, n: int) -> int:
@@ -248,12 +266,14 @@ def _threads(threads, n: int) -> int:
 _NATIVE_STATUS = np.array(["completed", "diverged", "diverged", "diverged", "crashed", "diverged"])
 
 
-def _batch_native(gains, params, plan: FlightSettings, X0, histories: bool, threads: int):
+def _batch_native(gains, params, plan: FlightSettings, X0, histories: bool, stride: int,
+                  threads: int):  # fmt: skip
     """The compiled batch on the rows sampled in ``plan``."""
     rows = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
-    code, steps, sat, final, met, state = fly_batch(gains, params, plan, X0, rows,
-                                                    histories=histories, threads=threads)  # fmt: skip
-    return BatchSimulationResult(plan.time, state, plan.desired, sat, _NATIVE_STATUS[code],
+    code, steps, sat, final, met, state = fly_batch(gains, params, plan, X0, rows, histories=histories,
+                                                    stride=stride, threads=threads)  # fmt: skip
+    return BatchSimulationResult(plan.time[::stride], state, _every(plan.desired, stride), sat,
+                                 _NATIVE_STATUS[code],
                                  plan.time[steps], met[:, 0:3], met[:, 3:6], met[:, 6:9], final)  # fmt: skip
 
 
