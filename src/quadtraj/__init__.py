@@ -37,7 +37,15 @@ from .planning import (
 )
 from .polynomial import Extrema, NormMaximum, PiecewisePolynomial
 from .references import HelixReference, PolynomialReference, Reference
-from .sim import BatchSimulationResult, SimulationResult, TrackingMetrics, simulate, simulate_batch
+from .sim import (
+    BatchSimulationResult,
+    MonteCarloResult,
+    SimulationResult,
+    TrackingMetrics,
+    monte_carlo,
+    simulate,
+    simulate_batch,
+)
 from .vehicle import (
     CRAZYFLIE_2,
     PAPER_VEHICLE,
@@ -73,6 +81,7 @@ __all__ = [
     "LimitsReport",
     "MinimumDerivativeProblem",
     "MissionError",
+    "MonteCarloResult",
     "NormMaximum",
     "NumericalError",
     "PDController",
@@ -95,6 +104,7 @@ __all__ = [
     "export_trajectory",
     "flat_to_state",
     "load_mission",
+    "monte_carlo",
     "plan",
     "plan_batch",
     "plan_in_corridors",
