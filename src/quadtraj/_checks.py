@@ -1,7 +1,12 @@
 """Input validation shared by the public functions.
 
 Every check raises :class:`~quadtraj.errors.InvalidInputError` with a message that
-names the argument and the offending value, in the style of scipy.
+names the argument and the offending value, in the style of scipy, on one line.
+
+Arrays are read strictly (:func:`as_float_array`): real numbers only. Complex values
+(numpy would drop the imaginary part), booleans (numpy would read them as 0 and 1),
+masked arrays (numpy would use the hidden data), text and ``None`` are refused.
+Counts the user controls (samples, steps) are bounded by :func:`require_count`.
 """
 
 from __future__ import annotations
@@ -11,13 +16,71 @@ import numpy as np
 from .errors import InvalidInputError
 
 __all__ = [
+    "MAX_ARRAY_SIZE",
+    "as_float",
     "as_float_array",
+    "describe",
     "readonly",
+    "require_count",
     "require_increasing",
     "require_nonnegative",
     "require_positive",
     "require_positive_int",
+    "scaled_norm",
+    "unit_vector",
 ]
+
+#: Most numbers one array argument may hold (a (1e7,) array is 80 MB of float64).
+MAX_ARRAY_SIZE = 10_000_000
+
+_REFUSED_KINDS = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes",
+                  "M": "dates", "m": "time deltas", "V": "records"}  # fmt: skip
+
+
+def describe(value: object, limit: int = 80) -> str:
+    """A short one-line text of ``value`` for error messages.
+
+    numpy scalars print as plain Python numbers (``0.002``, not ``np.float64(0.002)``),
+    arrays on one line with their shape when long, and long texts are cut.
+    """
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, np.ndarray):
+        if value.size > 8:
+            return f"array of shape {value.shape}"
+        text = np.array2string(value, separator=", ", max_line_width=10**6, threshold=8)
+    else:
+        try:
+            text = repr(value)
+        except Exception:  # a broken __repr__ must not hide the real error
+            text = f"<{type(value).__name__}>"
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _element_problem(value: object) -> str | None:
+    """What is wrong with an element of a nested list, or None (bounded walk)."""
+    stack, seen = [value], 0
+    while stack:
+        item = stack.pop()
+        seen += 1
+        if seen > MAX_ARRAY_SIZE:
+            return f"more than {MAX_ARRAY_SIZE} numbers"
+        if isinstance(item, bool | np.bool_):
+            return "booleans"
+        if isinstance(item, complex | np.complexfloating):
+            return "complex numbers"
+        if isinstance(item, str | bytes):
+            return "text"
+        if isinstance(item, np.ma.MaskedArray):
+            return "masked arrays"
+        if isinstance(item, np.ndarray):
+            kind = _REFUSED_KINDS.get(item.dtype.kind)
+            if kind is not None:
+                return kind
+        elif isinstance(item, list | tuple):
+            stack.extend(item)
+    return None
 
 
 def _index_text(name: str, index: tuple[int, ...]) -> str:
@@ -35,14 +98,39 @@ def as_float_array(
 ) -> np.ndarray:
     """Return ``value`` as a finite float64 array, or raise naming ``name``.
 
-    ``shape`` entries set to ``None`` match any length.
+    ``shape`` entries set to ``None`` match any length. Complex, boolean, masked and
+    text values are refused (see the module notes), as are more than
+    :data:`MAX_ARRAY_SIZE` numbers.
     """
+    if isinstance(value, np.ma.MaskedArray):
+        raise InvalidInputError(
+            f"`{name}` must be a plain array of real numbers; got a masked array "
+            "(fill or drop the masked entries first)"
+        )
+    if value is None:  # np.asarray(None, dtype=float) is nan, not an error
+        raise InvalidInputError(f"`{name}` must be an array of numbers; got None")
+    if isinstance(value, np.ndarray | np.generic):
+        problem = _REFUSED_KINDS.get(value.dtype.kind)
+    else:
+        problem = _element_problem(value) if isinstance(value, list | tuple | bool) else None
+    if problem is None and isinstance(value, complex | str | bytes):
+        problem = "complex numbers" if isinstance(value, complex) else "text"
+    if problem == "text":
+        raise InvalidInputError(f"`{name}` must be an array of numbers; got {describe(value)}")
+    if problem is not None:
+        raise InvalidInputError(
+            f"`{name}` must hold real numbers; got {problem}: {describe(value)}"
+        )
     try:
-        if value is None:  # np.asarray(None, dtype=float) is nan, not an error
-            raise TypeError("None")
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"`{name}` must be an array of numbers; got {value!r}") from exc
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(
+            f"`{name}` must be an array of numbers; got {describe(value)}"
+        ) from exc
+    if arr.size > MAX_ARRAY_SIZE:
+        raise InvalidInputError(
+            f"`{name}` holds {arr.size} numbers; at most {MAX_ARRAY_SIZE} are supported"
+        )
     if ndim is not None:
         allowed = (ndim,) if isinstance(ndim, int) else ndim
         if arr.ndim not in allowed:
@@ -77,30 +165,86 @@ def require_increasing(name: str, arr: np.ndarray) -> None:
         )
 
 
+def as_float(name: str, value: object) -> float:
+    """Return ``value`` as a finite Python float (strictly, as :func:`as_float_array`)."""
+    if isinstance(value, np.ndarray | list | tuple):
+        raise InvalidInputError(f"`{name}` must be a number; got {describe(value)}")
+    return float(as_float_array(name, value, ndim=0))
+
+
 def require_positive(name: str, value: float) -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise."""
+    """Return ``value`` as a float if it is a finite number > 0, else raise."""
+    if isinstance(value, np.ndarray | list | tuple | str | bool | np.bool_ | complex) or value is None:
+        raise InvalidInputError(f"`{name}` must be a positive number; got {describe(value)}")
     try:
         v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"`{name}` must be a positive number; got {value!r}") from exc
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidInputError(f"`{name}` must be a positive finite number; got {value!r}")
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(
+            f"`{name}` must be a positive number; got {describe(value)}"
+        ) from None
+    if not (np.isfinite(v) and v > 0):
+        raise InvalidInputError(f"`{name}` must be a positive finite number; got {describe(value)}")
     return v
 
 
 def require_nonnegative(name: str, value: float) -> float:
     """Return ``value`` as a float if it is finite and >= 0, else raise."""
-    v = float(as_float_array(name, value, ndim=0))
+    v = as_float(name, value)
     if v < 0:
-        raise InvalidInputError(f"`{name}` must be >= 0; got {value!r}")
+        raise InvalidInputError(f"`{name}` must be >= 0; got {describe(value)}")
     return v
 
 
-def require_positive_int(name: str, value: object) -> int:
-    """Return ``value`` as an int if it is an integer (not a bool) >= 1, else raise."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise InvalidInputError(f"`{name}` must be a positive integer; got {value!r}")
+def require_positive_int(name: str, value: object, limit: int | None = None) -> int:
+    """Return ``value`` as an int if it is an integer (not a bool) >= 1, else raise.
+
+    With ``limit``, values above it are refused too (see :func:`require_count`).
+    """
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < 1:
+        raise InvalidInputError(f"`{name}` must be a positive integer; got {describe(value)}")
+    if limit is not None:
+        require_count(name, int(value), limit)
     return int(value)
+
+
+def require_count(name: str, count: float, limit: int, what: str = "samples") -> int:
+    """Return ``count`` as an int if it is at most ``limit``, else raise saying both.
+
+    ``count`` may be a float (a product of a rate and a duration, say); an infinite
+    or NaN count is refused like a too large one.
+    """
+    if not count <= limit:  # also catches NaN
+        asked = f"{count:.4g}" if isinstance(count, float) else str(count)
+        raise InvalidInputError(
+            f"`{name}` asks for {asked} {what}; at most {limit} are supported"
+        )
+    return int(count)
+
+
+def scaled_norm(v: np.ndarray, axis: int = -1, keepdims: bool = False) -> np.ndarray:
+    """Euclidean norm along ``axis`` without overflow or underflow of the squares.
+
+    Each vector is divided by its largest absolute entry first, so ``[1e300, 1e300]``
+    has norm ``1.414e300`` (``np.linalg.norm`` gives inf) and ``[1e-300, 0]`` has
+    ``1e-300`` (not 0). A zero vector has norm 0.
+    """
+    a = np.abs(np.asarray(v, dtype=float))
+    m = a.max(axis=axis, keepdims=True)
+    safe = np.where(m > 0, m, 1.0)
+    with np.errstate(over="ignore"):  # a norm beyond 1.8e308 is inf, checked by callers
+        out = safe * np.sqrt(np.sum((a / safe) ** 2, axis=axis, keepdims=True))
+    out = np.where(m > 0, out, 0.0)
+    return out if keepdims else np.squeeze(out, axis=axis)
+
+
+def unit_vector(name: str, value: object, length: int | None = None) -> np.ndarray:
+    """``value`` divided by its (scaled) norm, or raise naming ``name`` if it is zero."""
+    v = as_float_array(name, value, shape=None if length is None else (length,), ndim=1)
+    n = float(scaled_norm(v))
+    if not n > 0:
+        raise InvalidInputError(f"`{name}` must be a non-zero vector; got {describe(v)}")
+    m = float(np.abs(v).max())
+    return (v / m) / (n / m)
 
 
 def readonly(arr: np.ndarray) -> np.ndarray:

@@ -19,8 +19,11 @@ Edge semantics
   derivative zero), as the Crazyflie firmware does when a trajectory finishes;
   ``"extrapolate"`` continues the first and last polynomials. Nothing is clipped silently.
 
-Objects are immutable: every time operation returns a new object, and the arrays
-they expose are read-only.
+Objects are immutable values: every time operation returns a new object, the arrays
+they expose are read-only, attributes cannot be set, and two trajectories are equal
+(``==``, with a consistent ``hash``) when their breaks, coefficients and policy are.
+A time operation whose result float64 cannot represent (a shift or a time scale
+that merges breaks, coefficients that overflow) raises instead of returning it.
 """
 
 from __future__ import annotations
@@ -28,12 +31,20 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
-from ._checks import as_float_array, readonly, require_increasing, require_positive
-from .errors import InvalidInputError
+from ._checks import (
+    as_float,
+    as_float_array,
+    describe,
+    readonly,
+    require_increasing,
+    require_nonnegative,
+    require_positive,
+    scaled_norm,
+)
+from .errors import InvalidInputError, NumericalError
 from .roots import real_roots_unit_interval
 
 __all__ = ["Extrema", "NormMaximum", "PiecewisePolynomial"]
@@ -134,7 +145,7 @@ class PiecewisePolynomial:
     (1.5, 0.5)
     """
 
-    __slots__ = ("__dict__", "_breaks", "_coefficients", "_outside")
+    __slots__ = ("_breaks", "_coefficients", "_dcache", "_durations", "_outside")
 
     def __init__(self, breaks, coefficients, *, outside: str = "raise") -> None:
         b = as_float_array("breaks", breaks, ndim=1)
@@ -152,18 +163,51 @@ class PiecewisePolynomial:
         self._init(b.copy(), c.copy(), _check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
-        self._breaks = readonly(breaks)
-        self._coefficients = readonly(coefficients)
-        self._outside = outside
+        durations = np.diff(breaks)
+        for name, value in (("_breaks", readonly(breaks)), ("_outside", outside),
+                            ("_coefficients", readonly(coefficients)), ("_dcache", {}),
+                            ("_durations", readonly(durations))):  # fmt: skip
+            object.__setattr__(self, name, value)
 
     @classmethod
     def _trusted(
         cls, breaks: np.ndarray, coefficients: np.ndarray, outside: str = "raise"
     ) -> PiecewisePolynomial:
-        """Build without validation from arrays this package made and owns."""
+        """Build from arrays this package made and owns, with a cheap invariant check.
+
+        Checks shapes, float64, strictly increasing finite breaks and finite
+        coefficients (one pass over each array, no copy); a failure is
+        :class:`_NotRepresentable`, a :class:`~quadtraj.errors.NumericalError`.
+        """
+        _check_invariants(breaks, coefficients)
         obj = cls.__new__(cls)
         obj._init(breaks, coefficients, outside)
         return obj
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"PiecewisePolynomial is immutable; cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"PiecewisePolynomial is immutable; cannot delete {name!r}")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, PiecewisePolynomial):
+            return NotImplemented
+        return (
+            self._outside == other._outside
+            and self._coefficients.shape == other._coefficients.shape
+            and np.array_equal(self._breaks, other._breaks)
+            and np.array_equal(self._coefficients, other._coefficients)
+        )
+
+    def __hash__(self) -> int:
+        # + 0.0 maps -0.0 to 0.0, so equal objects hash equal
+        return hash((self._outside, self._coefficients.shape, (self._breaks + 0.0).tobytes(),
+                     (self._coefficients + 0.0).tobytes()))  # fmt: skip
+
+    def __reduce__(self):
+        return (PiecewisePolynomial._trusted,
+                (self._breaks.copy(), self._coefficients.copy(), self._outside))  # fmt: skip
 
     # ------------------------------------------------------------------ properties
     @property
@@ -176,10 +220,10 @@ class PiecewisePolynomial:
         """Coefficients, shape (M, degree + 1, D), ascending local powers (read-only)."""
         return self._coefficients
 
-    @cached_property
+    @property
     def durations(self) -> np.ndarray:
         """Piece durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
-        return readonly(np.diff(self._breaks))
+        return self._durations
 
     @property
     def num_segments(self) -> int:
@@ -226,7 +270,7 @@ class PiecewisePolynomial:
     # ------------------------------------------------------------------ evaluation
     def segment_index(self, t) -> np.ndarray:
         """Index of the piece that evaluates each time (right piece at a break)."""
-        t = np.asarray(t, dtype=float)
+        t = as_float_array("t", t)
         idx = np.searchsorted(self._breaks, t, side="right") - 1
         return np.clip(idx, 0, self.num_segments - 1)
 
@@ -248,11 +292,7 @@ class PiecewisePolynomial:
         """
         k = _check_derivative(derivative)
         policy = self._outside if outside is None else _check_outside(outside)
-        tt = np.asarray(t, dtype=float)
-        if not np.all(np.isfinite(tt)):
-            bad = tuple(np.argwhere(~np.isfinite(tt))[0]) if tt.ndim else ()
-            where = f"t[{', '.join(map(str, bad))}]" if bad else "t"
-            raise InvalidInputError(f"`t` must be finite; {where}={float(tt[bad])!r}")
+        tt = as_float_array("t", t)
         t0, t1 = self._breaks[0], self._breaks[-1]
         below = tt < t0
         above = tt > t1
@@ -272,17 +312,26 @@ class PiecewisePolynomial:
         tau = (tq - self._breaks[idx])[..., None]
         c = coef[idx]
         out = c[..., -1, :].copy()
-        for j in range(c.shape[-2] - 2, -1, -1):
-            out *= tau
-            out += c[..., j, :]
+        with np.errstate(over="ignore", invalid="ignore"):  # checked below
+            for j in range(c.shape[-2] - 2, -1, -1):
+                out *= tau
+                out += c[..., j, :]
+        if not np.isfinite(out).all():
+            bad = ~np.isfinite(out).all(axis=-1)
+            raise NumericalError(
+                f"derivative {k} of the trajectory overflows float64 at t={float(tt[bad].flat[0])!r}"
+            )
         if any_out and policy == "hold" and k > 0:
             out[below | above] = 0.0
         return out
 
     def _derivative_table(self, k: int) -> np.ndarray:
-        cache = self.__dict__.setdefault("_dcache", {})
+        cache = self._dcache
         if k not in cache:
-            cache[k] = readonly(_derive_coefficients(self._coefficients, k))
+            with np.errstate(over="ignore", invalid="ignore"):
+                table = _derive_coefficients(self._coefficients, k)
+            _require_finite(table, f"the coefficients of derivative {k}")
+            cache[k] = readonly(table)
         return cache[k]
 
     def derivative(self, k: int = 1) -> PiecewisePolynomial:
@@ -297,14 +346,19 @@ class PiecewisePolynomial:
 
     def select(self, axes) -> PiecewisePolynomial:
         """The trajectory restricted to the given axes (an index, slice or list of them)."""
-        try:
-            idx = np.atleast_1d(np.arange(self.dimension)[axes])
-        except (IndexError, TypeError, ValueError) as exc:
+        idx = None
+        if axes is not None and axes is not Ellipsis and not isinstance(axes, bool | np.bool_):
+            try:
+                idx = np.atleast_1d(np.arange(self.dimension)[axes])
+            except (IndexError, TypeError, ValueError):
+                idx = None
+        if idx is None or idx.ndim != 1:
             raise InvalidInputError(
-                f"`axes` must index the trajectory's {self.dimension} axes; got {axes!r}"
-            ) from exc
+                f"`axes` must index the trajectory's {self.dimension} axes; got {describe(axes)} "
+                "(an integer, a slice or a list of integers)"
+            )
         if idx.size == 0:
-            raise InvalidInputError(f"`axes` selects no axis; got {axes!r}")
+            raise InvalidInputError(f"`axes` selects no axis; got {describe(axes)}")
         return PiecewisePolynomial._trusted(
             self._breaks, readonly(self._coefficients[:, :, idx].copy()), self._outside
         )
@@ -313,13 +367,12 @@ class PiecewisePolynomial:
     def segment_costs(self, order: int) -> np.ndarray:
         """Exact ``integral (x^(order))**2 dt`` per piece and axis, shape (M, D)."""
         k = _check_derivative(order, name="order")
-        d = self._derivative_table(k)
-        T = self.durations
-        powers = T[:, None] ** np.arange(d.shape[1])[None, :]
-        e = d * powers[:, :, None]  # normalised-time coefficients
-        n = d.shape[1]
+        e = self._normalized_table(k)  # normalised-time coefficients
+        n = e.shape[1]
         hilbert = 1.0 / (np.arange(n)[:, None] + np.arange(n)[None, :] + 1.0)
-        return np.einsum("mjd,jl,mld->md", e, hilbert, e) * T[:, None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = np.einsum("mjd,jl,mld->md", e, hilbert, e) * self.durations[:, None]
+        return _require_finite(out, f"the cost of derivative {k}")
 
     def cost(self, order: int) -> float:
         """Exact ``integral sum_d (x_d^(order)(t))**2 dt`` over the whole time range.
@@ -332,7 +385,9 @@ class PiecewisePolynomial:
     def _normalized_table(self, k: int) -> np.ndarray:
         """Derivative k as a polynomial in s = tau / T (values unchanged), (M, K+1-k, D)."""
         d = self._derivative_table(k)
-        return d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
+        return _require_finite(out, f"derivative {k} in normalised time")
 
     def _local_candidates(self, derivative_coef: np.ndarray, roots_of: np.ndarray):
         """Per piece: s in {0, 1, roots in [0, 1]} and the values of ``derivative_coef``.
@@ -406,18 +461,23 @@ class PiecewisePolynomial:
         for j in range(nyp):
             prod[:, j : j + ny] += np.einsum("md,mid->mi", yps[:, j, :], ys)
         times, vals, pad = traj._local_candidates(ys, prod)
-        norms = np.linalg.norm(vals, axis=1)
+        norms = scaled_norm(vals, axis=1)
         norms[pad] = -np.inf
         i = int(np.argmax(norms))
         return NormMaximum(k, float(norms[i]), float(times[i]))
 
     # ------------------------------------------------------------------ time operations
     def shift(self, dt: float) -> PiecewisePolynomial:
-        """The same trajectory started ``dt`` seconds later (breaks + dt)."""
-        dt = float(as_float_array("dt", dt, ndim=0))
-        return PiecewisePolynomial._trusted(
-            readonly(self._breaks + dt), self._coefficients, self._outside
-        )
+        """The same trajectory started ``dt`` seconds later (breaks + dt).
+
+        Raises if float64 cannot hold the shifted breaks apart (a shift of 1e17 s
+        merges breaks 1 s apart) or if they overflow.
+        """
+        dt = as_float("dt", dt)
+        with np.errstate(over="ignore"):
+            new_b = self._breaks + dt
+        _require_breaks(new_b, f"shift(dt={dt!r})")
+        return PiecewisePolynomial._trusted(readonly(new_b), self._coefficients, self._outside)
 
     def scale_time(self, factor: float) -> PiecewisePolynomial:
         """The same path flown ``factor`` times slower, keeping the start time.
@@ -427,11 +487,18 @@ class PiecewisePolynomial:
         """
         f = require_positive("factor", factor)
         b = self._breaks
-        new_b = b[0] + (b - b[0]) * f
-        scale = f ** -np.arange(self.degree + 1, dtype=float)
-        return PiecewisePolynomial._trusted(
-            readonly(new_b), readonly(self._coefficients * scale[None, :, None]), self._outside
-        )
+        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+            new_b = b[0] + (b - b[0]) * f
+            scale = f ** -np.arange(self.degree + 1, dtype=float)
+            coef = self._coefficients * scale[None, :, None]
+        where = f"scale_time(factor={f!r})"
+        _require_breaks(new_b, where)
+        if not np.isfinite(coef).all():
+            raise InvalidInputError(
+                f"`factor`={f!r}: {where} makes coefficients overflow float64 (the k-th "
+                "derivative is divided by factor**k)"
+            )
+        return PiecewisePolynomial._trusted(readonly(new_b), readonly(coef), self._outside)
 
     def slice(self, t_start: float, t_end: float) -> PiecewisePolynomial:
         """The part of the trajectory on ``[t_start, t_end]`` as a new object.
@@ -439,8 +506,8 @@ class PiecewisePolynomial:
         Pieces cut by ``t_start`` are re-expanded about the new start (exact up to
         rounding); ``t_start < t_end`` must both lie in ``[start_time, end_time]``.
         """
-        a = float(as_float_array("t_start", t_start, ndim=0))
-        z = float(as_float_array("t_end", t_end, ndim=0))
+        a = as_float("t_start", t_start)
+        z = as_float("t_end", t_end)
         b = self._breaks
         if not b[0] <= a < z <= b[-1]:
             raise InvalidInputError(
@@ -469,6 +536,11 @@ class PiecewisePolynomial:
         Lower degrees are zero-padded. Continuity of the values is not required and is
         not enforced. The policy outside the range is the first one's.
         """
+        tolerance = require_nonnegative("tolerance", tolerance)
+        if isinstance(pieces, PiecewisePolynomial) or not isinstance(pieces, Sequence):
+            raise InvalidInputError(
+                f"`pieces` must be a sequence of PiecewisePolynomial; got {type(pieces).__name__}"
+            )
         pieces = list(pieces)
         if not pieces:
             raise InvalidInputError("`pieces` must hold at least one PiecewisePolynomial; got []")
@@ -512,7 +584,15 @@ class PiecewisePolynomial:
 
         c = self._coefficients[:, ::-1, :].transpose(1, 0, 2)
         if axis is not None:
-            c = c[:, :, axis]
+            D = self.dimension
+            if isinstance(axis, bool | np.bool_) or not isinstance(axis, int | np.integer) or not (
+                -D <= axis < D
+            ):
+                raise InvalidInputError(
+                    f"`axis` must be an integer in [-{D}, {D}) for a trajectory with {D} axes; "
+                    f"got {describe(axis)}"
+                )
+            c = c[:, :, int(axis)]
         return PPoly(np.ascontiguousarray(c), self._breaks.copy(), extrapolate=self._outside == "extrapolate")
 
     @classmethod
@@ -525,8 +605,8 @@ class PiecewisePolynomial:
             raise InvalidInputError(
                 f"`ppoly` must be a scipy.interpolate.PPoly; got {type(ppoly).__name__}"
             )
-        c = np.asarray(ppoly.c, dtype=float)
-        x = np.asarray(ppoly.x, dtype=float)
+        c = as_float_array("ppoly.c", ppoly.c)
+        x = as_float_array("ppoly.x", ppoly.x)
         if c.ndim == 2:
             c = c[:, :, None]
         if c.ndim != 3:
@@ -535,12 +615,62 @@ class PiecewisePolynomial:
 
 
 def _check_outside(outside: str) -> str:
-    if outside not in _OUTSIDE_POLICIES:
-        raise InvalidInputError(f"`outside` must be one of {_OUTSIDE_POLICIES}; got {outside!r}")
+    if not isinstance(outside, str) or outside not in _OUTSIDE_POLICIES:
+        raise InvalidInputError(
+            f"`outside` must be one of {_OUTSIDE_POLICIES}; got {describe(outside)}"
+        )
     return outside
 
 
 def _check_derivative(k, name: str = "derivative") -> int:
-    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 0:
-        raise InvalidInputError(f"`{name}` must be a non-negative integer; got {k!r}")
+    if isinstance(k, bool | np.bool_) or not isinstance(k, int | np.integer) or k < 0:
+        raise InvalidInputError(f"`{name}` must be a non-negative integer; got {describe(k)}")
     return int(k)
+
+
+class _NotRepresentable(NumericalError):
+    """A computed trajectory is not representable in float64 (raised by ``_trusted``)."""
+
+
+def _require_finite(arr: np.ndarray, what: str) -> np.ndarray:
+    if not np.isfinite(arr).all():
+        raise NumericalError(f"{what} overflow float64 (the trajectory's values are too large)")
+    return arr
+
+
+def _require_breaks(breaks: np.ndarray, where: str) -> None:
+    """Raise InvalidInputError unless computed breaks are finite and strictly increasing."""
+    if not np.isfinite(breaks).all():
+        raise InvalidInputError(f"{where}: the breaks overflow float64")
+    steps = np.diff(breaks)
+    if not steps.min() > 0:
+        i = int(np.argmax(~(steps > 0)))
+        raise InvalidInputError(
+            f"{where}: piece {i} collapses to zero length in float64 "
+            f"(breaks {float(breaks[i])!r} and {float(breaks[i + 1])!r})"
+        )
+
+
+def _check_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> None:
+    """The cheap invariant check of :meth:`PiecewisePolynomial._trusted`."""
+    ok = (
+        isinstance(breaks, np.ndarray) and isinstance(coefficients, np.ndarray)
+        and breaks.dtype == np.float64 and coefficients.dtype == np.float64
+        and breaks.ndim == 1 and coefficients.ndim == 3 and breaks.size >= 2
+        and coefficients.shape[0] == breaks.size - 1
+        and coefficients.shape[1] >= 1 and coefficients.shape[2] >= 1
+    )  # fmt: skip
+    if not ok:
+        raise _NotRepresentable(
+            "internal: a trajectory was built from arrays of the wrong shape or type "
+            f"(breaks {getattr(breaks, 'shape', None)}, coefficients "
+            f"{getattr(coefficients, 'shape', None)})"
+        )
+    if not (np.isfinite(breaks).all() and (np.diff(breaks) > 0).all()):
+        raise _NotRepresentable("a computed trajectory's breaks are not finite and increasing")
+    if not np.isfinite(coefficients).all():
+        i, j, d = (int(v) for v in np.argwhere(~np.isfinite(coefficients))[0])
+        raise _NotRepresentable(
+            f"a computed trajectory's coefficients overflow float64 "
+            f"(piece {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
+        )

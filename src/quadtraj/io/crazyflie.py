@@ -35,14 +35,13 @@ raises, warns or is only logged according to ``capacity``.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from .._checks import as_float_array
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import (
+    atomic_write,
     check_trajectory,
     exact_number,
     flight_axes,
@@ -161,7 +160,7 @@ def write_crazyflie_csv(
     The trajectory's start time is not stored (the format holds durations only).
     """
     text = format_crazyflie_csv(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
-    Path(path).write_text(text, encoding="utf-8")
+    atomic_write(path, text)
 
 
 def _is_header(line: str) -> bool:
@@ -322,7 +321,7 @@ def write_poly4d(
 ) -> None:
     """Write :func:`encode_poly4d` bytes to ``path``."""
     data = encode_poly4d(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
-    Path(path).write_bytes(data)
+    atomic_write(path, data)
 
 
 def read_poly4d(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:

@@ -36,15 +36,22 @@ back with 3 axes. ROS 2 field names (``sec``, ``nanosec``) are accepted on readi
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
-import yaml
 
-from .._checks import as_float_array
+from .._checks import as_float_array, describe
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import as_number, check_trajectory, load_yaml, number_list, read_text, yaml_number
+from ._common import (
+    as_number,
+    atomic_write,
+    check_trajectory,
+    load_json,
+    load_yaml,
+    number_list,
+    read_text,
+    yaml_number,
+)
 
 __all__ = [
     "format_mav_yaml",
@@ -58,11 +65,19 @@ __all__ = [
 ]
 
 _NS = 1_000_000_000
+#: Longest duration the integer nanosecond fields hold (int64, as ROS stores them).
+_MAX_NS = 2**63 - 1
 
 
 def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
     """Piece durations in integer nanoseconds, rounded from the breaks."""
     b = trajectory.breaks
+    span = float(b[-1] - b[0])
+    if not span * _NS < _MAX_NS:
+        raise InvalidInputError(
+            f"`trajectory` lasts {span:.6g} s; the format's integer nanoseconds hold at most "
+            f"{_MAX_NS / _NS:.6g} s"
+        )
     ticks = [round((float(t) - float(b[0])) * _NS) for t in b]
     durations = [ticks[i + 1] - ticks[i] for i in range(len(ticks) - 1)]
     if min(durations) < 1:
@@ -113,7 +128,7 @@ def format_mav_yaml(trajectory: PiecewisePolynomial) -> str:
 
 def write_mav_yaml(trajectory: PiecewisePolynomial, path) -> None:
     """Write :func:`format_mav_yaml` text to ``path``. The start time is not stored."""
-    Path(path).write_text(format_mav_yaml(trajectory), encoding="utf-8")
+    atomic_write(path, format_mav_yaml(trajectory))
 
 
 def _mav_segment(seg: object, where: str) -> tuple[int, np.ndarray]:
@@ -124,8 +139,10 @@ def _mav_segment(seg: object, where: str) -> tuple[int, np.ndarray]:
         raise InvalidInputError(f"{where}: missing {', '.join(missing)}")
     n, d, ns = seg["N"], seg["D"], seg["time"]
     for key, val in (("N", n), ("D", d), ("time", ns)):
-        if isinstance(val, bool) or not isinstance(val, int) or val < 1:
-            raise InvalidInputError(f"{where}.{key}: expected a positive integer, got {val!r}")
+        if isinstance(val, bool) or not isinstance(val, int) or not 1 <= val <= _MAX_NS:
+            raise InvalidInputError(
+                f"{where}.{key}: expected a positive integer up to {_MAX_NS}, got {describe(val)}"
+            )
     rows = seg["coefficients"]
     if not isinstance(rows, list) or len(rows) != d:
         got = len(rows) if isinstance(rows, list) else repr(rows)
@@ -142,10 +159,7 @@ def parse_mav_yaml(
     Segments may differ in N (lower ones are zero-padded) but must share D.
     ``start_time`` (s) is the first break; errors name ``source`` and the key path.
     """
-    try:
-        data = load_yaml(text)
-    except yaml.YAMLError as exc:
-        raise InvalidInputError(f"{source}: not valid YAML: {exc}") from exc
+    data = load_yaml(text, source)
     parsed = _parse_segments(data, _mav_segment, source)
     dims = {c.shape[1] for _, c in parsed}
     if len(dims) > 1:
@@ -212,6 +226,8 @@ def _ros_duration_ns(value: object, where: str) -> int:
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise InvalidInputError(f"{where}.{key}: expected an integer >= 0, got {v!r}")
     total = secs * _NS + nsecs
+    if total > _MAX_NS:
+        raise InvalidInputError(f"{where}: the segment time exceeds {_MAX_NS} ns")
     if total < 1:
         raise InvalidInputError(f"{where}: the segment time must be positive; got 0")
     return total
@@ -254,14 +270,10 @@ def write_ros_json(
 ) -> None:
     """Write :func:`trajectory_to_ros_dict` as JSON (floats repr-exact) to ``path``."""
     data = trajectory_to_ros_dict(trajectory, frame_id=frame_id, stamp=stamp)
-    Path(path).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    atomic_write(path, json.dumps(data, indent=1) + "\n")
 
 
 def read_ros_json(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:
     """Read a ``PolynomialTrajectory4D`` JSON file; see :func:`ros_dict_to_trajectory`."""
-    text = read_text(path, "ROS JSON")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError(f"{path}: not valid JSON: {exc}") from exc
+    data = load_json(read_text(path, "ROS JSON"), str(path))
     return ros_dict_to_trajectory(data, start_time=start_time, outside=outside, source=str(path))

@@ -47,6 +47,7 @@ there).
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -55,7 +56,7 @@ import numpy as np
 import yaml
 
 from ..errors import InvalidInputError
-from ._common import load_yaml, read_text
+from ._common import atomic_write, load_json, load_yaml, read_text
 from ._mission_parse import Parser, freeze, order_value, thaw
 
 __all__ = [
@@ -360,6 +361,8 @@ def mission_from_waypoint_csv(text: str, *, source: str = "<csv>", speed: float 
             table.append([float(c) for c in cells])
         except ValueError as exc:
             raise MissionError(f"{source}: line {lineno}: not a number: {exc}") from exc
+    if not table:
+        raise MissionError(f"{source}: the header has no waypoint rows after it")
     cols = dict(zip(header or ["x", "y", "z"], np.array(table).T, strict=True))
     axes = ["x", "y", "z"] + (["yaw"] if "yaw" in cols else [])
     data: dict = {"waypoints": np.column_stack([cols[a] for a in axes]).tolist()}
@@ -372,16 +375,17 @@ def mission_from_waypoint_csv(text: str, *, source: str = "<csv>", speed: float 
 
 def load_mission(path) -> Mission:
     """Read a mission file: YAML (``.yaml``/``.yml``), JSON (``.json``) or a waypoint CSV."""
+    if isinstance(path, bytes) or not isinstance(path, str | os.PathLike):
+        raise MissionError(f"`path` must be a str or os.PathLike; got {type(path).__name__}")
     p = Path(path)
     text = read_text(p, "mission")
     suffix = p.suffix.lower()
     if suffix == ".csv":
         return mission_from_waypoint_csv(text, source=str(path))
-    try:
-        data = json.loads(text) if suffix == ".json" else load_yaml(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        kind = "JSON" if suffix == ".json" else "YAML"
-        raise MissionError(f"{path}: not valid {kind}: {exc}") from exc
+    if suffix == ".json":
+        data = load_json(text, str(path), MissionError)
+    else:
+        data = load_yaml(text, str(path), MissionError)
     return mission_from_dict(data, source=str(path))
 
 
@@ -449,6 +453,6 @@ def dump_mission(mission: Mission, path=None, *, fmt: str | None = None) -> str:
     else:
         text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
     if path is not None:
-        Path(path).write_text(text, encoding="utf-8")
+        atomic_write(path, text)
     return text
 

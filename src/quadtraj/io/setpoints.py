@@ -20,17 +20,17 @@ ENU yaw is written as the trajectory holds it (not wrapped).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from .._checks import require_positive
+from .._checks import require_count, require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_trajectory, constant_yaw, exact_number, read_text
+from ._common import atomic_write, check_trajectory, constant_yaw, exact_number, read_text
 
 __all__ = [
     "FRAMES",
+    "MAX_SETPOINTS",
     "Setpoints",
     "enu_to_ned_vectors",
     "enu_to_ned_yaw",
@@ -95,8 +95,14 @@ def _check_frame(frame: str) -> str:
     return frame
 
 
+#: Most setpoints one call samples (at 100 Hz, 2.8 hours).
+MAX_SETPOINTS = 1_000_000
+
+
 def _sample_times(t0: float, t1: float, rate_hz: float, include_end: bool) -> np.ndarray:
-    n = int(np.floor((t1 - t0) * rate_hz * (1 + 1e-12) + 1e-9))
+    with np.errstate(over="ignore"):
+        count = (t1 - t0) * rate_hz * (1 + 1e-12) + 1e-9
+    n = require_count("rate_hz", float(count), MAX_SETPOINTS - 1, "setpoints")
     t = t0 + np.arange(n + 1) / rate_hz
     t = t[t <= t1]
     if include_end and t1 - t[-1] > 1e-9 * max(1.0, abs(t1)):
@@ -190,7 +196,7 @@ def write_setpoints_csv(
     sp = sample_setpoints(
         trajectory, rate_hz, frame=frame, yaw_if_missing=yaw_if_missing, include_end=include_end
     )
-    Path(path).write_text(format_setpoints_csv(sp), encoding="utf-8")
+    atomic_write(path, format_setpoints_csv(sp))
     return sp
 
 
@@ -217,6 +223,16 @@ def parse_setpoints_csv(text: str, *, source: str = "<text>") -> Setpoints:
     if not rows:
         raise InvalidInputError(f"{source}: no samples")
     a = np.array(rows)
+    if not np.isfinite(a).all():
+        i, j = (int(v) for v in np.argwhere(~np.isfinite(a))[0])
+        raise InvalidInputError(f"{source}: row {i + 2}: column {j + 1} is not finite")
+    steps = np.diff(a[:, 0])
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        raise InvalidInputError(
+            f"{source}: row {i + 3}: times must be strictly increasing; "
+            f"{float(a[i + 1, 0])!r} <= {float(a[i, 0])!r}"
+        )
     return Setpoints(a[:, 0], a[:, 1:4], a[:, 4:7], a[:, 7:10], a[:, 10], a[:, 11], frame)
 
 

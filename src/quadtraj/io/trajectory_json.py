@@ -35,7 +35,7 @@ import yaml
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_trajectory, load_yaml, read_text
+from ._common import atomic_write, check_trajectory, load_json, load_yaml, read_text
 
 __all__ = [
     "FORMAT_NAME",
@@ -227,18 +227,23 @@ def write_trajectory(
         Overrides the choice by suffix.
     """
     text = dumps_trajectory(trajectory, axes=axes, metadata=metadata, fmt=_fmt_for(path, fmt))
-    Path(path).write_text(text, encoding="utf-8")
+    atomic_write(path, text)
 
 
 def loads_trajectory(text: str, *, source: str = "<text>") -> TrajectoryDocument:
     """Parse a trajectory file's text (JSON or YAML; JSON is also YAML)."""
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError:
+        data = load_json(text, source)
+    except InvalidInputError as exc:
+        if "not valid JSON" not in str(exc):
+            raise  # valid JSON with duplicate keys, too deep, ...
         try:
-            data = load_yaml(text)
-        except yaml.YAMLError as exc:
-            raise InvalidInputError(f"{source}: neither JSON nor YAML: {exc}") from exc
+            data = load_yaml(text, source)
+        except InvalidInputError as yaml_exc:
+            if "not valid YAML" not in str(yaml_exc):
+                raise
+            reason = str(yaml_exc).split("not valid YAML: ", 1)[-1]
+            raise InvalidInputError(f"{source}: neither JSON nor YAML: {reason}") from None
     return trajectory_from_dict(data, source=source)
 
 

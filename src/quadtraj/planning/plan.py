@@ -4,11 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+
+from .._checks import as_float_array
+from ..errors import InvalidInputError
+from ..polynomial import _NotRepresentable
 from .problem import MinimumDerivativeProblem
-from .result import BatchPlanResult, PlanResult
+from .result import BatchPlanResult, PlanResult, scale_error, verify_finite
 from .solver import solve
 
-__all__ = ["plan", "plan_batch"]
+__all__ = ["plan", "plan_batch", "solve_verified"]
 
 
 def plan(
@@ -60,13 +65,11 @@ def plan(
         waypoints, times, order, start=start, end=end, derivatives=derivatives
     )
     if problem.batched:
-        from ..errors import InvalidInputError
-
         raise InvalidInputError(
             f"`waypoints` must have shape (n, D) for `plan`; got {problem.waypoints.shape} "
             "(use `plan_batch` for a batch)"
         )
-    return solve(problem)
+    return solve_verified(problem)
 
 
 def plan_batch(
@@ -94,11 +97,26 @@ def plan_batch(
     BatchPlanResult
         Arrays of coefficients, costs and residuals; ``result[b]`` is one PlanResult.
     """
-    from .._checks import as_float_array
-    from ..errors import InvalidInputError
-
     w = as_float_array("waypoints", waypoints, ndim=(2, 3))
     if w.ndim != 3:
         raise InvalidInputError(f"`waypoints` must have shape (B, n, D) for `plan_batch`; got {w.shape}")
+    if w.shape[0] == 0:
+        raise InvalidInputError(f"`waypoints` must hold at least one problem; got shape {w.shape}")
     problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
-    return solve(problem)
+    return solve_verified(problem)
+
+
+def solve_verified(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
+    """``solve(problem)`` with every output checked finite (see :func:`verify_finite`).
+
+    Overflow in the solve (``c / T**k`` beyond float64) becomes a
+    :class:`~quadtraj.errors.NumericalError` saying that the waypoint scale does not
+    fit the durations; numpy's overflow warnings are not let out.
+    """
+    times, waypoints = problem._times, problem._waypoints
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            result = solve(problem)
+    except _NotRepresentable as exc:
+        raise scale_error(times, waypoints, "trajectory") from exc
+    return verify_finite(result, times, waypoints)

@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["BatchPlanResult", "PlanResult"]
+__all__ = ["BatchPlanResult", "PlanResult", "scale_error", "verify_finite"]
 
 
 @dataclass(frozen=True)
@@ -94,3 +94,36 @@ class BatchPlanResult:
             residual=float(self.residual[b]),
             node_derivatives=self.node_derivatives[b],
         )
+
+
+def scale_error(times: np.ndarray, waypoints: np.ndarray, what: str) -> NumericalError:
+    """The error for a solve whose outputs overflow: the waypoints are too large for the
+    durations (or the durations too short for the waypoints)."""
+    dur = np.diff(times, axis=-1)
+    span = float(np.abs(waypoints).max())
+    return NumericalError(
+        f"the planned {what} is not finite in float64: the waypoint scale (largest "
+        f"|waypoint| {span:.3g}) does not fit the durations ({float(dur.min()):.3g}.."
+        f"{float(dur.max()):.3g} s); rescale the waypoints or lengthen the durations"
+    )
+
+
+def verify_finite(result, times: np.ndarray, waypoints: np.ndarray):
+    """Return ``result`` (a PlanResult or BatchPlanResult) if every output is finite.
+
+    Checks the coefficients, the cost, the per-axis cost, the residual and the node
+    derivatives, and raises :func:`scale_error` naming the first that is not. Applied
+    by :func:`quadtraj.plan` and :func:`quadtraj.plan_batch` to what the solver returns.
+    """
+    if isinstance(result, PlanResult):
+        arrays = (("coefficients", result.trajectory.coefficients), ("cost", result.cost),
+                  ("per-axis cost", result.cost_per_axis), ("residual", result.residual),
+                  ("node derivatives", result.node_derivatives))  # fmt: skip
+    else:
+        arrays = (("coefficients", result.coefficients), ("cost", result.cost),
+                  ("per-axis cost", result.cost_per_axis), ("residual", result.residual),
+                  ("node derivatives", result.node_derivatives))  # fmt: skip
+    for what, value in arrays:
+        if not np.isfinite(value).all():
+            raise scale_error(times, waypoints, what)
+    return result
