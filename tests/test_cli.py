@@ -274,7 +274,7 @@ def test_warnings_are_one_line(capsys, tmp_path):
     assert "40 pieces" in err and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
     code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
                        tmp_path / "cf2.csv")  # fmt: skip
-    assert code == 2 and "capacity='warn'" in err
+    assert code == 2 and "--capacity warn" in err and "capacity='warn'" not in err
 
 
 def test_help_and_version_exit_zero(capsys):

@@ -48,7 +48,7 @@ def describe(value: object, limit: int = 80) -> str:
     if isinstance(value, np.ndarray):
         if value.size > 8:
             return f"array of shape {value.shape}"
-        text = np.array2string(value, separator=", ", max_line_width=10**6, threshold=8)
+        text = repr(value.tolist())
     else:
         try:
             text = repr(value)

@@ -31,10 +31,9 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from .errors import InvalidInputError, QuadtrajError
-from .io._common import load_yaml
+from .io._common import atomic_path, check_output_path, load_json, load_yaml, read_text
 from .io._mission_parse import thaw as _thawed
 from .io.formats import FORMATS, export_trajectory, read_as
 from .io.mission import load_mission
@@ -134,6 +133,7 @@ def _summary_lines(s: dict) -> list[str]:
 
 # ---------------------------------------------------------------------- subcommands
 def _cmd_plan(args, out: _Output) -> int:
+    check_output_path(args.output, "-o/--output", inputs=[args.mission])
     mission = load_mission(args.mission)
     planned = plan_mission(mission)
     hoops = mission_hoops(mission, planned.trajectory)
@@ -149,6 +149,8 @@ def _cmd_plan(args, out: _Output) -> int:
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
+    if args.figure is not None:
+        _check_figure_path(args.figure)
     mission = load_mission(args.mission)
     times = plan_mission(mission).times
     result = compare_orders(
@@ -185,8 +187,26 @@ def _save_comparison_figure(result, path, title) -> None:
     from .plotting.report import plot_comparison_grid
 
     fig, _ = plot_comparison_grid(result, unit="m", title=title)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        with atomic_path(path, "--figure") as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight", format=Path(path).suffix[1:].lower())
+    finally:
+        plt.close(fig)
+
+
+def _check_figure_path(path) -> None:
+    """Refuse a --figure path matplotlib cannot write (checked before any work)."""
+    check_output_path(path, "--figure")
+    _file_backend()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    suffix = Path(path).suffix[1:].lower()
+    if suffix not in kinds:
+        raise InvalidInputError(
+            f"--figure {str(path)!r}: unknown figure type {suffix!r}; expected one of "
+            f"{', '.join(sorted(kinds))}"
+        )
 
 
 def _cmd_simulate(args, out: _Output) -> int:
@@ -251,10 +271,7 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
         raise InvalidInputError(
             f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv or .bin"
         )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
+    text = read_text(path, "trajectory")
     if suffix == ".csv":
         if text.lstrip().lower().startswith("duration"):
             return read_as(path, "crazyflie-csv"), "crazyflie-csv"
@@ -269,15 +286,13 @@ def _load_any_trajectory(path: Path) -> tuple[PiecewisePolynomial, str]:
 
 
 def _parse_document(text: str, path: Path):
-    try:
-        return json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError(f"{path}: not valid JSON: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise InvalidInputError(f"{path}: not valid YAML: {exc}") from None
+    if path.suffix.lower() == ".json":
+        return load_json(text, str(path))
+    return load_yaml(text, str(path))
 
 
 def _cmd_export(args, out: _Output) -> int:
+    check_output_path(args.output, "-o/--output", inputs=[args.traj])
     traj, kind = _load_any_trajectory(Path(args.traj))
     fmt = FORMATS[args.format]
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
@@ -368,8 +383,34 @@ def main(argv: list[str] | None = None) -> int:
         _silence_stdout()
         return 1
     except (QuadtrajError, OSError) as exc:  # e.g. "[Errno 2] No such file or directory: 'x'"
-        print(f"quadtraj {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print(f"quadtraj {args.command}: error: {_cli_words(exc)}", file=sys.stderr)
         return EXIT_ERROR
+
+
+#: Library words in error messages and what a command-line user writes instead.
+_CLI_WORDS = (
+    ("pass capacity='warn' to write it anyway", "pass --capacity warn to write it anyway"),
+    ("pass after_end='hold' to hold the final position, or a shorter `duration`",
+     "set simulation.after_end: hold in the mission, or a shorter simulation.duration"),
+    ("`min_duration`", "timing.min_duration (or timing.bounds)"),
+    ("`max_duration`", "timing.max_duration (or timing.bounds)"),
+    ("`time_weight`", "timing.k_tau"),
+    ("`total_duration`", "timing.tf"),
+    ("`control_rate`", "simulation.control_rate_hz"),
+    ("`integration_step`", "simulation.integrator_step"),
+    ("`duration`", "simulation.duration"),
+    ("`rate_hz`", "--rate"),
+    ("`yaw_if_missing`", "--yaw"),
+    ("`capacity`", "--capacity"),
+)
+
+
+def _cli_words(exc: BaseException) -> str:
+    """One line: the message with the library's keyword names replaced by flags and keys."""
+    text = " ".join(str(exc).split())
+    for library, cli in _CLI_WORDS:
+        text = text.replace(library, cli)
+    return text
 
 
 def _silence_stdout() -> None:

@@ -133,12 +133,24 @@ def mission_controller(mission: Mission, kind: str | None):
     try:
         if kind == "pd":
             tilt = options.pop("tilt_compensation", False)
+            if not isinstance(tilt, bool):  # bool("false") is True: only true/false count
+                raise MissionError(
+                    f"{where}.options.tilt_compensation: expected true or false, got {tilt!r}"
+                )
             if options:
-                raise TypeError(f"unexpected options {sorted(options)}")
-            return PDController(PDGains(**gains), tilt_compensation=bool(tilt))
+                raise MissionError(
+                    f"{where}.options: unknown keys {sorted(options)}; expected tilt_compensation"
+                )
+            return PDController(PDGains(**gains), tilt_compensation=tilt)
         return GeometricController(**gains, **options)
     except TypeError as exc:
-        raise MissionError(f"{where}: {exc}") from None
+        raise MissionError(f"{where}: {_mission_words(str(exc))}") from None
+
+
+def _mission_words(message: str) -> str:
+    """A TypeError about keyword arguments, in the words of the mission file."""
+    return (message.replace("__init__() ", "").replace("keyword argument", "key")
+            .replace("PDGains.", "gains: ").replace("GeometricController.", ""))  # fmt: skip
 
 
 def mission_simulation_options(mission: Mission, reference, params: VehicleParams) -> dict:

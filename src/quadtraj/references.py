@@ -16,10 +16,16 @@ import numpy as np
 
 from ._checks import as_float_array, require_positive
 from .errors import InvalidInputError
+from .planning.problem import MAX_DURATION, MIN_DURATION
 from .polynomial import PiecewisePolynomial
 from .vehicle.flatness import FlatOutputs
 
 __all__ = ["HelixReference", "PolynomialReference", "Reference", "as_reference"]
+
+#: Largest helix radius and height, m, and number of turns: far beyond any flight,
+#: small enough that every derivative up to snap stays finite at the shortest duration.
+_MAX_LENGTH = 1e6
+_MAX_TURNS = 1e6
 
 
 @runtime_checkable
@@ -142,10 +148,16 @@ class HelixReference:
 
     def __init__(self, radius: float = 5.0, height: float = 2.5, duration: float = 12.0,
                  turns: float = 1.0) -> None:  # fmt: skip
-        self.radius = require_positive("radius", radius)
+        self.radius = _bounded("radius", require_positive("radius", radius), _MAX_LENGTH, "m")
         self.height = float(as_float_array("height", height, ndim=0))
+        _bounded("height", abs(self.height), _MAX_LENGTH, "m")
         self.duration = require_positive("duration", duration)
-        self.turns = require_positive("turns", turns)
+        if not MIN_DURATION <= self.duration <= MAX_DURATION:
+            raise InvalidInputError(
+                f"`duration` must be between {MIN_DURATION:g} and {MAX_DURATION:g} s; "
+                f"got {self.duration!r}"
+            )
+        self.turns = _bounded("turns", require_positive("turns", turns), _MAX_TURNS, "turns")
 
     @property
     def start_time(self) -> float:
@@ -176,6 +188,12 @@ class HelixReference:
                for k, Pk in enumerate(P)]  # fmt: skip
         zeros = np.zeros(t.shape)
         return FlatOutputs(t, *out, zeros, zeros, zeros)
+
+
+def _bounded(name: str, value: float, limit: float, unit: str) -> float:
+    if value > limit:
+        raise InvalidInputError(f"`{name}` must be at most {limit:g} {unit}; got {value!r}")
+    return value
 
 
 def as_reference(reference) -> Reference:

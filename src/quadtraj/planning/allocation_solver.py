@@ -243,7 +243,7 @@ def box_minimise(
         bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
         options={"maxiter": maxiter, "maxcor": 30, "ftol": 1e-15, "gtol": gtol},
     )
-    run.iterations += int(res.nit)
+    run.iterations += int(getattr(res, "nit", 0))  # absent when every bound is fixed
     run.message = str(res.message)
     return energy.fallback(np.clip(np.exp(res.x), lo, hi))
 
@@ -434,7 +434,7 @@ def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxite
         bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
         constraints=cons, options={"maxiter": maxiter, "ftol": 1e-10},
     )  # fmt: skip
-    run.iterations += int(res.nit)
+    run.iterations += int(getattr(res, "nit", 0))
     run.message = str(res.message)
     t = np.clip(np.exp(res.x), lo, hi)
     t = fit_total(t, lo, hi, total) if kind == "equal" else t

@@ -29,7 +29,7 @@ from functools import partial
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive_int
+from .._checks import as_float_array, describe, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, allocate_times, duration_bounds, total_constraint
@@ -39,7 +39,7 @@ from .plan import plan
 from .problem import parse_order
 from .sensitivity import duration_gradient, waypoint_gradient
 
-__all__ = ["GatePlan", "plan_through_hoops"]
+__all__ = ["MAX_COORDINATE", "GatePlan", "plan_through_hoops"]
 
 logger = logging.getLogger(__name__)
 
@@ -91,6 +91,24 @@ class GatePlan:
     iterations: int
     status: str
     allocation: AllocationResult
+
+
+#: Largest coordinate of a start, goal or hoop centre, metres (the planner's
+#: durations of at most 1e6 s cannot fly further than this at any sane speed).
+MAX_COORDINATE = 1e9
+
+
+def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
+    """Refuse positions beyond MAX_COORDINATE, naming the start, goal or hoop."""
+    named = [("start", ends[0]), ("goal", ends[1])]
+    named += [(f"hoops[{j}].center", h.center) for j, h in enumerate(hoops)]
+    for name, point in named:
+        big = float(np.abs(point).max())
+        if big > MAX_COORDINATE:
+            raise InvalidInputError(
+                f"`{name}` has a coordinate of {big:.6g} m; at most {MAX_COORDINATE:g} m "
+                "is supported"
+            )
 
 
 def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float) -> np.ndarray:
@@ -224,8 +242,11 @@ def plan_through_hoops(
 
     ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
     if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
-        raise InvalidInputError(f"`hoops` must be a non-empty sequence of Hoop; got {hoops!r}")
+        raise InvalidInputError(
+            f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
+        )
     hoops = tuple(hoops)
+    _check_course(ends, hoops)
     maxiter = require_positive_int("max_iterations", max_iterations)
     vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
     mg = float(as_float_array("margin", margin, ndim=0))

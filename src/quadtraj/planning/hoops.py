@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, readonly, require_positive
+from .._checks import as_float_array, readonly, require_positive, unit_vector
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
@@ -70,13 +70,10 @@ class Hoop:
 
     def __post_init__(self) -> None:
         c = as_float_array("center", self.center, shape=(3,)).copy()
-        n = as_float_array("normal", self.normal, shape=(3,)).copy()
-        length = float(np.linalg.norm(n))
-        if not length > 0:
-            raise InvalidInputError(f"`normal` must be a non-zero vector; got {n.tolist()}")
+        n = unit_vector("normal", self.normal, 3)
         r = require_positive("radius", self.radius)
         object.__setattr__(self, "center", readonly(c))
-        object.__setattr__(self, "normal", readonly(n / length))
+        object.__setattr__(self, "normal", readonly(n))
         object.__setattr__(self, "radius", r)
 
     @property

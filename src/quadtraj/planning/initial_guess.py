@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive
+from .._checks import as_float_array, require_positive, scaled_norm
 from ..errors import InvalidInputError
 
 __all__ = [
@@ -58,10 +58,29 @@ def segment_lengths(waypoints) -> np.ndarray:
     w = as_float_array("waypoints", waypoints, ndim=2)
     if w.shape[0] < 2:
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
-    return np.linalg.norm(np.diff(w, axis=0), axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        steps = np.diff(w, axis=0)
+    if not np.isfinite(steps).all():
+        i = int(np.argmax(~np.isfinite(steps).all(axis=1)))
+        raise InvalidInputError(
+            f"`waypoints`: the step from waypoints[{i}] to waypoints[{i + 1}] overflows float64"
+        )
+    out = scaled_norm(steps, axis=1)
+    if not np.isfinite(out).all():
+        i = int(np.argmax(~np.isfinite(out)))
+        raise InvalidInputError(
+            f"`waypoints`: the distance from waypoints[{i}] to waypoints[{i + 1}] overflows float64"
+        )
+    return out
 
 
-def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration) -> np.ndarray:
+def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration, rates: str) -> np.ndarray:
+    if not np.isfinite(durations).all():
+        i = int(np.argmax(~np.isfinite(durations)))
+        raise InvalidInputError(
+            f"`{rates}`: segment {i} ({float(lengths[i]):.6g} m) would last longer than float64 "
+            "holds; give larger rates or shorter segments"
+        )
     min_duration = float(as_float_array("min_duration", min_duration, ndim=0))
     if min_duration < 0:
         raise InvalidInputError(f"`min_duration` must be finite and >= 0; got {min_duration!r}")
@@ -99,7 +118,9 @@ def constant_speed_durations(waypoints, speed: float, *, min_duration: float = 0
     """
     v = require_positive("speed", speed)
     d = segment_lengths(waypoints)
-    return _floored(d / v, d, min_duration)
+    with np.errstate(over="ignore"):
+        t = d / v
+    return _floored(t, d, min_duration, "speed")
 
 
 def trapezoidal_durations(
@@ -135,8 +156,9 @@ def trapezoidal_durations(
     v = require_positive("v_max", v_max)
     a = require_positive("a_max", a_max)
     d = segment_lengths(waypoints)
-    t = np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
-    return _floored(t, d, min_duration)
+    with np.errstate(over="ignore", invalid="ignore"):
+        t = np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
+    return _floored(t, d, min_duration, "v_max` and `a_max")
 
 
 def nfabian_durations(
@@ -175,6 +197,7 @@ def nfabian_durations(
     if c < 0:
         raise InvalidInputError(f"`constant` must be >= 0; got {constant!r}")
     d = segment_lengths(waypoints)
-    cruise = d / v
-    t = 2.0 * cruise * (1.0 + c * (v / a) * np.exp(-2.0 * cruise))
-    return _floored(t, d, min_duration)
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        cruise = d / v
+        t = 2.0 * cruise * (1.0 + c * (v / a) * np.exp(-2.0 * cruise))
+    return _floored(t, d, min_duration, "v_max` and `a_max")

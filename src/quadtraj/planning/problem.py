@@ -193,7 +193,14 @@ class MinimumDerivativeProblem:
 
         apply(0, start, "start", True)
         apply(n - 1, end, "end", True)
-        for node, spec in (derivatives or {}).items():
+        if derivatives is None:
+            derivatives = {}
+        if not isinstance(derivatives, Mapping):
+            raise InvalidInputError(
+                "`derivatives` must be a mapping {node: {order: value}}; got "
+                f"{type(derivatives).__name__}"
+            )
+        for node, spec in derivatives.items():
             if isinstance(node, bool) or not isinstance(node, int | np.integer):
                 raise InvalidInputError(f"`derivatives` keys must be node indices; got {node!r}")
             if not -n <= node < n:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive
+from .._checks import as_float_array, require_count, require_positive
 from ..control.base import Controller
 from ..errors import InvalidInputError
 from ..references import as_reference
@@ -15,6 +15,8 @@ from ..vehicle.flatness import FlatOutputs
 from ..vehicle.params import VehicleParams
 
 __all__ = [
+    "MAX_CONTROL_STEPS",
+    "MAX_INTEGRATION_STEPS",
     "STATUSES",
     "FlightSettings",
     "TrackingMetrics",
@@ -22,6 +24,11 @@ __all__ = [
     "check_params",
     "flight_settings",
 ]
+
+#: Most control periods one flight may ask for (about 33 minutes at 500 Hz).
+MAX_CONTROL_STEPS = 1_000_000
+#: Most integration steps one flight may ask for (control periods times substeps).
+MAX_INTEGRATION_STEPS = 10_000_000
 
 #: Flight statuses, in the order of the batch simulator's status codes.
 STATUSES = ("completed", "diverged", "crashed")
@@ -94,11 +101,29 @@ def _count(name: str, whole: float, part: float) -> int:
     return n
 
 
+def _reference_range(ref) -> tuple[float, float]:
+    """The reference's finite time range, or InvalidInputError naming the bad end."""
+    try:
+        t0, t_end = float(ref.start_time), float(ref.end_time)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(
+            f"`reference` start_time and end_time must be numbers: {exc}"
+        ) from None
+    for label, value in (("start_time", t0), ("end_time", t_end)):
+        if not math.isfinite(value):
+            raise InvalidInputError(f"`reference.{label}` must be finite; got {value!r}")
+    if not t_end > t0:
+        raise InvalidInputError(
+            f"`reference.end_time`={t_end!r} must be after `reference.start_time`={t0!r}"
+        )
+    return t0, t_end
+
+
 def flight_settings(reference, duration, control_rate, integration_step, after_end,
                     ground_height, max_position_error, max_body_rate) -> FlightSettings:  # fmt: skip
     """Validate the simulator's keywords and sample the reference at the control instants."""
     ref = as_reference(reference)
-    t0, t_end = float(ref.start_time), float(ref.end_time)
+    t0, t_end = _reference_range(ref)
     dur = t_end - t0 if duration is None else require_positive("duration", duration)
     period = 1.0 / require_positive("control_rate", control_rate)
     h = period if integration_step is None else require_positive("integration_step",
@@ -108,11 +133,16 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
             f"`integration_step`={h!r} s is larger than the control period {period!r} s "
             f"(control_rate={control_rate!r} Hz); the input is held over a control period"
         )
+    require_count("integration_step", period / h, MAX_INTEGRATION_STEPS,
+                  "integration steps per control period")  # fmt: skip
     substeps = _count("integration_step", period, h)
+    name = "control_rate" if duration is None else "duration"
+    require_count(name, dur / period, MAX_CONTROL_STEPS, "control periods")
     if duration is None:  # the last control instant at or before the reference's end
         n = max(1, math.floor(dur / period * (1.0 + 1e-12) + 1e-9))
     else:
         n = _count("duration", dur, period)
+    require_count("integration_step", n * substeps, MAX_INTEGRATION_STEPS, "integration steps")
     if after_end not in ("raise", "hold"):
         raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {after_end!r}")
     t = t0 + period * np.arange(n + 1)

@@ -7,7 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_nonnegative, require_positive_int
+from .._checks import (
+    as_float_array,
+    describe,
+    require_nonnegative,
+    require_positive_int,
+    scaled_norm,
+)
 from ..control.base import Controller, vehicle_constants
 from ..errors import InvalidInputError
 from ..references import as_reference
@@ -77,6 +83,19 @@ class BatchSimulationResult:
         return self.state[:, :, 3:6]
 
 
+def _generator(seed) -> np.random.Generator:
+    """A generator from ``seed``: None, an integer >= 0 or a numpy Generator."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None or (
+        isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
+    ):
+        return np.random.default_rng(seed)
+    raise InvalidInputError(
+        f"`seed` must be None, an integer >= 0 or a numpy.random.Generator; got {describe(seed)}"
+    )
+
+
 def perturbed_initial_states(
     reference, params: VehicleParams, n: int, *, position_std=0.0, velocity_std=0.0,
     attitude_std=0.0, seed=None,
@@ -104,7 +123,7 @@ def perturbed_initial_states(
     check_params(params)
     std = [require_nonnegative(k, v) for k, v in (("position_std", position_std),
            ("velocity_std", velocity_std), ("attitude_std", attitude_std))]  # fmt: skip
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    rng = _generator(seed)
     ref = as_reference(reference)
     base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
     X = np.repeat(base[None, :], n, axis=0)
@@ -191,7 +210,7 @@ max_position_error, max_body_rate
     check_controller(controller)
     X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE)).copy()
     N = X0.shape[0]
-    norms = np.linalg.norm(X0[:, 6:10], axis=1)
+    norms = scaled_norm(X0[:, 6:10], axis=1)
     if np.any(norms == 0):
         raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
     X0[:, 6:10] /= norms[:, None]

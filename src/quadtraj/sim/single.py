@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import as_float_array, scaled_norm
 from ..control.base import Controller, vehicle_constants
 from ..errors import InvalidInputError
 from ..vehicle import _algebra as al
@@ -128,7 +128,7 @@ class SimulationResult:
 def _start_state(initial_state, desired: FlatOutputs, params: VehicleParams) -> np.ndarray:
     if initial_state is not None:
         x0 = as_float_array("initial_state", initial_state, shape=(STATE_SIZE,)).copy()
-        n = np.linalg.norm(x0[6:10])
+        n = float(scaled_norm(x0[6:10]))
         if n == 0:
             raise InvalidInputError("`initial_state` has a zero quaternion (entries 6:10)")
         x0[6:10] /= n

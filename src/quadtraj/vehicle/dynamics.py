@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive
+from .._checks import as_float_array, require_positive, scaled_norm
 from ..errors import InvalidInputError
 from . import _algebra as al
 from .params import VehicleParams
@@ -55,7 +55,7 @@ def make_state(position, velocity=(0.0, 0.0, 0.0), quat_xyzw=(0.0, 0.0, 0.0, 1.0
     v = as_float_array("velocity", velocity, shape=(3,))
     q = as_float_array("quat_xyzw", quat_xyzw, shape=(4,))
     w = as_float_array("body_rates", body_rates, shape=(3,))
-    n = np.linalg.norm(q)
+    n = float(scaled_norm(q))
     if n == 0:
         raise InvalidInputError("`quat_xyzw` must not be zero")
     return np.concatenate([p, v, q / n, w])

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import as_float_array, scaled_norm
 from ..errors import InvalidInputError
 
 __all__ = [
@@ -42,7 +42,7 @@ def quat_to_rotation(quat_xyzw) -> np.ndarray:
     q = as_float_array("quat_xyzw", quat_xyzw)
     if q.shape[-1:] != (4,):
         raise InvalidInputError(f"`quat_xyzw` must have shape (..., 4); got {q.shape}")
-    norm = np.linalg.norm(q, axis=-1, keepdims=True)
+    norm = scaled_norm(q, axis=-1, keepdims=True)
     if np.any(norm == 0):
         bad = tuple(int(i) for i in np.argwhere(norm[..., 0] == 0)[0])
         raise InvalidInputError(f"`quat_xyzw` has a zero quaternion at index {bad}")
