@@ -252,8 +252,11 @@ def _flight_files(sim, folder: Path, gif: bool) -> list[str]:
                "position_error.png": plot_position_error(sim)[0]}  # fmt: skip
     written = []
     for name, fig in figures.items():
-        fig.savefig(folder / name, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        try:
+            with atomic_path(folder / name, "figure") as tmp:
+                fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+        finally:
+            plt.close(fig)
         written.append(str(folder / name))
     if gif:
         written.append(str(animate_flight(sim, folder / "flight.gif")))

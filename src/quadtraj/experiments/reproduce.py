@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..control.pd import PDGains
+from ..io._common import atomic_path, atomic_write
 from ..planning.plan import plan
 from ..references import HelixReference
 from ..vehicle.params import PAPER_VEHICLE
@@ -86,8 +87,11 @@ class _Steps:
 def _save(fig, out: Path, name: str, files: list[str]) -> None:
     import matplotlib.pyplot as plt
 
-    fig.savefig(out / name, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        with atomic_path(out / name, "figure") as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight", format=Path(name).suffix[1:])
+    finally:
+        plt.close(fig)
     files.append(name)
 
 
@@ -179,7 +183,7 @@ def _z_error_budget(pd) -> dict:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=1, allow_nan=True) + "\n", encoding="utf-8")
+    atomic_write(path, json.dumps(data, indent=1, allow_nan=True) + "\n")
 
 
 # ---------------------------------------------------------------------- report.md
@@ -465,5 +469,5 @@ def reproduce(out_dir, *, progress: Callable[[str], object] | None = None) -> di
     }
     text = _render_report(results, ta.explanation())
     _write_json(out / "results.json", results)
-    (out / "report.md").write_text(text, encoding="utf-8")
+    atomic_write(out / "report.md", text)
     return results

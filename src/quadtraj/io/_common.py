@@ -149,13 +149,14 @@ def read_bytes(path, what: str, limit: int = MAX_FILE_BYTES) -> bytes:
         raise InvalidInputError(f"{what} path {str(p)!r} is a directory, not a file") from None
     except OSError as exc:
         raise InvalidInputError(f"{what} file {str(p)!r} cannot be opened: {exc.strerror}") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
+        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise InvalidInputError(
+            f"{what} path {str(p)!r} is {kind} (a FIFO, device or socket is refused)"
+        )
     with os.fdopen(fd, "rb") as f:
-        info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode):
-            kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-            raise InvalidInputError(
-                f"{what} path {str(p)!r} is {kind} (a FIFO, device or socket is refused)"
-            )
         if info.st_size > limit:
             raise InvalidInputError(
                 f"{what} file {str(p)!r} has {info.st_size} bytes; at most {limit} are read"

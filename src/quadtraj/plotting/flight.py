@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..io._common import atomic_path
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 
@@ -184,6 +185,9 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     out = Path(path)
-    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
-    plt.close(fig)
+    try:
+        with atomic_path(out, "animation") as tmp:
+            anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
+    finally:
+        plt.close(fig)
     return out
