@@ -155,8 +155,15 @@ def as_float_array(
 
 
 def require_increasing(name: str, arr: np.ndarray) -> None:
-    """Raise unless the 1-D array ``arr`` is strictly increasing."""
-    steps = np.diff(arr)
+    """Raise unless the 1-D array ``arr`` is strictly increasing with finite steps."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        steps = np.diff(arr)
+    if not np.isfinite(steps).all():
+        i = int(np.argmax(~np.isfinite(steps)))
+        raise InvalidInputError(
+            f"`{name}`: the step from {name}[{i}]={float(arr[i])!r} to "
+            f"{name}[{i + 1}]={float(arr[i + 1])!r} overflows float64"
+        )
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
         raise InvalidInputError(

@@ -17,6 +17,7 @@ import dataclasses
 
 import numpy as np
 
+from ._checks import describe
 from .control.geometric import GeometricController
 from .control.pd import PDController, PDGains
 from .io.mission import Mission, MissionError, TimingSpec
@@ -116,7 +117,7 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
         return VehicleParams(name=mission.name or "mission vehicle", **params)
     if spec.preset not in VEHICLE_PRESETS:
         raise MissionError(
-            f"{where}.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
+            f"{where}.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {describe(spec.preset)}"
         )
     base = VEHICLE_PRESETS[spec.preset]
     return base.replace(**params) if params else base
@@ -135,7 +136,7 @@ def mission_controller(mission: Mission, kind: str | None):
             tilt = options.pop("tilt_compensation", False)
             if not isinstance(tilt, bool):  # bool("false") is True: only true/false count
                 raise MissionError(
-                    f"{where}.options.tilt_compensation: expected true or false, got {tilt!r}"
+                    f"{where}.options.tilt_compensation: expected true or false, got {describe(tilt)}"
                 )
             if options:
                 raise MissionError(

@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._checks import as_float_array, require_positive
+from ._checks import as_float_array, describe, require_positive
 from .errors import InvalidInputError
 from .planning.problem import MAX_DURATION, MIN_DURATION
 from .polynomial import PiecewisePolynomial
@@ -155,7 +155,7 @@ class HelixReference:
         if not MIN_DURATION <= self.duration <= MAX_DURATION:
             raise InvalidInputError(
                 f"`duration` must be between {MIN_DURATION:g} and {MAX_DURATION:g} s; "
-                f"got {self.duration!r}"
+                f"got {describe(self.duration)}"
             )
         self.turns = _bounded("turns", require_positive("turns", turns), _MAX_TURNS, "turns")
 
@@ -192,7 +192,7 @@ class HelixReference:
 
 def _bounded(name: str, value: float, limit: float, unit: str) -> float:
     if value > limit:
-        raise InvalidInputError(f"`{name}` must be at most {limit:g} {unit}; got {value!r}")
+        raise InvalidInputError(f"`{name}` must be at most {limit:g} {unit}; got {describe(value)}")
     return value
 
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .._checks import as_float_array
+from .._checks import as_float_array, describe
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 
@@ -63,7 +63,7 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 MAX_DEPTH = 64
 #: Most values (scalars, lists and mappings, aliases counted each time they are used)
 #: in a JSON or YAML document.
-MAX_NODES = 2_000_000
+MAX_NODES = 1_000_000
 
 
 def check_trajectory(trajectory: object, name: str = "trajectory") -> PiecewisePolynomial:
@@ -117,7 +117,7 @@ def constant_yaw(yaw_if_missing: float | None, fmt: str) -> float:
 def over_capacity(message: str, policy: str) -> None:
     """Act on a trajectory that exceeds a device limit: raise, warn or ignore."""
     if policy not in CAPACITY_POLICIES:
-        raise InvalidInputError(f"`capacity` must be one of {CAPACITY_POLICIES}; got {policy!r}")
+        raise InvalidInputError(f"`capacity` must be one of {CAPACITY_POLICIES}; got {describe(policy)}")
     if policy == "raise":
         raise InvalidInputError(message + " (pass capacity='warn' to write it anyway)")
     if policy == "warn":
@@ -312,25 +312,25 @@ def yaml_number(value: float) -> str:
 def as_number(value: object, where: str) -> float:
     """A finite float from a parsed YAML/JSON value (numbers or numeric strings)."""
     if isinstance(value, bool):
-        raise InvalidInputError(f"{where}: expected a number, got {value!r}")
+        raise InvalidInputError(f"{where}: expected a number, got {describe(value)}")
     if isinstance(value, int | float | np.integer | np.floating):
         out = float(value)
     elif isinstance(value, str):
         try:
             out = float(value)
         except ValueError as exc:
-            raise InvalidInputError(f"{where}: expected a number, got {value!r}") from exc
+            raise InvalidInputError(f"{where}: expected a number, got {describe(value)}") from exc
     else:
-        raise InvalidInputError(f"{where}: expected a number, got {value!r}")
+        raise InvalidInputError(f"{where}: expected a number, got {describe(value)}")
     if not np.isfinite(out):
-        raise InvalidInputError(f"{where}: expected a finite number, got {value!r}")
+        raise InvalidInputError(f"{where}: expected a finite number, got {describe(value)}")
     return out
 
 
 def number_list(value: object, where: str, length: int | None = None) -> list[float]:
     """A list of finite floats from a parsed YAML/JSON sequence."""
     if not isinstance(value, list | tuple):
-        raise InvalidInputError(f"{where}: expected a list of numbers, got {value!r}")
+        raise InvalidInputError(f"{where}: expected a list of numbers, got {describe(value)}")
     if length is not None and len(value) != length:
         raise InvalidInputError(f"{where}: expected {length} numbers, got {len(value)}")
     return [as_number(v, f"{where}[{i}]") for i, v in enumerate(value)]

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, readonly, require_positive_int
+from .._checks import as_float_array, describe, readonly, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
@@ -149,7 +149,7 @@ def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float 
     value = total_duration if total_duration is not None else max_total_duration
     s = float(as_float_array(name, value, ndim=0))
     if s <= 0:
-        raise InvalidInputError(f"`{name}` must be positive; got {value!r} s")
+        raise InvalidInputError(f"`{name}` must be positive; got {describe(value)} s")
     if lo.sum() > s * (1.0 + 1e-12):
         raise InfeasibleError(
             f"the sum of the minimum durations, {float(lo.sum())!r} s, exceeds `{name}`={s!r} s"
@@ -204,7 +204,7 @@ def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) 
     if name not in _INITIAL_NAMES:
         raise InvalidInputError(
             f"`initial` must be durations of shape ({m},) or one of {_INITIAL_NAMES}; "
-            f"got {initial!r}"
+            f"got {describe(initial)}"
         )
     # lengths in the position axes only: a heading column (radians) is not a distance
     d = segment_lengths(np.asarray(waypoints, dtype=float)[:, :3])
@@ -324,7 +324,7 @@ def allocate_times(
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
     weight = float(as_float_array("time_weight", time_weight, ndim=0))
     if weight < 0:
-        raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
+        raise InvalidInputError(f"`time_weight` must be >= 0; got {describe(time_weight)}")
     m = w.shape[0] - 1
     lo, hi = duration_bounds(m, min_duration, max_duration)
     total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
@@ -335,7 +335,7 @@ def allocate_times(
         )
     tol = float(as_float_array("tol", tol, ndim=0))
     if not tol > 0:
-        raise InvalidInputError(f"`tol` must be positive; got {tol!r}")
+        raise InvalidInputError(f"`tol` must be positive; got {describe(tol)}")
     t_start = float(as_float_array("start_time", start_time, ndim=0))
     energy = Energy(w, order, start, end, derivatives, t_start)
     t0 = _initial_durations(initial, w, lo, hi, total, kind, energy, weight)

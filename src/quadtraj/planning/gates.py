@@ -251,7 +251,7 @@ def plan_through_hoops(
     vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
     mg = float(as_float_array("margin", margin, ndim=0))
     if vr < 0 or mg < 0:
-        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {vr!r}, {mg!r} m")
+        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
     rho = _usable_radii(hoops, vr, mg)
     m = len(hoops) + 1
     lo, hi = duration_bounds(m, min_duration, max_duration)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, readonly, require_positive, unit_vector
+from .._checks import as_float_array, describe, readonly, require_positive, unit_vector
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
@@ -136,7 +136,7 @@ def _position_axes(trajectory: PiecewisePolynomial, axes) -> PiecewisePolynomial
         traj = trajectory.select(axes)
     except (IndexError, TypeError) as exc:
         raise InvalidInputError(
-            f"`axes` must index the trajectory's {trajectory.dimension} axes; got {axes!r}"
+            f"`axes` must index the trajectory's {trajectory.dimension} axes; got {describe(axes)}"
         ) from exc
     if traj.dimension != 3:
         raise InvalidInputError(
@@ -177,7 +177,7 @@ def plane_crossings(
         raise InvalidInputError(f"`hoop` must be a Hoop; got {type(hoop).__name__}")
     vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
     if vr < 0:
-        raise InvalidInputError(f"`vehicle_radius` must be >= 0; got {vehicle_radius!r} m")
+        raise InvalidInputError(f"`vehicle_radius` must be >= 0; got {describe(vehicle_radius)} m")
     traj = _position_axes(trajectory, axes)
     coef = traj.coefficients  # (M, K + 1, 3)
     T = traj.durations

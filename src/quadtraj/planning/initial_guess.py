@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive, scaled_norm
+from .._checks import as_float_array, describe, require_positive, scaled_norm
 from ..errors import InvalidInputError
 
 __all__ = [
@@ -83,7 +83,7 @@ def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration, rates: st
         )
     min_duration = float(as_float_array("min_duration", min_duration, ndim=0))
     if min_duration < 0:
-        raise InvalidInputError(f"`min_duration` must be finite and >= 0; got {min_duration!r}")
+        raise InvalidInputError(f"`min_duration` must be finite and >= 0; got {describe(min_duration)}")
     out = np.maximum(durations, min_duration)
     if np.any(out <= 0):
         i = int(np.argmax(out <= 0))
@@ -195,7 +195,7 @@ def nfabian_durations(
     a = require_positive("a_max", a_max)
     c = float(as_float_array("constant", constant, ndim=0))
     if c < 0:
-        raise InvalidInputError(f"`constant` must be >= 0; got {constant!r}")
+        raise InvalidInputError(f"`constant` must be >= 0; got {describe(constant)}")
     d = segment_lengths(waypoints)
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         cruise = d / v

@@ -21,7 +21,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._checks import as_float_array, require_increasing
+from .._checks import as_float_array, describe, require_increasing
 from ..errors import InvalidInputError
 
 __all__ = [
@@ -64,13 +64,13 @@ def parse_order(order) -> int:
         if key not in _ORDER_NAMES:
             raise InvalidInputError(
                 f"`order` must be one of {sorted(_ORDER_NAMES, key=_ORDER_NAMES.get)} "
-                f"or an integer 1..{MAX_ORDER}; got {order!r}"
+                f"or an integer 1..{MAX_ORDER}; got {describe(order)}"
             )
         return _ORDER_NAMES[key]
     if isinstance(order, bool) or not isinstance(order, int | np.integer):
-        raise InvalidInputError(f"`order` must be a name or an integer; got {order!r}")
+        raise InvalidInputError(f"`order` must be a name or an integer; got {describe(order)}")
     if not 1 <= order <= MAX_ORDER:
-        raise InvalidInputError(f"`order` must be between 1 and {MAX_ORDER}; got {order!r}")
+        raise InvalidInputError(f"`order` must be between 1 and {MAX_ORDER}; got {describe(order)}")
     return int(order)
 
 
@@ -156,15 +156,15 @@ class MinimumDerivativeProblem:
                 elif spec == "free":
                     fixed[node, :] = False
                 else:
-                    raise InvalidInputError(f"`{label}` must be 'rest', 'free' or a mapping; got {spec!r}")
+                    raise InvalidInputError(f"`{label}` must be 'rest', 'free' or a mapping; got {describe(spec)}")
                 return
             if not isinstance(spec, Mapping):
                 raise InvalidInputError(
-                    f"`{label}` must be 'rest', 'free' or a mapping {{order: value}}; got {spec!r}"
+                    f"`{label}` must be 'rest', 'free' or a mapping {{order: value}}; got {describe(spec)}"
                 )
             for k, val in spec.items():
                 if isinstance(k, bool) or not isinstance(k, int | np.integer):
-                    raise InvalidInputError(f"`{label}` keys must be derivative orders; got {k!r}")
+                    raise InvalidInputError(f"`{label}` keys must be derivative orders; got {describe(k)}")
                 if k == 0:
                     raise InvalidInputError(
                         f"`{label}[0]`: the position at a node is its waypoint; change `waypoints`"
@@ -181,7 +181,7 @@ class MinimumDerivativeProblem:
                     )
                 if isinstance(val, str):
                     if val != "free":
-                        raise InvalidInputError(f"`{label}[{k}]` must be a value or 'free'; got {val!r}")
+                        raise InvalidInputError(f"`{label}[{k}]` must be a value or 'free'; got {describe(val)}")
                     fixed[node, k - 1] = False
                     continue
                 v = as_float_array(f"{label}[{k}]", val, ndim=(1, 2))
@@ -202,7 +202,7 @@ class MinimumDerivativeProblem:
             )
         for node, spec in derivatives.items():
             if isinstance(node, bool) or not isinstance(node, int | np.integer):
-                raise InvalidInputError(f"`derivatives` keys must be node indices; got {node!r}")
+                raise InvalidInputError(f"`derivatives` keys must be node indices; got {describe(node)}")
             if not -n <= node < n:
                 raise InvalidInputError(f"`derivatives[{node}]`: node index out of range for {n} waypoints")
             idx = int(node) % n

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 
@@ -82,7 +83,7 @@ class BatchPlanResult:
         """The ``b``-th problem's result as a :class:`PlanResult`."""
         B = len(self)
         if isinstance(b, bool) or not isinstance(b, int | np.integer) or not -B <= b < B:
-            raise InvalidInputError(f"batch index must be an integer in [-{B}, {B}); got {b!r}")
+            raise InvalidInputError(f"batch index must be an integer in [-{B}, {B}); got {describe(b)}")
         traj = PiecewisePolynomial._trusted(
             np.array(self.breaks[b], dtype=float), np.array(self.coefficients[b], dtype=float)
         )

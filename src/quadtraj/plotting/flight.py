@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io._common import atomic_path
 from ..vehicle.rotations import quat_to_rotation
@@ -92,7 +93,7 @@ def plot_tracking(result, quantity: str = "position", axes=None):
     (Figure, ndarray of 3 Axes)
     """
     if quantity not in ("position", "velocity"):
-        raise InvalidInputError(f"`quantity` must be 'position' or 'velocity'; got {quantity!r}")
+        raise InvalidInputError(f"`quantity` must be 'position' or 'velocity'; got {describe(quantity)}")
     sim = _sim(result)
     fig, axes = _three_axes(axes, f"{quantity}: reference and flight ({sim.controller})")
     flown = sim.position if quantity == "position" else sim.velocity
@@ -161,7 +162,7 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
         The file written.
     """
     if fps < 1 or speed <= 0:
-        raise InvalidInputError(f"`fps` must be >= 1 and `speed` > 0; got {fps!r}, {speed!r}")
+        raise InvalidInputError(f"`fps` must be >= 1 and `speed` > 0; got {describe(fps)}, {speed!r}")
     sim = _sim(result)
     plt = pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import pyplot, set_equal_3d
@@ -59,7 +60,7 @@ def plot_axis_comparison(result, axis: int = 0, ax=None, *, unit: str = "units",
     fig = ax.figure
     first = next(iter(trajs.values()))
     if not 0 <= axis < first.dimension:
-        raise InvalidInputError(f"`axis` must be in [0, {first.dimension}); got {axis!r}")
+        raise InvalidInputError(f"`axis` must be in [0, {first.dimension}); got {describe(axis)}")
     for label, traj in trajs.items():
         t = _samples(traj)
         ax.plot(t, traj(t)[:, axis], label=label, **_style(label))
@@ -86,7 +87,7 @@ def plot_derivatives(
     if not isinstance(traj, PiecewisePolynomial):
         raise InvalidInputError(f"`traj` must be a PiecewisePolynomial; got {type(traj).__name__}")
     if not 0 <= axis < traj.dimension:
-        raise InvalidInputError(f"`axis` must be in [0, {traj.dimension}); got {axis!r}")
+        raise InvalidInputError(f"`axis` must be in [0, {traj.dimension}); got {describe(axis)}")
     if axes is None:
         _, axes = plt.subplots(len(orders), 1, sharex=True, figsize=(6.4, 1.6 * len(orders)))
     axes = np.atleast_1d(axes).ravel()

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_count, require_positive
+from .._checks import as_float_array, describe, require_count, require_positive
 from ..control.base import Controller
 from ..errors import InvalidInputError
 from ..references import as_reference
@@ -111,7 +111,7 @@ def _reference_range(ref) -> tuple[float, float]:
         ) from None
     for label, value in (("start_time", t0), ("end_time", t_end)):
         if not math.isfinite(value):
-            raise InvalidInputError(f"`reference.{label}` must be finite; got {value!r}")
+            raise InvalidInputError(f"`reference.{label}` must be finite; got {describe(value)}")
     if not t_end > t0:
         raise InvalidInputError(
             f"`reference.end_time`={t_end!r} must be after `reference.start_time`={t0!r}"
@@ -144,7 +144,7 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
         n = _count("duration", dur, period)
     require_count("integration_step", n * substeps, MAX_INTEGRATION_STEPS, "integration steps")
     if after_end not in ("raise", "hold"):
-        raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {after_end!r}")
+        raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {describe(after_end)}")
     t = t0 + period * np.arange(n + 1)
     inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))
     if not np.all(inside) and after_end == "raise":

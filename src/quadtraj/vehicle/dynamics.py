@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive, scaled_norm
+from .._checks import as_float_array, describe, require_positive, scaled_norm
 from ..errors import InvalidInputError
 from . import _algebra as al
 from .params import VehicleParams
@@ -234,7 +234,7 @@ def integrate_open_loop(x0, inputs, period: float, params: VehicleParams, *,
     U = as_float_array("inputs", inputs, shape=(None, 4))
     T = require_positive("period", period)
     if not isinstance(substeps, int | np.integer) or substeps < 1:
-        raise InvalidInputError(f"`substeps` must be a positive integer; got {substeps!r}")
+        raise InvalidInputError(f"`substeps` must be a positive integer; got {describe(substeps)}")
     h = T / substeps
     c = dynamics_constants(params)
     out = np.empty((U.shape[0] + 1, STATE_SIZE))

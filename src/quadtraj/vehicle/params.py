@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive
+from .._checks import as_float_array, describe, require_positive
 from ..errors import InvalidInputError
 
 __all__ = ["CRAZYFLIE_2", "PAPER_VEHICLE", "VehicleParams"]
@@ -97,7 +97,7 @@ class VehicleParams:
         if not np.isfinite(fmin) or fmin < 0 or fmin >= fmax:
             raise InvalidInputError(
                 f"`rotor_force_min` must be finite, >= 0 and < rotor_force_max={fmax!r}; "
-                f"got {self.rotor_force_min!r}"
+                f"got {describe(self.rotor_force_min)}"
             )
         put(self, "rotor_force_max", fmax)
         put(self, "rotor_force_min", fmin)
@@ -134,6 +134,12 @@ class VehicleParams:
 
     def replace(self, **changes) -> VehicleParams:
         """A copy with some fields changed (validated again)."""
+        allowed = sorted(f.name for f in dataclasses.fields(self) if f.init)
+        unknown = sorted(set(changes) - set(allowed))
+        if unknown:
+            raise InvalidInputError(
+                f"VehicleParams has no parameters {unknown}; expected some of {allowed}"
+            )
         return dataclasses.replace(self, **changes)
 
 
