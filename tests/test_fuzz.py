@@ -457,7 +457,7 @@ yaml_texts = st.one_of(
     st.text(alphabet="[]{}:,-&*!|>?%@ \n\t'\"#abcxyz019.eE+", max_size=120),
     st.integers(1, 3000).map(lambda d: "[" * d + "]" * d),
     st.integers(1, 200).map(lambda d: "".join(f"{' ' * i}k:\n" for i in range(d)) + " " * d + "1\n"),
-    st.tuples(st.integers(1, 7), st.integers(1, 9)).map(lambda lw: alias_bomb(*lw)),
+    st.sampled_from([(2, 2), (3, 4), (5, 3), (12, 12)]).map(lambda lw: alias_bomb(*lw)),
     st.just("a: 1\na: 2\n"), st.just("--- 1\n--- 2\n"), st.just("x: !!python/object:os.system ls\n"),
 )  # fmt: skip
 

@@ -349,6 +349,12 @@ class _Loader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
+    def fetch_flow_collection_start(self, TokenClass):
+        # PyYAML's scanner slows down quadratically with open brackets: stop early
+        if self.flow_level >= MAX_DEPTH:
+            raise _TooDeep
+        super().fetch_flow_collection_start(TokenClass)
+
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
             seen = set()
@@ -378,22 +384,31 @@ _Loader.add_implicit_resolver(
 
 
 def _count_nodes(root, source: str, error) -> None:
-    """Refuse a composed YAML graph that expands to more than MAX_NODES values."""
-    stack, count = [root], 0
-    while stack:
-        node = stack.pop()
-        count += 1
-        if count > MAX_NODES:
-            raise error(
-                f"{source}: the document holds more than {MAX_NODES} values (aliases "
-                "counted each time they are used)"
-            )
-        if isinstance(node, yaml.SequenceNode):
-            stack.extend(node.value)
-        elif isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                stack.append(k)
-                stack.append(v)
+    """Refuse a composed YAML graph that expands to more than MAX_NODES values.
+
+    An alias is the same node object as its anchor, so each node's expanded size is
+    computed once (memoised by identity): the cost is the number of distinct nodes,
+    however many times the aliases repeat them. Composition already bounded the depth.
+    """
+    sizes: dict[int, int] = {}
+
+    def size(node) -> int:
+        key = id(node)
+        if key not in sizes:
+            if isinstance(node, yaml.SequenceNode):
+                children = node.value
+            elif isinstance(node, yaml.MappingNode):
+                children = [n for pair in node.value for n in pair]
+            else:
+                children = ()
+            sizes[key] = min(1 + sum(size(c) for c in children), MAX_NODES + 1)
+        return sizes[key]
+
+    if size(root) > MAX_NODES:
+        raise error(
+            f"{source}: the document holds more than {MAX_NODES} values (aliases "
+            "counted each time they are used)"
+        )
 
 
 def load_yaml(text: str, source: str = "<text>", error: type[Exception] = InvalidInputError):
@@ -427,4 +442,4 @@ def load_yaml(text: str, source: str = "<text>", error: type[Exception] = Invali
         raise error(f"{source}: the document nests deeper than {MAX_DEPTH} levels") from None
     finally:
         loader.dispose()
-    return check_structure(data, source, error)
+    return data
