@@ -131,7 +131,7 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
     if h > period * (1.0 + 1e-9):
         raise InvalidInputError(
             f"`integration_step`={h!r} s is larger than the control period {period!r} s "
-            f"(control_rate={control_rate!r} Hz); the input is held over a control period"
+            f"(control_rate={describe(control_rate)} Hz); the input is held over a control period"
         )
     require_count("integration_step", period / h, MAX_INTEGRATION_STEPS,
                   "integration steps per control period")  # fmt: skip
@@ -149,7 +149,7 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
     inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))
     if not np.all(inside) and after_end == "raise":
         raise InvalidInputError(
-            f"the simulation ends at {t[-1]!r} s, after the reference ends at {t_end!r} s; "
+            f"the simulation ends at {float(t[-1])!r} s, after the reference ends at {t_end!r} s; "
             "pass after_end='hold' to hold the final position, or a shorter `duration`"
         )
     desired = ref.sample(t[inside])
