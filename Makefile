@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= results
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test fuzz lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ demo: $(VENV)/.demo-installed
 test: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2
+
+# the fuzz suite with many random (not derandomised) examples per property; minutes to hours
+FUZZ_EXAMPLES ?= 5000
+fuzz: $(VENV)/.test-installed
+	QUADTRAJ_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 tests/test_fuzz.py
 
 lint: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
