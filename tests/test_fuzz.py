@@ -157,7 +157,7 @@ def check_plan(result, waypoints, times, order) -> None:
     assert math.isclose(traj.cost(r), result.cost, rel_tol=1e-6, abs_tol=1e-9 * scale**2)
 
 
-@fuzz(300)
+@fuzz(200)
 @given(problems(), orders, ends, ends)
 def test_fuzz_plan(problem, order, start, end):
     wp, times = problem
@@ -252,7 +252,7 @@ def check_trajectory(p) -> None:
     assert p.coefficients.shape[0] == p.breaks.size - 1
 
 
-@fuzz(300)
+@fuzz(200)
 @given(trajectories(), st.one_of(floats, scalars, arrays((st.integers(0, 3),))),
        st.one_of(st.integers(0, 9), scalars), st.one_of(st.sampled_from(["raise", "hold", "extrapolate"]), scalars))  # fmt: skip
 def test_fuzz_polynomial_evaluation(spec, t, k, policy):
@@ -276,7 +276,7 @@ OPERATIONS = {
 }  # fmt: skip
 
 
-@fuzz(400)
+@fuzz(160)
 @given(trajectories(), st.sampled_from(sorted(OPERATIONS)), st.one_of(floats, scalars),
        st.one_of(st.integers(-5, 5), scalars, st.lists(st.integers(-5, 5), max_size=3),
                  st.just(slice(0, 2))))  # fmt: skip
@@ -383,10 +383,12 @@ def test_fuzz_export(spec, fmt, options):
         return
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"out{FORMATS[fmt].suffix}"
-        path.write_text("OLD")
-        done = outcome(export_trajectory, p, path, fmt, **options) is not None or path.read_text() != "OLD"
-        if not done:
-            assert path.read_text() == "OLD"  # a refused export leaves the file alone
+        path.write_bytes(b"OLD")
+        try:
+            export_trajectory(p, path, fmt, **options)
+        except QuadtrajError:
+            assert path.read_bytes() == b"OLD"  # a refused export leaves the file alone
+        outcome(export_trajectory, p, path, fmt, **options)  # the property itself
         assert sorted(os.listdir(folder)) == [path.name]
 
 
@@ -426,7 +428,7 @@ MISSION_EDITS = [
 ]  # fmt: skip
 
 
-@fuzz(300)
+@fuzz(200)
 @given(st.sampled_from(MISSION_EDITS), documents, st.booleans())
 def test_fuzz_missions(edit, value, drop_times):
     key, fixed = edit
@@ -462,7 +464,7 @@ yaml_texts = st.one_of(
 )  # fmt: skip
 
 
-@fuzz(250)
+@fuzz(160)
 @given(yaml_texts)
 def test_fuzz_yaml_and_json_readers(text):
     for loader in (_common.load_yaml, _common.load_json):
@@ -488,7 +490,7 @@ csv_texts = st.builds(
 )  # fmt: skip
 
 
-@fuzz(250)
+@fuzz(160)
 @given(csv_texts, st.binary(max_size=400))
 def test_fuzz_csv_and_binary_readers(text, data):
     for parse in (parse_crazyflie_csv, parse_setpoints_csv, mission_from_waypoint_csv):

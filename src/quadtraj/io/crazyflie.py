@@ -299,7 +299,8 @@ def decode_poly4d(
             f"poly4d data must be a positive multiple of {POLY4D_PIECE_BYTES} bytes; "
             f"got {len(buf)}"
         )
-    table = np.frombuffer(buf, dtype="<f4").astype(float).reshape(-1, _NCOL)
+    with np.errstate(invalid="ignore"):  # signalling NaNs: refused just below
+        table = np.frombuffer(buf, dtype="<f4").astype(float).reshape(-1, _NCOL)
     if not np.all(np.isfinite(table)):
         i = int(np.argwhere(~np.isfinite(table))[0, 0])
         raise InvalidInputError(f"poly4d piece {i} holds a non-finite value")

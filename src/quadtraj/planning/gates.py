@@ -34,12 +34,12 @@ from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, allocate_times, duration_bounds, total_constraint
 from .allocation_solver import REFUSED, duration_ratio_limit, within_ratio_limit
-from .hoops import Hoop, HoopCheck, check_hoops
+from .hoops import MAX_COORDINATE, Hoop, HoopCheck, check_hoops
 from .plan import plan
 from .problem import parse_order
 from .sensitivity import duration_gradient, waypoint_gradient
 
-__all__ = ["MAX_COORDINATE", "GatePlan", "plan_through_hoops"]
+__all__ = ["GatePlan", "plan_through_hoops"]
 
 logger = logging.getLogger(__name__)
 
@@ -91,11 +91,6 @@ class GatePlan:
     iterations: int
     status: str
     allocation: AllocationResult
-
-
-#: Largest coordinate of a start, goal or hoop centre, metres (the planner's
-#: durations of at most 1e6 s cannot fly further than this at any sane speed).
-MAX_COORDINATE = 1e9
 
 
 def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:

@@ -23,11 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_float_array, describe, readonly, require_positive, unit_vector
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
 
 __all__ = [
+    "MAX_COORDINATE",
     "Hoop",
     "HoopCheck",
     "HoopCrossing",
@@ -35,6 +36,12 @@ __all__ = [
     "check_hoops",
     "plane_crossings",
 ]
+
+
+#: Largest hoop coordinate or radius (and start or goal coordinate of a course), metres:
+#: far beyond any flight (the planner's pieces last at most 1e6 s), small enough that
+#: squares and products of positions stay finite.
+MAX_COORDINATE = 1e9
 
 
 @dataclass(frozen=True)
@@ -54,8 +61,8 @@ class Hoop:
     Raises
     ------
     InvalidInputError
-        A centre or normal that is not 3 finite numbers, a zero normal, or a radius
-        that is not positive.
+        A centre or normal that is not 3 finite numbers, a zero normal, a radius that is
+        not positive, or a centre coordinate or radius beyond :data:`MAX_COORDINATE`.
 
     Examples
     --------
@@ -72,6 +79,11 @@ class Hoop:
         c = as_float_array("center", self.center, shape=(3,)).copy()
         n = unit_vector("normal", self.normal, 3)
         r = require_positive("radius", self.radius)
+        for name, big in (("center", float(np.abs(c).max())), ("radius", r)):
+            if big > MAX_COORDINATE:
+                raise InvalidInputError(
+                    f"`{name}`: {big:.6g} m is beyond the supported {MAX_COORDINATE:g} m"
+                )
         object.__setattr__(self, "center", readonly(c))
         object.__setattr__(self, "normal", readonly(n))
         object.__setattr__(self, "radius", r)
@@ -181,9 +193,15 @@ def plane_crossings(
     traj = _position_axes(trajectory, axes)
     coef = traj.coefficients  # (M, K + 1, 3)
     T = traj.durations
-    poly = coef @ hoop.normal  # (M, K + 1), local time
-    poly[:, 0] -= hoop.center @ hoop.normal
-    normalised = poly * T[:, None] ** np.arange(poly.shape[1])
+    with np.errstate(over="ignore", invalid="ignore"):
+        poly = coef @ hoop.normal  # (M, K + 1), local time
+        poly[:, 0] -= hoop.center @ hoop.normal
+        normalised = poly * T[:, None] ** np.arange(poly.shape[1])
+    if not np.isfinite(normalised).all():
+        raise NumericalError(
+            "the trajectory's distance to the hoop's plane overflows float64 (coefficients "
+            "or durations too large for the plane test)"
+        )
     roots = real_roots_unit_interval(normalised)
     times = (traj.breaks[:-1, None] + roots * T[:, None]).ravel()
     # a root at a break may fall a rounding error outside both pieces' [0, 1]: breaks

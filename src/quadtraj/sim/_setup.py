@@ -143,7 +143,7 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
     else:
         n = _count("duration", dur, period)
     require_count("integration_step", n * substeps, MAX_INTEGRATION_STEPS, "integration steps")
-    if after_end not in ("raise", "hold"):
+    if not isinstance(after_end, str) or after_end not in ("raise", "hold"):
         raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {describe(after_end)}")
     t = t0 + period * np.arange(n + 1)
     inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))

@@ -10,6 +10,7 @@ import numpy as np
 from .._checks import (
     as_float_array,
     describe,
+    require_count,
     require_nonnegative,
     require_positive_int,
     scaled_norm,
@@ -36,7 +37,12 @@ from ._setup import (
     flight_settings,
 )
 
-__all__ = ["BatchSimulationResult", "perturbed_initial_states", "simulate_batch"]
+__all__ = ["MAX_STORED_STATES", "MAX_VEHICLES", "BatchSimulationResult", "perturbed_initial_states", "simulate_batch"]
+
+#: Most vehicles in one batch (their states are stored at every control instant).
+MAX_VEHICLES = 100_000
+#: Most states one batch stores (vehicles times control instants; 1 GB of float64).
+MAX_STORED_STATES = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -119,7 +125,7 @@ def perturbed_initial_states(
     -------
     ndarray, shape (n, 13)
     """
-    n = require_positive_int("n", n)
+    n = require_positive_int("n", n, MAX_VEHICLES)
     check_params(params)
     std = [require_nonnegative(k, v) for k, v in (("position_std", position_std),
            ("velocity_std", velocity_std), ("attitude_std", attitude_std))]  # fmt: skip
@@ -210,6 +216,9 @@ max_position_error, max_body_rate
     check_controller(controller)
     X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE)).copy()
     N = X0.shape[0]
+    if N == 0:
+        raise InvalidInputError("`initial_states` must hold at least one state; got shape (0, 13)")
+    require_count("initial_states", N, MAX_VEHICLES, "vehicles")
     norms = scaled_norm(X0[:, 6:10], axis=1)
     if np.any(norms == 0):
         raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
@@ -217,6 +226,8 @@ max_position_error, max_body_rate
     c, act, veh, _ = _batch_consts(params, N)
     plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
+    require_count("initial_states", N * plan.time.size, MAX_STORED_STATES,
+                  "stored states (vehicles times control instants)")  # fmt: skip
     out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
     statuses = np.array(STATUSES)[code]
     state = np.ascontiguousarray(out.transpose(2, 0, 1))
