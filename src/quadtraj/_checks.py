@@ -13,19 +13,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidInputError
+from .errors import InvalidInputError, NumericalError
 
 __all__ = [
     "MAX_ARRAY_SIZE",
+    "NotRepresentableError",
     "as_float",
     "as_float_array",
+    "check_piecewise_invariants",
     "describe",
     "readonly",
     "require_count",
+    "require_finite_values",
     "require_increasing",
     "require_nonnegative",
     "require_positive",
     "require_positive_int",
+    "require_representable_breaks",
     "scaled_norm",
     "unit_vector",
 ]
@@ -258,3 +262,53 @@ def readonly(arr: np.ndarray) -> np.ndarray:
     """Mark ``arr`` read-only (for arrays held by frozen records) and return it."""
     arr.flags.writeable = False
     return arr
+
+
+# ---------------------------------------------------------------------- value type
+class NotRepresentableError(NumericalError):
+    """A computed trajectory is not representable in float64 (raised by ``_trusted``)."""
+
+
+def require_finite_values(arr: np.ndarray, what: str) -> np.ndarray:
+    """Return ``arr`` if finite, else NumericalError saying ``what`` overflows."""
+    if not np.isfinite(arr).all():
+        raise NumericalError(f"{what} overflow float64 (the trajectory's values are too large)")
+    return arr
+
+
+def require_representable_breaks(breaks: np.ndarray, where: str) -> None:
+    """Raise InvalidInputError unless computed breaks are finite and strictly increasing."""
+    if not np.isfinite(breaks).all():
+        raise InvalidInputError(f"{where}: the breaks overflow float64")
+    steps = np.diff(breaks)
+    if not steps.min() > 0:
+        i = int(np.argmax(~(steps > 0)))
+        raise InvalidInputError(
+            f"{where}: piece {i} collapses to zero length in float64 "
+            f"(breaks {float(breaks[i])!r} and {float(breaks[i + 1])!r})"
+        )
+
+
+def check_piecewise_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> None:
+    """The cheap invariant check of ``PiecewisePolynomial._trusted`` (one pass, no copy)."""
+    ok = (
+        isinstance(breaks, np.ndarray) and isinstance(coefficients, np.ndarray)
+        and breaks.dtype == np.float64 and coefficients.dtype == np.float64
+        and breaks.ndim == 1 and coefficients.ndim == 3 and breaks.size >= 2
+        and coefficients.shape[0] == breaks.size - 1
+        and coefficients.shape[1] >= 1 and coefficients.shape[2] >= 1
+    )  # fmt: skip
+    if not ok:
+        raise NotRepresentableError(
+            "internal: a trajectory was built from arrays of the wrong shape or type "
+            f"(breaks {getattr(breaks, 'shape', None)}, coefficients "
+            f"{getattr(coefficients, 'shape', None)})"
+        )
+    if not (np.isfinite(breaks).all() and (np.diff(breaks) > 0).all()):
+        raise NotRepresentableError("a computed trajectory's breaks are not finite and increasing")
+    if not np.isfinite(coefficients).all():
+        i, j, d = (int(v) for v in np.argwhere(~np.isfinite(coefficients))[0])
+        raise NotRepresentableError(
+            f"a computed trajectory's coefficients overflow float64 "
+            f"(piece {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
+        )

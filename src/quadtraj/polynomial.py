@@ -37,11 +37,14 @@ import numpy as np
 from ._checks import (
     as_float,
     as_float_array,
+    check_piecewise_invariants,
     describe,
     readonly,
+    require_finite_values,
     require_increasing,
     require_nonnegative,
     require_positive,
+    require_representable_breaks,
     scaled_norm,
 )
 from .errors import InvalidInputError, NumericalError
@@ -177,9 +180,10 @@ class PiecewisePolynomial:
 
         Checks shapes, float64, strictly increasing finite breaks and finite
         coefficients (one pass over each array, no copy); a failure is
-        :class:`_NotRepresentable`, a :class:`~quadtraj.errors.NumericalError`.
+        :class:`~quadtraj._checks.NotRepresentableError`, a
+        :class:`~quadtraj.errors.NumericalError`.
         """
-        _check_invariants(breaks, coefficients)
+        check_piecewise_invariants(breaks, coefficients)
         obj = cls.__new__(cls)
         obj._init(breaks, coefficients, outside)
         return obj
@@ -330,7 +334,7 @@ class PiecewisePolynomial:
         if k not in cache:
             with np.errstate(over="ignore", invalid="ignore"):
                 table = _derive_coefficients(self._coefficients, k)
-            _require_finite(table, f"the coefficients of derivative {k}")
+            require_finite_values(table, f"the coefficients of derivative {k}")
             cache[k] = readonly(table)
         return cache[k]
 
@@ -372,7 +376,7 @@ class PiecewisePolynomial:
         hilbert = 1.0 / (np.arange(n)[:, None] + np.arange(n)[None, :] + 1.0)
         with np.errstate(over="ignore", invalid="ignore"):
             out = np.einsum("mjd,jl,mld->md", e, hilbert, e) * self.durations[:, None]
-        return _require_finite(out, f"the cost of derivative {k}")
+        return require_finite_values(out, f"the cost of derivative {k}")
 
     def cost(self, order: int) -> float:
         """Exact ``integral sum_d (x_d^(order)(t))**2 dt`` over the whole time range.
@@ -387,7 +391,7 @@ class PiecewisePolynomial:
         d = self._derivative_table(k)
         with np.errstate(over="ignore", invalid="ignore"):
             out = d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
-        return _require_finite(out, f"derivative {k} in normalised time")
+        return require_finite_values(out, f"derivative {k} in normalised time")
 
     def _local_candidates(self, derivative_coef: np.ndarray, roots_of: np.ndarray):
         """Per piece: s in {0, 1, roots in [0, 1]} and the values of ``derivative_coef``.
@@ -476,7 +480,7 @@ class PiecewisePolynomial:
         dt = as_float("dt", dt)
         with np.errstate(over="ignore"):
             new_b = self._breaks + dt
-        _require_breaks(new_b, f"shift(dt={dt!r})")
+        require_representable_breaks(new_b, f"shift(dt={dt!r})")
         return PiecewisePolynomial._trusted(readonly(new_b), self._coefficients, self._outside)
 
     def scale_time(self, factor: float) -> PiecewisePolynomial:
@@ -492,7 +496,7 @@ class PiecewisePolynomial:
             scale = f ** -np.arange(self.degree + 1, dtype=float)
             coef = self._coefficients * scale[None, :, None]
         where = f"scale_time(factor={f!r})"
-        _require_breaks(new_b, where)
+        require_representable_breaks(new_b, where)
         if not np.isfinite(coef).all():
             raise InvalidInputError(
                 f"`factor`={f!r}: {where} makes coefficients overflow float64 (the k-th "
@@ -626,51 +630,3 @@ def _check_derivative(k, name: str = "derivative") -> int:
     if isinstance(k, bool | np.bool_) or not isinstance(k, int | np.integer) or k < 0:
         raise InvalidInputError(f"`{name}` must be a non-negative integer; got {describe(k)}")
     return int(k)
-
-
-class _NotRepresentable(NumericalError):
-    """A computed trajectory is not representable in float64 (raised by ``_trusted``)."""
-
-
-def _require_finite(arr: np.ndarray, what: str) -> np.ndarray:
-    if not np.isfinite(arr).all():
-        raise NumericalError(f"{what} overflow float64 (the trajectory's values are too large)")
-    return arr
-
-
-def _require_breaks(breaks: np.ndarray, where: str) -> None:
-    """Raise InvalidInputError unless computed breaks are finite and strictly increasing."""
-    if not np.isfinite(breaks).all():
-        raise InvalidInputError(f"{where}: the breaks overflow float64")
-    steps = np.diff(breaks)
-    if not steps.min() > 0:
-        i = int(np.argmax(~(steps > 0)))
-        raise InvalidInputError(
-            f"{where}: piece {i} collapses to zero length in float64 "
-            f"(breaks {float(breaks[i])!r} and {float(breaks[i + 1])!r})"
-        )
-
-
-def _check_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> None:
-    """The cheap invariant check of :meth:`PiecewisePolynomial._trusted`."""
-    ok = (
-        isinstance(breaks, np.ndarray) and isinstance(coefficients, np.ndarray)
-        and breaks.dtype == np.float64 and coefficients.dtype == np.float64
-        and breaks.ndim == 1 and coefficients.ndim == 3 and breaks.size >= 2
-        and coefficients.shape[0] == breaks.size - 1
-        and coefficients.shape[1] >= 1 and coefficients.shape[2] >= 1
-    )  # fmt: skip
-    if not ok:
-        raise _NotRepresentable(
-            "internal: a trajectory was built from arrays of the wrong shape or type "
-            f"(breaks {getattr(breaks, 'shape', None)}, coefficients "
-            f"{getattr(coefficients, 'shape', None)})"
-        )
-    if not (np.isfinite(breaks).all() and (np.diff(breaks) > 0).all()):
-        raise _NotRepresentable("a computed trajectory's breaks are not finite and increasing")
-    if not np.isfinite(coefficients).all():
-        i, j, d = (int(v) for v in np.argwhere(~np.isfinite(coefficients))[0])
-        raise _NotRepresentable(
-            f"a computed trajectory's coefficients overflow float64 "
-            f"(piece {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
-        )

@@ -6,9 +6,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import NotRepresentableError, as_float_array
 from ..errors import InvalidInputError
-from ..polynomial import _NotRepresentable
 from .problem import MinimumDerivativeProblem
 from .result import BatchPlanResult, PlanResult, scale_error, verify_finite
 from .solver import solve
@@ -117,6 +116,6 @@ def solve_verified(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanR
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
             result = solve(problem)
-    except _NotRepresentable as exc:
+    except NotRepresentableError as exc:
         raise scale_error(times, waypoints, "trajectory") from exc
     return verify_finite(result, times, waypoints)
