@@ -62,28 +62,34 @@ def describe(value: object, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _element_problem(value: object) -> str | None:
-    """What is wrong with an element of a nested list, or None (bounded walk)."""
-    stack, seen = [value], 0
-    while stack:
-        item = stack.pop()
-        seen += 1
-        if seen > MAX_ARRAY_SIZE:
-            return f"more than {MAX_ARRAY_SIZE} numbers"
-        if isinstance(item, bool | np.bool_):
+def _element_problem(value: object, depth: int = 0) -> str | None:
+    """What is wrong with an element of a nested list, or None.
+
+    The list is flattened by numpy into an object array and the element types are
+    collected in C (``set(map(type, ...))``), so a 10^5-row list costs milliseconds.
+    """
+    if isinstance(value, bool | np.bool_):
+        return "booleans"
+    try:
+        flat = np.asarray(value, dtype=object).ravel()
+    except (ValueError, TypeError):
+        return None  # not an array at all: the float conversion reports it
+    for kind in set(map(type, flat)):
+        if issubclass(kind, bool | np.bool_):
             return "booleans"
-        if isinstance(item, complex | np.complexfloating):
+        if issubclass(kind, complex | np.complexfloating):
             return "complex numbers"
-        if isinstance(item, str | bytes):
+        if issubclass(kind, str | bytes):
             return "text"
-        if isinstance(item, np.ma.MaskedArray):
+        if issubclass(kind, np.ma.MaskedArray | np.ma.core.MaskedConstant):
             return "masked arrays"
-        if isinstance(item, np.ndarray):
-            kind = _REFUSED_KINDS.get(item.dtype.kind)
-            if kind is not None:
-                return kind
-        elif isinstance(item, list | tuple):
-            stack.extend(item)
+        if issubclass(kind, list | tuple | np.ndarray) and depth < 32:  # ragged rows
+            for item in flat:
+                if isinstance(item, list | tuple | np.ndarray):
+                    problem = (_REFUSED_KINDS.get(item.dtype.kind) if isinstance(item, np.ndarray)
+                               else _element_problem(item, depth + 1))  # fmt: skip
+                    if problem is not None:
+                        return problem
     return None
 
 
