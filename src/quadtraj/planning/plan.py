@@ -49,6 +49,15 @@ def plan(
         ``.trajectory`` (a :class:`~quadtraj.PiecewisePolynomial`), ``.cost``,
         ``.residual`` and the node derivatives.
 
+    Raises
+    ------
+    InvalidInputError
+        Malformed input (see :class:`MinimumDerivativeProblem`); complex, boolean,
+        masked or text arrays included.
+    NumericalError
+        The solve lost accuracy, or its coefficients or cost overflow float64 (the
+        waypoint scale does not fit the durations).
+
     Examples
     --------
     The paper's first case (Eqs. 9-10), minimum snap:
