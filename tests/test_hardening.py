@@ -66,7 +66,7 @@ def hover_line():
     ([[0, 0, 0], [1e200, 2e200, 3e200], [2e200, 0, 1e200]], [0, 1, 2], "snap"),
 ])  # fmt: skip
 def test_overflowing_plans_raise_naming_the_scale(waypoints, times, order):
-    with pytest.raises(NumericalError, match=r"waypoint scale .* does not fit the durations") as e:
+    with pytest.raises(NumericalError, match=r"waypoint scale.* does not fit the durations") as e:
         plan(waypoints, times, order)
     one_line(e)
     w = np.asarray(waypoints, dtype=float)

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from ._checks import (
     as_float,
     as_float_array,
@@ -307,27 +308,24 @@ class PiecewisePolynomial:
                 f"`t`={bad!r} is outside the trajectory's time range [{float(t0)!r}, {float(t1)!r}]; "
                 "pass outside='hold' or 'extrapolate' to evaluate there"
             )
-        coef = self._derivative_table(k)
-        if any_out and policy == "hold":
-            tq = np.clip(tt, t0, t1)
-        else:
-            tq = tt
-        idx = np.clip(np.searchsorted(self._breaks, tq, side="right") - 1, 0, self.num_segments - 1)
-        tau = (tq - self._breaks[idx])[..., None]
-        c = coef[idx]
-        out = c[..., -1, :].copy()
-        with np.errstate(over="ignore", invalid="ignore"):  # checked below
-            for j in range(c.shape[-2] - 2, -1, -1):
-                out *= tau
-                out += c[..., j, :]
+        flat = np.ascontiguousarray(tt, dtype=float).reshape(-1)
+        breaks, coef = self._contiguous
+        out = _core.evaluate(breaks, coef, flat, k, any_out and policy == "hold")
         if not np.isfinite(out).all():
             bad = ~np.isfinite(out).all(axis=-1)
             raise NumericalError(
-                f"derivative {k} of the trajectory overflows float64 at t={float(tt[bad].flat[0])!r}"
+                f"derivative {k} of the trajectory overflows float64 at t={float(flat[bad][0])!r}"
             )
-        if any_out and policy == "hold" and k > 0:
-            out[below | above] = 0.0
-        return out
+        return out.reshape(*tt.shape, self.dimension)
+
+    @property
+    def _contiguous(self) -> tuple[np.ndarray, np.ndarray]:
+        """Breaks and coefficients as C-contiguous float64 arrays (for the compiled core)."""
+        cache = self._dcache
+        if "contiguous" not in cache:
+            as_c = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+            cache["contiguous"] = (as_c(self._breaks), as_c(self._coefficients))
+        return cache["contiguous"]
 
     def _derivative_table(self, k: int) -> np.ndarray:
         cache = self._dcache
