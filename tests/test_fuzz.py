@@ -503,3 +503,42 @@ def test_fuzz_csv_and_binary_readers(text, data):
         res = outcome(decode_poly4d, blob[: 132 * (len(blob) // 132)] or blob)
         if res is not None:
             check_trajectory(res)
+
+
+# ---------------------------------------------------------------------- limits, corridors
+LIMIT_KEYS = ["max_speed", "max_acceleration", "max_jerk", "velocity_box", "max_tilt",
+              "thrust_range", "max_body_rate", "max_yaw_rate"]  # fmt: skip
+
+
+@fuzz(120)
+@given(st.dictionaries(st.sampled_from(LIMIT_KEYS),
+                       st.one_of(st.floats(0.5, 20.0), floats, scalars, arrays((3,)), arrays((2,))),
+                       min_size=1, max_size=3),
+       st.one_of(st.just(None), trajectories()))  # fmt: skip
+def test_fuzz_limits(values, spec):
+    limits = outcome(quadtraj.Limits, **values)
+    if limits is None:
+        return
+    traj = (plan([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]], [0.0, 2.0], "snap").trajectory
+            if spec is None else outcome(PiecewisePolynomial, *spec))  # fmt: skip
+    if traj is None:
+        return
+    report = outcome(quadtraj.check_limits, traj, limits)
+    if report is not None:
+        assert isinstance(report.ok, bool | np.bool_) if hasattr(report, "ok") else True
+    scaled = outcome(quadtraj.scale_to_limits, traj, limits)
+    if scaled is not None:
+        check_trajectory(scaled.trajectory)
+
+
+@fuzz(40)
+@given(arrays((3,)), arrays((3,)), st.one_of(st.none(), arrays((3,)), scalars))
+def test_fuzz_corridors(lower, upper, vbox):
+    box = outcome(quadtraj.Box, lower, upper)
+    if box is None:
+        return
+    wp = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+    res = outcome(quadtraj.plan_in_corridors, wp, [0.0, 1.0, 2.0], "snap",
+                  corridors=[box, None], velocity_box=vbox)  # fmt: skip
+    if res is not None:
+        check_trajectory(res.trajectory)

@@ -450,3 +450,11 @@ def test_messages_show_plain_floats():
 def test_hoop_course_overflow_blames_the_start():
     with pytest.raises(InvalidInputError, match="`start` has a coordinate of 1e\\+308 m"):
         quadtraj.plan_through_hoops([0, 0, 1e308], [0, 0, 1], [Hoop([1, 0, 0], [1, 0, 0], 0.5)])
+
+
+def test_limit_check_polish_emits_no_overflow_warning():
+    traj = plan([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]], [0.0, 2.0], "snap").trajectory
+    report = quadtraj.check_limits(traj, quadtraj.Limits(max_speed=1.0))  # warned before
+    t = np.linspace(0.0, 2.0, 20001)
+    dense = float(np.sqrt((traj(t, 1)[:, :3] ** 2).sum(axis=1)).max())
+    assert report["speed"].peak == pytest.approx(dense, rel=1e-6) and report.ok == (dense <= 1.0)

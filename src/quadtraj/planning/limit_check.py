@@ -180,11 +180,12 @@ def _polish(poly: np.ndarray, s: np.ndarray) -> np.ndarray:
     for _ in range(2):
         f = _eval(poly, out)
         df = _eval(dpoly, out)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        # a near-zero derivative gives a huge step whose trial value overflows: rejected
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             step = np.where(np.abs(df) > 0, f / df, 0.0)
-        trial = out - step
-        # keep a step only if it stays near and lowers |f| (a double root may not)
-        better = np.isfinite(trial) & (np.abs(_eval(poly, trial)) < np.abs(f))
+            trial = out - step
+            # keep a step only if it stays near and lowers |f| (a double root may not)
+            better = np.isfinite(trial) & (np.abs(_eval(poly, trial)) < np.abs(f))
         out = np.where(better & (np.abs(step) < 1e-3), np.clip(trial, 0.0, 1.0), out)
     return out
 
