@@ -1,23 +1,96 @@
 """Input validation shared by the public functions.
 
 Every check raises :class:`~quadtraj.errors.InvalidInputError` with a message that
-names the argument and the offending value, in the style of scipy.
+names the argument and the offending value, in the style of scipy, on one line.
+
+Arrays are read strictly (:func:`as_float_array`): real numbers only. Complex values
+(numpy would drop the imaginary part), booleans (numpy would read them as 0 and 1),
+masked arrays (numpy would use the hidden data), text and ``None`` are refused.
+Counts the user controls (samples, steps) are bounded by :func:`require_count`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidInputError
+from .errors import InvalidInputError, NumericalError
 
 __all__ = [
+    "MAX_ARRAY_SIZE",
+    "NotRepresentableError",
+    "as_float",
     "as_float_array",
+    "check_piecewise_invariants",
+    "describe",
     "readonly",
+    "require_count",
+    "require_finite_values",
     "require_increasing",
     "require_nonnegative",
     "require_positive",
     "require_positive_int",
+    "require_representable_breaks",
+    "scaled_norm",
+    "unit_vector",
 ]
+
+#: Most numbers one array argument may hold (a (1e7,) array is 80 MB of float64).
+MAX_ARRAY_SIZE = 10_000_000
+
+_REFUSED_KINDS = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes",
+                  "M": "dates", "m": "time deltas", "V": "records"}  # fmt: skip
+
+
+def describe(value: object, limit: int = 80) -> str:
+    """A short one-line text of ``value`` for error messages.
+
+    numpy scalars print as plain Python numbers (``0.002``, not ``np.float64(0.002)``),
+    arrays on one line with their shape when long, and long texts are cut.
+    """
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, np.ndarray):
+        if value.size > 8:
+            return f"array of shape {value.shape}"
+        text = repr(value.tolist())
+    else:
+        try:
+            text = repr(value)
+        except Exception:  # a broken __repr__ must not hide the real error
+            text = f"<{type(value).__name__}>"
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _element_problem(value: object, depth: int = 0) -> str | None:
+    """What is wrong with an element of a nested list, or None.
+
+    The list is flattened by numpy into an object array and the element types are
+    collected in C (``set(map(type, ...))``), so a 10^5-row list costs milliseconds.
+    """
+    if isinstance(value, bool | np.bool_):
+        return "booleans"
+    try:
+        flat = np.asarray(value, dtype=object).ravel()
+    except (ValueError, TypeError):
+        return None  # not an array at all: the float conversion reports it
+    for kind in set(map(type, flat)):
+        if issubclass(kind, bool | np.bool_):
+            return "booleans"
+        if issubclass(kind, complex | np.complexfloating):
+            return "complex numbers"
+        if issubclass(kind, str | bytes):
+            return "text"
+        if issubclass(kind, np.ma.MaskedArray | np.ma.core.MaskedConstant):
+            return "masked arrays"
+        if issubclass(kind, list | tuple | np.ndarray) and depth < 32:  # ragged rows
+            for item in flat:
+                if isinstance(item, list | tuple | np.ndarray):
+                    problem = (_REFUSED_KINDS.get(item.dtype.kind) if isinstance(item, np.ndarray)
+                               else _element_problem(item, depth + 1))  # fmt: skip
+                    if problem is not None:
+                        return problem
+    return None
 
 
 def _index_text(name: str, index: tuple[int, ...]) -> str:
@@ -35,14 +108,39 @@ def as_float_array(
 ) -> np.ndarray:
     """Return ``value`` as a finite float64 array, or raise naming ``name``.
 
-    ``shape`` entries set to ``None`` match any length.
+    ``shape`` entries set to ``None`` match any length. Complex, boolean, masked and
+    text values are refused (see the module notes), as are more than
+    :data:`MAX_ARRAY_SIZE` numbers.
     """
+    if isinstance(value, np.ma.MaskedArray):
+        raise InvalidInputError(
+            f"`{name}` must be a plain array of real numbers; got a masked array "
+            "(fill or drop the masked entries first)"
+        )
+    if value is None:  # np.asarray(None, dtype=float) is nan, not an error
+        raise InvalidInputError(f"`{name}` must be an array of numbers; got None")
+    if isinstance(value, np.ndarray | np.generic):
+        problem = _REFUSED_KINDS.get(value.dtype.kind)
+    else:
+        problem = _element_problem(value) if isinstance(value, list | tuple | bool) else None
+    if problem is None and isinstance(value, complex | str | bytes):
+        problem = "complex numbers" if isinstance(value, complex) else "text"
+    if problem == "text":
+        raise InvalidInputError(f"`{name}` must be an array of numbers; got {describe(value)}")
+    if problem is not None:
+        raise InvalidInputError(
+            f"`{name}` must hold real numbers; got {problem}: {describe(value)}"
+        )
     try:
-        if value is None:  # np.asarray(None, dtype=float) is nan, not an error
-            raise TypeError("None")
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"`{name}` must be an array of numbers; got {value!r}") from exc
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(
+            f"`{name}` must be an array of numbers; got {describe(value)}"
+        ) from exc
+    if arr.size > MAX_ARRAY_SIZE:
+        raise InvalidInputError(
+            f"`{name}` holds {arr.size} numbers; at most {MAX_ARRAY_SIZE} are supported"
+        )
     if ndim is not None:
         allowed = (ndim,) if isinstance(ndim, int) else ndim
         if arr.ndim not in allowed:
@@ -67,8 +165,15 @@ def as_float_array(
 
 
 def require_increasing(name: str, arr: np.ndarray) -> None:
-    """Raise unless the 1-D array ``arr`` is strictly increasing."""
-    steps = np.diff(arr)
+    """Raise unless the 1-D array ``arr`` is strictly increasing with finite steps."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        steps = np.diff(arr)
+    if not np.isfinite(steps).all():
+        i = int(np.argmax(~np.isfinite(steps)))
+        raise InvalidInputError(
+            f"`{name}`: the step from {name}[{i}]={float(arr[i])!r} to "
+            f"{name}[{i + 1}]={float(arr[i + 1])!r} overflows float64"
+        )
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
         raise InvalidInputError(
@@ -77,33 +182,139 @@ def require_increasing(name: str, arr: np.ndarray) -> None:
         )
 
 
+def as_float(name: str, value: object) -> float:
+    """Return ``value`` as a finite Python float (strictly, as :func:`as_float_array`)."""
+    if isinstance(value, np.ndarray | list | tuple):
+        raise InvalidInputError(f"`{name}` must be a number; got {describe(value)}")
+    return float(as_float_array(name, value, ndim=0))
+
+
 def require_positive(name: str, value: float) -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise."""
+    """Return ``value`` as a float if it is a finite number > 0, else raise."""
+    if isinstance(value, np.ndarray | list | tuple | str | bool | np.bool_ | complex) or value is None:
+        raise InvalidInputError(f"`{name}` must be a positive number; got {describe(value)}")
     try:
         v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"`{name}` must be a positive number; got {value!r}") from exc
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidInputError(f"`{name}` must be a positive finite number; got {value!r}")
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(
+            f"`{name}` must be a positive number; got {describe(value)}"
+        ) from None
+    if not (np.isfinite(v) and v > 0):
+        raise InvalidInputError(f"`{name}` must be a positive finite number; got {describe(value)}")
     return v
 
 
 def require_nonnegative(name: str, value: float) -> float:
     """Return ``value`` as a float if it is finite and >= 0, else raise."""
-    v = float(as_float_array(name, value, ndim=0))
+    v = as_float(name, value)
     if v < 0:
-        raise InvalidInputError(f"`{name}` must be >= 0; got {value!r}")
+        raise InvalidInputError(f"`{name}` must be >= 0; got {describe(value)}")
     return v
 
 
-def require_positive_int(name: str, value: object) -> int:
-    """Return ``value`` as an int if it is an integer (not a bool) >= 1, else raise."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise InvalidInputError(f"`{name}` must be a positive integer; got {value!r}")
+def require_positive_int(name: str, value: object, limit: int | None = None) -> int:
+    """Return ``value`` as an int if it is an integer (not a bool) >= 1, else raise.
+
+    With ``limit``, values above it are refused too (see :func:`require_count`).
+    """
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < 1:
+        raise InvalidInputError(f"`{name}` must be a positive integer; got {describe(value)}")
+    if limit is not None:
+        require_count(name, int(value), limit)
     return int(value)
+
+
+def require_count(name: str, count: float, limit: int, what: str = "samples") -> int:
+    """Return ``count`` as an int if it is at most ``limit``, else raise saying both.
+
+    ``count`` may be a float (a product of a rate and a duration, say); an infinite
+    or NaN count is refused like a too large one.
+    """
+    if not count <= limit:  # also catches NaN
+        asked = f"{count:.4g}" if isinstance(count, float) else str(count)
+        raise InvalidInputError(
+            f"`{name}` asks for {asked} {what}; at most {limit} are supported"
+        )
+    return int(count)
+
+
+def scaled_norm(v: np.ndarray, axis: int = -1, keepdims: bool = False) -> np.ndarray:
+    """Euclidean norm along ``axis`` without overflow or underflow of the squares.
+
+    Each vector is divided by its largest absolute entry first, so ``[1e300, 1e300]``
+    has norm ``1.414e300`` (``np.linalg.norm`` gives inf) and ``[1e-300, 0]`` has
+    ``1e-300`` (not 0). A zero vector has norm 0.
+    """
+    a = np.abs(np.asarray(v, dtype=float))
+    m = a.max(axis=axis, keepdims=True)
+    safe = np.where(m > 0, m, 1.0)
+    with np.errstate(over="ignore"):  # a norm beyond 1.8e308 is inf, checked by callers
+        out = safe * np.sqrt(np.sum((a / safe) ** 2, axis=axis, keepdims=True))
+    out = np.where(m > 0, out, 0.0)
+    return out if keepdims else np.squeeze(out, axis=axis)
+
+
+def unit_vector(name: str, value: object, length: int | None = None) -> np.ndarray:
+    """``value`` divided by its (scaled) norm, or raise naming ``name`` if it is zero."""
+    v = as_float_array(name, value, shape=None if length is None else (length,), ndim=1)
+    n = float(scaled_norm(v))
+    if not n > 0:
+        raise InvalidInputError(f"`{name}` must be a non-zero vector; got {describe(v)}")
+    m = float(np.abs(v).max())
+    return (v / m) / (n / m)
 
 
 def readonly(arr: np.ndarray) -> np.ndarray:
     """Mark ``arr`` read-only (for arrays held by frozen records) and return it."""
     arr.flags.writeable = False
     return arr
+
+
+# ---------------------------------------------------------------------- value type
+class NotRepresentableError(NumericalError):
+    """A computed trajectory is not representable in float64 (raised by ``_trusted``)."""
+
+
+def require_finite_values(arr: np.ndarray, what: str) -> np.ndarray:
+    """Return ``arr`` if finite, else NumericalError saying ``what`` overflows."""
+    if not np.isfinite(arr).all():
+        raise NumericalError(f"{what} overflow float64 (the trajectory's values are too large)")
+    return arr
+
+
+def require_representable_breaks(breaks: np.ndarray, where: str) -> None:
+    """Raise InvalidInputError unless computed breaks are finite and strictly increasing."""
+    if not np.isfinite(breaks).all():
+        raise InvalidInputError(f"{where}: the breaks overflow float64")
+    steps = np.diff(breaks)
+    if not steps.min() > 0:
+        i = int(np.argmax(~(steps > 0)))
+        raise InvalidInputError(
+            f"{where}: piece {i} collapses to zero length in float64 "
+            f"(breaks {float(breaks[i])!r} and {float(breaks[i + 1])!r})"
+        )
+
+
+def check_piecewise_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> None:
+    """The cheap invariant check of ``PiecewisePolynomial._trusted`` (one pass, no copy)."""
+    ok = (
+        isinstance(breaks, np.ndarray) and isinstance(coefficients, np.ndarray)
+        and breaks.dtype == np.float64 and coefficients.dtype == np.float64
+        and breaks.ndim == 1 and coefficients.ndim == 3 and breaks.size >= 2
+        and coefficients.shape[0] == breaks.size - 1
+        and coefficients.shape[1] >= 1 and coefficients.shape[2] >= 1
+    )  # fmt: skip
+    if not ok:
+        raise NotRepresentableError(
+            "internal: a trajectory was built from arrays of the wrong shape or type "
+            f"(breaks {getattr(breaks, 'shape', None)}, coefficients "
+            f"{getattr(coefficients, 'shape', None)})"
+        )
+    if not (np.isfinite(breaks).all() and (np.diff(breaks) > 0).all()):
+        raise NotRepresentableError("a computed trajectory's breaks are not finite and increasing")
+    if not np.isfinite(coefficients).all():
+        i, j, d = (int(v) for v in np.argwhere(~np.isfinite(coefficients))[0])
+        raise NotRepresentableError(
+            f"a computed trajectory's coefficients overflow float64 "
+            f"(piece {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
+        )

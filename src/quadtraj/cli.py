@@ -44,6 +44,7 @@ from ._cli_files import (
 )
 from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
+from .io._common import atomic_path, check_output_path
 from .io._mission_parse import thaw as _thawed
 from .io.formats import FORMATS, export_trajectory
 from .io.trajectory_json import write_trajectory
@@ -176,6 +177,7 @@ _PLAN_SUFFIXES = (".json", ".yaml", ".yml")
 
 
 def _cmd_plan(args, out: _Output) -> int:
+    check_output_path(args.output, "-o/--output", inputs=[args.mission])
     suffix = Path(args.output).suffix.lower()
     if suffix not in _PLAN_SUFFIXES:
         raise InvalidInputError(
@@ -208,6 +210,8 @@ def _cmd_plan(args, out: _Output) -> int:
 def _cmd_compare(args, out: _Output) -> int:
     from .experiments.comparison import compare_orders
 
+    if args.figure is not None:
+        _check_figure_path(args.figure)
     loaded = load_any_trajectory(Path(args.mission), args)
     if loaded.mission is not None:
         mission, planned = loaded.mission, loaded.planned
@@ -260,8 +264,26 @@ def _save_comparison_figure(result, path, title) -> None:
     from .plotting.report import plot_comparison_grid
 
     fig, _ = plot_comparison_grid(result, unit="m", title=title)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        with atomic_path(path, "--figure") as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight", format=Path(path).suffix[1:].lower())
+    finally:
+        plt.close(fig)
+
+
+def _check_figure_path(path) -> None:
+    """Refuse a --figure path matplotlib cannot write (checked before any work)."""
+    check_output_path(path, "--figure")
+    _file_backend()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    suffix = Path(path).suffix[1:].lower()
+    if suffix not in kinds:
+        raise InvalidInputError(
+            f"--figure {str(path)!r}: unknown figure type {suffix!r}; expected one of "
+            f"{', '.join(sorted(kinds))}"
+        )
 
 
 def _flight_setup(args, loaded: LoadedTrajectory):
@@ -290,6 +312,7 @@ def _cmd_simulate(args, out: _Output) -> int:
     if args.log is not None:
         from .io.flight_log import write_flight_log
 
+        check_output_path(args.log, "--log", inputs=[args.mission])
         if Path(args.log).suffix.lower() not in (".csv", ".npz"):
             raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
     loaded = load_any_trajectory(Path(args.mission), args)
@@ -347,8 +370,11 @@ def _flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
                "attitude.png": plot_attitude(attitude)[0]}  # fmt: skip
     written = []
     for name, fig in figures.items():
-        fig.savefig(folder / name, dpi=110, bbox_inches="tight")
-        plt.close(fig)
+        try:
+            with atomic_path(folder / name, "figure") as tmp:
+                fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+        finally:
+            plt.close(fig)
         written.append(str(folder / name))
     if gif:
         written.append(str(animate_flight(sim, folder / "flight.gif", hoops=hoops)))
@@ -357,6 +383,11 @@ def _flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
 
 def _cmd_export(args, out: _Output) -> int:
     fmt = export_format(args.format, args.output)
+    if fmt.name == "rosbag2" and Path(args.output).exists():
+        raise InvalidInputError(
+            f"-o/--output: {args.output!r} exists; a rosbag2 bag is written as a new folder"
+        )
+    check_output_path(args.output, "-o/--output", inputs=[args.traj])
     if args.split and fmt.name not in UPLOAD_FORMATS:
         raise InvalidInputError(
             f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
@@ -374,7 +405,8 @@ def _cmd_export(args, out: _Output) -> int:
         from .io.crazyflie import split_uploads
 
         parts = split_uploads(traj, UPLOAD_FORMATS[fmt.name])
-        files = [output.with_name(f"{output.stem}_{k}{output.suffix}")
+        files = [check_output_path(output.with_name(f"{output.stem}_{k}{output.suffix}"),
+                                   "-o/--output", inputs=[args.traj])
                  for k in range(1, len(parts) + 1)]  # fmt: skip
     else:
         parts, files = [traj], [output]
@@ -491,8 +523,34 @@ def main(argv: list[str] | None = None) -> int:
         _silence_stdout()
         return 1
     except (QuadtrajError, OSError) as exc:  # e.g. "[Errno 2] No such file or directory: 'x'"
-        print(f"quadtraj {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print(f"quadtraj {args.command}: error: {_cli_words(exc)}", file=sys.stderr)
         return EXIT_ERROR
+
+
+#: Library words in error messages and what a command-line user writes instead.
+_CLI_WORDS = (
+    ("pass capacity='warn' to write it anyway", "pass --capacity warn to write it anyway"),
+    ("pass after_end='hold' to hold the final position, or a shorter `duration`",
+     "set simulation.after_end: hold in the mission, or a shorter simulation.duration"),
+    ("`min_duration`", "timing.min_duration (or timing.bounds)"),
+    ("`max_duration`", "timing.max_duration (or timing.bounds)"),
+    ("`time_weight`", "timing.k_tau"),
+    ("`total_duration`", "timing.tf"),
+    ("`control_rate`", "simulation.control_rate_hz"),
+    ("`integration_step`", "simulation.integrator_step"),
+    ("`duration`", "simulation.duration"),
+    ("`rate_hz`", "--rate"),
+    ("`yaw_if_missing`", "--yaw"),
+    ("`capacity`", "--capacity"),
+)
+
+
+def _cli_words(exc: BaseException) -> str:
+    """One line: the message with the library's keyword names replaced by flags and keys."""
+    text = " ".join(str(exc).split())
+    for library, cli in _CLI_WORDS:
+        text = text.replace(library, cli)
+    return text
 
 
 def _silence_stdout() -> None:

@@ -27,6 +27,7 @@ import warnings
 
 import numpy as np
 
+from ._checks import describe
 from .control.geometric import GeometricController
 from .control.pd import PDController, PDGains
 from .errors import InvalidInputError
@@ -176,7 +177,7 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
                       f"{src}: vehicle")  # fmt: skip
     if spec.preset not in VEHICLE_PRESETS:
         raise MissionError(
-            f"{src}: vehicle.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {spec.preset!r}"
+            f"{src}: vehicle.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {describe(spec.preset)}"
         )
     base = VEHICLE_PRESETS[spec.preset]
     return _built(lambda: base.replace(**params), f"{src}: vehicle") if params else base
@@ -244,7 +245,11 @@ def mission_controller(mission: Mission, kind: str | None):
             **{k: f"controller.options.{k}" for k in options}}
     if kind == "pd":
         tilt = options.get("tilt_compensation", False)
-        return _built(lambda: PDController(PDGains(**gains), tilt_compensation=bool(tilt)),
+        if not isinstance(tilt, bool):  # bool("false") is True: only true/false count
+            raise MissionError(
+                f"{where}.options.tilt_compensation: expected true or false, got {describe(tilt)}"
+            )
+        return _built(lambda: PDController(PDGains(**gains), tilt_compensation=tilt),
                       where, keys)  # fmt: skip
     return _built(lambda: GeometricController(**gains, **options), where, keys)
 
@@ -259,10 +264,18 @@ def _built(make, where: str, keys: dict | None = None):
         return make()
     except (InvalidInputError, TypeError) as exc:
         text = " ".join(str(exc).split())
+        if isinstance(exc, TypeError):
+            text = _mission_words(text)
         named = re.search(r"`(\w+)`", text)
         if keys and named and named.group(1) in keys:
             where = f"{where.rsplit(': ', 1)[0]}: {keys[named.group(1)]}"
         raise MissionError(f"{where}: {text}") from None
+
+
+def _mission_words(message: str) -> str:
+    """A TypeError about keyword arguments, in the words of the mission file."""
+    return (message.replace("__init__() ", "").replace("keyword argument", "key")
+            .replace("PDGains.", "gains: ").replace("GeometricController.", ""))  # fmt: skip
 
 
 def check_mission(mission: Mission) -> Mission:

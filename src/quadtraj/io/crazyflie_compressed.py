@@ -29,13 +29,19 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import CAPACITY_POLICIES, check_trajectory, flight_axes, over_capacity, read_bytes
+from ._common import (
+    CAPACITY_POLICIES,
+    atomic_write,
+    check_trajectory,
+    flight_axes,
+    over_capacity,
+    read_bytes,
+)
 from .crazyflie import MAX_DEGREE, TRAJECTORY_MEMORY_BYTES
 
 __all__ = [
@@ -222,7 +228,7 @@ def write_compressed(trajectory, path, *, yaw_if_missing: float | None = 0.0,
                      capacity: str = "raise") -> None:  # fmt: skip
     """Write :func:`encode_compressed` bytes to ``path``."""
     data = encode_compressed(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
-    Path(path).write_bytes(data)
+    atomic_write(path, data)
 
 
 def read_compressed(path, *, start_time: float = 0.0, outside: str = "raise"):

@@ -28,15 +28,18 @@ from its quaternion to rounding (about 1e-16 rad), in ``(-pi, pi]``.
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .._checks import require_positive
+from .._checks import describe, require_nonnegative, require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_trajectory, constant_yaw
+from ._common import check_output_path, check_trajectory, constant_yaw
 
 __all__ = ["MAV_PLANNING_MSGS", "RosbagTrajectory", "read_rosbag", "read_rosbag_polynomial",
            "write_rosbag"]
@@ -127,15 +130,22 @@ def write_rosbag(trajectory: PiecewisePolynomial, path, *, rate_hz: float = 50.0
     """Write ``trajectory`` sampled at ``rate_hz`` into a new rosbag2 folder ``path``.
 
     See the module notes for the topics and messages. ``path`` must not exist yet
-    (rosbag2 writes a folder). Returns the folder.
+    (rosbag2 writes a folder); the bag is written into a temporary folder beside it
+    and renamed onto ``path`` when complete, so a failed write leaves nothing. Returns
+    the folder.
     """
     _, Writer, ts = _rosbags()
     traj = check_trajectory(trajectory)
     out = Path(path)
     if out.exists():
         raise InvalidInputError(f"rosbag2 output {str(out)!r} exists; rosbag2 writes a new folder")
-    if not np.isfinite(stamp) or stamp < 0:
-        raise InvalidInputError(f"`stamp` must be a finite time >= 0 s; got {stamp!r}")
+    out = check_output_path(out, "rosbag2 output")
+    stamp = require_nonnegative("stamp", stamp)
+    if stamp + traj.duration >= _MAX_STAMP_S:
+        raise InvalidInputError(
+            f"`stamp` + the trajectory's duration must be below {_MAX_STAMP_S} s (ROS 2's "
+            f"int32 seconds); got {describe(stamp)} + {describe(traj.duration)}"
+        )
     t, (pos, vel, acc), (yaw, yaw_rate, yaw_acc) = _samples(traj, rate_hz, yaw_if_missing)
     M = ts.types
     header = lambda s: M["std_msgs/msg/Header"](stamp=M["builtin_interfaces/msg/Time"](*_ns(s)),  # noqa: E731
@@ -157,12 +167,26 @@ def write_rosbag(trajectory: PiecewisePolynomial, path, *, rate_hz: float = 50.0
                 (f"{topic_prefix}/trajectory", _TRAJ, M[_TRAJ](
                     header=header(stamp), joint_names=[joint_name], points=points)),
                 (f"{topic_prefix}/polynomial", _POLY, _polynomial_message(traj, M, header(stamp))))  # fmt: skip
-    stamp_ns = round(stamp * 1e9)
-    with Writer(out, version=8) as writer:
-        for topic, msgtype, msg in messages:
-            conn = writer.add_connection(topic, msgtype, typestore=ts)
-            writer.write(conn, stamp_ns, ts.serialize_cdr(msg, msgtype))
+    _write_bag(out, messages, round(stamp * 1e9), Writer, ts)
     return out
+
+
+_MAX_STAMP_S = 2**31 - 1
+"""ROS 2 time stamps hold their seconds in an int32."""
+
+
+def _write_bag(out: Path, messages, stamp_ns: int, Writer, ts) -> None:
+    """Write the bag into a temporary folder beside ``out``, then rename it onto ``out``."""
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    try:
+        bag = tmp / out.name
+        with Writer(bag, version=8) as writer:
+            for topic, msgtype, msg in messages:
+                conn = writer.add_connection(topic, msgtype, typestore=ts)
+                writer.write(conn, stamp_ns, ts.serialize_cdr(msg, msgtype))
+        os.rename(bag, out)  # refused if something appeared at ``out`` meanwhile
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _polynomial_message(traj: PiecewisePolynomial, M, header):
