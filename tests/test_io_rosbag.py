@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import os
 
 import numpy as np
 import pytest
@@ -70,6 +71,32 @@ def test_errors(tmp_path):
         read_rosbag(tmp_path / "none")
     with pytest.raises(InvalidInputError, match="`rate_hz`"):
         write_rosbag(course(), tmp_path / "b", rate_hz=0.0)
+
+
+def test_a_failed_write_leaves_no_bag_and_no_temporary(tmp_path, monkeypatch):
+    from rosbags.rosbag2 import Writer
+
+    from quadtraj.io.rosbag import read_rosbag, write_rosbag
+
+    real, calls = Writer.write, []
+
+    def fails_on_the_second_message(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Writer, "write", fails_on_the_second_message)
+    with pytest.raises(OSError, match="No space left"):
+        write_rosbag(course(), tmp_path / "bag")
+    assert len(calls) == 2 and os.listdir(tmp_path) == []
+    monkeypatch.setattr(Writer, "write", real)
+    assert read_rosbag(write_rosbag(course(), tmp_path / "bag")).t.size > 0
+    assert os.listdir(tmp_path) == ["bag"]
+    with pytest.raises(InvalidInputError, match=r"`stamp` \+ the trajectory's duration"):
+        write_rosbag(course(), tmp_path / "late", stamp=2.0**31)
+    with pytest.raises(InvalidInputError, match="No such file or directory"):
+        write_rosbag(course(), tmp_path / "no" / "bag")
 
 
 def test_cli_exports_a_bag_by_its_suffixless_name(tmp_path, capsys):

@@ -9,13 +9,10 @@ and checked whole (:func:`load_checked_mission`), and an export's format follows
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
-import yaml
-
 from .errors import InvalidInputError
-from .io._common import load_yaml
+from .io._common import load_json, load_yaml, read_text
 from .io.crazyflie import MAX_PIECES
 from .io.crazyflie_compressed import MAX_COMPRESSED_PIECES
 from .io.formats import FORMATS, read_as
@@ -61,8 +58,13 @@ def load_any_trajectory(path: Path, args=None) -> LoadedTrajectory:
     """A trajectory file of any readable format, or a mission planned on the fly."""
     if path.is_dir() and (path / "metadata.yaml").is_file():  # a rosbag2 folder
         return LoadedTrajectory(read_as(path, "rosbag2"), "rosbag2")
-    if not path.is_file():
+    if not path.exists():
         raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
+    if not path.is_file():
+        raise InvalidInputError(
+            f"trajectory path {str(path)!r} is not a regular file (a folder other than a "
+            "rosbag2 bag, a FIFO or a device is refused)"
+        )
     suffix = path.suffix.lower()
     if suffix == ".bin":
         return LoadedTrajectory(read_as(path, "poly4d"), "poly4d")
@@ -73,10 +75,7 @@ def load_any_trajectory(path: Path, args=None) -> LoadedTrajectory:
             f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
             "or .cbin"
         )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"{path}: not UTF-8 text: {exc}") from None
+    text = read_text(path, "trajectory")
     if suffix == ".csv":
         if text.lstrip().lower().startswith("duration"):
             return LoadedTrajectory(read_as(path, "crazyflie-csv"), "crazyflie-csv")
@@ -93,12 +92,10 @@ def load_any_trajectory(path: Path, args=None) -> LoadedTrajectory:
 
 
 def parse_document(text: str, path: Path):
-    try:
-        return json.loads(text) if path.suffix.lower() == ".json" else load_yaml(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError(f"{path}: not valid JSON: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise InvalidInputError(f"{path}: not valid YAML: {exc}") from None
+    """A JSON or YAML document (by the suffix), read with the bounded, strict loaders."""
+    if path.suffix.lower() == ".json":
+        return load_json(text, str(path))
+    return load_yaml(text, str(path))
 
 
 def export_format(fmt_name: str | None, output: str):

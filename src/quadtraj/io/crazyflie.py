@@ -46,14 +46,13 @@ and makes them fail; every two-waypoint mission would produce such a file.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from .._checks import as_float_array, require_positive_int
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import (
+    atomic_write,
     check_trajectory,
     exact_number,
     flight_axes,
@@ -183,7 +182,7 @@ def write_crazyflie_csv(
     The trajectory's start time is not stored (the format holds durations only).
     """
     text = format_crazyflie_csv(trajectory, yaw_if_missing=yaw_if_missing)
-    Path(path).write_text(text, encoding="utf-8")
+    atomic_write(path, text)
 
 
 def split_uploads(
@@ -348,7 +347,8 @@ def decode_poly4d(
             f"poly4d data must be a positive multiple of {POLY4D_PIECE_BYTES} bytes; "
             f"got {len(buf)}"
         )
-    table = np.frombuffer(buf, dtype="<f4").astype(float).reshape(-1, _NCOL)
+    with np.errstate(invalid="ignore"):  # signalling NaNs: refused just below
+        table = np.frombuffer(buf, dtype="<f4").astype(float).reshape(-1, _NCOL)
     if not np.all(np.isfinite(table)):
         i = int(np.argwhere(~np.isfinite(table))[0, 0])
         raise InvalidInputError(f"poly4d piece {i} holds a non-finite value")
@@ -370,7 +370,7 @@ def write_poly4d(
 ) -> None:
     """Write :func:`encode_poly4d` bytes to ``path``."""
     data = encode_poly4d(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
-    Path(path).write_bytes(data)
+    atomic_write(path, data)
 
 
 def read_poly4d(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:

@@ -18,13 +18,15 @@ array per column under its plain name, plus ``columns`` and ``units``). The colu
 
 from __future__ import annotations
 
+import io
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidInputError
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
-from ._common import exact_number, read_text
+from ._common import atomic_path, atomic_write, exact_number, read_bytes, read_text
 
 __all__ = ["flight_log_columns", "flight_log_table", "read_flight_log", "write_flight_log"]
 
@@ -71,7 +73,7 @@ def _suffix(path) -> str:
 
 
 def write_flight_log(sim, path) -> Path:
-    """Write the flight's log as CSV or NPZ, chosen by the suffix of ``path``."""
+    """Write the flight's log as CSV or NPZ, chosen by the suffix of ``path``, atomically."""
     suffix = _suffix(path)
     table = flight_log_table(sim)
     cols = flight_log_columns()
@@ -79,10 +81,10 @@ def write_flight_log(sim, path) -> Path:
     if suffix == ".csv":
         header = ",".join(f"{n}[{u}]" for n, u in cols)
         rows = (",".join(exact_number(v) for v in row) for row in table)
-        out.write_text(header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
+        atomic_write(out, header + "\n" + "\n".join(rows) + "\n", "flight log")
     else:
         arrays = {n: table[:, j] for j, (n, _) in enumerate(cols)}
-        with out.open("wb") as f:
+        with atomic_path(out, "flight log") as tmp, open(tmp, "wb") as f:
             np.savez(f, columns=np.array([n for n, _ in cols]),
                      units=np.array([u for _, u in cols]), **arrays)  # fmt: skip
     return out
@@ -96,10 +98,15 @@ def read_flight_log(path) -> dict[str, np.ndarray]:
     suffix = _suffix(path)
     cols = flight_log_columns()
     if suffix == ".npz":
-        with np.load(path, allow_pickle=False) as data:
-            names = [str(n) for n in data["columns"]]
-            out = {n: np.array(data[n]) for n in names}
-            out["units"] = dict(zip(names, (str(u) for u in data["units"]), strict=True))
+        raw = io.BytesIO(read_bytes(path, "flight log"))
+        try:
+            with np.load(raw, allow_pickle=False) as data:
+                names = [str(n) for n in data["columns"]]
+                out = {n: np.array(data[n]) for n in names}
+                out["units"] = dict(zip(names, (str(u) for u in data["units"]), strict=True))
+        except (ValueError, KeyError, OSError, zipfile.BadZipFile) as exc:
+            text = " ".join(str(exc).split())
+            raise InvalidInputError(f"{path}: not a quadtraj flight log (NPZ): {text}") from None
         return out
     lines = read_text(path, "flight log").splitlines()
     expected = ",".join(f"{n}[{u}]" for n, u in cols)

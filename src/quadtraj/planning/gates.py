@@ -29,12 +29,12 @@ from functools import partial
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive_int
+from .._checks import as_float_array, describe, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, allocate_times, duration_bounds, total_constraint
 from .allocation_solver import REFUSED, duration_ratio_limit, within_ratio_limit
-from .hoops import Hoop, HoopCheck, check_hoops
+from .hoops import MAX_COORDINATE, Hoop, HoopCheck, check_hoops
 from .plan import plan
 from .problem import parse_order
 from .sensitivity import duration_gradient, waypoint_gradient
@@ -91,6 +91,19 @@ class GatePlan:
     iterations: int
     status: str
     allocation: AllocationResult
+
+
+def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
+    """Refuse positions beyond MAX_COORDINATE, naming the start, goal or hoop."""
+    named = [("start", ends[0]), ("goal", ends[1])]
+    named += [(f"hoops[{j}].center", h.center) for j, h in enumerate(hoops)]
+    for name, point in named:
+        big = float(np.abs(point).max())
+        if big > MAX_COORDINATE:
+            raise InvalidInputError(
+                f"`{name}` has a coordinate of {big:.6g} m; at most {MAX_COORDINATE:g} m "
+                "is supported"
+            )
 
 
 def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float) -> np.ndarray:
@@ -224,13 +237,16 @@ def plan_through_hoops(
 
     ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
     if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
-        raise InvalidInputError(f"`hoops` must be a non-empty sequence of Hoop; got {hoops!r}")
+        raise InvalidInputError(
+            f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
+        )
     hoops = tuple(hoops)
+    _check_course(ends, hoops)
     maxiter = require_positive_int("max_iterations", max_iterations)
     vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
     mg = float(as_float_array("margin", margin, ndim=0))
     if vr < 0 or mg < 0:
-        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {vr!r}, {mg!r} m")
+        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
     rho = _usable_radii(hoops, vr, mg)
     m = len(hoops) + 1
     lo, hi = duration_bounds(m, min_duration, max_duration)

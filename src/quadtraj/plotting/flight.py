@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
+from ..io._common import atomic_path
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 
@@ -118,7 +120,7 @@ def plot_tracking(result, quantity: str = "position", axes=None):
     (Figure, ndarray of 3 Axes)
     """
     if quantity not in ("position", "velocity"):
-        raise InvalidInputError(f"`quantity` must be 'position' or 'velocity'; got {quantity!r}")
+        raise InvalidInputError(f"`quantity` must be 'position' or 'velocity'; got {describe(quantity)}")
     sim = _sim(result)
     fig, axes = _three_axes(axes, f"{quantity}: reference and flight ({sim.controller})")
     flown = sim.position if quantity == "position" else sim.velocity
@@ -221,7 +223,9 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
         The file written.
     """
     if not 1 <= fps <= 100 or not speed > 0:
-        raise InvalidInputError(f"`fps` must be in 1..100 and `speed` > 0; got {fps!r}, {speed!r}")
+        raise InvalidInputError(
+            f"`fps` must be in 1..100 and `speed` > 0; got {describe(fps)}, {describe(speed)}"
+        )
     sim = _sim(result)
     plt = pyplot()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -259,21 +263,12 @@ def _write_gif(frames: list[np.ndarray], out: Path, fps: int) -> Path:
 
     The palette is the last frame's, which holds every colour (the whole trail).
     """
-    import os
-    import tempfile
-
     from PIL import Image
 
     palette = Image.fromarray(frames[-1]).quantize(colors=255, dither=Image.Dither.NONE)
     images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
               for f in frames]  # fmt: skip
-    fd, tmp = tempfile.mkstemp(suffix=".gif", dir=out.parent if str(out.parent) else ".")
-    os.close(fd)
-    try:
+    with atomic_path(out, "animation") as tmp:
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
                        duration=round(1000 / fps), loop=0)  # fmt: skip
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return out
