@@ -111,7 +111,8 @@ def test_residual_detects_an_inaccurate_solve_beyond_the_limits():
     from quadtraj.planning.solver import _check
 
     with pytest.raises(NumericalError, match="lost accuracy"):
-        _check(type("P", (), {"order": r, "num_segments": 2})(), coef, np.zeros((1, 1)), residual, times[None])
+        problem = type("P", (), {"order": r, "num_segments": 2})()
+        _check(problem, coef, np.zeros((1, 1)), residual, np.zeros((1, 1)), times[None])
 
 
 def test_limits_table_matches_the_targets():

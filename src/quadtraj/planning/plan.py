@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import numpy as np
-
-from .._checks import NotRepresentableError, as_float_array
+from .._checks import as_float_array
 from ..errors import InvalidInputError
 from .problem import MinimumDerivativeProblem
-from .result import BatchPlanResult, PlanResult, scale_error, verify_finite
+from .result import BatchPlanResult, PlanResult
 from .solver import solve
 
-__all__ = ["plan", "plan_batch", "solve_verified"]
+__all__ = ["plan", "plan_batch"]
 
 
 def plan(
@@ -84,7 +82,7 @@ def plan(
             f"`waypoints` must have shape (n, D) for `plan`; got {problem.waypoints.shape} "
             "(use `plan_batch` for a batch)"
         )
-    return solve_verified(problem)
+    return solve(problem)
 
 
 def _one_axis_as_column(waypoints):
@@ -124,20 +122,4 @@ def plan_batch(
     if w.shape[0] == 0:
         raise InvalidInputError(f"`waypoints` must hold at least one problem; got shape {w.shape}")
     problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
-    return solve_verified(problem)
-
-
-def solve_verified(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
-    """``solve(problem)`` with every output checked finite (see :func:`verify_finite`).
-
-    Overflow in the solve (``c / T**k`` beyond float64) becomes a
-    :class:`~quadtraj.errors.NumericalError` saying that the waypoint scale does not
-    fit the durations; numpy's overflow warnings are not let out.
-    """
-    times, waypoints = problem._times, problem._waypoints
-    try:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
-            result = solve(problem)
-    except NotRepresentableError as exc:
-        raise scale_error(times, waypoints, "trajectory") from exc
-    return verify_finite(result, times, waypoints)
+    return solve(problem)

@@ -10,7 +10,7 @@ from .._checks import describe
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["BatchPlanResult", "PlanResult", "scale_error", "verify_finite"]
+__all__ = ["BatchPlanResult", "PlanResult", "scale_error"]
 
 
 @dataclass(frozen=True)
@@ -107,24 +107,3 @@ def scale_error(times: np.ndarray, waypoints: np.ndarray, what: str) -> Numerica
         f"|waypoint| {span:.3g}) does not fit the durations ({float(dur.min()):.3g}.."
         f"{float(dur.max()):.3g} s); rescale the waypoints or lengthen the durations"
     )
-
-
-def verify_finite(result, times: np.ndarray, waypoints: np.ndarray):
-    """Return ``result`` (a PlanResult or BatchPlanResult) if every output is finite.
-
-    Checks the coefficients, the cost, the per-axis cost, the residual and the node
-    derivatives, and raises :func:`scale_error` naming the first that is not. Applied
-    by :func:`quadtraj.plan` and :func:`quadtraj.plan_batch` to what the solver returns.
-    """
-    if isinstance(result, PlanResult):
-        arrays = (("coefficients", result.trajectory.coefficients), ("cost", result.cost),
-                  ("per-axis cost", result.cost_per_axis), ("residual", result.residual),
-                  ("node derivatives", result.node_derivatives))  # fmt: skip
-    else:
-        arrays = (("coefficients", result.coefficients), ("cost", result.cost),
-                  ("per-axis cost", result.cost_per_axis), ("residual", result.residual),
-                  ("node derivatives", result.node_derivatives))  # fmt: skip
-    for what, value in arrays:
-        if not np.isfinite(value).all():
-            raise scale_error(times, waypoints, what)
-    return result

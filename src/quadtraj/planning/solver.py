@@ -41,7 +41,7 @@ from .._checks import readonly
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from .problem import MinimumDerivativeProblem
-from .result import BatchPlanResult, PlanResult
+from .result import BatchPlanResult, PlanResult, scale_error
 
 __all__ = ["RESIDUAL_TOLERANCE", "solve"]
 
@@ -67,7 +67,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     coef, cost_axes, residual, nodes = _core.solve_min_derivative(
         problem.order, data.times, data.waypoints, data.fixed, data.values, threads
     )
-    _check(problem, coef, cost_axes, residual, data.times)
+    _check(problem, coef, cost_axes, residual, nodes, data.times)
     if problem.batched:
         return BatchPlanResult(
             order=problem.order,
@@ -88,8 +88,11 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     )
 
 
-def _check(problem, coef, cost_axes, residual, times) -> None:
-    """Raise NumericalError unless every result is finite and the residual is small."""
+def _check(problem, coef, cost_axes, residual, nodes, times) -> None:
+    """Raise NumericalError unless every output is finite and the residual is small."""
+    for what, value in (("coefficients", coef), ("per-axis cost", cost_axes), ("node derivatives", nodes)):
+        if not np.isfinite(value).all():
+            raise scale_error(times, problem.solver_arrays().waypoints, what)
     worst = float(residual.max())
     if not worst <= RESIDUAL_TOLERANCE:
         dur = np.diff(times, axis=-1)
@@ -97,9 +100,4 @@ def _check(problem, coef, cost_axes, residual, times) -> None:
             f"the minimum-derivative solve lost accuracy: relative residual {worst:.3g} > "
             f"{RESIDUAL_TOLERANCE:g} (order {problem.order}, {problem.num_segments} pieces, "
             f"durations {float(dur.min()):.3g}..{float(dur.max()):.3g} s)"
-        )
-    if not (np.isfinite(cost_axes).all() and np.isfinite(coef).all()):
-        raise NumericalError(
-            "the minimum-derivative solution overflows float64: the waypoint scale does not "
-            "fit the durations (coefficients grow like waypoint / duration**k)"
         )
