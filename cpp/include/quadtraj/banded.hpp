@@ -1,10 +1,11 @@
 // Streaming banded LU with partial pivoting, for systems whose rows are produced in order.
 //
-// The matrix has at most `kl` nonzeros left of the diagonal and `ku` right of it in every
-// row. Rows are requested from a generator as the elimination reaches them, so the only
-// storage is a window of kl + 1 active rows and the upper factor U (kl + ku + 1 entries a
-// row). Every right-hand side is known up front and eliminated with the rows, so the lower
-// factor is never stored. Cost: O(n kl (kl + ku)) flops, O(n (kl + ku)) memory.
+// The matrix has at most KL nonzeros left of the diagonal and KU right of it in every row.
+// Rows are requested from a generator as the elimination reaches them, so the matrix itself
+// is never stored: only a window of KL + 1 active rows, the upper factor U (KL + KU + 1
+// entries a row) and, for resolve(), the pivot choices and the KL multipliers of every
+// step. Every right-hand side is known up front and eliminated with the rows.
+// Cost: O(n KL (KL + KU)) flops, O(n (KL + KU)) memory.
 #pragma once
 
 #include <algorithm>

@@ -24,7 +24,6 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
-#include <string>
 #include <vector>
 
 #include "banded.hpp"
@@ -84,9 +83,9 @@ public:
         std::sort(start_.begin(), start_.end(), [](const auto& a, const auto& b) { return a.deriv < b.deriv; });
     }
 
+    // the number of rows; every row has at most r entries left of the diagonal and r - 1
+    // right of it (the widths solve_rows_fixed gives the banded solver)
     std::size_t size() const { return M_ * static_cast<std::size_t>(u_); }
-    int lower() const { return r_; }
-    int upper() const { return r_ - 1; }
 
     // Fill `view` with row i (valid until the next call).
     void operator()(std::size_t i, RowViewT<S>& view) {
@@ -265,13 +264,12 @@ inline std::vector<double> solve_rows(const MinDerivativeInput& in, int r, int D
 inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out) {
     const int r = in.order, D = in.dim, K = 2 * r;
     const std::size_t M = in.nodes - 1;
-    detail::OptimalityRows<double> rows(in);
     std::vector<double> a(M * K * D);  // normalised coefficients (M, 2r, D)
     double change = 0.0;
     const std::vector<double> solution = detail::solve_rows(in, r, D, change);
     const double* x = solution.data();  // (M (2r-1), D), piece-major
     for (std::size_t p = 0; p < M; ++p) {
-        for (int d = 0; d < D; ++d) a[(p * K) * D + d] = rows.wp(p, d);
+        for (int d = 0; d < D; ++d) a[(p * K) * D + d] = in.waypoints[p * D + d];
         std::copy(x + p * (K - 1) * D, x + (p + 1) * (K - 1) * D, &a[(p * K + 1) * D]);
     }
 
@@ -285,7 +283,7 @@ inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutp
             q0[j * K + l] = detail::falling(j, r) * detail::falling(l, r) / (j + l - 2 * r + 1);
     for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
     for (std::size_t p = 0; p < M; ++p) {
-        const double T = rows.dur(p);
+        const double T = in.times[p + 1] - in.times[p];
         const double inv = 1.0 / T;
         const double* ap = &a[p * K * D];
         double scale = 1.0;
