@@ -48,7 +48,8 @@ __all__ = ["RESIDUAL_TOLERANCE", "solve"]
 #: Largest accepted relative residual of the computed trajectory (see the module notes).
 RESIDUAL_TOLERANCE = 1e-9
 
-#: Threads for a batch of at least this many problems (both cores pay from about 200).
+#: Batches of at least this many problems are split over two threads (measured: 10^4 paper
+#: problems 140-189 ms on one thread, 91-93 ms on two; the threshold itself is a guess).
 _THREADED_BATCH = 256
 
 
