@@ -6,11 +6,14 @@
 #include <nanobind/stl/tuple.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <exception>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "quadtraj/evaluate.hpp"
@@ -38,12 +41,26 @@ Out<N> new_array(std::initializer_list<std::size_t> shape, double*& data) {
     return Out<N>(data, shape, owner);
 }
 
-// Run body(b) for b in [0, B) on up to `threads` threads; rethrows the first failure.
+// Run body(b, w) for b in [0, B) on up to `threads` threads (w: the thread's index, below
+// thread_count(B, threads)); rethrows the first failure.
+inline std::size_t thread_count(std::size_t B, int threads) {
+    return std::max<std::size_t>(1, std::min<std::size_t>(B, static_cast<std::size_t>(std::max(threads, 1))));
+}
+
+// body(b, w), or body(b) for a body that needs no per-thread state
+template <class Body>
+void run_one(Body& body, std::size_t b, std::size_t w) {
+    if constexpr (std::is_invocable_v<Body&, std::size_t, std::size_t>)
+        body(b, w);
+    else
+        body(b);
+}
+
 template <class Body>
 void for_each_problem(std::size_t B, int threads, Body&& body) {
-    const std::size_t T = std::max<std::size_t>(1, std::min<std::size_t>(B, static_cast<std::size_t>(std::max(threads, 1))));
+    const std::size_t T = thread_count(B, threads);
     if (T == 1) {
-        for (std::size_t b = 0; b < B; ++b) body(b);
+        for (std::size_t b = 0; b < B; ++b) run_one(body, b, 0);
         return;
     }
     std::vector<std::exception_ptr> errors(T);
@@ -51,7 +68,7 @@ void for_each_problem(std::size_t B, int threads, Body&& body) {
     for (std::size_t w = 0; w < T; ++w) {
         pool.emplace_back([&, w] {
             try {
-                for (std::size_t b = w * B / T; b < (w + 1) * B / T; ++b) body(b);
+                for (std::size_t b = w * B / T; b < (w + 1) * B / T; ++b) run_one(body, b, w);
             } catch (...) {
                 errors[w] = std::current_exception();
             }
@@ -76,6 +93,8 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
     auto coef_a = new_array<4>({B, M, static_cast<std::size_t>(K), static_cast<std::size_t>(D)}, coef);
     auto cost_a = new_array<2>({B, static_cast<std::size_t>(D)}, cost);
     auto res_a = new_array<1>({B}, res);
+    double* total;
+    auto total_a = new_array<1>({B}, total);
     auto nodes_a = new_array<4>({B, n, static_cast<std::size_t>(order), static_cast<std::size_t>(D)}, nodes);
     const double* t = times.data();
     const double* w = waypoints.data();
@@ -83,19 +102,95 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
     const double* v = values.data();
     {
         nb::gil_scoped_release release;
-        for_each_problem(B, threads, [&](std::size_t b) {
+        std::vector<quadtraj::MinDerivativeWorkspace> workspaces(thread_count(B, threads));
+        for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
             quadtraj::MinDerivativeInput in{order, n, D, t + b * n, w + b * n * D, f, v + b * n * m * D};
             quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
             try {
-                quadtraj::solve_min_derivative(in, out);
+                quadtraj::solve_min_derivative(in, out, workspaces[w_index]);
             } catch (const quadtraj::SingularSystem&) {
                 throw quadtraj::SingularSystem("the optimality system of problem " + std::to_string(b) +
                                                " is singular in floating point (a zero pivot)");
             }
             res[b] = out.residual;
+            total[b] = 0.0;
+            for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];  // as plan_one sums
         });
     }
-    return nb::make_tuple(coef_a, cost_a, res_a, nodes_a);
+    return nb::make_tuple(coef_a, cost_a, total_a, res_a, nodes_a);
+}
+
+template <std::size_t N>
+using Frozen = nb::ndarray<nb::numpy, const double, nb::ndim<N>>;  // read-only in NumPy
+
+template <std::size_t N>
+Frozen<N> new_frozen(std::initializer_list<std::size_t> shape, double*& data) {
+    std::size_t size = 1;
+    for (auto s : shape) size *= s;
+    data = new double[std::max<std::size_t>(size, 1)];
+    nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+    return Frozen<N>(data, shape, owner);
+}
+
+// The fast path of quadtraj.plan for its common form: one problem, rest or free ends,
+// no interior constraints. It accepts exactly what the validated path accepts (finite
+// values, strictly increasing times, durations in [min_duration, max_duration], adjacent
+// ratios up to max_ratio, n >= r so that the optimum is unique) and returns None for
+// anything else, and for a solve that fails its checks (non-finite outputs, residual
+// above `tolerance`, a singular system): the caller then takes the validated path, which
+// names the problem. Otherwise (breaks, coefficients, cost per axis, the cost, residual,
+// node derivatives), the arrays read-only.
+nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bool end_free,
+                    double min_duration, double max_duration, double max_ratio, double tolerance) {
+    const std::size_t n = waypoints.shape(0);
+    const int D = static_cast<int>(waypoints.shape(1));
+    if (order < 1 || order > 8 || n < 2 || n < static_cast<std::size_t>(order) || D < 1 || times.shape(0) != n)
+        return nb::none();
+    const double* t = times.data();
+    const double* w = waypoints.data();
+    for (std::size_t i = 0; i < n * static_cast<std::size_t>(D); ++i)
+        if (!std::isfinite(w[i])) return nb::none();
+    double previous = 0.0;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+        const double d = t[i + 1] - t[i];  // NaN and inf fail these comparisons
+        if (!(d >= min_duration && d <= max_duration) || !std::isfinite(t[i]) || !std::isfinite(t[i + 1]))
+            return nb::none();
+        if (i > 0 && !(std::max(d / previous, previous / d) <= max_ratio)) return nb::none();
+        previous = d;
+    }
+    const std::size_t M = n - 1, m = static_cast<std::size_t>(order - 1), K = 2 * static_cast<std::size_t>(order);
+    std::vector<std::uint8_t> fixed(n * m, 0);
+    for (std::size_t k = 0; k < m; ++k) {
+        fixed[k] = start_free ? 0 : 1;
+        fixed[(n - 1) * m + k] = end_free ? 0 : 1;
+    }
+    std::vector<double> values(n * m * static_cast<std::size_t>(D), 0.0);
+    double *breaks, *coef, *cost, *nodes;
+    auto breaks_a = new_frozen<1>({n}, breaks);
+    auto coef_a = new_frozen<3>({M, K, static_cast<std::size_t>(D)}, coef);
+    auto cost_a = new_frozen<1>({static_cast<std::size_t>(D)}, cost);
+    auto nodes_a = new_frozen<3>({n, static_cast<std::size_t>(order), static_cast<std::size_t>(D)}, nodes);
+    std::copy(t, t + n, breaks);
+    quadtraj::MinDerivativeInput in{order, n, D, t, w, fixed.data(), values.data()};
+    quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
+    {
+        nb::gil_scoped_release release;
+        try {
+            quadtraj::solve_min_derivative(in, out);
+        } catch (const quadtraj::SingularSystem&) {
+            out.residual = std::numeric_limits<double>::quiet_NaN();
+        }
+    }
+    if (!(out.residual <= tolerance)) return nb::none();
+    auto finite = [](const double* a, std::size_t size) {
+        for (std::size_t i = 0; i < size; ++i)
+            if (!std::isfinite(a[i])) return false;
+        return true;
+    };
+    if (!finite(coef, M * K * D) || !finite(cost, D) || !finite(nodes, n * order * D)) return nb::none();
+    double total = 0.0;
+    for (int d = 0; d < D; ++d) total += cost[d];
+    return nb::make_tuple(breaks_a, coef_a, cost_a, total, out.residual, nodes_a);
 }
 
 Out<2> evaluate(In<1> breaks, In<3> coef, In<1> t, int derivative, bool hold) {
@@ -366,6 +461,9 @@ NB_MODULE(_core, m) {
           "Solve B minimum-derivative problems: times (B, n), waypoints (B, n, D), fixed (n, r-1) "
           "uint8, values (B, n, r-1, D). Returns coefficients (B, M, 2r, D), cost (B, D), "
           "residual (B,), node derivatives (B, n, r, D).");
+    m.def("plan_one", &plan_one, "order"_a, "times"_a, "waypoints"_a, "start_free"_a, "end_free"_a,
+          "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a,
+          "The fast path of one rest/free-ended problem: None when it declines.");
     m.def("evaluate", &evaluate, "breaks"_a, "coefficients"_a, "t"_a, "derivative"_a = 0, "hold"_a = false,
           "Values (N, D) of derivative k at the times t (N,) of a piecewise polynomial.");
     m.def("duration_gradient", &duration_gradient, "durations"_a, "coefficients"_a, "table"_a,

@@ -99,7 +99,7 @@ def test_residual_detects_an_inaccurate_solve_beyond_the_limits():
     waypoints = np.array([0.3, -1.2, 0.8])
     fixed = np.ones((3, r - 1), np.uint8)
     fixed[1] = 0
-    coef, _, residual, _ = _core.solve_min_derivative(
+    coef, _, _, residual, _ = _core.solve_min_derivative(
         r, times[None], waypoints[None, :, None], fixed, np.zeros((1, 3, r - 1, 1))
     )
     rest = {(node, k): 0.0 for node in (0, 2) for k in range(1, r)}

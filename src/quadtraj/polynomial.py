@@ -167,11 +167,28 @@ class PiecewisePolynomial:
         self._init(b.copy(), c.copy(), _check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
-        durations = np.diff(breaks)
-        for name, value in (("_breaks", readonly(breaks)), ("_outside", outside),
-                            ("_coefficients", readonly(coefficients)), ("_dcache", {}),
-                            ("_durations", readonly(durations))):  # fmt: skip
-            object.__setattr__(self, name, value)
+        setter = object.__setattr__
+        setter(self, "_breaks", breaks if not breaks.flags.writeable else readonly(breaks))
+        setter(self, "_coefficients", coefficients if not coefficients.flags.writeable else readonly(coefficients))
+        setter(self, "_outside", outside)
+        setter(self, "_dcache", {})
+        setter(self, "_durations", None)
+
+    @classmethod
+    def construct_fast(
+        cls, breaks: np.ndarray, coefficients: np.ndarray, outside: str = "raise"
+    ) -> PiecewisePolynomial:
+        """Build from arrays without any check or copy (as scipy's ``PPoly.construct_fast``).
+
+        For code that made the arrays itself and knows them valid: ``breaks`` float64,
+        shape (M + 1,), strictly increasing and finite; ``coefficients`` float64, shape
+        (M, degree + 1, D), finite; ``outside`` one of the accepted strings. Both arrays
+        are made read-only and shared, not copied. Nothing is verified: use the
+        constructor for data of unknown origin.
+        """
+        obj = cls.__new__(cls)
+        obj._init(breaks, coefficients, outside)
+        return obj
 
     @classmethod
     def _trusted(
@@ -185,9 +202,7 @@ class PiecewisePolynomial:
         :class:`~quadtraj.errors.NumericalError`.
         """
         check_piecewise_invariants(breaks, coefficients)
-        obj = cls.__new__(cls)
-        obj._init(breaks, coefficients, outside)
-        return obj
+        return cls.construct_fast(breaks, coefficients, outside)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"PiecewisePolynomial is immutable; cannot set {name!r}")
@@ -228,7 +243,11 @@ class PiecewisePolynomial:
     @property
     def durations(self) -> np.ndarray:
         """Piece durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
-        return self._durations
+        durations = self._durations
+        if durations is None:  # computed on first use
+            durations = readonly(np.diff(self._breaks))
+            object.__setattr__(self, "_durations", durations)
+        return durations
 
     @property
     def num_segments(self) -> int:

@@ -14,9 +14,12 @@
 // With unknowns ordered by piece and the rows ordered as below every row has at most r
 // entries left of the diagonal and r - 1 right of it, so the system is solved by a banded
 // LU factorisation with partial pivoting in O(M r^2) time (banded.hpp), followed by
-// iterative refinement with residuals in long double. Unlike the normal equations in the
-// node derivatives, this keeps the accuracy of the problem itself when adjacent durations
-// differ by orders of magnitude.
+// iterative refinement (residuals of the same rows, corrections with the same factors).
+// Unlike the normal equations in the node derivatives, this keeps the accuracy of the
+// problem itself when adjacent durations differ by orders of magnitude. Refinement with
+// residuals in double suffices: one pass brings the error of the plain factorisation
+// (up to 1e-8 at r = 8 and a ratio of 10) to the rounding level, as the tests against a
+// 120-digit reference check (tests/test_planning_accuracy.py).
 #pragma once
 
 #include <algorithm>
@@ -48,107 +51,129 @@ struct MinDerivativeOutput {
     double residual = 0.0;               // relative size of the last refinement correction
 };
 
+// The buffers of one solve, reused across the problems of a batch (one per thread).
+struct MinDerivativeWorkspace {
+    BandedWorkspace banded;
+};
+
 namespace detail {
 
-inline double falling(int j, int k) {  // j! / (j - k)!
+constexpr double falling(int j, int k) {  // j! / (j - k)!
     double out = 1.0;
     for (int i = 0; i < k; ++i) out *= static_cast<double>(j - i);
     return out;
 }
 
-template <class S>
-S ipow(S x, int k) {
-    S out = 1;
-    for (int i = 0; i < k; ++i) out *= x;
-    return out;
+// The constants of order R, made at compile time: fall[k][j] = j! / (j - k)! (zero for
+// j < k), and q0[j][l], the cost integral of s^j s^l over [0, 1] after R derivatives.
+template <int R>
+struct OrderTables {
+    static constexpr int K = 2 * R;
+    double fall[K][K] = {};
+    double q0[K][K] = {};
+};
+
+template <int R>
+constexpr OrderTables<R> make_order_tables() {
+    OrderTables<R> t;
+    constexpr int K = 2 * R;
+    for (int k = 0; k < K; ++k)
+        for (int j = k; j < K; ++j) t.fall[k][j] = falling(j, k);
+    for (int j = R; j < K; ++j)
+        for (int l = R; l < K; ++l) t.q0[j][l] = t.fall[R][j] * t.fall[R][l] / (j + l - 2 * R + 1);
+    return t;
 }
 
-// The rows of the optimality system of one problem, produced in order, with entries in
-// the arithmetic S (double for the factorisation, long double for refinement residuals).
-template <class S>
+template <int R>
+inline constexpr OrderTables<R> order_tables = make_order_tables<R>();
+
+// The rows of the optimality system of one problem, produced in order by next(); reset()
+// starts again at the first row (the refinement passes read the rows again).
+template <int R, int DD = 0>
 class OptimalityRows {
+    static constexpr int K = 2 * R, U = 2 * R - 1;
+
 public:
     explicit OptimalityRows(const MinDerivativeInput& in)
-        : in_(in), r_(in.order), u_(2 * in.order - 1), M_(in.nodes - 1), D_(in.dim) {
-        vals_.assign(static_cast<std::size_t>(u_) + 2, S(0));
-        rhs_.assign(static_cast<std::size_t>(D_), S(0));
-        fall_.assign(static_cast<std::size_t>(2 * r_) * (2 * r_), S(0));
-        for (int k = 0; k < 2 * r_; ++k)
-            for (int j = k; j < 2 * r_; ++j) fall_[k * 2 * r_ + j] = S(falling(j, k));
+        : in_(in), M_(in.nodes - 1), D_(DD > 0 ? DD : in.dim) {
+        rhs_.assign(static_cast<std::size_t>(dim()), 0.0);
         // start rows, sorted by their column (keeps them inside the band)
-        for (int k = 1; k < r_; ++k) {
+        for (int k = 1; k < R; ++k) {  // (none for R = 1)
             const bool fix = fixed(0, k);
-            start_.push_back({fix ? k : 2 * r_ - 1 - k, fix ? k : 0});
+            start_[k - 1] = {fix ? k : K - 1 - k, fix ? k : 0};
         }
-        std::sort(start_.begin(), start_.end(), [](const auto& a, const auto& b) { return a.deriv < b.deriv; });
+        std::sort(start_, start_ + (R - 1), [](const StartRow& a, const StartRow& b) { return a.deriv < b.deriv; });
+        reset();
     }
 
     // the number of rows; every row has at most r entries left of the diagonal and r - 1
-    // right of it (the widths solve_rows_fixed gives the banded solver)
-    std::size_t size() const { return M_ * static_cast<std::size_t>(u_); }
+    // right of it (the widths of the banded solver)
+    std::size_t size() const { return M_ * static_cast<std::size_t>(U); }
 
-    // Fill `view` with row i (valid until the next call).
-    void operator()(std::size_t i, RowViewT<S>& view) {
-        for (int d = 0; d < D_; ++d) rhs_[d] = S(0);  // a loop: memset costs more at D = 3
-        view.values = vals_.data();
-        view.rhs = rhs_.data();
-        const std::size_t s0 = static_cast<std::size_t>(r_ - 1);
-        if (i < s0) {  // start condition: derivative `deriv` of piece 0 at s = 0
-            const StartRow& row = start_[i];
-            const S T = dur(0);
-            view.first = static_cast<std::size_t>(row.deriv - 1);
-            view.count = 1;
-            vals_[0] = fall_[row.deriv * 2 * r_ + row.deriv];
-            if (row.given) set_rhs_value(0, row.given, ipow(T, row.given));
-            return;
-        }
-        const std::size_t t = i - s0;
-        const std::size_t p = t / u_;
-        const int a = static_cast<int>(t % u_);
-        const std::size_t base = p * u_;
-        if (a == 0) {  // waypoint at the end of piece p
-            view.first = base;
-            view.count = u_;
-            std::fill(vals_.begin(), vals_.begin() + u_, S(1));
-            for (int d = 0; d < D_; ++d) rhs_[d] = S(wp(p + 1, d)) - S(wp(p, d));
-            return;
-        }
-        if (p + 1 == M_) {  // end condition k = a at the last node
-            const int k = a;
-            const bool fix = fixed(M_, k);
-            const int q = fix ? k : 2 * r_ - 1 - k;
-            left_derivative(base, q, S(1), view);
-            if (fix) set_rhs_value(M_, k, ipow(dur(p), k));
-            return;
-        }
-        // interior node p + 1, slot a = 1 .. 2r-2
-        const std::size_t node = p + 1;
-        const S Ta = dur(p), Tb = dur(p + 1);
-        const S h = std::min(Ta, Tb);
-        const int k = a;
-        if (k < r_ && fixed(node, k)) {  // derivative k of the left piece is given
-            left_derivative(base, k, ipow(h / Ta, k), view);
-            set_rhs_value(node, k, ipow(h, k));
-            return;
-        }
-        if (k >= r_ && fixed(node, 2 * r_ - 1 - k)) {  // ... and of the right piece
-            const int kk = 2 * r_ - 1 - k;
-            view.first = base + u_ + kk - 1;
-            view.count = 1;
-            vals_[0] = fall_[kk * 2 * r_ + kk] * ipow(h / Tb, kk);
-            set_rhs_value(node, kk, ipow(h, kk));
-            return;
-        }
-        // continuity of derivative k
-        left_derivative(base, k, ipow(h / Ta, k), view);
-        const int gap = k - 1;
-        for (int g = 0; g < gap; ++g) vals_[view.count + g] = S(0);
-        vals_[view.count + gap] = -fall_[k * 2 * r_ + k] * ipow(h / Tb, k);
-        view.count += gap + 1;
+    void reset() {
+        start_row_ = 0;
+        piece_ = 0;
+        slot_ = 0;
     }
 
-    S dur(std::size_t p) const { return S(in_.times[p + 1]) - S(in_.times[p]); }
-    double wp(std::size_t node, int d) const { return in_.waypoints[node * D_ + d]; }
+    // Fill `view` with the next row (valid until the next call).
+    void next(RowView& view) {
+        view.values = vals_;
+        view.rhs = rhs_.data();
+        if constexpr (R == 1) {  // piecewise linear: only the waypoints
+            waypoint_row(piece_++, view);
+        } else {
+            if (start_row_ < R - 1) {  // start condition: derivative `deriv` of piece 0 at s = 0
+                const StartRow& row = start_[start_row_++];
+                clear_rhs();
+                view.first = static_cast<std::size_t>(row.deriv - 1);
+                view.count = 1;
+                vals_[0] = fall_[row.deriv][row.deriv];
+                if (row.given) set_rhs_value(0, row.given, power(dur(0), row.given));
+                return;
+            }
+            const std::size_t p = piece_;
+            const int a = slot_;
+            if (++slot_ == U) { slot_ = 0; ++piece_; }
+            if (a == 0) {
+                waypoint_row(p, view);
+                return;
+            }
+            const std::size_t base = p * U;
+            clear_rhs();
+            if (p + 1 == M_) {  // end condition k = a at the last node
+                const int k = a;
+                const bool fix = fixed(M_, k);
+                left_derivative(base, fix ? k : K - 1 - k, 1.0, view);
+                if (fix) set_rhs_value(M_, k, power(dur(p), k));
+                return;
+            }
+            // interior node p + 1, slot a = 1 .. 2r-2
+            const std::size_t node = p + 1;
+            const int k = a;
+            if (k < R && fixed(node, k)) {  // derivative k of the left piece is given
+                left_derivative(base, k, left_[k], view);
+                set_rhs_value(node, k, h_[k]);
+                return;
+            }
+            if (k >= R && fixed(node, K - 1 - k)) {  // ... and of the right piece
+                const int kk = K - 1 - k;
+                view.first = base + U + kk - 1;
+                view.count = 1;
+                vals_[0] = fall_[kk][kk] * right_[kk];
+                set_rhs_value(node, kk, h_[kk]);
+                return;
+            }
+            // continuity of derivative k
+            left_derivative(base, k, left_[k], view);
+            const int gap = k - 1;
+            for (int g = 0; g < gap; ++g) vals_[view.count + g] = 0.0;
+            vals_[view.count + gap] = -fall_[k][k] * right_[k];
+            view.count += gap + 1;
+        }
+    }
+
+    double dur(std::size_t p) const { return in_.times[p + 1] - in_.times[p]; }
 
 private:
     struct StartRow {
@@ -156,37 +181,73 @@ private:
         int given;  // the fixed derivative order whose value is the rhs (0: natural condition)
     };
 
-    bool fixed(std::size_t node, int k) const { return in_.fixed[node * (r_ - 1) + (k - 1)] != 0; }
-
-    // derivative q of the piece starting at column `base`, at s = 1, times `scale`
-    void left_derivative(std::size_t base, int q, S scale, RowViewT<S>& view) {
-        view.first = base + q - 1;
-        view.count = u_ - q + 1;
-        for (int j = q; j <= u_; ++j) vals_[j - q] = fall_[q * 2 * r_ + j] * scale;
+    static double power(double x, int k) {
+        double out = 1.0;
+        for (int i = 0; i < k; ++i) out *= x;
+        return out;
     }
 
-    void set_rhs_value(std::size_t node, int k, S scale) {
-        const double* v = in_.values + (node * (r_ - 1) + (k - 1)) * D_;
-        for (int d = 0; d < D_; ++d) rhs_[d] = S(v[d]) * scale;
+    bool fixed(std::size_t node, int k) const { return in_.fixed[node * (R - 1) + (k - 1)] != 0; }
+
+    // the waypoint at the end of piece p: the sum of its normalised coefficients
+    void waypoint_row(std::size_t p, RowView& view) {
+        view.first = p * U;
+        view.count = U;
+        for (int j = 0; j < U; ++j) vals_[j] = 1.0;
+        const int D = dim();
+        const double* w0 = in_.waypoints + p * D;
+        for (int d = 0; d < D; ++d) rhs_[d] = w0[D + d] - w0[d];
+        if (p + 1 < M_) node_tables(p);
+    }
+
+    // the scale factors of the rows at interior node p + 1: (h / T_a)^k, (h / T_b)^k, h^k
+    void node_tables(std::size_t p) {
+        const double Ta = dur(p), Tb = dur(p + 1);
+        const double h = std::min(Ta, Tb);
+        const double ra = h / Ta, rb = h / Tb;
+        left_[0] = right_[0] = h_[0] = 1.0;
+        for (int k = 1; k < K - 1; ++k) {
+            left_[k] = left_[k - 1] * ra;
+            right_[k] = right_[k - 1] * rb;
+            h_[k] = h_[k - 1] * h;
+        }
+    }
+
+    void clear_rhs() {
+        for (int d = 0; d < dim(); ++d) rhs_[d] = 0.0;  // a loop: memset costs more at D = 3
+    }
+
+    // derivative q of the piece starting at column `base`, at s = 1, times `scale`
+    void left_derivative(std::size_t base, int q, double scale, RowView& view) {
+        view.first = base + q - 1;
+        view.count = U - q + 1;
+        for (int j = q; j <= U; ++j) vals_[j - q] = fall_[q][j] * scale;
+    }
+
+    void set_rhs_value(std::size_t node, int k, double scale) {
+        const int D = dim();
+        const double* v = in_.values + (node * (R - 1) + (k - 1)) * D;
+        for (int d = 0; d < D; ++d) rhs_[d] = v[d] * scale;
     }
 
     const MinDerivativeInput& in_;
-    int r_, u_;
     std::size_t M_;
-    int D_;
-    std::vector<S> vals_, rhs_, fall_;
-    std::vector<StartRow> start_;
+    int dim() const { return DD > 0 ? DD : D_; }  // the axes, known at compile time when DD > 0
+
+    const int D_;
+    double vals_[U + 2] = {};
+    std::vector<double> rhs_;  // (D,)
+    static constexpr const double (&fall_)[K][K] = order_tables<R>.fall;
+    double left_[K] = {}, right_[K] = {}, h_[K] = {};
+    StartRow start_[R > 1 ? R - 1 : 1] = {};
+    int start_row_ = 0;
+    std::size_t piece_ = 0;
+    int slot_ = 0;
 };
 
-}  // namespace detail
-
-namespace detail {
-
-// The solution (M (2r-1), D) of the optimality system, piece-major.
-// Largest |dx_j| relative to the largest |x| of its piece (2r-1 unknowns a piece).
-inline double relative_change(const std::vector<double>& dx, const std::vector<double>& x, int u, int D) {
+// Largest |dx_j| relative to the largest |x| of its piece and axis (2r-1 unknowns a piece).
+inline double relative_change(const double* dx, const double* x, std::size_t pieces, int u, int D) {
     double worst = 0.0;
-    const std::size_t pieces = x.size() / (static_cast<std::size_t>(u) * D);
     for (std::size_t p = 0; p < pieces; ++p)
         for (int d = 0; d < D; ++d) {
             double big = 0.0, step = 0.0;
@@ -201,127 +262,142 @@ inline double relative_change(const std::vector<double>& dx, const std::vector<d
     return worst;
 }
 
-// Solve the optimality system, then refine: residuals in long double, corrections with the
-// same factors. `change` receives the relative size of the last correction (an estimate of
-// the remaining error).
+// The residuals rhs - A x of every row, (n, D) row-major.
 template <int R, int DD>
-std::vector<double> solve_rows_fixed(const MinDerivativeInput& in, int D, double& change) {
-    OptimalityRows<double> rows(in);
-    BandedSolver<R, R - 1, DD> solver(rows.size(), D);
+void residuals(OptimalityRows<R, DD>& rows, const double* x, int Drt, double* out) {
+    const int D = DD > 0 ? DD : Drt;
+    RowView view;
+    rows.reset();
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        rows.next(view);
+        double* res = out + i * D;
+        for (int d = 0; d < D; ++d) res[d] = view.rhs[d];
+        for (int c = 0; c < view.count; ++c) {
+            const double a = view.values[c];
+            const double* xc = x + (view.first + c) * D;
+            for (int d = 0; d < D; ++d) res[d] -= a * xc[d];
+        }
+    }
+}
+
+// Solve the optimality system, then refine: residuals of the rows, corrections with the
+// same factors, until the correction stops mattering (at most three passes). Returns the
+// solution (M (2r-1), D), piece-major, inside the workspace; `change` receives the
+// relative size of the last correction (an estimate of the remaining error).
+template <int R, int DD>
+const double* solve_rows_fixed(const MinDerivativeInput& in, int D, MinDerivativeWorkspace& ws, double& change) {
+    OptimalityRows<R, DD> rows(in);
+    const std::size_t n = rows.size();
+    BandedSolver<R, R - 1, DD> solver(ws.banded, n, D);
     solver.solve(rows);
-    std::vector<double>& x = solver.solution();
-    OptimalityRows<long double> exact(in);
-    RowViewT<long double> view;
-    std::vector<double> dx(x.size());
-    std::vector<long double> res(static_cast<std::size_t>(D));
+    double* x = solver.solution();
+    double* dx = ws.banded.correction.grown(n * D);
     change = 0.0;
     for (int iteration = 0; iteration < 3; ++iteration) {
-        for (std::size_t i = 0; i < rows.size(); ++i) {
-            exact(i, view);
-            for (int d = 0; d < D; ++d) res[d] = view.rhs[d];
-            for (int c = 0; c < view.count; ++c) {
-                const long double a = view.values[c];
-                const double* xc = &x[(view.first + c) * D];
-                for (int d = 0; d < D; ++d) res[d] -= a * xc[d];
-            }
-            for (int d = 0; d < D; ++d) dx[i * D + d] = static_cast<double>(res[d]);
-        }
-        solver.resolve(dx.data());
-        change = relative_change(dx, x, 2 * R - 1, D);
-        for (std::size_t j = 0; j < x.size(); ++j) x[j] += dx[j];
+        residuals<R, DD>(rows, x, D, dx);
+        solver.resolve(dx);
+        change = relative_change(dx, x, in.nodes - 1, 2 * R - 1, D);
+        for (std::size_t j = 0; j < n * D; ++j) x[j] += dx[j];
         if (!(change > 1e-13)) break;  // NaN ends too, and fails the caller's check
     }
-    return std::move(x);
+    return x;
+}
+
+}  // namespace detail
+
+namespace detail {
+
+// Local-time coefficients, the cost and the node derivatives from the solution x
+// (M (2r-1), D) in normalised time.
+template <int R, int DD>
+void write_outputs(const MinDerivativeInput& in, const double* x, MinDerivativeOutput& out) {
+    constexpr int K = 2 * R, u = K - 1;
+    constexpr const OrderTables<R>& tab = order_tables<R>;
+    const int D = DD > 0 ? DD : in.dim;
+    const std::size_t M = in.nodes - 1;
+    for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
+    double a[K];  // one axis of one piece, normalised
+    for (std::size_t p = 0; p < M; ++p) {
+        const double T = in.times[p + 1] - in.times[p];
+        const double inv = 1.0 / T;
+        double w = inv;  // T^(1 - 2r)
+        for (int i = 1; i < u; ++i) w *= inv;
+        double* cp = out.coefficients + p * K * D;
+        double* nd = out.node_derivatives + p * R * D;
+        for (int d = 0; d < D; ++d) {
+            a[0] = in.waypoints[p * D + d];
+            for (int j = 1; j < K; ++j) a[j] = x[(p * u + j - 1) * D + d];
+            double scale = 1.0;
+            for (int j = 0; j < K; ++j) {
+                cp[j * D + d] = a[j] * scale;
+                scale *= inv;
+            }
+            double c = 0.0;
+            for (int j = R; j < K; ++j) {
+                double row = 0.0;
+                for (int l = R; l < K; ++l) row += tab.q0[j][l] * a[l];
+                c += a[j] * row;
+            }
+            out.cost[d] += w * c;
+            // derivatives 0 .. r-1 at the start of the piece
+            scale = 1.0;
+            for (int k = 0; k < R; ++k) {
+                nd[k * D + d] = tab.fall[k][k] * a[k] * scale;
+                scale *= inv;
+            }
+            if (p + 1 == M) {  // and at the end of the last piece
+                scale = 1.0;
+                for (int k = 0; k < R; ++k) {
+                    double s = 0.0;
+                    for (int j = k; j < K; ++j) s += tab.fall[k][j] * a[j];
+                    nd[(R + k) * D + d] = s * scale;
+                    scale *= inv;
+                }
+            }
+        }
+    }
+}
+
+template <int R, int DD>
+void solve_fixed(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws) {
+    double change = 0.0;
+    const double* x = solve_rows_fixed<R, DD>(in, in.dim, ws, change);
+    // the size of the last refinement correction estimates the error left (NaN stays NaN)
+    out.residual = change;
+    write_outputs<R, DD>(in, x, out);
 }
 
 template <int R>
-std::vector<double> solve_rows(const MinDerivativeInput& in, int D, double& change) {
-    switch (D) {  // the usual axis counts get unrolled loops
-        case 1: return solve_rows_fixed<R, 1>(in, D, change);
-        case 3: return solve_rows_fixed<R, 3>(in, D, change);
-        case 4: return solve_rows_fixed<R, 4>(in, D, change);
-        default: return solve_rows_fixed<R, 0>(in, D, change);
-    }
-}
-
-inline std::vector<double> solve_rows(const MinDerivativeInput& in, int r, int D, double& change) {
-    switch (r) {
-        case 1: return solve_rows<1>(in, D, change);
-        case 2: return solve_rows<2>(in, D, change);
-        case 3: return solve_rows<3>(in, D, change);
-        case 4: return solve_rows<4>(in, D, change);
-        case 5: return solve_rows<5>(in, D, change);
-        case 6: return solve_rows<6>(in, D, change);
-        case 7: return solve_rows<7>(in, D, change);
-        case 8: return solve_rows<8>(in, D, change);
-        default: throw std::invalid_argument("order must be 1 .. 8");
+void solve_order(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws) {
+    switch (in.dim) {  // the usual axis counts get unrolled loops
+        case 1: return solve_fixed<R, 1>(in, out, ws);
+        case 3: return solve_fixed<R, 3>(in, out, ws);
+        case 4: return solve_fixed<R, 4>(in, out, ws);
+        default: return solve_fixed<R, 0>(in, out, ws);
     }
 }
 
 }  // namespace detail
 
 // Solve one problem; throws SingularSystem when the factorisation meets a zero pivot.
+// `ws` holds the buffers and may be reused for the next problem.
+inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws) {
+    switch (in.order) {
+        case 1: return detail::solve_order<1>(in, out, ws);
+        case 2: return detail::solve_order<2>(in, out, ws);
+        case 3: return detail::solve_order<3>(in, out, ws);
+        case 4: return detail::solve_order<4>(in, out, ws);
+        case 5: return detail::solve_order<5>(in, out, ws);
+        case 6: return detail::solve_order<6>(in, out, ws);
+        case 7: return detail::solve_order<7>(in, out, ws);
+        case 8: return detail::solve_order<8>(in, out, ws);
+        default: throw std::invalid_argument("order must be 1 .. 8");
+    }
+}
+
 inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out) {
-    const int r = in.order, D = in.dim, K = 2 * r;
-    const std::size_t M = in.nodes - 1;
-    std::vector<double> a(M * K * D);  // normalised coefficients (M, 2r, D)
-    double change = 0.0;
-    const std::vector<double> solution = detail::solve_rows(in, r, D, change);
-    const double* x = solution.data();  // (M (2r-1), D), piece-major
-    for (std::size_t p = 0; p < M; ++p) {
-        for (int d = 0; d < D; ++d) a[(p * K) * D + d] = in.waypoints[p * D + d];
-        std::copy(x + p * (K - 1) * D, x + (p + 1) * (K - 1) * D, &a[(p * K + 1) * D]);
-    }
-
-    // the size of the last refinement correction estimates the error left (NaN stays NaN)
-    out.residual = change;
-
-    // local-time coefficients, cost and node derivatives
-    std::vector<double> q0(static_cast<std::size_t>(K) * K, 0.0);
-    for (int j = r; j < K; ++j)
-        for (int l = r; l < K; ++l)
-            q0[j * K + l] = detail::falling(j, r) * detail::falling(l, r) / (j + l - 2 * r + 1);
-    for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
-    for (std::size_t p = 0; p < M; ++p) {
-        const double T = in.times[p + 1] - in.times[p];
-        const double inv = 1.0 / T;
-        const double* ap = &a[p * K * D];
-        double scale = 1.0;
-        for (int j = 0; j < K; ++j) {
-            for (int d = 0; d < D; ++d) out.coefficients[(p * K + j) * D + d] = ap[j * D + d] * scale;
-            scale *= inv;
-        }
-        const double w = std::pow(T, 1 - 2 * r);
-        for (int d = 0; d < D; ++d) {
-            double c = 0.0;
-            for (int j = r; j < K; ++j) {
-                double row = 0.0;
-                for (int l = r; l < K; ++l) row += q0[j * K + l] * ap[l * D + d];
-                c += ap[j * D + d] * row;
-            }
-            out.cost[d] += w * c;
-        }
-        // derivatives 0 .. r-1 at the start of the piece
-        double fact = 1.0;
-        scale = 1.0;
-        for (int k = 0; k < r; ++k) {
-            if (k > 0) fact *= k;
-            for (int d = 0; d < D; ++d)
-                out.node_derivatives[(p * r + k) * D + d] = fact * ap[k * D + d] * scale;
-            scale *= inv;
-        }
-        if (p + 1 == M) {  // and at the end of the last piece
-            scale = 1.0;
-            for (int k = 0; k < r; ++k) {
-                for (int d = 0; d < D; ++d) {
-                    double s = 0.0;
-                    for (int j = k; j < K; ++j) s += detail::falling(j, k) * ap[j * D + d];
-                    out.node_derivatives[((p + 1) * r + k) * D + d] = s * scale;
-                }
-                scale *= inv;
-            }
-        }
-    }
+    MinDerivativeWorkspace ws;
+    solve_min_derivative(in, out, ws);
 }
 
 }  // namespace quadtraj

@@ -4,11 +4,21 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .._checks import as_float_array
+import numpy as np
+
+from .. import _core
+from .._checks import MAX_ARRAY_SIZE, as_float_array
 from ..errors import InvalidInputError
-from .problem import MinimumDerivativeProblem
+from ..polynomial import PiecewisePolynomial
+from .problem import (
+    MAX_DURATION,
+    MAX_DURATION_RATIO,
+    MIN_DURATION,
+    MinimumDerivativeProblem,
+    order_number,
+)
 from .result import BatchPlanResult, PlanResult
-from .solver import solve
+from .solver import RESIDUAL_TOLERANCE, solve
 
 __all__ = ["plan", "plan_batch"]
 
@@ -73,6 +83,9 @@ def plan(
     >>> quadtraj.plan([0, 2, 3, 1], [0, 1, 3, 5]).trajectory.dimension
     1
     """
+    fast = _plan_fast(waypoints, times, order, start, end, derivatives)
+    if fast is not None:
+        return fast
     waypoints = _one_axis_as_column(waypoints)
     problem = MinimumDerivativeProblem(
         waypoints, times, order, start=start, end=end, derivatives=derivatives
@@ -83,6 +96,48 @@ def plan(
             "(use `plan_batch` for a batch)"
         )
     return solve(problem)
+
+
+_ENDS = {"rest": False, "free": True}  # end condition -> every derivative free
+
+
+def _plan_fast(waypoints, times, order, start, end, derivatives) -> PlanResult | None:
+    """The common form of ``plan`` (float64 arrays, rest or free ends, nothing else) in
+    one compiled call, or None: then the validated path solves it or names the problem.
+
+    The compiled call declines (None) whatever the validated path would refuse or check
+    further, so both paths accept the same problems and return the same numbers.
+    """
+    r = order_number(order)
+    if (
+        r is None
+        or derivatives is not None
+        or type(waypoints) is not np.ndarray
+        or type(times) is not np.ndarray
+        or type(start) is not str
+        or type(end) is not str
+        or start not in _ENDS
+        or end not in _ENDS
+        or waypoints.dtype != np.float64
+        or times.dtype != np.float64
+        or waypoints.ndim != 2
+        or times.ndim != 1
+        or waypoints.size > MAX_ARRAY_SIZE
+    ):
+        return None
+    out = _core.plan_one(r, times, waypoints, _ENDS[start], _ENDS[end], MIN_DURATION, MAX_DURATION,
+                         MAX_DURATION_RATIO[r], RESIDUAL_TOLERANCE)  # fmt: skip
+    if out is None:
+        return None
+    breaks, coef, cost_axes, cost, residual, nodes = out
+    return PlanResult(
+        trajectory=PiecewisePolynomial.construct_fast(breaks, coef),
+        order=r,
+        cost=cost,
+        cost_per_axis=cost_axes,
+        residual=residual,
+        node_derivatives=nodes,
+    )
 
 
 def _one_axis_as_column(waypoints):

@@ -32,6 +32,7 @@ __all__ = [
     "MIN_DURATION",
     "MinimumDerivativeProblem",
     "SolverArrays",
+    "order_number",
     "parse_order",
 ]
 
@@ -66,6 +67,15 @@ _ORDER_NAMES = {
     "crackle": 5,
     "pop": 6,
 }
+
+
+def order_number(order) -> int | None:
+    """The order r of a valid ``order`` argument, or None (cheap; no message)."""
+    if type(order) is str:
+        return _ORDER_NAMES.get(order)
+    if type(order) is int and 1 <= order <= MAX_ORDER:
+        return order
+    return None
 
 
 def parse_order(order) -> int:

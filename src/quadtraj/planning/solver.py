@@ -14,10 +14,17 @@ normalised coefficients.
 
 Ordered by piece, the system is banded (``r`` entries left of the diagonal, ``r - 1``
 right of it) and is solved by a streaming banded LU factorisation with partial pivoting
-for all axes at once, then refined: residuals of the rows are recomputed in long double
-and corrections solved with the same factors until they stop mattering (at most three):
-O(M r^2) time and O(M r) memory, in C++ (``cpp/include/quadtraj/min_derivative.hpp``). A
-batch of problems is split over threads with the GIL released.
+for all axes at once, then refined: residuals of the rows are recomputed and corrections
+solved with the same factors until they stop mattering (at most three passes; residuals
+in double suffice, one pass reaching the rounding level in the supported range): O(M r^2)
+time and O(M r) memory, in C++ (``cpp/include/quadtraj/min_derivative.hpp``). A batch of
+problems is split over threads with the GIL released, each thread reusing one workspace.
+
+:func:`~quadtraj.plan` sends its common form (float64 arrays, rest or free ends, no
+interior constraints) to one compiled call that validates as the problem type does and
+solves; it declines anything else, which then goes through
+:class:`~quadtraj.planning.problem.MinimumDerivativeProblem` and :func:`solve` with the same
+numbers (``tests/test_plan_fast_path.py``).
 
 Normal equations in the node derivatives (the Hermite formulation this replaces) square
 the conditioning of the problem when adjacent durations differ: that loss is gone here.
@@ -65,7 +72,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     data = problem.solver_arrays()
     B = data.times.shape[0]
     threads = 2 if B >= _THREADED_BATCH else 1
-    coef, cost_axes, residual, nodes = _core.solve_min_derivative(
+    coef, cost_axes, cost, residual, nodes = _core.solve_min_derivative(
         problem.order, data.times, data.waypoints, data.fixed, data.values, threads
     )
     _check(problem, coef, cost_axes, residual, nodes, data.times)
@@ -82,7 +89,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     return PlanResult(
         trajectory=trajectory,
         order=problem.order,
-        cost=float(cost_axes[0].sum()),
+        cost=float(cost[0]),
         cost_per_axis=readonly(cost_axes[0]),
         residual=float(residual[0]),
         node_derivatives=readonly(nodes[0]),

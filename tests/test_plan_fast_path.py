@@ -1,0 +1,115 @@
+"""``plan``'s compiled fast path returns what the validated path returns, and declines
+(so that the validated path names the problem) exactly where that path refuses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from quadtraj import InvalidInputError, _core, plan
+from quadtraj.planning.problem import (
+    MAX_DURATION,
+    MAX_DURATION_RATIO,
+    MIN_DURATION,
+    MinimumDerivativeProblem,
+)
+from quadtraj.planning.solver import RESIDUAL_TOLERANCE, solve
+
+
+def fast(r, times, waypoints, start_free=False, end_free=False):
+    return _core.plan_one(r, times, waypoints, start_free, end_free, MIN_DURATION, MAX_DURATION,
+                          MAX_DURATION_RATIO[r], RESIDUAL_TOLERANCE)  # fmt: skip
+
+
+def random_problem(rng, r, n, D):
+    durations = rng.uniform(0.3, 3.0, size=n - 1)
+    times = rng.uniform(-5, 5) + np.concatenate([[0.0], np.cumsum(durations)])
+    return times, rng.normal(scale=3.0, size=(n, D))
+
+
+@pytest.mark.parametrize("r", range(1, 9))
+@pytest.mark.parametrize("ends", [("rest", "rest"), ("free", "rest"), ("rest", "free"), ("free", "free")])
+def test_fast_path_equals_the_validated_solve_bit_for_bit(r, ends):
+    rng = np.random.default_rng(r)
+    for n, D in ((max(r, 2), 1), (r + 3, 3), (r + 5, 4), (9, 9)):
+        times, waypoints = random_problem(rng, r, n, D)
+        start, end = ends
+        out = fast(r, times, waypoints, start == "free", end == "free")
+        assert out is not None, "the fast path must take this ordinary problem"
+        got = plan(waypoints, times, r, start=start, end=end)
+        want = solve(MinimumDerivativeProblem(waypoints, times, r, start=start, end=end))
+        assert np.array_equal(got.trajectory.breaks, want.trajectory.breaks)
+        assert np.array_equal(got.trajectory.coefficients, want.trajectory.coefficients)
+        assert np.array_equal(got.cost_per_axis, want.cost_per_axis)
+        assert got.cost == want.cost and got.residual == want.residual
+        assert np.array_equal(got.node_derivatives, want.node_derivatives)
+        for arr in (got.trajectory.breaks, got.trajectory.coefficients, got.cost_per_axis, got.node_derivatives):
+            assert not arr.flags.writeable
+
+
+def test_fast_path_results_do_not_follow_the_callers_arrays():
+    times, waypoints = np.array([0.0, 1.0, 3.0]), np.array([[0.0], [1.0], [0.0]])
+    result = plan(waypoints, times, "snap")
+    before = result.trajectory.coefficients.copy()
+    times[1], waypoints[1, 0] = 2.0, 5.0
+    assert np.array_equal(result.trajectory.coefficients, before)
+    assert result.trajectory.breaks.tolist() == [0.0, 1.0, 3.0]
+
+
+@pytest.mark.parametrize(
+    ("times", "waypoints", "message"),
+    [
+        ([0.0, 1.0, 1.0, 2.0], [[0.0], [1.0], [2.0], [3.0]], "times"),
+        ([0.0, 1.0, np.nan, 3.0], [[0.0], [1.0], [2.0], [3.0]], "times"),
+        ([0.0, 1.0, 2.0, 3.0], [[0.0], [np.inf], [2.0], [3.0]], "waypoints"),
+        ([0.0, 1.0, 1.0 + 1e-7, 3.0], [[0.0], [1.0], [2.0], [3.0]], "supported range"),
+        ([0.0, 1.0, 1.0 + 2e-5, 3.0], [[0.0], [1.0], [2.0], [3.0]], "factor of at most"),
+        ([0.0, 2e6], [[0.0], [1.0]], "supported range"),
+    ],
+)
+def test_fast_path_declines_and_the_validated_path_names_the_problem(times, waypoints, message):
+    times, waypoints = np.array(times), np.array(waypoints)
+    assert fast(4, times, waypoints) is None
+    with pytest.raises(InvalidInputError, match=message):
+        plan(waypoints, times, "snap")
+
+
+def test_fast_path_declines_at_exactly_the_ratio_limit_plus_one_ulp():
+    r, limit = 5, MAX_DURATION_RATIO[5]
+    times = np.array([0.0, 1.0, 1.0 + 1.0 / limit, 2.0 + 1.0 / limit])
+    waypoints = np.arange(8.0).reshape(4, 2)
+    ratio = (times[1] - times[0]) / (times[2] - times[1])
+    accepted = fast(r, times, waypoints) is not None
+    try:
+        plan(waypoints, times, r, start="rest", end="rest", derivatives={})  # validated path only
+        validated = True
+    except InvalidInputError:
+        validated = False
+    assert accepted == validated == (ratio <= limit)
+
+
+def test_short_problems_go_through_the_uniqueness_check():
+    # n < r: the fast path leaves it to the validated path, which refuses free ends here
+    times, waypoints = np.array([0.0, 1.0, 2.0]), np.array([[0.0], [1.0], [0.0]])
+    assert fast(4, times, waypoints, True, True) is None
+    with pytest.raises(InvalidInputError, match="unique"):
+        plan(waypoints, times, "snap", start="free", end="free")
+    assert plan(waypoints, times, "snap").residual <= RESIDUAL_TOLERANCE
+
+
+def test_residual_check_of_the_fast_path_declines_an_inaccurate_solve():
+    # order 8 at alternating durations 1 and 100 (beyond its ratio limit, which is passed
+    # as inf here): the refined solve's error estimate is about 1e-10; a tolerance below
+    # it makes the fast path decline, one above it accepts
+    durations = np.array([1.0, 100.0] * 4)
+    times = np.concatenate([[0.0], np.cumsum(durations)])
+    waypoints = np.random.default_rng(0).normal(size=(9, 1))
+    loose = _core.plan_one(8, times, waypoints, False, False, MIN_DURATION, MAX_DURATION, np.inf, 1.0)
+    assert loose is not None
+    residual = loose[4]
+    assert 1e-13 < residual < 1.0
+    tight = _core.plan_one(8, times, waypoints, False, False, MIN_DURATION, MAX_DURATION, np.inf,
+                           residual / 2)  # fmt: skip
+    assert tight is None
+    with pytest.raises(InvalidInputError, match="factor of at most"):
+        plan(waypoints, times, 8)
