@@ -193,18 +193,22 @@ nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bo
     return nb::make_tuple(breaks_a, coef_a, cost_a, total, out.residual, nodes_a);
 }
 
-Out<2> evaluate(In<1> breaks, In<3> coef, In<1> t, int derivative, bool hold) {
+// (values (N, D), index of the first time outside the range or -1, index of the first
+// sample with a non-finite value or -1)
+nb::tuple evaluate(In<1> breaks, In<3> coef, In<1> t, int derivative, bool hold) {
     const std::size_t M = coef.shape(0), N = t.shape(0);
     const int K = static_cast<int>(coef.shape(1)), D = static_cast<int>(coef.shape(2));
-    if (breaks.shape(0) != M + 1 || M < 1 || derivative < 0)
+    if (breaks.shape(0) != M + 1 || M < 1 || derivative < 0 || K > 64)
         throw std::invalid_argument("evaluate: inconsistent array shapes");
     double* out;
     auto out_a = new_array<2>({N, static_cast<std::size_t>(D)}, out);
+    quadtraj::EvaluationFlags flags;
     {
         nb::gil_scoped_release release;
-        quadtraj::evaluate_piecewise(breaks.data(), M, coef.data(), K, D, t.data(), N, derivative, hold, out);
+        flags = quadtraj::evaluate_piecewise(breaks.data(), M, coef.data(), K, D, t.data(), N, derivative, hold, out);
     }
-    return out_a;
+    return nb::make_tuple(out_a, static_cast<long long>(flags.first_outside),
+                          static_cast<long long>(flags.first_nonfinite));
 }
 
 Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {

@@ -81,6 +81,14 @@ def test_low_degree_axes_use_short_elements():
                                atol=5e-4)
 
 
+def test_a_quadratic_trajectory_uses_the_cubic_element():
+    # degree 2 (three coefficients) on x: stored as a cubic element (four control points)
+    quad = PiecewisePolynomial([0.0, 1.0], [[[0, 0, 0, 0], [0.5, 0, 0, 0], [1.0, 0, 0, 0]]])
+    assert compressed_pieces(quad)[1][0].types == (2, 0, 0, 0)
+    t = np.linspace(0.0, 1.0, 11)
+    np.testing.assert_allclose(decode_compressed(encode_compressed(quad))(t), quad(t), atol=5e-4)
+
+
 def test_limits_and_bad_bytes():
     far = PiecewisePolynomial([0.0, 1.0], [[[40.0, 0, 0, 0]]])
     with pytest.raises(InvalidInputError, match="beyond the int16 range"):

@@ -36,6 +36,7 @@ import numpy as np
 
 from . import _core
 from ._checks import (
+    MAX_ARRAY_SIZE,
     as_float,
     as_float_array,
     check_piecewise_invariants,
@@ -316,24 +317,27 @@ class PiecewisePolynomial:
         """
         k = _check_derivative(derivative)
         policy = self._outside if outside is None else _check_outside(outside)
-        tt = as_float_array("t", t)
-        t0, t1 = self._breaks[0], self._breaks[-1]
-        below = tt < t0
-        above = tt > t1
-        any_out = bool(np.any(below) or np.any(above))
-        if any_out and policy == "raise":
-            bad = float(tt[below | above].flat[0])
-            raise InvalidInputError(
-                f"`t`={bad!r} is outside the trajectory's time range [{float(t0)!r}, {float(t1)!r}]; "
-                "pass outside='hold' or 'extrapolate' to evaluate there"
-            )
-        flat = np.ascontiguousarray(tt, dtype=float).reshape(-1)
+        if type(t) is np.ndarray and t.dtype == np.float64 and t.size <= MAX_ARRAY_SIZE:
+            tt = t  # checked in the compiled loop: a NaN or inf shows as a time outside
+        else:
+            tt = as_float_array("t", t)
+        flat = np.ascontiguousarray(tt).reshape(-1)
         breaks, coef = self._contiguous
-        out = _core.evaluate(breaks, coef, flat, k, any_out and policy == "hold")
-        if not np.isfinite(out).all():
-            bad = ~np.isfinite(out).all(axis=-1)
+        hold = policy == "hold"
+        out, first_outside, first_nonfinite = _core.evaluate(breaks, coef, flat, k, hold)
+        if first_nonfinite >= 0 or (first_outside >= 0 and not math.isfinite(flat[first_outside])):
+            if not np.isfinite(flat).all():
+                as_float_array("t", tt)  # raises, naming the entry
+        if first_outside >= 0:
+            bad = float(flat[first_outside])
+            if policy == "raise":
+                raise InvalidInputError(
+                    f"`t`={bad!r} is outside the trajectory's time range [{float(breaks[0])!r}, "
+                    f"{float(breaks[-1])!r}]; pass outside='hold' or 'extrapolate' to evaluate there"
+                )
+        if first_nonfinite >= 0:
             raise NumericalError(
-                f"derivative {k} of the trajectory overflows float64 at t={float(flat[bad][0])!r}"
+                f"derivative {k} of the trajectory overflows float64 at t={float(flat[first_nonfinite])!r}"
             )
         return out.reshape(*tt.shape, self.dimension)
 

@@ -9,46 +9,105 @@
 
 namespace quadtraj {
 
-// Piece i covers [breaks[i], breaks[i+1]); the last piece also its right end, and times
-// outside the range use the first or last piece (extrapolation). With `hold`, times
-// outside are clamped to the range and every derivative k > 0 is zero there.
-inline void evaluate_piecewise(const double* breaks, std::size_t M, const double* coef, int K,
-                               int D, const double* t, std::size_t N, int k, bool hold,
-                               double* out) {
-    std::vector<double> fall(static_cast<std::size_t>(std::max(K, 1)), 0.0);
-    for (int j = k; j < K; ++j) {
+// What an evaluation found besides the values: the first time outside the range and the
+// first sample whose value is not finite (indices, or -1).
+struct EvaluationFlags {
+    std::ptrdiff_t first_outside = -1;
+    std::ptrdiff_t first_nonfinite = -1;
+};
+
+namespace detail {
+
+// One sample: derivative k of the piece `c` at local time tau, by Horner's rule on the
+// coefficients of the derivative (fall[j] = j! / (j - k)!).
+template <int DD, bool VALUE>
+inline void horner(const double* c, const double* fall, int K, int Drt, int k, double tau, double* o) {
+    const int D = DD > 0 ? DD : Drt;
+    if (VALUE) {
+        for (int d = 0; d < D; ++d) o[d] = c[(K - 1) * D + d];
+        for (int j = K - 2; j >= 0; --j)
+            for (int d = 0; d < D; ++d) o[d] = o[d] * tau + c[j * D + d];
+    } else {
+        for (int d = 0; d < D; ++d) o[d] = fall[K - 1] * c[(K - 1) * D + d];
+        for (int j = K - 2; j >= k; --j)
+            for (int d = 0; d < D; ++d) o[d] = o[d] * tau + fall[j] * c[j * D + d];
+    }
+}
+
+template <int DD, bool VALUE>
+EvaluationFlags evaluate_fixed(const double* breaks, std::size_t M, const double* coef, int K, int Drt,
+                               const double* t, std::size_t N, int k, bool hold, double* out) {
+    const int D = DD > 0 ? DD : Drt;
+    double fall[64];
+    for (int j = 0; j < K; ++j) {
         double f = 1.0;
         for (int i = 0; i < k; ++i) f *= static_cast<double>(j - i);
-        fall[j] = f;
+        fall[j] = j >= k ? f : 0.0;
     }
+    EvaluationFlags flags;
     const double t0 = breaks[0], t1 = breaks[M];
     std::size_t piece = 0;
     for (std::size_t n = 0; n < N; ++n) {
         double tt = t[n];
         double* o = out + n * D;
-        if (hold && (tt < t0 || tt > t1)) {
-            if (k > 0) {
-                std::fill(o, o + D, 0.0);
-                continue;
+        if (!(tt >= t0 && tt <= t1)) {  // outside, or NaN
+            if (flags.first_outside < 0) flags.first_outside = static_cast<std::ptrdiff_t>(n);
+            if (hold && (tt < t0 || tt > t1)) {
+                if (k > 0) {
+                    std::fill(o, o + D, 0.0);
+                    continue;
+                }
+                tt = tt < t0 ? t0 : t1;
             }
-            tt = tt < t0 ? t0 : t1;
         }
         // sorted times walk forward from the previous piece; others search
         if (!(tt >= breaks[piece] && (piece + 1 == M || tt < breaks[piece + 1]))) {
-            const double* it = std::upper_bound(breaks, breaks + M + 1, tt);
-            std::ptrdiff_t i = (it - breaks) - 1;
-            piece = static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(i, 0, static_cast<std::ptrdiff_t>(M) - 1));
+            if (piece + 2 < M && tt >= breaks[piece + 1] && tt < breaks[piece + 2]) {
+                ++piece;
+            } else {
+                const double* it = std::upper_bound(breaks, breaks + M + 1, tt);
+                std::ptrdiff_t i = (it - breaks) - 1;
+                piece = static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(i, 0, static_cast<std::ptrdiff_t>(M) - 1));
+            }
         }
-        const double tau = tt - breaks[piece];
-        const double* c = coef + piece * K * D;
         if (k >= K) {
             std::fill(o, o + D, 0.0);
             continue;
         }
-        for (int d = 0; d < D; ++d) o[d] = fall[K - 1] * c[(K - 1) * D + d];
-        for (int j = K - 2; j >= k; --j)
-            for (int d = 0; d < D; ++d) o[d] = o[d] * tau + fall[j] * c[j * D + d];
+        horner<DD, VALUE>(coef + piece * K * D, fall, K, D, k, tt - breaks[piece], o);
     }
+    for (std::size_t i = 0; i < N * static_cast<std::size_t>(D); ++i)
+        if (!std::isfinite(out[i])) {
+            flags.first_nonfinite = static_cast<std::ptrdiff_t>(i / static_cast<std::size_t>(D));
+            break;
+        }
+    return flags;
+}
+
+template <bool VALUE>
+EvaluationFlags evaluate_value_or_derivative(const double* breaks, std::size_t M, const double* coef, int K,
+                                             int D, const double* t, std::size_t N, int k, bool hold,
+                                             double* out) {
+    switch (D) {  // the usual axis counts get unrolled loops
+        case 1: return evaluate_fixed<1, VALUE>(breaks, M, coef, K, D, t, N, k, hold, out);
+        case 3: return evaluate_fixed<3, VALUE>(breaks, M, coef, K, D, t, N, k, hold, out);
+        case 4: return evaluate_fixed<4, VALUE>(breaks, M, coef, K, D, t, N, k, hold, out);
+        default: return evaluate_fixed<0, VALUE>(breaks, M, coef, K, D, t, N, k, hold, out);
+    }
+}
+
+}  // namespace detail
+
+// Piece i covers [breaks[i], breaks[i+1]); the last piece also its right end, and times
+// outside the range use the first or last piece (extrapolation). With `hold`, times
+// outside are clamped to the range and every derivative k > 0 is zero there. K <= 64
+// coefficients a piece. The flags report the first time outside the range (NaN counts
+// as outside) and the first non-finite value.
+inline EvaluationFlags evaluate_piecewise(const double* breaks, std::size_t M, const double* coef, int K,
+                                          int D, const double* t, std::size_t N, int k, bool hold,
+                                          double* out) {
+    if (k == 0) return detail::evaluate_value_or_derivative<true>(breaks, M, coef, K, D, t, N, k, hold, out);
+    return detail::evaluate_value_or_derivative<false>(breaks, M, coef, K, D, t, N, k, hold, out);
 }
 
 // dE/dT_i of the optimal cost E = sum_i T_i^(1-2r) a_i^T Q0 a_i (a: normalised coefficients)

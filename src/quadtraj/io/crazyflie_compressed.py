@@ -75,8 +75,13 @@ class CompressedPiece:
 
 
 def _bezier_points(c: np.ndarray, T: float, degree: int) -> np.ndarray:
-    """Bezier control points 0..degree of ``sum c_k t^k`` on ``[0, T]``."""
-    a = c[: degree + 1] * T ** np.arange(degree + 1)  # coefficients in s = t / T
+    """Bezier control points 0..degree of ``sum c_k t^k`` on ``[0, T]``.
+
+    ``c`` may hold fewer than ``degree + 1`` coefficients (a low-degree trajectory stored
+    in a higher-degree element type): the missing ones are zero.
+    """
+    c = np.pad(c[: degree + 1], (0, max(0, degree + 1 - len(c))))
+    a = c * T ** np.arange(degree + 1)  # coefficients in s = t / T
     return np.array([sum(math.comb(i, k) / math.comb(degree, k) * a[k] for k in range(i + 1))
                      for i in range(degree + 1)])  # fmt: skip
 
