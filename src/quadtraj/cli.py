@@ -6,6 +6,7 @@ Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
     quadtraj compare MISSION|TRAJ [--figure F.png]  minimum jerk against minimum snap
     quadtraj simulate MISSION|TRAJ [--controller pd|geometric] [--vehicle PRESET]
                       [--out DIR] [--gif] [--log FLIGHT.csv|.npz]
+                      [--monte-carlo N [--seed S] [--perturb KEY=VALUE ...]]
     quadtraj export TRAJ [--format FORMAT] -o OUT [--split]
     quadtraj reproduce --out DIR               the paper's Section VI, figures and report
     quadtraj edit [MISSION] [--port N] [--no-open] [--host ADDR] [--output FILE] [--autosave]
@@ -306,9 +307,13 @@ def _flight_setup(args, loaded: LoadedTrajectory):
 
 
 def _cmd_simulate(args, out: _Output) -> int:
+    from ._cli_monte_carlo import check_flags
     from .sim import simulate
     from .sim.attitude import attitude_history
 
+    check_flags(args)
+    if args.monte_carlo is not None:
+        return _cmd_monte_carlo(args, out)
     if args.gif and args.out is None:
         raise InvalidInputError("--gif needs --out DIR to write the animation into")
     if args.log is not None:
@@ -350,6 +355,24 @@ def _cmd_simulate(args, out: _Output) -> int:
     lines += [f"wrote {f}" for f in files]
     out.emit(summary, lines)
     return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
+
+
+def _cmd_monte_carlo(args, out: _Output) -> int:
+    from ._cli_monte_carlo import run_study
+
+    loaded = load_any_trajectory(Path(args.mission), args)
+    params, ctl, options, _ = _flight_setup(args, loaded)
+    out.progress(f"[1/2] {'planned the mission' if loaded.mission else 'read'} "
+                 f"{args.mission} ({loaded.trajectory.num_segments} pieces)")
+    out.progress(f"[2/2] flying {args.monte_carlo} perturbed flights with the {ctl.name} "
+                 f"controller ({params.name}) ...")
+    if args.out is not None:
+        _file_backend()
+    summary, lines = run_study(args, PolynomialReference(loaded.trajectory), ctl, params, options,
+                               out.quiet)  # fmt: skip
+    summary["input_kind"] = loaded.kind
+    out.emit(summary, lines)
+    return EXIT_OK if summary["status_counts"]["completed"] == summary["flights"] else EXIT_CHECK_FAILED
 
 
 def _flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
@@ -522,6 +545,16 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="folder for the figures (3-D path with hoops, position, "
                                  "velocity, error, attitude)")
     s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
+    s.add_argument("--monte-carlo", type=int, metavar="N",
+                   help="fly N perturbed flights (1 .. 10^6) and print the error quantiles; "
+                        "with --out, write monte_carlo.csv (one row per flight) and "
+                        "monte_carlo.png; exit code 1 if any flight diverged or crashed")
+    s.add_argument("--seed", type=int, help="--monte-carlo: the seed (default: drawn, and "
+                                            "printed)")
+    s.add_argument("--perturb", action="append", metavar="KEY=VALUE",
+                   help="--monte-carlo: a standard deviation, repeatable: position_std [m], "
+                        "velocity_std [m/s], attitude_std [rad], mass_scale_std, "
+                        "inertia_scale_std (log-normal factors)")  # fmt: skip
     _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_simulate)
     s = sub.add_parser("export", **kw, help="write a trajectory in a flight format")

@@ -1,24 +1,42 @@
-"""Seeded Monte-Carlo flights: many perturbed starts of one reference, metrics only."""
+"""Seeded Monte-Carlo flights: many perturbed starts and vehicles of one reference.
+
+Every random number of a study is drawn up front from its ``seed``; the flights are
+then flown in chunks, in this process or on any :class:`concurrent.futures.Executor`
+(see :mod:`._chunks` for the work unit and the failure policy), and their metrics are
+put back in flight order. The results therefore do not depend on the chunk size or on
+where the chunks ran.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import concurrent.futures as cf
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import require_nonnegative, require_positive_int
+from .._checks import describe, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
-from ._native import native_gains
-from ._setup import check_params
-from .batch import perturbed_initial_states, simulate_batch
+from ._chunks import chunk_vehicles, make_chunks, run_chunks
+from ._setup import check_controller, check_params
+from .batch import MAX_VEHICLES, perturbed_initial_states, simulate_batch
 
-__all__ = ["MAX_FLIGHTS", "MonteCarloResult", "monte_carlo"]
+__all__ = ["DEFAULT_CHUNK_SIZE", "MAX_FLIGHTS", "MAX_PATHS", "PERTURBATION_KEYS", "MonteCarloResult",
+           "monte_carlo"]
 
 #: The largest number of flights one call accepts.
 MAX_FLIGHTS = 1_000_000
+#: Flights per chunk unless ``chunk_size`` says otherwise.
+DEFAULT_CHUNK_SIZE = 1000
+#: The most flights whose paths one study keeps.
+MAX_PATHS = 100
 
 _STATE_PERTURBATIONS = ("position_std", "velocity_std", "attitude_std")
-_PERTURBATIONS = (*_STATE_PERTURBATIONS, "mass_scale_std", "inertia_scale_std")
+#: The keys of ``perturb``.
+PERTURBATION_KEYS = (*_STATE_PERTURBATIONS, "mass_scale_std", "inertia_scale_std")
+
+
+def _empty_paths():
+    return np.zeros((0, 0, 3))
 
 
 @dataclass(frozen=True)
@@ -39,6 +57,14 @@ class MonteCarloResult:
     mass_scale, inertia_scale : ndarray, shape (n,)
         The factors applied to the vehicle's mass and inertia tensor per flight.
     seed : int or None
+    path_index : ndarray of int, shape (k,)
+        The flights whose paths are kept (the first ``paths`` flights), for figures.
+    time : ndarray, shape (T,)
+        The control instants of the kept paths, s (empty when none are kept).
+    path_position : ndarray, shape (k, T, 3)
+        Positions of those flights, m, world ENU; held after a flight ends.
+    reference_position : ndarray, shape (T, 3)
+        The reference's position at ``time``, m.
     """
 
     initial_states: np.ndarray
@@ -50,6 +76,15 @@ class MonteCarloResult:
     mass_scale: np.ndarray
     inertia_scale: np.ndarray
     seed: int | None
+    path_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    path_position: np.ndarray = field(default_factory=_empty_paths)
+    reference_position: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @property
+    def n(self) -> int:
+        """Number of flights."""
+        return int(self.status.shape[0])
 
     @property
     def completed_fraction(self) -> float:
@@ -77,15 +112,16 @@ class MonteCarloResult:
 
 
 def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=None, threads=None,
-                **simulate_options) -> MonteCarloResult:  # fmt: skip
+                executor: cf.Executor | None = None, chunk_size: int | None = None,
+                paths: int = 0, progress=None, **simulate_options) -> MonteCarloResult:  # fmt: skip
     """Fly ``n`` seeded random starts about the reference's start and keep the metrics.
 
     Parameters
     ----------
     reference : Reference or PiecewisePolynomial
     controller : Controller
-        A built-in controller flies in the compiled core over ``threads`` threads; any
-        other runs in the NumPy batch loop (with histories, so mind ``n``).
+        A built-in controller flies in the compiled core; any other runs in the NumPy
+        batch loop (with histories per chunk, so mind ``chunk_size``).
     params : VehicleParams
     n : int
         Number of flights, 1 .. :data:`MAX_FLIGHTS`.
@@ -96,9 +132,27 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
         inertia tensor multiplied by ``exp(N(0, std))`` per flight (log-normal, so
         always positive). Missing keys are 0.
     seed : int, optional
-        The only source of randomness: the same seed gives the same flights.
+        The only source of randomness: the same seed gives the same flights, whatever
+        ``executor`` and ``chunk_size`` are.
     threads : int, optional
-        As in :func:`~quadtraj.sim.simulate_batch`.
+        Threads of the compiled batch per chunk, as in
+        :func:`~quadtraj.sim.simulate_batch`; default all cores without an executor,
+        1 with one (the executor's workers are the parallelism).
+    executor : concurrent.futures.Executor, optional
+        None (default) flies the chunks one after the other in this process. Otherwise
+        every chunk is submitted to it (a ``ProcessPoolExecutor``, or a
+        ``dask.distributed.Client(...).get_executor()``); the reference, controller and
+        vehicle must then pickle. quadtraj does not retry a failed chunk: its exception
+        propagates with a note naming the chunk's flights (a lost dask worker's chunks
+        are run again by dask itself).
+    chunk_size : int, optional
+        Flights per chunk, 1 .. 100000 (default :data:`DEFAULT_CHUNK_SIZE`).
+    paths : int, optional
+        Also keep the positions of the first ``paths`` flights (at most
+        :data:`MAX_PATHS`), flown again here with histories, for
+        :func:`~quadtraj.plotting.plot_monte_carlo`'s fan of paths.
+    progress : callable, optional
+        Called as ``progress(flights_done, n)`` after each chunk.
     **simulate_options
         ``duration``, ``control_rate``, ``integration_step``, ``after_end``,
         ``ground_height``, ``max_position_error``, ``max_body_rate`` as in
@@ -111,15 +165,10 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     n = require_positive_int("n", n)
     if n > MAX_FLIGHTS:
         raise InvalidInputError(f"`n` must be at most {MAX_FLIGHTS}; got {n}")
-    perturb = {} if perturb is None else perturb
-    if not isinstance(perturb, dict):
-        raise InvalidInputError(f"`perturb` must be a dict; got {type(perturb).__name__}")
-    unknown = sorted(set(perturb) - set(_PERTURBATIONS))
-    if unknown:
-        raise InvalidInputError(
-            f"`perturb` has unknown key {unknown[0]!r}; the keys are {', '.join(_PERTURBATIONS)}"
-        )
+    chunk_size, paths = _check_study_options(executor, chunk_size, paths, progress, n)
+    perturb = _check_perturb(perturb)
     check_params(params)
+    check_controller(controller)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     X0 = perturbed_initial_states(reference, params, n, seed=rng,
                                   **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS})
@@ -127,13 +176,56 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     for key in ("mass_scale_std", "inertia_scale_std"):
         std = require_nonnegative(key, perturb.get(key, 0.0))
         scales.append(np.exp(rng.normal(0.0, std, n)) if std > 0 else np.ones(n))
-    vehicles = params
-    if np.any(scales[0] != 1.0) or np.any(scales[1] != 1.0):
-        vehicles = [params.replace(mass=params.mass * m, inertia=params.inertia * j)
-                    for m, j in zip(scales[0].tolist(), scales[1].tolist(), strict=True)]  # fmt: skip
-    lean = native_gains(controller) is not None
-    res = simulate_batch(controller, reference, vehicles, X0, histories=not lean, threads=threads,
-                         **simulate_options)  # fmt: skip
-    return MonteCarloResult(X0, res.status, res.rms_error_m, res.max_error_m, res.saturation_count,
-                            res.final_state, scales[0], scales[1],
-                            seed if isinstance(seed, int) else None)  # fmt: skip
+    scaled = bool(np.any(scales[0] != 1.0) or np.any(scales[1] != 1.0))
+    if threads is None and executor is not None:
+        threads = 1
+    chunks = make_chunks(chunk_size, X0, scales[0] if scaled else None, scales[1] if scaled else None,
+                         controller=controller, reference=reference, params=params,
+                         threads=threads, options=dict(simulate_options))  # fmt: skip
+    rows = run_chunks(chunks, executor, progress)
+    kept = _paths(chunks[0], X0, scales, scaled, paths) if paths else {}
+    return MonteCarloResult(X0, rows["status"], rows["rms_error_m"], rows["max_error_m"],
+                            rows["saturation_count"], rows["final_state"], scales[0], scales[1],
+                            seed if isinstance(seed, int) else None, **kept)  # fmt: skip
+
+
+def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple[int, int]:
+    """``chunk_size`` and ``paths`` checked; the executor and callback type-checked."""
+    if executor is not None and not isinstance(executor, cf.Executor):
+        raise InvalidInputError(
+            f"`executor` must be None or a concurrent.futures.Executor; got {describe(executor)}"
+        )
+    if progress is not None and not callable(progress):
+        raise InvalidInputError(f"`progress` must be callable; got {describe(progress)}")
+    size = DEFAULT_CHUNK_SIZE if chunk_size is None else require_positive_int("chunk_size", chunk_size)
+    if size > MAX_VEHICLES:
+        raise InvalidInputError(f"`chunk_size` must be at most {MAX_VEHICLES}; got {chunk_size}")
+    if isinstance(paths, bool) or not isinstance(paths, int | np.integer) or not 0 <= paths <= MAX_PATHS:
+        raise InvalidInputError(
+            f"`paths` must be an integer in [0, {MAX_PATHS}]; got {describe(paths)}"
+        )
+    if paths > n:
+        raise InvalidInputError(f"`paths` must be at most `n`={n}; got {paths}")
+    return min(size, n), int(paths)
+
+
+def _check_perturb(perturb) -> dict:
+    perturb = {} if perturb is None else perturb
+    if not isinstance(perturb, dict):
+        raise InvalidInputError(f"`perturb` must be a dict; got {type(perturb).__name__}")
+    unknown = sorted(set(perturb) - set(PERTURBATION_KEYS), key=str)
+    if unknown:
+        raise InvalidInputError(
+            f"`perturb` has unknown key {unknown[0]!r}; the keys are {', '.join(PERTURBATION_KEYS)}"
+        )
+    return perturb
+
+
+def _paths(first, X0, scales, scaled: bool, k: int) -> dict:
+    """The first ``k`` flights of the study flown here with histories (positions only)."""
+    vehicles = chunk_vehicles(first.params, scales[0][:k] if scaled else None,
+                              scales[1][:k] if scaled else None)  # fmt: skip
+    res = simulate_batch(first.controller, first.reference, vehicles, X0[:k], histories=True,
+                         threads=first.threads, **first.options)  # fmt: skip
+    return {"path_index": np.arange(k), "time": res.time, "path_position": res.position.copy(),
+            "reference_position": res.desired.position.copy()}
