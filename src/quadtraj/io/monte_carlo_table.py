@@ -58,13 +58,14 @@ def write_monte_carlo_table(result, path) -> Path:
     out = Path(path)
     if out.suffix.lower() != ".csv":
         raise InvalidInputError(f"Monte-Carlo table {str(path)!r}: the suffix must be .csv")
-    numbers = np.column_stack([
-        result.max_error_m, result.rms_error_m, result.saturation_count.astype(float),
-        result.mass_scale, result.inertia_scale, result.initial_states[:, 0:10],
-        result.final_state[:, 0:3],
-    ])  # fmt: skip
-    rows = (f"{i},{s}," + ",".join(exact_number(v) for v in row)
-            for i, (s, row) in enumerate(zip(result.status.tolist(), numbers, strict=True)))
+    errors = np.column_stack([result.max_error_m, result.rms_error_m])
+    rest = np.column_stack([result.mass_scale, result.inertia_scale, result.initial_states[:, 0:10],
+                            result.final_state[:, 0:3]])  # fmt: skip
+    rows = (f"{i},{s}," + ",".join(exact_number(v) for v in e) + f",{int(c)},"
+            + ",".join(exact_number(v) for v in r)
+            for i, (s, e, c, r) in enumerate(zip(result.status.tolist(), errors,
+                                                 result.saturation_count.tolist(), rest,
+                                                 strict=True)))  # fmt: skip
     atomic_write(out, _header() + "\n" + "\n".join(rows) + "\n", "Monte-Carlo table")
     return out
 
@@ -86,8 +87,8 @@ def read_monte_carlo_table(path) -> dict[str, np.ndarray]:
         out = {"flight": np.array([int(r[0]) for r in cells], dtype=int),
                "status": np.array([r[1] for r in cells], dtype=str)}  # fmt: skip
         for j, (name, _) in enumerate(cols[2:], start=2):
-            out[name] = np.array([float(r[j]) for r in cells])
+            kind = int if name == "saturation_count" else float
+            out[name] = np.array([kind(r[j]) for r in cells])
     except ValueError as exc:
         raise InvalidInputError(f"{path}: not a number: {exc}") from None
-    out["saturation_count"] = out["saturation_count"].astype(int)
     return out
