@@ -172,3 +172,23 @@ def test_dask_cluster_with_a_killed_worker_loses_no_flight():
         for key, at in lost.items():  # ... and dask ran it again, to completion
             assert ("processing", "memory") in stories[key][at:], stories[key]
     _assert_same_study(local, dask)
+
+
+def test_bad_simulation_keywords_and_seeds_raise_before_any_chunk_is_sent():
+    class Refusing(cf.Executor):
+        def submit(self, fn, /, *args, **kwargs):
+            raise AssertionError("a chunk was sent")
+
+    for kw, match in (({"duraton": 1.0}, "unknown keyword 'duraton'"),
+                      ({"duration": -1.0}, "`duration`"), ({"duration": 20.0}, "after_end"),
+                      ({"control_rate": 0}, "`control_rate`")):  # fmt: skip
+        with pytest.raises(InvalidInputError, match=match):
+            monte_carlo(HELIX, PDController(), P, 4, executor=Refusing(), **kw)
+    for bad in (-1, 1.5, "1", True):
+        with pytest.raises(InvalidInputError, match="`seed`"):
+            monte_carlo(HELIX, PDController(), P, 4, seed=bad, duration=0.1)
+    rng = np.random.default_rng(8)
+    by_generator = monte_carlo(HELIX, PDController(), P, 4, seed=rng, perturb=PERTURB, duration=0.1)
+    assert np.array_equal(by_generator.initial_states,
+                          monte_carlo(HELIX, PDController(), P, 4, seed=8, perturb=PERTURB,
+                                      duration=0.1).initial_states)  # fmt: skip

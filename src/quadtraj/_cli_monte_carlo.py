@@ -91,6 +91,7 @@ def run_study(args, reference, controller, params, options: dict, quiet: bool) -
     n, perturb = args.monte_carlo, parse_perturb(args.perturb)
     seed = secrets.randbelow(2**32) if args.seed is None else args.seed
     bar = ProgressBar(n, "flights", enabled=None if not quiet else False)
+    bar.update(0)
     try:
         study = monte_carlo(reference, controller, params, n, perturb=perturb, seed=seed,
                             chunk_size=_chunk_size(n), paths=min(n, _PATHS) if folder else 0,

@@ -10,6 +10,7 @@ where the chunks ran.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import inspect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from .._checks import describe, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._chunks import chunk_vehicles, make_chunks, run_chunks
-from ._setup import check_controller, check_params
+from ._setup import check_controller, check_params, flight_settings
 from .batch import MAX_VEHICLES, perturbed_initial_states, simulate_batch
 
 __all__ = ["DEFAULT_CHUNK_SIZE", "MAX_FLIGHTS", "MAX_PATHS", "PERTURBATION_KEYS", "MonteCarloResult",
@@ -169,7 +170,8 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     perturb = _check_perturb(perturb)
     check_params(params)
     check_controller(controller)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    _check_simulate_options(reference, simulate_options)
+    rng = _generator(seed)
     X0 = perturbed_initial_states(reference, params, n, seed=rng,
                                   **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS})
     scales = []
@@ -207,6 +209,33 @@ def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple
     if paths > n:
         raise InvalidInputError(f"`paths` must be at most `n`={n}; got {paths}")
     return min(size, n), int(paths)
+
+
+#: The keywords of :func:`~quadtraj.sim.simulate_batch` a study passes on.
+_SIMULATE_OPTIONS = ("duration", "control_rate", "integration_step", "after_end", "ground_height",
+                     "max_position_error", "max_body_rate")  # fmt: skip
+
+
+def _check_simulate_options(reference, options: dict) -> None:
+    """Refuse unknown or bad simulation keywords here, before any chunk is sent anywhere."""
+    unknown = sorted(set(options) - set(_SIMULATE_OPTIONS))
+    if unknown:
+        raise InvalidInputError(
+            f"monte_carlo got an unknown keyword {unknown[0]!r}; the simulation keywords are "
+            f"{', '.join(_SIMULATE_OPTIONS)}"
+        )
+    defaults = inspect.signature(simulate_batch).parameters
+    flight_settings(reference, **{k: options.get(k, defaults[k].default) for k in _SIMULATE_OPTIONS})
+
+
+def _generator(seed) -> np.random.Generator:
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None or (isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0):
+        return np.random.default_rng(seed)
+    raise InvalidInputError(
+        f"`seed` must be None, an integer >= 0 or a numpy.random.Generator; got {describe(seed)}"
+    )
 
 
 def _check_perturb(perturb) -> dict:
