@@ -192,3 +192,21 @@ def test_bad_simulation_keywords_and_seeds_raise_before_any_chunk_is_sent():
     assert np.array_equal(by_generator.initial_states,
                           monte_carlo(HELIX, PDController(), P, 4, seed=8, perturb=PERTURB,
                                       duration=0.1).initial_states)  # fmt: skip
+
+
+def test_a_chunk_that_comes_back_as_other_flights_is_an_error():
+    from quadtraj.errors import QuadtrajError
+
+    class Mixing(cf.Executor):
+        """Answers every chunk with the first chunk's metrics (a broken executor)."""
+
+        first = None
+
+        def submit(self, fn, /, *args, **kwargs):
+            fut = cf.Future()
+            self.first = self.first or fn(*args, **kwargs)
+            fut.set_result(self.first)
+            return fut
+
+    with pytest.raises(QuadtrajError, match=r"chunk 1 \(flights 10 .. 19\) came back as flights from 0"):
+        monte_carlo(HELIX, PDController(), P, 30, seed=1, chunk_size=10, executor=Mixing(), duration=0.1)

@@ -21,6 +21,7 @@ raises.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -31,7 +32,7 @@ from ..vehicle.params import VehicleParams
 from ._native import native_gains
 from .batch import simulate_batch
 
-__all__ = ["ChunkMetrics", "FlightChunk", "fly_chunk", "make_chunks", "run_chunks"]
+__all__ = ["ChunkMetrics", "FlightChunk", "chunk_vehicles", "fly_chunk", "make_chunks", "run_chunks"]
 
 
 @dataclass(frozen=True)
@@ -147,30 +148,32 @@ def run_chunks(chunks: list[FlightChunk], executor: cf.Executor | None,
     done = 0
     if executor is None:
         for i, chunk in enumerate(chunks):
-            results[i] = _with_note(fly_chunk, chunk, i)
+            with _named(i, chunk):
+                results[i] = fly_chunk(chunk)
             done += chunk.size
             if progress is not None:
                 progress(done, total)
-    else:
-        futures = {executor.submit(fly_chunk, chunk): i for i, chunk in enumerate(chunks)}
-        try:
-            for fut in cf.as_completed(futures):
-                i = futures[fut]
-                results[i] = _with_note(lambda f: f.result(), fut, i, chunks[i])
-                done += chunks[i].size
-                if progress is not None:
-                    progress(done, total)
-        finally:
-            for fut in futures:
-                fut.cancel()
+        return _join(chunks, results)
+    futures = {executor.submit(fly_chunk, chunk): i for i, chunk in enumerate(chunks)}
+    try:
+        for fut in cf.as_completed(futures):
+            i = futures[fut]
+            with _named(i, chunks[i]):
+                results[i] = fut.result()
+            done += chunks[i].size
+            if progress is not None:
+                progress(done, total)
+    finally:  # after an error: the chunks not started yet are not flown
+        for fut in futures:
+            fut.cancel()
     return _join(chunks, results)
 
 
-def _with_note(call, arg, index: int, chunk: FlightChunk | None = None):
-    """``call(arg)``; an exception gets a note naming the chunk and its flights."""
-    chunk = arg if chunk is None else chunk
+@contextlib.contextmanager
+def _named(index: int, chunk: FlightChunk):
+    """An exception inside gets a note naming the chunk and its flights."""
     try:
-        return call(arg)
+        yield
     except BaseException as exc:
         exc.add_note(f"while flying Monte-Carlo chunk {index} (flights {chunk.start} .. "
                      f"{chunk.start + chunk.size - 1})")  # fmt: skip
