@@ -188,7 +188,7 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     kept = _paths(chunks[0], X0, scales, scaled, paths) if paths else {}
     return MonteCarloResult(X0, rows["status"], rows["rms_error_m"], rows["max_error_m"],
                             rows["saturation_count"], rows["final_state"], scales[0], scales[1],
-                            seed if isinstance(seed, int) else None, **kept)  # fmt: skip
+                            int(seed) if isinstance(seed, int | np.integer) else None, **kept)  # fmt: skip
 
 
 def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple[int, int]:
