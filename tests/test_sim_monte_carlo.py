@@ -52,6 +52,19 @@ class Faulty:
         return PDController().command(state, reference, vehicle, xp)
 
 
+@dataclass(frozen=True)
+class DiesInAWorker:
+    """A user controller whose process dies when it runs anywhere but in ``parent``."""
+
+    parent: int
+    name: str = "dies"
+
+    def command(self, state, reference, vehicle, xp):
+        if os.getpid() != self.parent:
+            os._exit(3)
+        return PDController().command(state, reference, vehicle, xp)
+
+
 def test_chunks_do_not_change_the_study():
     one = monte_carlo(HELIX, PDController(), P, 200, perturb=PERTURB, seed=5, chunk_size=200, **SHORT)
     many = monte_carlo(HELIX, PDController(), P, 200, perturb=PERTURB, seed=5, chunk_size=37, threads=1,
@@ -110,6 +123,15 @@ def test_a_failing_chunk_propagates_with_its_flights_named(where):
             ex.shutdown()
     notes = " ".join(info.value.__notes__)
     assert "while flying Monte-Carlo chunk" in notes and "(flights " in notes
+
+
+def test_a_dead_pool_worker_fails_the_study_instead_of_losing_flights():
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool, \
+            pytest.raises(cf.process.BrokenProcessPool) as info:  # fmt: skip
+        monte_carlo(HELIX, DiesInAWorker(os.getpid()), P, 20, seed=1, chunk_size=5, executor=pool,
+                    duration=0.1, control_rate=100.0)  # fmt: skip
+    assert "while flying Monte-Carlo chunk" in " ".join(info.value.__notes__)
 
 
 def test_paths_are_the_first_flights_with_histories():
