@@ -26,7 +26,7 @@ def study():
 def test_histograms_count_every_completed_flight_and_mark_the_quantiles(study):
     fig, axes = plot_monte_carlo(study, quantiles=(0.1, 0.9), bins=12)
     try:
-        assert axes.shape == (3, 3) and study.completed_fraction == 1.0
+        assert axes.shape == (4, 3) and study.completed_fraction == 1.0
         for r, name in enumerate(("max_error_m", "rms_error_m")):
             for j in range(3):
                 ax = axes[r, j]
@@ -46,13 +46,17 @@ def test_histograms_count_every_completed_flight_and_mark_the_quantiles(study):
 def test_the_fan_draws_each_kept_path_and_the_reference(study):
     fig, axes = plot_monte_carlo(study)
     try:
+        assert axes.shape == (4, 3)
         for j in range(3):
-            lines = axes[2, j].lines
-            assert len(lines) == 7  # six flights and the reference
+            lines, below = axes[2, j].lines, axes[3, j].lines
+            assert len(lines) == len(below) == 7  # six flights and the reference
             for i in range(6):
                 assert np.array_equal(lines[i].get_ydata(), study.path_position[i, :, j])
                 assert np.array_equal(lines[i].get_xdata(), study.time)
+                deviation = study.path_position[i, :, j] - study.reference_position[:, j]
+                assert np.array_equal(below[i].get_ydata(), deviation)
             assert np.array_equal(lines[6].get_ydata(), study.reference_position[:, j])
+            assert not below[6].get_ydata().any()
         fig.canvas.draw()  # renders with Agg
     finally:
         plt.close(fig)

@@ -4,7 +4,9 @@
 axis x, y, z (one column each), a histogram of the maximum position error, a histogram
 of the RMS position error (both over the completed flights, with the chosen quantiles
 as vertical lines), and, when the study kept paths (``monte_carlo(..., paths=k)``), the
-sampled flights' positions against time around the reference. It returns the figure
+sampled flights' positions against time around the reference, and below them the same
+flights' deviation from the reference (flown minus reference), where the fan's spread
+shows at any scale of the path. It returns the figure
 and the axes and never shows a window; matplotlib is imported on first use.
 """
 
@@ -41,7 +43,8 @@ def plot_monte_carlo(result, *, quantiles=(0.05, 0.5, 0.95), bins: int = 30, fig
     Returns
     -------
     (Figure, ndarray of Axes, shape (rows, 3))
-        Rows: max error, RMS error, and positions against time when paths were kept.
+        Rows: max error, RMS error, and when paths were kept, positions against time
+        and their deviation from the reference.
         Histogram patches carry the counts; ``ax.containers[0].datavalues`` sums to
         the number of completed flights.
     """
@@ -52,7 +55,7 @@ def plot_monte_carlo(result, *, quantiles=(0.05, 0.5, 0.95), bins: int = 30, fig
     qs = result.quantiles(quantiles)
     qq = np.asarray(quantiles, dtype=float)
     plt = pyplot()
-    rows = 3 if result.path_position.shape[0] else 2
+    rows = 4 if result.path_position.shape[0] else 2
     if fig is None:
         fig = plt.figure(figsize=(12, 3.0 * rows))
     else:
@@ -64,8 +67,9 @@ def plot_monte_carlo(result, *, quantiles=(0.05, 0.5, 0.95), bins: int = 30, fig
             _histogram(axes[r, j], result, name, j, ok, bins, qq, qs[name][:, j])
             axes[r, j].set_xlabel(f"{label} in {axis} [m]")
         axes[r, 0].set_ylabel("flights")
-    if rows == 3:
-        _fan(axes[2], result)
+    if rows == 4:
+        _fan(axes[2], result, deviation=False)
+        _fan(axes[3], result, deviation=True)
     failed = int(result.n - np.count_nonzero(ok))
     fig.suptitle(title if title is not None else
                  f"{result.n} flights, {np.count_nonzero(ok)} completed"
@@ -86,15 +90,17 @@ def _histogram(ax, result, name: str, j: int, ok, bins: int, qq, marks) -> None:
         ax.legend(fontsize=7, loc="upper right")
 
 
-def _fan(axes, result) -> None:
-    """Positions of the kept flights (thin) and the reference (black) against time."""
+def _fan(axes, result, deviation: bool) -> None:
+    """The kept flights (thin) against time: positions around the reference (black), or
+    their deviation from it around zero."""
     t, ref = result.time, result.reference_position
     for j, axis in enumerate(_AXES):
         ax = axes[j]
         for i in range(result.path_index.size):
-            ax.plot(t, result.path_position[i, :, j], color="C0", lw=0.6, alpha=0.5,
-                    label=f"{result.path_index.size} sampled flights" if i == 0 else None)
-        ax.plot(t, ref[:, j], color="k", lw=1.2, label="reference")
+            y = result.path_position[i, :, j] - (ref[:, j] if deviation else 0.0)
+            ax.plot(t, y, color="C0", lw=0.6, alpha=0.5,
+                    label=f"{result.path_index.size} sampled flights" if i == 0 else None)  # fmt: skip
+        ax.plot(t, np.zeros_like(t) if deviation else ref[:, j], color="k", lw=1.2, label="reference")
         ax.set_xlabel("t [s]")
-        ax.set_ylabel(f"{axis} [m]")
+        ax.set_ylabel(f"{axis} - {axis}_ref [m]" if deviation else f"{axis} [m]")
         ax.legend(fontsize=7, loc="best")
