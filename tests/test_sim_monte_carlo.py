@@ -47,7 +47,8 @@ class Faulty:
     name: str = "faulty"
 
     def command(self, state, reference, vehicle, xp):
-        if np.any(np.asarray(state[2]) > 0.02):
+        z = state.position[2] if hasattr(state, "position") else state[2]
+        if np.any(np.asarray(z) > 0.02):
             raise ValueError("a bug in the user's controller")
         return PDController().command(state, reference, vehicle, xp)
 
