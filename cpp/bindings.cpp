@@ -129,8 +129,9 @@ Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {
 
 
 // ==== flight (closed-loop simulation) ====================================================
-// Flat arrays from quadtraj.sim._native: vehicle (55,) = [mass, g, J (9), J^-1 (9),
-// mixer (4x4, zero padded), allocation (4x4, zero padded), f_min, f_max, yaw_from_rotors];
+// Flat arrays from quadtraj.sim._native: vehicle (59,) = [mass, g, J (9), J^-1 (9),
+// mixer (4x4, zero padded), allocation (4x4, zero padded), f_min, f_max, yaw_from_rotors,
+// rotor gains (4)];
 // controller kind 0 PD with gains (13,) = [kp (3), kd (3), kp_att (3), kd_att (3), tilt], kind 1
 // geometric with [kp (3), kd (3), k_attitude (3), k_rate (3), feedforward]; settings (8,) = [t0,
 // period, substeps, steps, max_position_error, max_body_rate, has_ground, ground_height];
@@ -165,17 +166,19 @@ fl::Vehicle flight_vehicle_at(const double* p) {
     c.fmin = p[52];
     c.fmax = p[53];
     c.yaw_from_rotors = p[54] != 0.0;
+    std::copy(p + 55, p + 59, c.rotor_gain);
     return c;
 }
 
+constexpr std::size_t kVehicle = 59;
+
 fl::Vehicle flight_vehicle(In<1> v) {
-    if (v.shape(0) != 55) throw std::invalid_argument("flight: the vehicle array must have 55 entries");
+    if (v.shape(0) != kVehicle) throw std::invalid_argument("flight: the vehicle array must have 59 entries");
     return flight_vehicle_at(v.data());
 }
 
-fl::Controller flight_controller(int kind, In<1> g) {
-    if (g.shape(0) != 13) throw std::invalid_argument("flight: the gain array must have 13 entries");
-    const double* p = g.data();
+// A controller from its kind and 13 gains at p.
+fl::Controller flight_controller_at(int kind, const double* p) {
     fl::Controller k;
     if (kind == 0) {
         std::copy(p, p + 3, k.pd.kp);
@@ -194,6 +197,11 @@ fl::Controller flight_controller(int kind, In<1> g) {
         throw std::invalid_argument("flight: unknown controller kind");
     }
     return k;
+}
+
+fl::Controller flight_controller(int kind, In<1> g) {
+    if (g.shape(0) != 13) throw std::invalid_argument("flight: the gain array must have 13 entries");
+    return flight_controller_at(kind, g.data());
 }
 
 fl::Settings flight_settings(In<1> a) {
@@ -222,7 +230,11 @@ fl::Reference flight_reference(int kind, In<2> rows, In<1> helix, In<1> breaks, 
     } else if (kind == 1) {
         if (helix.shape(0) != 4) throw std::invalid_argument("flight: the helix array must have 4 entries");
         ref.kind = fl::ReferenceKind::Helix;
-        ref.helix = fl::Helix{helix.data()[0], helix.data()[1], helix.data()[2], helix.data()[3]};
+        ref.helix.radius = helix.data()[0];
+        ref.helix.height = helix.data()[1];
+        ref.helix.duration = helix.data()[2];
+        ref.helix.turns = helix.data()[3];
+        ref.helix.init();
     } else if (kind == 2) {
         const std::size_t M = coef.shape(0);
         if (M < 1 || breaks.shape(0) != M + 1 || (coef.shape(2) != 3 && coef.shape(2) != 4))
@@ -260,20 +272,23 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
     return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated);
 }
 
-// N flights from the initial states X0 (N, 13) with one vehicle (1, 55) or one each (N, 55),
-// split over `threads`: (status (N,), steps (N,),
+// N flights from the initial states X0 (N, 13) with one vehicle (1, 59) or one each (N, 59)
+// and one set of gains (1, 13) or one each (N, 13), split over `threads`: (status (N,), steps (N,),
 // saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
 // state (N, steps / stride + 1, 13) at every stride-th instant, or None); after a flight ends
 // its state is held.
-nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows,
+nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1> settings, int ref_kind, In<2> rows,
                        In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads,
                        std::size_t stride) {
     if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_batch: X0 must have shape (N, 13)");
-    if (vehicles.shape(1) != 55 || (vehicles.shape(0) != 1 && vehicles.shape(0) != X0.shape(0)))
-        throw std::invalid_argument("fly_batch: vehicles must have shape (1, 55) or (N, 55)");
+    if (vehicles.shape(1) != kVehicle || (vehicles.shape(0) != 1 && vehicles.shape(0) != X0.shape(0)))
+        throw std::invalid_argument("fly_batch: vehicles must have shape (1, 59) or (N, 59)");
+    if (gains.shape(1) != 13 || (gains.shape(0) != 1 && gains.shape(0) != X0.shape(0)))
+        throw std::invalid_argument("fly_batch: gains must have shape (1, 13) or (N, 13)");
     std::vector<fl::Vehicle> cs;
-    for (std::size_t i = 0; i < vehicles.shape(0); ++i) cs.push_back(flight_vehicle_at(vehicles.data() + 55 * i));
-    const fl::Controller k = flight_controller(controller, gains);
+    for (std::size_t i = 0; i < vehicles.shape(0); ++i) cs.push_back(flight_vehicle_at(vehicles.data() + kVehicle * i));
+    std::vector<fl::Controller> ks;
+    for (std::size_t i = 0; i < gains.shape(0); ++i) ks.push_back(flight_controller_at(controller, gains.data() + 13 * i));
     const fl::Settings st = flight_settings(settings);
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
     const std::size_t N = X0.shape(0), n = st.steps;
@@ -295,7 +310,8 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<1> gains, In<1>
             fl::Record rec;
             rec.stride = stride;
             if (hist) rec.state = hist + b * rows_kept * fl::kState;
-            const fl::Outcome o = fl::fly(x + b * fl::kState, ref, cs[cs.size() == 1 ? 0 : b], k, st, rec);
+            const fl::Outcome o = fl::fly(x + b * fl::kState, ref, cs[cs.size() == 1 ? 0 : b],
+                                          ks[ks.size() == 1 ? 0 : b], st, rec);
             if (hist)
                 for (std::size_t j = o.steps / stride + 1; j < rows_kept; ++j)
                     std::copy(o.final_state, o.final_state + fl::kState, rec.state + j * fl::kState);
@@ -344,6 +360,83 @@ Out<1> flight_rk4(In<1> s, In<1> u, double h, int substeps, In<1> vehicle) {
     return out_a;
 }
 
+// The dynamics of one control period for a controller written in Python: the vehicle(s)
+// (V, 59), the RK4 step h and the substeps, held between calls.
+class FlightModel {
+public:
+    FlightModel(In<2> vehicles, double h, int substeps) : h_(h), substeps_(substeps) {
+        if (vehicles.shape(1) != kVehicle || vehicles.shape(0) < 1)
+            throw std::invalid_argument("FlightModel: vehicles must have shape (V, 59)");
+        if (substeps < 1 || !(h > 0.0)) throw std::invalid_argument("FlightModel: invalid step");
+        for (std::size_t i = 0; i < vehicles.shape(0); ++i) cs_.push_back(flight_vehicle_at(vehicles.data() + kVehicle * i));
+    }
+
+    // One vehicle: state (13 floats) and command (4 floats), any sequences of numbers ->
+    // (state list (13,), forces list (4,), wrench list (4,), saturated, status code 0 or 5).
+    nb::tuple step(nb::handle state, nb::handle command) const {
+        double s[fl::kState], cmd[4], next[fl::kState], f[4], w[4];
+        read(state, s, fl::kState, "state");
+        read(command, cmd, 4, "command");
+        bool sat = false;
+        const int code = fl::step(s, cmd, cs_[0], h_, substeps_, next, f, w, sat);
+        return nb::make_tuple(list(next, fl::kState), list(f, 4), list(w, 4), sat, code);
+    }
+
+    // N vehicles: states (N, 13) and commands (N, 4) -> (states (N, 13), forces (N, 4),
+    // wrench (N, 4), saturated (N,) uint8, status codes (N,) int64).
+    nb::tuple step_batch(In<2> S, In<2> C) const {
+        const std::size_t N = S.shape(0);
+        if (S.shape(1) != fl::kState || C.shape(0) != N || C.shape(1) != 4 || (cs_.size() != 1 && cs_.size() != N))
+            throw std::invalid_argument("FlightModel.step_batch: shapes (N, 13), (N, 4) and N or 1 vehicles");
+        double *out, *f, *w;
+        std::uint8_t* sat;
+        std::int64_t* code;
+        auto out_a = new_array<2>({N, static_cast<std::size_t>(fl::kState)}, out);
+        auto f_a = new_array<2>({N, 4}, f);
+        auto w_a = new_array<2>({N, 4}, w);
+        auto sat_a = new_array_of<std::uint8_t, 1>({N}, sat);
+        auto code_a = new_array_of<std::int64_t, 1>({N}, code);
+        for (std::size_t b = 0; b < N; ++b) {
+            bool sb = false;
+            code[b] = fl::step(S.data() + fl::kState * b, C.data() + 4 * b, cs_[cs_.size() == 1 ? 0 : b], h_, substeps_,
+                               out + fl::kState * b, f + 4 * b, w + 4 * b, sb);
+            sat[b] = sb ? 1 : 0;
+        }
+        return nb::make_tuple(out_a, f_a, w_a, sat_a, code_a);
+    }
+
+private:
+    static void read(nb::handle seq, double* out, Py_ssize_t n, const char* what) {
+        PyObject* fast = PySequence_Fast(seq.ptr(), what);
+        if (!fast) throw nb::python_error();
+        const Py_ssize_t len = PySequence_Fast_GET_SIZE(fast);
+        if (len != n) {
+            Py_DECREF(fast);
+            throw nb::type_error((std::string(what) + " must have " + std::to_string(n) + " entries; got " +
+                                  std::to_string(len)).c_str());
+        }
+        PyObject** items = PySequence_Fast_ITEMS(fast);
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            out[i] = PyFloat_AsDouble(items[i]);
+            if (out[i] == -1.0 && PyErr_Occurred()) {
+                Py_DECREF(fast);
+                throw nb::python_error();
+            }
+        }
+        Py_DECREF(fast);
+    }
+
+    static nb::list list(const double* v, int n) {
+        nb::list l;
+        for (int i = 0; i < n; ++i) l.append(v[i]);
+        return l;
+    }
+
+    std::vector<fl::Vehicle> cs_;
+    double h_;
+    int substeps_;
+};
+
 // ==== end flight ==========================================================================
 }  // namespace
 
@@ -381,5 +474,9 @@ NB_MODULE(_core, m) {
     m.def("flight_rhs", &flight_rhs, "state"_a, "wrench"_a, "vehicle"_a, "The rigid-body model's derivative.");
     m.def("flight_rk4", &flight_rk4, "state"_a, "wrench"_a, "h"_a, "substeps"_a, "vehicle"_a,
           "RK4 steps of length h under a held wrench.");
+    nb::class_<FlightModel>(m, "FlightModel", "The native dynamics of one control period (Python controllers).")
+        .def(nb::init<In<2>, double, int>(), "vehicles"_a, "h"_a, "substeps"_a)
+        .def("step", &FlightModel::step, "state"_a, "command"_a)
+        .def("step_batch", &FlightModel::step_batch, "states"_a, "commands"_a);
     // ==== end flight ====
 }

@@ -26,6 +26,7 @@ struct Vehicle {
     double mixer[4][4] = {};  // rotor forces from [thrust, M_x, M_y(, M_z)]
     double alloc[4][4] = {};  // [thrust, M_x, M_y(, M_z)] from rotor forces
     double fmin = 0.0, fmax = 1.0;
+    double rotor_gain[4] = {1.0, 1.0, 1.0, 1.0};  // force produced per unit of clamped command
     bool yaw_from_rotors = false;
 };
 
@@ -38,10 +39,10 @@ inline double clip(double x, double lo, double hi) { return x < lo ? lo : (x > h
 
 // ---- the rigid body -------------------------------------------------------------------
 
-inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) {
+// The derivative with f = u[0] / mass computed by the caller (once per held wrench).
+inline void rhs_f(const double* s, double f, const double* u, const Vehicle& c, double* d) {
     const double qx = s[6], qy = s[7], qz = s[8], qw = s[9];
     const double w0 = s[10], w1 = s[11], w2 = s[12];
-    const double f = u[0] / c.mass;
     d[0] = s[3];
     d[1] = s[4];
     d[2] = s[5];
@@ -66,19 +67,20 @@ inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) {
     d[12] = Ji[6] * m0 + Ji[7] * m1 + Ji[8] * m2;
 }
 
+inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) { rhs_f(s, u[0] / c.mass, u, c, d); }
+
 // One RK4 step of length h with the wrench u held, then the quaternion renormalised.
 // Returns false when the quaternion norm is zero (the state is left unnormalised).
 inline bool rk4_step(double* s, const double* u, double h, const Vehicle& c) {
     double k1[kState], k2[kState], k3[kState], k4[kState], y[kState];
-    const double hh = 0.5 * h;
-    rhs(s, u, c, k1);
+    const double hh = 0.5 * h, h6 = h / 6.0, f = u[0] / c.mass;
+    rhs_f(s, f, u, c, k1);
     for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k1[i];
-    rhs(y, u, c, k2);
+    rhs_f(y, f, u, c, k2);
     for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k2[i];
-    rhs(y, u, c, k3);
+    rhs_f(y, f, u, c, k3);
     for (int i = 0; i < kState; ++i) y[i] = s[i] + h * k3[i];
-    rhs(y, u, c, k4);
-    const double h6 = h / 6.0;
+    rhs_f(y, f, u, c, k4);
     for (int i = 0; i < kState; ++i) s[i] = s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     const double n = std::sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9]);
     if (n == 0.0) return false;
@@ -86,15 +88,18 @@ inline bool rk4_step(double* s, const double* u, double h, const Vehicle& c) {
     return true;
 }
 
-// Rotor forces for a commanded wrench, clamped, and the wrench they apply; true if clamped.
+// Rotor forces for a commanded wrench: mixed, clamped to [fmin, fmax], times each rotor's
+// gain (the force it produces per unit of command; 1 nominal, exact), and the wrench they
+// apply; true if a rotor was clamped.
 inline bool actuate(const double* cmd, const Vehicle& c, double* forces, double* wrench) {
     const int n_in = c.yaw_from_rotors ? 4 : 3;
     bool sat = false;
     for (int i = 0; i < 4; ++i) {
         double raw = c.mixer[i][0] * cmd[0];
         for (int j = 1; j < n_in; ++j) raw = raw + c.mixer[i][j] * cmd[j];
-        forces[i] = clip(raw, c.fmin, c.fmax);
-        sat = sat || (raw != forces[i]);
+        const double clamped = clip(raw, c.fmin, c.fmax);
+        sat = sat || (raw != clamped);
+        forces[i] = c.rotor_gain[i] * clamped;
     }
     for (int i = 0; i < n_in; ++i) {
         double w = c.alloc[i][0] * forces[0];
@@ -272,6 +277,11 @@ struct Controller {
 // quintic of t / T; yaw zero. Times are clamped to [0, T].
 struct Helix {
     double radius = 5.0, height = 2.5, duration = 12.0, turns = 1.0;
+    double T_pow[5] = {1.0, 12.0, 144.0, 1728.0, 20736.0};  // pow(duration, k), set by init()
+
+    void init() {
+        for (int k = 1; k < 5; ++k) T_pow[k] = std::pow(duration, static_cast<double>(k));
+    }
 
     void row(double t, double* r) const {
         const double T = duration;
@@ -280,7 +290,7 @@ struct Helix {
         double s[5] = {t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2), 30.0 * t2 * (1.0 - 2.0 * tau + t2),
                        60.0 * tau - 180.0 * t2 + 120.0 * t2 * tau, 60.0 - 360.0 * tau + 360.0 * t2,
                        -360.0 + 720.0 * tau};
-        for (int k = 1; k < 5; ++k) s[k] = s[k] / std::pow(T, static_cast<double>(k));
+        for (int k = 1; k < 5; ++k) s[k] = s[k] / T_pow[k];
         const double two_pi_n = 2.0 * kPi * turns;
         double th[5];
         for (int k = 0; k < 5; ++k) th[k] = two_pi_n * s[k];
@@ -336,18 +346,20 @@ struct Reference {
     Helix helix;
     Polynomial polynomial;
 
-    void row(std::size_t k, double t, double* r) const {
+    // The row at control instant k (time t): a pointer into `rows` when sampled, else
+    // evaluated into `buf` (kRef entries).
+    const double* row(std::size_t k, double t, double* buf) const {
         switch (kind) {
             case ReferenceKind::Sampled:
-                std::copy(rows + k * kRef, rows + (k + 1) * kRef, r);
-                break;
+                return rows + k * kRef;
             case ReferenceKind::Helix:
-                helix.row(t, r);
+                helix.row(t, buf);
                 break;
             case ReferenceKind::Polynomial:
-                polynomial.row(t, r);
+                polynomial.row(t, buf);
                 break;
         }
+        return buf;
     }
 };
 
@@ -405,11 +417,24 @@ struct Outcome {
     double rms_error[3] = {}, max_error[3] = {}, max_error_time[3] = {};
 };
 
+// One control period under a zero-order hold: the command mixed and clamped into rotor
+// forces and the wrench they apply (forces, wrench (4,)), then `substeps` RK4 steps of
+// length h from s into next. Returns ZeroQuaternion if a quaternion norm vanished, else
+// Completed; `sat` tells whether a rotor was clamped.
+inline int step(const double* s, const double* cmd, const Vehicle& c, double h, int substeps, double* next,
+                double* forces, double* wrench, bool& sat) {
+    sat = actuate(cmd, c, forces, wrench);
+    std::copy(s, s + kState, next);
+    for (int j = 0; j < substeps; ++j)
+        if (!rk4_step(next, wrench, h, c)) return ZeroQuaternion;
+    return Completed;
+}
+
 // Fly from x0 for st.steps control periods; stops at the first invalid state.
 inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, const Controller& k,
                    const Settings& st, const Record& rec) {
     Outcome out;
-    double s[kState], next[kState], r[kRef], r_next[kRef], cmd[4], f[4], w[4];
+    double s[kState], next[kState], buf[2][kRef], cmd[4], f[4], w[4];
     std::copy(x0, x0 + kState, s);
     double sum2[3] = {0.0, 0.0, 0.0};
     auto track = [&](std::size_t i, const double* row, const double* x) {
@@ -425,17 +450,14 @@ inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, con
         }
     };
     if (rec.state) std::copy(s, s + kState, rec.state);
-    ref.row(0, st.t0, r);
+    const double* r = ref.row(0, st.t0, buf[0]);
     track(0, r, s);
     const double h = st.period / st.substeps;
     for (std::size_t i = 0; i < st.steps; ++i) {
         k.command(s, r, c, cmd);
-        const bool sat = actuate(cmd, c, f, w);
-        std::copy(s, s + kState, next);
-        int code = Completed;
-        for (int j = 0; j < st.substeps && code == Completed; ++j)
-            if (!rk4_step(next, w, h, c)) code = ZeroQuaternion;
-        ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), r_next);
+        bool sat = false;
+        int code = step(s, cmd, c, h, st.substeps, next, f, w, sat);
+        const double* r_next = ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), buf[(i + 1) & 1]);
         if (code == Completed) code = verdict(next, r_next, st);
         if (code != Completed) {
             out.status = code;
@@ -449,7 +471,7 @@ inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, con
             std::copy(next, next + kState, rec.state + kState * ((i + 1) / rec.stride));
         out.saturation_count += sat ? 1 : 0;
         std::copy(next, next + kState, s);
-        std::copy(r_next, r_next + kRef, r);
+        r = r_next;
         out.steps = i + 1;
         track(i + 1, r, s);
     }

@@ -19,7 +19,15 @@ from ..references import HelixReference, PolynomialReference
 from ..vehicle.params import VehicleParams
 from ._setup import FlightSettings
 
-__all__ = ["STATUS_REASONS", "native_gains", "reference_spec", "settings_array", "vehicle_array"]
+__all__ = [
+    "STATUS_REASONS",
+    "flight_model",
+    "native_gains",
+    "reference_spec",
+    "settings_array",
+    "vehicle_array",
+    "vehicle_arrays",
+]
 
 #: (status, reason) per status code of the compiled loop (0 is "completed").
 STATUS_REASONS = {
@@ -50,14 +58,14 @@ def native_gains(controller) -> tuple[int, np.ndarray] | None:
 
 
 def vehicle_array(params: VehicleParams) -> np.ndarray:
-    """The vehicle as a (55,) array (see cpp/bindings.cpp)."""
+    """The vehicle as a (59,) array (see cpp/bindings.cpp)."""
     mixer, alloc = np.zeros((4, 4)), np.zeros((4, 4))
     mixer[:, : params.mixer.shape[1]] = params.mixer
     alloc[: params.allocation.shape[0]] = params.allocation
     return np.concatenate([[params.mass, params.gravity], params.inertia.ravel(),
                            params.inertia_inv.ravel(), mixer.ravel(), alloc.ravel(),
                            [params.rotor_force_min, params.rotor_force_max,
-                            float(params.yaw_from_rotors)]])  # fmt: skip
+                            float(params.yaw_from_rotors)], params.rotor_gains])  # fmt: skip
 
 
 def settings_array(plan: FlightSettings) -> np.ndarray:
@@ -99,14 +107,28 @@ def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarra
     return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
 
 
+def vehicle_arrays(params) -> np.ndarray:
+    """One VehicleParams as (1, 59), or a sequence of them as (N, 59) ((1, 59) if all the same)."""
+    if isinstance(params, VehicleParams) or all(p is params[0] for p in params):
+        return vehicle_array(params if isinstance(params, VehicleParams) else params[0])[None, :]
+    return np.stack([vehicle_array(p) for p in params])
+
+
+def flight_model(params, plan: FlightSettings):
+    """The native dynamics of one control period for the Python loops (``step``, ``step_batch``)."""
+    vehicles = params if isinstance(params, np.ndarray) else vehicle_arrays(params)
+    return _core.FlightModel(vehicles, plan.step, plan.substeps)
+
+
 def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int, stride: int = 1):
     """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states).
 
-    ``params`` is one VehicleParams for all flights or a sequence of N, one per flight.
+    ``gains`` is ``(kind, gains)`` with gains of shape (13,) for all flights or (N, 13), one
+    row per flight. ``params`` is one VehicleParams for all flights, a sequence of N, one
+    per flight, or their arrays ((1, 59) or (N, 59), see :func:`vehicle_arrays`).
     """
-    if isinstance(params, VehicleParams) or all(p is params[0] for p in params):
-        vehicles = vehicle_array(params if isinstance(params, VehicleParams) else params[0])[None, :]
-    else:
-        vehicles = np.stack([vehicle_array(p) for p in params])
-    return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicles, *gains,
+    kind, g = gains
+    vehicles = params if isinstance(params, np.ndarray) else vehicle_arrays(params)
+    return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicles, kind,
+                           np.ascontiguousarray(np.atleast_2d(g), dtype=float),
                            settings_array(plan), *ref, histories, threads, stride)  # fmt: skip

@@ -162,14 +162,20 @@ class Actuation:
 
 
 def actuate_components(cmd, params_act, xp):
-    """Mix, clamp and re-allocate on components; returns (forces(4), wrench(4), saturated)."""
-    mixer, alloc, fmin, fmax, yaw_rotors = params_act
+    """Mix, clamp, apply the rotor gains and re-allocate on components.
+
+    Returns (forces (4), wrench (4), saturated); ``saturated`` compares the mixed
+    command with its clamped value, and ``forces`` are the clamped commands times the
+    rotor gains (what the rotors produce).
+    """
+    mixer, alloc, fmin, fmax, yaw_rotors, gains = params_act
     n_in = 4 if yaw_rotors else 3
     raw = [sum(mixer[i][j] * cmd[j] for j in range(n_in)) for i in range(4)]
-    forces = [xp.clip(f, fmin, fmax) for f in raw]
-    sat = (raw[0] != forces[0]) | (raw[1] != forces[1]) | (raw[2] != forces[2]) | (
-        raw[3] != forces[3]
+    clamped = [xp.clip(f, fmin, fmax) for f in raw]
+    sat = (raw[0] != clamped[0]) | (raw[1] != clamped[1]) | (raw[2] != clamped[2]) | (
+        raw[3] != clamped[3]
     )
+    forces = [g * f for g, f in zip(gains, clamped, strict=True)]
     wrench = [sum(alloc[i][j] * forces[j] for j in range(4)) for i in range(n_in)]
     if not yaw_rotors:
         wrench.append(cmd[3])
@@ -177,9 +183,11 @@ def actuate_components(cmd, params_act, xp):
 
 
 def actuator_constants(params: VehicleParams):
-    """(mixer rows, allocation rows, f_min, f_max, yaw_from_rotors) for :func:`actuate_components`."""
+    """(mixer rows, allocation rows, f_min, f_max, yaw_from_rotors, rotor gains) for
+    :func:`actuate_components`."""
     return (params.mixer.tolist(), params.allocation.tolist(), params.rotor_force_min,
-            params.rotor_force_max, params.yaw_from_rotors)  # fmt: skip
+            params.rotor_force_max, params.yaw_from_rotors,
+            params.rotor_gains.tolist())  # fmt: skip
 
 
 def actuate(thrust, moments, params: VehicleParams) -> Actuation:

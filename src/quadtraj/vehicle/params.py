@@ -57,6 +57,10 @@ class VehicleParams:
         ``+1`` or ``-1`` per rotor: sign of its reaction torque about body ``+z``.
     gravity : float, optional
         Gravitational acceleration, m/s^2 (default 9.81).
+    rotor_gains : array_like, shape (4,), optional
+        Force each rotor produces per newton commanded (after clamping to
+        ``[rotor_force_min, rotor_force_max]``); 1 is nominal (the default), e.g. 0.95 a
+        rotor 5 % weaker than the controller believes. Finite and >= 0.
     source : str, optional
         Where the numbers come from.
 
@@ -81,6 +85,7 @@ class VehicleParams:
     rotor_yaw_signs: np.ndarray = field(default_factory=lambda: np.array([-1.0, 1.0, -1.0, 1.0]))
     gravity: float = 9.81
     source: str = ""
+    rotor_gains: np.ndarray = field(default_factory=lambda: np.ones(4))
     inertia_inv: np.ndarray = field(init=False, repr=False)
     allocation: np.ndarray = field(init=False, repr=False)
     mixer: np.ndarray = field(init=False, repr=False)
@@ -105,6 +110,10 @@ class VehicleParams:
         if not np.all(np.abs(signs) == 1.0):
             raise InvalidInputError(f"`rotor_yaw_signs` must hold +1 or -1; got {signs.tolist()}")
         put(self, "rotor_yaw_signs", _readonly(signs))
+        gains = as_float_array("rotor_gains", self.rotor_gains, shape=(4,))
+        if not np.all(np.isfinite(gains)) or np.any(gains < 0):
+            raise InvalidInputError(f"`rotor_gains` must be finite and >= 0; got {gains.tolist()}")
+        put(self, "rotor_gains", _readonly(gains))
         kappa = self.yaw_torque_coefficient
         if kappa is not None:
             kappa = require_positive("yaw_torque_coefficient", kappa)
