@@ -179,8 +179,10 @@ def test_bad_controller_params_and_batch_arguments_raise():
     X = perturbed_initial_states(HELIX, P, 2, seed=0)
     with pytest.raises(InvalidInputError, match="sequence of 2"):
         simulate_batch(PDController(), HELIX, [P], X)
-    with pytest.raises(InvalidInputError, match="yaw moment"):
-        simulate_batch(PDController(), HELIX, [P, CRAZYFLIE_2], X)
+    with pytest.raises(InvalidInputError, match="one class"):
+        simulate_batch([PDController(), GeometricController()], HELIX, P, X)
+    with pytest.raises(InvalidInputError, match="2 built-in controllers"):
+        simulate_batch([PDController()], HELIX, P, X)
     with pytest.raises(InvalidInputError, match="initial_states"):
         simulate_batch(PDController(), HELIX, P, X[:, :12])
     with pytest.raises(InvalidInputError, match="sequence of 2"):

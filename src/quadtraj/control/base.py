@@ -1,20 +1,25 @@
-"""The interface every controller implements, and the vehicle constants it receives.
+"""The interface every controller implements, and the records it receives.
 
 A controller maps the vehicle state and the reference's flat outputs at one control
 instant to a commanded wrench ``[thrust (N), M_x, M_y, M_z (N m)]`` (body frame).
 It is written on *components* so that one implementation serves a single vehicle
 (Python floats, fast) and a batch of vehicles (numpy arrays of shape ``(N,)``):
 
-* ``state``: 13 entries, position (3, m, world ENU), velocity (3, m/s), quaternion
-  ``xyzw`` (4), body rates ``p, q, r`` (3, rad/s, body FLU);
-* ``reference``: 18 entries, position, velocity, acceleration, jerk, snap (3 each,
-  world ENU, SI), yaw, yaw rate, yaw acceleration (rad, rad/s, rad/s^2);
+* ``state``: a :class:`ControlState`: ``position`` (3, m, world ENU), ``velocity``
+  (3, m/s), ``quaternion_xyzw`` (4), ``angular_velocity`` (body rates ``p, q, r``, 3,
+  rad/s, body FLU), each a tuple of components;
+* ``reference``: a :class:`ControlReference`: ``position``, ``velocity``,
+  ``acceleration``, ``jerk``, ``snap`` (3 components each, world ENU, SI), ``yaw``,
+  ``yaw_rate``, ``yaw_acceleration`` (rad, rad/s, rad/s^2);
 * ``vehicle``: :class:`VehicleConstants` (floats, or arrays for a batch whose
   vehicles differ);
 * ``xp``: a backend with ``sin, cos, sqrt, atan2, asin, clip, isfinite`` (``math``
   for floats, ``numpy`` for arrays).
 
-Controllers hold no internal state between calls.
+Controllers hold no internal state between calls. Indexing the records by position
+(``state[6]``, ``reference[15]``: the 13- and 18-entry layouts of earlier versions, the
+order of :meth:`ControlState.flat` and :meth:`ControlReference.flat`) still works but
+is deprecated and warns (DeprecationWarning).
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
+import warnings
+
 import numpy as np
 
 from .._checks import as_float_array
@@ -30,7 +37,106 @@ from ..errors import InvalidInputError
 from ..vehicle import _algebra as al
 from ..vehicle.params import VehicleParams
 
-__all__ = ["Controller", "VehicleConstants", "evaluate_controller", "vehicle_constants"]
+__all__ = [
+    "ControlReference",
+    "ControlState",
+    "Controller",
+    "VehicleConstants",
+    "evaluate_controller",
+    "vehicle_constants",
+]
+
+_DEPRECATED_INDEX = (
+    "indexing the controller's {what} by position is deprecated; use its named fields "
+    "({fields})"
+)
+
+
+def _flat_item(record, i, what: str):
+    """Entry ``i`` of a record's flat layout, with a DeprecationWarning."""
+    warnings.warn(_DEPRECATED_INDEX.format(what=what, fields=", ".join(record.__slots__)),
+                  DeprecationWarning, stacklevel=3)  # fmt: skip
+    return record.flat()[i]
+
+
+@dataclass(frozen=True, slots=True)
+class ControlState:
+    """The vehicle state a controller sees at one control instant.
+
+    Each field is a tuple of components: Python floats for one vehicle, arrays of shape
+    (N,) for a batch.
+
+    Attributes
+    ----------
+    position : tuple of 3
+        m, world ENU.
+    velocity : tuple of 3
+        m/s, world ENU.
+    quaternion_xyzw : tuple of 4
+        Body-to-world rotation, unit, scalar last.
+    angular_velocity : tuple of 3
+        Body rates ``p, q, r``, rad/s, body FLU.
+    """
+
+    position: tuple
+    velocity: tuple
+    quaternion_xyzw: tuple
+    angular_velocity: tuple
+
+    @classmethod
+    def from_flat(cls, s) -> ControlState:
+        """From the 13 components ``[p (3), v (3), quat_xyzw (4), w (3)]``."""
+        return cls((s[0], s[1], s[2]), (s[3], s[4], s[5]), (s[6], s[7], s[8], s[9]),
+                   (s[10], s[11], s[12]))  # fmt: skip
+
+    def flat(self) -> tuple:
+        """The 13 components in the order of :mod:`quadtraj.vehicle.dynamics`."""
+        return (*self.position, *self.velocity, *self.quaternion_xyzw, *self.angular_velocity)
+
+    def __getitem__(self, i):
+        return _flat_item(self, i, "state")
+
+    def __len__(self) -> int:
+        return 13
+
+
+@dataclass(frozen=True, slots=True)
+class ControlReference:
+    """The reference a controller tracks at one control instant (flat outputs).
+
+    Attributes
+    ----------
+    position, velocity, acceleration, jerk, snap : tuple of 3
+        World ENU; m, m/s, m/s^2, m/s^3, m/s^4.
+    yaw, yaw_rate, yaw_acceleration : float or ndarray
+        rad, rad/s, rad/s^2.
+    """
+
+    position: tuple
+    velocity: tuple
+    acceleration: tuple
+    jerk: tuple
+    snap: tuple
+    yaw: Any
+    yaw_rate: Any
+    yaw_acceleration: Any
+
+    @classmethod
+    def from_flat(cls, r) -> ControlReference:
+        """From the 18 components of :meth:`FlatOutputs.stacked`."""
+        return cls((r[0], r[1], r[2]), (r[3], r[4], r[5]), (r[6], r[7], r[8]),
+                   (r[9], r[10], r[11]), (r[12], r[13], r[14]), r[15], r[16], r[17])  # fmt: skip
+
+    def flat(self) -> tuple:
+        """The 18 components in the order of :meth:`FlatOutputs.stacked`."""
+        return (*self.position, *self.velocity, *self.acceleration, *self.jerk, *self.snap,
+                self.yaw, self.yaw_rate, self.yaw_acceleration)  # fmt: skip
+
+    def __getitem__(self, i):
+        return _flat_item(self, i, "reference")
+
+    def __len__(self) -> int:
+        return 18
 
 
 @dataclass(frozen=True)
@@ -71,7 +177,8 @@ class Controller(Protocol):
 
     name: str
 
-    def command(self, state, reference, vehicle: VehicleConstants, xp) -> tuple:
+    def command(self, state: ControlState, reference: ControlReference,
+                vehicle: VehicleConstants, xp) -> tuple:  # fmt: skip
         """Commanded ``(thrust, M_x, M_y, M_z)``."""
         ...
 
@@ -99,6 +206,7 @@ def evaluate_controller(controller: Controller, state, reference, params: Vehicl
             f"`state` must end in 13 and `reference` in 18 entries; got {x.shape}, {r.shape}"
         )
     x2, r2 = np.atleast_2d(x), np.atleast_2d(r)
-    out = controller.command(tuple(x2.T), tuple(r2.T), vehicle_constants(params), al.ARRAY)
+    state_rec, ref_rec = ControlState.from_flat(x2.T), ControlReference.from_flat(r2.T)
+    out = controller.command(state_rec, ref_rec, vehicle_constants(params), al.ARRAY)
     res = np.stack(np.broadcast_arrays(*out), axis=-1).reshape(-1, 4)
     return res[0] if x.ndim == 1 and r.ndim == 1 else res

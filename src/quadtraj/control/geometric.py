@@ -60,19 +60,21 @@ class GeometricController:
 
     def command(self, state, reference, vehicle, xp) -> tuple:
         """Commanded ``(thrust, M_x, M_y, M_z)`` (see :mod:`quadtraj.control.base`)."""
-        s, r = state, reference
+        r = reference
+        p, v, q = state.position, state.velocity, state.quaternion_xyzw
+        rp, rv, ra = r.position, r.velocity, r.acceleration
         kp, kd = self.kp_position, self.kd_position
         g = vehicle.gravity
-        t_vec = [r[6 + i] + kd[i] * (r[3 + i] - s[3 + i]) + kp[i] * (r[i] - s[i]) for i in range(3)]
+        t_vec = [ra[i] + kd[i] * (rv[i] - v[i]) + kp[i] * (rp[i] - p[i]) for i in range(3)]
         t_vec[2] = t_vec[2] + g
         (xb, yb, zb), _, w_d, a_d = flat_core(
-            t_vec, (r[9], r[10], r[11]), (r[12], r[13], r[14]), r[15], r[16], r[17], xp
+            t_vec, r.jerk, r.snap, r.yaw, r.yaw_rate, r.yaw_acceleration, xp
         )
-        R = al.quat_to_matrix(s[6], s[7], s[8], s[9])
+        R = al.quat_to_matrix(q[0], q[1], q[2], q[3])
         thrust = vehicle.mass * (t_vec[0] * R[2] + t_vec[1] * R[5] + t_vec[2] * R[8])
         Rd = (xb[0], yb[0], zb[0], xb[1], yb[1], zb[1], xb[2], yb[2], zb[2])
         e_rot = _attitude_error(Rd, R)
-        w = (s[10], s[11], s[12])
+        w = state.angular_velocity
         J = vehicle.inertia
         if self.feedforward:
             # R^T R_d w_d and R^T R_d w_d': the desired rates seen in the body frame

@@ -101,15 +101,17 @@ class PDController:
 
     def command(self, state, reference, vehicle, xp) -> tuple:
         """Commanded ``(thrust, M_x, M_y, M_z)`` (see :mod:`quadtraj.control.base`)."""
-        s, r, gn = state, reference, self.gains
+        r, gn = reference, self.gains
+        p, v, q, w = state.position, state.velocity, state.quaternion_xyzw, state.angular_velocity
+        rp, rv, ra = r.position, r.velocity, r.acceleration
         kp, kd = gn.kp_position, gn.kd_position
-        a = [r[6 + i] + kd[i] * (r[3 + i] - s[3 + i]) + kp[i] * (r[i] - s[i]) for i in range(3)]
+        a = [ra[i] + kd[i] * (rv[i] - v[i]) + kp[i] * (rp[i] - p[i]) for i in range(3)]
         g = vehicle.gravity
-        psi_t = r[15]
+        psi_t = r.yaw
         cp, sp = xp.cos(psi_t), xp.sin(psi_t)
         phi_d = (a[0] * sp - a[1] * cp) / g
         theta_d = (a[0] * cp + a[1] * sp) / g
-        R = al.quat_to_matrix(s[6], s[7], s[8], s[9])
+        R = al.quat_to_matrix(q[0], q[1], q[2], q[3])
         phi = xp.asin(xp.clip(R[7], -1.0, 1.0))
         theta = xp.atan2(-R[6], R[8])
         psi = xp.atan2(-R[1], R[4])
@@ -120,9 +122,9 @@ class PDController:
             u1 = u1 / xp.clip(R[8], 0.2, 1.0)
         kpa, kda = gn.kp_attitude, gn.kd_attitude
         u2 = (
-            kpa[0] * (phi_d - phi) + kda[0] * (0.0 - s[10]),
-            kpa[1] * (theta_d - theta) + kda[1] * (0.0 - s[11]),
-            kpa[2] * e_psi + kda[2] * (r[16] - s[12]),
+            kpa[0] * (phi_d - phi) + kda[0] * (0.0 - w[0]),
+            kpa[1] * (theta_d - theta) + kda[1] * (0.0 - w[1]),
+            kpa[2] * e_psi + kda[2] * (r.yaw_rate - w[2]),
         )
         M = al.mat_vec(vehicle.inertia, u2)
         return u1, M[0], M[1], M[2]

@@ -24,6 +24,7 @@ __all__ = [
     "flight_model",
     "native_gains",
     "reference_spec",
+    "scaled_vehicle_arrays",
     "settings_array",
     "vehicle_array",
     "vehicle_arrays",
@@ -112,6 +113,20 @@ def vehicle_arrays(params) -> np.ndarray:
     if isinstance(params, VehicleParams) or all(p is params[0] for p in params):
         return vehicle_array(params if isinstance(params, VehicleParams) else params[0])[None, :]
     return np.stack([vehicle_array(p) for p in params])
+
+
+def scaled_vehicle_arrays(params: VehicleParams, mass_scale, inertia_scale, rotor_gains) -> np.ndarray:
+    """(N, 59) arrays of ``params`` with the mass and the inertia tensor scaled per flight
+    ((N,) factors) and the rotor gains (N, 4) replaced, without building N VehicleParams
+    (the same numbers as ``params.replace(mass=..., inertia=..., rotor_gains=...)``)."""
+    n = len(mass_scale)
+    V = np.repeat(vehicle_array(params)[None, :], n, axis=0)
+    V[:, 0] = params.mass * np.asarray(mass_scale)
+    J = params.inertia[None, :, :] * np.asarray(inertia_scale)[:, None, None]
+    V[:, 2:11] = J.reshape(n, 9)
+    V[:, 11:20] = np.linalg.inv(J).reshape(n, 9)
+    V[:, 55:59] = rotor_gains
+    return V
 
 
 def flight_model(params, plan: FlightSettings):

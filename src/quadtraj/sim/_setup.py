@@ -18,12 +18,14 @@ __all__ = [
     "MAX_CONTROL_STEPS",
     "MAX_INTEGRATION_STEPS",
     "STATUSES",
+    "ZERO_QUATERNION",
     "FlightSettings",
     "TrackingMetrics",
     "call_controller",
     "check_controller",
     "check_params",
     "flight_settings",
+    "native_step",
 ]
 
 #: Most control periods one flight may ask for (about 33 minutes at 500 Hz).
@@ -33,6 +35,8 @@ MAX_INTEGRATION_STEPS = 10_000_000
 
 #: Flight statuses, in the order of the batch simulator's status codes.
 STATUSES = ("completed", "diverged", "crashed")
+#: The verdict when a quaternion norm vanished in an integration step.
+ZERO_QUATERNION = ("diverged", "numerical failure: float division by zero")
 
 
 @dataclass(frozen=True)
@@ -171,6 +175,17 @@ def call_controller(controller, command, state, row, vehicle, xp, step: int, tim
         exc.add_note(f"raised by controller {controller.name!r} at control step {step}, "
                      f"t={time:.6g} s")  # fmt: skip
         raise
+
+
+def native_step(step, state, command, controller, k: int):
+    """``step(state, command)`` of the native dynamics; a malformed command is named."""
+    try:
+        return step(state, command)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            f"controller {controller.name!r} must return 4 numbers (thrust, M_x, M_y, M_z); "
+            f"at control step {k} it returned {describe(command)} ({exc})"
+        ) from None
 
 
 def check_controller(controller) -> None:

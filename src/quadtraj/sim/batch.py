@@ -16,31 +16,34 @@ from .._checks import (
     require_positive_int,
     scaled_norm,
 )
-from ..control.base import Controller, vehicle_constants
+from ..control.base import ControlReference, Controller, ControlState, vehicle_constants
 from ..errors import InvalidInputError
 from ..references import as_reference
 from ..vehicle import _algebra as al
-from ..vehicle.dynamics import (
-    STATE_SIZE,
-    actuate_components,
-    actuator_constants,
-    dynamics_constants,
-    rk4_step,
-)
+from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
-from ._native import fly_batch, native_gains
+from ._native import flight_model, fly_batch, native_gains, vehicle_arrays
 from ._setup import (
     STATUSES,
     FlightSettings,
     TrackingMetrics,
     call_controller,
     check_controller,
+    native_step,
     check_params,
     flight_settings,
 )
 
-__all__ = ["MAX_STORED_STATES", "MAX_VEHICLES", "BatchSimulationResult", "perturbed_initial_states", "simulate_batch"]
+__all__ = [
+    "MAX_STORED_STATES",
+    "MAX_VEHICLES",
+    "BatchSimulationResult",
+    "batch_gains",
+    "native_batch",
+    "perturbed_initial_states",
+    "simulate_batch",
+]
 
 #: Most vehicles in one batch (their states are stored at every control instant).
 MAX_VEHICLES = 100_000
@@ -156,30 +159,34 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.column_stack([vec, aw * bw - np.sum(av * bv, axis=1, keepdims=True)])
 
 
-def _batch_consts(params, n: int):
-    """Dynamics, actuator and controller constants of N vehicles (arrays where they differ)."""
+def _vehicle_list(params, n: int) -> list:
+    """``params`` as a list of n VehicleParams (one for all or one per flight)."""
     if isinstance(params, VehicleParams):
-        plist = [params] * n
-    else:
-        plist = list(params) if isinstance(params, Sequence) else []
+        return [params] * n
+    plist = list(params) if isinstance(params, Sequence) else []
     if len(plist) != n or not all(isinstance(p, VehicleParams) for p in plist):
         raise InvalidInputError(
             f"`params` must be a VehicleParams or a sequence of {n} of them (one per state)"
         )
-    if len({p.yaw_from_rotors for p in plist}) != 1:
-        raise InvalidInputError("`params` must agree on whether the rotors produce the yaw moment")
-    if all(p is plist[0] for p in plist):
-        return dynamics_constants(plist[0]), actuator_constants(plist[0]), vehicle_constants(plist[0]), plist
-    m = np.array([p.mass for p in plist])
-    g = np.array([p.gravity for p in plist])
-    J = tuple(np.stack([p.inertia.ravel() for p in plist]).T)
-    Ji = tuple(np.stack([p.inertia_inv.ravel() for p in plist]).T)
-    mix = np.stack([p.mixer for p in plist], axis=-1)
-    alloc = np.stack([p.allocation for p in plist], axis=-1)
-    act = ([list(r) for r in mix], [list(r) for r in alloc],
-           np.array([p.rotor_force_min for p in plist]),
-           np.array([p.rotor_force_max for p in plist]), plist[0].yaw_from_rotors)  # fmt: skip
-    return (m, g, J, Ji), act, vehicle_constants(plist), plist
+    return plist
+
+
+def batch_gains(controller, n: int):
+    """``(kind, gains (1, 13) or (n, 13))`` of a built-in controller or a sequence of n of
+    them (one per flight), None for a single controller that flies in Python."""
+    if isinstance(controller, Sequence) and not isinstance(controller, str):
+        ctls = list(controller)
+        rows = [native_gains(c) for c in ctls]
+        if len(ctls) != n or any(r is None or r[0] != rows[0][0] for r in rows):
+            raise InvalidInputError(
+                f"`controller` as a sequence must hold {n} built-in controllers (one per state) "
+                "of one class, PDController or GeometricController; got "
+                f"{len(ctls)} of {sorted({type(c).__name__ for c in ctls})}"
+            )
+        return rows[0][0], np.stack([r[1] for r in rows])
+    check_controller(controller)
+    gains = native_gains(controller)
+    return None if gains is None else (gains[0], gains[1][None, :])
 
 
 def _batch_verdict(s, r, plan: FlightSettings):
@@ -205,7 +212,10 @@ def simulate_batch(controller: Controller, reference, params, initial_states, *,
 
     Parameters
     ----------
-    controller : Controller
+    controller : Controller or sequence of N built-in controllers
+        One controller for all vehicles, or one per vehicle (e.g. PDControllers with
+        different gains; all of one built-in class, flown in the compiled core). A
+        user-defined controller runs in Python on (N,) arrays, the dynamics native.
     reference : Reference or PiecewisePolynomial
         Shared by all vehicles.
     params : VehicleParams or sequence of N VehicleParams
@@ -230,7 +240,6 @@ max_position_error, max_body_rate
     -------
     BatchSimulationResult
     """
-    check_controller(controller)
     X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE)).copy()
     N = X0.shape[0]
     if N == 0:
@@ -240,10 +249,10 @@ max_position_error, max_body_rate
     if np.any(norms == 0):
         raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
     X0[:, 6:10] /= norms[:, None]
-    c, act, veh, plist = _batch_consts(params, N)
+    gains = batch_gains(controller, N)
+    plist = _vehicle_list(params, N)
     plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
                  max_position_error, max_body_rate)  # fmt: skip
-    gains = native_gains(controller)
     if not isinstance(histories, bool):
         raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
     stride = require_positive_int("stride", stride)
@@ -262,9 +271,10 @@ max_position_error, max_body_rate
             "`histories`=False needs a built-in controller (PDController, GeometricController); "
             f"got {type(controller).__name__}"
         )
-    out, sat_count, code, end_step = _loop_batch(controller, plan, X0, c, act, veh)
+    model = flight_model(plist, plan)
+    out, sat_count, code, end_step = _loop_batch(controller, plan, X0, model, vehicle_constants(plist))
     statuses = np.array(STATUSES)[code]
-    state = np.ascontiguousarray(out.transpose(2, 0, 1))
+    state = np.ascontiguousarray(out.transpose(1, 0, 2))
     rms, mx, mxt = np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3))
     for i in range(N):
         k = end_step[i] + 1
@@ -275,6 +285,21 @@ max_position_error, max_body_rate
     return BatchSimulationResult(plan.time[::stride], state[:, ::stride].copy(),
                                  _every(plan.desired, stride), sat_count, statuses,
                                  plan.time[end_step], rms, mx, mxt, final)  # fmt: skip
+
+
+def native_batch(gains, vehicles: np.ndarray, reference, X0: np.ndarray, *, threads=None,
+                 duration=None, control_rate: float = 500.0, integration_step=None,
+                 after_end: str = "raise", ground_height=None, max_position_error: float = 100.0,
+                 max_body_rate: float = 200.0) -> BatchSimulationResult:  # fmt: skip
+    """Metrics-only native flights of prepared arrays (for :func:`~quadtraj.monte_carlo`).
+
+    ``gains`` as from :func:`batch_gains`, ``vehicles`` (1, 59) or (N, 59) (see
+    :mod:`._native`), ``X0`` (N, 13) with unit quaternions; the keywords as in
+    :func:`simulate_batch`.
+    """
+    plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
+                 max_position_error, max_body_rate)  # fmt: skip
+    return _batch_native(gains, vehicles, plan, X0, False, 1, _threads(threads, X0.shape[0]))
 
 
 def _every(flat: FlatOutputs, stride: int) -> FlatOutputs:
@@ -308,33 +333,48 @@ def _batch_native(gains, params, plan: FlightSettings, X0, histories: bool, stri
                                  plan.time[steps], met[:, 0:3], met[:, 3:6], met[:, 6:9], final)  # fmt: skip
 
 
-def _loop_batch(controller, plan: FlightSettings, X0, c, act, veh):
-    """The inner loop on arrays of shape (N,); failed vehicles are frozen."""
-    xp, h, sub, command = al.ARRAY, plan.step, plan.substeps, controller.command
+def _commands(cmd, n: int, controller, k: int) -> np.ndarray:
+    """The controller's 4 components (floats or (n,) arrays) as an (n, 4) array."""
+    try:
+        if len(cmd) != 4:
+            raise ValueError(f"{len(cmd)} components")
+        return np.ascontiguousarray(np.column_stack(
+            [np.broadcast_to(np.asarray(c, dtype=float), (n,)) for c in cmd]))  # fmt: skip
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            f"controller {controller.name!r} must return 4 components (thrust, M_x, M_y, M_z), "
+            f"floats or arrays of shape ({n},); at control step {k}: {exc}"
+        ) from None
+
+
+def _loop_batch(controller, plan: FlightSettings, X0, model, veh):
+    """The inner loop: the controller on arrays of shape (N,), the dynamics native; failed
+    vehicles are frozen. Returns the states (K + 1, N, 13) and the per-vehicle outcomes."""
+    xp, command = al.ARRAY, controller.command
     N, K = X0.shape[0], plan.time.size - 1
     rows = plan.ref_rows.tolist()  # floats broadcast against the (N,) state arrays
-    out = np.empty((K + 1, STATE_SIZE, N))
-    out[0] = X0.T
-    s = list(X0.T.copy())
+    refs = [ControlReference.from_flat(r) for r in rows]
+    out = np.empty((K + 1, N, STATE_SIZE))
+    out[0] = X0
+    S = np.ascontiguousarray(X0)
     code = np.zeros(N, dtype=int)
     end_step = np.full(N, K)
     sat_count = np.zeros(N, dtype=int)
     alive = np.ones(N, dtype=bool)
     with np.errstate(all="ignore"):
         for k in range(K):
-            cmd = call_controller(controller, command, s, rows[k], veh, xp, k, plan.time[k])
-            _, w, sat = actuate_components(cmd, act, xp)
-            new = s
-            for _ in range(sub):
-                new = rk4_step(new, w, h, c, xp)
-            sat_count += sat & alive
-            verdict = _batch_verdict(new, rows[k + 1], plan)
+            state = ControlState.from_flat(S.T)
+            cmd = call_controller(controller, command, state, refs[k], veh, xp, k, plan.time[k])
+            C = _commands(cmd, N, controller, k)
+            new, _, _, sat, step_code = native_step(model.step_batch, S, C, controller, k)
+            sat_count += sat.astype(bool) & alive
+            verdict = np.where(step_code != 0, 1, _batch_verdict(new.T, rows[k + 1], plan))
             failed = alive & (verdict > 0)
             if failed.any():
                 code[failed], end_step[failed] = verdict[failed], k
                 alive &= ~failed
             if not alive.all():
-                new = [np.where(alive, a, b) for a, b in zip(new, s, strict=True)]
+                new = np.where(alive[:, None], new, S)
             out[k + 1] = new
-            s = new
+            S = new
     return out, sat_count, code, end_step

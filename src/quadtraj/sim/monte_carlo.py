@@ -8,9 +8,9 @@ import numpy as np
 
 from .._checks import require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
-from ._native import native_gains
+from ._native import scaled_vehicle_arrays, vehicle_array
 from ._setup import check_params
-from .batch import perturbed_initial_states, simulate_batch
+from .batch import batch_gains, native_batch, perturbed_initial_states, simulate_batch
 
 __all__ = ["MAX_FLIGHTS", "MonteCarloResult", "monte_carlo"]
 
@@ -18,7 +18,8 @@ __all__ = ["MAX_FLIGHTS", "MonteCarloResult", "monte_carlo"]
 MAX_FLIGHTS = 1_000_000
 
 _STATE_PERTURBATIONS = ("position_std", "velocity_std", "attitude_std")
-_PERTURBATIONS = (*_STATE_PERTURBATIONS, "mass_scale_std", "inertia_scale_std")
+_VEHICLE_PERTURBATIONS = ("mass_scale_std", "inertia_scale_std", "rotor_gain_std")
+_PERTURBATIONS = (*_STATE_PERTURBATIONS, *_VEHICLE_PERTURBATIONS)
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,8 @@ class MonteCarloResult:
     mass_scale, inertia_scale : ndarray, shape (n,)
         The factors applied to the vehicle's mass and inertia tensor per flight.
     seed : int or None
+    rotor_gains : ndarray, shape (n, 4)
+        Each flight's rotor gains (:attr:`VehicleParams.rotor_gains`).
     """
 
     initial_states: np.ndarray
@@ -50,6 +53,7 @@ class MonteCarloResult:
     mass_scale: np.ndarray
     inertia_scale: np.ndarray
     seed: int | None
+    rotor_gains: np.ndarray | None = None
 
     @property
     def completed_fraction(self) -> float:
@@ -94,7 +98,9 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
         ``velocity_std`` (m/s), ``attitude_std`` (rad, a random rotation vector); and of
         the vehicle: ``mass_scale_std`` and ``inertia_scale_std``, the mass and the whole
         inertia tensor multiplied by ``exp(N(0, std))`` per flight (log-normal, so
-        always positive). Missing keys are 0.
+        always positive); ``rotor_gain_std``, each rotor's gain (the force it produces
+        per newton commanded) multiplied by its own ``exp(N(0, std))`` per flight.
+        Missing keys are 0.
     seed : int, optional
         The only source of randomness: the same seed gives the same flights.
     threads : int, optional
@@ -124,16 +130,22 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     X0 = perturbed_initial_states(reference, params, n, seed=rng,
                                   **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS})
     scales = []
-    for key in ("mass_scale_std", "inertia_scale_std"):
+    for key in _VEHICLE_PERTURBATIONS:
         std = require_nonnegative(key, perturb.get(key, 0.0))
-        scales.append(np.exp(rng.normal(0.0, std, n)) if std > 0 else np.ones(n))
-    vehicles = params
-    if np.any(scales[0] != 1.0) or np.any(scales[1] != 1.0):
-        vehicles = [params.replace(mass=params.mass * m, inertia=params.inertia * j)
-                    for m, j in zip(scales[0].tolist(), scales[1].tolist(), strict=True)]  # fmt: skip
-    lean = native_gains(controller) is not None
-    res = simulate_batch(controller, reference, vehicles, X0, histories=not lean, threads=threads,
-                         **simulate_options)  # fmt: skip
+        shape = (n, 4) if key == "rotor_gain_std" else n
+        scales.append(np.exp(rng.normal(0.0, std, shape)) if std > 0 else np.ones(shape))
+    mass, inertia, rotor = scales
+    rotor = rotor * params.rotor_gains
+    perturbed = any(perturb.get(k, 0.0) for k in _VEHICLE_PERTURBATIONS)
+    gains = batch_gains(controller, n)
+    if gains is not None:  # metrics only, the vehicles as arrays (no VehicleParams per flight)
+        vehicles = (scaled_vehicle_arrays(params, mass, inertia, rotor) if perturbed
+                    else vehicle_array(params)[None, :])  # fmt: skip
+        res = native_batch(gains, vehicles, reference, X0, threads=threads, **simulate_options)
+    else:
+        vehicles = [params.replace(mass=params.mass * m, inertia=params.inertia * j, rotor_gains=g)
+                    for m, j, g in zip(mass.tolist(), inertia.tolist(), rotor, strict=True)]  # fmt: skip
+        res = simulate_batch(controller, reference, vehicles, X0, threads=threads, **simulate_options)
     return MonteCarloResult(X0, res.status, res.rms_error_m, res.max_error_m, res.saturation_count,
-                            res.final_state, scales[0], scales[1],
-                            seed if isinstance(seed, int) else None)  # fmt: skip
+                            res.final_state, mass, inertia,
+                            seed if isinstance(seed, int) else None, rotor)  # fmt: skip

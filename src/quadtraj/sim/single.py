@@ -8,25 +8,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_float_array, scaled_norm
-from ..control.base import Controller, vehicle_constants
+from ..control.base import ControlReference, Controller, ControlState, vehicle_constants
 from ..errors import InvalidInputError
 from ..vehicle import _algebra as al
-from ..vehicle.dynamics import (
-    STATE_SIZE,
-    actuate_components,
-    actuator_constants,
-    dynamics_constants,
-    rk4_step,
-)
+from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
-from ._native import STATUS_REASONS, native_gains
+from ._native import STATUS_REASONS, flight_model, native_gains
 from ._native import fly as fly_native
 from ._setup import (
+    ZERO_QUATERNION,
     FlightSettings,
     TrackingMetrics,
     call_controller,
+    native_step,
     check_controller,
     check_params,
     flight_settings,
@@ -253,27 +249,23 @@ def _fly_python(controller, params, plan: FlightSettings, x0):
 
 
 def _loop_single(controller, params, plan: FlightSettings, x0):
-    """The inner loop on Python floats."""
-    veh, act, c = vehicle_constants(params), actuator_constants(params), dynamics_constants(params)
-    xp, h, sub, command = al.SCALAR, plan.step, plan.substeps, controller.command
+    """The inner loop: the controller in Python, the dynamics of each period native."""
+    veh, xp, command, model = vehicle_constants(params), al.SCALAR, controller.command, flight_model(params, plan)
     rows = plan.ref_rows.tolist()
+    refs = [ControlReference.from_flat(r) for r in rows]
     s = x0.tolist()
     states, cmds, wrenches, forces, sats = [s], [], [], [], []
     status, message = "completed", "reached the end of the requested duration"
     for k in range(len(rows) - 1):
-        cmd = call_controller(controller, command, s, rows[k], veh, xp, k, plan.time[k])
-        f, w, sat = actuate_components(cmd, act, xp)
-        try:
-            for _ in range(sub):
-                s = rk4_step(s, w, h, c, xp)
-        except ZeroDivisionError as exc:  # a zero quaternion norm
-            bad = ("diverged", f"numerical failure: {exc}")
-        else:
-            bad = _verdict(s, rows[k + 1], plan, xp)
+        state = ControlState.from_flat(s)
+        cmd = call_controller(controller, command, state, refs[k], veh, xp, k, plan.time[k])
+        nxt, f, w, sat, code = native_step(model.step, s, cmd, controller, k)
+        bad = ZERO_QUATERNION if code else _verdict(nxt, rows[k + 1], plan, xp)
         if bad is not None:
             status, reason = bad
             message = f"{reason} at t={plan.time[k + 1]:.6g} s"
             break
+        s = nxt
         states.append(s)
         cmds.append(cmd)
         wrenches.append(w)
