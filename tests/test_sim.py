@@ -14,7 +14,7 @@ from quadtraj.polynomial import PiecewisePolynomial
 from quadtraj.references import HelixReference
 from quadtraj.sim import perturbed_initial_states, simulate, simulate_batch
 from quadtraj.vehicle.dynamics import actuate, hover_state, state_derivative
-from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
+from quadtraj.vehicle.params import PAPER_VEHICLE
 
 P = PAPER_VEHICLE
 HELIX = HelixReference()

@@ -15,44 +15,11 @@ from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulat
 from quadtraj.sim._setup import flight_settings
 from quadtraj.vehicle.dynamics import hover_state
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
+from reference_flight import model as _model
+from reference_flight import rk4 as _rk4
 
 P = PAPER_VEHICLE
 HELIX = HelixReference()
-
-
-# ---- a pure-NumPy reference of the model, written independently of quadtraj ----------
-
-
-def _rotation(q):
-    """Rotation of a quaternion xyzw as I + 2 w [v]x + 2 [v]x^2 (the model's form off the unit sphere)."""
-    v, w = q[:3], q[3]
-    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + 2.0 * w * vx + 2.0 * vx @ vx
-
-
-def _hamilton(a, b):
-    av, aw, bv, bw = a[:3], a[3], b[:3], b[3]
-    return np.concatenate([aw * bv + bw * av + np.cross(av, bv), [aw * bw - av @ bv]])
-
-
-def _model(x, u, params):
-    """Newton-Euler: p' = v, m v' = T R e3 - m g e3, q' = q (x) (w, 0) / 2, J w' = M - w x J w."""
-    q, w = x[6:10], x[10:13]
-    J = params.inertia
-    acc = u[0] / params.mass * _rotation(q)[:, 2] - np.array([0.0, 0.0, params.gravity])
-    dq = 0.5 * _hamilton(q, np.concatenate([w, [0.0]]))
-    dw = np.linalg.solve(J, u[1:] - np.cross(w, J @ w))
-    return np.concatenate([x[3:6], acc, dq, dw])
-
-
-def _rk4(x, u, h, params):
-    k1 = _model(x, u, params)
-    k2 = _model(x + h / 2 * k1, u, params)
-    k3 = _model(x + h / 2 * k2, u, params)
-    k4 = _model(x + h * k3, u, params)
-    y = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    y[6:10] /= np.linalg.norm(y[6:10])
-    return y
 
 
 def _random_states(rng, n):

@@ -24,11 +24,10 @@ is deprecated and warns (DeprecationWarning).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
-
-import warnings
 
 import numpy as np
 

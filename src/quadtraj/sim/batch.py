@@ -16,23 +16,23 @@ from .._checks import (
     require_positive_int,
     scaled_norm,
 )
-from ..control.base import ControlReference, Controller, ControlState, vehicle_constants
+from ..control.base import Controller, ControlReference, ControlState, vehicle_constants
 from ..errors import InvalidInputError
 from ..references import as_reference
 from ..vehicle import _algebra as al
 from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
-from ._native import flight_model, fly_batch, native_gains, vehicle_arrays
+from ._native import flight_model, fly_batch, native_gains
 from ._setup import (
     STATUSES,
     FlightSettings,
     TrackingMetrics,
     call_controller,
     check_controller,
-    native_step,
     check_params,
     flight_settings,
+    native_step,
 )
 
 __all__ = [

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_float_array, scaled_norm
-from ..control.base import ControlReference, Controller, ControlState, vehicle_constants
+from ..control.base import Controller, ControlReference, ControlState, vehicle_constants
 from ..errors import InvalidInputError
 from ..vehicle import _algebra as al
 from ..vehicle.dynamics import STATE_SIZE
@@ -22,10 +22,10 @@ from ._setup import (
     FlightSettings,
     TrackingMetrics,
     call_controller,
-    native_step,
     check_controller,
     check_params,
     flight_settings,
+    native_step,
 )
 
 __all__ = ["SimulationResult", "simulate"]
