@@ -2,7 +2,8 @@
 
 Usage::
 
-    python benchmarks/bench_sim.py [--repeat N] [--peer-repeat N] [--batch 100]
+    python benchmarks/bench_sim.py [--repeat N] [--peer-repeat N] [--batch 100] [--threads 2]
+                                   [--monte-carlo 10000]
 
 Needs the ``bench`` extra (``pip install -e '.[plot,bench]'``) for RotorPy 3.0; without
 it the RotorPy rows are skipped with the reason.
@@ -22,15 +23,23 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   positions scattered with 5 cm standard deviation, seed 2024).
 - native vs Python loop: the built-in PD controller flies in the compiled core; the same
   controller wrapped as a user-defined one flies in the Python loop (what any Python
-  controller costs). ``core call`` is the compiled flight alone (one call, the helix
-  evaluated in the core, no Python setup or result assembly). The batch rows compare the
-  compiled batch (``threads`` threads, with histories and metrics only) with the NumPy
-  batch of the wrapped controller. The column ``Python/ours`` is the time per flight of
-  the Python loop (single or batch) over the row's. ``monte_carlo`` flies ``--monte-carlo``
-  perturbed starts (5 cm, 5 cm/s, 0.02 rad standard deviations), metrics only, once.
+  controller costs: the controller in Python each control step, the dynamics of the
+  period through the native step). ``Python loop, Python dynamics`` is the same loop
+  with the dynamics in Python (``quadtraj.vehicle.dynamics.rk4_step`` and
+  ``actuate_components``), as the Python loop integrated before the native step. ``core
+  call`` is the compiled flight alone (one ``fly_batch`` call, metrics only, one thread,
+  no Python setup or result assembly) on the rows sampled by ``simulate`` and with the
+  helix evaluated in the core. The batch rows compare the compiled batch (``threads``
+  threads, with histories and metrics only) with the batch of the wrapped controller
+  (NumPy controller, native dynamics). The column ``Python/ours`` is the time per flight
+  of the Python loop (single or batch) over the row's. ``monte_carlo`` flies
+  ``--monte-carlo`` perturbed starts (5 cm, 5 cm/s, 0.02 rad, mass and inertia 5 %, rotor
+  gains 3 % standard deviations), metrics only, once; its total is printed.
 
-Times are medians over repeats, wall clock, garbage collector off while timing. This
-is a script, not a test: it prints a table and never asserts on a time.
+Times are medians over repeats, wall clock, garbage collector off while timing; the CPU
+column is the process CPU time per flight (all threads), which a loaded machine disturbs
+less than the wall clock. This is a script, not a test: it prints a table and never
+asserts on a time.
 """
 
 from __future__ import annotations
@@ -38,6 +47,7 @@ from __future__ import annotations
 import argparse
 import gc
 import importlib.metadata
+import os
 import platform
 import statistics
 import time
@@ -45,12 +55,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from quadtraj.control.base import ControlReference, ControlState, vehicle_constants
 from quadtraj.control.geometric import GeometricController
 from quadtraj.control.pd import PDController
 from quadtraj.io.rotorpy_adapter import RotorPyTrajectory
 from quadtraj.references import HelixReference
 from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
 from quadtraj.sim._setup import flight_settings
+from quadtraj.vehicle import _algebra as al
+from quadtraj.vehicle.dynamics import (
+    actuate_components,
+    actuator_constants,
+    dynamics_constants,
+    rk4_step,
+)
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
 
 RATE = 500.0
@@ -58,18 +76,25 @@ DURATION = 12.0
 SEED = 2024
 
 
-def _timed(fn, repeat: int):
-    """Median wall time of ``fn()`` over ``repeat`` runs, and the last result."""
-    times, out = [], None
+_CPU = {}  # case name -> median process CPU time, s
+
+
+def _timed(fn, repeat: int, name: str | None = None):
+    """Median wall time of ``fn()`` over ``repeat`` runs, and the last result; the median
+    CPU time goes to ``_CPU[name]``."""
+    times, cpus, out = [], [], None
     for _ in range(repeat):
         gc.collect()
         gc.disable()
         try:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             out = fn()
             times.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
         finally:
             gc.enable()
+    if name is not None:
+        _CPU[name] = statistics.median(cpus)
     return statistics.median(times), out
 
 
@@ -116,7 +141,7 @@ def main() -> None:
     ap.add_argument("--peer-repeat", type=int, default=3, help="repeats of each RotorPy case")
     ap.add_argument("--batch", type=int, default=100, help="vehicles in the batch case")
     ap.add_argument("--threads", type=int, default=2, help="threads of the compiled batch")
-    ap.add_argument("--monte-carlo", type=int, default=1000,
+    ap.add_argument("--monte-carlo", type=int, default=10000,
                     help="flights of the metrics-only Monte-Carlo case (0: skip)")
     args = ap.parse_args()
 
@@ -124,20 +149,26 @@ def main() -> None:
     rows = []  # (name, median s, flights, max error per axis)
     run_rp, reason = _rotorpy_runner(RATE)
     adapter_s = _adapter_cost(RATE)
+
+    def add(name, fn, repeat, flights=1, err=lambda out: out.max_error_m):
+        t, out = _timed(fn, repeat, name)
+        rows.append((name, t, flights, err(out)))
+
     if run_rp is not None:
-        t_rp, out = _timed(run_rp, args.peer_repeat)
-        rows.append(("RotorPy SE3Control, Crazyflie", t_rp, 1, _rotorpy_error(out)))
-    geo = lambda: simulate(GeometricController(), helix, CRAZYFLIE_2, control_rate=RATE)  # noqa: E731
-    t_geo, res = _timed(geo, args.repeat)
-    rows.append(("quadtraj geometric, Crazyflie 2.x", t_geo, 1, res.max_error_m))
-    pd = lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE)  # noqa: E731
-    t_pd, res = _timed(pd, args.repeat)
-    rows.append(("quadtraj PD (paper), paper vehicle", t_pd, 1, res.max_error_m))
-    py = lambda: simulate(_InPython(PDController()), helix, PAPER_VEHICLE, control_rate=RATE)  # noqa: E731
-    t_py, res = _timed(py, max(1, args.repeat // 2))
-    rows.append(("quadtraj PD, Python loop", t_py, 1, res.max_error_m))
-    t_core, out = _timed(_core_call(helix), args.repeat * 10)
-    rows.append(("quadtraj PD, core call", t_core, 1, out))
+        add("RotorPy SE3Control, Crazyflie", run_rp, args.peer_repeat, err=_rotorpy_error)
+    add("quadtraj geometric, Crazyflie 2.x",
+        lambda: simulate(GeometricController(), helix, CRAZYFLIE_2, control_rate=RATE), args.repeat)
+    add("quadtraj PD (paper), paper vehicle",
+        lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE), args.repeat)
+    for label, ctl, veh, sampled in (("PD, core call (rows)", PDController(), PAPER_VEHICLE, True),
+                                     ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False),
+                                     ("geometric, core call (rows)", GeometricController(), CRAZYFLIE_2, True)):
+        add(f"quadtraj {label}", _core_call(helix, ctl, veh, sampled), args.repeat * 10, err=lambda o: o)
+    add("quadtraj PD, Python loop",
+        lambda: simulate(_InPython(PDController()), helix, PAPER_VEHICLE, control_rate=RATE),
+        max(1, args.repeat // 2))
+    add("quadtraj PD, Python loop, Python dynamics", lambda: _python_dynamics_loop(helix),
+        max(1, args.repeat // 2), err=lambda o: o)
     X = perturbed_initial_states(helix, PAPER_VEHICLE, args.batch, position_std=0.05, seed=SEED)
     cases = (("PD native", PDController(), True), ("PD native metrics", PDController(), False),
              ("PD Python loop", _InPython(PDController()), True),
@@ -145,16 +176,15 @@ def main() -> None:
     for name, ctl, keep in cases:
         batch = lambda ctl=ctl, keep=keep: simulate_batch(  # noqa: E731
             ctl, helix, PAPER_VEHICLE, X, control_rate=RATE, histories=keep, threads=args.threads)
-        t_b, res = _timed(batch, max(1, args.repeat // 2))
-        rows.append((f"quadtraj batch {name} x{args.batch}", t_b, args.batch,
-                     res.max_error_m.max(axis=0)))  # fmt: skip
+        add(f"quadtraj batch {name} x{args.batch}", batch, max(1, args.repeat // 2), args.batch,
+            err=lambda out: out.max_error_m.max(axis=0))
     if args.monte_carlo > 0:
-        perturb = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02}
+        perturb = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02,
+                   "mass_scale_std": 0.05, "inertia_scale_std": 0.05, "rotor_gain_std": 0.03}
         mc = lambda: monte_carlo(helix, PDController(), PAPER_VEHICLE, args.monte_carlo,  # noqa: E731
                                  perturb=perturb, seed=SEED, threads=args.threads, control_rate=RATE)
-        t_mc, res = _timed(mc, 1)
-        rows.append((f"quadtraj monte_carlo PD x{args.monte_carlo}", t_mc, args.monte_carlo,
-                     res.max_error_m.max(axis=0)))  # fmt: skip
+        add(f"quadtraj monte_carlo PD x{args.monte_carlo}", mc, 1, args.monte_carlo,
+            err=lambda out: out.max_error_m.max(axis=0))
     _print(rows, run_rp is not None, reason, adapter_s, args)
 
 
@@ -169,18 +199,42 @@ class _InPython:
         return self.inner.command(state, reference, vehicle, xp)
 
 
-def _core_call(helix: HelixReference):
+def _core_call(helix: HelixReference, ctl, params, sampled: bool):
     """The compiled flight alone: returns a function giving the max |error| per axis."""
     plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
-    x0 = simulate(PDController(), helix, PAPER_VEHICLE, duration=1 / RATE).state[0]
-    gains, spec = _native.native_gains(PDController()), _native.reference_spec(helix, plan)
+    x0 = simulate(ctl, helix, params, duration=1 / RATE).state[0]
+    gains = _native.native_gains(ctl)
+    if sampled:
+        spec = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
+    else:
+        spec = _native.reference_spec(helix, plan)
     X0 = x0[None, :]
 
     def run():
-        out = _native.fly_batch(gains, PAPER_VEHICLE, plan, X0, spec, histories=False, threads=1)
+        out = _native.fly_batch(gains, params, plan, X0, spec, histories=False, threads=1)
         return out[4][0, 3:6]
 
     return run
+
+
+def _python_dynamics_loop(helix: HelixReference):
+    """The PD controller in the Python loop with the dynamics in Python too: the loop as
+    it was before the native step (the same controller calls and records)."""
+    params = PAPER_VEHICLE
+    plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
+    veh, act, c = vehicle_constants(params), actuator_constants(params), dynamics_constants(params)
+    rows = plan.ref_rows.tolist()
+    refs = [ControlReference.from_flat(r) for r in rows]
+    ctl = _InPython(PDController())
+    s = simulate(PDController(), helix, params, duration=1 / RATE).state[0].tolist()
+    states = [s]
+    for k in range(len(rows) - 1):
+        cmd = ctl.command(ControlState.from_flat(s), refs[k], veh, al.SCALAR)
+        _, w, _ = actuate_components(cmd, act, al.SCALAR)
+        for _ in range(plan.substeps):
+            s = rk4_step(s, w, plan.step, c, al.SCALAR)
+        states.append(s)
+    return np.max(np.abs(np.array(states)[:, :3] - plan.ref_rows[:, :3]), axis=0)
 
 
 def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
@@ -189,27 +243,36 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
     except importlib.metadata.PackageNotFoundError:
         rp_version = "not installed"
     print(f"Helix, {DURATION:g} s of flight at {RATE:g} Hz control; python {platform.python_version()}, "
-          f"numpy {np.__version__}, rotorpy {rp_version}; {platform.processor() or platform.machine()}")
-    print(f"repeats: quadtraj {args.repeat}, RotorPy {args.peer_repeat}; medians of wall time")
+          f"numpy {np.__version__}, rotorpy {rp_version}; {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end")
+    print(f"repeats: quadtraj {args.repeat}, RotorPy {args.peer_repeat}; medians of wall time; "
+          f"batch threads {args.threads}")
     if not have_peer:
-        print(f"RotorPy skipped: {reason}")
+        print(f"RotorPy skipped (absent): {reason}")
     ref = rows[0][1] if have_peer else None
-    py = {name.startswith("quadtraj batch"): t / n for name, t, n, _ in rows if "Python loop" in name}
-    head = (f"{'case':<40} {'median s':>9} {'ms/flight':>10} {'RotorPy/ours':>13} {'Python/ours':>12} "
-            f"{'max |e| x, y, z (m)':>30}")
+    per = {name: t / n for name, t, n, _ in rows}
+    py = {False: per.get("quadtraj PD, Python loop, Python dynamics"),
+          True: next((v for k, v in per.items() if k.startswith("quadtraj batch PD Python loop")), None)}
+    head = (f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'CPU ms/fl':>10} {'RotorPy/ours':>13} "
+            f"{'Python/ours':>12} {'max |e| x, y, z (m)':>30}")
     print(head)
     print("-" * len(head))
     for name, t, n, err in rows:
-        per = t / n
-        ratio = f"{ref / per:13.1f}" if ref is not None else f"{'-':>13}"
+        p = t / n
+        ratio = f"{ref / p:13.1f}" if ref is not None else f"{'-':>13}"
         base = py.get(name.startswith("quadtraj batch")) if name.startswith("quadtraj") else None
-        vs_py = f"{base / per:12.1f}" if base is not None else f"{'-':>12}"
+        vs_py = f"{base / p:12.1f}" if base is not None else f"{'-':>12}"
         errs = ", ".join(f"{e:.2e}" for e in err)
-        print(f"{name:<40} {t:9.4f} {1e3 * per:10.3f} {ratio} {vs_py} {errs:>30}")
+        print(f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
+              f"{errs:>30}")
+    for name, t, n, _ in rows:
+        if "monte_carlo" in name:
+            print(f"monte_carlo: {n} flights in {t:.2f} s wall ({_CPU[name]:.2f} s CPU over "
+                  f"{args.threads} threads)")
     if have_peer:
         print(f"RotorPy's time includes {adapter_s:.3f} s in the quadtraj trajectory adapter "
-              f"(6001 update calls); without it RotorPy/ours (geometric) = "
-              f"{(ref - adapter_s) / rows[1][1]:.1f}")
+              f"(6001 update calls); without it RotorPy/ours (geometric simulate) = "
+              f"{(ref - adapter_s) / per['quadtraj geometric, Crazyflie 2.x']:.1f}")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@
 #include <nanobind/stl/tuple.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <exception>
 #include <stdexcept>
@@ -150,6 +151,33 @@ OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data) {
     data = new T[std::max<std::size_t>(size, 1)]();
     nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
     return OutT<T, N>(data, shape, owner);
+}
+
+// body(b) for b in [0, N) over `threads` threads, each taking the next flight when done
+// (flights differ in length when some end early); the first exception is rethrown.
+template <class Body>
+void for_each_flight(std::size_t N, int threads, Body&& body) {
+    const std::size_t T = std::max<std::size_t>(1, std::min<std::size_t>(N, static_cast<std::size_t>(std::max(threads, 1))));
+    if (T == 1) {
+        for (std::size_t b = 0; b < N; ++b) body(b);
+        return;
+    }
+    std::atomic<std::size_t> next{0};
+    std::vector<std::exception_ptr> errors(T);
+    std::vector<std::thread> pool;
+    for (std::size_t w = 0; w < T; ++w) {
+        pool.emplace_back([&, w] {
+            try {
+                for (std::size_t b = next++; b < N; b = next++) body(b);
+            } catch (...) {
+                errors[w] = std::current_exception();
+                next = N;
+            }
+        });
+    }
+    for (auto& t : pool) t.join();
+    for (auto& e : errors)
+        if (e) std::rethrow_exception(e);
 }
 
 fl::Vehicle flight_vehicle_at(const double* p) {
@@ -306,7 +334,7 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1>
     const double* x = X0.data();
     {
         nb::gil_scoped_release release;
-        for_each_problem(N, threads, [&](std::size_t b) {
+        for_each_flight(N, threads, [&](std::size_t b) {
             fl::Record rec;
             rec.stride = stride;
             if (hist) rec.state = hist + b * rows_kept * fl::kState;

@@ -184,8 +184,8 @@ class HelixReference:
             1j * w4 - 4.0 * w1 * w3 - 3.0 * w2**2 - 6j * w1**2 * w2 + w1**4,
         ]
         z = self.radius * np.exp(1j * th[0])
-        out = [np.column_stack([(Pk * z).real, (Pk * z).imag, self.height * s[k]])
-               for k, Pk in enumerate(P)]  # fmt: skip
+        zk = [Pk * z for Pk in P]
+        out = [np.column_stack([zk[k].real, zk[k].imag, self.height * s[k]]) for k in range(5)]
         zeros = np.zeros(t.shape)
         return FlatOutputs(t, *out, zeros, zeros, zeros)
 
