@@ -29,8 +29,8 @@ import numpy as np
 
 from ..errors import QuadtrajError
 from ..vehicle.params import VehicleParams
-from ._native import native_gains
-from .batch import simulate_batch
+from ._native import scaled_vehicle_arrays, vehicle_array
+from .batch import batch_gains, native_batch, simulate_batch
 
 __all__ = ["ChunkMetrics", "FlightChunk", "chunk_vehicles", "fly_chunk", "make_chunks", "run_chunks"]
 
@@ -48,8 +48,9 @@ class FlightChunk:
     params : VehicleParams
         The nominal vehicle.
     initial_states : ndarray, shape (m, 13)
-    mass_scale, inertia_scale : ndarray, shape (m,) or None
-        Per-flight factors of the mass and inertia tensor; None flies ``params`` itself.
+    vehicles : tuple or None
+        Per flight: the mass and inertia factors, shape (m,) each, and the rotor gains,
+        shape (m, 4); None flies ``params`` itself.
     threads : int or None
         Threads of the compiled batch for this chunk.
     options : dict
@@ -61,8 +62,7 @@ class FlightChunk:
     reference: object
     params: VehicleParams
     initial_states: np.ndarray
-    mass_scale: np.ndarray | None
-    inertia_scale: np.ndarray | None
+    vehicles: tuple | None
     threads: int | None
     options: dict = field(default_factory=dict)
 
@@ -88,38 +88,44 @@ class ChunkMetrics:
 _PER_FLIGHT = ("status", "rms_error_m", "max_error_m", "saturation_count", "final_state")
 
 
-def chunk_vehicles(params: VehicleParams, mass_scale, inertia_scale):
-    """``params`` itself, or one scaled copy per flight when factors are given."""
-    if mass_scale is None:
+def chunk_vehicles(params: VehicleParams, drawn):
+    """``params`` itself, or one perturbed copy per flight from ``drawn`` (mass and inertia
+    factors, rotor gains)."""
+    if drawn is None:
         return params
-    return [params.replace(mass=params.mass * m, inertia=params.inertia * j)
-            for m, j in zip(mass_scale.tolist(), inertia_scale.tolist(), strict=True)]  # fmt: skip
+    return [params.replace(mass=params.mass * m, inertia=params.inertia * j, rotor_gains=g)
+            for m, j, g in zip(drawn[0].tolist(), drawn[1].tolist(), drawn[2], strict=True)]  # fmt: skip
 
 
 def fly_chunk(chunk: FlightChunk) -> ChunkMetrics:
     """Fly one chunk and keep its metrics (the unit of work sent to an executor).
 
-    A built-in controller flies in the compiled batch without histories; any other
-    controller runs in the NumPy batch loop (with histories, bounded per chunk).
+    A built-in controller flies in the compiled batch without histories, the vehicles
+    as arrays; any other controller runs in the batch loop (with histories, bounded per
+    chunk).
     """
-    vehicles = chunk_vehicles(chunk.params, chunk.mass_scale, chunk.inertia_scale)
-    lean = native_gains(chunk.controller) is not None
-    res = simulate_batch(chunk.controller, chunk.reference, vehicles, chunk.initial_states,
-                         histories=not lean, threads=chunk.threads, **chunk.options)  # fmt: skip
+    gains = batch_gains(chunk.controller, chunk.size)
+    X0, drawn = chunk.initial_states, chunk.vehicles
+    if gains is not None:
+        vehicles = (vehicle_array(chunk.params)[None, :] if drawn is None
+                    else scaled_vehicle_arrays(chunk.params, *drawn))  # fmt: skip
+        res = native_batch(gains, vehicles, chunk.reference, X0, threads=chunk.threads,
+                           **chunk.options)  # fmt: skip
+    else:
+        res = simulate_batch(chunk.controller, chunk.reference, chunk_vehicles(chunk.params, drawn),
+                             X0, threads=chunk.threads, **chunk.options)  # fmt: skip
     return ChunkMetrics(chunk.start, res.status, res.rms_error_m, res.max_error_m,
                         res.saturation_count, res.final_state)  # fmt: skip
 
 
-def make_chunks(chunk_size: int, initial_states, mass_scale, inertia_scale, **common) -> list[FlightChunk]:
+def make_chunks(chunk_size: int, initial_states, drawn, **common) -> list[FlightChunk]:
     """Cut the drawn flights into consecutive chunks of ``chunk_size`` (the last may be shorter)."""
     n = initial_states.shape[0]
     out = []
     for a in range(0, n, chunk_size):
         b = min(a + chunk_size, n)
-        ms = None if mass_scale is None else mass_scale[a:b].copy()
-        js = None if inertia_scale is None else inertia_scale[a:b].copy()
-        out.append(FlightChunk(a, initial_states=initial_states[a:b].copy(), mass_scale=ms,
-                               inertia_scale=js, **common))  # fmt: skip
+        part = None if drawn is None else tuple(v[a:b].copy() for v in drawn)
+        out.append(FlightChunk(a, initial_states=initial_states[a:b].copy(), vehicles=part, **common))
     return out
 
 
