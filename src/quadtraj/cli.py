@@ -554,7 +554,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--perturb", action="append", metavar="KEY=VALUE",
                    help="--monte-carlo: a standard deviation, repeatable: position_std [m], "
                         "velocity_std [m/s], attitude_std [rad], mass_scale_std, "
-                        "inertia_scale_std (log-normal factors)")  # fmt: skip
+                        "inertia_scale_std, rotor_gain_std (log-normal factors)")  # fmt: skip
     _yaw_policy_flag(s)
     s.set_defaults(run=_cmd_simulate)
     s = sub.add_parser("export", **kw, help="write a trajectory in a flight format")
