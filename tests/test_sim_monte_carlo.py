@@ -19,10 +19,10 @@ from quadtraj.vehicle.params import PAPER_VEHICLE
 P = PAPER_VEHICLE
 HELIX = HelixReference()
 PERTURB = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02,
-           "mass_scale_std": 0.1, "inertia_scale_std": 0.1}  # fmt: skip
+           "mass_scale_std": 0.1, "inertia_scale_std": 0.1, "rotor_gain_std": 0.05}  # fmt: skip
 SHORT = {"control_rate": 100.0, "duration": 2.0}
 _FIELDS = ("initial_states", "status", "rms_error_m", "max_error_m", "saturation_count",
-           "final_state", "mass_scale", "inertia_scale")  # fmt: skip
+           "final_state", "mass_scale", "inertia_scale", "rotor_gains")  # fmt: skip
 
 
 def _assert_same_study(a, b):
@@ -74,7 +74,8 @@ def test_chunks_do_not_change_the_study():
     assert one.n == 200 and np.unique(one.final_state[:, 0]).size == 200  # distinct flights
     # the per-flight vehicles really are the drawn ones: flight 123 alone, by hand
     i = 123
-    v = P.replace(mass=P.mass * one.mass_scale[i], inertia=P.inertia * one.inertia_scale[i])
+    v = P.replace(mass=P.mass * one.mass_scale[i], inertia=P.inertia * one.inertia_scale[i],
+                  rotor_gains=one.rotor_gains[i])
     alone = simulate_batch(PDController(), HELIX, v, one.initial_states[i : i + 1], **SHORT)
     assert np.array_equal(alone.final_state[0], one.final_state[i])
 

@@ -32,8 +32,9 @@ DEFAULT_CHUNK_SIZE = 1000
 MAX_PATHS = 100
 
 _STATE_PERTURBATIONS = ("position_std", "velocity_std", "attitude_std")
+_VEHICLE_PERTURBATIONS = ("mass_scale_std", "inertia_scale_std", "rotor_gain_std")
 #: The keys of ``perturb``.
-PERTURBATION_KEYS = (*_STATE_PERTURBATIONS, "mass_scale_std", "inertia_scale_std")
+PERTURBATION_KEYS = (*_STATE_PERTURBATIONS, *_VEHICLE_PERTURBATIONS)
 
 
 def _empty_paths():
@@ -58,6 +59,8 @@ class MonteCarloResult:
     mass_scale, inertia_scale : ndarray, shape (n,)
         The factors applied to the vehicle's mass and inertia tensor per flight.
     seed : int or None
+    rotor_gains : ndarray, shape (n, 4)
+        Each flight's rotor gains (:attr:`VehicleParams.rotor_gains`).
     path_index : ndarray of int, shape (k,)
         The flights whose paths are kept (the first ``paths`` flights), for figures.
     time : ndarray, shape (T,)
@@ -77,6 +80,7 @@ class MonteCarloResult:
     mass_scale: np.ndarray
     inertia_scale: np.ndarray
     seed: int | None
+    rotor_gains: np.ndarray | None = None
     path_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     time: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_position: np.ndarray = field(default_factory=_empty_paths)
@@ -131,7 +135,9 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
         ``velocity_std`` (m/s), ``attitude_std`` (rad, a random rotation vector); and of
         the vehicle: ``mass_scale_std`` and ``inertia_scale_std``, the mass and the whole
         inertia tensor multiplied by ``exp(N(0, std))`` per flight (log-normal, so
-        always positive). Missing keys are 0.
+        always positive); ``rotor_gain_std``, each rotor's gain (the force it produces
+        per newton commanded) multiplied by its own ``exp(N(0, std))`` per flight.
+        Missing keys are 0.
     seed : int, optional
         The only source of randomness: the same seed gives the same flights, whatever
         ``executor`` and ``chunk_size`` are.
@@ -175,20 +181,24 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     X0 = perturbed_initial_states(reference, params, n, seed=rng,
                                   **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS})
     scales = []
-    for key in ("mass_scale_std", "inertia_scale_std"):
+    for key in _VEHICLE_PERTURBATIONS:
         std = require_nonnegative(key, perturb.get(key, 0.0))
-        scales.append(np.exp(rng.normal(0.0, std, n)) if std > 0 else np.ones(n))
-    scaled = bool(np.any(scales[0] != 1.0) or np.any(scales[1] != 1.0))
+        shape = (n, 4) if key == "rotor_gain_std" else n
+        scales.append(np.exp(rng.normal(0.0, std, shape)) if std > 0 else np.ones(shape))
+    mass, inertia, rotor = scales
+    rotor = rotor * params.rotor_gains
+    scaled = any(perturb.get(k, 0.0) for k in _VEHICLE_PERTURBATIONS)
     if threads is None and executor is not None:
         threads = 1
-    chunks = make_chunks(chunk_size, X0, scales[0] if scaled else None, scales[1] if scaled else None,
-                         controller=controller, reference=reference, params=params,
-                         threads=threads, options=dict(simulate_options))  # fmt: skip
+    drawn = (mass, inertia, rotor) if scaled else None
+    chunks = make_chunks(chunk_size, X0, drawn, controller=controller, reference=reference,
+                         params=params, threads=threads, options=dict(simulate_options))  # fmt: skip
     rows = run_chunks(chunks, executor, progress)
-    kept = _paths(chunks[0], X0, scales, scaled, paths) if paths else {}
+    kept = _paths(chunks[0], X0, drawn, paths) if paths else {}
     return MonteCarloResult(X0, rows["status"], rows["rms_error_m"], rows["max_error_m"],
-                            rows["saturation_count"], rows["final_state"], scales[0], scales[1],
-                            int(seed) if isinstance(seed, int | np.integer) else None, **kept)  # fmt: skip
+                            rows["saturation_count"], rows["final_state"], mass, inertia,
+                            int(seed) if isinstance(seed, int | np.integer) else None, rotor,
+                            **kept)  # fmt: skip
 
 
 def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple[int, int]:
@@ -250,10 +260,9 @@ def _check_perturb(perturb) -> dict:
     return perturb
 
 
-def _paths(first, X0, scales, scaled: bool, k: int) -> dict:
+def _paths(first, X0, drawn, k: int) -> dict:
     """The first ``k`` flights of the study flown here with histories (positions only)."""
-    vehicles = chunk_vehicles(first.params, scales[0][:k] if scaled else None,
-                              scales[1][:k] if scaled else None)  # fmt: skip
+    vehicles = chunk_vehicles(first.params, None if drawn is None else tuple(a[:k] for a in drawn))
     res = simulate_batch(first.controller, first.reference, vehicles, X0[:k], histories=True,
                          threads=first.threads, **first.options)  # fmt: skip
     return {"path_index": np.arange(k), "time": res.time, "path_position": res.position.copy(),
