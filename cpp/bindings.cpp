@@ -16,6 +16,7 @@
 
 #include "quadtraj/evaluate.hpp"
 #include "quadtraj/flight.hpp"
+#include "quadtraj/flight_lockstep.hpp"
 #include "quadtraj/min_derivative.hpp"
 
 namespace nb = nanobind;
@@ -334,12 +335,13 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1>
     const double* x = X0.data();
     {
         nb::gil_scoped_release release;
-        for_each_flight(N, threads, [&](std::size_t b) {
+        auto record = [&](std::size_t b) {
             fl::Record rec;
             rec.stride = stride;
             if (hist) rec.state = hist + b * rows_kept * fl::kState;
-            const fl::Outcome o = fl::fly(x + b * fl::kState, ref, cs[cs.size() == 1 ? 0 : b],
-                                          ks[ks.size() == 1 ? 0 : b], st, rec);
+            return rec;
+        };
+        auto store = [&](std::size_t b, const fl::Outcome& o, const fl::Record& rec) {
             if (hist)
                 for (std::size_t j = o.steps / stride + 1; j < rows_kept; ++j)
                     std::copy(o.final_state, o.final_state + fl::kState, rec.state + j * fl::kState);
@@ -350,6 +352,23 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1>
             std::copy(o.rms_error, o.rms_error + 3, met + 9 * b);
             std::copy(o.max_error, o.max_error + 3, met + 9 * b + 3);
             std::copy(o.max_error_time, o.max_error_time + 3, met + 9 * b + 6);
+        };
+        auto vehicle = [&](std::size_t b) -> const fl::Vehicle& { return cs[cs.size() == 1 ? 0 : b]; };
+        auto gain = [&](std::size_t b) -> const fl::Controller& { return ks[ks.size() == 1 ? 0 : b]; };
+        // flights 2m and 2m + 1 fly in lockstep (flight_lockstep.hpp), an odd last one alone
+        for_each_flight((N + 1) / 2, threads, [&](std::size_t m) {
+            const std::size_t a = 2 * m, b = a + 1;
+            const fl::Record ra = record(a);
+            if (b == N) {
+                store(a, fl::fly(x + a * fl::kState, ref, vehicle(a), gain(a), st, ra), ra);
+                return;
+            }
+            const fl::Record rb = record(b);
+            fl::Outcome oa, ob;
+            fl::fly_pair(x + a * fl::kState, x + b * fl::kState, ref, vehicle(a), vehicle(b), gain(a), gain(b), st,
+                         ra, rb, oa, ob);
+            store(a, oa, ra);
+            store(b, ob, rb);
         });
     }
     return nb::make_tuple(status_a, steps_a, sat_a, fin_a, met_a, hist_o);

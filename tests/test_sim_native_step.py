@@ -186,3 +186,24 @@ def test_malformed_commands_name_the_controller():
         simulate(_Three(), HELIX, P, **KW)
     with pytest.raises(InvalidInputError, match="controller 'three' must return 4"):
         simulate_batch(_Three(), HELIX, P, perturbed_initial_states(HELIX, P, 2, seed=1), **KW)
+
+
+def test_lockstep_pairs_equal_single_flights_when_one_of_a_pair_ends_early():
+    # flights fly two at a time in the core; here 0 and 1, 2 and 3 share a pass, 4 flies
+    # alone, 1 and 2 (rate gains too low, position gains too high) diverge at different
+    # times while their partners go on
+    X = perturbed_initial_states(HELIX, CRAZYFLIE_2, 5, position_std=0.05, seed=9)
+    vehicles = [CRAZYFLIE_2.replace(rotor_gains=[1.0, g, 1.0, 1.0]) for g in (1.0, 0.9, 1.0, 0.95, 1.0)]
+    ctls = [GeometricController(kp_position=kp, k_rate=kr)
+            for kp, kr in ((16.0, 40.0), (16.0, 0.5), (200.0, 40.0), (12.0, 30.0), (9.0, 40.0))]
+    kw = {"control_rate": 200.0, "duration": 2.0, "max_position_error": 0.6, "integration_step": 0.0025}
+    batch = simulate_batch(ctls, HELIX, vehicles, X, threads=2, **kw)
+    assert list(batch.status) == ["completed", "diverged", "diverged", "completed", "completed"]
+    assert batch.end_time[1] != batch.end_time[2]
+    for i in range(5):
+        one = simulate(ctls[i], HELIX, vehicles[i], initial_state=X[i], **kw)
+        n = one.state.shape[0]
+        assert np.array_equal(batch.state[i, :n], one.state), i
+        assert np.all(batch.state[i, n:] == one.state[-1])
+        assert np.array_equal(batch.max_error_m[i], one.max_error_m)
+        assert batch.saturation_count[i] == one.saturation_count

@@ -39,49 +39,59 @@ inline double clip(double x, double lo, double hi) { return x < lo ? lo : (x > h
 
 // ---- the rigid body -------------------------------------------------------------------
 
-// The derivative with f = u[0] / mass computed by the caller (once per held wrench).
-inline void rhs_f(const double* s, double f, const double* u, const Vehicle& c, double* d) {
-    const double qx = s[6], qy = s[7], qz = s[8], qw = s[9];
-    const double w0 = s[10], w1 = s[11], w2 = s[12];
+// The derivative with f = u[0] / mass computed by the caller (once per held wrench). T is
+// double, or a vector of lanes (flight_lockstep.hpp) with C holding per-lane constants
+// mass, gravity, J and Jinv; every operation is per lane, so the lanes equal scalar runs.
+template <class T, class C>
+inline void rhs_t(const T* s, T f, const T* u, const C& c, T* d) {
+    const T qx = s[6], qy = s[7], qz = s[8], qw = s[9];
+    const T w0 = s[10], w1 = s[11], w2 = s[12];
     d[0] = s[3];
     d[1] = s[4];
     d[2] = s[5];
     d[3] = f * 2.0 * (qx * qz + qw * qy);
     d[4] = f * 2.0 * (qy * qz - qw * qx);
     d[5] = f * (1.0 - 2.0 * (qx * qx + qy * qy)) - c.gravity;
-    const double qc0 = qy * w2 - qz * w1, qc1 = qz * w0 - qx * w2, qc2 = qx * w1 - qy * w0;
+    const T qc0 = qy * w2 - qz * w1, qc1 = qz * w0 - qx * w2, qc2 = qx * w1 - qy * w0;
     d[6] = 0.5 * (qw * w0 + qc0);
     d[7] = 0.5 * (qw * w1 + qc1);
     d[8] = 0.5 * (qw * w2 + qc2);
     d[9] = -0.5 * (qx * w0 + qy * w1 + qz * w2);
-    const double* J = c.J;
-    const double j0 = J[0] * w0 + J[1] * w1 + J[2] * w2;
-    const double j1 = J[3] * w0 + J[4] * w1 + J[5] * w2;
-    const double j2 = J[6] * w0 + J[7] * w1 + J[8] * w2;
-    const double m0 = u[1] - (w1 * j2 - w2 * j1);
-    const double m1 = u[2] - (w2 * j0 - w0 * j2);
-    const double m2 = u[3] - (w0 * j1 - w1 * j0);
-    const double* Ji = c.Jinv;
+    const auto* J = c.J;
+    const T j0 = J[0] * w0 + J[1] * w1 + J[2] * w2;
+    const T j1 = J[3] * w0 + J[4] * w1 + J[5] * w2;
+    const T j2 = J[6] * w0 + J[7] * w1 + J[8] * w2;
+    const T m0 = u[1] - (w1 * j2 - w2 * j1);
+    const T m1 = u[2] - (w2 * j0 - w0 * j2);
+    const T m2 = u[3] - (w0 * j1 - w1 * j0);
+    const auto* Ji = c.Jinv;
     d[10] = Ji[0] * m0 + Ji[1] * m1 + Ji[2] * m2;
     d[11] = Ji[3] * m0 + Ji[4] * m1 + Ji[5] * m2;
     d[12] = Ji[6] * m0 + Ji[7] * m1 + Ji[8] * m2;
 }
 
-inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) { rhs_f(s, u[0] / c.mass, u, c, d); }
+inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) { rhs_t(s, u[0] / c.mass, u, c, d); }
+
+// One RK4 step of length h with the wrench u held, before the quaternion is renormalised.
+template <class T, class C>
+inline void rk4_unnormalised(T* s, const T* u, double h, const C& c) {
+    T k1[kState], k2[kState], k3[kState], k4[kState], y[kState];
+    const double hh = 0.5 * h, h6 = h / 6.0;
+    const T f = u[0] / c.mass;
+    rhs_t(s, f, u, c, k1);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k1[i];
+    rhs_t(y, f, u, c, k2);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k2[i];
+    rhs_t(y, f, u, c, k3);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + h * k3[i];
+    rhs_t(y, f, u, c, k4);
+    for (int i = 0; i < kState; ++i) s[i] = s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+}
 
 // One RK4 step of length h with the wrench u held, then the quaternion renormalised.
 // Returns false when the quaternion norm is zero (the state is left unnormalised).
 inline bool rk4_step(double* s, const double* u, double h, const Vehicle& c) {
-    double k1[kState], k2[kState], k3[kState], k4[kState], y[kState];
-    const double hh = 0.5 * h, h6 = h / 6.0, f = u[0] / c.mass;
-    rhs_f(s, f, u, c, k1);
-    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k1[i];
-    rhs_f(y, f, u, c, k2);
-    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k2[i];
-    rhs_f(y, f, u, c, k3);
-    for (int i = 0; i < kState; ++i) y[i] = s[i] + h * k3[i];
-    rhs_f(y, f, u, c, k4);
-    for (int i = 0; i < kState; ++i) s[i] = s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    rk4_unnormalised(s, u, h, c);
     const double n = std::sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9]);
     if (n == 0.0) return false;
     for (int i = 6; i < 10; ++i) s[i] = s[i] / n;
@@ -430,17 +440,21 @@ inline int step(const double* s, const double* cmd, const Vehicle& c, double h, 
     return Completed;
 }
 
-// Fly from x0 for st.steps control periods; stops at the first invalid state.
-inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, const Controller& k,
-                   const Settings& st, const Record& rec) {
+// One flight in progress: its state, the command of the current control period and the
+// running metrics. fly() drives one; fly_pair() (flight_lockstep.hpp) two at once.
+struct Lane {
+    const Vehicle* c = nullptr;
+    const Controller* k = nullptr;
+    const Settings* st = nullptr;
+    Record rec;
     Outcome out;
-    double s[kState], next[kState], buf[2][kRef], cmd[4], f[4], w[4];
-    std::copy(x0, x0 + kState, s);
-    double sum2[3] = {0.0, 0.0, 0.0};
-    auto track = [&](std::size_t i, const double* row, const double* x) {
-        const double t = st.t0 + st.period * static_cast<double>(i);
+    double s[kState] = {}, next[kState] = {}, cmd[4] = {}, f[4] = {}, w[4] = {}, sum2[3] = {0.0, 0.0, 0.0};
+    bool sat = false, alive = true;
+
+    void track(std::size_t i, const double* row) {
+        const double t = st->t0 + st->period * static_cast<double>(i);
         for (int d = 0; d < 3; ++d) {
-            const double e = row[d] - x[d], a = std::fabs(e);
+            const double e = row[d] - s[d], a = std::fabs(e);
             if (rec.error) rec.error[3 * i + d] = e;
             sum2[d] += e * e;
             if (i == 0 || a > out.max_error[d]) {
@@ -448,20 +462,31 @@ inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, con
                 out.max_error_time[d] = t;
             }
         }
-    };
-    if (rec.state) std::copy(s, s + kState, rec.state);
-    const double* r = ref.row(0, st.t0, buf[0]);
-    track(0, r, s);
-    const double h = st.period / st.substeps;
-    for (std::size_t i = 0; i < st.steps; ++i) {
-        k.command(s, r, c, cmd);
-        bool sat = false;
-        int code = step(s, cmd, c, h, st.substeps, next, f, w, sat);
-        const double* r_next = ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), buf[(i + 1) & 1]);
-        if (code == Completed) code = verdict(next, r_next, st);
+    }
+
+    // Start at x0 with the reference row r of instant 0.
+    void start(const double* x0, const double* r) {
+        std::copy(x0, x0 + kState, s);
+        if (rec.state) std::copy(s, s + kState, rec.state);
+        track(0, r);
+    }
+
+    // The command for the period from the current state (reference row r), the rotor forces
+    // and wrench; next is set to the state, for the integration of the period.
+    void control(const double* r) {
+        k->command(s, r, *c, cmd);
+        sat = actuate(cmd, *c, f, w);
+        std::copy(s, s + kState, next);
+    }
+
+    // End period i, integrated into next (code: Completed or ZeroQuaternion), against the
+    // reference row of instant i + 1; false (and not alive) when the flight ends there.
+    bool finish(std::size_t i, int code, const double* r_next) {
+        if (code == Completed) code = verdict(next, r_next, *st);
         if (code != Completed) {
             out.status = code;
-            break;
+            alive = false;
+            return false;
         }
         if (rec.command) std::copy(cmd, cmd + 4, rec.command + 4 * i);
         if (rec.wrench) std::copy(w, w + 4, rec.wrench + 4 * i);
@@ -471,13 +496,50 @@ inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, con
             std::copy(next, next + kState, rec.state + kState * ((i + 1) / rec.stride));
         out.saturation_count += sat ? 1 : 0;
         std::copy(next, next + kState, s);
-        r = r_next;
         out.steps = i + 1;
-        track(i + 1, r, s);
+        track(i + 1, r_next);
+        return true;
     }
-    std::copy(s, s + kState, out.final_state);
-    for (int d = 0; d < 3; ++d) out.rms_error[d] = std::sqrt(sum2[d] / static_cast<double>(out.steps + 1));
-    return out;
+
+    Outcome result() {
+        std::copy(s, s + kState, out.final_state);
+        for (int d = 0; d < 3; ++d) out.rms_error[d] = std::sqrt(sum2[d] / static_cast<double>(out.steps + 1));
+        return out;
+    }
+};
+
+// Fly a started lane from control period i0 (r: the reference row at instant i0) to the end.
+inline void run(Lane& L, const Reference& ref, std::size_t i0, const double* r) {
+    const Settings& st = *L.st;
+    double buf[2][kRef];
+    const double h = st.period / st.substeps;
+    for (std::size_t i = i0; i < st.steps; ++i) {
+        L.control(r);
+        int code = Completed;
+        for (int j = 0; j < st.substeps; ++j)
+            if (!rk4_step(L.next, L.w, h, *L.c)) {
+                code = ZeroQuaternion;
+                break;
+            }
+        const double* r_next = ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), buf[(i + 1) & 1]);
+        if (!L.finish(i, code, r_next)) break;
+        r = r_next;
+    }
+}
+
+// Fly from x0 for st.steps control periods; stops at the first invalid state.
+inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, const Controller& k,
+                   const Settings& st, const Record& rec) {
+    Lane L;
+    L.c = &c;
+    L.k = &k;
+    L.st = &st;
+    L.rec = rec;
+    double buf[kRef];
+    const double* r = ref.row(0, st.t0, buf);
+    L.start(x0, r);
+    run(L, ref, 0, r);
+    return L.result();
 }
 
 }  // namespace quadtraj::flight
