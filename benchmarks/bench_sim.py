@@ -29,7 +29,8 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   ``actuate_components``), as the Python loop integrated before the native step. ``core
   call`` is the compiled flight alone (one ``fly_batch`` call, metrics only, one thread,
   no Python setup or result assembly) on the rows sampled by ``simulate`` and with the
-  helix evaluated in the core. The batch rows compare the compiled batch (``threads``
+  helix evaluated in the core; ``2 in lockstep`` flies two flights in that call, which
+  the core integrates together (as it does in every batch). The batch rows compare the compiled batch (``threads``
   threads, with histories and metrics only) with the batch of the wrapped controller
   (NumPy controller, native dynamics). The column ``Python/ours`` is the time per flight
   of the Python loop (single or batch) over the row's. ``monte_carlo`` flies
@@ -160,10 +161,14 @@ def main() -> None:
         lambda: simulate(GeometricController(), helix, CRAZYFLIE_2, control_rate=RATE), args.repeat)
     add("quadtraj PD (paper), paper vehicle",
         lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE), args.repeat)
-    for label, ctl, veh, sampled in (("PD, core call (rows)", PDController(), PAPER_VEHICLE, True),
-                                     ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False),
-                                     ("geometric, core call (rows)", GeometricController(), CRAZYFLIE_2, True)):
-        add(f"quadtraj {label}", _core_call(helix, ctl, veh, sampled), args.repeat * 10, err=lambda o: o)
+    for label, ctl, veh, sampled, n in (
+            ("PD, core call (rows)", PDController(), PAPER_VEHICLE, True, 1),
+            ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False, 1),
+            ("PD, core call, 2 in lockstep (rows)", PDController(), PAPER_VEHICLE, True, 2),
+            ("geometric, core call (rows)", GeometricController(), CRAZYFLIE_2, True, 1),
+            ("geometric, core call, 2 in lockstep", GeometricController(), CRAZYFLIE_2, True, 2)):
+        add(f"quadtraj {label}", _core_call(helix, ctl, veh, sampled, n), args.repeat * 10, n,
+            err=lambda o: o)
     add("quadtraj PD, Python loop",
         lambda: simulate(_InPython(PDController()), helix, PAPER_VEHICLE, control_rate=RATE),
         max(1, args.repeat // 2))
@@ -199,8 +204,9 @@ class _InPython:
         return self.inner.command(state, reference, vehicle, xp)
 
 
-def _core_call(helix: HelixReference, ctl, params, sampled: bool):
-    """The compiled flight alone: returns a function giving the max |error| per axis."""
+def _core_call(helix: HelixReference, ctl, params, sampled: bool, flights: int = 1):
+    """The compiled flight alone (``flights`` of them from the same start, in one call):
+    returns a function giving the max |error| per axis of the first."""
     plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
     x0 = simulate(ctl, helix, params, duration=1 / RATE).state[0]
     gains = _native.native_gains(ctl)
@@ -208,7 +214,7 @@ def _core_call(helix: HelixReference, ctl, params, sampled: bool):
         spec = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
     else:
         spec = _native.reference_spec(helix, plan)
-    X0 = x0[None, :]
+    X0 = np.repeat(x0[None, :], flights, axis=0)
 
     def run():
         out = _native.fly_batch(gains, params, plan, X0, spec, histories=False, threads=1)

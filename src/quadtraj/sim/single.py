@@ -250,7 +250,8 @@ def _fly_python(controller, params, plan: FlightSettings, x0):
 
 def _loop_single(controller, params, plan: FlightSettings, x0):
     """The inner loop: the controller in Python, the dynamics of each period native."""
-    veh, xp, command, model = vehicle_constants(params), al.SCALAR, controller.command, flight_model(params, plan)
+    veh, xp, command = vehicle_constants(params), al.SCALAR, controller.command
+    model = flight_model(params, plan)
     rows = plan.ref_rows.tolist()
     refs = [ControlReference.from_flat(r) for r in rows]
     s = x0.tolist()
