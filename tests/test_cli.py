@@ -177,7 +177,9 @@ def _planned(name: str = FIXED):
     ("json", ".json", 0.0), ("ros-json", ".json", 1e-9)])  # fmt: skip
 def test_export_round_trips_through_the_readers(capsys, tmp_path, fmt, suffix, atol):
     out = tmp_path / f"out{suffix}"
-    s = run_json(capsys, "export", MISSIONS / "paper_nodes_0231.yaml", "--format", fmt, "-o", out)
+    # the paper's node times tilt its vehicle past 60 deg: exported all the same
+    s = run_json(capsys, "export", MISSIONS / "paper_nodes_0231.yaml", "--format", fmt, "-o", out,
+                 "--allow-violations")
     assert s["format"] == fmt and s["input_kind"] == "mission" and s["bytes"] == out.stat().st_size
     want = _planned("paper_nodes_0231.yaml")
     back = read_as(out, fmt)

@@ -49,7 +49,7 @@ def test_plan_summary_reports_the_limits(capsys, tmp_path):
     path = tmp_path / "m.yaml"
     path.write_text(yaml.safe_dump({**BASE, "limits": {"preset": "crazyflie", "max_speed": 2.0}}))
     out = tmp_path / "t.json"
-    assert main(["plan", str(path), "-o", str(out), "--json", "--quiet"]) == 0
+    assert main(["plan", str(path), "-o", str(out), "--json", "--quiet"]) == 1  # violated
     summary = json.loads(capsys.readouterr().out)["limits"]
     traj = read_trajectory(out)
     expected = check_limits(traj, mission_limits(mission_from_dict(yaml.safe_load(path.read_text()))))
@@ -58,7 +58,7 @@ def test_plan_summary_reports_the_limits(capsys, tmp_path):
         assert summary["checks"][name]["peak"] == pytest.approx(c.peak, rel=1e-12)
         np.testing.assert_allclose(np.reshape(summary["checks"][name]["violations_s"], (-1, 2)),
                                    c.violations, rtol=1e-12)
-    assert main(["plan", str(path), "-o", str(out)]) == 0
+    assert main(["plan", str(path), "-o", str(out)]) == 1
     text = capsys.readouterr().out
     assert "VIOLATED: speed" in text and "limit 2 m/s" in text and "violated on [" in text
 

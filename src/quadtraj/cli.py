@@ -2,11 +2,14 @@
 
 Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
 
-    quadtraj plan MISSION -o OUT.json          a trajectory file from a mission
+    quadtraj plan MISSION -o OUT.json [--limits PRESET|FILE] [--scale-to-limits | --min-time]
+                                               a trajectory file from a mission
+    quadtraj check MISSION|TRAJ [--limits PRESET|FILE]  the exact limits table
     quadtraj compare MISSION|TRAJ [--figure F.png]  minimum jerk against minimum snap
     quadtraj simulate MISSION|TRAJ [--controller pd|geometric] [--vehicle PRESET]
                       [--out DIR] [--gif] [--log FLIGHT.csv|.npz]
-    quadtraj export TRAJ [--format FORMAT] -o OUT [--split]
+    quadtraj export TRAJ [--format FORMAT] -o OUT [--split] [--limits PRESET|FILE]
+                    [--allow-violations]
     quadtraj reproduce --out DIR               the paper's Section VI, figures and report
     quadtraj edit [MISSION] [--port N] [--no-open] [--host ADDR] [--output FILE] [--autosave]
                                                the browser editor (needs quadtraj[editor])
@@ -18,9 +21,12 @@ prints one JSON document on stdout instead of the text summary; progress lines g
 to stderr (``--quiet`` silences them).
 
 Exit codes (:data:`EXIT_CODES`): 0 the command ran and its result passed its check;
-1 it ran but the result fails its check (``plan``: a hoop is missed; ``simulate``: the
-flight diverged or crashed), the files and the summary are still written; 2 bad usage
-or bad input (one line on stderr naming the flag, the file or the mission key).
+1 it ran but the result fails its check (``plan``: a hoop is missed or a limit violated;
+``check``: a limit is violated; ``simulate``: the flight diverged or crashed), the files
+and the summary are still written; 2 bad usage or bad input (one line on stderr naming
+the flag, the file or the mission key), or an export refused because the trajectory
+violates the vehicle's limits (``--allow-violations`` writes it anyway; which limits
+apply is :mod:`quadtraj._cli_limits`).
 
 How a mission becomes a trajectory, a vehicle and a controller is
 :mod:`quadtraj.missions`.
@@ -44,6 +50,16 @@ from ._cli_files import (
     load_checked_mission,
     output_size,
 )
+from ._cli_limits import (
+    cmd_check,
+    guard_export,
+    guard_line,
+    limits_flag,
+    limits_for,
+    limits_lines,
+    limits_summary,
+    plan_under_limits,
+)
 from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
 from .io._common import atomic_path, check_output_path
@@ -55,7 +71,6 @@ from .missions import (
     PlannedMission,
     mission_controller,
     mission_hoops,
-    mission_limits,
     mission_simulation_options,
     mission_vehicle,
     mission_vehicle_radius,
@@ -70,9 +85,9 @@ __all__ = ["main"]
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_ERROR = 0, 1, 2
 EXIT_CODES = {
     EXIT_OK: "ok: the result passed its check",
-    EXIT_CHECK_FAILED: "the result fails its check (a hoop missed, a flight diverged or "
-    "crashed); files and summary are still written",
-    EXIT_ERROR: "bad usage or bad input (one line on stderr)",
+    EXIT_CHECK_FAILED: "the result fails its check (a hoop missed, a limit violated, a flight "
+    "diverged or crashed); files and summary are still written",
+    EXIT_ERROR: "bad usage or bad input, or an export refused by the limits (one line on stderr)",
 }
 """Exit code -> meaning, as in ``quadtraj --help``."""
 
@@ -143,37 +158,6 @@ def _summary_lines(s: dict) -> list[str]:
     return lines
 
 
-def _limits_summary(traj: PiecewisePolynomial, limits) -> dict:
-    from .planning.limit_check import check_limits
-
-    report = check_limits(traj, limits)
-    checks = {name: {"peak": c.peak, "time_s": c.peak_time, "limit": c.limit, "unit": c.unit,
-                     "margin": c.margin, "ok": c.ok, "violations_s": c.violations.tolist()}
-              for name, c in report.checks.items()}  # fmt: skip
-    if "thrust" in report.checks:
-        c = report["thrust"]
-        checks["thrust"].update(trough=c.trough, trough_time_s=c.trough_time, lower_limit=c.lower_limit)
-    return {"name": limits.name, "ok": report.ok, "checks": checks}
-
-
-def _limits_lines(s: dict) -> list[str]:
-    bad = [n for n, c in s["checks"].items() if not c["ok"]]
-    label = f"{s['name']}: " if s["name"] else ""
-    lines = [f"limits        {label}{'all met' if s['ok'] else 'VIOLATED: ' + ', '.join(bad)}"]
-    for name, c in s["checks"].items():
-        unit = f" {c['unit']}" if c["unit"] else " x box"
-        text = (f"  {name:<16} peak {c['peak']:.4g}{unit} at {c['time_s']:.3f} s, "
-                f"limit {c['limit']:.4g}{unit}, margin {c['margin']:.3g}")  # fmt: skip
-        if "lower_limit" in c:
-            text += f", low {c['trough']:.4g} (>= {c['lower_limit']:.4g})"
-        if c["violations_s"]:
-            spans = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in c["violations_s"][:3])
-            more = len(c["violations_s"]) - 3
-            text += f"; violated on {spans}{f' and {more} more' if more > 0 else ''} s"
-        lines.append(text)
-    return lines
-
-
 # ---------------------------------------------------------------------- subcommands
 _PLAN_SUFFIXES = (".json", ".yaml", ".yml")
 
@@ -187,26 +171,33 @@ def _cmd_plan(args, out: _Output) -> int:
             f"quadtraj trajectory file ({', '.join(_PLAN_SUFFIXES)}); for a flight format use "
             f"`quadtraj export {args.mission} --format FORMAT -o {args.output}`"
         )
+    flag = limits_flag(args.limits)
     mission = load_checked_mission(args.mission, args)
     planned = plan_mission(mission)
+    limits, _ = limits_for(LoadedTrajectory(planned.trajectory, "mission", mission, planned), flag)
+    if args.scale_to_limits or args.min_time:
+        planned = plan_under_limits(mission, planned, limits,
+                                    "scale" if args.scale_to_limits else "min-time")  # fmt: skip
+    elif flag is None and mission.limits is None:
+        limits = None  # plain plan: the limits are checked only when asked for
     hoops = mission_hoops(mission, planned.trajectory)
     summary = _trajectory_summary(planned.trajectory, planned, hoops,
                                   mission_vehicle_radius(mission))  # fmt: skip
-    limits = mission_limits(mission)
     if limits is not None:
-        summary["limits"] = _limits_summary(planned.trajectory, limits)
+        summary["limits"] = limits_summary(planned.trajectory, limits)
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
-            "yaw_policy": mission.yaw_policy,
+            "yaw_policy": mission.yaw_policy, "timing": planned.timing,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip
     write_trajectory(planned.trajectory, args.output, metadata=meta)
     summary["output"] = str(args.output)
-    lines = _summary_lines(summary) + (_limits_lines(summary["limits"]) if limits else [])
+    lines = _summary_lines(summary) + (limits_lines(summary["limits"]) if limits else [])
     if mission.has_yaw:
         summary["yaw_policy"] = mission.yaw_policy
         lines.append(f"yaw           {mission.yaw_policy.replace('_', ' ')} "
                      f"(yaws planned {_vec(planned.waypoints[:, 3])} rad)")  # fmt: skip
     out.emit(summary, [*lines, f"wrote         {args.output}"])
-    return EXIT_CHECK_FAILED if hoops and not summary["hoops"]["passed"] else EXIT_OK
+    failed = (hoops and not summary["hoops"]["passed"]) or (limits and not summary["limits"]["ok"])
+    return EXIT_CHECK_FAILED if failed else EXIT_OK
 
 
 def _cmd_compare(args, out: _Output) -> int:
@@ -395,8 +386,10 @@ def _cmd_export(args, out: _Output) -> int:
             f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
             f"the Crazyflie's memory; got --format {fmt.name}"
         )
+    flag = limits_flag(args.limits)
     loaded = load_any_trajectory(Path(args.traj))
     traj, kind = loaded.trajectory, loaded.kind
+    guard = guard_export(loaded, flag, fmt.name, args.allow_violations)
     given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
              "capacity": args.capacity}  # fmt: skip
     options = {k: v for k, v in given.items() if v is not None}
@@ -418,11 +411,12 @@ def _cmd_export(args, out: _Output) -> int:
     summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
                "output": str(args.output), "pieces": traj.num_segments,
                "duration_s": traj.duration, "bytes": size, "options": options,
-               "files": [str(f) for f in files]}  # fmt: skip
+               "files": [str(f) for f in files], "limits": guard}  # fmt: skip
     where = ", ".join(str(f) for f in files)
     out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
-                       f" -> {where} ({fmt.name}, {size} bytes)"])  # fmt: skip
+                       f" -> {where} ({fmt.name}, {size} bytes)", guard_line(guard)])  # fmt: skip
     return 0
+
 
 
 def _cmd_reproduce(args, out: _Output) -> int:
@@ -504,7 +498,21 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("mission", help="mission file (.yaml, .yml, .json) or waypoint .csv")
     s.add_argument("-o", "--output", required=True, help="trajectory file (.json, or .yaml/.yml)")
     _yaw_policy_flag(s)
+    _limits_flag(s, "checked and reported (default: the mission's limits block, if any; "
+                    "with --scale-to-limits or --min-time, else its vehicle's rotor limits)")
+    timing = s.add_mutually_exclusive_group()
+    timing.add_argument("--scale-to-limits", action="store_true",
+                        help="stretch the planned trajectory uniformly to the smallest factor "
+                             "that meets the limits")  # fmt: skip
+    timing.add_argument("--min-time", action="store_true",
+                        help="re-time the segments for the minimum total time within the limits")
     s.set_defaults(run=_cmd_plan)
+    s = sub.add_parser("check", **kw, help="check a mission or trajectory against limits, exactly")
+    s.add_argument("input", help="mission file, or a trajectory file (any readable format)")
+    _limits_flag(s, "checked (default for a mission: its limits block, else its vehicle's "
+                    "rotor limits; required for a trajectory file)")
+    _yaw_policy_flag(s)
+    s.set_defaults(run=cmd_check)
     s = sub.add_parser("compare", **kw, help="minimum jerk against minimum snap")
     s.add_argument("mission", help="mission file, or a trajectory file (compared through its "
                                    "breaks)")
@@ -540,6 +548,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--split", action="store_true",
                    help="poly4d (31 pieces per upload), crazyflie-compressed (69): write "
                         "uploads OUT_1.bin, OUT_2.bin, ...")  # fmt: skip
+    _limits_flag(s, "the trajectory must meet (default: a mission's limits block or vehicle; "
+                    "the Crazyflie preset for the Crazyflie formats; else none)")
+    s.add_argument("--allow-violations", action="store_true",
+                   help="write a trajectory that violates the limits (refused otherwise)")
     s.set_defaults(run=_cmd_export)
     s = sub.add_parser("reproduce", **kw, help="the paper's Section VI, with a report")
     s.add_argument("--out", required=True, help="folder for figures, results.json, report.md")
@@ -554,6 +566,12 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--autosave", action="store_true", help="save after every accepted edit")
     s.set_defaults(run=_cmd_edit)
     return p
+
+
+def _limits_flag(parser, what: str) -> None:
+    parser.add_argument("--limits", metavar="PRESET|FILE",
+                        help="limits preset (paper, crazyflie) or a YAML/JSON file with a "
+                             f"mission-style limits block: the limits {what}")  # fmt: skip
 
 
 def _yaw_policy_flag(parser) -> None:

@@ -46,6 +46,7 @@ __all__ = [
     "VEHICLE_PRESETS",
     "PlannedMission",
     "check_mission",
+    "limits_from_spec",
     "mission_controller",
     "mission_hoops",
     "mission_limits",
@@ -201,11 +202,13 @@ def mission_limits(mission: Mission) -> Limits | None:
     spec = mission.limits
     if spec is None:
         return None
-    where = f"{mission.source or '<mission>'}: limits"
+    return limits_from_spec(spec, f"{mission.source or '<mission>'}: limits")
+
+
+def limits_from_spec(spec, where: str, error: type[Exception] = MissionError) -> Limits:
+    """The :class:`Limits` of a parsed ``limits`` block; ``where`` prefixes error messages."""
     if spec.preset is not None and spec.preset not in LIMIT_PRESETS:
-        raise MissionError(
-            f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {spec.preset!r}"
-        )
+        raise error(f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {spec.preset!r}")
     base = LIMIT_PRESETS[spec.preset] if spec.preset is not None else Limits(name="mission")
     if not spec.params:
         return base
@@ -213,7 +216,7 @@ def mission_limits(mission: Mission) -> Limits | None:
     try:
         return base.replace(name=name, **dict(spec.params))
     except InvalidInputError as exc:
-        raise MissionError(f"{where}: {exc}") from None
+        raise error(f"{where}: {exc}") from None
 
 
 def mission_controller(mission: Mission, kind: str | None):
