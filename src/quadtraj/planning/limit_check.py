@@ -69,7 +69,12 @@ class LimitCheck:
     violations : ndarray, shape (K, 2)
         Start and end times (s) of the maximal intervals where the bound is violated.
     lower_limit, trough, trough_time : float
-        Thrust only: the lower bound, the smallest value and when; NaN otherwise.
+        Thrust and rotor thrust only: the lower bound, the smallest value and when; NaN
+        otherwise.
+    peak_bound : float
+        Rotor thrust only (a certified, not exact, check: see
+        :mod:`quadtraj.planning.limit_rotors`): an upper bound on the true largest value;
+        NaN for the exact checks, whose ``peak`` is the true largest value.
     """
 
     name: str
@@ -82,6 +87,7 @@ class LimitCheck:
     lower_limit: float = float("nan")
     trough: float = float("nan")
     trough_time: float = float("nan")
+    peak_bound: float = float("nan")
 
     @property
     def ok(self) -> bool:
@@ -123,6 +129,8 @@ def limit_kinds(limits: Limits, names=None) -> list[LimitKind]:
     """The checks that ``limits`` asks for (optionally only ``names``), as LimitKinds."""
     out = []
     for name in limits.names if names is None else names:
+        if name not in KINDS:  # rotor_thrust: not polynomial (limit_rotors)
+            continue
         cls, k = KINDS[name]
         if name in ("speed", "acceleration", "jerk"):
             bound = getattr(limits, f"max_{name}")
@@ -156,7 +164,11 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
             )
         if limits.thrust_range is None:
             limits = limits.replace(thrust_range=Limits.from_vehicle(vehicle).thrust_range)
-    needs_3d = {"tilt", "thrust", "body_rate"} & set(limits.names)
+    if limits.rotor_thrust and vehicle is None:
+        raise InvalidInputError(
+            "`limits.rotor_thrust` is set: pass the `vehicle` whose rotors are checked"
+        )
+    needs_3d = {"tilt", "thrust", "body_rate", "rotor_thrust"} & set(limits.names)
     if needs_3d and traj.dimension < 3:
         raise InvalidInputError(
             f"the {sorted(needs_3d)} limits need x, y, z axes; the trajectory has {traj.dimension}"
@@ -406,7 +418,9 @@ def check_limits(
         The bounds. ``None`` takes :meth:`Limits.from_vehicle` of ``vehicle``.
     vehicle : VehicleParams, optional
         Supplies the gravity (it must equal ``limits.gravity``) and, when ``limits``
-        has no ``thrust_range``, the collective thrust range from its rotor forces.
+        has no ``thrust_range``, the collective thrust range from its rotor forces;
+        required with ``limits.rotor_thrust`` (every rotor's force within its range,
+        a certified check: :mod:`quadtraj.planning.limit_rotors`).
 
     Returns
     -------
@@ -432,4 +446,9 @@ def check_limits(
     limits, g = resolve_limits(traj, limits, vehicle)
     tables = PieceTables.from_trajectory(traj, g)
     checks = {kind.name: run_check(kind, tables) for kind in limit_kinds(limits)}
+    if limits.rotor_thrust:
+        from .limit_rotors import check_rotor_thrust
+
+        checks["rotor_thrust"] = check_rotor_thrust(traj, vehicle)
+        checks = {name: checks[name] for name in limits.names}
     return LimitsReport(MappingProxyType(checks), all(c.ok for c in checks.values()))

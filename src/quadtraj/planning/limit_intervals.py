@@ -5,9 +5,10 @@ An :class:`Interval` holds ``N`` closed intervals ``[lo, hi]`` (arrays of shape
 ``sin`` and ``cos``, so that :func:`quadtraj.vehicle.flatness.flat_core`, written on
 components for floats and arrays, also maps boxes of flat outputs to boxes that contain
 every state the boxes allow (the *natural interval extension*). Every result is
-rounded outwards by one ulp at each end, so the enclosures hold in floating point too;
+rounded outwards by at least one ulp at each end, so the enclosures hold in floating point too;
 a result that is undefined (a division by an interval containing zero, ``inf - inf``)
-becomes ``[-inf, inf]``.
+becomes ``[-inf, inf]``. The operations do not silence numpy's floating-point warnings
+(``inf - inf``, overflow): callers wrap a whole evaluation in ``np.errstate``.
 """
 
 from __future__ import annotations
@@ -17,14 +18,16 @@ import numpy as np
 __all__ = ["INTERVAL", "Interval"]
 
 _TWO_PI = 2.0 * np.pi
+_ULP = 2.0**-52
+_TINY = 5e-324
 
 
 def _out(lo, hi) -> Interval:
-    """An Interval rounded outwards, undefined ends widened to infinity."""
-    with np.errstate(invalid="ignore"):
-        lo = np.where(np.isnan(lo), -np.inf, np.nextafter(lo, -np.inf))
-        hi = np.where(np.isnan(hi), np.inf, np.nextafter(hi, np.inf))
-    return Interval(lo, hi)
+    """An Interval rounded outwards, undefined (NaN) ends widened to infinity."""
+    # |x| 2^-52 is at least one ulp of x (and the tiny term covers x = 0); fmax / fmin
+    # ignore a NaN: -inf (inf) there, the widened value elsewhere
+    return Interval(np.fmax(lo - (np.abs(lo) * _ULP + _TINY), -np.inf),
+                    np.fmin(hi + (np.abs(hi) * _ULP + _TINY), np.inf))
 
 
 class Interval:
@@ -45,8 +48,7 @@ class Interval:
 
     def __add__(self, other):
         lo, hi = self._parts(other)
-        with np.errstate(invalid="ignore", over="ignore"):
-            return _out(self.lo + lo, self.hi + hi)
+        return _out(self.lo + lo, self.hi + hi)
 
     __radd__ = __add__
 
@@ -55,8 +57,7 @@ class Interval:
 
     def __sub__(self, other):
         lo, hi = self._parts(other)
-        with np.errstate(invalid="ignore", over="ignore"):
-            return _out(self.lo - hi, self.hi - lo)
+        return _out(self.lo - hi, self.hi - lo)
 
     def __rsub__(self, other):
         return (-self) + other
@@ -64,24 +65,22 @@ class Interval:
     def __mul__(self, other):
         if other is self:  # a square is never negative
             a, b = self.lo * self.lo, self.hi * self.hi
-            with np.errstate(invalid="ignore", over="ignore"):
-                lo = np.where((self.lo <= 0) & (self.hi >= 0), 0.0, np.minimum(a, b))
-                return _out(lo, np.maximum(a, b))
+            lo = np.where((self.lo <= 0) & (self.hi >= 0), 0.0, np.minimum(a, b))
+            return _out(lo, np.maximum(a, b))
         lo, hi = self._parts(other)
-        with np.errstate(invalid="ignore", over="ignore"):
-            p = (self.lo * lo, self.lo * hi, self.hi * lo, self.hi * hi)
-            return _out(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
-                        np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))  # fmt: skip
+        if not isinstance(other, Interval):  # a number: two products
+            a, b = self.lo * lo, self.hi * lo
+            return _out(np.minimum(a, b), np.maximum(a, b))
+        p = (self.lo * lo, self.lo * hi, self.hi * lo, self.hi * hi)
+        return _out(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])),
+                    np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))  # fmt: skip
 
     __rmul__ = __mul__
 
     def reciprocal(self) -> Interval:
         """``1 / x``; ``[-inf, inf]`` where the interval contains zero."""
         safe = (self.lo > 0) | (self.hi < 0)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            lo = np.where(safe, 1.0 / self.hi, -np.inf)
-            hi = np.where(safe, 1.0 / self.lo, np.inf)
-        return _out(lo, hi)
+        return _out(np.where(safe, 1.0 / self.hi, -np.inf), np.where(safe, 1.0 / self.lo, np.inf))
 
     def __truediv__(self, other):
         if isinstance(other, Interval):
@@ -97,8 +96,7 @@ class _IntervalBackend:
 
     @staticmethod
     def sqrt(x: Interval) -> Interval:
-        with np.errstate(invalid="ignore"):
-            return _out(np.sqrt(np.maximum(x.lo, 0.0)), np.sqrt(np.maximum(x.hi, 0.0)))
+        return _out(np.sqrt(np.maximum(x.lo, 0.0)), np.sqrt(np.maximum(x.hi, 0.0)))
 
     @staticmethod
     def cos(x: Interval) -> Interval:

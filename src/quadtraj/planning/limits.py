@@ -22,6 +22,11 @@ the yaw (radians). The limits are:
     depend on the yaw (see :mod:`quadtraj.planning.limit_check`).
 ``max_yaw_rate``
     Bound on ``|psi'|``, the rate of the yaw axis (rad/s).
+``rotor_thrust``
+    ``True``: every rotor's force within the vehicle's ``[rotor_force_min,
+    rotor_force_max]`` (N), the forces from the flatness map's thrust and body moments
+    through the vehicle's mixer; the vehicle is given to the check (a certified bound,
+    see :mod:`quadtraj.planning.limit_rotors`).
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ __all__ = ["CRAZYFLIE_2_LIMITS", "LIMIT_NAMES", "LIMIT_PRESETS", "PAPER_VEHICLE_
 #: The names of the checks, in report order (a box check is named after its quantity).
 LIMIT_NAMES = (
     "speed", "acceleration", "jerk", "velocity_box", "acceleration_box", "jerk_box",
-    "tilt", "thrust", "body_rate", "yaw_rate",
+    "tilt", "thrust", "rotor_thrust", "body_rate", "yaw_rate",
 )  # fmt: skip
 
 _SCALARS = ("max_speed", "max_acceleration", "max_jerk", "max_body_rate", "max_yaw_rate")
@@ -66,6 +71,8 @@ class Limits:
         Roll/pitch body rate bound ``sqrt(p^2 + q^2)``, rad/s.
     max_yaw_rate : float, optional
         Yaw-axis rate bound ``|psi'|``, rad/s.
+    rotor_thrust : bool, optional
+        Check every rotor's force against the vehicle's range (default False).
     gravity : float, optional
         Gravitational acceleration used for tilt, thrust and body rate, m/s^2.
     name, source : str, optional
@@ -94,6 +101,7 @@ class Limits:
     thrust_range: tuple[float, float] | None = None
     max_body_rate: float | None = None
     max_yaw_rate: float | None = None
+    rotor_thrust: bool = False
     gravity: float = 9.81
     name: str = ""
     source: str = ""
@@ -122,6 +130,9 @@ class Limits:
                     f"`thrust_range` must be (low, high) with 0 <= low < high m/s^2; got {[lo, hi]}"
                 )
             put(self, "thrust_range", (lo, hi))
+        if not isinstance(self.rotor_thrust, bool | np.bool_):
+            raise InvalidInputError(f"`rotor_thrust` must be True or False; got {self.rotor_thrust!r}")
+        put(self, "rotor_thrust", bool(self.rotor_thrust))
         put(self, "gravity", require_positive("gravity", self.gravity))
 
     @property
@@ -133,6 +144,7 @@ class Limits:
             "acceleration_box": self.acceleration_box, "jerk_box": self.jerk_box,
             "tilt": self.max_tilt, "thrust": self.thrust_range,
             "body_rate": self.max_body_rate, "yaw_rate": self.max_yaw_rate,
+            "rotor_thrust": True if self.rotor_thrust else None,
         }  # fmt: skip
         return tuple(n for n in LIMIT_NAMES if given[n] is not None)
 

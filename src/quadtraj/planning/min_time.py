@@ -264,6 +264,11 @@ def allocate_times_under_limits(
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
     if not isinstance(limits, Limits) or not limits.names:
         raise InvalidInputError(f"`limits` must be a Limits with at least one bound; got {limits!r}")
+    if limits.rotor_thrust:
+        raise InvalidInputError(
+            "`limits.rotor_thrust`: the allocation does not constrain the per-rotor thrust; "
+            "check its result with check_limits(..., vehicle)"
+        )
     if time_weight is not None:
         time_weight = float(as_float_array("time_weight", time_weight, ndim=0))
         if time_weight < 0:

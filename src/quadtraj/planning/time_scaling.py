@@ -161,6 +161,11 @@ def scale_to_limits(
     4.0
     """
     limits, g = resolve_limits(traj, limits, vehicle)
+    if limits.rotor_thrust:
+        raise InvalidInputError(
+            "`limits.rotor_thrust`: scale_to_limits does not search on the per-rotor thrust; "
+            "scale to the other limits, then check the result with check_limits(..., vehicle)"
+        )
     if not limits.names:
         raise InvalidInputError("`limits` bounds nothing: give at least one limit")
     if limits.thrust_range is not None and not limits.thrust_range[0] < g < limits.thrust_range[1]:
