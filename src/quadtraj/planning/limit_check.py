@@ -29,7 +29,7 @@ from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
 from ..vehicle.params import VehicleParams
-from .limit_polynomials import KINDS, LimitKind, PieceTables
+from .limit_polynomials import KINDS, LimitKind, PieceTables, bernstein_matrix
 from .limits import Limits
 
 __all__ = [
@@ -176,10 +176,37 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
     return limits, g
 
 
+#: Bernstein coefficients all of one sign and at least this fraction of the largest in
+#: size: the polynomial has no root in [0, 1] (nor within rounding of it), so its
+#: eigenvalues are not computed.
+ROOT_FREE_MARGIN = 1e-9
+
+
+def _roots(p: np.ndarray) -> np.ndarray:
+    """:func:`real_roots_unit_interval` of the rows that may have a root in [0, 1].
+
+    A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
+    :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
+    so it has no root there: its row stays NaN without an eigenvalue solve.
+    """
+    n = p.shape[1]
+    out = np.full((p.shape[0], max(n - 1, 1)), np.nan)
+    if n < 2 or p.shape[0] == 0:
+        return out
+    b = p @ bernstein_matrix(n).T
+    size = np.abs(b).max(axis=1, keepdims=True)
+    margin = ROOT_FREE_MARGIN * size
+    free = np.all(b > margin, axis=1) | np.all(b < -margin, axis=1)
+    rows = np.nonzero(~free)[0]
+    if rows.size:
+        out[rows] = real_roots_unit_interval(p[rows])
+    return out
+
+
 def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
     """``s`` in {0, 1, roots of each polynomial in [0, 1]}, NaN-padded, shape (M, C)."""
     cols = [np.zeros((m, 1)), np.ones((m, 1))]
-    cols += [real_roots_unit_interval(p) for p in polys]
+    cols += [_roots(p) for p in polys]
     return np.concatenate(cols, axis=1)
 
 
@@ -227,7 +254,7 @@ def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> np.ndarray:
     sub = tables.take(pieces)
     roots = []
     for p in kind.crossing(sub):
-        raw = real_roots_unit_interval(p)
+        raw = _roots(p)
         roots.append(np.where(np.isnan(raw), np.nan, _polish(p, np.nan_to_num(raw, nan=0.5))))
     r = len(pieces)
     bounds = np.concatenate([np.zeros((r, 1)), np.ones((r, 1)), *roots], axis=1)
@@ -296,10 +323,20 @@ def _pieces_to_solve(kind, tables, high: float, low: float, peak_only: bool) -> 
     ``peak_only`` only the peak (and trough) matter.
     """
     tol = RELATIVE_TOLERANCE * kind.bound
-    need = kind.upper_bound(tables) > (high if peak_only else min(high, kind.bound + tol))
-    if kind.lower is not None:
-        need |= kind.lower_bound(tables) < (low if peak_only else max(low, kind.lower - tol))
-    return np.nonzero(need)[0]
+    top = high if peak_only else min(high, kind.bound + tol)
+    bottom = None if kind.lower is None else (low if peak_only else max(low, kind.lower - tol))
+    index = np.arange(tables.num_pieces)
+    crude = kind.crude_bounds(tables)
+    if crude is not None:  # first the cheap per-axis bounds, then the products on the rest
+        need = crude[0] > top
+        if bottom is not None:
+            need |= crude[1] < bottom
+        index = index[need]
+        tables = tables.take(index)
+    need = kind.upper_bound(tables) > top
+    if bottom is not None:
+        need |= kind.lower_bound(tables) < bottom
+    return index[need]
 
 
 #: Rounds of cutting the remaining pieces in SPLIT_PARTS before solving for roots.
@@ -315,12 +352,29 @@ def _end_values(kind, tables):
     return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
 
 
+def _violating(kind: LimitKind, tables: PieceTables) -> np.ndarray:
+    """Pieces whose value at an end or the middle violates the limit, (M,) bool."""
+    s = np.tile([0.0, 0.5, 1.0], (tables.num_pieces, 1))
+    values = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
+    return (_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1)
+
+
 def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
-    """The sub-pieces left to solve, and every (value, time) evaluated on the way."""
+    """The sub-pieces left to solve, and every (value, time) evaluated on the way.
+
+    With violation intervals wanted, a piece already seen to violate is solved whole:
+    cutting it would only multiply the crossing roots to find.
+    """
     values, times = _end_values(kind, tables)
     seen_v, seen_t = [values], [times]
     sub = tables.take(_pieces_to_solve(kind, tables, values.max(), values.min(), peak_only))
+    whole = []
     for _ in range(REFINE_ROUNDS):
+        if not peak_only and sub.num_pieces:
+            bad = _violating(kind, sub)
+            if bad.any():
+                whole.append(sub.take(np.nonzero(bad)[0]))
+                sub = sub.take(np.nonzero(~bad)[0])
         if sub.num_pieces < REFINE_MIN_PIECES:
             break
         sub = sub.split(SPLIT_PARTS)
@@ -330,6 +384,8 @@ def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
         high = max(float(v.max()) for v in seen_v)
         low = min(float(v.min()) for v in seen_v)
         sub = sub.take(_pieces_to_solve(kind, sub, high, low, peak_only))
+    if whole:
+        sub = PieceTables.concatenate([*whole, sub])
     return sub, seen_v, seen_t
 
 

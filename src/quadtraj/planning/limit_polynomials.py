@@ -42,7 +42,7 @@ import numpy as np
 
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_range", "poly_add_constant", "poly_derivative", "poly_mul",
+__all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_matrix", "bernstein_range", "poly_add_constant", "poly_derivative", "poly_mul",
            "split_matrices"]
 
 
@@ -113,15 +113,19 @@ def bernstein_range(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     The smallest and largest Bernstein coefficients bound a polynomial on the unit
     interval (the convex-hull property): ``b_k = sum_{j <= k} C(k, j) / C(n, j) a_j``.
     """
-    n = a.shape[1]
+    b = a @ bernstein_matrix(a.shape[1]).T
+    return b.min(axis=1), b.max(axis=1)
+
+
+def bernstein_matrix(n: int) -> np.ndarray:
+    """(n, n): Bernstein coefficients on [0, 1] = this @ ascending power coefficients."""
     if n not in _BERNSTEIN:
         w = np.zeros((n, n))
         for k in range(n):
             for j in range(k + 1):
                 w[k, j] = math.comb(k, j) / math.comb(n - 1, j)
         _BERNSTEIN[n] = w
-    b = a @ _BERNSTEIN[n].T
-    return b.min(axis=1), b.max(axis=1)
+    return _BERNSTEIN[n]
 
 
 def _horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -216,6 +220,22 @@ class PieceTables:
             self._cache[name] = value
         return self._cache[name]
 
+    def cached(self, key, build):
+        """``build()``, computed once per tables object under ``key``."""
+        if key not in self._cache:
+            self._cache[key] = build()
+        return self._cache[key]
+
+    def ranges(self, k) -> tuple[np.ndarray, np.ndarray]:
+        """Per-axis lower and upper bounds (M, A) of derivative ``k`` (or ``"thrust"``)."""
+
+        def build():
+            c = self.product("thrust") if k == "thrust" else self.derivative(k)
+            lo, hi = bernstein_range(np.moveaxis(c, 2, 1).reshape(-1, c.shape[1]))
+            return lo.reshape(-1, c.shape[2]), hi.reshape(-1, c.shape[2])
+
+        return self.cached(("range", k), build)
+
     def values(self, k: int, s: np.ndarray) -> np.ndarray:
         """Derivative ``k`` of the position axes at points ``s`` (M, C) -> (M, C, A)."""
         return _horner(self.derivative(k), s)
@@ -226,7 +246,8 @@ class PieceTables:
 
     def take(self, pieces: np.ndarray) -> PieceTables:
         """The tables of some pieces only (products kept)."""
-        tables = {k: v[pieces] for k, v in self._cache.items()}
+        tables = {k: tuple(x[pieces] for x in v) if isinstance(v, tuple) else v[pieces]
+                  for k, v in self._cache.items()}  # fmt: skip
         return PieceTables(self.starts[pieces], self.durations[pieces], tables, self.gravity,
                            self.span)  # fmt: skip
 
@@ -237,6 +258,14 @@ class PieceTables:
         t0 = self.starts[0] if self.num_pieces else 0.0
         return PieceTables(t0 + (self.starts - t0) * factor, self.durations * factor, tables,
                            self.gravity, self.span * factor)  # fmt: skip
+
+    @classmethod
+    def concatenate(cls, parts: list[PieceTables]) -> PieceTables:
+        """The pieces of several tables of one trajectory (products rebuilt on demand)."""
+        tables = {k: np.concatenate([p._cache[k] for p in parts]) for k in (1, 2, 3, "yaw")}
+        return cls(np.concatenate([p.starts for p in parts]),
+                   np.concatenate([p.durations for p in parts]), tables, parts[0].gravity,
+                   parts[0].span)  # fmt: skip
 
     def split(self, parts: int) -> PieceTables:
         """Every piece cut into ``parts`` equal sub-pieces (products rebuilt on demand)."""
@@ -275,8 +304,27 @@ class LimitKind:
         """A lower bound (M,) on the measure over each piece (two-sided limits)."""
         return np.zeros(tables.num_pieces)
 
+    def crude_bounds(self, tables: PieceTables):
+        """Cheaper, looser ``(upper, lower)`` bounds (M,) from per-axis ranges, or None.
+
+        Applied before :meth:`upper_bound` so that the products it needs are built only
+        on the pieces the crude bounds cannot rule out.
+        """
+        return None
+
     def crossing(self, tables: PieceTables) -> list[np.ndarray]:  # pragma: no cover
         raise NotImplementedError
+
+
+def _largest_sq(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Upper bound (M,) of ``|x|^2`` over the boxes ``lo <= x <= hi`` (M, A)."""
+    return np.maximum(lo * lo, hi * hi).sum(axis=1)
+
+
+def _smallest_sq(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Lower bound (M,) of ``|x|^2`` over the boxes: per axis 0 if the range holds 0."""
+    gap = np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+    return (gap * gap).sum(axis=1)
 
 
 def _thrust_vanishes(t: np.ndarray, gravity: float) -> np.ndarray:
@@ -292,7 +340,10 @@ class _Norm(LimitKind):
 
     def _square(self, tables):
         x = tables.derivative(self.param)
-        return _dot(x, x)
+        return tables.cached(("square", self.param), lambda: _dot(x, x))
+
+    def crude_bounds(self, tables):
+        return np.sqrt(_largest_sq(*tables.ranges(self.param))), None
 
     def critical(self, tables):
         return [poly_derivative(self._square(tables))]
@@ -347,6 +398,10 @@ class _Thrust(LimitKind):
     def lower_bound(self, tables):
         return np.sqrt(np.maximum(bernstein_range(tables.product("P"))[0], 0.0))
 
+    def crude_bounds(self, tables):
+        lo, hi = tables.ranges("thrust")
+        return np.sqrt(_largest_sq(lo, hi)), np.sqrt(_smallest_sq(lo, hi))
+
     def crossing(self, tables):
         p = tables.product("P")
         out = [poly_add_constant(p, -self.bound**2)]
@@ -376,6 +431,11 @@ class _Tilt(LimitKind):
         bound = np.arctan2(np.sqrt(np.maximum(xy_hi, 0.0)), tz_lo)
         return np.where(tz_lo > 0, bound, np.pi)
 
+    def crude_bounds(self, tables):
+        lo, hi = tables.ranges("thrust")
+        bound = np.arctan2(np.sqrt(_largest_sq(lo[:, :2], hi[:, :2])), lo[:, 2])
+        return np.where(lo[:, 2] > 0, bound, np.pi), None
+
     def crossing(self, tables):
         tz = tables.product("thrust")[:, :, 2]
         p = tables.product("P")
@@ -401,6 +461,14 @@ class _BodyRate(LimitKind):
         p_lo = bernstein_range(tables.product("P"))[0]
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(p_lo > 0, np.sqrt(np.maximum(n_hi, 0.0)) / p_lo, np.inf)
+
+    def crude_bounds(self, tables):
+        # |t x j| <= |t| |j| and |t|^2 >= its smallest value on the thrust's box
+        lo, hi = tables.ranges("thrust")
+        p_lo = _smallest_sq(lo, hi)
+        num = np.sqrt(_largest_sq(lo, hi) * _largest_sq(*tables.ranges(3)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(p_lo > 0, num / p_lo, np.inf), None
 
     def crossing(self, tables):
         n, p = tables.product("N"), tables.product("P")

@@ -36,7 +36,7 @@ from ..vehicle import _algebra as al
 from ..vehicle.flatness import flat_core
 from ..vehicle.params import VehicleParams
 from .limit_intervals import INTERVAL, Interval
-from .limit_polynomials import split_matrices
+from .limit_polynomials import bernstein_matrix, split_matrices
 
 __all__ = ["MIN_WIDTH", "PEAK_GAP", "ROTOR_TOLERANCE", "check_rotor_thrust",
            "rotor_force_values"]  # fmt: skip
@@ -100,24 +100,9 @@ def rotor_force_values(values: np.ndarray, vehicle: VehicleParams) -> np.ndarray
     return np.stack(f, axis=-1)
 
 
-_BERNSTEIN_CACHE: dict[int, np.ndarray] = {}
-
-
-def _bernstein(n: int) -> np.ndarray:
-    from math import comb
-
-    if n not in _BERNSTEIN_CACHE:
-        w = np.zeros((n, n))
-        for k in range(n):
-            for j in range(k + 1):
-                w[k, j] = comb(k, j) / comb(n - 1, j)
-        _BERNSTEIN_CACHE[n] = w
-    return _BERNSTEIN_CACHE[n]
-
-
 def _enclosures(coef: np.ndarray, vehicle: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bounds (B, 4) of every rotor force on each box."""
-    b = np.matmul(_bernstein(coef.shape[1]), coef)
+    b = np.matmul(bernstein_matrix(coef.shape[1]), coef)
     lo, hi = b.min(axis=1), b.max(axis=1)
     box = [Interval(lo[:, i], hi[:, i]) for i in range(_INPUTS)]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
