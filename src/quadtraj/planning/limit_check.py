@@ -428,12 +428,19 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
                       **extra)  # fmt: skip
 
 
-def segment_extremes(kind: LimitKind, tables: PieceTables) -> tuple[np.ndarray, np.ndarray]:
-    """Exact largest and smallest value of one limited quantity on every piece, (M,) each."""
+def segment_extremes(kind: LimitKind, tables: PieceTables, *, where: bool = False):
+    """Exact largest and smallest value of one limited quantity on every piece, (M,) each.
+
+    With ``where=True`` also the normalised times ``s`` (M,) each of both.
+    """
     s = _candidates(kind.critical(tables), tables.num_pieces)
     valid = ~np.isnan(s)
     values = _measure_checked(kind, tables, s, valid)
-    return np.where(valid, values, -np.inf).max(axis=1), np.where(valid, values, np.inf).min(axis=1)
+    top, low = np.where(valid, values, -np.inf), np.where(valid, values, np.inf)
+    i_hi, i_lo = np.argmax(top, axis=1), np.argmin(low, axis=1)
+    rows = np.arange(tables.num_pieces)
+    out = (top[rows, i_hi], low[rows, i_lo])
+    return (*out, s[rows, i_hi], s[rows, i_lo]) if where else out
 
 
 def limit_profiles(traj: PiecewisePolynomial, limits: Limits | None, vehicle=None, *,

@@ -184,17 +184,27 @@ class PieceTables:
     @classmethod
     def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> PieceTables:
         """Tables of a trajectory: axes 0..2 are x, y, z (m), axis 3 (if any) the yaw (rad)."""
-        dur = trajectory.durations
-        axes = slice(0, min(3, trajectory.dimension))
+        return cls.from_coefficients(trajectory.coefficients, trajectory.breaks[:-1],
+                                     trajectory.durations, gravity, trajectory.duration)  # fmt: skip
+
+    @classmethod
+    def from_coefficients(cls, coef: np.ndarray, starts, durations, gravity: float,
+                          span: float) -> PieceTables:  # fmt: skip
+        """Tables of pieces given by ascending local-time coefficients (M, n, D)."""
+        dim = coef.shape[2]
+        axes = slice(0, min(3, dim))
         tables = {}
+        c = coef
         for k in (1, 2, 3):
-            c = trajectory.derivative(k).coefficients
-            scale = dur[:, None] ** np.arange(c.shape[1])
+            if c.shape[1] > 1:  # d/dt of ascending local-time coefficients
+                c = c[:, 1:] * np.arange(1, c.shape[1], dtype=float)[None, :, None]
+            else:
+                c = np.zeros_like(c)
+            scale = durations[:, None] ** np.arange(c.shape[1])
             tables[k] = c[:, :, axes] * scale[:, :, None]
             if k == 1:
-                has_yaw = trajectory.dimension >= 4
-                tables["yaw"] = c[:, :, 3] * scale if has_yaw else np.zeros((dur.size, 1))
-        return cls(trajectory.breaks[:-1], dur, tables, gravity, trajectory.duration)
+                tables["yaw"] = c[:, :, 3] * scale if dim >= 4 else np.zeros((durations.size, 1))
+        return cls(starts, durations, tables, gravity, span)
 
     def derivative(self, k: int) -> np.ndarray:
         """Derivative ``k`` (1, 2 or 3) of the position axes in ``s``, shape (M, n, A)."""

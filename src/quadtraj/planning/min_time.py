@@ -13,9 +13,12 @@ minimum-derivative trajectory at durations ``T`` (the critical-root evaluation o
 :mod:`quadtraj.planning.limit_check`, every segment solved). The optimiser is scipy's
 SLSQP (a sequential quadratic programme with the inequality constraints handled
 natively). The objective's gradient is exact (``dE/dT`` from
-:func:`quadtraj.planning.sensitivity.duration_gradient`); the constraint Jacobian is by
-forward differences in ``u`` (one plan per segment), because the planner exposes no
-derivative of the trajectory itself. The start is ``initial``, the unconstrained
+:func:`quadtraj.planning.sensitivity.duration_gradient`). The constraint Jacobian uses
+the envelope theorem: each extreme is found once per point (roots of its critical
+polynomial) and, where the quantity's derivative along the piece vanishes, moves to
+first order with the durations as the quantity at that fixed normalised time does; that
+is differenced over one batch of plans (every duration stretched by ``exp(1e-7)``),
+because the planner exposes no derivative of the trajectory itself. The start is ``initial``, the unconstrained
 energy-time optimum of :func:`quadtraj.allocate_times` (with a time weight) or the
 nfabian heuristic (minimum time), uniformly stretched to the limits by
 :func:`scale_to_limits`, so every run starts feasible; the result is checked again exactly with :func:`check_limits` and, if
@@ -142,14 +145,29 @@ class _Problem:
             result = plan(self.waypoints, self.times(t), self.order, **self.kwargs)
             self.count += 1
             tables = PieceTables.from_trajectory(result.trajectory, self.gravity)
-            cons = []
+            cons, where = [], []
             for kind in self.kinds:
-                hi, lo = segment_extremes(kind, tables)
+                hi, lo, s_hi, s_lo = segment_extremes(kind, tables, where=True)
                 cons.append(1.0 - hi / kind.bound)
+                where.append((kind, 1.0, s_hi))
                 if kind.lower:
                     cons.append((lo - kind.lower) / kind.bound)
-            self._cache[key] = (result, np.concatenate(cons))
-        return self._cache[key]
+                    where.append((kind, -1.0, s_lo))
+            self._cache[key] = (result, np.concatenate(cons), where)
+        return self._cache[key][:2]
+
+    def _at_points(self, coef: np.ndarray, dur: np.ndarray, where) -> np.ndarray:
+        """The constraints of a batch of plans (B, M, n, D) at fixed points, (B, C)."""
+        b, m = coef.shape[:2]
+        starts = np.zeros(b * m)
+        tables = PieceTables.from_coefficients(coef.reshape(b * m, *coef.shape[2:]), starts,
+                                               dur.ravel(), self.gravity, 1.0)  # fmt: skip
+        out = []
+        for kind, sign, s in where:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                v = kind.measure(tables, np.tile(s, b)[:, None]).reshape(b, m)
+            out.append(1.0 - v / kind.bound if sign > 0 else (v - kind.lower) / kind.bound)
+        return np.concatenate(out, axis=1)
 
     def objective(self, t: np.ndarray) -> tuple[float, np.ndarray]:
         """``f`` and ``df/du`` (u = log T)."""
@@ -168,14 +186,30 @@ class _Problem:
         return float((t * (np.abs(duration_gradient(result)) + self.weight)).max())
 
     def jacobian(self, t: np.ndarray) -> np.ndarray:
-        """``dc/du`` by forward differences, shape (constraints, M)."""
-        _, c0 = self.at(t)
-        jac = np.empty((c0.size, t.size))
-        for j in range(t.size):
-            tp = t.copy()
-            tp[j] *= np.exp(_FD_STEP)
-            jac[:, j] = (self.at(tp)[1] - c0) / _FD_STEP
-        return jac
+        """``dc/du``, shape (constraints, M), by the envelope theorem.
+
+        Each constraint is an extreme of a limited quantity on a segment, attained at a
+        piece end or an interior critical point, where its derivative along the piece
+        vanishes: to first order it moves with the durations as the quantity *at that
+        fixed normalised time* does. So the extremes are found once, at ``t``, and the
+        derivative is the forward difference of the quantity at those points over one
+        batch of plans (``t`` and each duration stretched by ``exp(1e-7)``), with no
+        further root finding.
+        """
+        from .plan import plan_batch
+
+        if not within_ratio_limit(t, self.ratio_limit):
+            return np.zeros((len(self.labels), t.size))
+        self.at(t)
+        where = self._cache[t.tobytes()][2]
+        m = t.size
+        durations = np.vstack([t, t * np.exp(_FD_STEP * np.eye(m))])  # (m + 1, m)
+        times = self.start_time + np.concatenate([np.zeros((m + 1, 1)), np.cumsum(durations, axis=1)], axis=1)
+        w = np.broadcast_to(self.waypoints, (m + 1, *self.waypoints.shape))
+        batch = plan_batch(w, times, self.order, **self.kwargs)
+        self.count += 1
+        c = self._at_points(np.asarray(batch.coefficients), durations, where)
+        return ((c[1:] - c[0]) / _FD_STEP).T
 
 
 def _start(waypoints, limits, order, kwargs, initial, lo, hi, start_time, weight):
