@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from quadtraj import (
+    CRAZYFLIE_2,
     CRAZYFLIE_2_LIMITS,
     PAPER_VEHICLE,
     PAPER_VEHICLE_LIMITS,
@@ -209,3 +210,19 @@ def test_export_of_a_trajectory_file_to_a_crazyflie_format_checks_the_crazyflie_
     # a format flown by nothing known: nothing checked, and the summary says so
     code, stdout, _ = run(capsys, "export", src, "-o", tmp_path / "t.yaml")
     assert code == 0 and "limits        not checked: no vehicle is known" in stdout
+
+
+def test_rotor_thrust_from_a_mission_block_checks_the_missions_vehicle(capsys, tmp_path):
+    from quadtraj.planning.limit_rotors import check_rotor_thrust
+
+    path = _write(tmp_path, {**FAST, "vehicle": "crazyflie",
+                             "limits": {"preset": "crazyflie", "rotor_thrust": True}})  # fmt: skip
+    code, out, _ = run(capsys, "check", path, "--json", "-q")
+    rotors = json.loads(out)["limits"]["checks"]["rotor_thrust"]
+    expected = check_rotor_thrust(_traj(FAST), CRAZYFLIE_2)
+    assert rotors["peak"] == expected.peak and rotors["limit"] == CRAZYFLIE_2.rotor_force_max
+    assert rotors["unit"] == "N" and rotors["ok"] == expected.ok
+    assert code == (0 if json.loads(out)["limits"]["ok"] else 1)
+    bad = _write(tmp_path, {**FAST, "limits": {"rotor_thrust": "yes"}}, "bad.yaml")
+    code, _, err = run(capsys, "check", bad)
+    assert code == 2 and "limits.rotor_thrust: expected true or false, got 'yes'" in err

@@ -26,7 +26,13 @@ from ._cli_files import LoadedTrajectory, load_any_trajectory, parse_document
 from .errors import InvalidInputError, QuadtrajError
 from .io._common import read_text
 from .io._mission_parse import Parser, thaw
-from .missions import PlannedMission, limits_from_spec, mission_limits, mission_vehicle
+from .missions import (
+    VEHICLE_PRESETS,
+    PlannedMission,
+    limits_from_spec,
+    mission_limits,
+    mission_vehicle,
+)
 from .planning.limit_check import LimitsReport, check_limits
 from .planning.limits import LIMIT_PRESETS, Limits
 from .polynomial import PiecewisePolynomial
@@ -34,6 +40,7 @@ from .polynomial import PiecewisePolynomial
 __all__ = [
     "CRAZYFLIE_FORMATS",
     "LimitsRefused",
+    "check_for",
     "cmd_check",
     "guard_export",
     "guard_line",
@@ -76,6 +83,28 @@ def limits_flag(value: str | None) -> Limits | None:
     if spec is None:
         raise InvalidInputError(f"--limits {value}: the file holds no limits")
     return limits_from_spec(spec, f"--limits {value}: limits", InvalidInputError)
+
+
+def _vehicle_of(loaded: LoadedTrajectory, limits: Limits, fmt: str | None):
+    """The vehicle whose rotors ``rotor_thrust`` checks: the mission's, else the preset's."""
+    if loaded.mission is not None:
+        return mission_vehicle(loaded.mission)
+    for name, preset in LIMIT_PRESETS.items():
+        if limits.name.startswith(preset.name):  # a preset, possibly adjusted
+            return VEHICLE_PRESETS[name]
+    if fmt in CRAZYFLIE_FORMATS:
+        return VEHICLE_PRESETS["crazyflie"]
+    raise InvalidInputError(
+        "limits.rotor_thrust: no vehicle is known for a trajectory file; give a limits file "
+        "with a preset (paper, crazyflie) or check the mission itself"
+    )
+
+
+def check_for(loaded: LoadedTrajectory, limits: Limits, fmt: str | None = None) -> LimitsReport:
+    """``check_limits`` of the loaded trajectory (with the vehicle when rotors are checked)."""
+    if not limits.rotor_thrust:
+        return check_limits(loaded.trajectory, limits)
+    return check_limits(loaded.trajectory, limits, _vehicle_of(loaded, limits, fmt))
 
 
 def limits_for(loaded: LoadedTrajectory, flag: Limits | None, fmt: str | None = None):
@@ -154,7 +183,7 @@ def cmd_check(args, out) -> int:
         raise InvalidInputError(f"check {args.input}: {source}")
     summary = {"input": str(args.input), "input_kind": loaded.kind, "limits_from": source,
                "pieces": loaded.trajectory.num_segments, "duration_s": loaded.trajectory.duration,
-               "limits": limits_summary(loaded.trajectory, limits)}  # fmt: skip
+               "limits": limits_summary(loaded.trajectory, limits, check_for(loaded, limits))}  # fmt: skip
     traj = loaded.trajectory
     lines = [f"{args.input} ({loaded.kind}, {traj.num_segments} pieces, {traj.duration:.4f} s), "
              f"limits from {source}", *limits_lines(summary["limits"], table=True)]  # fmt: skip
@@ -172,7 +201,7 @@ def guard_export(loaded: LoadedTrajectory, flag: Limits | None, fmt: str, allow:
     limits, source = limits_for(loaded, flag, fmt)
     if limits is None:
         return {"checked": False, "reason": source}
-    report = check_limits(loaded.trajectory, limits)
+    report = check_for(loaded, limits, fmt)
     entry = {"checked": True, "limits_from": source, **limits_summary(loaded.trajectory, limits, report)}
     if report.ok or allow:
         return entry

@@ -51,6 +51,7 @@ from ._cli_files import (
     output_size,
 )
 from ._cli_limits import (
+    check_for,
     cmd_check,
     guard_export,
     guard_line,
@@ -184,7 +185,8 @@ def _cmd_plan(args, out: _Output) -> int:
     summary = _trajectory_summary(planned.trajectory, planned, hoops,
                                   mission_vehicle_radius(mission))  # fmt: skip
     if limits is not None:
-        summary["limits"] = limits_summary(planned.trajectory, limits)
+        loaded = LoadedTrajectory(planned.trajectory, "mission", mission, planned)
+        summary["limits"] = limits_summary(planned.trajectory, limits, check_for(loaded, limits))
     meta = {"mission": mission.name, "source": str(args.mission), "order": mission.order,
             "yaw_policy": mission.yaw_policy, "timing": planned.timing,
             "cost": planned.cost, "node_times": planned.times.tolist()}  # fmt: skip

@@ -360,7 +360,13 @@ class Parser:
             return LimitsSpec(preset=value)
         d = self.mapping(value, "limits", allowed=("preset", *LIMIT_KEYS))
         preset = self.text(d.pop("preset", None), "limits.preset")
-        return LimitsSpec(preset=preset, params=freeze(self.named_values(d, "limits")))
+        rotors = d.pop("rotor_thrust", None)
+        params = self.named_values(d, "limits")
+        if rotors is not None:
+            if not isinstance(rotors, bool):
+                self.fail("limits.rotor_thrust", f"expected true or false, got {rotors!r}")
+            params["rotor_thrust"] = rotors
+        return LimitsSpec(preset=preset, params=freeze(params))
 
     def controller(self, value):
         from .mission import ControllerSpec

@@ -31,7 +31,8 @@ A mission is YAML (or the same structure in JSON)::
       preset: crazyflie        #   a preset and/or bounds (SI units, see quadtraj.Limits):
       max_speed: 2.0           #   max_speed, max_acceleration, max_jerk, velocity_box,
       max_tilt: 0.5            #   acceleration_box, jerk_box, max_tilt (rad), thrust_range
-                               #   (m/s^2), max_body_rate, max_yaw_rate (rad/s), gravity
+                               #   (m/s^2), max_body_rate, max_yaw_rate (rad/s), gravity,
+                               #   rotor_thrust (true: each rotor within the vehicle's range)
 
 Derivatives are named ``velocity``, ``acceleration``, ``jerk`` or given by their order
 ``1 .. r-1`` (the higher ones are set by optimality); their vectors have one number per
@@ -152,7 +153,8 @@ class VehicleSpec:
 
 #: The bounds a mission's ``limits`` block may give (the fields of :class:`quadtraj.Limits`).
 LIMIT_KEYS = ("max_speed", "max_acceleration", "max_jerk", "velocity_box", "acceleration_box",
-              "jerk_box", "max_tilt", "thrust_range", "max_body_rate", "max_yaw_rate", "gravity")
+              "jerk_box", "max_tilt", "thrust_range", "max_body_rate", "max_yaw_rate", "gravity",
+              "rotor_thrust")
 
 
 @dataclass(frozen=True)
