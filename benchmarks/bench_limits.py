@@ -8,7 +8,9 @@ Rows:
 
 1. ``check_limits`` on a 1000-piece minimum-snap trajectory (random 3-D walk with yaw),
    all ten limits, next to the sampled check a user would write instead (10^5 points,
-   the flatness map for tilt, thrust and body rate), which can miss narrow peaks.
+   the flatness map for tilt, thrust and body rate), which can miss narrow peaks; and
+   the certified per-rotor thrust check (100 and 1000 pieces, Crazyflie) next to
+   sampling the rotor forces.
 2. ``scale_to_limits`` on 100 pieces with the Crazyflie limits (gravity-dependent root
    find) and with speed/acceleration only (closed form).
 3. Minimum-time allocation (``allocate_times_under_limits``) on the paper's hoop course
@@ -41,6 +43,7 @@ import time
 import numpy as np
 
 from quadtraj import (
+    CRAZYFLIE_2,
     CRAZYFLIE_2_LIMITS,
     PAPER_VEHICLE,
     Limits,
@@ -118,6 +121,32 @@ def _loosened(limits, report, field):
     if field == "thrust_range":
         return (0.9 * report["thrust"].trough, 1.1 * peak)
     return min(1.1 * peak, 3.14) if field == "max_tilt" else 1.1 * peak
+
+
+def bench_rotors(repeat: int) -> list[dict]:
+    """The certified per-rotor check against sampling the rotor forces (flatness map)."""
+    rows = []
+    for m in (100, 1000):
+        traj = _walk(m)
+        limits = Limits(rotor_thrust=True)
+        t_ours, report = _median(lambda traj=traj, limits=limits: check_limits(traj, limits, CRAZYFLIE_2),
+                                 max(1, repeat // 2))
+        c = report["rotor_thrust"]
+
+        def sampled(traj=traj):
+            t = np.linspace(traj.start_time, traj.end_time, 100_000)
+            flat = FlatOutputs(t, traj(t)[:, :3], traj(t, 1)[:, :3], traj(t, 2)[:, :3],
+                               traj(t, 3)[:, :3], traj(t, 4)[:, :3], traj(t)[:, 3],
+                               traj(t, 1)[:, 3], traj(t, 2)[:, 3])  # fmt: skip
+            return flat_to_state(flat, CRAZYFLIE_2).rotor_forces.max()
+
+        t_samp, peak_s = _median(sampled, max(1, repeat // 3))
+        rows.append({"case": f"check_limits rotor_thrust (certified), {m} pieces, Crazyflie",
+                     "ours_ms": 1e3 * t_ours, "peer": "10^5-point sampling of the rotor forces",
+                     "peer_ms": 1e3 * t_samp,
+                     "note": f"peak - sampled {c.peak - peak_s:.1e} N, certified bound - peak "
+                             f"{c.peak_bound - c.peak:.1e} N"})  # fmt: skip
+    return rows
 
 
 def bench_scale(repeat: int) -> list[dict]:
@@ -231,7 +260,8 @@ def main() -> None:
     args = ap.parse_args()
     check_limits(_walk(5), ALL)  # warm imports (scipy.optimize) outside the timed region
     scale_to_limits(_walk(5), CRAZYFLIE_2_LIMITS)
-    rows = bench_check(args.repeat) + bench_scale(args.repeat) + bench_min_time(args.repeat)
+    rows = bench_check(args.repeat) + bench_rotors(args.repeat) + bench_scale(args.repeat)
+    rows += bench_min_time(args.repeat)
     rows += bench_corridors(args.repeat) + bench_ruckig()
     print(f"{'case':<64} {'ours':>10} {'peer':>10}  peer / note")
     for r in rows:
