@@ -72,3 +72,20 @@ def test_limits_refuse_a_total_and_bad_input():
         allocate_times_under_limits(PAPER_WAYPOINTS, Limits())
     with pytest.raises(InvalidInputError, match="`time_weight`"):
         allocate_times_under_limits(PAPER_WAYPOINTS, Limits(max_speed=1.0), time_weight=-1.0)
+
+
+@pytest.mark.parametrize("limits", [CRAZYFLIE_2_LIMITS, Limits(velocity_box=(1, 1, 1), acceleration_box=(5, 5, 5))])
+def test_envelope_jacobian_equals_differences_of_re_solved_extremes(limits):
+    from quadtraj.planning.min_time import _Problem
+
+    prob = _Problem(np.asarray(PAPER_WAYPOINTS, float), "snap",
+                    {"start": "rest", "end": "rest", "derivatives": None}, limits, None, 0.0)  # fmt: skip
+    t = np.array([0.9, 0.7, 1.1])
+    jac = prob.jacobian(t)
+    _, c0 = prob.at(t)
+    h = 1e-6  # central differences of the exact extremes, each re-solved (roots and all)
+    ref = np.column_stack([(prob.at(t * np.exp(h * e))[1] - prob.at(t * np.exp(-h * e))[1]) / (2 * h)
+                           for e in np.eye(3)])  # fmt: skip
+    assert np.abs(ref).max() > 0.1
+    np.testing.assert_allclose(jac, ref, atol=2e-6 * np.abs(ref).max())
+    assert c0.shape[0] == jac.shape[0]
