@@ -116,3 +116,20 @@ def test_scale_refuses_what_no_stretch_can_meet():
     line = PiecewisePolynomial([0.0, 1.0], np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]]))
     with pytest.raises(InvalidInputError, match="any speed-up"):
         scale_to_limits(line, Limits(max_tilt=0.5))
+
+
+@pytest.mark.parametrize("limits", [CRAZYFLIE_2_LIMITS.replace(max_speed=2.0),
+                                    Limits(max_speed=2.0, jerk_box=(30, 30, 20), max_yaw_rate=1.0),
+                                    CRAZYFLIE_2_LIMITS.replace(max_tilt=0.3, max_speed=9.0)])  # fmt: skip
+def test_scale_report_is_the_check_of_the_stretched_trajectory(limits):
+    rng = np.random.default_rng(11)
+    w = np.column_stack([np.cumsum(rng.normal(size=(9, 3)), axis=0), rng.uniform(-1, 1, 9)])
+    res = scale_to_limits(plan(w, np.arange(9) * 0.8).trajectory, limits)
+    direct = check_limits(res.trajectory, limits)
+    assert res.report.ok and direct.ok and list(res.report.checks) == list(direct.checks)
+    for name, c in direct.checks.items():
+        r = res.report[name]
+        assert r.peak == pytest.approx(c.peak, rel=1e-12) and r.limit == c.limit
+        assert r.margin == pytest.approx(c.margin, rel=1e-9, abs=1e-12 * c.limit)
+        assert r.violations.shape == (0, 2)
+        assert r.peak_time == pytest.approx(c.peak_time, abs=1e-9 * res.trajectory.duration)

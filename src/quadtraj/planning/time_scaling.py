@@ -24,12 +24,23 @@ smallest one within the bracket that doubling found.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+
+import numpy as np
 
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle.params import VehicleParams
-from .limit_check import LimitsReport, check_limits, limit_kinds, resolve_limits, run_check
+from .limit_check import (
+    RELATIVE_TOLERANCE,
+    LimitCheck,
+    LimitsReport,
+    check_limits,
+    limit_kinds,
+    resolve_limits,
+    run_check,
+)
 from .limit_polynomials import PieceTables
 from .limits import Limits
 
@@ -55,7 +66,10 @@ class ScaledTrajectory:
     trajectory : PiecewisePolynomial
         The stretched trajectory.
     report : LimitsReport
-        :func:`check_limits` of the stretched trajectory (``report.ok`` is true).
+        The exact check of the stretched trajectory (``report.ok`` is true): the
+        gravity-dependent limits as checked at the factor by the search, the homogeneous
+        ones from their unstretched peaks (divided by ``factor**n``); :func:`check_limits`
+        of the stretched trajectory when either would not hold.
     binding : str
         The limit that sets the factor.
     evaluations : int
@@ -69,15 +83,32 @@ class ScaledTrajectory:
     evaluations: int
 
 
-def _homogeneous(tables: PieceTables, limits: Limits) -> tuple[float, str]:
-    """The closed-form smallest stretch of the homogeneous limits and which one sets it."""
-    best, name = 0.0, ""
+def _homogeneous(tables: PieceTables, limits: Limits) -> tuple[float, str, dict]:
+    """The closed-form smallest stretch of the homogeneous limits, which one sets it, and
+    their checks of the unstretched trajectory."""
+    best, name, checks = 0.0, "", {}
     for kind in limit_kinds(limits, [n for n in limits.names if n in _ORDERS]):
-        peak = run_check(kind, tables, intervals=False).peak
+        checks[kind.name] = run_check(kind, tables, intervals=False)
+        peak = checks[kind.name].peak
         k = (peak / kind.bound) ** (1.0 / _ORDERS[kind.name]) if peak > 0 else 0.0
         if k > best:
             best, name = k, kind.name
-    return best, name
+    return best, name, checks
+
+
+def _stretched(check: LimitCheck, k: float, t0: float) -> LimitCheck | None:
+    """A homogeneous limit's check of the trajectory stretched by ``k``, from the
+    unstretched one: derivative ``n`` divides by ``k**n`` and time ``t - t0`` multiplies by
+    ``k``. None when the stretched peak would violate (its intervals are not known)."""
+    peak = check.peak / k ** _ORDERS[check.name]
+    if peak - check.limit > RELATIVE_TOLERANCE * check.limit:
+        return None
+    return replace(check, peak=peak, peak_time=t0 + (check.peak_time - t0) * k,
+                   margin=check.limit - peak, violations=_NO_INTERVALS)  # fmt: skip
+
+
+_NO_INTERVALS = np.zeros((0, 2))
+_NO_INTERVALS.flags.writeable = False
 
 
 class _Margin:
@@ -93,11 +124,25 @@ class _Margin:
         self.count += 1
         scaled = self.tables.scaled(k)
         worst = math.inf
+        self.checks = {}
         for kind in self.kinds:
-            c = run_check(kind, scaled, intervals=False)
+            c = self.checks[kind.name] = run_check(kind, scaled, intervals=False)
             if c.margin / kind.bound < worst:
                 worst, self.worst = c.margin / kind.bound, kind.name
+        self.last = k
         return worst
+
+    def report_at(self, k: float, homogeneous: dict, t0: float, names) -> LimitsReport | None:
+        """The full report of the stretch ``k`` from the checks already made, when every
+        limit holds there (then no violation interval is needed); else None."""
+        if self.kinds and (self.last != k or any(not c.ok for c in self.checks.values())):
+            return None
+        checks = dict(self.checks) if self.kinds else {}
+        for name, c in homogeneous.items():
+            checks[name] = _stretched(c, k, t0)
+            if checks[name] is None:
+                return None
+        return LimitsReport(MappingProxyType({n: checks[n] for n in names}), True)
 
 
 def _bracket(margin: _Margin, k_h: float) -> tuple[float, float]:
@@ -174,7 +219,7 @@ def scale_to_limits(
             "no time stretch meets it"
         )
     tables = PieceTables.from_trajectory(traj, g)
-    k_h, binding = _homogeneous(tables, limits)
+    k_h, binding, homogeneous = _homogeneous(tables, limits)
     margin = _Margin(tables, limits)
     k = k_h
     if margin.kinds:
@@ -185,7 +230,9 @@ def scale_to_limits(
     if k <= 0:
         raise InvalidInputError("the limits bound no derivative of this trajectory: no stretch is needed")
     scaled = traj.scale_time(k)
-    report = check_limits(scaled, limits)
+    report = margin.report_at(k, homogeneous, traj.start_time, limits.names)
+    if report is None:  # a limit not known to hold at k: the full check decides
+        report = check_limits(scaled, limits)
     for _ in range(8):  # rounding: step to the first factor the exact check accepts
         if report.ok:
             break
