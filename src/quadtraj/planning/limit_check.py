@@ -193,10 +193,9 @@ def _roots(p: np.ndarray) -> np.ndarray:
     out = np.full((p.shape[0], max(n - 1, 1)), np.nan)
     if n < 2 or p.shape[0] == 0:
         return out
-    b = p @ bernstein_matrix(n).T
-    size = np.abs(b).max(axis=1, keepdims=True)
-    margin = ROOT_FREE_MARGIN * size
-    free = np.all(b > margin, axis=1) | np.all(b < -margin, axis=1)
+    b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
+    margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
+    free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
     rows = np.nonzero(~free)[0]
     if rows.size:
         out[rows] = real_roots_unit_interval(p[rows])

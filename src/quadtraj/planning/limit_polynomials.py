@@ -113,8 +113,8 @@ def bernstein_range(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     The smallest and largest Bernstein coefficients bound a polynomial on the unit
     interval (the convex-hull property): ``b_k = sum_{j <= k} C(k, j) / C(n, j) a_j``.
     """
-    b = a @ bernstein_matrix(a.shape[1]).T
-    return b.min(axis=1), b.max(axis=1)
+    b = bernstein_matrix(a.shape[1]) @ a.T  # (n, M): reduced along its long rows (fast)
+    return b.min(axis=0), b.max(axis=0)
 
 
 def bernstein_matrix(n: int) -> np.ndarray:
@@ -328,25 +328,38 @@ class LimitKind:
 
 def _largest_sq(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Upper bound (M,) of ``|x|^2`` over the boxes ``lo <= x <= hi`` (M, A)."""
-    return np.maximum(lo * lo, hi * hi).sum(axis=1)
+    return _sum_last(np.maximum(lo * lo, hi * hi))
 
 
 def _smallest_sq(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Lower bound (M,) of ``|x|^2`` over the boxes: per axis 0 if the range holds 0."""
     gap = np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-    return (gap * gap).sum(axis=1)
+    return _sum_last(gap * gap)
+
+
+def _sum_last(x: np.ndarray) -> np.ndarray:
+    """Sum over a short last axis (numpy's own reduction is slow along it)."""
+    out = x[..., 0].copy()
+    for d in range(1, x.shape[-1]):
+        out += x[..., d]
+    return out
+
+
+def _norm_last(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (of 1 to 3 components)."""
+    return np.sqrt(_sum_last(x * x))
 
 
 def _thrust_vanishes(t: np.ndarray, gravity: float) -> np.ndarray:
     """Where the thrust vector is below 1e-9 g: the attitude is undefined (free fall)."""
-    return np.sum(t * t, axis=-1) < (1e-9 * gravity) ** 2
+    return _sum_last(t * t) < (1e-9 * gravity) ** 2
 
 
 class _Norm(LimitKind):
     """``|r^(k)|`` with ``k = param``."""
 
     def measure(self, tables, s):
-        return np.linalg.norm(tables.values(self.param, s), axis=-1)
+        return _norm_last(tables.values(self.param, s))
 
     def _square(self, tables):
         x = tables.derivative(self.param)
@@ -371,7 +384,10 @@ class _Box(LimitKind):
     def measure(self, tables, s):
         k, box = self.param
         v = tables.values(k, s)
-        return np.max(np.abs(v) / np.asarray(box)[: v.shape[-1]], axis=-1)
+        out = np.abs(v[..., 0]) / box[0]
+        for d in range(1, v.shape[-1]):
+            out = np.maximum(out, np.abs(v[..., d]) / box[d])
+        return out
 
     def critical(self, tables):
         x = tables.derivative(self.param[0])
@@ -397,7 +413,7 @@ class _Thrust(LimitKind):
     unit = "m/s^2"
 
     def measure(self, tables, s):
-        return np.linalg.norm(tables.thrust_values(s), axis=-1)
+        return _norm_last(tables.thrust_values(s))
 
     def critical(self, tables):
         return [poly_derivative(tables.product("P"))]
@@ -459,7 +475,7 @@ class _BodyRate(LimitKind):
         t = tables.thrust_values(s)
         j = tables.values(3, s)
         with np.errstate(divide="ignore", invalid="ignore"):
-            rate = np.linalg.norm(np.cross(t, j), axis=-1) / np.sum(t * t, axis=-1)
+            rate = _norm_last(np.cross(t, j)) / _sum_last(t * t)
         return np.where(_thrust_vanishes(t, tables.gravity), np.nan, rate)
 
     def critical(self, tables):

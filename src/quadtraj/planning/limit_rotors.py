@@ -93,6 +93,16 @@ def _forces(x, xp, vehicle: VehicleParams):
     return out
 
 
+def _max4(f: np.ndarray) -> np.ndarray:
+    """Largest of the rotors, (B, 4) -> (B,) (numpy's reduction along a short axis is slow)."""
+    return np.maximum(np.maximum(f[:, 0], f[:, 1]), np.maximum(f[:, 2], f[:, 3]))
+
+
+def _min4(f: np.ndarray) -> np.ndarray:
+    """Smallest of the rotors, (B, 4) -> (B,)."""
+    return np.minimum(np.minimum(f[:, 0], f[:, 1]), np.minimum(f[:, 2], f[:, 3]))
+
+
 def rotor_force_values(values: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
     """Rotor forces (N, 4), newtons, from the 12 flat inputs at N instants, shape (N, 12)."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -163,7 +173,7 @@ class _Search:
                 f"the rotor forces are undefined at t={t!r} s: the thrust r'' + g e3 vanishes or "
                 "points along the heading there"
             )
-        hi, lo = f.max(axis=1), f.min(axis=1)
+        hi, lo = _max4(f), _min4(f)
         if boxes.piece.size:
             i, j = int(np.argmax(hi)), int(np.argmin(lo))
             t = boxes.times(self.starts, self.durations, u)
@@ -182,7 +192,7 @@ class _Search:
                 grid = np.clip(s + w * np.linspace(-1.0, 1.0, 33), 0.0, 1.0)
                 x = (grid[:, None] ** np.arange(coef.shape[1])) @ coef[piece]
                 f = rotor_force_values(x, self.vehicle)
-                v = f.max(axis=1) if sign > 0 else f.min(axis=1)
+                v = _max4(f) if sign > 0 else _min4(f)
                 if not np.all(np.isfinite(v)):
                     break
                 k = int(np.argmax(sign * v))
@@ -196,13 +206,13 @@ class _Search:
     def step(self, boxes: _Boxes, last: bool) -> np.ndarray:
         """Classify the boxes; return which to keep (halve), recording the finished ones."""
         lo, hi = _enclosures(boxes.coef, self.vehicle)
-        ub, lb = hi.max(axis=1), lo.min(axis=1)
-        sure = (lo.max(axis=1) > self.fmax + self.tol) | (hi.min(axis=1) < self.fmin - self.tol)
+        ub, lb = _max4(hi), _min4(lo)
+        sure = (_max4(lo) > self.fmax + self.tol) | (_min4(hi) < self.fmin - self.tol)
         safe = (ub <= self.fmax + self.tol) & (lb >= self.fmin - self.tol)
         keep = (~safe & ~sure) | (ub > self.peak + self.gap) | (lb < self.trough - self.gap)
         if last:  # the smallest width: the forces at the ends and the middle decide
             ends = [self.see(boxes, u) for u in (0.0, 0.5, 1.0)]
-            excess = np.max([np.maximum(f.max(1) - self.fmax, self.fmin - f.min(1)) for f in ends], axis=0)
+            excess = np.max([np.maximum(_max4(f) - self.fmax, self.fmin - _min4(f)) for f in ends], axis=0)
             self._finish(boxes, np.ones(ub.size, bool), ub, lb, sure | (keep & (excess > self.tol)))
             return np.zeros(ub.size, bool)
         self._finish(boxes, ~keep, ub, lb, sure & ~keep)
