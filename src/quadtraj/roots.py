@@ -32,11 +32,13 @@ def real_roots_unit_interval(c: np.ndarray) -> np.ndarray:
     out = np.full((n, max(m, 1)), np.nan)
     if m < 1 or n == 0:
         return out
-    mag = np.abs(c)
-    scale = mag.max(axis=1)
-    significant = mag > 1e-12 * scale[:, None]
+    mag = np.ascontiguousarray(np.abs(c).T)  # (m + 1, N): reduced along its long rows (fast)
+    scale = mag.max(axis=0)
+    significant = mag > 1e-12 * scale
     # effective degree: index of the highest significant coefficient (-1: zero polynomial)
-    eff = np.where(significant.any(axis=1), width - 1 - np.argmax(significant[:, ::-1], axis=1), -1)
+    eff = np.full(n, -1)
+    for j in range(width):
+        eff[significant[j]] = j
     for d in range(1, m + 1):
         rows = np.nonzero(eff == d)[0]
         if rows.size == 0:
