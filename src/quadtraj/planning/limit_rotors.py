@@ -43,8 +43,8 @@ __all__ = ["MIN_WIDTH", "PEAK_GAP", "ROTOR_TOLERANCE", "check_rotor_thrust",
 
 #: Excess over ``f_max`` (or below ``f_min``), relative to ``f_max``, still counted as met.
 ROTOR_TOLERANCE = 1e-9
-#: The certified bound on the largest (smallest) force is within this of ``f_max`` times
-#: it of the reported peak (trough).
+#: The certified bounds on the largest and smallest force lie within this times ``f_max``
+#: of the reported peak and trough.
 PEAK_GAP = 1e-5
 #: Smallest sub-interval, as a fraction of its piece (2**-32).
 MIN_WIDTH = 2.0**-32
