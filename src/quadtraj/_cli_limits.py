@@ -116,7 +116,7 @@ def limits_for(loaded: LoadedTrajectory, flag: Limits | None, fmt: str | None = 
         if block is not None:
             return block, "the mission's limits block"
         vehicle = mission_vehicle(loaded.mission)
-        return Limits.from_vehicle(vehicle), f"the rotors of the mission's vehicle ({vehicle.name})"
+        return Limits.from_vehicle(vehicle), "the rotors of the mission's vehicle"
     if fmt in CRAZYFLIE_FORMATS:
         return LIMIT_PRESETS["crazyflie"], f"the Crazyflie preset (format {fmt})"
     return None, "no vehicle is known for a trajectory file; give --limits PRESET|FILE"
@@ -207,13 +207,14 @@ def guard_export(loaded: LoadedTrajectory, flag: Limits | None, fmt: str, allow:
         return entry
     c = report[report.violated[0]]
     low = c.lower_limit == c.lower_limit and c.trough - c.lower_limit < c.limit - c.peak
-    value, bound, t = ((c.trough, f">= {c.lower_limit:.6g}", c.trough_time) if low
-                       else (c.peak, f"<= {c.limit:.6g}", c.peak_time))  # fmt: skip
-    others = f" (also violated: {', '.join(report.violated[1:])})" if len(report.violated) > 1 else ""
+    unit = c.unit or "x box"
+    value, bound, t = ((c.trough, f">= {c.lower_limit:.6g} {unit}", c.trough_time) if low
+                       else (c.peak, f"<= {c.limit:.6g} {unit}", c.peak_time))  # fmt: skip
+    others = f"; also violated: {', '.join(report.violated[1:])}" if len(report.violated) > 1 else ""
     raise LimitsRefused(
-        f"refused: the trajectory violates {limits.name or 'the limits'} (from {source}): "
-        f"{c.name} reaches {value:.6g} {c.unit or 'x box'} at t={t:.4f} s, bound {bound}{others}; "
-        "pass --allow-violations to write it anyway"
+        f"refused: {c.name} reaches {value:.6g} {unit} at t={t:.4f} s, bound {bound} "
+        f"({limits.name or 'limits'}, from {source}){others}; pass --allow-violations to "
+        "write it anyway"
     )
 
 
