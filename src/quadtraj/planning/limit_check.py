@@ -9,7 +9,13 @@ rate are all polynomial or algebraic in the trajectory's polynomials, so every c
 exact up to the accuracy of polynomial roots (companion-matrix eigenvalues in
 normalised time, then two Newton steps on the crossing roots); the peaks are values of
 the quantity itself at the candidate times, so a root error ``e`` changes a peak by
-``O(e^2)`` only.
+``O(e^2)`` only. The per-rotor thrust (``Limits.rotor_thrust``) is the exception: the yaw
+enters it through its sine and cosine, and it is checked by a certified branch and bound
+instead (:mod:`quadtraj.planning.limit_rotors`).
+
+Polynomials whose Bernstein coefficients on ``[0, 1]`` all share one sign have no root
+there and skip the eigenvalue solve; pieces are ruled out by cheap per-axis bounds first,
+then by the products' Bernstein bounds.
 
 A bound counts as violated where the quantity exceeds it by more than
 :data:`RELATIVE_TOLERANCE` times the bound (rounding); the violation intervals are the
