@@ -507,7 +507,8 @@ def _parser() -> argparse.ArgumentParser:
                         help="stretch the planned trajectory uniformly to the smallest factor "
                              "that meets the limits")  # fmt: skip
     timing.add_argument("--min-time", action="store_true",
-                        help="re-time the segments for the minimum total time within the limits")
+                        help="re-time the segments for the minimum total time within the limits "
+                             "(the mission's per-segment bounds kept, its total duration not)")
     s.set_defaults(run=_cmd_plan)
     s = sub.add_parser("check", **kw, help="check a mission or trajectory against limits, exactly")
     s.add_argument("input", help="mission file, or a trajectory file (any readable format)")
