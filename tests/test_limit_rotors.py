@@ -59,7 +59,7 @@ def test_interval_arithmetic_encloses_every_point():
     lo = rng.normal(size=(500, 12)) + np.r_[0, 0, 9.81, np.zeros(9)]
     width = rng.uniform(0, 0.3, size=(500, 12)) * rng.uniform(0, 1, size=(500, 1)) ** 3
     width[:, 9] *= 30.0  # yaw boxes up to several radians wide, across cos/sin extremes
-    box = [Interval(lo[:, i], lo[:, i] + width[:, i]) for i in range(12)]
+    box = [Interval.of(lo[:, i], lo[:, i] + width[:, i]) for i in range(12)]
     with np.errstate(all="ignore"):
         enc = lr._forces(box, INTERVAL, CRAZYFLIE_2)
     for _ in range(20):
@@ -68,7 +68,7 @@ def test_interval_arithmetic_encloses_every_point():
         for r in range(4):
             assert np.all((enc[r].lo <= f[:, r]) & (f[:, r] <= enc[r].hi))
     # the enclosures shrink with the boxes (first order): tight on small boxes
-    small = [Interval(lo[:, i], lo[:, i] + 1e-9) for i in range(12)]
+    small = [Interval.of(lo[:, i], lo[:, i] + 1e-9) for i in range(12)]
     with np.errstate(all="ignore"):
         tight = lr._forces(small, INTERVAL, CRAZYFLIE_2)
     assert np.median(tight[0].hi - tight[0].lo) < 1e-6

@@ -114,7 +114,7 @@ def _enclosures(coef: np.ndarray, vehicle: VehicleParams) -> tuple[np.ndarray, n
     """Lower and upper bounds (B, 4) of every rotor force on each box."""
     b = np.matmul(bernstein_matrix(coef.shape[1]), coef)
     lo, hi = b.min(axis=1), b.max(axis=1)
-    box = [Interval(lo[:, i], hi[:, i]) for i in range(_INPUTS)]
+    box = [Interval.of(lo[:, i], hi[:, i]) for i in range(_INPUTS)]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         f = _forces(box, INTERVAL, vehicle)
     return np.stack([v.lo for v in f], -1), np.stack([v.hi for v in f], -1)
