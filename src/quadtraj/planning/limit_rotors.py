@@ -268,8 +268,8 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams):
                    np.full(m * START_PARTS, 1.0 / START_PARTS),
                    np.einsum("pjk,mkc->mpjc", split_matrices(coef.shape[1], START_PARTS), coef
                              ).reshape(-1, *coef.shape[1:]))  # fmt: skip
+    search.see(boxes, 0.0)  # afterwards every box starts at a point already seen
     while boxes.piece.size:
-        search.see(boxes, 0.0)
         search.see(boxes, 0.5)
         last = boxes.width[0] <= MIN_WIDTH
         keep = search.step(boxes, last)
