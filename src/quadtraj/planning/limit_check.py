@@ -9,7 +9,13 @@ rate are all polynomial or algebraic in the trajectory's polynomials, so every c
 exact up to the accuracy of polynomial roots (companion-matrix eigenvalues in
 normalised time, then two Newton steps on the crossing roots); the peaks are values of
 the quantity itself at the candidate times, so a root error ``e`` changes a peak by
-``O(e^2)`` only.
+``O(e^2)`` only. The per-rotor thrust (``Limits.rotor_thrust``) is the exception: the yaw
+enters it through its sine and cosine, and it is checked by a certified branch and bound
+instead (:mod:`quadtraj.planning.limit_rotors`).
+
+Polynomials whose Bernstein coefficients on ``[0, 1]`` all share one sign have no root
+there and skip the eigenvalue solve; pieces are ruled out by cheap per-axis bounds first,
+then by the products' Bernstein bounds.
 
 A bound counts as violated where the quantity exceeds it by more than
 :data:`RELATIVE_TOLERANCE` times the bound (rounding); the violation intervals are the
@@ -29,7 +35,7 @@ from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
 from ..vehicle.params import VehicleParams
-from .limit_polynomials import KINDS, LimitKind, PieceTables
+from .limit_polynomials import KINDS, LimitKind, PieceTables, bernstein_matrix
 from .limits import Limits
 
 __all__ = [
@@ -69,7 +75,12 @@ class LimitCheck:
     violations : ndarray, shape (K, 2)
         Start and end times (s) of the maximal intervals where the bound is violated.
     lower_limit, trough, trough_time : float
-        Thrust only: the lower bound, the smallest value and when; NaN otherwise.
+        Thrust and rotor thrust only: the lower bound, the smallest value and when; NaN
+        otherwise.
+    peak_bound : float
+        Rotor thrust only (a certified, not exact, check: see
+        :mod:`quadtraj.planning.limit_rotors`): an upper bound on the true largest value;
+        NaN for the exact checks, whose ``peak`` is the true largest value.
     """
 
     name: str
@@ -82,6 +93,7 @@ class LimitCheck:
     lower_limit: float = float("nan")
     trough: float = float("nan")
     trough_time: float = float("nan")
+    peak_bound: float = float("nan")
 
     @property
     def ok(self) -> bool:
@@ -123,6 +135,8 @@ def limit_kinds(limits: Limits, names=None) -> list[LimitKind]:
     """The checks that ``limits`` asks for (optionally only ``names``), as LimitKinds."""
     out = []
     for name in limits.names if names is None else names:
+        if name not in KINDS:  # rotor_thrust: not polynomial (limit_rotors)
+            continue
         cls, k = KINDS[name]
         if name in ("speed", "acceleration", "jerk"):
             bound = getattr(limits, f"max_{name}")
@@ -156,7 +170,11 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
             )
         if limits.thrust_range is None:
             limits = limits.replace(thrust_range=Limits.from_vehicle(vehicle).thrust_range)
-    needs_3d = {"tilt", "thrust", "body_rate"} & set(limits.names)
+    if limits.rotor_thrust and vehicle is None:
+        raise InvalidInputError(
+            "`limits.rotor_thrust` is set: pass the `vehicle` whose rotors are checked"
+        )
+    needs_3d = {"tilt", "thrust", "body_rate", "rotor_thrust"} & set(limits.names)
     if needs_3d and traj.dimension < 3:
         raise InvalidInputError(
             f"the {sorted(needs_3d)} limits need x, y, z axes; the trajectory has {traj.dimension}"
@@ -164,10 +182,36 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
     return limits, g
 
 
+#: Bernstein coefficients all of one sign and at least this fraction of the largest in
+#: size: the polynomial has no root in [0, 1] (nor within rounding of it), so its
+#: eigenvalues are not computed.
+ROOT_FREE_MARGIN = 1e-9
+
+
+def _roots(p: np.ndarray) -> np.ndarray:
+    """:func:`real_roots_unit_interval` of the rows that may have a root in [0, 1].
+
+    A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
+    :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
+    so it has no root there: its row stays NaN without an eigenvalue solve.
+    """
+    n = p.shape[1]
+    out = np.full((p.shape[0], max(n - 1, 1)), np.nan)
+    if n < 2 or p.shape[0] == 0:
+        return out
+    b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
+    margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
+    free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
+    rows = np.nonzero(~free)[0]
+    if rows.size:
+        out[rows] = real_roots_unit_interval(p[rows])
+    return out
+
+
 def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
     """``s`` in {0, 1, roots of each polynomial in [0, 1]}, NaN-padded, shape (M, C)."""
     cols = [np.zeros((m, 1)), np.ones((m, 1))]
-    cols += [real_roots_unit_interval(p) for p in polys]
+    cols += [_roots(p) for p in polys]
     return np.concatenate(cols, axis=1)
 
 
@@ -215,7 +259,7 @@ def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> np.ndarray:
     sub = tables.take(pieces)
     roots = []
     for p in kind.crossing(sub):
-        raw = real_roots_unit_interval(p)
+        raw = _roots(p)
         roots.append(np.where(np.isnan(raw), np.nan, _polish(p, np.nan_to_num(raw, nan=0.5))))
     r = len(pieces)
     bounds = np.concatenate([np.zeros((r, 1)), np.ones((r, 1)), *roots], axis=1)
@@ -284,10 +328,20 @@ def _pieces_to_solve(kind, tables, high: float, low: float, peak_only: bool) -> 
     ``peak_only`` only the peak (and trough) matter.
     """
     tol = RELATIVE_TOLERANCE * kind.bound
-    need = kind.upper_bound(tables) > (high if peak_only else min(high, kind.bound + tol))
-    if kind.lower is not None:
-        need |= kind.lower_bound(tables) < (low if peak_only else max(low, kind.lower - tol))
-    return np.nonzero(need)[0]
+    top = high if peak_only else min(high, kind.bound + tol)
+    bottom = None if kind.lower is None else (low if peak_only else max(low, kind.lower - tol))
+    index = np.arange(tables.num_pieces)
+    crude = kind.crude_bounds(tables)
+    if crude is not None:  # first the cheap per-axis bounds, then the products on the rest
+        need = crude[0] > top
+        if bottom is not None:
+            need |= crude[1] < bottom
+        index = index[need]
+        tables = tables.take(index)
+    need = kind.upper_bound(tables) > top
+    if bottom is not None:
+        need |= kind.lower_bound(tables) < bottom
+    return index[need]
 
 
 #: Rounds of cutting the remaining pieces in SPLIT_PARTS before solving for roots.
@@ -303,12 +357,29 @@ def _end_values(kind, tables):
     return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
 
 
+def _violating(kind: LimitKind, tables: PieceTables) -> np.ndarray:
+    """Pieces whose value at an end or the middle violates the limit, (M,) bool."""
+    s = np.tile([0.0, 0.5, 1.0], (tables.num_pieces, 1))
+    values = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
+    return (_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1)
+
+
 def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
-    """The sub-pieces left to solve, and every (value, time) evaluated on the way."""
+    """The sub-pieces left to solve, and every (value, time) evaluated on the way.
+
+    With violation intervals wanted, a piece already seen to violate is solved whole:
+    cutting it would only multiply the crossing roots to find.
+    """
     values, times = _end_values(kind, tables)
     seen_v, seen_t = [values], [times]
     sub = tables.take(_pieces_to_solve(kind, tables, values.max(), values.min(), peak_only))
+    whole = []
     for _ in range(REFINE_ROUNDS):
+        if not peak_only and sub.num_pieces:
+            bad = _violating(kind, sub)
+            if bad.any():
+                whole.append(sub.take(np.nonzero(bad)[0]))
+                sub = sub.take(np.nonzero(~bad)[0])
         if sub.num_pieces < REFINE_MIN_PIECES:
             break
         sub = sub.split(SPLIT_PARTS)
@@ -318,6 +389,8 @@ def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
         high = max(float(v.max()) for v in seen_v)
         low = min(float(v.min()) for v in seen_v)
         sub = sub.take(_pieces_to_solve(kind, sub, high, low, peak_only))
+    if whole:
+        sub = PieceTables.concatenate([*whole, sub])
     return sub, seen_v, seen_t
 
 
@@ -360,12 +433,19 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
                       **extra)  # fmt: skip
 
 
-def segment_extremes(kind: LimitKind, tables: PieceTables) -> tuple[np.ndarray, np.ndarray]:
-    """Exact largest and smallest value of one limited quantity on every piece, (M,) each."""
+def segment_extremes(kind: LimitKind, tables: PieceTables, *, where: bool = False):
+    """Exact largest and smallest value of one limited quantity on every piece, (M,) each.
+
+    With ``where=True`` also the normalised times ``s`` (M,) each of both.
+    """
     s = _candidates(kind.critical(tables), tables.num_pieces)
     valid = ~np.isnan(s)
     values = _measure_checked(kind, tables, s, valid)
-    return np.where(valid, values, -np.inf).max(axis=1), np.where(valid, values, np.inf).min(axis=1)
+    top, low = np.where(valid, values, -np.inf), np.where(valid, values, np.inf)
+    i_hi, i_lo = np.argmax(top, axis=1), np.argmin(low, axis=1)
+    rows = np.arange(tables.num_pieces)
+    out = (top[rows, i_hi], low[rows, i_lo])
+    return (*out, s[rows, i_hi], s[rows, i_lo]) if where else out
 
 
 def limit_profiles(traj: PiecewisePolynomial, limits: Limits | None, vehicle=None, *,
@@ -406,7 +486,9 @@ def check_limits(
         The bounds. ``None`` takes :meth:`Limits.from_vehicle` of ``vehicle``.
     vehicle : VehicleParams, optional
         Supplies the gravity (it must equal ``limits.gravity``) and, when ``limits``
-        has no ``thrust_range``, the collective thrust range from its rotor forces.
+        has no ``thrust_range``, the collective thrust range from its rotor forces;
+        required with ``limits.rotor_thrust`` (every rotor's force within its range,
+        a certified check: :mod:`quadtraj.planning.limit_rotors`).
 
     Returns
     -------
@@ -432,4 +514,9 @@ def check_limits(
     limits, g = resolve_limits(traj, limits, vehicle)
     tables = PieceTables.from_trajectory(traj, g)
     checks = {kind.name: run_check(kind, tables) for kind in limit_kinds(limits)}
+    if limits.rotor_thrust:
+        from .limit_rotors import check_rotor_thrust
+
+        checks["rotor_thrust"] = check_rotor_thrust(traj, vehicle)
+        checks = {name: checks[name] for name in limits.names}
     return LimitsReport(MappingProxyType(checks), all(c.ok for c in checks.values()))
