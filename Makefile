@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= results
 
-.PHONY: demo test fuzz lint bench clean
+.PHONY: demo test fuzz lint bench docs clean
 
 $(BIN)/python:
 	@echo "creating the virtual environment $(VENV) and upgrading pip ..."
@@ -20,7 +20,7 @@ $(VENV)/.demo-installed: pyproject.toml | $(BIN)/python
 
 $(VENV)/.test-installed: pyproject.toml | $(BIN)/python
 	@echo "installing quadtraj and its test tools (pytest, hypothesis, clarabel, mpmath, cflib,"
-	@echo "rosbags, ruff) into $(VENV) (once; a minute or two) ..."
+	@echo "rosbags, ruff, mypy) into $(VENV) (once; a minute or two) ..."
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $@
 
@@ -36,6 +36,7 @@ demo: $(VENV)/.demo-installed
 
 test: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/mypy --config-file pyproject.toml
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2
 
 # the fuzz suite with many random (not derandomised) examples per property; minutes to hours
@@ -45,9 +46,19 @@ fuzz: $(VENV)/.test-installed
 
 lint: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/mypy --config-file pyproject.toml
+
+$(VENV)/.docs-installed: pyproject.toml | $(BIN)/python
+	@echo "installing quadtraj with Sphinx, numpydoc, the PyData theme and sphinx-gallery ..."
+	$(BIN)/python -m pip install -q -e '.[plot,docs]'
+	touch $@
+
+# the API reference and the examples gallery, warnings as errors, into docs/_build/html
+docs: $(VENV)/.docs-installed
+	MPLBACKEND=Agg $(BIN)/sphinx-build -W --keep-going -b html -q docs docs/_build/html
 
 bench: $(VENV)/.bench-installed
 	$(BIN)/python benchmarks/bench_plan.py --threads 1
 
 clean:
-	rm -rf $(VENV) $(OUT)
+	rm -rf $(VENV) $(OUT) docs/_build docs/generated docs/auto_examples docs/api.rst

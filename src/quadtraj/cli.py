@@ -35,6 +35,7 @@ import os
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 from ._cli_files import (
     UPLOAD_FORMATS,
@@ -110,7 +111,7 @@ def _vec(values, digits: int = 4) -> str:
 def _trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops,
                         vehicle_radius: float = 0.0) -> dict:
     axes = slice(0, min(3, traj.dimension))
-    out = {"duration_s": traj.duration, "pieces": traj.num_segments, "degree": traj.degree,
+    out: dict[str, Any] = {"duration_s": traj.duration, "pieces": traj.num_segments, "degree": traj.degree,
            "dimension": traj.dimension, "start_time_s": traj.start_time}  # fmt: skip
     if planned is not None:
         out.update(cost=planned.cost, residual=planned.residual, timing=planned.timing,
@@ -217,9 +218,9 @@ def _cmd_compare(args, out: _Output) -> int:
     loaded = load_any_trajectory(Path(args.mission), args)
     if loaded.mission is not None:
         mission, planned = loaded.mission, loaded.planned
-        times, name = planned.times, mission.name
+        times, name = planned.times, mission.name  # type: ignore[union-attr]  # a mission is planned
         result = compare_orders(
-            planned.waypoints, times, start=_thawed(mission.start), end=_thawed(mission.end),
+            planned.waypoints, times, start=_thawed(mission.start), end=_thawed(mission.end),  # type: ignore[union-attr]
             derivatives=_thawed(mission.derivatives) or None,
             axis_names=("x", "y", "z", "yaw")[: mission.dimension],
         )  # fmt: skip
@@ -496,7 +497,7 @@ def _parser() -> argparse.ArgumentParser:
     epilog = "exit codes:\n" + "\n".join(f"  {k}  {v}" for k, v in EXIT_CODES.items())
     p = _Parser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.",
                 epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
-    kw = {"parents": [common], "epilog": epilog,
+    kw: dict[str, Any] = {"parents": [common], "epilog": epilog,
           "formatter_class": argparse.RawDescriptionHelpFormatter}
     p.add_argument("--version", action="version", version=f"quadtraj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)

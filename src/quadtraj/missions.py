@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import re
 import warnings
+from typing import Any
 
 import numpy as np
 
@@ -114,11 +115,11 @@ def plan_mission(mission: Mission) -> PlannedMission:
         args = mission.allocation_arguments()
         if args["time_weight"] is None:  # the paper's K_tau
             args["time_weight"] = DEFAULT_TIME_WEIGHT
-        res = allocate_times(**args)
-        return PlannedMission(res.trajectory, res.times, res.energy, res.plan.residual,
-                              f"optimized ({res.status})", mission.waypoint_array)  # fmt: skip
+        alloc = allocate_times(**args)
+        return PlannedMission(alloc.trajectory, alloc.times, alloc.energy, alloc.plan.residual,
+                              f"optimized ({alloc.status})", mission.waypoint_array)  # fmt: skip
     if t.mode == "heuristic":
-        durations = constant_speed_durations(mission.positions, t.speed)
+        durations = constant_speed_durations(mission.positions, t.speed)  # type: ignore[arg-type]  # heuristic: speed given
         times = t.t0 + np.r_[0.0, np.cumsum(durations)]
         mission = dataclasses.replace(mission, timing=TimingSpec("fixed", times=tuple(times)))
     res = plan(**mission.plan_arguments())
@@ -134,7 +135,7 @@ def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoo
     path = trajectory(grid)[:, :3]
     speed_scale = float(np.linalg.norm(trajectory(grid, 1)[:, :3], axis=1).max())
     for j, spec in enumerate(mission.hoops):
-        normal = spec.normal
+        normal: np.ndarray | tuple[float, float, float] | None = spec.normal
         if normal is None:
             i = int(np.argmin(np.linalg.norm(path - np.asarray(spec.center), axis=1)))
             normal = trajectory(grid[i], 1)[:3]
@@ -144,7 +145,7 @@ def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoo
                     f"trajectory is at rest where it passes closest (t={float(grid[i]):.6g} s), "
                     "so the direction of travel is undefined; give the hoop a normal"
                 )
-        out.append(Hoop(spec.center, normal, spec.radius))
+        out.append(Hoop(np.asarray(spec.center), np.asarray(normal), spec.radius))
     return out
 
 
@@ -173,7 +174,7 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
         missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
         if missing:
             raise MissionError(f"{src}: vehicle: no preset, so {missing} must be given")
-        return _built(lambda: VehicleParams(name=mission.name or "mission vehicle", **params),
+        return _built(lambda: VehicleParams(name=mission.name or "mission vehicle", **params),  # type: ignore[arg-type]
                       f"{src}: vehicle")  # fmt: skip
     if spec.preset not in VEHICLE_PRESETS:
         raise MissionError(
@@ -228,8 +229,8 @@ def mission_controller(mission: Mission, kind: str | None):
     spec = mission.controller
     kind = kind or (spec.type if spec is not None else "pd")
     use = spec is not None and spec.type == kind
-    gains = dict(spec.gains) if use else {}
-    options = dict(spec.options) if use else {}
+    gains = dict(spec.gains) if use else {}  # type: ignore[union-attr]  # use: spec is set
+    options = dict(spec.options) if use else {}  # type: ignore[union-attr]
     src = mission.source or "<mission>"
     gain_names, option_names = _CONTROLLER_KEYS[kind]
     for section, given, names in (("gains", gains, gain_names),
@@ -300,7 +301,7 @@ def mission_simulation_options(mission: Mission, reference, params: VehicleParam
     s = mission.simulation
     if s is None:
         return {}
-    out = {"duration": s.duration, "control_rate": s.control_rate_hz,
+    out: dict[str, Any] = {"duration": s.duration, "control_rate": s.control_rate_hz,
            "integration_step": s.integrator_step, "after_end": s.after_end}  # fmt: skip
     if s.initial_offset is not None:  # the flat state at the start, shifted
         flat = reference.sample(np.array([reference.start_time]))

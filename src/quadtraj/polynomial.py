@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -51,9 +52,11 @@ from ._checks import (
 from .errors import InvalidInputError, NumericalError
 from .roots import real_roots_unit_interval
 
-__all__ = ["Extrema", "NormMaximum", "PiecewisePolynomial"]
+__all__ = ["Extrema", "NormMaximum", "Outside", "PiecewisePolynomial"]
 
 _OUTSIDE_POLICIES = ("raise", "hold", "extrapolate")
+Outside = Literal["raise", "hold", "extrapolate"]
+"""The policies for evaluation outside the time range (see the module notes)."""
 
 
 def _falling_factorials(degree: int, k: int) -> np.ndarray:
@@ -150,8 +153,13 @@ class PiecewisePolynomial:
     """
 
     __slots__ = ("_breaks", "_coefficients", "_dcache", "_durations", "_outside")
+    _breaks: np.ndarray
+    _coefficients: np.ndarray
+    _dcache: dict
+    _durations: np.ndarray
+    _outside: str
 
-    def __init__(self, breaks, coefficients, *, outside: str = "raise") -> None:
+    def __init__(self, breaks, coefficients, *, outside: Outside = "raise") -> None:
         b = as_float_array("breaks", breaks, ndim=1)
         if b.size < 2:
             raise InvalidInputError(f"`breaks` must hold at least 2 times; got {b.size}")
@@ -279,7 +287,7 @@ class PiecewisePolynomial:
         idx = np.searchsorted(self._breaks, t, side="right") - 1
         return np.clip(idx, 0, self.num_segments - 1)
 
-    def __call__(self, t, derivative: int = 0, *, outside: str | None = None) -> np.ndarray:
+    def __call__(self, t, derivative: int = 0, *, outside: Outside | None = None) -> np.ndarray:
         """Evaluate the ``derivative``-th derivative at the times ``t``.
 
         Parameters
@@ -342,7 +350,7 @@ class PiecewisePolynomial:
         table = self._derivative_table(k).copy()
         return PiecewisePolynomial._trusted(self._breaks, table, self._outside)
 
-    def with_outside(self, outside: str) -> PiecewisePolynomial:
+    def with_outside(self, outside: Outside) -> PiecewisePolynomial:
         """The same trajectory with another policy outside its time range."""
         return PiecewisePolynomial._trusted(self._breaks, self._coefficients, _check_outside(outside))
 
@@ -598,7 +606,7 @@ class PiecewisePolynomial:
         return PPoly(np.ascontiguousarray(c), self._breaks.copy(), extrapolate=self._outside == "extrapolate")
 
     @classmethod
-    def from_ppoly(cls, ppoly, *, outside: str = "raise") -> PiecewisePolynomial:
+    def from_ppoly(cls, ppoly, *, outside: Outside = "raise") -> PiecewisePolynomial:
         """Build from a :class:`scipy.interpolate.PPoly` with increasing ``x``.
 
         ``c`` of shape ``(k + 1, M)`` gives D = 1; ``(k + 1, M, D)`` gives D axes.

@@ -187,7 +187,8 @@ class HelixReference:
         out = [np.column_stack([(Pk * z).real, (Pk * z).imag, self.height * s[k]])
                for k, Pk in enumerate(P)]  # fmt: skip
         zeros = np.zeros(t.shape)
-        return FlatOutputs(t, *out, zeros, zeros, zeros)
+        pos, vel, acc, jerk, snap = out
+        return FlatOutputs(t, pos, vel, acc, jerk, snap, zeros, zeros, zeros)
 
 
 def _bounded(name: str, value: float, limit: float, unit: str) -> float:

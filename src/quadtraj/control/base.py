@@ -69,7 +69,10 @@ def vehicle_constants(params) -> VehicleConstants:
 class Controller(Protocol):
     """A stateless tracking controller (see the module notes for the arguments)."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """A short label for tables and plots (read-only, so frozen records satisfy it)."""
+        ...
 
     def command(self, state, reference, vehicle: VehicleConstants, xp) -> tuple:
         """Commanded ``(thrust, M_x, M_y, M_z)``."""

@@ -71,8 +71,8 @@ def marks_from_result(result) -> LimitMarks:
 def find_limits_checker() -> Callable | None:
     """The library's limits check as ``checker(trajectory, mission) -> LimitMarks``, or None."""
     try:
-        from .. import check_limits  # type: ignore[attr-defined]
-        from ..missions import mission_limits  # type: ignore[attr-defined]
+        from .. import check_limits
+        from ..missions import mission_limits
     except ImportError:
         return None
     from ..errors import QuadtrajError

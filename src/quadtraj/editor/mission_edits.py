@@ -14,6 +14,7 @@ is refused, never done silently.
 from __future__ import annotations
 
 import dataclasses
+from types import MappingProxyType
 
 import numpy as np
 
@@ -94,7 +95,7 @@ def set_waypoint(mission: Mission, i: int, *, position=None, yaw=None, time=None
 
 def _times_in_use(mission: Mission, current_times) -> tuple[float, ...]:
     if mission.timing.mode == "fixed":
-        return tuple(mission.timing.times)
+        return tuple(mission.timing.times)  # type: ignore[arg-type]  # fixed: times given
     if current_times is None or len(current_times) != len(mission.waypoints):
         raise InvalidInputError(
             f"`current_times` must give the {len(mission.waypoints)} node times in use "
@@ -107,7 +108,7 @@ def set_times(mission: Mission, times) -> Mission:
     return validated(dataclasses.replace(mission, timing=_fixed(mission, np.ravel(times))))
 
 
-def _shift_derivatives(mission: Mission, mapping) -> dict:
+def _shift_derivatives(mission: Mission, mapping) -> MappingProxyType:
     """Interior constraints renumbered by ``mapping(old) -> new``, refusing any lost."""
     out = {}
     for node, spec in mission.derivatives.items():
@@ -117,7 +118,7 @@ def _shift_derivatives(mission: Mission, mapping) -> dict:
                 f"{mission.source or '<mission>'}: derivatives.{node}: waypoints[{node}] has "
                 "fixed derivatives; remove them from the mission before deleting the waypoint")
         out[new] = spec
-    return out
+    return MappingProxyType(out)
 
 
 def _segment_bounds(values, m_new: int, where: int, insert: bool):
@@ -174,7 +175,7 @@ def delete_waypoint(mission: Mission, i: int) -> Mission:
     i = _index("index", i, n)
     if n <= 2:
         raise InvalidInputError(f"a mission needs at least 2 waypoints; it has {n}")
-    times = list(mission.timing.times) if mission.timing.mode == "fixed" else [0.0] * n
+    times = list(mission.timing.times) if mission.timing.mode == "fixed" else [0.0] * n  # type: ignore[arg-type]
     del times[i]
     rows = mission.waypoints[:i] + mission.waypoints[i + 1:]
     derivs = _shift_derivatives(mission, lambda k: None if k == i else (k - 1 if k > i else k))

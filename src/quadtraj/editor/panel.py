@@ -116,8 +116,8 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
         p.hoop_radius.value = float(h.radius)
     if snap.hoop_check is not None:
         p.hoop_margins.content = "  \n".join(
-            f"hoop {j}: {'passed' if ps.passed else '**missed**'}, margin {ps.crossing.margin if ps.passed else ps.best_margin:.3f} m"
-            + (f" at t = {ps.crossing.time:.3f} s" if ps.passed else "")
+            f"hoop {j}: {'passed' if ps.passed else '**missed**'}, margin {ps.best_margin if ps.crossing is None else ps.crossing.margin:.3f} m"
+            + ("" if ps.crossing is None else f" at t = {ps.crossing.time:.3f} s")
             for j, ps in enumerate(snap.hoop_check.passages))  # fmt: skip
     else:
         p.hoop_margins.content = "no hoops"

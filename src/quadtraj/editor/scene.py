@@ -10,6 +10,8 @@ missed, with their margin written at the crossing point.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .state import Curve, Snapshot
@@ -84,7 +86,7 @@ class SceneDrawer:
     def __init__(self, scene) -> None:
         self.scene = scene
         self._handles: dict = {}
-        self._vehicle = None
+        self._vehicle: Any = None  # a viser frame handle, made on first use
         scene.set_up_direction("+z")
         scene.add_grid("/grid", width=10.0, height=10.0, cell_size=0.5, plane="xy")
 
@@ -141,7 +143,8 @@ class SceneDrawer:
                                        wxyz=wxyz_from_z_axis(hoop.normal),
                                        position=hoop.center))  # fmt: skip
             margin = check.margins[j] if check is not None else np.nan
-            p = check.passages[j].crossing.point if passed else hoop.center
+            crossing = None if check is None else check.passages[j].crossing
+            p = hoop.center if crossing is None else crossing.point  # passed: it has a crossing
             self._put(f"/hoops/{j}/margin", self.scene.add_label(f"/hoops/{j}/margin", f"hoop {j}: margin {margin:.3f} m",
                                  position=np.asarray(p, dtype=float)))  # fmt: skip
 

@@ -64,7 +64,7 @@ class Editor:
         self._pending: dict = {}
         self._pending_lock = threading.Lock()
         self._draining = False
-        self._edit_started = None
+        self._edit_started: float | None = None
         self.server = viser.ViserServer(host=host, port=port, label="quadtraj editor",
                                         verbose=False)  # fmt: skip
         self.server.gui.configure_theme(control_width="large")
@@ -384,6 +384,7 @@ class Editor:
 
     def _show_vehicle(self, t: float) -> None:
         f = self._flight
+        assert f is not None  # called only once a flight is shown
         k = int(np.clip(np.searchsorted(f.time, t), 0, len(f.time) - 1))
         self.drawer.vehicle(f.position[k], f.wxyz[k])
 

@@ -182,7 +182,7 @@ class EditorState:
         curve = Curve.sample(order, traj, cost)
         other = self._other(mission, times) if self.show_other else None
         if all(h.normal is not None for h in mission.hoops):  # no facing to find
-            hoops = tuple(Hoop(h.center, h.normal, h.radius) for h in mission.hoops)
+            hoops = tuple(Hoop(np.asarray(h.center), np.asarray(h.normal), h.radius) for h in mission.hoops)
         else:
             hoops = tuple(mission_hoops(mission, traj))
         check = check_hoops(traj, hoops) if hoops else None

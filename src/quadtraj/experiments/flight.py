@@ -28,6 +28,7 @@ millimetres in the tracking errors (the y error most).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Self
 
 import numpy as np
 
@@ -85,7 +86,7 @@ class FlightResult:
     status: str
 
     @classmethod
-    def from_simulation(cls, name: str, sim: SimulationResult, **extra) -> FlightResult:
+    def from_simulation(cls, name: str, sim: SimulationResult, **extra) -> Self:
         m = sim.metrics
         return cls(name, sim, m.max_error_m, m.rms_error_m, m.max_error_time_s,
                    sim.saturation_count, sim.status, **extra)  # fmt: skip
@@ -161,6 +162,7 @@ class HelixPDResult(FlightResult):
     def summary(self) -> dict:
         out = super().summary()
         ev = self.evidence
+        assert ev is not None  # set by helix_pd, the only constructor
         out.update(
             tilt_compensation=self.tilt_compensation,
             z_error_window_s=list(self.z_error_window_s),

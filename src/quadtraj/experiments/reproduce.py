@@ -22,6 +22,7 @@ import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ FIGURES = {
 }
 """File name -> caption of every figure :func:`reproduce` writes."""
 
-PAPER = {
+PAPER: dict[str, Any] = {
     "overshoot": "the minimum snap trajectory always overshoots more than the minimum jerk "
     "trajectory after a given node point",
     "node_times_s": list(PAPER_NODE_TIMES),
@@ -327,7 +328,7 @@ def _allocation_section(r: dict, explanation: str) -> list[str]:
     ]  # fmt: skip
 
 
-def _flight_rows(flights: dict) -> list[list[str]]:
+def _flight_rows(flights: list[dict]) -> list[list[str]]:
     return [[f["name"], f["status"], _vec(f["max_error_m"]), _vec(f["rms_error_m"])]
             for f in flights]  # fmt: skip
 
@@ -467,7 +468,8 @@ def reproduce(out_dir, *, progress: Callable[[str], object] | None = None) -> di
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     wall, cpu = time.perf_counter(), time.process_time()
-    step, files = _Steps(progress, _STEPS), []
+    files: list[str] = []
+    step = _Steps(progress, _STEPS)
     step("minimum jerk against minimum snap on the paper's nodes (Eqs. 9-11)")
     cases = {k: compare_orders(w, t) for k, (w, t) in paper_comparison_cases().items()}
     step("figures 2-6")

@@ -79,7 +79,8 @@ TIME_WEIGHT = 1.0
 
 def paper_hoops(radius: float = HOOP_RADIUS) -> tuple[Hoop, ...]:
     """The paper's two hoops with our radius and normals."""
-    return tuple(Hoop(c, n, radius) for c, n in zip(PAPER_HOOP_CENTERS, HOOP_NORMALS, strict=True))
+    pairs = zip(PAPER_HOOP_CENTERS, HOOP_NORMALS, strict=True)
+    return tuple(Hoop(np.array(c), np.array(n), radius) for c, n in pairs)
 
 
 def derive_hoop_normals(samples: int = 6001) -> np.ndarray:

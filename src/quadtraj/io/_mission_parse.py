@@ -197,7 +197,7 @@ class Parser:
 
     # ------------------------------------------------------------ derivatives
     def derivative_map(self, value, path, dim, order, *, allow_free=False) -> dict:
-        out = {}
+        out: dict[int, object] = {}
         what = "numbers (one per axis" + (", yaw included)" if dim == 4 else ")")
         for key, vec in self.mapping(value, path).items():
             where = _join(path, key)

@@ -50,7 +50,7 @@ import numpy as np
 
 from .._checks import as_float_array, require_positive_int
 from ..errors import InvalidInputError
-from ..polynomial import PiecewisePolynomial
+from ..polynomial import Outside, PiecewisePolynomial
 from ._common import (
     atomic_write,
     check_trajectory,
@@ -244,7 +244,7 @@ def _parse_row(line: str, lineno: int, source: str) -> list[float]:
     return values
 
 
-def _from_rows(rows: np.ndarray, start_time: float, outside: str) -> PiecewisePolynomial:
+def _from_rows(rows: np.ndarray, start_time: float, outside: Outside) -> PiecewisePolynomial:
     """PiecewisePolynomial (4 axes, degree 7) from rows ``[duration, 32 coefficients]``."""
     t0 = float(as_float_array("start_time", start_time, ndim=0))
     breaks = t0 + np.concatenate([[0.0], np.cumsum(rows[:, 0])])
@@ -253,7 +253,7 @@ def _from_rows(rows: np.ndarray, start_time: float, outside: str) -> PiecewisePo
 
 
 def parse_crazyflie_csv(
-    text: str, *, start_time: float = 0.0, outside: str = "raise", source: str = "<text>"
+    text: str, *, start_time: float = 0.0, outside: Outside = "raise", source: str = "<text>"
 ) -> PiecewisePolynomial:
     """Read Crazyflie CSV text into a 4-axis, degree-7 PiecewisePolynomial.
 
@@ -287,7 +287,7 @@ def parse_crazyflie_csv(
 
 
 def read_crazyflie_csv(
-    path, *, start_time: float = 0.0, outside: str = "raise"
+    path, *, start_time: float = 0.0, outside: Outside = "raise"
 ) -> PiecewisePolynomial:
     """Read a Crazyflie CSV file; see :func:`parse_crazyflie_csv`."""
     text = read_text(path, "Crazyflie CSV")
@@ -332,7 +332,7 @@ def encode_poly4d(
 
 
 def decode_poly4d(
-    data: bytes, *, start_time: float = 0.0, outside: str = "raise"
+    data: bytes, *, start_time: float = 0.0, outside: Outside = "raise"
 ) -> PiecewisePolynomial:
     """Read poly4d bytes (see :func:`encode_poly4d`) into a 4-axis, degree-7 trajectory.
 
@@ -373,7 +373,7 @@ def write_poly4d(
     atomic_write(path, data)
 
 
-def read_poly4d(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:
+def read_poly4d(path, *, start_time: float = 0.0, outside: Outside = "raise") -> PiecewisePolynomial:
     """Read a poly4d file; see :func:`decode_poly4d`."""
     data = read_bytes(path, "poly4d")
     return decode_poly4d(data, start_time=start_time, outside=outside)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..polynomial import PiecewisePolynomial
+from ..polynomial import Outside, PiecewisePolynomial
 from ._common import (
     CAPACITY_POLICIES,
     atomic_write,
@@ -149,8 +149,8 @@ def compressed_pieces(
             b = _bezier_points(coef[i, :, a], float(T[i]), degree)[1:]
             types.append(kind)
             points.append(_quantised(b, a, f"piece {i}"))
-        pieces.append(CompressedPiece(tuple(types), int(ms), tuple(points)))
-    return start, pieces
+        pieces.append(CompressedPiece(tuple(types), int(ms), tuple(points)))  # type: ignore[arg-type]  # 4 axes
+    return start, pieces  # type: ignore[return-value]  # 4 axes
 
 
 def encode_compressed(
@@ -189,7 +189,7 @@ def _power_from_bezier(points: np.ndarray, T: float) -> np.ndarray:
 
 
 def decode_compressed(
-    data: bytes, *, start_time: float = 0.0, outside: str = "raise"
+    data: bytes, *, start_time: float = 0.0, outside: Outside = "raise"
 ) -> PiecewisePolynomial:
     """Read compressed bytes into a 4-axis, degree-7 trajectory (m, m, m, rad)."""
     if not isinstance(data, bytes | bytearray | memoryview):
@@ -199,7 +199,9 @@ def decode_compressed(
         raise InvalidInputError(f"compressed data needs a start and a piece; got {len(buf)} bytes")
     unit = np.array([1e-3, 1e-3, 1e-3, math.pi / 1800.0])
     prev = np.array(struct.unpack_from("<hhhh", buf, 0), dtype=float) * unit
-    pos, durations, coefs = 8, [], []
+    pos = 8
+    durations: list[float] = []
+    coefs: list[np.ndarray] = []
     while pos < len(buf):
         if len(buf) - pos < 3:
             raise InvalidInputError(f"compressed data: truncated piece header at byte {pos}")
@@ -231,7 +233,7 @@ def write_compressed(trajectory, path, *, yaw_if_missing: float | None = 0.0,
     atomic_write(path, data)
 
 
-def read_compressed(path, *, start_time: float = 0.0, outside: str = "raise"):
+def read_compressed(path, *, start_time: float = 0.0, outside: Outside = "raise"):
     """Read a compressed trajectory file; see :func:`decode_compressed`."""
     return decode_compressed(read_bytes(path, "compressed trajectory"), start_time=start_time,
                              outside=outside)  # fmt: skip

@@ -21,6 +21,7 @@ from __future__ import annotations
 import io
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -86,7 +87,7 @@ def write_flight_log(sim, path) -> Path:
         arrays = {n: table[:, j] for j, (n, _) in enumerate(cols)}
         with atomic_path(out, "flight log") as tmp, open(tmp, "wb") as f:
             np.savez(f, columns=np.array([n for n, _ in cols]),
-                     units=np.array([u for _, u in cols]), **arrays)  # fmt: skip
+                     units=np.array([u for _, u in cols]), **arrays)  # type: ignore[arg-type]  # fmt: skip
     return out
 
 
@@ -102,7 +103,7 @@ def read_flight_log(path) -> dict[str, np.ndarray]:
         try:
             with np.load(raw, allow_pickle=False) as data:
                 names = [str(n) for n in data["columns"]]
-                out = {n: np.array(data[n]) for n in names}
+                out: dict[str, Any] = {n: np.array(data[n]) for n in names}
                 out["units"] = dict(zip(names, (str(u) for u in data["units"]), strict=True))
         except (ValueError, KeyError, OSError, zipfile.BadZipFile) as exc:
             text = " ".join(str(exc).split())

@@ -41,7 +41,7 @@ import numpy as np
 
 from .._checks import as_float_array, describe
 from ..errors import InvalidInputError
-from ..polynomial import PiecewisePolynomial
+from ..polynomial import Outside, PiecewisePolynomial
 from ._common import (
     as_number,
     atomic_write,
@@ -90,7 +90,7 @@ def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
 
 
 def _from_ns(
-    durations_ns: list[int], coefficients: list[np.ndarray], start_time: float, outside: str
+    durations_ns: list[int], coefficients: list[np.ndarray], start_time: float, outside: Outside
 ) -> PiecewisePolynomial:
     """Trajectory from per-piece ns durations and (N_i, D) coefficient arrays (padded)."""
     width = max(c.shape[0] for c in coefficients)
@@ -152,7 +152,7 @@ def _mav_segment(seg: object, where: str) -> tuple[int, np.ndarray]:
 
 
 def parse_mav_yaml(
-    text: str, *, start_time: float = 0.0, outside: str = "raise", source: str = "<text>"
+    text: str, *, start_time: float = 0.0, outside: Outside = "raise", source: str = "<text>"
 ) -> PiecewisePolynomial:
     """Read mav_trajectory_generation YAML text into a PiecewisePolynomial.
 
@@ -169,7 +169,7 @@ def parse_mav_yaml(
     return _from_ns([ns for ns, _ in parsed], [c for _, c in parsed], start_time, outside)
 
 
-def read_mav_yaml(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:
+def read_mav_yaml(path, *, start_time: float = 0.0, outside: Outside = "raise") -> PiecewisePolynomial:
     """Read a mav_trajectory_generation YAML file; see :func:`parse_mav_yaml`."""
     text = read_text(path, "mav YAML")
     return parse_mav_yaml(text, start_time=start_time, outside=outside, source=str(path))
@@ -225,7 +225,7 @@ def _ros_duration_ns(value: object, where: str) -> int:
     for key, v in (("secs", secs), ("nsecs", nsecs)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise InvalidInputError(f"{where}.{key}: expected an integer >= 0, got {v!r}")
-    total = secs * _NS + nsecs
+    total = secs * _NS + nsecs  # type: ignore[operator]  # both checked to be ints above
     if total > _MAX_NS:
         raise InvalidInputError(f"{where}: the segment time exceeds {_MAX_NS} ns")
     if total < 1:
@@ -251,7 +251,7 @@ def _ros_segment(seg: object, where: str) -> tuple[int, np.ndarray]:
 
 
 def ros_dict_to_trajectory(
-    data: object, *, start_time: float = 0.0, outside: str = "raise", source: str = "<dict>"
+    data: object, *, start_time: float = 0.0, outside: Outside = "raise", source: str = "<dict>"
 ) -> PiecewisePolynomial:
     """PiecewisePolynomial from a ``PolynomialTrajectory4D`` dictionary.
 
@@ -273,7 +273,7 @@ def write_ros_json(
     atomic_write(path, json.dumps(data, indent=1) + "\n")
 
 
-def read_ros_json(path, *, start_time: float = 0.0, outside: str = "raise") -> PiecewisePolynomial:
+def read_ros_json(path, *, start_time: float = 0.0, outside: Outside = "raise") -> PiecewisePolynomial:
     """Read a ``PolynomialTrajectory4D`` JSON file; see :func:`ros_dict_to_trajectory`."""
     data = load_json(read_text(path, "ROS JSON"), str(path))
     return ros_dict_to_trajectory(data, start_time=start_time, outside=outside, source=str(path))

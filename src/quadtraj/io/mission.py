@@ -83,7 +83,7 @@ __all__ = [
     "mission_to_dict",
 ]
 
-_EMPTY = MappingProxyType({})
+_EMPTY: MappingProxyType = MappingProxyType({})
 _DERIVATIVE_NAMES = {1: "velocity", 2: "acceleration", 3: "jerk", 4: "snap"}
 
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -190,9 +191,11 @@ class Energy:
                 problem = self._problem
             else:
                 problem = self._problem.with_times(times)
-            result = solve(problem)
+            result = cast(PlanResult, solve(problem))  # a single problem, never a batch
             self.count += 1
-            self._key, self._value = key, (result, result.cost, duration_gradient(result))
+            self._value = (result, result.cost, duration_gradient(result))
+            self._key = key
+        assert self._value is not None  # set above on the first call
         return self._value
 
 

@@ -136,9 +136,11 @@ class _Builder:
 
     def __init__(self, m: int, n: int) -> None:
         self.m, self.n, self.w = m, n, n + 1
-        self.eq_rows, self.eq_b = [], []
+        self.eq_rows: list = []
+        self.eq_b: list = []
         self.in_coo: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self.in_b, self.in_group = [], []
+        self.in_b: list = []
+        self.in_group: list = []
 
     def var(self, i: int, d: int) -> int:
         return (i * 3 + d) * self.w

@@ -98,7 +98,7 @@ class Hoop:
         return np.stack([e1, np.cross(n, e1)])
 
     def signed_distance(self, points) -> np.ndarray:
-        """``n . (p - c)`` for points of shape (..., 3), metres."""
+        """Signed distance ``dot(n, p - c)`` from the plane, points of shape (..., 3), metres."""
         p = as_float_array("points", points)
         return (p - self.center) @ self.normal
 
@@ -330,8 +330,9 @@ def check_hoops(
         passages.append(HoopPassage(i, good is not None, good, best))
         if good is not None:
             after = good.time
-    margins = np.array([p.crossing.margin if p.passed else p.best_margin for p in passages])
-    times = np.array([p.crossing.time if p.passed else np.nan for p in passages])
+    # a passage passed exactly when it has a crossing
+    margins = np.array([p.best_margin if p.crossing is None else p.crossing.margin for p in passages])
+    times = np.array([np.nan if p.crossing is None else p.crossing.time for p in passages])
     return HoopCheck(
         passages=tuple(passages),
         passed=all(p.passed for p in passages),

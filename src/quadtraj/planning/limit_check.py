@@ -130,7 +130,7 @@ def limit_kinds(limits: Limits, names=None) -> list[LimitKind]:
         elif name.endswith("_box"):
             out.append(cls(name, 1.0, param=(k, getattr(limits, name))))
         elif name == "thrust":
-            lo, hi = limits.thrust_range
+            lo, hi = limits.thrust_range  # type: ignore[misc]  # set: "thrust" is bounded
             out.append(cls(name, hi, lo))
         else:
             out.append(cls(name, getattr(limits, f"max_{name}")))

@@ -182,7 +182,7 @@ class PieceTables:
         """Tables of a trajectory: axes 0..2 are x, y, z (m), axis 3 (if any) the yaw (rad)."""
         dur = trajectory.durations
         axes = slice(0, min(3, trajectory.dimension))
-        tables = {}
+        tables: dict[int | str, np.ndarray] = {}
         for k in (1, 2, 3):
             c = trajectory.derivative(k).coefficients
             scale = dur[:, None] ** np.arange(c.shape[1])
@@ -232,7 +232,7 @@ class PieceTables:
 
     def scaled(self, factor: float) -> PieceTables:
         """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
-        tables = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
+        tables: dict[int | str, np.ndarray] = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
         tables["yaw"] = self._cache["yaw"] / factor
         t0 = self.starts[0] if self.num_pieces else 0.0
         return PieceTables(t0 + (self.starts - t0) * factor, self.durations * factor, tables,

@@ -154,7 +154,7 @@ class Limits:
         lo = 4.0 * params.rotor_force_min / params.mass
         hi = 4.0 * params.rotor_force_max / params.mass
         g = params.gravity
-        fields = {
+        fields: dict[str, object] = {
             "thrust_range": (lo, hi),
             "max_tilt": math.acos(g / hi) if hi > g else None,
             "gravity": g,
@@ -163,7 +163,7 @@ class Limits:
             f"of {params.name}",
         }
         fields.update(overrides)
-        return cls(**fields)
+        return cls(**fields)  # type: ignore[arg-type]  # checked by __post_init__
 
 
 _GYRO_RANGE = math.radians(2000.0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import cast
 
 from .._checks import as_float_array
 from ..errors import InvalidInputError
@@ -82,7 +83,7 @@ def plan(
             f"`waypoints` must have shape (n, D) for `plan`; got {problem.waypoints.shape} "
             "(use `plan_batch` for a batch)"
         )
-    return solve(problem)
+    return cast(PlanResult, solve(problem))  # not batched (checked above)
 
 
 def _one_axis_as_column(waypoints):
@@ -122,4 +123,4 @@ def plan_batch(
     if w.shape[0] == 0:
         raise InvalidInputError(f"`waypoints` must hold at least one problem; got shape {w.shape}")
     problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
-    return solve(problem)
+    return cast(BatchPlanResult, solve(problem))  # batched: waypoints are (B, n, D)

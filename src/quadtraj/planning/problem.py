@@ -74,7 +74,7 @@ def parse_order(order) -> int:
         key = order.strip().lower()
         if key not in _ORDER_NAMES:
             raise InvalidInputError(
-                f"`order` must be one of {sorted(_ORDER_NAMES, key=_ORDER_NAMES.get)} "
+                f"`order` must be one of {sorted(_ORDER_NAMES, key=_ORDER_NAMES.get)} "  # type: ignore[arg-type]
                 f"or an integer 1..{MAX_ORDER}; got {describe(order)}"
             )
         return _ORDER_NAMES[key]

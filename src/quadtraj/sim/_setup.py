@@ -81,7 +81,7 @@ def _hold_after(flat: FlatOutputs, t: np.ndarray) -> FlatOutputs:
     """Extend ``flat`` to ``t`` holding its last position and yaw, derivatives zero."""
     k = t.size - flat.time.size
     z3, z1 = np.zeros((k, 3)), np.zeros(k)
-    return FlatOutputs(
+    return FlatOutputs(  # type: ignore[call-arg]  # mypy cannot count the starred generator
         t,
         np.vstack([flat.position, np.repeat(flat.position[-1:], k, axis=0)]),
         *(np.vstack([getattr(flat, a), z3]) for a in ("velocity", "acceleration", "jerk", "snap")),

@@ -135,5 +135,5 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     res = simulate_batch(controller, reference, vehicles, X0, histories=not lean, threads=threads,
                          **simulate_options)  # fmt: skip
     return MonteCarloResult(X0, res.status, res.rms_error_m, res.max_error_m, res.saturation_count,
-                            res.final_state, scales[0], scales[1],
+                            res.final_state, scales[0], scales[1],  # type: ignore[arg-type]
                             seed if isinstance(seed, int) else None)  # fmt: skip

@@ -258,7 +258,7 @@ def _loop_single(controller, params, plan: FlightSettings, x0):
     xp, h, sub, command = al.SCALAR, plan.step, plan.substeps, controller.command
     rows = plan.ref_rows.tolist()
     s = x0.tolist()
-    states, cmds, wrenches, forces, sats = [s], [], [], [], []
+    states, cmds, wrenches, forces, sats = [s], [], [], [], []  # type: ignore[var-annotated]
     status, message = "completed", "reached the end of the requested duration"
     for k in range(len(rows) - 1):
         cmd = call_controller(controller, command, s, rows[k], veh, xp, k, plan.time[k])

@@ -172,7 +172,7 @@ _PAPER_MASS = 0.18
 PAPER_VEHICLE = VehicleParams(
     name="course quadrotor (paper)",
     mass=_PAPER_MASS,
-    inertia=[[2.5e-4, 0.0, 2.55e-6], [0.0, 2.32e-4, 0.0], [2.55e-6, 0.0, 3.738e-4]],
+    inertia=np.array([[2.5e-4, 0.0, 2.55e-6], [0.0, 2.32e-4, 0.0], [2.55e-6, 0.0, 3.738e-4]]),
     rotor_positions=_plus_layout(0.086),
     rotor_force_max=2.0 * _PAPER_MASS * _G / 4.0,
     rotor_force_min=0.0,
@@ -201,7 +201,7 @@ CRAZYFLIE_2 = VehicleParams(
     rotor_force_max=0.091492681 + 0.067673604,
     rotor_force_min=0.0,
     yaw_torque_coefficient=0.005964552,
-    rotor_yaw_signs=[-1.0, 1.0, -1.0, 1.0],
+    rotor_yaw_signs=np.array([-1.0, 1.0, -1.0, 1.0]),
     gravity=_G,
     source=(
         "J. Förster, 'System Identification of the Crazyflie 2.0 Nano Quadrocopter', "
