@@ -1,4 +1,5 @@
 """Example 01: the paper's first case (Eqs. 9-10), minimum jerk against minimum snap.
+==================================================================================
 
 Run: ``python examples/01_plan_paper_case.py [--out DIR]``. Prints the costs and,
 when matplotlib is installed, writes ``DIR/01_paper_case.png``.

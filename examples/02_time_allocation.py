@@ -1,4 +1,5 @@
 """Example 02: let the optimiser choose the segment times (the paper's Section IV).
+================================================================================
 
 Minimises ``energy + K_tau * total time`` over the durations with bounds on each one,
 then checks the result against the paper's hoop at [1, 1, 0].

@@ -1,4 +1,5 @@
 """Example 03: fly the course helix with the paper's PD controller and a geometric one.
+====================================================================================
 
 Run: ``python examples/03_fly_helix.py``. Prints the largest tracking error per axis.
 """

@@ -1,4 +1,5 @@
 """Example 04: plan a minimum-snap trajectory and write what a Crazyflie flies.
+============================================================================
 
 Writes the uav_trajectories CSV layout and cflib's raw poly4d bytes into a folder.
 Run: ``python examples/04_export_crazyflie.py [OUT_DIR]`` (default: a new temporary

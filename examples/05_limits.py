@@ -1,4 +1,5 @@
 """Example 05: check a trajectory against a Crazyflie's limits, then make it flyable.
+==================================================================================
 
 Plans the paper's hoop-course nodes at one second per segment, checks the exact peaks of
 speed, tilt, thrust and body rate against the Crazyflie 2.x limits (with a 2 m/s speed
