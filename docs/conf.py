@@ -16,7 +16,7 @@ sys.path.insert(0, str(HERE))
 
 project = "quadtraj"
 author = "the quadtraj authors"
-copyright = "2026, the quadtraj authors"  # noqa: A001 (Sphinx's name)
+copyright = "2026, the quadtraj authors"
 release = version = quadtraj.__version__
 
 extensions = [

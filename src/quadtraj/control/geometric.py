@@ -45,6 +45,8 @@ class GeometricController:
         Body-rate gain, 1/s (default 40).
     feedforward : bool, optional
         Use the desired body rates and angular acceleration (default True).
+    name : str, optional
+        Label for tables and plots; default "geometric".
     """
 
     kp_position: tuple = (16.0, 16.0, 16.0)

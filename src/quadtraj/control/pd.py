@@ -87,6 +87,8 @@ class PDController:
     tilt_compensation : bool, optional
         Divide the thrust by ``cos(phi) cos(theta)`` (not in the paper; default False,
         the paper's controller exactly). The divisor is kept >= 0.2 (tilt <= 78 deg).
+    name : str, optional
+        Label for tables and plots; default "pd" ("pd+tilt" with tilt compensation).
     """
 
     gains: PDGains = field(default_factory=PDGains)

@@ -115,8 +115,18 @@ def get_format(name: str) -> TrajectoryFormat:
 def export_trajectory(trajectory: PiecewisePolynomial, path, format: str, **options) -> None:
     """Write ``trajectory`` to ``path`` in the registered ``format``.
 
-    ``options`` go to the format's writer; an option it does not accept is an error
-    (see :attr:`TrajectoryFormat.options`).
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+        What to write (positions in metres, yaw in radians, times in seconds).
+    path : str or os.PathLike
+        The file, written atomically.
+    format : str
+        A registered format name (the keys of ``quadtraj.io.FORMATS``), such as
+        "crazyflie-csv", "poly4d", "mav-yaml", "json" or "rosbag2".
+    **options
+        Passed to the format's writer; an option it does not accept is an error
+        (see :attr:`TrajectoryFormat.options`).
     """
     fmt = get_format(format)
     unknown = sorted(set(options) - set(fmt.options))

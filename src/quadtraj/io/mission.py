@@ -409,7 +409,19 @@ def mission_from_waypoint_csv(text: str, *, source: str = "<csv>", speed: float 
 
 
 def load_mission(path) -> Mission:
-    """Read a mission file: YAML (``.yaml``/``.yml``), JSON (``.json``) or a waypoint CSV."""
+    """Read a mission file: YAML (``.yaml``/``.yml``), JSON (``.json``) or a waypoint CSV.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its suffix picks the reader (any suffix but ``.json`` and ``.csv`` is
+        read as YAML).
+
+    Returns
+    -------
+    Mission
+        The validated mission; every error names the file and the key.
+    """
     if isinstance(path, bytes) or not isinstance(path, str | os.PathLike):
         raise MissionError(f"`path` must be a str or os.PathLike; got {type(path).__name__}")
     p = Path(path)

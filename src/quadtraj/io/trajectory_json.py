@@ -253,5 +253,16 @@ def read_trajectory_document(path) -> TrajectoryDocument:
 
 
 def read_trajectory(path) -> PiecewisePolynomial:
-    """Read a trajectory file's :class:`~quadtraj.PiecewisePolynomial`."""
+    """Read a trajectory file's :class:`~quadtraj.PiecewisePolynomial`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A quadtraj trajectory file (JSON, or the same document in YAML).
+
+    Returns
+    -------
+    PiecewisePolynomial
+        The trajectory, with the outside policy it was written with.
+    """
     return read_trajectory_document(path).trajectory

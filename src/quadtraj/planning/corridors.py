@@ -42,7 +42,13 @@ __all__ = ["Box", "CorridorPlan", "Polytope", "plan_in_corridors"]
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned box ``lower <= x <= upper`` (m, world ENU), shape (3,) each."""
+    """An axis-aligned box ``lower <= x <= upper`` (m, world ENU).
+
+    Parameters
+    ----------
+    lower, upper : array_like, shape (3,)
+        The corners, metres, world ENU; ``lower < upper`` on every axis.
+    """
 
     lower: np.ndarray
     upper: np.ndarray
@@ -63,7 +69,15 @@ class Box:
 
 @dataclass(frozen=True)
 class Polytope:
-    """A convex polytope ``A x <= b`` (m): ``A`` of shape (k, 3), ``b`` of shape (k,)."""
+    """A convex polytope ``A x <= b`` (m, world ENU).
+
+    Parameters
+    ----------
+    A : array_like, shape (k, 3)
+        Outward face normals, one row per face (any non-zero length), k >= 1.
+    b : array_like, shape (k,)
+        Offsets: ``A[i] @ x <= b[i]`` inside, metres times the row's length.
+    """
 
     A: np.ndarray
     b: np.ndarray
