@@ -48,9 +48,13 @@ lint: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/mypy --config-file pyproject.toml
 
+# the docs need quadtraj importable (installed by any target above; else installed here) and
+# the tools of the `docs` extra, installed alone so that the compiled core is not rebuilt
+DOCS_REQUIREMENTS = $(BIN)/python -c 'import tomllib; print(" ".join(tomllib.load(open("pyproject.toml", "rb"))["project"]["optional-dependencies"]["docs"]))'
 $(VENV)/.docs-installed: pyproject.toml | $(BIN)/python
-	@echo "installing quadtraj with Sphinx, numpydoc, the PyData theme and sphinx-gallery ..."
-	$(BIN)/python -m pip install -q -e '.[plot,docs]'
+	$(BIN)/python -c "import quadtraj" 2>/dev/null || $(BIN)/python -m pip install -q -e '.[plot]'
+	@echo "installing Sphinx, numpydoc, the PyData theme and sphinx-gallery into $(VENV) ..."
+	$(BIN)/python -m pip install -q $$($(DOCS_REQUIREMENTS))
 	touch $@
 
 # the API reference and the examples gallery, warnings as errors, into docs/_build/html

@@ -33,6 +33,7 @@ from .._checks import as_float_array, describe, readonly, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
+    ConvergenceStatus,
     Energy,
     fit_total,
     kkt_residual,
@@ -98,7 +99,7 @@ class AllocationResult:
     kkt_residual: float
     iterations: int
     evaluations: int
-    status: str
+    status: ConvergenceStatus
     message: str
     plan: PlanResult
 
@@ -382,7 +383,7 @@ def _under_limits(waypoints, order, weight, lo, hi, total, max_total, initial, s
 def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResult:
     result, e, de = energy(t)
     residual, _ = kkt_residual(de, weight, t, lo, hi, total, kind)
-    status = "converged" if residual <= tol else "not_converged"
+    status: ConvergenceStatus = "converged" if residual <= tol else "not_converged"
     if status != "converged":
         logger.warning(
             "allocate_times stopped with KKT residual %.3g > tol %.3g after %d iterations (%s)",

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import cast
+from typing import Literal, cast
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from .sensitivity import duration_gradient
 from .solver import solve
 
 __all__ = [
+    "ConvergenceStatus",
     "Energy",
     "OptimiserRun",
     "fit_total",
@@ -44,6 +45,9 @@ __all__ = [
     "optimise",
     "within_ratio_limit",
 ]
+
+ConvergenceStatus = Literal["converged", "not_converged"]
+"""The status of an optimised result: its KKT residual met the tolerance, or not."""
 
 #: Augmented-Lagrangian rounds before the Newton polish takes over a fixed total.
 AL_ROUNDS = 1

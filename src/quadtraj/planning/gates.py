@@ -33,7 +33,7 @@ from .._checks import as_float_array, describe, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, allocate_times, duration_bounds, total_constraint
-from .allocation_solver import REFUSED, duration_ratio_limit, within_ratio_limit
+from .allocation_solver import REFUSED, ConvergenceStatus, duration_ratio_limit, within_ratio_limit
 from .hoops import MAX_COORDINATE, Hoop, HoopCheck, check_hoops
 from .plan import plan
 from .problem import parse_order
@@ -89,7 +89,7 @@ class GatePlan:
     check: HoopCheck
     kkt_residual: float
     iterations: int
-    status: str
+    status: ConvergenceStatus
     allocation: AllocationResult
 
 
@@ -273,7 +273,7 @@ def plan_through_hoops(
     final = allocate(waypoints, initial=np.clip(z[:m], lo, hi))
     residual = max(final.kkt_residual, _disc_residual(objective, final.plan, q, rho))
     check = _verify(final.trajectory, hoops, vr, mg)
-    status = "converged" if residual <= tol else "not_converged"
+    status: ConvergenceStatus = "converged" if residual <= tol else "not_converged"
     if status != "converged":
         logger.warning("plan_through_hoops: KKT residual %.3g > tol %.3g (%s)", residual, tol,
                        res.message)  # fmt: skip

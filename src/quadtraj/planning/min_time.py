@@ -37,7 +37,7 @@ import numpy as np
 from .._checks import as_float_array, readonly
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from .allocation_solver import REFUSED, duration_ratio_limit, within_ratio_limit
+from .allocation_solver import REFUSED, ConvergenceStatus, duration_ratio_limit, within_ratio_limit
 from .limit_check import LimitsReport, check_limits, limit_kinds, segment_extremes
 from .limit_polynomials import PieceTables
 from .limits import Limits
@@ -106,7 +106,7 @@ class LimitedAllocationResult:
     kkt_residual: float
     iterations: int
     evaluations: int
-    status: str
+    status: ConvergenceStatus
     message: str
     plan: PlanResult
 
@@ -331,7 +331,7 @@ def _finish(prob, t, lo, hi, uniform, res, tol, limits) -> LimitedAllocationResu
         result, _ = prob.at(t)
         report = check_limits(result.trajectory, limits)
     residual, active, lam = _kkt(prob, t, lo, hi)
-    status = "converged" if residual <= tol and res.success and report.ok else "not_converged"
+    status: ConvergenceStatus = "converged" if residual <= tol and res.success and report.ok else "not_converged"
     if status != "converged":
         logger.warning("allocate_times_under_limits: KKT residual %.3g (%s)", residual, res.message)
     f, _ = prob.objective(t)
