@@ -68,6 +68,7 @@ sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "examples"),
     "gallery_dirs": "auto_examples",
     "filename_pattern": r"/\d\d_",  # run every numbered example
+    "within_subsection_order": "FileNameSortKey",  # 01, 02, ... as numbered
     "ignore_pattern": r"__init__\.py",
     "image_scrapers": ("matplotlib", _written_figures),
     # examples that take an output folder write their files (and figures) there
