@@ -187,7 +187,8 @@ class HelixReference:
         zk = [Pk * z for Pk in P]
         out = [np.column_stack([zk[k].real, zk[k].imag, self.height * s[k]]) for k in range(5)]
         zeros = np.zeros(t.shape)
-        return FlatOutputs(t, *out, zeros, zeros, zeros)
+        pos, vel, acc, jerk, snap = out
+        return FlatOutputs(t, pos, vel, acc, jerk, snap, zeros, zeros, zeros)
 
 
 def _bounded(name: str, value: float, limit: float, unit: str) -> float:

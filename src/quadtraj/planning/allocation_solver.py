@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Literal, cast
 
 import numpy as np
 
@@ -36,6 +37,7 @@ from .sensitivity import duration_gradient
 from .solver import solve
 
 __all__ = [
+    "ConvergenceStatus",
     "Energy",
     "OptimiserRun",
     "fit_total",
@@ -43,6 +45,9 @@ __all__ = [
     "optimise",
     "within_ratio_limit",
 ]
+
+ConvergenceStatus = Literal["converged", "not_converged"]
+"""The status of an optimised result: its KKT residual met the tolerance, or not."""
 
 #: Augmented-Lagrangian rounds before the Newton polish takes over a fixed total.
 AL_ROUNDS = 1
@@ -190,9 +195,11 @@ class Energy:
                 problem = self._problem
             else:
                 problem = self._problem.with_times(times)
-            result = solve(problem)
+            result = cast(PlanResult, solve(problem))  # a single problem, never a batch
             self.count += 1
-            self._key, self._value = key, (result, result.cost, duration_gradient(result))
+            self._value = (result, result.cost, duration_gradient(result))
+            self._key = key
+        assert self._value is not None  # set above on the first call
         return self._value
 
 

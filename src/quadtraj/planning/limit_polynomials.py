@@ -193,7 +193,7 @@ class PieceTables:
         """Tables of pieces given by ascending local-time coefficients (M, n, D)."""
         dim = coef.shape[2]
         axes = slice(0, min(3, dim))
-        tables = {}
+        tables: dict[int | str, np.ndarray] = {}
         c = coef
         for k in (1, 2, 3):
             if c.shape[1] > 1:  # d/dt of ascending local-time coefficients
@@ -263,7 +263,7 @@ class PieceTables:
 
     def scaled(self, factor: float) -> PieceTables:
         """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
-        tables = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
+        tables: dict[int | str, np.ndarray] = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
         tables["yaw"] = self._cache["yaw"] / factor
         t0 = self.starts[0] if self.num_pieces else 0.0
         return PieceTables(t0 + (self.starts - t0) * factor, self.durations * factor, tables,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
 
@@ -95,7 +96,7 @@ def plan(
             f"`waypoints` must have shape (n, D) for `plan`; got {problem.waypoints.shape} "
             "(use `plan_batch` for a batch)"
         )
-    return solve(problem)
+    return cast(PlanResult, solve(problem))  # not batched (checked above)
 
 
 _ENDS = {"rest": False, "free": True}  # end condition -> every derivative free
@@ -177,4 +178,4 @@ def plan_batch(
     if w.shape[0] == 0:
         raise InvalidInputError(f"`waypoints` must hold at least one problem; got shape {w.shape}")
     problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
-    return solve(problem)
+    return cast(BatchPlanResult, solve(problem))  # batched: waypoints are (B, n, D)
