@@ -246,13 +246,13 @@ def plan_under_limits(mission, planned: PlannedMission, limits: Limits, mode: st
     from .planning.min_time import allocate_times_under_limits
 
     t = mission.timing
-    res = allocate_times_under_limits(
+    allocated = allocate_times_under_limits(
         planned.waypoints, limits, mission.order,
         min_duration=None if t.min_duration is None else np.array(t.min_duration),
         max_duration=None if t.max_duration is None else np.array(t.max_duration),
         start=thaw(mission.start), end=thaw(mission.end),
         derivatives=thaw(mission.derivatives) or None, start_time=float(planned.times[0]))  # fmt: skip
-    status = (f"minimum time under the limits ({res.status}; KKT {res.kkt_residual:.2g}; "
-              f"active {', '.join(res.active) or 'none'})")  # fmt: skip
-    return PlannedMission(res.trajectory, res.times, res.energy, res.plan.residual, status,
+    status = (f"minimum time under the limits ({allocated.status}; KKT {allocated.kkt_residual:.2g}; "
+              f"active {', '.join(allocated.active) or 'none'})")  # fmt: skip
+    return PlannedMission(allocated.trajectory, allocated.times, allocated.energy, allocated.plan.residual, status,
                           planned.waypoints)  # fmt: skip

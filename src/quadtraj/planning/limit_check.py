@@ -361,7 +361,7 @@ def _violating(kind: LimitKind, tables: PieceTables) -> np.ndarray:
     """Pieces whose value at an end or the middle violates the limit, (M,) bool."""
     s = np.tile([0.0, 0.5, 1.0], (tables.num_pieces, 1))
     values = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
-    return (_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1)
+    return np.asarray((_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1))
 
 
 def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
@@ -517,6 +517,8 @@ def check_limits(
     if limits.rotor_thrust:
         from .limit_rotors import check_rotor_thrust
 
+        if vehicle is None:
+            raise InvalidInputError("`limits.rotor_thrust` needs the rotors: pass `vehicle`")
         checks["rotor_thrust"] = check_rotor_thrust(traj, vehicle)
         checks = {name: checks[name] for name in limits.names}
     return LimitsReport(MappingProxyType(checks), all(c.ok for c in checks.values()))

@@ -68,9 +68,9 @@ def _tables(traj: PiecewisePolynomial, gravity: float) -> np.ndarray:
     out[:, 0, 2] += gravity
     if traj.dimension >= 4:
         for k in range(3):
-            c = (traj.derivative(k) if k else traj).coefficients[:, :, 3] if traj.degree >= k else None
-            if c is not None:
-                out[:, : c.shape[1], 9 + k] = c * scale[:, : c.shape[1]]
+            if traj.degree >= k:
+                cy = (traj.derivative(k) if k else traj).coefficients[:, :, 3]
+                out[:, : cy.shape[1], 9 + k] = cy * scale[:, : cy.shape[1]]
     return out
 
 
@@ -168,9 +168,9 @@ class _Search:
         f = rotor_force_values(_points(boxes.coef, u), self.vehicle)
         if not np.all(np.isfinite(f)):
             i = int(np.argwhere(~np.isfinite(f))[0, 0])
-            t = float(boxes.times(self.starts, self.durations, u)[i])
+            at = float(boxes.times(self.starts, self.durations, u)[i])
             raise InvalidInputError(
-                f"the rotor forces are undefined at t={t!r} s: the thrust r'' + g e3 vanishes or "
+                f"the rotor forces are undefined at t={at!r} s: the thrust r'' + g e3 vanishes or "
                 "points along the heading there"
             )
         hi, lo = _max4(f), _min4(f)

@@ -139,9 +139,10 @@ class _Margin:
             return None
         checks = dict(self.checks) if self.kinds else {}
         for name, c in homogeneous.items():
-            checks[name] = _stretched(c, k, t0)
-            if checks[name] is None:
+            stretched = _stretched(c, k, t0)
+            if stretched is None:
                 return None
+            checks[name] = stretched
         return LimitsReport(MappingProxyType({n: checks[n] for n in names}), True)
 
 

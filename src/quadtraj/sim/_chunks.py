@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control.base import Controller
 from ..errors import QuadtrajError
 from ..vehicle.params import VehicleParams
 from ._native import scaled_vehicle_arrays, vehicle_array
@@ -58,7 +59,7 @@ class FlightChunk:
     """
 
     start: int
-    controller: object
+    controller: Controller
     reference: object
     params: VehicleParams
     initial_states: np.ndarray
@@ -81,7 +82,7 @@ class ChunkMetrics:
     rms_error_m: np.ndarray
     max_error_m: np.ndarray
     saturation_count: np.ndarray
-    final_state: np.ndarray
+    final_state: np.ndarray | None
 
 
 #: The fields of :class:`ChunkMetrics` that hold one row per flight.

@@ -176,8 +176,9 @@ def batch_gains(controller, n: int):
     them (one per flight), None for a single controller that flies in Python."""
     if isinstance(controller, Sequence) and not isinstance(controller, str):
         ctls = list(controller)
-        rows = [native_gains(c) for c in ctls]
-        if len(ctls) != n or any(r is None or r[0] != rows[0][0] for r in rows):
+        found = [native_gains(c) for c in ctls]
+        rows = [r for r in found if r is not None]
+        if len(ctls) != n or len(rows) != n or any(r[0] != rows[0][0] for r in rows):
             raise InvalidInputError(
                 f"`controller` as a sequence must hold {n} built-in controllers (one per state) "
                 "of one class, PDController or GeometricController; got "

@@ -255,7 +255,7 @@ def _loop_single(controller, params, plan: FlightSettings, x0):
     rows = plan.ref_rows.tolist()
     refs = [ControlReference.from_flat(r) for r in rows]
     s = x0.tolist()
-    states, cmds, wrenches, forces, sats = [s], [], [], [], []  # type: ignore[var-annotated]
+    states, cmds, wrenches, forces, sats = [s], [], [], [], []
     status, message = "completed", "reached the end of the requested duration"
     for k in range(len(rows) - 1):
         state = ControlState.from_flat(s)
