@@ -423,29 +423,30 @@ def print_tables(peers, records, batch, command) -> None:
 
 
 def print_targets(names, records, batch) -> None:
+    """The speed targets of the compiled planning core, checked on this run's medians."""
+
     def t(key, name):
         return records.get(key, {}).get(name, {}).get("median")
 
-    ours, ms, st = names[0], names[1], names[3]
+    ours, st = names[0], names[3]
     checks = []
-    if t(100, ours) and t(100, ms):
-        checks.append(("100 segments: >= 1000x faster than minsnap-trajectories",
-                       t(100, ms) / t(100, ours) >= 1000, f"{t(100, ms) / t(100, ours):.0f}x"))
-    if t(100_000, ours) and t(100_000, st):
-        checks.append(("10^5 segments: ratio spline-trajectory / quadtraj >= 1.0",
-                       t(100_000, st) / t(100_000, ours) >= 1.0,
-                       f"{t(100_000, st) / t(100_000, ours):.2f}"))
+    sizes = [k for k in records if t(k, ours) and t(k, st)]
+    if sizes:
+        worst = min(sizes, key=lambda k: t(k, st) / t(k, ours))
+        ratio = t(worst, st) / t(worst, ours)
+        checks.append(("every size: spline-trajectory / quadtraj >= 1.0 (result built)", ratio >= 1.0,
+                       f"worst {ratio:.3g} at {worst}"))
     r6 = records.get(1_000_000, {}).get(ours, {})
     if "median" in r6:
         mem = f", {r6['peak_mb']:.0f} MB peak RSS" if "peak_mb" in r6 else ""
-        ok = r6["median"] < 1.0 and r6.get("peak_mb", 0) < 2048
-        checks.append(("10^6 segments: < 1 s and < 2 GB", ok, fmt_time(r6["median"]) + mem))
+        ok = r6["median"] < 0.5 and r6.get("peak_mb", 0) < 1024
+        checks.append(("10^6 segments: < 0.5 s and < 1 GB", ok, fmt_time(r6["median"]) + mem))
     if t("paper", ours):
-        checks.append(("paper's case: < 100 us per call", t("paper", ours) < 1e-4,
+        checks.append(("paper's case: <= 5 us per call", t("paper", ours) <= 5e-6,
                        fmt_time(t("paper", ours))))
-    checks.append((f"batch of {BATCH:,} paper-size problems: < 50 ms",
-                   batch["batch"]["median"] < 0.05, fmt_time(batch["batch"]["median"])))
-    print("## Targets of issue 2 (this run)\n")
+    checks.append((f"batch of {BATCH:,} paper-size problems: < 10 ms",
+                   batch["batch"]["median"] < 0.01, fmt_time(batch["batch"]["median"])))
+    print("## Speed targets of the compiled core (this run)\n")
     for text, ok, value in checks:
         print(f"- [{'x' if ok else ' '}] {text}: {value}")
 
