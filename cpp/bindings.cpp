@@ -195,8 +195,8 @@ nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bo
     return nb::make_tuple(breaks_a, coef_a, cost_a, total, out.residual, nodes_a);
 }
 
-// (values (N, D), index of the first time outside the range or -1, index of the first
-// sample with a non-finite value or -1)
+// (values (N, D), index of the first time outside the range, of the first time that is
+// not finite, of the first sample with a non-finite value; -1 for none)
 nb::tuple evaluate(In<1> breaks, In<3> coef, In<1> t, int derivative, bool hold) {
     const std::size_t M = coef.shape(0), N = t.shape(0);
     const int K = static_cast<int>(coef.shape(1)), D = static_cast<int>(coef.shape(2));
@@ -210,6 +210,7 @@ nb::tuple evaluate(In<1> breaks, In<3> coef, In<1> t, int derivative, bool hold)
         flags = quadtraj::evaluate_piecewise(breaks.data(), M, coef.data(), K, D, t.data(), N, derivative, hold, out);
     }
     return nb::make_tuple(out_a, static_cast<long long>(flags.first_outside),
+                          static_cast<long long>(flags.first_bad_time),
                           static_cast<long long>(flags.first_nonfinite));
 }
 

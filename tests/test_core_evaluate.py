@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadtraj import PiecewisePolynomial
+from quadtraj import InvalidInputError, NumericalError, PiecewisePolynomial
 
 
 @pytest.mark.parametrize("order", ["sorted", "shuffled"])
@@ -35,3 +35,33 @@ def test_right_piece_at_a_break_and_outside_policies():
     assert traj(-1.0, 1, outside="extrapolate")[0] == 1.0
     by_hand = np.polyval([-2.0, 5.0], 1.5 - 1.0)
     assert traj(np.array([[1.5]]))[0, 0, 0] == by_hand
+
+
+@pytest.mark.parametrize("outside", ["raise", "hold", "extrapolate"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_times_in_float64_arrays_are_named_under_every_policy(outside, bad):
+    # float64 arrays skip the up-front check: the compiled loop flags the time, and the
+    # error is the same one a list gets, naming `t` and the entry
+    traj = PiecewisePolynomial([0.0, 1.0, 2.0], np.ones((2, 3, 2)), outside=outside)
+    for t in (np.array([0.5, bad, 1.5]), np.array([[0.5, 5.0], [1.0, bad]])):
+        with pytest.raises(InvalidInputError, match=r"`t`.*finite"):
+            traj(t)
+        with pytest.raises(InvalidInputError, match=r"`t`.*finite"):
+            traj(t, 2)
+
+
+def test_outside_times_and_overflow_in_float64_arrays():
+    traj = PiecewisePolynomial([0.0, 1.0], np.array([[[0.0], [1.0]]]))  # x = t
+    t = np.array([0.25, 3.0, 0.5])
+    with pytest.raises(InvalidInputError, match=r"`t`=3\.0 is outside"):
+        traj(t)
+    np.testing.assert_array_equal(traj(t, outside="hold")[:, 0], [0.25, 1.0, 0.5])
+    np.testing.assert_array_equal(traj(t, outside="extrapolate")[:, 0], [0.25, 3.0, 0.5])
+    np.testing.assert_array_equal(traj(t, 1, outside="hold")[:, 0], [1.0, 0.0, 1.0])
+    huge = PiecewisePolynomial([0.0, 1.0], np.array([[[0.0], [0.0], [1e300]]]))
+    with pytest.raises(NumericalError, match="overflows float64 at t=1e\\+160"):
+        huge(np.array([0.5, 1e160]), outside="extrapolate")
+    # a view that is not contiguous, and a 0-d array, evaluate like their copies
+    grid = np.linspace(0.0, 1.0, 11)
+    np.testing.assert_array_equal(traj(grid[::2]), traj(grid[::2].copy()))
+    assert traj(np.array(0.5)).shape == (1,)

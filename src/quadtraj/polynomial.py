@@ -332,10 +332,9 @@ class PiecewisePolynomial:
         flat = np.ascontiguousarray(tt).reshape(-1)
         breaks, coef = self._contiguous
         hold = policy == "hold"
-        out, first_outside, first_nonfinite = _core.evaluate(breaks, coef, flat, k, hold)
-        if first_nonfinite >= 0 or (first_outside >= 0 and not math.isfinite(flat[first_outside])):
-            if not np.isfinite(flat).all():
-                as_float_array("t", tt)  # raises, naming the entry
+        out, first_outside, first_bad_time, first_nonfinite = _core.evaluate(breaks, coef, flat, k, hold)
+        if first_bad_time >= 0:
+            as_float_array("t", tt)  # raises, naming the entry
         if first_outside >= 0:
             bad = float(flat[first_outside])
             if policy == "raise":

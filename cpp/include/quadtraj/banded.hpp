@@ -188,8 +188,12 @@ private:
         for (std::size_t jj = n_; jj-- > 0;) {
             const double* u = upper_ + jj * width_;
             double* xj = x + jj * nrhs;
-            const int last = static_cast<int>(std::min<std::size_t>(width_ - 1, n_ - 1 - jj));
-            for (int c = 1; c <= last; ++c) eliminate<DD>(xj, x + (jj + c) * nrhs, u[c], nrhs);
+            if (jj + width_ <= n_) {  // a full row of U: the widths known at compile time
+                for (int c = 1; c < width_; ++c) eliminate<DD>(xj, x + (jj + c) * nrhs, u[c], nrhs);
+            } else {
+                const int last = static_cast<int>(n_ - 1 - jj);
+                for (int c = 1; c <= last; ++c) eliminate<DD>(xj, x + (jj + c) * nrhs, u[c], nrhs);
+            }
             const double inv = u[0];
             for (int d = 0; d < nrhs; ++d) xj[d] *= inv;
         }

@@ -9,10 +9,12 @@
 
 namespace quadtraj {
 
-// What an evaluation found besides the values: the first time outside the range and the
-// first sample whose value is not finite (indices, or -1).
+// What an evaluation found besides the values: the first time outside the range (NaN
+// counts as outside), the first time that is not finite, and the first sample whose value
+// is not finite (indices, or -1).
 struct EvaluationFlags {
     std::ptrdiff_t first_outside = -1;
+    std::ptrdiff_t first_bad_time = -1;
     std::ptrdiff_t first_nonfinite = -1;
 };
 
@@ -52,6 +54,7 @@ EvaluationFlags evaluate_fixed(const double* breaks, std::size_t M, const double
         double* o = out + n * D;
         if (!(tt >= t0 && tt <= t1)) {  // outside, or NaN
             if (flags.first_outside < 0) flags.first_outside = static_cast<std::ptrdiff_t>(n);
+            if (flags.first_bad_time < 0 && !std::isfinite(tt)) flags.first_bad_time = static_cast<std::ptrdiff_t>(n);
             if (hold && (tt < t0 || tt > t1)) {
                 if (k > 0) {
                     std::fill(o, o + D, 0.0);
