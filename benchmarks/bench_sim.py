@@ -63,7 +63,7 @@ from quadtraj.io.rotorpy_adapter import RotorPyTrajectory
 from quadtraj.references import HelixReference
 from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
 from quadtraj.sim._setup import flight_settings
-from quadtraj.vehicle import _algebra as al
+from quadtraj.vehicle import algebra as al
 from quadtraj.vehicle.dynamics import (
     actuate_components,
     actuator_constants,

@@ -185,16 +185,43 @@ class PiecewisePolynomial:
 
     @classmethod
     def construct_fast(
-        cls, breaks: np.ndarray, coefficients: np.ndarray, outside: str = "raise"
+        cls,
+        breaks: np.ndarray,
+        coefficients: np.ndarray,
+        outside: str = "raise",
+        *,
+        verify: bool = False,
     ) -> PiecewisePolynomial:
-        """Build from arrays without any check or copy (as scipy's ``PPoly.construct_fast``).
+        """Build from arrays without copying them (as scipy's ``PPoly.construct_fast``).
 
         For code that made the arrays itself and knows them valid: ``breaks`` float64,
         shape (M + 1,), strictly increasing and finite; ``coefficients`` float64, shape
         (M, degree + 1, D), finite; ``outside`` one of the accepted strings. Both arrays
-        are made read-only and shared, not copied. Nothing is verified: use the
-        constructor for data of unknown origin.
+        are made read-only and shared, not copied. Use the constructor for data of
+        unknown origin.
+
+        Parameters
+        ----------
+        breaks : ndarray, shape (M + 1,)
+            Segment boundaries, s.
+        coefficients : ndarray, shape (M, degree + 1, D)
+            Ascending powers of local time per segment.
+        outside : {"raise", "hold", "extrapolate"}, optional
+            The policy outside the time range, as in the constructor.
+        verify : bool, optional
+            If True, a cheap invariant check first (shapes, float64, strictly increasing
+            finite breaks, finite coefficients; one pass over each array, no copy): for
+            arrays a computation produced, which could have overflowed. A failure raises
+            :class:`~quadtraj.errors.NumericalError`. If False (the default), nothing is
+            verified.
+
+        Returns
+        -------
+        PiecewisePolynomial
+            Sharing ``breaks`` and ``coefficients``.
         """
+        if verify:
+            check_piecewise_invariants(breaks, coefficients)
         obj = cls.__new__(cls)
         obj._init(breaks, coefficients, outside)
         return obj
@@ -203,15 +230,8 @@ class PiecewisePolynomial:
     def _trusted(
         cls, breaks: np.ndarray, coefficients: np.ndarray, outside: str = "raise"
     ) -> PiecewisePolynomial:
-        """Build from arrays this package made and owns, with a cheap invariant check.
-
-        Checks shapes, float64, strictly increasing finite breaks and finite
-        coefficients (one pass over each array, no copy); a failure is
-        :class:`~quadtraj._checks.NotRepresentableError`, a
-        :class:`~quadtraj.errors.NumericalError`.
-        """
-        check_piecewise_invariants(breaks, coefficients)
-        return cls.construct_fast(breaks, coefficients, outside)
+        """``construct_fast(..., verify=True)``; kept under this name for existing pickles."""
+        return cls.construct_fast(breaks, coefficients, outside, verify=True)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"PiecewisePolynomial is immutable; cannot set {name!r}")

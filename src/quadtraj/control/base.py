@@ -33,7 +33,7 @@ import numpy as np
 
 from .._checks import as_float_array
 from ..errors import InvalidInputError
-from ..vehicle import _algebra as al
+from ..vehicle import algebra as al
 from ..vehicle.params import VehicleParams
 
 __all__ = [

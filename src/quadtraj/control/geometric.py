@@ -22,9 +22,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..vehicle import _algebra as al
+from ..vehicle import algebra as al
 from ..vehicle.flatness import flat_core
-from .pd import _gain
+from ._gains import axis_gains
 
 __all__ = ["GeometricController"]
 
@@ -58,7 +58,7 @@ class GeometricController:
 
     def __post_init__(self) -> None:
         for name in ("kp_position", "kd_position", "k_attitude", "k_rate"):
-            object.__setattr__(self, name, _gain(name, getattr(self, name)))
+            object.__setattr__(self, name, axis_gains(name, getattr(self, name)))
 
     def command(self, state, reference, vehicle, xp) -> tuple:
         """Commanded ``(thrust, M_x, M_y, M_z)`` (see :mod:`quadtraj.control.base`)."""

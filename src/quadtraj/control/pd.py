@@ -34,24 +34,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from .._checks import as_float_array
 from ..errors import InvalidInputError
-from ..vehicle import _algebra as al
+from ..vehicle import algebra as al
+from ._gains import axis_gains
 
 __all__ = ["PDController", "PDGains"]
-
-
-def _gain(name: str, value) -> tuple[float, float, float]:
-    arr = as_float_array(name, value, ndim=(0, 1))
-    if arr.ndim == 0:
-        arr = np.full(3, float(arr))
-    if arr.shape != (3,):
-        raise InvalidInputError(f"`{name}` must be a scalar or have shape (3,); got {arr.shape}")
-    if np.any(arr < 0):
-        raise InvalidInputError(f"`{name}` must be non-negative; got {arr.tolist()}")
-    return tuple(arr.tolist())
 
 
 @dataclass(frozen=True)
@@ -73,7 +60,7 @@ class PDGains:
 
     def __post_init__(self) -> None:
         for name in ("kp_position", "kd_position", "kp_attitude", "kd_attitude"):
-            object.__setattr__(self, name, _gain(name, getattr(self, name)))
+            object.__setattr__(self, name, axis_gains(name, getattr(self, name)))
 
 
 @dataclass(frozen=True)

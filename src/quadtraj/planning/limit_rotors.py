@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ..vehicle import _algebra as al
+from ..vehicle import algebra as al
 from ..vehicle.flatness import flat_core
 from ..vehicle.params import VehicleParams
 from .limit_intervals import INTERVAL, Interval

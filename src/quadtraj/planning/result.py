@@ -84,8 +84,10 @@ class BatchPlanResult:
         B = len(self)
         if isinstance(b, bool) or not isinstance(b, int | np.integer) or not -B <= b < B:
             raise InvalidInputError(f"batch index must be an integer in [-{B}, {B}); got {describe(b)}")
-        traj = PiecewisePolynomial._trusted(
-            np.array(self.breaks[b], dtype=float), np.array(self.coefficients[b], dtype=float)
+        traj = PiecewisePolynomial.construct_fast(
+            np.array(self.breaks[b], dtype=float),
+            np.array(self.coefficients[b], dtype=float),
+            verify=True,
         )
         return PlanResult(
             trajectory=traj,

@@ -54,8 +54,8 @@ def duration_gradient(result: PlanResult) -> np.ndarray:
         :func:`~quadtraj.planning.hermite.duration_table`.
     """
     traj = result.trajectory
-    breaks, coef = traj._contiguous
-    return _core.duration_gradient(np.diff(breaks), coef, duration_table(result.order))
+    coef = np.ascontiguousarray(traj.coefficients, dtype=float)  # no copy: already C order
+    return _core.duration_gradient(np.diff(traj.breaks), coef, duration_table(result.order))
 
 
 def waypoint_gradient(result: PlanResult) -> np.ndarray:

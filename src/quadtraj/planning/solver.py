@@ -85,7 +85,9 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
             residual=readonly(residual),
             node_derivatives=readonly(nodes),
         )
-    trajectory = PiecewisePolynomial._trusted(readonly(data.times[0].copy()), readonly(coef[0]))
+    trajectory = PiecewisePolynomial.construct_fast(
+        readonly(data.times[0].copy()), readonly(coef[0]), verify=True
+    )
     return PlanResult(
         trajectory=trajectory,
         order=problem.order,

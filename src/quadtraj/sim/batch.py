@@ -19,7 +19,7 @@ from .._checks import (
 from ..control.base import Controller, ControlReference, ControlState, vehicle_constants
 from ..errors import InvalidInputError
 from ..references import as_reference
-from ..vehicle import _algebra as al
+from ..vehicle import algebra as al
 from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams

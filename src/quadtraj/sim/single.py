@@ -10,7 +10,7 @@ import numpy as np
 from .._checks import as_float_array, scaled_norm
 from ..control.base import Controller, ControlReference, ControlState, vehicle_constants
 from ..errors import InvalidInputError
-from ..vehicle import _algebra as al
+from ..vehicle import algebra as al
 from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams

@@ -32,7 +32,7 @@ import numpy as np
 
 from .._checks import as_float_array, describe, require_positive, scaled_norm
 from ..errors import InvalidInputError
-from . import _algebra as al
+from . import algebra as al
 from .params import VehicleParams
 
 __all__ = [

@@ -24,7 +24,7 @@ import numpy as np
 
 from .._checks import as_float_array
 from ..errors import InvalidInputError
-from . import _algebra as al
+from . import algebra as al
 from .params import VehicleParams
 from .rotations import rotation_to_quat
 

@@ -6,6 +6,10 @@ Python ``float`` (one vehicle, fast because no array is allocated) or an ndarray
 shape ``(N,)`` (``N`` vehicles, or ``N`` time samples, at once). A *backend* supplies
 the few transcendental functions, so that ``math`` serves floats and ``numpy`` serves
 arrays; every other operation is plain arithmetic that works on both.
+
+A module of the package's internals shared by vehicle/, control/, sim/ and planning/:
+importable as ``quadtraj.vehicle.algebra``, but not part of the user API (not
+re-exported by :mod:`quadtraj.vehicle`).
 """
 
 from __future__ import annotations
