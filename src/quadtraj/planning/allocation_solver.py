@@ -189,12 +189,12 @@ class Energy:
     def __call__(self, durations: np.ndarray) -> tuple[PlanResult, float, np.ndarray]:
         key = np.asarray(durations, dtype=float).tobytes()
         if key != self._key:
-            times = self.times(durations)
             if self._problem is None:
+                times = self.times(durations)
                 self._problem = MinimumDerivativeProblem(self.args[0], times, self.args[1], **self.kwargs)
                 problem = self._problem
             else:
-                problem = self._problem.with_times(times)
+                problem = self._problem.with_durations(durations)
             result = cast(PlanResult, solve(problem))  # a single problem, never a batch
             self.count += 1
             self._value = (result, result.cost, duration_gradient(result))

@@ -138,134 +138,26 @@ class MinimumDerivativeProblem:
         derivatives: Mapping | None = None,
     ) -> None:
         r = parse_order(order)
-        w = as_float_array("waypoints", waypoints, ndim=(2, 3))
-        batched = w.ndim == 3
-        W = w if batched else w[None]
+        W, batched = _parse_waypoints(waypoints)
         B, n, D = W.shape
-        if n < 2:
-            raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {n}")
-        if D < 1:
-            raise InvalidInputError(f"`waypoints` must have at least one axis; got shape {w.shape}")
-        t = as_float_array("times", times, ndim=(1, 2) if batched else 1)
-        T = t if t.ndim == 2 else (t[None] if B == 1 else np.broadcast_to(t, (B, t.shape[-1])))
-        if T.shape != (B, n):
-            raise InvalidInputError(
-                f"`times` must have one entry per waypoint: {n} (shape (n,) or ({B}, {n})); "
-                f"got shape {t.shape}"
-            )
-        dur = T[:, 1:] - T[:, :-1]
-        if not dur.min() > 0:
-            for b in range(T.shape[0] if t.ndim == 2 else 1):
-                require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
-        self._check_durations(dur, r)
-
-        m = r - 1
-        fixed = np.zeros((n, m), dtype=bool)
-        values = np.zeros((B, n, m, D))
-        given: dict[int, str] = {}
-
-        def apply(node: int, spec, label: str, default_fixed: bool) -> None:
-            if node in given:
-                raise InvalidInputError(
-                    f"`{label}` constrains node {node}, which `{given[node]}` already constrains"
-                )
-            given[node] = label
-            fixed[node, :] = default_fixed
-            if isinstance(spec, str):
-                if spec == "rest":
-                    fixed[node, :] = True
-                elif spec == "free":
-                    fixed[node, :] = False
-                else:
-                    raise InvalidInputError(f"`{label}` must be 'rest', 'free' or a mapping; got {describe(spec)}")
-                return
-            if not isinstance(spec, Mapping):
-                raise InvalidInputError(
-                    f"`{label}` must be 'rest', 'free' or a mapping {{order: value}}; got {describe(spec)}"
-                )
-            for k, val in spec.items():
-                if isinstance(k, bool) or not isinstance(k, int | np.integer):
-                    raise InvalidInputError(f"`{label}` keys must be derivative orders; got {describe(k)}")
-                if k == 0:
-                    raise InvalidInputError(
-                        f"`{label}[0]`: the position at a node is its waypoint; change `waypoints`"
-                    )
-                if m == 0:
-                    raise InvalidInputError(
-                        f"`{label}[{k}]`: order 1 is piecewise linear and fixes no derivative "
-                        "at a node"
-                    )
-                if not 1 <= k <= m:
-                    raise InvalidInputError(
-                        f"`{label}[{k}]`: with order r={r} only derivatives 1..{m} can be fixed at "
-                        f"a node (derivatives {r}..{2 * r - 2} are set by optimality); got order {k}"
-                    )
-                if isinstance(val, str):
-                    if val != "free":
-                        raise InvalidInputError(f"`{label}[{k}]` must be a value or 'free'; got {describe(val)}")
-                    fixed[node, k - 1] = False
-                    continue
-                v = as_float_array(f"{label}[{k}]", val, ndim=(1, 2))
-                if v.shape[-1] != D or (v.ndim == 2 and v.shape[0] != B):
-                    want = f"({D},)" + (f" or ({B}, {D})" if batched else "")
-                    raise InvalidInputError(f"`{label}[{k}]` must have shape {want}; got {v.shape}")
-                fixed[node, k - 1] = True
-                values[:, node, k - 1, :] = v
-
-        apply(0, start, "start", True)
-        apply(n - 1, end, "end", True)
-        if derivatives is None:
-            derivatives = {}
-        if not isinstance(derivatives, Mapping):
-            raise InvalidInputError(
-                "`derivatives` must be a mapping {node: {order: value}}; got "
-                f"{type(derivatives).__name__}"
-            )
-        for node, spec in derivatives.items():
-            if isinstance(node, bool) or not isinstance(node, int | np.integer):
-                raise InvalidInputError(f"`derivatives` keys must be node indices; got {describe(node)}")
-            if not -n <= node < n:
-                raise InvalidInputError(f"`derivatives[{node}]`: node index out of range for {n} waypoints")
-            idx = int(node) % n
-            if idx in (0, n - 1):
-                raise InvalidInputError(
-                    f"`derivatives[{node}]` is an end node; give its constraints in "
-                    f"`{'start' if idx == 0 else 'end'}`"
-                )
-            apply(idx, spec, f"derivatives[{node}]", False)
-
+        T = _parse_times(times, B, n, batched)
+        _check_durations(T[:, 1:] - T[:, :-1], r)
+        builder = _Constraints(r, B, n, D, batched)
+        builder.apply(0, start, "start", True)
+        builder.apply(n - 1, end, "end", True)
+        for idx, spec, label in _interior_constraints(derivatives, n):
+            builder.apply(idx, spec, label, False)
         self._order = r
         self._batched = batched
         # own copies: the problem is immutable and must not freeze or follow the caller's
         self._waypoints = np.array(W, dtype=float, copy=True, order="C")
         self._times = np.array(T, dtype=float, copy=True, order="C")
-        self._fixed = fixed
-        self._values = values
+        self._fixed = builder.fixed
+        self._values = builder.values
         self._arrays: SolverArrays | None = None
         self._check_unique()
         for arr in (self._waypoints, self._times, self._fixed, self._values):
             arr.flags.writeable = False
-
-    @staticmethod
-    def _check_durations(dur: np.ndarray, r: int) -> None:
-        lo, hi = dur.min(), dur.max()
-        if lo < MIN_DURATION or hi > MAX_DURATION:
-            bad = np.unravel_index(np.argmin(dur) if lo < MIN_DURATION else np.argmax(dur), dur.shape)
-            raise InvalidInputError(
-                f"`times`: piece {bad[-1]} lasts {float(dur[bad]):.6g} s, outside the supported range "
-                f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
-            )
-        limit = MAX_DURATION_RATIO[r]
-        if dur.shape[-1] > 1 and limit < np.inf:
-            ratio = np.maximum(dur[:, 1:] / dur[:, :-1], dur[:, :-1] / dur[:, 1:])
-            if ratio.max() > limit:
-                bad = np.unravel_index(np.argmax(ratio), ratio.shape)
-                i = bad[-1]
-                raise InvalidInputError(
-                    f"`times`: pieces {i} and {i + 1} last {float(dur[bad[0], i]):.6g} s and "
-                    f"{float(dur[bad[0], i + 1]):.6g} s; for order {r} adjacent durations may differ "
-                    f"by a factor of at most {limit:g} before the solve loses accuracy"
-                )
 
     def _check_unique(self) -> None:
         """Raise if a non-zero polynomial of degree < r meets every constraint at zero.
@@ -307,18 +199,22 @@ class MinimumDerivativeProblem:
 
     @property
     def batch_size(self) -> int:
+        """Number of problems B (1 for a single problem)."""
         return self._waypoints.shape[0]
 
     @property
     def num_waypoints(self) -> int:
+        """Number of waypoints n (the nodes)."""
         return self._waypoints.shape[1]
 
     @property
     def num_segments(self) -> int:
+        """Number of segments M = n - 1."""
         return self._waypoints.shape[1] - 1
 
     @property
     def dimension(self) -> int:
+        """Number of axes D of a waypoint."""
         return self._waypoints.shape[2]
 
     @property
@@ -340,6 +236,16 @@ class MinimumDerivativeProblem:
         """The same problem at other node times (validated; the rest is shared, not re-parsed).
 
         For optimisers over the durations, which solve one problem at many times.
+
+        Parameters
+        ----------
+        times : array_like, shape (n,) or (B, n)
+            Strictly increasing node times, seconds; the durations in the supported range.
+
+        Returns
+        -------
+        MinimumDerivativeProblem
+            Sharing the waypoints and the constraints of this one.
         """
         t = as_float_array("times", times, ndim=self._times.ndim - (0 if self._batched else 1))
         T = t if t.ndim == 2 else t[None]
@@ -352,16 +258,85 @@ class MinimumDerivativeProblem:
         if not dur.min() > 0:
             for b in range(T.shape[0]):
                 require_increasing("times" if T.shape[0] == 1 else f"times[{b}]", T[b])
-        self._check_durations(dur, self._order)
-        other = object.__new__(MinimumDerivativeProblem)
-        other.__dict__.update(self.__dict__)
+        return self._retimed(T, dur)
+
+    def with_durations(self, durations) -> MinimumDerivativeProblem:
+        """The same problem with other segment durations, starting at the same time.
+
+        Parameters
+        ----------
+        durations : array_like, shape (n - 1,) or (B, n - 1)
+            Positive segment durations, seconds, in the supported range (see the module's
+            ``MIN_DURATION``, ``MAX_DURATION`` and ``MAX_DURATION_RATIO``).
+
+        Returns
+        -------
+        MinimumDerivativeProblem
+            Node times ``times[..., 0] + cumsum(durations)``; waypoints and constraints
+            shared with this one.
+        """
+        d = as_float_array("durations", durations, ndim=self._times.ndim - (0 if self._batched else 1))
+        dur = d if d.ndim == 2 else d[None]
+        if dur.shape[-1] != self.num_segments or dur.shape[0] not in (1, self.batch_size):
+            raise InvalidInputError(
+                f"`durations` must have one entry per segment: {self.num_segments}; "
+                f"got shape {d.shape}"
+            )
+        if not dur.min() > 0:
+            b, i = np.unravel_index(np.argmin(dur), dur.shape)
+            where = f"durations[{i}]" if d.ndim == 1 else f"durations[{b}, {i}]"
+            raise InvalidInputError(f"`durations` must be positive; {where}={float(dur[b, i])!r}")
+        dur = np.broadcast_to(dur, (self.batch_size, self.num_segments))
+        T = np.empty(self._times.shape)
+        T[:, 0] = self._times[:, 0]
+        T[:, 1:] = self._times[:, :1] + np.cumsum(dur, axis=1)
+        return self._retimed(T, T[:, 1:] - T[:, :-1])
+
+    def with_waypoints(self, waypoints) -> MinimumDerivativeProblem:
+        """The same problem through other waypoints of the same shape (times and constraints
+        shared; only the new waypoints are checked).
+
+        Parameters
+        ----------
+        waypoints : array_like, shape (n, D), or (B, n, D) for a batch
+            Finite positions, the shape of :attr:`waypoints`.
+
+        Returns
+        -------
+        MinimumDerivativeProblem
+        """
+        w = as_float_array("waypoints", waypoints, ndim=self._waypoints.ndim - (0 if self._batched else 1))
+        if w.shape != self.waypoints.shape:
+            raise InvalidInputError(
+                f"`waypoints` must have the problem's shape {self.waypoints.shape}; got {w.shape}"
+            )
+        other = self._copy()
+        other._waypoints = readonly(np.array(w if self._batched else w[None], dtype=float, order="C"))
+        return other
+
+    def _retimed(self, T: np.ndarray, dur: np.ndarray) -> MinimumDerivativeProblem:
+        """A copy at node times ``T`` (B, n), increasing; checks the durations ``dur``."""
+        _check_durations(dur, self._order)
+        other = self._copy()
         other._times = readonly(T)
-        other._arrays = None
         other._check_unique()
         return other
 
+    def _copy(self) -> MinimumDerivativeProblem:
+        other = object.__new__(MinimumDerivativeProblem)
+        other.__dict__.update(self.__dict__)
+        other._arrays = None
+        return other
+
     def solver_arrays(self) -> SolverArrays:
-        """The arrays of the compiled solver (shared, read-only; cached)."""
+        """The arrays of the compiled solver (shared, read-only; cached).
+
+        Returns
+        -------
+        SolverArrays
+            ``times`` (B, n), ``waypoints`` (B, n, D), ``fixed`` (n, r-1) as uint8 and
+            ``values`` (B, n, r-1, D), all float64 C-contiguous except ``fixed``.
+        """
         arrays = self._arrays
         if arrays is None:
             arrays = SolverArrays(
@@ -381,3 +356,143 @@ class MinimumDerivativeProblem:
             f"MinimumDerivativeProblem({b}waypoints={self.num_waypoints}, "
             f"dimension={self.dimension}, order={self._order})"
         )
+
+
+def _parse_waypoints(waypoints) -> tuple[np.ndarray, bool]:
+    """Waypoints as (B, n, D) float64 and whether they were given as a batch."""
+    w = as_float_array("waypoints", waypoints, ndim=(2, 3))
+    batched = w.ndim == 3
+    W = w if batched else w[None]
+    n, D = W.shape[1:]
+    if n < 2:
+        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {n}")
+    if D < 1:
+        raise InvalidInputError(f"`waypoints` must have at least one axis; got shape {w.shape}")
+    return W, batched
+
+
+def _parse_times(times, B: int, n: int, batched: bool) -> np.ndarray:
+    """Node times as (B, n), checked strictly increasing (not yet the duration range)."""
+    t = as_float_array("times", times, ndim=(1, 2) if batched else 1)
+    T = t if t.ndim == 2 else (t[None] if B == 1 else np.broadcast_to(t, (B, t.shape[-1])))
+    if T.shape != (B, n):
+        raise InvalidInputError(
+            f"`times` must have one entry per waypoint: {n} (shape (n,) or ({B}, {n})); "
+            f"got shape {t.shape}"
+        )
+    dur = T[:, 1:] - T[:, :-1]
+    if not dur.min() > 0:
+        for b in range(T.shape[0] if t.ndim == 2 else 1):
+            require_increasing("times" if t.ndim == 1 else f"times[{b}]", T[b])
+    return T
+
+
+def _check_durations(dur: np.ndarray, r: int) -> None:
+    """Raise unless every duration (B, M) and every adjacent ratio is in the supported range."""
+    lo, hi = dur.min(), dur.max()
+    if lo < MIN_DURATION or hi > MAX_DURATION:
+        bad = np.unravel_index(np.argmin(dur) if lo < MIN_DURATION else np.argmax(dur), dur.shape)
+        raise InvalidInputError(
+            f"`times`: piece {bad[-1]} lasts {float(dur[bad]):.6g} s, outside the supported range "
+            f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
+        )
+    limit = MAX_DURATION_RATIO[r]
+    if dur.shape[-1] > 1 and limit < np.inf:
+        ratio = np.maximum(dur[:, 1:] / dur[:, :-1], dur[:, :-1] / dur[:, 1:])
+        if ratio.max() > limit:
+            bad = np.unravel_index(np.argmax(ratio), ratio.shape)
+            i = bad[-1]
+            raise InvalidInputError(
+                f"`times`: pieces {i} and {i + 1} last {float(dur[bad[0], i]):.6g} s and "
+                f"{float(dur[bad[0], i + 1]):.6g} s; for order {r} adjacent durations may differ "
+                f"by a factor of at most {limit:g} before the solve loses accuracy"
+            )
+
+
+def _interior_constraints(derivatives, n: int) -> list[tuple[int, object, str]]:
+    """``derivatives`` as (node index, spec, label) entries, interior nodes only."""
+    if derivatives is None:
+        return []
+    if not isinstance(derivatives, Mapping):
+        raise InvalidInputError(
+            "`derivatives` must be a mapping {node: {order: value}}; got "
+            f"{type(derivatives).__name__}"
+        )
+    out = []
+    for node, spec in derivatives.items():
+        if isinstance(node, bool) or not isinstance(node, int | np.integer):
+            raise InvalidInputError(f"`derivatives` keys must be node indices; got {describe(node)}")
+        if not -n <= node < n:
+            raise InvalidInputError(f"`derivatives[{node}]`: node index out of range for {n} waypoints")
+        idx = int(node) % n
+        if idx in (0, n - 1):
+            raise InvalidInputError(
+                f"`derivatives[{node}]` is an end node; give its constraints in "
+                f"`{'start' if idx == 0 else 'end'}`"
+            )
+        out.append((idx, spec, f"derivatives[{node}]"))
+    return out
+
+
+class _Constraints:
+    """The fixed-derivative mask (n, r-1) and values (B, n, r-1, D), filled node by node."""
+
+    def __init__(self, r: int, B: int, n: int, D: int, batched: bool) -> None:
+        self.r, self.B, self.D, self.batched = r, B, D, batched
+        self.fixed = np.zeros((n, r - 1), dtype=bool)
+        self.values = np.zeros((B, n, r - 1, D))
+        self.given: dict[int, str] = {}
+
+    def apply(self, node: int, spec, label: str, default_fixed: bool) -> None:
+        """Constrain ``node`` by ``spec`` ("rest", "free" or ``{k: value}``)."""
+        if node in self.given:
+            raise InvalidInputError(
+                f"`{label}` constrains node {node}, which `{self.given[node]}` already constrains"
+            )
+        self.given[node] = label
+        self.fixed[node, :] = default_fixed
+        if isinstance(spec, str):
+            if spec not in ("rest", "free"):
+                raise InvalidInputError(f"`{label}` must be 'rest', 'free' or a mapping; got {describe(spec)}")
+            self.fixed[node, :] = spec == "rest"
+            return
+        if not isinstance(spec, Mapping):
+            raise InvalidInputError(
+                f"`{label}` must be 'rest', 'free' or a mapping {{order: value}}; got {describe(spec)}"
+            )
+        for k, val in spec.items():
+            self._check_order(k, label)
+            self._set(node, k, val, label)
+
+    def _check_order(self, k, label: str) -> None:
+        r, m = self.r, self.r - 1
+        if isinstance(k, bool) or not isinstance(k, int | np.integer):
+            raise InvalidInputError(f"`{label}` keys must be derivative orders; got {describe(k)}")
+        if k == 0:
+            raise InvalidInputError(
+                f"`{label}[0]`: the position at a node is its waypoint; change `waypoints`"
+            )
+        if m == 0:
+            raise InvalidInputError(
+                f"`{label}[{k}]`: order 1 is piecewise linear and fixes no derivative "
+                "at a node"
+            )
+        if not 1 <= k <= m:
+            raise InvalidInputError(
+                f"`{label}[{k}]`: with order r={r} only derivatives 1..{m} can be fixed at "
+                f"a node (derivatives {r}..{2 * r - 2} are set by optimality); got order {k}"
+            )
+
+    def _set(self, node: int, k: int, val, label: str) -> None:
+        if isinstance(val, str):
+            if val != "free":
+                raise InvalidInputError(f"`{label}[{k}]` must be a value or 'free'; got {describe(val)}")
+            self.fixed[node, k - 1] = False
+            return
+        B, D = self.B, self.D
+        v = as_float_array(f"{label}[{k}]", val, ndim=(1, 2))
+        if v.shape[-1] != D or (v.ndim == 2 and v.shape[0] != B):
+            want = f"({D},)" + (f" or ({B}, {D})" if self.batched else "")
+            raise InvalidInputError(f"`{label}[{k}]` must have shape {want}; got {v.shape}")
+        self.fixed[node, k - 1] = True
+        self.values[:, node, k - 1, :] = v
