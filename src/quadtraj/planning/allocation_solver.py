@@ -228,11 +228,50 @@ class OptimiserRun:
     message: str = ""
 
 
-def box_minimise(
-    energy, weight, lo, hi, t0, run, fscale, *, total=None, lam=0.0, rho=0.0, gtol, maxiter
-):
+@dataclass(frozen=True)
+class Search:
+    """What the stages of one optimisation share: the objective, its bounds and scales.
+
+    Attributes
+    ----------
+    energy : Energy
+        ``E`` and ``dE/dT`` at given durations.
+    weight : float
+        The time weight ``w`` of ``E + w sum T``.
+    lo, hi : ndarray, shape (M,)
+        Bounds on the durations, s.
+    fscale : float
+        The objective's scale (its value at the start), for the optimisers' tolerances.
+    gtol : float
+        L-BFGS-B's projected-gradient tolerance.
+    maxiter : int
+        Iteration cap per optimiser run.
+    """
+
+    energy: Energy
+    weight: float
+    lo: np.ndarray
+    hi: np.ndarray
+    fscale: float
+    gtol: float
+    maxiter: int
+
+
+@dataclass(frozen=True)
+class Penalty:
+    """The augmented-Lagrangian term ``lam c + rho c**2 / 2`` of ``c = sum T / total - 1``."""
+
+    total: float
+    lam: float
+    rho: float
+
+
+def box_minimise(search: Search, t0: np.ndarray, run, penalty: Penalty | None = None):
     """L-BFGS-B in ``u = log T`` on the (augmented) objective divided by ``fscale``."""
     from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
+
+    energy, weight, lo, hi, fscale = search.energy, search.weight, search.lo, search.hi, search.fscale
+    total, lam, rho = (None, 0.0, 0.0) if penalty is None else (penalty.total, penalty.lam, penalty.rho)
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
@@ -255,32 +294,20 @@ def box_minimise(
         jac=True,
         method="L-BFGS-B",
         bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-        options={"maxiter": maxiter, "maxcor": 30, "ftol": 1e-15, "gtol": gtol},
+        options={"maxiter": search.maxiter, "maxcor": 30, "ftol": 1e-15, "gtol": search.gtol},
     )
     run.iterations += int(getattr(res, "nit", 0))  # absent when every bound is fixed
     run.message = str(res.message)
     return energy.fallback(np.clip(np.exp(res.x), lo, hi))
 
 
-def fixed_total(energy, weight, lo, hi, t0, total, run, fscale, *, gtol, maxiter) -> np.ndarray:
+def fixed_total(search: Search, t0: np.ndarray, total: float, run) -> np.ndarray:
     """Bound-constrained augmented Lagrangian for ``sum T = total`` (N&W Alg. 17.4)."""
+    lo, hi = search.lo, search.hi
     lam, rho, c_prev = 0.0, 100.0, np.inf
     t = fit_total(t0, lo, hi, total)
     for _ in range(AL_ROUNDS):
-        t = box_minimise(
-            energy,
-            weight,
-            lo,
-            hi,
-            t,
-            run,
-            fscale,
-            total=total,
-            lam=lam,
-            rho=rho,
-            gtol=gtol,
-            maxiter=maxiter,
-        )
+        t = box_minimise(search, t, run, Penalty(total, lam, rho))
         c = t.sum() / total - 1.0
         if abs(c) <= 1e-6:
             break
@@ -419,13 +446,15 @@ def polish(energy, weight, t, lo, hi, total, kind, run, tol, max_steps: int = 30
     return best_t
 
 
-def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxiter):
+def sqp_minimise(search: Search, t0: np.ndarray, total: float, kind: str, run):
     """SLSQP in ``u = log T`` with the exact gradient, for short courses.
 
     Its dense quadratic subproblems cost O(M^3) per iteration, so it is used up to
     :data:`SQP_MAX_SEGMENTS` segments; the bounds and the total enter natively.
     """
     from scipy.optimize import minimize
+
+    energy, weight, lo, hi, fscale = search.energy, search.weight, search.lo, search.hi, search.fscale
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
@@ -446,7 +475,7 @@ def sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, *, maxite
     res = minimize(
         fun, np.log(t0), jac=True, method="SLSQP",
         bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-        constraints=cons, options={"maxiter": maxiter, "ftol": 1e-10},
+        constraints=cons, options={"maxiter": search.maxiter, "ftol": 1e-10},
     )  # fmt: skip
     run.iterations += int(getattr(res, "nit", 0))
     run.message = str(res.message)
@@ -468,14 +497,14 @@ def optimise(energy, weight, lo, hi, t0, total, kind, *, tol, maxiter):
     fscale = max(e0 + weight * t0.sum(), np.finfo(float).tiny)
     gtol = COARSE_GTOL / max(1.0, t0.size)
     run = OptimiserRun()
-    opts = {"gtol": gtol, "maxiter": maxiter}
+    search = Search(energy, weight, lo, hi, fscale, gtol, maxiter)
     if t0.size <= SQP_MAX_SEGMENTS:
-        t = sqp_minimise(energy, weight, lo, hi, t0, total, kind, run, fscale, maxiter=maxiter)
+        t = sqp_minimise(search, t0, total, kind, run)
     elif kind == "equal":
-        t = fixed_total(energy, weight, lo, hi, t0, total, run, fscale, **opts)
+        t = fixed_total(search, t0, total, run)
     else:
-        t = box_minimise(energy, weight, lo, hi, t0, run, fscale, **opts)
+        t = box_minimise(search, t0, run)
         if kind == "upper" and t.sum() > total:
-            t = fixed_total(energy, weight, lo, hi, t, total, run, fscale, **opts)
+            t = fixed_total(search, t, total, run)
     t = energy.fallback(t)
     return polish(energy, weight, t, lo, hi, total, kind, run, tol), run
