@@ -106,3 +106,25 @@ def test_bad_input_raises(kwargs, match):
     args = {"start": START, "goal": GOAL, "hoops": HOOPS, **kwargs}
     with pytest.raises(InvalidInputError, match=match):
         plan_through_hoops(args.pop("start"), args.pop("goal"), args.pop("hoops"), **args)
+
+
+@pytest.mark.parametrize("start", ["rest", {1: [0.5, 0.0, 0.0]}])
+def test_the_joint_objective_equals_a_fresh_plan(start):
+    """Re-timing and moving one validated problem gives plan()'s numbers, bit for bit."""
+    from quadtraj import plan
+    from quadtraj.planning.gates import _JointObjective
+
+    hoops = HOOPS
+    ends = np.stack([START, GOAL])
+    conditions = {"start": start, "end": "rest"}
+    objective = _JointObjective(ends, hoops, "snap", conditions, 1.0, 1.0)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        t = rng.uniform(1.0, 2.0, len(hoops) + 1)
+        q = rng.uniform(-0.1, 0.1, 2 * len(hoops))
+        times = np.concatenate([[0.0], np.cumsum(t)])
+        ref = plan(objective.waypoints(q), times, "snap", **conditions)
+        res = objective.solve_at(objective.waypoints(q), times)
+        np.testing.assert_array_equal(res.trajectory.coefficients, ref.trajectory.coefficients)
+        assert res.cost == ref.cost
+    assert (objective.problem is None) == (start == "rest")

@@ -26,6 +26,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import partial
+from typing import cast
 
 import numpy as np
 
@@ -36,8 +37,10 @@ from .allocation import AllocationResult, allocate_times, duration_bounds, total
 from .allocation_solver import REFUSED, ConvergenceStatus, duration_ratio_limit, within_ratio_limit
 from .hoops import MAX_COORDINATE, Hoop, HoopCheck, check_hoops
 from .plan import plan
-from .problem import parse_order
+from .problem import MinimumDerivativeProblem, parse_order
+from .result import PlanResult
 from .sensitivity import duration_gradient, waypoint_gradient
+from .solver import solve
 
 __all__ = ["GatePlan", "plan_through_hoops"]
 
@@ -133,6 +136,10 @@ class _JointObjective:
         self.m = len(hoops) + 1
         self.ratio_limit = duration_ratio_limit(parse_order(order))
         self.best: tuple[float, np.ndarray] | None = None
+        # rest or free ends take plan()'s compiled path, which validates nothing in
+        # Python; other conditions are parsed once and the problem re-timed and moved
+        self.compiled = all(isinstance(v, str) and v in ("rest", "free") for v in conditions.values())
+        self.problem: MinimumDerivativeProblem | None = None
 
     def admissible(self, z: np.ndarray) -> bool:
         return within_ratio_limit(z[: self.m], self.ratio_limit)
@@ -146,7 +153,7 @@ class _JointObjective:
             return REFUSED, np.zeros_like(z)
         t, q = z[: self.m], z[self.m :]
         times = np.concatenate([[0.0], np.cumsum(t)])
-        res = plan(self.waypoints(q), times, self.order, **self.conditions)
+        res = self.solve_at(self.waypoints(q), times)
         g_w = waypoint_gradient(res)[1:-1]
         g_q = np.einsum("hkd,hd->hk", self.bases, g_w).ravel()
         g_t = duration_gradient(res) + self.weight
@@ -154,6 +161,18 @@ class _JointObjective:
         if self.best is None or f < self.best[0]:
             self.best = (f, np.array(z, dtype=float))
         return f, np.concatenate([g_t, g_q]) / self.scale
+
+
+    def solve_at(self, waypoints: np.ndarray, times: np.ndarray) -> PlanResult:
+        """The plan through ``waypoints`` at ``times`` (the first call validates the conditions)."""
+        if self.compiled:
+            return plan(waypoints, times, self.order, **self.conditions)
+        if self.problem is None:
+            self.problem = MinimumDerivativeProblem(waypoints, times, self.order, **self.conditions)
+            problem = self.problem
+        else:
+            problem = self.problem.with_times(times).with_waypoints(waypoints)
+        return cast(PlanResult, solve(problem))  # a single problem, never a batch
 
 
 def _disc_residual(objective: _JointObjective, plan_result, q: np.ndarray, rho) -> float:
