@@ -15,25 +15,6 @@ import numpy as np
 
 from .errors import InvalidInputError, NumericalError
 
-__all__ = [
-    "MAX_ARRAY_SIZE",
-    "NotRepresentableError",
-    "as_float",
-    "as_float_array",
-    "check_piecewise_invariants",
-    "describe",
-    "readonly",
-    "require_count",
-    "require_finite_values",
-    "require_increasing",
-    "require_nonnegative",
-    "require_positive",
-    "require_positive_int",
-    "require_representable_breaks",
-    "scaled_norm",
-    "unit_vector",
-]
-
 #: Most numbers one array argument may hold (a (1e7,) array is 80 MB of float64).
 MAX_ARRAY_SIZE = 10_000_000
 

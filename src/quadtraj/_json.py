@@ -13,8 +13,6 @@ import math
 
 import numpy as np
 
-__all__ = ["dumps_strict", "plain"]
-
 
 def plain(value):
     """``value`` with numpy types as Python ones and non-finite floats as ``None``.

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["real_roots_unit_interval"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
 def real_roots_unit_interval(c: np.ndarray) -> np.ndarray:

@@ -7,8 +7,6 @@ import numpy as np
 from .._checks import as_float_array
 from ..errors import InvalidInputError
 
-__all__ = ["axis_gains"]
-
 
 def axis_gains(name: str, value) -> tuple[float, float, float]:
     """A gain given as a scalar or per axis, as a tuple of three non-negative floats.

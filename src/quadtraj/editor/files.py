@@ -21,7 +21,7 @@ from ..io.formats import get_format
 from ..io.mission import Mission, dump_mission
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["EXPORTS", "atomic_write", "export", "export_path", "save_mission"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 #: The export buttons: label -> (format name, writer options).
 EXPORTS = {

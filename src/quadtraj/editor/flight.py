@@ -16,7 +16,7 @@ from ..references import PolynomialReference
 from ..sim.single import SimulationResult, simulate
 from .state import Snapshot
 
-__all__ = ["CONTROLLERS", "Flight", "fly"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 #: Controller choices on the page.
 CONTROLLERS = ("pd", "geometric")

@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["LimitMarks", "find_limits_checker", "marks_from_result"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 logger = logging.getLogger(__name__)
 

@@ -21,21 +21,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..io.mission import Mission, MissionError, TimingSpec, mission_from_dict, mission_to_dict
 
-__all__ = [
-    "MAX_HOOPS",
-    "MAX_WAYPOINTS",
-    "add_hoop",
-    "delete_hoop",
-    "delete_waypoint",
-    "insert_waypoint",
-    "move_waypoint",
-    "set_hoop",
-    "set_optimize_timing",
-    "set_order",
-    "set_times",
-    "set_waypoint",
-    "validated",
-]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 #: Largest number of waypoints the editor accepts (a bound on a user-controlled count).
 MAX_WAYPOINTS = 500

@@ -15,7 +15,7 @@ from .files import EXPORTS
 from .flight import CONTROLLERS
 from .state import Snapshot
 
-__all__ = ["build_panel", "refresh_panel", "waypoint_table"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
 def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:

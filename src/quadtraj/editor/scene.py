@@ -16,7 +16,7 @@ import numpy as np
 
 from .state import Curve, Snapshot
 
-__all__ = ["SPEED_COLORS", "SceneDrawer", "speed_colors", "torus", "wxyz_from_z_axis"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 #: Anchors of the speed colour scale, from 0 to the peak speed (RGB 0..255).
 SPEED_COLORS = np.array([[40, 70, 200], [30, 170, 200], [60, 190, 80], [240, 200, 40],

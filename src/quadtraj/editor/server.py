@@ -25,7 +25,7 @@ from .panel import build_panel, refresh_panel
 from .scene import SceneDrawer, wxyz_from_z_axis, z_axis_from_wxyz
 from .state import EditorState, Snapshot
 
-__all__ = ["Editor"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 logger = logging.getLogger(__name__)
 

@@ -30,7 +30,7 @@ from ..polynomial import PiecewisePolynomial
 from . import mission_edits as edits
 from .limits import LimitMarks, find_limits_checker
 
-__all__ = ["SAMPLES_PER_CURVE", "Curve", "EditorState", "Snapshot"]
+__all__ = ["EditorState", "Snapshot"]
 
 #: Points drawn per curve (the trajectory is sampled uniformly in time).
 SAMPLES_PER_CURVE = 400

@@ -34,7 +34,6 @@ __all__ = [
     "ComparisonResult",
     "OrderSummary",
     "compare_orders",
-    "overshoot_tolerance",
     "paper_comparison_cases",
 ]
 

@@ -49,7 +49,6 @@ __all__ = [
     "fly_trajectory",
     "helix_geometric",
     "helix_pd",
-    "rest_state",
 ]
 
 STARTS = ("rest", "flat")

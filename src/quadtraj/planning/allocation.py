@@ -42,17 +42,8 @@ from .allocation_solver import (
 from .initial_guess import segment_lengths
 from .problem import MAX_DURATION, MIN_DURATION
 from .result import PlanResult
-from .sensitivity import duration_gradient, waypoint_gradient
 
-__all__ = [
-    "KKT_TOLERANCE",
-    "AllocationResult",
-    "allocate_times",
-    "duration_gradient",
-    "kkt_residual",
-    "limit_ratio",
-    "waypoint_gradient",
-]
+__all__ = ["KKT_TOLERANCE", "AllocationResult", "allocate_times", "kkt_residual"]
 
 logger = logging.getLogger(__name__)
 

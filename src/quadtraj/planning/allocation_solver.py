@@ -36,15 +36,7 @@ from .result import PlanResult
 from .sensitivity import duration_gradient
 from .solver import solve
 
-__all__ = [
-    "ConvergenceStatus",
-    "Energy",
-    "OptimiserRun",
-    "fit_total",
-    "kkt_residual",
-    "optimise",
-    "within_ratio_limit",
-]
+__all__ = ["ConvergenceStatus"]
 
 ConvergenceStatus = Literal["converged", "not_converged"]
 """The status of an optimised result: its KKT residual met the tolerance, or not."""

@@ -21,7 +21,7 @@ from functools import cache
 
 import numpy as np
 
-__all__ = ["HermiteTables", "duration_table", "hermite_tables"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
 def _exact_inverse(a: list[list[Fraction]]) -> list[list[Fraction]]:

@@ -34,7 +34,6 @@ __all__ = [
     "NFABIAN_CONSTANT",
     "constant_speed_durations",
     "nfabian_durations",
-    "segment_lengths",
     "trapezoidal_durations",
 ]
 

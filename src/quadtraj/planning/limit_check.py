@@ -38,17 +38,7 @@ from ..vehicle.params import VehicleParams
 from .limit_polynomials import KINDS, LimitKind, PieceTables, bernstein_matrix
 from .limits import Limits
 
-__all__ = [
-    "RELATIVE_TOLERANCE",
-    "LimitCheck",
-    "LimitsReport",
-    "check_limits",
-    "limit_kinds",
-    "limit_profiles",
-    "resolve_limits",
-    "run_check",
-    "segment_extremes",
-]
+__all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
 
 #: Excess over a bound, relative to it, below which a bound still counts as met.
 RELATIVE_TOLERANCE = 1e-12

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["INTERVAL", "Interval"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 _TWO_PI = 2.0 * np.pi
 _ULP = 2.0**-52

@@ -42,8 +42,7 @@ import numpy as np
 
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["KINDS", "LimitKind", "PieceTables", "bernstein_matrix", "bernstein_range", "poly_add_constant", "poly_derivative", "poly_mul",
-           "split_matrices"]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
 # ---------------------------------------------------------------------- batched algebra

@@ -38,8 +38,7 @@ from ..vehicle.params import VehicleParams
 from .limit_intervals import INTERVAL, Interval
 from .limit_polynomials import bernstein_matrix, split_matrices
 
-__all__ = ["MIN_WIDTH", "PEAK_GAP", "ROTOR_TOLERANCE", "check_rotor_thrust",
-           "rotor_force_values"]  # fmt: skip
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 #: Excess over ``f_max`` (or below ``f_min``), relative to ``f_max``, still counted as met.
 ROTOR_TOLERANCE = 1e-9

@@ -32,7 +32,6 @@ __all__ = [
     "MIN_DURATION",
     "MinimumDerivativeProblem",
     "SolverArrays",
-    "order_number",
     "parse_order",
 ]
 

@@ -10,7 +10,7 @@ from .._checks import describe
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 
-__all__ = ["BatchPlanResult", "PlanResult", "scale_error"]
+__all__ = ["BatchPlanResult", "PlanResult"]
 
 
 @dataclass(frozen=True)

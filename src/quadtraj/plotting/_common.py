@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["pyplot", "set_equal_3d"]
-
 
 def pyplot():
     """``matplotlib.pyplot``, imported on first use, with an install hint if missing."""

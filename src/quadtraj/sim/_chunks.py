@@ -33,8 +33,6 @@ from ..vehicle.params import VehicleParams
 from ._native import scaled_vehicle_arrays, vehicle_array
 from .batch import batch_gains, native_batch, simulate_batch
 
-__all__ = ["ChunkMetrics", "FlightChunk", "chunk_vehicles", "fly_chunk", "make_chunks", "run_chunks"]
-
 
 @dataclass(frozen=True)
 class FlightChunk:

@@ -19,17 +19,6 @@ from ..references import HelixReference, PolynomialReference
 from ..vehicle.params import VehicleParams
 from ._setup import FlightSettings
 
-__all__ = [
-    "STATUS_REASONS",
-    "flight_model",
-    "native_gains",
-    "reference_spec",
-    "scaled_vehicle_arrays",
-    "settings_array",
-    "vehicle_array",
-    "vehicle_arrays",
-]
-
 #: (status, reason) per status code of the compiled loop (0 is "completed").
 STATUS_REASONS = {
     1: ("diverged", "the state is not finite"),

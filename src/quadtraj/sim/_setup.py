@@ -14,20 +14,6 @@ from ..references import as_reference
 from ..vehicle.flatness import FlatOutputs
 from ..vehicle.params import VehicleParams
 
-__all__ = [
-    "MAX_CONTROL_STEPS",
-    "MAX_INTEGRATION_STEPS",
-    "STATUSES",
-    "ZERO_QUATERNION",
-    "FlightSettings",
-    "TrackingMetrics",
-    "call_controller",
-    "check_controller",
-    "check_params",
-    "flight_settings",
-    "native_step",
-]
-
 #: Most control periods one flight may ask for (about 33 minutes at 500 Hz).
 MAX_CONTROL_STEPS = 1_000_000
 #: Most integration steps one flight may ask for (control periods times substeps).

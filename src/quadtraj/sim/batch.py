@@ -39,8 +39,6 @@ __all__ = [
     "MAX_STORED_STATES",
     "MAX_VEHICLES",
     "BatchSimulationResult",
-    "batch_gains",
-    "native_batch",
     "perturbed_initial_states",
     "simulate_batch",
 ]

@@ -18,19 +18,7 @@ import math
 
 import numpy as np
 
-__all__ = [
-    "ARRAY",
-    "SCALAR",
-    "add",
-    "cross",
-    "dot",
-    "mat_t_vec",
-    "mat_vec",
-    "normalize",
-    "quat_to_matrix",
-    "scale",
-    "sub",
-]
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
 def _clip_scalar(x, lo, hi):
