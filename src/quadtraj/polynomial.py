@@ -30,12 +30,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from . import _core
+from . import polynomial_analysis as analysis
+from . import polynomial_transforms as transforms
 from ._checks import (
     MAX_ARRAY_SIZE,
     as_float,
@@ -45,90 +46,17 @@ from ._checks import (
     readonly,
     require_finite_values,
     require_increasing,
-    require_nonnegative,
     require_positive,
     require_representable_breaks,
-    scaled_norm,
 )
 from .errors import InvalidInputError, NumericalError
-from .roots import real_roots_unit_interval
+from .polynomial_analysis import Extrema, NormMaximum
 
 __all__ = ["Extrema", "NormMaximum", "Outside", "PiecewisePolynomial"]
 
 _OUTSIDE_POLICIES = ("raise", "hold", "extrapolate")
 Outside = Literal["raise", "hold", "extrapolate"]
 """The policies for evaluation outside the time range (see the module notes)."""
-
-
-def _falling_factorials(degree: int, k: int) -> np.ndarray:
-    """``j! / (j - k)!`` for ``j = k .. degree`` (the factor of the k-th derivative)."""
-    return np.array([math.perm(j, k) for j in range(k, degree + 1)], dtype=float)
-
-
-def _derive_coefficients(coef: np.ndarray, k: int) -> np.ndarray:
-    """Coefficients ``(..., K+1, D)`` of the k-th derivative, ascending powers."""
-    degree = coef.shape[-2] - 1
-    if k == 0:
-        return coef
-    if k > degree:
-        return np.zeros((*coef.shape[:-2], 1, coef.shape[-1]))
-    return coef[..., k:, :] * _falling_factorials(degree, k)[:, None]
-
-
-def _taylor_shift(coef: np.ndarray, a: float) -> np.ndarray:
-    """Re-expand ``sum_j c_j tau**j`` about ``tau = a``: coefficients of ``p(a + s)``."""
-    degree = coef.shape[0] - 1
-    out = np.zeros_like(coef)
-    for j in range(degree + 1):
-        for k in range(j, degree + 1):
-            out[j] += coef[k] * (math.comb(k, j) * a ** (k - j))
-    return out
-
-
-@dataclass(frozen=True)
-class Extrema:
-    """Exact per-axis extrema of one derivative of a trajectory.
-
-    Attributes
-    ----------
-    derivative : int
-        Which derivative (0 position, 1 velocity, ...).
-    minimum, maximum : ndarray, shape (D,) or (M, D)
-        Smallest and largest value on ``[t_0, t_M]`` (or on each piece), per axis
-        (units of the trajectory divided by seconds**derivative).
-    argmin, argmax : ndarray, shape (D,) or (M, D)
-        Times (s) at which they occur.
-    """
-
-    derivative: int
-    minimum: np.ndarray
-    argmin: np.ndarray
-    maximum: np.ndarray
-    argmax: np.ndarray
-
-    @property
-    def max_abs(self) -> np.ndarray:
-        """Largest absolute value per axis, shape (D,)."""
-        return np.maximum(np.abs(self.minimum), np.abs(self.maximum))
-
-
-@dataclass(frozen=True)
-class NormMaximum:
-    """The exact maximum of the Euclidean norm of one derivative over all axes.
-
-    Attributes
-    ----------
-    derivative : int
-        Which derivative.
-    value : float
-        ``max_t ||x^(derivative)(t)||``.
-    time : float
-        Time (s) at which it occurs.
-    """
-
-    derivative: int
-    value: float
-    time: float
 
 
 class PiecewisePolynomial:
@@ -194,11 +122,9 @@ class PiecewisePolynomial:
     ) -> PiecewisePolynomial:
         """Build from arrays without copying them (as scipy's ``PPoly.construct_fast``).
 
-        For code that made the arrays itself and knows them valid: ``breaks`` float64,
-        shape (M + 1,), strictly increasing and finite; ``coefficients`` float64, shape
-        (M, degree + 1, D), finite; ``outside`` one of the accepted strings. Both arrays
-        are made read-only and shared, not copied. Use the constructor for data of
-        unknown origin.
+        For code that made the arrays itself and knows them valid (float64, increasing
+        finite breaks, finite coefficients); both are made read-only and shared, not
+        copied. Use the constructor for data of unknown origin.
 
         Parameters
         ----------
@@ -209,11 +135,9 @@ class PiecewisePolynomial:
         outside : {"raise", "hold", "extrapolate"}, optional
             The policy outside the time range, as in the constructor.
         verify : bool, optional
-            If True, a cheap invariant check first (shapes, float64, strictly increasing
-            finite breaks, finite coefficients; one pass over each array, no copy): for
-            arrays a computation produced, which could have overflowed. A failure raises
-            :class:`~quadtraj.errors.NumericalError`. If False (the default), nothing is
-            verified.
+            If True, a cheap check of those invariants first (one pass, no copy), for
+            arrays a computation produced that could have overflowed: a failure raises
+            :class:`~quadtraj.errors.NumericalError`. Default False: nothing is checked.
 
         Returns
         -------
@@ -382,7 +306,7 @@ class PiecewisePolynomial:
         cache = self._dcache
         if k not in cache:
             with np.errstate(over="ignore", invalid="ignore"):
-                table = _derive_coefficients(self._coefficients, k)
+                table = transforms.derive_coefficients(self._coefficients, k)
             require_finite_values(table, f"the coefficients of derivative {k}")
             cache[k] = readonly(table)
         return cache[k]
@@ -420,12 +344,7 @@ class PiecewisePolynomial:
     def segment_costs(self, order: int) -> np.ndarray:
         """Exact ``integral (x^(order))**2 dt`` per piece and axis, shape (M, D)."""
         k = _check_derivative(order, name="order")
-        e = self._normalized_table(k)  # normalised-time coefficients
-        n = e.shape[1]
-        hilbert = 1.0 / (np.arange(n)[:, None] + np.arange(n)[None, :] + 1.0)
-        with np.errstate(over="ignore", invalid="ignore"):
-            out = np.einsum("mjd,jl,mld->md", e, hilbert, e) * self.durations[:, None]
-        return require_finite_values(out, f"the cost of derivative {k}")
+        return analysis.segment_costs(self._normalized_table(k), self.durations, k)
 
     def cost(self, order: int) -> float:
         """Exact ``integral sum_d (x_d^(order)(t))**2 dt`` over the whole time range.
@@ -441,22 +360,6 @@ class PiecewisePolynomial:
         with np.errstate(over="ignore", invalid="ignore"):
             out = d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
         return require_finite_values(out, f"derivative {k} in normalised time")
-
-    def _local_candidates(self, derivative_coef: np.ndarray, roots_of: np.ndarray):
-        """Per piece: s in {0, 1, roots in [0, 1]} and the values of ``derivative_coef``.
-
-        Each piece is evaluated with its own polynomial, so at a break both one-sided
-        limits are candidates (they differ only for discontinuous trajectories).
-        """
-        M = self.num_segments
-        roots = real_roots_unit_interval(roots_of).reshape(M, -1)
-        s = np.concatenate([np.zeros((M, 1)), np.ones((M, 1)), roots], axis=1)
-        s_safe = np.nan_to_num(s, nan=0.0)
-        vals = derivative_coef[:, -1:, :] * np.ones((1, s.shape[1], 1))
-        for j in range(derivative_coef.shape[1] - 2, -1, -1):
-            vals = vals * s_safe[:, :, None] + derivative_coef[:, j : j + 1, :]
-        times = self._breaks[:-1, None] + s_safe * self.durations[:, None]
-        return times.ravel(), vals.reshape(-1, vals.shape[-1]), np.isnan(s).ravel()
 
     def extrema(self, derivative: int = 0, *, per_piece: bool = False) -> Extrema:
         """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
@@ -474,25 +377,9 @@ class PiecewisePolynomial:
             If true, the extremes of every piece: arrays of shape (M, D) instead of (D,).
         """
         k = _check_derivative(derivative)
-        nd = self._normalized_table(k + 1)
-        M, n, D = nd.shape
-        rows = nd.transpose(0, 2, 1).reshape(M * D, n)
-        times, vals, pad = self._local_candidates(self._normalized_table(k), rows)
-        lo = np.where(pad[:, None], np.inf, vals)
-        hi = np.where(pad[:, None], -np.inf, vals)
-        if per_piece:
-            C = times.size // M
-            lo, hi, times = lo.reshape(M, C, D), hi.reshape(M, C, D), times.reshape(M, C)
-            i_min, i_max = np.argmin(lo, axis=1), np.argmax(hi, axis=1)
-            rows_m = np.arange(M)[:, None]
-            cols = np.arange(D)[None, :]
-            return Extrema(
-                k, lo[rows_m, i_min, cols], times[rows_m, i_min],
-                hi[rows_m, i_max, cols], times[rows_m, i_max],
-            )
-        i_min, i_max = np.argmin(lo, axis=0), np.argmax(hi, axis=0)
-        cols = np.arange(D)
-        return Extrema(k, lo[i_min, cols], times[i_min], hi[i_max, cols], times[i_max])
+        following = self._normalized_table(k + 1)
+        tables = (self._normalized_table(k), following)
+        return analysis.extrema(k, *tables, self._breaks, self.durations, per_piece=per_piece)
 
     def max_norm(self, derivative: int = 0, axes=None) -> NormMaximum:
         """Exact maximum over time of the Euclidean norm of a derivative.
@@ -506,18 +393,8 @@ class PiecewisePolynomial:
         """
         k = _check_derivative(derivative)
         traj = self if axes is None else self.select(axes)
-        ys = traj._normalized_table(k)
-        yps = traj._normalized_table(k + 1)
-        ny, nyp = ys.shape[1], yps.shape[1]
-        # d/ds of ||y||^2 / 2 = sum_d y_d * y_d' (normalised time), a product polynomial
-        prod = np.zeros((traj.num_segments, ny + nyp - 1))
-        for j in range(nyp):
-            prod[:, j : j + ny] += np.einsum("md,mid->mi", yps[:, j, :], ys)
-        times, vals, pad = traj._local_candidates(ys, prod)
-        norms = scaled_norm(vals, axis=1)
-        norms[pad] = -np.inf
-        i = int(np.argmax(norms))
-        return NormMaximum(k, float(norms[i]), float(times[i]))
+        tables = (traj._normalized_table(k), traj._normalized_table(k + 1))
+        return analysis.max_norm(k, *tables, traj._breaks, traj.durations)
 
     # ------------------------------------------------------------------ time operations
     def shift(self, dt: float) -> PiecewisePolynomial:
@@ -540,10 +417,7 @@ class PiecewisePolynomial:
         """
         f = require_positive("factor", factor)
         b = self._breaks
-        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
-            new_b = b[0] + (b - b[0]) * f
-            scale = f ** -np.arange(self.degree + 1, dtype=float)
-            coef = self._coefficients * scale[None, :, None]
+        new_b, coef = transforms.scaled_arrays(b, self._coefficients, f)
         where = f"scale_time(factor={f!r})"
         require_representable_breaks(new_b, where)
         if not np.isfinite(coef).all():
@@ -567,13 +441,7 @@ class PiecewisePolynomial:
                 f"`slice` needs start_time <= t_start < t_end <= end_time; got t_start={a!r}, "
                 f"t_end={z!r} for [{float(b[0])!r}, {float(b[-1])!r}]"
             )
-        i0 = int(np.searchsorted(b, a, side="right") - 1)
-        i1 = int(np.searchsorted(b, z, side="left") - 1)
-        i1 = max(i1, i0)
-        new_b = np.concatenate([[a], b[i0 + 1 : i1 + 1], [z]])
-        coef = self._coefficients[i0 : i1 + 1].copy()
-        if a > b[i0]:
-            coef[0] = _taylor_shift(coef[0], a - b[i0])
+        new_b, coef = transforms.sliced_arrays(b, self._coefficients, a, z)
         return PiecewisePolynomial._trusted(readonly(new_b), readonly(coef), self._outside)
 
     @staticmethod
@@ -589,40 +457,8 @@ class PiecewisePolynomial:
         Lower degrees are zero-padded. Continuity of the values is not required and is
         not enforced. The policy outside the range is the first one's.
         """
-        tolerance = require_nonnegative("tolerance", tolerance)
-        if isinstance(pieces, PiecewisePolynomial) or not isinstance(pieces, Sequence):
-            raise InvalidInputError(
-                f"`pieces` must be a sequence of PiecewisePolynomial; got {type(pieces).__name__}"
-            )
-        pieces = list(pieces)
-        if not pieces:
-            raise InvalidInputError("`pieces` must hold at least one PiecewisePolynomial; got []")
-        for i, p in enumerate(pieces):
-            if not isinstance(p, PiecewisePolynomial):
-                raise InvalidInputError(f"`pieces[{i}]` must be a PiecewisePolynomial; got {type(p).__name__}")
-        dims = {p.dimension for p in pieces}
-        if len(dims) > 1:
-            raise InvalidInputError(f"`pieces` must share one dimension; got {[p.dimension for p in pieces]}")
-        for i in range(1, len(pieces)):
-            gap = pieces[i].start_time - pieces[i - 1].end_time
-            if abs(gap) > tolerance:
-                raise InvalidInputError(
-                    f"`pieces[{i}]` starts at {pieces[i].start_time!r} but pieces[{i - 1}] ends at "
-                    f"{pieces[i - 1].end_time!r}; shift it first"
-                )
-        degree = max(p.degree for p in pieces)
-        D = dims.pop()
-        coef = np.concatenate(
-            [
-                np.pad(p.coefficients, ((0, 0), (0, degree - p.degree), (0, 0)))
-                for p in pieces
-            ]
-        )
-        breaks = np.concatenate([pieces[0].breaks] + [p.breaks[1:] for p in pieces[1:]])
-        require_increasing("breaks", breaks)
-        return PiecewisePolynomial._trusted(
-            readonly(breaks), readonly(coef.reshape(-1, degree + 1, D)), pieces[0].outside
-        )
+        breaks, coef = transforms.joined_arrays(pieces, tolerance, PiecewisePolynomial)
+        return PiecewisePolynomial._trusted(readonly(breaks), readonly(coef), pieces[0].outside)
 
     # ------------------------------------------------------------------ scipy interop
     def to_ppoly(self, axis: int | None = None):
@@ -635,18 +471,8 @@ class PiecewisePolynomial:
         """
         from scipy.interpolate import PPoly
 
-        c = self._coefficients[:, ::-1, :].transpose(1, 0, 2)
-        if axis is not None:
-            D = self.dimension
-            if isinstance(axis, bool | np.bool_) or not isinstance(axis, int | np.integer) or not (
-                -D <= axis < D
-            ):
-                raise InvalidInputError(
-                    f"`axis` must be an integer in [-{D}, {D}) for a trajectory with {D} axes; "
-                    f"got {describe(axis)}"
-                )
-            c = c[:, :, int(axis)]
-        return PPoly(np.ascontiguousarray(c), self._breaks.copy(), extrapolate=self._outside == "extrapolate")
+        c = transforms.ppoly_coefficients(self._coefficients, axis)
+        return PPoly(c, self._breaks.copy(), extrapolate=self._outside == "extrapolate")
 
     @classmethod
     def from_ppoly(cls, ppoly, *, outside: Outside = "raise") -> PiecewisePolynomial:
@@ -654,17 +480,8 @@ class PiecewisePolynomial:
 
         ``c`` of shape ``(k + 1, M)`` gives D = 1; ``(k + 1, M, D)`` gives D axes.
         """
-        if not (hasattr(ppoly, "c") and hasattr(ppoly, "x")):
-            raise InvalidInputError(
-                f"`ppoly` must be a scipy.interpolate.PPoly; got {type(ppoly).__name__}"
-            )
-        c = as_float_array("ppoly.c", ppoly.c)
-        x = as_float_array("ppoly.x", ppoly.x)
-        if c.ndim == 2:
-            c = c[:, :, None]
-        if c.ndim != 3:
-            raise InvalidInputError(f"`ppoly.c` must have 2 or 3 dimensions; got shape {c.shape}")
-        return cls(x, c[::-1].transpose(1, 0, 2), outside=outside)
+        x, c = transforms.from_ppoly_arrays(ppoly)
+        return cls(x, c, outside=outside)
 
 
 def _check_outside(outside: str) -> str:
