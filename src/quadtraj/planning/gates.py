@@ -109,6 +109,27 @@ def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
             )
 
 
+def _course(start, goal, hoops) -> tuple[np.ndarray, tuple[Hoop, ...]]:
+    """The checked ends (2, 3), m, and hoops of a course."""
+    ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
+    if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
+        raise InvalidInputError(
+            f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
+        )
+    hoops = tuple(hoops)
+    _check_course(ends, hoops)
+    return ends, hoops
+
+
+def _clearances(hoops, vehicle_radius, margin) -> tuple[float, float, np.ndarray]:
+    """The checked vehicle radius and margin, m, and each hoop's usable radius (H,), m."""
+    vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
+    mg = float(as_float_array("margin", margin, ndim=0))
+    if vr < 0 or mg < 0:
+        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
+    return vr, mg, _usable_radii(hoops, vr, mg)
+
+
 def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float) -> np.ndarray:
     rho = np.array([h.radius for h in hoops]) - vehicle_radius - margin
     if np.any(rho <= 0):
@@ -254,19 +275,9 @@ def plan_through_hoops(
     """
     from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
 
-    ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
-    if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
-        raise InvalidInputError(
-            f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
-        )
-    hoops = tuple(hoops)
-    _check_course(ends, hoops)
+    ends, hoops = _course(start, goal, hoops)
     maxiter = require_positive_int("max_iterations", max_iterations)
-    vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
-    mg = float(as_float_array("margin", margin, ndim=0))
-    if vr < 0 or mg < 0:
-        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
-    rho = _usable_radii(hoops, vr, mg)
+    vr, mg, rho = _clearances(hoops, vehicle_radius, margin)
     m = len(hoops) + 1
     lo, hi = duration_bounds(m, min_duration, max_duration)
     total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
