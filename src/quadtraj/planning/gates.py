@@ -26,6 +26,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import partial
+from typing import cast
 
 import numpy as np
 
@@ -36,8 +37,10 @@ from .allocation import AllocationResult, allocate_times, duration_bounds, total
 from .allocation_solver import REFUSED, ConvergenceStatus, duration_ratio_limit, within_ratio_limit
 from .hoops import MAX_COORDINATE, Hoop, HoopCheck, check_hoops
 from .plan import plan
-from .problem import parse_order
+from .problem import MinimumDerivativeProblem, parse_order
+from .result import PlanResult
 from .sensitivity import duration_gradient, waypoint_gradient
+from .solver import solve
 
 __all__ = ["GatePlan", "plan_through_hoops"]
 
@@ -106,6 +109,27 @@ def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
             )
 
 
+def _course(start, goal, hoops) -> tuple[np.ndarray, tuple[Hoop, ...]]:
+    """The checked ends (2, 3), m, and hoops of a course."""
+    ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
+    if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
+        raise InvalidInputError(
+            f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
+        )
+    hoops = tuple(hoops)
+    _check_course(ends, hoops)
+    return ends, hoops
+
+
+def _clearances(hoops, vehicle_radius, margin) -> tuple[float, float, np.ndarray]:
+    """The checked vehicle radius and margin, m, and each hoop's usable radius (H,), m."""
+    vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
+    mg = float(as_float_array("margin", margin, ndim=0))
+    if vr < 0 or mg < 0:
+        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
+    return vr, mg, _usable_radii(hoops, vr, mg)
+
+
 def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float) -> np.ndarray:
     rho = np.array([h.radius for h in hoops]) - vehicle_radius - margin
     if np.any(rho <= 0):
@@ -133,6 +157,10 @@ class _JointObjective:
         self.m = len(hoops) + 1
         self.ratio_limit = duration_ratio_limit(parse_order(order))
         self.best: tuple[float, np.ndarray] | None = None
+        # rest or free ends take plan()'s compiled path, which validates nothing in
+        # Python; other conditions are parsed once and the problem re-timed and moved
+        self.compiled = all(isinstance(v, str) and v in ("rest", "free") for v in conditions.values())
+        self.problem: MinimumDerivativeProblem | None = None
 
     def admissible(self, z: np.ndarray) -> bool:
         return within_ratio_limit(z[: self.m], self.ratio_limit)
@@ -146,7 +174,7 @@ class _JointObjective:
             return REFUSED, np.zeros_like(z)
         t, q = z[: self.m], z[self.m :]
         times = np.concatenate([[0.0], np.cumsum(t)])
-        res = plan(self.waypoints(q), times, self.order, **self.conditions)
+        res = self.solve_at(self.waypoints(q), times)
         g_w = waypoint_gradient(res)[1:-1]
         g_q = np.einsum("hkd,hd->hk", self.bases, g_w).ravel()
         g_t = duration_gradient(res) + self.weight
@@ -154,6 +182,18 @@ class _JointObjective:
         if self.best is None or f < self.best[0]:
             self.best = (f, np.array(z, dtype=float))
         return f, np.concatenate([g_t, g_q]) / self.scale
+
+
+    def solve_at(self, waypoints: np.ndarray, times: np.ndarray) -> PlanResult:
+        """The plan through ``waypoints`` at ``times`` (the first call validates the conditions)."""
+        if self.compiled:
+            return plan(waypoints, times, self.order, **self.conditions)
+        if self.problem is None:
+            self.problem = MinimumDerivativeProblem(waypoints, times, self.order, **self.conditions)
+            problem = self.problem
+        else:
+            problem = self.problem.with_times(times).with_waypoints(waypoints)
+        return cast(PlanResult, solve(problem))  # a single problem, never a batch
 
 
 def _disc_residual(objective: _JointObjective, plan_result, q: np.ndarray, rho) -> float:
@@ -235,19 +275,9 @@ def plan_through_hoops(
     """
     from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
 
-    ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
-    if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
-        raise InvalidInputError(
-            f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
-        )
-    hoops = tuple(hoops)
-    _check_course(ends, hoops)
+    ends, hoops = _course(start, goal, hoops)
     maxiter = require_positive_int("max_iterations", max_iterations)
-    vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
-    mg = float(as_float_array("margin", margin, ndim=0))
-    if vr < 0 or mg < 0:
-        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
-    rho = _usable_radii(hoops, vr, mg)
+    vr, mg, rho = _clearances(hoops, vehicle_radius, margin)
     m = len(hoops) + 1
     lo, hi = duration_bounds(m, min_duration, max_duration)
     total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
