@@ -28,7 +28,6 @@ that merges breaks, coefficients that overflow) raises instead of returning it.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Literal
 
