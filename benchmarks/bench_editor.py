@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from quadtraj.editor.state import EditorState
-from quadtraj.io.mission import mission_from_dict
+from quadtraj.io.mission_file import mission_from_dict
 
 
 def mission(n: int, seed: int = 0):

@@ -14,7 +14,7 @@ in both simulators), the flight starting at rest at (5, 0, 0).
 
 - RotorPy: ``Environment(Multirotor(crazyflie quad_params), SE3Control(quad_params),
   trajectory, sim_rate=500, world=15 m box).run(t_final=12, terminate=False)``, the
-  trajectory being the same helix through :class:`quadtraj.io.rotorpy_adapter.
+  trajectory being the same helix through :class:`quadtraj.interop.
   RotorPyTrajectory`. The adapter's own cost (6001 ``update`` calls) is timed apart and
   printed; the ratio in the table is computed both with and without it.
 - quadtraj: ``simulate`` with the geometric controller on the Crazyflie 2.x preset (the
@@ -59,7 +59,7 @@ import numpy as np
 from quadtraj.control.base import ControlReference, ControlState, vehicle_constants
 from quadtraj.control.geometric import GeometricController
 from quadtraj.control.pd import PDController
-from quadtraj.io.rotorpy_adapter import RotorPyTrajectory
+from quadtraj.interop import RotorPyTrajectory
 from quadtraj.references import HelixReference
 from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
 from quadtraj.sim._setup import flight_settings

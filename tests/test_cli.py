@@ -11,7 +11,7 @@ import yaml
 
 from quadtraj.cli import main
 from quadtraj.io.formats import read_as
-from quadtraj.io.mission import load_mission
+from quadtraj.io.mission_file import load_mission
 from quadtraj.io.setpoints import read_setpoints_csv
 from quadtraj.io.trajectory_json import read_trajectory, read_trajectory_document
 from quadtraj.planning.hoops import Hoop

@@ -22,7 +22,7 @@ from quadtraj import (
     scale_to_limits,
 )
 from quadtraj.cli import main
-from quadtraj.io.mission import mission_from_dict
+from quadtraj.io.mission_file import mission_from_dict
 from quadtraj.missions import plan_mission
 
 # 1 m steps in 0.6 s: a top speed near 3 m/s, tilts near 40 deg

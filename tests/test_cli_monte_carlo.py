@@ -11,7 +11,7 @@ import pytest
 
 from quadtraj._cli_progress import ProgressBar
 from quadtraj.cli import main
-from quadtraj.io.mission import load_mission
+from quadtraj.io.mission_file import load_mission
 from quadtraj.io.monte_carlo_table import read_monte_carlo_table
 from quadtraj.missions import (
     mission_controller,

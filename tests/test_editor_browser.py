@@ -26,7 +26,7 @@ sync_api = pytest.importorskip("playwright.sync_api",
 import quadtraj  # noqa: E402
 from quadtraj.editor.scene import speed_colors  # noqa: E402
 from quadtraj.io.formats import read_as  # noqa: E402
-from quadtraj.io.mission import load_mission  # noqa: E402
+from quadtraj.io.mission_file import load_mission  # noqa: E402
 
 CHROMIUM = Path("/usr/bin/chromium")
 MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
@@ -221,7 +221,7 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
     """Edit -> new curve on the page, 20 waypoints, measured in the browser (printed)."""
     rng = np.random.default_rng(3)
     w = np.cumsum(rng.uniform(-1, 1, size=(20, 3)), axis=0)
-    mission = quadtraj.io.mission.mission_from_dict(
+    mission = quadtraj.io.mission_file.mission_from_dict(
         {"waypoints": w.tolist(), "times": np.arange(20.0).tolist()})
     ed = quadtraj.edit(mission, output=tmp_path / "m.yaml", port=0, open_browser=False,
                        block=False)  # fmt: skip

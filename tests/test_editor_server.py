@@ -13,7 +13,7 @@ pytest.importorskip("viser", reason="the editor extra (viser) is not installed")
 
 import quadtraj
 from quadtraj.editor.scene import wxyz_from_z_axis
-from quadtraj.io.mission import load_mission
+from quadtraj.io.mission_file import load_mission
 
 MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
 

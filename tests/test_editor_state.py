@@ -17,7 +17,8 @@ from quadtraj.editor.limits import LimitMarks, marks_from_result
 from quadtraj.editor.scene import SPEED_COLORS, speed_colors, wxyz_from_z_axis, z_axis_from_wxyz
 from quadtraj.editor.state import EditorState
 from quadtraj.io.formats import read_as
-from quadtraj.io.mission import MissionError, load_mission, mission_from_dict
+from quadtraj.io.mission_file import load_mission, mission_from_dict
+from quadtraj.io.mission_spec import MissionError
 
 MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
 

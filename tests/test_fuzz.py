@@ -42,7 +42,7 @@ from quadtraj.io import _common
 from quadtraj.io.crazyflie import decode_poly4d, parse_crazyflie_csv
 from quadtraj.io.formats import FORMATS, export_trajectory
 from quadtraj.io.mav import parse_mav_yaml, ros_dict_to_trajectory
-from quadtraj.io.mission import mission_from_dict, mission_from_waypoint_csv
+from quadtraj.io.mission_file import mission_from_dict, mission_from_waypoint_csv
 from quadtraj.io.setpoints import parse_setpoints_csv, sample_setpoints
 from quadtraj.io.trajectory_json import loads_trajectory, trajectory_from_dict
 from quadtraj.missions import mission_controller, mission_vehicle, plan_mission

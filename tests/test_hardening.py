@@ -36,7 +36,8 @@ from quadtraj import (
 from quadtraj._checks import scaled_norm
 from quadtraj.control.pd import PDController, PDGains
 from quadtraj.io import _common
-from quadtraj.io.mission import MissionError, mission_from_dict, mission_from_waypoint_csv
+from quadtraj.io.mission_file import mission_from_dict, mission_from_waypoint_csv
+from quadtraj.io.mission_spec import MissionError
 from quadtraj.io.setpoints import parse_setpoints_csv, sample_setpoints, setpoints_header
 from quadtraj.missions import mission_controller
 from quadtraj.sim.batch import perturbed_initial_states
@@ -312,7 +313,7 @@ from quadtraj import PiecewisePolynomial, export_trajectory
 from quadtraj import PDController, PAPER_VEHICLE, plan, simulate
 from quadtraj.cli import main
 from quadtraj.io.flight_log import write_flight_log
-from quadtraj.io.mission import dump_mission, load_mission
+from quadtraj.io.mission_file import dump_mission, load_mission
 folder = Path(sys.argv[1])
 rng = np.random.default_rng(0)
 traj = PiecewisePolynomial(np.arange(31.0), rng.normal(size=(30, 8, 4)))

@@ -10,16 +10,14 @@ import pytest
 import yaml
 
 from quadtraj.errors import InvalidInputError
-from quadtraj.io.mission import (
-    Mission,
-    MissionError,
-    TimingSpec,
+from quadtraj.io.mission_file import (
     dump_mission,
     load_mission,
     mission_from_dict,
     mission_from_waypoint_csv,
     mission_to_dict,
 )
+from quadtraj.io.mission_spec import Mission, MissionError, TimingSpec
 from quadtraj.planning import plan
 
 MISSIONS = Path(__file__).parents[1] / "examples" / "missions"

@@ -10,7 +10,8 @@ import yaml
 
 from quadtraj import CRAZYFLIE_2_LIMITS, PAPER_VEHICLE_LIMITS, check_limits, read_trajectory
 from quadtraj.cli import main
-from quadtraj.io.mission import MissionError, dump_mission, mission_from_dict
+from quadtraj.io.mission_file import dump_mission, mission_from_dict
+from quadtraj.io.mission_spec import MissionError
 from quadtraj.missions import mission_limits, plan_mission
 
 BASE = {"waypoints": [[0, 0, 0, 0], [1, 1, 0.5, 1], [2, 0, 1, 0], [3, 1, 0.5, 1]],

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from quadtraj.errors import InvalidInputError
-from quadtraj.io.rotorpy_adapter import RotorPyTrajectory
+from quadtraj.interop import RotorPyTrajectory
 from quadtraj.references import HelixReference
 
 HAVE_ROTORPY = importlib.util.find_spec("rotorpy") is not None

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 import quadtraj
 from quadtraj.cli import main
-from quadtraj.io.mission import dump_mission, mission_from_dict
+from quadtraj.io.mission_file import dump_mission, mission_from_dict
 from quadtraj.missions import mission_waypoints, plan_mission
 from quadtraj.planning.yaw import long_yaw_steps
 

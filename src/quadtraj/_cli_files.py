@@ -1,7 +1,8 @@
 """The command line's files: reading any trajectory or mission, naming output formats.
 
 Private to :mod:`quadtraj.cli` (which prints; this module does not): a path is
-classified by its suffix and content (:func:`load_any_trajectory`), a mission is read
+classified by the format registry (:func:`load_any_trajectory`, with
+:func:`quadtraj.io.formats.detect_format`), a mission is read
 and checked whole (:func:`load_checked_mission`), and an export's format follows
 ``--format`` or the output's suffix (:func:`export_format`).
 """
@@ -12,12 +13,12 @@ import dataclasses
 from pathlib import Path
 
 from .errors import InvalidInputError
-from .io._common import load_json, load_yaml, read_text
 from .io.crazyflie import MAX_PIECES
 from .io.crazyflie_compressed import MAX_COMPRESSED_PIECES
-from .io.formats import FORMATS, read_as
-from .io.mission import Mission, load_mission
-from .io.trajectory_json import FORMAT_NAME, read_trajectory
+from .io.formats import FORMATS, detect_format, formats_for_suffix, load_document, read_as
+from .io.mission_file import load_mission
+from .io.mission_spec import Mission
+from .io.trajectory_json import read_trajectory
 from .missions import PlannedMission, check_mission, plan_mission
 from .polynomial import PiecewisePolynomial
 
@@ -55,47 +56,24 @@ class LoadedTrajectory:
 
 
 def load_any_trajectory(path: Path, args=None) -> LoadedTrajectory:
-    """A trajectory file of any readable format, or a mission planned on the fly."""
-    if path.is_dir() and (path / "metadata.yaml").is_file():  # a rosbag2 folder
-        return LoadedTrajectory(read_as(path, "rosbag2"), "rosbag2")
-    if not path.exists():
-        raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
-    if not path.is_file():
-        raise InvalidInputError(
-            f"trajectory path {str(path)!r} is not a regular file (a folder other than a "
-            "rosbag2 bag, a FIFO or a device is refused)"
-        )
-    suffix = path.suffix.lower()
-    if suffix == ".bin":
-        return LoadedTrajectory(read_as(path, "poly4d"), "poly4d")
-    if suffix == ".cbin":
-        return LoadedTrajectory(read_as(path, "crazyflie-compressed"), "crazyflie-compressed")
-    if suffix not in (".yaml", ".yml", ".json", ".csv"):
-        raise InvalidInputError(
-            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
-            "or .cbin"
-        )
-    text = read_text(path, "trajectory")
-    if suffix == ".csv":
-        if text.lstrip().lower().startswith("duration"):
-            return LoadedTrajectory(read_as(path, "crazyflie-csv"), "crazyflie-csv")
-    else:
-        data = parse_document(text, path)
-        if isinstance(data, dict) and data.get("format") == FORMAT_NAME:
-            return LoadedTrajectory(read_trajectory(path), "json")
-        if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
-            kind = "ros-json" if "header" in data else "mav-yaml"
-            return LoadedTrajectory(read_as(path, kind), kind)
+    """A trajectory file of any readable format, or a mission planned on the fly.
+
+    The format is :func:`quadtraj.io.formats.detect_format`'s; a file it takes for a
+    mission is read, checked and planned.
+    """
+    kind = detect_format(path)
+    if kind == "json":
+        return LoadedTrajectory(read_trajectory(path), "json")
+    if kind is not None:
+        return LoadedTrajectory(read_as(path, kind), kind)
     mission = load_checked_mission(path, args)
     planned = plan_mission(mission)
     return LoadedTrajectory(planned.trajectory, "mission", mission, planned)
 
 
 def parse_document(text: str, path: Path):
-    """A JSON or YAML document (by the suffix), read with the bounded, strict loaders."""
-    if path.suffix.lower() == ".json":
-        return load_json(text, str(path))
-    return load_yaml(text, str(path))
+    """A JSON or YAML document (by the suffix): :func:`quadtraj.io.formats.load_document`."""
+    return load_document(text, path)
 
 
 def export_format(fmt_name: str | None, output: str):
@@ -107,7 +85,7 @@ def export_format(fmt_name: str | None, output: str):
     suffix = Path(output).suffix.lower()
     suffix = ".yaml" if suffix == ".yml" else suffix
     if fmt_name is None:
-        matches = [f.name for f in FORMATS.values() if f.suffix == suffix]
+        matches = formats_for_suffix(suffix)
         if len(matches) != 1:
             raise InvalidInputError(
                 f"--format: not given, and the suffix {suffix or '(none)'!r} of -o "

@@ -24,8 +24,9 @@ import numpy as np
 
 from ._cli_files import LoadedTrajectory, load_any_trajectory, parse_document
 from .errors import InvalidInputError, QuadtrajError
-from .io._common import read_text
-from .io._mission_parse import Parser, thaw
+from .io.files import read_text
+from .io.mission_parse import Parser
+from .io.mission_spec import thaw
 from .missions import (
     VEHICLE_PRESETS,
     PlannedMission,

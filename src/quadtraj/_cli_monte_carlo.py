@@ -2,8 +2,9 @@
 
 Private to :mod:`quadtraj.cli`, which parses the flags and prints what :func:`run_study`
 returns. The study flies ``N`` perturbed starts (``--perturb KEY=VALUE``, the keys of
-:data:`quadtraj.sim.monte_carlo.PERTURBATION_KEYS`) under ``--seed`` (drawn and
-reported when not given, so any study can be run again), shows a progress bar on a
+:data:`quadtraj.sim.monte_carlo.PERTURBATION_KEYS`) under ``--seed`` (else the
+mission's ``simulation.seed``; drawn and reported when neither is given, so any study
+can be run again), shows a progress bar on a
 terminal's stderr, and with ``--out DIR`` writes ``monte_carlo.csv`` (one row per
 flight) and ``monte_carlo.png`` (error histograms and a fan of 20 sampled paths).
 """
@@ -18,7 +19,8 @@ import numpy as np
 
 from ._cli_progress import ProgressBar
 from .errors import InvalidInputError
-from .io._common import atomic_path, check_output_path
+from .io.files import atomic_path, check_output_path
+from .io.mission_parse import SEED_LIMIT
 from .io.monte_carlo_table import write_monte_carlo_table
 from .sim.monte_carlo import MAX_FLIGHTS, PERTURBATION_KEYS, monte_carlo
 
@@ -27,7 +29,6 @@ __all__ = ["QUANTILES", "check_flags", "parse_perturb", "run_study"]
 #: The quantiles of the summary table and the figure.
 QUANTILES = (0.05, 0.5, 0.95)
 _PATHS = 20
-_SEED_LIMIT = 2**63 - 1
 
 
 def check_flags(args) -> None:
@@ -43,8 +44,8 @@ def check_flags(args) -> None:
     for flag, value in (("--log", args.log), ("--gif", args.gif or None)):
         if value is not None:
             raise InvalidInputError(f"{flag} is for one flight; it does not go with --monte-carlo")
-    if args.seed is not None and not 0 <= args.seed <= _SEED_LIMIT:
-        raise InvalidInputError(f"--seed must be between 0 and {_SEED_LIMIT}; got {args.seed}")
+    if args.seed is not None and not 0 <= args.seed <= SEED_LIMIT:
+        raise InvalidInputError(f"--seed must be between 0 and {SEED_LIMIT}; got {args.seed}")
     parse_perturb(args.perturb)
 
 
@@ -76,8 +77,13 @@ def _chunk_size(n: int) -> int:
     return max(1, min(n, 1000, max(100, math.ceil(n / 100))))
 
 
-def run_study(args, reference, controller, params, options: dict, quiet: bool) -> tuple[dict, list[str]]:
-    """Fly the study; write the files; return the JSON summary and the text lines."""
+def run_study(args, reference, controller, params, options: dict, quiet: bool,
+              mission_seed: int | None = None) -> tuple[dict, list[str]]:
+    """Fly the study; write the files; return the JSON summary and the text lines.
+
+    The seed is ``--seed``, else ``mission_seed`` (the mission's ``simulation.seed``),
+    else drawn.
+    """
     if "initial_state" in options:
         raise InvalidInputError(
             "--monte-carlo: the mission's simulation.initial_offset is not used by a study; the "
@@ -89,7 +95,9 @@ def run_study(args, reference, controller, params, options: dict, quiet: bool) -
         for name in ("monte_carlo.csv", "monte_carlo.png"):
             check_output_path(folder / name, "--out")
     n, perturb = args.monte_carlo, parse_perturb(args.perturb)
-    seed = secrets.randbelow(2**32) if args.seed is None else args.seed
+    seed = args.seed if args.seed is not None else mission_seed
+    if seed is None:
+        seed = secrets.randbelow(2**32)
     bar = ProgressBar(n, "flights", enabled=None if not quiet else False)
     bar.update(0)
     try:

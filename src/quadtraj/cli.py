@@ -15,7 +15,7 @@ Subcommands (``quadtraj SUBCOMMAND --help`` for their options)::
     quadtraj edit [MISSION] [--port N] [--no-open] [--host ADDR] [--output FILE] [--autosave]
                                                the browser editor (needs quadtraj[editor])
 
-``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission`) or a
+``MISSION`` is a mission file (YAML or JSON, see :mod:`quadtraj.io.mission_file`) or a
 Crazyflie waypoint CSV. ``TRAJ`` is a trajectory file (quadtraj JSON/YAML, Crazyflie
 CSV, poly4d bytes, mav YAML, ROS JSON) or a mission, planned on the fly. ``--json``
 prints one JSON document on stdout instead of the text summary; progress lines go
@@ -65,9 +65,9 @@ from ._cli_limits import (
 )
 from ._json import dumps_strict
 from .errors import InvalidInputError, QuadtrajError
-from .io._common import atomic_path, check_output_path
-from .io._mission_parse import thaw as _thawed
+from .io.files import atomic_path, check_output_path
 from .io.formats import FORMATS, export_trajectory
+from .io.mission_spec import thaw as _thawed
 from .io.trajectory_json import write_trajectory
 from .missions import (
     VEHICLE_PRESETS,
@@ -362,8 +362,9 @@ def _cmd_monte_carlo(args, out: _Output) -> int:
                  f"controller ({params.name}) ...")
     if args.out is not None:
         _file_backend()
+    sim_spec = loaded.mission.simulation if loaded.mission is not None else None
     summary, lines = run_study(args, PolynomialReference(loaded.trajectory), ctl, params, options,
-                               out.quiet)  # fmt: skip
+                               out.quiet, sim_spec.seed if sim_spec is not None else None)
     summary["input_kind"] = loaded.kind
     out.emit(summary, lines)
     return EXIT_OK if summary["status_counts"]["completed"] == summary["flights"] else EXIT_CHECK_FAILED
@@ -561,8 +562,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="fly N perturbed flights (1 .. 10^6) and print the error quantiles; "
                         "with --out, write monte_carlo.csv (one row per flight) and "
                         "monte_carlo.png; exit code 1 if any flight diverged or crashed")
-    s.add_argument("--seed", type=int, help="--monte-carlo: the seed (default: drawn, and "
-                                            "printed)")
+    s.add_argument("--seed", type=int, help="--monte-carlo: the seed (default: the mission's "
+                                            "simulation.seed, else drawn, and printed)")
     s.add_argument("--perturb", action="append", metavar="KEY=VALUE",
                    help="--monte-carlo: a standard deviation, repeatable: position_std [m], "
                         "velocity_std [m/s], attitude_std [rad], mass_scale_std, "

@@ -1,6 +1,6 @@
 """From a mission file's specification to the library's objects.
 
-A :class:`~quadtraj.io.mission.Mission` holds validated plain values; these functions
+A :class:`~quadtraj.io.mission_spec.Mission` holds validated plain values; these functions
 turn them into a trajectory, hoops, a vehicle, a controller and simulation options:
 
 * ``fixed`` times are planned as given, ``heuristic`` timing takes each segment's
@@ -32,7 +32,7 @@ from ._checks import describe
 from .control.geometric import GeometricController
 from .control.pd import PDController, PDGains
 from .errors import InvalidInputError
-from .io.mission import Mission, MissionError, TimingSpec
+from .io.mission_spec import Mission, MissionError, TimingSpec
 from .planning.allocation import allocate_times
 from .planning.hoops import Hoop
 from .planning.initial_guess import constant_speed_durations

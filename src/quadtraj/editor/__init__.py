@@ -18,7 +18,8 @@ import time
 from pathlib import Path
 
 from ..errors import InvalidInputError
-from ..io.mission import Mission, load_mission, mission_from_dict
+from ..io.mission_file import load_mission, mission_from_dict
+from ..io.mission_spec import Mission
 from .state import EditorState, Snapshot
 
 __all__ = ["DEFAULT_MISSION", "EditorState", "Snapshot", "edit", "editor_mission"]

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from ..errors import InvalidInputError
 from ..io.formats import get_format
-from ..io.mission import Mission, dump_mission
+from ..io.mission_file import dump_mission
+from ..io.mission_spec import Mission
 from ..polynomial import PiecewisePolynomial
 
 __all__ = ["EXPORTS", "atomic_write", "export", "export_path", "save_mission"]

@@ -1,8 +1,8 @@
-"""Edits of a mission as pure functions: a :class:`~quadtraj.io.mission.Mission` in, a new one out.
+"""Edits of a mission as pure functions: a :class:`~quadtraj.io.mission_spec.Mission` in, a new one out.
 
 Every function returns a new, validated mission or raises the same
-:class:`~quadtraj.io.mission.MissionError` that loading a file with the edited content
-gives (the edit goes through :func:`~quadtraj.io.mission.mission_from_dict`), so a
+:class:`~quadtraj.io.mission_spec.MissionError` that loading a file with the edited content
+gives (the edit goes through :func:`~quadtraj.io.mission_file.mission_from_dict`), so a
 refused edit in the editor reads exactly like the error of the file it would have
 written. The input mission is never changed.
 
@@ -19,7 +19,8 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..io.mission import Mission, MissionError, TimingSpec, mission_from_dict, mission_to_dict
+from ..io.mission_file import mission_from_dict, mission_to_dict
+from ..io.mission_spec import Mission, MissionError, TimingSpec
 
 __all__ = [
     "MAX_HOOPS",

@@ -1,6 +1,6 @@
 """The editor's model: one mission, its live plan, and edits applied one at a time.
 
-:class:`EditorState` holds the current :class:`~quadtraj.io.mission.Mission` and its
+:class:`EditorState` holds the current :class:`~quadtraj.io.mission_spec.Mission` and its
 :class:`Snapshot` (the planned trajectory of the mission's order, optionally the other
 of minimum jerk / minimum snap at the same node times, the hoop check and the limit
 marks). Every edit builds a new mission (:mod:`.mission_edits`), plans it, and only
@@ -21,7 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import QuadtrajError
-from ..io.mission import Mission, TimingSpec
+from ..io.mission_spec import Mission, TimingSpec
 from ..missions import mission_hoops, plan_mission
 from ..planning.allocation import allocate_times
 from ..planning.hoops import Hoop, HoopCheck, check_hoops

@@ -28,7 +28,7 @@ import numpy as np
 
 from .._json import dumps_strict
 from ..control.pd import PDGains
-from ..io._common import atomic_path, atomic_write
+from ..io.files import atomic_path, atomic_write
 from ..planning.plan import plan
 from ..references import HelixReference
 from ..vehicle.params import PAPER_VEHICLE

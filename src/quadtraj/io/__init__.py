@@ -2,8 +2,8 @@
 
 from .crazyflie import decode_poly4d, encode_poly4d, read_crazyflie_csv, write_crazyflie_csv
 from .formats import FORMATS, export_trajectory, get_format, read_as
-from .mission import Mission, MissionError, dump_mission, load_mission, mission_from_dict
-from .rotorpy_adapter import RotorPyTrajectory
+from .mission_file import dump_mission, load_mission, mission_from_dict
+from .mission_spec import Mission, MissionError
 from .setpoints import Setpoints, read_setpoints_csv, sample_setpoints, write_setpoints_csv
 from .trajectory_json import read_trajectory, write_trajectory
 
@@ -11,7 +11,6 @@ __all__ = [
     "FORMATS",
     "Mission",
     "MissionError",
-    "RotorPyTrajectory",
     "Setpoints",
     "decode_poly4d",
     "dump_mission",
@@ -29,3 +28,19 @@ __all__ = [
     "write_setpoints_csv",
     "write_trajectory",
 ]
+
+
+def __getattr__(name: str):
+    """``quadtraj.io.RotorPyTrajectory``: deprecated, now ``quadtraj.interop.RotorPyTrajectory``."""
+    if name == "RotorPyTrajectory":
+        import warnings
+
+        from ..interop.rotorpy import RotorPyTrajectory
+
+        warnings.warn(
+            "quadtraj.io.RotorPyTrajectory is deprecated: import it from quadtraj.interop",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return RotorPyTrajectory
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -15,6 +15,9 @@ name                        suffix    what
 
 >>> from quadtraj.io.formats import export_trajectory
 >>> export_trajectory(traj, "out.csv", "setpoints-csv", rate_hz=50, frame="NED")  # doctest: +SKIP
+
+Which format a file holds is :func:`detect_format` (by its suffix and, for text files,
+its content); which formats an output suffix fits is :func:`formats_for_suffix`.
 """
 
 from __future__ import annotations
@@ -22,13 +25,24 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from pathlib import Path
 from types import MappingProxyType
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from . import crazyflie, crazyflie_compressed, mav, rosbag, setpoints, trajectory_json
+from .files import load_json, load_yaml, read_text
 
-__all__ = ["FORMATS", "TrajectoryFormat", "export_trajectory", "get_format", "read_as"]
+__all__ = [
+    "FORMATS",
+    "TrajectoryFormat",
+    "detect_format",
+    "export_trajectory",
+    "formats_for_suffix",
+    "get_format",
+    "load_document",
+    "read_as",
+]
 
 
 @dataclass(frozen=True)
@@ -146,3 +160,84 @@ def read_as(path, format: str) -> PiecewisePolynomial:
             "into a trajectory"
         )
     return fmt.read(path)
+
+
+def formats_for_suffix(suffix: str) -> list[str]:
+    """The names of the registered formats whose files end in ``suffix`` (``.yml`` is ``.yaml``).
+
+    Parameters
+    ----------
+    suffix : str
+        A file suffix with its dot, any case (``".csv"``), or ``""`` for none.
+    """
+    suffix = suffix.lower()
+    suffix = ".yaml" if suffix == ".yml" else suffix
+    return [f.name for f in FORMATS.values() if f.suffix == suffix]
+
+
+def load_document(text: str, path) -> object:
+    """A JSON (``.json`` suffix) or YAML (any other) document, read with the strict loaders.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    path : str or os.PathLike
+        The file, for its suffix and the error messages.
+    """
+    if Path(path).suffix.lower() == ".json":
+        return load_json(text, str(path))
+    return load_yaml(text, str(path))
+
+
+_TEXT_SUFFIXES = (".yaml", ".yml", ".json", ".csv")
+
+
+def detect_format(path) -> str | None:
+    """The registered format a trajectory file holds, or None for a mission.
+
+    A rosbag2 folder (with ``metadata.yaml``) is ``rosbag2``; ``.bin`` is ``poly4d`` and
+    ``.cbin`` ``crazyflie-compressed``; a ``.csv`` whose first word is ``duration`` is
+    ``crazyflie-csv``; a JSON/YAML document is ``json`` when its ``format`` is quadtraj's
+    trajectory format, ``ros-json`` or ``mav-yaml`` when it holds ``segments`` (with or
+    without a ROS ``header``) and no ``waypoints``. Any other ``.csv``, ``.json``,
+    ``.yaml`` or ``.yml`` file is taken for a mission (None).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file or folder.
+
+    Raises
+    ------
+    InvalidInputError
+        When the path does not exist, is not a regular file (nor a rosbag2 folder), or
+        has another suffix.
+    """
+    if path.is_dir() and (path / "metadata.yaml").is_file():
+        return "rosbag2"
+    if not path.exists():
+        raise InvalidInputError(f"trajectory file not found: {str(path)!r}")
+    if not path.is_file():
+        raise InvalidInputError(
+            f"trajectory path {str(path)!r} is not a regular file (a folder other than a "
+            "rosbag2 bag, a FIFO or a device is refused)"
+        )
+    suffix = path.suffix.lower()
+    binary = {f.suffix: f.name for f in FORMATS.values() if f.binary and f.suffix}
+    if suffix in binary:
+        return binary[suffix]
+    if suffix not in _TEXT_SUFFIXES:
+        raise InvalidInputError(
+            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
+            "or .cbin"
+        )
+    text = read_text(path, "trajectory")
+    if suffix == ".csv":
+        return "crazyflie-csv" if text.lstrip().lower().startswith("duration") else None
+    data = load_document(text, path)
+    if isinstance(data, dict) and data.get("format") == trajectory_json.FORMAT_NAME:
+        return "json"
+    if isinstance(data, dict) and "segments" in data and "waypoints" not in data:
+        return "ros-json" if "header" in data else "mav-yaml"
+    return None

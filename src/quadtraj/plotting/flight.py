@@ -16,7 +16,7 @@ import numpy as np
 
 from .._checks import describe
 from ..errors import InvalidInputError
-from ..io._common import atomic_path
+from ..io.files import atomic_path
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 

@@ -1,7 +1,9 @@
-"""Validation of a mission's plain structure, with key paths in every error (private).
+"""Validation of a mission's plain structure, with key paths in every error.
 
-Used by :mod:`quadtraj.io.mission`; every method raises the mission's error class with
-``"<source>: <key path>: <what is wrong>"``.
+Used by :mod:`quadtraj.io.mission_file` (and by the command line for its ``--limits``
+files); every method raises the given error class with
+``"<source>: <key path>: <what is wrong>"``. It builds the records of
+:mod:`quadtraj.io.mission_spec`.
 """
 
 from __future__ import annotations
@@ -11,29 +13,27 @@ from types import MappingProxyType
 
 import numpy as np
 
-__all__ = ["Parser", "derivative_order", "freeze", "order_value", "thaw"]
+from ..planning.problem import MAX_ORDER, parse_order
+from .mission_spec import (
+    LIMIT_KEYS,
+    ControllerSpec,
+    HoopSpec,
+    LimitsSpec,
+    SimulationSpec,
+    TimingSpec,
+    VehicleSpec,
+    freeze,
+)
 
-_NAMED_DERIVATIVES = {"velocity": 1, "acceleration": 2, "jerk": 3, "snap": 4}
-_ORDERS = {"jerk": 3, "snap": 4}
+__all__ = ["SEED_LIMIT", "Parser", "derivative_order", "order_value"]
+
+#: Largest ``simulation.seed`` (and ``--seed``): a non-negative 64-bit signed integer.
+SEED_LIMIT = 2**63 - 1
+# The names a mission accepts, a subset of the one order table (planning.problem): the
+# minimised order in words, and the derivatives fixed at nodes in words.
+_ORDERS = {w: parse_order(w) for w in ("jerk", "snap")}
+_NAMED_DERIVATIVES = {w: parse_order(w) for w in ("velocity", "acceleration", "jerk", "snap")}
 _ROW_KEYS = ("position", "yaw", "time", "derivatives", *_NAMED_DERIVATIVES)
-
-
-def freeze(value):
-    """Nested dicts and lists as read-only mappings and tuples."""
-    if isinstance(value, Mapping):
-        return MappingProxyType({k: freeze(v) for k, v in value.items()})
-    if isinstance(value, list | tuple):
-        return tuple(freeze(v) for v in value)
-    return value
-
-
-def thaw(value):
-    """The inverse of :func:`freeze`: plain dicts and lists (strings pass through)."""
-    if isinstance(value, Mapping):
-        return {k: thaw(v) for k, v in value.items()}
-    if isinstance(value, tuple | list):
-        return [thaw(v) for v in value]
-    return value
 
 
 def _join(path: str, key) -> str:
@@ -226,7 +226,6 @@ class Parser:
 
     # ------------------------------------------------------------ sections
     def timing(self, value, times, row_times, rows):
-        from .mission import TimingSpec
 
         n = len(rows)
         if isinstance(value, str):
@@ -274,7 +273,6 @@ class Parser:
         return (self.number(value, path),) * m
 
     def _optimize(self, spec, n, t0):
-        from .mission import TimingSpec
 
         if "speed" in spec:
             self.fail("timing.speed", "not used by mode optimize")
@@ -314,7 +312,6 @@ class Parser:
                           k_tau=k_tau)
 
     def hoops(self, value):
-        from .mission import HoopSpec
 
         if value is None:
             return ()
@@ -337,7 +334,6 @@ class Parser:
         return tuple(out)
 
     def vehicle(self, value):
-        from .mission import VehicleSpec
 
         if value is None:
             return None
@@ -352,7 +348,6 @@ class Parser:
                            radius=radius)
 
     def limits(self, value):
-        from .mission import LIMIT_KEYS, LimitsSpec
 
         if value is None:
             return None
@@ -369,7 +364,6 @@ class Parser:
         return LimitsSpec(preset=preset, params=freeze(params))
 
     def controller(self, value):
-        from .mission import ControllerSpec
 
         if value is None:
             return None
@@ -384,7 +378,6 @@ class Parser:
                                              allow_text=True)))
 
     def simulation(self, value):
-        from .mission import SimulationSpec
 
         if value is None:
             return None
@@ -405,15 +398,16 @@ class Parser:
                 d["after_end"], "simulation.after_end", ("hold", "raise")),
             initial_offset=None if offset is None else self.vector(
                 offset, "simulation.initial_offset", 3),
-            seed=None if seed is None else self.integer(seed, "simulation.seed", low=0))
+            seed=None if seed is None else self.integer(
+                seed, "simulation.seed", low=0, high=SEED_LIMIT))
 
 
 def order_value(parser: Parser, value) -> int:
-    """The minimised derivative from ``jerk``/``snap``/an integer 1..8."""
+    """The minimised derivative from ``jerk``/``snap``/an integer 1..MAX_ORDER (8)."""
     if isinstance(value, str):
         return _ORDERS.get(value) or parser.fail(
-            "order", f"expected jerk, snap or an integer 1..8, got {value!r}")
-    return parser.integer(value, "order", low=1, high=8)
+            "order", f"expected jerk, snap or an integer 1..{MAX_ORDER}, got {value!r}")
+    return parser.integer(value, "order", low=1, high=MAX_ORDER)
 
 
 def derivative_order(parser: Parser, key, path: str, order: int) -> int:
