@@ -85,6 +85,35 @@ def test_without_a_seed_one_is_drawn_and_reported(capsys):
     assert again["max_error_m"] == json.loads(out)["max_error_m"]
 
 
+def _seeded_mission(tmp_path, seed) -> Path:
+    text = MISSION.read_text().replace("simulation:\n  after_end: hold",
+                                       f"simulation:\n  after_end: hold\n  seed: {seed}")
+    assert f"seed: {seed}" in text
+    path = tmp_path / "seeded.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_the_missions_seed_seeds_the_study_when_no_seed_flag_is_given(capsys, tmp_path):
+    seeded = _seeded_mission(tmp_path, 7)
+    code, out, _ = run(capsys, "simulate", seeded, "--monte-carlo", 6, *PERTURB, "--json", "--quiet")
+    s = json.loads(out)
+    lib = _library_study(6, 7)
+    assert code == 0 and s["seed"] == 7
+    assert np.array_equal(s["max_error_m"]["max"], lib.max_error_m.max(axis=0))
+    # --seed wins over the mission's
+    code, out, _ = run(capsys, "simulate", seeded, "--monte-carlo", 6, "--seed", 4, *PERTURB,
+                       "--json", "--quiet")  # fmt: skip
+    s = json.loads(out)
+    assert code == 0 and s["seed"] == 4
+    assert np.array_equal(s["max_error_m"]["max"], _library_study(6, 4).max_error_m.max(axis=0))
+
+
+def test_a_missions_seed_out_of_range_is_refused_naming_the_key(capsys, tmp_path):
+    code, _, err = run(capsys, "simulate", _seeded_mission(tmp_path, 2**63), "--monte-carlo", 2)
+    assert code == 2 and "simulation.seed: expected an integer in [0, 9223372036854775807]" in err
+
+
 def test_a_diverging_study_exits_1_and_still_writes(capsys, tmp_path):
     code, out, _ = run(capsys, "simulate", MISSION, "--monte-carlo", 20, "--seed", 2, "--perturb",
                        "position_std=5", "--out", tmp_path, "--json", "--quiet")  # fmt: skip

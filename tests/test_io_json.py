@@ -126,3 +126,35 @@ def test_setpoints_export_and_options(tmp_path):
         export_trajectory(course(), path, "setpoints-csv", rate=10.0)
     with pytest.raises(InvalidInputError, match="`format` must be one of crazyflie-csv"):
         export_trajectory(course(), path, "csv")
+
+
+# ---------------------------------------------------------------------- format detection
+def test_detect_format_names_every_readable_format_and_none_for_a_mission(tmp_path):
+    from quadtraj.io.formats import detect_format, formats_for_suffix
+    from quadtraj.io.mission_file import dump_mission, mission_from_dict
+
+    traj = plan(np.array([[0.0, 0, 1, 0], [1, 1, 1, 0.5], [2, 0, 1, 1]]), [0, 1, 2]).trajectory
+    for name, fmt in FORMATS.items():
+        if fmt.read is None or (name == "rosbag2" and not _has_rosbags()):
+            continue
+        path = tmp_path / f"t_{name.replace('-', '_')}{fmt.suffix}"
+        export_trajectory(traj, path, name)
+        assert detect_format(path) == name
+    mission = tmp_path / "m.yaml"
+    dump_mission(mission_from_dict({"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]}), mission)
+    assert detect_format(mission) is None
+    (tmp_path / "w.csv").write_text("0,0,0\n1,0,0\n")
+    assert detect_format(tmp_path / "w.csv") is None
+    (tmp_path / "t.txt").write_text("x")
+    with pytest.raises(InvalidInputError, match=r"unknown file type '\.txt'"):
+        detect_format(tmp_path / "t.txt")
+    with pytest.raises(InvalidInputError, match="trajectory file not found"):
+        detect_format(tmp_path / "absent.json")
+    assert formats_for_suffix(".YML") == ["mav-yaml"]
+    assert formats_for_suffix(".json") == ["json", "ros-json"]
+
+
+def _has_rosbags() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("rosbags") is not None
