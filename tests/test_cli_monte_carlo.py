@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadtraj._cli_progress import ProgressBar
 from quadtraj.cli import main
+from quadtraj.cli.progress import ProgressBar
 from quadtraj.io.mission_file import load_mission
 from quadtraj.io.monte_carlo_table import read_monte_carlo_table
 from quadtraj.missions import (

@@ -21,7 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import QuadtrajError
-from ..io.mission_spec import Mission, TimingSpec
+from ..io.mission_spec import ORDER_WORDS, Mission, TimingSpec
 from ..missions import mission_hoops, plan_mission
 from ..planning.allocation import allocate_times
 from ..planning.hoops import Hoop, HoopCheck, check_hoops
@@ -36,7 +36,7 @@ __all__ = ["SAMPLES_PER_CURVE", "Curve", "EditorState", "Snapshot"]
 SAMPLES_PER_CURVE = 400
 
 _OTHER = {3: 4, 4: 3}
-_NAMES = {3: "jerk", 4: "snap"}
+
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +67,7 @@ class Curve:
 
     @property
     def name(self) -> str:
-        return _NAMES.get(self.order, f"order {self.order}")
+        return ORDER_WORDS.get(self.order, f"order {self.order}")
 
     @classmethod
     def sample(cls, order: int, traj: PiecewisePolynomial, cost: float,

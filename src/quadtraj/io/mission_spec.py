@@ -15,10 +15,11 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..planning.problem import order_number
+from ..planning.problem import parse_order
 
 __all__ = [
     "LIMIT_KEYS",
+    "ORDER_WORDS",
     "ControllerSpec",
     "HoopSpec",
     "LimitsSpec",
@@ -52,7 +53,7 @@ def thaw(value):
 _EMPTY: MappingProxyType = MappingProxyType({})
 #: The orders a mission names in words when written (jerk, snap); their numbers come from
 #: the one order table, :func:`quadtraj.planning.problem.order_number`.
-_ORDER_WORDS = {order_number(w): w for w in ("jerk", "snap")}
+ORDER_WORDS: dict[int, str] = {parse_order(w): w for w in ("jerk", "snap")}
 
 
 class MissionError(InvalidInputError):
@@ -235,7 +236,7 @@ class Mission:
     @property
     def order_name(self) -> str:
         """``"jerk"``, ``"snap"`` or the order as text."""
-        return _ORDER_WORDS.get(self.order, str(self.order))
+        return ORDER_WORDS.get(self.order, str(self.order))
 
     def plan_arguments(self) -> dict:
         """Keyword arguments of :func:`quadtraj.plan` for a mission with fixed times.

@@ -107,9 +107,9 @@ def _ns(seconds: float) -> tuple[int, int]:
 
 
 def _samples(traj: PiecewisePolynomial, rate_hz: float, yaw_if_missing):
-    from .setpoints import _sample_times
+    from .setpoints import sample_times
 
-    t = _sample_times(traj.start_time, traj.end_time, require_positive("rate_hz", rate_hz), True)
+    t = sample_times(traj.start_time, traj.end_time, require_positive("rate_hz", rate_hz), True)
     d = [traj(t, k) for k in range(3)]
     if traj.dimension == 4:
         yaw = [dk[:, 3] for dk in d]

@@ -54,6 +54,7 @@ __all__ = [
     "px4_heading",
     "read_setpoints_csv",
     "sample_setpoints",
+    "sample_times",
     "setpoints_header",
     "write_setpoints_csv",
 ]
@@ -169,7 +170,18 @@ def _check_frame(frame: str) -> str:
 MAX_SETPOINTS = 1_000_000
 
 
-def _sample_times(t0: float, t1: float, rate_hz: float, include_end: bool) -> np.ndarray:
+def sample_times(t0: float, t1: float, rate_hz: float, include_end: bool) -> np.ndarray:
+    """Sample times from ``t0`` to ``t1`` (s) at ``rate_hz``, shape (n,), bounded in number.
+
+    Parameters
+    ----------
+    t0, t1 : float
+        First and last time, seconds.
+    rate_hz : float
+        Samples per second.
+    include_end : bool
+        Whether ``t1`` is appended when the rate does not land on it.
+    """
     with np.errstate(over="ignore"):
         count = (t1 - t0) * rate_hz * (1 + 1e-12) + 1e-9
     n = require_count("rate_hz", float(count), MAX_SETPOINTS - 1, "setpoints")
@@ -217,7 +229,7 @@ def sample_setpoints(
             f"setpoints need x, y, z[, yaw]: `trajectory` must have 3 or 4 axes; "
             f"got {traj.dimension}"
         )
-    t = _sample_times(traj.start_time, traj.end_time, rate, include_end)
+    t = sample_times(traj.start_time, traj.end_time, rate, include_end)
     pos, vel, acc, jerk = (traj(t, k) for k in range(4))
     if traj.dimension == 4:
         yaw, yaw_rate = pos[:, 3], vel[:, 3]

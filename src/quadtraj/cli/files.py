@@ -12,15 +12,15 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from .errors import InvalidInputError
-from .io.crazyflie import MAX_PIECES
-from .io.crazyflie_compressed import MAX_COMPRESSED_PIECES
-from .io.formats import FORMATS, detect_format, formats_for_suffix, load_document, read_as
-from .io.mission_file import load_mission
-from .io.mission_spec import Mission
-from .io.trajectory_json import read_trajectory
-from .missions import PlannedMission, check_mission, plan_mission
-from .polynomial import PiecewisePolynomial
+from ..errors import InvalidInputError
+from ..io.crazyflie import MAX_PIECES
+from ..io.crazyflie_compressed import MAX_COMPRESSED_PIECES
+from ..io.formats import FORMATS, detect_format, formats_for_suffix, load_document, read_as
+from ..io.mission_file import load_mission
+from ..io.mission_spec import Mission
+from ..io.trajectory_json import read_trajectory
+from ..missions import PlannedMission, check_mission, plan_mission
+from ..polynomial import PiecewisePolynomial
 
 __all__ = [
     "UPLOAD_FORMATS",

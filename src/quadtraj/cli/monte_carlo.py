@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ._cli_progress import ProgressBar
-from .errors import InvalidInputError
-from .io.files import atomic_path, check_output_path
-from .io.mission_parse import SEED_LIMIT
-from .io.monte_carlo_table import write_monte_carlo_table
-from .sim.monte_carlo import MAX_FLIGHTS, PERTURBATION_KEYS, monte_carlo
+from ..errors import InvalidInputError
+from ..io.files import atomic_path, check_output_path
+from ..io.mission_parse import SEED_LIMIT
+from ..io.monte_carlo_table import write_monte_carlo_table
+from ..sim.monte_carlo import MAX_FLIGHTS, PERTURBATION_KEYS, monte_carlo
+from .progress import ProgressBar
 
 __all__ = ["QUANTILES", "check_flags", "parse_perturb", "run_study"]
 
@@ -148,7 +148,7 @@ def _lines(s: dict) -> list[str]:
 def _write_figure(study, path: Path, controller, params) -> str:
     import matplotlib.pyplot as plt
 
-    from .plotting.monte_carlo import plot_monte_carlo
+    from ..plotting.monte_carlo import plot_monte_carlo
 
     title = (f"{controller.name} on {params.name}: {study.n} flights, "
              f"{int(np.count_nonzero(study.status == 'completed'))} completed")  # fmt: skip

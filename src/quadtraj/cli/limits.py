@@ -22,21 +22,21 @@ from pathlib import Path
 
 import numpy as np
 
-from ._cli_files import LoadedTrajectory, load_any_trajectory, parse_document
-from .errors import InvalidInputError, QuadtrajError
-from .io.files import read_text
-from .io.mission_parse import Parser
-from .io.mission_spec import thaw
-from .missions import (
+from ..errors import InvalidInputError, QuadtrajError
+from ..io.files import read_text
+from ..io.mission_parse import Parser
+from ..io.mission_spec import thaw
+from ..missions import (
     VEHICLE_PRESETS,
     PlannedMission,
     limits_from_spec,
     mission_limits,
     mission_vehicle,
 )
-from .planning.limit_check import LimitsReport, check_limits
-from .planning.limits import LIMIT_PRESETS, Limits
-from .polynomial import PiecewisePolynomial
+from ..planning.limit_check import LimitsReport, check_limits
+from ..planning.limits import LIMIT_PRESETS, Limits
+from ..polynomial import PiecewisePolynomial
+from .files import LoadedTrajectory, load_any_trajectory, parse_document
 
 __all__ = [
     "CRAZYFLIE_FORMATS",
@@ -233,8 +233,8 @@ def guard_line(guard: dict) -> str:
 def plan_under_limits(mission, planned: PlannedMission, limits: Limits, mode: str) -> PlannedMission:
     """``plan --scale-to-limits`` (``mode="scale"``) or ``--min-time`` (``"min-time"``)."""
     if mode == "scale":
-        from .planning.problem import parse_order
-        from .planning.time_scaling import scale_to_limits
+        from ..planning.problem import parse_order
+        from ..planning.time_scaling import scale_to_limits
 
         res = scale_to_limits(planned.trajectory, limits)
         t0 = planned.times[0]
@@ -244,7 +244,7 @@ def plan_under_limits(mission, planned: PlannedMission, limits: Limits, mode: st
         return dataclasses.replace(
             planned, trajectory=res.trajectory, times=times, cost=cost,
             timing=f"{planned.timing}, stretched x{res.factor:.9g} to the limits ({res.binding})")  # fmt: skip
-    from .planning.min_time import allocate_times_under_limits
+    from ..planning.min_time import allocate_times_under_limits
 
     t = mission.timing
     allocated = allocate_times_under_limits(

@@ -1,0 +1,57 @@
+"""``quadtraj export TRAJ -o OUT``: a trajectory in a flight format, guarded by the limits."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import InvalidInputError
+from ..io.files import check_output_path
+from ..io.formats import export_trajectory
+from .files import UPLOAD_FORMATS, export_format, load_any_trajectory, output_size
+from .limits import guard_export, guard_line, limits_flag
+from .output import Output
+
+__all__ = ["cmd_export"]
+
+def cmd_export(args, out: Output) -> int:
+    fmt = export_format(args.format, args.output)
+    if fmt.name == "rosbag2" and Path(args.output).exists():
+        raise InvalidInputError(
+            f"-o/--output: {args.output!r} exists; a rosbag2 bag is written as a new folder"
+        )
+    check_output_path(args.output, "-o/--output", inputs=[args.traj])
+    if args.split and fmt.name not in UPLOAD_FORMATS:
+        raise InvalidInputError(
+            f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
+            f"the Crazyflie's memory; got --format {fmt.name}"
+        )
+    flag = limits_flag(args.limits)
+    loaded = load_any_trajectory(Path(args.traj))
+    traj, kind = loaded.trajectory, loaded.kind
+    guard = guard_export(loaded, flag, fmt.name, args.allow_violations)
+    given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
+             "capacity": args.capacity}  # fmt: skip
+    options = {k: v for k, v in given.items() if v is not None}
+    if fmt.name == "setpoints-csv":
+        options.setdefault("rate_hz", 100.0)
+    output = Path(args.output)
+    if args.split:
+        from ..io.crazyflie import split_uploads
+
+        parts = split_uploads(traj, UPLOAD_FORMATS[fmt.name])
+        files = [check_output_path(output.with_name(f"{output.stem}_{k}{output.suffix}"),
+                                   "-o/--output", inputs=[args.traj])
+                 for k in range(1, len(parts) + 1)]  # fmt: skip
+    else:
+        parts, files = [traj], [output]
+    for part, path in zip(parts, files, strict=True):
+        export_trajectory(part, path, fmt.name, **options)
+    size = sum(output_size(f) for f in files)
+    summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
+               "output": str(args.output), "pieces": traj.num_segments,
+               "duration_s": traj.duration, "bytes": size, "options": options,
+               "files": [str(f) for f in files], "limits": guard}  # fmt: skip
+    where = ", ".join(str(f) for f in files)
+    out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
+                       f" -> {where} ({fmt.name}, {size} bytes)", guard_line(guard)])  # fmt: skip
+    return 0
