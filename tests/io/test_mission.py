@@ -20,7 +20,7 @@ from quadtraj.io.mission_file import (
 from quadtraj.io.mission_spec import Mission, MissionError, TimingSpec
 from quadtraj.planning import plan
 
-MISSIONS = Path(__file__).parents[1] / "examples" / "missions"
+MISSIONS = Path(__file__).parents[2] / "examples" / "missions"
 EXAMPLES = sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("*.csv"))
 
 

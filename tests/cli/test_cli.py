@@ -17,7 +17,7 @@ from quadtraj.io.trajectory_json import read_trajectory, read_trajectory_documen
 from quadtraj.planning.hoops import Hoop
 from quadtraj.planning.plan import plan
 
-MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "examples" / "missions"
 ALL_MISSIONS = sorted(p.name for p in MISSIONS.iterdir() if p.suffix in (".yaml", ".csv"))
 FIXED = "paper_sine_cosine.yaml"
 
@@ -373,7 +373,7 @@ def test_help_and_readme_document_the_exit_codes(capsys):
     from quadtraj.cli import EXIT_CODES
 
     assert sorted(EXIT_CODES) == [0, 1, 2]
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
     for argv in (["--help"], ["simulate", "--help"], ["plan", "--help"]):
         code, out, _ = run(capsys, *argv)
         assert code == 0

@@ -22,7 +22,7 @@ from quadtraj.missions import (
 from quadtraj.references import PolynomialReference
 from quadtraj.sim import monte_carlo
 
-MISSION = Path(__file__).resolve().parents[1] / "examples" / "missions" / "paper_hoops.yaml"
+MISSION = Path(__file__).resolve().parents[2] / "examples" / "missions" / "paper_hoops.yaml"
 PERTURB = ("--perturb", "position_std=0.05", "--perturb", "mass_scale_std=0.1")
 
 
