@@ -48,12 +48,12 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypat
     res = _study()
     path = tmp_path / "mc.csv"
     path.write_text("old", encoding="utf-8")
-    import quadtraj.io._common as common
+    import quadtraj.io.files as files
 
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(common.os, "replace", broken)
+    monkeypatch.setattr(files.os, "replace", broken)
     with pytest.raises(OSError, match="disk full"):
         write_monte_carlo_table(res, path)
     assert path.read_text(encoding="utf-8") == "old" and sorted(tmp_path.iterdir()) == [path]
