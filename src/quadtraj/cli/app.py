@@ -29,7 +29,9 @@ from .simulate import cmd_simulate
 
 __all__ = ["build_parser", "main"]
 
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``quadtraj`` parser: common flags, then one subparser per subcommand."""
     from .. import __version__
 
     common = CliParser(add_help=False)
@@ -37,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
     epilog = "exit codes:\n" + "\n".join(f"  {k}  {v}" for k, v in EXIT_CODES.items())
     p = CliParser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.",
-                epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
+                  epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
     kw: dict[str, Any] = {"parents": [common], "epilog": epilog,
           "formatter_class": argparse.RawDescriptionHelpFormatter}
     p.add_argument("--version", action="version", version=f"quadtraj {__version__}")

@@ -12,6 +12,7 @@ from .output import Output, file_backend, vec
 
 __all__ = ["check_figure_path", "cmd_compare", "save_comparison_figure"]
 
+
 def cmd_compare(args, out: Output) -> int:
     from ..experiments.comparison import compare_orders
 

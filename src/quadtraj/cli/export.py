@@ -13,6 +13,7 @@ from .output import Output
 
 __all__ = ["cmd_export"]
 
+
 def cmd_export(args, out: Output) -> int:
     fmt = export_format(args.format, args.output)
     if fmt.name == "rosbag2" and Path(args.output).exists():

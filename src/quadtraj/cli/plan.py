@@ -24,6 +24,7 @@ from .output import EXIT_CHECK_FAILED, EXIT_OK, Output, vec
 
 __all__ = ["cmd_plan", "summary_lines", "trajectory_summary"]
 
+
 def trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops,
                         vehicle_radius: float = 0.0) -> dict:
     axes = slice(0, min(3, traj.dimension))

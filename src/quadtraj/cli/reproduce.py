@@ -8,6 +8,7 @@ from .output import Output, file_backend
 
 __all__ = ["cmd_reproduce"]
 
+
 def cmd_reproduce(args, out: Output) -> int:
     from ..experiments.reproduce import reproduce
 

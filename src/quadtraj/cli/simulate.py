@@ -19,6 +19,7 @@ from .output import EXIT_CHECK_FAILED, EXIT_OK, Output, file_backend, vec
 
 __all__ = ["cmd_monte_carlo", "cmd_simulate", "flight_files", "flight_setup"]
 
+
 def flight_setup(args, loaded: LoadedTrajectory):
     """Vehicle, controller, simulation options and hoops for ``simulate``."""
     from ..control.geometric import GeometricController
