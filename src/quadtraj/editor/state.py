@@ -1,6 +1,6 @@
 """The editor's model: one mission, its live plan, and edits applied one at a time.
 
-:class:`EditorState` holds the current :class:`~quadtraj.io.mission.Mission` and its
+:class:`EditorState` holds the current :class:`~quadtraj.io.mission_spec.Mission` and its
 :class:`Snapshot` (the planned trajectory of the mission's order, optionally the other
 of minimum jerk / minimum snap at the same node times, the hoop check and the limit
 marks). Every edit builds a new mission (:mod:`.mission_edits`), plans it, and only
@@ -21,7 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import QuadtrajError
-from ..io.mission import Mission, TimingSpec
+from ..io.mission_spec import ORDER_WORDS, Mission, TimingSpec
 from ..missions import mission_hoops, plan_mission
 from ..planning.allocation import allocate_times
 from ..planning.hoops import Hoop, HoopCheck, check_hoops
@@ -36,7 +36,7 @@ __all__ = ["EditorState", "Snapshot"]
 SAMPLES_PER_CURVE = 400
 
 _OTHER = {3: 4, 4: 3}
-_NAMES = {3: "jerk", 4: "snap"}
+
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +67,7 @@ class Curve:
 
     @property
     def name(self) -> str:
-        return _NAMES.get(self.order, f"order {self.order}")
+        return ORDER_WORDS.get(self.order, f"order {self.order}")
 
     @classmethod
     def sample(cls, order: int, traj: PiecewisePolynomial, cost: float,

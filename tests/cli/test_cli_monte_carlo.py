@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadtraj._cli_progress import ProgressBar
 from quadtraj.cli import main
-from quadtraj.io.mission import load_mission
+from quadtraj.cli.progress import ProgressBar
+from quadtraj.io.mission_file import load_mission
 from quadtraj.io.monte_carlo_table import read_monte_carlo_table
 from quadtraj.missions import (
     mission_controller,
@@ -22,7 +22,7 @@ from quadtraj.missions import (
 from quadtraj.references import PolynomialReference
 from quadtraj.sim import monte_carlo
 
-MISSION = Path(__file__).resolve().parents[1] / "examples" / "missions" / "paper_hoops.yaml"
+MISSION = Path(__file__).resolve().parents[2] / "examples" / "missions" / "paper_hoops.yaml"
 PERTURB = ("--perturb", "position_std=0.05", "--perturb", "mass_scale_std=0.1")
 
 
@@ -83,6 +83,35 @@ def test_without_a_seed_one_is_drawn_and_reported(capsys):
     again = json.loads(run(capsys, "simulate", MISSION, "--monte-carlo", 3, "--seed", seed, "--json",
                            "--quiet")[1])  # fmt: skip
     assert again["max_error_m"] == json.loads(out)["max_error_m"]
+
+
+def _seeded_mission(tmp_path, seed) -> Path:
+    text = MISSION.read_text().replace("simulation:\n  after_end: hold",
+                                       f"simulation:\n  after_end: hold\n  seed: {seed}")
+    assert f"seed: {seed}" in text
+    path = tmp_path / "seeded.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_the_missions_seed_seeds_the_study_when_no_seed_flag_is_given(capsys, tmp_path):
+    seeded = _seeded_mission(tmp_path, 7)
+    code, out, _ = run(capsys, "simulate", seeded, "--monte-carlo", 6, *PERTURB, "--json", "--quiet")
+    s = json.loads(out)
+    lib = _library_study(6, 7)
+    assert code == 0 and s["seed"] == 7
+    assert np.array_equal(s["max_error_m"]["max"], lib.max_error_m.max(axis=0))
+    # --seed wins over the mission's
+    code, out, _ = run(capsys, "simulate", seeded, "--monte-carlo", 6, "--seed", 4, *PERTURB,
+                       "--json", "--quiet")  # fmt: skip
+    s = json.loads(out)
+    assert code == 0 and s["seed"] == 4
+    assert np.array_equal(s["max_error_m"]["max"], _library_study(6, 4).max_error_m.max(axis=0))
+
+
+def test_a_missions_seed_out_of_range_is_refused_naming_the_key(capsys, tmp_path):
+    code, _, err = run(capsys, "simulate", _seeded_mission(tmp_path, 2**63), "--monte-carlo", 2)
+    assert code == 2 and "simulation.seed: expected an integer in [0, 9223372036854775807]" in err
 
 
 def test_a_diverging_study_exits_1_and_still_writes(capsys, tmp_path):
