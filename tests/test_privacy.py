@@ -32,27 +32,12 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 ROOT = "quadtraj"
 
 SHARED_INTERNALS = ("quadtraj._checks", "quadtraj._core", "quadtraj._json")
-SHARED_PREFIXES = ("quadtraj._cli_",)
+SHARED_PREFIXES: tuple[str, ...] = ()
 NOT_PRIVATE = {"_replace", "_asdict", "_fields", "_make", "_field_defaults"}
 
-# Crossings in the mission layer, io/ and the CLI, which are being reworked separately;
-# each entry is (module, the private name it reads). The rework empties this list: an
-# entry that no longer matches a crossing fails ``test_the_allow_list_is_not_stale``.
-ALLOWED: set[tuple[str, str]] = {
-    # cli.py, _cli_limits.py, _cli_monte_carlo.py: io/_common's file helpers and
-    # io/_mission_parse's parser (suggested: a shared internal module, or public names).
-    ("quadtraj.cli", "quadtraj.io._common"),
-    ("quadtraj.cli", "quadtraj.io._mission_parse"),
-    ("quadtraj._cli_limits", "quadtraj.io._common"),
-    ("quadtraj._cli_limits", "quadtraj.io._mission_parse"),
-    ("quadtraj._cli_monte_carlo", "quadtraj.io._common"),
-    ("quadtraj._cli_files", "quadtraj.io._common"),
-    ("quadtraj.io.rosbag", "quadtraj.io.setpoints._sample_times"),
-    # io/_common's atomic writes, used outside io/ (suggested: they move to a shared
-    # internal of the package root, e.g. quadtraj._files, and io/ imports them from there).
-    ("quadtraj.experiments.reproduce", "quadtraj.io._common"),
-    ("quadtraj.plotting.flight", "quadtraj.io._common"),
-}
+# Known crossings, each (module, the private name it reads), with the reason; an entry
+# that no longer matches a crossing fails ``test_the_allow_list_is_not_stale``.
+ALLOWED: set[tuple[str, str]] = set()
 
 
 @dataclass(frozen=True)

@@ -33,13 +33,8 @@ def _module_names() -> list[str]:
 
 MODULES = _module_names()
 
-# Constants of io/ (reworked separately) still waiting for a "#:" line; the rework
-# documents them and empties this table.
-PENDING = {
-    "quadtraj.io._common": {"CAPACITY_POLICIES"},
-    "quadtraj.io.setpoints": {"FRAMES"},
-    "quadtraj.io.trajectory_json": {"FORMAT_NAME", "FORMAT_VERSION"},
-}
+# Names allowed to stay undocumented for now, per module (none).
+PENDING: dict[str, set[str]] = {}
 
 
 def _source_path(module: str) -> Path:

@@ -27,8 +27,6 @@ from .plan import cmd_plan
 from .reproduce import cmd_reproduce
 from .simulate import cmd_simulate
 
-__all__ = ["build_parser", "main"]
-
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``quadtraj`` parser: common flags, then one subparser per subcommand."""

@@ -10,8 +10,6 @@ from ..io.mission_spec import thaw
 from .files import load_any_trajectory
 from .output import Output, file_backend, vec
 
-__all__ = ["check_figure_path", "cmd_compare", "save_comparison_figure"]
-
 
 def cmd_compare(args, out: Output) -> int:
     from ..experiments.comparison import compare_orders

@@ -6,8 +6,6 @@ import sys
 
 from .output import EXIT_ERROR, Output
 
-__all__ = ["cmd_edit"]
-
 
 def cmd_edit(args, out: Output) -> int:
     from ..editor import edit

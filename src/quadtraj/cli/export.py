@@ -11,8 +11,6 @@ from .files import UPLOAD_FORMATS, export_format, load_any_trajectory, output_si
 from .limits import guard_export, guard_line, limits_flag
 from .output import Output
 
-__all__ = ["cmd_export"]
-
 
 def cmd_export(args, out: Output) -> int:
     fmt = export_format(args.format, args.output)

@@ -22,16 +22,6 @@ from ..io.trajectory_json import read_trajectory
 from ..missions import PlannedMission, check_mission, plan_mission
 from ..polynomial import PiecewisePolynomial
 
-__all__ = [
-    "UPLOAD_FORMATS",
-    "LoadedTrajectory",
-    "export_format",
-    "load_any_trajectory",
-    "load_checked_mission",
-    "output_size",
-    "parse_document",
-]
-
 
 def load_checked_mission(path, args=None) -> Mission:
     """A mission file, read and checked whole (vehicle and controller included).

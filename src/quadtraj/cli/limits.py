@@ -38,20 +38,6 @@ from ..planning.limits import LIMIT_PRESETS, Limits
 from ..polynomial import PiecewisePolynomial
 from .files import LoadedTrajectory, load_any_trajectory, parse_document
 
-__all__ = [
-    "CRAZYFLIE_FORMATS",
-    "LimitsRefused",
-    "check_for",
-    "cmd_check",
-    "guard_export",
-    "guard_line",
-    "limits_flag",
-    "limits_for",
-    "limits_lines",
-    "limits_summary",
-    "plan_under_limits",
-]
-
 #: Formats flown by a Crazyflie: a trajectory file exported to one is checked against
 #: the Crazyflie 2.x limits unless ``--limits`` says otherwise.
 CRAZYFLIE_FORMATS = ("crazyflie-csv", "poly4d", "crazyflie-compressed")

@@ -24,8 +24,6 @@ from ..io.monte_carlo_table import write_monte_carlo_table
 from ..sim.monte_carlo import MAX_FLIGHTS, PERTURBATION_KEYS, monte_carlo
 from .progress import ProgressBar
 
-__all__ = ["QUANTILES", "check_flags", "parse_perturb", "run_study"]
-
 #: The quantiles of the summary table and the figure.
 QUANTILES = (0.05, 0.5, 0.95)
 _PATHS = 20

@@ -8,20 +8,6 @@ import sys
 
 from .._json import dumps_strict
 
-__all__ = [
-    "EXIT_CHECK_FAILED",
-    "EXIT_CODES",
-    "EXIT_ERROR",
-    "EXIT_OK",
-    "CliParser",
-    "Output",
-    "cli_words",
-    "file_backend",
-    "one_line_warning",
-    "silence_stdout",
-    "vec",
-]
-
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_ERROR = 0, 1, 2
 
 

@@ -22,8 +22,6 @@ from .limits import (
 )
 from .output import EXIT_CHECK_FAILED, EXIT_OK, Output, vec
 
-__all__ = ["cmd_plan", "summary_lines", "trajectory_summary"]
-
 
 def trajectory_summary(traj: PiecewisePolynomial, planned: PlannedMission | None, hoops,
                         vehicle_radius: float = 0.0) -> dict:

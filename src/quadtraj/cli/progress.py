@@ -10,8 +10,6 @@ from __future__ import annotations
 import sys
 import time
 
-__all__ = ["ProgressBar"]
-
 
 class ProgressBar:
     """``label [#####-----]  40%  4000/10000  12.3 s``, redrawn on each :meth:`update`.

@@ -6,8 +6,6 @@ from pathlib import Path
 
 from .output import Output, file_backend
 
-__all__ = ["cmd_reproduce"]
-
 
 def cmd_reproduce(args, out: Output) -> int:
     from ..experiments.reproduce import reproduce

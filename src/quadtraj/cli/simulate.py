@@ -17,8 +17,6 @@ from ..references import PolynomialReference
 from .files import LoadedTrajectory, load_any_trajectory
 from .output import EXIT_CHECK_FAILED, EXIT_OK, Output, file_backend, vec
 
-__all__ = ["cmd_monte_carlo", "cmd_simulate", "flight_files", "flight_setup"]
-
 
 def flight_setup(args, loaded: LoadedTrajectory):
     """Vehicle, controller, simulation options and hoops for ``simulate``."""

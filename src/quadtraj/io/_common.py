@@ -56,6 +56,8 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
+#: What a writer does when a trajectory exceeds a device limit (``capacity=``): refuse it,
+#: write it with a UserWarning, or write it with only a log record.
 CAPACITY_POLICIES = ("raise", "warn", "ignore")
 
 

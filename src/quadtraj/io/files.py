@@ -220,6 +220,7 @@ def load_json(text: str, source: str = "<text>", error: type[Exception] = Invali
 
 
 def describe_key(key) -> str:
+    """A mapping key as short text for an error message (its repr, cut at 60 characters)."""
     text = repr(key)
     return text if len(text) <= 60 else text[:57] + "..."
 

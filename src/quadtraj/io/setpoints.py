@@ -59,6 +59,8 @@ __all__ = [
     "write_setpoints_csv",
 ]
 
+#: The world frames setpoints can be written in: east-north-up (quadtraj's own) or
+#: north-east-down.
 FRAMES = ("ENU", "NED")
 GRAVITY = 9.81
 """m/s^2, for the thrust direction of the NED heading (as :class:`quadtraj.VehicleParams`)."""

@@ -51,6 +51,7 @@ __all__ = [
     "write_trajectory",
 ]
 
+#: The ``format`` and ``version`` fields that identify a trajectory JSON document.
 FORMAT_NAME = "quadtraj-trajectory"
 FORMAT_VERSION = 1
 _KEYS = ("format", "version", "degree", "dimension", "axes", "outside", "breaks",
