@@ -1,6 +1,6 @@
 # Hooks run by `pre-commit install` before each commit (pre-commit is not a project
 # dependency: `pip install pre-commit`). CI does not run these; it runs `make test`, which
-# checks ruff and mypy with the same settings from pyproject.toml.
+# checks ruff (lint and format) and mypy with the same settings from pyproject.toml.
 repos:
   - repo: https://github.com/astral-sh/ruff-pre-commit
     rev: v0.17.7
@@ -9,10 +9,6 @@ repos:
         args: [src, tests, benchmarks, examples]
         pass_filenames: false
       - id: ruff-format
-        # the tree is not yet formatted: until it is, this hook runs only on request
-        # (`pre-commit run --hook-stage manual ruff-format --all-files`), as a check
-        args: [--check, --diff]
-        stages: [manual]
   - repo: https://github.com/pre-commit/mirrors-mypy
     rev: v2.4.1
     hooks:

@@ -36,6 +36,7 @@ demo: $(VENV)/.demo-installed
 
 test: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
 	$(BIN)/mypy --config-file pyproject.toml
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2
 
@@ -46,6 +47,7 @@ fuzz: $(VENV)/.test-installed
 
 lint: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
 	$(BIN)/mypy --config-file pyproject.toml
 
 # the docs need quadtraj importable (installed by any target above; else installed here) and

@@ -214,12 +214,32 @@ def _st_cost(result):
 def PEERS() -> list[Peer]:
     """Fresh adapters, ours first; each checked for importability."""
     peers = [
-        Peer("quadtraj", "quadtraj", _ours_prepare, _ours_solve,
-             lambda res, t: res.trajectory(t), lambda res: res.cost),
-        Peer("minsnap-trajectories", "minsnap-trajectories", _ms_prepare, _ms_solve,
-             _ms_sample, _ms_cost, _ms_load),
+        Peer(
+            "quadtraj",
+            "quadtraj",
+            _ours_prepare,
+            _ours_solve,
+            lambda res, t: res.trajectory(t),
+            lambda res: res.cost,
+        ),
+        Peer(
+            "minsnap-trajectories",
+            "minsnap-trajectories",
+            _ms_prepare,
+            _ms_solve,
+            _ms_sample,
+            _ms_cost,
+            _ms_load,
+        ),
         Peer("RotorPy MinSnap", "rotorpy", _ro_prepare, _ro_solve, _ro_sample, _ro_cost, _ro_load),
-        Peer("spline-trajectory", "spline-trajectory", _st_prepare, _st_solve,
-             _st_sample, _st_cost, _st_load),
+        Peer(
+            "spline-trajectory",
+            "spline-trajectory",
+            _st_prepare,
+            _st_solve,
+            _st_sample,
+            _st_cost,
+            _st_load,
+        ),
     ]
     return [p.check() for p in peers]

@@ -59,8 +59,15 @@ PAPER_NODES = np.array(
 
 
 def paper_case() -> dict:
-    return {"name": "paper course", "waypoints": PAPER_NODES, "lo": 1.0, "hi": 3.0,
-            "total": 6.0, "weight": 1.0, "x0": np.full(3, 2.0)}  # fmt: skip
+    return {
+        "name": "paper course",
+        "waypoints": PAPER_NODES,
+        "lo": 1.0,
+        "hi": 3.0,
+        "total": 6.0,
+        "weight": 1.0,
+        "x0": np.full(3, 2.0),
+    }
 
 
 def random_case(segments: int) -> dict:
@@ -69,15 +76,27 @@ def random_case(segments: int) -> dict:
     length = rng.uniform(0.5, 1.5, size=segments)
     step *= (length / np.linalg.norm(step, axis=1))[:, None]
     w = np.vstack([np.zeros(3), np.cumsum(step, axis=0)])
-    return {"name": f"random walk M={segments}", "waypoints": w, "lo": 0.2, "hi": 5.0,
-            "total": None, "weight": 1.0, "x0": np.clip(length, 0.2, 5.0)}  # fmt: skip
+    return {
+        "name": f"random walk M={segments}",
+        "waypoints": w,
+        "lo": 0.2,
+        "hi": 5.0,
+        "total": None,
+        "weight": 1.0,
+        "x0": np.clip(length, 0.2, 5.0),
+    }
 
 
 def ours(case: dict):
     return allocate_times(
-        case["waypoints"], "snap", case["weight"], case["lo"], case["hi"],
-        total_duration=case["total"], initial=case["x0"],
-    )  # fmt: skip
+        case["waypoints"],
+        "snap",
+        case["weight"],
+        case["lo"],
+        case["hi"],
+        total_duration=case["total"],
+        initial=case["x0"],
+    )
 
 
 def baseline(case: dict, max_seconds: float | None = None):
@@ -92,8 +111,7 @@ def baseline(case: dict, max_seconds: float | None = None):
     cons = []
     if case["total"] is not None:
         total = case["total"]
-        cons = [{"type": "eq", "fun": lambda t: t.sum() - total,
-                 "jac": lambda t: np.ones_like(t)}]  # fmt: skip
+        cons = [{"type": "eq", "fun": lambda t: t.sum() - total, "jac": lambda t: np.ones_like(t)}]
     deadline = None if max_seconds is None else time.perf_counter() + max_seconds
     state = {"best": x0}
 
@@ -104,10 +122,14 @@ def baseline(case: dict, max_seconds: float | None = None):
 
     try:
         res = minimize(
-            lambda t: objective(t) / scale, x0, method="SLSQP",
-            bounds=[(case["lo"], case["hi"])] * x0.size, constraints=cons,
-            options={"ftol": 1e-10, "maxiter": 500}, callback=callback,
-        )  # fmt: skip
+            lambda t: objective(t) / scale,
+            x0,
+            method="SLSQP",
+            bounds=[(case["lo"], case["hi"])] * x0.size,
+            constraints=cons,
+            options={"ftol": 1e-10, "maxiter": 500},
+            callback=callback,
+        )
         x, msg, nfev = res.x, str(res.message), int(res.nfev)
         if "StopIteration" in msg:  # scipy catches the callback's StopIteration itself
             msg = f"stopped at the {max_seconds:g} s budget after {res.nit} iterations"
@@ -145,29 +167,42 @@ def run(sizes, repeat: int, budget: float) -> list[dict]:
         else:
             t_base = t_first
         x, f_base, nfev, msg = first
-        rows.append({
-            "case": case["name"], "segments": int(x.size),
-            "ours_ms": 1e3 * t_ours, "baseline_ms": 1e3 * t_base, "ratio": t_base / t_ours,
-            "ours_objective": r.objective, "baseline_objective": f_base,
-            "ours_kkt": r.kkt_residual, "baseline_kkt": our_kkt(case, x),
-            "ours_evaluations": r.evaluations, "baseline_evaluations": nfev,
-            "baseline_message": msg, "ours_status": r.status,
-        })  # fmt: skip
+        rows.append(
+            {
+                "case": case["name"],
+                "segments": int(x.size),
+                "ours_ms": 1e3 * t_ours,
+                "baseline_ms": 1e3 * t_base,
+                "ratio": t_base / t_ours,
+                "ours_objective": r.objective,
+                "baseline_objective": f_base,
+                "ours_kkt": r.kkt_residual,
+                "baseline_kkt": our_kkt(case, x),
+                "ours_evaluations": r.evaluations,
+                "baseline_evaluations": nfev,
+                "baseline_message": msg,
+                "ours_status": r.status,
+            }
+        )
     return rows
 
 
 def print_table(rows: list[dict]) -> None:
-    head = (f"{'case':22s} {'M':>5s} {'ours ms':>9s} {'SLSQP-FD ms':>12s} {'ratio':>8s} "
-            f"{'ours J':>14s} {'SLSQP-FD J':>14s} {'rel. gap':>9s} {'ours KKT':>9s} "
-            f"{'FD KKT':>9s} {'evals':>11s}")  # fmt: skip
+    head = (
+        f"{'case':22s} {'M':>5s} {'ours ms':>9s} {'SLSQP-FD ms':>12s} {'ratio':>8s} "
+        f"{'ours J':>14s} {'SLSQP-FD J':>14s} {'rel. gap':>9s} {'ours KKT':>9s} "
+        f"{'FD KKT':>9s} {'evals':>11s}"
+    )
     print(head)
     print("-" * len(head))
     for r in rows:
         gap = (r["baseline_objective"] - r["ours_objective"]) / abs(r["ours_objective"])
-        print(f"{r['case']:22s} {r['segments']:5d} {r['ours_ms']:9.2f} {r['baseline_ms']:12.1f} "
-              f"{r['ratio']:8.1f} {r['ours_objective']:14.8g} {r['baseline_objective']:14.8g} "
-              f"{gap:9.1e} {r['ours_kkt']:9.1e} {r['baseline_kkt']:9.1e} "
-              f"{r['ours_evaluations']:5d}/{r['baseline_evaluations']:<5d}")  # fmt: skip
+        print(
+            f"{r['case']:22s} {r['segments']:5d} {r['ours_ms']:9.2f} {r['baseline_ms']:12.1f} "
+            f"{r['ratio']:8.1f} {r['ours_objective']:14.8g} {r['baseline_objective']:14.8g} "
+            f"{gap:9.1e} {r['ours_kkt']:9.1e} {r['baseline_kkt']:9.1e} "
+            f"{r['ours_evaluations']:5d}/{r['baseline_evaluations']:<5d}"
+        )
     for r in rows:
         if r["baseline_objective"] < r["ours_objective"]:
             print(f"NOTE: the baseline's objective is lower on {r['case']}")
@@ -181,8 +216,10 @@ def main(argv=None) -> None:
     parser.add_argument("--baseline-budget", type=float, default=300.0)
     parser.add_argument("--json", type=str, default=None)
     args = parser.parse_args(argv)
-    print(f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"{platform.machine()}, OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}")  # fmt: skip
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"{platform.machine()}, OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}"
+    )
     rows = run(args.sizes, args.repeat, args.baseline_budget)
     print_table(rows)
     if args.json:

@@ -32,8 +32,13 @@ from quadtraj.io.mission_file import mission_from_dict
 
 def mission(n: int, seed: int = 0):
     w = np.cumsum(np.random.default_rng(seed).uniform(-1, 1, size=(n, 3)), axis=0)
-    return mission_from_dict({"waypoints": w.tolist(), "times": np.arange(n, dtype=float).tolist(),
-                              "hoops": [{"center": w[n // 2].tolist(), "radius": 0.5}]})
+    return mission_from_dict(
+        {
+            "waypoints": w.tolist(),
+            "times": np.arange(n, dtype=float).tolist(),
+            "hoops": [{"center": w[n // 2].tolist(), "radius": 0.5}],
+        }
+    )
 
 
 def time_state(n: int, repeat: int) -> float:
@@ -51,8 +56,9 @@ def _listen(url: str, stop: threading.Event) -> threading.Thread:
     from websockets.exceptions import ConnectionClosed
 
     async def run():
-        async with wsc.connect(url, subprotocols=["viser-v" + _viser_version()],
-                               max_size=None) as ws:  # fmt: skip
+        async with wsc.connect(
+            url, subprotocols=["viser-v" + _viser_version()], max_size=None
+        ) as ws:
             while not stop.is_set():
                 try:
                     await asyncio.wait_for(ws.recv(), 0.2)
@@ -96,8 +102,10 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[5, 20, 50])
     args = ap.parse_args()
     print(f"median of {args.repeat} edits, ms (target < 50 ms at 20 waypoints)")
-    print(f"{'waypoints':>9}  {'plan':>8}  {'plan+scene':>10}  {'plan+scene, 1 page':>18}"
-          f"  {'scene share':>11}")  # fmt: skip
+    print(
+        f"{'waypoints':>9}  {'plan':>8}  {'plan+scene':>10}  {'plan+scene, 1 page':>18}"
+        f"  {'scene share':>11}"
+    )
     for n in args.sizes:
         a = time_state(n, args.repeat)
         b = time_server(n, args.repeat, client=False)

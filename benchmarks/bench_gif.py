@@ -46,7 +46,7 @@ def full_redraw_gif(sim, path: Path, fps: int, dpi: int) -> None:
     p, R = sim.position, quat_to_rotation(sim.quat_xyzw)
     arm = 0.04 * float(np.max(np.ptp(np.vstack([p, sim.desired.position]), axis=0)))
     step = max(1, round(1.0 / (fps * sim.control_period)))
-    trail, = ax.plot([], [], [], color="C3", lw=2.0)
+    (trail,) = ax.plot([], [], [], color="C3", lw=2.0)
     arms = [ax.plot([], [], [], color="k", lw=2.0)[0] for _ in range(2)]
 
     def draw(k):
@@ -84,14 +84,20 @@ def main() -> None:
         t_old = _time(lambda: full_redraw_gif(sim, old, args.fps, args.dpi), args.repeat)
         t_new = _time(lambda: animate_flight(sim, new, fps=args.fps, dpi=args.dpi), args.repeat)
         sizes = old.stat().st_size, new.stat().st_size
-    print(f"GIF of the 12 s helix flight: {frames} frames at {args.fps} fps, {args.dpi} dpi; "
-          f"median of {args.repeat}")
+    print(
+        f"GIF of the 12 s helix flight: {frames} frames at {args.fps} fps, {args.dpi} dpi; "
+        f"median of {args.repeat}"
+    )
     print("| writer | time | per frame | file | ratio |")
     print("|---|---|---|---|---|")
-    print(f"| full redraw (FuncAnimation + PillowWriter) | {t_old:.2f} s | "
-          f"{1e3 * t_old / frames:.0f} ms | {sizes[0] / 1e3:.0f} kB | 1 |")
-    print(f"| quadtraj animate_flight (blit, one palette) | {t_new:.2f} s | "
-          f"{1e3 * t_new / frames:.0f} ms | {sizes[1] / 1e3:.0f} kB | {t_old / t_new:.1f} |")
+    print(
+        f"| full redraw (FuncAnimation + PillowWriter) | {t_old:.2f} s | "
+        f"{1e3 * t_old / frames:.0f} ms | {sizes[0] / 1e3:.0f} kB | 1 |"
+    )
+    print(
+        f"| quadtraj animate_flight (blit, one palette) | {t_new:.2f} s | "
+        f"{1e3 * t_new / frames:.0f} ms | {sizes[1] / 1e3:.0f} kB | {t_old / t_new:.1f} |"
+    )
 
 
 if __name__ == "__main__":

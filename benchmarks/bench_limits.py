@@ -57,9 +57,14 @@ from quadtraj.vehicle.flatness import FlatOutputs, flat_to_state
 
 SEED = 20261215
 BOXES = Limits(velocity_box=(1.0, 1.0, 1.0), acceleration_box=(5.0, 5.0, 5.0))
-ALL = CRAZYFLIE_2_LIMITS.replace(max_speed=2.0, max_acceleration=8.0, max_jerk=60.0,
-                                 velocity_box=(1.5, 1.5, 1.0), acceleration_box=(6.0, 6.0, 4.0),
-                                 jerk_box=(40.0, 40.0, 30.0))  # fmt: skip
+ALL = CRAZYFLIE_2_LIMITS.replace(
+    max_speed=2.0,
+    max_acceleration=8.0,
+    max_jerk=60.0,
+    velocity_box=(1.5, 1.5, 1.0),
+    acceleration_box=(6.0, 6.0, 4.0),
+    jerk_box=(40.0, 40.0, 30.0),
+)
 
 
 def _median(fn, repeat: int) -> tuple[float, object]:
@@ -84,12 +89,23 @@ def _walk(m: int, seed: int = SEED):
 def _sampled_check(traj, limits, n: int = 100_000) -> dict:
     t = np.linspace(traj.start_time, traj.end_time, n)
     v, a, j = (traj(t, k)[:, :3] for k in (1, 2, 3))
-    flat = FlatOutputs(t, traj(t)[:, :3], v, a, j, traj(t, 4)[:, :3], traj(t)[:, 3],
-                       traj(t, 1)[:, 3], traj(t, 2)[:, 3])  # fmt: skip
+    flat = FlatOutputs(
+        t,
+        traj(t)[:, :3],
+        v,
+        a,
+        j,
+        traj(t, 4)[:, :3],
+        traj(t)[:, 3],
+        traj(t, 1)[:, 3],
+        traj(t, 2)[:, 3],
+    )
     state = flat_to_state(flat, PAPER_VEHICLE.replace(gravity=limits.gravity))
-    return {"speed": np.linalg.norm(v, axis=1).max(),
-            "tilt": np.arccos(np.clip(state.rotation[:, 2, 2], -1, 1)).max(),
-            "body_rate": np.hypot(state.body_rates[:, 0], state.body_rates[:, 1]).max()}  # fmt: skip
+    return {
+        "speed": np.linalg.norm(v, axis=1).max(),
+        "tilt": np.arccos(np.clip(state.rotation[:, 2, 2], -1, 1)).max(),
+        "body_rate": np.hypot(state.body_rates[:, 0], state.body_rates[:, 1]).max(),
+    }
 
 
 def bench_check(repeat: int) -> list[dict]:
@@ -102,16 +118,31 @@ def bench_check(repeat: int) -> list[dict]:
     for label, limits in (("violated on many pieces", ALL), ("all met", loose)):
         t_ours, report = _median(lambda limits=limits: check_limits(traj, limits), repeat)
         gaps = {k: report[k].peak - sampled[k] for k in sampled}
-        rows.append({"case": f"check_limits, 1000 pieces, 10 limits, {label}", "ours_ms": 1e3 * t_ours,
-                     "peer": "10^5-point sampling + flatness map", "peer_ms": 1e3 * t_samp,
-                     "note": "exact - sampled peak: " + ", ".join(f"{k} {v:.1e}" for k, v in gaps.items())})  # fmt: skip
+        rows.append(
+            {
+                "case": f"check_limits, 1000 pieces, 10 limits, {label}",
+                "ours_ms": 1e3 * t_ours,
+                "peer": "10^5-point sampling + flatness map",
+                "peer_ms": 1e3 * t_samp,
+                "note": "exact - sampled peak: "
+                + ", ".join(f"{k} {v:.1e}" for k, v in gaps.items()),
+            }
+        )
     return rows
 
 
-_FIELDS = {"max_speed": "speed", "max_acceleration": "acceleration", "max_jerk": "jerk",
-           "velocity_box": "velocity_box", "acceleration_box": "acceleration_box",
-           "jerk_box": "jerk_box", "max_tilt": "tilt", "max_body_rate": "body_rate",
-           "max_yaw_rate": "yaw_rate", "thrust_range": "thrust"}  # fmt: skip
+_FIELDS = {
+    "max_speed": "speed",
+    "max_acceleration": "acceleration",
+    "max_jerk": "jerk",
+    "velocity_box": "velocity_box",
+    "acceleration_box": "acceleration_box",
+    "jerk_box": "jerk_box",
+    "max_tilt": "tilt",
+    "max_body_rate": "body_rate",
+    "max_yaw_rate": "yaw_rate",
+    "thrust_range": "thrust",
+}
 
 
 def _loosened(limits, report, field):
@@ -129,34 +160,56 @@ def bench_rotors(repeat: int) -> list[dict]:
     for m in (100, 1000):
         traj = _walk(m)
         limits = Limits(rotor_thrust=True)
-        t_ours, report = _median(lambda traj=traj, limits=limits: check_limits(traj, limits, CRAZYFLIE_2),
-                                 max(1, repeat // 2))
+        t_ours, report = _median(
+            lambda traj=traj, limits=limits: check_limits(traj, limits, CRAZYFLIE_2),
+            max(1, repeat // 2),
+        )
         c = report["rotor_thrust"]
 
         def sampled(traj=traj):
             t = np.linspace(traj.start_time, traj.end_time, 100_000)
-            flat = FlatOutputs(t, traj(t)[:, :3], traj(t, 1)[:, :3], traj(t, 2)[:, :3],
-                               traj(t, 3)[:, :3], traj(t, 4)[:, :3], traj(t)[:, 3],
-                               traj(t, 1)[:, 3], traj(t, 2)[:, 3])  # fmt: skip
+            flat = FlatOutputs(
+                t,
+                traj(t)[:, :3],
+                traj(t, 1)[:, :3],
+                traj(t, 2)[:, :3],
+                traj(t, 3)[:, :3],
+                traj(t, 4)[:, :3],
+                traj(t)[:, 3],
+                traj(t, 1)[:, 3],
+                traj(t, 2)[:, 3],
+            )
             return flat_to_state(flat, CRAZYFLIE_2).rotor_forces.max()
 
         t_samp, peak_s = _median(sampled, max(1, repeat // 3))
-        rows.append({"case": f"check_limits rotor_thrust (certified), {m} pieces, Crazyflie",
-                     "ours_ms": 1e3 * t_ours, "peer": "10^5-point sampling of the rotor forces",
-                     "peer_ms": 1e3 * t_samp,
-                     "note": f"peak - sampled {c.peak - peak_s:.1e} N, certified bound - peak "
-                             f"{c.peak_bound - c.peak:.1e} N"})  # fmt: skip
+        rows.append(
+            {
+                "case": f"check_limits rotor_thrust (certified), {m} pieces, Crazyflie",
+                "ours_ms": 1e3 * t_ours,
+                "peer": "10^5-point sampling of the rotor forces",
+                "peer_ms": 1e3 * t_samp,
+                "note": f"peak - sampled {c.peak - peak_s:.1e} N, certified bound - peak "
+                f"{c.peak_bound - c.peak:.1e} N",
+            }
+        )
     return rows
 
 
 def bench_scale(repeat: int) -> list[dict]:
     traj = _walk(100)
     rows = []
-    for label, limits in (("Crazyflie limits + speed 2 m/s", CRAZYFLIE_2_LIMITS.replace(max_speed=2.0)),
-                          ("speed + acceleration (closed form)", Limits(max_speed=2.0, max_acceleration=5.0))):  # fmt: skip
+    for label, limits in (
+        ("Crazyflie limits + speed 2 m/s", CRAZYFLIE_2_LIMITS.replace(max_speed=2.0)),
+        ("speed + acceleration (closed form)", Limits(max_speed=2.0, max_acceleration=5.0)),
+    ):
         t, res = _median(lambda limits=limits: scale_to_limits(traj, limits), repeat)
-        rows.append({"case": f"scale_to_limits, 100 pieces, {label}", "ours_ms": 1e3 * t,
-                     "note": f"factor {res.factor:.9g} ({res.binding}), {res.evaluations} margin checks"})  # fmt: skip
+        rows.append(
+            {
+                "case": f"scale_to_limits, 100 pieces, {label}",
+                "ours_ms": 1e3 * t,
+                "note": f"factor {res.factor:.9g} ({res.binding}), {res.evaluations} margin checks",
+            }
+        )
     return rows
 
 
@@ -184,18 +237,33 @@ def _toppra_retime(traj, vbox, abox):
 
 def bench_min_time(repeat: int) -> list[dict]:
     rows = []
-    t, res = _median(lambda: allocate_times_under_limits(PAPER_WAYPOINTS, CRAZYFLIE_2_LIMITS), repeat)
-    rows.append({"case": "min-time allocation, paper course, Crazyflie limits", "ours_ms": 1e3 * t,
-                 "note": f"total {res.total_time:.4f} s (uniform stretch {res.uniform_time:.4f} s), "
-                         f"active {list(res.active)}, KKT {res.kkt_residual:.1e}"})  # fmt: skip
+    t, res = _median(
+        lambda: allocate_times_under_limits(PAPER_WAYPOINTS, CRAZYFLIE_2_LIMITS), repeat
+    )
+    rows.append(
+        {
+            "case": "min-time allocation, paper course, Crazyflie limits",
+            "ours_ms": 1e3 * t,
+            "note": f"total {res.total_time:.4f} s (uniform stretch {res.uniform_time:.4f} s), "
+            f"active {list(res.active)}, KKT {res.kkt_residual:.1e}",
+        }
+    )
     t, res = _median(lambda: allocate_times_under_limits(PAPER_WAYPOINTS, BOXES), repeat)
-    row = {"case": "min-time allocation, paper course, |v_i| <= 1, |a_i| <= 5", "ours_ms": 1e3 * t,
-           "ours_s": res.total_time, "uniform_s": res.uniform_time}
+    row = {
+        "case": "min-time allocation, paper course, |v_i| <= 1, |a_i| <= 5",
+        "ours_ms": 1e3 * t,
+        "ours_s": res.total_time,
+        "uniform_s": res.uniform_time,
+    }
     try:
         dur, t_peer = _toppra_retime(res.trajectory, BOXES.velocity_box, BOXES.acceleration_box)
-        row.update(peer="toppra re-timing of our path", peer_ms=1e3 * t_peer, peer_s=dur,
-                   note=f"ours {res.total_time:.4f} s, uniform {res.uniform_time:.4f} s, toppra "
-                        f"{dur:.4f} s: ratio ours/toppra {res.total_time / dur:.3f}")  # fmt: skip
+        row.update(
+            peer="toppra re-timing of our path",
+            peer_ms=1e3 * t_peer,
+            peer_s=dur,
+            note=f"ours {res.total_time:.4f} s, uniform {res.uniform_time:.4f} s, toppra "
+            f"{dur:.4f} s: ratio ours/toppra {res.total_time / dur:.3f}",
+        )
     except ImportError as exc:
         row["note"] = f"toppra not installed ({exc})"
     rows.append(row)
@@ -210,13 +278,23 @@ def bench_corridors(repeat: int) -> list[dict]:
     steps *= rng.uniform(0.5, 1.5, (100, 1)) / np.linalg.norm(steps, axis=1, keepdims=True)
     pts = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
     times = np.r_[0.0, np.cumsum(np.linalg.norm(steps, axis=1))]
-    boxes = [Box(np.minimum(pts[i], pts[i + 1]) - 0.05, np.maximum(pts[i], pts[i + 1]) + 0.05)
-             for i in range(100)]  # fmt: skip
-    t, res = _median(lambda: plan_in_corridors(pts, times, corridors=boxes, velocity_box=[3.0] * 3), repeat)
+    boxes = [
+        Box(np.minimum(pts[i], pts[i + 1]) - 0.05, np.maximum(pts[i], pts[i + 1]) + 0.05)
+        for i in range(100)
+    ]
+    t, res = _median(
+        lambda: plan_in_corridors(pts, times, corridors=boxes, velocity_box=[3.0] * 3), repeat
+    )
     t_free, _ = _median(lambda: plan(pts, times), repeat)
-    return [{"case": "corridor QP, 100 pieces, 3-D boxes + velocity box (clarabel)", "ours_ms": 1e3 * t,
-             "peer": "unconstrained plan", "peer_ms": 1e3 * t_free,
-             "note": f"{len(res.active)} active groups, {res.iterations} iterations, KKT {res.kkt_residual:.1e}"}]  # fmt: skip
+    return [
+        {
+            "case": "corridor QP, 100 pieces, 3-D boxes + velocity box (clarabel)",
+            "ours_ms": 1e3 * t,
+            "peer": "unconstrained plan",
+            "peer_ms": 1e3 * t_free,
+            "note": f"{len(res.active)} active groups, {res.iterations} iterations, KKT {res.kkt_residual:.1e}",
+        }
+    ]
 
 
 def _ruckig_time(p0, p1, vbox, abox, jbox) -> float:
@@ -233,23 +311,47 @@ def _ruckig_time(p0, p1, vbox, abox, jbox) -> float:
 
 
 def bench_ruckig() -> list[dict]:
-    box = Limits(velocity_box=(1.0, 1.0, 1.0), acceleration_box=(5.0, 5.0, 5.0), jerk_box=(30.0, 30.0, 30.0))
+    box = Limits(
+        velocity_box=(1.0, 1.0, 1.0), acceleration_box=(5.0, 5.0, 5.0), jerk_box=(30.0, 30.0, 30.0)
+    )
     rows = []
     try:
-        seg = [_ruckig_time(PAPER_WAYPOINTS[i], PAPER_WAYPOINTS[i + 1], box.velocity_box,
-                            box.acceleration_box, box.jerk_box) for i in range(3)]  # fmt: skip
+        seg = [
+            _ruckig_time(
+                PAPER_WAYPOINTS[i],
+                PAPER_WAYPOINTS[i + 1],
+                box.velocity_box,
+                box.acceleration_box,
+                box.jerk_box,
+            )
+            for i in range(3)
+        ]
     except ImportError as exc:
         return [{"case": "ruckig", "note": f"not installed ({exc})"}]
-    ours_seg = [scale_to_limits(plan(PAPER_WAYPOINTS[i : i + 2], [0.0, 1.0]).trajectory, box).factor
-                for i in range(3)]  # fmt: skip
+    ours_seg = [
+        scale_to_limits(plan(PAPER_WAYPOINTS[i : i + 2], [0.0, 1.0]).trajectory, box).factor
+        for i in range(3)
+    ]
     for i in range(3):
-        rows.append({"case": f"rest to rest, node {i} -> {i + 1}, boxes v 1, a 5, j 30",
-                     "ours_s": ours_seg[i], "peer": "ruckig", "peer_s": seg[i],
-                     "note": f"ratio ours/ruckig {ours_seg[i] / seg[i]:.3f}"})  # fmt: skip
+        rows.append(
+            {
+                "case": f"rest to rest, node {i} -> {i + 1}, boxes v 1, a 5, j 30",
+                "ours_s": ours_seg[i],
+                "peer": "ruckig",
+                "peer_s": seg[i],
+                "note": f"ratio ours/ruckig {ours_seg[i] / seg[i]:.3f}",
+            }
+        )
     course = allocate_times_under_limits(PAPER_WAYPOINTS, box)
-    rows.append({"case": "course: ours through the nodes vs ruckig stopping at each",
-                 "ours_s": course.total_time, "peer": "ruckig", "peer_s": sum(seg),
-                 "note": f"ratio ours/ruckig {course.total_time / sum(seg):.3f}"})  # fmt: skip
+    rows.append(
+        {
+            "case": "course: ours through the nodes vs ruckig stopping at each",
+            "ours_s": course.total_time,
+            "peer": "ruckig",
+            "peer_s": sum(seg),
+            "note": f"ratio ours/ruckig {course.total_time / sum(seg):.3f}",
+        }
+    )
     return rows
 
 
@@ -265,9 +367,16 @@ def main() -> None:
     rows += bench_corridors(args.repeat) + bench_ruckig()
     print(f"{'case':<64} {'ours':>10} {'peer':>10}  peer / note")
     for r in rows:
-        ours = f"{r['ours_ms']:.1f} ms" if "ours_ms" in r else f"{r.get('ours_s', float('nan')):.4f} s"
-        peer = (f"{r['peer_ms']:.1f} ms" if "peer_ms" in r else
-                f"{r['peer_s']:.4f} s" if "peer_s" in r else "")  # fmt: skip
+        ours = (
+            f"{r['ours_ms']:.1f} ms" if "ours_ms" in r else f"{r.get('ours_s', float('nan')):.4f} s"
+        )
+        peer = (
+            f"{r['peer_ms']:.1f} ms"
+            if "peer_ms" in r
+            else f"{r['peer_s']:.4f} s"
+            if "peer_s" in r
+            else ""
+        )
         print(f"{r['case']:<64} {ours:>10} {peer:>10}  {r.get('peer', '')} {r.get('note', '')}")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if args.json:

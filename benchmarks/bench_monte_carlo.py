@@ -45,8 +45,17 @@ FIELDS = ("status", "rms_error_m", "max_error_m", "saturation_count", "final_sta
 
 
 def _study(n: int, **kw):
-    return monte_carlo(HelixReference(), PDController(), PAPER_VEHICLE, n, perturb=PERTURB,
-                       seed=2024, control_rate=500.0, duration=12.0, **kw)  # fmt: skip
+    return monte_carlo(
+        HelixReference(),
+        PDController(),
+        PAPER_VEHICLE,
+        n,
+        perturb=PERTURB,
+        seed=2024,
+        control_rate=500.0,
+        duration=12.0,
+        **kw,
+    )
 
 
 def _time(n: int, repeat: int, **kw):
@@ -68,18 +77,31 @@ def _rows(args):
     ctx = multiprocessing.get_context("spawn")
     with cf.ProcessPoolExecutor(args.workers, mp_context=ctx) as pool:
         _study(2 * args.workers, executor=pool, chunk_size=1)  # start and warm the workers
-        yield f"process pool x{args.workers}, chunks of {chunk}", *_time(n, r, executor=pool, chunk_size=chunk)
+        yield (
+            f"process pool x{args.workers}, chunks of {chunk}",
+            *_time(n, r, executor=pool, chunk_size=chunk),
+        )
     try:
         import distributed
     except ImportError:
         print("dask: skipped (needs the dask extra: pip install 'quadtraj[dask]')")
         return
-    with distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
-            distributed.Client(cluster) as client:  # fmt: skip
+    with (
+        distributed.LocalCluster(
+            n_workers=args.workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         ex = client.get_executor()
         _study(2 * args.workers, executor=ex, chunk_size=1)
-        yield f"dask x{args.workers}, chunks of {chunk}", *_time(n, r, executor=ex, chunk_size=chunk)
+        yield (
+            f"dask x{args.workers}, chunks of {chunk}",
+            *_time(n, r, executor=ex, chunk_size=chunk),
+        )
 
 
 def main() -> None:
@@ -88,8 +110,10 @@ def main() -> None:
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args()
-    print(f"{args.flights} helix flights (12 s at 500 Hz, PD), {os.cpu_count()} cores, "
-          f"load average {os.getloadavg()[0]:.1f}, medians of {args.repeat}")  # fmt: skip
+    print(
+        f"{args.flights} helix flights (12 s at 500 Hz, PD), {os.cpu_count()} cores, "
+        f"load average {os.getloadavg()[0]:.1f}, medians of {args.repeat}"
+    )
     print(f"{'where':<34} {'total s':>9} {'ms/flight':>10} {'ratio':>7}  same")
     base = base_res = None
     for name, t, res in _rows(args):

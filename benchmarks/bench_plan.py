@@ -136,8 +136,12 @@ def measure_group(calls: dict, repeat: int, budget: float) -> dict:
         if enabled:
             gc.enable()
     for name, (_, _, number, reps, samples) in plan_.items():
-        out[name] = {"median": float(np.median(samples)), "samples": reps, "number": number,
-                     "warm": True}
+        out[name] = {
+            "median": float(np.median(samples)),
+            "samples": reps,
+            "number": number,
+            "warm": True,
+        }
     return out
 
 
@@ -195,8 +199,16 @@ def child(peer_index: int, case: str, segments: int) -> None:
     solve(prepared)
     seconds = time.perf_counter() - t0
     peak = _status_mb("VmHWM")
-    print(json.dumps({"seconds": seconds, "peak_mb": peak, "before_mb": before,
-                      "peak_before_mb": peak_before}))
+    print(
+        json.dumps(
+            {
+                "seconds": seconds,
+                "peak_mb": peak,
+                "before_mb": before,
+                "peak_before_mb": peak_before,
+            }
+        )
+    )
 
 
 def memory_run(peer_index: int, case: str, segments: int, timeout: float) -> dict:
@@ -214,10 +226,14 @@ def memory_run(peer_index: int, case: str, segments: int, timeout: float) -> dic
 # --------------------------------------------------------------------------- checks
 def check_same_problem(peers) -> None:
     """Print each peer's largest position and relative cost difference from ours."""
-    print("## Same problem? Largest |position difference| (m) on 2001 samples "
-          "and relative cost difference, peer vs quadtraj")
-    for label, (waypoints, times) in (("paper case, 4 axes", paper_case()),
-                                      ("random walk, 6 segments", random_walk(6))):
+    print(
+        "## Same problem? Largest |position difference| (m) on 2001 samples "
+        "and relative cost difference, peer vs quadtraj"
+    )
+    for label, (waypoints, times) in (
+        ("paper case, 4 axes", paper_case()),
+        ("random walk, 6 segments", random_walk(6)),
+    ):
         ours = peers[0]
         ref = ours.solve(ours.prepare(waypoints, times))
         t = np.linspace(times[0], times[-1], 2001)
@@ -276,8 +292,11 @@ def run_sizes(peers, sizes, repeat, budget, memory) -> dict:
             if "median" in rec:
                 if case != "paper":
                     history[peer.name].append((segments, rec["median"]))
-                print(f"  {key!s:>8} {peer.name:<22} {fmt_time(rec['median'])}"
-                      f" (median of {rec['samples']} x {rec['number']})", flush=True)
+                print(
+                    f"  {key!s:>8} {peer.name:<22} {fmt_time(rec['median'])}"
+                    f" (median of {rec['samples']} x {rec['number']})",
+                    flush=True,
+                )
         del waypoints, times, calls
         gc.collect()
     return records
@@ -305,8 +324,10 @@ def run_batch(peers, repeat, budget, memory) -> dict:
     ours = peers[0]
     sub = 1000  # loops are timed on the first 1000 problems and scaled to 10^4
     single = [ours.solve(ours.prepare(w, PAPER_TIMES)) for w in waypoints[:sub:97]]
-    out["agree"] = max(float(np.abs(s.trajectory.coefficients - batch.coefficients[97 * i]).max())
-                       for i, s in enumerate(single))
+    out["agree"] = max(
+        float(np.abs(s.trajectory.coefficients - batch.coefficients[97 * i]).max())
+        for i, s in enumerate(single)
+    )
     for peer in (peers[0], peers[-1]):
         if peer.reason:
             continue
@@ -338,15 +359,19 @@ def source_info() -> str:
     root = Path(quadtraj.__file__).resolve().parents[2]
     try:
         git = ["git", "-C", str(root)]
-        head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-        dirty = subprocess.run([*git, "status", "--porcelain", "--", "src"], capture_output=True,
-                               text=True, check=True).stdout.strip()
+        head = subprocess.run(
+            [*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            [*git, "status", "--porcelain", "--", "src"], capture_output=True, text=True, check=True
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         note = root / "SNAPSHOT"  # a `git archive` copy may say what it is
         what = note.read_text().strip() if note.is_file() else "not a git checkout"
         return f"quadtraj from {root} ({what})"
-    return f"quadtraj from {root} at {head}" + (" with uncommitted changes in src/" if dirty else "")
+    return f"quadtraj from {root} at {head}" + (
+        " with uncommitted changes in src/" if dirty else ""
+    )
 
 
 def machine_info() -> str:
@@ -359,11 +384,15 @@ def machine_info() -> str:
     except (OSError, StopIteration):
         pass
     threads = os.environ.get("OPENBLAS_NUM_THREADS", "default")
-    return (f"{cpu}, {os.cpu_count()} CPUs, BLAS threads {threads}, "
-            f"Python {platform.python_version()}, "
-            f"numpy {np.__version__}, scipy {scipy.__version__}, "
-            + ", ".join(f"{d} {version_of(d)}" for d in
-                        ("quadtraj", "minsnap-trajectories", "rotorpy", "spline-trajectory")))
+    return (
+        f"{cpu}, {os.cpu_count()} CPUs, BLAS threads {threads}, "
+        f"Python {platform.python_version()}, "
+        f"numpy {np.__version__}, scipy {scipy.__version__}, "
+        + ", ".join(
+            f"{d} {version_of(d)}"
+            for d in ("quadtraj", "minsnap-trajectories", "rotorpy", "spline-trajectory")
+        )
+    )
 
 
 def print_tables(peers, records, batch, command) -> None:
@@ -372,8 +401,7 @@ def print_tables(peers, records, batch, command) -> None:
     print(f"Command: `{command}`  ")
     print(f"Machine: {machine_info()}  ")
     print(f"Source: {source_info()}\n")
-    head = "| segments | " + " | ".join(
-        [names[0]] + [f"{n} | ratio" for n in names[1:]]) + " |"
+    head = "| segments | " + " | ".join([names[0]] + [f"{n} | ratio" for n in names[1:]]) + " |"
     print(head)
     print("|" + "---|" * (1 + 1 + 2 * (len(names) - 1)))
     for key, row in records.items():
@@ -396,25 +424,39 @@ def print_tables(peers, records, batch, command) -> None:
             cells = []
             for n in names:
                 r = row[n]
-                cells.append(f"{r['peak_mb']:.0f} (+{max(0.0, r['peak_mb'] - r['before_mb']):.0f})"
-                             if "peak_mb" in r else r.get("skip", "-"))
+                cells.append(
+                    f"{r['peak_mb']:.0f} (+{max(0.0, r['peak_mb'] - r['before_mb']):.0f})"
+                    if "peak_mb" in r
+                    else r.get("skip", "-")
+                )
             print(f"| {key:,} | " + " | ".join(cells) + " |")
         print()
     print("## Scaling exponent of the time in the number of segments (log-log least squares)\n")
     for n in names:
-        pts = [(k, row[n]["median"]) for k, row in records.items()
-               if k != "paper" and "median" in row[n]]
+        pts = [
+            (k, row[n]["median"])
+            for k, row in records.items()
+            if k != "paper" and "median" in row[n]
+        ]
         big = [(m, t) for m, t in pts if m >= 1000]
         e_all, e_big = fit_exponent(pts), fit_exponent(big)
-        print(f"- {n}: {e_all:.2f} over {len(pts)} sizes" if e_all is not None else f"- {n}: -",
-              end="")
+        print(
+            f"- {n}: {e_all:.2f} over {len(pts)} sizes" if e_all is not None else f"- {n}: -",
+            end="",
+        )
         print(f"; {e_big:.2f} over M >= 1000" if e_big is not None else "")
     print()
     b = batch["batch"]
     print(f"## plan_batch, {BATCH:,} paper-size problems (4 nodes, 3 axes)\n")
-    print(f"- quadtraj.plan_batch: {fmt_time(b['median'])} ({fmt_time(b['median'] / BATCH)} per "
-          f"problem)" + (f", peak RSS {b['peak_mb']:.0f} MB (+{b['peak_mb'] - b['before_mb']:.0f})"
-                         if "peak_mb" in b else ""))
+    print(
+        f"- quadtraj.plan_batch: {fmt_time(b['median'])} ({fmt_time(b['median'] / BATCH)} per "
+        f"problem)"
+        + (
+            f", peak RSS {b['peak_mb']:.0f} MB (+{b['peak_mb'] - b['before_mb']:.0f})"
+            if "peak_mb" in b
+            else ""
+        )
+    )
     for n in names:
         if n in batch:
             print(f"- loop of {n} calls (timed on 1,000, scaled): {fmt_time(batch[n]['median'])}")
@@ -434,18 +476,29 @@ def print_targets(names, records, batch) -> None:
     if sizes:
         worst = min(sizes, key=lambda k: t(k, st) / t(k, ours))
         ratio = t(worst, st) / t(worst, ours)
-        checks.append(("every size: spline-trajectory / quadtraj >= 1.0 (result built)", ratio >= 1.0,
-                       f"worst {ratio:.3g} at {worst}"))
+        checks.append(
+            (
+                "every size: spline-trajectory / quadtraj >= 1.0 (result built)",
+                ratio >= 1.0,
+                f"worst {ratio:.3g} at {worst}",
+            )
+        )
     r6 = records.get(1_000_000, {}).get(ours, {})
     if "median" in r6:
         mem = f", {r6['peak_mb']:.0f} MB peak RSS" if "peak_mb" in r6 else ""
         ok = r6["median"] < 0.5 and r6.get("peak_mb", 0) < 1024
         checks.append(("10^6 segments: < 0.5 s and < 1 GB", ok, fmt_time(r6["median"]) + mem))
     if t("paper", ours):
-        checks.append(("paper's case: <= 5 us per call", t("paper", ours) <= 5e-6,
-                       fmt_time(t("paper", ours))))
-    checks.append((f"batch of {BATCH:,} paper-size problems: < 10 ms",
-                   batch["batch"]["median"] < 0.01, fmt_time(batch["batch"]["median"])))
+        checks.append(
+            ("paper's case: <= 5 us per call", t("paper", ours) <= 5e-6, fmt_time(t("paper", ours)))
+        )
+    checks.append(
+        (
+            f"batch of {BATCH:,} paper-size problems: < 10 ms",
+            batch["batch"]["median"] < 0.01,
+            fmt_time(batch["batch"]["median"]),
+        )
+    )
     print("## Speed targets of the compiled core (this run)\n")
     for text, ok, value in checks:
         print(f"- [{'x' if ok else ' '}] {text}: {value}")
@@ -454,16 +507,30 @@ def print_targets(names, records, batch) -> None:
 # ----------------------------------------------------------------------------- main
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES),
-                        help="numbers of segments of the random walks")
+    parser.add_argument(
+        "--sizes",
+        type=int,
+        nargs="+",
+        default=list(DEFAULT_SIZES),
+        help="numbers of segments of the random walks",
+    )
     parser.add_argument("--repeat", type=int, default=7, help="repeats per median (default 7)")
-    parser.add_argument("--budget", type=float, default=60.0,
-                        help="skip a peer where one run is estimated to take longer (s)")
-    parser.add_argument("--quick", action="store_true",
-                        help="sizes 10 100 1000, 3 repeats, no memory runs")
+    parser.add_argument(
+        "--budget",
+        type=float,
+        default=60.0,
+        help="skip a peer where one run is estimated to take longer (s)",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="sizes 10 100 1000, 3 repeats, no memory runs"
+    )
     parser.add_argument("--no-memory", action="store_true", help="skip the subprocess memory runs")
-    parser.add_argument("--threads", type=int, default=None,
-                        help="cap the BLAS thread pools (OPENBLAS/OMP/MKL_NUM_THREADS) at N")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="cap the BLAS thread pools (OPENBLAS/OMP/MKL_NUM_THREADS) at N",
+    )
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:

@@ -111,14 +111,24 @@ def _rotorpy_runner(rate: float):
         return None, f"{type(exc).__name__}: {exc}"
 
     def run():
-        start = {"x": np.array([5.0, 0.0, 0.0]), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]),
-                 "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, 1788.53)}
-        env = Environment(vehicle=Multirotor(quad_params, initial_state=start),
-                          controller=SE3Control(quad_params),
-                          trajectory=RotorPyTrajectory(HelixReference()), sim_rate=rate,
-                          world=World.empty((-15, 15, -15, 15, -15, 15)))
-        return env.run(t_final=DURATION, terminate=False, plot=False, animate_bool=False,
-                       verbose=False)
+        start = {
+            "x": np.array([5.0, 0.0, 0.0]),
+            "v": np.zeros(3),
+            "q": np.array([0, 0, 0, 1.0]),
+            "w": np.zeros(3),
+            "wind": np.zeros(3),
+            "rotor_speeds": np.full(4, 1788.53),
+        }
+        env = Environment(
+            vehicle=Multirotor(quad_params, initial_state=start),
+            controller=SE3Control(quad_params),
+            trajectory=RotorPyTrajectory(HelixReference()),
+            sim_rate=rate,
+            world=World.empty((-15, 15, -15, 15, -15, 15)),
+        )
+        return env.run(
+            t_final=DURATION, terminate=False, plot=False, animate_bool=False, verbose=False
+        )
 
     return run, None
 
@@ -142,8 +152,12 @@ def main() -> None:
     ap.add_argument("--peer-repeat", type=int, default=3, help="repeats of each RotorPy case")
     ap.add_argument("--batch", type=int, default=100, help="vehicles in the batch case")
     ap.add_argument("--threads", type=int, default=2, help="threads of the compiled batch")
-    ap.add_argument("--monte-carlo", type=int, default=10000,
-                    help="flights of the metrics-only Monte-Carlo case (0: skip)")
+    ap.add_argument(
+        "--monte-carlo",
+        type=int,
+        default=10000,
+        help="flights of the metrics-only Monte-Carlo case (0: skip)",
+    )
     args = ap.parse_args()
 
     helix = HelixReference()
@@ -157,39 +171,88 @@ def main() -> None:
 
     if run_rp is not None:
         add("RotorPy SE3Control, Crazyflie", run_rp, args.peer_repeat, err=_rotorpy_error)
-    add("quadtraj geometric, Crazyflie 2.x",
-        lambda: simulate(GeometricController(), helix, CRAZYFLIE_2, control_rate=RATE), args.repeat)
-    add("quadtraj PD (paper), paper vehicle",
-        lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE), args.repeat)
+    add(
+        "quadtraj geometric, Crazyflie 2.x",
+        lambda: simulate(GeometricController(), helix, CRAZYFLIE_2, control_rate=RATE),
+        args.repeat,
+    )
+    add(
+        "quadtraj PD (paper), paper vehicle",
+        lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE),
+        args.repeat,
+    )
     for label, ctl, veh, sampled, n in (
-            ("PD, core call (rows)", PDController(), PAPER_VEHICLE, True, 1),
-            ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False, 1),
-            ("PD, core call, 2 in lockstep (rows)", PDController(), PAPER_VEHICLE, True, 2),
-            ("geometric, core call (rows)", GeometricController(), CRAZYFLIE_2, True, 1),
-            ("geometric, core call, 2 in lockstep", GeometricController(), CRAZYFLIE_2, True, 2)):
-        add(f"quadtraj {label}", _core_call(helix, ctl, veh, sampled, n), args.repeat * 10, n,
-            err=lambda o: o)
-    add("quadtraj PD, Python loop",
+        ("PD, core call (rows)", PDController(), PAPER_VEHICLE, True, 1),
+        ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False, 1),
+        ("PD, core call, 2 in lockstep (rows)", PDController(), PAPER_VEHICLE, True, 2),
+        ("geometric, core call (rows)", GeometricController(), CRAZYFLIE_2, True, 1),
+        ("geometric, core call, 2 in lockstep", GeometricController(), CRAZYFLIE_2, True, 2),
+    ):
+        add(
+            f"quadtraj {label}",
+            _core_call(helix, ctl, veh, sampled, n),
+            args.repeat * 10,
+            n,
+            err=lambda o: o,
+        )
+    add(
+        "quadtraj PD, Python loop",
         lambda: simulate(_InPython(PDController()), helix, PAPER_VEHICLE, control_rate=RATE),
-        max(1, args.repeat // 2))
-    add("quadtraj PD, Python loop, Python dynamics", lambda: _python_dynamics_loop(helix),
-        max(1, args.repeat // 2), err=lambda o: o)
+        max(1, args.repeat // 2),
+    )
+    add(
+        "quadtraj PD, Python loop, Python dynamics",
+        lambda: _python_dynamics_loop(helix),
+        max(1, args.repeat // 2),
+        err=lambda o: o,
+    )
     X = perturbed_initial_states(helix, PAPER_VEHICLE, args.batch, position_std=0.05, seed=SEED)
-    cases = (("PD native", PDController(), True), ("PD native metrics", PDController(), False),
-             ("PD Python loop", _InPython(PDController()), True),
-             ("geometric", GeometricController(), True))  # fmt: skip
+    cases = (
+        ("PD native", PDController(), True),
+        ("PD native metrics", PDController(), False),
+        ("PD Python loop", _InPython(PDController()), True),
+        ("geometric", GeometricController(), True),
+    )
     for name, ctl, keep in cases:
         batch = lambda ctl=ctl, keep=keep: simulate_batch(  # noqa: E731
-            ctl, helix, PAPER_VEHICLE, X, control_rate=RATE, histories=keep, threads=args.threads)
-        add(f"quadtraj batch {name} x{args.batch}", batch, max(1, args.repeat // 2), args.batch,
-            err=lambda out: out.max_error_m.max(axis=0))
+            ctl, helix, PAPER_VEHICLE, X, control_rate=RATE, histories=keep, threads=args.threads
+        )
+        add(
+            f"quadtraj batch {name} x{args.batch}",
+            batch,
+            max(1, args.repeat // 2),
+            args.batch,
+            err=lambda out: out.max_error_m.max(axis=0),
+        )
     if args.monte_carlo > 0:
-        perturb = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02,
-                   "mass_scale_std": 0.05, "inertia_scale_std": 0.05, "rotor_gain_std": 0.03}
-        mc = lambda: monte_carlo(helix, PDController(), PAPER_VEHICLE, args.monte_carlo,  # noqa: E731
-                                 perturb=perturb, seed=SEED, threads=args.threads, control_rate=RATE)
-        add(f"quadtraj monte_carlo PD x{args.monte_carlo}", mc, 1, args.monte_carlo,
-            err=lambda out: out.max_error_m.max(axis=0))
+        perturb = {
+            "position_std": 0.05,
+            "velocity_std": 0.05,
+            "attitude_std": 0.02,
+            "mass_scale_std": 0.05,
+            "inertia_scale_std": 0.05,
+            "rotor_gain_std": 0.03,
+        }
+
+        def mc():
+            return monte_carlo(
+                helix,
+                PDController(),
+                PAPER_VEHICLE,
+                args.monte_carlo,
+                perturb=perturb,
+                seed=SEED,
+                threads=args.threads,
+                control_rate=RATE,
+            )
+
+        add(
+            f"quadtraj monte_carlo PD x{args.monte_carlo}",
+            mc,
+            1,
+            args.monte_carlo,
+            err=lambda out: out.max_error_m.max(axis=0),
+        )
     _print(rows, run_rp is not None, reason, adapter_s, args)
 
 
@@ -211,7 +274,14 @@ def _core_call(helix: HelixReference, ctl, params, sampled: bool, flights: int =
     x0 = simulate(ctl, helix, params, duration=1 / RATE).state[0]
     gains = _native.native_gains(ctl)
     if sampled:
-        spec = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
+        spec = (
+            0,
+            np.ascontiguousarray(plan.ref_rows),
+            np.zeros(4),
+            np.zeros(2),
+            np.zeros((1, 1, 3)),
+            0.0,
+        )
     else:
         spec = _native.reference_spec(helix, plan)
     X0 = np.repeat(x0[None, :], flights, axis=0)
@@ -248,19 +318,29 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
         rp_version = importlib.metadata.version("rotorpy")
     except importlib.metadata.PackageNotFoundError:
         rp_version = "not installed"
-    print(f"Helix, {DURATION:g} s of flight at {RATE:g} Hz control; python {platform.python_version()}, "
-          f"numpy {np.__version__}, rotorpy {rp_version}; {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end")
-    print(f"repeats: quadtraj {args.repeat}, RotorPy {args.peer_repeat}; medians of wall time; "
-          f"batch threads {args.threads}")
+    print(
+        f"Helix, {DURATION:g} s of flight at {RATE:g} Hz control; python {platform.python_version()}, "
+        f"numpy {np.__version__}, rotorpy {rp_version}; {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end"
+    )
+    print(
+        f"repeats: quadtraj {args.repeat}, RotorPy {args.peer_repeat}; medians of wall time; "
+        f"batch threads {args.threads}"
+    )
     if not have_peer:
         print(f"RotorPy skipped (absent): {reason}")
     ref = rows[0][1] if have_peer else None
     per = {name: t / n for name, t, n, _ in rows}
-    py = {False: per.get("quadtraj PD, Python loop, Python dynamics"),
-          True: next((v for k, v in per.items() if k.startswith("quadtraj batch PD Python loop")), None)}
-    head = (f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'CPU ms/fl':>10} {'RotorPy/ours':>13} "
-            f"{'Python/ours':>12} {'max |e| x, y, z (m)':>30}")
+    py = {
+        False: per.get("quadtraj PD, Python loop, Python dynamics"),
+        True: next(
+            (v for k, v in per.items() if k.startswith("quadtraj batch PD Python loop")), None
+        ),
+    }
+    head = (
+        f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'CPU ms/fl':>10} {'RotorPy/ours':>13} "
+        f"{'Python/ours':>12} {'max |e| x, y, z (m)':>30}"
+    )
     print(head)
     print("-" * len(head))
     for name, t, n, err in rows:
@@ -269,16 +349,22 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
         base = py.get(name.startswith("quadtraj batch")) if name.startswith("quadtraj") else None
         vs_py = f"{base / p:12.1f}" if base is not None else f"{'-':>12}"
         errs = ", ".join(f"{e:.2e}" for e in err)
-        print(f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
-              f"{errs:>30}")
+        print(
+            f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
+            f"{errs:>30}"
+        )
     for name, t, n, _ in rows:
         if "monte_carlo" in name:
-            print(f"monte_carlo: {n} flights in {t:.2f} s wall ({_CPU[name]:.2f} s CPU over "
-                  f"{args.threads} threads)")
+            print(
+                f"monte_carlo: {n} flights in {t:.2f} s wall ({_CPU[name]:.2f} s CPU over "
+                f"{args.threads} threads)"
+            )
     if have_peer:
-        print(f"RotorPy's time includes {adapter_s:.3f} s in the quadtraj trajectory adapter "
-              f"(6001 update calls); without it RotorPy/ours (geometric simulate) = "
-              f"{(ref - adapter_s) / per['quadtraj geometric, Crazyflie 2.x']:.1f}")
+        print(
+            f"RotorPy's time includes {adapter_s:.3f} s in the quadtraj trajectory adapter "
+            f"(6001 update calls); without it RotorPy/ours (geometric simulate) = "
+            f"{(ref - adapter_s) / per['quadtraj geometric, Crazyflie 2.x']:.1f}"
+        )
 
 
 if __name__ == "__main__":

@@ -49,8 +49,10 @@ def split(waypoints, times, calls: int) -> None:
         run.append(t2 - t1)
         whole.append(t3 - t2)
     med = [float(np.median(x)) * 1e3 for x in (build, run, whole)]
-    print(f"problem (validation) {med[0]:.4g} ms, solve {med[1]:.4g} ms, plan {med[2]:.4g} ms "
-          f"(medians of {calls})")
+    print(
+        f"problem (validation) {med[0]:.4g} ms, solve {med[1]:.4g} ms, plan {med[2]:.4g} ms "
+        f"(medians of {calls})"
+    )
 
 
 def cprofile(waypoints, times, calls: int, top: int = 18) -> None:
@@ -62,7 +64,7 @@ def cprofile(waypoints, times, calls: int, top: int = 18) -> None:
     out = io.StringIO()
     pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(top)
     text = out.getvalue()
-    print(text[text.index("   ncalls"):].rstrip() if "   ncalls" in text else text)
+    print(text[text.index("   ncalls") :].rstrip() if "   ncalls" in text else text)
 
 
 def line_profile(waypoints, times, calls: int, entry=plan) -> None:
@@ -97,8 +99,10 @@ def line_profile(waypoints, times, calls: int, entry=plan) -> None:
             if lines:
                 print(f"{Path(filename).name}:{name}", file=out)
                 for lineno, hits, total in lines:
-                    print(f"  line {lineno}: {hits} hits, {total * lp.get_stats().unit * 1e6:.0f} us",
-                          file=out)
+                    print(
+                        f"  line {lineno}: {hits} hits, {total * lp.get_stats().unit * 1e6:.0f} us",
+                        file=out,
+                    )
     print(out.getvalue())
 
 
@@ -107,8 +111,12 @@ def main(argv=None) -> None:
     parser.add_argument("--segments", type=int, nargs="+", default=[3, 100_000, 1_000_000])
     parser.add_argument("--calls", type=int, default=2000, help="calls for the paper's case")
     parser.add_argument("--no-lines", action="store_true", help="skip the per-line profile")
-    parser.add_argument("--batch", type=int, default=0,
-                        help="also profile plan_batch on this many paper-size problems")
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=0,
+        help="also profile plan_batch on this many paper-size problems",
+    )
     args = parser.parse_args(argv)
     for m in args.segments:
         waypoints, times = paper_case() if m == 3 else random_walk(m)
@@ -138,7 +146,7 @@ def profile_batch(size: int, lines: bool) -> None:
     out = io.StringIO()
     pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(18)
     text = out.getvalue()
-    print(text[text.index("   ncalls"):].rstrip() if "   ncalls" in text else text)
+    print(text[text.index("   ncalls") :].rstrip() if "   ncalls" in text else text)
     print()
     if lines:
         line_profile(waypoints, PAPER_TIMES, 5, entry=plan_batch)

@@ -15,8 +15,12 @@ import quadtraj
 
 def main() -> dict:
     waypoints = np.array([[0.0, 0.0, 0.0], [1.2, 1.1, 0.1], [2.5, 1.5, 0.5], [3.5, 3.5, 0.0]])
-    result = quadtraj.allocate_times(waypoints, "snap", time_weight=50.0, min_duration=0.5, max_duration=3.0)
-    hoop = quadtraj.Hoop(center=np.array([1.2, 1.1, 0.1]), normal=np.array([1.0, 1.0, 0.0]), radius=0.5)
+    result = quadtraj.allocate_times(
+        waypoints, "snap", time_weight=50.0, min_duration=0.5, max_duration=3.0
+    )
+    hoop = quadtraj.Hoop(
+        center=np.array([1.2, 1.1, 0.1]), normal=np.array([1.0, 1.0, 0.0]), radius=0.5
+    )
     check = quadtraj.check_hoops(result.trajectory, [hoop])
     return {
         "node_times": result.times.tolist(),

@@ -107,8 +107,12 @@ def solve_clarabel(waypoints_1d, durations, r, fixed):
     settings.iterative_refinement_abstol = 1e-15
     settings.iterative_refinement_max_iter = 50
     solver = clarabel.DefaultSolver(
-        sparse.csc_matrix(np.triu(2 * Qs)), np.zeros(M * n), sparse.csc_matrix(As), b,
-        [clarabel.ZeroConeT(len(b))], settings,
+        sparse.csc_matrix(np.triu(2 * Qs)),
+        np.zeros(M * n),
+        sparse.csc_matrix(As),
+        b,
+        [clarabel.ZeroConeT(len(b))],
+        settings,
     )
     sol = solver.solve()
     return (np.array(sol.x) * scale).reshape(M, n), str(sol.status)
@@ -165,7 +169,9 @@ def solve_conditions_mpmath(waypoints_1d, durations, r, fixed, free_ends=(), dps
     def deriv(piece, k, at_end):
         row = [ctx.mpf(0)] * (M * n)
         for j in range(k, n):
-            row[piece * n + j] = ctx.mpf(math.perm(j, k)) * (T[piece] ** (j - k) if at_end else (1 if j == k else 0))
+            row[piece * n + j] = ctx.mpf(math.perm(j, k)) * (
+                T[piece] ** (j - k) if at_end else (1 if j == k else 0)
+            )
         return row
 
     for p in range(M):

@@ -202,7 +202,11 @@ def test_kkt_residual_detects_a_non_stationary_point():
         ({"max_iterations": 0}, InvalidInputError, "`max_iterations` must be a positive integer"),
         ({"max_iterations": 2.5}, InvalidInputError, "`max_iterations` must be a positive integer"),
         ({"tol": "tight"}, InvalidInputError, "`tol` must be an array of numbers"),
-        ({"initial": [1e-4, 2.0, 1.0]}, InvalidInputError, r"`initial`: adjacent .* limit factor 10000"),
+        (
+            {"initial": [1e-4, 2.0, 1.0]},
+            InvalidInputError,
+            r"`initial`: adjacent .* limit factor 10000",
+        ),
     ],
 )
 def test_bad_input_raises(kwargs, error, match):

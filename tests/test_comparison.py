@@ -111,14 +111,18 @@ def test_rounding_level_overshoots_count_as_none():
             t = np.linspace(times[i], times[i + 1], 20_001)
             x = s.trajectory(t)
             w = PAPER_WAYPOINTS
-            out = np.maximum(x.max(axis=0) - np.maximum(w[i], w[i + 1]),
-                             np.minimum(w[i], w[i + 1]) - x.min(axis=0))
+            out = np.maximum(
+                x.max(axis=0) - np.maximum(w[i], w[i + 1]),
+                np.minimum(w[i], w[i + 1]) - x.min(axis=0),
+            )
             assert np.all(out[:2] < 1e-3 * result.tolerance[:2])  # x, y: rounding only
             np.testing.assert_allclose(s.overshoot[i, 2], max(out[2], 0.0), atol=1e-6)
         assert np.all(s.overshoot[:, :2] == 0.0)
     summary = result.summary()
     assert not summary["snap_overshoots_more"]["x"] and not summary["snap_overshoots_more"]["y"]
-    assert summary["overshoot_tolerance"] == dict(zip("xyz", result.tolerance.tolist(), strict=True))
+    assert summary["overshoot_tolerance"] == dict(
+        zip("xyz", result.tolerance.tolist(), strict=True)
+    )
 
 
 def test_overshoot_tolerance_of_a_constant_axis_uses_the_largest_step():

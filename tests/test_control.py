@@ -48,8 +48,11 @@ def test_pd_implements_equations_6_to_8():
     a = acc_t + 0.5 * (vel_t - x[3:6]) + 4.5 * (pos_t - x[0:3])  # equation (6)
     phi_d = (a[0] * np.sin(psi_t) - a[1] * np.cos(psi_t)) / 9.81  # equation (7)
     theta_d = (a[0] * np.cos(psi_t) + a[1] * np.sin(psi_t)) / 9.81
-    u2 = [75 * (phi_d - phi) + 0.5 * (0 - rates[0]), 100 * (theta_d - theta) + 0.5 * (0 - rates[1]),
-          20 * (psi_t - psi) + 0.5 * (r_t - rates[2])]  # equation (8), p_d = q_d = 0
+    u2 = [
+        75 * (phi_d - phi) + 0.5 * (0 - rates[0]),
+        100 * (theta_d - theta) + 0.5 * (0 - rates[1]),
+        20 * (psi_t - psi) + 0.5 * (r_t - rates[2]),
+    ]  # equation (8), p_d = q_d = 0
     assert u[0] == pytest.approx(P.mass * (9.81 + a[2]), rel=1e-14)
     assert np.allclose(u[1:], P.inertia @ u2, rtol=1e-12, atol=1e-18)
     tilt = PDController(tilt_compensation=True)
@@ -72,7 +75,9 @@ def test_geometric_on_the_reference_commands_the_flat_inputs(params):
     u = evaluate_controller(GeometricController(), fs.state, flat.stacked(), params)
     assert np.allclose(u[:, 0], fs.thrust, rtol=1e-12)
     assert np.allclose(u[:, 1:], fs.moments, atol=1e-12 * np.abs(fs.moments).max())
-    nff = evaluate_controller(GeometricController(feedforward=False), fs.state, flat.stacked(), params)
+    nff = evaluate_controller(
+        GeometricController(feedforward=False), fs.state, flat.stacked(), params
+    )
     assert not np.allclose(nff[:, 1:], fs.moments, atol=1e-3 * np.abs(fs.moments).max())
 
 
@@ -81,8 +86,11 @@ SLOW = HelixReference(radius=1.0, height=0.5, duration=20.0)
 
 @pytest.mark.parametrize(
     ("controller", "bound_m"),
-    [(PDController(), 5e-3), (PDController(tilt_compensation=True), 5e-3),
-     (GeometricController(), 2e-6)],
+    [
+        (PDController(), 5e-3),
+        (PDController(tilt_compensation=True), 5e-3),
+        (GeometricController(), 2e-6),
+    ],
     ids=lambda c: getattr(c, "name", str(c)),
 )
 def test_controllers_track_a_slow_helix_within_bounds(controller, bound_m):
@@ -94,8 +102,12 @@ def test_controllers_track_a_slow_helix_within_bounds(controller, bound_m):
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"kp_position": [1.0, 2.0]}, "kp_position"), ({"kd_attitude": np.ones((3, 1))}, "kd_attitude"),
-     ({"kp_attitude": [1.0, -1.0, 1.0]}, "non-negative"), ({"kd_position": [np.nan] * 3}, "finite")],
+    [
+        ({"kp_position": [1.0, 2.0]}, "kp_position"),
+        ({"kd_attitude": np.ones((3, 1))}, "kd_attitude"),
+        ({"kp_attitude": [1.0, -1.0, 1.0]}, "non-negative"),
+        ({"kd_position": [np.nan] * 3}, "finite"),
+    ],
 )
 def test_bad_pd_gains_raise(kwargs, match):
     with pytest.raises(InvalidInputError, match=match):

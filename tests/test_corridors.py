@@ -13,9 +13,14 @@ pytest.importorskip("clarabel", reason="corridor planning needs the qp extra (cl
 
 W = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.5], [2.0, 0.0, 1.0], [3.0, 1.0, 0.5]])
 T = [0.0, 1.0, 2.0, 3.0]
-CORRIDORS = [Box([-0.1, -0.1, -0.1], [1.1, 1.1, 0.6]), Box([0.9, -0.01, 0.45], [2.1, 1.01, 1.05]),
-             Polytope([[1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0],
-                       [0.0, 0.0, -1.0]], [4.05, -1.95, 0.02, 1.02, 0.45])]  # fmt: skip
+CORRIDORS = [
+    Box([-0.1, -0.1, -0.1], [1.1, 1.1, 0.6]),
+    Box([0.9, -0.01, 0.45], [2.1, 1.01, 1.05]),
+    Polytope(
+        [[1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]],
+        [4.05, -1.95, 0.02, 1.02, 0.45],
+    ),
+]
 SAMPLES = 100_000
 
 
@@ -34,8 +39,14 @@ def test_without_constraints_it_is_the_planner_s_trajectory():
 
 def test_corridors_and_boxes_hold_at_every_sample_and_bind():
     vbox = np.array([2.0, 1.95, 1.1])
-    res = plan_in_corridors(W, T, corridors=CORRIDORS, velocity_box=vbox,
-                            acceleration_box=[12.0, 12.0, 8.0], subdivisions=4)  # fmt: skip
+    res = plan_in_corridors(
+        W,
+        T,
+        corridors=CORRIDORS,
+        velocity_box=vbox,
+        acceleration_box=[12.0, 12.0, 8.0],
+        subdivisions=4,
+    )
     free = plan(W, T)
     # the free plan leaves corridor 1 (it overshoots to y = -0.026 and z = 1.116)
     tt = np.linspace(1.0, 2.0, SAMPLES)
@@ -56,8 +67,12 @@ def test_corridors_and_boxes_hold_at_every_sample_and_bind():
 
 
 def test_more_subdivisions_are_less_conservative():
-    costs = [plan_in_corridors(W, T, corridors=CORRIDORS, velocity_box=[2.2, 2.2, 1.5],
-                               subdivisions=k).cost for k in (2, 4, 8)]  # fmt: skip
+    costs = [
+        plan_in_corridors(
+            W, T, corridors=CORRIDORS, velocity_box=[2.2, 2.2, 1.5], subdivisions=k
+        ).cost
+        for k in (2, 4, 8)
+    ]
     assert costs[0] >= costs[1] * (1 - 1e-9) >= costs[2] * (1 - 2e-9)
     with pytest.raises(InfeasibleError, match="velocity_box"):  # one hull per piece: too coarse
         plan_in_corridors(W, T, corridors=CORRIDORS, velocity_box=[2.2, 2.2, 1.5], subdivisions=1)
@@ -89,20 +104,32 @@ def _generic(corridors, order: int = 4) -> float:
 
     for i in range(m):
         for d in range(3):
-            eq_rows += [row(i, d, derivative_row(r, 0, 0.0)), row(i, d, derivative_row(r, 0, dur[i]))]
+            eq_rows += [
+                row(i, d, derivative_row(r, 0, 0.0)),
+                row(i, d, derivative_row(r, 0, dur[i])),
+            ]
             eq_b += [W[i, d], W[i + 1, d]]
     for d in range(3):
         for k in range(1, r):
-            eq_rows += [row(0, d, derivative_row(r, k, 0.0)), row(m - 1, d, derivative_row(r, k, dur[-1]))]
+            eq_rows += [
+                row(0, d, derivative_row(r, k, 0.0)),
+                row(m - 1, d, derivative_row(r, k, dur[-1])),
+            ]
             eq_b += [0.0, 0.0]
             for i in range(m - 1):
-                eq_rows.append(row(i, d, derivative_row(r, k, dur[i])) - row(i + 1, d, derivative_row(r, k, 0.0)))
+                eq_rows.append(
+                    row(i, d, derivative_row(r, k, dur[i]))
+                    - row(i + 1, d, derivative_row(r, k, 0.0))
+                )
                 eq_b.append(0.0)
     # Bernstein coefficients of each piece, linear in the coefficients: scipy's conversion
     bern = []
     for i in range(m):
         unit = np.eye(n)
-        cols = [BPoly.from_power_basis(PPoly(unit[j][::-1, None], [0.0, dur[i]])).c[:, 0] for j in range(n)]
+        cols = [
+            BPoly.from_power_basis(PPoly(unit[j][::-1, None], [0.0, dur[i]])).c[:, 0]
+            for j in range(n)
+        ]
         bern.append(np.column_stack(cols))
     in_rows, in_b = [], []
     for i, corr in enumerate(corridors):
@@ -123,10 +150,13 @@ def _generic(corridors, order: int = 4) -> float:
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     sol = clarabel.DefaultSolver(
-        csc_matrix(np.triu(p)), np.zeros(p.shape[0]), csc_matrix(np.vstack([aeq, ain])),
-        np.r_[beq, bin_], [clarabel.ZeroConeT(len(beq)), clarabel.NonnegativeConeT(len(bin_))],
+        csc_matrix(np.triu(p)),
+        np.zeros(p.shape[0]),
+        csc_matrix(np.vstack([aeq, ain])),
+        np.r_[beq, bin_],
+        [clarabel.ZeroConeT(len(beq)), clarabel.NonnegativeConeT(len(bin_))],
         settings,
-    ).solve()  # fmt: skip
+    ).solve()
     assert str(sol.status).endswith("Solved")
     x = np.array(sol.x)
     assert np.abs(aeq @ x - beq).max() < 1e-8 and (ain @ x - bin_).max() < 1e-8

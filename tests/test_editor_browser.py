@@ -20,8 +20,9 @@ import numpy as np
 import pytest
 
 pytest.importorskip("viser", reason="the editor extra (viser) is not installed")
-sync_api = pytest.importorskip("playwright.sync_api",
-                               reason="playwright is not installed (pip install playwright)")
+sync_api = pytest.importorskip(
+    "playwright.sync_api", reason="playwright is not installed (pip install playwright)"
+)
 
 import quadtraj  # noqa: E402
 from quadtraj.editor.scene import speed_colors  # noqa: E402
@@ -66,25 +67,30 @@ def _open(browser, url, view=VIEW):
     """
     page = browser.new_page(viewport=view)
     page.set_default_timeout(120_000)  # a loaded machine: slow, but never silently skipped
-    page.add_init_script("document.addEventListener('DOMContentLoaded', () => {"
-                         "const s = document.createElement('style'); s.id = 'hide-scene';"
-                         "s.textContent = 'canvas { display: none !important; }';"
-                         "document.head.appendChild(s); });")  # fmt: skip
+    page.add_init_script(
+        "document.addEventListener('DOMContentLoaded', () => {"
+        "const s = document.createElement('style'); s.id = 'hide-scene';"
+        "s.textContent = 'canvas { display: none !important; }';"
+        "document.head.appendChild(s); });"
+    )
     page.goto(url)
     _wait_text(page, "version 0", timeout=120_000)
     return page
 
 
 def _show_scene(page) -> None:
-    page.evaluate("document.getElementById('hide-scene')?.remove();"
-                  "document.querySelectorAll('.mantine-Notification-closeButton')"
-                  ".forEach(b => b.click())")  # fmt: skip
+    page.evaluate(
+        "document.getElementById('hide-scene')?.remove();"
+        "document.querySelectorAll('.mantine-Notification-closeButton')"
+        ".forEach(b => b.click())"
+    )
 
 
 def _wait_text(page, text: str, timeout: float = 60_000):
     """Wait until the page shows ``text``; polls on a timer (frames are slow in software)."""
-    return page.wait_for_function("t => document.body.innerText.includes(t)", arg=text,
-                                  polling=50, timeout=timeout)  # fmt: skip
+    return page.wait_for_function(
+        "t => document.body.innerText.includes(t)", arg=text, polling=50, timeout=timeout
+    )
 
 
 def _inputs(page, handle, label: str | None = None) -> list:
@@ -93,7 +99,8 @@ def _inputs(page, handle, label: str | None = None) -> list:
     Found by the element's id, or by its label's text (``label``, or the handle's: a
     server in another process, whose handles are not at hand).
     """
-    index = page.evaluate("""([id, text]) => {
+    index = page.evaluate(
+        """([id, text]) => {
         const all = [...document.querySelectorAll('input, textarea')];
         let i = id ? all.findIndex(e => e.id === id) : -1;
         if (i < 0) {
@@ -102,8 +109,9 @@ def _inputs(page, handle, label: str | None = None) -> list:
             while (box && !box.querySelector('input, textarea')) box = box.parentElement;
             i = box ? all.indexOf(box.querySelector('input, textarea')) : -1;
         }
-        return i; }""", [handle._impl.uuid if handle is not None else "",
-                         label or handle.label])  # fmt: skip
+        return i; }""",
+        [handle._impl.uuid if handle is not None else "", label or handle.label],
+    )
     assert index >= 0, "panel element not on the page"
     return [page.locator("input, textarea").nth(index + k) for k in range(3)]
 
@@ -135,8 +143,9 @@ def test_panel_edit_replans_saves_and_draws(browser, editor, tmp_path):
     assert snap.mission.waypoints[1][2] == pytest.approx(0.4)
     # the server's trajectory is quadtraj.plan's on the edited waypoints and its times
     ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
-    np.testing.assert_allclose(snap.curve.trajectory.coefficients, ref.trajectory.coefficients,
-                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-9, atol=1e-9
+    )
     # the allocation re-ran on the edit: it matches a cold one on the edited mission
     cold = quadtraj.allocate_times(**snap.mission.allocation_arguments())
     np.testing.assert_allclose(snap.times, cold.times, atol=1e-4)
@@ -192,9 +201,12 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     assert snap.version == 2
     assert snap.mission.waypoints[1][2] in (pytest.approx(0.3), pytest.approx(0.35))
     for page in (a, b):
-        page.wait_for_function("z => [...document.querySelectorAll('input')].some("
-                               "e => e.value === z)", arg=str(snap.mission.waypoints[1][2]),
-                               polling=50, timeout=60_000)  # fmt: skip
+        page.wait_for_function(
+            "z => [...document.querySelectorAll('input')].some(e => e.value === z)",
+            arg=str(snap.mission.waypoints[1][2]),
+            polling=50,
+            timeout=60_000,
+        )
     # an export name with ../ stays in the mission's folder
     name = _inputs(a, p.export_name)[0]
     name.fill("../../escape", force=True)
@@ -222,9 +234,9 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
     rng = np.random.default_rng(3)
     w = np.cumsum(rng.uniform(-1, 1, size=(20, 3)), axis=0)
     mission = quadtraj.io.mission_file.mission_from_dict(
-        {"waypoints": w.tolist(), "times": np.arange(20.0).tolist()})
-    ed = quadtraj.edit(mission, output=tmp_path / "m.yaml", port=0, open_browser=False,
-                       block=False)  # fmt: skip
+        {"waypoints": w.tolist(), "times": np.arange(20.0).tolist()}
+    )
+    ed = quadtraj.edit(mission, output=tmp_path / "m.yaml", port=0, open_browser=False, block=False)
     try:
         page = _open(browser, ed.url)
         # on the page's clock, from the input event that carries the new value (set in the
@@ -234,8 +246,13 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
             const m = document.body.innerText.match(/version (\\d+) /);
             if (m && !(m[1] in window.seen)) window.seen[m[1]] = performance.now(); })
             .observe(document.body, {subtree: true, childList: true, characterData: true}); }""")
-        index = page.evaluate("id => [...document.querySelectorAll('input')].findIndex("
-                              "e => e.id === id)", ed.panel.position._impl.uuid) + 2  # z
+        index = (
+            page.evaluate(
+                "id => [...document.querySelectorAll('input')].findIndex(e => e.id === id)",
+                ed.panel.position._impl.uuid,
+            )
+            + 2
+        )  # z
         trips = {"canvas hidden": [], "canvas drawn": []}
         for k in range(1, 11):
             if k == 6:
@@ -243,16 +260,20 @@ def test_round_trip_20_waypoints(browser, tmp_path, capsys):
             page.evaluate(_SET_INPUT, [index, f"{0.1 * k:.1f}"])
             page.wait_for_function("v => v in window.seen", arg=str(k), polling=20)
             trips["canvas hidden" if k < 6 else "canvas drawn"].append(
-                page.evaluate("v => window.seen[v] - window.t0", str(k)))
+                page.evaluate("v => window.seen[v] - window.t0", str(k))
+            )
         assert ed.state.mission.waypoints[0][2] == pytest.approx(1.0)
         snap = ed.state.snapshot
         ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
-        np.testing.assert_allclose(snap.curve.trajectory.coefficients,
-                                   ref.trajectory.coefficients, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-9, atol=1e-9
+        )
         with capsys.disabled():
-            print("\neditor round trip, 20 waypoints, medians: " + ", ".join(
-                f"page ({k}) {np.median(v):.1f} ms" for k, v in trips.items())
-                + f", server plan+scene {np.median(ed.round_trips_ms):.1f} ms")
+            print(
+                "\neditor round trip, 20 waypoints, medians: "
+                + ", ".join(f"page ({k}) {np.median(v):.1f} ms" for k, v in trips.items())
+                + f", server plan+scene {np.median(ed.round_trips_ms):.1f} ms"
+            )
         page.close()
     finally:
         ed.stop()
@@ -278,8 +299,9 @@ def test_mouse_drag_moves_a_waypoint(browser, tmp_path):
     try:
         page = _open(browser, ed.url, SHOT_VIEW)
         _show_scene(page)
-        page.wait_for_function("() => document.querySelector('canvas')?.clientWidth > 0",
-                               polling=100)  # fmt: skip
+        page.wait_for_function(
+            "() => document.querySelector('canvas')?.clientWidth > 0", polling=100
+        )
         page.wait_for_timeout(2000)  # the page reports its camera
         (client,) = ed.server.get_clients().values()
         start = np.array(ed.state.mission.positions[1])
@@ -289,19 +311,20 @@ def test_mouse_drag_moves_a_waypoint(browser, tmp_path):
         page.mouse.move(*grab)
         page.mouse.down()
         for k in range(1, 11):
-            page.mouse.move(grab[0] + (drop[0] - grab[0]) * k / 10,
-                            grab[1] + (drop[1] - grab[1]) * k / 10)  # fmt: skip
+            page.mouse.move(
+                grab[0] + (drop[0] - grab[0]) * k / 10, grab[1] + (drop[1] - grab[1]) * k / 10
+            )
             page.wait_for_timeout(100)
         page.mouse.up()
-        page.wait_for_function("() => !document.body.innerText.includes('version 0 ')",
-                               polling=50)  # fmt: skip
+        page.wait_for_function("() => !document.body.innerText.includes('version 0 ')", polling=50)
         page.wait_for_timeout(1000)
         snap = ed.state.snapshot
         moved = np.array(snap.mission.positions[1]) - start
         assert moved[2] > 0.2 and np.abs(moved[:2]).max() < 1e-9, moved  # up, along z only
         ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
-        np.testing.assert_allclose(snap.curve.trajectory.coefficients,
-                                   ref.trajectory.coefficients, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-9, atol=1e-9
+        )
         page.close()
     finally:
         ed.stop()
@@ -316,9 +339,20 @@ def _free_port() -> int:
 def test_cli_server_killed_after_save_keeps_the_file(browser, tmp_path):
     shutil.copy(MISSIONS / "paper_nodes_0231.yaml", tmp_path / "nodes.yaml")
     port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "quadtraj.cli", "edit",
-                             str(tmp_path / "nodes.yaml"), "--port", str(port), "--no-open"],
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "quadtraj.cli",
+            "edit",
+            str(tmp_path / "nodes.yaml"),
+            "--port",
+            str(port),
+            "--no-open",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         line = proc.stderr.readline()
         assert f"http://127.0.0.1:{port}/" in line, line

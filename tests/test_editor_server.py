@@ -37,9 +37,11 @@ def editor(tmp_path):
 
 
 def _drag(handle, client, position, wxyz=(1.0, 0.0, 0.0, 0.0)):
-    event = SimpleNamespace(client=client, phase="update",
-                            target=SimpleNamespace(position=np.asarray(position, float),
-                                                   wxyz=np.asarray(wxyz, float)))  # fmt: skip
+    event = SimpleNamespace(
+        client=client,
+        phase="update",
+        target=SimpleNamespace(position=np.asarray(position, float), wxyz=np.asarray(wxyz, float)),
+    )
     for cb in handle._impl_aux.update_cb:
         cb(event)
 
@@ -55,8 +57,9 @@ def test_dragging_a_handle_replans(editor):
     snap = editor.state.snapshot
     assert snap.version == 1 and snap.mission.waypoints[2] == (1.8, 2.4, 0.9)
     ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
-    np.testing.assert_allclose(snap.curve.trajectory.coefficients, ref.trajectory.coefficients,
-                               rtol=1e-9, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-9, atol=1e-9
+    )
     assert editor.panel.position.value == pytest.approx((1.8, 2.4, 0.9))
     normal = np.array([0.0, 1.0, 0.0])
     _drag(editor._hoop_handles[0], c, [1.0, 1.2, 0.0], wxyz_from_z_axis(normal))
@@ -102,8 +105,9 @@ def test_no_file_means_no_save(tmp_path):
 
 def test_autosave_writes_every_accepted_edit(tmp_path):
     shutil.copy(MISSIONS / "paper_nodes_0231.yaml", tmp_path / "nodes.yaml")
-    ed = quadtraj.edit(tmp_path / "nodes.yaml", port=0, open_browser=False, block=False,
-                       autosave=True)  # fmt: skip
+    ed = quadtraj.edit(
+        tmp_path / "nodes.yaml", port=0, open_browser=False, block=False, autosave=True
+    )
     try:
         ed.state.set_waypoint(2, position=[3.0, 2.5, 3.0])
         assert load_mission(tmp_path / "nodes.yaml") == ed.state.mission

@@ -30,8 +30,9 @@ def nodes():
 
 def _same_plan(snap, order="snap"):
     ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, order)
-    np.testing.assert_allclose(snap.curve.trajectory.coefficients, ref.trajectory.coefficients,
-                               rtol=1e-10, atol=1e-10)  # fmt: skip
+    np.testing.assert_allclose(
+        snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-10, atol=1e-10
+    )
     np.testing.assert_allclose(snap.curve.trajectory.breaks, ref.trajectory.breaks)
     assert snap.curve.cost == pytest.approx(ref.cost, rel=1e-12)
     return ref
@@ -47,20 +48,26 @@ def test_drag_replans_like_plan_and_draws_its_samples(nodes):
     v = ref.trajectory(snap.curve.time, 1)[:, :3]
     np.testing.assert_allclose(snap.curve.speed, np.sqrt((v**2).sum(axis=1)))
     other = quadtraj.plan(snap.mission.waypoint_array, snap.times, "jerk")
-    np.testing.assert_allclose(snap.other.trajectory.coefficients, other.trajectory.coefficients,
-                               rtol=1e-10, atol=1e-10)  # fmt: skip
+    np.testing.assert_allclose(
+        snap.other.trajectory.coefficients, other.trajectory.coefficients, rtol=1e-10, atol=1e-10
+    )
 
 
 def test_refused_edits_change_nothing(nodes):
     st = EditorState(nodes)
     before = st.snapshot
-    with pytest.raises(MissionError, match=r"timing\.times\[2\]: times must be strictly increasing"):
+    with pytest.raises(
+        MissionError, match=r"timing\.times\[2\]: times must be strictly increasing"
+    ):
         st.set_waypoint(2, time=0.5)
-    with pytest.raises(MissionError, match=r"waypoints\[1\]\[0\]: expected a finite number, got nan"):
+    with pytest.raises(
+        MissionError, match=r"waypoints\[1\]\[0\]: expected a finite number, got nan"
+    ):
         st.set_waypoint(1, position=[np.nan, 0, 0])
     with pytest.raises(quadtraj.InvalidInputError, match="at least 2 waypoints"):
-        EditorState(mission_from_dict({"waypoints": [[0, 0, 0], [1, 0, 0]],
-                                       "times": [0, 1]})).delete_waypoint(0)  # fmt: skip
+        EditorState(
+            mission_from_dict({"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]})
+        ).delete_waypoint(0)
     assert st.snapshot is before
     # the same message as loading a file with that content
     data = edits.mission_to_dict(nodes)
@@ -104,10 +111,15 @@ def test_insert_delete_reorder_and_constraints_travel(nodes):
 
 def _same_constrained(snap):
     m = snap.mission
-    ref = quadtraj.plan(m.waypoint_array, snap.times, "snap",
-                        derivatives={n: dict(d) for n, d in m.derivatives.items()})
-    np.testing.assert_allclose(snap.curve.trajectory.coefficients, ref.trajectory.coefficients,
-                               rtol=1e-10, atol=1e-10)  # fmt: skip
+    ref = quadtraj.plan(
+        m.waypoint_array,
+        snap.times,
+        "snap",
+        derivatives={n: dict(d) for n, d in m.derivatives.items()},
+    )
+    np.testing.assert_allclose(
+        snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-10, atol=1e-10
+    )
 
 
 def test_allocate_times_is_eq4_and_follows_edits():
@@ -182,9 +194,16 @@ def test_save_is_lossless_and_atomic(tmp_path):
     assert load_mission(tmp_path / "course.json") == mission
 
 
-@pytest.mark.parametrize("name, expected", [("../../evil", "evil.csv"), ("/etc/passwd", "passwd.csv"),
-                                            ("..\\x.csv", "x.csv"), ("a b;c", "a_b_c.csv"),
-                                            ("ok.csv", "ok.csv")])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        ("../../evil", "evil.csv"),
+        ("/etc/passwd", "passwd.csv"),
+        ("..\\x.csv", "x.csv"),
+        ("a b;c", "a_b_c.csv"),
+        ("ok.csv", "ok.csv"),
+    ],
+)
 def test_export_names_stay_in_the_folder(tmp_path, name, expected):
     path = export_path(tmp_path, name, ".csv")
     assert path == (tmp_path / expected).resolve()
@@ -201,8 +220,9 @@ def test_exports_hold_the_planned_trajectory(tmp_path, nodes):
     traj = snap.curve.trajectory
     path = export(traj, tmp_path, "nodes", "Crazyflie CSV")
     back = read_as(path, "crazyflie-csv")
-    np.testing.assert_allclose(back(snap.curve.time - traj.start_time), traj(snap.curve.time),
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        back(snap.curve.time - traj.start_time), traj(snap.curve.time), atol=1e-9
+    )
     back = read_as(export(traj, tmp_path, "nodes", "poly4d"), "poly4d")
     np.testing.assert_allclose(back(snap.curve.time), traj(snap.curve.time), atol=1e-5)
     assert export(traj, tmp_path, "nodes", "setpoints").read_text().count("\n") > 400
@@ -240,12 +260,15 @@ def test_limit_marks_from_a_limits_result(nodes):
     def check(iv):
         return SimpleNamespace(violations=np.array(iv, dtype=float).reshape(-1, 2))
 
-    result = SimpleNamespace(ok=False, checks={"speed": check([[1.0, 2.0]]), "tilt": check([]),
-                                               "thrust": check([[4.0, 4.5]])})  # fmt: skip
+    result = SimpleNamespace(
+        ok=False,
+        checks={"speed": check([[1.0, 2.0]]), "tilt": check([]), "thrust": check([[4.0, 4.5]])},
+    )
     marks = marks_from_result(result)
     assert marks.ok is False and sorted(marks.intervals) == ["speed", "thrust"]
-    np.testing.assert_array_equal(marks.violated_at([0.5, 1.5, 4.2, 5.0]),
-                                  [False, True, True, False])  # fmt: skip
+    np.testing.assert_array_equal(
+        marks.violated_at([0.5, 1.5, 4.2, 5.0]), [False, True, True, False]
+    )
     calls = []
 
     def checker(traj, mission):
@@ -265,8 +288,9 @@ def test_fly_tracks_and_reports_the_error(nodes):
     r = flight.result
     assert r.status == "completed"
     ref = snap.curve.trajectory(r.time)[:, :3]
-    np.testing.assert_allclose(flight.error_norm, np.linalg.norm(ref - r.state[:, :3], axis=1),
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        flight.error_norm, np.linalg.norm(ref - r.state[:, :3], axis=1), atol=1e-12
+    )
     assert "max error" in flight.summary()
     with pytest.raises(quadtraj.InvalidInputError, match="`controller` must be one of"):
         fly(snap, "lqr")

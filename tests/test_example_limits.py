@@ -21,5 +21,7 @@ def test_05_limits():
     assert out["stretch"] > 1 and out["stretched_duration"] == pytest.approx(3.0 * out["stretch"])
     assert out["min_time_ok"] and out["min_time_duration"] < out["stretched_duration"]
     limits = CRAZYFLIE_2_LIMITS.replace(max_speed=2.0)
-    slower = plan(module.NODES, [0.0, 1.0, 2.0, 3.0]).trajectory.scale_time(out["stretch"] * (1 - 1e-9))
+    slower = plan(module.NODES, [0.0, 1.0, 2.0, 3.0]).trajectory.scale_time(
+        out["stretch"] * (1 - 1e-9)
+    )
     assert not check_limits(slower, limits).ok

@@ -98,13 +98,23 @@ def test_thrust_along_the_heading_has_no_attitude(acc_xy, yaw):
     # the body y axis is z_B x x_C normalised: undefined (was NaN) when they are parallel
     z = np.zeros((2, 3))
     acc = np.array([[0.0, 0.0, 0.0], [*acc_xy, -PAPER_VEHICLE.gravity]])
-    flat = FlatOutputs(np.array([0.0, 0.1]), z, z, acc, z, z, np.full(2, yaw), np.zeros(2),
-                       np.zeros(2))  # fmt: skip
+    flat = FlatOutputs(
+        np.array([0.0, 0.1]), z, z, acc, z, z, np.full(2, yaw), np.zeros(2), np.zeros(2)
+    )
     with pytest.raises(InvalidInputError, match=r"along the heading at time\[1\]=0\.1"):
         flat_to_state(flat, PAPER_VEHICLE)
 
 
 def test_flat_outputs_validate_shapes():
     with pytest.raises(InvalidInputError, match="velocity"):
-        FlatOutputs(np.zeros(2), np.zeros((2, 3)), np.zeros((3, 3)), np.zeros((2, 3)),
-                    np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2), np.zeros(2), np.zeros(2))
+        FlatOutputs(
+            np.zeros(2),
+            np.zeros((2, 3)),
+            np.zeros((3, 3)),
+            np.zeros((2, 3)),
+            np.zeros((2, 3)),
+            np.zeros((2, 3)),
+            np.zeros(2),
+            np.zeros(2),
+            np.zeros(2),
+        )

@@ -54,9 +54,12 @@ _LONG = int(os.environ.get("QUADTRAJ_FUZZ_EXAMPLES", "0"))
 def fuzz(examples: int):
     """Deterministic settings for ``make test``; ``QUADTRAJ_FUZZ_EXAMPLES`` for long runs."""
     return settings(
-        max_examples=_LONG or examples, derandomize=not _LONG, deadline=None, database=None,
+        max_examples=_LONG or examples,
+        derandomize=not _LONG,
+        deadline=None,
+        database=None,
         suppress_health_check=list(HealthCheck),
-    )  # fmt: skip
+    )
 
 
 # ---------------------------------------------------------------------- the property
@@ -79,16 +82,43 @@ def finite(*arrays) -> bool:
 
 
 # ---------------------------------------------------------------------- strategies
-NASTY = [0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e300, -1e300, 1e-300, 5e-324, 1.7976931348623157e308,
-         math.nan, math.inf, -math.inf, 1e17, 1e-20, 1e6, 1e-6, 2.0**53]  # fmt: skip
-floats = st.one_of(st.floats(-10, 10), st.sampled_from(NASTY),
-                   st.floats(allow_nan=True, allow_infinity=True))  # fmt: skip
+NASTY = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    0.5,
+    2.0,
+    1e300,
+    -1e300,
+    1e-300,
+    5e-324,
+    1.7976931348623157e308,
+    math.nan,
+    math.inf,
+    -math.inf,
+    1e17,
+    1e-20,
+    1e6,
+    1e-6,
+    2.0**53,
+]
+floats = st.one_of(
+    st.floats(-10, 10), st.sampled_from(NASTY), st.floats(allow_nan=True, allow_infinity=True)
+)
 nice = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
 scalars = st.one_of(
-    floats, st.integers(-(10**400), 10**400), st.booleans(), st.complex_numbers(), st.none(),
-    st.text(max_size=6), st.just(np.float64(0.002)), st.just(np.bool_(True)),
-    st.just(np.array([1.0, 2.0])), st.just(np.ma.masked_array([1.0], mask=[True])),
-)  # fmt: skip
+    floats,
+    st.integers(-(10**400), 10**400),
+    st.booleans(),
+    st.complex_numbers(),
+    st.none(),
+    st.text(max_size=6),
+    st.just(np.float64(0.002)),
+    st.just(np.bool_(True)),
+    st.just(np.array([1.0, 2.0])),
+    st.just(np.ma.masked_array([1.0], mask=[True])),
+)
 KINDS = ["float"] * 6 + ["list", "complex", "bool", "masked", "int", "object", "empty", "ragged"]
 
 
@@ -137,10 +167,16 @@ def problems(draw):
 
 
 orders = st.one_of(st.sampled_from(["jerk", "snap", 1, 2, 3, 4, 5]), scalars)
-ends = st.one_of(st.sampled_from(["rest", "free"]), scalars,
-                 st.dictionaries(st.one_of(st.integers(-1, 9), st.text(max_size=3), st.none(),
-                                           st.booleans(), floats), scalars, max_size=2),
-                 st.builds(lambda v: {1: v}, arrays((st.integers(0, 4),))))  # fmt: skip
+ends = st.one_of(
+    st.sampled_from(["rest", "free"]),
+    scalars,
+    st.dictionaries(
+        st.one_of(st.integers(-1, 9), st.text(max_size=3), st.none(), st.booleans(), floats),
+        scalars,
+        max_size=2,
+    ),
+    st.builds(lambda v: {1: v}, arrays((st.integers(0, 4),))),
+)
 
 
 # ---------------------------------------------------------------------- planning
@@ -149,8 +185,9 @@ def check_plan(result, waypoints, times, order) -> None:
     assert finite(traj.coefficients, result.cost, result.cost_per_axis, result.node_derivatives)
     w = np.asarray(waypoints, dtype=float)
     scale = float(np.abs(w).max()) or 1.0
-    np.testing.assert_allclose(traj(np.asarray(times, dtype=float)), w, atol=1e-7 * scale,
-                               rtol=1e-7)  # fmt: skip
+    np.testing.assert_allclose(
+        traj(np.asarray(times, dtype=float)), w, atol=1e-7 * scale, rtol=1e-7
+    )
     assert result.residual <= 1e-9 and result.cost >= -1e-9 * max(1.0, abs(result.cost))
     # the solver's cost against the exact integral of the returned coefficients
     r = quadtraj.planning.problem.parse_order(order)
@@ -194,12 +231,23 @@ def finite_shape(value) -> bool:
 
 
 @fuzz(25)
-@given(st.integers(2, 4), st.one_of(floats, scalars), st.one_of(st.none(), floats, scalars),
-       st.one_of(st.none(), floats), st.one_of(st.floats(0.0, 5.0), scalars))  # fmt: skip
+@given(
+    st.integers(2, 4),
+    st.one_of(floats, scalars),
+    st.one_of(st.none(), floats, scalars),
+    st.one_of(st.none(), floats),
+    st.one_of(st.floats(0.0, 5.0), scalars),
+)
 def test_fuzz_allocate_times(n, lo, hi, total, weight):
     wp = np.column_stack([np.arange(n, dtype=float), np.zeros(n)])
-    res = outcome(quadtraj.allocate_times, wp, min_duration=lo, max_duration=hi,
-                  total_duration=total, time_weight=weight)  # fmt: skip
+    res = outcome(
+        quadtraj.allocate_times,
+        wp,
+        min_duration=lo,
+        max_duration=hi,
+        total_duration=total,
+        time_weight=weight,
+    )
     if res is not None:
         assert finite(res.durations, res.energy) and np.all(res.durations > 0)
         np.testing.assert_allclose(res.trajectory(res.times), wp, atol=1e-7)
@@ -217,8 +265,12 @@ def test_fuzz_plan_through_hoops(start, center, normal, radius):
 
 
 @fuzz(200)
-@given(arrays((3,)), arrays((3,)), st.one_of(st.floats(0.1, 3.0), scalars),
-       st.one_of(st.just(0.0), floats, scalars))  # fmt: skip
+@given(
+    arrays((3,)),
+    arrays((3,)),
+    st.one_of(st.floats(0.1, 3.0), scalars),
+    st.one_of(st.just(0.0), floats, scalars),
+)
 def test_fuzz_hoops(center, normal, radius, vehicle_radius):
     hoop = outcome(Hoop, center, normal, radius)
     if hoop is None:
@@ -238,10 +290,14 @@ def trajectories(draw):
     m = draw(st.integers(1, 4))
     k = draw(st.integers(1, 8))
     d = draw(st.integers(1, 4))
-    breaks = draw(st.one_of(
-        st.lists(st.floats(0.01, 10.0), min_size=m, max_size=m).map(
-            lambda s: np.concatenate([[0.0], np.cumsum(s)])),
-        arrays((m + 1,))))  # fmt: skip
+    breaks = draw(
+        st.one_of(
+            st.lists(st.floats(0.01, 10.0), min_size=m, max_size=m).map(
+                lambda s: np.concatenate([[0.0], np.cumsum(s)])
+            ),
+            arrays((m + 1,)),
+        )
+    )
     coef = draw(st.one_of(arrays((m, k, d), nice), arrays((m, k, d))))
     return breaks, coef
 
@@ -253,8 +309,12 @@ def check_trajectory(p) -> None:
 
 
 @fuzz(200)
-@given(trajectories(), st.one_of(floats, scalars, arrays((st.integers(0, 3),))),
-       st.one_of(st.integers(0, 9), scalars), st.one_of(st.sampled_from(["raise", "hold", "extrapolate"]), scalars))  # fmt: skip
+@given(
+    trajectories(),
+    st.one_of(floats, scalars, arrays((st.integers(0, 3),))),
+    st.one_of(st.integers(0, 9), scalars),
+    st.one_of(st.sampled_from(["raise", "hold", "extrapolate"]), scalars),
+)
 def test_fuzz_polynomial_evaluation(spec, t, k, policy):
     p = outcome(PiecewisePolynomial, *spec)
     if p is None:
@@ -271,15 +331,22 @@ OPERATIONS = {
     "slice": lambda p, a, b: p.slice(a, b),
     "select": lambda p, a, b: p.select(b),
     "derivative": lambda p, a, b: p.derivative(b),
-    "concatenate": lambda p, a, b: PiecewisePolynomial.concatenate([p, p.shift(p.duration)], tolerance=a),
+    "concatenate": lambda p, a, b: PiecewisePolynomial.concatenate(
+        [p, p.shift(p.duration)], tolerance=a
+    ),
     "with_outside": lambda p, a, b: p.with_outside(b),
-}  # fmt: skip
+}
 
 
 @fuzz(160)
-@given(trajectories(), st.sampled_from(sorted(OPERATIONS)), st.one_of(floats, scalars),
-       st.one_of(st.integers(-5, 5), scalars, st.lists(st.integers(-5, 5), max_size=3),
-                 st.just(slice(0, 2))))  # fmt: skip
+@given(
+    trajectories(),
+    st.sampled_from(sorted(OPERATIONS)),
+    st.one_of(floats, scalars),
+    st.one_of(
+        st.integers(-5, 5), scalars, st.lists(st.integers(-5, 5), max_size=3), st.just(slice(0, 2))
+    ),
+)
 def test_fuzz_polynomial_operations(spec, name, a, b):
     p = outcome(PiecewisePolynomial, *spec)
     if p is None:
@@ -291,14 +358,22 @@ def test_fuzz_polynomial_operations(spec, name, a, b):
 
 
 @fuzz(200)
-@given(trajectories(), st.one_of(st.integers(0, 9), scalars), st.one_of(st.none(), scalars,
-                                                                       st.just(slice(0, 2))))  # fmt: skip
+@given(
+    trajectories(),
+    st.one_of(st.integers(0, 9), scalars),
+    st.one_of(st.none(), scalars, st.just(slice(0, 2))),
+)
 def test_fuzz_polynomial_analysis(spec, k, axes):
     p = outcome(PiecewisePolynomial, *spec)
     if p is None:
         return
-    for fn in (lambda: p.extrema(k), lambda: p.max_norm(k, axes=axes), lambda: p.cost(k),
-               lambda: p.segment_costs(k), lambda: p.to_ppoly(axes if isinstance(axes, int) else None)):  # fmt: skip
+    for fn in (
+        lambda: p.extrema(k),
+        lambda: p.max_norm(k, axes=axes),
+        lambda: p.cost(k),
+        lambda: p.segment_costs(k),
+        lambda: p.to_ppoly(axes if isinstance(axes, int) else None),
+    ):
         res = outcome(fn)
         if isinstance(res, float | np.ndarray):
             assert finite(res)
@@ -310,9 +385,13 @@ def test_fuzz_polynomial_analysis(spec, k, axes):
 
 # ---------------------------------------------------------------------- references, flight
 @fuzz(150)
-@given(st.one_of(st.floats(0.1, 20), scalars), st.one_of(st.floats(-5, 5), scalars),
-       st.one_of(st.floats(1.0, 30.0), floats, scalars), st.one_of(st.floats(0.1, 3), scalars),
-       st.one_of(arrays((st.integers(0, 4),)), scalars))  # fmt: skip
+@given(
+    st.one_of(st.floats(0.1, 20), scalars),
+    st.one_of(st.floats(-5, 5), scalars),
+    st.one_of(st.floats(1.0, 30.0), floats, scalars),
+    st.one_of(st.floats(0.1, 3), scalars),
+    st.one_of(arrays((st.integers(0, 4),)), scalars),
+)
 def test_fuzz_helix(radius, height, duration, turns, t):
     helix = outcome(HelixReference, radius, height, duration, turns)
     if helix is None:
@@ -328,39 +407,68 @@ def short_reference():
 
 
 @fuzz(60)
-@given(st.one_of(st.none(), st.floats(0.01, 0.5), floats, scalars),
-       st.one_of(st.just(100.0), st.sampled_from([50.0, 1e12, 1e-300]), floats, scalars),
-       st.one_of(st.none(), st.sampled_from([0.005, 1e-300, 0.02]), floats, scalars),
-       st.one_of(st.sampled_from(["raise", "hold"]), scalars),
-       st.one_of(st.none(), arrays((13,))))  # fmt: skip
+@given(
+    st.one_of(st.none(), st.floats(0.01, 0.5), floats, scalars),
+    st.one_of(st.just(100.0), st.sampled_from([50.0, 1e12, 1e-300]), floats, scalars),
+    st.one_of(st.none(), st.sampled_from([0.005, 1e-300, 0.02]), floats, scalars),
+    st.one_of(st.sampled_from(["raise", "hold"]), scalars),
+    st.one_of(st.none(), arrays((13,))),
+)
 def test_fuzz_simulate(short_reference, duration, rate, step, after_end, x0):
-    res = outcome(simulate, PDController(PDGains()), short_reference, PAPER_VEHICLE,
-                  duration=duration, control_rate=rate, integration_step=step,
-                  after_end=after_end, initial_state=x0)  # fmt: skip
+    res = outcome(
+        simulate,
+        PDController(PDGains()),
+        short_reference,
+        PAPER_VEHICLE,
+        duration=duration,
+        control_rate=rate,
+        integration_step=step,
+        after_end=after_end,
+        initial_state=x0,
+    )
     if res is not None:
         assert res.status in ("completed", "diverged", "crashed")
         assert np.all(np.diff(res.time) > 0) and finite(res.state, res.command)
 
 
 @fuzz(30)
-@given(st.one_of(st.integers(1, 3), scalars), st.one_of(st.floats(0, 0.1), floats, scalars),
-       st.one_of(st.none(), st.integers(0, 10), scalars))  # fmt: skip
+@given(
+    st.one_of(st.integers(1, 3), scalars),
+    st.one_of(st.floats(0, 0.1), floats, scalars),
+    st.one_of(st.none(), st.integers(0, 10), scalars),
+)
 def test_fuzz_simulate_batch(short_reference, n, std, seed):
-    states = outcome(perturbed_initial_states, short_reference, PAPER_VEHICLE, n,
-                     position_std=std, attitude_std=std, seed=seed)  # fmt: skip
+    states = outcome(
+        perturbed_initial_states,
+        short_reference,
+        PAPER_VEHICLE,
+        n,
+        position_std=std,
+        attitude_std=std,
+        seed=seed,
+    )
     if states is None:
         return
     assert states.shape == (n, 13) and finite(states)
-    res = outcome(simulate_batch, PDController(PDGains()), short_reference, PAPER_VEHICLE,
-                  states, control_rate=100.0)  # fmt: skip
+    res = outcome(
+        simulate_batch,
+        PDController(PDGains()),
+        short_reference,
+        PAPER_VEHICLE,
+        states,
+        control_rate=100.0,
+    )
     if res is not None:
         assert set(res.status) <= {"completed", "diverged", "crashed"}
 
 
 @fuzz(100)
-@given(st.sampled_from(["mass", "inertia", "rotor_force_max", "rotor_positions", "arm_length",
-                        "kp_position"]),
-       st.one_of(floats, scalars, arrays((3,)), arrays((3, 3))))  # fmt: skip
+@given(
+    st.sampled_from(
+        ["mass", "inertia", "rotor_force_max", "rotor_positions", "arm_length", "kp_position"]
+    ),
+    st.one_of(floats, scalars, arrays((3,)), arrays((3, 3))),
+)
 def test_fuzz_vehicle_and_gains(name, value):
     params = outcome(PAPER_VEHICLE.replace, **{name: value}) if name != "kp_position" else None
     gains = outcome(PDGains, kp_position=value) if name == "kp_position" else None
@@ -372,11 +480,27 @@ def test_fuzz_vehicle_and_gains(name, value):
 
 # ---------------------------------------------------------------------- exports
 @fuzz(120)
-@given(trajectories(), st.sampled_from(sorted(FORMATS)),
-       st.dictionaries(st.sampled_from(["rate_hz", "frame", "yaw_if_missing", "capacity",
-                                        "axes", "metadata", "frame_id", "stamp", "bogus"]),
-                       st.one_of(floats, scalars, st.sampled_from(["ENU", "NED", "warn"])),
-                       max_size=2))  # fmt: skip
+@given(
+    trajectories(),
+    st.sampled_from(sorted(FORMATS)),
+    st.dictionaries(
+        st.sampled_from(
+            [
+                "rate_hz",
+                "frame",
+                "yaw_if_missing",
+                "capacity",
+                "axes",
+                "metadata",
+                "frame_id",
+                "stamp",
+                "bogus",
+            ]
+        ),
+        st.one_of(floats, scalars, st.sampled_from(["ENU", "NED", "warn"])),
+        max_size=2,
+    ),
+)
 def test_fuzz_export(spec, fmt, options):
     p = outcome(PiecewisePolynomial, *spec)
     if p is None:
@@ -404,28 +528,99 @@ def test_fuzz_setpoints(spec, rate):
 
 
 # ---------------------------------------------------------------------- documents
-MISSION_KEYS = ["waypoints", "times", "order", "start", "end", "derivatives", "timing", "mode",
-                "bounds", "t0", "tf", "k_tau", "min_duration", "max_duration", "speed", "hoops",
-                "center", "radius", "normal", "vehicle", "preset", "mass", "controller", "type",
-                "gains", "options", "tilt_compensation", "simulation", "control_rate_hz",
-                "integrator_step", "duration", "after_end", "seed", "velocity", "position",
-                "time", "yaw", "x", "y", "z", "segments", "format", "version"]  # fmt: skip
-leaves = st.one_of(st.none(), st.booleans(), floats, st.integers(-3, 10**20), st.text(max_size=6),
-                   st.sampled_from(["rest", "free", "snap", "jerk", "optimize", "fixed",
-                                    "heuristic", "paper", "pd", "geometric", "hold", "false"]))  # fmt: skip
+MISSION_KEYS = [
+    "waypoints",
+    "times",
+    "order",
+    "start",
+    "end",
+    "derivatives",
+    "timing",
+    "mode",
+    "bounds",
+    "t0",
+    "tf",
+    "k_tau",
+    "min_duration",
+    "max_duration",
+    "speed",
+    "hoops",
+    "center",
+    "radius",
+    "normal",
+    "vehicle",
+    "preset",
+    "mass",
+    "controller",
+    "type",
+    "gains",
+    "options",
+    "tilt_compensation",
+    "simulation",
+    "control_rate_hz",
+    "integrator_step",
+    "duration",
+    "after_end",
+    "seed",
+    "velocity",
+    "position",
+    "time",
+    "yaw",
+    "x",
+    "y",
+    "z",
+    "segments",
+    "format",
+    "version",
+]
+leaves = st.one_of(
+    st.none(),
+    st.booleans(),
+    floats,
+    st.integers(-3, 10**20),
+    st.text(max_size=6),
+    st.sampled_from(
+        [
+            "rest",
+            "free",
+            "snap",
+            "jerk",
+            "optimize",
+            "fixed",
+            "heuristic",
+            "paper",
+            "pd",
+            "geometric",
+            "hold",
+            "false",
+        ]
+    ),
+)
 documents = st.recursive(
     leaves,
-    lambda inner: st.lists(inner, max_size=5)
-    | st.dictionaries(st.one_of(st.sampled_from(MISSION_KEYS), st.integers(0, 4)), inner, max_size=5),
+    lambda inner: (
+        st.lists(inner, max_size=5)
+        | st.dictionaries(
+            st.one_of(st.sampled_from(MISSION_KEYS), st.integers(0, 4)), inner, max_size=5
+        )
+    ),
     max_leaves=40,
-)  # fmt: skip
+)
 
 BASE_MISSION = {"waypoints": [[0, 0, 1], [1, 0, 1], [1, 1, 1]], "times": [0, 1, 2]}
 MISSION_EDITS = [
-    ("order", None), ("start", None), ("end", None), ("derivatives", None), ("vehicle", None),
-    ("controller", None), ("simulation", None), ("hoops", None), ("waypoints", None),
-    ("timing", {"mode": "optimize", "bounds": [1, 1]}), ("timing", {"mode": "heuristic"}),
-]  # fmt: skip
+    ("order", None),
+    ("start", None),
+    ("end", None),
+    ("derivatives", None),
+    ("vehicle", None),
+    ("controller", None),
+    ("simulation", None),
+    ("hoops", None),
+    ("waypoints", None),
+    ("timing", {"mode": "optimize", "bounds": [1, 1]}),
+    ("timing", {"mode": "heuristic"}),
+]
 
 
 @fuzz(200)
@@ -442,8 +637,9 @@ def test_fuzz_missions(edit, value, drop_times):
     planned = outcome(plan_mission, mission)
     if planned is not None:
         assert finite(planned.trajectory.coefficients, planned.cost)
-        np.testing.assert_allclose(planned.trajectory(planned.times), mission.waypoint_array,
-                                   atol=1e-7)  # fmt: skip
+        np.testing.assert_allclose(
+            planned.trajectory(planned.times), mission.waypoint_array, atol=1e-7
+        )
     for fn in (mission_vehicle, lambda m: mission_controller(m, None)):
         outcome(fn, mission)
 
@@ -458,10 +654,14 @@ yaml_texts = st.one_of(
     documents.map(lambda d: yaml.safe_dump(d, default_flow_style=None)),
     st.text(alphabet="[]{}:,-&*!|>?%@ \n\t'\"#abcxyz019.eE+", max_size=120),
     st.integers(1, 3000).map(lambda d: "[" * d + "]" * d),
-    st.integers(1, 200).map(lambda d: "".join(f"{' ' * i}k:\n" for i in range(d)) + " " * d + "1\n"),
+    st.integers(1, 200).map(
+        lambda d: "".join(f"{' ' * i}k:\n" for i in range(d)) + " " * d + "1\n"
+    ),
     st.sampled_from([(2, 2), (3, 4), (5, 3), (12, 12)]).map(lambda lw: alias_bomb(*lw)),
-    st.just("a: 1\na: 2\n"), st.just("--- 1\n--- 2\n"), st.just("x: !!python/object:os.system ls\n"),
-)  # fmt: skip
+    st.just("a: 1\na: 2\n"),
+    st.just("--- 1\n--- 2\n"),
+    st.just("x: !!python/object:os.system ls\n"),
+)
 
 
 @fuzz(160)
@@ -480,14 +680,26 @@ def test_fuzz_yaml_and_json_readers(text):
             check_trajectory(res if isinstance(res, PiecewisePolynomial) else res.trajectory)
 
 
-cells = st.one_of(st.floats(-5, 5).map(repr), st.sampled_from(["nan", "inf", "-inf", "", "abc",
-                  "1e400", "0", "-0.0", "1e-320", " 2 "]))  # fmt: skip
+cells = st.one_of(
+    st.floats(-5, 5).map(repr),
+    st.sampled_from(["nan", "inf", "-inf", "", "abc", "1e400", "0", "-0.0", "1e-320", " 2 "]),
+)
 csv_texts = st.builds(
     lambda header, rows: "\n".join(([header] if header else []) + [",".join(r) for r in rows]),
-    st.sampled_from([None, "t,x,y,z", "x,y,z", "t,x,y,z,yaw", "t,t,x", "Duration",
-                     quadtraj.io.crazyflie.CSV_HEADER, quadtraj.io.setpoints.setpoints_header()]),
+    st.sampled_from(
+        [
+            None,
+            "t,x,y,z",
+            "x,y,z",
+            "t,x,y,z,yaw",
+            "t,t,x",
+            "Duration",
+            quadtraj.io.crazyflie.CSV_HEADER,
+            quadtraj.io.setpoints.setpoints_header(),
+        ]
+    ),
     st.lists(st.lists(cells, min_size=1, max_size=34), max_size=5),
-)  # fmt: skip
+)
 
 
 @fuzz(160)
@@ -506,21 +718,37 @@ def test_fuzz_csv_and_binary_readers(text, data):
 
 
 # ---------------------------------------------------------------------- limits, corridors
-LIMIT_KEYS = ["max_speed", "max_acceleration", "max_jerk", "velocity_box", "max_tilt",
-              "thrust_range", "max_body_rate", "max_yaw_rate"]  # fmt: skip
+LIMIT_KEYS = [
+    "max_speed",
+    "max_acceleration",
+    "max_jerk",
+    "velocity_box",
+    "max_tilt",
+    "thrust_range",
+    "max_body_rate",
+    "max_yaw_rate",
+]
 
 
 @fuzz(120)
-@given(st.dictionaries(st.sampled_from(LIMIT_KEYS),
-                       st.one_of(st.floats(0.5, 20.0), floats, scalars, arrays((3,)), arrays((2,))),
-                       min_size=1, max_size=3),
-       st.one_of(st.just(None), trajectories()))  # fmt: skip
+@given(
+    st.dictionaries(
+        st.sampled_from(LIMIT_KEYS),
+        st.one_of(st.floats(0.5, 20.0), floats, scalars, arrays((3,)), arrays((2,))),
+        min_size=1,
+        max_size=3,
+    ),
+    st.one_of(st.just(None), trajectories()),
+)
 def test_fuzz_limits(values, spec):
     limits = outcome(quadtraj.Limits, **values)
     if limits is None:
         return
-    traj = (plan([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]], [0.0, 2.0], "snap").trajectory
-            if spec is None else outcome(PiecewisePolynomial, *spec))  # fmt: skip
+    traj = (
+        plan([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]], [0.0, 2.0], "snap").trajectory
+        if spec is None
+        else outcome(PiecewisePolynomial, *spec)
+    )
     if traj is None:
         return
     report = outcome(quadtraj.check_limits, traj, limits)
@@ -538,7 +766,13 @@ def test_fuzz_corridors(lower, upper, vbox):
     if box is None:
         return
     wp = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
-    res = outcome(quadtraj.plan_in_corridors, wp, [0.0, 1.0, 2.0], "snap",
-                  corridors=[box, None], velocity_box=vbox)  # fmt: skip
+    res = outcome(
+        quadtraj.plan_in_corridors,
+        wp,
+        [0.0, 1.0, 2.0],
+        "snap",
+        corridors=[box, None],
+        velocity_box=vbox,
+    )
     if res is not None:
         check_trajectory(res.trajectory)

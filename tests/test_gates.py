@@ -22,9 +22,15 @@ HOOPS = (
 @pytest.fixture(scope="module")
 def paper_course():
     return plan_through_hoops(
-        START, GOAL, HOOPS, margin=0.1, vehicle_radius=0.1,
-        min_duration=1.0, max_duration=3.0, total_duration=6.0,
-    )  # fmt: skip
+        START,
+        GOAL,
+        HOOPS,
+        margin=0.1,
+        vehicle_radius=0.1,
+        min_duration=1.0,
+        max_duration=3.0,
+        total_duration=6.0,
+    )
 
 
 def test_every_hoop_passes_with_the_margin(paper_course):

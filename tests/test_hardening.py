@@ -62,10 +62,13 @@ def hover_line():
 
 
 # ---------------------------------------------------------------------- 1. outputs
-@pytest.mark.parametrize(("waypoints", "times", "order"), [
-    ([[0.0], [1e300], [0.0]], [0, 1, 1.001], 2),
-    ([[0, 0, 0], [1e200, 2e200, 3e200], [2e200, 0, 1e200]], [0, 1, 2], "snap"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("waypoints", "times", "order"),
+    [
+        ([[0.0], [1e300], [0.0]], [0, 1, 1.001], 2),
+        ([[0, 0, 0], [1e200, 2e200, 3e200], [2e200, 0, 1e200]], [0, 1, 2], "snap"),
+    ],
+)
 def test_overflowing_plans_raise_naming_the_scale(waypoints, times, order):
     with pytest.raises(NumericalError, match=r"waypoint scale.* does not fit the durations") as e:
         plan(waypoints, times, order)
@@ -84,14 +87,17 @@ def test_a_plan_at_a_large_but_representable_scale_is_returned_exactly():
 
 
 # ---------------------------------------------------------------------- 2. arrays
-@pytest.mark.parametrize(("value", "what"), [
-    (np.array([[1 + 1j], [2 + 1j]]), "complex"),
-    ([[1.0], [2 + 0j]], "complex"),
-    (np.array([[True], [False]]), "booleans"),
-    ([[True], [2.0]], "booleans"),
-    (np.ma.masked_array([[1.0], [2.0]], mask=[[0], [1]]), "masked"),
-    ([["1"], ["2"]], "array of numbers"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("value", "what"),
+    [
+        (np.array([[1 + 1j], [2 + 1j]]), "complex"),
+        ([[1.0], [2 + 0j]], "complex"),
+        (np.array([[True], [False]]), "booleans"),
+        ([[True], [2.0]], "booleans"),
+        (np.ma.masked_array([[1.0], [2.0]], mask=[[0], [1]]), "masked"),
+        ([["1"], ["2"]], "array of numbers"),
+    ],
+)
 def test_complex_bool_masked_and_text_arrays_are_refused_by_name(value, what):
     with pytest.raises(InvalidInputError, match=f"`waypoints` .*{what}") as e:
         plan(value, [0.0, 1.0])
@@ -141,11 +147,17 @@ def pd():
     return PDController(PDGains())
 
 
-@pytest.mark.parametrize(("kwargs", "pattern"), [
-    ({"integration_step": 1e-300}, r"`integration_step` asks for 2e\+297 .*at most 10000000"),
-    ({"control_rate": 1e12}, r"`control_rate` asks for 1e\+12 control periods; at most 1000000"),
-    ({"duration": 1e12, "after_end": "hold"}, r"`duration` asks for 5e\+14 .*at most 1000000"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"integration_step": 1e-300}, r"`integration_step` asks for 2e\+297 .*at most 10000000"),
+        (
+            {"control_rate": 1e12},
+            r"`control_rate` asks for 1e\+12 control periods; at most 1000000",
+        ),
+        ({"duration": 1e12, "after_end": "hold"}, r"`duration` asks for 5e\+14 .*at most 1000000"),
+    ],
+)
 def test_simulation_counts_are_bounded(pd, hover_line, kwargs, pattern):
     with pytest.raises(InvalidInputError, match=pattern):
         simulate(pd, hover_line, PAPER_VEHICLE, **kwargs)
@@ -168,9 +180,14 @@ class _BadReference:
         raise AssertionError
 
 
-@pytest.mark.parametrize(("start", "end", "label"), [
-    (0.0, np.inf, "end_time"), (np.nan, 1.0, "start_time"), (1.0, 1.0, "end_time"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("start", "end", "label"),
+    [
+        (0.0, np.inf, "end_time"),
+        (np.nan, 1.0, "start_time"),
+        (1.0, 1.0, "end_time"),
+    ],
+)
 def test_reference_time_ranges_must_be_finite(pd, start, end, label):
     with pytest.raises(InvalidInputError, match=f"`reference.{label}`"):
         simulate(pd, _BadReference(start, end), PAPER_VEHICLE)
@@ -198,8 +215,10 @@ def test_alias_bombs_are_refused_before_they_are_walked(tmp_path):
     with pytest.raises(InvalidInputError, match=f"more than {_common.MAX_NODES} values"):
         _common.load_yaml(alias_bomb())
     mission = tmp_path / "bomb.yaml"
-    mission.write_text("waypoints: [[0, 0, 0], [1, 0, 0]]\ntimes: [0, 1]\nvehicle:\n"
-                       + textwrap.indent(alias_bomb(), "  "))  # fmt: skip
+    mission.write_text(
+        "waypoints: [[0, 0, 0], [1, 0, 0]]\ntimes: [0, 1]\nvehicle:\n"
+        + textwrap.indent(alias_bomb(), "  ")
+    )
     with pytest.raises(MissionError, match="more than"):
         load_mission(mission)
     small = _common.load_yaml(alias_bomb(levels=3, width=3))
@@ -252,25 +271,37 @@ def test_header_only_waypoint_csv_is_refused():
 
 @pytest.mark.parametrize("value", ["false", "no", "true", 0, 1])
 def test_mission_booleans_are_strict(value):
-    m = mission_from_dict({"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1],
-                           "controller": {"type": "pd",
-                                          "options": {"tilt_compensation": value}}})  # fmt: skip
+    m = mission_from_dict(
+        {
+            "waypoints": [[0, 0, 0], [1, 0, 0]],
+            "times": [0, 1],
+            "controller": {"type": "pd", "options": {"tilt_compensation": value}},
+        }
+    )
     with pytest.raises(MissionError, match="tilt_compensation: expected true or false"):
         mission_controller(m, None)
 
 
 def test_mission_boolean_true_and_false_are_read():
     for value in (True, False):
-        m = mission_from_dict({"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1],
-                               "controller": {"type": "pd",
-                                              "options": {"tilt_compensation": value}}})  # fmt: skip
+        m = mission_from_dict(
+            {
+                "waypoints": [[0, 0, 0], [1, 0, 0]],
+                "times": [0, 1],
+                "controller": {"type": "pd", "options": {"tilt_compensation": value}},
+            }
+        )
         assert mission_controller(m, None).tilt_compensation is value
 
 
-@pytest.mark.parametrize(("times", "pattern"), [
-    ([0.0, float("nan")], "not finite"), ([0.0, 1.0, 0.5], "strictly increasing"),
-    ([0.0, 0.0], "strictly increasing"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("times", "pattern"),
+    [
+        ([0.0, float("nan")], "not finite"),
+        ([0.0, 1.0, 0.5], "strictly increasing"),
+        ([0.0, 0.0], "strictly increasing"),
+    ],
+)
 def test_setpoint_files_need_finite_increasing_times(times, pattern):
     rows = [",".join([repr(t)] + ["0.0"] * 11) for t in times]
     with pytest.raises(InvalidInputError, match=pattern):
@@ -355,8 +386,12 @@ def test_writes_under_a_file_size_limit_keep_the_old_file(tmp_path):
     (tmp_path / "mission.yaml").write_text(
         f"waypoints: {wp}\ntimes: {np.arange(n + 1.0).tolist()}\n"
     )
-    run = subprocess.run([sys.executable, "-c", _FSIZE_SCRIPT, str(tmp_path)],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    run = subprocess.run(
+        [sys.executable, "-c", _FSIZE_SCRIPT, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     lines = run.stdout.splitlines()
     assert sum(ln.endswith("failed 27") for ln in lines) == 10, run.stdout  # EFBIG each time
@@ -371,19 +406,38 @@ def test_writes_under_a_file_size_limit_keep_the_old_file(tmp_path):
 
 
 # ---------------------------------------------------------------------- 7. arguments
-@pytest.mark.parametrize(("call", "pattern"), [
-    (lambda L: plan([[0.0], [1.0], [2.0]], [0, 1, 2], derivatives="abc"), "`derivatives` must be a mapping"),
-    (lambda L: plan([[0.0], [1.0], [2.0]], [0, 1, 2], derivatives=np.array([1.0, 2.0])), "`derivatives`"),
-    (lambda L: plan_batch(np.zeros((0, 3, 1)), [0, 1, 2]), "at least one problem"),
-    (lambda L: L("abc"), "`t` must be an array of numbers"),
-    (lambda L: L(0.5, outside=np.array(["hold", "raise"])), "`outside` must be one of"),
-    (lambda L: L.to_ppoly(2), r"`axis` must be an integer in \[-2, 2\)"),
-    (lambda L: PiecewisePolynomial.concatenate([L, L.shift(2.0)], tolerance="x"), "`tolerance`"),
-    (lambda L: perturbed_initial_states(L.select([0, 1, 0]), PAPER_VEHICLE, 2, seed="x"), "`seed`"),
-    (lambda L: load_mission(42), "`path` must be a str or os.PathLike"),
-    (lambda L: quadtraj.io.mav.format_mav_yaml(PiecewisePolynomial([1e300, 2e300], np.ones((1, 2, 3)))),
-     "integer nanoseconds"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("call", "pattern"),
+    [
+        (
+            lambda L: plan([[0.0], [1.0], [2.0]], [0, 1, 2], derivatives="abc"),
+            "`derivatives` must be a mapping",
+        ),
+        (
+            lambda L: plan([[0.0], [1.0], [2.0]], [0, 1, 2], derivatives=np.array([1.0, 2.0])),
+            "`derivatives`",
+        ),
+        (lambda L: plan_batch(np.zeros((0, 3, 1)), [0, 1, 2]), "at least one problem"),
+        (lambda L: L("abc"), "`t` must be an array of numbers"),
+        (lambda L: L(0.5, outside=np.array(["hold", "raise"])), "`outside` must be one of"),
+        (lambda L: L.to_ppoly(2), r"`axis` must be an integer in \[-2, 2\)"),
+        (
+            lambda L: PiecewisePolynomial.concatenate([L, L.shift(2.0)], tolerance="x"),
+            "`tolerance`",
+        ),
+        (
+            lambda L: perturbed_initial_states(L.select([0, 1, 0]), PAPER_VEHICLE, 2, seed="x"),
+            "`seed`",
+        ),
+        (lambda L: load_mission(42), "`path` must be a str or os.PathLike"),
+        (
+            lambda L: quadtraj.io.mav.format_mav_yaml(
+                PiecewisePolynomial([1e300, 2e300], np.ones((1, 2, 3)))
+            ),
+            "integer nanoseconds",
+        ),
+    ],
+)
 def test_argument_handling_raises_named_errors(line, call, pattern):
     with pytest.raises(QuadtrajError, match=pattern) as e:
         call(line)

@@ -141,13 +141,18 @@ def test_vehicle_radius_and_a_crossing_outside_the_disc():
 
 def test_position_axes_are_selected():
     traj, a, _ = _two_hoop_course()
-    yaw = PiecewisePolynomial(traj.breaks, np.concatenate(
-        [np.zeros((traj.num_segments, traj.degree + 1, 1)), traj.coefficients], axis=2
-    ))  # fmt: skip
+    yaw = PiecewisePolynomial(
+        traj.breaks,
+        np.concatenate(
+            [np.zeros((traj.num_segments, traj.degree + 1, 1)), traj.coefficients], axis=2
+        ),
+    )
     assert check_hoops(yaw, [a], axes=[1, 2, 3]).passed
     with pytest.raises(InvalidInputError, match="3 position axes"):
         plane_crossings(traj.select([0, 1]), a, axes=slice(0, 3))
-    with pytest.raises(InvalidInputError, match=r"`axes` must index the trajectory's 3 axes; got \[1, 2, 3\]"):
+    with pytest.raises(
+        InvalidInputError, match=r"`axes` must index the trajectory's 3 axes; got \[1, 2, 3\]"
+    ):
         plane_crossings(traj, a, axes=[1, 2, 3])
     with pytest.raises(InvalidInputError, match="at least one Hoop"):
         check_hoops(traj, [])

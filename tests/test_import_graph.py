@@ -67,7 +67,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
         path.append(node)
         for nxt in sorted(graph[node]):
             if state.get(nxt) == 1:
-                return [*path[path.index(nxt):], nxt]
+                return [*path[path.index(nxt) :], nxt]
             if nxt not in state and (found := visit(nxt)):
                 return found
         state[node] = 2
@@ -84,8 +84,11 @@ def tangles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
     """The sets of modules that import each other, directly or round a loop (the strongly
     connected components with more than one module)."""
     reach = {m: _reachable(graph, m) for m in graph}
-    return {frozenset(m2 for m2 in reach[m] if m in reach[m2]) | {m}
-            for m in graph if any(m in reach[m2] for m2 in reach[m])}
+    return {
+        frozenset(m2 for m2 in reach[m] if m in reach[m2]) | {m}
+        for m in graph
+        if any(m in reach[m2] for m2 in reach[m])
+    }
 
 
 def _reachable(graph: dict[str, set[str]], start: str) -> set[str]:
@@ -131,10 +134,19 @@ def test_the_cycle_check_finds_a_cycle(tmp_path):
     assert find_cycle(import_graph(pkg)) == ["quadtraj.io.a", "quadtraj.io.b", "quadtraj.io.a"]
 
 
-@pytest.mark.parametrize("module", ["quadtraj.io.mission_parse", "quadtraj.io.mission_spec",
-                                    "quadtraj.io.mission_file", "quadtraj.io.formats",
-                                    "quadtraj.io.files", "quadtraj.interop.rotorpy"])
+@pytest.mark.parametrize(
+    "module",
+    [
+        "quadtraj.io.mission_parse",
+        "quadtraj.io.mission_spec",
+        "quadtraj.io.mission_file",
+        "quadtraj.io.formats",
+        "quadtraj.io.files",
+        "quadtraj.interop.rotorpy",
+    ],
+)
 def test_each_mission_and_io_module_imports_alone(module):
     code = f"import {module}"
-    subprocess.run([sys.executable, "-W", "error::DeprecationWarning", "-c", code], check=True,
-                   timeout=120)
+    subprocess.run(
+        [sys.executable, "-W", "error::DeprecationWarning", "-c", code], check=True, timeout=120
+    )

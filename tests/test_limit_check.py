@@ -67,9 +67,18 @@ def _random_plan(seed: int, n: int = 6, scale: float = 1.0) -> PiecewisePolynomi
     return plan(w, times).trajectory
 
 
-ALL = Limits(max_speed=1.0, max_acceleration=2.0, max_jerk=6.0, velocity_box=(0.8, 0.8, 0.5),
-             acceleration_box=(1.5, 1.5, 1.0), jerk_box=(4.0, 4.0, 3.0), max_tilt=0.15,
-             thrust_range=(9.0, 11.0), max_body_rate=0.8, max_yaw_rate=1.0)  # fmt: skip
+ALL = Limits(
+    max_speed=1.0,
+    max_acceleration=2.0,
+    max_jerk=6.0,
+    velocity_box=(0.8, 0.8, 0.5),
+    acceleration_box=(1.5, 1.5, 1.0),
+    jerk_box=(4.0, 4.0, 3.0),
+    max_tilt=0.15,
+    thrust_range=(9.0, 11.0),
+    max_body_rate=0.8,
+    max_yaw_rate=1.0,
+)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -158,7 +167,7 @@ def test_a_spike_that_sampling_sees_is_never_missed():
     assert np.any(speed > 1.0)  # sampling sees it
     check = check_limits(traj, Limits(max_speed=1.0))["speed"]
     assert not check.ok
-    (a, b), = check.violations
+    ((a, b),) = check.violations
     assert np.all((t[speed > 1.0] >= a) & (t[speed > 1.0] <= b))
     assert speed.max() <= check.peak * (1 + 1e-12)
 
@@ -180,7 +189,9 @@ def test_a_jump_at_a_break_counts_its_one_sided_limit():
 
 
 def test_tilt_and_body_rate_of_a_constant_jerk_sideways_have_closed_forms():
-    jerk = 2.0  # a_x = jerk * t, a_z = 0: tilt = atan(jerk t / g), rate = g jerk / (g^2 + jerk^2 t^2)
+    jerk = (
+        2.0  # a_x = jerk * t, a_z = 0: tilt = atan(jerk t / g), rate = g jerk / (g^2 + jerk^2 t^2)
+    )
     coef = np.zeros((1, 4, 3))
     coef[0, 3, 0] = jerk / 6.0
     traj = PiecewisePolynomial([0.0, 3.0], coef)
@@ -220,7 +231,9 @@ def test_long_trajectory_agrees_with_unpruned_sampling():
 def test_vehicle_supplies_gravity_and_thrust_range():
     traj = _random_plan(2)
     report = check_limits(traj, Limits(max_speed=10.0, gravity=CRAZYFLIE_2.gravity), CRAZYFLIE_2)
-    assert report["thrust"].limit == pytest.approx(4 * CRAZYFLIE_2.rotor_force_max / CRAZYFLIE_2.mass)
+    assert report["thrust"].limit == pytest.approx(
+        4 * CRAZYFLIE_2.rotor_force_max / CRAZYFLIE_2.mass
+    )
     assert check_limits(traj, None, CRAZYFLIE_2).checks.keys() == {"tilt", "thrust"}
     with pytest.raises(InvalidInputError, match="gravity"):
         check_limits(traj, Limits(max_speed=1.0, gravity=9.8), CRAZYFLIE_2)
@@ -248,7 +261,7 @@ def test_a_barely_exceeded_peak_is_reported_around_its_time(excess):
     traj = _from_velocity([0.0, 1.0], [[1.0, 4.0, -4.0]])
     check = check_limits(traj, Limits(max_speed=2.0 / (1 + excess)))["speed"]
     assert not check.ok and check.peak_time == pytest.approx(0.5, abs=1e-12)
-    (a, b), = check.violations
+    ((a, b),) = check.violations
     half = math.sqrt(2.0 * excess / (1 + excess)) / 2  # exact half-width of the interval
     assert a <= 0.5 <= b
     assert b - a == pytest.approx(2 * half, rel=1e-3)

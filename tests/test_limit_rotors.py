@@ -22,8 +22,17 @@ def _walk(seed: int, m: int = 6, step: float = 1.1):
 
 
 def _flat(traj, t):
-    return FlatOutputs(t, traj(t)[:, :3], traj(t, 1)[:, :3], traj(t, 2)[:, :3], traj(t, 3)[:, :3],
-                       traj(t, 4)[:, :3], traj(t)[:, 3], traj(t, 1)[:, 3], traj(t, 2)[:, 3])  # fmt: skip
+    return FlatOutputs(
+        t,
+        traj(t)[:, :3],
+        traj(t, 1)[:, :3],
+        traj(t, 2)[:, :3],
+        traj(t, 3)[:, :3],
+        traj(t, 4)[:, :3],
+        traj(t)[:, 3],
+        traj(t, 1)[:, 3],
+        traj(t, 2)[:, 3],
+    )
 
 
 def _sampled(traj, vehicle, n: int = 100_000):
@@ -49,8 +58,16 @@ def test_point_forces_are_the_flatness_maps(name):
     traj = _walk(3)
     t = np.linspace(0.0, traj.end_time, 777)
     f = flat_to_state(_flat(traj, t), VEHICLES[name]).rotor_forces
-    x = np.column_stack([traj(t, 2)[:, :3] + [0, 0, VEHICLES[name].gravity], traj(t, 3)[:, :3],
-                         traj(t, 4)[:, :3], traj(t)[:, 3], traj(t, 1)[:, 3], traj(t, 2)[:, 3]])  # fmt: skip
+    x = np.column_stack(
+        [
+            traj(t, 2)[:, :3] + [0, 0, VEHICLES[name].gravity],
+            traj(t, 3)[:, :3],
+            traj(t, 4)[:, :3],
+            traj(t)[:, 3],
+            traj(t, 1)[:, 3],
+            traj(t, 2)[:, 3],
+        ]
+    )
     np.testing.assert_allclose(lr.rotor_force_values(x, VEHICLES[name]), f, rtol=1e-12, atol=1e-14)
 
 
@@ -79,8 +96,12 @@ def test_met_limits_agree_with_dense_sampling(seed, name):
     vehicle, traj = VEHICLES[name], _walk(seed)
     check = lr.check_rotor_thrust(traj, vehicle)
     t, f = _sampled(traj, vehicle)
-    assert check.ok == bool(np.all((f >= vehicle.rotor_force_min - 1e-9 * vehicle.rotor_force_max)
-                                   & (f <= vehicle.rotor_force_max * (1 + 1e-9))))  # fmt: skip
+    assert check.ok == bool(
+        np.all(
+            (f >= vehicle.rotor_force_min - 1e-9 * vehicle.rotor_force_max)
+            & (f <= vehicle.rotor_force_max * (1 + 1e-9))
+        )
+    )
     assert check.peak >= f.max() - 1e-13 and check.trough <= f.min() + 1e-13
     assert check.peak == pytest.approx(_refined(traj, vehicle, t, f, 1.0), rel=1e-9)
     assert check.trough == pytest.approx(_refined(traj, vehicle, t, f, -1.0), rel=1e-9, abs=1e-12)
@@ -89,8 +110,10 @@ def test_met_limits_agree_with_dense_sampling(seed, name):
     assert at == pytest.approx(check.peak, rel=1e-12)
 
 
-@pytest.mark.parametrize(("seed", "name", "high", "low"), [
-    (1, "paper", 0.9, None), (2, "crazyflie", 0.8, 1.3), (4, "paper", None, 2.0)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("seed", "name", "high", "low"),
+    [(1, "paper", 0.9, None), (2, "crazyflie", 0.8, 1.3), (4, "paper", None, 2.0)],
+)
 def test_violations_contain_every_sampled_one_and_end_at_crossings(seed, name, high, low):
     traj = _walk(seed)
     base = lr.check_rotor_thrust(traj, VEHICLES[name])

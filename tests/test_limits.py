@@ -76,14 +76,17 @@ def _brute_force(traj, limits, k_lo, k_hi, steps=4000) -> float:
     return b
 
 
-@pytest.mark.parametrize("name, limits", [
-    ("speed", Limits(max_speed=0.7)),
-    ("jerk_box", Limits(jerk_box=(1.0, 2.0, 3.0), max_acceleration=5.0)),
-    ("tilt", Limits(max_tilt=0.1, max_speed=5.0)),
-    ("thrust", Limits(thrust_range=(8.0, 10.5))),
-    ("body_rate", Limits(max_body_rate=0.3)),
-    ("crazyflie", CRAZYFLIE_2_LIMITS.replace(max_tilt=0.2, max_body_rate=1.0, max_speed=3.0)),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, limits",
+    [
+        ("speed", Limits(max_speed=0.7)),
+        ("jerk_box", Limits(jerk_box=(1.0, 2.0, 3.0), max_acceleration=5.0)),
+        ("tilt", Limits(max_tilt=0.1, max_speed=5.0)),
+        ("thrust", Limits(thrust_range=(8.0, 10.5))),
+        ("body_rate", Limits(max_body_rate=0.3)),
+        ("crazyflie", CRAZYFLIE_2_LIMITS.replace(max_tilt=0.2, max_body_rate=1.0, max_speed=3.0)),
+    ],
+)
 def test_scale_matches_a_brute_force_search(name, limits):
     traj = _course()
     res = scale_to_limits(traj, limits)
@@ -118,9 +121,14 @@ def test_scale_refuses_what_no_stretch_can_meet():
         scale_to_limits(line, Limits(max_tilt=0.5))
 
 
-@pytest.mark.parametrize("limits", [CRAZYFLIE_2_LIMITS.replace(max_speed=2.0),
-                                    Limits(max_speed=2.0, jerk_box=(30, 30, 20), max_yaw_rate=1.0),
-                                    CRAZYFLIE_2_LIMITS.replace(max_tilt=0.3, max_speed=9.0)])  # fmt: skip
+@pytest.mark.parametrize(
+    "limits",
+    [
+        CRAZYFLIE_2_LIMITS.replace(max_speed=2.0),
+        Limits(max_speed=2.0, jerk_box=(30, 30, 20), max_yaw_rate=1.0),
+        CRAZYFLIE_2_LIMITS.replace(max_tilt=0.3, max_speed=9.0),
+    ],
+)
 def test_scale_report_is_the_check_of_the_stretched_trajectory(limits):
     rng = np.random.default_rng(11)
     w = np.column_stack([np.cumsum(rng.normal(size=(9, 3)), axis=0), rng.uniform(-1, 1, 9)])

@@ -19,10 +19,13 @@ from quadtraj import (
 from quadtraj.experiments.time_allocation import PAPER_WAYPOINTS
 
 
-@pytest.mark.parametrize("limits", [
-    Limits(max_speed=1.0, max_acceleration=2.0),
-    CRAZYFLIE_2_LIMITS.replace(max_speed=2.0),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "limits",
+    [
+        Limits(max_speed=1.0, max_acceleration=2.0),
+        CRAZYFLIE_2_LIMITS.replace(max_speed=2.0),
+    ],
+)
 def test_paper_course_is_feasible_faster_than_uniform_scaling_and_kkt(limits):
     res = allocate_times_under_limits(PAPER_WAYPOINTS, limits)
     assert res.status == "converged" and res.kkt_residual <= 1e-6
@@ -48,8 +51,9 @@ def test_two_segments_match_a_brute_force_search_over_the_split():
 
     grid = np.linspace(0.05, 0.95, 37)
     best = grid[np.argmin([total(s) for s in grid])]
-    ref = minimize_scalar(total, bounds=(best - 0.025, best + 0.025), method="bounded",
-                          options={"xatol": 1e-9})  # fmt: skip
+    ref = minimize_scalar(
+        total, bounds=(best - 0.025, best + 0.025), method="bounded", options={"xatol": 1e-9}
+    )
     res = allocate_times_under_limits(waypoints, limits)
     assert res.total_time == pytest.approx(ref.fun, rel=1e-6)
     assert res.durations[0] / res.total_time == pytest.approx(ref.x, abs=1e-4)
@@ -74,18 +78,30 @@ def test_limits_refuse_a_total_and_bad_input():
         allocate_times_under_limits(PAPER_WAYPOINTS, Limits(max_speed=1.0), time_weight=-1.0)
 
 
-@pytest.mark.parametrize("limits", [CRAZYFLIE_2_LIMITS, Limits(velocity_box=(1, 1, 1), acceleration_box=(5, 5, 5))])
+@pytest.mark.parametrize(
+    "limits", [CRAZYFLIE_2_LIMITS, Limits(velocity_box=(1, 1, 1), acceleration_box=(5, 5, 5))]
+)
 def test_envelope_jacobian_equals_differences_of_re_solved_extremes(limits):
     from quadtraj.planning.min_time import _Problem
 
-    prob = _Problem(np.asarray(PAPER_WAYPOINTS, float), "snap",
-                    {"start": "rest", "end": "rest", "derivatives": None}, limits, None, 0.0)  # fmt: skip
+    prob = _Problem(
+        np.asarray(PAPER_WAYPOINTS, float),
+        "snap",
+        {"start": "rest", "end": "rest", "derivatives": None},
+        limits,
+        None,
+        0.0,
+    )
     t = np.array([0.9, 0.7, 1.1])
     jac = prob.jacobian(t)
     _, c0 = prob.at(t)
     h = 1e-6  # central differences of the exact extremes, each re-solved (roots and all)
-    ref = np.column_stack([(prob.at(t * np.exp(h * e))[1] - prob.at(t * np.exp(-h * e))[1]) / (2 * h)
-                           for e in np.eye(3)])  # fmt: skip
+    ref = np.column_stack(
+        [
+            (prob.at(t * np.exp(h * e))[1] - prob.at(t * np.exp(-h * e))[1]) / (2 * h)
+            for e in np.eye(3)
+        ]
+    )
     assert np.abs(ref).max() > 0.1
     np.testing.assert_allclose(jac, ref, atol=2e-6 * np.abs(ref).max())
     assert c0.shape[0] == jac.shape[0]

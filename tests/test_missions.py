@@ -33,24 +33,35 @@ def test_fixed_and_optimised_missions_plan_like_the_library():
 
 
 def test_heuristic_timing_uses_the_speed():
-    m = mission_from_dict({"waypoints": [[0, 0, 0], [2, 0, 0], [2, 1, 0]], "timing": {"mode": "heuristic", "speed": 0.5}})
+    m = mission_from_dict(
+        {
+            "waypoints": [[0, 0, 0], [2, 0, 0], [2, 1, 0]],
+            "timing": {"mode": "heuristic", "speed": 0.5},
+        }
+    )
     np.testing.assert_allclose(plan_mission(m).times, [0.0, 4.0, 6.0])
 
 
 def test_hoop_without_normal_faces_the_travel():
-    m = mission_from_dict({
-        "waypoints": [[0, 0, 0], [2, 0, 0]], "timing": {"mode": "fixed", "times": [0, 2]},
-        "hoops": [{"center": [1, 0, 0], "radius": 0.3}],
-    })
+    m = mission_from_dict(
+        {
+            "waypoints": [[0, 0, 0], [2, 0, 0]],
+            "timing": {"mode": "fixed", "times": [0, 2]},
+            "hoops": [{"center": [1, 0, 0], "radius": 0.3}],
+        }
+    )
     (hoop,) = mission_hoops(m, plan_mission(m).trajectory)
     np.testing.assert_allclose(np.abs(hoop.normal), [1.0, 0.0, 0.0], atol=1e-9)
 
 
 def test_hoop_without_normal_at_a_rest_point_raises():
-    m = mission_from_dict({
-        "waypoints": [[0, 0, 0], [2, 0, 0]], "timing": {"mode": "fixed", "times": [0, 2]},
-        "hoops": [{"center": [1, 0, 0], "radius": 0.3}, {"center": [-1, 0, 0], "radius": 0.3}],
-    })
+    m = mission_from_dict(
+        {
+            "waypoints": [[0, 0, 0], [2, 0, 0]],
+            "timing": {"mode": "fixed", "times": [0, 2]},
+            "hoops": [{"center": [1, 0, 0], "radius": 0.3}, {"center": [-1, 0, 0], "radius": 0.3}],
+        }
+    )
     with pytest.raises(MissionError, match=r"hoops\[1\]: no `normal` given .* at rest .*t=0 s"):
         mission_hoops(m, plan_mission(m).trajectory)
 
@@ -58,7 +69,9 @@ def test_hoop_without_normal_at_a_rest_point_raises():
 def test_vehicle_and_controller_specs():
     base = {"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]}
     assert mission_vehicle(mission_from_dict(base)) is PAPER_VEHICLE
-    heavy = mission_vehicle(mission_from_dict({**base, "vehicle": {"preset": "paper", "mass": 0.3}}))
+    heavy = mission_vehicle(
+        mission_from_dict({**base, "vehicle": {"preset": "paper", "mass": 0.3}})
+    )
     assert heavy.mass == 0.3
     with pytest.raises(MissionError, match="preset: expected one of"):
         mission_vehicle(mission_from_dict({**base, "vehicle": {"preset": "hummingbird"}}))

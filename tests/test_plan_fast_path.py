@@ -17,8 +17,17 @@ from quadtraj.planning.solver import RESIDUAL_TOLERANCE, solve
 
 
 def fast(r, times, waypoints, start_free=False, end_free=False):
-    return _core.plan_one(r, times, waypoints, start_free, end_free, MIN_DURATION, MAX_DURATION,
-                          MAX_DURATION_RATIO[r], RESIDUAL_TOLERANCE)  # fmt: skip
+    return _core.plan_one(
+        r,
+        times,
+        waypoints,
+        start_free,
+        end_free,
+        MIN_DURATION,
+        MAX_DURATION,
+        MAX_DURATION_RATIO[r],
+        RESIDUAL_TOLERANCE,
+    )
 
 
 def random_problem(rng, r, n, D):
@@ -28,7 +37,9 @@ def random_problem(rng, r, n, D):
 
 
 @pytest.mark.parametrize("r", range(1, 9))
-@pytest.mark.parametrize("ends", [("rest", "rest"), ("free", "rest"), ("rest", "free"), ("free", "free")])
+@pytest.mark.parametrize(
+    "ends", [("rest", "rest"), ("free", "rest"), ("rest", "free"), ("free", "free")]
+)
 def test_fast_path_equals_the_validated_solve_bit_for_bit(r, ends):
     rng = np.random.default_rng(r)
     for n, D in ((max(r, 2), 1), (r + 3, 3), (r + 5, 4), (9, 9)):
@@ -43,7 +54,12 @@ def test_fast_path_equals_the_validated_solve_bit_for_bit(r, ends):
         assert np.array_equal(got.cost_per_axis, want.cost_per_axis)
         assert got.cost == want.cost and got.residual == want.residual
         assert np.array_equal(got.node_derivatives, want.node_derivatives)
-        for arr in (got.trajectory.breaks, got.trajectory.coefficients, got.cost_per_axis, got.node_derivatives):
+        for arr in (
+            got.trajectory.breaks,
+            got.trajectory.coefficients,
+            got.cost_per_axis,
+            got.node_derivatives,
+        ):
             assert not arr.flags.writeable
 
 
@@ -104,12 +120,15 @@ def test_residual_check_of_the_fast_path_declines_an_inaccurate_solve():
     durations = np.array([1.0, 100.0] * 4)
     times = np.concatenate([[0.0], np.cumsum(durations)])
     waypoints = np.random.default_rng(0).normal(size=(9, 1))
-    loose = _core.plan_one(8, times, waypoints, False, False, MIN_DURATION, MAX_DURATION, np.inf, 1.0)
+    loose = _core.plan_one(
+        8, times, waypoints, False, False, MIN_DURATION, MAX_DURATION, np.inf, 1.0
+    )
     assert loose is not None
     residual = loose[4]
     assert 1e-13 < residual < 1.0
-    tight = _core.plan_one(8, times, waypoints, False, False, MIN_DURATION, MAX_DURATION, np.inf,
-                           residual / 2)  # fmt: skip
+    tight = _core.plan_one(
+        8, times, waypoints, False, False, MIN_DURATION, MAX_DURATION, np.inf, residual / 2
+    )
     assert tight is None
     with pytest.raises(InvalidInputError, match="factor of at most"):
         plan(waypoints, times, 8)

@@ -35,7 +35,9 @@ def test_single_segment_minimum_jerk_closed_form():
     want = a + (b - a) * (10 * s**3 - 15 * s**4 + 6 * s**5)
     np.testing.assert_allclose(traj(1.0 + s * T)[:, 0], want, rtol=1e-13, atol=1e-13)
     # the closed form's cost: integral of (x''')^2 = 720 (b - a)^2 / T^5
-    assert plan([[a], [b]], [0.0, T], "jerk").cost == pytest.approx(720 * (b - a) ** 2 / T**5, rel=1e-12)
+    assert plan([[a], [b]], [0.0, T], "jerk").cost == pytest.approx(
+        720 * (b - a) ** 2 / T**5, rel=1e-12
+    )
 
 
 def test_paper_case_against_dense_kkt():
@@ -45,7 +47,9 @@ def test_paper_case_against_dense_kkt():
         result = plan(np.tile(nodes[:, None], 4), times, r)
         want = solve_kkt(nodes, np.diff(times), r, rest_fixed(4, r))
         for d in range(4):
-            assert_coefficients_close(result.trajectory.coefficients[:, :, d], want, np.diff(times), 1e-10)
+            assert_coefficients_close(
+                result.trajectory.coefficients[:, :, d], want, np.diff(times), 1e-10
+            )
         assert result.residual < 1e-12
         # imposing continuity up to 2r-2 as constraints (the paper's Fig. 1) changes nothing
         stiff = solve_kkt(nodes, np.diff(times), r, rest_fixed(4, r), continuity=2 * r - 2)
@@ -157,7 +161,9 @@ def test_boundary_and_interior_conditions_by_evaluation():
     v0, a1, v2 = np.array([1.0, -0.5, 0.2]), np.array([0.0, 0.3, -0.1]), np.array([0.5, 0.5, 0.0])
     times = [0.0, 1.0, 2.5, 4.0]
     wp = np.array([[0, 0, 0], [1, 2, 0], [2, 1, 1], [3, 0, 0.5]], float)
-    result = plan(wp, times, "snap", start={1: v0}, end={2: a1, 3: "free"}, derivatives={2: {1: v2}})
+    result = plan(
+        wp, times, "snap", start={1: v0}, end={2: a1, 3: "free"}, derivatives={2: {1: v2}}
+    )
     traj = result.trajectory
     np.testing.assert_allclose(traj(times), wp, atol=1e-12)
     np.testing.assert_allclose(traj(0.0, 1), v0, atol=1e-12)
@@ -181,13 +187,17 @@ def test_free_ends_with_n_equal_r_give_the_interpolating_polynomial(r):
     traj = plan(values[:, None], times, r, start="free", end="free").trajectory
     poly = np.polynomial.Polynomial.fit(times, values, r - 1)
     ts = np.linspace(times[0], times[-1], 50)
-    np.testing.assert_allclose(traj(ts)[:, 0], poly(ts), rtol=1e-6, atol=1e-6 * np.abs(values).max())
+    np.testing.assert_allclose(
+        traj(ts)[:, 0], poly(ts), rtol=1e-6, atol=1e-6 * np.abs(values).max()
+    )
     assert traj.cost(r) < 1e-8
 
 
 def test_free_ends_give_natural_boundary_conditions():
     rng = np.random.default_rng(3)
-    traj = plan(rng.normal(size=(6, 2)), np.arange(6.0), "jerk", start="free", end="free").trajectory
+    traj = plan(
+        rng.normal(size=(6, 2)), np.arange(6.0), "jerk", start="free", end="free"
+    ).trajectory
     for q in (3, 4):  # derivatives r .. 2r-2 vanish at free ends
         np.testing.assert_allclose(traj(0.0, q), 0.0, atol=1e-9)
         np.testing.assert_allclose(traj(5.0, q), 0.0, atol=1e-9)
@@ -214,7 +224,9 @@ def test_time_scaling_invariance():
         scaled = plan(wp, alpha * times, "snap").trajectory
         ts = np.linspace(0, 4.5, 101)
         np.testing.assert_allclose(scaled(alpha * ts), base(ts), rtol=1e-10, atol=1e-10)
-        np.testing.assert_allclose(scaled(alpha * ts, 2) * alpha**2, base(ts, 2), rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(
+            scaled(alpha * ts, 2) * alpha**2, base(ts, 2), rtol=1e-8, atol=1e-8
+        )
 
 
 def test_batch_matches_individual_solves():
@@ -225,7 +237,9 @@ def test_batch_matches_individual_solves():
     assert len(batch) == 50
     for b in (0, 17, 49):
         single = plan(wp[b], times[b], "snap", start={1: batch.node_derivatives[b, 0, 1]})
-        np.testing.assert_allclose(batch.coefficients[b], single.trajectory.coefficients, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            batch.coefficients[b], single.trajectory.coefficients, rtol=1e-12, atol=1e-12
+        )
         assert batch.cost[b] == pytest.approx(single.cost, rel=1e-12)
         np.testing.assert_allclose(batch[b].trajectory(times[b]), wp[b], atol=1e-12)
 
@@ -263,8 +277,14 @@ def test_orders_by_name_and_number():
     ("kwargs", "match"),
     [
         ({"waypoints": [[0.0]], "times": [0.0]}, "at least 2 points"),
-        ({"times": [0.0, 1.0, 1.0]}, r"`times` must be strictly increasing; times\[2\]=1.0 <= times\[1\]=1.0"),
-        ({"waypoints": [[0.0, 0.0], [np.nan, 1.0], [2.0, 2.0]]}, r"`waypoints` must be finite; waypoints\[1, 0\]=nan"),
+        (
+            {"times": [0.0, 1.0, 1.0]},
+            r"`times` must be strictly increasing; times\[2\]=1.0 <= times\[1\]=1.0",
+        ),
+        (
+            {"waypoints": [[0.0, 0.0], [np.nan, 1.0], [2.0, 2.0]]},
+            r"`waypoints` must be finite; waypoints\[1, 0\]=nan",
+        ),
         ({"times": [0.0, np.inf, 3.0]}, r"times\[1\]=inf"),
         ({"times": [0.0, 1.0]}, r"one entry per waypoint: 3"),
         ({"waypoints": 5.0}, "must have 2 or 3 dimension"),
@@ -282,12 +302,27 @@ def test_orders_by_name_and_number():
         ({"derivatives": {1: {1: "fast"}}}, "must be a value or 'free'"),
         ({"times": [0.0, 1e-7, 1.0]}, r"piece 0 lasts 1e-07 s, outside the supported range"),
         ({"times": [0.0, 2e6, 3e6]}, r"piece 0 lasts 2e\+06 s, outside the supported range"),
-        ({"times": [0.0, 1.0, 20001.0]}, "for order 4 adjacent durations may differ by a factor of at most 10000"),
-        ({"waypoints": [[0.0, 0.0], [1.0, 1.0]], "times": [0.0, 1.0], "start": "free", "end": "free"}, "unique"),
+        (
+            {"times": [0.0, 1.0, 20001.0]},
+            "for order 4 adjacent durations may differ by a factor of at most 10000",
+        ),
+        (
+            {
+                "waypoints": [[0.0, 0.0], [1.0, 1.0]],
+                "times": [0.0, 1.0],
+                "start": "free",
+                "end": "free",
+            },
+            "unique",
+        ),
     ],
 )
 def test_invalid_input(kwargs, match):
-    args = {"waypoints": [[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]], "times": [0.0, 1.0, 2.0], "order": "snap"}
+    args = {
+        "waypoints": [[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]],
+        "times": [0.0, 1.0, 2.0],
+        "order": "snap",
+    }
     args.update(kwargs)
     with pytest.raises(InvalidInputError, match=match):
         plan(**args)
@@ -320,12 +355,18 @@ def test_batch_with_constraints_matches_single_solves():
     rng = np.random.default_rng(21)
     wp = rng.normal(size=(6, 9, 3))
     times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.7, 1.4, 8))])
-    kwargs = {"start": {1: np.ones(3)}, "end": "free", "derivatives": {3: {2: [0.1, 0.0, -0.2]}, 5: {1: "free"}}}
+    kwargs = {
+        "start": {1: np.ones(3)},
+        "end": "free",
+        "derivatives": {3: {2: [0.1, 0.0, -0.2]}, 5: {1: "free"}},
+    }
     for r in (3, 4, 6):
         batch = plan_batch(wp, times, r, **kwargs)
         for b in (0, 5):
             single = plan(wp[b], times, r, **kwargs)
-            np.testing.assert_allclose(batch.coefficients[b], single.trajectory.coefficients, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(
+                batch.coefficients[b], single.trajectory.coefficients, rtol=1e-12, atol=1e-12
+            )
         traj = batch[2].trajectory
         np.testing.assert_allclose(traj(times[3], 2), [0.1, 0.0, -0.2], atol=1e-9)
         np.testing.assert_allclose(traj(times[0], 1), np.ones(3), atol=1e-9)

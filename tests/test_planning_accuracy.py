@@ -49,7 +49,14 @@ def relative_error(r, durations, waypoints, *, start="rest", end="rest", derivat
 
 # the targets: r = 3, 4 to 1e-10 up to 1e4; r = 5, 6 to 1e-9 up to 100; r = 7, 8
 # to 1e-8 up to 10
-TARGETS = [(3, 1e4, 1e-10), (4, 1e4, 1e-10), (5, 100.0, 1e-9), (6, 100.0, 1e-9), (7, 10.0, 1e-8), (8, 10.0, 1e-8)]
+TARGETS = [
+    (3, 1e4, 1e-10),
+    (4, 1e4, 1e-10),
+    (5, 100.0, 1e-9),
+    (6, 100.0, 1e-9),
+    (7, 10.0, 1e-8),
+    (8, 10.0, 1e-8),
+]
 
 
 @pytest.mark.parametrize(("r", "q", "tol"), TARGETS)
@@ -68,7 +75,9 @@ def test_common_time_scale_at_both_ends_of_the_range(where):
     # the shortest piece at 1e-6 s, or the longest at 1e6 s, with a ratio of 1e4 (snap)
     q = 1e4 * (1 - 1e-9)
     base = np.array(patterns(q)["short"])
-    scale = MIN_DURATION * q * (1 + 1e-9) if where.startswith("shortest") else MAX_DURATION * (1 - 1e-9)
+    scale = (
+        MIN_DURATION * q * (1 + 1e-9) if where.startswith("shortest") else MAX_DURATION * (1 - 1e-9)
+    )
     durations = base * scale
     assert durations.min() >= MIN_DURATION and durations.max() <= MAX_DURATION
     waypoints = np.random.default_rng(1).normal(size=len(base) + 1)
@@ -81,7 +90,9 @@ def test_free_ends_and_fixed_interior_derivatives_at_uneven_durations():
     durations = [1.0, 1e-3, 2.0, 0.5]
     waypoints = rng.normal(size=5)
     derivatives = {2: {1: [0.7], 2: [-0.3]}}
-    err, _ = relative_error(4, durations, waypoints, start="free", end="rest", derivatives=derivatives)
+    err, _ = relative_error(
+        4, durations, waypoints, start="free", end="rest", derivatives=derivatives
+    )
     assert err <= 1e-10
     err, _ = relative_error(5, [1.0, 0.02, 1.0], rng.normal(size=4), start="rest", end="free")
     assert err <= 1e-9

@@ -17,7 +17,9 @@ def _same(a: MinimumDerivativeProblem, b: MinimumDerivativeProblem) -> None:
     for x, y in zip(a.solver_arrays(), b.solver_arrays(), strict=True):
         np.testing.assert_array_equal(x, y)
     ra, rb = solve(a), solve(b)
-    coefficients = (lambda r: r.coefficients) if a.batched else (lambda r: r.trajectory.coefficients)
+    coefficients = (
+        (lambda r: r.coefficients) if a.batched else (lambda r: r.trajectory.coefficients)
+    )
     np.testing.assert_array_equal(coefficients(ra), coefficients(rb))
     np.testing.assert_array_equal(ra.cost_per_axis, rb.cost_per_axis)
 
@@ -48,7 +50,9 @@ def test_batch_with_durations_and_waypoints():
 
 def test_the_new_values_are_validated():
     base = MinimumDerivativeProblem(W, T, "snap")
-    with pytest.raises(InvalidInputError, match=r"`durations` must be positive; durations\[1\]=-1.0"):
+    with pytest.raises(
+        InvalidInputError, match=r"`durations` must be positive; durations\[1\]=-1.0"
+    ):
         base.with_durations([1.0, -1.0, 1.0])
     with pytest.raises(InvalidInputError, match="one entry per segment: 3"):
         base.with_durations([1.0, 1.0])

@@ -19,8 +19,16 @@ KW = {"control_rate": 100.0, "duration": 2.0}
 
 @pytest.fixture(scope="module")
 def study():
-    return monte_carlo(HelixReference(), PDController(), PAPER_VEHICLE, 120, seed=2, paths=6,
-                       perturb={"position_std": 0.05, "attitude_std": 0.05}, **KW)  # fmt: skip
+    return monte_carlo(
+        HelixReference(),
+        PDController(),
+        PAPER_VEHICLE,
+        120,
+        seed=2,
+        paths=6,
+        perturb={"position_std": 0.05, "attitude_std": 0.05},
+        **KW,
+    )
 
 
 def test_histograms_count_every_completed_flight_and_mark_the_quantiles(study):
@@ -63,8 +71,16 @@ def test_the_fan_draws_each_kept_path_and_the_reference(study):
 
 
 def test_failed_flights_are_left_out_and_said(study):
-    res = monte_carlo(HelixReference(), PDController(), PAPER_VEHICLE, 40, seed=1,
-                      perturb={"position_std": 0.3}, max_position_error=0.5, **KW)  # fmt: skip
+    res = monte_carlo(
+        HelixReference(),
+        PDController(),
+        PAPER_VEHICLE,
+        40,
+        seed=1,
+        perturb={"position_std": 0.3},
+        max_position_error=0.5,
+        **KW,
+    )
     ok = int(np.count_nonzero(res.status == "completed"))
     assert 0 < ok < 40
     fig, axes = plot_monte_carlo(res)

@@ -195,7 +195,11 @@ def test_immutability_and_copies():
     ("breaks", "coef", "match"),
     [
         ([0.0], np.ones((0, 2, 1)), "at least 2 times"),
-        ([0.0, 1.0, 1.0], np.ones((2, 2, 1)), r"strictly increasing; breaks\[2\]=1.0 <= breaks\[1\]=1.0"),
+        (
+            [0.0, 1.0, 1.0],
+            np.ones((2, 2, 1)),
+            r"strictly increasing; breaks\[2\]=1.0 <= breaks\[1\]=1.0",
+        ),
         ([0.0, np.nan], np.ones((1, 2, 1)), r"`breaks` must be finite; breaks\[1\]=nan"),
         ([0.0, 1.0], np.ones((2, 2, 1)), "one row per piece"),
         ([0.0, 1.0], np.ones((1, 2)), "3 dimension"),

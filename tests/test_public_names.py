@@ -66,12 +66,22 @@ def _constant_is_documented(module: str, name: str, depth: int = 0) -> bool:
                 row -= 1
             above = lines[row].strip() if row >= 0 else ""
             nxt = tree.body[i + 1] if i + 1 < len(tree.body) else None
-            below = isinstance(nxt, ast.Expr) and isinstance(getattr(nxt, "value", None), ast.Constant)
+            below = isinstance(nxt, ast.Expr) and isinstance(
+                getattr(nxt, "value", None), ast.Constant
+            )
             return above.startswith("#:") or below
-        if isinstance(node, ast.ImportFrom) and any((a.asname or a.name) == name for a in node.names):
+        if isinstance(node, ast.ImportFrom) and any(
+            (a.asname or a.name) == name for a in node.names
+        ):
             origin = _resolve(package, node.level, node.module)
-            return depth < 5 and origin.startswith("quadtraj") and _constant_is_documented(
-                origin, next(a.name for a in node.names if (a.asname or a.name) == name), depth + 1
+            return (
+                depth < 5
+                and origin.startswith("quadtraj")
+                and _constant_is_documented(
+                    origin,
+                    next(a.name for a in node.names if (a.asname or a.name) == name),
+                    depth + 1,
+                )
             )
     return False
 

@@ -14,11 +14,17 @@ from quadtraj.experiments.reproduce import FIGURES, PAPER
 from quadtraj.planning.plan import plan
 
 CASES = {
-    "nodes_0231": (np.tile(np.array([0.0, 2.0, 3.0, 1.0])[:, None], 4), [0.0, 1.0, 3.0, 5.0],
-                   ("x", "y", "z", "heading")),
-    "sine_cosine": (np.array([[0, 0, 1], [2, 1, 0], [0, 0, -1], [-2, -1, 0]], dtype=float),
-                    [0.0, 1.5, 4.5, 6.0], ("x", "y", "z")),
-}  # fmt: skip
+    "nodes_0231": (
+        np.tile(np.array([0.0, 2.0, 3.0, 1.0])[:, None], 4),
+        [0.0, 1.0, 3.0, 5.0],
+        ("x", "y", "z", "heading"),
+    ),
+    "sine_cosine": (
+        np.array([[0, 0, 1], [2, 1, 0], [0, 0, -1], [-2, -1, 0]], dtype=float),
+        [0.0, 1.5, 4.5, 6.0],
+        ("x", "y", "z"),
+    ),
+}
 
 
 @pytest.fixture(scope="module")
@@ -102,8 +108,13 @@ def test_report_links_every_figure_and_quotes_the_paper(run):
     text = (out / "report.md").read_text(encoding="utf-8")
     for name in FIGURES:
         assert f"]({name})" in text, name  # relative image links
-    for quote in ("1.9557", "5.9999", "about 0.1m", "exactly along the x- and y-axis",
-                  "always overshoots more"):  # fmt: skip
+    for quote in (
+        "1.9557",
+        "5.9999",
+        "about 0.1m",
+        "exactly along the x- and y-axis",
+        "always overshoots more",
+    ):
         assert quote in text, quote
     ours = results["time_allocation"]["node_times"]
     assert f"{ours[1]:.4f}" in text  # our numbers beside the paper's

@@ -55,7 +55,9 @@ def test_result_histories_and_metrics_are_consistent():
     i = np.argmax(np.abs(err), axis=0)
     assert np.allclose(res.metrics.max_error_time_s, res.time[i])
     again = actuate(res.command[:, 0], res.command[:, 1:], P)
-    assert np.allclose(again.wrench, res.wrench) and np.allclose(again.rotor_forces, res.rotor_forces)
+    assert np.allclose(again.wrench, res.wrench) and np.allclose(
+        again.rotor_forces, res.rotor_forces
+    )
     assert np.allclose(np.linalg.norm(res.quat_xyzw, axis=1), 1.0, atol=1e-14)
 
 
@@ -68,8 +70,14 @@ def test_closed_loop_agrees_with_solve_ivp():
     for k in range(n):
         u = evaluate_controller(ctl, x, rows[k], P)
         w = actuate(u[0], u[1:], P).wrench
-        sol = solve_ivp(lambda t, y, w=w: state_derivative(t, y, w, P), (0, 1 / rate), x,
-                        method="DOP853", rtol=1e-12, atol=1e-13)
+        sol = solve_ivp(
+            lambda t, y, w=w: state_derivative(t, y, w, P),
+            (0, 1 / rate),
+            x,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-13,
+        )
         x = sol.y[:, -1]
         x[6:10] /= np.linalg.norm(x[6:10])
     assert np.max(np.abs(x - res.state[-1])) < 1e-9
@@ -77,8 +85,10 @@ def test_closed_loop_agrees_with_solve_ivp():
 
 def test_closed_loop_integration_converges_at_fourth_order():
     ctl, ref = PDController(), HelixReference(duration=4.0)
+
     def run(m):
         return simulate(ctl, ref, P, control_rate=25.0, integration_step=0.04 / m).state[-1]
+
     best = run(64)
     errs = np.array([np.max(np.abs(run(m) - best)) for m in (1, 2, 4)])
     orders = np.log2(errs[:-1] / errs[1:])
@@ -101,30 +111,36 @@ def test_diverging_controller_ends_with_a_status_not_nans():
 
 
 def test_falling_vehicle_crashes_at_the_ground():
-    res = simulate(_Constant((0.0, 0.0, 0.0, 0.0)), _constant((0.0, 0.0, 1.0)), P,
-                   initial_state=hover_state((0, 0, 1.0)), ground_height=0.0)
+    res = simulate(
+        _Constant((0.0, 0.0, 0.0, 0.0)),
+        _constant((0.0, 0.0, 1.0)),
+        P,
+        initial_state=hover_state((0, 0, 1.0)),
+        ground_height=0.0,
+    )
     assert res.status == "crashed"
     assert res.time[-1] == pytest.approx(np.sqrt(2 / 9.81), abs=0.002)
     assert res.position[-1, 2] >= 0.0
 
 
 def test_saturation_is_counted():
-    res = simulate(_Constant((10.0, 0.0, 0.0, 0.0)), _constant((0.0, 0.0, 0.0), 0.5), P,
-                   max_position_error=1e3)
+    res = simulate(
+        _Constant((10.0, 0.0, 0.0, 0.0)), _constant((0.0, 0.0, 0.0), 0.5), P, max_position_error=1e3
+    )
     assert res.saturation_count == res.command.shape[0] == 250
     assert np.allclose(res.wrench[:, 0], 4 * P.rotor_force_max)
     assert np.allclose(res.rotor_forces, P.rotor_force_max)
 
 
 def test_batch_matches_single_flights_with_different_vehicles():
-    X = perturbed_initial_states(HELIX, P, 3, position_std=0.05, velocity_std=0.05,
-                                 attitude_std=0.02, seed=11)
+    X = perturbed_initial_states(
+        HELIX, P, 3, position_std=0.05, velocity_std=0.05, attitude_std=0.02, seed=11
+    )
     params = [P, P.replace(mass=0.2), P.replace(inertia=P.inertia * 1.2)]
     ctl = PDController()
     batch = simulate_batch(ctl, HELIX, params, X, control_rate=100.0, duration=3.0)
     for i in range(3):
-        one = simulate(ctl, HELIX, params[i], control_rate=100.0, duration=3.0,
-                       initial_state=X[i])
+        one = simulate(ctl, HELIX, params[i], control_rate=100.0, duration=3.0, initial_state=X[i])
         assert np.max(np.abs(batch.state[i] - one.state)) < 1e-12
         assert np.allclose(batch.rms_error_m[i], one.rms_error_m)
     assert list(batch.status) == ["completed"] * 3
@@ -133,8 +149,9 @@ def test_batch_matches_single_flights_with_different_vehicles():
 def test_batch_freezes_failed_vehicles_and_reports_them():
     X = perturbed_initial_states(HELIX, P, 4, seed=1)
     X[2, 0] += 0.5
-    res = simulate_batch(PDController(), HELIX, P, X, control_rate=100.0, duration=2.0,
-                         max_position_error=0.45)
+    res = simulate_batch(
+        PDController(), HELIX, P, X, control_rate=100.0, duration=2.0, max_position_error=0.45
+    )
     assert list(res.status) == ["completed", "completed", "diverged", "completed"]
     assert res.end_time[2] == 0.0 and np.all(np.isfinite(res.state))
     assert np.all(res.state[2] == res.state[2, 0])
@@ -142,8 +159,9 @@ def test_batch_freezes_failed_vehicles_and_reports_them():
 
 def test_perturbed_states_are_seeded():
     a = perturbed_initial_states(HELIX, P, 5, position_std=0.1, attitude_std=0.1, seed=3)
-    b = perturbed_initial_states(HELIX, P, 5, position_std=0.1, attitude_std=0.1,
-                                 seed=np.random.default_rng(3))
+    b = perturbed_initial_states(
+        HELIX, P, 5, position_std=0.1, attitude_std=0.1, seed=np.random.default_rng(3)
+    )
     c = perturbed_initial_states(HELIX, P, 5, position_std=0.1, attitude_std=0.1, seed=4)
     assert np.array_equal(a, b) and not np.allclose(a, c)
     assert np.allclose(np.linalg.norm(a[:, 6:10], axis=1), 1.0)

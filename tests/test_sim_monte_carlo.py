@@ -18,11 +18,26 @@ from quadtraj.vehicle.params import PAPER_VEHICLE
 
 P = PAPER_VEHICLE
 HELIX = HelixReference()
-PERTURB = {"position_std": 0.05, "velocity_std": 0.05, "attitude_std": 0.02,
-           "mass_scale_std": 0.1, "inertia_scale_std": 0.1, "rotor_gain_std": 0.05}  # fmt: skip
+PERTURB = {
+    "position_std": 0.05,
+    "velocity_std": 0.05,
+    "attitude_std": 0.02,
+    "mass_scale_std": 0.1,
+    "inertia_scale_std": 0.1,
+    "rotor_gain_std": 0.05,
+}
 SHORT = {"control_rate": 100.0, "duration": 2.0}
-_FIELDS = ("initial_states", "status", "rms_error_m", "max_error_m", "saturation_count",
-           "final_state", "mass_scale", "inertia_scale", "rotor_gains")  # fmt: skip
+_FIELDS = (
+    "initial_states",
+    "status",
+    "rms_error_m",
+    "max_error_m",
+    "saturation_count",
+    "final_state",
+    "mass_scale",
+    "inertia_scale",
+    "rotor_gains",
+)
 
 
 def _assert_same_study(a, b):
@@ -67,15 +82,21 @@ class DiesInAWorker:
 
 
 def test_chunks_do_not_change_the_study():
-    one = monte_carlo(HELIX, PDController(), P, 200, perturb=PERTURB, seed=5, chunk_size=200, **SHORT)
-    many = monte_carlo(HELIX, PDController(), P, 200, perturb=PERTURB, seed=5, chunk_size=37, threads=1,
-                       **SHORT)  # fmt: skip
+    one = monte_carlo(
+        HELIX, PDController(), P, 200, perturb=PERTURB, seed=5, chunk_size=200, **SHORT
+    )
+    many = monte_carlo(
+        HELIX, PDController(), P, 200, perturb=PERTURB, seed=5, chunk_size=37, threads=1, **SHORT
+    )
     _assert_same_study(one, many)
     assert one.n == 200 and np.unique(one.final_state[:, 0]).size == 200  # distinct flights
     # the per-flight vehicles really are the drawn ones: flight 123 alone, by hand
     i = 123
-    v = P.replace(mass=P.mass * one.mass_scale[i], inertia=P.inertia * one.inertia_scale[i],
-                  rotor_gains=one.rotor_gains[i])
+    v = P.replace(
+        mass=P.mass * one.mass_scale[i],
+        inertia=P.inertia * one.inertia_scale[i],
+        rotor_gains=one.rotor_gains[i],
+    )
     alone = simulate_batch(PDController(), HELIX, v, one.initial_states[i : i + 1], **SHORT)
     assert np.array_equal(alone.final_state[0], one.final_state[i])
 
@@ -91,8 +112,16 @@ def test_chunks_do_not_change_the_numpy_loop():
 
 def test_progress_is_called_per_chunk_in_order():
     calls = []
-    monte_carlo(HELIX, PDController(), P, 50, seed=1, chunk_size=20, progress=lambda d, t: calls.append((d, t)),
-                duration=0.2)  # fmt: skip
+    monte_carlo(
+        HELIX,
+        PDController(),
+        P,
+        50,
+        seed=1,
+        chunk_size=20,
+        progress=lambda d, t: calls.append((d, t)),
+        duration=0.2,
+    )
     assert calls == [(20, 50), (40, 50), (50, 50)]
 
 
@@ -101,14 +130,43 @@ def test_process_pool_equals_this_process_bit_for_bit():
     done = []
     ctx = multiprocessing.get_context("spawn")
     with cf.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
-        pooled = monte_carlo(HELIX, PDController(), P, 300, perturb=PERTURB, seed=9, executor=pool,
-                             chunk_size=40, progress=lambda d, t: done.append(d), **SHORT)  # fmt: skip
-        python = monte_carlo(HELIX, InPython(), P, 20, perturb=PERTURB, seed=9, executor=pool,
-                             chunk_size=6, duration=1.0, control_rate=100.0)  # fmt: skip
+        pooled = monte_carlo(
+            HELIX,
+            PDController(),
+            P,
+            300,
+            perturb=PERTURB,
+            seed=9,
+            executor=pool,
+            chunk_size=40,
+            progress=lambda d, t: done.append(d),
+            **SHORT,
+        )
+        python = monte_carlo(
+            HELIX,
+            InPython(),
+            P,
+            20,
+            perturb=PERTURB,
+            seed=9,
+            executor=pool,
+            chunk_size=6,
+            duration=1.0,
+            control_rate=100.0,
+        )
     _assert_same_study(local, pooled)
     assert sorted(done) == done and done[-1] == 300 and len(done) == 8
-    here = monte_carlo(HELIX, InPython(), P, 20, perturb=PERTURB, seed=9, chunk_size=6,
-                       duration=1.0, control_rate=100.0)  # fmt: skip
+    here = monte_carlo(
+        HELIX,
+        InPython(),
+        P,
+        20,
+        perturb=PERTURB,
+        seed=9,
+        chunk_size=6,
+        duration=1.0,
+        control_rate=100.0,
+    )
     _assert_same_study(here, python)
 
 
@@ -118,8 +176,18 @@ def test_a_failing_chunk_propagates_with_its_flights_named(where):
     ex = cf.ThreadPoolExecutor(2) if where == "threads" else None
     try:
         with pytest.raises(ValueError, match="bug") as info:
-            monte_carlo(HELIX, Faulty(), P, 40, perturb=X, seed=4, chunk_size=10, executor=ex,
-                        duration=0.2, control_rate=100.0)  # fmt: skip
+            monte_carlo(
+                HELIX,
+                Faulty(),
+                P,
+                40,
+                perturb=X,
+                seed=4,
+                chunk_size=10,
+                executor=ex,
+                duration=0.2,
+                control_rate=100.0,
+            )
     finally:
         if ex is not None:
             ex.shutdown()
@@ -129,16 +197,28 @@ def test_a_failing_chunk_propagates_with_its_flights_named(where):
 
 def test_a_dead_pool_worker_fails_the_study_instead_of_losing_flights():
     ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool, \
-            pytest.raises(cf.process.BrokenProcessPool) as info:  # fmt: skip
-        monte_carlo(HELIX, DiesInAWorker(os.getpid()), P, 20, seed=1, chunk_size=5, executor=pool,
-                    duration=0.1, control_rate=100.0)  # fmt: skip
+    with (
+        cf.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool,
+        pytest.raises(cf.process.BrokenProcessPool) as info,
+    ):
+        monte_carlo(
+            HELIX,
+            DiesInAWorker(os.getpid()),
+            P,
+            20,
+            seed=1,
+            chunk_size=5,
+            executor=pool,
+            duration=0.1,
+            control_rate=100.0,
+        )
     assert "while flying Monte-Carlo chunk" in " ".join(info.value.__notes__)
 
 
 def test_paths_are_the_first_flights_with_histories():
-    res = monte_carlo(HELIX, PDController(), P, 60, perturb=PERTURB, seed=3, chunk_size=25, paths=8,
-                      **SHORT)  # fmt: skip
+    res = monte_carlo(
+        HELIX, PDController(), P, 60, perturb=PERTURB, seed=3, chunk_size=25, paths=8, **SHORT
+    )
     assert res.path_position.shape == (8, 201, 3) and res.time.shape == (201,)
     assert np.array_equal(res.path_index, np.arange(8))
     assert np.array_equal(res.path_position[:, -1], res.final_state[:8, :3])
@@ -167,12 +247,21 @@ def test_bad_study_options_raise():
 
 
 def test_dask_cluster_with_a_killed_worker_loses_no_flight():
-    distributed = pytest.importorskip("distributed", reason="needs the dask extra: pip install 'quadtraj[dask]'")
+    distributed = pytest.importorskip(
+        "distributed", reason="needs the dask extra: pip install 'quadtraj[dask]'"
+    )
     kw = {"control_rate": 500.0, "duration": 4.0}  # chunks long enough to be killed mid-way
     local = monte_carlo(HELIX, PDController(), P, 300, perturb=PERTURB, seed=3, **kw)
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None, silence_logs=logging.CRITICAL) as cluster, \
-            distributed.Client(cluster) as client:  # fmt: skip
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            processes=True,
+            threads_per_worker=1,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         pids = client.run(os.getpid)
         killed = {}
 
@@ -184,14 +273,28 @@ def test_dask_cluster_with_a_killed_worker_loses_no_flight():
             os.kill(pids[addr], signal.SIGKILL)
             killed.update(address=addr, keys=list(keys), done=done)
 
-        dask = monte_carlo(HELIX, PDController(), P, 300, perturb=PERTURB, seed=3,
-                           executor=client.get_executor(), chunk_size=15,
-                           progress=kill_a_busy_worker, **kw)  # fmt: skip
+        dask = monte_carlo(
+            HELIX,
+            PDController(),
+            P,
+            300,
+            perturb=PERTURB,
+            seed=3,
+            executor=client.get_executor(),
+            chunk_size=15,
+            progress=kill_a_busy_worker,
+            **kw,
+        )
         assert killed["keys"] and killed["done"] < 300
         assert killed["address"] not in client.run(os.getpid)  # that worker is gone
-        stories = {key: [(s[1], s[2]) for s in cluster.scheduler.story(key)] for key in killed["keys"]}
-        lost = {key: m.index(("processing", "released")) for key, m in stories.items()
-                if ("processing", "released") in m}  # fmt: skip
+        stories = {
+            key: [(s[1], s[2]) for s in cluster.scheduler.story(key)] for key in killed["keys"]
+        }
+        lost = {
+            key: m.index(("processing", "released"))
+            for key, m in stories.items()
+            if ("processing", "released") in m
+        }
         assert lost, stories  # the kill took at least one chunk down with it ...
         for key, at in lost.items():  # ... and dask ran it again, to completion
             assert ("processing", "memory") in stories[key][at:], stories[key]
@@ -203,9 +306,12 @@ def test_bad_simulation_keywords_and_seeds_raise_before_any_chunk_is_sent():
         def submit(self, fn, /, *args, **kwargs):
             raise AssertionError("a chunk was sent")
 
-    for kw, match in (({"duraton": 1.0}, "unknown keyword 'duraton'"),
-                      ({"duration": -1.0}, "`duration`"), ({"duration": 20.0}, "after_end"),
-                      ({"control_rate": 0}, "`control_rate`")):  # fmt: skip
+    for kw, match in (
+        ({"duraton": 1.0}, "unknown keyword 'duraton'"),
+        ({"duration": -1.0}, "`duration`"),
+        ({"duration": 20.0}, "after_end"),
+        ({"control_rate": 0}, "`control_rate`"),
+    ):
         with pytest.raises(InvalidInputError, match=match):
             monte_carlo(HELIX, PDController(), P, 4, executor=Refusing(), **kw)
     for bad in (-1, 1.5, "1", True):
@@ -213,9 +319,12 @@ def test_bad_simulation_keywords_and_seeds_raise_before_any_chunk_is_sent():
             monte_carlo(HELIX, PDController(), P, 4, seed=bad, duration=0.1)
     rng = np.random.default_rng(8)
     by_generator = monte_carlo(HELIX, PDController(), P, 4, seed=rng, perturb=PERTURB, duration=0.1)
-    assert np.array_equal(by_generator.initial_states,
-                          monte_carlo(HELIX, PDController(), P, 4, seed=8, perturb=PERTURB,
-                                      duration=0.1).initial_states)  # fmt: skip
+    assert np.array_equal(
+        by_generator.initial_states,
+        monte_carlo(
+            HELIX, PDController(), P, 4, seed=8, perturb=PERTURB, duration=0.1
+        ).initial_states,
+    )
 
 
 def test_a_chunk_that_comes_back_as_other_flights_is_an_error():
@@ -232,5 +341,9 @@ def test_a_chunk_that_comes_back_as_other_flights_is_an_error():
             fut.set_result(self.first)
             return fut
 
-    with pytest.raises(QuadtrajError, match=r"chunk 1 \(flights 10 .. 19\) came back as flights from 0"):
-        monte_carlo(HELIX, PDController(), P, 30, seed=1, chunk_size=10, executor=Mixing(), duration=0.1)
+    with pytest.raises(
+        QuadtrajError, match=r"chunk 1 \(flights 10 .. 19\) came back as flights from 0"
+    ):
+        monte_carlo(
+            HELIX, PDController(), P, 30, seed=1, chunk_size=10, executor=Mixing(), duration=0.1
+        )

@@ -25,8 +25,9 @@ HELIX = HelixReference()
 def _random_states(rng, n):
     q = rng.normal(size=(n, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return np.column_stack([rng.normal(0, 3, (n, 3)), rng.normal(0, 3, (n, 3)), q,
-                            rng.normal(0, 5, (n, 3))])  # fmt: skip
+    return np.column_stack(
+        [rng.normal(0, 3, (n, 3)), rng.normal(0, 3, (n, 3)), q, rng.normal(0, 5, (n, 3))]
+    )
 
 
 def _random_inputs(rng, n):
@@ -50,8 +51,10 @@ def test_native_rk4_converges_at_fourth_order():
     rng = np.random.default_rng(3)
     x, u = _random_states(rng, 1)[0], np.array([2.0, 1e-4, -2e-4, 5e-5])
     veh = _native.vehicle_array(P)
+
     def run(m):
         return _core.flight_rk4(x, u, 0.2 / m, m, veh)
+
     best = run(512)
     errs = np.array([np.max(np.abs(run(m) - best)) for m in (8, 16, 32)])
     orders = np.log2(errs[:-1] / errs[1:])
@@ -98,16 +101,30 @@ def _yawing_polynomial():
     [
         (PDController(tilt_compensation=True), HELIX, P, {"control_rate": 200.0}),
         (PDController(), _yawing_polynomial(), CRAZYFLIE_2, {"integration_step": 0.0005}),
-        (PDController(PDGains(kp_position=2.0)), HELIX, P,
-         {"duration": 14.0, "after_end": "hold", "control_rate": 100.0}),
+        (
+            PDController(PDGains(kp_position=2.0)),
+            HELIX,
+            P,
+            {"duration": 14.0, "after_end": "hold", "control_rate": 100.0},
+        ),
         (GeometricController(), HELIX, CRAZYFLIE_2, {}),
         (GeometricController(), _yawing_polynomial(), P, {"integration_step": 0.001}),
-        (GeometricController(feedforward=False, kp_position=(9.0, 9.0, 16.0)), HELIX, P,
-         {"control_rate": 200.0}),
+        (
+            GeometricController(feedforward=False, kp_position=(9.0, 9.0, 16.0)),
+            HELIX,
+            P,
+            {"control_rate": 200.0},
+        ),
     ],
-    ids=["tilt", "crazyflie-yaw-substeps", "hold-after-end", "geometric", "geometric-yaw-substeps",
-         "geometric-no-feedforward"],
-)  # fmt: skip
+    ids=[
+        "tilt",
+        "crazyflie-yaw-substeps",
+        "hold-after-end",
+        "geometric",
+        "geometric-yaw-substeps",
+        "geometric-no-feedforward",
+    ],
+)
 def test_native_flights_equal_the_python_loop(ctl, reference, params, kw):
     assert _assert_same_flight(ctl, reference, params, **kw).status == "completed"
 
@@ -117,8 +134,9 @@ def test_failed_flights_have_the_same_status_and_message():
     res = _assert_same_flight(wild, HELIX, P, control_rate=50.0)
     assert res.status == "diverged" and res.saturation_count > 0
     low = PiecewisePolynomial([0.0, 3.0], np.array([[[0.0, 0.0, -1.0]]]))
-    res = _assert_same_flight(PDController(), low, P, initial_state=hover_state((0, 0, 0.5)),
-                              ground_height=0.0)  # fmt: skip
+    res = _assert_same_flight(
+        PDController(), low, P, initial_state=hover_state((0, 0, 0.5)), ground_height=0.0
+    )
     assert res.status == "crashed" and "ground_height=0.0" in res.message
     x0 = hover_state((5.5, 0.0, 0.0))
     res = _assert_same_flight(PDController(), HELIX, P, initial_state=x0, max_position_error=0.45)
@@ -138,8 +156,14 @@ def test_native_helix_and_polynomial_rows_match_python_sampling():
     for poly, yaw in ((_yawing_polynomial(), None), (_yawing_polynomial().select([0, 1, 2]), 0.7)):
         ref = PolynomialReference(poly, yaw)
         tt = np.linspace(0.0, 2.0, 301)
-        got = _core.flight_reference_rows(tt, 2, np.zeros(4), np.ascontiguousarray(poly.breaks),
-                                          np.ascontiguousarray(poly.coefficients), yaw or 0.0)  # fmt: skip
+        got = _core.flight_reference_rows(
+            tt,
+            2,
+            np.zeros(4),
+            np.ascontiguousarray(poly.breaks),
+            np.ascontiguousarray(poly.coefficients),
+            yaw or 0.0,
+        )
         assert np.max(np.abs(got - ref.sample(tt).stacked())) < 1e-12
 
 
@@ -159,8 +183,9 @@ def test_flight_on_the_native_helix_matches_the_sampled_rows():
 
 
 def test_native_batch_equals_single_flights_and_metrics_only_agrees():
-    X = perturbed_initial_states(HELIX, P, 5, position_std=0.05, velocity_std=0.1,
-                                 attitude_std=0.05, seed=2)  # fmt: skip
+    X = perturbed_initial_states(
+        HELIX, P, 5, position_std=0.05, velocity_std=0.1, attitude_std=0.05, seed=2
+    )
     X[3, 0] += 1.0
     kw = {"control_rate": 100.0, "duration": 3.0, "max_position_error": 0.55}
     full = simulate_batch(PDController(), HELIX, P, X, threads=2, **kw)
@@ -217,7 +242,9 @@ def test_monte_carlo_is_seeded_and_equals_single_flights():
     for name in ("initial_states", "status", "rms_error_m", "max_error_m", "final_state"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert not np.array_equal(a.max_error_m, c.max_error_m)
-    assert np.array_equal(a.initial_states, perturbed_initial_states(HELIX, P, 50, seed=7, **perturb))
+    assert np.array_equal(
+        a.initial_states, perturbed_initial_states(HELIX, P, 50, seed=7, **perturb)
+    )
     one = simulate(PDController(), HELIX, P, initial_state=a.initial_states[17], **kw)
     assert np.array_equal(a.max_error_m[17], one.max_error_m)
     q = a.quantiles((0.1, 0.5, 0.9))
@@ -263,8 +290,14 @@ def test_user_controller_errors_propagate_with_step_and_time(batch):
     ctl = _Faulty(calls=[])
     with pytest.raises(ValueError, match="typo") as info:
         if batch:
-            simulate_batch(ctl, HELIX, P, perturbed_initial_states(HELIX, P, 2, seed=1),
-                           control_rate=100.0, duration=1.0)  # fmt: skip
+            simulate_batch(
+                ctl,
+                HELIX,
+                P,
+                perturbed_initial_states(HELIX, P, 2, seed=1),
+                control_rate=100.0,
+                duration=1.0,
+            )
         else:
             simulate(ctl, HELIX, P, control_rate=100.0, duration=1.0)
     assert any("control step 3, t=0.03 s" in note for note in info.value.__notes__)
@@ -297,7 +330,9 @@ def test_monte_carlo_perturbs_mass_and_inertia():
     assert np.array_equal(again.final_state, res.final_state)
 
 
-@pytest.mark.parametrize("ctl", [PDController(), _InPython(PDController())], ids=["native", "python"])
+@pytest.mark.parametrize(
+    "ctl", [PDController(), _InPython(PDController())], ids=["native", "python"]
+)
 def test_batch_stride_keeps_every_kth_state(ctl):
     X = perturbed_initial_states(HELIX, P, 3, position_std=0.05, seed=5)
     X[1, 0] += 1.0

@@ -24,8 +24,9 @@ KW = {"control_rate": 100.0, "duration": 2.0}
 
 def _random_state(rng):
     q = rng.normal(size=4)
-    return np.concatenate([rng.normal(0, 2, 3), rng.normal(0, 2, 3), q / np.linalg.norm(q),
-                           rng.normal(0, 3, 3)])  # fmt: skip
+    return np.concatenate(
+        [rng.normal(0, 2, 3), rng.normal(0, 2, 3), q / np.linalg.norm(q), rng.normal(0, 3, 3)]
+    )
 
 
 @pytest.mark.parametrize("params", [P, CRAZYFLIE_2], ids=lambda p: p.name)
@@ -83,10 +84,14 @@ def test_bad_rotor_gains_raise():
             P.replace(rotor_gains=bad)
 
 
-@pytest.mark.parametrize("make", [
-    lambda k: PDController(PDGains(kp_position=4.5 * k, kd_position=0.5 + k)),
-    lambda k: GeometricController(kp_position=16 * k, k_rate=40 * k),
-], ids=["pd", "geometric"])  # fmt: skip
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda k: PDController(PDGains(kp_position=4.5 * k, kd_position=0.5 + k)),
+        lambda k: GeometricController(kp_position=16 * k, k_rate=40 * k),
+    ],
+    ids=["pd", "geometric"],
+)
 def test_batch_with_per_flight_gains_equals_single_flights(make):
     ctls = [make(k) for k in (0.6, 1.0, 1.7)]
     X = perturbed_initial_states(HELIX, P, 3, position_std=0.05, seed=4)
@@ -193,10 +198,19 @@ def test_lockstep_pairs_equal_single_flights_when_one_of_a_pair_ends_early():
     # alone, 1 and 2 (rate gains too low, position gains too high) diverge at different
     # times while their partners go on
     X = perturbed_initial_states(HELIX, CRAZYFLIE_2, 5, position_std=0.05, seed=9)
-    vehicles = [CRAZYFLIE_2.replace(rotor_gains=[1.0, g, 1.0, 1.0]) for g in (1.0, 0.9, 1.0, 0.95, 1.0)]
-    ctls = [GeometricController(kp_position=kp, k_rate=kr)
-            for kp, kr in ((16.0, 40.0), (16.0, 0.5), (200.0, 40.0), (12.0, 30.0), (9.0, 40.0))]
-    kw = {"control_rate": 200.0, "duration": 2.0, "max_position_error": 0.6, "integration_step": 0.0025}
+    vehicles = [
+        CRAZYFLIE_2.replace(rotor_gains=[1.0, g, 1.0, 1.0]) for g in (1.0, 0.9, 1.0, 0.95, 1.0)
+    ]
+    ctls = [
+        GeometricController(kp_position=kp, k_rate=kr)
+        for kp, kr in ((16.0, 40.0), (16.0, 0.5), (200.0, 40.0), (12.0, 30.0), (9.0, 40.0))
+    ]
+    kw = {
+        "control_rate": 200.0,
+        "duration": 2.0,
+        "max_position_error": 0.6,
+        "integration_step": 0.0025,
+    }
     batch = simulate_batch(ctls, HELIX, vehicles, X, threads=2, **kw)
     assert list(batch.status) == ["completed", "diverged", "diverged", "completed", "completed"]
     assert batch.end_time[1] != batch.end_time[2]

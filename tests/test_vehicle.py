@@ -36,7 +36,9 @@ def test_hover_is_an_equilibrium(params):
 def test_paper_vehicle_matches_the_issue():
     p = PAPER_VEHICLE
     assert p.mass == 0.18 and p.gravity == 9.81
-    assert np.array_equal(p.inertia, [[2.5e-4, 0, 2.55e-6], [0, 2.32e-4, 0], [2.55e-6, 0, 3.738e-4]])
+    assert np.array_equal(
+        p.inertia, [[2.5e-4, 0, 2.55e-6], [0, 2.32e-4, 0], [2.55e-6, 0, 3.738e-4]]
+    )
     assert p.rotor_force_max == pytest.approx(2 * 0.18 * 9.81 / 4)
     assert np.allclose(np.linalg.norm(p.rotor_positions, axis=1), 0.086)
 
@@ -73,8 +75,12 @@ def test_yaw_moment_with_cross_inertia_couples_into_roll():
 
 
 def _tumbling_case():
-    x0 = make_state((0, 0, 0), (1.0, -0.5, 0.2), Rotation.from_rotvec([0.3, -0.2, 0.5]).as_quat(),
-                    (2.0, -1.0, 3.0))
+    x0 = make_state(
+        (0, 0, 0),
+        (1.0, -0.5, 0.2),
+        Rotation.from_rotvec([0.3, -0.2, 0.5]).as_quat(),
+        (2.0, -1.0, 3.0),
+    )
     u = np.array([2.0, 1e-4, -2e-4, 5e-5])
     return x0, u
 
@@ -82,8 +88,15 @@ def _tumbling_case():
 def test_integrator_agrees_with_solve_ivp():
     x0, u = _tumbling_case()
     ours = integrate_open_loop(x0, np.tile(u, (200, 1)), 0.005, PAPER_VEHICLE)
-    sol = solve_ivp(lambda t, x: state_derivative(t, x, u, PAPER_VEHICLE), (0, 1.0), x0,
-                    method="DOP853", rtol=1e-12, atol=1e-12, t_eval=np.arange(201) * 0.005)
+    sol = solve_ivp(
+        lambda t, x: state_derivative(t, x, u, PAPER_VEHICLE),
+        (0, 1.0),
+        x0,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        t_eval=np.arange(201) * 0.005,
+    )
     assert np.max(np.abs(ours - sol.y.T)) < 1e-9
 
 
@@ -91,8 +104,10 @@ def test_integrator_converges_at_fourth_order():
     x0, u = _tumbling_case()
     params = PAPER_VEHICLE
     ref = integrate_open_loop(x0, u[None, :], 1.0, params, substeps=1024)[-1]
-    errs = [np.max(np.abs(integrate_open_loop(x0, u[None, :], 1.0, params, substeps=n)[-1] - ref))
-            for n in (16, 32, 64)]
+    errs = [
+        np.max(np.abs(integrate_open_loop(x0, u[None, :], 1.0, params, substeps=n)[-1] - ref))
+        for n in (16, 32, 64)
+    ]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all((orders > 3.7) & (orders < 4.4)), orders
 

@@ -75,10 +75,16 @@ def test_as_given_plans_the_long_spin_and_warns():
 def test_yaw_policy_round_trips_and_is_checked(tmp_path):
     mission = mission_from_dict({**SPIN, "yaw_policy": "as_given"})
     assert mission_from_dict(yaml.safe_load(dump_mission(mission))) == mission
-    with pytest.raises(quadtraj.MissionError, match="yaw_policy: expected one of shortest, as_given"):
+    with pytest.raises(
+        quadtraj.MissionError, match="yaw_policy: expected one of shortest, as_given"
+    ):
         mission_from_dict({**SPIN, "yaw_policy": "wrap"})
-    np.testing.assert_array_equal(mission_waypoints(mission_from_dict({
-        "waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]})), [[0, 0, 0], [1, 0, 0]])
+    np.testing.assert_array_equal(
+        mission_waypoints(
+            mission_from_dict({"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]})
+        ),
+        [[0, 0, 0], [1, 0, 0]],
+    )
 
 
 def test_cli_yaw_policy_flag_and_warning(tmp_path, capsys):

@@ -18,8 +18,15 @@ from .errors import InvalidInputError, NumericalError
 #: Most numbers one array argument may hold (a (1e7,) array is 80 MB of float64).
 MAX_ARRAY_SIZE = 10_000_000
 
-_REFUSED_KINDS = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes",
-                  "M": "dates", "m": "time deltas", "V": "records"}  # fmt: skip
+_REFUSED_KINDS = {
+    "b": "booleans",
+    "c": "complex numbers",
+    "U": "text",
+    "S": "bytes",
+    "M": "dates",
+    "m": "time deltas",
+    "V": "records",
+}
 
 
 def describe(value: object, limit: int = 80) -> str:
@@ -67,8 +74,11 @@ def _element_problem(value: object, depth: int = 0) -> str | None:
         if issubclass(kind, list | tuple | np.ndarray) and depth < 32:  # ragged rows
             for item in flat:
                 if isinstance(item, list | tuple | np.ndarray):
-                    problem = (_REFUSED_KINDS.get(item.dtype.kind) if isinstance(item, np.ndarray)
-                               else _element_problem(item, depth + 1))  # fmt: skip
+                    problem = (
+                        _REFUSED_KINDS.get(item.dtype.kind)
+                        if isinstance(item, np.ndarray)
+                        else _element_problem(item, depth + 1)
+                    )
                     if problem is not None:
                         return problem
     return None
@@ -172,7 +182,10 @@ def as_float(name: str, value: object) -> float:
 
 def require_positive(name: str, value: float) -> float:
     """Return ``value`` as a float if it is a finite number > 0, else raise."""
-    if isinstance(value, np.ndarray | list | tuple | str | bool | np.bool_ | complex) or value is None:
+    if (
+        isinstance(value, np.ndarray | list | tuple | str | bool | np.bool_ | complex)
+        or value is None
+    ):
         raise InvalidInputError(f"`{name}` must be a positive number; got {describe(value)}")
     try:
         v = float(value)
@@ -213,9 +226,7 @@ def require_count(name: str, count: float, limit: int, what: str = "samples") ->
     """
     if not count <= limit:  # also catches NaN
         asked = f"{count:.4g}" if isinstance(count, float) else str(count)
-        raise InvalidInputError(
-            f"`{name}` asks for {asked} {what}; at most {limit} are supported"
-        )
+        raise InvalidInputError(f"`{name}` asks for {asked} {what}; at most {limit} are supported")
     return int(count)
 
 
@@ -279,12 +290,17 @@ def require_representable_breaks(breaks: np.ndarray, where: str) -> None:
 def check_piecewise_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> None:
     """The cheap invariant check of ``PiecewisePolynomial._trusted`` (one pass, no copy)."""
     ok = (
-        isinstance(breaks, np.ndarray) and isinstance(coefficients, np.ndarray)
-        and breaks.dtype == np.float64 and coefficients.dtype == np.float64
-        and breaks.ndim == 1 and coefficients.ndim == 3 and breaks.size >= 2
+        isinstance(breaks, np.ndarray)
+        and isinstance(coefficients, np.ndarray)
+        and breaks.dtype == np.float64
+        and coefficients.dtype == np.float64
+        and breaks.ndim == 1
+        and coefficients.ndim == 3
+        and breaks.size >= 2
         and coefficients.shape[0] == breaks.size - 1
-        and coefficients.shape[1] >= 1 and coefficients.shape[2] >= 1
-    )  # fmt: skip
+        and coefficients.shape[1] >= 1
+        and coefficients.shape[2] >= 1
+    )
     if not ok:
         raise NotRepresentableError(
             "internal: a trajectory was built from arrays of the wrong shape or type "

@@ -117,16 +117,27 @@ def plan_mission(mission: Mission) -> PlannedMission:
         if args["time_weight"] is None:  # the paper's K_tau
             args["time_weight"] = DEFAULT_TIME_WEIGHT
         alloc = allocate_times(**args)
-        return PlannedMission(alloc.trajectory, alloc.times, alloc.energy, alloc.plan.residual,
-                              f"optimized ({alloc.status})", mission.waypoint_array)  # fmt: skip
+        return PlannedMission(
+            alloc.trajectory,
+            alloc.times,
+            alloc.energy,
+            alloc.plan.residual,
+            f"optimized ({alloc.status})",
+            mission.waypoint_array,
+        )
     if t.mode == "heuristic":
         durations = constant_speed_durations(mission.positions, t.speed)  # type: ignore[arg-type]  # heuristic: speed given
         times = t.t0 + np.r_[0.0, np.cumsum(durations)]
         mission = dataclasses.replace(mission, timing=TimingSpec("fixed", times=tuple(times)))
     res = plan(**mission.plan_arguments())
-    return PlannedMission(res.trajectory, np.array(mission.timing.times), res.cost, res.residual,
-                          "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s",
-                          mission.waypoint_array)  # fmt: skip
+    return PlannedMission(
+        res.trajectory,
+        np.array(mission.timing.times),
+        res.cost,
+        res.residual,
+        "fixed" if t.mode == "fixed" else f"heuristic at {t.speed:g} m/s",
+        mission.waypoint_array,
+    )
 
 
 def mission_hoops(mission: Mission, trajectory: PiecewisePolynomial) -> list[Hoop]:
@@ -162,8 +173,9 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
     src = mission.source or "<mission>"
     if spec is None:
         return PAPER_VEHICLE
-    params = {k: np.asarray(v, dtype=float) if isinstance(v, tuple) else v
-              for k, v in spec.params.items()}  # fmt: skip
+    params = {
+        k: np.asarray(v, dtype=float) if isinstance(v, tuple) else v for k, v in spec.params.items()
+    }
     allowed = {f.name for f in dataclasses.fields(VehicleParams) if f.init} - {"name", "source"}
     unknown = sorted(set(params) - allowed)
     if unknown:
@@ -175,8 +187,10 @@ def mission_vehicle(mission: Mission) -> VehicleParams:
         missing = sorted({"mass", "inertia", "rotor_positions", "rotor_force_max"} - set(params))
         if missing:
             raise MissionError(f"{src}: vehicle: no preset, so {missing} must be given")
-        return _built(lambda: VehicleParams(name=mission.name or "mission vehicle", **params),  # type: ignore[arg-type]
-                      f"{src}: vehicle")  # fmt: skip
+        return _built(
+            lambda: VehicleParams(name=mission.name or "mission vehicle", **params),  # type: ignore[arg-type]
+            f"{src}: vehicle",
+        )
     if spec.preset not in VEHICLE_PRESETS:
         raise MissionError(
             f"{src}: vehicle.preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {describe(spec.preset)}"
@@ -209,7 +223,9 @@ def mission_limits(mission: Mission) -> Limits | None:
 def limits_from_spec(spec, where: str, error: type[Exception] = MissionError) -> Limits:
     """The :class:`Limits` of a parsed ``limits`` block; ``where`` prefixes error messages."""
     if spec.preset is not None and spec.preset not in LIMIT_PRESETS:
-        raise error(f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {spec.preset!r}")
+        raise error(
+            f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {spec.preset!r}"
+        )
     base = LIMIT_PRESETS[spec.preset] if spec.preset is not None else Limits(name="mission")
     if not spec.params:
         return base
@@ -236,8 +252,7 @@ def mission_controller(mission: Mission, kind: str | None):
     options = dict(spec.options) if use else {}  # type: ignore[union-attr]
     src = mission.source or "<mission>"
     gain_names, option_names = _CONTROLLER_KEYS[kind]
-    for section, given, names in (("gains", gains, gain_names),
-                                  ("options", options, option_names)):  # fmt: skip
+    for section, given, names in (("gains", gains, gain_names), ("options", options, option_names)):
         unknown = sorted(set(given) - names)
         if unknown:
             raise MissionError(
@@ -245,16 +260,17 @@ def mission_controller(mission: Mission, kind: str | None):
                 f"{section[:-1]} of the {kind} controller; expected one of {', '.join(sorted(names))}"
             )
     where = f"{src}: controller"
-    keys = {**{k: f"controller.gains.{k}" for k in gains},
-            **{k: f"controller.options.{k}" for k in options}}
+    keys = {
+        **{k: f"controller.gains.{k}" for k in gains},
+        **{k: f"controller.options.{k}" for k in options},
+    }
     if kind == "pd":
         tilt = options.get("tilt_compensation", False)
         if not isinstance(tilt, bool):  # bool("false") is True: only true/false count
             raise MissionError(
                 f"{where}.options.tilt_compensation: expected true or false, got {describe(tilt)}"
             )
-        return _built(lambda: PDController(PDGains(**gains), tilt_compensation=tilt),
-                      where, keys)  # fmt: skip
+        return _built(lambda: PDController(PDGains(**gains), tilt_compensation=tilt), where, keys)
     return _built(lambda: GeometricController(**gains, **options), where, keys)
 
 
@@ -278,8 +294,12 @@ def _built(make, where: str, keys: dict | None = None):
 
 def _mission_words(message: str) -> str:
     """A TypeError about keyword arguments, in the words of the mission file."""
-    return (message.replace("__init__() ", "").replace("keyword argument", "key")
-            .replace("PDGains.", "gains: ").replace("GeometricController.", ""))  # fmt: skip
+    return (
+        message.replace("__init__() ", "")
+        .replace("keyword argument", "key")
+        .replace("PDGains.", "gains: ")
+        .replace("GeometricController.", "")
+    )
 
 
 def check_mission(mission: Mission) -> Mission:
@@ -304,8 +324,12 @@ def mission_simulation_options(mission: Mission, reference, params: VehicleParam
     s = mission.simulation
     if s is None:
         return {}
-    out: dict[str, Any] = {"duration": s.duration, "control_rate": s.control_rate_hz,
-           "integration_step": s.integrator_step, "after_end": s.after_end}  # fmt: skip
+    out: dict[str, Any] = {
+        "duration": s.duration,
+        "control_rate": s.control_rate_hz,
+        "integration_step": s.integrator_step,
+        "after_end": s.after_end,
+    }
     if s.initial_offset is not None:  # the flat state at the start, shifted
         flat = reference.sample(np.array([reference.start_time]))
         out["initial_state"] = np.array(flat_to_state(flat, params).state[0], dtype=float)

@@ -105,7 +105,11 @@ class PiecewisePolynomial:
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
         setter = object.__setattr__
         setter(self, "_breaks", breaks if not breaks.flags.writeable else readonly(breaks))
-        setter(self, "_coefficients", coefficients if not coefficients.flags.writeable else readonly(coefficients))
+        setter(
+            self,
+            "_coefficients",
+            coefficients if not coefficients.flags.writeable else readonly(coefficients),
+        )
         setter(self, "_outside", outside)
         setter(self, "_dcache", {})
         setter(self, "_durations", None)
@@ -174,12 +178,20 @@ class PiecewisePolynomial:
 
     def __hash__(self) -> int:
         # + 0.0 maps -0.0 to 0.0, so equal objects hash equal
-        return hash((self._outside, self._coefficients.shape, (self._breaks + 0.0).tobytes(),
-                     (self._coefficients + 0.0).tobytes()))  # fmt: skip
+        return hash(
+            (
+                self._outside,
+                self._coefficients.shape,
+                (self._breaks + 0.0).tobytes(),
+                (self._coefficients + 0.0).tobytes(),
+            )
+        )
 
     def __reduce__(self):
-        return (PiecewisePolynomial._trusted,
-                (self._breaks.copy(), self._coefficients.copy(), self._outside))  # fmt: skip
+        return (
+            PiecewisePolynomial._trusted,
+            (self._breaks.copy(), self._coefficients.copy(), self._outside),
+        )
 
     # ------------------------------------------------------------------ properties
     @property
@@ -275,7 +287,9 @@ class PiecewisePolynomial:
         flat = np.ascontiguousarray(tt).reshape(-1)
         breaks, coef = self._contiguous
         hold = policy == "hold"
-        out, first_outside, first_bad_time, first_nonfinite = _core.evaluate(breaks, coef, flat, k, hold)
+        out, first_outside, first_bad_time, first_nonfinite = _core.evaluate(
+            breaks, coef, flat, k, hold
+        )
         if first_bad_time >= 0:
             as_float_array("t", tt)  # raises, naming the entry
         if first_outside >= 0:
@@ -317,7 +331,9 @@ class PiecewisePolynomial:
 
     def with_outside(self, outside: Outside) -> PiecewisePolynomial:
         """The same trajectory with another policy outside its time range."""
-        return PiecewisePolynomial._trusted(self._breaks, self._coefficients, _check_outside(outside))
+        return PiecewisePolynomial._trusted(
+            self._breaks, self._coefficients, _check_outside(outside)
+        )
 
     def select(self, axes) -> PiecewisePolynomial:
         """The trajectory restricted to the given axes (an index, slice or list of them)."""

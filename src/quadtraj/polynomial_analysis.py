@@ -68,7 +68,9 @@ class NormMaximum:
     time: float
 
 
-def local_candidates(breaks: np.ndarray, durations: np.ndarray, table: np.ndarray, roots_of: np.ndarray):
+def local_candidates(
+    breaks: np.ndarray, durations: np.ndarray, table: np.ndarray, roots_of: np.ndarray
+):
     """Per piece: s in {0, 1, roots in [0, 1] of ``roots_of``} and ``table``'s values there.
 
     Parameters
@@ -102,8 +104,15 @@ def local_candidates(breaks: np.ndarray, durations: np.ndarray, table: np.ndarra
     return times.ravel(), vals.reshape(-1, vals.shape[-1]), np.isnan(s).ravel()
 
 
-def extrema(k: int, table: np.ndarray, next_table: np.ndarray, breaks: np.ndarray,
-            durations: np.ndarray, *, per_piece: bool) -> Extrema:  # fmt: skip
+def extrema(
+    k: int,
+    table: np.ndarray,
+    next_table: np.ndarray,
+    breaks: np.ndarray,
+    durations: np.ndarray,
+    *,
+    per_piece: bool,
+) -> Extrema:
     """Per-axis extrema of derivative ``k`` from its normalised table and the next one's.
 
     Parameters
@@ -133,16 +142,20 @@ def extrema(k: int, table: np.ndarray, next_table: np.ndarray, breaks: np.ndarra
         rows_m = np.arange(M)[:, None]
         cols = np.arange(D)[None, :]
         return Extrema(
-            k, lo[rows_m, i_min, cols], times[rows_m, i_min],
-            hi[rows_m, i_max, cols], times[rows_m, i_max],
-        )  # fmt: skip
+            k,
+            lo[rows_m, i_min, cols],
+            times[rows_m, i_min],
+            hi[rows_m, i_max, cols],
+            times[rows_m, i_max],
+        )
     i_min, i_max = np.argmin(lo, axis=0), np.argmax(hi, axis=0)
     cols = np.arange(D)
     return Extrema(k, lo[i_min, cols], times[i_min], hi[i_max, cols], times[i_max])
 
 
-def max_norm(k: int, table: np.ndarray, next_table: np.ndarray, breaks: np.ndarray,
-             durations: np.ndarray) -> NormMaximum:  # fmt: skip
+def max_norm(
+    k: int, table: np.ndarray, next_table: np.ndarray, breaks: np.ndarray, durations: np.ndarray
+) -> NormMaximum:
     """The maximum over time of the Euclidean norm of derivative ``k`` (tables as in
     :func:`extrema`).
 

@@ -94,10 +94,14 @@ def joined_arrays(pieces, tolerance, kind: type) -> tuple[np.ndarray, np.ndarray
         raise InvalidInputError("`pieces` must hold at least one PiecewisePolynomial; got []")
     for i, p in enumerate(pieces):
         if not isinstance(p, kind):
-            raise InvalidInputError(f"`pieces[{i}]` must be a PiecewisePolynomial; got {type(p).__name__}")
+            raise InvalidInputError(
+                f"`pieces[{i}]` must be a PiecewisePolynomial; got {type(p).__name__}"
+            )
     dims = {p.dimension for p in pieces}
     if len(dims) > 1:
-        raise InvalidInputError(f"`pieces` must share one dimension; got {[p.dimension for p in pieces]}")
+        raise InvalidInputError(
+            f"`pieces` must share one dimension; got {[p.dimension for p in pieces]}"
+        )
     for i in range(1, len(pieces)):
         gap = pieces[i].start_time - pieces[i - 1].end_time
         if abs(gap) > tolerance:
@@ -121,8 +125,10 @@ def ppoly_coefficients(coefficients: np.ndarray, axis) -> np.ndarray:
     c = coefficients[:, ::-1, :].transpose(1, 0, 2)
     if axis is not None:
         D = coefficients.shape[2]
-        if isinstance(axis, bool | np.bool_) or not isinstance(axis, int | np.integer) or not (
-            -D <= axis < D
+        if (
+            isinstance(axis, bool | np.bool_)
+            or not isinstance(axis, int | np.integer)
+            or not (-D <= axis < D)
         ):
             raise InvalidInputError(
                 f"`axis` must be an integer in [-{D}, {D}) for a trajectory with {D} axes; "

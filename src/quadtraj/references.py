@@ -83,8 +83,9 @@ class PolynomialReference:
         if isinstance(yaw, PiecewisePolynomial):
             if yaw.dimension != 1:
                 raise InvalidInputError(f"`yaw` must have 1 axis; got {yaw.dimension}")
-            if not np.allclose([yaw.start_time, yaw.end_time],
-                               [trajectory.start_time, trajectory.end_time]):  # fmt: skip
+            if not np.allclose(
+                [yaw.start_time, yaw.end_time], [trajectory.start_time, trajectory.end_time]
+            ):
                 raise InvalidInputError(
                     f"`yaw` spans [{yaw.start_time}, {yaw.end_time}] but `trajectory` spans "
                     f"[{trajectory.start_time}, {trajectory.end_time}]"
@@ -146,8 +147,9 @@ class HelixReference:
         Number of turns.
     """
 
-    def __init__(self, radius: float = 5.0, height: float = 2.5, duration: float = 12.0,
-                 turns: float = 1.0) -> None:  # fmt: skip
+    def __init__(
+        self, radius: float = 5.0, height: float = 2.5, duration: float = 12.0, turns: float = 1.0
+    ) -> None:
         self.radius = _bounded("radius", require_positive("radius", radius), _MAX_LENGTH, "m")
         self.height = float(as_float_array("height", height, ndim=0))
         _bounded("height", abs(self.height), _MAX_LENGTH, "m")

@@ -72,8 +72,9 @@ def test_plan_text_summary_and_yaml_output(capsys, tmp_path):
         assert word in text
     doc = read_trajectory_document(out)
     direct = plan([[0, 0, 1], [2, 1, 0], [0, 0, -1], [-2, -1, 0]], [0, 1.5, 4.5, 6], "snap")
-    np.testing.assert_allclose(doc.trajectory.coefficients, direct.trajectory.coefficients,
-                               rtol=1e-10, atol=1e-10)  # fmt: skip
+    np.testing.assert_allclose(
+        doc.trajectory.coefficients, direct.trajectory.coefficients, rtol=1e-10, atol=1e-10
+    )
     assert doc.metadata["cost"] == pytest.approx(direct.cost)
     assert yaml.safe_load(out.read_text())["format"] == "quadtraj-trajectory"
 
@@ -123,7 +124,8 @@ def test_compare_measures_overshoot_and_peaks_like_dense_sampling(capsys, tmp_pa
             assert max(s[order]["overshoot_per_piece"][axis]) == pytest.approx(sampled, abs=1e-6)
         _, v = dense(traj, 1)
         assert s[order]["peaks"]["speed"]["value"] == pytest.approx(
-            np.linalg.norm(v, axis=1).max(), rel=1e-5)
+            np.linalg.norm(v, axis=1).max(), rel=1e-5
+        )
     assert s["snap_overshoots_more"] == {"x": True, "y": True, "z": True}
 
 
@@ -135,8 +137,9 @@ def test_compare_text_names_both_orders(capsys):
 
 # ---------------------------------------------------------------------- simulate
 def test_simulate_pd_writes_figures_and_consistent_metrics(capsys, tmp_path):
-    code, out, err = run(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--out", tmp_path,
-                         "--json")  # fmt: skip
+    code, out, err = run(
+        capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--out", tmp_path, "--json"
+    )
     assert code == 0
     s = json.loads(out)
     assert "[2/3]" in err  # progress on stderr, stdout stays JSON
@@ -155,10 +158,16 @@ def test_geometric_controller_tracks_closer_than_pd(capsys):
 
 
 def test_simulate_gif_on_a_short_crazyflie_mission(capsys, tmp_path):
-    mission = write_mission(tmp_path, {
-        "waypoints": [[0, 0, 1], [0, 0, 1]], "times": [0, 1], "vehicle": "crazyflie",
-        "controller": {"type": "pd", "options": {"tilt_compensation": True}},
-        "simulation": {"control_rate_hz": 250, "initial_offset": [0.02, 0, 0]}})  # fmt: skip
+    mission = write_mission(
+        tmp_path,
+        {
+            "waypoints": [[0, 0, 1], [0, 0, 1]],
+            "times": [0, 1],
+            "vehicle": "crazyflie",
+            "controller": {"type": "pd", "options": {"tilt_compensation": True}},
+            "simulation": {"control_rate_hz": 250, "initial_offset": [0.02, 0, 0]},
+        },
+    )
     s = run_json(capsys, "simulate", mission, "--out", tmp_path / "out", "--gif")
     assert s["vehicle"] == "Crazyflie 2.x" and s["controller"] == "pd+tilt"
     # hovering with an initial offset: the largest error is the offset, at the start
@@ -172,21 +181,37 @@ def _planned(name: str = FIXED):
     return plan(**load_mission(MISSIONS / name).plan_arguments()).trajectory
 
 
-@pytest.mark.parametrize(("fmt", "suffix", "atol"), [
-    ("crazyflie-csv", ".csv", 1e-12), ("poly4d", ".bin", 1e-4), ("mav-yaml", ".yaml", 1e-9),
-    ("json", ".json", 0.0), ("ros-json", ".json", 1e-9)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("fmt", "suffix", "atol"),
+    [
+        ("crazyflie-csv", ".csv", 1e-12),
+        ("poly4d", ".bin", 1e-4),
+        ("mav-yaml", ".yaml", 1e-9),
+        ("json", ".json", 0.0),
+        ("ros-json", ".json", 1e-9),
+    ],
+)
 def test_export_round_trips_through_the_readers(capsys, tmp_path, fmt, suffix, atol):
     out = tmp_path / f"out{suffix}"
     # the paper's node times tilt its vehicle past 60 deg: exported all the same
-    s = run_json(capsys, "export", MISSIONS / "paper_nodes_0231.yaml", "--format", fmt, "-o", out,
-                 "--allow-violations")
+    s = run_json(
+        capsys,
+        "export",
+        MISSIONS / "paper_nodes_0231.yaml",
+        "--format",
+        fmt,
+        "-o",
+        out,
+        "--allow-violations",
+    )
     assert s["format"] == fmt and s["input_kind"] == "mission" and s["bytes"] == out.stat().st_size
     want = _planned("paper_nodes_0231.yaml")
     back = read_as(out, fmt)
     t = np.linspace(0.0, want.duration, 501)
     scale = np.abs(want(t)).max()
-    np.testing.assert_allclose(back(t - want.start_time + back.start_time), want(t),
-                               atol=max(atol, 1e-12) * scale * 10)  # fmt: skip
+    np.testing.assert_allclose(
+        back(t - want.start_time + back.start_time), want(t), atol=max(atol, 1e-12) * scale * 10
+    )
     # and the written file is itself a valid input of export
     again = tmp_path / "again.json"
     assert run_json(capsys, "export", out, "--format", "json", "-o", again)["input_kind"] == fmt
@@ -196,15 +221,29 @@ def test_export_setpoints_in_ned(capsys, tmp_path):
     src = tmp_path / "traj.json"
     run_json(capsys, "plan", MISSIONS / FIXED, "-o", src)
     out = tmp_path / "sp.csv"
-    s = run_json(capsys, "export", src, "--format", "setpoints-csv", "-o", out, "--rate", 50,
-                 "--frame", "NED", "--yaw", 0.0)  # fmt: skip
+    s = run_json(
+        capsys,
+        "export",
+        src,
+        "--format",
+        "setpoints-csv",
+        "-o",
+        out,
+        "--rate",
+        50,
+        "--frame",
+        "NED",
+        "--yaw",
+        0.0,
+    )
     assert s["input_kind"] == "json" and s["options"]["rate_hz"] == 50
     sp = read_setpoints_csv(out)
     traj = read_trajectory(src)
     np.testing.assert_allclose(np.diff(sp.t), 0.02, atol=1e-12)
     enu = traj(sp.t)
-    np.testing.assert_allclose(sp.position, np.column_stack([enu[:, 1], enu[:, 0], -enu[:, 2]]),
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        sp.position, np.column_stack([enu[:, 1], enu[:, 0], -enu[:, 2]]), atol=1e-9
+    )
     # PX4's heading: that of the body x axis of quadtraj's attitude (yaw 0 ENU)
     from quadtraj.references import PolynomialReference
     from quadtraj.vehicle.flatness import flat_to_state
@@ -235,50 +274,132 @@ def _hover(tmp_path: Path, **extra) -> Path:
 
 ERRORS = [
     (lambda tp: ["plan", tp / "missing.yaml", "-o", tp / "o.json"], "mission file not found"),
-    (lambda tp: ["plan", write_mission(tp, {"waypoints": [[0, 0, 0], [1, 1]], "times": [0, 1]}),
-                 "-o", tp / "o.json"], r"waypoints\[1\]: expected 3 or 4 numbers, got 2"),
+    (
+        lambda tp: [
+            "plan",
+            write_mission(tp, {"waypoints": [[0, 0, 0], [1, 1]], "times": [0, 1]}),
+            "-o",
+            tp / "o.json",
+        ],
+        r"waypoints\[1\]: expected 3 or 4 numbers, got 2",
+    ),
     (lambda tp: ["plan", _bad_yaml(tp), "-o", tp / "o.json"], "not valid YAML"),
-    (lambda tp: ["plan", write_mission(tp, {"waypoints": [[0, 0, 0], [1, 1, 1]], "times": [0, 1],
-                                            "colour": "red"}), "-o", tp / "o.json"], "colour"),
-    (lambda tp: ["export", MISSIONS / FIXED, "--format", "png", "-o", tp / "o"],
-     "argument --format: invalid choice: 'png'"),
-    (lambda tp: ["export", tp / "none.json", "--format", "json", "-o", tp / "o.json"],
-     "trajectory file not found"),
-    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "no" / "o.json"],
-     "No such file or directory"),
+    (
+        lambda tp: [
+            "plan",
+            write_mission(
+                tp, {"waypoints": [[0, 0, 0], [1, 1, 1]], "times": [0, 1], "colour": "red"}
+            ),
+            "-o",
+            tp / "o.json",
+        ],
+        "colour",
+    ),
+    (
+        lambda tp: ["export", MISSIONS / FIXED, "--format", "png", "-o", tp / "o"],
+        "argument --format: invalid choice: 'png'",
+    ),
+    (
+        lambda tp: ["export", tp / "none.json", "--format", "json", "-o", tp / "o.json"],
+        "trajectory file not found",
+    ),
+    (
+        lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "no" / "o.json"],
+        "No such file or directory",
+    ),
     (lambda tp: ["export", _binary(tp), "--format", "json", "-o", tp / "o.json"], "not UTF-8"),
-    (lambda tp: ["export", MISSIONS / FIXED, "--format", "poly4d", "-o", tp / "o.bin",
-                 "--yaw", "nan"], "yaw_if_missing"),
+    (
+        lambda tp: [
+            "export",
+            MISSIONS / FIXED,
+            "--format",
+            "poly4d",
+            "-o",
+            tp / "o.bin",
+            "--yaw",
+            "nan",
+        ],
+        "yaw_if_missing",
+    ),
     (lambda tp: ["simulate", MISSIONS / FIXED, "--gif"], "--gif needs --out"),
     (lambda tp: ["simulate", _hover(tp, vehicle="blimp")], "vehicle.preset: expected one of"),
-    (lambda tp: ["simulate", _hover(tp, vehicle={"preset": "paper", "wings": 2})],
-     r"vehicle\.wings: unknown parameter"),
-    (lambda tp: ["simulate", _hover(tp, controller={"type": "pd", "gains": {"kq": 1}})],
-     r"controller\.gains\.kq: unknown gain of the pd controller; expected one of kd_attitude"),
+    (
+        lambda tp: ["simulate", _hover(tp, vehicle={"preset": "paper", "wings": 2})],
+        r"vehicle\.wings: unknown parameter",
+    ),
+    (
+        lambda tp: ["simulate", _hover(tp, controller={"type": "pd", "gains": {"kq": 1}})],
+        r"controller\.gains\.kq: unknown gain of the pd controller; expected one of kd_attitude",
+    ),
     # the whole mission is checked by every command, not only by simulate
-    (lambda tp: ["plan", _hover(tp, vehicle="crazyflie3"), "-o", tp / "o.json"],
-     "vehicle.preset: expected one of paper, crazyflie, crazyflie2, got 'crazyflie3'"),
+    (
+        lambda tp: ["plan", _hover(tp, vehicle="crazyflie3"), "-o", tp / "o.json"],
+        "vehicle.preset: expected one of paper, crazyflie, crazyflie2, got 'crazyflie3'",
+    ),
     (lambda tp: ["compare", _hover(tp, vehicle="crazyflie3")], "vehicle.preset: expected"),
-    (lambda tp: ["export", _hover(tp, vehicle="crazyflie3"), "--format", "json", "-o",
-                 tp / "o.json"], "vehicle.preset: expected"),
-    (lambda tp: ["plan", _hover(tp, controller={"type": "pd", "gains": {"kp_postion": [1] * 3}}),
-                 "-o", tp / "o.json"], r"controller\.gains\.kp_postion: unknown gain"),
-    (lambda tp: ["plan", _hover(tp, controller={"type": "pd", "gains": {"kp_position": [1, 2]}}),
-                 "-o", tp / "o.json"], r"controller\.gains\.kp_position: .*shape \(3,\)"),
-    (lambda tp: ["plan", _hover(tp, controller={"type": "geometric", "options": {"ff": 1}}),
-                 "-o", tp / "o.json"], r"controller\.options\.ff: unknown option"),
-    (lambda tp: ["plan", _hover(tp, vehicle={"preset": "paper", "radius": -1}), "-o",
-                 tp / "o.json"], r"vehicle\.radius: expected a number >= 0"),
+    (
+        lambda tp: [
+            "export",
+            _hover(tp, vehicle="crazyflie3"),
+            "--format",
+            "json",
+            "-o",
+            tp / "o.json",
+        ],
+        "vehicle.preset: expected",
+    ),
+    (
+        lambda tp: [
+            "plan",
+            _hover(tp, controller={"type": "pd", "gains": {"kp_postion": [1] * 3}}),
+            "-o",
+            tp / "o.json",
+        ],
+        r"controller\.gains\.kp_postion: unknown gain",
+    ),
+    (
+        lambda tp: [
+            "plan",
+            _hover(tp, controller={"type": "pd", "gains": {"kp_position": [1, 2]}}),
+            "-o",
+            tp / "o.json",
+        ],
+        r"controller\.gains\.kp_position: .*shape \(3,\)",
+    ),
+    (
+        lambda tp: [
+            "plan",
+            _hover(tp, controller={"type": "geometric", "options": {"ff": 1}}),
+            "-o",
+            tp / "o.json",
+        ],
+        r"controller\.options\.ff: unknown option",
+    ),
+    (
+        lambda tp: [
+            "plan",
+            _hover(tp, vehicle={"preset": "paper", "radius": -1}),
+            "-o",
+            tp / "o.json",
+        ],
+        r"vehicle\.radius: expected a number >= 0",
+    ),
     # the output's suffix must fit what is written
-    (lambda tp: ["plan", MISSIONS / FIXED, "-o", tp / "x.csv"],
-     r"-o/--output: .*x\.csv' has suffix '\.csv'; plan writes a quadtraj trajectory file"),
-    (lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "x.csv"],
-     r"does not end in '\.json', the suffix of format 'json'"),
-    (lambda tp: ["export", MISSIONS / FIXED, "-o", tp / "x.csv"],
-     "fits crazyflie-csv and setpoints-csv; choose one"),
+    (
+        lambda tp: ["plan", MISSIONS / FIXED, "-o", tp / "x.csv"],
+        r"-o/--output: .*x\.csv' has suffix '\.csv'; plan writes a quadtraj trajectory file",
+    ),
+    (
+        lambda tp: ["export", MISSIONS / FIXED, "--format", "json", "-o", tp / "x.csv"],
+        r"does not end in '\.json', the suffix of format 'json'",
+    ),
+    (
+        lambda tp: ["export", MISSIONS / FIXED, "-o", tp / "x.csv"],
+        "fits crazyflie-csv and setpoints-csv; choose one",
+    ),
     (lambda tp: ["plan", MISSIONS / FIXED], "the following arguments are required: -o/--output"),
     (lambda tp: ["fly", MISSIONS / FIXED], "invalid choice: 'fly'"),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("argv", "pattern"), ERRORS)
@@ -296,25 +417,38 @@ def test_errors_are_one_stderr_line_and_exit_code_2(capsys, tmp_path, argv, patt
 
 def _circle_mission(tmp_path, n=40):
     angle = np.linspace(0, 2 * np.pi, n + 1)
-    return write_mission(tmp_path, {
-        "waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
-        "times": np.arange(n + 1.0).tolist()})  # fmt: skip
+    return write_mission(
+        tmp_path,
+        {
+            "waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
+            "times": np.arange(n + 1.0).tolist(),
+        },
+    )
 
 
 def test_warnings_are_one_line(capsys, tmp_path):
     n = 40  # more pieces than the 31 a stock Crazyflie holds
     mission = _circle_mission(tmp_path, n)
-    code, out, err = run(capsys, "export", mission, "--format", "poly4d",
-                         "-o", tmp_path / "cf.bin", "--capacity", "warn")  # fmt: skip
+    code, out, err = run(
+        capsys,
+        "export",
+        mission,
+        "--format",
+        "poly4d",
+        "-o",
+        tmp_path / "cf.bin",
+        "--capacity",
+        "warn",
+    )
     assert code == 0 and "->" in out
     assert err.strip().splitlines() == [err.strip()] and err.startswith("quadtraj: warning:")
     assert "40 pieces" in err and (tmp_path / "cf.bin").stat().st_size == n * 132
-    code, _, err = run(capsys, "export", mission, "--format", "poly4d", "-o",
-                       tmp_path / "cf2.bin")  # fmt: skip
+    code, _, err = run(capsys, "export", mission, "--format", "poly4d", "-o", tmp_path / "cf2.bin")
     assert code == 2 and "--capacity warn" in err and "capacity='warn'" not in err
     # a CSV is not an upload: any number of pieces, no warning
-    code, out, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
-                         tmp_path / "cf.csv")  # fmt: skip
+    code, out, err = run(
+        capsys, "export", mission, "--format", "crazyflie-csv", "-o", tmp_path / "cf.csv"
+    )
     assert code == 0 and err == "" and len((tmp_path / "cf.csv").read_text().splitlines()) == n + 1
 
 
@@ -325,8 +459,9 @@ def test_split_writes_uploads_of_at_most_31_pieces(capsys, tmp_path):
     assert s["files"] == [str(tmp_path / "up_1.bin"), str(tmp_path / "up_2.bin")]
     whole = read_as(tmp_path / "up_1.bin", "poly4d"), read_as(tmp_path / "up_2.bin", "poly4d")
     assert [w.num_segments for w in whole] == [31, 9]
-    code, _, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o",
-                       tmp_path / "x.csv", "--split")  # fmt: skip
+    code, _, err = run(
+        capsys, "export", mission, "--format", "crazyflie-csv", "-o", tmp_path / "x.csv", "--split"
+    )
     assert code == 2 and "--split" in err
 
 
@@ -338,8 +473,9 @@ def test_export_compressed_reads_back_within_a_millimetre(capsys, tmp_path):
     traj, back = read_trajectory(src), read_as(tmp_path / "c.cbin", "crazyflie-compressed")
     t = np.linspace(0.0, traj.end_time, 501)
     assert np.abs(back(t)[:, :3] - traj(t)).max() < 1e-3
-    again = run_json(capsys, "export", tmp_path / "c.cbin", "--format", "json", "-o",
-                     tmp_path / "again.json")
+    again = run_json(
+        capsys, "export", tmp_path / "c.cbin", "--format", "json", "-o", tmp_path / "again.json"
+    )
     assert again["input_kind"] == "crazyflie-compressed"
 
 
@@ -355,10 +491,17 @@ def test_exit_code_table(capsys, tmp_path):
     """0 passed, 1 the result fails its check (files still written), 2 bad input."""
     ok = run(capsys, "plan", MISSIONS / "paper_hoops.yaml", "-o", tmp_path / "ok.json")
     assert ok[0] == 0
-    missed = write_mission(tmp_path, {
-        "waypoints": [[0, 0, 0], [2, 0, 0]], "times": [0, 2],
-        "hoops": [{"center": [1, 0, 0], "normal": [1, 0, 0], "radius": 0.5},
-                  {"center": [1, 3, 0], "normal": [1, 0, 0], "radius": 0.5}]})  # fmt: skip
+    missed = write_mission(
+        tmp_path,
+        {
+            "waypoints": [[0, 0, 0], [2, 0, 0]],
+            "times": [0, 2],
+            "hoops": [
+                {"center": [1, 0, 0], "normal": [1, 0, 0], "radius": 0.5},
+                {"center": [1, 3, 0], "normal": [1, 0, 0], "radius": 0.5},
+            ],
+        },
+    )
     code, out, _ = run(capsys, "plan", missed, "-o", tmp_path / "missed.json")
     assert code == 1 and "NOT all passed" in out
     assert read_trajectory(tmp_path / "missed.json").num_segments == 1  # still written
@@ -394,8 +537,9 @@ def test_simulate_flies_an_exported_trajectory_file_with_vehicle_and_controller(
     csv = tmp_path / "traj.csv"
     run_json(capsys, "export", src, "--format", "crazyflie-csv", "-o", csv)
     log = tmp_path / "flight.npz"
-    s = run_json(capsys, "simulate", csv, "--controller", "geometric", "--vehicle", "crazyflie",
-                 "--log", log)  # fmt: skip
+    s = run_json(
+        capsys, "simulate", csv, "--controller", "geometric", "--vehicle", "crazyflie", "--log", log
+    )
     assert s["input_kind"] == "crazyflie-csv" and s["vehicle"] == CRAZYFLIE_2.name
     assert s["controller"] == "geometric" and s["status"] == "completed"
     # the same flight run through the library
@@ -409,10 +553,23 @@ def test_simulate_flies_an_exported_trajectory_file_with_vehicle_and_controller(
 
 
 def test_simulate_writes_attitude_and_hoops_figures(capsys, tmp_path):
-    s = run_json(capsys, "simulate", MISSIONS / "paper_hoops.yaml", "--out", tmp_path / "f",
-                 "--log", tmp_path / "f.csv")  # fmt: skip
+    s = run_json(
+        capsys,
+        "simulate",
+        MISSIONS / "paper_hoops.yaml",
+        "--out",
+        tmp_path / "f",
+        "--log",
+        tmp_path / "f.csv",
+    )
     names = sorted(Path(f).name for f in s["files"])
-    assert names == ["attitude.png", "f.csv", "flight_3d.png", "position.png",
-                     "position_error.png", "velocity.png"]  # fmt: skip
+    assert names == [
+        "attitude.png",
+        "f.csv",
+        "flight_3d.png",
+        "position.png",
+        "position_error.png",
+        "velocity.png",
+    ]
     code, _, err = run(capsys, "simulate", MISSIONS / FIXED, "--log", tmp_path / "x.txt")
     assert code == 2 and "--log" in err and ".csv or .npz" in err

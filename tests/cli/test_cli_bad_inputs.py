@@ -45,8 +45,10 @@ def bomb(levels: int = 9) -> str:
 
 def ring(n: int = 40) -> dict:
     angle = np.linspace(0, 2 * np.pi, n + 1)
-    return {"waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
-            "times": np.arange(n + 1.0).tolist()}  # fmt: skip
+    return {
+        "waypoints": np.column_stack([np.cos(angle), np.sin(angle), 1 + 0 * angle]).tolist(),
+        "times": np.arange(n + 1.0).tolist(),
+    }
 
 
 def plan_to(d: Path, source: Path) -> list:
@@ -62,83 +64,201 @@ CASES = {
     "missing mission": (lambda d: plan_to(d, d / "nope.yaml"), "not found"),
     "mission is a folder": (lambda d: plan_to(d, d), "directory"),
     "mission is a FIFO": (lambda d: plan_to(d, fifo(d, "f.yaml")), "not a regular file"),
-    "invalid YAML": (lambda d: plan_to(d, text(d, "b.yaml", "waypoints: [[0, 0, 0]\n")),
-                     r"not valid YAML: line \d+, column \d+"),
-    "duplicate YAML key": (lambda d: plan_to(d, text(d, "b.yaml", yaml.safe_dump(GOOD) + "times: [0, 2, 4]\n")),
-                           "duplicate key 'times'"),
-    "duplicate JSON key": (lambda d: plan_to(d, text(d, "b.json", '{"times": [0, 1], "times": [0, 2]}')),
-                           "duplicate key 'times'"),
-    "alias bomb under vehicle": (lambda d: plan_to(d, text(d, "b.yaml", yaml.safe_dump(GOOD) + "vehicle:\n" + bomb())),
-                                 "more than 1000000 values"),
-    "alias bomb under gains": (lambda d: plan_to(d, text(d, "b.yaml", yaml.safe_dump(GOOD) + "controller:\n type: pd\n gains:\n" + bomb())),
-                               "more than"),
-    "deep nesting": (lambda d: plan_to(d, text(d, "b.yaml", "waypoints: " + "[" * 5000 + "]" * 5000)),
-                     "deeper than 64"),
-    "deep JSON": (lambda d: plan_to(d, text(d, "b.json", "[" * 100000 + "]" * 100000)), "deeper than 64"),
+    "invalid YAML": (
+        lambda d: plan_to(d, text(d, "b.yaml", "waypoints: [[0, 0, 0]\n")),
+        r"not valid YAML: line \d+, column \d+",
+    ),
+    "duplicate YAML key": (
+        lambda d: plan_to(d, text(d, "b.yaml", yaml.safe_dump(GOOD) + "times: [0, 2, 4]\n")),
+        "duplicate key 'times'",
+    ),
+    "duplicate JSON key": (
+        lambda d: plan_to(d, text(d, "b.json", '{"times": [0, 1], "times": [0, 2]}')),
+        "duplicate key 'times'",
+    ),
+    "alias bomb under vehicle": (
+        lambda d: plan_to(d, text(d, "b.yaml", yaml.safe_dump(GOOD) + "vehicle:\n" + bomb())),
+        "more than 1000000 values",
+    ),
+    "alias bomb under gains": (
+        lambda d: plan_to(
+            d,
+            text(d, "b.yaml", yaml.safe_dump(GOOD) + "controller:\n type: pd\n gains:\n" + bomb()),
+        ),
+        "more than",
+    ),
+    "deep nesting": (
+        lambda d: plan_to(d, text(d, "b.yaml", "waypoints: " + "[" * 5000 + "]" * 5000)),
+        "deeper than 64",
+    ),
+    "deep JSON": (
+        lambda d: plan_to(d, text(d, "b.json", "[" * 100000 + "]" * 100000)),
+        "deeper than 64",
+    ),
     "header-only CSV": (lambda d: plan_to(d, text(d, "w.csv", "t,x,y,z\n")), "no waypoint rows"),
-    "NaN waypoint": (lambda d: plan_to(d, text(d, "b.yaml", "waypoints: [[0, 0, .nan], [1, 0, 0]]\ntimes: [0, 1]\n")),
-                     r"waypoints\[0\]\[2\]: expected a finite number"),
-    "NaN in JSON": (lambda d: plan_to(d, text(d, "b.json", '{"waypoints": [[0, 0, NaN], [1, 0, 0]], "times": [0, 1]}')),
-                    "NaN is not a JSON number"),
+    "NaN waypoint": (
+        lambda d: plan_to(
+            d, text(d, "b.yaml", "waypoints: [[0, 0, .nan], [1, 0, 0]]\ntimes: [0, 1]\n")
+        ),
+        r"waypoints\[0\]\[2\]: expected a finite number",
+    ),
+    "NaN in JSON": (
+        lambda d: plan_to(
+            d, text(d, "b.json", '{"waypoints": [[0, 0, NaN], [1, 0, 0]], "times": [0, 1]}')
+        ),
+        "NaN is not a JSON number",
+    ),
     "bad order": (lambda d: plan_to(d, mission(d, order="abc")), "order: expected jerk, snap"),
     "not UTF-8": (lambda d: plan_to(d, text(d, "b.yaml", b"\xff\xfe\x00waypoints")), "not UTF-8"),
-    "overflowing waypoints": (lambda d: plan_to(d, mission(d, waypoints=[[0, 0, 0], [1e300, 0, 0], [0, 0, 0]], times=[0, 1, 1.001], order=2)),
-                              "does not fit the durations"),
-    "equal bounds sum too short": (lambda d: plan_to(d, mission(d, times=None, timing={"mode": "optimize", "bounds": [1, 1], "tf": 5})),
-                                   "timing"),
+    "overflowing waypoints": (
+        lambda d: plan_to(
+            d,
+            mission(
+                d, waypoints=[[0, 0, 0], [1e300, 0, 0], [0, 0, 0]], times=[0, 1, 1.001], order=2
+            ),
+        ),
+        "does not fit the durations",
+    ),
+    "equal bounds sum too short": (
+        lambda d: plan_to(
+            d, mission(d, times=None, timing={"mode": "optimize", "bounds": [1, 1], "tf": 5})
+        ),
+        "timing",
+    ),
     # plan: outputs
-    "output is the input": (lambda d: ["plan", mission(d, "same.json"), "-o", d / "same.json"], "is the input file"),
-    "output ends in a slash": (lambda d: ["plan", mission(d), "-o", str(d) + "/"], "names a folder"),
-    "output folder missing": (lambda d: ["plan", mission(d), "-o", d / "no" / "o.json"], "No such file or directory"),
+    "output is the input": (
+        lambda d: ["plan", mission(d, "same.json"), "-o", d / "same.json"],
+        "is the input file",
+    ),
+    "output ends in a slash": (
+        lambda d: ["plan", mission(d), "-o", str(d) + "/"],
+        "names a folder",
+    ),
+    "output folder missing": (
+        lambda d: ["plan", mission(d), "-o", d / "no" / "o.json"],
+        "No such file or directory",
+    ),
     # compare
-    "figure type unknown": (lambda d: ["compare", mission(d), "--figure", d / "out.xyz"], "unknown figure type 'xyz'"),
-    "compare bad mission": (lambda d: ["compare", text(d, "b.yaml", "- 1\n")], "expected a mapping"),
+    "figure type unknown": (
+        lambda d: ["compare", mission(d), "--figure", d / "out.xyz"],
+        "unknown figure type 'xyz'",
+    ),
+    "compare bad mission": (
+        lambda d: ["compare", text(d, "b.yaml", "- 1\n")],
+        "expected a mapping",
+    ),
     # simulate
-    "tilt_compensation 'false'": (lambda d: ["simulate", "-q", mission(d, controller={"type": "pd", "options": {"tilt_compensation": "false"}})],
-                                  "tilt_compensation: expected true or false"),
-    "control rate 1e12": (lambda d: ["simulate", "-q", mission(d, simulation={"control_rate_hz": 1e12})],
-                          r"simulation.control_rate_hz asks for 2e\+12 control periods; at most 1000000"),
-    "hold for 1e12 s": (lambda d: ["simulate", "-q", mission(d, simulation={"duration": 1e12, "after_end": "hold"})],
-                        r"simulation.duration asks for 5e\+14"),
-    "integrator step 1e-300": (lambda d: ["simulate", "-q", mission(d, simulation={"integrator_step": 1e-300})],
-                               "simulation.integrator_step asks for"),
-    "duration past the end": (lambda d: ["simulate", "-q", mission(d, simulation={"duration": 4})],
-                              "set simulation.after_end: hold in the mission"),
-    "unknown controller gain": (lambda d: ["simulate", "-q", mission(d, controller={"type": "pd", "gains": {"kp": 1}})],
-                                "controller.gains.kp: unknown gain of the pd controller"),
+    "tilt_compensation 'false'": (
+        lambda d: [
+            "simulate",
+            "-q",
+            mission(d, controller={"type": "pd", "options": {"tilt_compensation": "false"}}),
+        ],
+        "tilt_compensation: expected true or false",
+    ),
+    "control rate 1e12": (
+        lambda d: ["simulate", "-q", mission(d, simulation={"control_rate_hz": 1e12})],
+        r"simulation.control_rate_hz asks for 2e\+12 control periods; at most 1000000",
+    ),
+    "hold for 1e12 s": (
+        lambda d: [
+            "simulate",
+            "-q",
+            mission(d, simulation={"duration": 1e12, "after_end": "hold"}),
+        ],
+        r"simulation.duration asks for 5e\+14",
+    ),
+    "integrator step 1e-300": (
+        lambda d: ["simulate", "-q", mission(d, simulation={"integrator_step": 1e-300})],
+        "simulation.integrator_step asks for",
+    ),
+    "duration past the end": (
+        lambda d: ["simulate", "-q", mission(d, simulation={"duration": 4})],
+        "set simulation.after_end: hold in the mission",
+    ),
+    "unknown controller gain": (
+        lambda d: ["simulate", "-q", mission(d, controller={"type": "pd", "gains": {"kp": 1}})],
+        "controller.gains.kp: unknown gain of the pd controller",
+    ),
     # export
-    "rate 1e9": (lambda d: export(d, mission(d), "--rate", "1e9"), r"--rate asks for 2e\+09 setpoints"),
-    "rate nan": (lambda d: export(d, mission(d), "--rate", "nan"), "--rate must be a positive finite number"),
+    "rate 1e9": (
+        lambda d: export(d, mission(d), "--rate", "1e9"),
+        r"--rate asks for 2e\+09 setpoints",
+    ),
+    "rate nan": (
+        lambda d: export(d, mission(d), "--rate", "nan"),
+        "--rate must be a positive finite number",
+    ),
     "rate negative": (lambda d: export(d, mission(d), "--rate", "-1"), "--rate must be a positive"),
     "yaw nan": (lambda d: export(d, mission(d), "--yaw", "nan"), "--yaw must be finite"),
-    "export onto its input": (lambda d: ["export", mission(d, "in.csv") if False else text(d, "out.csv", "x,y,z\n0,0,0\n1,0,0\n"),
-                                         "--format", "setpoints-csv", "-o", d / "out.csv"], "is the input file"),
-    "trajectory bad JSON": (lambda d: export(d, text(d, "t.json", '{"format": "quadtraj-trajectory", ')), "not valid JSON"),
-    "trajectory duplicate key": (lambda d: export(d, text(d, "t.json", '{"format": "quadtraj-trajectory", "format": "x"}')),
-                                 "duplicate key 'format'"),
-    "poly4d wrong length": (lambda d: export(d, text(d, "t.bin", b"\x00" * 100)), "multiple of 132 bytes"),
-    "crazyflie CSV header only": (lambda d: export(d, text(d, "t.csv", "Duration,x^0\n")), "line 1"),
-    "device as input": (lambda d: export(d, Path("/dev/zero")), "not found|not a regular file|unknown file type"),
+    "export onto its input": (
+        lambda d: [
+            "export",
+            mission(d, "in.csv") if False else text(d, "out.csv", "x,y,z\n0,0,0\n1,0,0\n"),
+            "--format",
+            "setpoints-csv",
+            "-o",
+            d / "out.csv",
+        ],
+        "is the input file",
+    ),
+    "trajectory bad JSON": (
+        lambda d: export(d, text(d, "t.json", '{"format": "quadtraj-trajectory", ')),
+        "not valid JSON",
+    ),
+    "trajectory duplicate key": (
+        lambda d: export(d, text(d, "t.json", '{"format": "quadtraj-trajectory", "format": "x"}')),
+        "duplicate key 'format'",
+    ),
+    "poly4d wrong length": (
+        lambda d: export(d, text(d, "t.bin", b"\x00" * 100)),
+        "multiple of 132 bytes",
+    ),
+    "crazyflie CSV header only": (
+        lambda d: export(d, text(d, "t.csv", "Duration,x^0\n")),
+        "line 1",
+    ),
+    "device as input": (
+        lambda d: export(d, Path("/dev/zero")),
+        "not found|not a regular file|unknown file type",
+    ),
     "FIFO as input": (lambda d: export(d, fifo(d, "t.json")), "not found|not a regular file"),
-    "crazyflie capacity": (lambda d: ["export", mission(d, **ring()), "--format", "poly4d", "-o", d / "out.bin"],
-                           "pass --capacity warn to write it anyway"),
-    "compressed capacity": (lambda d: ["export", mission(d, **ring(150)), "-o", d / "out.cbin"],
-                            "pass --capacity warn to write it anyway"),
-    "log onto the input": (lambda d: ["simulate", "-q", mission(d), "--log", d / "m.yaml"], "is the input file"),
-    "log into a missing folder": (lambda d: ["simulate", "-q", mission(d), "--log", d / "no" / "f.csv"],
-                                  "No such file or directory"),
-    "unknown format": (lambda d: ["export", mission(d), "--format", "xyz", "-o", d / "out.csv"], "invalid choice"),
+    "crazyflie capacity": (
+        lambda d: ["export", mission(d, **ring()), "--format", "poly4d", "-o", d / "out.bin"],
+        "pass --capacity warn to write it anyway",
+    ),
+    "compressed capacity": (
+        lambda d: ["export", mission(d, **ring(150)), "-o", d / "out.cbin"],
+        "pass --capacity warn to write it anyway",
+    ),
+    "log onto the input": (
+        lambda d: ["simulate", "-q", mission(d), "--log", d / "m.yaml"],
+        "is the input file",
+    ),
+    "log into a missing folder": (
+        lambda d: ["simulate", "-q", mission(d), "--log", d / "no" / "f.csv"],
+        "No such file or directory",
+    ),
+    "unknown format": (
+        lambda d: ["export", mission(d), "--format", "xyz", "-o", d / "out.csv"],
+        "invalid choice",
+    ),
     # reproduce and usage
-    "reproduce into a file": (lambda d: ["reproduce", "--out", text(d, "out.json", OLD)], "xists|ot a directory"),
+    "reproduce into a file": (
+        lambda d: ["reproduce", "--out", text(d, "out.json", OLD)],
+        "xists|ot a directory",
+    ),
     "unknown subcommand": (lambda d: ["fly"], "invalid choice"),
     "missing -o": (lambda d: ["plan", mission(d)], "required"),
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_bad_input_is_one_line_exit_2_and_leaves_outputs(case, tmp_path, capsys):
     build, pattern = CASES[case]
-    outputs = [tmp_path / name for name in ("out.json", "out.csv", "out.xyz", "out.bin", "out.cbin")]
+    outputs = [
+        tmp_path / name for name in ("out.json", "out.csv", "out.xyz", "out.bin", "out.cbin")
+    ]
     for path in outputs:
         path.write_text(OLD)
     argv = [str(a) for a in build(tmp_path)]

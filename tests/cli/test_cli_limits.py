@@ -26,8 +26,10 @@ from quadtraj.io.mission_file import mission_from_dict
 from quadtraj.missions import plan_mission
 
 # 1 m steps in 0.6 s: a top speed near 3 m/s, tilts near 40 deg
-FAST = {"waypoints": [[0, 0, 0], [1, 0.5, 0.2], [2, 0, 0.4], [3, 0.5, 0.2]],
-        "times": [0, 0.6, 1.2, 1.8]}  # fmt: skip
+FAST = {
+    "waypoints": [[0, 0, 0], [1, 0.5, 0.2], [2, 0, 0.4], [3, 0.5, 0.2]],
+    "times": [0, 0.6, 1.2, 1.8],
+}
 SLOW = {"waypoints": FAST["waypoints"], "times": [0, 3, 6, 9]}
 
 
@@ -114,12 +116,18 @@ def test_check_a_trajectory_file_with_a_limits_file(capsys, tmp_path):
     assert json.loads(again)["limits"] == json.loads(out)["limits"]
 
 
-@pytest.mark.parametrize(("flag", "match"), [
-    ("drone", "--limits: 'drone' is neither a preset (paper, crazyflie, crazyflie2) nor a file"),
-    ("lim.yaml:max_sped", "--limits {path}: limits.max_sped: unknown key"),
-    ("lim.yaml:max_tilt", "--limits {path}: limits: `max_tilt` must lie in (0, pi]"),
-    ("lim.txt:", "must be a .yaml, .yml or .json file"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("flag", "match"),
+    [
+        (
+            "drone",
+            "--limits: 'drone' is neither a preset (paper, crazyflie, crazyflie2) nor a file",
+        ),
+        ("lim.yaml:max_sped", "--limits {path}: limits.max_sped: unknown key"),
+        ("lim.yaml:max_tilt", "--limits {path}: limits: `max_tilt` must lie in (0, pi]"),
+        ("lim.txt:", "must be a .yaml, .yml or .json file"),
+    ],
+)
 def test_bad_limits_flag_is_one_line_exit_2(capsys, tmp_path, flag, match):
     mission = _write(tmp_path, FAST)
     if ":" in flag:
@@ -127,8 +135,11 @@ def test_bad_limits_flag_is_one_line_exit_2(capsys, tmp_path, flag, match):
         path = tmp_path / name
         path.write_text(yaml.safe_dump({key: 7} if key else {}), encoding="utf-8")
         flag, match = str(path), match.format(path=path)
-    for argv in (["check", mission], ["plan", mission, "-o", tmp_path / "o.json"],
-                 ["export", mission, "-o", tmp_path / "o.bin"]):  # fmt: skip
+    for argv in (
+        ["check", mission],
+        ["plan", mission, "-o", tmp_path / "o.json"],
+        ["export", mission, "-o", tmp_path / "o.bin"],
+    ):
         code, out, err = run(capsys, *argv, "--limits", flag)
         assert code == 2 and out == "" and match in err and err.count("\n") == 1
     assert not (tmp_path / "o.json").exists() and not (tmp_path / "o.bin").exists()
@@ -137,16 +148,27 @@ def test_bad_limits_flag_is_one_line_exit_2(capsys, tmp_path, flag, match):
 # ---------------------------------------------------------------------- plan
 def test_plan_scale_to_limits_writes_the_stretched_trajectory(capsys, tmp_path):
     out = tmp_path / "t.json"
-    code, text, _ = run(capsys, "plan", _write(tmp_path, FAST), "-o", out, "--limits", "crazyflie",
-                        "--scale-to-limits", "--json", "-q")  # fmt: skip
+    code, text, _ = run(
+        capsys,
+        "plan",
+        _write(tmp_path, FAST),
+        "-o",
+        out,
+        "--limits",
+        "crazyflie",
+        "--scale-to-limits",
+        "--json",
+        "-q",
+    )
     assert code == 0
     summary = json.loads(text)
     expected = scale_to_limits(_traj(FAST), CRAZYFLIE_2_LIMITS)
     written = read_trajectory(out)
     np.testing.assert_allclose(written.breaks, expected.trajectory.breaks, rtol=1e-12)
     np.testing.assert_allclose(written.coefficients, expected.trajectory.coefficients, rtol=1e-12)
-    np.testing.assert_allclose(summary["node_times_s"], np.array(FAST["times"]) * expected.factor,
-                               rtol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        summary["node_times_s"], np.array(FAST["times"]) * expected.factor, rtol=1e-12
+    )
     assert summary["limits"]["ok"] and check_limits(written, CRAZYFLIE_2_LIMITS).ok
     assert f"stretched x{expected.factor:.9g}" in summary["timing"]
 
@@ -155,8 +177,18 @@ def test_plan_min_time_is_faster_than_the_stretch_and_meets_the_limits(capsys, t
     limits = Limits(max_speed=2.0, max_acceleration=6.0)
     lim = _write(tmp_path, {"limits": {"max_speed": 2.0, "max_acceleration": 6.0}}, "lim.yaml")
     out = tmp_path / "t.json"
-    code, text, _ = run(capsys, "plan", _write(tmp_path, FAST), "-o", out, "--limits", lim,
-                        "--min-time", "--json", "-q")  # fmt: skip
+    code, text, _ = run(
+        capsys,
+        "plan",
+        _write(tmp_path, FAST),
+        "-o",
+        out,
+        "--limits",
+        lim,
+        "--min-time",
+        "--json",
+        "-q",
+    )
     assert code == 0
     summary = json.loads(text)
     expected = allocate_times_under_limits(np.array(FAST["waypoints"], float), limits)
@@ -164,8 +196,9 @@ def test_plan_min_time_is_faster_than_the_stretch_and_meets_the_limits(capsys, t
     written = read_trajectory(out)
     assert check_limits(written, limits).ok and summary["limits"]["ok"]
     assert written.duration < scale_to_limits(_traj(FAST), limits).trajectory.duration
-    code, _, err = run(capsys, "plan", _write(tmp_path, FAST), "-o", out, "--min-time",
-                       "--scale-to-limits")  # fmt: skip
+    code, _, err = run(
+        capsys, "plan", _write(tmp_path, FAST), "-o", out, "--min-time", "--scale-to-limits"
+    )
     assert code == 2 and "not allowed with argument" in err
 
 
@@ -186,21 +219,40 @@ def test_export_refuses_a_violating_trajectory_naming_limit_peak_and_bound(capsy
     assert code == 2 and stdout == "" and err.count("\n") == 1 and not out.exists()
     assert f"speed reaches {peak.peak:.6g} m/s at t={peak.peak_time:.4f} s, bound <= 2" in err
     assert "--allow-violations" in err
-    code, stdout, err = run(capsys, "export", mission, "--format", "crazyflie-csv", "-o", out,
-                            "--allow-violations", "--json", "-q")  # fmt: skip
+    code, stdout, err = run(
+        capsys,
+        "export",
+        mission,
+        "--format",
+        "crazyflie-csv",
+        "-o",
+        out,
+        "--allow-violations",
+        "--json",
+        "-q",
+    )
     assert code == 0 and out.exists()
     guard = json.loads(stdout)["limits"]
     assert guard["checked"] and not guard["ok"] and guard["violated"] == ["speed"]
 
 
-def test_export_of_a_trajectory_file_to_a_crazyflie_format_checks_the_crazyflie_limits(capsys, tmp_path):
+def test_export_of_a_trajectory_file_to_a_crazyflie_format_checks_the_crazyflie_limits(
+    capsys, tmp_path
+):
     src = tmp_path / "t.json"
     assert main(["plan", str(_write(tmp_path, FAST)), "-o", str(src), "-q"]) == 0
     capsys.readouterr()
     report = check_limits(read_trajectory(src), CRAZYFLIE_2_LIMITS.replace(max_tilt=0.3))
     assert not report.ok
-    code, _, err = run(capsys, "export", src, "-o", tmp_path / "t.bin", "--limits",
-                       _write(tmp_path, {"preset": "crazyflie", "max_tilt": 0.3}, "l.yaml"))  # fmt: skip
+    code, _, err = run(
+        capsys,
+        "export",
+        src,
+        "-o",
+        tmp_path / "t.bin",
+        "--limits",
+        _write(tmp_path, {"preset": "crazyflie", "max_tilt": 0.3}, "l.yaml"),
+    )
     assert code == 2 and f"{report.violated[0]} reaches" in err
     # without --limits: the Crazyflie preset, which this trajectory meets
     code, stdout, _ = run(capsys, "export", src, "-o", tmp_path / "t.bin", "--json", "-q")
@@ -215,8 +267,10 @@ def test_export_of_a_trajectory_file_to_a_crazyflie_format_checks_the_crazyflie_
 def test_rotor_thrust_from_a_mission_block_checks_the_missions_vehicle(capsys, tmp_path):
     from quadtraj.planning.limit_rotors import check_rotor_thrust
 
-    path = _write(tmp_path, {**FAST, "vehicle": "crazyflie",
-                             "limits": {"preset": "crazyflie", "rotor_thrust": True}})  # fmt: skip
+    path = _write(
+        tmp_path,
+        {**FAST, "vehicle": "crazyflie", "limits": {"preset": "crazyflie", "rotor_thrust": True}},
+    )
     code, out, _ = run(capsys, "check", path, "--json", "-q")
     rotors = json.loads(out)["limits"]["checks"]["rotor_thrust"]
     expected = check_rotor_thrust(_traj(FAST), CRAZYFLIE_2)

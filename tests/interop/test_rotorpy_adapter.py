@@ -19,8 +19,11 @@ def test_update_returns_the_flat_outputs():
     out = adapter.update(3.7)
     assert set(out) == KEYS
     f = ref.sample([3.7])
-    for key, arr in zip(("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot"),
-                        (f.position, f.velocity, f.acceleration, f.jerk, f.snap), strict=True):
+    for key, arr in zip(
+        ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot"),
+        (f.position, f.velocity, f.acceleration, f.jerk, f.snap),
+        strict=True,
+    ):
         assert out[key].shape == (3,) and np.allclose(out[key], arr[0])
     assert out["yaw"] == 0.0 and out["yaw_dot"] == 0.0 and out["yaw_ddot"] == 0.0
 
@@ -72,11 +75,21 @@ def test_rotorpy_flies_a_quadtraj_helix():
     from rotorpy.world import World
 
     ref = HelixReference(radius=1.0, height=0.5, duration=8.0)
-    start = {"x": np.array([1.0, 0.0, 0.0]), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]),
-             "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, 1788.53)}
-    env = Environment(vehicle=Multirotor(quad_params, initial_state=start),
-                      controller=SE3Control(quad_params), trajectory=RotorPyTrajectory(ref),
-                      sim_rate=100, world=World.empty((-5, 5, -5, 5, -5, 5)))
+    start = {
+        "x": np.array([1.0, 0.0, 0.0]),
+        "v": np.zeros(3),
+        "q": np.array([0, 0, 0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.full(4, 1788.53),
+    }
+    env = Environment(
+        vehicle=Multirotor(quad_params, initial_state=start),
+        controller=SE3Control(quad_params),
+        trajectory=RotorPyTrajectory(ref),
+        sim_rate=100,
+        world=World.empty((-5, 5, -5, 5, -5, 5)),
+    )
     out = env.run(t_final=8.0, terminate=False, plot=False, animate_bool=False, verbose=False)
     t = out["time"]
     assert t[-1] == pytest.approx(8.0, abs=0.011)
@@ -97,11 +110,21 @@ def test_rotorpy_flies_a_trajectory_that_starts_late():
     from quadtraj.planning import plan
 
     traj = plan(np.array([[0.0, 0.0, 0.0], [0.5, 0.3, 0.2]]), [1.0, 4.0]).trajectory
-    start = {"x": np.zeros(3), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]),
-             "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, 1788.53)}
-    env = Environment(vehicle=Multirotor(quad_params, initial_state=start),
-                      controller=SE3Control(quad_params), trajectory=RotorPyTrajectory(traj),
-                      sim_rate=100, world=World.empty((-5, 5, -5, 5, -5, 5)))
+    start = {
+        "x": np.zeros(3),
+        "v": np.zeros(3),
+        "q": np.array([0, 0, 0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.full(4, 1788.53),
+    }
+    env = Environment(
+        vehicle=Multirotor(quad_params, initial_state=start),
+        controller=SE3Control(quad_params),
+        trajectory=RotorPyTrajectory(traj),
+        sim_rate=100,
+        world=World.empty((-5, 5, -5, 5, -5, 5)),
+    )
     out = env.run(t_final=4.0, terminate=False, plot=False, animate_bool=False, verbose=False)
     desired = traj(np.clip(out["time"], 1.0, 4.0))[:, :3]
     assert np.abs(out["state"]["x"] - desired).max() < 0.05

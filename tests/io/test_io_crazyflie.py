@@ -31,8 +31,7 @@ from quadtraj.polynomial import PiecewisePolynomial
 
 DATA = Path(__file__).parent / "data"
 HOOP_NODES = np.array(
-    [[0.0426, -0.0743, -0.5], [1.3905, 1.2813, 0.25], [1.7822, 2.3309, 0.75],
-     [3.4758, 3.4679, 0.0]]
+    [[0.0426, -0.0743, -0.5], [1.3905, 1.2813, 0.25], [1.7822, 2.3309, 0.75], [3.4758, 3.4679, 0.0]]
 )
 
 
@@ -98,8 +97,9 @@ def test_csv_round_trip_is_bit_exact_on_a_planned_course(tmp_path):
 
 def test_percent_6f_loses_decimetres_and_repr_does_not(tmp_path):
     # two 7 s minimum-snap pieces over 10 m each: x^7 is about 1e-4
-    traj = plan(np.array([[0.0, 0.0, 1.0], [10.0, 5.0, 1.0], [0.0, 10.0, 1.0]]),
-                [0.0, 7.0, 14.0]).trajectory
+    traj = plan(
+        np.array([[0.0, 0.0, 1.0], [10.0, 5.0, 1.0], [0.0, 10.0, 1.0]]), [0.0, 7.0, 14.0]
+    ).trajectory
     rows = crazyflie_rows(traj)
     lossy = tmp_path / "lossy.csv"
     np.savetxt(lossy, rows, fmt="%.6f", delimiter=",", header=CSV_HEADER.lower())
@@ -244,12 +244,18 @@ def test_poly4d_equals_cflib_packer():
             self.data = bytes(data)
 
     recorder = Recorder()
-    memory = mem.TrajectoryMemory(id=0, type=0x12, size=TRAJECTORY_MEMORY_BYTES,
-                                  mem_handler=recorder)
+    memory = mem.TrajectoryMemory(
+        id=0, type=0x12, size=TRAJECTORY_MEMORY_BYTES, mem_handler=recorder
+    )
     poly = mem.Poly4D.Poly
     memory.trajectory = [
-        mem.Poly4D(float(r[0]), poly(list(r[1:9])), poly(list(r[9:17])), poly(list(r[17:25])),
-                   poly(list(r[25:33])))
+        mem.Poly4D(
+            float(r[0]),
+            poly(list(r[1:9])),
+            poly(list(r[9:17])),
+            poly(list(r[17:25])),
+            poly(list(r[25:33])),
+        )
         for r in rows
     ]
     n_bytes = memory.write_data(lambda *a: None)

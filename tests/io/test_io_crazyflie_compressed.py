@@ -18,8 +18,9 @@ from quadtraj.io.crazyflie_compressed import (
 from quadtraj.planning import plan
 from quadtraj.polynomial import PiecewisePolynomial
 
-NODES = np.array([[0.0, 0.0, 0.5, 0.0], [1.0, 0.5, 1.0, 0.8], [0.5, 1.5, 1.2, -0.4],
-                  [-0.5, 1.0, 0.8, 0.3]])  # fmt: skip
+NODES = np.array(
+    [[0.0, 0.0, 0.5, 0.0], [1.0, 0.5, 1.0, 0.8], [0.5, 1.5, 1.2, -0.4], [-0.5, 1.0, 0.8, 0.3]]
+)
 TIMES = [0.0, 1.5, 3.25, 5.0]
 
 
@@ -74,11 +75,13 @@ def test_low_degree_axes_use_short_elements():
     back = decode_compressed(data)
     t = np.linspace(0, 2, 11)
     np.testing.assert_allclose(back(t), line(t), atol=1e-12)
-    cubic = PiecewisePolynomial([0.0, 1.0], [[[0, 0, 0, 0], [0, 0, 0, 0], [3, 0, 0, 0],
-                                              [-2, 0, 0, 0]]])  # fmt: skip
+    cubic = PiecewisePolynomial(
+        [0.0, 1.0], [[[0, 0, 0, 0], [0, 0, 0, 0], [3, 0, 0, 0], [-2, 0, 0, 0]]]
+    )
     assert compressed_pieces(cubic)[1][0].types == (2, 0, 0, 0)
-    np.testing.assert_allclose(decode_compressed(encode_compressed(cubic))(t / 2), cubic(t / 2),
-                               atol=5e-4)
+    np.testing.assert_allclose(
+        decode_compressed(encode_compressed(cubic))(t / 2), cubic(t / 2), atol=5e-4
+    )
 
 
 def test_a_quadratic_trajectory_uses_the_cubic_element():

@@ -12,10 +12,13 @@ import quadtraj.io
 from quadtraj.io import mission_file, mission_spec
 
 
-@pytest.mark.parametrize("old, new", [
-    ("quadtraj.io.mission", (mission_spec, mission_file)),
-    ("quadtraj.io.rotorpy_adapter", (quadtraj.interop,)),
-])
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ("quadtraj.io.mission", (mission_spec, mission_file)),
+        ("quadtraj.io.rotorpy_adapter", (quadtraj.interop,)),
+    ],
+)
 def test_an_old_module_warns_and_gives_the_same_objects(old, new):
     sys.modules.pop(old, None)
     with pytest.warns(DeprecationWarning, match=old.replace(".", r"\.") + " is deprecated"):

@@ -16,8 +16,10 @@ from quadtraj.vehicle.params import PAPER_VEHICLE
 
 @pytest.fixture(scope="module")
 def flight():
-    traj = plan(np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.5, 1.2, 2.0], [2.0, 0.0, 1.0, 3.0]]),
-                [0.0, 1.0, 2.0]).trajectory
+    traj = plan(
+        np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.5, 1.2, 2.0], [2.0, 0.0, 1.0, 3.0]]),
+        [0.0, 1.0, 2.0],
+    ).trajectory
     return simulate(PDController(), traj, PAPER_VEHICLE, control_rate=100.0)
 
 
@@ -30,17 +32,20 @@ def test_log_round_trips_exactly_with_units(tmp_path, flight, suffix):
     assert log["units"]["x"] == "m" and log["units"]["mx_cmd"] == "N m"
     n = flight.time.size
     np.testing.assert_array_equal(log["t"], flight.time)
-    np.testing.assert_array_equal(np.column_stack([log[a] for a in ("x", "y", "z")]),
-                                  flight.position)
-    np.testing.assert_array_equal(np.column_stack([log[a] for a in ("ex", "ey", "ez")]),
-                                  flight.position_error)
+    np.testing.assert_array_equal(
+        np.column_stack([log[a] for a in ("x", "y", "z")]), flight.position
+    )
+    np.testing.assert_array_equal(
+        np.column_stack([log[a] for a in ("ex", "ey", "ez")]), flight.position_error
+    )
     np.testing.assert_array_equal(log["thrust_cmd"][:-1], flight.command[:, 0])
     assert log["thrust_cmd"][-1] == flight.command[-1, 0]  # the last row holds the command
     np.testing.assert_array_equal(log["saturated"][:-1], flight.saturated.astype(float))
     assert all(log[c].shape == (n,) for c in names)
     # the yaw error is the attitude module's (wrapped reference minus flown)
-    np.testing.assert_allclose(log["eyaw"], attitude_history(flight, PAPER_VEHICLE).yaw_error,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        log["eyaw"], attitude_history(flight, PAPER_VEHICLE).yaw_error, atol=1e-15
+    )
 
 
 def test_csv_header_names_every_unit(tmp_path, flight):

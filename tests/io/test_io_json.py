@@ -27,8 +27,9 @@ from quadtraj.polynomial import PiecewisePolynomial
 
 
 def course() -> PiecewisePolynomial:
-    nodes = np.array([[0.0, 0.0, 1.0, 0.0], [2.0, 1.0, 1.5, 2.5], [0.0, 2.0, 1.0, 4.0],
-                      [-1.0, 0.5, 0.5, -3.5]])
+    nodes = np.array(
+        [[0.0, 0.0, 1.0, 0.0], [2.0, 1.0, 1.5, 2.5], [0.0, 2.0, 1.0, 4.0], [-1.0, 0.5, 0.5, -3.5]]
+    )
     return plan(nodes, [0.0, 1.5, 4.5, 6.0]).trajectory
 
 
@@ -36,8 +37,11 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
 
 @settings(max_examples=40, deadline=None)
-@given(values=st.lists(finite, min_size=12, max_size=12),
-       step=st.floats(1e-9, 1e6), fmt=st.sampled_from(["json", "yaml"]))
+@given(
+    values=st.lists(finite, min_size=12, max_size=12),
+    step=st.floats(1e-9, 1e6),
+    fmt=st.sampled_from(["json", "yaml"]),
+)
 def test_round_trip_is_bit_exact(values, step, fmt):
     c = np.array(values).reshape(2, 3, 2)
     traj = PiecewisePolynomial([-1.0, -1.0 + step, -1.0 + 3 * step], c, outside="hold")
@@ -52,8 +56,11 @@ def test_round_trip_is_bit_exact(values, step, fmt):
 def test_file_has_the_documented_fields(tmp_path):
     traj = course()
     path = tmp_path / "t.json"
-    write_trajectory(traj, path, metadata={"order": "snap", "cost": np.float64(2.5),
-                                           "times": np.array([0.0, 1.5])})
+    write_trajectory(
+        traj,
+        path,
+        metadata={"order": "snap", "cost": np.float64(2.5), "times": np.array([0.0, 1.5])},
+    )
     data = json.loads(path.read_text())
     assert data["format"] == "quadtraj-trajectory" and data["version"] == FORMAT_VERSION
     assert (data["degree"], data["dimension"]) == (7, 4)
@@ -98,8 +105,16 @@ def test_bad_files_are_refused_with_the_reason():
 
 # ---------------------------------------------------------------------- registry
 def test_registry_holds_the_eight_formats():
-    assert set(FORMATS) == {"crazyflie-csv", "poly4d", "crazyflie-compressed", "setpoints-csv",
-                            "mav-yaml", "json", "ros-json", "rosbag2"}
+    assert set(FORMATS) == {
+        "crazyflie-csv",
+        "poly4d",
+        "crazyflie-compressed",
+        "setpoints-csv",
+        "mav-yaml",
+        "json",
+        "ros-json",
+        "rosbag2",
+    }
     assert get_format("poly4d").binary and not get_format("json").binary
 
 

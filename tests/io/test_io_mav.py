@@ -27,8 +27,14 @@ DATA = Path(__file__).parent / "data"
 
 
 def course(dim: int = 4) -> PiecewisePolynomial:
-    nodes = np.array([[0.0426, -0.0743, -0.5, 0.0], [1.3905, 1.2813, 0.25, 0.4],
-                      [1.7822, 2.3309, 0.75, -0.2], [3.4758, 3.4679, 0.0, 1.0]])
+    nodes = np.array(
+        [
+            [0.0426, -0.0743, -0.5, 0.0],
+            [1.3905, 1.2813, 0.25, 0.4],
+            [1.7822, 2.3309, 0.75, -0.2],
+            [3.4758, 3.4679, 0.0, 1.0],
+        ]
+    )
     return plan(nodes[:, :dim], [0.0, 1.9557, 3.0, 5.9999], order="snap").trajectory
 
 
@@ -80,8 +86,9 @@ def test_mav_yaml_errors_name_the_key_path():
     with pytest.raises(InvalidInputError, match=r"m\.yaml: segments\[0\]: missing time"):
         parse_mav_yaml(good.replace("time:", "tim:", 1), source="m.yaml")
     bad = good.replace("N: 8", "N: 7", 1)
-    with pytest.raises(InvalidInputError,
-                       match=r"segments\[0\]\.coefficients\[0\]: expected 7 numbers, got 8"):
+    with pytest.raises(
+        InvalidInputError, match=r"segments\[0\]\.coefficients\[0\]: expected 7 numbers, got 8"
+    ):
         parse_mav_yaml(bad)
     with pytest.raises(InvalidInputError, match=r"segments\[2\]\.time: expected a positive"):
         parse_mav_yaml(good.replace("time: 2999900000", "time: 0"))
@@ -95,8 +102,11 @@ def test_mav_yaml_errors_name_the_key_path():
 
 def test_ros_dict_matches_the_message_definition():
     msg = trajectory_to_ros_dict(course(), frame_id="map", stamp=12.25)
-    assert msg["header"] == {"seq": 0, "stamp": {"secs": 12, "nsecs": 250_000_000},
-                             "frame_id": "map"}
+    assert msg["header"] == {
+        "seq": 0,
+        "stamp": {"secs": 12, "nsecs": 250_000_000},
+        "frame_id": "map",
+    }
     seg = msg["segments"][0]
     assert set(seg) == {"header", "num_coeffs", "segment_time", "x", "y", "z", "yaw"}
     assert seg["num_coeffs"] == 8

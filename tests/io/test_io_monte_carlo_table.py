@@ -18,9 +18,17 @@ from quadtraj.vehicle.params import PAPER_VEHICLE
 
 
 def _study():
-    return monte_carlo(HelixReference(), PDController(), PAPER_VEHICLE, 25, seed=6,
-                       perturb={"position_std": 0.3, "mass_scale_std": 0.2},
-                       max_position_error=0.5, control_rate=100.0, duration=2.0)  # fmt: skip
+    return monte_carlo(
+        HelixReference(),
+        PDController(),
+        PAPER_VEHICLE,
+        25,
+        seed=6,
+        perturb={"position_std": 0.3, "mass_scale_std": 0.2},
+        max_position_error=0.5,
+        control_rate=100.0,
+        duration=2.0,
+    )
 
 
 def test_the_table_reads_back_exactly_with_the_csv_module(tmp_path):
@@ -35,11 +43,14 @@ def test_the_table_reads_back_exactly_with_the_csv_module(tmp_path):
     back = read_monte_carlo_table(path)
     assert np.array_equal(back["flight"], np.arange(25))
     assert np.array_equal(back["saturation_count"], res.saturation_count)
-    assert np.array_equal(np.column_stack([back[k] for k in ("rms_ex", "rms_ey", "rms_ez")]),
-                          res.rms_error_m)  # fmt: skip
+    assert np.array_equal(
+        np.column_stack([back[k] for k in ("rms_ex", "rms_ey", "rms_ez")]), res.rms_error_m
+    )
     assert np.array_equal(back["mass_scale"], res.mass_scale)
-    assert np.array_equal(np.column_stack([back[k] for k in ("qx0", "qy0", "qz0", "qw0")]),
-                          res.initial_states[:, 6:10])  # fmt: skip
+    assert np.array_equal(
+        np.column_stack([back[k] for k in ("qx0", "qy0", "qz0", "qw0")]),
+        res.initial_states[:, 6:10],
+    )
     assert np.array_equal(back["zf"], res.final_state[:, 2])
     assert len(monte_carlo_columns()) == len(rows[0]) == 24
 

@@ -11,8 +11,10 @@ import pytest
 from quadtraj.errors import InvalidInputError
 from quadtraj.planning import plan
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("rosbags") is None,
-                                reason="rosbags is not installed (pip install 'quadtraj[ros]')")
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("rosbags") is None,
+    reason="rosbags is not installed (pip install 'quadtraj[ros]')",
+)
 
 NODES = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.5, 1.5, 2.0], [2.0, 1.0, 1.0, 3.5]])
 
@@ -43,8 +45,9 @@ def test_round_trip_is_exact(tmp_path):
     np.testing.assert_allclose(back.path_yaw, back.yaw, atol=1e-15)
     # the polynomial itself: coefficients bit for bit, breaks to the nanosecond
     np.testing.assert_array_equal(back.polynomial.coefficients, traj.coefficients)
-    np.testing.assert_allclose(back.polynomial.breaks, traj.breaks - traj.start_time + 100.0,
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        back.polynomial.breaks, traj.breaks - traj.start_time + 100.0, rtol=0, atol=1e-9
+    )
 
 
 def test_bag_is_read_by_rosbags_own_reader(tmp_path):
@@ -56,9 +59,11 @@ def test_bag_is_read_by_rosbags_own_reader(tmp_path):
     with Reader(tmp_path / "bag") as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
         assert reader.message_count == 3
-    assert topics == {"/quadtraj/path": "nav_msgs/msg/Path",
-                      "/quadtraj/trajectory": "trajectory_msgs/msg/MultiDOFJointTrajectory",
-                      "/quadtraj/polynomial": "mav_planning_msgs/msg/PolynomialTrajectory4D"}
+    assert topics == {
+        "/quadtraj/path": "nav_msgs/msg/Path",
+        "/quadtraj/trajectory": "trajectory_msgs/msg/MultiDOFJointTrajectory",
+        "/quadtraj/polynomial": "mav_planning_msgs/msg/PolynomialTrajectory4D",
+    }
 
 
 def test_errors(tmp_path):
@@ -136,10 +141,21 @@ def test_a_bag_is_a_trajectory_input_of_the_cli(tmp_path, capsys):
 
     traj = course()
     write_rosbag(traj, tmp_path / "bag")
-    code = main(["export", str(tmp_path / "bag"), "--format", "json", "-o",
-                 str(tmp_path / "back.json"), "--json", "-q"])  # fmt: skip
+    code = main(
+        [
+            "export",
+            str(tmp_path / "bag"),
+            "--format",
+            "json",
+            "-o",
+            str(tmp_path / "back.json"),
+            "--json",
+            "-q",
+        ]
+    )
     assert code == 0 and json.loads(capsys.readouterr().out)["input_kind"] == "rosbag2"
     from quadtraj.io.trajectory_json import read_trajectory
 
-    np.testing.assert_array_equal(read_trajectory(tmp_path / "back.json").coefficients,
-                                  traj.coefficients)
+    np.testing.assert_array_equal(
+        read_trajectory(tmp_path / "back.json").coefficients, traj.coefficients
+    )

@@ -18,8 +18,9 @@ from quadtraj.io.setpoints import (
 from quadtraj.planning import plan
 from quadtraj.polynomial import PiecewisePolynomial
 
-NODES = np.array([[0.0, 0.0, 1.0, 0.0], [2.0, 1.0, 1.5, 2.5], [0.0, 2.0, 1.0, 4.0],
-                  [-1.0, 0.5, 0.5, -3.5]])
+NODES = np.array(
+    [[0.0, 0.0, 1.0, 0.0], [2.0, 1.0, 1.5, 2.5], [0.0, 2.0, 1.0, 4.0], [-1.0, 0.5, 0.5, -3.5]]
+)
 
 
 def course() -> PiecewisePolynomial:
@@ -63,8 +64,9 @@ def test_ned_conversion_swaps_axes_flips_z_and_turns_yaw():
     assert ned.yaw.min() >= -np.pi and ned.yaw.max() < np.pi
     h = ned.t[1] - ned.t[0]
     unwrapped = np.unwrap(ned.yaw)
-    np.testing.assert_allclose(ned.yaw_rate[1:-1], (unwrapped[2:] - unwrapped[:-2]) / (2 * h),
-                               rtol=1e-3, atol=1e-3)
+    np.testing.assert_allclose(
+        ned.yaw_rate[1:-1], (unwrapped[2:] - unwrapped[:-2]) / (2 * h), rtol=1e-3, atol=1e-3
+    )
 
 
 def test_ned_yaw_of_east_is_ninety_degrees():

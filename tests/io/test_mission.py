@@ -88,13 +88,23 @@ def test_paper_hoops_case_is_section_6b():
 
 # ---------------------------------------------------------------------- forms
 def test_waypoint_row_mappings_with_time_yaw_and_derivatives():
-    m = mission_from_dict({"waypoints": [
-        {"position": [0, 0, 0], "yaw": 0.0, "time": 0.0},
-        {"position": [1, 0, 1], "yaw": 0.5, "time": 1.0, "velocity": [1, 0, 0, 0]},
-        {"position": [2, 1, 1], "yaw": 1.0, "time": 3.0,
-         "derivatives": {"acceleration": [0, 0, 0, 0]}},
-        {"position": [2, 2, 2], "yaw": 1.0, "time": 4.0},
-    ], "order": "jerk", "end": {"velocity": "free", 2: [0, 0, 0.5, 0]}})
+    m = mission_from_dict(
+        {
+            "waypoints": [
+                {"position": [0, 0, 0], "yaw": 0.0, "time": 0.0},
+                {"position": [1, 0, 1], "yaw": 0.5, "time": 1.0, "velocity": [1, 0, 0, 0]},
+                {
+                    "position": [2, 1, 1],
+                    "yaw": 1.0,
+                    "time": 3.0,
+                    "derivatives": {"acceleration": [0, 0, 0, 0]},
+                },
+                {"position": [2, 2, 2], "yaw": 1.0, "time": 4.0},
+            ],
+            "order": "jerk",
+            "end": {"velocity": "free", 2: [0, 0, 0.5, 0]},
+        }
+    )
     assert m.timing.times == (0.0, 1.0, 3.0, 4.0) and m.order == 3 and m.dimension == 4
     assert dict(m.derivatives) == {1: {1: (1.0, 0.0, 0.0, 0.0)}, 2: {2: (0.0,) * 4}}
     assert dict(m.end) == {1: "free", 2: (0.0, 0.0, 0.5, 0.0)}
@@ -110,8 +120,11 @@ def load_mission_text(text: str) -> Mission:
 
 
 def test_node_derivatives_by_number_and_json_string_keys():
-    m = mission_from_dict(json.loads(json.dumps(base(
-        derivatives={1: {"1": [0.5, 0, 0]}}, start={"velocity": [0, 0, 1]}))))
+    m = mission_from_dict(
+        json.loads(
+            json.dumps(base(derivatives={1: {"1": [0.5, 0, 0]}}, start={"velocity": [0, 0, 1]}))
+        )
+    )
     assert dict(m.derivatives) == {1: {1: (0.5, 0.0, 0.0)}}
     assert dict(m.start) == {1: (0.0, 0.0, 1.0)}
     args = m.plan_arguments()
@@ -121,16 +134,21 @@ def test_node_derivatives_by_number_and_json_string_keys():
 
 
 def test_timing_modes():
-    h = mission_from_dict({"waypoints": [[0, 0, 0], [1, 1, 1]],
-                           "timing": {"mode": "heuristic", "speed": 2.0}})
+    h = mission_from_dict(
+        {"waypoints": [[0, 0, 0], [1, 1, 1]], "timing": {"mode": "heuristic", "speed": 2.0}}
+    )
     assert h.timing == TimingSpec("heuristic", speed=2.0, t0=0.0)
-    o = mission_from_dict({"waypoints": [[0, 0, 0], [1, 1, 1], [2, 0, 0]],
-                           "timing": {"mode": "optimize", "min_duration": [0.5, 1.0],
-                                      "max_duration": 4.0}})
+    o = mission_from_dict(
+        {
+            "waypoints": [[0, 0, 0], [1, 1, 1], [2, 0, 0]],
+            "timing": {"mode": "optimize", "min_duration": [0.5, 1.0], "max_duration": 4.0},
+        }
+    )
     assert o.timing.min_duration == (0.5, 1.0) and o.timing.max_duration == (4.0, 4.0)
     assert o.timing.tf is None and o.timing.k_tau == 1.0
-    f = mission_from_dict({"waypoints": [[0, 0, 0], [1, 1, 1]],
-                           "timing": {"mode": "fixed", "times": [2, 5]}})
+    f = mission_from_dict(
+        {"waypoints": [[0, 0, 0], [1, 1, 1]], "timing": {"mode": "fixed", "times": [2, 5]}}
+    )
     assert f.timing.times == (2.0, 5.0) and f.timing.t0 == 2.0
 
 
@@ -140,69 +158,105 @@ def test_the_error_of_the_issue():
     fails(data, r"^mission\.yaml: waypoints\[3\]: expected 3 or 4 numbers, got 2$")
 
 
-@pytest.mark.parametrize("data, match", [
-    ({"times": [0, 1]}, r"mission\.yaml: waypoints: missing"),
-    (base(speed=3), r"mission\.yaml: speed: unknown key; expected one of version, name"),
-    (base(times=[0, 1]), r"times: expected 3 times \(one per waypoint\), got 2"),
-    (base(times=[0, 2, 1]), r"times\[2\]: times must be strictly increasing; 1\.0 <= 2\.0"),
-    (base(times=[0, 1, "x"]), r"times\[2\]: expected a number, got 'x'"),
-    ({"waypoints": [[0, 0, 0], [1, 1, 1, 0.5]], "times": [0, 1]},
-     r"waypoints\[1\]: expected 3 numbers like waypoints\[0\]"),
-    ({"waypoints": [[0, 0, 0]], "times": [0]}, r"waypoints: expected at least 2 waypoints"),
-    ({"waypoints": [[0, 0, 0], [1, 1, 1]]}, r"timing: no node times"),
-    (base(order="crackle"), r"order: expected jerk, snap or an integer 1\.\.8, got 'crackle'"),
-    (base(order=9), r"order: expected an integer in \[1, 8\], got 9"),
-    (base(start="still"), r"start: expected one of rest, free, got 'still'"),
-    (base(end={"velocity": [1, 0]}), r"end\.velocity: expected 3 numbers \(one per axis\), got 2"),
-    (base(end={"crackle": [1, 0, 0]}), r"end\.crackle: expected velocity, acceleration"),
-    (base(end={4: [1, 0, 0]}), r"end\.4: derivative 4 is out of range 1\.\.3 for order 4"),
-    (base(end={"snap": [1, 0, 0]}), r"end\.snap: derivative 4 is out of range 1\.\.3"),
-    (base(derivatives={2: {"velocity": [0, 0, 0]}}),
-     r"derivatives\.2: expected an integer in \[1, 1\], got 2"),
-    ({"waypoints": [{"position": [0, 0, 0], "velocity": [1, 0, 0]}, [1, 1, 1]],
-      "times": [0, 1]}, r"waypoints\[0\]: give the derivatives of the first waypoint in `start`"),
-    (base(timing={"mode": "optimize"}), r"times: node times are not used by timing mode"),
-    (base(timing={"mode": "fixed", "times": [0, 1, 2]}),
-     r"timing\.times: node times given twice \(also in times\)"),
-    (base(hoops=[{"center": [1, 1, 0], "radius": 0.5, "normal": [0, 0, 0]}]),
-     r"hoops\[0\]\.normal: must be non-zero"),
-    (base(hoops=[{"center": [1, 1, 0], "radius": -1}]),
-     r"hoops\[0\]\.radius: expected a positive number, got -1"),
-    (base(hoops=[{"centre": [1, 1, 0], "radius": 1}]), r"hoops\[0\]\.centre: unknown key"),
-    (base(controller={"type": "lqr"}), r"controller\.type: expected one of pd, geometric"),
-    (base(controller={"type": "pd", "gains": {"kp": [1, "a"]}}),
-     r"controller\.gains\.kp\[1\]: expected a number, got 'a'"),
-    (base(vehicle={"preset": "paper", "mass": "heavy"}), r"vehicle\.mass: expected a number"),
-    (base(vehicle={"mass-kg": 1.0}), r"vehicle\.mass-kg: expected a name"),
-    (base(simulation={"duration": 0}), r"simulation\.duration: expected a positive number"),
-    (base(simulation={"after_end": "loop"}), r"simulation\.after_end: expected one of hold"),
-    (base(simulation={"rate": 100}), r"simulation\.rate: unknown key"),
-    (base(version=2), r"version: this quadtraj reads mission version 1"),
-])
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        ({"times": [0, 1]}, r"mission\.yaml: waypoints: missing"),
+        (base(speed=3), r"mission\.yaml: speed: unknown key; expected one of version, name"),
+        (base(times=[0, 1]), r"times: expected 3 times \(one per waypoint\), got 2"),
+        (base(times=[0, 2, 1]), r"times\[2\]: times must be strictly increasing; 1\.0 <= 2\.0"),
+        (base(times=[0, 1, "x"]), r"times\[2\]: expected a number, got 'x'"),
+        (
+            {"waypoints": [[0, 0, 0], [1, 1, 1, 0.5]], "times": [0, 1]},
+            r"waypoints\[1\]: expected 3 numbers like waypoints\[0\]",
+        ),
+        ({"waypoints": [[0, 0, 0]], "times": [0]}, r"waypoints: expected at least 2 waypoints"),
+        ({"waypoints": [[0, 0, 0], [1, 1, 1]]}, r"timing: no node times"),
+        (base(order="crackle"), r"order: expected jerk, snap or an integer 1\.\.8, got 'crackle'"),
+        (base(order=9), r"order: expected an integer in \[1, 8\], got 9"),
+        (base(start="still"), r"start: expected one of rest, free, got 'still'"),
+        (
+            base(end={"velocity": [1, 0]}),
+            r"end\.velocity: expected 3 numbers \(one per axis\), got 2",
+        ),
+        (base(end={"crackle": [1, 0, 0]}), r"end\.crackle: expected velocity, acceleration"),
+        (base(end={4: [1, 0, 0]}), r"end\.4: derivative 4 is out of range 1\.\.3 for order 4"),
+        (base(end={"snap": [1, 0, 0]}), r"end\.snap: derivative 4 is out of range 1\.\.3"),
+        (
+            base(derivatives={2: {"velocity": [0, 0, 0]}}),
+            r"derivatives\.2: expected an integer in \[1, 1\], got 2",
+        ),
+        (
+            {
+                "waypoints": [{"position": [0, 0, 0], "velocity": [1, 0, 0]}, [1, 1, 1]],
+                "times": [0, 1],
+            },
+            r"waypoints\[0\]: give the derivatives of the first waypoint in `start`",
+        ),
+        (base(timing={"mode": "optimize"}), r"times: node times are not used by timing mode"),
+        (
+            base(timing={"mode": "fixed", "times": [0, 1, 2]}),
+            r"timing\.times: node times given twice \(also in times\)",
+        ),
+        (
+            base(hoops=[{"center": [1, 1, 0], "radius": 0.5, "normal": [0, 0, 0]}]),
+            r"hoops\[0\]\.normal: must be non-zero",
+        ),
+        (
+            base(hoops=[{"center": [1, 1, 0], "radius": -1}]),
+            r"hoops\[0\]\.radius: expected a positive number, got -1",
+        ),
+        (base(hoops=[{"centre": [1, 1, 0], "radius": 1}]), r"hoops\[0\]\.centre: unknown key"),
+        (base(controller={"type": "lqr"}), r"controller\.type: expected one of pd, geometric"),
+        (
+            base(controller={"type": "pd", "gains": {"kp": [1, "a"]}}),
+            r"controller\.gains\.kp\[1\]: expected a number, got 'a'",
+        ),
+        (base(vehicle={"preset": "paper", "mass": "heavy"}), r"vehicle\.mass: expected a number"),
+        (base(vehicle={"mass-kg": 1.0}), r"vehicle\.mass-kg: expected a name"),
+        (base(simulation={"duration": 0}), r"simulation\.duration: expected a positive number"),
+        (base(simulation={"after_end": "loop"}), r"simulation\.after_end: expected one of hold"),
+        (base(simulation={"rate": 100}), r"simulation\.rate: unknown key"),
+        (base(version=2), r"version: this quadtraj reads mission version 1"),
+    ],
+)
 def test_errors_name_the_file_and_key_path(data, match):
     fails(data, match)
 
 
 def test_optimizer_bounds_that_cannot_be_met():
     wp = [[0, 0, 0], [1, 1, 1], [2, 0, 0], [3, 1, 1]]
-    fails({"waypoints": wp, "timing": {"mode": "optimize", "tf": 2, "bounds": [1, 3]}},
-          r"timing\.bounds: the minima add up to 3\.0 s, more than tf - t0 = 2\.0 s")
-    fails({"waypoints": wp, "timing": {"mode": "optimize", "tf": 10, "bounds": [1, 3]}},
-          r"timing\.bounds: the maxima add up to 9\.0 s, less than tf - t0 = 10\.0 s")
-    fails({"waypoints": wp, "timing": {"mode": "optimize", "bounds": [3, 1]}},
-          r"timing\.bounds: segment 0: minimum 3\.0 s exceeds maximum 1\.0 s")
-    fails({"waypoints": wp, "timing": {"mode": "optimize", "bounds": [0, 1]}},
-          r"timing\.bounds: segment durations must be positive")
-    fails({"waypoints": wp, "timing": {"mode": "optimize", "tf": -1}},
-          r"timing\.tf: must exceed t0=0\.0")
-    fails({"waypoints": wp, "timing": {"mode": "heuristic", "speed": 0}},
-          r"timing\.speed: expected a positive number, got 0")
+    fails(
+        {"waypoints": wp, "timing": {"mode": "optimize", "tf": 2, "bounds": [1, 3]}},
+        r"timing\.bounds: the minima add up to 3\.0 s, more than tf - t0 = 2\.0 s",
+    )
+    fails(
+        {"waypoints": wp, "timing": {"mode": "optimize", "tf": 10, "bounds": [1, 3]}},
+        r"timing\.bounds: the maxima add up to 9\.0 s, less than tf - t0 = 10\.0 s",
+    )
+    fails(
+        {"waypoints": wp, "timing": {"mode": "optimize", "bounds": [3, 1]}},
+        r"timing\.bounds: segment 0: minimum 3\.0 s exceeds maximum 1\.0 s",
+    )
+    fails(
+        {"waypoints": wp, "timing": {"mode": "optimize", "bounds": [0, 1]}},
+        r"timing\.bounds: segment durations must be positive",
+    )
+    fails(
+        {"waypoints": wp, "timing": {"mode": "optimize", "tf": -1}},
+        r"timing\.tf: must exceed t0=0\.0",
+    )
+    fails(
+        {"waypoints": wp, "timing": {"mode": "heuristic", "speed": 0}},
+        r"timing\.speed: expected a positive number, got 0",
+    )
 
 
 def test_yaml_exponents_are_numbers_and_arrays_are_accepted(tmp_path):
     path = tmp_path / "m.yaml"
-    path.write_text("waypoints: [[0, 0, 0], [1e-3, 0, 2E+1]]\n"
-                    "timing: {mode: heuristic, speed: 5e-1}\n")
+    path.write_text(
+        "waypoints: [[0, 0, 0], [1e-3, 0, 2E+1]]\ntiming: {mode: heuristic, speed: 5e-1}\n"
+    )
     m = load_mission(path)
     assert m.waypoints[1] == (1e-3, 0.0, 20.0) and m.timing.speed == 0.5
     path.write_text("waypoints: [[0, 0, 0], [1, 0, 2]]\ntimes: [0, '1']\n")
@@ -213,8 +267,10 @@ def test_yaml_exponents_are_numbers_and_arrays_are_accepted(tmp_path):
 
 
 def test_time_on_some_waypoints_only():
-    fails({"waypoints": [{"position": [0, 0, 0], "time": 0}, {"position": [1, 0, 0]}]},
-          r"waypoints\[1\]: `time` must be given for every waypoint or none")
+    fails(
+        {"waypoints": [{"position": [0, 0, 0], "time": 0}, {"position": [1, 0, 0]}]},
+        r"waypoints\[1\]: `time` must be given for every waypoint or none",
+    )
 
 
 def test_bad_files(tmp_path):
@@ -263,8 +319,12 @@ def test_dump_is_canonical_and_complete():
     m = load_mission(MISSIONS / "paper_hoops.yaml")
     d = mission_to_dict(m)
     assert d["timing"]["min_duration"] == [1.0, 1.0, 1.0]
-    assert d["hoops"][1] == {"name": "hoop2", "center": [3.0, 3.0, 0.5], "radius": 0.5,
-                             "normal": [0.843, 0.39, -0.371]}
+    assert d["hoops"][1] == {
+        "name": "hoop2",
+        "center": [3.0, 3.0, 0.5],
+        "radius": 0.5,
+        "normal": [0.843, 0.39, -0.371],
+    }
     assert mission_from_dict(json.loads(dump_mission(m, fmt="json"))) == m
     with pytest.raises(InvalidInputError, match="`fmt` must be 'yaml' or 'json'"):
         dump_mission(m, fmt="toml")

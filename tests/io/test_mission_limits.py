@@ -14,8 +14,10 @@ from quadtraj.io.mission_file import dump_mission, mission_from_dict
 from quadtraj.io.mission_spec import MissionError
 from quadtraj.missions import mission_limits, plan_mission
 
-BASE = {"waypoints": [[0, 0, 0, 0], [1, 1, 0.5, 1], [2, 0, 1, 0], [3, 1, 0.5, 1]],
-        "times": [0, 1, 2, 3]}  # fmt: skip
+BASE = {
+    "waypoints": [[0, 0, 0, 0], [1, 1, 0.5, 1], [2, 0, 1, 0], [3, 1, 0.5, 1]],
+    "times": [0, 1, 2, 3],
+}
 
 
 def _mission(limits):
@@ -34,13 +36,16 @@ def test_preset_names_bounds_and_round_trip():
     assert mission_limits(mission_from_dict(BASE)) is None
 
 
-@pytest.mark.parametrize("limits, match", [
-    ({"max_sped": 1}, r"m.yaml: limits.max_sped: unknown key"),
-    ({"max_speed": "fast"}, r"m.yaml: limits.max_speed: expected a number"),
-    ({"preset": "drone"}, r"m.yaml: limits.preset: expected one of paper, crazyflie"),
-    ({"max_tilt": 7}, r"m.yaml: limits: `max_tilt` must lie in \(0, pi\]"),
-    ({"velocity_box": [1, 1]}, r"m.yaml: limits: `velocity_box` must have shape \(3,\)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "limits, match",
+    [
+        ({"max_sped": 1}, r"m.yaml: limits.max_sped: unknown key"),
+        ({"max_speed": "fast"}, r"m.yaml: limits.max_speed: expected a number"),
+        ({"preset": "drone"}, r"m.yaml: limits.preset: expected one of paper, crazyflie"),
+        ({"max_tilt": 7}, r"m.yaml: limits: `max_tilt` must lie in \(0, pi\]"),
+        ({"velocity_box": [1, 1]}, r"m.yaml: limits: `velocity_box` must have shape \(3,\)"),
+    ],
+)
 def test_bad_limits_name_the_key(limits, match):
     with pytest.raises(MissionError, match=match):
         mission_limits(_mission(limits))
@@ -53,12 +58,15 @@ def test_plan_summary_reports_the_limits(capsys, tmp_path):
     assert main(["plan", str(path), "-o", str(out), "--json", "--quiet"]) == 1  # violated
     summary = json.loads(capsys.readouterr().out)["limits"]
     traj = read_trajectory(out)
-    expected = check_limits(traj, mission_limits(mission_from_dict(yaml.safe_load(path.read_text()))))
+    expected = check_limits(
+        traj, mission_limits(mission_from_dict(yaml.safe_load(path.read_text())))
+    )
     assert summary["ok"] is False and summary["ok"] == expected.ok
     for name, c in expected.checks.items():
         assert summary["checks"][name]["peak"] == pytest.approx(c.peak, rel=1e-12)
-        np.testing.assert_allclose(np.reshape(summary["checks"][name]["violations_s"], (-1, 2)),
-                                   c.violations, rtol=1e-12)
+        np.testing.assert_allclose(
+            np.reshape(summary["checks"][name]["violations_s"], (-1, 2)), c.violations, rtol=1e-12
+        )
     assert main(["plan", str(path), "-o", str(out)]) == 1
     text = capsys.readouterr().out
     assert "VIOLATED: speed" in text and "limit 2 m/s" in text and "violated on [" in text

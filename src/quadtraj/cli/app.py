@@ -36,14 +36,28 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     common.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
     epilog = "exit codes:\n" + "\n".join(f"  {k}  {v}" for k, v in EXIT_CODES.items())
-    p = CliParser(prog="quadtraj", description="Quadrotor trajectories: plan, compare, fly, export.",
-                  epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
-    kw: dict[str, Any] = {"parents": [common], "epilog": epilog,
-          "formatter_class": argparse.RawDescriptionHelpFormatter}
+    p = CliParser(
+        prog="quadtraj",
+        description="Quadrotor trajectories: plan, compare, fly, export.",
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    kw: dict[str, Any] = {
+        "parents": [common],
+        "epilog": epilog,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
     p.add_argument("--version", action="version", version=f"quadtraj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=CliParser)
-    for add in (_add_plan, _add_check, _add_compare, _add_simulate, _add_export, _add_reproduce,
-                _add_edit):
+    for add in (
+        _add_plan,
+        _add_check,
+        _add_compare,
+        _add_simulate,
+        _add_export,
+        _add_reproduce,
+        _add_edit,
+    ):
         add(sub, kw)
     return p
 
@@ -53,31 +67,44 @@ def _add_plan(sub, kw: dict[str, Any]) -> None:
     s.add_argument("mission", help="mission file (.yaml, .yml, .json) or waypoint .csv")
     s.add_argument("-o", "--output", required=True, help="trajectory file (.json, or .yaml/.yml)")
     _yaw_policy_flag(s)
-    _limits_flag(s, "checked and reported (default: the mission's limits block, if any; "
-                    "with --scale-to-limits or --min-time, else its vehicle's rotor limits)")
+    _limits_flag(
+        s,
+        "checked and reported (default: the mission's limits block, if any; "
+        "with --scale-to-limits or --min-time, else its vehicle's rotor limits)",
+    )
     timing = s.add_mutually_exclusive_group()
-    timing.add_argument("--scale-to-limits", action="store_true",
-                        help="stretch the planned trajectory uniformly to the smallest factor "
-                             "that meets the limits")  # fmt: skip
-    timing.add_argument("--min-time", action="store_true",
-                        help="re-time the segments for the minimum total time within the limits "
-                             "(the mission's per-segment bounds kept, its total duration not)")
+    timing.add_argument(
+        "--scale-to-limits",
+        action="store_true",
+        help="stretch the planned trajectory uniformly to the smallest factor "
+        "that meets the limits",
+    )
+    timing.add_argument(
+        "--min-time",
+        action="store_true",
+        help="re-time the segments for the minimum total time within the limits "
+        "(the mission's per-segment bounds kept, its total duration not)",
+    )
     s.set_defaults(run=cmd_plan)
 
 
 def _add_check(sub, kw: dict[str, Any]) -> None:
     s = sub.add_parser("check", **kw, help="check a mission or trajectory against limits, exactly")
     s.add_argument("input", help="mission file, or a trajectory file (any readable format)")
-    _limits_flag(s, "checked (default for a mission: its limits block, else its vehicle's "
-                    "rotor limits; required for a trajectory file)")
+    _limits_flag(
+        s,
+        "checked (default for a mission: its limits block, else its vehicle's "
+        "rotor limits; required for a trajectory file)",
+    )
     _yaw_policy_flag(s)
     s.set_defaults(run=cmd_check)
 
 
 def _add_compare(sub, kw: dict[str, Any]) -> None:
     s = sub.add_parser("compare", **kw, help="minimum jerk against minimum snap")
-    s.add_argument("mission", help="mission file, or a trajectory file (compared through its "
-                                   "breaks)")
+    s.add_argument(
+        "mission", help="mission file, or a trajectory file (compared through its breaks)"
+    )
     s.add_argument("--figure", help="write a figure of every axis (PNG, PDF, SVG)")
     _yaw_policy_flag(s)
     s.set_defaults(run=cmd_compare)
@@ -86,25 +113,47 @@ def _add_compare(sub, kw: dict[str, Any]) -> None:
 def _add_simulate(sub, kw: dict[str, Any]) -> None:
     s = sub.add_parser("simulate", **kw, help="fly a mission or a trajectory file in closed loop")
     s.add_argument("mission", help="mission file, or a trajectory file (planned or exported)")
-    s.add_argument("--vehicle", choices=tuple(VEHICLE_PRESETS),
-                   help="vehicle preset (default: the mission's, else paper)")
-    s.add_argument("--log", help="write the flight's states, commands and errors (.csv or .npz, "
-                                 "units in the header)")
-    s.add_argument("--controller", choices=("pd", "geometric"),
-                   help="default: the mission's controller, else pd")  # fmt: skip
-    s.add_argument("--out", help="folder for the figures (3-D path with hoops, position, "
-                                 "velocity, error, attitude)")
+    s.add_argument(
+        "--vehicle",
+        choices=tuple(VEHICLE_PRESETS),
+        help="vehicle preset (default: the mission's, else paper)",
+    )
+    s.add_argument(
+        "--log",
+        help="write the flight's states, commands and errors (.csv or .npz, units in the header)",
+    )
+    s.add_argument(
+        "--controller",
+        choices=("pd", "geometric"),
+        help="default: the mission's controller, else pd",
+    )
+    s.add_argument(
+        "--out",
+        help="folder for the figures (3-D path with hoops, position, velocity, error, attitude)",
+    )
     s.add_argument("--gif", action="store_true", help="also write an animated flight.gif")
-    s.add_argument("--monte-carlo", type=int, metavar="N",
-                   help="fly N perturbed flights (1 .. 10^6) and print the error quantiles; "
-                        "with --out, write monte_carlo.csv (one row per flight) and "
-                        "monte_carlo.png; exit code 1 if any flight diverged or crashed")
-    s.add_argument("--seed", type=int, help="--monte-carlo: the seed (default: the mission's "
-                                            "simulation.seed, else drawn, and printed)")
-    s.add_argument("--perturb", action="append", metavar="KEY=VALUE",
-                   help="--monte-carlo: a standard deviation, repeatable: position_std [m], "
-                        "velocity_std [m/s], attitude_std [rad], mass_scale_std, "
-                        "inertia_scale_std, rotor_gain_std (log-normal factors)")  # fmt: skip
+    s.add_argument(
+        "--monte-carlo",
+        type=int,
+        metavar="N",
+        help="fly N perturbed flights (1 .. 10^6) and print the error quantiles; "
+        "with --out, write monte_carlo.csv (one row per flight) and "
+        "monte_carlo.png; exit code 1 if any flight diverged or crashed",
+    )
+    s.add_argument(
+        "--seed",
+        type=int,
+        help="--monte-carlo: the seed (default: the mission's "
+        "simulation.seed, else drawn, and printed)",
+    )
+    s.add_argument(
+        "--perturb",
+        action="append",
+        metavar="KEY=VALUE",
+        help="--monte-carlo: a standard deviation, repeatable: position_std [m], "
+        "velocity_std [m/s], attitude_std [rad], mass_scale_std, "
+        "inertia_scale_std, rotor_gain_std (log-normal factors)",
+    )
     _yaw_policy_flag(s)
     s.set_defaults(run=cmd_simulate)
 
@@ -112,24 +161,41 @@ def _add_simulate(sub, kw: dict[str, Any]) -> None:
 def _add_export(sub, kw: dict[str, Any]) -> None:
     s = sub.add_parser("export", **kw, help="write a trajectory in a flight format")
     s.add_argument("traj", help="trajectory file or mission")
-    s.add_argument("--format", choices=tuple(FORMATS),
-                   help="default: the only format whose suffix the output has "
-                        "(.bin poly4d, .yaml mav-yaml); a mismatched suffix is refused")
+    s.add_argument(
+        "--format",
+        choices=tuple(FORMATS),
+        help="default: the only format whose suffix the output has "
+        "(.bin poly4d, .yaml mav-yaml); a mismatched suffix is refused",
+    )
     s.add_argument("-o", "--output", required=True)
-    s.add_argument("--rate", type=float, help="setpoints-csv (default 100), rosbag2 (default "
-                                              "50): samples per second")
+    s.add_argument(
+        "--rate",
+        type=float,
+        help="setpoints-csv (default 100), rosbag2 (default 50): samples per second",
+    )
     s.add_argument("--frame", choices=("ENU", "NED"), help="setpoints-csv: output frame")
     s.add_argument("--yaw", type=float, help="yaw (rad) written for a trajectory without one")
-    s.add_argument("--capacity", choices=("raise", "warn", "ignore"),
-                   help="poly4d, crazyflie-compressed: beyond what a stock Crazyflie "
-                        "holds (4096 bytes)")  # fmt: skip
-    s.add_argument("--split", action="store_true",
-                   help="poly4d (31 pieces per upload), crazyflie-compressed (69): write "
-                        "uploads OUT_1.bin, OUT_2.bin, ...")  # fmt: skip
-    _limits_flag(s, "the trajectory must meet (default: a mission's limits block or vehicle; "
-                    "the Crazyflie preset for the Crazyflie formats; else none)")
-    s.add_argument("--allow-violations", action="store_true",
-                   help="write a trajectory that violates the limits (refused otherwise)")
+    s.add_argument(
+        "--capacity",
+        choices=("raise", "warn", "ignore"),
+        help="poly4d, crazyflie-compressed: beyond what a stock Crazyflie holds (4096 bytes)",
+    )
+    s.add_argument(
+        "--split",
+        action="store_true",
+        help="poly4d (31 pieces per upload), crazyflie-compressed (69): write "
+        "uploads OUT_1.bin, OUT_2.bin, ...",
+    )
+    _limits_flag(
+        s,
+        "the trajectory must meet (default: a mission's limits block or vehicle; "
+        "the Crazyflie preset for the Crazyflie formats; else none)",
+    )
+    s.add_argument(
+        "--allow-violations",
+        action="store_true",
+        help="write a trajectory that violates the limits (refused otherwise)",
+    )
     s.set_defaults(run=cmd_export)
 
 
@@ -143,8 +209,11 @@ def _add_edit(sub, kw: dict[str, Any]) -> None:
     s = sub.add_parser("edit", help="edit a mission in the browser (needs quadtraj[editor])")
     s.add_argument("mission", nargs="?", help="mission file (created on save if new)")
     s.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: any free)")
-    s.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (default 127.0.0.1, this machine only)")
+    s.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1, this machine only)",
+    )
     s.add_argument("--no-open", action="store_true", help="do not open a browser")
     s.add_argument("-o", "--output", help="save to this file instead of MISSION")
     s.add_argument("--autosave", action="store_true", help="save after every accepted edit")
@@ -152,16 +221,21 @@ def _add_edit(sub, kw: dict[str, Any]) -> None:
 
 
 def _limits_flag(parser, what: str) -> None:
-    parser.add_argument("--limits", metavar="PRESET|FILE",
-                        help="limits preset (paper, crazyflie) or a YAML/JSON file with a "
-                             f"mission-style limits block: the limits {what}")  # fmt: skip
+    parser.add_argument(
+        "--limits",
+        metavar="PRESET|FILE",
+        help="limits preset (paper, crazyflie) or a YAML/JSON file with a "
+        f"mission-style limits block: the limits {what}",
+    )
 
 
 def _yaw_policy_flag(parser) -> None:
     parser.add_argument(
-        "--yaw-policy", choices=("shortest", "as-given"),
+        "--yaw-policy",
+        choices=("shortest", "as-given"),
         help="waypoint yaws: the shortest turn between waypoints, or as written (warns on a "
-             "step over pi); default: the mission's yaw_policy, else shortest")  # fmt: skip
+        "step over pi); default: the mission's yaw_policy, else shortest",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

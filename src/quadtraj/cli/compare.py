@@ -19,23 +19,36 @@ def cmd_compare(args, out: Output) -> int:
     loaded = load_any_trajectory(Path(args.mission), args)
     if loaded.mission is not None:
         mission, planned = loaded.mission, loaded.planned
-        times, name = planned.times, mission.name  # type: ignore[union-attr]  # a mission is planned
+        assert planned is not None  # a loaded mission is always planned
+        times, name = planned.times, mission.name
         result = compare_orders(
-            planned.waypoints, times, start=thaw(mission.start), end=thaw(mission.end),  # type: ignore[union-attr]
+            planned.waypoints,
+            times,
+            start=thaw(mission.start),
+            end=thaw(mission.end),
             derivatives=thaw(mission.derivatives) or None,
             axis_names=("x", "y", "z", "yaw")[: mission.dimension],
-        )  # fmt: skip
+        )
         note = []
     else:  # a trajectory file: its breaks as nodes, its ends' velocity and acceleration
         traj = loaded.trajectory
         if traj.dimension not in (3, 4):
-            raise InvalidInputError(f"compare needs 3 or 4 axes; {args.mission} has {traj.dimension}")
+            raise InvalidInputError(
+                f"compare needs 3 or 4 axes; {args.mission} has {traj.dimension}"
+            )
         times, name = traj.breaks, Path(args.mission).stem
         ends = [{k: traj(t, k).tolist() for k in (1, 2)} for t in (times[0], times[-1])]
-        result = compare_orders(traj(times), times, start=ends[0], end=ends[1],
-                                axis_names=("x", "y", "z", "yaw")[: traj.dimension])  # fmt: skip
-        note = [f"{args.mission} ({loaded.kind}): compared through its {times.size} breaks, "
-                "with its velocity and acceleration at both ends"]
+        result = compare_orders(
+            traj(times),
+            times,
+            start=ends[0],
+            end=ends[1],
+            axis_names=("x", "y", "z", "yaw")[: traj.dimension],
+        )
+        note = [
+            f"{args.mission} ({loaded.kind}): compared through its {times.size} breaks, "
+            "with its velocity and acceleration at both ends"
+        ]
     summary = result.summary()
     summary["input_kind"] = loaded.kind
     lines = [*note, f"node times {vec(times, 5)} s"]
@@ -46,13 +59,17 @@ def cmd_compare(args, out: Output) -> int:
             f"minimum {order}: cost {s['cost']:.6g}; peaks |v| {pk['speed']['value']:.4g}, "
             f"|a| {pk['acceleration']['value']:.4g}, |j| {pk['jerk']['value']:.4g}, "
             f"|s| {pk['snap']['value']:.4g}",
-            *(f"  overshoot {axis:<4} per piece {vec(v)}"
-              for axis, v in s["overshoot_per_piece"].items()),
-        ]  # fmt: skip
+            *(
+                f"  overshoot {axis:<4} per piece {vec(v)}"
+                for axis, v in s["overshoot_per_piece"].items()
+            ),
+        ]
     more = [a for a, v in summary["snap_overshoots_more"].items() if v]
     tol = vec(summary["overshoot_tolerance"].values(), 2)
-    lines.append(f"minimum snap overshoots more on: {', '.join(more) or 'no axis'} "
-                 f"(overshoots up to {tol} per axis, 1e-9 of the node spacing, count as 0)")
+    lines.append(
+        f"minimum snap overshoots more on: {', '.join(more) or 'no axis'} "
+        f"(overshoots up to {tol} per axis, 1e-9 of the node spacing, count as 0)"
+    )
     if args.figure is not None:
         save_comparison_figure(result, args.figure, name)
         summary["figure"] = str(args.figure)

@@ -11,19 +11,30 @@ def cmd_edit(args, out: Output) -> int:
     from ..editor import edit
 
     if args.host not in ("127.0.0.1", "localhost", "::1"):
-        out.progress(f"quadtraj edit: warning: listening on {args.host}, not only this "
-                     "machine: anyone who can reach it can edit and save the mission")
+        out.progress(
+            f"quadtraj edit: warning: listening on {args.host}, not only this "
+            "machine: anyone who can reach it can edit and save the mission"
+        )
     try:
-        editor = edit(args.mission, output=args.output, host=args.host, port=args.port,
-                      open_browser=False, block=False, autosave=args.autosave)  # fmt: skip
+        editor = edit(
+            args.mission,
+            output=args.output,
+            host=args.host,
+            port=args.port,
+            open_browser=False,
+            block=False,
+            autosave=args.autosave,
+        )
     except ImportError as exc:  # the editor extra is not installed: say how to install it
         print(f"quadtraj edit: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     try:
         if args.port not in (0, editor.port):
             out.progress(f"quadtraj edit: port {args.port} is busy; using {editor.port}")
-        out.progress(f"quadtraj edit: serving {editor.save_path or 'a new mission'} at "
-                     f"{editor.url} (Ctrl-C stops)")  # fmt: skip
+        out.progress(
+            f"quadtraj edit: serving {editor.save_path or 'a new mission'} at "
+            f"{editor.url} (Ctrl-C stops)"
+        )
         if not args.no_open:
             import webbrowser
 
@@ -32,8 +43,9 @@ def cmd_edit(args, out: Output) -> int:
     finally:
         editor.stop()
     if editor.state.dirty:
-        out.progress("quadtraj edit: stopped with unsaved changes (the file on disk is the "
-                     "last one saved)")
+        out.progress(
+            "quadtraj edit: stopped with unsaved changes (the file on disk is the last one saved)"
+        )
     return 0
 
 

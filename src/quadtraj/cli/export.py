@@ -28,8 +28,12 @@ def cmd_export(args, out: Output) -> int:
     loaded = load_any_trajectory(Path(args.traj))
     traj, kind = loaded.trajectory, loaded.kind
     guard = guard_export(loaded, flag, fmt.name, args.allow_violations)
-    given = {"rate_hz": args.rate, "frame": args.frame, "yaw_if_missing": args.yaw,
-             "capacity": args.capacity}  # fmt: skip
+    given = {
+        "rate_hz": args.rate,
+        "frame": args.frame,
+        "yaw_if_missing": args.yaw,
+        "capacity": args.capacity,
+    }
     options = {k: v for k, v in given.items() if v is not None}
     if fmt.name == "setpoints-csv":
         options.setdefault("rate_hz", 100.0)
@@ -38,19 +42,38 @@ def cmd_export(args, out: Output) -> int:
         from ..io.crazyflie import split_uploads
 
         parts = split_uploads(traj, UPLOAD_FORMATS[fmt.name])
-        files = [check_output_path(output.with_name(f"{output.stem}_{k}{output.suffix}"),
-                                   "-o/--output", inputs=[args.traj])
-                 for k in range(1, len(parts) + 1)]  # fmt: skip
+        files = [
+            check_output_path(
+                output.with_name(f"{output.stem}_{k}{output.suffix}"),
+                "-o/--output",
+                inputs=[args.traj],
+            )
+            for k in range(1, len(parts) + 1)
+        ]
     else:
         parts, files = [traj], [output]
     for part, path in zip(parts, files, strict=True):
         export_trajectory(part, path, fmt.name, **options)
     size = sum(output_size(f) for f in files)
-    summary = {"input": str(args.traj), "input_kind": kind, "format": fmt.name,
-               "output": str(args.output), "pieces": traj.num_segments,
-               "duration_s": traj.duration, "bytes": size, "options": options,
-               "files": [str(f) for f in files], "limits": guard}  # fmt: skip
+    summary = {
+        "input": str(args.traj),
+        "input_kind": kind,
+        "format": fmt.name,
+        "output": str(args.output),
+        "pieces": traj.num_segments,
+        "duration_s": traj.duration,
+        "bytes": size,
+        "options": options,
+        "files": [str(f) for f in files],
+        "limits": guard,
+    }
     where = ", ".join(str(f) for f in files)
-    out.emit(summary, [f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
-                       f" -> {where} ({fmt.name}, {size} bytes)", guard_line(guard)])  # fmt: skip
+    out.emit(
+        summary,
+        [
+            f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
+            f" -> {where} ({fmt.name}, {size} bytes)",
+            guard_line(guard),
+        ],
+    )
     return 0

@@ -79,8 +79,13 @@ def export_format(fmt_name: str | None, output: str):
         if len(matches) != 1:
             raise InvalidInputError(
                 f"--format: not given, and the suffix {suffix or '(none)'!r} of -o "
-                f"{output!r} " + (f"fits {' and '.join(matches)}; choose one" if matches else
-                                  f"fits no format ({', '.join(FORMATS)})"))  # fmt: skip
+                f"{output!r} "
+                + (
+                    f"fits {' and '.join(matches)}; choose one"
+                    if matches
+                    else f"fits no format ({', '.join(FORMATS)})"
+                )
+            )
         return FORMATS[matches[0]]
     fmt = FORMATS[fmt_name]
     if suffix != fmt.suffix:

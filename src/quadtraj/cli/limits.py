@@ -110,18 +110,34 @@ def limits_for(loaded: LoadedTrajectory, flag: Limits | None, fmt: str | None = 
 
 
 # ---------------------------------------------------------------------- summaries
-def limits_summary(traj: PiecewisePolynomial, limits: Limits, report: LimitsReport | None = None) -> dict:
+def limits_summary(
+    traj: PiecewisePolynomial, limits: Limits, report: LimitsReport | None = None
+) -> dict:
     """``check_limits`` of ``traj`` as plain data (the ``--json`` form)."""
     report = check_limits(traj, limits) if report is None else report
-    checks = {name: {"peak": c.peak, "time_s": c.peak_time, "limit": c.limit, "unit": c.unit,
-                     "margin": c.margin, "ok": c.ok, "violations_s": c.violations.tolist()}
-              for name, c in report.checks.items()}  # fmt: skip
+    checks = {
+        name: {
+            "peak": c.peak,
+            "time_s": c.peak_time,
+            "limit": c.limit,
+            "unit": c.unit,
+            "margin": c.margin,
+            "ok": c.ok,
+            "violations_s": c.violations.tolist(),
+        }
+        for name, c in report.checks.items()
+    }
     for name, c in report.checks.items():
         if c.lower_limit == c.lower_limit:  # two-sided: the trough and the lower bound too
-            checks[name].update(trough=c.trough, trough_time_s=c.trough_time,
-                                lower_limit=c.lower_limit)  # fmt: skip
-    return {"name": limits.name, "ok": report.ok, "violated": list(report.violated),
-            "checks": checks}  # fmt: skip
+            checks[name].update(
+                trough=c.trough, trough_time_s=c.trough_time, lower_limit=c.lower_limit
+            )
+    return {
+        "name": limits.name,
+        "ok": report.ok,
+        "violated": list(report.violated),
+        "checks": checks,
+    }
 
 
 def _spans(intervals: list, most: int = 3) -> str:
@@ -138,20 +154,28 @@ def limits_lines(s: dict, *, table: bool = False) -> list[str]:
     state = "all met" if s["ok"] else "VIOLATED: " + ", ".join(s["violated"])
     lines = [f"limits        {label}{state}"]
     if table:
-        lines.append(f"  {'limit':<17}{'peak':>11} {'at (s)':>9} {'bound':>11} {'margin':>11}"
-                     f"  {'unit':<6} violated on (s)")  # fmt: skip
+        lines.append(
+            f"  {'limit':<17}{'peak':>11} {'at (s)':>9} {'bound':>11} {'margin':>11}"
+            f"  {'unit':<6} violated on (s)"
+        )
     for name, c in s["checks"].items():
         unit = c["unit"] or "x box"
         if table:
-            lines.append(f"  {name:<17}{c['peak']:>11.5g} {c['time_s']:>9.4f} {c['limit']:>11.5g} "
-                         f"{c['margin']:>11.4g}  {unit:<6} {_spans(c['violations_s'])}")  # fmt: skip
+            lines.append(
+                f"  {name:<17}{c['peak']:>11.5g} {c['time_s']:>9.4f} {c['limit']:>11.5g} "
+                f"{c['margin']:>11.4g}  {unit:<6} {_spans(c['violations_s'])}"
+            )
             if "lower_limit" in c:
-                lines.append(f"  {'  (lowest)':<17}{c['trough']:>11.5g} {c['trough_time_s']:>9.4f} "
-                             f"{c['lower_limit']:>11.5g} {c['trough'] - c['lower_limit']:>11.4g}  "
-                             f"{unit:<6} (lower bound)")  # fmt: skip
+                lines.append(
+                    f"  {'  (lowest)':<17}{c['trough']:>11.5g} {c['trough_time_s']:>9.4f} "
+                    f"{c['lower_limit']:>11.5g} {c['trough'] - c['lower_limit']:>11.4g}  "
+                    f"{unit:<6} (lower bound)"
+                )
             continue
-        text = (f"  {name:<16} peak {c['peak']:.4g} {unit} at {c['time_s']:.3f} s, "
-                f"limit {c['limit']:.4g} {unit}, margin {c['margin']:.3g}")  # fmt: skip
+        text = (
+            f"  {name:<16} peak {c['peak']:.4g} {unit} at {c['time_s']:.3f} s, "
+            f"limit {c['limit']:.4g} {unit}, margin {c['margin']:.3g}"
+        )
         if "lower_limit" in c:
             text += f", low {c['trough']:.4g} (>= {c['lower_limit']:.4g})"
         if c["violations_s"]:
@@ -168,12 +192,20 @@ def cmd_check(args, out) -> int:
     limits, source = limits_for(loaded, flag)
     if limits is None:
         raise InvalidInputError(f"check {args.input}: {source}")
-    summary = {"input": str(args.input), "input_kind": loaded.kind, "limits_from": source,
-               "pieces": loaded.trajectory.num_segments, "duration_s": loaded.trajectory.duration,
-               "limits": limits_summary(loaded.trajectory, limits, check_for(loaded, limits))}  # fmt: skip
+    summary = {
+        "input": str(args.input),
+        "input_kind": loaded.kind,
+        "limits_from": source,
+        "pieces": loaded.trajectory.num_segments,
+        "duration_s": loaded.trajectory.duration,
+        "limits": limits_summary(loaded.trajectory, limits, check_for(loaded, limits)),
+    }
     traj = loaded.trajectory
-    lines = [f"{args.input} ({loaded.kind}, {traj.num_segments} pieces, {traj.duration:.4f} s), "
-             f"limits from {source}", *limits_lines(summary["limits"], table=True)]  # fmt: skip
+    lines = [
+        f"{args.input} ({loaded.kind}, {traj.num_segments} pieces, {traj.duration:.4f} s), "
+        f"limits from {source}",
+        *limits_lines(summary["limits"], table=True),
+    ]
     out.emit(summary, lines)
     return EXIT_OK if summary["limits"]["ok"] else EXIT_CHECK_FAILED
 
@@ -189,15 +221,24 @@ def guard_export(loaded: LoadedTrajectory, flag: Limits | None, fmt: str, allow:
     if limits is None:
         return {"checked": False, "reason": source}
     report = check_for(loaded, limits, fmt)
-    entry = {"checked": True, "limits_from": source, **limits_summary(loaded.trajectory, limits, report)}
+    entry = {
+        "checked": True,
+        "limits_from": source,
+        **limits_summary(loaded.trajectory, limits, report),
+    }
     if report.ok or allow:
         return entry
     c = report[report.violated[0]]
     low = c.lower_limit == c.lower_limit and c.trough - c.lower_limit < c.limit - c.peak
     unit = c.unit or "x box"
-    value, bound, t = ((c.trough, f">= {c.lower_limit:.6g} {unit}", c.trough_time) if low
-                       else (c.peak, f"<= {c.limit:.6g} {unit}", c.peak_time))  # fmt: skip
-    others = f"; also violated: {', '.join(report.violated[1:])}" if len(report.violated) > 1 else ""
+    value, bound, t = (
+        (c.trough, f">= {c.lower_limit:.6g} {unit}", c.trough_time)
+        if low
+        else (c.peak, f"<= {c.limit:.6g} {unit}", c.peak_time)
+    )
+    others = (
+        f"; also violated: {', '.join(report.violated[1:])}" if len(report.violated) > 1 else ""
+    )
     raise LimitsRefused(
         f"refused: {c.name} reaches {value:.6g} {unit} at t={t:.4f} s, bound {bound} "
         f"({limits.name or 'limits'}, from {source}){others}; pass --allow-violations to "
@@ -211,12 +252,16 @@ def guard_line(guard: dict) -> str:
         return f"limits        not checked: {guard['reason']}"
     if guard["ok"]:
         return f"limits        all met ({guard['name'] or 'limits'}, from {guard['limits_from']})"
-    return (f"limits        VIOLATED ({', '.join(guard['violated'])}; {guard['name'] or 'limits'}, "
-            f"from {guard['limits_from']}), written anyway (--allow-violations)")
+    return (
+        f"limits        VIOLATED ({', '.join(guard['violated'])}; {guard['name'] or 'limits'}, "
+        f"from {guard['limits_from']}), written anyway (--allow-violations)"
+    )
 
 
 # ---------------------------------------------------------------------- plan
-def plan_under_limits(mission, planned: PlannedMission, limits: Limits, mode: str) -> PlannedMission:
+def plan_under_limits(
+    mission, planned: PlannedMission, limits: Limits, mode: str
+) -> PlannedMission:
     """``plan --scale-to-limits`` (``mode="scale"``) or ``--min-time`` (``"min-time"``)."""
     if mode == "scale":
         from ..planning.problem import parse_order
@@ -228,18 +273,35 @@ def plan_under_limits(mission, planned: PlannedMission, limits: Limits, mode: st
         # the minimised integral of |r^(r)|^2 dt scales as factor^(1 - 2 r)
         cost = planned.cost * res.factor ** (1 - 2 * parse_order(mission.order))
         return dataclasses.replace(
-            planned, trajectory=res.trajectory, times=times, cost=cost,
-            timing=f"{planned.timing}, stretched x{res.factor:.9g} to the limits ({res.binding})")  # fmt: skip
+            planned,
+            trajectory=res.trajectory,
+            times=times,
+            cost=cost,
+            timing=f"{planned.timing}, stretched x{res.factor:.9g} to the limits ({res.binding})",
+        )
     from ..planning.min_time import allocate_times_under_limits
 
     t = mission.timing
     allocated = allocate_times_under_limits(
-        planned.waypoints, limits, mission.order,
+        planned.waypoints,
+        limits,
+        mission.order,
         min_duration=None if t.min_duration is None else np.array(t.min_duration),
         max_duration=None if t.max_duration is None else np.array(t.max_duration),
-        start=thaw(mission.start), end=thaw(mission.end),
-        derivatives=thaw(mission.derivatives) or None, start_time=float(planned.times[0]))  # fmt: skip
-    status = (f"minimum time under the limits ({allocated.status}; KKT {allocated.kkt_residual:.2g}; "
-              f"active {', '.join(allocated.active) or 'none'})")  # fmt: skip
-    return PlannedMission(allocated.trajectory, allocated.times, allocated.energy, allocated.plan.residual, status,
-                          planned.waypoints)  # fmt: skip
+        start=thaw(mission.start),
+        end=thaw(mission.end),
+        derivatives=thaw(mission.derivatives) or None,
+        start_time=float(planned.times[0]),
+    )
+    status = (
+        f"minimum time under the limits ({allocated.status}; KKT {allocated.kkt_residual:.2g}; "
+        f"active {', '.join(allocated.active) or 'none'})"
+    )
+    return PlannedMission(
+        allocated.trajectory,
+        allocated.times,
+        allocated.energy,
+        allocated.plan.residual,
+        status,
+        planned.waypoints,
+    )

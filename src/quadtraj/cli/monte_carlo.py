@@ -75,8 +75,9 @@ def _chunk_size(n: int) -> int:
     return max(1, min(n, 1000, max(100, math.ceil(n / 100))))
 
 
-def run_study(args, reference, controller, params, options: dict, quiet: bool,
-              mission_seed: int | None = None) -> tuple[dict, list[str]]:
+def run_study(
+    args, reference, controller, params, options: dict, quiet: bool, mission_seed: int | None = None
+) -> tuple[dict, list[str]]:
     """Fly the study; write the files; return the JSON summary and the text lines.
 
     The seed is ``--seed``, else ``mission_seed`` (the mission's ``simulation.seed``),
@@ -99,16 +100,27 @@ def run_study(args, reference, controller, params, options: dict, quiet: bool,
     bar = ProgressBar(n, "flights", enabled=None if not quiet else False)
     bar.update(0)
     try:
-        study = monte_carlo(reference, controller, params, n, perturb=perturb, seed=seed,
-                            chunk_size=_chunk_size(n), paths=min(n, _PATHS) if folder else 0,
-                            progress=bar.update, **options)  # fmt: skip
+        study = monte_carlo(
+            reference,
+            controller,
+            params,
+            n,
+            perturb=perturb,
+            seed=seed,
+            chunk_size=_chunk_size(n),
+            paths=min(n, _PATHS) if folder else 0,
+            progress=bar.update,
+            **options,
+        )
     finally:
         bar.close()
     summary = _summary(study, controller, params, perturb, seed)
     lines = _lines(summary)
     if folder is not None:
-        files = [str(write_monte_carlo_table(study, folder / "monte_carlo.csv")),
-                 _write_figure(study, folder / "monte_carlo.png", controller, params)]  # fmt: skip
+        files = [
+            str(write_monte_carlo_table(study, folder / "monte_carlo.csv")),
+            _write_figure(study, folder / "monte_carlo.png", controller, params),
+        ]
         summary["files"] = files
         lines += [f"wrote {f}" for f in files]
     return summary, lines
@@ -117,27 +129,41 @@ def run_study(args, reference, controller, params, options: dict, quiet: bool,
 def _summary(study, controller, params, perturb: dict, seed: int) -> dict:
     q = study.quantiles(QUANTILES)
     ok = study.status == "completed"
-    counts = {s: int(np.count_nonzero(study.status == s)) for s in ("completed", "diverged", "crashed")}
-    worst = {name: (getattr(study, name)[ok].max(axis=0).tolist() if ok.any() else [math.nan] * 3)
-             for name in ("max_error_m", "rms_error_m")}  # fmt: skip
-    return {"controller": controller.name, "vehicle": params.name, "flights": study.n,
-            "seed": seed, "perturb": perturb, "status_counts": counts,
-            "quantiles": list(QUANTILES),
-            "max_error_m": {"quantiles": q["max_error_m"].tolist(), "max": worst["max_error_m"]},
-            "rms_error_m": {"quantiles": q["rms_error_m"].tolist(), "max": worst["rms_error_m"]}}  # fmt: skip
+    counts = {
+        s: int(np.count_nonzero(study.status == s)) for s in ("completed", "diverged", "crashed")
+    }
+    worst = {
+        name: (getattr(study, name)[ok].max(axis=0).tolist() if ok.any() else [math.nan] * 3)
+        for name in ("max_error_m", "rms_error_m")
+    }
+    return {
+        "controller": controller.name,
+        "vehicle": params.name,
+        "flights": study.n,
+        "seed": seed,
+        "perturb": perturb,
+        "status_counts": counts,
+        "quantiles": list(QUANTILES),
+        "max_error_m": {"quantiles": q["max_error_m"].tolist(), "max": worst["max_error_m"]},
+        "rms_error_m": {"quantiles": q["rms_error_m"].tolist(), "max": worst["rms_error_m"]},
+    }
 
 
 def _lines(s: dict) -> list[str]:
     c = s["status_counts"]
     given = ", ".join(f"{k}={v:g}" for k, v in s["perturb"].items()) or "none"
-    lines = [f"{s['controller']} on {s['vehicle']}: {s['flights']} flights (seed {s['seed']}): "
-             f"{c['completed']} completed, {c['diverged']} diverged, {c['crashed']} crashed",
-             f"perturb {given}",
-             "errors over the completed flights [m]:",
-             f"{'':>8}" + "".join(f"{h:>10}" for h in ("max ex", "max ey", "max ez",
-                                                        "rms ex", "rms ey", "rms ez"))]  # fmt: skip
-    rows = [(f"q{100 * q:g}", s["max_error_m"]["quantiles"][i] + s["rms_error_m"]["quantiles"][i])
-            for i, q in enumerate(s["quantiles"])]  # fmt: skip
+    lines = [
+        f"{s['controller']} on {s['vehicle']}: {s['flights']} flights (seed {s['seed']}): "
+        f"{c['completed']} completed, {c['diverged']} diverged, {c['crashed']} crashed",
+        f"perturb {given}",
+        "errors over the completed flights [m]:",
+        f"{'':>8}"
+        + "".join(f"{h:>10}" for h in ("max ex", "max ey", "max ez", "rms ex", "rms ey", "rms ez")),
+    ]
+    rows = [
+        (f"q{100 * q:g}", s["max_error_m"]["quantiles"][i] + s["rms_error_m"]["quantiles"][i])
+        for i, q in enumerate(s["quantiles"])
+    ]
     rows.append(("max", s["max_error_m"]["max"] + s["rms_error_m"]["max"]))
     lines += [f"{name:>8}" + "".join(f"{v:>10.4g}" for v in vals) for name, vals in rows]
     return lines
@@ -148,8 +174,10 @@ def _write_figure(study, path: Path, controller, params) -> str:
 
     from ..plotting.monte_carlo import plot_monte_carlo
 
-    title = (f"{controller.name} on {params.name}: {study.n} flights, "
-             f"{int(np.count_nonzero(study.status == 'completed'))} completed")  # fmt: skip
+    title = (
+        f"{controller.name} on {params.name}: {study.n} flights, "
+        f"{int(np.count_nonzero(study.status == 'completed'))} completed"
+    )
     fig, _ = plot_monte_carlo(study, quantiles=QUANTILES, title=title)
     try:
         with atomic_path(path, "figure") as tmp:

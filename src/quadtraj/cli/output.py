@@ -52,8 +52,10 @@ def vec(values, digits: int = 4) -> str:
 #: Library words in error messages and what a command-line user writes instead.
 _CLI_WORDS = (
     ("pass capacity='warn' to write it anyway", "pass --capacity warn to write it anyway"),
-    ("pass after_end='hold' to hold the final position, or a shorter `duration`",
-     "set simulation.after_end: hold in the mission, or a shorter simulation.duration"),
+    (
+        "pass after_end='hold' to hold the final position, or a shorter `duration`",
+        "set simulation.after_end: hold in the mission, or a shorter simulation.duration",
+    ),
     ("`min_duration`", "timing.min_duration (or timing.bounds)"),
     ("`max_duration`", "timing.max_duration (or timing.bounds)"),
     ("`time_weight`", "timing.k_tau"),

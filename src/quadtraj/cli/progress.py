@@ -28,8 +28,9 @@ class ProgressBar:
         Characters of the bar.
     """
 
-    def __init__(self, total: int, label: str, *, stream=None, enabled: bool | None = None,
-                 width: int = 30) -> None:  # fmt: skip
+    def __init__(
+        self, total: int, label: str, *, stream=None, enabled: bool | None = None, width: int = 30
+    ) -> None:
         self.total, self.label, self.width = max(int(total), 1), label, width
         self.stream = sys.stderr if stream is None else stream
         if enabled is None:
@@ -44,8 +45,10 @@ class ProgressBar:
         frac = min(self.done / self.total, 1.0)
         full = round(frac * self.width)
         elapsed = time.perf_counter() - self._start
-        return (f"{self.label} [{'#' * full}{'-' * (self.width - full)}] {100 * frac:3.0f}%  "
-                f"{self.done}/{self.total}  {elapsed:.1f} s")  # fmt: skip
+        return (
+            f"{self.label} [{'#' * full}{'-' * (self.width - full)}] {100 * frac:3.0f}%  "
+            f"{self.done}/{self.total}  {elapsed:.1f} s"
+        )
 
     def update(self, done: int, total: int | None = None) -> None:
         """Set the count done (the signature of ``monte_carlo``'s ``progress``) and redraw."""

@@ -31,8 +31,12 @@ def flight_setup(args, loaded: LoadedTrajectory):
     params = vehicle or mission_vehicle(mission)
     reference = PolynomialReference(loaded.trajectory)
     options = mission_simulation_options(mission, reference, params)
-    return (params, mission_controller(mission, args.controller), options,
-            mission_hoops(mission, loaded.trajectory))  # fmt: skip
+    return (
+        params,
+        mission_controller(mission, args.controller),
+        options,
+        mission_hoops(mission, loaded.trajectory),
+    )
 
 
 def cmd_simulate(args, out: Output) -> int:
@@ -53,19 +57,28 @@ def cmd_simulate(args, out: Output) -> int:
             raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
     loaded = load_any_trajectory(Path(args.mission), args)
     params, ctl, options, hoops = flight_setup(args, loaded)
-    out.progress(f"[1/3] {'planned the mission' if loaded.mission else 'read'} "
-                 f"{args.mission} ({loaded.trajectory.num_segments} pieces)")
+    out.progress(
+        f"[1/3] {'planned the mission' if loaded.mission else 'read'} "
+        f"{args.mission} ({loaded.trajectory.num_segments} pieces)"
+    )
     reference = PolynomialReference(loaded.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
     sim = simulate(ctl, reference, params, **options)
     m = sim.metrics
     attitude = attitude_history(sim, params)
-    summary = {"input_kind": loaded.kind, "controller": ctl.name, "vehicle": params.name,
-               "status": sim.status, "message": sim.message,
-               "flown_s": float(sim.time[-1] - sim.time[0]),
-               "max_error_m": m.max_error_m.tolist(), "rms_error_m": m.rms_error_m.tolist(),
-               "max_error_time_s": m.max_error_time_s.tolist(),
-               "saturation_count": sim.saturation_count, **attitude.metrics()}  # fmt: skip
+    summary = {
+        "input_kind": loaded.kind,
+        "controller": ctl.name,
+        "vehicle": params.name,
+        "status": sim.status,
+        "message": sim.message,
+        "flown_s": float(sim.time[-1] - sim.time[0]),
+        "max_error_m": m.max_error_m.tolist(),
+        "rms_error_m": m.rms_error_m.tolist(),
+        "max_error_time_s": m.max_error_time_s.tolist(),
+        "saturation_count": sim.saturation_count,
+        **attitude.metrics(),
+    }
     files = []
     if args.log is not None:
         files.append(str(write_flight_log(sim, args.log)))
@@ -74,13 +87,15 @@ def cmd_simulate(args, out: Output) -> int:
         files += flight_files(sim, attitude, Path(args.out), args.gif, hoops)
     if files:
         summary["files"] = files
-    lines = [f"{ctl.name} on {params.name}: {sim.status} after {summary['flown_s']:.3f} s",
-             f"max error [x, y, z] {vec(m.max_error_m)} m at {vec(m.max_error_time_s)} s",
-             f"rms error [x, y, z] {vec(m.rms_error_m)} m",
-             f"yaw error   max {summary['max_yaw_error_rad']:.4g} rad, rms "
-             f"{summary['rms_yaw_error_rad']:.4g} rad; max tilt {summary['max_tilt_deg']:.3g} deg "
-             f"at {summary['max_tilt_time_s']:.3f} s",
-             f"saturated control periods {sim.saturation_count}"]  # fmt: skip
+    lines = [
+        f"{ctl.name} on {params.name}: {sim.status} after {summary['flown_s']:.3f} s",
+        f"max error [x, y, z] {vec(m.max_error_m)} m at {vec(m.max_error_time_s)} s",
+        f"rms error [x, y, z] {vec(m.rms_error_m)} m",
+        f"yaw error   max {summary['max_yaw_error_rad']:.4g} rad, rms "
+        f"{summary['rms_yaw_error_rad']:.4g} rad; max tilt {summary['max_tilt_deg']:.3g} deg "
+        f"at {summary['max_tilt_time_s']:.3f} s",
+        f"saturated control periods {sim.saturation_count}",
+    ]
     lines += [f"wrote {f}" for f in files]
     out.emit(summary, lines)
     return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
@@ -91,18 +106,33 @@ def cmd_monte_carlo(args, out: Output) -> int:
 
     loaded = load_any_trajectory(Path(args.mission), args)
     params, ctl, options, _ = flight_setup(args, loaded)
-    out.progress(f"[1/2] {'planned the mission' if loaded.mission else 'read'} "
-                 f"{args.mission} ({loaded.trajectory.num_segments} pieces)")
-    out.progress(f"[2/2] flying {args.monte_carlo} perturbed flights with the {ctl.name} "
-                 f"controller ({params.name}) ...")
+    out.progress(
+        f"[1/2] {'planned the mission' if loaded.mission else 'read'} "
+        f"{args.mission} ({loaded.trajectory.num_segments} pieces)"
+    )
+    out.progress(
+        f"[2/2] flying {args.monte_carlo} perturbed flights with the {ctl.name} "
+        f"controller ({params.name}) ..."
+    )
     if args.out is not None:
         file_backend()
     sim_spec = loaded.mission.simulation if loaded.mission is not None else None
-    summary, lines = run_study(args, PolynomialReference(loaded.trajectory), ctl, params, options,
-                               out.quiet, sim_spec.seed if sim_spec is not None else None)
+    summary, lines = run_study(
+        args,
+        PolynomialReference(loaded.trajectory),
+        ctl,
+        params,
+        options,
+        out.quiet,
+        sim_spec.seed if sim_spec is not None else None,
+    )
     summary["input_kind"] = loaded.kind
     out.emit(summary, lines)
-    return EXIT_OK if summary["status_counts"]["completed"] == summary["flights"] else EXIT_CHECK_FAILED
+    return (
+        EXIT_OK
+        if summary["status_counts"]["completed"] == summary["flights"]
+        else EXIT_CHECK_FAILED
+    )
 
 
 def flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
@@ -118,11 +148,13 @@ def flight_files(sim, attitude, folder: Path, gif: bool, hoops) -> list[str]:
     )
 
     folder.mkdir(parents=True, exist_ok=True)
-    figures = {"flight_3d.png": plot_flight_3d(sim, hoops=hoops)[0],
-               "position.png": plot_tracking(sim, "position")[0],
-               "velocity.png": plot_tracking(sim, "velocity")[0],
-               "position_error.png": plot_position_error(sim)[0],
-               "attitude.png": plot_attitude(attitude)[0]}  # fmt: skip
+    figures = {
+        "flight_3d.png": plot_flight_3d(sim, hoops=hoops)[0],
+        "position.png": plot_tracking(sim, "position")[0],
+        "velocity.png": plot_tracking(sim, "velocity")[0],
+        "position_error.png": plot_position_error(sim)[0],
+        "attitude.png": plot_attitude(attitude)[0],
+    }
     written = []
     for name, fig in figures.items():
         try:

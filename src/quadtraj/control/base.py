@@ -46,15 +46,17 @@ __all__ = [
 ]
 
 _DEPRECATED_INDEX = (
-    "indexing the controller's {what} by position is deprecated; use its named fields "
-    "({fields})"
+    "indexing the controller's {what} by position is deprecated; use its named fields ({fields})"
 )
 
 
 def _flat_item(record, i, what: str):
     """Entry ``i`` of a record's flat layout, with a DeprecationWarning."""
-    warnings.warn(_DEPRECATED_INDEX.format(what=what, fields=", ".join(record.__slots__)),
-                  DeprecationWarning, stacklevel=3)  # fmt: skip
+    warnings.warn(
+        _DEPRECATED_INDEX.format(what=what, fields=", ".join(record.__slots__)),
+        DeprecationWarning,
+        stacklevel=3,
+    )
     return record.flat()[i]
 
 
@@ -85,8 +87,9 @@ class ControlState:
     @classmethod
     def from_flat(cls, s) -> ControlState:
         """From the 13 components ``[p (3), v (3), quat_xyzw (4), w (3)]``."""
-        return cls((s[0], s[1], s[2]), (s[3], s[4], s[5]), (s[6], s[7], s[8], s[9]),
-                   (s[10], s[11], s[12]))  # fmt: skip
+        return cls(
+            (s[0], s[1], s[2]), (s[3], s[4], s[5]), (s[6], s[7], s[8], s[9]), (s[10], s[11], s[12])
+        )
 
     def flat(self) -> tuple:
         """The 13 components in the order of :mod:`quadtraj.vehicle.dynamics`."""
@@ -123,13 +126,29 @@ class ControlReference:
     @classmethod
     def from_flat(cls, r) -> ControlReference:
         """From the 18 components of :meth:`FlatOutputs.stacked`."""
-        return cls((r[0], r[1], r[2]), (r[3], r[4], r[5]), (r[6], r[7], r[8]),
-                   (r[9], r[10], r[11]), (r[12], r[13], r[14]), r[15], r[16], r[17])  # fmt: skip
+        return cls(
+            (r[0], r[1], r[2]),
+            (r[3], r[4], r[5]),
+            (r[6], r[7], r[8]),
+            (r[9], r[10], r[11]),
+            (r[12], r[13], r[14]),
+            r[15],
+            r[16],
+            r[17],
+        )
 
     def flat(self) -> tuple:
         """The 18 components in the order of :meth:`FlatOutputs.stacked`."""
-        return (*self.position, *self.velocity, *self.acceleration, *self.jerk, *self.snap,
-                self.yaw, self.yaw_rate, self.yaw_acceleration)  # fmt: skip
+        return (
+            *self.position,
+            *self.velocity,
+            *self.acceleration,
+            *self.jerk,
+            *self.snap,
+            self.yaw,
+            self.yaw_rate,
+            self.yaw_acceleration,
+        )
 
     def __getitem__(self, i):
         return _flat_item(self, i, "reference")
@@ -179,8 +198,9 @@ class Controller(Protocol):
         """A short label for tables and plots (read-only, so frozen records satisfy it)."""
         ...
 
-    def command(self, state: ControlState, reference: ControlReference,
-                vehicle: VehicleConstants, xp) -> tuple:  # fmt: skip
+    def command(
+        self, state: ControlState, reference: ControlReference, vehicle: VehicleConstants, xp
+    ) -> tuple:
         """Commanded ``(thrust, M_x, M_y, M_z)``."""
         ...
 

@@ -94,6 +94,7 @@ class GeometricController:
 
 def _attitude_error(Rd, R):
     """``vee(R_d^T R - R^T R_d) / 2`` for row-major 9-tuples."""
+
     # E = R_d^T R, entries E_ij = sum_k Rd[k, i] R[k, j]
     def e(i, j):
         return Rd[i] * R[j] + Rd[3 + i] * R[3 + j] + Rd[6 + i] * R[6 + j]

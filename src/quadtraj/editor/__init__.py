@@ -30,15 +30,18 @@ logger = logging.getLogger(__name__)
 DEFAULT_MISSION = {
     "version": 1,
     "name": "new_mission",
-    "waypoints": [[0.0, 0.0, 0.0, 0.0], [2.0, 2.0, 2.0, 2.0], [3.0, 3.0, 3.0, 3.0],
-                  [1.0, 1.0, 1.0, 1.0]],
+    "waypoints": [
+        [0.0, 0.0, 0.0, 0.0],
+        [2.0, 2.0, 2.0, 2.0],
+        [3.0, 3.0, 3.0, 3.0],
+        [1.0, 1.0, 1.0, 1.0],
+    ],
     "times": [0.0, 1.0, 3.0, 5.0],
     "order": "snap",
 }
 
 _LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
-_INSTALL_HINT = ("the editor needs viser: pip install 'quadtraj[editor]' "
-                 "(or pip install viser)")  # fmt: skip
+_INSTALL_HINT = "the editor needs viser: pip install 'quadtraj[editor]' (or pip install viser)"
 
 
 def editor_mission(mission=None, output=None) -> tuple[Mission, Path | None]:
@@ -70,8 +73,16 @@ def editor_mission(mission=None, output=None) -> tuple[Mission, Path | None]:
     return loaded, save
 
 
-def edit(mission=None, *, output=None, host: str = "127.0.0.1", port: int = 8080,
-         open_browser: bool = True, block: bool = True, autosave: bool = False):  # fmt: skip
+def edit(
+    mission=None,
+    *,
+    output=None,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    open_browser: bool = True,
+    block: bool = True,
+    autosave: bool = False,
+):
     """Serve the editor for a mission; by default until interrupted (Ctrl-C).
 
     Parameters
@@ -108,10 +119,12 @@ def edit(mission=None, *, output=None, host: str = "127.0.0.1", port: int = 8080
         raise InvalidInputError(f"`port` must be an integer in [0, 65535]; got {port!r}")
     start, save = editor_mission(mission, output)
     if host not in _LOCAL_HOSTS:
-        logger.warning("the editor listens on %s: anyone who can reach it can edit and save "
-                       "%s", host, save or "the mission")  # fmt: skip
-    editor = Editor(EditorState(start), save_path=save, host=host, port=port,
-                    autosave=autosave)  # fmt: skip
+        logger.warning(
+            "the editor listens on %s: anyone who can reach it can edit and save %s",
+            host,
+            save or "the mission",
+        )
+    editor = Editor(EditorState(start), save_path=save, host=host, port=port, autosave=autosave)
     if port not in (0, editor.port):
         logger.warning("port %d is busy; the editor listens on %d", port, editor.port)
     logger.info("editor at %s", editor.url)

@@ -54,11 +54,13 @@ class Flight:
         """Markdown lines: status, max and RMS tracking error per axis."""
         r, m = self.result, self.result.metrics
         fmt = ", ".join
-        return (f"**{r.controller}** on {r.vehicle}: {r.status} after "
-                f"{float(r.time[-1] - r.time[0]):.2f} s  \n"
-                f"max error [x, y, z]: [{fmt(f'{v:.3f}' for v in m.max_error_m)}] m  \n"
-                f"RMS error [x, y, z]: [{fmt(f'{v:.3f}' for v in m.rms_error_m)}] m  \n"
-                f"max |error| {float(self.error_norm.max()):.3f} m")  # fmt: skip
+        return (
+            f"**{r.controller}** on {r.vehicle}: {r.status} after "
+            f"{float(r.time[-1] - r.time[0]):.2f} s  \n"
+            f"max error [x, y, z]: [{fmt(f'{v:.3f}' for v in m.max_error_m)}] m  \n"
+            f"RMS error [x, y, z]: [{fmt(f'{v:.3f}' for v in m.rms_error_m)}] m  \n"
+            f"max |error| {float(self.error_norm.max()):.3f} m"
+        )
 
 
 def fly(snapshot: Snapshot, controller: str = "pd") -> Flight:

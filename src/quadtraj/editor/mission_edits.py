@@ -48,8 +48,9 @@ def _fixed(mission: Mission, times) -> TimingSpec:
     return TimingSpec("fixed", times=t, t0=t[0] if t else 0.0)
 
 
-def set_waypoint(mission: Mission, i: int, *, position=None, yaw=None, time=None,
-                 current_times=None) -> Mission:  # fmt: skip
+def set_waypoint(
+    mission: Mission, i: int, *, position=None, yaw=None, time=None, current_times=None
+) -> Mission:
     """Change waypoint ``i``'s position (3 numbers, m), yaw (rad) and/or node time (s).
 
     A node time needs ``current_times`` (the times in use, shape (n,)) when the
@@ -67,7 +68,8 @@ def set_waypoint(mission: Mission, i: int, *, position=None, yaw=None, time=None
     if yaw is not None:
         if not mission.has_yaw:
             raise InvalidInputError(
-                f"`yaw`: the mission's waypoints have no yaw axis; got yaw={yaw!r}")
+                f"`yaw`: the mission's waypoints have no yaw axis; got yaw={yaw!r}"
+            )
         row[3] = float(yaw)
     rows = list(mission.waypoints)
     rows[i] = tuple(row)
@@ -86,7 +88,8 @@ def _times_in_use(mission: Mission, current_times) -> tuple[float, ...]:
     if current_times is None or len(current_times) != len(mission.waypoints):
         raise InvalidInputError(
             f"`current_times` must give the {len(mission.waypoints)} node times in use "
-            f"when the timing is {mission.timing.mode!r}")
+            f"when the timing is {mission.timing.mode!r}"
+        )
     return tuple(float(t) for t in current_times)
 
 
@@ -103,7 +106,8 @@ def _shift_derivatives(mission: Mission, mapping) -> MappingProxyType:
         if new is None:
             raise MissionError(
                 f"{mission.source or '<mission>'}: derivatives.{node}: waypoints[{node}] has "
-                "fixed derivatives; remove them from the mission before deleting the waypoint")
+                "fixed derivatives; remove them from the mission before deleting the waypoint"
+            )
         out[new] = spec
     return MappingProxyType(out)
 
@@ -127,8 +131,10 @@ def _timing_after(mission: Mission, times, at: int, insert: bool) -> TimingSpec:
     if t.mode == "optimize":
         seg = at if insert else max(at - 1, 0)
         return dataclasses.replace(
-            t, min_duration=_segment_bounds(t.min_duration, m_new, seg, insert),
-            max_duration=_segment_bounds(t.max_duration, m_new, seg, insert))
+            t,
+            min_duration=_segment_bounds(t.min_duration, m_new, seg, insert),
+            max_duration=_segment_bounds(t.max_duration, m_new, seg, insert),
+        )
     return t
 
 
@@ -148,11 +154,15 @@ def insert_waypoint(mission: Mission, after: int) -> Mission:
         row, t = 0.5 * (w[i] + w[i + 1]), 0.5 * (times[i] + times[i + 1])
     else:
         row, t = 2 * w[i] - w[i - 1], 2 * times[i] - times[i - 1]
-    rows = [tuple(r) for r in w[: i + 1]] + [tuple(row)] + [tuple(r) for r in w[i + 1:]]
-    new_times = [*times[: i + 1], t, *times[i + 1:]]
+    rows = [tuple(r) for r in w[: i + 1]] + [tuple(row)] + [tuple(r) for r in w[i + 1 :]]
+    new_times = [*times[: i + 1], t, *times[i + 1 :]]
     derivs = _shift_derivatives(mission, lambda k: k + 1 if k > i else k)
-    out = dataclasses.replace(mission, waypoints=tuple(rows), derivatives=derivs,
-                              timing=_timing_after(mission, new_times, i, True))  # fmt: skip
+    out = dataclasses.replace(
+        mission,
+        waypoints=tuple(rows),
+        derivatives=derivs,
+        timing=_timing_after(mission, new_times, i, True),
+    )
     return validated(out)
 
 
@@ -164,10 +174,11 @@ def delete_waypoint(mission: Mission, i: int) -> Mission:
         raise InvalidInputError(f"a mission needs at least 2 waypoints; it has {n}")
     times = list(mission.timing.times) if mission.timing.mode == "fixed" else [0.0] * n  # type: ignore[arg-type]
     del times[i]
-    rows = mission.waypoints[:i] + mission.waypoints[i + 1:]
+    rows = mission.waypoints[:i] + mission.waypoints[i + 1 :]
     derivs = _shift_derivatives(mission, lambda k: None if k == i else (k - 1 if k > i else k))
-    out = dataclasses.replace(mission, waypoints=rows, derivatives=derivs,
-                              timing=_timing_after(mission, times, i, False))  # fmt: skip
+    out = dataclasses.replace(
+        mission, waypoints=rows, derivatives=derivs, timing=_timing_after(mission, times, i, False)
+    )
     return validated(out)
 
 
@@ -193,9 +204,15 @@ def set_order(mission: Mission, order) -> Mission:
     return mission_from_dict(data, source=mission.source or "<mission>")
 
 
-def set_optimize_timing(mission: Mission, *, k_tau: float, min_duration: float | None,
-                        max_duration: float | None, t0: float = 0.0,
-                        tf: float | None = None) -> Mission:  # fmt: skip
+def set_optimize_timing(
+    mission: Mission,
+    *,
+    k_tau: float,
+    min_duration: float | None,
+    max_duration: float | None,
+    t0: float = 0.0,
+    tf: float | None = None,
+) -> Mission:
     """Timing by the paper's Eq. 4: ``K_tau``, per-segment bounds (s), optional ``tf`` (s)."""
     data = mission_to_dict(mission)
     timing = {"mode": "optimize", "t0": t0, "k_tau": k_tau}
@@ -227,8 +244,9 @@ def set_hoop(mission: Mission, j: int, *, center=None, normal=None, radius=None)
 def add_hoop(mission: Mission, center, radius: float = 0.5, normal=None) -> Mission:
     """A new hoop at the end of the course."""
     if len(mission.hoops) >= MAX_HOOPS:
-        raise InvalidInputError(f"a mission holds at most {MAX_HOOPS} hoops; got "
-                                f"{len(mission.hoops)}")  # fmt: skip
+        raise InvalidInputError(
+            f"a mission holds at most {MAX_HOOPS} hoops; got {len(mission.hoops)}"
+        )
     data = mission_to_dict(mission)
     hoop = {"center": np.asarray(center, dtype=float).tolist(), "radius": radius}
     if normal is not None:

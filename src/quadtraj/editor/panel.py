@@ -33,8 +33,11 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
     with gui.add_folder("Waypoints", expand_by_default=False):
         p.table = gui.add_markdown("")
     with gui.add_folder("Planning"):
-        p.order = gui.add_dropdown("minimise", ("snap", "jerk"),
-                                   initial_value="jerk" if snap.mission.order == 3 else "snap")
+        p.order = gui.add_dropdown(
+            "minimise",
+            ("snap", "jerk"),
+            initial_value="jerk" if snap.mission.order == 3 else "snap",
+        )
         p.show_other = gui.add_checkbox("also show the other", True)
         p.speed_legend = gui.add_markdown("")
     with gui.add_folder("Timing"):
@@ -42,16 +45,18 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         t = snap.mission.timing
         lo = min(t.min_duration) if t.min_duration else 0.5
         hi = max(t.max_duration) if t.max_duration else 5.0
-        p.k_tau = gui.add_number("K_tau", t.k_tau if t.k_tau is not None else 1.0, min=0.0,
-                                 step=0.01)  # fmt: skip
+        p.k_tau = gui.add_number(
+            "K_tau", t.k_tau if t.k_tau is not None else 1.0, min=0.0, step=0.01
+        )
         p.min_duration = gui.add_number("min segment (s)", lo, min=0.001, step=0.01)
         p.max_duration = gui.add_number("max segment (s)", hi, min=0.001, step=0.01)
         p.tf = gui.add_number("end time tf (s, 0 = free)", t.tf or 0.0, min=0.0, step=0.01)
         p.allocate = gui.add_button("allocate times")
         p.fix_times = gui.add_button("fix these times")
     with gui.add_folder("Hoops"):
-        p.hoop_index = gui.add_number("hoop", 0, min=0, max=max(len(snap.mission.hoops) - 1, 0),
-                                      step=1)  # fmt: skip
+        p.hoop_index = gui.add_number(
+            "hoop", 0, min=0, max=max(len(snap.mission.hoops) - 1, 0), step=1
+        )
         p.hoop_center = gui.add_vector3("centre (m)", (0.0, 0.0, 0.0), step=0.001)
         p.hoop_normal = gui.add_vector3("normal", (0.0, 0.0, 1.0), step=0.001)
         p.hoop_radius = gui.add_number("radius (m)", 0.5, min=0.001, step=0.01)
@@ -64,9 +69,12 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.flight_time = gui.add_slider("t (s)", 0.0, 1.0, 0.01, 0.0)
         p.flight = gui.add_markdown("not flown yet")
         p.error_plot = gui.add_uplot(
-            (np.zeros(2), np.zeros(2)), ({"label": "t (s)"}, {"label": "|error| (m)",
-                                                             "stroke": "red"}),
-            title="tracking error", aspect=2.0, scales={"x": {"time": False}})  # fmt: skip
+            (np.zeros(2), np.zeros(2)),
+            ({"label": "t (s)"}, {"label": "|error| (m)", "stroke": "red"}),
+            title="tracking error",
+            aspect=2.0,
+            scales={"x": {"time": False}},
+        )
     with gui.add_folder("File"):
         p.file = gui.add_markdown("")
         p.save = gui.add_button("save mission")
@@ -82,8 +90,10 @@ def waypoint_table(snap: Snapshot) -> str:
     yaw = snap.mission.has_yaw
     head = "| # | x | y | z |" + (" yaw |" if yaw else "") + " t (s) |"
     rule = "|---" * (5 + yaw) + "|"
-    rows = [f"| {i} | " + " | ".join(f"{v:.3f}" for v in w) + f" | {snap.times[i]:.3f} |"
-            for i, w in enumerate(snap.mission.waypoints)]
+    rows = [
+        f"| {i} | " + " | ".join(f"{v:.3f}" for v in w) + f" | {snap.times[i]:.3f} |"
+        for i, w in enumerate(snap.mission.waypoints)
+    ]
     return "\n".join([head, rule, *rows])
 
 
@@ -98,15 +108,23 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
     p.time.value = float(snap.times[wp])
     p.table.content = waypoint_table(snap)
     peak = float(snap.curve.speed.max())
-    p.speed_legend.content = (f"path coloured by speed: blue 0 → red {peak:.2f} m/s  \n"
-                              f"cost ({snap.curve.name}) {snap.curve.cost:.6g}"
-                              + (f"; grey: minimum {snap.other.name}, cost {snap.other.cost:.6g}"
-                                 if snap.other is not None else ""))  # fmt: skip
-    p.speed_legend.content += ("  \nlimits: not checked (this quadtraj has no limits check)"
-                               if snap.limits is None else
-                               f"  \nlimits: {snap.limits.note} (magenta on the path)")  # fmt: skip
-    p.timing.content = f"timing: **{snap.timing}**, node times " + ", ".join(
-        f"{t:.3f}" for t in snap.times) + " s"
+    p.speed_legend.content = (
+        f"path coloured by speed: blue 0 → red {peak:.2f} m/s  \n"
+        f"cost ({snap.curve.name}) {snap.curve.cost:.6g}"
+        + (
+            f"; grey: minimum {snap.other.name}, cost {snap.other.cost:.6g}"
+            if snap.other is not None
+            else ""
+        )
+    )
+    p.speed_legend.content += (
+        "  \nlimits: not checked (this quadtraj has no limits check)"
+        if snap.limits is None
+        else f"  \nlimits: {snap.limits.note} (magenta on the path)"
+    )
+    p.timing.content = (
+        f"timing: **{snap.timing}**, node times " + ", ".join(f"{t:.3f}" for t in snap.times) + " s"
+    )
     p.hoop_index.max = max(len(m.hoops) - 1, 0)
     if m.hoops:
         h = snap.hoops[hoop]
@@ -118,6 +136,7 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
         p.hoop_margins.content = "  \n".join(
             f"hoop {j}: {'passed' if ps.passed else '**missed**'}, margin {ps.best_margin if ps.crossing is None else ps.crossing.margin:.3f} m"
             + ("" if ps.crossing is None else f" at t = {ps.crossing.time:.3f} s")
-            for j, ps in enumerate(snap.hoop_check.passages))  # fmt: skip
+            for j, ps in enumerate(snap.hoop_check.passages)
+        )
     else:
         p.hoop_margins.content = "no hoops"

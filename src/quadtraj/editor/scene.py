@@ -19,8 +19,9 @@ from .state import Curve, Snapshot
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 #: Anchors of the speed colour scale, from 0 to the peak speed (RGB 0..255).
-SPEED_COLORS = np.array([[40, 70, 200], [30, 170, 200], [60, 190, 80], [240, 200, 40],
-                         [220, 40, 30]], dtype=float)  # fmt: skip
+SPEED_COLORS = np.array(
+    [[40, 70, 200], [30, 170, 200], [60, 190, 80], [240, 200, 40], [220, 40, 30]], dtype=float
+)
 _OTHER_COLOR = (150, 150, 150)
 _LIMIT_COLOR = (230, 0, 230)
 _FLIGHT_COLOR = (255, 140, 0)
@@ -102,9 +103,16 @@ class SceneDrawer:
         """Draw the path(s), limit marks, node spheres and hoops of ``snap``."""
         self._path(snap.curve, snap)
         if snap.other is not None:
-            self._put("/path/other", self.scene.add_line_segments(
-                "/path/other", _segments(snap.other.position), _OTHER_COLOR, thickness=2.0,
-                thickness_units="screen"))
+            self._put(
+                "/path/other",
+                self.scene.add_line_segments(
+                    "/path/other",
+                    _segments(snap.other.position),
+                    _OTHER_COLOR,
+                    thickness=2.0,
+                    thickness_units="screen",
+                ),
+            )
         else:
             self._drop("/path/other")
         self._nodes(snap, selected_waypoint)
@@ -112,16 +120,27 @@ class SceneDrawer:
 
     def _path(self, curve: Curve, snap: Snapshot) -> None:
         colors = speed_colors(curve.speed)
-        self.scene.add_line_segments("/path/main", _segments(curve.position),
-                                     _segments(colors), thickness=5.0,
-                                     thickness_units="screen")  # fmt: skip
+        self.scene.add_line_segments(
+            "/path/main",
+            _segments(curve.position),
+            _segments(colors),
+            thickness=5.0,
+            thickness_units="screen",
+        )
         marks = snap.limits
         bad = marks.violated_at(curve.time) if marks is not None else np.zeros(0, bool)
         both = bad[:-1] & bad[1:] if bad.size else bad
         if both.any():
-            self._put("/path/limits", self.scene.add_line_segments(
-                "/path/limits", _segments(curve.position)[both], _LIMIT_COLOR, thickness=9.0,
-                thickness_units="screen"))
+            self._put(
+                "/path/limits",
+                self.scene.add_line_segments(
+                    "/path/limits",
+                    _segments(curve.position)[both],
+                    _LIMIT_COLOR,
+                    thickness=9.0,
+                    thickness_units="screen",
+                ),
+            )
         else:
             self._drop("/path/limits")
 
@@ -130,8 +149,9 @@ class SceneDrawer:
         colors = np.tile(np.array([[255, 255, 255]], np.uint8), (len(w), 1))
         if 0 <= selected < len(w):
             colors[selected] = (255, 80, 200)
-        self.scene.add_point_cloud("/nodes", w.astype(np.float32), colors, point_size=0.08,
-                                   point_shape="circle")  # fmt: skip
+        self.scene.add_point_cloud(
+            "/nodes", w.astype(np.float32), colors, point_size=0.08, point_shape="circle"
+        )
 
     def _hoops(self, snap: Snapshot) -> None:
         check = snap.hoop_check
@@ -139,14 +159,28 @@ class SceneDrawer:
             passed = check is not None and check.passages[j].passed
             color = (40, 200, 60) if passed else (230, 40, 40)
             verts, faces = torus(hoop.radius, 0.025)
-            self._put(f"/hoops/{j}/ring", self.scene.add_mesh_simple(f"/hoops/{j}/ring", verts, faces, color=color,
-                                       wxyz=wxyz_from_z_axis(hoop.normal),
-                                       position=hoop.center))  # fmt: skip
+            self._put(
+                f"/hoops/{j}/ring",
+                self.scene.add_mesh_simple(
+                    f"/hoops/{j}/ring",
+                    verts,
+                    faces,
+                    color=color,
+                    wxyz=wxyz_from_z_axis(hoop.normal),
+                    position=hoop.center,
+                ),
+            )
             margin = check.margins[j] if check is not None else np.nan
             crossing = None if check is None else check.passages[j].crossing
             p = hoop.center if crossing is None else crossing.point  # passed: it has a crossing
-            self._put(f"/hoops/{j}/margin", self.scene.add_label(f"/hoops/{j}/margin", f"hoop {j}: margin {margin:.3f} m",
-                                 position=np.asarray(p, dtype=float)))  # fmt: skip
+            self._put(
+                f"/hoops/{j}/margin",
+                self.scene.add_label(
+                    f"/hoops/{j}/margin",
+                    f"hoop {j}: margin {margin:.3f} m",
+                    position=np.asarray(p, dtype=float),
+                ),
+            )
 
     def clear_hoops(self, count: int) -> None:
         """Remove the drawings of hoops ``count`` and beyond (after a deletion)."""
@@ -157,13 +191,19 @@ class SceneDrawer:
 
     def flight(self, position: np.ndarray) -> None:
         """The flown path (S, 3), m."""
-        self.scene.add_line_segments("/flight/path", _segments(position), _FLIGHT_COLOR,
-                                     thickness=3.0, thickness_units="screen")  # fmt: skip
+        self.scene.add_line_segments(
+            "/flight/path",
+            _segments(position),
+            _FLIGHT_COLOR,
+            thickness=3.0,
+            thickness_units="screen",
+        )
 
     def vehicle(self, position, wxyz) -> None:
         """The vehicle marker at ``position`` (m) with attitude ``wxyz``."""
         if self._vehicle is None:
-            self._vehicle = self.scene.add_frame("/flight/vehicle", axes_length=0.25,
-                                                 axes_radius=0.015)  # fmt: skip
+            self._vehicle = self.scene.add_frame(
+                "/flight/vehicle", axes_length=0.25, axes_radius=0.015
+            )
         self._vehicle.position = np.asarray(position, dtype=float)
         self._vehicle.wxyz = np.asarray(wxyz, dtype=float)

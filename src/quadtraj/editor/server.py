@@ -49,8 +49,15 @@ class Editor:
         Save after every accepted edit (so stopping the server loses nothing).
     """
 
-    def __init__(self, state: EditorState, *, save_path: Path | None, host: str = "127.0.0.1",
-                 port: int = 8080, autosave: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        state: EditorState,
+        *,
+        save_path: Path | None,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        autosave: bool = False,
+    ) -> None:
         import viser
 
         self.state = state
@@ -65,8 +72,9 @@ class Editor:
         self._pending_lock = threading.Lock()
         self._draining = False
         self._edit_started: float | None = None
-        self.server = viser.ViserServer(host=host, port=port, label="quadtraj editor",
-                                        verbose=False)  # fmt: skip
+        self.server = viser.ViserServer(
+            host=host, port=port, label="quadtraj editor", verbose=False
+        )
         self.server.gui.configure_theme(control_width="large")
         snap = state.snapshot
         self._aim_camera(snap)
@@ -88,6 +96,11 @@ class Editor:
     @property
     def port(self) -> int:
         return self.server.get_port()
+
+    @property
+    def selected_waypoint(self) -> int:
+        """Index of the waypoint the panel edits (the server's, shared by every page)."""
+        return self._wp
 
     @property
     def url(self) -> str:
@@ -129,8 +142,9 @@ class Editor:
             logger.info("edit refused: %s", message)
             self.panel.error.content = f"**refused:** {message}"
             if client is not None:
-                client.add_notification("edit refused", message, color="red",
-                                        auto_close_seconds=8.0)  # fmt: skip
+                client.add_notification(
+                    "edit refused", message, color="red", auto_close_seconds=8.0
+                )
             with self.state.lock:
                 self._refresh(self.state.snapshot)
             self.server.flush()
@@ -175,7 +189,8 @@ class Editor:
         saved = "unsaved changes" if self.state.dirty else "saved"
         self.panel.status.content = (
             f"**version {snap.version}** · minimum {snap.curve.name} · "
-            f"plan {1e3 * snap.plan_seconds:.1f} ms{trip} · {saved}")
+            f"plan {1e3 * snap.plan_seconds:.1f} ms{trip} · {saved}"
+        )
         where = self.save_path or "no file (start with `quadtraj edit FILE`)"
         self.panel.file.content = f"mission file: `{where}`"
 
@@ -187,8 +202,9 @@ class Editor:
                 h.remove()
             self._wp_handles = []
             for i in range(len(w)):
-                h = scene.add_transform_controls(f"/waypoints/{i}", scale=0.3,
-                                                 disable_rotations=True, position=w[i])
+                h = scene.add_transform_controls(
+                    f"/waypoints/{i}", scale=0.3, disable_rotations=True, position=w[i]
+                )
                 h.on_update(self._waypoint_dragged(i))
                 self._wp_handles.append(h)
         for h, p in zip(self._wp_handles, w, strict=True):
@@ -215,8 +231,8 @@ class Editor:
                 return
             pos = np.array(event.target.position, dtype=float)
             self._wp = i
-            self._submit(("wp", i), event.client,
-                         lambda: self.state.set_waypoint(i, position=pos))
+            self._submit(("wp", i), event.client, lambda: self.state.set_waypoint(i, position=pos))
+
         return cb
 
     def _hoop_dragged(self, j: int):
@@ -226,8 +242,12 @@ class Editor:
             center = np.array(event.target.position, dtype=float)
             normal = z_axis_from_wxyz(event.target.wxyz)
             self._hoop = j
-            self._submit(("hoop", j), event.client,
-                         lambda: self.state.set_hoop(j, center=center, normal=normal))
+            self._submit(
+                ("hoop", j),
+                event.client,
+                lambda: self.state.set_hoop(j, center=center, normal=normal),
+            )
+
         return cb
 
     # ------------------------------------------------------------ panel
@@ -253,6 +273,7 @@ class Editor:
                 self._wp = int(v)
                 with st.lock:
                     self._redraw(st.snapshot)
+
             return edit
 
         on(p.index, select_wp)
@@ -265,6 +286,7 @@ class Editor:
             def edit():
                 st.show_other = bool(v)
                 st.replan()
+
             return edit
 
         on(p.show_other, show_other)
@@ -279,6 +301,7 @@ class Editor:
                 self._hoop = min(max(int(v), 0), len(st.mission.hoops) - 1)
                 with st.lock:
                     self._redraw(st.snapshot)
+
             return edit
 
         on(p.hoop_index, select_hoop)
@@ -286,12 +309,21 @@ class Editor:
 
     def _wire_buttons(self) -> None:
         p, st = self.panel, self.state
-        p.waypoint_actions.on_click(lambda e: self._run(e.client, self._waypoint_action(
-            e.target.value)))
+        p.waypoint_actions.on_click(
+            lambda e: self._run(e.client, self._waypoint_action(e.target.value))
+        )
         p.hoop_actions.on_click(lambda e: self._run(e.client, self._hoop_action(e.target.value)))
-        p.allocate.on_click(lambda e: self._run(e.client, lambda: st.allocate(
-            k_tau=p.k_tau.value, min_duration=p.min_duration.value,
-            max_duration=p.max_duration.value, tf=p.tf.value or None)))
+        p.allocate.on_click(
+            lambda e: self._run(
+                e.client,
+                lambda: st.allocate(
+                    k_tau=p.k_tau.value,
+                    min_duration=p.min_duration.value,
+                    max_duration=p.max_duration.value,
+                    tf=p.tf.value or None,
+                ),
+            )
+        )
         p.fix_times.on_click(lambda e: self._run(e.client, st.fix_times))
         p.save.on_click(lambda e: self._run(e.client, self.save))
 
@@ -300,8 +332,10 @@ class Editor:
             if event.client is not None:
                 self.autosave = bool(event.target.value) and self.save_path is not None
                 p.autosave.value = self.autosave
-        p.export.on_click(lambda e: self._run(e.client, lambda: self.export(
-            p.export_name.value, e.target.value)))
+
+        p.export.on_click(
+            lambda e: self._run(e.client, lambda: self.export(p.export_name.value, e.target.value))
+        )
         p.fly.on_click(lambda e: self._run(e.client, lambda: self.fly(p.controller.value)))
         p.play.on_click(lambda e: self._run(e.client, self.play))
 
@@ -322,10 +356,13 @@ class Editor:
             elif action in ("up", "down"):
                 j = i - 1 if action == "up" else i + 1
                 if not 0 <= j < len(st.mission.waypoints):
-                    raise InvalidInputError(f"waypoint {i} cannot move {action}: it is already "
-                                            f"{'first' if action == 'up' else 'last'}")
+                    raise InvalidInputError(
+                        f"waypoint {i} cannot move {action}: it is already "
+                        f"{'first' if action == 'up' else 'last'}"
+                    )
                 self._wp = j
                 st.move_waypoint(i, j)
+
         return edit
 
     def _hoop_action(self, action: str):
@@ -339,14 +376,17 @@ class Editor:
                 if not st.mission.hoops:
                     raise InvalidInputError("the mission has no hoops to delete")
                 st.delete_hoop(self._hoop)
+
         return edit
 
     # ------------------------------------------------------------ file and flight
     def save(self) -> Path:
         """Write the current mission to :attr:`save_path` atomically."""
         if self.save_path is None:
-            raise InvalidInputError("no mission file to save to: start the editor with a "
-                                    "file name (quadtraj edit FILE.yaml) or --output FILE")
+            raise InvalidInputError(
+                "no mission file to save to: start the editor with a "
+                "file name (quadtraj edit FILE.yaml) or --output FILE"
+            )
         with self.state.lock:
             snap = self.state.snapshot
             files.save_mission(snap.mission, self.save_path)
@@ -358,8 +398,9 @@ class Editor:
     def export(self, name: str, label: str) -> Path:
         """Export the current trajectory as ``label`` into the mission file's folder."""
         if self.save_path is None:
-            raise InvalidInputError("no folder to export into: start the editor with a "
-                                    "mission file name")
+            raise InvalidInputError(
+                "no folder to export into: start the editor with a mission file name"
+            )
         traj = self.state.snapshot.curve.trajectory
         path = files.export(traj, self.save_path.parent, name, label)
         self.panel.written.content = f"wrote `{path}` ({label})"

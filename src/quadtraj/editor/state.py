@@ -38,7 +38,6 @@ SAMPLES_PER_CURVE = 400
 _OTHER = {3: 4, 4: 3}
 
 
-
 @dataclasses.dataclass(frozen=True)
 class Curve:
     """One planned trajectory and its samples for drawing.
@@ -70,8 +69,9 @@ class Curve:
         return ORDER_WORDS.get(self.order, f"order {self.order}")
 
     @classmethod
-    def sample(cls, order: int, traj: PiecewisePolynomial, cost: float,
-               samples: int = SAMPLES_PER_CURVE) -> Curve:  # fmt: skip
+    def sample(
+        cls, order: int, traj: PiecewisePolynomial, cost: float, samples: int = SAMPLES_PER_CURVE
+    ) -> Curve:
         t = np.linspace(traj.start_time, traj.end_time, samples)
         pos = traj(t)[:, :3]
         speed = np.linalg.norm(traj(t, 1)[:, :3], axis=1)
@@ -136,8 +136,9 @@ class EditorState:
         When the starting mission cannot be planned.
     """
 
-    def __init__(self, mission: Mission, *, show_other: bool = True,
-                 limits_checker: Callable | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, mission: Mission, *, show_other: bool = True, limits_checker: Callable | None = None
+    ) -> None:
         self._lock = threading.RLock()
         self._listeners: list[Callable[[Snapshot], None]] = []
         self.show_other = bool(show_other)
@@ -177,18 +178,34 @@ class EditorState:
             traj, times, cost, timing = self._allocate(mission, previous)
         else:
             planned = plan_mission(mission)
-            traj, times, cost, timing = (planned.trajectory, planned.times, planned.cost,
-                                         planned.timing)  # fmt: skip
+            traj, times, cost, timing = (
+                planned.trajectory,
+                planned.times,
+                planned.cost,
+                planned.timing,
+            )
         curve = Curve.sample(order, traj, cost)
         other = self._other(mission, times) if self.show_other else None
         if all(h.normal is not None for h in mission.hoops):  # no facing to find
-            hoops = tuple(Hoop(np.asarray(h.center), np.asarray(h.normal), h.radius) for h in mission.hoops)
+            hoops = tuple(
+                Hoop(np.asarray(h.center), np.asarray(h.normal), h.radius) for h in mission.hoops
+            )
         else:
             hoops = tuple(mission_hoops(mission, traj))
         check = check_hoops(traj, hoops) if hoops else None
         limits = self._limits(traj, mission) if self._limits is not None else None
-        return Snapshot(version, mission, np.asarray(times, dtype=float), timing, curve, other,
-                        hoops, check, limits, time.perf_counter() - start)  # fmt: skip
+        return Snapshot(
+            version,
+            mission,
+            np.asarray(times, dtype=float),
+            timing,
+            curve,
+            other,
+            hoops,
+            check,
+            limits,
+            time.perf_counter() - start,
+        )
 
     def _allocate(self, mission: Mission, previous: Snapshot | None):
         """Eq. 4 allocation, warm-started from the previous durations when they fit."""
@@ -204,16 +221,20 @@ class EditorState:
                 d = d * args["total_duration"] / d.sum()
                 fits = fits and (lo is None or np.all(d >= lo)) and (hi is None or np.all(d <= hi))
             initial = d if fits else None
-        res = allocate_times(**args, initial=initial) if initial is not None else \
-            allocate_times(**args)  # fmt: skip
+        res = (
+            allocate_times(**args, initial=initial)
+            if initial is not None
+            else allocate_times(**args)
+        )
         return res.trajectory, res.times, res.energy, f"optimized ({res.status})"
 
     def _other(self, mission: Mission, times) -> Curve | None:
         order = _OTHER.get(mission.order)
         if order is None:
             return None
-        args = dataclasses.replace(mission, timing=TimingSpec(
-            "fixed", times=tuple(times))).plan_arguments()
+        args = dataclasses.replace(
+            mission, timing=TimingSpec("fixed", times=tuple(times))
+        ).plan_arguments()
         args["order"] = order
         try:
             res = plan(**args)
@@ -250,8 +271,11 @@ class EditorState:
 
     def set_waypoint(self, i: int, *, position=None, yaw=None, time=None) -> Snapshot:
         """Change waypoint ``i`` (position m, yaw rad, node time s)."""
-        return self.apply(lambda m: edits.set_waypoint(  # under the lock: current times
-            m, i, position=position, yaw=yaw, time=time, current_times=self._snapshot.times))
+        return self.apply(
+            lambda m: edits.set_waypoint(  # under the lock: current times
+                m, i, position=position, yaw=yaw, time=time, current_times=self._snapshot.times
+            )
+        )
 
     def insert_waypoint(self, after: int) -> Snapshot:
         return self.apply(lambda m: edits.insert_waypoint(m, after))
@@ -268,12 +292,16 @@ class EditorState:
     def set_order(self, order) -> Snapshot:
         return self.apply(lambda m: edits.set_order(m, order))
 
-    def allocate(self, *, k_tau: float, min_duration=None, max_duration=None,
-                 tf: float | None = None) -> Snapshot:  # fmt: skip
+    def allocate(
+        self, *, k_tau: float, min_duration=None, max_duration=None, tf: float | None = None
+    ) -> Snapshot:
         """Timing by the paper's Eq. 4 from now on (re-allocated after every edit)."""
         t0 = float(self._snapshot.times[0])
-        return self.apply(lambda m: edits.set_optimize_timing(
-            m, k_tau=k_tau, min_duration=min_duration, max_duration=max_duration, t0=t0, tf=tf))
+        return self.apply(
+            lambda m: edits.set_optimize_timing(
+                m, k_tau=k_tau, min_duration=min_duration, max_duration=max_duration, t0=t0, tf=tf
+            )
+        )
 
     def fix_times(self) -> Snapshot:
         """Freeze the node times in use as fixed times."""
@@ -283,8 +311,9 @@ class EditorState:
         known = isinstance(j, int) and 0 <= j < len(self.mission.hoops)
         if normal is None and center is not None and known and self.mission.hoops[j].normal is None:
             normal = self._snapshot.hoops[j].normal  # moving keeps the facing shown
-        return self.apply(lambda m: edits.set_hoop(m, j, center=center, normal=normal,
-                                                   radius=radius))
+        return self.apply(
+            lambda m: edits.set_hoop(m, j, center=center, normal=normal, radius=radius)
+        )
 
     def add_hoop(self, center, radius: float = 0.5) -> Snapshot:
         return self.apply(lambda m: edits.add_hoop(m, center, radius))

@@ -89,9 +89,11 @@ class ComparisonResult:
 
     def summary(self) -> dict:
         """JSON-ready numbers: per order the cost and overshoot per axis, and the peaks."""
-        out: dict = {"times": self.times.tolist(), "axes": list(self.axis_names),
-                     "overshoot_tolerance": dict(zip(self.axis_names, self.tolerance.tolist(),
-                                                     strict=True))}  # fmt: skip
+        out: dict = {
+            "times": self.times.tolist(),
+            "axes": list(self.axis_names),
+            "overshoot_tolerance": dict(zip(self.axis_names, self.tolerance.tolist(), strict=True)),
+        }
         for name in ("jerk", "snap"):
             s: OrderSummary = getattr(self, name)
             out[name] = {
@@ -127,7 +129,9 @@ def overshoot_tolerance(waypoints) -> np.ndarray:
     return OVERSHOOT_RTOL * np.where(steps > 0, steps, fallback)
 
 
-def _summarise(order: int, traj: PiecewisePolynomial, waypoints: np.ndarray, cost_axes, position_axes) -> OrderSummary:
+def _summarise(
+    order: int, traj: PiecewisePolynomial, waypoints: np.ndarray, cost_axes, position_axes
+) -> OrderSummary:
     ext = traj.extrema(0, per_piece=True)
     lo = np.minimum(waypoints[:-1], waypoints[1:])
     hi = np.maximum(waypoints[:-1], waypoints[1:])
@@ -174,13 +178,21 @@ def compare_orders(
         name: plan(w, times, name, start=start, end=end, derivatives=derivatives)
         for name in ("jerk", "snap")
     }
-    names = axis_names or tuple(["x", "y", "z", "heading"][: w.shape[1]] + [f"a{d}" for d in range(4, w.shape[1])])
+    names = axis_names or tuple(
+        ["x", "y", "z", "heading"][: w.shape[1]] + [f"a{d}" for d in range(4, w.shape[1])]
+    )
     summaries = {
         name: _summarise(parse_order(name), r.trajectory, w, r.cost_per_axis, position_axes)
         for name, r in results.items()
     }
-    return ComparisonResult(w, np.asarray(times, float), summaries["jerk"], summaries["snap"], names,
-                            overshoot_tolerance(w))
+    return ComparisonResult(
+        w,
+        np.asarray(times, float),
+        summaries["jerk"],
+        summaries["snap"],
+        names,
+        overshoot_tolerance(w),
+    )
 
 
 def paper_comparison_cases() -> dict[str, tuple[np.ndarray, np.ndarray]]:

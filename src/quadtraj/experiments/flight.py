@@ -87,8 +87,16 @@ class FlightResult:
     @classmethod
     def from_simulation(cls, name: str, sim: SimulationResult, **extra) -> Self:
         m = sim.metrics
-        return cls(name, sim, m.max_error_m, m.rms_error_m, m.max_error_time_s,
-                   sim.saturation_count, sim.status, **extra)  # fmt: skip
+        return cls(
+            name,
+            sim,
+            m.max_error_m,
+            m.rms_error_m,
+            m.max_error_time_s,
+            sim.saturation_count,
+            sim.status,
+            **extra,
+        )
 
     def summary(self) -> dict:
         """JSON-ready numbers (no time histories)."""
@@ -175,8 +183,9 @@ class HelixPDResult(FlightResult):
         return out
 
 
-def _z_evidence(sim: SimulationResult, gains: PDGains, mass: float,
-                gravity: float) -> ZErrorEvidence:  # fmt: skip
+def _z_evidence(
+    sim: SimulationResult, gains: PDGains, mass: float, gravity: float
+) -> ZErrorEvidence:
     """Tilt, vertical deficit, and the z error the linear error dynamics predict from it."""
     from scipy import signal  # imported here: scipy.signal is slow to import
 
@@ -196,9 +205,16 @@ def _z_evidence(sim: SimulationResult, gains: PDGains, mass: float,
     tilt = np.arccos(np.clip(R33, -1.0, 1.0))
     i = int(np.argmax(tilt))
     z_err = sim.position_error[:, 2]
-    return ZErrorEvidence(sim.time, z_err, tilt, np.append(deficit, deficit[-1]), predicted,
-                          float(np.max(np.abs(z_err - predicted))), float(tilt[i]),
-                          float(sim.time[i]))  # fmt: skip
+    return ZErrorEvidence(
+        sim.time,
+        z_err,
+        tilt,
+        np.append(deficit, deficit[-1]),
+        predicted,
+        float(np.max(np.abs(z_err - predicted))),
+        float(tilt[i]),
+        float(sim.time[i]),
+    )
 
 
 def rest_state(reference) -> np.ndarray:
@@ -221,9 +237,15 @@ def _initial_state(start: str, reference):
     return rest_state(reference) if start == "rest" else None  # None: the flat state
 
 
-def helix_pd(*, tilt_compensation: bool = False, gains: PDGains | None = None,
-             params: VehicleParams = PAPER_VEHICLE, control_rate: float = 500.0,
-             reference: HelixReference | None = None, start: str = "rest") -> HelixPDResult:  # fmt: skip
+def helix_pd(
+    *,
+    tilt_compensation: bool = False,
+    gains: PDGains | None = None,
+    params: VehicleParams = PAPER_VEHICLE,
+    control_rate: float = 500.0,
+    reference: HelixReference | None = None,
+    start: str = "rest",
+) -> HelixPDResult:
     """The paper's PD controller on the course helix (Section VI-C, Figs. 8-10).
 
     Parameters
@@ -250,31 +272,40 @@ def helix_pd(*, tilt_compensation: bool = False, gains: PDGains | None = None,
     gains = PDGains() if gains is None else gains
     ctl = PDController(gains, tilt_compensation=tilt_compensation)
     ref = reference or HelixReference()
-    sim = simulate(ctl, ref, params, control_rate=control_rate,
-                   initial_state=_initial_state(start, ref))  # fmt: skip
+    sim = simulate(
+        ctl, ref, params, control_rate=control_rate, initial_state=_initial_state(start, ref)
+    )
     ev = _z_evidence(sim, gains, params.mass, params.gravity)
     lo, hi = Z_ERROR_WINDOW_S
     w = (sim.time >= lo) & (sim.time <= hi)
     zabs = np.abs(sim.position_error[w, 2]) if np.any(w) else np.array([np.nan])
     return HelixPDResult.from_simulation(
-        f"{ctl.name} on the course helix", sim, tilt_compensation=tilt_compensation,
-        z_error_window_max_m=float(zabs.max()), z_error_window_mean_m=float(zabs.mean()),
+        f"{ctl.name} on the course helix",
+        sim,
+        tilt_compensation=tilt_compensation,
+        z_error_window_max_m=float(zabs.max()),
+        z_error_window_mean_m=float(zabs.mean()),
         evidence=ev,
-    )  # fmt: skip
+    )
 
 
-def helix_geometric(*, controller: GeometricController | None = None,
-                    params: VehicleParams = PAPER_VEHICLE, control_rate: float = 500.0,
-                    reference: HelixReference | None = None,
-                    start: str = "rest") -> FlightResult:  # fmt: skip
+def helix_geometric(
+    *,
+    controller: GeometricController | None = None,
+    params: VehicleParams = PAPER_VEHICLE,
+    control_rate: float = 500.0,
+    reference: HelixReference | None = None,
+    start: str = "rest",
+) -> FlightResult:
     """The geometric SE(3) controller with flatness feed-forward on the course helix.
 
     ``start`` as in :func:`helix_pd`.
     """
     ctl = controller or GeometricController()
     ref = reference or HelixReference()
-    sim = simulate(ctl, ref, params, control_rate=control_rate,
-                   initial_state=_initial_state(start, ref))  # fmt: skip
+    sim = simulate(
+        ctl, ref, params, control_rate=control_rate, initial_state=_initial_state(start, ref)
+    )
     return FlightResult.from_simulation(f"{ctl.name} on the course helix", sim)
 
 
@@ -301,9 +332,14 @@ class TrajectoryFlights:
         return {k: getattr(self, k).summary() for k in ("pd", "pd_tilt", "geometric")}
 
 
-def fly_trajectory(trajectory: PiecewisePolynomial, *, yaw=None,
-                   params: VehicleParams = PAPER_VEHICLE, control_rate: float = 500.0,
-                   label: str = "trajectory") -> TrajectoryFlights:  # fmt: skip
+def fly_trajectory(
+    trajectory: PiecewisePolynomial,
+    *,
+    yaw=None,
+    params: VehicleParams = PAPER_VEHICLE,
+    control_rate: float = 500.0,
+    label: str = "trajectory",
+) -> TrajectoryFlights:
     """Fly the paper's PD controller (with and without tilt compensation) and the
     geometric controller on ``trajectory`` (3 axes, or 4 with yaw), starting on it.
 
@@ -311,8 +347,11 @@ def fly_trajectory(trajectory: PiecewisePolynomial, *, yaw=None,
     """
     ref = PolynomialReference(trajectory, yaw=yaw)
     out = {}
-    for key, ctl in (("pd", PDController()), ("pd_tilt", PDController(tilt_compensation=True)),
-                     ("geometric", GeometricController())):  # fmt: skip
+    for key, ctl in (
+        ("pd", PDController()),
+        ("pd_tilt", PDController(tilt_compensation=True)),
+        ("geometric", GeometricController()),
+    ):
         sim = simulate(ctl, ref, params, control_rate=control_rate)
         out[key] = FlightResult.from_simulation(f"{ctl.name} on the {label}", sim)
     return TrajectoryFlights(**out)

@@ -135,19 +135,23 @@ def _course_figures(ta, paper_traj, out: Path, files: list[str]) -> None:
     from ..plotting.hoops import plot_course
 
     ax = plot_course(
-        [paper_traj, ta.allocation.trajectory], ta.hoops,
-        labels=[f"paper's times {list(PAPER_NODE_TIMES)} s",
-                f"our optimum {np.round(ta.node_times, 4).tolist()} s"],
+        [paper_traj, ta.allocation.trajectory],
+        ta.hoops,
+        labels=[
+            f"paper's times {list(PAPER_NODE_TIMES)} s",
+            f"our optimum {np.round(ta.node_times, 4).tolist()} s",
+        ],
         waypoints=[PAPER_WAYPOINTS, PAPER_WAYPOINTS],
         title="Minimum snap through the hoops (the paper's nodes)",
-    )  # fmt: skip
+    )
     _save(ax.figure, out, "fig07_hoop_course.png", files)
     ax = plot_course(
-        [ta.gate.trajectory, ta.allocation.trajectory], ta.hoops,
+        [ta.gate.trajectory, ta.allocation.trajectory],
+        ta.hoops,
         labels=["gate-aware plan (crossings optimised)", "paper's nodes, our times"],
         waypoints=[ta.gate.waypoints, PAPER_WAYPOINTS],
         title="Gate-aware plan: start, goal and the hoops only",
-    )  # fmt: skip
+    )
     _save(ax.figure, out, "fig07b_hoop_course_gates.png", files)
 
 
@@ -156,17 +160,25 @@ def _flight_figures(pd, pd_tilt, out: Path, files: list[str]) -> None:
     from ..plotting.report import plot_z_error_comparison
 
     fig, ax = plot_flight_3d(pd, equal=False)
-    ax.set_title("PD controller (Eq. 13 gains) on the course helix\n(z axis stretched: the "
-                 "height error shows)")
+    ax.set_title(
+        "PD controller (Eq. 13 gains) on the course helix\n(z axis stretched: the "
+        "height error shows)"
+    )
     _save(fig, out, "fig08_helix_3d.png", files)
     lo, hi = PAPER["z_error_window_s"]
     for name, quantity in (("fig09_position.png", "position"), ("fig10_velocity.png", "velocity")):
         fig, axes = plot_tracking(pd, quantity)
         for a in axes:
-            a.axvspan(lo, hi, color="0.93", zorder=0,
-                      label=f"{lo:g}-{hi:g} s: where the paper reports the z error")
-        axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=3, fontsize="small",
-                       frameon=False)  # above the plot, clear of the curves
+            a.axvspan(
+                lo,
+                hi,
+                color="0.93",
+                zorder=0,
+                label=f"{lo:g}-{hi:g} s: where the paper reports the z error",
+            )
+        axes[0].legend(
+            loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=3, fontsize="small", frameon=False
+        )  # above the plot, clear of the curves
         _save(fig, out, name, files)
     fig, ax = plot_z_error_comparison(pd, pd_tilt, window=tuple(PAPER["z_error_window_s"]))
     ax.set_title("Height error on the helix: cause and remedy")
@@ -234,81 +246,153 @@ def _summary_section(r: dict) -> list[str]:
     zmax, zmean = pd["z_error_window_max_m"], pd["z_error_window_mean_m"]
     z_agree = "agree" if 0.05 <= zmax <= 0.2 else "agree on where; ours is larger (section C)"
     rows = [
-        ["minimum snap overshoots more than minimum jerk", f'"{PAPER["overshoot"]}"',
-         f"on {'every' if every else 'not every'} axis of both cases; snap's largest overshoot "
-         f"is at least {_f(ratio)} times jerk's", "agree" if every else "differ"],
-        ["node times through the hoops (fmincon)", f"{PAPER['node_times_s']} s",
-         f"{_vec(ta['node_times'], 5)} s", f"differ by up to {_f(dt)} s (section B)"],
-        ["the trajectory passes both hoops", f'"{PAPER["hoops"]}"',
-         f"margins at the paper's times {_vec(ta['paper_margins'])} m, at ours "
-         f"{_vec(ta['optimum_margins'])} m (hoops of radius {_f(ta['hoop_radius'])} m, "
-         f"vehicle radius {_f(ta['vehicle_radius'])} m)",
-         "agree (with our hoop size and normals)" if min(ta["paper_margins"]) > 0
-         else "differ"],
-        ["x and y tracking of the PD controller", f'"{PAPER["xy_tracking"]}"',
-         f"max error x {_f(pd['max_error_m'][0])} m, y {_f(pd['max_error_m'][1])} m "
-         f"(rms {_f(pd['rms_error_m'][0])}, {_f(pd['rms_error_m'][1])} m) on a "
-         f"{_f(r['helix']['radius_m'])} m radius",
-         "agree at the figures' scale, not exactly (section C)"],
-        ["z error of the PD controller", f'"{PAPER["z_error"]}"',
-         f"{_f(zmax)} m at most, {_f(zmean)} m on average in 5-9 s; "
-         f"largest at {_f(pd['max_error_time_s'][2])} s", z_agree],
-        ["(not in the paper) geometric controller on the helix", "-",
-         f"max error {_vec(geo['max_error_m'])} m", "-"],
-    ]  # fmt: skip
+        [
+            "minimum snap overshoots more than minimum jerk",
+            f'"{PAPER["overshoot"]}"',
+            f"on {'every' if every else 'not every'} axis of both cases; snap's largest overshoot "
+            f"is at least {_f(ratio)} times jerk's",
+            "agree" if every else "differ",
+        ],
+        [
+            "node times through the hoops (fmincon)",
+            f"{PAPER['node_times_s']} s",
+            f"{_vec(ta['node_times'], 5)} s",
+            f"differ by up to {_f(dt)} s (section B)",
+        ],
+        [
+            "the trajectory passes both hoops",
+            f'"{PAPER["hoops"]}"',
+            f"margins at the paper's times {_vec(ta['paper_margins'])} m, at ours "
+            f"{_vec(ta['optimum_margins'])} m (hoops of radius {_f(ta['hoop_radius'])} m, "
+            f"vehicle radius {_f(ta['vehicle_radius'])} m)",
+            "agree (with our hoop size and normals)" if min(ta["paper_margins"]) > 0 else "differ",
+        ],
+        [
+            "x and y tracking of the PD controller",
+            f'"{PAPER["xy_tracking"]}"',
+            f"max error x {_f(pd['max_error_m'][0])} m, y {_f(pd['max_error_m'][1])} m "
+            f"(rms {_f(pd['rms_error_m'][0])}, {_f(pd['rms_error_m'][1])} m) on a "
+            f"{_f(r['helix']['radius_m'])} m radius",
+            "agree at the figures' scale, not exactly (section C)",
+        ],
+        [
+            "z error of the PD controller",
+            f'"{PAPER["z_error"]}"',
+            f"{_f(zmax)} m at most, {_f(zmean)} m on average in 5-9 s; "
+            f"largest at {_f(pd['max_error_time_s'][2])} s",
+            z_agree,
+        ],
+        [
+            "(not in the paper) geometric controller on the helix",
+            "-",
+            f"max error {_vec(geo['max_error_m'])} m",
+            "-",
+        ],
+    ]
     return ["## Summary", "", *_table(["claim", "paper", "ours", "verdict"], rows)]
 
 
 def _comparison_section(r: dict) -> list[str]:
     lines = [
-        "## A. Minimum jerk against minimum snap (Sec. VI-A, Figs. 2-6)", "",
+        "## A. Minimum jerk against minimum snap (Sec. VI-A, Figs. 2-6)",
+        "",
         f'The paper: "{PAPER["overshoot"]}". We plan both orders through the same nodes '
         "(rest to rest) and measure the overshoot exactly: how far each piece leaves the "
         "interval between its two end nodes, from the roots of the derivative (no sampling).",
         "",
-    ]  # fmt: skip
-    for fig in ("fig02_nodes_0231.png", "fig03_sine_cosine_x.png", "fig04_sine_cosine_y.png",
-                "fig05_sine_cosine_z.png", "fig06_paths_3d.png"):  # fmt: skip
+    ]
+    for fig in (
+        "fig02_nodes_0231.png",
+        "fig03_sine_cosine_x.png",
+        "fig04_sine_cosine_y.png",
+        "fig05_sine_cosine_z.png",
+        "fig06_paths_3d.png",
+    ):
         lines += _figure(fig)
-    header = ["case", "axis", "cost jerk", "cost snap", "overshoot jerk", "overshoot snap",
-              "snap more"]  # fmt: skip
+    header = [
+        "case",
+        "axis",
+        "cost jerk",
+        "cost snap",
+        "overshoot jerk",
+        "overshoot snap",
+        "snap more",
+    ]
     rows = []
     for case, data in r["comparison"].items():
         for axis, row in data["axes"].items():
-            rows.append([case, axis, _f(row["jerk"]["cost"]), _f(row["snap"]["cost"]),
-                         _f(row["jerk"]["max_overshoot"]), _f(row["snap"]["max_overshoot"]),
-                         "yes" if row["snap_overshoots_more"] else "no"])  # fmt: skip
-    lines += ["Costs are each order's own integral (jerk squared, snap squared) and the "
-              "overshoot is the largest over the pieces, in the nodes' units:", ""]
+            rows.append(
+                [
+                    case,
+                    axis,
+                    _f(row["jerk"]["cost"]),
+                    _f(row["snap"]["cost"]),
+                    _f(row["jerk"]["max_overshoot"]),
+                    _f(row["snap"]["max_overshoot"]),
+                    "yes" if row["snap_overshoots_more"] else "no",
+                ]
+            )
+    lines += [
+        "Costs are each order's own integral (jerk squared, snap squared) and the "
+        "overshoot is the largest over the pieces, in the nodes' units:",
+        "",
+    ]
     lines += _table(header, rows)
-    peaks = [[case, o, *(_f(d["summary"][o]["peaks"][k]["value"])
-                         for k in ("speed", "acceleration", "jerk", "snap"))]
-             for case, d in r["comparison"].items() for o in ("jerk", "snap")]  # fmt: skip
+    peaks = [
+        [
+            case,
+            o,
+            *(
+                _f(d["summary"][o]["peaks"][k]["value"])
+                for k in ("speed", "acceleration", "jerk", "snap")
+            ),
+        ]
+        for case, d in r["comparison"].items()
+        for o in ("jerk", "snap")
+    ]
     lines += ["Peak norms over x, y, z (units/s^k), exact maxima:", ""]
     lines += _table(["case", "order", "speed", "acceleration", "jerk", "snap"], peaks)
-    lines += ["**Agree.** Minimum snap overshoots more on every axis of both cases, and it "
-              "reaches higher speeds and accelerations, while its peak jerk is lower. The "
-              "paper attributes this to the two extra continuity orders of minimum snap.", ""]
+    lines += [
+        "**Agree.** Minimum snap overshoots more on every axis of both cases, and it "
+        "reaches higher speeds and accelerations, while its peak jerk is lower. The "
+        "paper attributes this to the two extra continuity orders of minimum snap.",
+        "",
+    ]
     return lines
 
 
 def _allocation_section(r: dict, explanation: str) -> list[str]:
     ta = r["time_allocation"]
-    rows = [["paper (fmincon)", _vec(ta["paper_node_times"], 5), _f(ta["paper_energy"], 5),
-             _f(ta["paper_objective"], 5), _f(ta["paper_kkt_residual"])],
-            ["ours", _vec(ta["node_times"], 5), _f(ta["energy"], 5), _f(ta["objective"], 5),
-             _f(ta["kkt_residual"])]]  # fmt: skip
-    hyp = [[h["name"], _vec(h["node_times"], 4), _f(h["max_time_error"])]
-           for h in ta["hypotheses"]]  # fmt: skip
+    rows = [
+        [
+            "paper (fmincon)",
+            _vec(ta["paper_node_times"], 5),
+            _f(ta["paper_energy"], 5),
+            _f(ta["paper_objective"], 5),
+            _f(ta["paper_kkt_residual"]),
+        ],
+        [
+            "ours",
+            _vec(ta["node_times"], 5),
+            _f(ta["energy"], 5),
+            _f(ta["objective"], 5),
+            _f(ta["kkt_residual"]),
+        ],
+    ]
+    hyp = [[h["name"], _vec(h["node_times"], 4), _f(h["max_time_error"])] for h in ta["hypotheses"]]
     gate = ta["gate"]
     return [
-        "## B. Time allocation through two hoops (Sec. VI-B, Fig. 7)", "",
+        "## B. Time allocation through two hoops (Sec. VI-B, Fig. 7)",
+        "",
         "The paper's nodes, minimum snap, t0 = 0 s, tf = 6 s, every segment 1-3 s, "
         f"K_tau = 1. The paper reports the node times {PAPER['node_times_s']} s from fmincon.",
-        "", *_table(["times", "node times (s)", "snap energy", "objective", "KKT residual"], rows),
-        f"**Differ.** {explanation}", "",
+        "",
+        *_table(["times", "node times (s)", "snap energy", "objective", "KKT residual"], rows),
+        f"**Differ.** {explanation}",
+        "",
         "Every hypothesis we tested for the paper's times, re-optimised (the times it "
-        "reaches and the largest distance to the paper's, s):", "",
+        "reaches and the largest distance to the paper's, s):",
+        "",
         *_table(["hypothesis", "node times (s)", "max difference (s)"], hyp),
         "The paper gives only the hoops' centres; their radius "
         f"({_f(ta['hoop_radius'])} m) and normals "
@@ -317,20 +401,23 @@ def _allocation_section(r: dict, explanation: str) -> list[str]:
         "trajectories pass both hoops with positive margin (hoop radius minus the offset "
         f"from the centre minus a vehicle radius of {_f(ta['vehicle_radius'])} m): "
         f"{_vec(ta['paper_margins'])} m at the paper's times, {_vec(ta['optimum_margins'])} m "
-        "at ours. **Agree** with the paper's Fig. 7 under this geometry.", "",
+        "at ours. **Agree** with the paper's Fig. 7 under this geometry.",
+        "",
         *_figure("fig07_hoop_course.png"),
         "Extension: the gate-aware plan is given only the start, the goal and the hoops; it "
         "chooses the crossing points and the durations together (same bounds and total). "
         f"Node times {_vec(gate['node_times'], 4)} s, snap energy {_f(gate['energy'], 4)} "
         f"(the paper's nodes at our times: {_f(ta['energy'], 4)}), margins "
-        f"{_vec(gate['margins'])} m.", "",
+        f"{_vec(gate['margins'])} m.",
+        "",
         *_figure("fig07b_hoop_course_gates.png"),
-    ]  # fmt: skip
+    ]
 
 
 def _flight_rows(flights: list[dict]) -> list[list[str]]:
-    return [[f["name"], f["status"], _vec(f["max_error_m"]), _vec(f["rms_error_m"])]
-            for f in flights]  # fmt: skip
+    return [
+        [f["name"], f["status"], _vec(f["max_error_m"]), _vec(f["rms_error_m"])] for f in flights
+    ]
 
 
 def _flight_section(r: dict) -> list[str]:
@@ -340,21 +427,25 @@ def _flight_section(r: dict) -> list[str]:
     share = [100 * e / helix["radius_m"] for e in pd["max_error_m"][:2]]
     header = ["flight", "status", "max error [x, y, z] (m)", "rms error [x, y, z] (m)"]
     return [
-        "## C. The PD controller on the course helix (Sec. VI-C, Figs. 8-10)", "",
+        "## C. The PD controller on the course helix (Sec. VI-C, Figs. 8-10)",
+        "",
         "The paper's near-hover PD controller with the gains of Eq. (13) on the course "
         f"helix (radius {_f(helix['radius_m'])} m, {_f(helix['height_m'])} m climb, "
         f"{_f(helix['duration_s'])} s), the paper's vehicle ({_f(PAPER_VEHICLE.mass)} kg), "
         "control at 500 Hz. Every helix flight starts at rest at the helix's first point "
         "(level, still), as the course simulator does; started instead in the helix's flat "
-        "state (its attitude and body rates at t = 0, `start=\"flat\"`), the PD flight's "
-        f"max error is {_vec(flat['max_error_m'])} m against {_vec(pd['max_error_m'])} m.", "",
-        *_figure("fig08_helix_3d.png"), *_figure("fig09_position.png"),
+        'state (its attitude and body rates at t = 0, `start="flat"`), the PD flight\'s '
+        f"max error is {_vec(flat['max_error_m'])} m against {_vec(pd['max_error_m'])} m.",
+        "",
+        *_figure("fig08_helix_3d.png"),
+        *_figure("fig09_position.png"),
         *_figure("fig10_velocity.png"),
         *_table(header, _flight_rows([pd, tilt, geo])),
         f'The paper: "{PAPER["z_error"]}". Ours: {_f(pd["z_error_window_max_m"])} m at most '
         f"and {_f(pd['z_error_window_mean_m'])} m on average between 5 and 9 s, the vehicle "
         "below the reference. **Agree** on where it appears and that gains do not remove "
-        "it; **ours is larger** than \"about 0.1 m\".", "",
+        'it; **ours is larger** than "about 0.1 m".',
+        "",
         "Why there is a z error: Eq. (8) sets the body thrust u1 = m (g + a_des,3), but only "
         "u1 cos(phi) cos(theta) of it acts vertically. On the helix the vehicle banks up to "
         f"{_f(pd['max_tilt_deg'])} deg (at {_f(pd['max_tilt_time_s'])} s), so the vertical "
@@ -363,16 +454,18 @@ def _flight_section(r: dict) -> list[str]:
         f"simulated error to {_f(pd['prediction_max_mismatch_m'])} m (Fig. 11), and dividing "
         "the thrust by cos(phi) cos(theta) leaves "
         f"{_f(tilt['z_error_window_max_m'])} m. Gains scale the error (its static part is "
-        "d / k_p) but cannot cancel it, as the paper found.", "",
+        "d / k_p) but cannot cancel it, as the paper found.",
+        "",
         f"Why ours is larger: with k_p = {_f(z['kp_z'])} the static part is "
         f"{_f(z['static_error_m'])} m; the paper's 0.1 m would need a deficit of "
         f"{_f(z['deficit_for_paper_error_mps2'])} m/s^2, a bank of about "
         f"{_f(z['tilt_for_paper_error_deg'])} deg instead of our {_f(pd['max_tilt_deg'])} deg: "
         "a gentler helix than the one we fly, or a thrust that already makes up part of the "
-        "tilt. The paper names only \"the inbuilt helix\" of its reference [2], without its "
+        'tilt. The paper names only "the inbuilt helix" of its reference [2], without its '
         f"size or duration (we fly radius {_f(helix['radius_m'])} m, "
-        f"{_f(helix['height_m'])} m climb, {_f(helix['duration_s'])} s); its \"about 0.1m\" "
-        "reads like a value taken off its Fig. 9, and it gives no other number to check.", "",
+        f'{_f(helix["height_m"])} m climb, {_f(helix["duration_s"])} s); its "about 0.1m" '
+        "reads like a value taken off its Fig. 9, and it gives no other number to check.",
+        "",
         *_figure("fig11_z_error.png"),
         f'x and y: the paper says "{PAPER["xy_tracking"]}". Ours are off by at most '
         f"{_f(pd['max_error_m'][0])} m and {_f(pd['max_error_m'][1])} m, {_f(share[0], 2)} % "
@@ -382,19 +475,24 @@ def _flight_section(r: dict) -> list[str]:
         f"tilt-compensated variant keeps x and y errors of {_vec(tilt['max_error_m'][:2])} m, "
         "while the geometric controller with flatness feed-forward tracks the same helix "
         f"to {_f(max(geo['max_error_m']))} m: the residual comes from the PD controller's "
-        "attitude loop, not from the simulator or the reference.", "",
-    ]  # fmt: skip
+        "attitude loop, not from the simulator or the reference.",
+        "",
+    ]
 
 
 def _course_flight_section(r: dict) -> list[str]:
     flights = [f for c in r["hoop_course_flights"].values() for f in c.values()]
     return [
-        "## D. Extension: the controllers on the hoop course", "",
+        "## D. Extension: the controllers on the hoop course",
+        "",
         "The paper suggests flying its minimum-snap trajectory with the PD controller but "
-        "shows no result; we fly the three hoop-course trajectories with each controller.", "",
-        *_table(["flight", "status", "max error [x, y, z] (m)", "rms error [x, y, z] (m)"],
-                _flight_rows(flights)),
-    ]  # fmt: skip
+        "shows no result; we fly the three hoop-course trajectories with each controller.",
+        "",
+        *_table(
+            ["flight", "status", "max error [x, y, z] (m)", "rms error [x, y, z] (m)"],
+            _flight_rows(flights),
+        ),
+    ]
 
 
 def _render_report(r: dict, explanation: str) -> str:
@@ -402,14 +500,21 @@ def _render_report(r: dict, explanation: str) -> str:
 
     run = r["run"]
     head = [
-        "# Section VI of \"Trajectory Generation, Comparison and Control for Quadcopters\", "
-        "reproduced", "",
+        '# Section VI of "Trajectory Generation, Comparison and Control for Quadcopters", '
+        "reproduced",
+        "",
         f"Written by `quadtraj reproduce` (quadtraj {__version__}); the computation took "
         f"{run['wall_s']:.1f} s ({run['cpu_s']:.1f} s CPU). Every number is in "
-        "[results.json](results.json); figures are beside this file.", "",
-    ]  # fmt: skip
-    body = (_summary_section(r) + _comparison_section(r) + _allocation_section(r, explanation)
-            + _flight_section(r) + _course_flight_section(r))  # fmt: skip
+        "[results.json](results.json); figures are beside this file.",
+        "",
+    ]
+    body = (
+        _summary_section(r)
+        + _comparison_section(r)
+        + _allocation_section(r, explanation)
+        + _flight_section(r)
+        + _course_flight_section(r)
+    )
     files = ["## Files", "", *(f"- [{f}]({f})" for f in r["files"]), ""]
     return "\n".join(head + body + files)
 
@@ -436,8 +541,12 @@ def _flights(step, ta, paper_traj, out: Path, files: list[str]) -> dict:
         "helix_pd_flat_start": pd_flat.summary(),
         "helix_pd_tilt": pd_tilt.summary(),
         "helix_geometric": geo.summary(),
-        "helix": {"radius_m": helix.radius, "height_m": helix.height,
-                  "duration_s": helix.duration, "turns": helix.turns},
+        "helix": {
+            "radius_m": helix.radius,
+            "height_m": helix.height,
+            "duration_s": helix.duration,
+            "turns": helix.turns,
+        },
         "z_error_budget": _z_error_budget(pd),
         "hoop_course_flights": {k: v.summary() for k, v in course.items()},
     }

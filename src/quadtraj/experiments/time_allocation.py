@@ -195,13 +195,24 @@ def _variant(name: str, description: str, waypoints, order="snap", **conditions)
     )
     at_paper = plan(waypoints, PAPER_NODE_TIMES, order, **conditions)
     kkt, _ = kkt_residual(
-        duration_gradient(at_paper), TIME_WEIGHT, _paper_durations(), lo, hi,
-        float(PAPER_NODE_TIMES[-1]), "equal",
-    )  # fmt: skip
+        duration_gradient(at_paper),
+        TIME_WEIGHT,
+        _paper_durations(),
+        lo,
+        hi,
+        float(PAPER_NODE_TIMES[-1]),
+        "equal",
+    )
     return Hypothesis(
-        name, description, res.times, res.energy, at_paper.cost, kkt,
-        float(np.abs(res.times - PAPER_NODE_TIMES).max()), res.evaluations,
-    )  # fmt: skip
+        name,
+        description,
+        res.times,
+        res.energy,
+        at_paper.cost,
+        kkt,
+        float(np.abs(res.times - PAPER_NODE_TIMES).max()),
+        res.evaluations,
+    )
 
 
 def _closest_distance(durations, center) -> float:
@@ -220,10 +231,14 @@ def _closest_distance(durations, center) -> float:
 def _slsqp(fun, x0, *, jac=None, extra=()) -> tuple[np.ndarray, float, int]:
     lo, hi = DURATION_BOUNDS
     res = minimize(
-        fun, np.asarray(x0, dtype=float), jac=jac, method="SLSQP", bounds=[(lo, hi)] * 3,
+        fun,
+        np.asarray(x0, dtype=float),
+        jac=jac,
+        method="SLSQP",
+        bounds=[(lo, hi)] * 3,
         constraints=[{"type": "eq", "fun": lambda t: t.sum() - TOTAL_DURATION}, *extra],
         options={"ftol": 1e-12, "maxiter": 200},
-    )  # fmt: skip
+    )
     return res.x, float(res.fun), int(res.nfev)
 
 
@@ -245,9 +260,13 @@ def _clearance_hypothesis() -> Hypothesis:
         "hoop-1 clearance",
         f"minimum snap with the trajectory's closest approach to hoop 1 at most the paper's "
         f"{limit:.4f} m (hoop clearance as a constraint)",
-        times, e, plan(PAPER_WAYPOINTS, PAPER_NODE_TIMES).cost, float("nan"),
-        float(np.abs(times - PAPER_NODE_TIMES).max()), nfev,
-    )  # fmt: skip
+        times,
+        e,
+        plan(PAPER_WAYPOINTS, PAPER_NODE_TIMES).cost,
+        float("nan"),
+        float(np.abs(times - PAPER_NODE_TIMES).max()),
+        nfev,
+    )
 
 
 def _fmincon_like(start) -> Hypothesis:
@@ -262,9 +281,13 @@ def _fmincon_like(start) -> Hypothesis:
         f"fmincon-like from {list(start)}",
         "SLSQP, finite-difference gradients, energy from a dense solve in absolute-time "
         f"monomials, started at durations {list(start)} s",
-        times, e, global_time_energy(PAPER_NODE_TIMES, PAPER_WAYPOINTS), float("nan"),
-        float(np.abs(times - PAPER_NODE_TIMES).max()), nfev,
-    )  # fmt: skip
+        times,
+        e,
+        global_time_energy(PAPER_NODE_TIMES, PAPER_WAYPOINTS),
+        float("nan"),
+        float(np.abs(times - PAPER_NODE_TIMES).max()),
+        nfev,
+    )
 
 
 def _interior_point(start) -> Hypothesis:
@@ -278,17 +301,25 @@ def _interior_point(start) -> Hypothesis:
     with warnings.catch_warnings():  # its quasi-Newton update warns on flat steps
         warnings.simplefilter("ignore")
         res = minimize(
-            energy, np.asarray(start, dtype=float), method="trust-constr",
-            bounds=Bounds(lo, hi), constraints=[cons], options={"maxiter": 1000},
-        )  # fmt: skip
+            energy,
+            np.asarray(start, dtype=float),
+            method="trust-constr",
+            bounds=Bounds(lo, hi),
+            constraints=[cons],
+            options={"maxiter": 1000},
+        )
     times = np.r_[0.0, np.cumsum(res.x)]
     return Hypothesis(
         f"interior-point from {list(start)}",
         "trust-constr (interior point, as fmincon's default), finite-difference gradients, "
         f"absolute-time energy, started at durations {list(start)} s",
-        times, float(res.fun), global_time_energy(PAPER_NODE_TIMES, PAPER_WAYPOINTS),
-        float("nan"), float(np.abs(times - PAPER_NODE_TIMES).max()), int(res.nfev),
-    )  # fmt: skip
+        times,
+        float(res.fun),
+        global_time_energy(PAPER_NODE_TIMES, PAPER_WAYPOINTS),
+        float("nan"),
+        float(np.abs(times - PAPER_NODE_TIMES).max()),
+        int(res.nfev),
+    )
 
 
 def _hypotheses() -> tuple[Hypothesis, ...]:
@@ -458,15 +489,27 @@ def time_allocation(
     )
     paper = plan(PAPER_WAYPOINTS, PAPER_NODE_TIMES, "snap")
     paper_kkt, _ = kkt_residual(
-        duration_gradient(paper), TIME_WEIGHT, _paper_durations(), lo, hi,
-        float(PAPER_NODE_TIMES[-1]), "equal",
-    )  # fmt: skip
+        duration_gradient(paper),
+        TIME_WEIGHT,
+        _paper_durations(),
+        lo,
+        hi,
+        float(PAPER_NODE_TIMES[-1]),
+        "equal",
+    )
     hoops = paper_hoops(radius)
     gate = plan_through_hoops(
-        PAPER_WAYPOINTS[0], PAPER_WAYPOINTS[-1], hoops, order="snap",
-        time_weight=TIME_WEIGHT, margin=GATE_MARGIN, vehicle_radius=vehicle_radius,
-        min_duration=lo, max_duration=hi, total_duration=TOTAL_DURATION,
-    )  # fmt: skip
+        PAPER_WAYPOINTS[0],
+        PAPER_WAYPOINTS[-1],
+        hoops,
+        order="snap",
+        time_weight=TIME_WEIGHT,
+        margin=GATE_MARGIN,
+        vehicle_radius=vehicle_radius,
+        min_duration=lo,
+        max_duration=hi,
+        total_duration=TOTAL_DURATION,
+    )
     return TimeAllocationResult(
         node_times=ours.times,
         durations=ours.durations,

@@ -87,11 +87,15 @@ class RotorPyTrajectory:
                     f"`t`={t!r} is before the trajectory starts at {start!r}; use "
                     "before_start='hold'"
                 )
-            return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._first.items()}
+            return {
+                k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._first.items()
+            }
         if t > end:
             if self.after_end == "raise":
                 raise InvalidInputError(
                     f"`t`={t!r} is after the trajectory ends at {end!r}; use after_end='hold'"
                 )
-            return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._final.items()}
+            return {
+                k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._final.items()
+            }
         return self._as_dict(self.reference.sample([t]), 0)

@@ -61,7 +61,6 @@ logger = logging.getLogger(__name__)
 CAPACITY_POLICIES = ("raise", "warn", "ignore")
 
 
-
 def check_trajectory(trajectory: object, name: str = "trajectory") -> PiecewisePolynomial:
     """Return ``trajectory`` if it is a PiecewisePolynomial, else raise naming ``name``."""
     if not isinstance(trajectory, PiecewisePolynomial):
@@ -113,7 +112,9 @@ def constant_yaw(yaw_if_missing: float | None, fmt: str) -> float:
 def over_capacity(message: str, policy: str) -> None:
     """Act on a trajectory that exceeds a device limit: raise, warn or ignore."""
     if policy not in CAPACITY_POLICIES:
-        raise InvalidInputError(f"`capacity` must be one of {CAPACITY_POLICIES}; got {describe(policy)}")
+        raise InvalidInputError(
+            f"`capacity` must be one of {CAPACITY_POLICIES}; got {describe(policy)}"
+        )
     if policy == "raise":
         raise InvalidInputError(message + " (pass capacity='warn' to write it anyway)")
     if policy == "warn":
@@ -159,4 +160,3 @@ def number_list(value: object, where: str, length: int | None = None) -> list[fl
     if length is not None and len(value) != length:
         raise InvalidInputError(f"{where}: expected {length} numbers, got {len(value)}")
     return [as_number(v, f"{where}[{i}]") for i, v in enumerate(value)]
-

@@ -207,8 +207,9 @@ def split_uploads(
     if n > 10**6:
         raise InvalidInputError(f"`max_pieces` must be at most 10**6; got {n}")
     b = traj.breaks
-    return [traj.slice(b[i], b[min(i + n, traj.num_segments)])
-            for i in range(0, traj.num_segments, n)]  # fmt: skip
+    return [
+        traj.slice(b[i], b[min(i + n, traj.num_segments)]) for i in range(0, traj.num_segments, n)
+    ]
 
 
 def _is_header(line: str) -> bool:
@@ -344,8 +345,7 @@ def decode_poly4d(
     buf = bytes(data)
     if len(buf) == 0 or len(buf) % POLY4D_PIECE_BYTES:
         raise InvalidInputError(
-            f"poly4d data must be a positive multiple of {POLY4D_PIECE_BYTES} bytes; "
-            f"got {len(buf)}"
+            f"poly4d data must be a positive multiple of {POLY4D_PIECE_BYTES} bytes; got {len(buf)}"
         )
     with np.errstate(invalid="ignore"):  # signalling NaNs: refused just below
         table = np.frombuffer(buf, dtype="<f4").astype(float).reshape(-1, _NCOL)
@@ -373,8 +373,9 @@ def write_poly4d(
     atomic_write(path, data)
 
 
-def read_poly4d(path, *, start_time: float = 0.0, outside: Outside = "raise") -> PiecewisePolynomial:
+def read_poly4d(
+    path, *, start_time: float = 0.0, outside: Outside = "raise"
+) -> PiecewisePolynomial:
     """Read a poly4d file; see :func:`decode_poly4d`."""
     data = read_bytes(path, "poly4d")
     return decode_poly4d(data, start_time=start_time, outside=outside)
-

@@ -82,8 +82,12 @@ def _bezier_points(c: np.ndarray, T: float, degree: int) -> np.ndarray:
     """
     c = np.pad(c[: degree + 1], (0, max(0, degree + 1 - len(c))))
     a = c * T ** np.arange(degree + 1)  # coefficients in s = t / T
-    return np.array([sum(math.comb(i, k) / math.comb(degree, k) * a[k] for k in range(i + 1))
-                     for i in range(degree + 1)])  # fmt: skip
+    return np.array(
+        [
+            sum(math.comb(i, k) / math.comb(degree, k) * a[k] for k in range(i + 1))
+            for i in range(degree + 1)
+        ]
+    )
 
 
 def _axis_type(c: np.ndarray) -> int:
@@ -134,8 +138,12 @@ def compressed_pieces(
         )
     coef = coef[:, : MAX_DEGREE + 1]
     T = traj.durations
-    ends = np.array([[np.polynomial.polynomial.polyval(T[i], coef[i, :, a]) for a in range(4)]
-                     for i in range(traj.num_segments)])  # fmt: skip
+    ends = np.array(
+        [
+            [np.polynomial.polynomial.polyval(T[i], coef[i, :, a]) for a in range(4)]
+            for i in range(traj.num_segments)
+        ]
+    )
     jumps = np.abs(coef[1:, 0, :] - ends[:-1])
     scale = np.maximum(1.0, np.abs(ends).max())
     if jumps.size and jumps.max() > 1e-6 * scale:
@@ -181,15 +189,22 @@ def encode_compressed(
     if len(data) > TRAJECTORY_MEMORY_BYTES:
         over_capacity(
             f"compressed trajectory: {len(pieces)} pieces take {len(data)} bytes; a stock "
-            f"Crazyflie holds {TRAJECTORY_MEMORY_BYTES}", capacity)  # fmt: skip
+            f"Crazyflie holds {TRAJECTORY_MEMORY_BYTES}",
+            capacity,
+        )
     return bytes(data)
 
 
 def _power_from_bezier(points: np.ndarray, T: float) -> np.ndarray:
     """Coefficients ``c_k`` (ascending powers of local time) of a Bezier curve on [0, T]."""
     n = points.size - 1
-    a = np.array([math.comb(n, k) * sum((-1) ** (k - i) * math.comb(k, i) * points[i]
-                                        for i in range(k + 1)) for k in range(n + 1)])  # fmt: skip
+    a = np.array(
+        [
+            math.comb(n, k)
+            * sum((-1) ** (k - i) * math.comb(k, i) * points[i] for i in range(k + 1))
+            for k in range(n + 1)
+        ]
+    )
     return a / T ** np.arange(n + 1)
 
 
@@ -231,8 +246,9 @@ def decode_compressed(
     return PiecewisePolynomial(breaks, np.array(coefs), outside=outside)
 
 
-def write_compressed(trajectory, path, *, yaw_if_missing: float | None = 0.0,
-                     capacity: str = "raise") -> None:  # fmt: skip
+def write_compressed(
+    trajectory, path, *, yaw_if_missing: float | None = 0.0, capacity: str = "raise"
+) -> None:
     """Write :func:`encode_compressed` bytes to ``path``."""
     data = encode_compressed(trajectory, yaw_if_missing=yaw_if_missing, capacity=capacity)
     atomic_write(path, data)
@@ -240,5 +256,6 @@ def write_compressed(trajectory, path, *, yaw_if_missing: float | None = 0.0,
 
 def read_compressed(path, *, start_time: float = 0.0, outside: Outside = "raise"):
     """Read a compressed trajectory file; see :func:`decode_compressed`."""
-    return decode_compressed(read_bytes(path, "compressed trajectory"), start_time=start_time,
-                             outside=outside)  # fmt: skip
+    return decode_compressed(
+        read_bytes(path, "compressed trajectory"), start_time=start_time, outside=outside
+    )

@@ -75,7 +75,9 @@ def read_bytes(path, what: str, limit: int = MAX_FILE_BYTES) -> bytes:
     except IsADirectoryError:
         raise InvalidInputError(f"{what} path {str(p)!r} is a directory, not a file") from None
     except OSError as exc:
-        raise InvalidInputError(f"{what} file {str(p)!r} cannot be opened: {exc.strerror}") from None
+        raise InvalidInputError(
+            f"{what} file {str(p)!r} cannot be opened: {exc.strerror}"
+        ) from None
     info = os.fstat(fd)
     if not stat.S_ISREG(info.st_mode):
         os.close(fd)
@@ -203,6 +205,7 @@ class _DuplicateKey(Exception):
 
 def load_json(text: str, source: str = "<text>", error: type[Exception] = InvalidInputError):
     """Parse JSON text: duplicate keys, NaN/Infinity, deep nesting and size are errors."""
+
     def constant(name):
         raise error(f"{source}: not valid JSON: {name} is not a JSON number")
 

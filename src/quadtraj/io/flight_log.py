@@ -32,14 +32,23 @@ from ._common import atomic_path, atomic_write, exact_number, read_bytes, read_t
 __all__ = ["flight_log_columns", "flight_log_table", "read_flight_log", "write_flight_log"]
 
 _GROUPS = (
-    (("t",), "s"), (("x", "y", "z"), "m"), (("vx", "vy", "vz"), "m/s"),
-    (("qx", "qy", "qz", "qw"), "1"), (("roll", "pitch", "yaw"), "rad"),
-    (("p", "q", "r"), "rad/s"), (("x_ref", "y_ref", "z_ref"), "m"),
-    (("vx_ref", "vy_ref", "vz_ref"), "m/s"), (("yaw_ref",), "rad"),
-    (("ex", "ey", "ez"), "m"), (("evx", "evy", "evz"), "m/s"), (("eyaw",), "rad"),
-    (("thrust_cmd",), "N"), (("mx_cmd", "my_cmd", "mz_cmd"), "N m"),
-    (("f1", "f2", "f3", "f4"), "N"), (("saturated",), "1"),
-)  # fmt: skip
+    (("t",), "s"),
+    (("x", "y", "z"), "m"),
+    (("vx", "vy", "vz"), "m/s"),
+    (("qx", "qy", "qz", "qw"), "1"),
+    (("roll", "pitch", "yaw"), "rad"),
+    (("p", "q", "r"), "rad/s"),
+    (("x_ref", "y_ref", "z_ref"), "m"),
+    (("vx_ref", "vy_ref", "vz_ref"), "m/s"),
+    (("yaw_ref",), "rad"),
+    (("ex", "ey", "ez"), "m"),
+    (("evx", "evy", "evz"), "m/s"),
+    (("eyaw",), "rad"),
+    (("thrust_cmd",), "N"),
+    (("mx_cmd", "my_cmd", "mz_cmd"), "N m"),
+    (("f1", "f2", "f3", "f4"), "N"),
+    (("saturated",), "1"),
+)
 _SUFFIXES = (".csv", ".npz")
 
 
@@ -54,14 +63,31 @@ def flight_log_table(sim) -> np.ndarray:
     d = sim.desired
     eyaw = (d.yaw - euler[:, 2] + np.pi) % (2 * np.pi) - np.pi
     held = np.vstack([sim.command, sim.command[-1:]]) if sim.command.size else np.zeros((1, 4))
-    forces = np.vstack([sim.rotor_forces, sim.rotor_forces[-1:]]) if sim.rotor_forces.size \
-        else np.zeros((1, 4))  # fmt: skip
+    forces = (
+        np.vstack([sim.rotor_forces, sim.rotor_forces[-1:]])
+        if sim.rotor_forces.size
+        else np.zeros((1, 4))
+    )
     sat = np.append(sim.saturated, sim.saturated[-1:] if sim.saturated.size else [False])
-    return np.column_stack([
-        sim.time, sim.position, sim.velocity, sim.quat_xyzw, euler, sim.body_rates,
-        d.position, d.velocity, d.yaw, sim.position_error, sim.velocity_error, eyaw,
-        held, forces, sat.astype(float),
-    ])  # fmt: skip
+    return np.column_stack(
+        [
+            sim.time,
+            sim.position,
+            sim.velocity,
+            sim.quat_xyzw,
+            euler,
+            sim.body_rates,
+            d.position,
+            d.velocity,
+            d.yaw,
+            sim.position_error,
+            sim.velocity_error,
+            eyaw,
+            held,
+            forces,
+            sat.astype(float),
+        ]
+    )
 
 
 def _suffix(path) -> str:
@@ -86,8 +112,12 @@ def write_flight_log(sim, path) -> Path:
     else:
         arrays = {n: table[:, j] for j, (n, _) in enumerate(cols)}
         with atomic_path(out, "flight log") as tmp, open(tmp, "wb") as f:
-            np.savez(f, columns=np.array([n for n, _ in cols]),
-                     units=np.array([u for _, u in cols]), **arrays)  # type: ignore[arg-type]  # fmt: skip
+            np.savez(
+                f,
+                columns=np.array([n for n, _ in cols]),
+                units=np.array([u for _, u in cols]),
+                **arrays,  # type: ignore[arg-type]
+            )
     return out
 
 

@@ -79,40 +79,80 @@ class TrajectoryFormat:
 
 _CF_OPTIONS = ("yaw_if_missing", "capacity")
 
-FORMATS = MappingProxyType({
-    f.name: f
-    for f in (
-        TrajectoryFormat(
-            "crazyflie-csv", ".csv", "Crazyflie polynomial CSV (uav_trajectories layout)",
-            crazyflie.write_crazyflie_csv, ("yaw_if_missing",), crazyflie.read_crazyflie_csv),
-        TrajectoryFormat(
-            "poly4d", ".bin", "Crazyflie trajectory-memory bytes (cflib Poly4D, float32)",
-            crazyflie.write_poly4d, _CF_OPTIONS, crazyflie.read_poly4d, binary=True),
-        TrajectoryFormat(
-            "crazyflie-compressed", ".cbin",
-            "Crazyflie compressed trajectory bytes (Bezier control points, mm, 0.1 deg, ms)",
-            crazyflie_compressed.write_compressed, _CF_OPTIONS,
-            crazyflie_compressed.read_compressed, binary=True),
-        TrajectoryFormat(
-            "setpoints-csv", ".csv", "sampled position/velocity/acceleration/yaw setpoints",
-            setpoints.write_setpoints_csv,
-            ("rate_hz", "frame", "yaw_if_missing", "include_end"), None),
-        TrajectoryFormat(
-            "mav-yaml", ".yaml", "mav_trajectory_generation segments YAML",
-            mav.write_mav_yaml, (), mav.read_mav_yaml),
-        TrajectoryFormat(
-            "json", ".json", "quadtraj trajectory JSON (lossless)",
-            partial(trajectory_json.write_trajectory, fmt="json"), ("axes", "metadata"),
-            trajectory_json.read_trajectory),
-        TrajectoryFormat(
-            "ros-json", ".json", "mav_planning_msgs/PolynomialTrajectory4D as JSON",
-            mav.write_ros_json, ("frame_id", "stamp"), mav.read_ros_json),
-        TrajectoryFormat(
-            "rosbag2", "", "ROS 2 bag (nav_msgs/Path and MultiDOFJointTrajectory, sampled)",
-            rosbag.write_rosbag, ("rate_hz", "frame_id", "stamp", "yaw_if_missing"),
-            rosbag.read_rosbag_polynomial, binary=True),
-    )
-})
+FORMATS = MappingProxyType(
+    {
+        f.name: f
+        for f in (
+            TrajectoryFormat(
+                "crazyflie-csv",
+                ".csv",
+                "Crazyflie polynomial CSV (uav_trajectories layout)",
+                crazyflie.write_crazyflie_csv,
+                ("yaw_if_missing",),
+                crazyflie.read_crazyflie_csv,
+            ),
+            TrajectoryFormat(
+                "poly4d",
+                ".bin",
+                "Crazyflie trajectory-memory bytes (cflib Poly4D, float32)",
+                crazyflie.write_poly4d,
+                _CF_OPTIONS,
+                crazyflie.read_poly4d,
+                binary=True,
+            ),
+            TrajectoryFormat(
+                "crazyflie-compressed",
+                ".cbin",
+                "Crazyflie compressed trajectory bytes (Bezier control points, mm, 0.1 deg, ms)",
+                crazyflie_compressed.write_compressed,
+                _CF_OPTIONS,
+                crazyflie_compressed.read_compressed,
+                binary=True,
+            ),
+            TrajectoryFormat(
+                "setpoints-csv",
+                ".csv",
+                "sampled position/velocity/acceleration/yaw setpoints",
+                setpoints.write_setpoints_csv,
+                ("rate_hz", "frame", "yaw_if_missing", "include_end"),
+                None,
+            ),
+            TrajectoryFormat(
+                "mav-yaml",
+                ".yaml",
+                "mav_trajectory_generation segments YAML",
+                mav.write_mav_yaml,
+                (),
+                mav.read_mav_yaml,
+            ),
+            TrajectoryFormat(
+                "json",
+                ".json",
+                "quadtraj trajectory JSON (lossless)",
+                partial(trajectory_json.write_trajectory, fmt="json"),
+                ("axes", "metadata"),
+                trajectory_json.read_trajectory,
+            ),
+            TrajectoryFormat(
+                "ros-json",
+                ".json",
+                "mav_planning_msgs/PolynomialTrajectory4D as JSON",
+                mav.write_ros_json,
+                ("frame_id", "stamp"),
+                mav.read_ros_json,
+            ),
+            TrajectoryFormat(
+                "rosbag2",
+                "",
+                "ROS 2 bag (nav_msgs/Path and MultiDOFJointTrajectory, sampled)",
+                rosbag.write_rosbag,
+                ("rate_hz", "frame_id", "stamp", "yaw_if_missing"),
+                rosbag.read_rosbag_polynomial,
+                binary=True,
+            ),
+        )
+    }
+)
 """Format name -> :class:`TrajectoryFormat` (read-only)."""
 
 

@@ -169,7 +169,9 @@ def parse_mav_yaml(
     return _from_ns([ns for ns, _ in parsed], [c for _, c in parsed], start_time, outside)
 
 
-def read_mav_yaml(path, *, start_time: float = 0.0, outside: Outside = "raise") -> PiecewisePolynomial:
+def read_mav_yaml(
+    path, *, start_time: float = 0.0, outside: Outside = "raise"
+) -> PiecewisePolynomial:
     """Read a mav_trajectory_generation YAML file; see :func:`parse_mav_yaml`."""
     text = read_text(path, "mav YAML")
     return parse_mav_yaml(text, start_time=start_time, outside=outside, source=str(path))
@@ -209,8 +211,7 @@ def trajectory_to_ros_dict(
     segments = []
     for i, ns in enumerate(_duration_ns(traj)):
         c = traj.coefficients[i]
-        seg = {"header": dict(header), "num_coeffs": traj.degree + 1,
-               "segment_time": _ros_time(ns)}
+        seg = {"header": dict(header), "num_coeffs": traj.degree + 1, "segment_time": _ros_time(ns)}
         for a, name in enumerate(("x", "y", "z", "yaw")):
             seg[name] = [float(v) for v in c[:, a]] if a < traj.dimension else []
         segments.append(seg)
@@ -273,7 +274,9 @@ def write_ros_json(
     atomic_write(path, json.dumps(data, indent=1) + "\n")
 
 
-def read_ros_json(path, *, start_time: float = 0.0, outside: Outside = "raise") -> PiecewisePolynomial:
+def read_ros_json(
+    path, *, start_time: float = 0.0, outside: Outside = "raise"
+) -> PiecewisePolynomial:
     """Read a ``PolynomialTrajectory4D`` JSON file; see :func:`ros_dict_to_trajectory`."""
     data = load_json(read_text(path, "ROS JSON"), str(path))
     return ros_dict_to_trajectory(data, start_time=start_time, outside=outside, source=str(path))

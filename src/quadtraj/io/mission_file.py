@@ -86,9 +86,29 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     Errors are :class:`MissionError` with ``source`` and the key path in the message.
     """
     p = Parser(source, MissionError)
-    root = p.mapping(data, "", required=("waypoints",), allowed=(
-        "version", "name", "description", "waypoints", "times", "order", "start", "end",
-        "derivatives", "timing", "hoops", "vehicle", "controller", "simulation", "limits", "yaw_policy"))
+    root = p.mapping(
+        data,
+        "",
+        required=("waypoints",),
+        allowed=(
+            "version",
+            "name",
+            "description",
+            "waypoints",
+            "times",
+            "order",
+            "start",
+            "end",
+            "derivatives",
+            "timing",
+            "hoops",
+            "vehicle",
+            "controller",
+            "simulation",
+            "limits",
+            "yaw_policy",
+        ),
+    )
     if root.get("version", 1) != 1:
         p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
     order = order_value(p, root.get("order", "snap"))
@@ -112,8 +132,9 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
         vehicle=p.vehicle(root.get("vehicle")),
         controller=p.controller(root.get("controller")),
         simulation=p.simulation(root.get("simulation")),
-        yaw_policy=p.choice(root.get("yaw_policy", "shortest"), "yaw_policy",
-                            ("shortest", "as_given")),
+        yaw_policy=p.choice(
+            root.get("yaw_policy", "shortest"), "yaw_policy", ("shortest", "as_given")
+        ),
         name=p.text(root.get("name"), "name"),
         description=p.text(root.get("description"), "description"),
         source=source,
@@ -137,7 +158,8 @@ def mission_from_waypoint_csv(text: str, *, source: str = "<csv>", speed: float 
         header = [c.strip().lower() for c in lines[0][1].lstrip("#").split(",")]
         lines = lines[1:]
         bad = [c for c in header if c not in ("t", "x", "y", "z", "yaw")] or [
-            c for c in ("x", "y", "z") if c not in header]
+            c for c in ("x", "y", "z") if c not in header
+        ]
         if bad or len(set(header)) != len(header):
             raise MissionError(
                 f"{source}: line 1: the header must name columns from t, x, y, z, yaw "
@@ -148,10 +170,14 @@ def mission_from_waypoint_csv(text: str, *, source: str = "<csv>", speed: float 
     for lineno, line in lines:
         cells = line.split(",")
         if len(cells) != width:
-            hint = "" if header or len(cells) != 4 else (
-                " (a header line is needed to tell t,x,y,z from x,y,z,yaw)")
+            hint = (
+                ""
+                if header or len(cells) != 4
+                else (" (a header line is needed to tell t,x,y,z from x,y,z,yaw)")
+            )
             raise MissionError(
-                f"{source}: line {lineno}: expected {width} numbers, got {len(cells)}{hint}")
+                f"{source}: line {lineno}: expected {width} numbers, got {len(cells)}{hint}"
+            )
         try:
             table.append([float(c) for c in cells])
         except ValueError as exc:
@@ -198,8 +224,9 @@ def load_mission(path) -> Mission:
 
 # ---------------------------------------------------------------------- writing
 def _derivative_dict(spec) -> dict:
-    return {_DERIVATIVE_NAMES.get(k, k): v if isinstance(v, str) else list(v)
-            for k, v in spec.items()}
+    return {
+        _DERIVATIVE_NAMES.get(k, k): v if isinstance(v, str) else list(v) for k, v in spec.items()
+    }
 
 
 def _drop_none(d: dict) -> dict:
@@ -209,14 +236,21 @@ def _drop_none(d: dict) -> dict:
 def mission_to_dict(mission: Mission) -> dict:
     """The canonical plain structure of a mission (what :func:`dump_mission` writes)."""
     t = mission.timing
-    timing = _drop_none({"mode": t.mode, "times": t.times and list(t.times), "speed": t.speed,
-                         "t0": t.t0, "tf": t.tf, "k_tau": t.k_tau,
-                         "min_duration": t.min_duration and list(t.min_duration),
-                         "max_duration": t.max_duration and list(t.max_duration)})
+    timing = _drop_none(
+        {
+            "mode": t.mode,
+            "times": t.times and list(t.times),
+            "speed": t.speed,
+            "t0": t.t0,
+            "tf": t.tf,
+            "k_tau": t.k_tau,
+            "min_duration": t.min_duration and list(t.min_duration),
+            "max_duration": t.max_duration and list(t.max_duration),
+        }
+    )
     if t.mode == "fixed":
         timing.pop("t0")
-    out: dict = _drop_none({"version": 1, "name": mission.name,
-                            "description": mission.description})
+    out: dict = _drop_none({"version": 1, "name": mission.name, "description": mission.description})
     out["waypoints"] = [list(r) for r in mission.waypoints]
     out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
     out["timing"] = timing
@@ -227,22 +261,40 @@ def mission_to_dict(mission: Mission) -> dict:
     if mission.derivatives:
         out["derivatives"] = {n: _derivative_dict(d) for n, d in mission.derivatives.items()}
     if mission.hoops:
-        out["hoops"] = [_drop_none({"name": h.name, "center": list(h.center), "radius": h.radius,
-                                    "normal": h.normal and list(h.normal)})
-                        for h in mission.hoops]
+        out["hoops"] = [
+            _drop_none(
+                {
+                    "name": h.name,
+                    "center": list(h.center),
+                    "radius": h.radius,
+                    "normal": h.normal and list(h.normal),
+                }
+            )
+            for h in mission.hoops
+        ]
     if mission.vehicle is not None:
-        out["vehicle"] = _drop_none({"preset": mission.vehicle.preset,
-                                     "radius": mission.vehicle.radius,
-                                     **thaw(mission.vehicle.params)})
+        out["vehicle"] = _drop_none(
+            {
+                "preset": mission.vehicle.preset,
+                "radius": mission.vehicle.radius,
+                **thaw(mission.vehicle.params),
+            }
+        )
     if mission.controller is not None:
         c = mission.controller
         out["controller"] = {"type": c.type, "gains": thaw(c.gains), "options": thaw(c.options)}
     if mission.simulation is not None:
         s = mission.simulation
-        out["simulation"] = _drop_none({
-            "control_rate_hz": s.control_rate_hz, "integrator_step": s.integrator_step,
-            "duration": s.duration, "after_end": s.after_end, "seed": s.seed,
-            "initial_offset": s.initial_offset and list(s.initial_offset)})
+        out["simulation"] = _drop_none(
+            {
+                "control_rate_hz": s.control_rate_hz,
+                "integrator_step": s.integrator_step,
+                "duration": s.duration,
+                "after_end": s.after_end,
+                "seed": s.seed,
+                "initial_offset": s.initial_offset and list(s.initial_offset),
+            }
+        )
     if mission.limits is not None:
         out["limits"] = _drop_none({"preset": mission.limits.preset, **thaw(mission.limits.params)})
     return out
@@ -266,4 +318,3 @@ def dump_mission(mission: Mission, path=None, *, fmt: str | None = None) -> str:
     if path is not None:
         atomic_write(path, text)
     return text
-

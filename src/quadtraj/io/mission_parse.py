@@ -50,8 +50,9 @@ class Parser:
         self.error = error
 
     def fail(self, path: str, message: str):
-        raise self.error(f"{self.source}: {path}: {message}" if path else
-                         f"{self.source}: {message}")
+        raise self.error(
+            f"{self.source}: {path}: {message}" if path else f"{self.source}: {message}"
+        )
 
     # ------------------------------------------------------------ primitives
     def mapping(self, value, path, *, required=(), allowed=None) -> dict:
@@ -61,8 +62,9 @@ class Parser:
         if allowed is not None:
             unknown = [k for k in keys if k not in allowed]
             if unknown:
-                self.fail(_join(path, unknown[0]),
-                          f"unknown key; expected one of {', '.join(allowed)}")
+                self.fail(
+                    _join(path, unknown[0]), f"unknown key; expected one of {', '.join(allowed)}"
+                )
         for k in required:
             if k not in keys:
                 self.fail(_join(path, k), "missing")
@@ -149,14 +151,17 @@ class Parser:
         return coords, time, raw
 
     def _columns(self, value) -> list:
-        cols = self.mapping(value, "waypoints", required=("x", "y", "z"),
-                            allowed=("x", "y", "z", "yaw"))
+        cols = self.mapping(
+            value, "waypoints", required=("x", "y", "z"), allowed=("x", "y", "z", "yaw")
+        )
         names = [a for a in ("x", "y", "z", "yaw") if a in cols]
         data = [self.vector(cols[a], f"waypoints.{a}") for a in names]
         for a, d in zip(names, data, strict=True):
             if len(d) != len(data[0]):
-                self.fail(f"waypoints.{a}", f"expected {len(data[0])} numbers like "
-                          f"waypoints.x, got {len(d)}")
+                self.fail(
+                    f"waypoints.{a}",
+                    f"expected {len(data[0])} numbers like waypoints.x, got {len(d)}",
+                )
         return [list(r) for r in zip(*data, strict=True)]
 
     def waypoints(self, value, order):
@@ -175,22 +180,31 @@ class Parser:
             given = [t is not None for t in times]
             if any(given) and not all(given):
                 i = given.index(not given[0])
-                self.fail(f"waypoints[{i}]", "`time` must be given for every waypoint or none "
-                          f"(waypoints[0] {'has' if given[0] else 'has none'})")
+                self.fail(
+                    f"waypoints[{i}]",
+                    "`time` must be given for every waypoint or none "
+                    f"(waypoints[0] {'has' if given[0] else 'has none'})",
+                )
             times = times if all(given) and times else None
         if len(rows) < 2:
             self.fail("waypoints", f"expected at least 2 waypoints, got {len(rows)}")
         for i, r in enumerate(rows):
             if len(r) != len(rows[0]):
-                self.fail(f"waypoints[{i}]", f"expected {len(rows[0])} numbers like "
-                          f"waypoints[0] (yaw on every waypoint or none), got {len(r)}")
+                self.fail(
+                    f"waypoints[{i}]",
+                    f"expected {len(rows[0])} numbers like "
+                    f"waypoints[0] (yaw on every waypoint or none), got {len(r)}",
+                )
         dim = len(rows[0])
         derivs = {}
         for i, raw in enumerate(raws):
             if raw and i in (0, len(rows) - 1):
-                self.fail(f"waypoints[{i}]", "give the derivatives of the "
-                          f"{'first' if i == 0 else 'last'} waypoint in "
-                          f"`{'start' if i == 0 else 'end'}`")
+                self.fail(
+                    f"waypoints[{i}]",
+                    "give the derivatives of the "
+                    f"{'first' if i == 0 else 'last'} waypoint in "
+                    f"`{'start' if i == 0 else 'end'}`",
+                )
             if raw:
                 derivs[i] = self.derivative_map(raw, f"waypoints[{i}]", dim, order)
         return rows, times, derivs
@@ -230,18 +244,43 @@ class Parser:
         n = len(rows)
         if isinstance(value, str):
             value = {"mode": value}
-        spec = {} if value is None else self.mapping(value, "timing", allowed=(
-            "mode", "times", "speed", "t0", "tf", "bounds", "min_duration", "max_duration",
-            "k_tau"))
-        sources = [(name, t) for name, t in (("times", times), ("waypoints[*].time", row_times),
-                                              ("timing.times", spec.get("times")))
-                   if t is not None]
+        spec = (
+            {}
+            if value is None
+            else self.mapping(
+                value,
+                "timing",
+                allowed=(
+                    "mode",
+                    "times",
+                    "speed",
+                    "t0",
+                    "tf",
+                    "bounds",
+                    "min_duration",
+                    "max_duration",
+                    "k_tau",
+                ),
+            )
+        )
+        sources = [
+            (name, t)
+            for name, t in (
+                ("times", times),
+                ("waypoints[*].time", row_times),
+                ("timing.times", spec.get("times")),
+            )
+            if t is not None
+        ]
         if len(sources) > 1:
             self.fail(sources[1][0], f"node times given twice (also in {sources[0][0]})")
         mode = spec.get("mode", "fixed" if sources else None)
         if mode is None:
-            self.fail("timing", "no node times: give `times`, a `time` per waypoint, or a "
-                      "`timing` section (mode fixed, heuristic or optimize)")
+            self.fail(
+                "timing",
+                "no node times: give `times`, a `time` per waypoint, or a "
+                "`timing` section (mode fixed, heuristic or optimize)",
+            )
         mode = self.choice(mode, "timing.mode", ("fixed", "heuristic", "optimize"))
         if mode == "fixed":
             if not sources:
@@ -253,8 +292,10 @@ class Parser:
             steps = np.diff(t)
             if np.any(steps <= 0):
                 i = int(np.argmax(steps <= 0)) + 1
-                self.fail(f"{sources[0][0]}[{i}]",
-                          f"times must be strictly increasing; {t[i]!r} <= {t[i - 1]!r}")
+                self.fail(
+                    f"{sources[0][0]}[{i}]",
+                    f"times must be strictly increasing; {t[i]!r} <= {t[i - 1]!r}",
+                )
             return TimingSpec("fixed", times=t, t0=t[0])
         if sources:
             self.fail(sources[0][0], f"node times are not used by timing mode {mode!r}")
@@ -302,14 +343,15 @@ class Parser:
             if total <= 0:
                 self.fail("timing.tf", f"must exceed t0={t0!r}; got {tf!r}")
             if lo is not None and sum(lo) > total * (1 + 1e-12):
-                self.fail(where, f"the minima add up to {sum(lo)!r} s, more than tf - t0 = "
-                          f"{total!r} s")
+                self.fail(
+                    where, f"the minima add up to {sum(lo)!r} s, more than tf - t0 = {total!r} s"
+                )
             if hi is not None and sum(hi) < total * (1 - 1e-12):
-                self.fail(where, f"the maxima add up to {sum(hi)!r} s, less than tf - t0 = "
-                          f"{total!r} s")
+                self.fail(
+                    where, f"the maxima add up to {sum(hi)!r} s, less than tf - t0 = {total!r} s"
+                )
         k_tau = self.number(spec.get("k_tau", 1.0), "timing.k_tau", nonnegative=True)
-        return TimingSpec("optimize", t0=t0, tf=tf, min_duration=lo, max_duration=hi,
-                          k_tau=k_tau)
+        return TimingSpec("optimize", t0=t0, tf=tf, min_duration=lo, max_duration=hi, k_tau=k_tau)
 
     def hoops(self, value):
 
@@ -320,17 +362,25 @@ class Parser:
         out = []
         for i, h in enumerate(value):
             path = f"hoops[{i}]"
-            d = self.mapping(h, path, required=("center", "radius"),
-                             allowed=("center", "radius", "normal", "name"))
+            d = self.mapping(
+                h,
+                path,
+                required=("center", "radius"),
+                allowed=("center", "radius", "normal", "name"),
+            )
             normal = None
             if d.get("normal") is not None:
                 normal = self.vector(d["normal"], f"{path}.normal", 3)
                 if not np.linalg.norm(normal) > 0:
                     self.fail(f"{path}.normal", f"must be non-zero; got {list(normal)}")
-            out.append(HoopSpec(
-                center=self.vector(d["center"], f"{path}.center", 3),
-                radius=self.number(d["radius"], f"{path}.radius", positive=True),
-                normal=normal, name=self.text(d.get("name"), f"{path}.name")))
+            out.append(
+                HoopSpec(
+                    center=self.vector(d["center"], f"{path}.center", 3),
+                    radius=self.number(d["radius"], f"{path}.radius", positive=True),
+                    normal=normal,
+                    name=self.text(d.get("name"), f"{path}.name"),
+                )
+            )
         return tuple(out)
 
     def vehicle(self, value):
@@ -344,8 +394,9 @@ class Parser:
         radius = d.pop("radius", None)
         if radius is not None:
             radius = self.number(radius, "vehicle.radius", nonnegative=True)
-        return VehicleSpec(preset=preset, params=freeze(self.named_values(d, "vehicle")),
-                           radius=radius)
+        return VehicleSpec(
+            preset=preset, params=freeze(self.named_values(d, "vehicle")), radius=radius
+        )
 
     def limits(self, value):
 
@@ -369,21 +420,33 @@ class Parser:
             return None
         if isinstance(value, str):
             value = {"type": value}
-        d = self.mapping(value, "controller", required=("type",),
-                         allowed=("type", "gains", "options"))
+        d = self.mapping(
+            value, "controller", required=("type",), allowed=("type", "gains", "options")
+        )
         return ControllerSpec(
             type=self.choice(d["type"], "controller.type", ("pd", "geometric")),
             gains=freeze(self.named_values(d.get("gains") or {}, "controller.gains")),
-            options=freeze(self.named_values(d.get("options") or {}, "controller.options",
-                                             allow_text=True)))
+            options=freeze(
+                self.named_values(d.get("options") or {}, "controller.options", allow_text=True)
+            ),
+        )
 
     def simulation(self, value):
 
         if value is None:
             return None
-        d = self.mapping(value, "simulation", allowed=(
-            "control_rate_hz", "integrator_step", "duration", "after_end", "initial_offset",
-            "seed"))
+        d = self.mapping(
+            value,
+            "simulation",
+            allowed=(
+                "control_rate_hz",
+                "integrator_step",
+                "duration",
+                "after_end",
+                "initial_offset",
+                "seed",
+            ),
+        )
 
         def pos(key):
             v = d.get(key)
@@ -392,21 +455,27 @@ class Parser:
         offset = d.get("initial_offset")
         seed = d.get("seed")
         return SimulationSpec(
-            control_rate_hz=pos("control_rate_hz"), integrator_step=pos("integrator_step"),
+            control_rate_hz=pos("control_rate_hz"),
+            integrator_step=pos("integrator_step"),
             duration=pos("duration"),
-            after_end=None if d.get("after_end") is None else self.choice(
-                d["after_end"], "simulation.after_end", ("hold", "raise")),
-            initial_offset=None if offset is None else self.vector(
-                offset, "simulation.initial_offset", 3),
-            seed=None if seed is None else self.integer(
-                seed, "simulation.seed", low=0, high=SEED_LIMIT))
+            after_end=None
+            if d.get("after_end") is None
+            else self.choice(d["after_end"], "simulation.after_end", ("hold", "raise")),
+            initial_offset=None
+            if offset is None
+            else self.vector(offset, "simulation.initial_offset", 3),
+            seed=None
+            if seed is None
+            else self.integer(seed, "simulation.seed", low=0, high=SEED_LIMIT),
+        )
 
 
 def order_value(parser: Parser, value) -> int:
     """The minimised derivative from ``jerk``/``snap``/an integer 1..MAX_ORDER (8)."""
     if isinstance(value, str):
         return _ORDERS.get(value) or parser.fail(
-            "order", f"expected jerk, snap or an integer 1..{MAX_ORDER}, got {value!r}")
+            "order", f"expected jerk, snap or an integer 1..{MAX_ORDER}, got {value!r}"
+        )
     return parser.integer(value, "order", low=1, high=MAX_ORDER)
 
 
@@ -420,9 +489,13 @@ def derivative_order(parser: Parser, key, path: str, order: int) -> int:
     elif isinstance(key, int) or (isinstance(key, str) and key.isdigit()):
         k = int(key)
     else:
-        return parser.fail(path, "expected velocity, acceleration, jerk, snap or a "
-                           "derivative order (1, 2, ...)")
+        return parser.fail(
+            path, "expected velocity, acceleration, jerk, snap or a derivative order (1, 2, ...)"
+        )
     if not 1 <= k <= order - 1:
-        parser.fail(path, f"derivative {k} is out of range 1..{order - 1} for order {order} "
-                    "(higher ones are set by optimality)")
+        parser.fail(
+            path,
+            f"derivative {k} is out of range 1..{order - 1} for order {order} "
+            "(higher ones are set by optimality)",
+        )
     return k

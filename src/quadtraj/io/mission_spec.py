@@ -50,6 +50,7 @@ def thaw(value):
         return [thaw(v) for v in value]
     return value
 
+
 _EMPTY: MappingProxyType = MappingProxyType({})
 #: The orders a mission names in words when written (jerk, snap); their numbers come from
 #: the one order table, :func:`quadtraj.planning.problem.order_number`.
@@ -120,9 +121,20 @@ class VehicleSpec:
 
 
 #: The bounds a mission's ``limits`` block may give (the fields of :class:`quadtraj.Limits`).
-LIMIT_KEYS = ("max_speed", "max_acceleration", "max_jerk", "velocity_box", "acceleration_box",
-              "jerk_box", "max_tilt", "thrust_range", "max_body_rate", "max_yaw_rate", "gravity",
-              "rotor_thrust")
+LIMIT_KEYS = (
+    "max_speed",
+    "max_acceleration",
+    "max_jerk",
+    "velocity_box",
+    "acceleration_box",
+    "jerk_box",
+    "max_tilt",
+    "thrust_range",
+    "max_body_rate",
+    "max_yaw_rate",
+    "gravity",
+    "rotor_thrust",
+)
 
 
 @dataclass(frozen=True)

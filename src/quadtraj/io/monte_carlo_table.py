@@ -27,11 +27,15 @@ from ._common import atomic_write, exact_number, read_text
 __all__ = ["monte_carlo_columns", "read_monte_carlo_table", "write_monte_carlo_table"]
 
 _NUMERIC = (
-    (("max_ex", "max_ey", "max_ez"), "m"), (("rms_ex", "rms_ey", "rms_ez"), "m"),
-    (("saturation_count",), "1"), (("mass_scale", "inertia_scale"), "1"),
-    (("x0", "y0", "z0"), "m"), (("vx0", "vy0", "vz0"), "m/s"),
-    (("qx0", "qy0", "qz0", "qw0"), "1"), (("xf", "yf", "zf"), "m"),
-)  # fmt: skip
+    (("max_ex", "max_ey", "max_ez"), "m"),
+    (("rms_ex", "rms_ey", "rms_ez"), "m"),
+    (("saturation_count",), "1"),
+    (("mass_scale", "inertia_scale"), "1"),
+    (("x0", "y0", "z0"), "m"),
+    (("vx0", "vy0", "vz0"), "m/s"),
+    (("qx0", "qy0", "qz0", "qw0"), "1"),
+    (("xf", "yf", "zf"), "m"),
+)
 
 
 def monte_carlo_columns() -> list[tuple[str, str]]:
@@ -59,13 +63,23 @@ def write_monte_carlo_table(result, path) -> Path:
     if out.suffix.lower() != ".csv":
         raise InvalidInputError(f"Monte-Carlo table {str(path)!r}: the suffix must be .csv")
     errors = np.column_stack([result.max_error_m, result.rms_error_m])
-    rest = np.column_stack([result.mass_scale, result.inertia_scale, result.initial_states[:, 0:10],
-                            result.final_state[:, 0:3]])  # fmt: skip
-    rows = (f"{i},{s}," + ",".join(exact_number(v) for v in e) + f",{int(c)},"
-            + ",".join(exact_number(v) for v in r)
-            for i, (s, e, c, r) in enumerate(zip(result.status.tolist(), errors,
-                                                 result.saturation_count.tolist(), rest,
-                                                 strict=True)))  # fmt: skip
+    rest = np.column_stack(
+        [
+            result.mass_scale,
+            result.inertia_scale,
+            result.initial_states[:, 0:10],
+            result.final_state[:, 0:3],
+        ]
+    )
+    rows = (
+        f"{i},{s},"
+        + ",".join(exact_number(v) for v in e)
+        + f",{int(c)},"
+        + ",".join(exact_number(v) for v in r)
+        for i, (s, e, c, r) in enumerate(
+            zip(result.status.tolist(), errors, result.saturation_count.tolist(), rest, strict=True)
+        )
+    )
     atomic_write(out, _header() + "\n" + "\n".join(rows) + "\n", "Monte-Carlo table")
     return out
 
@@ -77,15 +91,21 @@ def read_monte_carlo_table(path) -> dict[str, np.ndarray]:
     """
     lines = [ln for ln in read_text(path, "Monte-Carlo table").splitlines() if ln]
     if not lines or lines[0] != _header():
-        raise InvalidInputError(f"{path}: line 1: expected the Monte-Carlo table header {_header()!r}")
+        raise InvalidInputError(
+            f"{path}: line 1: expected the Monte-Carlo table header {_header()!r}"
+        )
     cols = monte_carlo_columns()
     cells = [ln.split(",") for ln in lines[1:]]
     for k, row in enumerate(cells, start=2):
         if len(row) != len(cols):
-            raise InvalidInputError(f"{path}: line {k}: expected {len(cols)} columns; got {len(row)}")
+            raise InvalidInputError(
+                f"{path}: line {k}: expected {len(cols)} columns; got {len(row)}"
+            )
     try:
-        out = {"flight": np.array([int(r[0]) for r in cells], dtype=int),
-               "status": np.array([r[1] for r in cells], dtype=str)}  # fmt: skip
+        out = {
+            "flight": np.array([int(r[0]) for r in cells], dtype=int),
+            "status": np.array([r[1] for r in cells], dtype=str),
+        }
         for j, (name, _) in enumerate(cols[2:], start=2):
             kind = int if name == "saturation_count" else float
             out[name] = np.array([kind(r[j]) for r in cells])

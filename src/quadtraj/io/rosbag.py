@@ -41,15 +41,23 @@ from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import check_output_path, check_trajectory, constant_yaw
 
-__all__ = ["MAV_PLANNING_MSGS", "RosbagTrajectory", "read_rosbag", "read_rosbag_polynomial",
-           "write_rosbag"]
+__all__ = [
+    "MAV_PLANNING_MSGS",
+    "RosbagTrajectory",
+    "read_rosbag",
+    "read_rosbag_polynomial",
+    "write_rosbag",
+]
 
 _PATH, _TRAJ = "nav_msgs/msg/Path", "trajectory_msgs/msg/MultiDOFJointTrajectory"
-_POLY, _SEG = "mav_planning_msgs/msg/PolynomialTrajectory4D", "mav_planning_msgs/msg/PolynomialSegment4D"
+_POLY, _SEG = (
+    "mav_planning_msgs/msg/PolynomialTrajectory4D",
+    "mav_planning_msgs/msg/PolynomialSegment4D",
+)
 
 MAV_PLANNING_MSGS = {
     _SEG: "std_msgs/Header header\nint32 num_coeffs\nbuiltin_interfaces/Duration segment_time\n"
-          "float64[] x\nfloat64[] y\nfloat64[] z\nfloat64[] yaw\n",
+    "float64[] x\nfloat64[] y\nfloat64[] z\nfloat64[] yaw\n",
     _POLY: "std_msgs/Header header\nmav_planning_msgs/PolynomialSegment4D[] segments\n",
 }
 """The two mav_planning_msgs definitions (ROS 2 field types) the bag's polynomial uses."""
@@ -124,9 +132,17 @@ def _samples(traj: PiecewisePolynomial, rate_hz: float, yaw_if_missing):
     return t, [dk[:, :3] for dk in d], yaw
 
 
-def write_rosbag(trajectory: PiecewisePolynomial, path, *, rate_hz: float = 50.0,
-                 frame_id: str = "map", stamp: float = 0.0, joint_name: str = "base_link",
-                 topic_prefix: str = "/quadtraj", yaw_if_missing: float | None = 0.0) -> Path:  # fmt: skip
+def write_rosbag(
+    trajectory: PiecewisePolynomial,
+    path,
+    *,
+    rate_hz: float = 50.0,
+    frame_id: str = "map",
+    stamp: float = 0.0,
+    joint_name: str = "base_link",
+    topic_prefix: str = "/quadtraj",
+    yaw_if_missing: float | None = 0.0,
+) -> Path:
     """Write ``trajectory`` sampled at ``rate_hz`` into a new rosbag2 folder ``path``.
 
     See the module notes for the topics and messages. ``path`` must not exist yet
@@ -148,25 +164,51 @@ def write_rosbag(trajectory: PiecewisePolynomial, path, *, rate_hz: float = 50.0
         )
     t, (pos, vel, acc), (yaw, yaw_rate, yaw_acc) = _samples(traj, rate_hz, yaw_if_missing)
     M = ts.types
-    header = lambda s: M["std_msgs/msg/Header"](stamp=M["builtin_interfaces/msg/Time"](*_ns(s)),  # noqa: E731
-                                                frame_id=frame_id)
+
+    def header(s):
+        return M["std_msgs/msg/Header"](
+            stamp=M["builtin_interfaces/msg/Time"](*_ns(s)),
+            frame_id=frame_id,
+        )
+
     vec = lambda v: M["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))  # noqa: E731
-    quat = lambda a: M["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=float(np.sin(a / 2)),  # noqa: E731
-                                                       w=float(np.cos(a / 2)))
-    poses = [M["geometry_msgs/msg/PoseStamped"](header=header(stamp + tk - t[0]), pose=M[
-        "geometry_msgs/msg/Pose"](position=M["geometry_msgs/msg/Point"](
-            x=float(p[0]), y=float(p[1]), z=float(p[2])), orientation=quat(a)))
-             for tk, p, a in zip(t, pos, yaw, strict=True)]  # fmt: skip
-    points = [M["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
-        transforms=[M["geometry_msgs/msg/Transform"](translation=vec(p), rotation=quat(a))],
-        velocities=[M["geometry_msgs/msg/Twist"](linear=vec(v), angular=vec([0, 0, w]))],
-        accelerations=[M["geometry_msgs/msg/Twist"](linear=vec(c), angular=vec([0, 0, e]))],
-        time_from_start=M["builtin_interfaces/msg/Duration"](*_ns(tk - t[0])))
-        for tk, p, v, c, a, w, e in zip(t, pos, vel, acc, yaw, yaw_rate, yaw_acc, strict=True)]  # fmt: skip
-    messages = ((f"{topic_prefix}/path", _PATH, M[_PATH](header=header(stamp), poses=poses)),
-                (f"{topic_prefix}/trajectory", _TRAJ, M[_TRAJ](
-                    header=header(stamp), joint_names=[joint_name], points=points)),
-                (f"{topic_prefix}/polynomial", _POLY, _polynomial_message(traj, M, header(stamp))))  # fmt: skip
+
+    def quat(a):
+        return M["geometry_msgs/msg/Quaternion"](
+            x=0.0,
+            y=0.0,
+            z=float(np.sin(a / 2)),
+            w=float(np.cos(a / 2)),
+        )
+
+    poses = [
+        M["geometry_msgs/msg/PoseStamped"](
+            header=header(stamp + tk - t[0]),
+            pose=M["geometry_msgs/msg/Pose"](
+                position=M["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                orientation=quat(a),
+            ),
+        )
+        for tk, p, a in zip(t, pos, yaw, strict=True)
+    ]
+    points = [
+        M["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
+            transforms=[M["geometry_msgs/msg/Transform"](translation=vec(p), rotation=quat(a))],
+            velocities=[M["geometry_msgs/msg/Twist"](linear=vec(v), angular=vec([0, 0, w]))],
+            accelerations=[M["geometry_msgs/msg/Twist"](linear=vec(c), angular=vec([0, 0, e]))],
+            time_from_start=M["builtin_interfaces/msg/Duration"](*_ns(tk - t[0])),
+        )
+        for tk, p, v, c, a, w, e in zip(t, pos, vel, acc, yaw, yaw_rate, yaw_acc, strict=True)
+    ]
+    messages = (
+        (f"{topic_prefix}/path", _PATH, M[_PATH](header=header(stamp), poses=poses)),
+        (
+            f"{topic_prefix}/trajectory",
+            _TRAJ,
+            M[_TRAJ](header=header(stamp), joint_names=[joint_name], points=points),
+        ),
+        (f"{topic_prefix}/polynomial", _POLY, _polynomial_message(traj, M, header(stamp))),
+    )
     _write_bag(out, messages, round(stamp * 1e9), Writer, ts)
     return out
 
@@ -194,25 +236,37 @@ def _polynomial_message(traj: PiecewisePolynomial, M, header):
     from .mav import trajectory_to_ros_dict
 
     data = trajectory_to_ros_dict(traj, frame_id=header.frame_id)
-    segments = [M[_SEG](
-        header=header, num_coeffs=seg["num_coeffs"],
-        segment_time=M["builtin_interfaces/msg/Duration"](seg["segment_time"]["secs"],
-                                                          seg["segment_time"]["nsecs"]),
-        **{a: np.array(seg[a], dtype=np.float64) for a in ("x", "y", "z", "yaw")})
-        for seg in data["segments"]]  # fmt: skip
+    segments = [
+        M[_SEG](
+            header=header,
+            num_coeffs=seg["num_coeffs"],
+            segment_time=M["builtin_interfaces/msg/Duration"](
+                seg["segment_time"]["secs"], seg["segment_time"]["nsecs"]
+            ),
+            **{a: np.array(seg[a], dtype=np.float64) for a in ("x", "y", "z", "yaw")},
+        )
+        for seg in data["segments"]
+    ]
     return M[_POLY](header=header, segments=segments)
 
 
 def _polynomial_from(msg, start_time: float) -> PiecewisePolynomial:
     from .mav import ros_dict_to_trajectory
 
-    segments = [{"num_coeffs": int(seg.num_coeffs),
-                 "segment_time": {"sec": int(seg.segment_time.sec),
-                                  "nanosec": int(seg.segment_time.nanosec)},
-                 **{a: np.asarray(getattr(seg, a)).tolist() for a in ("x", "y", "z", "yaw")}}
-                for seg in msg.segments]  # fmt: skip
-    return ros_dict_to_trajectory({"segments": segments}, start_time=start_time,
-                                  source="PolynomialTrajectory4D")  # fmt: skip
+    segments = [
+        {
+            "num_coeffs": int(seg.num_coeffs),
+            "segment_time": {
+                "sec": int(seg.segment_time.sec),
+                "nanosec": int(seg.segment_time.nanosec),
+            },
+            **{a: np.asarray(getattr(seg, a)).tolist() for a in ("x", "y", "z", "yaw")},
+        }
+        for seg in msg.segments
+    ]
+    return ros_dict_to_trajectory(
+        {"segments": segments}, start_time=start_time, source="PolynomialTrajectory4D"
+    )
 
 
 def _seconds(stamp) -> float:
@@ -251,9 +305,12 @@ def read_rosbag(path, *, topic_prefix: str = "/quadtraj") -> RosbagTrajectory:
         path_t=np.array([_seconds(p.header.stamp) for p in pa.poses]),
         path_position=np.array([xyz(p.pose.position) for p in pa.poses]),
         path_yaw=np.array([_yaw(p.pose.orientation) for p in pa.poses]),
-        polynomial=_polynomial_from(found["polynomial"], _seconds(found["polynomial"].header.stamp)),
-        frame_id=tr.header.frame_id, joint_name=tr.joint_names[0],
-    )  # fmt: skip
+        polynomial=_polynomial_from(
+            found["polynomial"], _seconds(found["polynomial"].header.stamp)
+        ),
+        frame_id=tr.header.frame_id,
+        joint_name=tr.joint_names[0],
+    )
 
 
 def read_rosbag_polynomial(path, *, topic_prefix: str = "/quadtraj") -> PiecewisePolynomial:

@@ -143,8 +143,14 @@ def px4_heading(acceleration, jerk, yaw, yaw_rate, *, gravity: float = GRAVITY, 
     if not np.any(bad):
         zero = np.zeros(norm.shape)
         (xb, yb, zb), _, (_, q, r), _ = flat_core(
-            t_vec, (j[:, 0], j[:, 1], j[:, 2]), (zero, zero, zero),
-            np.asarray(yaw, float), np.asarray(yaw_rate, float), zero, np)  # fmt: skip
+            t_vec,
+            (j[:, 0], j[:, 1], j[:, 2]),
+            (zero, zero, zero),
+            np.asarray(yaw, float),
+            np.asarray(yaw_rate, float),
+            zero,
+            np,
+        )
         east, north = xb[0], xb[1]
         level = east**2 + north**2
         bad = level < 1e-18

@@ -54,8 +54,17 @@ __all__ = [
 #: The ``format`` and ``version`` fields that identify a trajectory JSON document.
 FORMAT_NAME = "quadtraj-trajectory"
 FORMAT_VERSION = 1
-_KEYS = ("format", "version", "degree", "dimension", "axes", "outside", "breaks",
-         "coefficients", "metadata")
+_KEYS = (
+    "format",
+    "version",
+    "degree",
+    "dimension",
+    "axes",
+    "outside",
+    "breaks",
+    "coefficients",
+    "metadata",
+)
 
 
 @dataclass(frozen=True, eq=False)

@@ -319,9 +319,23 @@ def allocate_times(
     ('converged', True)
     """
     if limits is not None:
-        return _under_limits(waypoints, order, time_weight, min_duration, max_duration,
-                             total_duration, max_total_duration, initial, start, end,
-                             derivatives, start_time, tol, max_iterations, limits)  # fmt: skip
+        return _under_limits(
+            waypoints,
+            order,
+            time_weight,
+            min_duration,
+            max_duration,
+            total_duration,
+            max_total_duration,
+            initial,
+            start,
+            end,
+            derivatives,
+            start_time,
+            tol,
+            max_iterations,
+            limits,
+        )
     w = as_float_array("waypoints", waypoints, ndim=2)
     if w.shape[0] < 2:
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
@@ -351,8 +365,23 @@ def allocate_times(
     return _finish(energy, weight, t, lo, hi, total, kind, run, tol)
 
 
-def _under_limits(waypoints, order, weight, lo, hi, total, max_total, initial, start, end,
-                  derivatives, start_time, tol, max_iterations, limits):
+def _under_limits(
+    waypoints,
+    order,
+    weight,
+    lo,
+    hi,
+    total,
+    max_total,
+    initial,
+    start,
+    end,
+    derivatives,
+    start_time,
+    tol,
+    max_iterations,
+    limits,
+):
     """``allocate_times(..., limits=...)``: the limited problem of :mod:`.min_time`."""
     from .min_time import allocate_times_under_limits
 
@@ -362,13 +391,26 @@ def _under_limits(waypoints, order, weight, lo, hi, total, max_total, initial, s
             f"{total!r} and {max_total!r}"
         )
     if isinstance(initial, str) and initial != "nfabian":
-        raise InvalidInputError(f"with `limits`, `initial` must be durations or 'nfabian'; got {initial!r}")
+        raise InvalidInputError(
+            f"with `limits`, `initial` must be durations or 'nfabian'; got {initial!r}"
+        )
     return allocate_times_under_limits(
-        waypoints, limits, order, time_weight=weight, min_duration=lo, max_duration=hi,
-        initial=None if isinstance(initial, str) else initial, start=start, end=end,
-        derivatives=derivatives, start_time=start_time, tol=tol,
-        max_iterations=100 if max_iterations is None else require_positive_int("max_iterations", max_iterations),
-    )  # fmt: skip
+        waypoints,
+        limits,
+        order,
+        time_weight=weight,
+        min_duration=lo,
+        max_duration=hi,
+        initial=None if isinstance(initial, str) else initial,
+        start=start,
+        end=end,
+        derivatives=derivatives,
+        start_time=start_time,
+        tol=tol,
+        max_iterations=100
+        if max_iterations is None
+        else require_positive_int("max_iterations", max_iterations),
+    )
 
 
 def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResult:

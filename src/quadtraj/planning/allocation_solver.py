@@ -183,7 +183,9 @@ class Energy:
         if key != self._key:
             if self._problem is None:
                 times = self.times(durations)
-                self._problem = MinimumDerivativeProblem(self.args[0], times, self.args[1], **self.kwargs)
+                self._problem = MinimumDerivativeProblem(
+                    self.args[0], times, self.args[1], **self.kwargs
+                )
                 problem = self._problem
             else:
                 problem = self._problem.with_durations(durations)
@@ -262,8 +264,16 @@ def box_minimise(search: Search, t0: np.ndarray, run, penalty: Penalty | None = 
     """L-BFGS-B in ``u = log T`` on the (augmented) objective divided by ``fscale``."""
     from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
 
-    energy, weight, lo, hi, fscale = search.energy, search.weight, search.lo, search.hi, search.fscale
-    total, lam, rho = (None, 0.0, 0.0) if penalty is None else (penalty.total, penalty.lam, penalty.rho)
+    energy, weight, lo, hi, fscale = (
+        search.energy,
+        search.weight,
+        search.lo,
+        search.hi,
+        search.fscale,
+    )
+    total, lam, rho = (
+        (None, 0.0, 0.0) if penalty is None else (penalty.total, penalty.lam, penalty.rho)
+    )
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
@@ -446,7 +456,13 @@ def sqp_minimise(search: Search, t0: np.ndarray, total: float, kind: str, run):
     """
     from scipy.optimize import minimize
 
-    energy, weight, lo, hi, fscale = search.energy, search.weight, search.lo, search.hi, search.fscale
+    energy, weight, lo, hi, fscale = (
+        search.energy,
+        search.weight,
+        search.lo,
+        search.hi,
+        search.fscale,
+    )
 
     def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
         t = np.clip(np.exp(u), lo, hi)
@@ -459,16 +475,22 @@ def sqp_minimise(search: Search, t0: np.ndarray, total: float, kind: str, run):
 
     cons = []
     if kind != "none":
-        cons = [{
-            "type": "eq" if kind == "equal" else "ineq",
-            "fun": lambda u: 1.0 - np.exp(u).sum() / total,
-            "jac": lambda u: -np.exp(u) / total,
-        }]  # fmt: skip
+        cons = [
+            {
+                "type": "eq" if kind == "equal" else "ineq",
+                "fun": lambda u: 1.0 - np.exp(u).sum() / total,
+                "jac": lambda u: -np.exp(u) / total,
+            }
+        ]
     res = minimize(
-        fun, np.log(t0), jac=True, method="SLSQP",
+        fun,
+        np.log(t0),
+        jac=True,
+        method="SLSQP",
         bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-        constraints=cons, options={"maxiter": search.maxiter, "ftol": 1e-10},
-    )  # fmt: skip
+        constraints=cons,
+        options={"maxiter": search.maxiter, "ftol": 1e-10},
+    )
     run.iterations += int(getattr(res, "nit", 0))
     run.message = str(res.message)
     t = np.clip(np.exp(res.x), lo, hi)

@@ -57,7 +57,9 @@ class Box:
         lo = as_float_array("lower", self.lower, shape=(3,)).copy()
         hi = as_float_array("upper", self.upper, shape=(3,)).copy()
         if np.any(lo >= hi):
-            raise InvalidInputError(f"a Box needs lower < upper on every axis; got {lo.tolist()}, {hi.tolist()}")
+            raise InvalidInputError(
+                f"a Box needs lower < upper on every axis; got {lo.tolist()}, {hi.tolist()}"
+            )
         object.__setattr__(self, "lower", readonly(lo))
         object.__setattr__(self, "upper", readonly(hi))
 
@@ -163,13 +165,17 @@ class _Builder:
         self.eq_rows.append(entries)
         self.eq_b.append(value)
 
-    def ineq_block(self, rows: np.ndarray, i: int, axes_coef: np.ndarray, b: np.ndarray, group: str):
+    def ineq_block(
+        self, rows: np.ndarray, i: int, axes_coef: np.ndarray, b: np.ndarray, group: str
+    ):
         """``sum_d axes_coef[f, d] * (rows @ c_{i,d}) <= b[f]`` for every row and face f."""
         nf, nr = axes_coef.shape[0], rows.shape[0]
         # values (face, row, axis, coefficient) and their column indices
         vals = axes_coef[:, None, :, None] * rows[None, :, None, :]
-        cols = np.broadcast_to((self.var(i, 0) + np.arange(3)[:, None] * self.w
-                                + np.arange(self.w)[None, :]), vals.shape)  # fmt: skip
+        cols = np.broadcast_to(
+            (self.var(i, 0) + np.arange(3)[:, None] * self.w + np.arange(self.w)[None, :]),
+            vals.shape,
+        )
         first = len(self.in_b)
         row_ids = np.broadcast_to((first + np.arange(nf * nr)).reshape(nf, nr, 1, 1), vals.shape)
         keep = vals != 0.0
@@ -225,11 +231,16 @@ def _equalities(b: _Builder, w, r: int, dur, start: str, end: str, hoops: dict) 
             entries = {b.var(node - 1, d) + j: 1.0 for j in range(n + 1)}
             entries[b.var(node, d)] = -1.0
             b.eq(entries, 0.0)
-        b.eq({b.var(node, d): float(hoop.normal[d]) for d in range(3) if hoop.normal[d]},
-             float(hoop.normal @ hoop.center))  # fmt: skip
+        b.eq(
+            {b.var(node, d): float(hoop.normal[d]) for d in range(3) if hoop.normal[d]},
+            float(hoop.normal @ hoop.center),
+        )
     for i in range(m - 1):  # continuity of derivatives 1 .. r-1 in t at node i+1
         for k in range(1, r):
-            left, right = _derivative_rows(n, k, 1.0) / dur[i] ** k, _derivative_rows(n, k, 0.0) / dur[i + 1] ** k
+            left, right = (
+                _derivative_rows(n, k, 1.0) / dur[i] ** k,
+                _derivative_rows(n, k, 0.0) / dur[i + 1] ** k,
+            )
             for d in range(3):
                 entries = {b.var(i, d) + j: c for j, c in enumerate(left) if c}
                 entries.update({b.var(i + 1, d) + j: -c for j, c in enumerate(right) if c})
@@ -293,10 +304,14 @@ def _check_hoop_nodes(hoop_nodes, n: int) -> dict:
     out = {}
     for node, spec in dict(hoop_nodes).items():
         if isinstance(node, bool) or not isinstance(node, int | np.integer) or not 0 < node < n - 1:
-            raise InvalidInputError(f"`hoop_nodes` keys must be interior node indices 1 .. {n - 2}; got {node!r}")
+            raise InvalidInputError(
+                f"`hoop_nodes` keys must be interior node indices 1 .. {n - 2}; got {node!r}"
+            )
         hoop, margin = spec if isinstance(spec, tuple) else (spec, 0.0)
         if not isinstance(hoop, Hoop):
-            raise InvalidInputError(f"`hoop_nodes[{node}]` must be a Hoop or (Hoop, margin); got {spec!r}")
+            raise InvalidInputError(
+                f"`hoop_nodes[{node}]` must be a Hoop or (Hoop, margin); got {spec!r}"
+            )
         margin = float(as_float_array(f"hoop_nodes[{node}] margin", margin, ndim=0))
         if not 0 <= margin < hoop.radius:
             raise InvalidInputError(
@@ -310,10 +325,14 @@ def _check_corridors(corridors, m: int, w: np.ndarray, free: set):
     if corridors is None:
         return None
     if not isinstance(corridors, Sequence) or len(corridors) != m:
-        raise InvalidInputError(f"`corridors` must hold one Box, Polytope or None per segment ({m})")
+        raise InvalidInputError(
+            f"`corridors` must hold one Box, Polytope or None per segment ({m})"
+        )
     for i, c in enumerate(corridors):
         if c is not None and not isinstance(c, Box | Polytope):
-            raise InvalidInputError(f"`corridors[{i}]` must be a Box, a Polytope or None; got {type(c).__name__}")
+            raise InvalidInputError(
+                f"`corridors[{i}]` must be a Box, a Polytope or None; got {type(c).__name__}"
+            )
         if c is not None:
             a, rhs = c.halfspaces()
             for node in {i, i + 1} - free:
@@ -363,7 +382,9 @@ def _solve_qp(P, A_eq, b_eq, A_in, b_in):
     settings.tol_feas = 1e-10
     from scipy.sparse import triu
 
-    solver = clarabel.DefaultSolver(triu(P, format="csc"), np.zeros(P.shape[0]), A, b, cones, settings)
+    solver = clarabel.DefaultSolver(
+        triu(P, format="csc"), np.zeros(P.shape[0]), A, b, cones, settings
+    )
     return solver.solve(), A, b
 
 
@@ -391,7 +412,14 @@ def _build(w, dur, r, corridors, vbox, abox, start, end, parts, hoops):
     _hoop_rows(b, hoops)
     ncols = m * 3 * (n + 1)
     P, _ = _cost_matrix(m, n, r, dur)
-    return b, P, _sparse(b.eq_rows, ncols), np.array(b.eq_b), _coo(b.in_coo, len(b.in_b), ncols), np.array(b.in_b)
+    return (
+        b,
+        P,
+        _sparse(b.eq_rows, ncols),
+        np.array(b.eq_b),
+        _coo(b.in_coo, len(b.in_b), ncols),
+        np.array(b.in_b),
+    )
 
 
 #: Largest relative KKT residual accepted from the interior-point solve.
@@ -502,10 +530,15 @@ def plan_in_corridors(
     if not np.all(np.isfinite(x)) or residual > KKT_LIMIT:
         raise NumericalError(f"the corridor QP's KKT residual is {residual:.3g} (status {status})")
     slack = bi - Ai @ x
-    zin = z[Ae.shape[0]:]
-    tight = (slack <= 1e-7 * (1 + np.abs(bi))) & (zin > 1e-9 * max(1.0, np.abs(zin).max(initial=0.0)))
+    zin = z[Ae.shape[0] :]
+    tight = (slack <= 1e-7 * (1 + np.abs(bi))) & (
+        zin > 1e-9 * max(1.0, np.abs(zin).max(initial=0.0))
+    )
     active = tuple(dict.fromkeys(g for g, on in zip(b.in_group, tight, strict=True) if on))
     m, n = dur.size, 2 * r - 1
-    coef = x.reshape(m, 3, n + 1).transpose(0, 2, 1) / dur[:, None, None] ** np.arange(n + 1)[None, :, None]
+    coef = (
+        x.reshape(m, 3, n + 1).transpose(0, 2, 1)
+        / dur[:, None, None] ** np.arange(n + 1)[None, :, None]
+    )
     traj = PiecewisePolynomial(t, coef)
     return CorridorPlan(traj, float(0.5 * x @ (P @ x)), active, residual, int(sol.iterations))

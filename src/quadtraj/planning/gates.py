@@ -111,7 +111,9 @@ def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
 
 def _course(start, goal, hoops) -> tuple[np.ndarray, tuple[Hoop, ...]]:
     """The checked ends (2, 3), m, and hoops of a course."""
-    ends = np.stack([as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))])
+    ends = np.stack(
+        [as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))]
+    )
     if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
         raise InvalidInputError(
             f"`hoops` must be a non-empty sequence of Hoop; got {describe(hoops)}"
@@ -126,7 +128,9 @@ def _clearances(hoops, vehicle_radius, margin) -> tuple[float, float, np.ndarray
     vr = float(as_float_array("vehicle_radius", vehicle_radius, ndim=0))
     mg = float(as_float_array("margin", margin, ndim=0))
     if vr < 0 or mg < 0:
-        raise InvalidInputError(f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m")
+        raise InvalidInputError(
+            f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m"
+        )
     return vr, mg, _usable_radii(hoops, vr, mg)
 
 
@@ -159,7 +163,9 @@ class _JointObjective:
         self.best: tuple[float, np.ndarray] | None = None
         # rest or free ends take plan()'s compiled path, which validates nothing in
         # Python; other conditions are parsed once and the problem re-timed and moved
-        self.compiled = all(isinstance(v, str) and v in ("rest", "free") for v in conditions.values())
+        self.compiled = all(
+            isinstance(v, str) and v in ("rest", "free") for v in conditions.values()
+        )
         self.problem: MinimumDerivativeProblem | None = None
 
     def admissible(self, z: np.ndarray) -> bool:
@@ -182,7 +188,6 @@ class _JointObjective:
         if self.best is None or f < self.best[0]:
             self.best = (f, np.array(z, dtype=float))
         return f, np.concatenate([g_t, g_q]) / self.scale
-
 
     def solve_at(self, waypoints: np.ndarray, times: np.ndarray) -> PlanResult:
         """The plan through ``waypoints`` at ``times`` (the first call validates the conditions)."""
@@ -282,21 +287,30 @@ def plan_through_hoops(
     lo, hi = duration_bounds(m, min_duration, max_duration)
     total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
     allocate = partial(
-        allocate_times, order=order, time_weight=time_weight, min_duration=min_duration,
-        max_duration=max_duration, total_duration=total_duration,
-        max_total_duration=max_total_duration, start=start_derivatives, end=goal_derivatives,
+        allocate_times,
+        order=order,
+        time_weight=time_weight,
+        min_duration=min_duration,
+        max_duration=max_duration,
+        total_duration=total_duration,
+        max_total_duration=max_total_duration,
+        start=start_derivatives,
+        end=goal_derivatives,
         tol=tol,
-    )  # fmt: skip
+    )
     first = allocate(np.vstack([ends[0], [h.center for h in hoops], ends[1]]))
     conditions = {"start": start_derivatives, "end": goal_derivatives}
     scale = max(first.objective, np.finfo(float).tiny)
     objective = _JointObjective(ends, hoops, order, conditions, float(time_weight), scale)
     res = minimize(
-        objective, np.concatenate([first.durations, np.zeros(2 * len(hoops))]), jac=True,
-        method="SLSQP", bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
+        objective,
+        np.concatenate([first.durations, np.zeros(2 * len(hoops))]),
+        jac=True,
+        method="SLSQP",
+        bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
         constraints=_constraints(m, rho, total, kind),
         options={"maxiter": maxiter, "ftol": 1e-14},
-    )  # fmt: skip
+    )
     z = res.x if objective.admissible(res.x) or objective.best is None else objective.best[1]
     q = _onto_discs(z[m:], rho)
     waypoints = objective.waypoints(q)
@@ -305,14 +319,23 @@ def plan_through_hoops(
     check = _verify(final.trajectory, hoops, vr, mg)
     status: ConvergenceStatus = "converged" if residual <= tol else "not_converged"
     if status != "converged":
-        logger.warning("plan_through_hoops: KKT residual %.3g > tol %.3g (%s)", residual, tol,
-                       res.message)  # fmt: skip
+        logger.warning(
+            "plan_through_hoops: KKT residual %.3g > tol %.3g (%s)", residual, tol, res.message
+        )
     return GatePlan(
-        trajectory=final.trajectory, waypoints=waypoints, times=final.times,
-        durations=final.durations, energy=final.energy, objective=final.objective,
-        margins=check.margins, check=check, kkt_residual=float(residual),
-        iterations=int(res.nit), status=status, allocation=final,
-    )  # fmt: skip
+        trajectory=final.trajectory,
+        waypoints=waypoints,
+        times=final.times,
+        durations=final.durations,
+        energy=final.energy,
+        objective=final.objective,
+        margins=check.margins,
+        check=check,
+        kkt_residual=float(residual),
+        iterations=int(res.nit),
+        status=status,
+        allocation=final,
+    )
 
 
 def _verify(trajectory, hoops, vehicle_radius: float, margin: float) -> HoopCheck:

@@ -40,7 +40,10 @@ def _exact_inverse(a: list[list[Fraction]]) -> list[list[Fraction]]:
 
 
 def _matmul(a, b):
-    return [[sum(a[i][k] * b[k][j] for k in range(len(b))) for j in range(len(b[0]))] for i in range(len(a))]
+    return [
+        [sum(a[i][k] * b[k][j] for k in range(len(b))) for j in range(len(b[0]))]
+        for i in range(len(a))
+    ]
 
 
 @dataclass(frozen=True)

@@ -331,7 +331,9 @@ def check_hoops(
         if good is not None:
             after = good.time
     # a passage passed exactly when it has a crossing
-    margins = np.array([p.best_margin if p.crossing is None else p.crossing.margin for p in passages])
+    margins = np.array(
+        [p.best_margin if p.crossing is None else p.crossing.margin for p in passages]
+    )
     times = np.array([np.nan if p.crossing is None else p.crossing.time for p in passages])
     return HoopCheck(
         passages=tuple(passages),

@@ -82,7 +82,9 @@ def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration, rates: st
         )
     min_duration = float(as_float_array("min_duration", min_duration, ndim=0))
     if min_duration < 0:
-        raise InvalidInputError(f"`min_duration` must be finite and >= 0; got {describe(min_duration)}")
+        raise InvalidInputError(
+            f"`min_duration` must be finite and >= 0; got {describe(min_duration)}"
+        )
     out = np.maximum(durations, min_duration)
     if np.any(out <= 0):
         i = int(np.argmax(out <= 0))

@@ -278,8 +278,10 @@ def _cover_worst(found: np.ndarray, worst: np.ndarray, span: float) -> np.ndarra
     the tolerance): every violating piece then has its worst point reported.
     """
     eps = 1e-12 * span
-    inside = ((found[:, 0][None, :] - eps <= worst[:, None])
-              & (worst[:, None] <= found[:, 1][None, :] + eps)).any(axis=1)  # fmt: skip
+    inside = (
+        (found[:, 0][None, :] - eps <= worst[:, None])
+        & (worst[:, None] <= found[:, 1][None, :] + eps)
+    ).any(axis=1)
     if inside.all():
         return found
     extra = np.repeat(worst[~inside], 2).reshape(-1, 2)
@@ -405,8 +407,11 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
     extra = {}
     if kind.lower is not None:
         i_lo = int(np.argmin(all_v))
-        extra = {"lower_limit": kind.lower, "trough": float(all_v[i_lo]),
-                 "trough_time": float(all_t[i_lo])}  # fmt: skip
+        extra = {
+            "lower_limit": kind.lower,
+            "trough": float(all_v[i_lo]),
+            "trough_time": float(all_t[i_lo]),
+        }
         margin = min(margin, extra["trough"] - kind.lower)
     tol = RELATIVE_TOLERANCE * kind.bound
     excess = np.where(valid, _excess(kind, values), -np.inf)
@@ -419,8 +424,9 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
         t = peak_time if kind.bound - peak <= margin else extra["trough_time"]
         found = np.array([[t, t]])
     found.flags.writeable = False
-    return LimitCheck(kind.name, kind.unit, kind.bound, peak, peak_time, float(margin), found,
-                      **extra)  # fmt: skip
+    return LimitCheck(
+        kind.name, kind.unit, kind.bound, peak, peak_time, float(margin), found, **extra
+    )
 
 
 def segment_extremes(kind: LimitKind, tables: PieceTables, *, where: bool = False):
@@ -438,8 +444,9 @@ def segment_extremes(kind: LimitKind, tables: PieceTables, *, where: bool = Fals
     return (*out, s[rows, i_hi], s[rows, i_lo]) if where else out
 
 
-def limit_profiles(traj: PiecewisePolynomial, limits: Limits | None, vehicle=None, *,
-                   samples_per_piece: int = 64) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def limit_profiles(
+    traj: PiecewisePolynomial, limits: Limits | None, vehicle=None, *, samples_per_piece: int = 64
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Each limited quantity sampled on every piece, for display (not for checking).
 
     Returns ``{name: (times, values)}`` with ``samples_per_piece`` points per piece

@@ -77,8 +77,14 @@ class Interval:
             p = self.v * other
             return _out(p if other >= 0 else p[::-1])
         p = self.v[:, None] * other.v[None, :]  # (2, 2, N): every end times every end
-        return _out(np.stack([np.minimum(np.minimum(p[0, 0], p[0, 1]), np.minimum(p[1, 0], p[1, 1])),
-                              np.maximum(np.maximum(p[0, 0], p[0, 1]), np.maximum(p[1, 0], p[1, 1]))]))  # fmt: skip
+        return _out(
+            np.stack(
+                [
+                    np.minimum(np.minimum(p[0, 0], p[0, 1]), np.minimum(p[1, 0], p[1, 1])),
+                    np.maximum(np.maximum(p[0, 0], p[0, 1]), np.maximum(p[1, 0], p[1, 1])),
+                ]
+            )
+        )
 
     __rmul__ = __mul__
 

@@ -183,12 +183,18 @@ class PieceTables:
     @classmethod
     def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> PieceTables:
         """Tables of a trajectory: axes 0..2 are x, y, z (m), axis 3 (if any) the yaw (rad)."""
-        return cls.from_coefficients(trajectory.coefficients, trajectory.breaks[:-1],
-                                     trajectory.durations, gravity, trajectory.duration)  # fmt: skip
+        return cls.from_coefficients(
+            trajectory.coefficients,
+            trajectory.breaks[:-1],
+            trajectory.durations,
+            gravity,
+            trajectory.duration,
+        )
 
     @classmethod
-    def from_coefficients(cls, coef: np.ndarray, starts, durations, gravity: float,
-                          span: float) -> PieceTables:  # fmt: skip
+    def from_coefficients(
+        cls, coef: np.ndarray, starts, durations, gravity: float, span: float
+    ) -> PieceTables:
         """Tables of pieces given by ascending local-time coefficients (M, n, D)."""
         dim = coef.shape[2]
         axes = slice(0, min(3, dim))
@@ -255,26 +261,38 @@ class PieceTables:
 
     def take(self, pieces: np.ndarray) -> PieceTables:
         """The tables of some pieces only (products kept)."""
-        tables = {k: tuple(x[pieces] for x in v) if isinstance(v, tuple) else v[pieces]
-                  for k, v in self._cache.items()}  # fmt: skip
-        return PieceTables(self.starts[pieces], self.durations[pieces], tables, self.gravity,
-                           self.span)  # fmt: skip
+        tables = {
+            k: tuple(x[pieces] for x in v) if isinstance(v, tuple) else v[pieces]
+            for k, v in self._cache.items()
+        }
+        return PieceTables(
+            self.starts[pieces], self.durations[pieces], tables, self.gravity, self.span
+        )
 
     def scaled(self, factor: float) -> PieceTables:
         """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
         tables: dict[int | str, np.ndarray] = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
         tables["yaw"] = self._cache["yaw"] / factor
         t0 = self.starts[0] if self.num_pieces else 0.0
-        return PieceTables(t0 + (self.starts - t0) * factor, self.durations * factor, tables,
-                           self.gravity, self.span * factor)  # fmt: skip
+        return PieceTables(
+            t0 + (self.starts - t0) * factor,
+            self.durations * factor,
+            tables,
+            self.gravity,
+            self.span * factor,
+        )
 
     @classmethod
     def concatenate(cls, parts: list[PieceTables]) -> PieceTables:
         """The pieces of several tables of one trajectory (products rebuilt on demand)."""
         tables = {k: np.concatenate([p._cache[k] for p in parts]) for k in (1, 2, 3, "yaw")}
-        return cls(np.concatenate([p.starts for p in parts]),
-                   np.concatenate([p.durations for p in parts]), tables, parts[0].gravity,
-                   parts[0].span)  # fmt: skip
+        return cls(
+            np.concatenate([p.starts for p in parts]),
+            np.concatenate([p.durations for p in parts]),
+            tables,
+            parts[0].gravity,
+            parts[0].span,
+        )
 
     def split(self, parts: int) -> PieceTables:
         """Every piece cut into ``parts`` equal sub-pieces (products rebuilt on demand)."""
@@ -374,7 +392,7 @@ class _Norm(LimitKind):
         return np.sqrt(np.maximum(bernstein_range(self._square(tables))[1], 0.0))
 
     def crossing(self, tables):
-        return [poly_add_constant(self._square(tables), -self.bound**2)]
+        return [poly_add_constant(self._square(tables), -(self.bound**2))]
 
 
 class _Box(LimitKind):
@@ -404,8 +422,11 @@ class _Box(LimitKind):
     def crossing(self, tables):
         k, box = self.param
         x = tables.derivative(k)
-        return [poly_add_constant(x[:, :, d], sign * box[d])
-                for d in range(x.shape[2]) for sign in (-1.0, 1.0)]  # fmt: skip
+        return [
+            poly_add_constant(x[:, :, d], sign * box[d])
+            for d in range(x.shape[2])
+            for sign in (-1.0, 1.0)
+        ]
 
 
 class _Thrust(LimitKind):
@@ -429,9 +450,9 @@ class _Thrust(LimitKind):
 
     def crossing(self, tables):
         p = tables.product("P")
-        out = [poly_add_constant(p, -self.bound**2)]
+        out = [poly_add_constant(p, -(self.bound**2))]
         if self.lower:
-            out.append(poly_add_constant(p, -self.lower**2))
+            out.append(poly_add_constant(p, -(self.lower**2)))
         return out
 
 
@@ -464,7 +485,7 @@ class _Tilt(LimitKind):
     def crossing(self, tables):
         tz = tables.product("thrust")[:, :, 2]
         p = tables.product("P")
-        return [_add(poly_mul(tz, tz), -math.cos(self.bound) ** 2 * p), tz]
+        return [_add(poly_mul(tz, tz), -(math.cos(self.bound) ** 2) * p), tz]
 
 
 class _BodyRate(LimitKind):
@@ -497,7 +518,7 @@ class _BodyRate(LimitKind):
 
     def crossing(self, tables):
         n, p = tables.product("N"), tables.product("P")
-        return [_add(n, -self.bound**2 * poly_mul(p, p))]
+        return [_add(n, -(self.bound**2) * poly_mul(p, p))]
 
 
 class _YawRate(LimitKind):

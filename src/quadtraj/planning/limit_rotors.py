@@ -62,7 +62,11 @@ def _tables(traj: PiecewisePolynomial, gravity: float) -> np.ndarray:
     out = np.zeros((traj.num_segments, n, _INPUTS))
     scale = dur[:, None] ** np.arange(n)
     for k, col in ((2, 0), (3, 3), (4, 6)):
-        c = traj.derivative(k).coefficients[:, :, :3] if traj.degree >= k else np.zeros((dur.size, 1, 3))
+        c = (
+            traj.derivative(k).coefficients[:, :, :3]
+            if traj.degree >= k
+            else np.zeros((dur.size, 1, 3))
+        )
         out[:, : c.shape[1], col : col + 3] = c * scale[:, : c.shape[1], None]
     out[:, 0, 2] += gravity
     if traj.dimension >= 4:
@@ -79,7 +83,9 @@ def _forces(x, xp, vehicle: VehicleParams):
     J = [[float(v) for v in row] for row in vehicle.inertia]
     jw = [J[i][0] * w[0] + J[i][1] * w[1] + J[i][2] * w[2] for i in range(3)]
     gyro = al.cross(w, jw)
-    moments = [J[i][0] * alpha[0] + J[i][1] * alpha[1] + J[i][2] * alpha[2] + gyro[i] for i in range(3)]
+    moments = [
+        J[i][0] * alpha[0] + J[i][1] * alpha[1] + J[i][2] * alpha[2] + gyro[i] for i in range(3)
+    ]
     wrench = [vehicle.mass * c, *moments[: 3 if vehicle.yaw_from_rotors else 2]]
     mixer = vehicle.mixer
     out = []
@@ -211,7 +217,9 @@ class _Search:
         keep = (~safe & ~sure) | (ub > self.peak + self.gap) | (lb < self.trough - self.gap)
         if last:  # the smallest width: the forces at the ends and the middle decide
             ends = [self.see(boxes, u) for u in (0.0, 0.5, 1.0)]
-            excess = np.max([np.maximum(_max4(f) - self.fmax, self.fmin - _min4(f)) for f in ends], axis=0)
+            excess = np.max(
+                [np.maximum(_max4(f) - self.fmax, self.fmin - _min4(f)) for f in ends], axis=0
+            )
             self._finish(boxes, np.ones(ub.size, bool), ub, lb, sure | (keep & (excess > self.tol)))
             return np.zeros(ub.size, bool)
         self._finish(boxes, ~keep, ub, lb, sure & ~keep)
@@ -223,8 +231,14 @@ class _Search:
             self.bound_lo = min(self.bound_lo, float(lb[done].min()))
         if bad.any():
             b = boxes.take(bad)
-            self.bad.append(np.column_stack([b.times(self.starts, self.durations, 0.0),
-                                             b.times(self.starts, self.durations, 1.0)]))  # fmt: skip
+            self.bad.append(
+                np.column_stack(
+                    [
+                        b.times(self.starts, self.durations, 0.0),
+                        b.times(self.starts, self.durations, 1.0),
+                    ]
+                )
+            )
 
 
 def _union(intervals: np.ndarray, span: float) -> np.ndarray:
@@ -263,10 +277,14 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams):
     m = coef.shape[0]
     boxes = _Boxes(np.arange(m), np.zeros(m), np.ones(m), coef)
     search.see(boxes, 1.0)
-    boxes = _Boxes(np.repeat(np.arange(m), START_PARTS), np.tile(np.arange(START_PARTS) / START_PARTS, m),
-                   np.full(m * START_PARTS, 1.0 / START_PARTS),
-                   np.einsum("pjk,mkc->mpjc", split_matrices(coef.shape[1], START_PARTS), coef
-                             ).reshape(-1, *coef.shape[1:]))  # fmt: skip
+    boxes = _Boxes(
+        np.repeat(np.arange(m), START_PARTS),
+        np.tile(np.arange(START_PARTS) / START_PARTS, m),
+        np.full(m * START_PARTS, 1.0 / START_PARTS),
+        np.einsum("pjk,mkc->mpjc", split_matrices(coef.shape[1], START_PARTS), coef).reshape(
+            -1, *coef.shape[1:]
+        ),
+    )
     search.see(boxes, 0.0)  # afterwards every box starts at a point already seen
     while boxes.piece.size:
         search.see(boxes, 0.5)
@@ -285,6 +303,16 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams):
     found = _union(np.concatenate(s.bad) if s.bad else np.zeros((0, 2)), traj.duration)
     found.flags.writeable = False
     margin = min(s.fmax - s.peak, s.trough - s.fmin)
-    return LimitCheck("rotor_thrust", "N", s.fmax, s.peak, s.peak_time, float(margin), found,
-                      lower_limit=s.fmin, trough=s.trough, trough_time=s.trough_time,
-                      peak_bound=max(s.bound_hi, s.peak))  # fmt: skip
+    return LimitCheck(
+        "rotor_thrust",
+        "N",
+        s.fmax,
+        s.peak,
+        s.peak_time,
+        float(margin),
+        found,
+        lower_limit=s.fmin,
+        trough=s.trough,
+        trough_time=s.trough_time,
+        peak_bound=max(s.bound_hi, s.peak),
+    )

@@ -45,9 +45,18 @@ __all__ = ["CRAZYFLIE_2_LIMITS", "LIMIT_NAMES", "LIMIT_PRESETS", "PAPER_VEHICLE_
 
 #: The names of the checks, in report order (a box check is named after its quantity).
 LIMIT_NAMES = (
-    "speed", "acceleration", "jerk", "velocity_box", "acceleration_box", "jerk_box",
-    "tilt", "thrust", "rotor_thrust", "body_rate", "yaw_rate",
-)  # fmt: skip
+    "speed",
+    "acceleration",
+    "jerk",
+    "velocity_box",
+    "acceleration_box",
+    "jerk_box",
+    "tilt",
+    "thrust",
+    "rotor_thrust",
+    "body_rate",
+    "yaw_rate",
+)
 
 _SCALARS = ("max_speed", "max_acceleration", "max_jerk", "max_body_rate", "max_yaw_rate")
 _BOXES = ("velocity_box", "acceleration_box", "jerk_box")
@@ -116,22 +125,30 @@ class Limits:
             if value is not None:
                 box = as_float_array(key, value, shape=(3,))
                 if np.any(box <= 0):
-                    raise InvalidInputError(f"`{key}` must hold 3 positive numbers; got {box.tolist()}")
+                    raise InvalidInputError(
+                        f"`{key}` must hold 3 positive numbers; got {box.tolist()}"
+                    )
                 put(self, key, tuple(float(b) for b in box))
         if self.max_tilt is not None:
             tilt = require_positive("max_tilt", self.max_tilt)
             if tilt > math.pi:
-                raise InvalidInputError(f"`max_tilt` must lie in (0, pi] rad; got {self.max_tilt!r}")
+                raise InvalidInputError(
+                    f"`max_tilt` must lie in (0, pi] rad; got {self.max_tilt!r}"
+                )
             put(self, "max_tilt", tilt)
         if self.thrust_range is not None:
-            lo, hi = (float(v) for v in as_float_array("thrust_range", self.thrust_range, shape=(2,)))
+            lo, hi = (
+                float(v) for v in as_float_array("thrust_range", self.thrust_range, shape=(2,))
+            )
             if not 0.0 <= lo < hi:
                 raise InvalidInputError(
                     f"`thrust_range` must be (low, high) with 0 <= low < high m/s^2; got {[lo, hi]}"
                 )
             put(self, "thrust_range", (lo, hi))
         if not isinstance(self.rotor_thrust, bool | np.bool_):
-            raise InvalidInputError(f"`rotor_thrust` must be True or False; got {self.rotor_thrust!r}")
+            raise InvalidInputError(
+                f"`rotor_thrust` must be True or False; got {self.rotor_thrust!r}"
+            )
         put(self, "rotor_thrust", bool(self.rotor_thrust))
         put(self, "gravity", require_positive("gravity", self.gravity))
 
@@ -139,13 +156,18 @@ class Limits:
     def names(self) -> tuple[str, ...]:
         """The checks these limits ask for, in :data:`LIMIT_NAMES` order."""
         given = {
-            "speed": self.max_speed, "acceleration": self.max_acceleration,
-            "jerk": self.max_jerk, "velocity_box": self.velocity_box,
-            "acceleration_box": self.acceleration_box, "jerk_box": self.jerk_box,
-            "tilt": self.max_tilt, "thrust": self.thrust_range,
-            "body_rate": self.max_body_rate, "yaw_rate": self.max_yaw_rate,
+            "speed": self.max_speed,
+            "acceleration": self.max_acceleration,
+            "jerk": self.max_jerk,
+            "velocity_box": self.velocity_box,
+            "acceleration_box": self.acceleration_box,
+            "jerk_box": self.jerk_box,
+            "tilt": self.max_tilt,
+            "thrust": self.thrust_range,
+            "body_rate": self.max_body_rate,
+            "yaw_rate": self.max_yaw_rate,
             "rotor_thrust": True if self.rotor_thrust else None,
-        }  # fmt: skip
+        }
         return tuple(n for n in LIMIT_NAMES if given[n] is not None)
 
     def replace(self, **changes) -> Limits:
@@ -162,7 +184,9 @@ class Limits:
         other bounds are ``None`` unless given in ``overrides``.
         """
         if not isinstance(params, VehicleParams):
-            raise InvalidInputError(f"`params` must be a VehicleParams; got {type(params).__name__}")
+            raise InvalidInputError(
+                f"`params` must be a VehicleParams; got {type(params).__name__}"
+            )
         lo = 4.0 * params.rotor_force_min / params.mass
         hi = 4.0 * params.rotor_force_max / params.mass
         g = params.gravity

@@ -121,9 +121,13 @@ class _Problem:
         self.waypoints, self.order, self.kwargs = waypoints, order, kwargs
         self.kinds = limit_kinds(limits)
         m = waypoints.shape[0] - 1
-        self.labels = [f"{k.name}{suffix}[{i}]" for k in self.kinds
-                       for suffix in ("", "_low") if suffix == "" or k.lower
-                       for i in range(m)]  # fmt: skip
+        self.labels = [
+            f"{k.name}{suffix}[{i}]"
+            for k in self.kinds
+            for suffix in ("", "_low")
+            if suffix == "" or k.lower
+            for i in range(m)
+        ]
         self.gravity = limits.gravity
         self.weight = weight
         self.start_time = start_time
@@ -160,8 +164,9 @@ class _Problem:
         """The constraints of a batch of plans (B, M, n, D) at fixed points, (B, C)."""
         b, m = coef.shape[:2]
         starts = np.zeros(b * m)
-        tables = PieceTables.from_coefficients(coef.reshape(b * m, *coef.shape[2:]), starts,
-                                               dur.ravel(), self.gravity, 1.0)  # fmt: skip
+        tables = PieceTables.from_coefficients(
+            coef.reshape(b * m, *coef.shape[2:]), starts, dur.ravel(), self.gravity, 1.0
+        )
         out = []
         for kind, sign, s in where:
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -176,7 +181,9 @@ class _Problem:
         result, _ = self.at(t)
         if result is None:  # refused trial point: a large value makes the line search step back
             return REFUSED, np.zeros_like(t)
-        return float(result.cost + self.weight * t.sum()), t * (duration_gradient(result) + self.weight)
+        return float(result.cost + self.weight * t.sum()), t * (
+            duration_gradient(result) + self.weight
+        )
 
     def gradient_scale(self, t: np.ndarray) -> float:
         """``max_i T_i (|dE/dT_i| + K_tau)`` (or ``max T_i``): the KKT residual's unit."""
@@ -204,7 +211,9 @@ class _Problem:
         where = self._cache[t.tobytes()][2]
         m = t.size
         durations = np.vstack([t, t * np.exp(_FD_STEP * np.eye(m))])  # (m + 1, m)
-        times = self.start_time + np.concatenate([np.zeros((m + 1, 1)), np.cumsum(durations, axis=1)], axis=1)
+        times = self.start_time + np.concatenate(
+            [np.zeros((m + 1, 1)), np.cumsum(durations, axis=1)], axis=1
+        )
         w = np.broadcast_to(self.waypoints, (m + 1, *self.waypoints.shape))
         batch = plan_batch(w, times, self.order, **self.kwargs)
         self.count += 1
@@ -224,11 +233,15 @@ def _start(waypoints, limits, order, kwargs, initial, lo, hi, start_time, weight
 
     m = waypoints.shape[0] - 1
     if initial is None and weight is not None:
-        shape = np.array(allocate_times(waypoints, order, weight, lo, hi, start_time=start_time,
-                                        **kwargs).durations)  # fmt: skip
+        shape = np.array(
+            allocate_times(
+                waypoints, order, weight, lo, hi, start_time=start_time, **kwargs
+            ).durations
+        )
     elif initial is None:  # kept within the planner's ratio limit, as allocate_times does
-        shape = limit_ratio(nfabian_durations(waypoints[:, :3], 1.0, 1.0),
-                            duration_ratio_limit(parse_order(order)))  # fmt: skip
+        shape = limit_ratio(
+            nfabian_durations(waypoints[:, :3], 1.0, 1.0), duration_ratio_limit(parse_order(order))
+        )
     else:
         shape = as_float_array("initial", initial, shape=(m,))
         if np.any(shape <= 0):
@@ -297,7 +310,9 @@ def allocate_times_under_limits(
     if w.shape[0] < 2:
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
     if not isinstance(limits, Limits) or not limits.names:
-        raise InvalidInputError(f"`limits` must be a Limits with at least one bound; got {limits!r}")
+        raise InvalidInputError(
+            f"`limits` must be a Limits with at least one bound; got {limits!r}"
+        )
     if limits.rotor_thrust:
         raise InvalidInputError(
             "`limits.rotor_thrust`: the allocation does not constrain the per-rotor thrust; "
@@ -317,24 +332,35 @@ def allocate_times_under_limits(
     diff = np.diff(np.eye(m), axis=0)
     cons = [_limit_constraints(prob)]
     if m > 1:  # |u_i - u_{i+1}| <= log(ratio limit), linear in u
-        cons += [{"type": "ineq", "fun": lambda u: ratio - diff @ u, "jac": lambda u: -diff},
-                 {"type": "ineq", "fun": lambda u: ratio + diff @ u, "jac": lambda u: diff}]  # fmt: skip
+        cons += [
+            {"type": "ineq", "fun": lambda u: ratio - diff @ u, "jac": lambda u: -diff},
+            {"type": "ineq", "fun": lambda u: ratio + diff @ u, "jac": lambda u: diff},
+        ]
 
     def fun(u):
         f, g = prob.objective(np.exp(u))
         return f / f0, g / f0
 
-    res = minimize(fun, np.log(t0), jac=True, method="SLSQP", constraints=cons,
-                   bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-                   options={"maxiter": max_iterations, "ftol": 1e-12})  # fmt: skip
+    res = minimize(
+        fun,
+        np.log(t0),
+        jac=True,
+        method="SLSQP",
+        constraints=cons,
+        bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
+        options={"maxiter": max_iterations, "ftol": 1e-12},
+    )
     t = np.clip(np.exp(res.x), lo, hi)
     return _finish(prob, t, lo, hi, uniform, res, tol, limits)
 
 
 def _limit_constraints(prob: _Problem) -> dict:
     """The limit constraints ``c(u) >= 0`` with their finite-difference Jacobian."""
-    return {"type": "ineq", "fun": lambda u: prob.at(np.exp(u))[1],
-            "jac": lambda u: prob.jacobian(np.exp(u))}  # fmt: skip
+    return {
+        "type": "ineq",
+        "fun": lambda u: prob.at(np.exp(u))[1],
+        "jac": lambda u: prob.jacobian(np.exp(u)),
+    }
 
 
 def _kkt(prob: _Problem, t, lo, hi) -> tuple[float, tuple[str, ...], np.ndarray]:
@@ -370,14 +396,27 @@ def _finish(prob, t, lo, hi, uniform, res, tol, limits) -> LimitedAllocationResu
         result, _ = prob.at(t)
         report = check_limits(result.trajectory, limits)
     residual, active, lam = _kkt(prob, t, lo, hi)
-    status: ConvergenceStatus = "converged" if residual <= tol and res.success and report.ok else "not_converged"
+    status: ConvergenceStatus = (
+        "converged" if residual <= tol and res.success and report.ok else "not_converged"
+    )
     if status != "converged":
         logger.warning("allocate_times_under_limits: KKT residual %.3g (%s)", residual, res.message)
     f, _ = prob.objective(t)
     return LimitedAllocationResult(
-        times=readonly(prob.times(t)), durations=readonly(t.copy()),
-        trajectory=result.trajectory, total_time=float(t.sum()), energy=float(result.cost),
-        objective=float(f), uniform_time=uniform, report=report, active=active,
-        multipliers=readonly(lam), kkt_residual=residual, iterations=int(res.nit),
-        evaluations=prob.count, status=status, message=str(res.message), plan=result,
-    )  # fmt: skip
+        times=readonly(prob.times(t)),
+        durations=readonly(t.copy()),
+        trajectory=result.trajectory,
+        total_time=float(t.sum()),
+        energy=float(result.cost),
+        objective=float(f),
+        uniform_time=uniform,
+        report=report,
+        active=active,
+        multipliers=readonly(lam),
+        kkt_residual=residual,
+        iterations=int(res.nit),
+        evaluations=prob.count,
+        status=status,
+        message=str(res.message),
+        plan=result,
+    )

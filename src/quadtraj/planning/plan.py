@@ -126,8 +126,17 @@ def _plan_fast(waypoints, times, order, start, end, derivatives) -> PlanResult |
         or waypoints.size > MAX_ARRAY_SIZE
     ):
         return None
-    out = _core.plan_one(r, times, waypoints, _ENDS[start], _ENDS[end], MIN_DURATION, MAX_DURATION,
-                         MAX_DURATION_RATIO[r], RESIDUAL_TOLERANCE)  # fmt: skip
+    out = _core.plan_one(
+        r,
+        times,
+        waypoints,
+        _ENDS[start],
+        _ENDS[end],
+        MIN_DURATION,
+        MAX_DURATION,
+        MAX_DURATION_RATIO[r],
+        RESIDUAL_TOLERANCE,
+    )
     if out is None:
         return None
     breaks, coef, cost_axes, cost, residual, nodes = out
@@ -174,8 +183,12 @@ def plan_batch(
     """
     w = as_float_array("waypoints", waypoints, ndim=(2, 3))
     if w.ndim != 3:
-        raise InvalidInputError(f"`waypoints` must have shape (B, n, D) for `plan_batch`; got {w.shape}")
+        raise InvalidInputError(
+            f"`waypoints` must have shape (B, n, D) for `plan_batch`; got {w.shape}"
+        )
     if w.shape[0] == 0:
         raise InvalidInputError(f"`waypoints` must hold at least one problem; got shape {w.shape}")
-    problem = MinimumDerivativeProblem(w, times, order, start=start, end=end, derivatives=derivatives)
+    problem = MinimumDerivativeProblem(
+        w, times, order, start=start, end=end, derivatives=derivatives
+    )
     return cast(BatchPlanResult, solve(problem))  # batched: waypoints are (B, n, D)

@@ -173,7 +173,9 @@ class MinimumDerivativeProblem:
         for i in range(n):
             for k in range(r):
                 if k == 0 or self._fixed[i, k - 1]:
-                    rows.append([math.perm(j, k) * s[i] ** (j - k) if j >= k else 0.0 for j in range(r)])
+                    rows.append(
+                        [math.perm(j, k) * s[i] ** (j - k) if j >= k else 0.0 for j in range(r)]
+                    )
         if np.linalg.matrix_rank(np.array(rows), tol=1e-10) < r:
             raise InvalidInputError(
                 f"the constraints do not determine a unique trajectory: with order r={r} and "
@@ -274,7 +276,9 @@ class MinimumDerivativeProblem:
             Node times ``times[..., 0] + cumsum(durations)``; waypoints and constraints
             shared with this one.
         """
-        d = as_float_array("durations", durations, ndim=self._times.ndim - (0 if self._batched else 1))
+        d = as_float_array(
+            "durations", durations, ndim=self._times.ndim - (0 if self._batched else 1)
+        )
         dur = d if d.ndim == 2 else d[None]
         if dur.shape[-1] != self.num_segments or dur.shape[0] not in (1, self.batch_size):
             raise InvalidInputError(
@@ -304,13 +308,17 @@ class MinimumDerivativeProblem:
         -------
         MinimumDerivativeProblem
         """
-        w = as_float_array("waypoints", waypoints, ndim=self._waypoints.ndim - (0 if self._batched else 1))
+        w = as_float_array(
+            "waypoints", waypoints, ndim=self._waypoints.ndim - (0 if self._batched else 1)
+        )
         if w.shape != self.waypoints.shape:
             raise InvalidInputError(
                 f"`waypoints` must have the problem's shape {self.waypoints.shape}; got {w.shape}"
             )
         other = self._copy()
-        other._waypoints = readonly(np.array(w if self._batched else w[None], dtype=float, order="C"))
+        other._waypoints = readonly(
+            np.array(w if self._batched else w[None], dtype=float, order="C")
+        )
         return other
 
     def _retimed(self, T: np.ndarray, dur: np.ndarray) -> MinimumDerivativeProblem:
@@ -420,9 +428,13 @@ def _interior_constraints(derivatives, n: int) -> list[tuple[int, object, str]]:
     out = []
     for node, spec in derivatives.items():
         if isinstance(node, bool) or not isinstance(node, int | np.integer):
-            raise InvalidInputError(f"`derivatives` keys must be node indices; got {describe(node)}")
+            raise InvalidInputError(
+                f"`derivatives` keys must be node indices; got {describe(node)}"
+            )
         if not -n <= node < n:
-            raise InvalidInputError(f"`derivatives[{node}]`: node index out of range for {n} waypoints")
+            raise InvalidInputError(
+                f"`derivatives[{node}]`: node index out of range for {n} waypoints"
+            )
         idx = int(node) % n
         if idx in (0, n - 1):
             raise InvalidInputError(
@@ -452,7 +464,9 @@ class _Constraints:
         self.fixed[node, :] = default_fixed
         if isinstance(spec, str):
             if spec not in ("rest", "free"):
-                raise InvalidInputError(f"`{label}` must be 'rest', 'free' or a mapping; got {describe(spec)}")
+                raise InvalidInputError(
+                    f"`{label}` must be 'rest', 'free' or a mapping; got {describe(spec)}"
+                )
             self.fixed[node, :] = spec == "rest"
             return
         if not isinstance(spec, Mapping):
@@ -473,8 +487,7 @@ class _Constraints:
             )
         if m == 0:
             raise InvalidInputError(
-                f"`{label}[{k}]`: order 1 is piecewise linear and fixes no derivative "
-                "at a node"
+                f"`{label}[{k}]`: order 1 is piecewise linear and fixes no derivative at a node"
             )
         if not 1 <= k <= m:
             raise InvalidInputError(
@@ -485,7 +498,9 @@ class _Constraints:
     def _set(self, node: int, k: int, val, label: str) -> None:
         if isinstance(val, str):
             if val != "free":
-                raise InvalidInputError(f"`{label}[{k}]` must be a value or 'free'; got {describe(val)}")
+                raise InvalidInputError(
+                    f"`{label}[{k}]` must be a value or 'free'; got {describe(val)}"
+                )
             self.fixed[node, k - 1] = False
             return
         B, D = self.B, self.D

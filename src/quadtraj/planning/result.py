@@ -83,7 +83,9 @@ class BatchPlanResult:
         """The ``b``-th problem's result as a :class:`PlanResult`."""
         B = len(self)
         if isinstance(b, bool) or not isinstance(b, int | np.integer) or not -B <= b < B:
-            raise InvalidInputError(f"batch index must be an integer in [-{B}, {B}); got {describe(b)}")
+            raise InvalidInputError(
+                f"batch index must be an integer in [-{B}, {B}); got {describe(b)}"
+            )
         traj = PiecewisePolynomial.construct_fast(
             np.array(self.breaks[b], dtype=float),
             np.array(self.coefficients[b], dtype=float),

@@ -68,7 +68,9 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     trajectory fails its residual check or is not finite.
     """
     if not isinstance(problem, MinimumDerivativeProblem):
-        raise InvalidInputError(f"`problem` must be a MinimumDerivativeProblem; got {type(problem).__name__}")
+        raise InvalidInputError(
+            f"`problem` must be a MinimumDerivativeProblem; got {type(problem).__name__}"
+        )
     data = problem.solver_arrays()
     B = data.times.shape[0]
     threads = 2 if B >= _THREADED_BATCH else 1
@@ -100,7 +102,11 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
 
 def _check(problem, coef, cost_axes, residual, nodes, times) -> None:
     """Raise NumericalError unless every output is finite and the residual is small."""
-    for what, value in (("coefficients", coef), ("per-axis cost", cost_axes), ("node derivatives", nodes)):
+    for what, value in (
+        ("coefficients", coef),
+        ("per-axis cost", cost_axes),
+        ("node derivatives", nodes),
+    ):
         if not np.isfinite(value).all():
             raise scale_error(times, problem.solver_arrays().waypoints, what)
     worst = float(residual.max())

@@ -47,8 +47,15 @@ from .limits import Limits
 __all__ = ["ScaledTrajectory", "scale_to_limits"]
 
 #: The derivative each homogeneous limit bounds (yaw rate: the first).
-_ORDERS = {"speed": 1, "acceleration": 2, "jerk": 3, "velocity_box": 1, "acceleration_box": 2,
-           "jerk_box": 3, "yaw_rate": 1}  # fmt: skip
+_ORDERS = {
+    "speed": 1,
+    "acceleration": 2,
+    "jerk": 3,
+    "velocity_box": 1,
+    "acceleration_box": 2,
+    "jerk_box": 3,
+    "yaw_rate": 1,
+}
 _GRAVITY_LIMITS = ("tilt", "thrust", "body_rate")
 #: Doublings (or halvings) of the stretch tried before giving up: a factor of 2**60.
 MAX_DOUBLINGS = 60
@@ -103,8 +110,13 @@ def _stretched(check: LimitCheck, k: float, t0: float) -> LimitCheck | None:
     peak = check.peak / k ** _ORDERS[check.name]
     if peak - check.limit > RELATIVE_TOLERANCE * check.limit:
         return None
-    return replace(check, peak=peak, peak_time=t0 + (check.peak_time - t0) * k,
-                   margin=check.limit - peak, violations=_NO_INTERVALS)  # fmt: skip
+    return replace(
+        check,
+        peak=peak,
+        peak_time=t0 + (check.peak_time - t0) * k,
+        margin=check.limit - peak,
+        violations=_NO_INTERVALS,
+    )
 
 
 _NO_INTERVALS = np.zeros((0, 2))
@@ -229,7 +241,9 @@ def scale_to_limits(
         if k > k_h:
             binding = margin.worst or binding
     if k <= 0:
-        raise InvalidInputError("the limits bound no derivative of this trajectory: no stretch is needed")
+        raise InvalidInputError(
+            "the limits bound no derivative of this trajectory: no stretch is needed"
+        )
     scaled = traj.scale_time(k)
     report = margin.report_at(k, homogeneous, traj.start_time, limits.names)
     if report is None:  # a limit not known to hold at k: the full check decides

@@ -20,8 +20,13 @@ from ..io.files import atomic_path
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 
-__all__ = ["animate_flight", "plot_attitude", "plot_flight_3d", "plot_position_error",
-           "plot_tracking"]
+__all__ = [
+    "animate_flight",
+    "plot_attitude",
+    "plot_flight_3d",
+    "plot_position_error",
+    "plot_tracking",
+]
 
 _AXES = ("x", "y", "z")
 
@@ -35,8 +40,7 @@ def _sim(result):
     return sim
 
 
-def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(),
-                   equal: bool = True):
+def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(), equal: bool = True):
     """The flown path in 3-D with equal axis scales (the paper's Fig. 8).
 
     Parameters
@@ -74,8 +78,9 @@ def plot_flight_3d(result, ax=None, *, show_reference: bool = True, hoops=(),
     for j, hoop in enumerate(hoops):
         rim = hoop_circle(hoop)
         extent.append(rim)
-        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", lw=2.0,
-                label="hoops" if j == 0 else None)  # fmt: skip
+        ax.plot(
+            rim[:, 0], rim[:, 1], rim[:, 2], color="k", lw=2.0, label="hoops" if j == 0 else None
+        )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -120,7 +125,9 @@ def plot_tracking(result, quantity: str = "position", axes=None):
     (Figure, ndarray of 3 Axes)
     """
     if quantity not in ("position", "velocity"):
-        raise InvalidInputError(f"`quantity` must be 'position' or 'velocity'; got {describe(quantity)}")
+        raise InvalidInputError(
+            f"`quantity` must be 'position' or 'velocity'; got {describe(quantity)}"
+        )
     sim = _sim(result)
     fig, axes = _three_axes(axes, f"{quantity}: reference and flight ({sim.controller})")
     flown = sim.position if quantity == "position" else sim.velocity
@@ -181,8 +188,9 @@ def plot_attitude(history, axes=None):
     """
     fig, axes = _three_axes(axes, "attitude (ZXY Euler angles): reference and flight")
     for i, (ax, name) in enumerate(zip(axes, ("roll", "pitch", "yaw"), strict=True)):
-        ax.plot(history.time, np.degrees(history.reference[:, i]), "--", color="0.4",
-                label="reference")  # fmt: skip
+        ax.plot(
+            history.time, np.degrees(history.reference[:, i]), "--", color="0.4", label="reference"
+        )
         flown = history.flown[:, i]
         if i == 2:  # the flown yaw, unwrapped next to the reference's
             flown = history.reference[:, 2] - history.yaw_error
@@ -194,8 +202,9 @@ def plot_attitude(history, axes=None):
     return fig, axes
 
 
-def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_length=None,
-                   dpi: int = 72, hoops=()) -> Path:  # fmt: skip
+def animate_flight(
+    result, path, *, fps: int = 20, speed: float = 1.0, arm_length=None, dpi: int = 72, hoops=()
+) -> Path:
     """Write an animated GIF of the flight (path so far and the vehicle's arms).
 
     The static scene (reference, flown path, hoops, axes) is rendered once; each
@@ -237,7 +246,7 @@ def animate_flight(result, path, *, fps: int = 20, speed: float = 1.0, arm_lengt
     extent = float(np.max(np.ptp(np.vstack([p, sim.desired.position]), axis=0)))
     arm = arm_length if arm_length is not None else 0.04 * max(extent, 1e-3)
     step = max(1, round(speed / (fps * sim.control_period)))
-    trail, = ax.plot([], [], [], color="C3", lw=2.0, animated=True)
+    (trail,) = ax.plot([], [], [], color="C3", lw=2.0, animated=True)
     arms = [ax.plot([], [], [], color="k", lw=2.0, animated=True)[0] for _ in range(2)]
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
@@ -266,9 +275,16 @@ def _write_gif(frames: list[np.ndarray], out: Path, fps: int) -> Path:
     from PIL import Image
 
     palette = Image.fromarray(frames[-1]).quantize(colors=255, dither=Image.Dither.NONE)
-    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
-              for f in frames]  # fmt: skip
+    images = [
+        Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames
+    ]
     with atomic_path(out, "animation") as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=round(1000 / fps), loop=0)  # fmt: skip
+        images[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=round(1000 / fps),
+            loop=0,
+        )
     return out

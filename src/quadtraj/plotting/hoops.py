@@ -92,13 +92,26 @@ def plot_course(
         ax.plot(p[:, 0], p[:, 1], p[:, 2], label=None if labels is None else labels[k])
         if waypoints is not None and k < len(waypoints):
             w = np.asarray(waypoints[k], dtype=float)[:, :3]
-            ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=18, marker="o", color=f"C{k}",
-                       label="nodes" + ("" if labels is None else f" ({labels[k].split()[0]})"))
+            ax.scatter(
+                w[:, 0],
+                w[:, 1],
+                w[:, 2],
+                s=18,
+                marker="o",
+                color=f"C{k}",
+                label="nodes" + ("" if labels is None else f" ({labels[k].split()[0]})"),
+            )
     for j, hoop in enumerate(hoops):
         rim = hoop_circle(hoop)
         extent.append(rim)
-        ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="k", linewidth=2.0,
-                label="hoops" if j == 0 else None)  # fmt: skip
+        ax.plot(
+            rim[:, 0],
+            rim[:, 1],
+            rim[:, 2],
+            color="k",
+            linewidth=2.0,
+            label="hoops" if j == 0 else None,
+        )
         ax.scatter(*hoop.center, color="k", marker="+", s=30)
         top = hoop.center + np.array([0.0, 0.0, 1.15 * hoop.radius])  # above the ring
         ax.text(*top, f"hoop {j + 1}", fontsize=8, ha="center")

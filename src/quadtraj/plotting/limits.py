@@ -14,10 +14,18 @@ from ._common import pyplot
 
 __all__ = ["plot_limits"]
 
-_LABELS = {"speed": "speed", "acceleration": "|acceleration|", "jerk": "|jerk|",
-           "velocity_box": "velocity / box", "acceleration_box": "acceleration / box",
-           "jerk_box": "jerk / box", "tilt": "tilt", "thrust": "thrust / mass",
-           "body_rate": "roll/pitch rate", "yaw_rate": "yaw rate"}  # fmt: skip
+_LABELS = {
+    "speed": "speed",
+    "acceleration": "|acceleration|",
+    "jerk": "|jerk|",
+    "velocity_box": "velocity / box",
+    "acceleration_box": "acceleration / box",
+    "jerk_box": "jerk / box",
+    "tilt": "tilt",
+    "thrust": "thrust / mass",
+    "body_rate": "roll/pitch rate",
+    "yaw_rate": "yaw rate",
+}
 
 
 def plot_limits(traj, limits, vehicle=None, *, report: LimitsReport | None = None, axes=None):
@@ -42,8 +50,9 @@ def plot_limits(traj, limits, vehicle=None, *, report: LimitsReport | None = Non
     profiles = limit_profiles(traj, limits, vehicle)
     names = list(report.checks)
     if axes is None:
-        fig, axes = plt.subplots(len(names), 1, figsize=(6.4, 1.6 * len(names) + 0.6),
-                                 sharex=True, squeeze=False)  # fmt: skip
+        fig, axes = plt.subplots(
+            len(names), 1, figsize=(6.4, 1.6 * len(names) + 0.6), sharex=True, squeeze=False
+        )
         axes = list(axes[:, 0])
     fig = axes[0].figure
     for ax, name in zip(axes, names, strict=True):

@@ -24,8 +24,9 @@ _AXES = ("x", "y", "z")
 _METRICS = (("max_error_m", "max |error|"), ("rms_error_m", "RMS error"))
 
 
-def plot_monte_carlo(result, *, quantiles=(0.05, 0.5, 0.95), bins: int = 30, fig=None,
-                     title: str | None = None):  # fmt: skip
+def plot_monte_carlo(
+    result, *, quantiles=(0.05, 0.5, 0.95), bins: int = 30, fig=None, title: str | None = None
+):
     """Histograms of the per-axis max and RMS errors, and the fan of sampled paths.
 
     Parameters
@@ -71,9 +72,12 @@ def plot_monte_carlo(result, *, quantiles=(0.05, 0.5, 0.95), bins: int = 30, fig
         _fan(axes[2], result, deviation=False)
         _fan(axes[3], result, deviation=True)
     failed = int(result.n - np.count_nonzero(ok))
-    fig.suptitle(title if title is not None else
-                 f"{result.n} flights, {np.count_nonzero(ok)} completed"
-                 + (f" ({failed} diverged or crashed, not in the histograms)" if failed else ""))  # fmt: skip
+    fig.suptitle(
+        title
+        if title is not None
+        else f"{result.n} flights, {np.count_nonzero(ok)} completed"
+        + (f" ({failed} diverged or crashed, not in the histograms)" if failed else "")
+    )
     fig.tight_layout()
     return fig, axes
 
@@ -98,9 +102,17 @@ def _fan(axes, result, deviation: bool) -> None:
         ax = axes[j]
         for i in range(result.path_index.size):
             y = result.path_position[i, :, j] - (ref[:, j] if deviation else 0.0)
-            ax.plot(t, y, color="C0", lw=0.6, alpha=0.5,
-                    label=f"{result.path_index.size} sampled flights" if i == 0 else None)  # fmt: skip
-        ax.plot(t, np.zeros_like(t) if deviation else ref[:, j], color="k", lw=1.2, label="reference")
+            ax.plot(
+                t,
+                y,
+                color="C0",
+                lw=0.6,
+                alpha=0.5,
+                label=f"{result.path_index.size} sampled flights" if i == 0 else None,
+            )
+        ax.plot(
+            t, np.zeros_like(t) if deviation else ref[:, j], color="k", lw=1.2, label="reference"
+        )
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{axis} - {axis}_ref [m]" if deviation else f"{axis} [m]")
         ax.legend(fontsize=7, loc="best")

@@ -89,11 +89,20 @@ def plot_z_error_comparison(pd_result, compensated=None, ax=None, *, window=(5.0
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 3.4))
     if window is not None:
-        ax.axvspan(*window, color="0.92", zorder=0,
-                   label=f"{window[0]:g}-{window[1]:g} s: where the paper reports the z error")
+        ax.axvspan(
+            *window,
+            color="0.92",
+            zorder=0,
+            label=f"{window[0]:g}-{window[1]:g} s: where the paper reports the z error",
+        )
     ax.plot(ev.time, ev.z_error, color="C0", label="PD, Eq. (8) as written")
-    ax.plot(ev.time, ev.predicted_z_error, "--", color="C1",
-            label="predicted from the tilt: e'' + k_d e' + k_p e = d(t)")  # fmt: skip
+    ax.plot(
+        ev.time,
+        ev.predicted_z_error,
+        "--",
+        color="C1",
+        label="predicted from the tilt: e'' + k_d e' + k_p e = d(t)",
+    )
     if compensated is not None:
         sim = compensated.simulation
         ax.plot(sim.time, sim.position_error[:, 2], color="C2", label="PD with tilt compensation")
@@ -102,6 +111,7 @@ def plot_z_error_comparison(pd_result, compensated=None, ax=None, *, window=(5.0
     ax.set_ylabel("z error, reference - flown [m]")
     ax.grid(True, alpha=0.3)
     # below the axes, so that it never covers a curve
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize="small",
-              frameon=False)  # fmt: skip
+    ax.legend(
+        loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize="small", frameon=False
+    )
     return ax.figure, ax

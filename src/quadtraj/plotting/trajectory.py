@@ -41,7 +41,9 @@ def _style(label: str) -> dict:
     return next((v for k, v in _STYLES.items() if k in label), {})
 
 
-def plot_axis_comparison(result, axis: int = 0, ax=None, *, unit: str = "m", name: str | None = None):
+def plot_axis_comparison(
+    result, axis: int = 0, ax=None, *, unit: str = "m", name: str | None = None
+):
     """One axis of several trajectories against time, with the nodes and piece breaks.
 
     Parameters
@@ -124,7 +126,11 @@ def plot_paths_3d(result, ax=None, *, waypoints=None, unit: str = "m"):
         p = traj(_samples(traj))[:, :3]
         pts.append(p)
         ax.plot(p[:, 0], p[:, 1], p[:, 2], label=label, **_style(label))
-    nodes = np.asarray(waypoints if waypoints is not None else next(iter(trajs.values()))(next(iter(trajs.values())).breaks))[:, :3]
+    nodes = np.asarray(
+        waypoints
+        if waypoints is not None
+        else next(iter(trajs.values()))(next(iter(trajs.values())).breaks)
+    )[:, :3]
     ax.scatter(nodes[:, 0], nodes[:, 1], nodes[:, 2], color="k", label="nodes")
     set_equal_3d(ax, np.vstack([*pts, nodes]))
     ax.set_xlabel(f"x [{unit}]")

@@ -92,8 +92,10 @@ def chunk_vehicles(params: VehicleParams, drawn):
     factors, rotor gains)."""
     if drawn is None:
         return params
-    return [params.replace(mass=params.mass * m, inertia=params.inertia * j, rotor_gains=g)
-            for m, j, g in zip(drawn[0].tolist(), drawn[1].tolist(), drawn[2], strict=True)]  # fmt: skip
+    return [
+        params.replace(mass=params.mass * m, inertia=params.inertia * j, rotor_gains=g)
+        for m, j, g in zip(drawn[0].tolist(), drawn[1].tolist(), drawn[2], strict=True)
+    ]
 
 
 def fly_chunk(chunk: FlightChunk) -> ChunkMetrics:
@@ -106,15 +108,31 @@ def fly_chunk(chunk: FlightChunk) -> ChunkMetrics:
     gains = batch_gains(chunk.controller, chunk.size)
     X0, drawn = chunk.initial_states, chunk.vehicles
     if gains is not None:
-        vehicles = (vehicle_array(chunk.params)[None, :] if drawn is None
-                    else scaled_vehicle_arrays(chunk.params, *drawn))  # fmt: skip
-        res = native_batch(gains, vehicles, chunk.reference, X0, threads=chunk.threads,
-                           **chunk.options)  # fmt: skip
+        vehicles = (
+            vehicle_array(chunk.params)[None, :]
+            if drawn is None
+            else scaled_vehicle_arrays(chunk.params, *drawn)
+        )
+        res = native_batch(
+            gains, vehicles, chunk.reference, X0, threads=chunk.threads, **chunk.options
+        )
     else:
-        res = simulate_batch(chunk.controller, chunk.reference, chunk_vehicles(chunk.params, drawn),
-                             X0, threads=chunk.threads, **chunk.options)  # fmt: skip
-    return ChunkMetrics(chunk.start, res.status, res.rms_error_m, res.max_error_m,
-                        res.saturation_count, res.final_state)  # fmt: skip
+        res = simulate_batch(
+            chunk.controller,
+            chunk.reference,
+            chunk_vehicles(chunk.params, drawn),
+            X0,
+            threads=chunk.threads,
+            **chunk.options,
+        )
+    return ChunkMetrics(
+        chunk.start,
+        res.status,
+        res.rms_error_m,
+        res.max_error_m,
+        res.saturation_count,
+        res.final_state,
+    )
 
 
 def make_chunks(chunk_size: int, initial_states, drawn, **common) -> list[FlightChunk]:
@@ -124,12 +142,17 @@ def make_chunks(chunk_size: int, initial_states, drawn, **common) -> list[Flight
     for a in range(0, n, chunk_size):
         b = min(a + chunk_size, n)
         part = None if drawn is None else tuple(v[a:b].copy() for v in drawn)
-        out.append(FlightChunk(a, initial_states=initial_states[a:b].copy(), vehicles=part, **common))
+        out.append(
+            FlightChunk(a, initial_states=initial_states[a:b].copy(), vehicles=part, **common)
+        )
     return out
 
 
-def run_chunks(chunks: list[FlightChunk], executor: cf.Executor | None,
-               progress: Callable[[int, int], object] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+def run_chunks(
+    chunks: list[FlightChunk],
+    executor: cf.Executor | None,
+    progress: Callable[[int, int], object] | None = None,
+) -> dict[str, np.ndarray]:
     """Fly every chunk (here, one after the other, or on ``executor``) and join them in order.
 
     Parameters
@@ -180,8 +203,10 @@ def _named(index: int, chunk: FlightChunk):
     try:
         yield
     except BaseException as exc:
-        exc.add_note(f"while flying Monte-Carlo chunk {index} (flights {chunk.start} .. "
-                     f"{chunk.start + chunk.size - 1})")  # fmt: skip
+        exc.add_note(
+            f"while flying Monte-Carlo chunk {index} (flights {chunk.start} .. "
+            f"{chunk.start + chunk.size - 1})"
+        )
         raise
 
 
@@ -189,7 +214,11 @@ def _join(chunks: list[FlightChunk], results: list[ChunkMetrics | None]) -> dict
     """The chunks' rows in flight order; every flight exactly once, or QuadtrajError."""
     for i, (chunk, res) in enumerate(zip(chunks, results, strict=True)):
         if res is None or res.start != chunk.start or res.status.shape != (chunk.size,):
-            got = "nothing" if res is None else f"flights from {res.start}, {res.status.shape[0]} of them"
+            got = (
+                "nothing"
+                if res is None
+                else f"flights from {res.start}, {res.status.shape[0]} of them"
+            )
             raise QuadtrajError(
                 f"Monte-Carlo chunk {i} (flights {chunk.start} .. {chunk.start + chunk.size - 1}) "
                 f"came back as {got}"

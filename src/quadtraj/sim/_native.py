@@ -38,12 +38,20 @@ def native_gains(controller) -> tuple[int, np.ndarray] | None:
     """(controller kind, gains (13,)) when ``controller`` flies natively, else None."""
     if type(controller) is PDController:
         g = controller.gains
-        return 0, np.array([*g.kp_position, *g.kd_position, *g.kp_attitude, *g.kd_attitude,
-                            float(controller.tilt_compensation)])  # fmt: skip
+        return 0, np.array(
+            [
+                *g.kp_position,
+                *g.kd_position,
+                *g.kp_attitude,
+                *g.kd_attitude,
+                float(controller.tilt_compensation),
+            ]
+        )
     if type(controller) is GeometricController:
         c = controller
-        return 1, np.array([*c.kp_position, *c.kd_position, *c.k_attitude, *c.k_rate,
-                            float(c.feedforward)])  # fmt: skip
+        return 1, np.array(
+            [*c.kp_position, *c.kd_position, *c.k_attitude, *c.k_rate, float(c.feedforward)]
+        )
     return None
 
 
@@ -52,18 +60,34 @@ def vehicle_array(params: VehicleParams) -> np.ndarray:
     mixer, alloc = np.zeros((4, 4)), np.zeros((4, 4))
     mixer[:, : params.mixer.shape[1]] = params.mixer
     alloc[: params.allocation.shape[0]] = params.allocation
-    return np.concatenate([[params.mass, params.gravity], params.inertia.ravel(),
-                           params.inertia_inv.ravel(), mixer.ravel(), alloc.ravel(),
-                           [params.rotor_force_min, params.rotor_force_max,
-                            float(params.yaw_from_rotors)], params.rotor_gains])  # fmt: skip
+    return np.concatenate(
+        [
+            [params.mass, params.gravity],
+            params.inertia.ravel(),
+            params.inertia_inv.ravel(),
+            mixer.ravel(),
+            alloc.ravel(),
+            [params.rotor_force_min, params.rotor_force_max, float(params.yaw_from_rotors)],
+            params.rotor_gains,
+        ]
+    )
 
 
 def settings_array(plan: FlightSettings) -> np.ndarray:
     """The flight settings as an (8,) array."""
     ground = plan.ground_height
-    return np.array([plan.time[0], plan.period, plan.substeps, plan.time.size - 1,
-                     plan.max_position_error, plan.max_body_rate, float(ground is not None),
-                     0.0 if ground is None else ground])  # fmt: skip
+    return np.array(
+        [
+            plan.time[0],
+            plan.period,
+            plan.substeps,
+            plan.time.size - 1,
+            plan.max_position_error,
+            plan.max_body_rate,
+            float(ground is not None),
+            0.0 if ground is None else ground,
+        ]
+    )
 
 
 def reference_spec(reference, plan: FlightSettings) -> tuple:
@@ -74,24 +98,43 @@ def reference_spec(reference, plan: FlightSettings) -> tuple:
     sampled in ``plan`` are passed.
     """
     t_end = plan.time[-1]
-    sampled = (0, np.ascontiguousarray(plan.ref_rows), _EMPTY_HELIX, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
+    sampled = (
+        0,
+        np.ascontiguousarray(plan.ref_rows),
+        _EMPTY_HELIX,
+        _EMPTY_BREAKS,
+        _EMPTY_COEF,
+        0.0,
+    )
     if isinstance(reference, HelixReference) and t_end <= reference.duration:
         h = np.array([reference.radius, reference.height, reference.duration, reference.turns])
         return (1, _EMPTY_ROWS, h, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
     if isinstance(reference, PiecewisePolynomial):
         reference = PolynomialReference(reference)
-    if (isinstance(reference, PolynomialReference) and not isinstance(reference.yaw, PiecewisePolynomial)
-            and t_end <= reference.end_time):  # fmt: skip
+    if (
+        isinstance(reference, PolynomialReference)
+        and not isinstance(reference.yaw, PiecewisePolynomial)
+        and t_end <= reference.end_time
+    ):
         tr = reference.trajectory
-        return (2, _EMPTY_ROWS, _EMPTY_HELIX, np.ascontiguousarray(tr.breaks),
-                np.ascontiguousarray(tr.coefficients), float(reference.yaw))
+        return (
+            2,
+            _EMPTY_ROWS,
+            _EMPTY_HELIX,
+            np.ascontiguousarray(tr.breaks),
+            np.ascontiguousarray(tr.coefficients),
+            float(reference.yaw),
+        )
     return sampled
 
 
 def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarray, ref: tuple):
     """One compiled flight: (status code, steps, state, command, wrench, forces, saturated)."""
     code, n, _, state, cmd, wrench, forces, sat = _core.fly(
-        np.ascontiguousarray(x0, dtype=float), vehicle_array(params), *gains, settings_array(plan),
+        np.ascontiguousarray(x0, dtype=float),
+        vehicle_array(params),
+        *gains,
+        settings_array(plan),
         *ref,
     )
     return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
@@ -104,7 +147,9 @@ def vehicle_arrays(params) -> np.ndarray:
     return np.stack([vehicle_array(p) for p in params])
 
 
-def scaled_vehicle_arrays(params: VehicleParams, mass_scale, inertia_scale, rotor_gains) -> np.ndarray:
+def scaled_vehicle_arrays(
+    params: VehicleParams, mass_scale, inertia_scale, rotor_gains
+) -> np.ndarray:
     """(N, 59) arrays of ``params`` with the mass and the inertia tensor scaled per flight
     ((N,) factors) and the rotor gains (N, 4) replaced, without building N VehicleParams
     (the same numbers as ``params.replace(mass=..., inertia=..., rotor_gains=...)``)."""
@@ -133,6 +178,14 @@ def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int, st
     """
     kind, g = gains
     vehicles = params if isinstance(params, np.ndarray) else vehicle_arrays(params)
-    return _core.fly_batch(np.ascontiguousarray(X0, dtype=float), vehicles, kind,
-                           np.ascontiguousarray(np.atleast_2d(g), dtype=float),
-                           settings_array(plan), *ref, histories, threads, stride)  # fmt: skip
+    return _core.fly_batch(
+        np.ascontiguousarray(X0, dtype=float),
+        vehicles,
+        kind,
+        np.ascontiguousarray(np.atleast_2d(g), dtype=float),
+        settings_array(plan),
+        *ref,
+        histories,
+        threads,
+        stride,
+    )

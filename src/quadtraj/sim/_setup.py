@@ -51,7 +51,6 @@ class TrackingMetrics:
         return cls(np.sqrt(np.mean(error**2, axis=0)), ab[i, [0, 1, 2]], time[i])
 
 
-
 @dataclass(frozen=True)
 class FlightSettings:
     """Validated settings shared by the single and batch simulators."""
@@ -110,22 +109,37 @@ def _reference_range(ref) -> tuple[float, float]:
     return t0, t_end
 
 
-def flight_settings(reference, duration, control_rate, integration_step, after_end,
-                    ground_height, max_position_error, max_body_rate) -> FlightSettings:  # fmt: skip
+def flight_settings(
+    reference,
+    duration,
+    control_rate,
+    integration_step,
+    after_end,
+    ground_height,
+    max_position_error,
+    max_body_rate,
+) -> FlightSettings:
     """Validate the simulator's keywords and sample the reference at the control instants."""
     ref = as_reference(reference)
     t0, t_end = _reference_range(ref)
     dur = t_end - t0 if duration is None else require_positive("duration", duration)
     period = 1.0 / require_positive("control_rate", control_rate)
-    h = period if integration_step is None else require_positive("integration_step",
-                                                                 integration_step)  # fmt: skip
+    h = (
+        period
+        if integration_step is None
+        else require_positive("integration_step", integration_step)
+    )
     if h > period * (1.0 + 1e-9):
         raise InvalidInputError(
             f"`integration_step`={h!r} s is larger than the control period {period!r} s "
             f"(control_rate={describe(control_rate)} Hz); the input is held over a control period"
         )
-    require_count("integration_step", period / h, MAX_INTEGRATION_STEPS,
-                  "integration steps per control period")  # fmt: skip
+    require_count(
+        "integration_step",
+        period / h,
+        MAX_INTEGRATION_STEPS,
+        "integration steps per control period",
+    )
     substeps = _count("integration_step", period, h)
     name = "control_rate" if duration is None else "duration"
     require_count(name, dur / period, MAX_CONTROL_STEPS, "control periods")
@@ -148,9 +162,17 @@ def flight_settings(reference, duration, control_rate, integration_step, after_e
         desired = _hold_after(desired, t)
     if ground_height is not None:
         ground_height = float(as_float_array("ground_height", ground_height, ndim=0))
-    return FlightSettings(t, desired, desired.stacked(), substeps, period / substeps, period, ground_height,
-                 require_positive("max_position_error", max_position_error),
-                 require_positive("max_body_rate", max_body_rate))  # fmt: skip
+    return FlightSettings(
+        t,
+        desired,
+        desired.stacked(),
+        substeps,
+        period / substeps,
+        period,
+        ground_height,
+        require_positive("max_position_error", max_position_error),
+        require_positive("max_body_rate", max_body_rate),
+    )
 
 
 def call_controller(controller, command, state, row, vehicle, xp, step: int, time: float):
@@ -158,8 +180,9 @@ def call_controller(controller, command, state, row, vehicle, xp, step: int, tim
     try:
         return command(state, row, vehicle, xp)
     except Exception as exc:
-        exc.add_note(f"raised by controller {controller.name!r} at control step {step}, "
-                     f"t={time:.6g} s")  # fmt: skip
+        exc.add_note(
+            f"raised by controller {controller.name!r} at control step {step}, t={time:.6g} s"
+        )
         raise
 
 

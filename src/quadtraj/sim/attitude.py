@@ -45,10 +45,12 @@ class AttitudeHistory:
     def metrics(self) -> dict:
         """JSON-ready: largest and rms yaw error (rad), largest tilt (deg) and when (s)."""
         i = int(np.argmax(self.tilt))
-        return {"max_yaw_error_rad": float(np.abs(self.yaw_error).max()),
-                "rms_yaw_error_rad": float(np.sqrt(np.mean(self.yaw_error**2))),
-                "max_tilt_deg": float(np.degrees(self.tilt[i])),
-                "max_tilt_time_s": float(self.time[i])}  # fmt: skip
+        return {
+            "max_yaw_error_rad": float(np.abs(self.yaw_error).max()),
+            "rms_yaw_error_rad": float(np.sqrt(np.mean(self.yaw_error**2))),
+            "max_tilt_deg": float(np.degrees(self.tilt[i])),
+            "max_tilt_time_s": float(self.time[i]),
+        }
 
 
 def attitude_history(sim, params: VehicleParams) -> AttitudeHistory:

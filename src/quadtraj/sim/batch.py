@@ -110,9 +110,15 @@ def _generator(seed) -> np.random.Generator:
 
 
 def perturbed_initial_states(
-    reference, params: VehicleParams, n: int, *, position_std=0.0, velocity_std=0.0,
-    attitude_std=0.0, seed=None,
-) -> np.ndarray:  # fmt: skip
+    reference,
+    params: VehicleParams,
+    n: int,
+    *,
+    position_std=0.0,
+    velocity_std=0.0,
+    attitude_std=0.0,
+    seed=None,
+) -> np.ndarray:
     """Initial states scattered about the reference's start, for Monte-Carlo runs.
 
     Parameters
@@ -134,8 +140,14 @@ def perturbed_initial_states(
     """
     n = require_positive_int("n", n, MAX_VEHICLES)
     check_params(params)
-    std = [require_nonnegative(k, v) for k, v in (("position_std", position_std),
-           ("velocity_std", velocity_std), ("attitude_std", attitude_std))]  # fmt: skip
+    std = [
+        require_nonnegative(k, v)
+        for k, v in (
+            ("position_std", position_std),
+            ("velocity_std", velocity_std),
+            ("attitude_std", attitude_std),
+        )
+    ]
     rng = _generator(seed)
     ref = as_reference(reference)
     base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
@@ -195,18 +207,31 @@ def _batch_verdict(s, r, plan: FlightSettings):
         finite &= np.isfinite(v)
     err2 = (s[0] - r[0]) ** 2 + (s[1] - r[1]) ** 2 + (s[2] - r[2]) ** 2
     rate2 = s[10] ** 2 + s[11] ** 2 + s[12] ** 2
-    code = np.where(~finite | (err2 > plan.max_position_error**2)
-                    | (rate2 > plan.max_body_rate**2), 1, 0)  # fmt: skip
+    code = np.where(
+        ~finite | (err2 > plan.max_position_error**2) | (rate2 > plan.max_body_rate**2), 1, 0
+    )
     if plan.ground_height is not None:
         code = np.where((code == 0) & (s[2] < plan.ground_height), 2, code)
     return code
 
 
-def simulate_batch(controller: Controller, reference, params, initial_states, *, duration=None,
-                   control_rate: float = 500.0, integration_step=None, after_end: str = "raise",
-                   ground_height=None, max_position_error: float = 100.0,
-                   max_body_rate: float = 200.0, histories: bool = True, stride: int = 1,
-                   threads=None) -> BatchSimulationResult:  # fmt: skip
+def simulate_batch(
+    controller: Controller,
+    reference,
+    params,
+    initial_states,
+    *,
+    duration=None,
+    control_rate: float = 500.0,
+    integration_step=None,
+    after_end: str = "raise",
+    ground_height=None,
+    max_position_error: float = 100.0,
+    max_body_rate: float = 200.0,
+    histories: bool = True,
+    stride: int = 1,
+    threads=None,
+) -> BatchSimulationResult:
     """Fly ``N`` vehicles at once (vectorised over vehicles), e.g. for Monte-Carlo runs.
 
     Parameters
@@ -250,8 +275,16 @@ max_position_error, max_body_rate
     X0[:, 6:10] /= norms[:, None]
     gains = batch_gains(controller, N)
     plist = _vehicle_list(params, N)
-    plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
-                 max_position_error, max_body_rate)  # fmt: skip
+    plan = flight_settings(
+        reference,
+        duration,
+        control_rate,
+        integration_step,
+        after_end,
+        ground_height,
+        max_position_error,
+        max_body_rate,
+    )
     if not isinstance(histories, bool):
         raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
     stride = require_positive_int("stride", stride)
@@ -261,8 +294,12 @@ max_position_error, max_body_rate
             f"got {stride}"
         )
     if histories:  # metrics only keeps no history, so only the vehicle count is bounded
-        require_count("initial_states", N * (plan.time.size // stride + 1), MAX_STORED_STATES,
-                      "stored states (vehicles times kept control instants)")  # fmt: skip
+        require_count(
+            "initial_states",
+            N * (plan.time.size // stride + 1),
+            MAX_STORED_STATES,
+            "stored states (vehicles times kept control instants)",
+        )
     if gains is not None:
         return _batch_native(gains, plist, plan, X0, histories, stride, _threads(threads, N))
     if not histories:
@@ -271,7 +308,9 @@ max_position_error, max_body_rate
             f"got {type(controller).__name__}"
         )
     model = flight_model(plist, plan)
-    out, sat_count, code, end_step = _loop_batch(controller, plan, X0, model, vehicle_constants(plist))
+    out, sat_count, code, end_step = _loop_batch(
+        controller, plan, X0, model, vehicle_constants(plist)
+    )
     statuses = np.array(STATUSES)[code]
     state = np.ascontiguousarray(out.transpose(1, 0, 2))
     rms, mx, mxt = np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3))
@@ -281,23 +320,51 @@ max_position_error, max_body_rate
         m = TrackingMetrics.from_errors(plan.time[:k], err)
         rms[i], mx[i], mxt[i] = m.rms_error_m, m.max_error_m, m.max_error_time_s
     final = state[np.arange(N), end_step].copy()
-    return BatchSimulationResult(plan.time[::stride], state[:, ::stride].copy(),
-                                 _every(plan.desired, stride), sat_count, statuses,
-                                 plan.time[end_step], rms, mx, mxt, final)  # fmt: skip
+    return BatchSimulationResult(
+        plan.time[::stride],
+        state[:, ::stride].copy(),
+        _every(plan.desired, stride),
+        sat_count,
+        statuses,
+        plan.time[end_step],
+        rms,
+        mx,
+        mxt,
+        final,
+    )
 
 
-def native_batch(gains, vehicles: np.ndarray, reference, X0: np.ndarray, *, threads=None,
-                 duration=None, control_rate: float = 500.0, integration_step=None,
-                 after_end: str = "raise", ground_height=None, max_position_error: float = 100.0,
-                 max_body_rate: float = 200.0) -> BatchSimulationResult:  # fmt: skip
+def native_batch(
+    gains,
+    vehicles: np.ndarray,
+    reference,
+    X0: np.ndarray,
+    *,
+    threads=None,
+    duration=None,
+    control_rate: float = 500.0,
+    integration_step=None,
+    after_end: str = "raise",
+    ground_height=None,
+    max_position_error: float = 100.0,
+    max_body_rate: float = 200.0,
+) -> BatchSimulationResult:
     """Metrics-only native flights of prepared arrays (for :func:`~quadtraj.monte_carlo`).
 
     ``gains`` as from :func:`batch_gains`, ``vehicles`` (1, 59) or (N, 59) (see
     :mod:`._native`), ``X0`` (N, 13) with unit quaternions; the keywords as in
     :func:`simulate_batch`.
     """
-    plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
-                 max_position_error, max_body_rate)  # fmt: skip
+    plan = flight_settings(
+        reference,
+        duration,
+        control_rate,
+        integration_step,
+        after_end,
+        ground_height,
+        max_position_error,
+        max_body_rate,
+    )
     return _batch_native(gains, vehicles, plan, X0, False, 1, _threads(threads, X0.shape[0]))
 
 
@@ -321,15 +388,33 @@ def _threads(threads, n: int) -> int:
 _NATIVE_STATUS = np.array(["completed", "diverged", "diverged", "diverged", "crashed", "diverged"])
 
 
-def _batch_native(gains, params, plan: FlightSettings, X0, histories: bool, stride: int,
-                  threads: int):  # fmt: skip
+def _batch_native(
+    gains, params, plan: FlightSettings, X0, histories: bool, stride: int, threads: int
+):
     """The compiled batch on the rows sampled in ``plan``."""
-    rows = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
-    code, steps, sat, final, met, state = fly_batch(gains, params, plan, X0, rows, histories=histories,
-                                                    stride=stride, threads=threads)  # fmt: skip
-    return BatchSimulationResult(plan.time[::stride], state, _every(plan.desired, stride), sat,
-                                 _NATIVE_STATUS[code],
-                                 plan.time[steps], met[:, 0:3], met[:, 3:6], met[:, 6:9], final)  # fmt: skip
+    rows = (
+        0,
+        np.ascontiguousarray(plan.ref_rows),
+        np.zeros(4),
+        np.zeros(2),
+        np.zeros((1, 1, 3)),
+        0.0,
+    )
+    code, steps, sat, final, met, state = fly_batch(
+        gains, params, plan, X0, rows, histories=histories, stride=stride, threads=threads
+    )
+    return BatchSimulationResult(
+        plan.time[::stride],
+        state,
+        _every(plan.desired, stride),
+        sat,
+        _NATIVE_STATUS[code],
+        plan.time[steps],
+        met[:, 0:3],
+        met[:, 3:6],
+        met[:, 6:9],
+        final,
+    )
 
 
 def _commands(cmd, n: int, controller, k: int) -> np.ndarray:
@@ -337,8 +422,9 @@ def _commands(cmd, n: int, controller, k: int) -> np.ndarray:
     try:
         if len(cmd) != 4:
             raise ValueError(f"{len(cmd)} components")
-        return np.ascontiguousarray(np.column_stack(
-            [np.broadcast_to(np.asarray(c, dtype=float), (n,)) for c in cmd]))  # fmt: skip
+        return np.ascontiguousarray(
+            np.column_stack([np.broadcast_to(np.asarray(c, dtype=float), (n,)) for c in cmd])
+        )
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(
             f"controller {controller.name!r} must return 4 components (thrust, M_x, M_y, M_z), "

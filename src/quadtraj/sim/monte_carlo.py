@@ -21,8 +21,14 @@ from ._chunks import chunk_vehicles, make_chunks, run_chunks
 from ._setup import check_controller, check_params, flight_settings
 from .batch import MAX_VEHICLES, perturbed_initial_states, simulate_batch
 
-__all__ = ["DEFAULT_CHUNK_SIZE", "MAX_FLIGHTS", "MAX_PATHS", "PERTURBATION_KEYS", "MonteCarloResult",
-           "monte_carlo"]
+__all__ = [
+    "DEFAULT_CHUNK_SIZE",
+    "MAX_FLIGHTS",
+    "MAX_PATHS",
+    "PERTURBATION_KEYS",
+    "MonteCarloResult",
+    "monte_carlo",
+]
 
 #: The largest number of flights one call accepts.
 MAX_FLIGHTS = 1_000_000
@@ -112,13 +118,27 @@ class MonteCarloResult:
         out = {}
         for name in ("rms_error_m", "max_error_m"):
             vals = getattr(self, name)[ok]
-            out[name] = np.quantile(vals, qq, axis=0) if vals.size else np.full((qq.size, 3), np.nan)
+            out[name] = (
+                np.quantile(vals, qq, axis=0) if vals.size else np.full((qq.size, 3), np.nan)
+            )
         return out
 
 
-def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=None, threads=None,
-                executor: cf.Executor | None = None, chunk_size: int | None = None,
-                paths: int = 0, progress=None, **simulate_options) -> MonteCarloResult:  # fmt: skip
+def monte_carlo(
+    reference,
+    controller,
+    params,
+    n: int,
+    *,
+    perturb=None,
+    seed=None,
+    threads=None,
+    executor: cf.Executor | None = None,
+    chunk_size: int | None = None,
+    paths: int = 0,
+    progress=None,
+    **simulate_options,
+) -> MonteCarloResult:
     """Fly ``n`` seeded random starts about the reference's start and keep the metrics.
 
     Parameters
@@ -178,8 +198,13 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     check_controller(controller)
     _check_simulate_options(reference, simulate_options)
     rng = _generator(seed)
-    X0 = perturbed_initial_states(reference, params, n, seed=rng,
-                                  **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS})
+    X0 = perturbed_initial_states(
+        reference,
+        params,
+        n,
+        seed=rng,
+        **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS},
+    )
     scales = []
     for key in _VEHICLE_PERTURBATIONS:
         std = require_nonnegative(key, perturb.get(key, 0.0))
@@ -191,14 +216,31 @@ def monte_carlo(reference, controller, params, n: int, *, perturb=None, seed=Non
     if threads is None and executor is not None:
         threads = 1
     drawn = (mass, inertia, rotor) if scaled else None
-    chunks = make_chunks(chunk_size, X0, drawn, controller=controller, reference=reference,
-                         params=params, threads=threads, options=dict(simulate_options))  # fmt: skip
+    chunks = make_chunks(
+        chunk_size,
+        X0,
+        drawn,
+        controller=controller,
+        reference=reference,
+        params=params,
+        threads=threads,
+        options=dict(simulate_options),
+    )
     rows = run_chunks(chunks, executor, progress)
     kept = _paths(chunks[0], X0, drawn, paths) if paths else {}
-    return MonteCarloResult(X0, rows["status"], rows["rms_error_m"], rows["max_error_m"],
-                            rows["saturation_count"], rows["final_state"], mass, inertia,
-                            int(seed) if isinstance(seed, int | np.integer) else None, rotor,
-                            **kept)  # fmt: skip
+    return MonteCarloResult(
+        X0,
+        rows["status"],
+        rows["rms_error_m"],
+        rows["max_error_m"],
+        rows["saturation_count"],
+        rows["final_state"],
+        mass,
+        inertia,
+        int(seed) if isinstance(seed, int | np.integer) else None,
+        rotor,
+        **kept,
+    )
 
 
 def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple[int, int]:
@@ -209,10 +251,16 @@ def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple
         )
     if progress is not None and not callable(progress):
         raise InvalidInputError(f"`progress` must be callable; got {describe(progress)}")
-    size = DEFAULT_CHUNK_SIZE if chunk_size is None else require_positive_int("chunk_size", chunk_size)
+    size = (
+        DEFAULT_CHUNK_SIZE if chunk_size is None else require_positive_int("chunk_size", chunk_size)
+    )
     if size > MAX_VEHICLES:
         raise InvalidInputError(f"`chunk_size` must be at most {MAX_VEHICLES}; got {chunk_size}")
-    if isinstance(paths, bool) or not isinstance(paths, int | np.integer) or not 0 <= paths <= MAX_PATHS:
+    if (
+        isinstance(paths, bool)
+        or not isinstance(paths, int | np.integer)
+        or not 0 <= paths <= MAX_PATHS
+    ):
         raise InvalidInputError(
             f"`paths` must be an integer in [0, {MAX_PATHS}]; got {describe(paths)}"
         )
@@ -222,8 +270,15 @@ def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple
 
 
 #: The keywords of :func:`~quadtraj.sim.simulate_batch` a study passes on.
-_SIMULATE_OPTIONS = ("duration", "control_rate", "integration_step", "after_end", "ground_height",
-                     "max_position_error", "max_body_rate")  # fmt: skip
+_SIMULATE_OPTIONS = (
+    "duration",
+    "control_rate",
+    "integration_step",
+    "after_end",
+    "ground_height",
+    "max_position_error",
+    "max_body_rate",
+)
 
 
 def _check_simulate_options(reference, options: dict) -> None:
@@ -235,13 +290,17 @@ def _check_simulate_options(reference, options: dict) -> None:
             f"{', '.join(_SIMULATE_OPTIONS)}"
         )
     defaults = inspect.signature(simulate_batch).parameters
-    flight_settings(reference, **{k: options.get(k, defaults[k].default) for k in _SIMULATE_OPTIONS})
+    flight_settings(
+        reference, **{k: options.get(k, defaults[k].default) for k in _SIMULATE_OPTIONS}
+    )
 
 
 def _generator(seed) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
-    if seed is None or (isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0):
+    if seed is None or (
+        isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
+    ):
         return np.random.default_rng(seed)
     raise InvalidInputError(
         f"`seed` must be None, an integer >= 0 or a numpy.random.Generator; got {describe(seed)}"
@@ -263,7 +322,18 @@ def _check_perturb(perturb) -> dict:
 def _paths(first, X0, drawn, k: int) -> dict:
     """The first ``k`` flights of the study flown here with histories (positions only)."""
     vehicles = chunk_vehicles(first.params, None if drawn is None else tuple(a[:k] for a in drawn))
-    res = simulate_batch(first.controller, first.reference, vehicles, X0[:k], histories=True,
-                         threads=first.threads, **first.options)  # fmt: skip
-    return {"path_index": np.arange(k), "time": res.time, "path_position": res.position.copy(),
-            "reference_position": res.desired.position.copy()}
+    res = simulate_batch(
+        first.controller,
+        first.reference,
+        vehicles,
+        X0[:k],
+        histories=True,
+        threads=first.threads,
+        **first.options,
+    )
+    return {
+        "path_index": np.arange(k),
+        "time": res.time,
+        "path_position": res.position.copy(),
+        "reference_position": res.desired.position.copy(),
+    }

@@ -160,10 +160,20 @@ def _verdict(s, r, plan: FlightSettings, xp):
     return None
 
 
-def simulate(controller: Controller, reference, params: VehicleParams, *, duration=None,
-             control_rate: float = 500.0, integration_step=None, initial_state=None,
-             after_end: str = "raise", ground_height=None, max_position_error: float = 100.0,
-             max_body_rate: float = 200.0) -> SimulationResult:  # fmt: skip
+def simulate(
+    controller: Controller,
+    reference,
+    params: VehicleParams,
+    *,
+    duration=None,
+    control_rate: float = 500.0,
+    integration_step=None,
+    initial_state=None,
+    after_end: str = "raise",
+    ground_height=None,
+    max_position_error: float = 100.0,
+    max_body_rate: float = 200.0,
+) -> SimulationResult:
     """Fly one vehicle along a reference with a fixed-rate controller.
 
     Parameters
@@ -204,8 +214,16 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
     """
     check_controller(controller)
     check_params(params)
-    plan = flight_settings(reference, duration, control_rate, integration_step, after_end, ground_height,
-                 max_position_error, max_body_rate)  # fmt: skip
+    plan = flight_settings(
+        reference,
+        duration,
+        control_rate,
+        integration_step,
+        after_end,
+        ground_height,
+        max_position_error,
+        max_body_rate,
+    )
     x0 = _start_state(initial_state, plan.desired, params)
     gains = native_gains(controller)
     if gains is not None:
@@ -219,20 +237,44 @@ def simulate(controller: Controller, reference, params: VehicleParams, *, durati
     desired = _head(plan.desired, n + 1)
     metrics = TrackingMetrics.from_errors(time, desired.position - state[:, :3])
     logger.debug("flight %s/%s: %s after %d steps", controller.name, params.name, status, n)
-    return SimulationResult(time, state, desired, cmds, wrenches, forces, sats, status, message,
-                            metrics, controller.name, params.name, plan.period, plan.step)  # fmt: skip
+    return SimulationResult(
+        time,
+        state,
+        desired,
+        cmds,
+        wrenches,
+        forces,
+        sats,
+        status,
+        message,
+        metrics,
+        controller.name,
+        params.name,
+        plan.period,
+        plan.step,
+    )
 
 
 def _fly_native(gains, params, plan: FlightSettings, x0):
     """The compiled loop on the rows sampled in ``plan`` (the same arithmetic as the Python loop)."""
-    rows = (0, np.ascontiguousarray(plan.ref_rows), np.zeros(4), np.zeros(2), np.zeros((1, 1, 3)), 0.0)
+    rows = (
+        0,
+        np.ascontiguousarray(plan.ref_rows),
+        np.zeros(4),
+        np.zeros(2),
+        np.zeros((1, 1, 3)),
+        0.0,
+    )
     code, n, state, cmds, wrenches, forces, sats = fly_native(gains, params, plan, x0, rows)
     if code == 0:
         status, message = "completed", "reached the end of the requested duration"
     else:
         status, reason = STATUS_REASONS[code]
-        reason = reason.format(max_position_error=plan.max_position_error,
-                               max_body_rate=plan.max_body_rate, ground_height=plan.ground_height)  # fmt: skip
+        reason = reason.format(
+            max_position_error=plan.max_position_error,
+            max_body_rate=plan.max_body_rate,
+            ground_height=plan.ground_height,
+        )
         message = f"{reason} at t={plan.time[n + 1]:.6g} s"
     return state, cmds, wrenches, forces, sats, status, message
 
@@ -244,8 +286,15 @@ def _fly_python(controller, params, plan: FlightSettings, x0):
     )
     n = len(cmds)
     as4 = lambda rows: np.array(rows, dtype=float).reshape(n, 4)  # noqa: E731
-    return (np.array(states), as4(cmds), as4(wrenches), as4(forces), np.array(sats, dtype=bool),
-            status, message)  # fmt: skip
+    return (
+        np.array(states),
+        as4(cmds),
+        as4(wrenches),
+        as4(forces),
+        np.array(sats, dtype=bool),
+        status,
+        message,
+    )
 
 
 def _loop_single(controller, params, plan: FlightSettings, x0):

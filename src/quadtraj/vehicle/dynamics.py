@@ -48,8 +48,9 @@ __all__ = [
 STATE_SIZE = 13
 
 
-def make_state(position, velocity=(0.0, 0.0, 0.0), quat_xyzw=(0.0, 0.0, 0.0, 1.0),
-               body_rates=(0.0, 0.0, 0.0)) -> np.ndarray:  # fmt: skip
+def make_state(
+    position, velocity=(0.0, 0.0, 0.0), quat_xyzw=(0.0, 0.0, 0.0, 1.0), body_rates=(0.0, 0.0, 0.0)
+) -> np.ndarray:
     """Assemble a state vector, shape (13,), normalising the quaternion."""
     p = as_float_array("position", position, shape=(3,))
     v = as_float_array("velocity", velocity, shape=(3,))
@@ -76,8 +77,12 @@ def dynamics_constants(params: VehicleParams):
 
     :func:`quadtraj.sim.simulate_batch` builds the same tuple with (N,) arrays.
     """
-    return (params.mass, params.gravity, tuple(params.inertia.ravel().tolist()),
-            tuple(params.inertia_inv.ravel().tolist()))  # fmt: skip
+    return (
+        params.mass,
+        params.gravity,
+        tuple(params.inertia.ravel().tolist()),
+        tuple(params.inertia_inv.ravel().tolist()),
+    )
 
 
 def _rhs(s, u, c, xp):
@@ -108,8 +113,10 @@ def rk4_step(s, u, h, c, xp):
     k3 = _rhs([a + hh * b for a, b in zip(s, k2, strict=True)], u, c, xp)
     k4 = _rhs([a + h * b for a, b in zip(s, k3, strict=True)], u, c, xp)
     h6 = h / 6.0
-    out = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-           for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4, strict=True)]  # fmt: skip
+    out = [
+        a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
+        for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4, strict=True)
+    ]
     n = xp.sqrt(out[6] * out[6] + out[7] * out[7] + out[8] * out[8] + out[9] * out[9])
     out[6], out[7], out[8], out[9] = out[6] / n, out[7] / n, out[8] / n, out[9] / n
     return out
@@ -172,8 +179,11 @@ def actuate_components(cmd, params_act, xp):
     n_in = 4 if yaw_rotors else 3
     raw = [sum(mixer[i][j] * cmd[j] for j in range(n_in)) for i in range(4)]
     clamped = [xp.clip(f, fmin, fmax) for f in raw]
-    sat = (raw[0] != clamped[0]) | (raw[1] != clamped[1]) | (raw[2] != clamped[2]) | (
-        raw[3] != clamped[3]
+    sat = (
+        (raw[0] != clamped[0])
+        | (raw[1] != clamped[1])
+        | (raw[2] != clamped[2])
+        | (raw[3] != clamped[3])
     )
     forces = [g * f for g, f in zip(gains, clamped, strict=True)]
     wrench = [sum(alloc[i][j] * forces[j] for j in range(4)) for i in range(n_in)]
@@ -185,9 +195,14 @@ def actuate_components(cmd, params_act, xp):
 def actuator_constants(params: VehicleParams):
     """(mixer rows, allocation rows, f_min, f_max, yaw_from_rotors, rotor gains) for
     :func:`actuate_components`."""
-    return (params.mixer.tolist(), params.allocation.tolist(), params.rotor_force_min,
-            params.rotor_force_max, params.yaw_from_rotors,
-            params.rotor_gains.tolist())  # fmt: skip
+    return (
+        params.mixer.tolist(),
+        params.allocation.tolist(),
+        params.rotor_force_min,
+        params.rotor_force_max,
+        params.yaw_from_rotors,
+        params.rotor_gains.tolist(),
+    )
 
 
 def actuate(thrust, moments, params: VehicleParams) -> Actuation:
@@ -217,8 +232,9 @@ def actuate(thrust, moments, params: VehicleParams) -> Actuation:
     return Actuation(np.stack(forces, axis=-1), np.stack(wrench, axis=-1), np.asarray(sat))
 
 
-def integrate_open_loop(x0, inputs, period: float, params: VehicleParams, *,
-                        substeps: int = 1) -> np.ndarray:  # fmt: skip
+def integrate_open_loop(
+    x0, inputs, period: float, params: VehicleParams, *, substeps: int = 1
+) -> np.ndarray:
     """Integrate the model under piecewise-constant applied wrenches.
 
     Parameters

@@ -67,9 +67,17 @@ class FlatOutputs:
     def stacked(self) -> np.ndarray:
         """All outputs side by side, shape (n, 18): p, v, a, j, s (3 each), yaw, rate, acc."""
         return np.column_stack(
-            [self.position, self.velocity, self.acceleration, self.jerk, self.snap,
-             self.yaw, self.yaw_rate, self.yaw_acceleration]
-        )  # fmt: skip
+            [
+                self.position,
+                self.velocity,
+                self.acceleration,
+                self.jerk,
+                self.snap,
+                self.yaw,
+                self.yaw_rate,
+                self.yaw_acceleration,
+            ]
+        )
 
 
 @dataclass(frozen=True)
@@ -132,8 +140,9 @@ def flat_core(t_vec, jerk, snap, yaw, yaw_rate, yaw_acc, xp):
     ax, ay = -al.dot(yb, v), al.dot(xb, v)
     ybdot = al.cross(w, yb)
     xcddot = al.sub(al.scale(yaw_acc, yc), al.scale(yaw_rate * yaw_rate, xc))
-    az = (ax * zbxc + al.dot(al.cross(w, ybdot), xc) + 2.0 * al.dot(ybdot, xcdot)
-          + al.dot(yb, xcddot)) / xbxc  # fmt: skip
+    az = (
+        ax * zbxc + al.dot(al.cross(w, ybdot), xc) + 2.0 * al.dot(ybdot, xcdot) + al.dot(yb, xcddot)
+    ) / xbxc
     return (xb, yb, zb), c, (p, q, r), (ax, ay, az)
 
 
@@ -171,7 +180,9 @@ def flat_to_state(flat: FlatOutputs, params: VehicleParams) -> FlatState:
         )
     # z_B x x_C vanishes when the thrust is horizontal along the heading: y_B undefined
     cy, sy = np.cos(flat.yaw), np.sin(flat.yaw)
-    side = np.sqrt((t_vec[2] * cy) ** 2 + (t_vec[2] * sy) ** 2 + (t_vec[0] * sy - t_vec[1] * cy) ** 2)
+    side = np.sqrt(
+        (t_vec[2] * cy) ** 2 + (t_vec[2] * sy) ** 2 + (t_vec[0] * sy - t_vec[1] * cy) ** 2
+    )
     if np.any(side < 1e-9 * tn):
         i = int(np.argmax(side < 1e-9 * tn))
         raise InvalidInputError(
@@ -180,9 +191,14 @@ def flat_to_state(flat: FlatOutputs, params: VehicleParams) -> FlatState:
             "undefined"
         )
     (xb, yb, zb), c, w, alpha = flat_core(
-        t_vec, tuple(flat.jerk.T), tuple(flat.snap.T), flat.yaw, flat.yaw_rate,
-        flat.yaw_acceleration, al.ARRAY,
-    )  # fmt: skip
+        t_vec,
+        tuple(flat.jerk.T),
+        tuple(flat.snap.T),
+        flat.yaw,
+        flat.yaw_rate,
+        flat.yaw_acceleration,
+        al.ARRAY,
+    )
     R = np.stack([np.stack(xb, -1), np.stack(yb, -1), np.stack(zb, -1)], axis=-1)
     omega = np.stack(w, axis=-1)
     alpha_arr = np.stack(alpha, axis=-1)

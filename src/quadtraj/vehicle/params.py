@@ -199,7 +199,8 @@ PAPER_VEHICLE = VehicleParams(
 CRAZYFLIE_2 = VehicleParams(
     name="Crazyflie 2.x",
     mass=0.027,
-    inertia=1e-6 * np.array(
+    inertia=1e-6
+    * np.array(
         [
             [16.571710, 0.830806, 0.718277],
             [0.830806, 16.655602, 1.800197],
