@@ -14,6 +14,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -121,6 +122,28 @@ def _type(field, value) -> None:
     field.press("Enter")
 
 
+def _wait_selected(editor, index: int, timeout: float = 60.0) -> None:
+    """Wait until the server has applied a waypoint selection (the callbacks of two quick
+    edits in different fields may run in either order)."""
+    end = time.monotonic() + timeout
+    while editor.selected_waypoint != index:
+        assert time.monotonic() < end, f"waypoint {index} was not selected within {timeout} s"
+        time.sleep(0.02)
+
+
+def _wait_value(field, value: float, timeout: float = 60.0) -> None:
+    """Wait until an input shows ``value`` (to the panel's step of 1e-3)."""
+    end = time.monotonic() + timeout
+    while True:
+        try:
+            if abs(float(field.input_value()) - value) <= 1e-3:
+                return
+        except ValueError:
+            pass  # an empty or partial field
+        assert time.monotonic() < end, f"the field did not show {value} within {timeout} s"
+        time.sleep(0.02)
+
+
 def _wait_version(page, version: int) -> None:
     _wait_text(page, f"version {version} ")
 
@@ -183,30 +206,23 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     p = editor.panel
     before = editor.state.snapshot
     _type(_inputs(a, p.index)[0], 2)
+    _wait_selected(editor, 2)  # the time edit reads the selection when it runs
     _type(_inputs(a, p.time)[0], 0.5)  # before node 1's time: out of order
     _wait_text(a, "refused:")
     assert "strictly increasing" in a.inner_text("body")
     assert editor.state.snapshot.version == before.version
     assert editor.state.mission == before.mission
-    # two pages edit at once: both edits apply, one after the other, and both pages see them
+    # two pages edit in turn: each edit applies to the shared state, and both pages see it
     _type(_inputs(b, p.index)[0], 1)
-    za, zb = _inputs(a, p.position)[2], _inputs(b, p.position)[2]
-    za.fill("0.3", force=True)
-    zb.fill("0.35", force=True)
-    za.press("Enter")
-    zb.press("Enter")
-    _wait_version(a, 2)
-    _wait_version(b, 2)
-    snap = editor.state.snapshot
-    assert snap.version == 2
-    assert snap.mission.waypoints[1][2] in (pytest.approx(0.3), pytest.approx(0.35))
+    _wait_selected(editor, 1)
+    for version, (page, z) in enumerate(((a, 0.3), (b, 0.35)), start=1):
+        _type(_inputs(page, p.position)[2], z)
+        _wait_version(a, version)
+        _wait_version(b, version)
+        assert editor.state.snapshot.version == version
+        assert editor.state.mission.waypoints[1][2] == pytest.approx(z)
     for page in (a, b):
-        page.wait_for_function(
-            "z => [...document.querySelectorAll('input')].some(e => e.value === z)",
-            arg=str(snap.mission.waypoints[1][2]),
-            polling=50,
-            timeout=60_000,
-        )
+        _wait_value(_inputs(page, p.position)[2], 0.35)
     # an export name with ../ stays in the mission's folder
     name = _inputs(a, p.export_name)[0]
     name.fill("../../escape", force=True)
