@@ -33,14 +33,23 @@ using Mask = nb::ndarray<const std::uint8_t, nb::ndim<2>, nb::c_contig, nb::devi
 
 template <std::size_t N>
 using Out = nb::ndarray<nb::numpy, double, nb::ndim<N>>;
-
 template <std::size_t N>
-Out<N> new_array(std::initializer_list<std::size_t> shape, double*& data) {
+using Frozen = nb::ndarray<nb::numpy, const double, nb::ndim<N>>;  // read-only in NumPy
+
+// A new NumPy array of `shape` owning `data` (allocated here, filled by the caller):
+// Array = Out<N> (writeable) or Frozen<N> (read-only).
+template <class Array>
+Array make_array(std::initializer_list<std::size_t> shape, double*& data) {
     std::size_t size = 1;
     for (auto s : shape) size *= s;
     data = new double[std::max<std::size_t>(size, 1)];
     nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
-    return Out<N>(data, shape, owner);
+    return Array(data, shape, owner);
+}
+
+template <std::size_t N>
+Out<N> new_array(std::initializer_list<std::size_t> shape, double*& data) {
+    return make_array<Out<N>>(shape, data);
 }
 
 // Run body(b, w) for b in [0, B) on up to `threads` threads (w: the thread's index, below
@@ -123,15 +132,8 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
 }
 
 template <std::size_t N>
-using Frozen = nb::ndarray<nb::numpy, const double, nb::ndim<N>>;  // read-only in NumPy
-
-template <std::size_t N>
 Frozen<N> new_frozen(std::initializer_list<std::size_t> shape, double*& data) {
-    std::size_t size = 1;
-    for (auto s : shape) size *= s;
-    data = new double[std::max<std::size_t>(size, 1)];
-    nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
-    return Frozen<N>(data, shape, owner);
+    return make_array<Frozen<N>>(shape, data);
 }
 
 // The fast path of quadtraj.plan for its common form: one problem, rest or free ends,

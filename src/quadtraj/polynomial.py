@@ -292,13 +292,12 @@ class PiecewisePolynomial:
         )
         if first_bad_time >= 0:
             as_float_array("t", tt)  # raises, naming the entry
-        if first_outside >= 0:
+        if first_outside >= 0 and policy == "raise":
             bad = float(flat[first_outside])
-            if policy == "raise":
-                raise InvalidInputError(
-                    f"`t`={bad!r} is outside the trajectory's time range [{float(breaks[0])!r}, "
-                    f"{float(breaks[-1])!r}]; pass outside='hold' or 'extrapolate' to evaluate there"
-                )
+            raise InvalidInputError(
+                f"`t`={bad!r} is outside the trajectory's time range [{float(breaks[0])!r}, "
+                f"{float(breaks[-1])!r}]; pass outside='hold' or 'extrapolate' to evaluate there"
+            )
         if first_nonfinite >= 0:
             raise NumericalError(
                 f"derivative {k} of the trajectory overflows float64 at t={float(flat[first_nonfinite])!r}"

@@ -96,7 +96,7 @@ class BatchSimulationResult:
         return self.state[:, :, 3:6]
 
 
-def _generator(seed) -> np.random.Generator:
+def random_generator(seed) -> np.random.Generator:
     """A generator from ``seed``: None, an integer >= 0 or a numpy Generator."""
     if isinstance(seed, np.random.Generator):
         return seed
@@ -148,7 +148,7 @@ def perturbed_initial_states(
             ("attitude_std", attitude_std),
         )
     ]
-    rng = _generator(seed)
+    rng = random_generator(seed)
     ref = as_reference(reference)
     base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
     X = np.repeat(base[None, :], n, axis=0)

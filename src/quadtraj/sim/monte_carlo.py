@@ -19,7 +19,7 @@ from .._checks import describe, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._chunks import chunk_vehicles, make_chunks, run_chunks
 from ._setup import check_controller, check_params, flight_settings
-from .batch import MAX_VEHICLES, perturbed_initial_states, simulate_batch
+from .batch import MAX_VEHICLES, perturbed_initial_states, random_generator, simulate_batch
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
@@ -197,7 +197,7 @@ def monte_carlo(
     check_params(params)
     check_controller(controller)
     _check_simulate_options(reference, simulate_options)
-    rng = _generator(seed)
+    rng = random_generator(seed)
     X0 = perturbed_initial_states(
         reference,
         params,
@@ -292,18 +292,6 @@ def _check_simulate_options(reference, options: dict) -> None:
     defaults = inspect.signature(simulate_batch).parameters
     flight_settings(
         reference, **{k: options.get(k, defaults[k].default) for k in _SIMULATE_OPTIONS}
-    )
-
-
-def _generator(seed) -> np.random.Generator:
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if seed is None or (
-        isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
-    ):
-        return np.random.default_rng(seed)
-    raise InvalidInputError(
-        f"`seed` must be None, an integer >= 0 or a numpy.random.Generator; got {describe(seed)}"
     )
 
 
