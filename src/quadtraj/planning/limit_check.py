@@ -514,8 +514,7 @@ def check_limits(
     if limits.rotor_thrust:
         from .limit_rotors import check_rotor_thrust
 
-        if vehicle is None:
-            raise InvalidInputError("`limits.rotor_thrust` needs the rotors: pass `vehicle`")
+        assert vehicle is not None  # resolve_limits refuses rotor_thrust without a vehicle
         checks["rotor_thrust"] = check_rotor_thrust(traj, vehicle)
         checks = {name: checks[name] for name in limits.names}
     return LimitsReport(MappingProxyType(checks), all(c.ok for c in checks.values()))
