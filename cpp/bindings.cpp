@@ -6,6 +6,7 @@
 #include <nanobind/stl/tuple.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -91,7 +92,7 @@ void for_each_problem(std::size_t B, int threads, Body&& body) {
 }
 
 nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fixed, In<4> values,
-                               int threads) {
+                               int threads, int formulation) {
     const std::size_t B = waypoints.shape(0), n = waypoints.shape(1);
     const int D = static_cast<int>(waypoints.shape(2));
     const int m = order - 1, K = 2 * order;
@@ -99,6 +100,8 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
         fixed.shape(1) != static_cast<std::size_t>(m) || values.shape(0) != B || values.shape(1) != n ||
         values.shape(2) != static_cast<std::size_t>(m) || values.shape(3) != static_cast<std::size_t>(D))
         throw std::invalid_argument("solve_min_derivative: inconsistent array shapes");
+    if (formulation < 0 || formulation > 2) throw std::invalid_argument("solve_min_derivative: formulation 0, 1 or 2");
+    const auto how = static_cast<quadtraj::Formulation>(formulation);
     const std::size_t M = n - 1;
     double *coef, *cost, *res, *nodes;
     auto coef_a = new_array<4>({B, M, static_cast<std::size_t>(K), static_cast<std::size_t>(D)}, coef);
@@ -114,11 +117,33 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
     {
         nb::gil_scoped_release release;
         std::vector<quadtraj::MinDerivativeWorkspace> workspaces(thread_count(B, threads));
+        // problems that share their times: one factorisation for each thread's share
+        bool shared = B > 1 && how == quadtraj::Formulation::automatic;
+        for (std::size_t b = 1; shared && b < B; ++b) shared = std::equal(t, t + n, t + b * n);
+        std::vector<char> done(B, 0);
+        if (shared) {
+            const std::size_t T = thread_count(B, threads);
+            std::vector<std::array<quadtraj::Buffer<double>, 6>> scratch(T);
+            for_each_problem(T, threads, [&](std::size_t w_index) {
+                const std::size_t lo = w_index * B / T, hi = (w_index + 1) * B / T;
+                quadtraj::SharedTimesBatch batch{order,        n,        hi - lo,  D,
+                                                 t,            w + lo * n * D,     f,
+                                                 v + lo * n * m * D,     coef + lo * M * K * D,
+                                                 cost + lo * D, nodes + lo * n * order * D, res + lo};
+                if (quadtraj::solve_shared_times(batch, workspaces[w_index], scratch[w_index].data()))
+                    for (std::size_t b = lo; b < hi; ++b) done[b] = 1;
+            });
+        }
         for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
+            if (done[b]) {
+                total[b] = 0.0;
+                for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];
+                return;
+            }
             quadtraj::MinDerivativeInput in{order, n, D, t + b * n, w + b * n * D, f, v + b * n * m * D};
             quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
             try {
-                quadtraj::solve_min_derivative(in, out, workspaces[w_index]);
+                quadtraj::solve_min_derivative(in, out, workspaces[w_index], how);
             } catch (const quadtraj::SingularSystem&) {
                 throw quadtraj::SingularSystem("the optimality system of problem " + std::to_string(b) +
                                                " is singular in floating point (a zero pivot)");
@@ -162,20 +187,14 @@ nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bo
         if (i > 0 && !(std::max(d / previous, previous / d) <= max_ratio)) return nb::none();
         previous = d;
     }
-    const std::size_t M = n - 1, m = static_cast<std::size_t>(order - 1), K = 2 * static_cast<std::size_t>(order);
-    std::vector<std::uint8_t> fixed(n * m, 0);
-    for (std::size_t k = 0; k < m; ++k) {
-        fixed[k] = start_free ? 0 : 1;
-        fixed[(n - 1) * m + k] = end_free ? 0 : 1;
-    }
-    std::vector<double> values(n * m * static_cast<std::size_t>(D), 0.0);
+    const std::size_t M = n - 1, K = 2 * static_cast<std::size_t>(order);
     double *breaks, *coef, *cost, *nodes;
     auto breaks_a = new_frozen<1>({n}, breaks);
     auto coef_a = new_frozen<3>({M, K, static_cast<std::size_t>(D)}, coef);
     auto cost_a = new_frozen<1>({static_cast<std::size_t>(D)}, cost);
     auto nodes_a = new_frozen<3>({n, static_cast<std::size_t>(order), static_cast<std::size_t>(D)}, nodes);
     std::copy(t, t + n, breaks);
-    quadtraj::MinDerivativeInput in{order, n, D, t, w, fixed.data(), values.data()};
+    quadtraj::MinDerivativeInput in{order, n, D, t, w, nullptr, nullptr, !start_free, !end_free};
     quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
     {
         nb::gil_scoped_release release;
@@ -604,9 +623,10 @@ NB_MODULE(_core, m) {
             }
         });
     m.def("solve_min_derivative", &solve_min_derivative, "order"_a, "times"_a, "waypoints"_a, "fixed"_a,
-          "values"_a, "threads"_a = 1,
+          "values"_a, "threads"_a = 1, "formulation"_a = 0,
           "Solve B minimum-derivative problems: times (B, n), waypoints (B, n, D), fixed (n, r-1) "
-          "uint8, values (B, n, r-1, D). Returns coefficients (B, M, 2r, D), cost (B, D), "
+          "uint8, values (B, n, r-1, D); formulation 0 chooses, 1 the node system, 2 the "
+          "continuity system. Returns coefficients (B, M, 2r, D), cost (B, D), "
           "residual (B,), node derivatives (B, n, r, D).");
     m.def("plan_one", &plan_one, "order"_a, "times"_a, "waypoints"_a, "start_free"_a, "end_free"_a,
           "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a,

@@ -14,17 +14,12 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <memory>
-#include <stdexcept>
 #include <utility>
 #include <vector>
 
-namespace quadtraj {
+#include "buffer.hpp"
 
-// Raised when a pivot is exactly zero or not finite: the system is singular in floating point.
-struct SingularSystem : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
+namespace quadtraj {
 
 // One row of the system: nonzeros at columns first .. first + count - 1, and nrhs values.
 struct RowView {
@@ -32,24 +27,6 @@ struct RowView {
     int count = 0;
     const double* values = nullptr;
     const double* rhs = nullptr;
-};
-
-// A buffer that grows on demand and is never shrunk; its contents are not initialised
-// (every cell is written before it is read), so growing a large one costs no zeroing pass.
-template <class T>
-class Buffer {
-public:
-    T* grown(std::size_t size) {
-        if (size_ < size) {
-            data_.reset(new T[size]);
-            size_ = size;
-        }
-        return data_.get();
-    }
-
-private:
-    std::unique_ptr<T[]> data_;
-    std::size_t size_ = 0;
 };
 
 // The buffers of a BandedSolver.

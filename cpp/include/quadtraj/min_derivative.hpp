@@ -1,403 +1,181 @@
-// The minimum-derivative problem solved through its optimality conditions.
+// The minimum-derivative solve: the node-derivative system where it is accurate, the
+// continuity system everywhere else.
 //
-// Piece p of order r (degree 2r - 1, duration T_p) is written in normalised time
-// s = tau / T_p as y_p(s) = sum_j a_pj s^j. The optimum is characterised by linear
-// conditions on the a_pj: the waypoints at both ends of every piece; at each interior
-// node continuity of the derivatives 1 .. 2r-2 (a fixed derivative k replaces the
-// continuity of k by its value on both sides and drops the continuity of 2r-1-k); at an
-// end node, each derivative k = 1 .. r-1 is either given or free, and a free one gives the
-// natural condition y^(2r-1-k) = 0. a_p0 is the waypoint; the other 2r-1 unknowns of
-// every piece are solved for.
-//
-// A continuity row of derivative k is scaled by h^k, h = min(T_a, T_b), the shorter of the
-// two pieces meeting there: both sides are then O(1) multiples of normalised coefficients.
-// With unknowns ordered by piece and the rows ordered as below every row has at most r
-// entries left of the diagonal and r - 1 right of it, so the system is solved by a banded
-// LU factorisation with partial pivoting in O(M r^2) time (banded.hpp), followed by
-// iterative refinement (residuals of the same rows, corrections with the same factors).
-// Unlike the normal equations in the node derivatives, this keeps the accuracy of the
-// problem itself when adjacent durations differ by orders of magnitude. Refinement with
-// residuals in double suffices: one pass brings the error of the plain factorisation
-// (up to 1e-8 at r = 8 and a ratio of 10) to the rounding level, as the tests against a
-// 120-digit reference check (tests/test_planning_accuracy.py).
+// Two formulations of one problem (node_system.hpp, continuity_system.hpp):
+// - in the node derivatives, a symmetric positive definite block-tridiagonal system with
+//   (r-1) x (r-1) blocks shared by all axes, factored by block Cholesky: few operations,
+//   but its condition grows with the order (about 3, 60 and 2.5e4 at equal durations for
+//   r = 2, 3, 4, 1e15 at r = 8) and with the ratio of adjacent durations (~ q^(r-1));
+// - in the normalised coefficients, the continuity conditions solved by banded LU with
+//   partial pivoting: accurate at every order and ratio, about four times the work.
+// The node system solves r = 2 .. 4 up to the adjacent-duration ratio where its error,
+// measured against a 50-digit reference, stays at the level of the continuity system's
+// (node_ratio_limit: below 2e-13 relative), and its result is kept when its optimality
+// residual is below kNodeAccept; anything else goes to the continuity system.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
-#include <vector>
 
-#include "banded.hpp"
+#include "continuity_system.hpp"
+#include "min_derivative_data.hpp"
+#include "node_system.hpp"
 
 namespace quadtraj {
 
-// One problem's data; arrays are row-major and owned by the caller.
-struct MinDerivativeInput {
-    int order = 4;               // r
-    std::size_t nodes = 0;       // n = M + 1
-    int dim = 1;                 // D
-    const double* times = nullptr;       // (n,)
-    const double* waypoints = nullptr;   // (n, D)
-    const std::uint8_t* fixed = nullptr; // (n, r-1): derivative k fixed at node i
-    const double* values = nullptr;      // (n, r-1, D): values of the fixed derivatives
-};
-
-struct MinDerivativeOutput {
-    double* coefficients = nullptr;      // (M, 2r, D), ascending powers of local time
-    double* cost = nullptr;              // (D,)
-    double* node_derivatives = nullptr;  // (n, r, D)
-    double residual = 0.0;               // relative size of the last refinement correction
-};
+// Which formulation solves a problem.
+enum class Formulation { automatic = 0, nodes = 1, continuity = 2 };
 
 // The buffers of one solve, reused across the problems of a batch (one per thread).
 struct MinDerivativeWorkspace {
+    NodeWorkspace nodes;
     BandedWorkspace banded;
 };
 
 namespace detail {
 
-constexpr double falling(int j, int k) {  // j! / (j - k)!
-    double out = 1.0;
-    for (int i = 0; i < k; ++i) out *= static_cast<double>(j - i);
-    return out;
+// largest adjacent-duration ratio up to which order r is given to the node system
+inline double node_ratio_limit(int r) {
+    switch (r) {
+        case 2: return 1e6;  // 5e-16 up to 1e4
+        case 3: return 20.0;  // 1.8e-13 at 20, 4e-13 at 30
+        case 4: return 3.0;   // 1.2e-13 at 3, 1.3e-12 at 4
+        default: return 0.0;
+    }
 }
+constexpr double kNodeAccept = 1e-10;  // largest optimality residual of a kept node solve
 
-// The constants of order R, made at compile time: fall[k][j] = j! / (j - k)! (zero for
-// j < k), and q0[j][l], the cost integral of s^j s^l over [0, 1] after R derivatives.
-template <int R>
-struct OrderTables {
-    static constexpr int K = 2 * R;
-    double fall[K][K] = {};
-    double q0[K][K] = {};
-};
-
-template <int R>
-constexpr OrderTables<R> make_order_tables() {
-    OrderTables<R> t;
-    constexpr int K = 2 * R;
-    for (int k = 0; k < K; ++k)
-        for (int j = k; j < K; ++j) t.fall[k][j] = falling(j, k);
-    for (int j = R; j < K; ++j)
-        for (int l = R; l < K; ++l) t.q0[j][l] = t.fall[R][j] * t.fall[R][l] / (j + l - 2 * R + 1);
-    return t;
-}
-
-template <int R>
-inline constexpr OrderTables<R> order_tables = make_order_tables<R>();
-
-// The rows of the optimality system of one problem, produced in order by next(); reset()
-// starts again at the first row (the refinement passes read the rows again).
-template <int R, int DD = 0>
-class OptimalityRows {
-    static constexpr int K = 2 * R, U = 2 * R - 1;
-
-public:
-    explicit OptimalityRows(const MinDerivativeInput& in)
-        : in_(in), M_(in.nodes - 1), D_(DD > 0 ? DD : in.dim) {
-        rhs_.assign(static_cast<std::size_t>(dim()), 0.0);
-        // start rows, sorted by their column (keeps them inside the band)
-        for (int k = 1; k < R; ++k) {  // (none for R = 1)
-            const bool fix = fixed(0, k);
-            start_[k - 1] = {fix ? k : K - 1 - k, fix ? k : 0};
-        }
-        std::sort(start_, start_ + (R - 1), [](const StartRow& a, const StartRow& b) { return a.deriv < b.deriv; });
-        reset();
+inline double max_adjacent_ratio(const MinDerivativeInput& in) {
+    double worst = 1.0;
+    for (std::size_t i = 1; i + 1 < in.nodes; ++i) {
+        const double a = in.times[i] - in.times[i - 1], b = in.times[i + 1] - in.times[i];
+        const double q = a > b ? a / b : b / a;
+        if (!(q <= worst)) worst = q;
     }
-
-    // the number of rows; every row has at most r entries left of the diagonal and r - 1
-    // right of it (the widths of the banded solver)
-    std::size_t size() const { return M_ * static_cast<std::size_t>(U); }
-
-    void reset() {
-        start_row_ = 0;
-        piece_ = 0;
-        slot_ = 0;
-    }
-
-    // Fill `view` with the next row (valid until the next call).
-    void next(RowView& view) {
-        view.values = vals_;
-        view.rhs = rhs_.data();
-        if constexpr (R == 1) {  // piecewise linear: only the waypoints
-            waypoint_row(piece_++, view);
-        } else {
-            if (start_row_ < R - 1) {  // start condition: derivative `deriv` of piece 0 at s = 0
-                const StartRow& row = start_[start_row_++];
-                clear_rhs();
-                view.first = static_cast<std::size_t>(row.deriv - 1);
-                view.count = 1;
-                vals_[0] = fall_[row.deriv][row.deriv];
-                if (row.given) set_rhs_value(0, row.given, power(dur(0), row.given));
-                return;
-            }
-            const std::size_t p = piece_;
-            const int a = slot_;
-            if (++slot_ == U) { slot_ = 0; ++piece_; }
-            if (a == 0) {
-                waypoint_row(p, view);
-                return;
-            }
-            const std::size_t base = p * U;
-            clear_rhs();
-            if (p + 1 == M_) {  // end condition k = a at the last node
-                const int k = a;
-                const bool fix = fixed(M_, k);
-                left_derivative(base, fix ? k : K - 1 - k, 1.0, view);
-                if (fix) set_rhs_value(M_, k, power(dur(p), k));
-                return;
-            }
-            // interior node p + 1, slot a = 1 .. 2r-2
-            const std::size_t node = p + 1;
-            const int k = a;
-            if (k < R && fixed(node, k)) {  // derivative k of the left piece is given
-                left_derivative(base, k, left_[k], view);
-                set_rhs_value(node, k, h_[k]);
-                return;
-            }
-            if (k >= R && fixed(node, K - 1 - k)) {  // ... and of the right piece
-                const int kk = K - 1 - k;
-                view.first = base + U + kk - 1;
-                view.count = 1;
-                vals_[0] = fall_[kk][kk] * right_[kk];
-                set_rhs_value(node, kk, h_[kk]);
-                return;
-            }
-            // continuity of derivative k
-            left_derivative(base, k, left_[k], view);
-            const int gap = k - 1;
-            for (int g = 0; g < gap; ++g) vals_[view.count + g] = 0.0;
-            vals_[view.count + gap] = -fall_[k][k] * right_[k];
-            view.count += gap + 1;
-        }
-    }
-
-    double dur(std::size_t p) const { return in_.times[p + 1] - in_.times[p]; }
-
-private:
-    struct StartRow {
-        int deriv;  // the derivative this row constrains at s = 0
-        int given;  // the fixed derivative order whose value is the rhs (0: natural condition)
-    };
-
-    static double power(double x, int k) {
-        double out = 1.0;
-        for (int i = 0; i < k; ++i) out *= x;
-        return out;
-    }
-
-    bool fixed(std::size_t node, int k) const { return in_.fixed[node * (R - 1) + (k - 1)] != 0; }
-
-    // the waypoint at the end of piece p: the sum of its normalised coefficients
-    void waypoint_row(std::size_t p, RowView& view) {
-        view.first = p * U;
-        view.count = U;
-        for (int j = 0; j < U; ++j) vals_[j] = 1.0;
-        const int D = dim();
-        const double* w0 = in_.waypoints + p * D;
-        for (int d = 0; d < D; ++d) rhs_[d] = w0[D + d] - w0[d];
-        if (p + 1 < M_) node_tables(p);
-    }
-
-    // the scale factors of the rows at interior node p + 1: (h / T_a)^k, (h / T_b)^k, h^k
-    void node_tables(std::size_t p) {
-        const double Ta = dur(p), Tb = dur(p + 1);
-        const double h = std::min(Ta, Tb);
-        const double ra = h / Ta, rb = h / Tb;
-        left_[0] = right_[0] = h_[0] = 1.0;
-        for (int k = 1; k < K - 1; ++k) {
-            left_[k] = left_[k - 1] * ra;
-            right_[k] = right_[k - 1] * rb;
-            h_[k] = h_[k - 1] * h;
-        }
-    }
-
-    void clear_rhs() {
-        for (int d = 0; d < dim(); ++d) rhs_[d] = 0.0;  // a loop: memset costs more at D = 3
-    }
-
-    // derivative q of the piece starting at column `base`, at s = 1, times `scale`
-    void left_derivative(std::size_t base, int q, double scale, RowView& view) {
-        view.first = base + q - 1;
-        view.count = U - q + 1;
-        for (int j = q; j <= U; ++j) vals_[j - q] = fall_[q][j] * scale;
-    }
-
-    void set_rhs_value(std::size_t node, int k, double scale) {
-        const int D = dim();
-        const double* v = in_.values + (node * (R - 1) + (k - 1)) * D;
-        for (int d = 0; d < D; ++d) rhs_[d] = v[d] * scale;
-    }
-
-    const MinDerivativeInput& in_;
-    std::size_t M_;
-    int dim() const { return DD > 0 ? DD : D_; }  // the axes, known at compile time when DD > 0
-
-    const int D_;
-    double vals_[U + 2] = {};
-    std::vector<double> rhs_;  // (D,)
-    static constexpr const double (&fall_)[K][K] = order_tables<R>.fall;
-    double left_[K] = {}, right_[K] = {}, h_[K] = {};
-    StartRow start_[R > 1 ? R - 1 : 1] = {};
-    int start_row_ = 0;
-    std::size_t piece_ = 0;
-    int slot_ = 0;
-};
-
-// Largest |dx_j| relative to the largest |x| of its piece and axis (2r-1 unknowns a piece).
-inline double relative_change(const double* dx, const double* x, std::size_t pieces, int u, int D) {
-    double worst = 0.0;
-    for (std::size_t p = 0; p < pieces; ++p)
-        for (int d = 0; d < D; ++d) {
-            double big = 0.0, step = 0.0;
-            for (int j = 0; j < u; ++j) {
-                const std::size_t at = (p * u + j) * D + d;
-                big = std::max(big, std::fabs(x[at]));
-                step = std::max(step, std::fabs(dx[at]));
-            }
-            const double e = step / (big + std::numeric_limits<double>::min());
-            if (!(e <= worst)) worst = e;
-        }
     return worst;
 }
 
-// The residuals rhs - A x of every row, (n, D) row-major.
 template <int R, int DD>
-void residuals(OptimalityRows<R, DD>& rows, const double* x, int Drt, double* out) {
-    const int D = DD > 0 ? DD : Drt;
-    RowView view;
-    rows.reset();
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-        rows.next(view);
-        double* res = out + i * D;
-        for (int d = 0; d < D; ++d) res[d] = view.rhs[d];
-        for (int c = 0; c < view.count; ++c) {
-            const double a = view.values[c];
-            const double* xc = x + (view.first + c) * D;
-            for (int d = 0; d < D; ++d) res[d] -= a * xc[d];
-        }
-    }
-}
-
-// Solve the optimality system, then refine: residuals of the rows, corrections with the
-// same factors, until the correction stops mattering (at most three passes). Returns the
-// solution (M (2r-1), D), piece-major, inside the workspace; `change` receives the
-// relative size of the last correction (an estimate of the remaining error).
-template <int R, int DD>
-const double* solve_rows_fixed(const MinDerivativeInput& in, int D, MinDerivativeWorkspace& ws, double& change) {
-    OptimalityRows<R, DD> rows(in);
-    const std::size_t n = rows.size();
-    BandedSolver<R, R - 1, DD> solver(ws.banded, n, D);
-    solver.solve(rows);
-    double* x = solver.solution();
-    double* dx = ws.banded.correction.grown(n * D);
-    change = 0.0;
-    for (int iteration = 0; iteration < 3; ++iteration) {
-        residuals<R, DD>(rows, x, D, dx);
-        solver.resolve(dx);
-        change = relative_change(dx, x, in.nodes - 1, 2 * R - 1, D);
-        for (std::size_t j = 0; j < n * D; ++j) x[j] += dx[j];
-        if (!(change > 1e-13)) break;  // NaN ends too, and fails the caller's check
-    }
-    return x;
-}
-
-}  // namespace detail
-
-namespace detail {
-
-// Local-time coefficients, the cost and the node derivatives from the solution x
-// (M (2r-1), D) in normalised time.
-template <int R, int DD>
-void write_outputs(const MinDerivativeInput& in, const double* x, MinDerivativeOutput& out) {
-    constexpr int K = 2 * R, u = K - 1;
-    constexpr const OrderTables<R>& tab = order_tables<R>;
-    const int D = DD > 0 ? DD : in.dim;
-    const std::size_t M = in.nodes - 1;
-    for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
-    double a[K];  // one axis of one piece, normalised
-    for (std::size_t p = 0; p < M; ++p) {
-        const double T = in.times[p + 1] - in.times[p];
-        const double inv = 1.0 / T;
-        double w = inv;  // T^(1 - 2r)
-        for (int i = 1; i < u; ++i) w *= inv;
-        double* cp = out.coefficients + p * K * D;
-        double* nd = out.node_derivatives + p * R * D;
-        for (int d = 0; d < D; ++d) {
-            a[0] = in.waypoints[p * D + d];
-            for (int j = 1; j < K; ++j) a[j] = x[(p * u + j - 1) * D + d];
-            double scale = 1.0;
-            for (int j = 0; j < K; ++j) {
-                cp[j * D + d] = a[j] * scale;
-                scale *= inv;
+void solve_fixed(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws,
+                 Formulation how) {
+    if constexpr (R >= 2) {
+        if (how == Formulation::nodes ||
+            (how == Formulation::automatic && max_adjacent_ratio(in) <= node_ratio_limit(R))) {
+            double change = std::numeric_limits<double>::quiet_NaN();
+            try {
+                change = solve_nodes<R, DD>(in, out, ws.nodes);
+            } catch (const SingularSystem&) {
+                if (how == Formulation::nodes) throw;
             }
-            double c = 0.0;
-            for (int j = R; j < K; ++j) {
-                double row = 0.0;
-                for (int l = R; l < K; ++l) row += tab.q0[j][l] * a[l];
-                c += a[j] * row;
-            }
-            out.cost[d] += w * c;
-            // derivatives 0 .. r-1 at the start of the piece
-            scale = 1.0;
-            for (int k = 0; k < R; ++k) {
-                nd[k * D + d] = tab.fall[k][k] * a[k] * scale;
-                scale *= inv;
-            }
-            if (p + 1 == M) {  // and at the end of the last piece
-                scale = 1.0;
-                for (int k = 0; k < R; ++k) {
-                    double s = 0.0;
-                    for (int j = k; j < K; ++j) s += tab.fall[k][j] * a[j];
-                    nd[(R + k) * D + d] = s * scale;
-                    scale *= inv;
-                }
+            if (how == Formulation::nodes || change <= kNodeAccept) {
+                out.residual = change;
+                return;
             }
         }
     }
-}
-
-template <int R, int DD>
-void solve_fixed(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws) {
-    double change = 0.0;
-    const double* x = solve_rows_fixed<R, DD>(in, in.dim, ws, change);
-    // the size of the last refinement correction estimates the error left (NaN stays NaN)
-    out.residual = change;
-    write_outputs<R, DD>(in, x, out);
+    out.residual = solve_continuity<R, DD>(in, out, ws.banded);
 }
 
 template <int R>
-void solve_order(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws) {
+void solve_order(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws,
+                 Formulation how) {
     switch (in.dim) {  // the usual axis counts get unrolled loops
-        case 1: return solve_fixed<R, 1>(in, out, ws);
-        case 3: return solve_fixed<R, 3>(in, out, ws);
-        case 4: return solve_fixed<R, 4>(in, out, ws);
-        default: return solve_fixed<R, 0>(in, out, ws);
+        case 1: return solve_fixed<R, 1>(in, out, ws, how);
+        case 3: return solve_fixed<R, 3>(in, out, ws, how);
+        case 4: return solve_fixed<R, 4>(in, out, ws, how);
+        default: return solve_fixed<R, 0>(in, out, ws, how);
     }
 }
 
 }  // namespace detail
 
-// Solve one problem; throws SingularSystem when the factorisation meets a zero pivot.
-// `ws` holds the buffers and may be reused for the next problem.
-inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws) {
+// Solve one problem; throws SingularSystem when a factorisation meets a zero (or, in the
+// node system, non-positive) pivot. `ws` holds the buffers and may be reused for the
+// next problem.
+inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws,
+                                 Formulation how = Formulation::automatic) {
     switch (in.order) {
-        case 1: return detail::solve_order<1>(in, out, ws);
-        case 2: return detail::solve_order<2>(in, out, ws);
-        case 3: return detail::solve_order<3>(in, out, ws);
-        case 4: return detail::solve_order<4>(in, out, ws);
-        case 5: return detail::solve_order<5>(in, out, ws);
-        case 6: return detail::solve_order<6>(in, out, ws);
-        case 7: return detail::solve_order<7>(in, out, ws);
-        case 8: return detail::solve_order<8>(in, out, ws);
+        case 1: return detail::solve_order<1>(in, out, ws, how);
+        case 2: return detail::solve_order<2>(in, out, ws, how);
+        case 3: return detail::solve_order<3>(in, out, ws, how);
+        case 4: return detail::solve_order<4>(in, out, ws, how);
+        case 5: return detail::solve_order<5>(in, out, ws, how);
+        case 6: return detail::solve_order<6>(in, out, ws, how);
+        case 7: return detail::solve_order<7>(in, out, ws, how);
+        case 8: return detail::solve_order<8>(in, out, ws, how);
         default: throw std::invalid_argument("order must be 1 .. 8");
     }
 }
 
-inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out) {
+// B problems that share their times and fixed mask, solved as one problem with B D axes
+// (one factorisation of the node system for all of them). Arrays as in the batch binding:
+// waypoints (B, n, D), values (B, n, r-1, D), coefficients (B, M, 2r, D), cost (B, D),
+// node derivatives (B, n, r, D), residual (B,). Returns false, with the outputs
+// unspecified, when the node system does not take these problems (order, duration
+// ratio, a residual above kNodeAccept): the caller then solves them one by one.
+struct SharedTimesBatch {
+    int order;
+    std::size_t nodes, problems;
+    int dim;
+    const double* times;
+    const double* waypoints;
+    const std::uint8_t* fixed;
+    const double* values;
+    double *coefficients, *cost, *node_derivatives, *residual;
+};
+
+inline bool solve_shared_times(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch) {
+    const int r = b.order, m = r - 1, K = 2 * r, D = b.dim;
+    const std::size_t n = b.nodes, M = n - 1, B = b.problems, W = B * static_cast<std::size_t>(D);
+    if (r < 2 || r > 4 || W > static_cast<std::size_t>(std::numeric_limits<int>::max())) return false;
+    MinDerivativeInput probe{r, n, D, b.times, nullptr, nullptr, nullptr};
+    if (!(detail::max_adjacent_ratio(probe) <= detail::node_ratio_limit(r))) return false;
+    // the axes of all problems side by side: (n, B D), (n, m, B D), ...
+    const std::size_t sizes[] = {n * W, n * m * W, M * K * W, W, n * r * W, W};
+    double* buf[6];
+    for (int i = 0; i < 6; ++i) buf[i] = scratch[i].grown(sizes[i]);
+    auto gather = [&](const double* from, double* to, std::size_t rows) {  // (B, rows, D) -> (rows, B D)
+        for (std::size_t p = 0; p < B; ++p)
+            for (std::size_t i = 0; i < rows; ++i)
+                for (int d = 0; d < D; ++d) to[i * W + p * D + d] = from[(p * rows + i) * D + d];
+    };
+    auto scatter = [&](const double* from, double* to, std::size_t rows) {  // the reverse
+        for (std::size_t p = 0; p < B; ++p)
+            for (std::size_t i = 0; i < rows; ++i)
+                for (int d = 0; d < D; ++d) to[(p * rows + i) * D + d] = from[i * W + p * D + d];
+    };
+    gather(b.waypoints, buf[0], n);
+    if (b.fixed) gather(b.values, buf[1], n * m);
+    MinDerivativeInput in{r, n, static_cast<int>(W), b.times, buf[0], b.fixed, buf[1]};
+    MinDerivativeOutput out{buf[2], buf[3], buf[4], 0.0, buf[5]};
+    double worst = 0.0;
+    switch (r) {
+        case 2: worst = detail::solve_nodes<2, 0>(in, out, ws.nodes); break;
+        case 3: worst = detail::solve_nodes<3, 0>(in, out, ws.nodes); break;
+        default: worst = detail::solve_nodes<4, 0>(in, out, ws.nodes); break;
+    }
+    if (!(worst <= detail::kNodeAccept)) return false;
+    scatter(buf[2], b.coefficients, M * K);
+    scatter(buf[4], b.node_derivatives, n * r);
+    for (std::size_t p = 0; p < B; ++p) {
+        double res = 0.0;
+        for (int d = 0; d < D; ++d) {
+            b.cost[p * D + d] = buf[3][p * D + d];
+            res = std::max(res, buf[5][p * D + d]);
+        }
+        b.residual[p] = res;
+    }
+    return true;
+}
+
+inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out,
+                                 Formulation how = Formulation::automatic) {
     MinDerivativeWorkspace ws;
-    solve_min_derivative(in, out, ws);
+    solve_min_derivative(in, out, ws, how);
 }
 
 }  // namespace quadtraj

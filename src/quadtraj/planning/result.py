@@ -28,10 +28,11 @@ class PlanResult:
     cost_per_axis : ndarray, shape (D,)
         The same integral for each axis.
     residual : float
-        Largest relative jump, at the interior nodes, of the derivatives ``r .. 2r - 2``
-        that optimality makes continuous (evaluated from the returned coefficients,
-        dimensionless; see :mod:`quadtraj.planning.solver`). Waypoints and derivatives
-        ``0 .. r - 1`` are shared node data and hold by construction.
+        The solve's estimate of its relative error, dimensionless: the largest relative
+        jump at the nodes of the derivatives ``r .. 2r - 2`` that optimality makes
+        continuous, or the last refinement correction, depending on the formulation (see
+        :mod:`quadtraj.planning.solver`). Waypoints and derivatives ``0 .. r - 1`` are
+        shared node data and hold by construction.
     node_derivatives : ndarray, shape (n, r, D)
         Derivatives 0 .. r-1 of the trajectory at every node.
     """

@@ -2,23 +2,35 @@
 
 Method
 ------
-Each piece ``p`` is written in its normalised time ``s = tau / T_p`` with coefficients
-``a_p0 .. a_p,2r-1``. The optimum is the solution of the optimality conditions, a square
-linear system in the ``a``: the waypoints at both ends of every piece; at every interior
-node, continuity of the derivatives ``1 .. 2r-2`` (a fixed derivative ``k`` there gives
-its value on both sides instead, and the derivative ``2r-1-k`` may jump); at an end node,
-each derivative ``k = 1 .. r-1`` is given, or free with the natural condition
-``x^(2r-1-k) = 0``. A continuity row of derivative ``k`` is scaled by ``h**k``, ``h`` the
-shorter of the two pieces meeting there, so that both of its sides are O(1) multiples of
-normalised coefficients.
+Two formulations of the same optimality conditions, in C++
+(``cpp/include/quadtraj/min_derivative.hpp``):
 
-Ordered by piece, the system is banded (``r`` entries left of the diagonal, ``r - 1``
-right of it) and is solved by a streaming banded LU factorisation with partial pivoting
-for all axes at once, then refined: residuals of the rows are recomputed and corrections
-solved with the same factors until they stop mattering (at most three passes; residuals
-in double suffice, one pass reaching the rounding level in the supported range): O(M r^2)
-time and O(M r) memory, in C++ (``cpp/include/quadtraj/min_derivative.hpp``). A batch of
-problems is split over threads with the GIL released, each thread reusing one workspace.
+- **The node system.** The unknowns are the free derivatives ``1 .. r-1`` at the nodes,
+  each piece fixed by its Hermite data; the optimum solves a symmetric positive definite
+  block-tridiagonal system with ``(r-1) x (r-1)`` blocks, the same matrix for every axis
+  (and for every problem of a batch that shares the node times), scaled by the shorter
+  piece at each node and factored by block Cholesky. Few operations, but its condition
+  grows with the order and with the ratio of adjacent durations (the polynomials of
+  degree < r that vanish at both ends of a piece cost nothing, so only the neighbours
+  hold those directions).
+- **The continuity system.** Each piece ``p`` is written in its normalised time
+  ``s = tau / T_p`` with coefficients ``a_p0 .. a_p,2r-1``; the conditions are the
+  waypoints at both ends of every piece, continuity of derivatives ``1 .. 2r-2`` at
+  interior nodes (a fixed derivative ``k`` there gives its value on both sides instead,
+  and derivative ``2r-1-k`` may jump) and, at an end, each derivative ``k = 1 .. r-1``
+  given, or free with the natural condition ``x^(2r-1-k) = 0``. Rows of derivative ``k``
+  are scaled by ``h**k``, ``h`` the shorter piece. Ordered by piece the system is banded
+  (``r`` entries left of the diagonal, ``r - 1`` right of it), solved by a streaming
+  banded LU with partial pivoting for all axes at once and refined (residuals in double,
+  corrections with the same factors, at most three passes). Accurate at every order and
+  ratio, about four times the work.
+
+The node system takes ``r = 2 .. 4`` while every adjacent-duration ratio is below the one
+where its error, measured against a 50-digit reference, stays at the continuity system's
+level (``r = 2``: any; ``3``: 20; ``4``: 3; ``tests/test_planning_formulations.py``), and
+its result is kept when its residual is below 1e-10; every other problem goes to the
+continuity system. Both are O(M) in time and memory, with no dense M x M anywhere; a batch
+is split over threads with the GIL released, each thread reusing one workspace.
 
 :func:`~quadtraj.plan` sends its common form (float64 arrays, rest or free ends, no
 interior constraints) to one compiled call that validates as the problem type does and
@@ -26,17 +38,17 @@ solves; it declines anything else, which then goes through
 :class:`~quadtraj.planning.problem.MinimumDerivativeProblem` and :func:`solve` with the same
 numbers (``tests/test_plan_fast_path.py``).
 
-Normal equations in the node derivatives (the Hermite formulation this replaces) square
-the conditioning of the problem when adjacent durations differ: that loss is gone here.
-Measured against a 100-digit reference (``tests/test_planning_accuracy.py``), the
-relative error of the normalised coefficients stays at the rounding level (1e-15) for
-adjacent-duration ratios up to the limits of
-:data:`~quadtraj.planning.problem.MAX_DURATION_RATIO`, beyond which the problem is refused.
+Measured against a 100-digit reference (``tests/test_planning_accuracy.py``), the relative
+error of the normalised coefficients stays below 1e-12 for adjacent-duration ratios up to
+the limits of :data:`~quadtraj.planning.problem.MAX_DURATION_RATIO`, beyond which the
+problem is refused.
 
-The residual returned and checked is the relative size of the last refinement correction
-(largest change of a normalised coefficient over the largest of its piece): an estimate
-of the error left. Above ``RESIDUAL_TOLERANCE`` it raises
-:class:`~quadtraj.errors.NumericalError`, and so do non-finite coefficients or costs.
+The residual returned and checked estimates the relative error: for the node system, the
+largest relative violation of the optimality conditions evaluated from the returned
+coefficients (the jumps of derivatives ``r .. 2r-2`` at the nodes, in each node's time
+scale); for the continuity system, the relative size of its last refinement correction.
+Above ``RESIDUAL_TOLERANCE`` it raises :class:`~quadtraj.errors.NumericalError`, and so do
+non-finite coefficients or costs.
 """
 
 from __future__ import annotations

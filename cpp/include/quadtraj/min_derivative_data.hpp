@@ -1,0 +1,49 @@
+// The data of a minimum-derivative problem as the compiled solvers see it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "buffer.hpp"
+
+namespace quadtraj {
+
+// One problem's data; arrays are row-major and owned by the caller.
+struct MinDerivativeInput {
+    int order = 4;                        // r
+    std::size_t nodes = 0;                // n = M + 1
+    int dim = 1;                          // D
+    const double* times = nullptr;        // (n,)
+    const double* waypoints = nullptr;    // (n, D)
+    const std::uint8_t* fixed = nullptr;  // (n, r-1): derivative k fixed at node i; or nullptr:
+    const double* values = nullptr;       // (n, r-1, D): values of the fixed derivatives
+    // with fixed == nullptr: every derivative 1 .. r-1 zero (rest) or free at each end, and
+    // nothing fixed at interior nodes (values unused)
+    bool start_rest = true;
+    bool end_rest = true;
+};
+
+struct MinDerivativeOutput {
+    double* coefficients = nullptr;      // (M, 2r, D), ascending powers of local time
+    double* cost = nullptr;              // (D,)
+    double* node_derivatives = nullptr;  // (n, r, D)
+    double residual = 0.0;               // estimated relative error (see the solvers)
+    double* residual_axes = nullptr;     // (D,) or nullptr: the same per axis (node system)
+};
+
+// The buffers of a solve in the node derivatives.
+struct NodeWorkspace {
+    Buffer<double> factor, coupling, x, dx, scratch;
+};
+
+namespace detail {
+
+constexpr double falling(int j, int k) {  // j! / (j - k)!
+    double out = 1.0;
+    for (int i = 0; i < k; ++i) out *= static_cast<double>(j - i);
+    return out;
+}
+
+}  // namespace detail
+
+}  // namespace quadtraj

@@ -1,0 +1,488 @@
+// The minimum-derivative problem solved in its node derivatives.
+//
+// Piece p of order r (degree 2r - 1, duration T_p) is fixed by its Hermite data: the
+// derivatives 0 .. r-1 at both of its ends. In normalised time s = tau / T the data are
+// h = [T^k y^(k)(0), T^k y^(k)(T)], the normalised coefficients are c = V^-1 h, and the
+// cost of the piece is T^(1 - 2r) h^T G h with G = V^-T Q0 V^-1 (V the Hermite matrix,
+// Q0 the cost of normalised coefficients; both depend on r alone). The positions are the
+// waypoints; the optimum over the free derivatives 1 .. r-1 at the nodes solves a
+// symmetric positive definite block-tridiagonal system, one (r-1) x (r-1) block per node,
+// the same matrix for every axis.
+//
+// Scaling. With s_i = min(T_{i-1}, T_i), the shorter of the pieces at node i, the unknowns
+// are x_ik = y^(k)_i / (s_i^(r-1-k) sqrt(s_i)). Then piece p contributes
+// G_kl (s_a / T)^(r-1/2-k) (s_b / T)^(r-1/2-l) to the system: every entry is at most the
+// size of the constant G, the shorter piece at each node contributing G itself. The
+// system is factored by block Cholesky without pivoting in O(M r^3) time. Its condition
+// is still that of the Hermite parametrisation: G restricted to the derivatives of one
+// piece is singular (the polynomials of degree < r that vanish at both ends cost
+// nothing), so those directions are held only by the neighbours, and the condition grows
+// with the order and with the ratio of adjacent durations (min_derivative.hpp says where
+// this formulation is used). The result's optimality residual is measured from its
+// coefficients (write()).
+//
+// A fixed derivative becomes an identity row of the system, its value moved to the right
+// side; a free end derivative is an unknown like an interior one, which gives the natural
+// boundary conditions. Right sides are formed from waypoint differences, so large common
+// offsets cost no accuracy.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+
+#include "buffer.hpp"
+#include "min_derivative_data.hpp"
+
+namespace quadtraj {
+
+namespace detail {
+
+// The constants of order R, made at compile time in long double and rounded once.
+template <int R>
+struct HermiteTables {
+    static constexpr int K = 2 * R;
+    double gram[K][K] = {};       // G: cost of normalised Hermite data
+    double upper[R][K] = {};      // rows R .. 2R-1 of V^-1
+    double q0[K][K] = {};         // cost of normalised coefficients (j, l >= R)
+    double inv_factorial[R] = {};  // 1 / k!
+    double fall[K][K] = {};       // j! / (j - k)! (zero for j < k)
+};
+
+constexpr long double magnitude(long double v) { return v < 0 ? -v : v; }
+
+template <int R>
+constexpr HermiteTables<R> make_hermite_tables() {
+    constexpr int K = 2 * R;
+    HermiteTables<R> t;
+    long double a[K][2 * K] = {};  // [V | I], reduced to [I | V^-1]
+    long double factorial = 1.0L;
+    for (int k = 0; k < R; ++k) {
+        if (k > 0) factorial *= k;
+        a[k][k] = factorial;  // derivative k at s = 0
+        for (int j = k; j < K; ++j) a[R + k][j] = falling(j, k);  // ... and at s = 1
+        t.inv_factorial[k] = static_cast<double>(1.0L / factorial);
+    }
+    for (int k = 0; k < K; ++k)
+        for (int j = k; j < K; ++j) t.fall[k][j] = falling(j, k);
+    for (int i = 0; i < K; ++i) a[i][K + i] = 1.0L;
+    for (int c = 0; c < K; ++c) {
+        int p = c;
+        for (int r = c + 1; r < K; ++r)
+            if (magnitude(a[r][c]) > magnitude(a[p][c])) p = r;
+        for (int j = 0; j < 2 * K; ++j) {
+            const long double s = a[c][j];
+            a[c][j] = a[p][j];
+            a[p][j] = s;
+        }
+        const long double inv = 1.0L / a[c][c];
+        for (int j = 0; j < 2 * K; ++j) a[c][j] *= inv;
+        for (int r = 0; r < K; ++r) {
+            const long double f = a[r][c];
+            if (r == c || f == 0.0L) continue;
+            for (int j = 0; j < 2 * K; ++j) a[r][j] -= f * a[c][j];
+        }
+    }
+    long double q0[K][K] = {};
+    for (int j = R; j < K; ++j)
+        for (int l = R; l < K; ++l) {
+            q0[j][l] = static_cast<long double>(falling(j, R)) * falling(l, R) / (j + l - 2 * R + 1);
+            t.q0[j][l] = static_cast<double>(q0[j][l]);
+        }
+    for (int i = 0; i < R; ++i)
+        for (int j = 0; j < K; ++j) t.upper[i][j] = static_cast<double>(a[R + i][K + j]);
+    long double qv[K][K] = {};  // Q0 V^-1
+    for (int j = R; j < K; ++j)
+        for (int c = 0; c < K; ++c)
+            for (int l = R; l < K; ++l) qv[j][c] += q0[j][l] * a[l][K + c];
+    for (int r = 0; r < K; ++r)
+        for (int c = 0; c < K; ++c) {
+            long double g = 0.0L;
+            for (int j = R; j < K; ++j) g += a[j][K + r] * qv[j][c];
+            t.gram[r][c] = static_cast<double>(g);
+        }
+    return t;
+}
+
+template <int R>
+inline constexpr HermiteTables<R> hermite_tables = make_hermite_tables<R>();
+
+// The system of one problem of order R >= 2 with DD axes (0: given at run time).
+template <int R, int DD>
+class NodeSystem {
+    static constexpr int m = R - 1, K = 2 * R, mm = m * m;
+    static constexpr const HermiteTables<R>& tab = hermite_tables<R>;
+
+public:
+    NodeSystem(const MinDerivativeInput& in, NodeWorkspace& ws)
+        : in_(in), n_(in.nodes), M_(in.nodes - 1), D_(DD > 0 ? DD : in.dim) {
+        const std::size_t unknowns = n_ * m * static_cast<std::size_t>(dim());
+        L_ = ws.factor.grown(n_ * mm);
+        W_ = ws.coupling.grown(M_ * mm);
+        x_ = ws.x.grown(unknowns);
+        dx_ = ws.dx.grown(unknowns);
+        r_ = ws.scratch.grown(2 * m * static_cast<std::size_t>(dim()));
+    }
+
+    // Factor the system and solve it; x starts at the fixed values (zero elsewhere).
+    void solve() {
+        const int D = dim();
+        for (std::size_t i = 0; i < n_; ++i) {
+            double u[m];
+            node_units(i, u);
+            for (int k = 0; k < m; ++k)
+                for (int d = 0; d < D; ++d)
+                    x_[(i * m + k) * D + d] = fixed(i, k + 1) ? value(i, k + 1, d) / u[k] : 0.0;
+        }
+        sweep();
+        for (std::size_t j = 0; j < n_ * m * D; ++j) x_[j] += dx_[j];
+    }
+
+    double write(MinDerivativeOutput& out) const;
+
+private:
+    struct Piece {
+        double T, wT;          // duration, T^(1/2 - r)
+        double ea[m], eb[m];   // (s / T)^(r - 1/2 - k) at both ends, k = 1 .. m
+    };
+
+    int dim() const { return DD > 0 ? DD : D_; }
+    double dur(std::size_t p) const { return in_.times[p + 1] - in_.times[p]; }
+    double node_scale(std::size_t i) const {
+        if (i == 0) return dur(0);
+        if (i == M_) return dur(M_ - 1);
+        return std::min(dur(i - 1), dur(i));
+    }
+    bool fixed(std::size_t i, int k) const {
+        if (in_.fixed) return in_.fixed[i * m + (k - 1)] != 0;
+        if (i == 0) return in_.start_rest;
+        return i == M_ && in_.end_rest;
+    }
+    double value(std::size_t i, int k, int d) const {
+        return in_.fixed ? in_.values[(i * m + (k - 1)) * dim() + d] : 0.0;
+    }
+    // y^(k) = x_k u[k - 1] at node i
+    void node_units(std::size_t i, double* u) const {
+        const double s = node_scale(i);
+        double f = std::sqrt(s);
+        for (int k = m; k >= 1; --k) {
+            u[k - 1] = f;
+            f *= s;
+        }
+    }
+    Piece piece(std::size_t p) const {
+        Piece f;
+        f.T = dur(p);
+        const double rt = std::sqrt(f.T);
+        double tp = rt;
+        for (int k = 1; k < R; ++k) tp *= f.T;
+        f.wT = 1.0 / tp;
+        const double ra = node_scale(p) / f.T, rb = node_scale(p + 1) / f.T;
+        double ga = std::sqrt(ra), gb = std::sqrt(rb);
+        for (int k = m; k >= 1; --k) {
+            f.ea[k - 1] = ga;
+            f.eb[k - 1] = gb;
+            ga *= ra;
+            gb *= rb;
+        }
+        return f;
+    }
+
+    // The blocks of piece p: node a with itself, node b with itself, a with b.
+    void blocks(const Piece& f, double* Aa, double* Ab, double* B) const {
+        for (int k = 0; k < m; ++k)
+            for (int l = 0; l < m; ++l) {
+                Aa[k * m + l] = f.ea[k] * f.ea[l] * tab.gram[k + 1][l + 1];
+                Ab[k * m + l] = f.eb[k] * f.eb[l] * tab.gram[R + k + 1][R + l + 1];
+                B[k * m + l] = f.ea[k] * f.eb[l] * tab.gram[k + 1][R + l + 1];
+            }
+    }
+
+    // ra (m, D) += the residual rows of node a from piece p, rb (m, D) = those of node b
+    void piece_residual(std::size_t p, const Piece& f, const double* Aa, const double* Ab, const double* B,
+                        double* ra, double* rb) const {
+        const int D = dim();
+        const double* xa = x_ + p * m * D;
+        const double* xb = xa + m * D;
+        const double* w = in_.waypoints + p * D;
+        for (int k = 0; k < m; ++k) {
+            const double ga = f.ea[k] * f.wT * tab.gram[k + 1][0];
+            const double gb = f.eb[k] * f.wT * tab.gram[R + k + 1][0];
+            double* oa = ra + k * D;
+            double* ob = rb + k * D;
+            for (int d = 0; d < D; ++d) {
+                const double delta = w[d] - w[D + d];
+                oa[d] -= ga * delta;
+                ob[d] = -gb * delta;
+            }
+            for (int l = 0; l < m; ++l) {
+                const double aa = Aa[k * m + l], bb = B[k * m + l], ab = Ab[k * m + l], ba = B[l * m + k];
+                for (int d = 0; d < D; ++d) {
+                    oa[d] -= aa * xa[l * D + d] + bb * xb[l * D + d];
+                    ob[d] -= ba * xa[l * D + d] + ab * xb[l * D + d];
+                }
+            }
+        }
+        if (!fixed_any(p)) return;
+        for (int k = 0; k < m; ++k)
+            if (fixed(p, k + 1))
+                for (int d = 0; d < D; ++d) ra[k * D + d] = 0.0;
+    }
+    bool fixed_any(std::size_t i) const {
+        if (!in_.fixed) return (i == 0 && in_.start_rest) || (i == M_ && in_.end_rest);
+        for (int k = 1; k < R; ++k)
+            if (fixed(i, k)) return true;
+        return false;
+    }
+    // zero the rows and columns of node i's fixed derivatives in a block: rows of node
+    // `row`, columns of node `col`
+    void mask(double* A, std::size_t row, std::size_t col) const {
+        if (fixed_any(row))
+            for (int k = 0; k < m; ++k)
+                if (fixed(row, k + 1))
+                    for (int l = 0; l < m; ++l) A[k * m + l] = 0.0;
+        if (fixed_any(col))
+            for (int l = 0; l < m; ++l)
+                if (fixed(col, l + 1))
+                    for (int k = 0; k < m; ++k) A[k * m + l] = 0.0;
+    }
+
+    // Cholesky factor of A (m x m, the fixed rows' diagonals set to one) into L, whose
+    // diagonal holds the reciprocals of the factor's diagonal.
+    void factor(std::size_t i, double* A, double* L) const {
+        if (fixed_any(i))
+            for (int k = 0; k < m; ++k)
+                if (fixed(i, k + 1)) A[k * m + k] = 1.0;
+        for (int j = 0; j < m; ++j) {
+            double d = A[j * m + j];
+            for (int q = 0; q < j; ++q) d -= L[j * m + q] * L[j * m + q];
+            if (!(d > 0.0) || !std::isfinite(d)) throw SingularSystem("non-positive or non-finite pivot");
+            const double root = std::sqrt(d), inv = 1.0 / root;
+            L[j * m + j] = inv;
+            for (int i2 = j + 1; i2 < m; ++i2) {
+                double v = A[i2 * m + j];
+                for (int q = 0; q < j; ++q) v -= L[i2 * m + q] * L[j * m + q];
+                L[i2 * m + j] = v * inv;
+            }
+        }
+    }
+    // y (m, N) <- L^-1 y
+    template <int NN>
+    static void forward(const double* L, double* y, int Nrt) {
+        const int N = NN > 0 ? NN : Nrt;
+        for (int j = 0; j < m; ++j) {
+            double* yj = y + j * N;
+            for (int q = 0; q < j; ++q) {
+                const double l = L[j * m + q];
+                const double* yq = y + q * N;
+                for (int c = 0; c < N; ++c) yj[c] -= l * yq[c];
+            }
+            const double inv = L[j * m + j];
+            for (int c = 0; c < N; ++c) yj[c] *= inv;
+        }
+    }
+    // y (m, D) <- L^-T y
+    void backward(const double* L, double* y) const {
+        const int D = dim();
+        for (int j = m; j-- > 0;) {
+            double* yj = y + j * D;
+            for (int q = j + 1; q < m; ++q) {
+                const double l = L[q * m + j];
+                const double* yq = y + q * D;
+                for (int d = 0; d < D; ++d) yj[d] -= l * yq[d];
+            }
+            const double inv = L[j * m + j];
+            for (int d = 0; d < D; ++d) yj[d] *= inv;
+        }
+    }
+
+    // Factor A and solve dx = A^-1 (b - A x); the residual is formed piece by piece and
+    // eliminated as soon as a node's rows are complete.
+    void sweep() {
+        const int D = dim();
+        double A[mm], Aa[mm], Ab[mm], B[mm];
+        double* rcur = r_;
+        double* rnext = r_ + m * D;
+        for (int j = 0; j < m * D; ++j) rcur[j] = 0.0;
+        for (int j = 0; j < mm; ++j) A[j] = 0.0;
+        for (std::size_t p = 0; p < M_; ++p) {
+            const Piece f = piece(p);
+            blocks(f, Aa, Ab, B);
+            piece_residual(p, f, Aa, Ab, B, rcur, rnext);
+            double* L = L_ + p * mm;
+            double* W = W_ + p * mm;
+            for (int j = 0; j < mm; ++j) A[j] += Aa[j];
+            mask(A, p, p);
+            factor(p, A, L);
+            mask(B, p, p + 1);
+            for (int j = 0; j < mm; ++j) W[j] = B[j];
+            forward<m>(L, W, m);
+            mask(Ab, p + 1, p + 1);
+            for (int k = 0; k < m; ++k)
+                for (int l = 0; l < m; ++l) {
+                    double v = Ab[k * m + l];
+                    for (int q = 0; q < m; ++q) v -= W[q * m + k] * W[q * m + l];
+                    A[k * m + l] = v;
+                }
+            double* y = dx_ + p * m * D;
+            for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
+            forward<DD>(L, y, D);
+            // rnext -= W^T y
+            for (int k = 0; k < m; ++k)
+                for (int q = 0; q < m; ++q) {
+                    const double w = W[q * m + k];
+                    for (int d = 0; d < D; ++d) rnext[k * D + d] -= w * y[q * D + d];
+                }
+            if (fixed_any(p + 1))
+                for (int k = 0; k < m; ++k)
+                    if (fixed(p + 1, k + 1))
+                        for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
+            std::swap(rcur, rnext);
+        }
+        double* L = L_ + M_ * mm;
+        mask(A, M_, M_);
+        factor(M_, A, L);
+        double* y = dx_ + M_ * m * D;
+        for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
+        forward<DD>(L, y, D);
+        backward(L, y);
+        for (std::size_t p = M_; p-- > 0;) {
+            double* yp = dx_ + p * m * D;
+            const double* next = yp + m * D;
+            const double* W = W_ + p * mm;
+            for (int k = 0; k < m; ++k)
+                for (int l = 0; l < m; ++l) {
+                    const double w = W[k * m + l];
+                    for (int d = 0; d < D; ++d) yp[k * D + d] -= w * next[l * D + d];
+                }
+            backward(L_ + p * mm, yp);
+        }
+    }
+
+    const MinDerivativeInput& in_;
+    std::size_t n_, M_;
+    const int D_;
+    double *L_, *W_, *x_, *dx_, *r_;
+};
+
+// Local-time coefficients, the cost and the node derivatives from the solution; returns
+// the relative optimality residual. The optimum's conditions are, at every node and
+// free derivative j, continuity of derivative 2r-1-j (at an end: that derivative zero);
+// each violation is measured in the node's scale, s^k |jump of y^(k)|, relative to the
+// largest of those derivatives and the waypoint steps of the two pieces.
+template <int R, int DD>
+double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
+    const int D = dim();
+    for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
+    if (out.residual_axes)
+        for (int d = 0; d < D; ++d) out.residual_axes[d] = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+        double u[m];
+        node_units(i, u);
+        double* nd = out.node_derivatives + i * R * D;
+        for (int d = 0; d < D; ++d) nd[d] = in_.waypoints[i * D + d];
+        for (int k = 1; k < R; ++k)
+            for (int d = 0; d < D; ++d)
+                nd[k * D + d] = fixed(i, k) ? value(i, k, d) : x_[(i * m + k - 1) * D + d] * u[k - 1];
+    }
+    double* left = r_;  // (m, D): derivatives r .. 2r-2 at the end of the previous piece
+    double* step = r_ + m * D;  // (D,): its waypoint step (r_ holds 2 m D >= m D + D)
+    double worst = 0.0;
+    for (std::size_t p = 0; p < M_; ++p) {
+        const Piece f = piece(p);
+        const double* xa = x_ + p * m * D;
+        const double* xb = xa + m * D;
+        const double* nd = out.node_derivatives + p * R * D;
+        double* cp = out.coefficients + p * K * D;
+        const double invT = 1.0 / f.T, unscale = 1.0 / f.wT;  // T^(r - 1/2)
+        double sa[K], sb[K];  // s^k (T^-k) at both nodes: local derivative k to node scale
+        {
+            const double ra = node_scale(p) * invT, rb = node_scale(p + 1) * invT;
+            sa[0] = sb[0] = unscale;
+            for (int k = 1; k < K; ++k) {
+                sa[k] = sa[k - 1] * ra;
+                sb[k] = sb[k - 1] * rb;
+            }
+        }
+        for (int d = 0; d < D; ++d) {
+            double h[K];  // normalised Hermite data times T^(1/2 - r); h[0], h[R] unused
+            for (int k = 0; k < m; ++k) {
+                h[k + 1] = xa[k * D + d] * f.ea[k];
+                h[R + k + 1] = xb[k * D + d] * f.eb[k];
+            }
+            const double dy = in_.waypoints[(p + 1) * D + d] - in_.waypoints[p * D + d];
+            const double delta = dy * f.wT;
+            double c[K];  // normalised upper coefficients times T^(1/2 - r)
+            for (int i = 0; i < R; ++i) {
+                double v = tab.upper[i][R] * delta;
+                for (int k = 1; k < R; ++k) v += tab.upper[i][k] * h[k] + tab.upper[i][R + k] * h[R + k];
+                c[R + i] = v;
+            }
+            for (int j = 0; j < R; ++j) cp[j * D + d] = nd[j * D + d] * tab.inv_factorial[j];
+            double scale = unscale;
+            for (int j = 0; j < R; ++j) scale *= invT;
+            for (int j = R; j < K; ++j) {
+                cp[j * D + d] = c[j] * scale;
+                scale *= invT;
+            }
+            double cost = 0.0;
+            for (int j = R; j < K; ++j) {
+                double row = 0.0;
+                for (int l = R; l < K; ++l) row += tab.q0[j][l] * c[l];
+                cost += c[j] * row;
+            }
+            out.cost[d] += cost;
+            // the optimality conditions at node p (this piece's start) ...
+            double big = std::fabs(dy), jump = 0.0;
+            if (p > 0) big = std::max(big, std::fabs(step[d]));
+            for (int j = 1; j < R; ++j) {
+                if (fixed(p, j)) continue;
+                const int k = K - 1 - j;
+                const double right = tab.fall[k][k] * c[k] * sa[k];
+                const double other = p > 0 ? left[(k - R) * D + d] : 0.0;
+                big = std::max(big, std::max(std::fabs(right), std::fabs(other)));
+                jump = std::max(jump, std::fabs(right - other));
+            }
+            const double e = jump / (big + std::numeric_limits<double>::min());
+            if (!(e <= worst)) worst = e;  // NaN wins
+            if (out.residual_axes && !(e <= out.residual_axes[d])) out.residual_axes[d] = e;
+            // ... and this piece's end in the scale of node p + 1, for the next piece
+            for (int k = R; k < K - 1; ++k) {
+                double v = 0.0;
+                for (int j = k; j < K; ++j) v += tab.fall[k][j] * c[j];
+                left[(k - R) * D + d] = v * sb[k];
+            }
+            step[d] = dy;
+        }
+    }
+    // the natural conditions at a free last node
+    for (int d = 0; d < D; ++d) {
+        double big = std::fabs(step[d]), jump = 0.0;
+        for (int j = 1; j < R; ++j) {
+            if (fixed(M_, j)) continue;
+            const double v = std::fabs(left[(K - 1 - j - R) * D + d]);
+            big = std::max(big, v);
+            jump = std::max(jump, v);
+        }
+        const double e = jump / (big + std::numeric_limits<double>::min());
+        if (!(e <= worst)) worst = e;
+        if (out.residual_axes && !(e <= out.residual_axes[d])) out.residual_axes[d] = e;
+    }
+    return worst;
+}
+
+// Solve in the node derivatives; returns the relative optimality residual of the result
+// (NaN: not finite).
+template <int R, int DD>
+double solve_nodes(const MinDerivativeInput& in, MinDerivativeOutput& out, NodeWorkspace& ws) {
+    NodeSystem<R, DD> system(in, ws);
+    system.solve();
+    return system.write(out);
+}
+
+}  // namespace detail
+
+}  // namespace quadtraj
