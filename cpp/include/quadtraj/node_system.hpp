@@ -201,13 +201,16 @@ private:
             }
     }
 
-    // ra (m, D) += the residual rows of node a from piece p, rb (m, D) = those of node b
+    // ra (m, D) += the residual rows of node a from piece p, rb (m, D) = those of node b,
+    // at the start point x (the fixed values, zero elsewhere)
     void piece_residual(std::size_t p, const Piece& f, const double* Aa, const double* Ab, const double* B,
                         double* ra, double* rb) const {
         const int D = dim();
         const double* xa = x_ + p * m * D;
         const double* xb = xa + m * D;
         const double* w = in_.waypoints + p * D;
+        // x is zero but at fixed derivatives (the residual is taken at the start point)
+        const bool with_x = fixed_any(p) || fixed_any(p + 1);
         for (int k = 0; k < m; ++k) {
             const double ga = f.ea[k] * f.wT * tab.gram[k + 1][0];
             const double gb = f.eb[k] * f.wT * tab.gram[R + k + 1][0];
@@ -218,6 +221,7 @@ private:
                 oa[d] -= ga * delta;
                 ob[d] = -gb * delta;
             }
+            if (!with_x) continue;
             for (int l = 0; l < m; ++l) {
                 const double aa = Aa[k * m + l], bb = B[k * m + l], ab = Ab[k * m + l], ba = B[l * m + k];
                 for (int d = 0; d < D; ++d) {
@@ -384,9 +388,14 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
         node_units(i, u);
         double* nd = out.node_derivatives + i * R * D;
         for (int d = 0; d < D; ++d) nd[d] = in_.waypoints[i * D + d];
-        for (int k = 1; k < R; ++k)
-            for (int d = 0; d < D; ++d)
-                nd[k * D + d] = fixed(i, k) ? value(i, k, d) : x_[(i * m + k - 1) * D + d] * u[k - 1];
+        const bool any = fixed_any(i);
+        for (int k = 1; k < R; ++k) {
+            const double* x = x_ + (i * m + k - 1) * D;
+            if (any && fixed(i, k))
+                for (int d = 0; d < D; ++d) nd[k * D + d] = value(i, k, d);
+            else
+                for (int d = 0; d < D; ++d) nd[k * D + d] = x[d] * u[k - 1];
+        }
     }
     double* left = r_;  // (m, D): derivatives r .. 2r-2 at the end of the previous piece
     double* step = r_ + m * D;  // (D,): its waypoint step (r_ holds 2 m D >= m D + D)
@@ -407,6 +416,8 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
                 sb[k] = sb[k - 1] * rb;
             }
         }
+        bool free_here[R];  // the optimality conditions that hold at node p
+        for (int j = 1; j < R; ++j) free_here[j] = !fixed(p, j);
         for (int d = 0; d < D; ++d) {
             double h[K];  // normalised Hermite data times T^(1/2 - r); h[0], h[R] unused
             for (int k = 0; k < m; ++k) {
@@ -439,7 +450,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
             double big = std::fabs(dy), jump = 0.0;
             if (p > 0) big = std::max(big, std::fabs(step[d]));
             for (int j = 1; j < R; ++j) {
-                if (fixed(p, j)) continue;
+                if (!free_here[j]) continue;
                 const int k = K - 1 - j;
                 const double right = tab.fall[k][k] * c[k] * sa[k];
                 const double other = p > 0 ? left[(k - R) * D + d] : 0.0;
