@@ -15,7 +15,9 @@ from .problem import (
     MAX_DURATION,
     MAX_DURATION_RATIO,
     MIN_DURATION,
+    EndCondition,
     MinimumDerivativeProblem,
+    Order,
     order_number,
 )
 from .result import BatchPlanResult, PlanResult
@@ -27,10 +29,10 @@ __all__ = ["plan", "plan_batch"]
 def plan(
     waypoints,
     times,
-    order="snap",
+    order: Order = "snap",
     *,
-    start="rest",
-    end="rest",
+    start: EndCondition = "rest",
+    end: EndCondition = "rest",
     derivatives: Mapping | None = None,
 ) -> PlanResult:
     """Plan the minimum-jerk or minimum-snap trajectory through waypoints.
@@ -159,10 +161,10 @@ def _one_axis_as_column(waypoints):
 def plan_batch(
     waypoints,
     times,
-    order="snap",
+    order: Order = "snap",
     *,
-    start="rest",
-    end="rest",
+    start: EndCondition = "rest",
+    end: EndCondition = "rest",
     derivatives: Mapping | None = None,
 ) -> BatchPlanResult:
     """Plan many problems of one size in one vectorised solve.

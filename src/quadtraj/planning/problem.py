@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -57,6 +57,13 @@ class SolverArrays(NamedTuple):
     fixed: np.ndarray  # (n, r-1) uint8: derivative k fixed at node i
     values: np.ndarray  # (B, n, r-1, D) float64: the fixed values (zero where free)
 
+
+#: The names of the minimised derivative accepted by ``order`` (an integer 1 .. 8 also).
+OrderName = Literal["velocity", "acceleration", "jerk", "snap", "crackle", "pop"]
+#: ``order`` of the planning functions: a name or the integer r.
+Order = OrderName | int
+#: ``start`` and ``end`` of the planning functions: every derivative zero, or free.
+EndCondition = Literal["rest", "free"]
 
 _ORDER_NAMES = {
     "velocity": 1,
@@ -130,10 +137,10 @@ class MinimumDerivativeProblem:
         self,
         waypoints,
         times,
-        order="snap",
+        order: Order = "snap",
         *,
-        start="rest",
-        end="rest",
+        start: EndCondition = "rest",
+        end: EndCondition = "rest",
         derivatives: Mapping | None = None,
     ) -> None:
         r = parse_order(order)
