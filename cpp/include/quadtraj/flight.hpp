@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "quadtraj/flight_reference.hpp"
@@ -70,30 +71,45 @@ inline void rhs_t(const T* s, T f, const T* u, const C& c, T* d) {
 
 inline void rhs(const double* s, const double* u, const Vehicle& c, double* d) { rhs_t(s, u[0] / c.mass, u, c, d); }
 
-// One RK4 step of length h with the wrench u held, before the quaternion is renormalised.
+// One RK4 step of length h from s into out (out may be s) with the wrench u held, before
+// the quaternion is renormalised. The sum k2 + k3 is formed as soon as k3 is known, as the
+// weighted sum k1 + 2 (k2 + k3) + k4 needs it (the same operations in the same order).
 template <class T, class C>
-inline void rk4_unnormalised(T* s, const T* u, double h, const C& c) {
-    T k1[kState], k2[kState], k3[kState], k4[kState], y[kState];
+inline void rk4_unnormalised(const T* s, T* out, const T* u, double h, const C& c) {
+    T k1[kState], k23[kState], k[kState], y[kState];
     const double hh = 0.5 * h, h6 = h / 6.0;
     const T f = u[0] / c.mass;
     rhs_t(s, f, u, c, k1);
     for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k1[i];
-    rhs_t(y, f, u, c, k2);
-    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k2[i];
-    rhs_t(y, f, u, c, k3);
-    for (int i = 0; i < kState; ++i) y[i] = s[i] + h * k3[i];
-    rhs_t(y, f, u, c, k4);
-    for (int i = 0; i < kState; ++i) s[i] = s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    rhs_t(y, f, u, c, k23);
+    for (int i = 0; i < kState; ++i) y[i] = s[i] + hh * k23[i];
+    rhs_t(y, f, u, c, k);
+    for (int i = 0; i < kState; ++i) {
+        y[i] = s[i] + h * k[i];
+        k23[i] = k23[i] + k[i];
+    }
+    rhs_t(y, f, u, c, k);
+    for (int i = 0; i < kState; ++i) out[i] = s[i] + h6 * (k1[i] + 2.0 * k23[i] + k[i]);
+}
+
+template <class T, class C>
+inline void rk4_unnormalised(T* s, const T* u, double h, const C& c) {
+    rk4_unnormalised(s, s, u, h, c);
+}
+
+// The quaternion (entries 6..9) divided by its norm; false when the norm is zero (left as is).
+inline bool normalise_quaternion(double* s) {
+    const double n = std::sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9]);
+    if (n == 0.0) return false;
+    for (int i = 6; i < 10; ++i) s[i] = s[i] / n;
+    return true;
 }
 
 // One RK4 step of length h with the wrench u held, then the quaternion renormalised.
 // Returns false when the quaternion norm is zero (the state is left unnormalised).
 inline bool rk4_step(double* s, const double* u, double h, const Vehicle& c) {
     rk4_unnormalised(s, u, h, c);
-    const double n = std::sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9]);
-    if (n == 0.0) return false;
-    for (int i = 6; i < 10; ++i) s[i] = s[i] / n;
-    return true;
+    return normalise_quaternion(s);
 }
 
 // Rotor forces for a commanded wrench: mixed, clamped to [fmin, fmax], times each rotor's
@@ -135,13 +151,37 @@ inline void quat_to_matrix(double qx, double qy, double qz, double qw, double* R
     R[8] = 1.0 - 2.0 * (xx + yy);
 }
 
-// The paper's near-hover PD controller (its equations 5-8): commanded [thrust, M_x, M_y, M_z].
+// cos and sin of the reference yaw, computed again only when the yaw changes (bit for bit:
+// the same calls on the same argument give the same values).
+class YawTrig {
+public:
+    void at(double yaw) {
+        std::uint64_t b;
+        std::memcpy(&b, &yaw, sizeof b);
+        if (!known_ || b != bits_) {
+            known_ = true;
+            bits_ = b;
+            cos_ = std::cos(yaw);
+            sin_ = std::sin(yaw);
+        }
+    }
+    double cos() const { return cos_; }
+    double sin() const { return sin_; }
+
+private:
+    bool known_ = false;
+    std::uint64_t bits_ = 0;
+    double cos_ = 1.0, sin_ = 0.0;
+};
+
+// The paper's near-hover PD controller (its equations 5-8): commanded [thrust, M_x, M_y, M_z];
+// trig holds cos and sin of the reference yaw r[15].
 inline void pd_command(const double* s, const double* r, const Vehicle& c, const PDGains& k,
-                       double* cmd) {
+                       const YawTrig& trig, double* cmd) {
     double a[3];
     for (int i = 0; i < 3; ++i) a[i] = r[6 + i] + k.kd[i] * (r[3 + i] - s[3 + i]) + k.kp[i] * (r[i] - s[i]);
     const double g = c.gravity, psi_t = r[15];
-    const double cp = std::cos(psi_t), sp = std::sin(psi_t);
+    const double cp = trig.cos(), sp = trig.sin();
     const double phi_d = (a[0] * sp - a[1] * cp) / g;
     const double theta_d = (a[0] * cp + a[1] * sp) / g;
     double R[9];
@@ -184,12 +224,12 @@ inline double normalize3(const double* a, double* o) {
 }
 
 // The flatness map (quadtraj.vehicle.flatness.flat_core): body axes, mass-normalised thrust,
-// body rates w and angular acceleration a from the thrust vector, jerk, snap and yaw.
-inline void flat_core(const double* t_vec, const double* jerk, const double* snap, double yaw,
+// body rates w and angular acceleration a from the thrust vector, jerk, snap and yaw (given by
+// its cosine cy and sine sy).
+inline void flat_core(const double* t_vec, const double* jerk, const double* snap, double cy, double sy,
                       double yaw_rate, double yaw_acc, double* xb, double* yb, double* zb, double* w_b,
                       double* a_b) {
     const double c = normalize3(t_vec, zb);
-    const double cy = std::cos(yaw), sy = std::sin(yaw);
     const double xc[3] = {cy, sy, 0.0 * cy}, yc[3] = {-sy, cy, 0.0 * cy};
     double tmp[3];
     cross3(zb, xc, tmp);
@@ -231,14 +271,15 @@ inline void mat_t_vec(const double* m, const double* v, double* o) {
     for (int i = 0; i < 3; ++i) o[i] = m[i] * v[0] + m[3 + i] * v[1] + m[6 + i] * v[2];
 }
 
-// The geometric controller (quadtraj.control.geometric): commanded [thrust, M_x, M_y, M_z].
+// The geometric controller (quadtraj.control.geometric): commanded [thrust, M_x, M_y, M_z];
+// trig holds cos and sin of the reference yaw r[15].
 inline void geometric_command(const double* s, const double* r, const Vehicle& c, const GeometricGains& k,
-                              double* cmd) {
+                              const YawTrig& trig, double* cmd) {
     double t_vec[3];
     for (int i = 0; i < 3; ++i) t_vec[i] = r[6 + i] + k.kd[i] * (r[3 + i] - s[3 + i]) + k.kp[i] * (r[i] - s[i]);
     t_vec[2] = t_vec[2] + c.gravity;
     double xb[3], yb[3], zb[3], w_d[3], a_d[3];
-    flat_core(t_vec, r + 9, r + 12, r[15], r[16], r[17], xb, yb, zb, w_d, a_d);
+    flat_core(t_vec, r + 9, r + 12, trig.cos(), trig.sin(), r[16], r[17], xb, yb, zb, w_d, a_d);
     double R[9];
     quat_to_matrix(s[6], s[7], s[8], s[9], R);
     cmd[0] = c.mass * (t_vec[0] * R[2] + t_vec[1] * R[5] + t_vec[2] * R[8]);
@@ -271,11 +312,13 @@ struct Controller {
     PDGains pd;
     GeometricGains geometric;
 
-    void command(const double* s, const double* r, const Vehicle& c, double* cmd) const {
+    // The command for state s and reference row r; trig caches the reference yaw's cos and sin.
+    void command(const double* s, const double* r, const Vehicle& c, YawTrig& trig, double* cmd) const {
+        trig.at(r[15]);
         if (kind == PD)
-            pd_command(s, r, c, pd, cmd);
+            pd_command(s, r, c, pd, trig, cmd);
         else
-            geometric_command(s, r, c, geometric, cmd);
+            geometric_command(s, r, c, geometric, trig, cmd);
     }
 };
 
@@ -340,55 +383,78 @@ struct Outcome {
 inline int step(const double* s, const double* cmd, const Vehicle& c, double h, int substeps, double* next,
                 double* forces, double* wrench, bool& sat) {
     sat = actuate(cmd, c, forces, wrench);
-    std::copy(s, s + kState, next);
-    for (int j = 0; j < substeps; ++j)
+    rk4_unnormalised(s, next, wrench, h, c);
+    if (!normalise_quaternion(next)) return ZeroQuaternion;
+    for (int j = 1; j < substeps; ++j)
         if (!rk4_step(next, wrench, h, c)) return ZeroQuaternion;
     return Completed;
 }
 
-// One flight in progress: its state, the command of the current control period and the
-// running metrics. fly() drives one; fly_pair() (flight_lockstep.hpp) two at once.
+// One flight in progress: its vehicle, controller and settings (copies, so that the loop keeps
+// them apart from the state it writes), the state and the integration target of the current
+// period (two buffers that swap roles each period), the command of the period and the running
+// metrics. fly() drives one; fly_pair() (flight_lockstep.hpp) two at once.
 struct Lane {
-    const Vehicle* c = nullptr;
-    const Controller* k = nullptr;
-    const Settings* st = nullptr;
+    Vehicle c;
+    Controller k;
+    Settings st;
     Record rec;
     Outcome out;
-    double s[kState] = {}, next[kState] = {}, cmd[4] = {}, f[4] = {}, w[4] = {}, sum2[3] = {0.0, 0.0, 0.0};
+    double X[2][kState] = {}, cmd[4] = {}, f[4] = {}, w[4] = {}, sum2[3] = {0.0, 0.0, 0.0};
+    std::size_t max_index[3] = {0, 0, 0};  // control instants of the largest errors
+    YawTrig trig;
+    int cur = 0;  // X[cur] is the state, X[1 - cur] the target of the period's integration
     bool sat = false, alive = true;
 
+    Lane(const Vehicle& vehicle, const Controller& controller, const Settings& settings, const Record& record)
+        : c(vehicle), k(controller), st(settings), rec(record) {}
+
+    double* s() { return X[cur]; }
+    double* next() { return X[1 - cur]; }
+
     void track(std::size_t i, const double* row) {
-        const double t = st->t0 + st->period * static_cast<double>(i);
+        const double* x = X[cur];
         for (int d = 0; d < 3; ++d) {
-            const double e = row[d] - s[d], a = std::fabs(e);
+            const double e = row[d] - x[d], a = std::fabs(e);
             if (rec.error) rec.error[3 * i + d] = e;
             sum2[d] += e * e;
             if (i == 0 || a > out.max_error[d]) {
                 out.max_error[d] = a;
-                out.max_error_time[d] = t;
+                max_index[d] = i;
             }
         }
     }
 
     // Start at x0 with the reference row r of instant 0.
     void start(const double* x0, const double* r) {
-        std::copy(x0, x0 + kState, s);
-        if (rec.state) std::copy(s, s + kState, rec.state);
+        std::copy(x0, x0 + kState, X[cur]);
+        if (rec.state) std::copy(x0, x0 + kState, rec.state);
         track(0, r);
     }
 
     // The command for the period from the current state (reference row r), the rotor forces
-    // and wrench; next is set to the state, for the integration of the period.
+    // and wrench.
     void control(const double* r) {
-        k->command(s, r, *c, cmd);
-        sat = actuate(cmd, *c, f, w);
-        std::copy(s, s + kState, next);
+        k.command(X[cur], r, c, trig, cmd);
+        sat = actuate(cmd, c, f, w);
     }
 
-    // End period i, integrated into next (code: Completed or ZeroQuaternion), against the
+    // The period's substeps from the state into next(): Completed, or ZeroQuaternion when a
+    // quaternion norm vanished.
+    int integrate(double h) {
+        double* x = X[1 - cur];
+        rk4_unnormalised(X[cur], x, w, h, c);
+        if (!normalise_quaternion(x)) return ZeroQuaternion;
+        for (int j = 1; j < st.substeps; ++j)
+            if (!rk4_step(x, w, h, c)) return ZeroQuaternion;
+        return Completed;
+    }
+
+    // End period i, integrated into next() (code: Completed or ZeroQuaternion), against the
     // reference row of instant i + 1; false (and not alive) when the flight ends there.
     bool finish(std::size_t i, int code, const double* r_next) {
-        if (code == Completed) code = verdict(next, r_next, *st);
+        const double* x = X[1 - cur];
+        if (code == Completed) code = verdict(x, r_next, st);
         if (code != Completed) {
             out.status = code;
             alive = false;
@@ -399,35 +465,33 @@ struct Lane {
         if (rec.forces) std::copy(f, f + 4, rec.forces + 4 * i);
         if (rec.saturated) rec.saturated[i] = sat ? 1 : 0;
         if (rec.state && (i + 1) % rec.stride == 0)
-            std::copy(next, next + kState, rec.state + kState * ((i + 1) / rec.stride));
+            std::copy(x, x + kState, rec.state + kState * ((i + 1) / rec.stride));
         out.saturation_count += sat ? 1 : 0;
-        std::copy(next, next + kState, s);
+        cur = 1 - cur;
         out.steps = i + 1;
         track(i + 1, r_next);
         return true;
     }
 
     Outcome result() {
-        std::copy(s, s + kState, out.final_state);
-        for (int d = 0; d < 3; ++d) out.rms_error[d] = std::sqrt(sum2[d] / static_cast<double>(out.steps + 1));
+        std::copy(X[cur], X[cur] + kState, out.final_state);
+        for (int d = 0; d < 3; ++d) {
+            out.rms_error[d] = std::sqrt(sum2[d] / static_cast<double>(out.steps + 1));
+            out.max_error_time[d] = st.t0 + st.period * static_cast<double>(max_index[d]);
+        }
         return out;
     }
 };
 
 // Fly a started lane from control period i0 (r: the reference row at instant i0) to the end.
 inline void run(Lane& L, const Reference& ref, std::size_t i0, const double* r) {
-    const Settings& st = *L.st;
+    const double t0 = L.st.t0, period = L.st.period, h = period / L.st.substeps;
+    const std::size_t steps = L.st.steps;
     double buf[2][kRef];
-    const double h = st.period / st.substeps;
-    for (std::size_t i = i0; i < st.steps; ++i) {
+    for (std::size_t i = i0; i < steps; ++i) {
         L.control(r);
-        int code = Completed;
-        for (int j = 0; j < st.substeps; ++j)
-            if (!rk4_step(L.next, L.w, h, *L.c)) {
-                code = ZeroQuaternion;
-                break;
-            }
-        const double* r_next = ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), buf[(i + 1) & 1]);
+        const int code = L.integrate(h);
+        const double* r_next = ref.row(i + 1, t0 + period * static_cast<double>(i + 1), buf[(i + 1) & 1]);
         if (!L.finish(i, code, r_next)) break;
         r = r_next;
     }
@@ -436,11 +500,7 @@ inline void run(Lane& L, const Reference& ref, std::size_t i0, const double* r) 
 // Fly from x0 for st.steps control periods; stops at the first invalid state.
 inline Outcome fly(const double* x0, const Reference& ref, const Vehicle& c, const Controller& k,
                    const Settings& st, const Record& rec) {
-    Lane L;
-    L.c = &c;
-    L.k = &k;
-    L.st = &st;
-    L.rec = rec;
+    Lane L(c, k, st, rec);
     double buf[kRef];
     const double* r = ref.row(0, st.t0, buf);
     L.start(x0, r);

@@ -27,14 +27,15 @@ inline Pair sqrt_pair(Pair x) { return Pair{std::sqrt(x[0]), std::sqrt(x[1])}; }
 // The control periods of two started lanes from i0 while both fly; returns the period at
 // which one ended (or st.steps), with r the reference row of that instant in rbuf.
 inline std::size_t run_pair(Lane (&L)[2], const Reference& ref, const double*& r, double (&rbuf)[2][kRef]) {
-    const Settings& st = *L[0].st;
-    const VehiclePair c(*L[0].c, *L[1].c);
+    const Settings& st = L[0].st;
+    const VehiclePair c(L[0].c, L[1].c);
     const double h = st.period / st.substeps;
     for (std::size_t i = 0; i < st.steps; ++i) {
         L[0].control(r);
         L[1].control(r);
         Pair S[kState], W[4];
-        for (int n = 0; n < kState; ++n) S[n] = Pair{L[0].next[n], L[1].next[n]};
+        const double *sa = L[0].s(), *sb = L[1].s();
+        for (int n = 0; n < kState; ++n) S[n] = Pair{sa[n], sb[n]};
         for (int n = 0; n < 4; ++n) W[n] = Pair{L[0].w[n], L[1].w[n]};
         bool zero[2] = {false, false};
         for (int j = 0; j < st.substeps; ++j) {
@@ -44,9 +45,10 @@ inline std::size_t run_pair(Lane (&L)[2], const Reference& ref, const double*& r
             zero[1] = zero[1] || nq[1] == 0.0;
             for (int n = 6; n < 10; ++n) S[n] = S[n] / nq;
         }
+        double *na = L[0].next(), *nb = L[1].next();
         for (int n = 0; n < kState; ++n) {
-            L[0].next[n] = S[n][0];
-            L[1].next[n] = S[n][1];
+            na[n] = S[n][0];
+            nb[n] = S[n][1];
         }
         const double* r_next = ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), rbuf[(i + 1) & 1]);
         const bool a = L[0].finish(i, zero[0] ? ZeroQuaternion : Completed, r_next);
@@ -61,14 +63,7 @@ inline std::size_t run_pair(Lane (&L)[2], const Reference& ref, const double*& r
 inline void fly_pair(const double* x0a, const double* x0b, const Reference& ref, const Vehicle& ca,
                      const Vehicle& cb, const Controller& ka, const Controller& kb, const Settings& st,
                      const Record& ra, const Record& rb, Outcome& oa, Outcome& ob) {
-    Lane L[2];
-    L[0].c = &ca;
-    L[1].c = &cb;
-    L[0].k = &ka;
-    L[1].k = &kb;
-    L[0].st = L[1].st = &st;
-    L[0].rec = ra;
-    L[1].rec = rb;
+    Lane L[2] = {Lane(ca, ka, st, ra), Lane(cb, kb, st, rb)};
     double rbuf[2][kRef];
     const double* r = ref.row(0, st.t0, rbuf[0]);
     L[0].start(x0a, r);
