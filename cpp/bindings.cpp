@@ -465,12 +465,14 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1>
                 store(a, fl::fly(x + a * fl::kState, ref, vehicle(a), gain(a), st, ra), ra);
                 return;
             }
-            const fl::Record rb = record(b);
-            fl::Outcome oa, ob;
-            fl::fly_pair(x + a * fl::kState, x + b * fl::kState, ref, vehicle(a), vehicle(b), gain(a), gain(b), st,
-                         ra, rb, oa, ob);
-            store(a, oa, ra);
-            store(b, ob, rb);
+            const double* x0[2] = {x + a * fl::kState, x + b * fl::kState};
+            const fl::Vehicle* c[2] = {&vehicle(a), &vehicle(b)};
+            const fl::Controller* k[2] = {&gain(a), &gain(b)};
+            const fl::Record rec[2] = {ra, record(b)};
+            fl::Outcome o[2];
+            fl::fly_pair(x0, ref, c, k, st, rec, o);
+            store(a, o[0], rec[0]);
+            store(b, o[1], rec[1]);
         });
     }
     return nb::make_tuple(status_a, steps_a, sat_a, fin_a, met_a, hist_o);

@@ -206,6 +206,33 @@ def test_native_batch_equals_single_flights_and_metrics_only_agrees():
     assert list(full.status) == ["completed"] * 3 + ["diverged", "completed"]
 
 
+def test_lockstep_lanes_that_end_at_different_periods_equal_single_flights():
+    # flights 0 and 1 fly in lockstep, then 2 and 3: the first lane of a pair ends (0), the
+    # second (3), both (4, 5 at different periods); the other lane goes on alone each time
+    X = perturbed_initial_states(HELIX, P, 6, position_std=0.02, seed=8)
+    for i, axis, offset, speed in (
+        (0, 0, 0.4, 1.0),
+        (3, 1, -0.4, 2.0),
+        (4, 2, 0.4, 1.0),
+        (5, 0, 0.4, 2.0),
+    ):
+        X[i, axis] += offset  # m, then m/s: off and moving away, out of the 0.55 m bound
+        X[i, 3 + axis] += speed
+    kw = {"control_rate": 100.0, "duration": 2.0, "max_position_error": 0.55}
+    for threads in (1, 2):
+        lean = simulate_batch(PDController(), HELIX, P, X, histories=False, threads=threads, **kw)
+        ends = []
+        for i in range(6):
+            one = simulate(PDController(), HELIX, P, initial_state=X[i], **kw)
+            ends.append(one.time[-1])
+            assert lean.status[i] == one.status and lean.end_time[i] == one.time[-1]
+            assert np.array_equal(lean.final_state[i], one.state[-1])
+            assert np.array_equal(lean.max_error_m[i], one.max_error_m)
+            assert lean.saturation_count[i] == one.saturation_count
+    assert list(lean.status) == ["diverged", "completed", "completed"] + ["diverged"] * 3
+    assert 0.0 < min(ends) and ends[4] != ends[5] and ends[0] < ends[1] == 2.0
+
+
 def test_ten_thousand_flights_metrics_only():
     n = 10_000
     X = perturbed_initial_states(HELIX, P, n, position_std=0.05, velocity_std=0.05, seed=4)

@@ -406,6 +406,7 @@ struct Lane {
     int cur = 0;  // X[cur] is the state, X[1 - cur] the target of the period's integration
     bool sat = false, alive = true;
 
+    Lane() = default;
     Lane(const Vehicle& vehicle, const Controller& controller, const Settings& settings, const Record& record)
         : c(vehicle), k(controller), st(settings), rec(record) {}
 

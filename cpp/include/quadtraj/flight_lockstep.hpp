@@ -1,7 +1,7 @@
-// Two flights of one reference in lockstep: each keeps its own controller, mixer, verdict and
-// metrics (scalar), while the RK4 steps of both run as one pass of two-lane vector arithmetic
-// (SSE2 on x86-64). Every vector operation is the IEEE operation of each lane, in the order
-// of the scalar code, so each flight equals fly() bit for bit (tested).
+// Flights of one reference in lockstep: each keeps its own controller, mixer, verdict and
+// metrics (scalar), while the RK4 steps of all run as one pass of vector arithmetic, one lane
+// per flight (two lanes of SSE2 on x86-64). Every vector operation is the IEEE operation of
+// each lane, in the order of the scalar code, so each flight equals fly() bit for bit (tested).
 #pragma once
 
 #include "quadtraj/flight.hpp"
@@ -10,69 +10,86 @@ namespace quadtraj::flight {
 
 typedef double Pair __attribute__((vector_size(16)));
 
-// The rigid-body constants of two vehicles, one per lane.
-struct VehiclePair {
-    Pair mass, gravity, J[9], Jinv[9];
+// The rigid-body constants of N vehicles, one per lane of V.
+template <int N, class V>
+struct VehicleLanes {
+    V mass, gravity, J[9], Jinv[9];
 
-    VehiclePair(const Vehicle& a, const Vehicle& b) : mass{a.mass, b.mass}, gravity{a.gravity, b.gravity} {
-        for (int i = 0; i < 9; ++i) {
-            J[i] = Pair{a.J[i], b.J[i]};
-            Jinv[i] = Pair{a.Jinv[i], b.Jinv[i]};
+    explicit VehicleLanes(const Lane* L) {
+        for (int n = 0; n < N; ++n) {
+            mass[n] = L[n].c.mass;
+            gravity[n] = L[n].c.gravity;
+            for (int i = 0; i < 9; ++i) {
+                J[i][n] = L[n].c.J[i];
+                Jinv[i][n] = L[n].c.Jinv[i];
+            }
         }
     }
 };
 
-inline Pair sqrt_pair(Pair x) { return Pair{std::sqrt(x[0]), std::sqrt(x[1])}; }
-
-// The control periods of two started lanes from i0 while both fly; returns the period at
-// which one ended (or st.steps), with r the reference row of that instant in rbuf.
-inline std::size_t run_pair(Lane (&L)[2], const Reference& ref, const double*& r, double (&rbuf)[2][kRef]) {
+// The control periods of N started lanes from period 0 until every one has ended or the last
+// period is flown; an ended lane is carried along in the vector arithmetic, its results unused.
+template <int N, class V>
+inline void run_lanes(Lane* L, const Reference& ref, const double* r, double (&rbuf)[2][kRef]) {
     const Settings& st = L[0].st;
-    const VehiclePair c(L[0].c, L[1].c);
+    const VehicleLanes<N, V> c(L);
     const double h = st.period / st.substeps;
     for (std::size_t i = 0; i < st.steps; ++i) {
-        L[0].control(r);
-        L[1].control(r);
-        Pair S[kState], W[4];
-        const double *sa = L[0].s(), *sb = L[1].s();
-        for (int n = 0; n < kState; ++n) S[n] = Pair{sa[n], sb[n]};
-        for (int n = 0; n < 4; ++n) W[n] = Pair{L[0].w[n], L[1].w[n]};
-        bool zero[2] = {false, false};
+        bool any = false;
+        for (int n = 0; n < N; ++n)
+            if (L[n].alive) {
+                L[n].control(r);
+                any = true;
+            }
+        if (!any) return;
+        V S[kState], W[4];
+        for (int n = 0; n < N; ++n) {
+            const double* s = L[n].s();
+            for (int m = 0; m < kState; ++m) S[m][n] = s[m];
+            for (int m = 0; m < 4; ++m) W[m][n] = L[n].w[m];
+        }
+        bool zero[N] = {};
         for (int j = 0; j < st.substeps; ++j) {
             rk4_unnormalised(S, W, h, c);
-            const Pair nq = sqrt_pair(S[6] * S[6] + S[7] * S[7] + S[8] * S[8] + S[9] * S[9]);
-            zero[0] = zero[0] || nq[0] == 0.0;
-            zero[1] = zero[1] || nq[1] == 0.0;
-            for (int n = 6; n < 10; ++n) S[n] = S[n] / nq;
-        }
-        double *na = L[0].next(), *nb = L[1].next();
-        for (int n = 0; n < kState; ++n) {
-            na[n] = S[n][0];
-            nb[n] = S[n][1];
+            const V n2 = S[6] * S[6] + S[7] * S[7] + S[8] * S[8] + S[9] * S[9];
+            V nq;
+            for (int n = 0; n < N; ++n) {
+                nq[n] = std::sqrt(n2[n]);
+                zero[n] = zero[n] || nq[n] == 0.0;
+            }
+            for (int m = 6; m < 10; ++m) S[m] = S[m] / nq;
         }
         const double* r_next = ref.row(i + 1, st.t0 + st.period * static_cast<double>(i + 1), rbuf[(i + 1) & 1]);
-        const bool a = L[0].finish(i, zero[0] ? ZeroQuaternion : Completed, r_next);
-        const bool b = L[1].finish(i, zero[1] ? ZeroQuaternion : Completed, r_next);
+        for (int n = 0; n < N; ++n) {
+            if (!L[n].alive) continue;
+            double* x = L[n].next();
+            for (int m = 0; m < kState; ++m) x[m] = S[m][n];
+            L[n].finish(i, zero[n] ? ZeroQuaternion : Completed, r_next);
+        }
         r = r_next;
-        if (!a || !b) return i + 1;
     }
-    return st.steps;
 }
 
-// Fly two flights (the same reference and settings) from x0a and x0b.
-inline void fly_pair(const double* x0a, const double* x0b, const Reference& ref, const Vehicle& ca,
-                     const Vehicle& cb, const Controller& ka, const Controller& kb, const Settings& st,
-                     const Record& ra, const Record& rb, Outcome& oa, Outcome& ob) {
-    Lane L[2] = {Lane(ca, ka, st, ra), Lane(cb, kb, st, rb)};
+// Fly N flights (the same reference and settings) from x0[n] with vehicle c[n], controller
+// k[n] and record rec[n] into out[n]; V has N lanes.
+template <int N, class V>
+inline void fly_lanes(const double* const* x0, const Reference& ref, const Vehicle* const* c,
+                      const Controller* const* k, const Settings& st, const Record* rec, Outcome* out) {
+    Lane L[N] = {};
     double rbuf[2][kRef];
     const double* r = ref.row(0, st.t0, rbuf[0]);
-    L[0].start(x0a, r);
-    L[1].start(x0b, r);
-    const std::size_t i = run_pair(L, ref, r, rbuf);
-    for (Lane& lane : L)
-        if (lane.alive && i < st.steps) run(lane, ref, i, r);
-    oa = L[0].result();
-    ob = L[1].result();
+    for (int n = 0; n < N; ++n) {
+        L[n] = Lane(*c[n], *k[n], st, rec[n]);
+        L[n].start(x0[n], r);
+    }
+    run_lanes<N, V>(L, ref, r, rbuf);
+    for (int n = 0; n < N; ++n) out[n] = L[n].result();
+}
+
+// Two flights in the lanes of SSE2 vectors.
+inline void fly_pair(const double* const* x0, const Reference& ref, const Vehicle* const* c,
+                     const Controller* const* k, const Settings& st, const Record* rec, Outcome* out) {
+    fly_lanes<2, Pair>(x0, ref, c, k, st, rec, out);
 }
 
 }  // namespace quadtraj::flight
