@@ -233,9 +233,9 @@ Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {
 
 
 // ==== flight (closed-loop simulation) ====================================================
-// Flat arrays from quadtraj.sim._native: vehicle (59,) = [mass, g, J (9), J^-1 (9),
+// Flat arrays from quadtraj.sim._native: vehicle (69,) = [mass, g, J (9), J^-1 (9),
 // mixer (4x4, zero padded), allocation (4x4, zero padded), f_min, f_max, yaw_from_rotors,
-// rotor gains (4)];
+// rotor gains (4), the controller's model: mass, J (9)] (69 entries);
 // controller kind 0 PD with gains (13,) = [kp (3), kd (3), kp_att (3), kd_att (3), tilt], kind 1
 // geometric with [kp (3), kd (3), k_attitude (3), k_rate (3), feedforward]; settings (8,) = [t0,
 // period, substeps, steps, max_position_error, max_body_rate, has_ground, ground_height];
@@ -298,13 +298,15 @@ fl::Vehicle flight_vehicle_at(const double* p) {
     c.fmax = p[53];
     c.yaw_from_rotors = p[54] != 0.0;
     std::copy(p + 55, p + 59, c.rotor_gain);
+    c.model_mass = p[59];
+    std::copy(p + 60, p + 69, c.model_J);
     return c;
 }
 
-constexpr std::size_t kVehicle = 59;
+constexpr std::size_t kVehicle = 69;
 
 fl::Vehicle flight_vehicle(In<1> v) {
-    if (v.shape(0) != kVehicle) throw std::invalid_argument("flight: the vehicle array must have 59 entries");
+    if (v.shape(0) != kVehicle) throw std::invalid_argument("flight: the vehicle array must have 69 entries");
     return flight_vehicle_at(v.data());
 }
 
@@ -403,7 +405,7 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
     return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated);
 }
 
-// N flights from the initial states X0 (N, 13) with one vehicle (1, 59) or one each (N, 59)
+// N flights from the initial states X0 (N, 13) with one vehicle (1, 69) or one each (N, 69)
 // and one set of gains (1, 13) or one each (N, 13), split over `threads`: (status (N,), steps (N,),
 // saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
 // state (N, steps / stride + 1, 13) at every stride-th instant, or None); after a flight ends
@@ -413,7 +415,7 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1>
                        std::size_t stride) {
     if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_batch: X0 must have shape (N, 13)");
     if (vehicles.shape(1) != kVehicle || (vehicles.shape(0) != 1 && vehicles.shape(0) != X0.shape(0)))
-        throw std::invalid_argument("fly_batch: vehicles must have shape (1, 59) or (N, 59)");
+        throw std::invalid_argument("fly_batch: vehicles must have shape (1, 69) or (N, 69)");
     if (gains.shape(1) != 13 || (gains.shape(0) != 1 && gains.shape(0) != X0.shape(0)))
         throw std::invalid_argument("fly_batch: gains must have shape (1, 13) or (N, 13)");
     std::vector<fl::Vehicle> cs;
@@ -512,12 +514,12 @@ Out<1> flight_rk4(In<1> s, In<1> u, double h, int substeps, In<1> vehicle) {
 }
 
 // The dynamics of one control period for a controller written in Python: the vehicle(s)
-// (V, 59), the RK4 step h and the substeps, held between calls.
+// (V, 69), the RK4 step h and the substeps, held between calls.
 class FlightModel {
 public:
     FlightModel(In<2> vehicles, double h, int substeps) : h_(h), substeps_(substeps) {
         if (vehicles.shape(1) != kVehicle || vehicles.shape(0) < 1)
-            throw std::invalid_argument("FlightModel: vehicles must have shape (V, 59)");
+            throw std::invalid_argument("FlightModel: vehicles must have shape (V, 69)");
         if (substeps < 1 || !(h > 0.0)) throw std::invalid_argument("FlightModel: invalid step");
         for (std::size_t i = 0; i < vehicles.shape(0); ++i) cs_.push_back(flight_vehicle_at(vehicles.data() + kVehicle * i));
     }

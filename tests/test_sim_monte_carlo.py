@@ -97,8 +97,12 @@ def test_chunks_do_not_change_the_study():
         inertia=P.inertia * one.inertia_scale[i],
         rotor_gains=one.rotor_gains[i],
     )
-    alone = simulate_batch(PDController(), HELIX, v, one.initial_states[i : i + 1], **SHORT)
+    x0 = one.initial_states[i : i + 1]
+    alone = simulate_batch(PDController(), HELIX, v, x0, controller_params=P, **SHORT)
     assert np.array_equal(alone.final_state[0], one.final_state[i])
+    # the controller is given the nominal vehicle, not the perturbed one it flies
+    told = simulate_batch(PDController(), HELIX, v, x0, **SHORT)
+    assert not np.array_equal(told.final_state[0], one.final_state[i])
 
 
 def test_chunks_do_not_change_the_numpy_loop():

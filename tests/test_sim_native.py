@@ -351,10 +351,39 @@ def test_monte_carlo_perturbs_mass_and_inertia():
     assert not np.allclose(res.mass_scale, res.inertia_scale)
     i = 9
     v = P.replace(mass=P.mass * res.mass_scale[i], inertia=P.inertia * res.inertia_scale[i])
-    one = simulate(PDController(), HELIX, v, initial_state=res.initial_states[i], **kw)
+    x0 = res.initial_states[i]
+    one = simulate(PDController(), HELIX, v, initial_state=x0, controller_params=P, **kw)
     assert np.array_equal(res.final_state[i], one.state[-1])
+    # the controller keeps the nominal model: told the perturbed one, it flies otherwise
+    told = simulate(PDController(), HELIX, v, initial_state=x0, **kw)
+    assert not np.array_equal(told.state[-1], one.state[-1])
     again = monte_carlo(HELIX, PDController(), P, 20, perturb=perturb, seed=3, **kw)
     assert np.array_equal(again.final_state, res.final_state)
+
+
+@pytest.mark.parametrize(
+    "ctl",
+    [PDController(), GeometricController(), _InPython(PDController())],
+    ids=["pd", "geometric", "python"],
+)
+def test_controller_params_is_the_model_the_controller_is_given(ctl):
+    heavy = P.replace(mass=1.3 * P.mass, inertia=1.2 * P.inertia)
+    kw = {"control_rate": 100.0, "duration": 0.2}
+    x0 = simulate(ctl, HELIX, P, **kw).state[0]
+    nominal = simulate(ctl, HELIX, P, initial_state=x0, **kw)
+    blind = simulate(ctl, HELIX, heavy, initial_state=x0, controller_params=P, **kw)
+    told = simulate(ctl, HELIX, heavy, initial_state=x0, **kw)
+    # the first command depends only on the state and the model the controller is given
+    assert np.array_equal(blind.command[0], nominal.command[0])
+    assert told.command[0, 0] == pytest.approx(1.3 * nominal.command[0, 0], rel=1e-12)
+    assert not np.array_equal(blind.state[-1], nominal.state[-1])  # it flies the heavy one
+    batch = simulate_batch(ctl, HELIX, [heavy, P], np.stack([x0, x0]), controller_params=P, **kw)
+    assert np.array_equal(batch.state[0], blind.state)
+    assert np.array_equal(batch.state[1], nominal.state)
+    with pytest.raises(InvalidInputError, match="controller_params"):
+        simulate(ctl, HELIX, P, controller_params="heavy", **kw)
+    with pytest.raises(InvalidInputError, match="controller_params"):
+        simulate_batch(ctl, HELIX, P, x0[None, :], controller_params=1.0, **kw)
 
 
 @pytest.mark.parametrize(

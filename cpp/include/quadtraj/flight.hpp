@@ -19,9 +19,13 @@ namespace quadtraj::flight {
 
 constexpr int kState = 13;
 
+// The vehicle flown (mass, inertia, rotors), and the model of it the controller is given
+// (model_mass, model_J): the same vehicle, or the nominal one when the flown vehicle is a
+// perturbed copy (a robustness study: the controller does not know the perturbation).
 struct Vehicle {
     double mass = 1.0, gravity = 9.81;
     double J[9] = {}, Jinv[9] = {};
+    double model_mass = 1.0, model_J[9] = {};
     double mixer[4][4] = {};  // rotor forces from [thrust, M_x, M_y(, M_z)]
     double alloc[4][4] = {};  // [thrust, M_x, M_y(, M_z)] from rotor forces
     double fmin = 0.0, fmax = 1.0;
@@ -191,12 +195,12 @@ inline void pd_command(const double* s, const double* r, const Vehicle& c, const
     const double psi = std::atan2(-R[1], R[4]);
     const double d_psi = psi_t - psi;
     const double e_psi = std::atan2(std::sin(d_psi), std::cos(d_psi));
-    double u1 = c.mass * (g + a[2]);
+    double u1 = c.model_mass * (g + a[2]);
     if (k.tilt_compensation) u1 = u1 / clip(R[8], 0.2, 1.0);
     const double u2[3] = {k.kp_att[0] * (phi_d - phi) + k.kd_att[0] * (0.0 - s[10]),
                           k.kp_att[1] * (theta_d - theta) + k.kd_att[1] * (0.0 - s[11]),
                           k.kp_att[2] * e_psi + k.kd_att[2] * (r[16] - s[12])};
-    const double* J = c.J;
+    const double* J = c.model_J;
     cmd[0] = u1;
     cmd[1] = J[0] * u2[0] + J[1] * u2[1] + J[2] * u2[2];
     cmd[2] = J[3] * u2[0] + J[4] * u2[1] + J[5] * u2[2];
@@ -282,7 +286,7 @@ inline void geometric_command(const double* s, const double* r, const Vehicle& c
     flat_core(t_vec, r + 9, r + 12, trig.cos(), trig.sin(), r[16], r[17], xb, yb, zb, w_d, a_d);
     double R[9];
     quat_to_matrix(s[6], s[7], s[8], s[9], R);
-    cmd[0] = c.mass * (t_vec[0] * R[2] + t_vec[1] * R[5] + t_vec[2] * R[8]);
+    cmd[0] = c.model_mass * (t_vec[0] * R[2] + t_vec[1] * R[5] + t_vec[2] * R[8]);
     const double Rd[9] = {xb[0], yb[0], zb[0], xb[1], yb[1], zb[1], xb[2], yb[2], zb[2]};
     auto e = [&](int i, int j) { return Rd[i] * R[j] + Rd[3 + i] * R[3 + j] + Rd[6 + i] * R[6 + j]; };
     const double e_rot[3] = {0.5 * (e(2, 1) - e(1, 2)), 0.5 * (e(0, 2) - e(2, 0)), 0.5 * (e(1, 0) - e(0, 1))};
@@ -300,8 +304,8 @@ inline void geometric_command(const double* s, const double* r, const Vehicle& c
         const double e_w = w[i] - wd_b[i], ff = ad_b[i] - w_wd[i];
         acc[i] = -k.k_att[i] * e_rot[i] - k.k_rate[i] * e_w + ff;
     }
-    mat_vec(c.J, acc, Jacc);
-    mat_vec(c.J, w, Jw);
+    mat_vec(c.model_J, acc, Jacc);
+    mat_vec(c.model_J, w, Jw);
     cross3(w, Jw, gyro);
     for (int i = 0; i < 3; ++i) cmd[1 + i] = Jacc[i] + gyro[i];
 }

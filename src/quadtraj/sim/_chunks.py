@@ -103,7 +103,8 @@ def fly_chunk(chunk: FlightChunk) -> ChunkMetrics:
 
     A built-in controller flies in the compiled batch without histories, the vehicles
     as arrays; any other controller runs in the batch loop (with histories, bounded per
-    chunk).
+    chunk). Either way every controller is given the nominal vehicle ``chunk.params``,
+    whatever the flown vehicle's perturbation.
     """
     gains = batch_gains(chunk.controller, chunk.size)
     X0, drawn = chunk.initial_states, chunk.vehicles
@@ -123,6 +124,7 @@ def fly_chunk(chunk: FlightChunk) -> ChunkMetrics:
             chunk_vehicles(chunk.params, drawn),
             X0,
             threads=chunk.threads,
+            controller_params=chunk.params,
             **chunk.options,
         )
     return ChunkMetrics(

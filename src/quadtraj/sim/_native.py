@@ -55,8 +55,10 @@ def native_gains(controller) -> tuple[int, np.ndarray] | None:
     return None
 
 
-def vehicle_array(params: VehicleParams) -> np.ndarray:
-    """The vehicle as a (59,) array (see cpp/bindings.cpp)."""
+def vehicle_array(params: VehicleParams, model: VehicleParams | None = None) -> np.ndarray:
+    """The vehicle as a (69,) array (see cpp/bindings.cpp): ``params`` flown, the controller
+    given ``model``'s mass and inertia (default: those of ``params``)."""
+    model = params if model is None else model
     mixer, alloc = np.zeros((4, 4)), np.zeros((4, 4))
     mixer[:, : params.mixer.shape[1]] = params.mixer
     alloc[: params.allocation.shape[0]] = params.allocation
@@ -69,6 +71,8 @@ def vehicle_array(params: VehicleParams) -> np.ndarray:
             alloc.ravel(),
             [params.rotor_force_min, params.rotor_force_max, float(params.yaw_from_rotors)],
             params.rotor_gains,
+            [model.mass],
+            model.inertia.ravel(),
         ]
     )
 
@@ -128,11 +132,19 @@ def reference_spec(reference, plan: FlightSettings) -> tuple:
     return sampled
 
 
-def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarray, ref: tuple):
-    """One compiled flight: (status code, steps, state, command, wrench, forces, saturated)."""
+def fly(
+    gains: tuple,
+    params: VehicleParams,
+    plan: FlightSettings,
+    x0: np.ndarray,
+    ref: tuple,
+    model: VehicleParams | None = None,
+):
+    """One compiled flight: (status code, steps, state, command, wrench, forces, saturated);
+    the controller is given ``model`` (default ``params``)."""
     code, n, _, state, cmd, wrench, forces, sat = _core.fly(
         np.ascontiguousarray(x0, dtype=float),
-        vehicle_array(params),
+        vehicle_array(params, model),
         *gains,
         settings_array(plan),
         *ref,
@@ -140,19 +152,22 @@ def fly(gains: tuple, params: VehicleParams, plan: FlightSettings, x0: np.ndarra
     return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
 
 
-def vehicle_arrays(params) -> np.ndarray:
-    """One VehicleParams as (1, 59), or a sequence of them as (N, 59) ((1, 59) if all the same)."""
+def vehicle_arrays(params, model: VehicleParams | None = None) -> np.ndarray:
+    """One VehicleParams as (1, 69), or a sequence of them as (N, 69) ((1, 69) if all the
+    same); the controller is given ``model`` (default: each flight's own vehicle)."""
     if isinstance(params, VehicleParams) or all(p is params[0] for p in params):
-        return vehicle_array(params if isinstance(params, VehicleParams) else params[0])[None, :]
-    return np.stack([vehicle_array(p) for p in params])
+        one = params if isinstance(params, VehicleParams) else params[0]
+        return vehicle_array(one, model)[None, :]
+    return np.stack([vehicle_array(p, model) for p in params])
 
 
 def scaled_vehicle_arrays(
     params: VehicleParams, mass_scale, inertia_scale, rotor_gains
 ) -> np.ndarray:
-    """(N, 59) arrays of ``params`` with the mass and the inertia tensor scaled per flight
+    """(N, 69) arrays of ``params`` with the mass and the inertia tensor scaled per flight
     ((N,) factors) and the rotor gains (N, 4) replaced, without building N VehicleParams
-    (the same numbers as ``params.replace(mass=..., inertia=..., rotor_gains=...)``)."""
+    (the same numbers as ``params.replace(mass=..., inertia=..., rotor_gains=...)``); the
+    controller keeps the model of ``params`` itself (it does not know the perturbation)."""
     n = len(mass_scale)
     V = np.repeat(vehicle_array(params)[None, :], n, axis=0)
     V[:, 0] = params.mass * np.asarray(mass_scale)
@@ -174,7 +189,7 @@ def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int, st
 
     ``gains`` is ``(kind, gains)`` with gains of shape (13,) for all flights or (N, 13), one
     row per flight. ``params`` is one VehicleParams for all flights, a sequence of N, one
-    per flight, or their arrays ((1, 59) or (N, 59), see :func:`vehicle_arrays`).
+    per flight, or their arrays ((1, 69) or (N, 69), see :func:`vehicle_arrays`).
     """
     kind, g = gains
     vehicles = params if isinstance(params, np.ndarray) else vehicle_arrays(params)

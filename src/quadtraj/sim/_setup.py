@@ -206,7 +206,7 @@ def check_controller(controller) -> None:
         )
 
 
-def check_params(params) -> None:
+def check_params(params, name: str = "params") -> None:
     """Raise unless ``params`` is a :class:`~quadtraj.vehicle.params.VehicleParams`."""
     if not isinstance(params, VehicleParams):
-        raise InvalidInputError(f"`params` must be a VehicleParams; got {type(params).__name__}")
+        raise InvalidInputError(f"`{name}` must be a VehicleParams; got {type(params).__name__}")

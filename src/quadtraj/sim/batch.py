@@ -23,7 +23,7 @@ from ..vehicle import algebra as al
 from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
-from ._native import flight_model, fly_batch, native_gains
+from ._native import flight_model, fly_batch, native_gains, vehicle_arrays
 from ._setup import (
     STATUSES,
     FlightSettings,
@@ -162,6 +162,17 @@ def perturbed_initial_states(
     return X
 
 
+def unit_quaternion_states(X: np.ndarray) -> np.ndarray:
+    """A copy of the states ``X`` (N, 13) with each quaternion divided by its norm, as
+    every flight starts; InvalidInputError names a zero quaternion."""
+    norms = scaled_norm(X[:, 6:10], axis=1)
+    if np.any(norms == 0):
+        raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
+    out = X.copy()
+    out[:, 6:10] /= norms[:, None]
+    return out
+
+
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of ``xyzw`` quaternions, shape (n, 4)."""
     av, aw, bv, bw = a[:, :3], a[:, 3:], b[:, :3], b[:, 3:]
@@ -231,6 +242,7 @@ def simulate_batch(
     histories: bool = True,
     stride: int = 1,
     threads=None,
+    controller_params: VehicleParams | None = None,
 ) -> BatchSimulationResult:
     """Fly ``N`` vehicles at once (vectorised over vehicles), e.g. for Monte-Carlo runs.
 
@@ -259,6 +271,10 @@ max_position_error, max_body_rate
         instant only (default 1, all); the metrics still use every instant.
     threads : int, optional
         Threads of the compiled loop (default: the machine's cores); at most 1024.
+    controller_params : VehicleParams, optional
+        The vehicle every flight's controller is given (its model: mass, gravity, inertia)
+        when it differs from the vehicles flown (perturbed copies of it in a robustness
+        study, :func:`~quadtraj.monte_carlo`); default: each flight's own ``params``.
 
     Returns
     -------
@@ -269,12 +285,11 @@ max_position_error, max_body_rate
     if N == 0:
         raise InvalidInputError("`initial_states` must hold at least one state; got shape (0, 13)")
     require_count("initial_states", N, MAX_VEHICLES, "vehicles")
-    norms = scaled_norm(X0[:, 6:10], axis=1)
-    if np.any(norms == 0):
-        raise InvalidInputError(f"`initial_states`[{int(np.argmin(norms))}] has a zero quaternion")
-    X0[:, 6:10] /= norms[:, None]
+    X0 = unit_quaternion_states(X0)
     gains = batch_gains(controller, N)
     plist = _vehicle_list(params, N)
+    if controller_params is not None:
+        check_params(controller_params, "controller_params")
     plan = flight_settings(
         reference,
         duration,
@@ -301,7 +316,8 @@ max_position_error, max_body_rate
             "stored states (vehicles times kept control instants)",
         )
     if gains is not None:
-        return _batch_native(gains, plist, plan, X0, histories, stride, _threads(threads, N))
+        vehicles = vehicle_arrays(plist, controller_params)
+        return _batch_native(gains, vehicles, plan, X0, histories, stride, _threads(threads, N))
     if not histories:
         raise InvalidInputError(
             "`histories`=False needs a built-in controller (PDController, GeometricController); "
@@ -309,7 +325,11 @@ max_position_error, max_body_rate
         )
     model = flight_model(plist, plan)
     out, sat_count, code, end_step = _loop_batch(
-        controller, plan, X0, model, vehicle_constants(plist)
+        controller,
+        plan,
+        X0,
+        model,
+        vehicle_constants(plist if controller_params is None else controller_params),
     )
     statuses = np.array(STATUSES)[code]
     state = np.ascontiguousarray(out.transpose(1, 0, 2))
@@ -351,7 +371,7 @@ def native_batch(
 ) -> BatchSimulationResult:
     """Metrics-only native flights of prepared arrays (for :func:`~quadtraj.monte_carlo`).
 
-    ``gains`` as from :func:`batch_gains`, ``vehicles`` (1, 59) or (N, 59) (see
+    ``gains`` as from :func:`batch_gains`, ``vehicles`` (1, 69) or (N, 69) (see
     :mod:`._native`), ``X0`` (N, 13) with unit quaternions; the keywords as in
     :func:`simulate_batch`.
     """

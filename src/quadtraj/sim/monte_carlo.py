@@ -19,7 +19,13 @@ from .._checks import describe, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._chunks import chunk_vehicles, make_chunks, run_chunks
 from ._setup import check_controller, check_params, flight_settings
-from .batch import MAX_VEHICLES, perturbed_initial_states, random_generator, simulate_batch
+from .batch import (
+    MAX_VEHICLES,
+    perturbed_initial_states,
+    random_generator,
+    simulate_batch,
+    unit_quaternion_states,
+)
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
@@ -157,7 +163,9 @@ def monte_carlo(
         inertia tensor multiplied by ``exp(N(0, std))`` per flight (log-normal, so
         always positive); ``rotor_gain_std``, each rotor's gain (the force it produces
         per newton commanded) multiplied by its own ``exp(N(0, std))`` per flight.
-        Missing keys are 0.
+        Missing keys are 0. The controller keeps the nominal ``params`` as its model of
+        the vehicle (its mass and inertia in the thrust and moments it commands): the
+        perturbations are what it does not know.
     seed : int, optional
         The only source of randomness: the same seed gives the same flights, whatever
         ``executor`` and ``chunk_size`` are.
@@ -218,7 +226,7 @@ def monte_carlo(
     drawn = (mass, inertia, rotor) if scaled else None
     chunks = make_chunks(
         chunk_size,
-        X0,
+        unit_quaternion_states(X0),  # flown as simulate_batch flies X0
         drawn,
         controller=controller,
         reference=reference,
@@ -317,6 +325,7 @@ def _paths(first, X0, drawn, k: int) -> dict:
         X0[:k],
         histories=True,
         threads=first.threads,
+        controller_params=first.params,
         **first.options,
     )
     return {

@@ -173,6 +173,7 @@ def simulate(
     ground_height=None,
     max_position_error: float = 100.0,
     max_body_rate: float = 200.0,
+    controller_params: VehicleParams | None = None,
 ) -> SimulationResult:
     """Fly one vehicle along a reference with a fixed-rate controller.
 
@@ -201,6 +202,10 @@ def simulate(
         Distance from the reference (m) beyond which the flight is ``"diverged"``.
     max_body_rate : float, optional
         Body-rate norm (rad/s) beyond which the flight is ``"diverged"``.
+    controller_params : VehicleParams, optional
+        The vehicle the controller is given (its model: mass, gravity, inertia), when it
+        differs from the one flown, ``params`` (a perturbed copy in a robustness study);
+        default ``params``.
 
     Returns
     -------
@@ -214,6 +219,8 @@ def simulate(
     """
     check_controller(controller)
     check_params(params)
+    model = params if controller_params is None else controller_params
+    check_params(model, "controller_params")
     plan = flight_settings(
         reference,
         duration,
@@ -227,10 +234,12 @@ def simulate(
     x0 = _start_state(initial_state, plan.desired, params)
     gains = native_gains(controller)
     if gains is not None:
-        state, cmds, wrenches, forces, sats, status, message = _fly_native(gains, params, plan, x0)
+        state, cmds, wrenches, forces, sats, status, message = _fly_native(
+            gains, params, plan, x0, model
+        )
     else:
         state, cmds, wrenches, forces, sats, status, message = _fly_python(
-            controller, params, plan, x0
+            controller, params, plan, x0, model
         )
     n = cmds.shape[0]
     time = plan.time[: n + 1]
@@ -255,7 +264,7 @@ def simulate(
     )
 
 
-def _fly_native(gains, params, plan: FlightSettings, x0):
+def _fly_native(gains, params, plan: FlightSettings, x0, model: VehicleParams):
     """The compiled loop on the rows sampled in ``plan`` (the same arithmetic as the Python loop)."""
     rows = (
         0,
@@ -265,7 +274,7 @@ def _fly_native(gains, params, plan: FlightSettings, x0):
         np.zeros((1, 1, 3)),
         0.0,
     )
-    code, n, state, cmds, wrenches, forces, sats = fly_native(gains, params, plan, x0, rows)
+    code, n, state, cmds, wrenches, forces, sats = fly_native(gains, params, plan, x0, rows, model)
     if code == 0:
         status, message = "completed", "reached the end of the requested duration"
     else:
@@ -279,10 +288,10 @@ def _fly_native(gains, params, plan: FlightSettings, x0):
     return state, cmds, wrenches, forces, sats, status, message
 
 
-def _fly_python(controller, params, plan: FlightSettings, x0):
+def _fly_python(controller, params, plan: FlightSettings, x0, model: VehicleParams):
     """The Python loop, its histories as arrays."""
     states, cmds, wrenches, forces, sats, status, message = _loop_single(
-        controller, params, plan, x0
+        controller, params, plan, x0, model
     )
     n = len(cmds)
     as4 = lambda rows: np.array(rows, dtype=float).reshape(n, 4)  # noqa: E731
@@ -297,9 +306,10 @@ def _fly_python(controller, params, plan: FlightSettings, x0):
     )
 
 
-def _loop_single(controller, params, plan: FlightSettings, x0):
-    """The inner loop: the controller in Python, the dynamics of each period native."""
-    veh, xp, command = vehicle_constants(params), al.SCALAR, controller.command
+def _loop_single(controller, params, plan: FlightSettings, x0, believed: VehicleParams):
+    """The inner loop: the controller in Python (given the vehicle ``believed``), the
+    dynamics of each period native."""
+    veh, xp, command = vehicle_constants(believed), al.SCALAR, controller.command
     model = flight_model(params, plan)
     rows = plan.ref_rows.tolist()
     refs = [ControlReference.from_flat(r) for r in rows]
