@@ -409,10 +409,15 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
 // and one set of gains (1, 13) or one each (N, 13), split over `threads`: (status (N,), steps (N,),
 // saturation count (N,), final state (N, 13), metrics (N, 9) = rms, max, max time per axis,
 // state (N, steps / stride + 1, 13) at every stride-th instant, or None); after a flight ends
-// its state is held.
+// its state is held. `lanes` flights fly in lockstep (0: 4 with AVX, else 2), the results the
+// same whatever it is.
 nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1> settings, int ref_kind, In<2> rows,
                        In<1> helix, In<1> breaks, In<3> coef, double yaw, bool histories, int threads,
-                       std::size_t stride) {
+                       std::size_t stride, int lanes) {
+    // flights flown together: 4 with AVX (where the processor has it), else 2; 1 or 2 asked
+    if (lanes == 0) lanes = fl::have_avx() ? 4 : 2;
+    if (lanes != 1 && lanes != 2 && !(lanes == 4 && fl::have_avx()))
+        throw std::invalid_argument("fly_batch: lanes must be 0, 1, 2 or 4 (4 with AVX)");
     if (X0.shape(1) != fl::kState) throw std::invalid_argument("fly_batch: X0 must have shape (N, 13)");
     if (vehicles.shape(1) != kVehicle || (vehicles.shape(0) != 1 && vehicles.shape(0) != X0.shape(0)))
         throw std::invalid_argument("fly_batch: vehicles must have shape (1, 69) or (N, 69)");
@@ -459,22 +464,37 @@ nb::tuple fly_batch(In<2> X0, In<2> vehicles, int controller, In<2> gains, In<1>
         };
         auto vehicle = [&](std::size_t b) -> const fl::Vehicle& { return cs[cs.size() == 1 ? 0 : b]; };
         auto gain = [&](std::size_t b) -> const fl::Controller& { return ks[ks.size() == 1 ? 0 : b]; };
-        // flights 2m and 2m + 1 fly in lockstep (flight_lockstep.hpp), an odd last one alone
-        for_each_flight((N + 1) / 2, threads, [&](std::size_t m) {
-            const std::size_t a = 2 * m, b = a + 1;
-            const fl::Record ra = record(a);
-            if (b == N) {
-                store(a, fl::fly(x + a * fl::kState, ref, vehicle(a), gain(a), st, ra), ra);
+        // flights in groups of `lanes` consecutive ones flown in lockstep (flight_lockstep.hpp);
+        // the rest of a short last group in a pair and alone
+        auto fly_group = [&](std::size_t a, std::size_t m) {
+            const double* x0[4];
+            const fl::Vehicle* c[4];
+            const fl::Controller* k[4];
+            fl::Record rec[4];
+            fl::Outcome o[4];
+            for (std::size_t j = 0; j < m; ++j) {
+                x0[j] = x + (a + j) * fl::kState;
+                c[j] = &vehicle(a + j);
+                k[j] = &gain(a + j);
+                rec[j] = record(a + j);
+            }
+            if (m == 4)
+                fl::fly_quad_avx(x0, ref, c, k, st, rec, o);
+            else if (m == 2)
+                fl::fly_pair(x0, ref, c, k, st, rec, o);
+            else
+                o[0] = fl::fly(x0[0], ref, *c[0], *k[0], st, rec[0]);
+            for (std::size_t j = 0; j < m; ++j) store(a + j, o[j], rec[j]);
+        };
+        const std::size_t L = static_cast<std::size_t>(lanes);
+        for_each_flight((N + L - 1) / L, threads, [&](std::size_t g) {
+            const std::size_t a = L * g, m = std::min(L, N - a);
+            if (m != 3) {
+                fly_group(a, m);
                 return;
             }
-            const double* x0[2] = {x + a * fl::kState, x + b * fl::kState};
-            const fl::Vehicle* c[2] = {&vehicle(a), &vehicle(b)};
-            const fl::Controller* k[2] = {&gain(a), &gain(b)};
-            const fl::Record rec[2] = {ra, record(b)};
-            fl::Outcome o[2];
-            fl::fly_pair(x0, ref, c, k, st, rec, o);
-            store(a, o[0], rec[0]);
-            store(b, o[1], rec[1]);
+            fly_group(a, 2);  // 3 left of a group of 4
+            fly_group(a + 2, 1);
         });
     }
     return nb::make_tuple(status_a, steps_a, sat_a, fin_a, met_a, hist_o);
@@ -623,7 +643,7 @@ NB_MODULE(_core, m) {
     m.def("fly", &fly, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
           "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop flight of a built-in controller with its histories.");
     m.def("fly_batch", &fly_batch, "x0"_a, "vehicles"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a,
-          "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1, "stride"_a = 1,
+          "helix"_a, "breaks"_a, "coefficients"_a, "yaw"_a, "histories"_a = false, "threads"_a = 1, "stride"_a = 1, "lanes"_a = 0,
           "N closed-loop flights from the initial states x0 (N, 13), split over threads.");
     m.def("flight_reference_rows", &flight_reference_rows, "t"_a, "ref_kind"_a, "helix"_a, "breaks"_a,
           "coefficients"_a, "yaw"_a, "Reference rows (n, 18) at the times t evaluated in the core.");

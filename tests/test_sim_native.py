@@ -233,6 +233,31 @@ def test_lockstep_lanes_that_end_at_different_periods_equal_single_flights():
     assert 0.0 < min(ends) and ends[4] != ends[5] and ends[0] < ends[1] == 2.0
 
 
+@pytest.mark.parametrize("ctl", [PDController(), GeometricController()], ids=["pd", "geometric"])
+def test_lockstep_grouping_changes_no_result(ctl):
+    # 7 flights: groups of 4 (AVX) leave 3 (a pair and one alone), pairs leave one alone
+    X = perturbed_initial_states(HELIX, P, 7, position_std=0.05, velocity_std=0.1, seed=11)
+    X[2, 0] += 0.5
+    X[2, 3] += 3.0  # ends early, inside a group
+    kw = {"control_rate": 100.0, "duration": 1.5, "max_position_error": 0.55}
+    plan = flight_settings(HELIX, 1.5, 100.0, None, "raise", None, 0.55, 200.0)
+    gains = _native.native_gains(ctl)
+    spec = _native.reference_spec(HELIX, plan)
+    runs = {}
+    for lanes in (1, 2, 4):
+        try:
+            runs[lanes] = _native.fly_batch(
+                gains, P, plan, X, spec, histories=True, threads=2, lanes=lanes
+            )
+        except ValueError as exc:  # four lanes need AVX
+            assert lanes == 4 and "lanes" in str(exc)
+    for out in runs.values():
+        for a, b in zip(out, runs[1], strict=True):
+            assert np.array_equal(a, b)
+    one = simulate(ctl, HELIX, P, initial_state=X[2], **kw)
+    assert runs[1][0][2] != 0 and np.array_equal(runs[1][5][2, : one.state.shape[0]], one.state)
+
+
 def test_ten_thousand_flights_metrics_only():
     n = 10_000
     X = perturbed_initial_states(HELIX, P, n, position_std=0.05, velocity_std=0.05, seed=4)

@@ -184,8 +184,13 @@ def flight_model(params, plan: FlightSettings):
     return _core.FlightModel(vehicles, plan.step, plan.substeps)
 
 
-def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int, stride: int = 1):
+def fly_batch(
+    gains, params, plan, X0, ref, *, histories: bool, threads: int, stride: int = 1, lanes: int = 0
+):
     """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states).
+
+    ``lanes`` flights fly in lockstep: 0 (default) four where the processor has AVX, else two;
+    1, 2 or 4 (with AVX) forces the grouping, which changes no result (for the tests).
 
     ``gains`` is ``(kind, gains)`` with gains of shape (13,) for all flights or (N, 13), one
     row per flight. ``params`` is one VehicleParams for all flights, a sequence of N, one
@@ -203,4 +208,5 @@ def fly_batch(gains, params, plan, X0, ref, *, histories: bool, threads: int, st
         histories,
         threads,
         stride,
+        lanes,
     )
