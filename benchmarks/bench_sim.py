@@ -29,13 +29,17 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   ``actuate_components``), as the Python loop integrated before the native step. ``core
   call`` is the compiled flight alone (one ``fly_batch`` call, metrics only, one thread,
   no Python setup or result assembly) on the rows sampled by ``simulate`` and with the
-  helix evaluated in the core; ``2 in lockstep`` flies two flights in that call, which
-  the core integrates together (as it does in every batch). The batch rows compare the compiled batch (``threads``
+  helix evaluated in the core; ``2 in lockstep`` and ``4 in lockstep`` fly two and four
+  flights in that call, which the core integrates together (as it does in every batch:
+  four in AVX lanes where the processor has AVX, else two in SSE2 lanes). The batch rows compare the compiled batch (``threads``
   threads, with histories and metrics only) with the batch of the wrapped controller
   (NumPy controller, native dynamics). The column ``Python/ours`` is the time per flight
   of the Python loop (single or batch) over the row's. ``monte_carlo`` flies
   ``--monte-carlo`` perturbed starts (5 cm, 5 cm/s, 0.02 rad, mass and inertia 5 %, rotor
-  gains 3 % standard deviations), metrics only, once; its total is printed.
+  gains 3 % standard deviations), metrics only, once with one thread and once with
+  ``--threads``; the max-error column is the median over the flights. Its totals are
+  printed with the CPU / wall ratio (about 2 when both cores work for it alone; lower on
+  a machine shared with other work).
 
 Times are medians over repeats, wall clock, garbage collector off while timing; the CPU
 column is the process CPU time per flight (all threads), which a loaded machine disturbs
@@ -159,6 +163,7 @@ def main() -> None:
         help="flights of the metrics-only Monte-Carlo case (0: skip)",
     )
     args = ap.parse_args()
+    print(f"load average {os.getloadavg()[0]:.1f} at the start")
 
     helix = HelixReference()
     rows = []  # (name, median s, flights, max error per axis)
@@ -185,8 +190,10 @@ def main() -> None:
         ("PD, core call (rows)", PDController(), PAPER_VEHICLE, True, 1),
         ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False, 1),
         ("PD, core call, 2 in lockstep (rows)", PDController(), PAPER_VEHICLE, True, 2),
+        ("PD, core call, 4 in lockstep (rows)", PDController(), PAPER_VEHICLE, True, 4),
         ("geometric, core call (rows)", GeometricController(), CRAZYFLIE_2, True, 1),
         ("geometric, core call, 2 in lockstep", GeometricController(), CRAZYFLIE_2, True, 2),
+        ("geometric, core call, 4 in lockstep", GeometricController(), CRAZYFLIE_2, True, 4),
     ):
         add(
             f"quadtraj {label}",
@@ -234,25 +241,24 @@ def main() -> None:
             "rotor_gain_std": 0.03,
         }
 
-        def mc():
-            return monte_carlo(
+        for threads in sorted({1, args.threads}):
+            mc = lambda threads=threads: monte_carlo(  # noqa: E731
                 helix,
                 PDController(),
                 PAPER_VEHICLE,
                 args.monte_carlo,
                 perturb=perturb,
                 seed=SEED,
-                threads=args.threads,
+                threads=threads,
                 control_rate=RATE,
             )
-
-        add(
-            f"quadtraj monte_carlo PD x{args.monte_carlo}",
-            mc,
-            1,
-            args.monte_carlo,
-            err=lambda out: out.max_error_m.max(axis=0),
-        )
+            add(
+                f"quadtraj monte_carlo PD x{args.monte_carlo}, {threads} thr",
+                mc,
+                1,
+                args.monte_carlo,
+                err=lambda out: np.median(out.max_error_m, axis=0),
+            )
     _print(rows, run_rp is not None, reason, adapter_s, args)
 
 
@@ -356,8 +362,8 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
     for name, t, n, _ in rows:
         if "monte_carlo" in name:
             print(
-                f"monte_carlo: {n} flights in {t:.2f} s wall ({_CPU[name]:.2f} s CPU over "
-                f"{args.threads} threads)"
+                f"{name}: {n} flights in {t:.2f} s wall, {_CPU[name]:.2f} s CPU "
+                f"(CPU / wall {_CPU[name] / t:.2f})"
             )
     if have_peer:
         print(

@@ -46,7 +46,7 @@ inline double clip(double x, double lo, double hi) { return x < lo ? lo : (x > h
 // double, or a vector of lanes (flight_lockstep.hpp) with C holding per-lane constants
 // mass, gravity, J and Jinv; every operation is per lane, so the lanes equal scalar runs.
 template <class T, class C>
-inline void rhs_t(const T* s, T f, const T* u, const C& c, T* d) {
+inline void rhs_t(const T* s, const T& f, const T* u, const C& c, T* d) {
     const T qx = s[6], qy = s[7], qz = s[8], qw = s[9];
     const T w0 = s[10], w1 = s[11], w2 = s[12];
     d[0] = s[3];

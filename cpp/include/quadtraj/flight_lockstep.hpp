@@ -30,14 +30,12 @@ struct VehicleLanes {
     }
 };
 
-// The vector of get(L[n]) over the N lanes.
+// out = the vector of get(L[n]) over the N lanes.
 template <int N, class V, class Get>
-inline V gather(Lane* L, Get get) {
+inline void gather(Lane* L, Get get, V& out) {
     double v[N];
     for (int n = 0; n < N; ++n) v[n] = get(L[n]);
-    V out;
     std::memcpy(&out, v, sizeof out);
-    return out;
 }
 
 // The control periods of N started lanes from period 0 until every one has ended or the last
@@ -56,8 +54,8 @@ inline void run_lanes(Lane* L, const Reference& ref, const double* r, double (&r
             }
         if (!any) return;
         V S[kState], W[4];
-        for (int m = 0; m < kState; ++m) S[m] = gather<N, V>(L, [m](Lane& a) { return a.s()[m]; });
-        for (int m = 0; m < 4; ++m) W[m] = gather<N, V>(L, [m](Lane& a) { return a.w[m]; });
+        for (int m = 0; m < kState; ++m) gather<N>(L, [m](Lane& a) { return a.s()[m]; }, S[m]);
+        for (int m = 0; m < 4; ++m) gather<N>(L, [m](Lane& a) { return a.w[m]; }, W[m]);
         bool zero[N] = {};
         for (int j = 0; j < st.substeps; ++j) {
             rk4_unnormalised(S, W, h, c);
