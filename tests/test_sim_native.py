@@ -206,6 +206,58 @@ def test_native_batch_equals_single_flights_and_metrics_only_agrees():
     assert list(full.status) == ["completed"] * 3 + ["diverged", "completed"]
 
 
+def test_lockstep_lanes_that_end_at_different_periods_equal_single_flights():
+    # flights 0 and 1 fly in lockstep, then 2 and 3: the first lane of a pair ends (0), the
+    # second (3), both (4, 5 at different periods); the other lane goes on alone each time
+    X = perturbed_initial_states(HELIX, P, 6, position_std=0.02, seed=8)
+    for i, axis, offset, speed in (
+        (0, 0, 0.4, 1.0),
+        (3, 1, -0.4, 2.0),
+        (4, 2, 0.4, 1.0),
+        (5, 0, 0.4, 2.0),
+    ):
+        X[i, axis] += offset  # m, then m/s: off and moving away, out of the 0.55 m bound
+        X[i, 3 + axis] += speed
+    kw = {"control_rate": 100.0, "duration": 2.0, "max_position_error": 0.55}
+    for threads in (1, 2):
+        lean = simulate_batch(PDController(), HELIX, P, X, histories=False, threads=threads, **kw)
+        ends = []
+        for i in range(6):
+            one = simulate(PDController(), HELIX, P, initial_state=X[i], **kw)
+            ends.append(one.time[-1])
+            assert lean.status[i] == one.status and lean.end_time[i] == one.time[-1]
+            assert np.array_equal(lean.final_state[i], one.state[-1])
+            assert np.array_equal(lean.max_error_m[i], one.max_error_m)
+            assert lean.saturation_count[i] == one.saturation_count
+    assert list(lean.status) == ["diverged", "completed", "completed"] + ["diverged"] * 3
+    assert 0.0 < min(ends) and ends[4] != ends[5] and ends[0] < ends[1] == 2.0
+
+
+@pytest.mark.parametrize("ctl", [PDController(), GeometricController()], ids=["pd", "geometric"])
+def test_lockstep_grouping_changes_no_result(ctl):
+    # 7 flights: groups of 4 (AVX) leave 3 (a pair and one alone), pairs leave one alone
+    X = perturbed_initial_states(HELIX, P, 7, position_std=0.05, velocity_std=0.1, seed=11)
+    X[2, 0] += 0.5
+    X[2, 3] += 3.0  # ends early, inside a group
+    kw = {"control_rate": 100.0, "duration": 1.5, "max_position_error": 0.55}
+    plan = flight_settings(HELIX, 1.5, 100.0, None, "raise", None, 0.55, 200.0)
+    gains = _native.native_gains(ctl)
+    spec = _native.reference_spec(HELIX, plan)
+    runs = {}
+    for lanes in (1, 2, 4):
+        try:
+            runs[lanes] = _native.fly_batch(
+                gains, P, plan, X, spec, histories=True, threads=2, lanes=lanes
+            )
+        except ValueError as exc:  # four lanes need AVX
+            assert lanes == 4 and "lanes" in str(exc)
+    for out in runs.values():
+        for a, b in zip(out, runs[1], strict=True):
+            assert np.array_equal(a, b)
+    one = simulate(ctl, HELIX, P, initial_state=X[2], **kw)
+    assert runs[1][0][2] != 0 and np.array_equal(runs[1][5][2, : one.state.shape[0]], one.state)
+
+
 def test_ten_thousand_flights_metrics_only():
     n = 10_000
     X = perturbed_initial_states(HELIX, P, n, position_std=0.05, velocity_std=0.05, seed=4)
@@ -324,10 +376,39 @@ def test_monte_carlo_perturbs_mass_and_inertia():
     assert not np.allclose(res.mass_scale, res.inertia_scale)
     i = 9
     v = P.replace(mass=P.mass * res.mass_scale[i], inertia=P.inertia * res.inertia_scale[i])
-    one = simulate(PDController(), HELIX, v, initial_state=res.initial_states[i], **kw)
+    x0 = res.initial_states[i]
+    one = simulate(PDController(), HELIX, v, initial_state=x0, controller_params=P, **kw)
     assert np.array_equal(res.final_state[i], one.state[-1])
+    # the controller keeps the nominal model: told the perturbed one, it flies otherwise
+    told = simulate(PDController(), HELIX, v, initial_state=x0, **kw)
+    assert not np.array_equal(told.state[-1], one.state[-1])
     again = monte_carlo(HELIX, PDController(), P, 20, perturb=perturb, seed=3, **kw)
     assert np.array_equal(again.final_state, res.final_state)
+
+
+@pytest.mark.parametrize(
+    "ctl",
+    [PDController(), GeometricController(), _InPython(PDController())],
+    ids=["pd", "geometric", "python"],
+)
+def test_controller_params_is_the_model_the_controller_is_given(ctl):
+    heavy = P.replace(mass=1.3 * P.mass, inertia=1.2 * P.inertia)
+    kw = {"control_rate": 100.0, "duration": 0.2}
+    x0 = simulate(ctl, HELIX, P, **kw).state[0]
+    nominal = simulate(ctl, HELIX, P, initial_state=x0, **kw)
+    blind = simulate(ctl, HELIX, heavy, initial_state=x0, controller_params=P, **kw)
+    told = simulate(ctl, HELIX, heavy, initial_state=x0, **kw)
+    # the first command depends only on the state and the model the controller is given
+    assert np.array_equal(blind.command[0], nominal.command[0])
+    assert told.command[0, 0] == pytest.approx(1.3 * nominal.command[0, 0], rel=1e-12)
+    assert not np.array_equal(blind.state[-1], nominal.state[-1])  # it flies the heavy one
+    batch = simulate_batch(ctl, HELIX, [heavy, P], np.stack([x0, x0]), controller_params=P, **kw)
+    assert np.array_equal(batch.state[0], blind.state)
+    assert np.array_equal(batch.state[1], nominal.state)
+    with pytest.raises(InvalidInputError, match="controller_params"):
+        simulate(ctl, HELIX, P, controller_params="heavy", **kw)
+    with pytest.raises(InvalidInputError, match="controller_params"):
+        simulate_batch(ctl, HELIX, P, x0[None, :], controller_params=1.0, **kw)
 
 
 @pytest.mark.parametrize(
