@@ -199,7 +199,12 @@ nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bo
     {
         nb::gil_scoped_release release;
         try {
-            quadtraj::solve_min_derivative(in, out);
+            if (n <= 64) {  // small problems reuse this thread's buffers (no allocation)
+                thread_local quadtraj::MinDerivativeWorkspace small;
+                quadtraj::solve_min_derivative(in, out, small);
+            } else {
+                quadtraj::solve_min_derivative(in, out);
+            }
         } catch (const quadtraj::SingularSystem&) {
             out.residual = std::numeric_limits<double>::quiet_NaN();
         }

@@ -20,7 +20,7 @@ from .problem import (
     Order,
     order_number,
 )
-from .result import BatchPlanResult, PlanResult
+from .result import BatchPlanResult, PlanResult, new_plan_result
 from .solver import RESIDUAL_TOLERANCE, solve
 
 __all__ = ["plan", "plan_batch"]
@@ -142,14 +142,8 @@ def _plan_fast(waypoints, times, order, start, end, derivatives) -> PlanResult |
     if out is None:
         return None
     breaks, coef, cost_axes, cost, residual, nodes = out
-    return PlanResult(
-        trajectory=PiecewisePolynomial.construct_fast(breaks, coef),
-        order=r,
-        cost=cost,
-        cost_per_axis=cost_axes,
-        residual=residual,
-        node_derivatives=nodes,
-    )
+    trajectory = PiecewisePolynomial.construct_fast(breaks, coef)
+    return new_plan_result(trajectory, r, cost, cost_axes, residual, nodes)
 
 
 def _one_axis_as_column(waypoints):
