@@ -21,6 +21,7 @@
 #include "quadtraj/flight.hpp"
 #include "quadtraj/flight_lockstep.hpp"
 #include "quadtraj/min_derivative.hpp"
+#include "quadtraj/unit_roots.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -587,6 +588,25 @@ private:
 };
 
 // ==== end flight ==========================================================================
+
+// ==== limits: real roots on [0, 1] ===========================================================
+Out<2> unit_interval_roots(In<2> c, std::size_t width) {
+    const std::size_t N = c.shape(0), n = c.shape(1);
+    if (n == 0) throw std::invalid_argument("`c` needs at least one coefficient per row");
+    const double* src = c.data();
+    for (std::size_t i = 0; i < N * n; ++i)
+        if (!std::isfinite(src[i])) throw std::invalid_argument("`c` holds a non-finite coefficient");
+    double* data = nullptr;
+    Out<2> out = new_array<2>({N, width}, data);
+    std::fill(data, data + N * width, std::numeric_limits<double>::quiet_NaN());
+    {
+        nb::gil_scoped_release release;
+        quadtraj::roots::UnitRoots roots;
+        for (std::size_t i = 0; i < N; ++i) roots.solve(src + i * n, n - 1, data + i * width, width);
+    }
+    return out;
+}
+// ==== end limits ==========================================================================
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -631,4 +651,9 @@ NB_MODULE(_core, m) {
         .def("step", &FlightModel::step, "state"_a, "command"_a)
         .def("step_batch", &FlightModel::step_batch, "states"_a, "commands"_a);
     // ==== end flight ====
+    // ==== limits ====
+    m.def("unit_interval_roots", &unit_interval_roots, "c"_a, "width"_a,
+          "Real roots in [0, 1] of the polynomials c (N, m + 1) (ascending) by Bernstein "
+          "subdivision: (N, width), ascending, NaN-padded.");
+    // ==== end limits ====
 }

@@ -31,7 +31,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
 from ..vehicle.params import VehicleParams
@@ -179,23 +179,56 @@ ROOT_FREE_MARGIN = 1e-9
 
 
 def _roots(p: np.ndarray) -> np.ndarray:
-    """:func:`real_roots_unit_interval` of the rows that may have a root in [0, 1].
+    """Real roots in [0, 1] of the rows that may have one, NaN-padded, shape (M, C).
 
     A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
     :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
-    so it has no root there: its row stays NaN without an eigenvalue solve.
+    so it has no root there: its row stays NaN. The others go to :func:`unit_roots`.
     """
     n = p.shape[1]
-    out = np.full((p.shape[0], max(n - 1, 1)), np.nan)
     if n < 2 or p.shape[0] == 0:
-        return out
+        return np.full((p.shape[0], max(n - 1, 1)), np.nan)
     b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
     margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
     free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
     rows = np.nonzero(~free)[0]
-    if rows.size:
-        out[rows] = real_roots_unit_interval(p[rows])
+    if rows.size == 0:
+        return np.full((p.shape[0], n - 1), np.nan)
+    found = unit_roots(p[rows])
+    out = np.full((p.shape[0], found.shape[1]), np.nan)
+    out[rows] = found
     return out
+
+
+def unit_roots(p: np.ndarray) -> np.ndarray:
+    """Every real root in [0, 1] of the polynomials ``p`` (M, n), ascending coefficients.
+
+    Bernstein subdivision in the compiled core (``cpp/include/quadtraj/unit_roots.hpp``):
+    intervals are halved until the sign changes of the Bernstein coefficients prove one
+    root (then refined to full precision) or none; an interval where the polynomial is
+    zero up to rounding gives its midpoint as a candidate. Every odd number of sign changes
+    on an interval is found, so no crossing and no extremum is missed (two roots closer
+    than rounding can resolve, where ``p`` stays below its rounding level, may be reported
+    as one or none: the quantity is flat there to that level).
+
+    Returns
+    -------
+    ndarray, shape (M, C)
+        Ascending, NaN-padded, ``C >= n - 1``.
+    """
+    from .. import _core
+
+    if not np.all(np.isfinite(p)):
+        raise NumericalError("a limit polynomial has a non-finite coefficient")
+    width = 2 * p.shape[1]
+    out = _core.unit_interval_roots(np.ascontiguousarray(p, dtype=float), width)
+    full = ~np.isnan(out[:, -1])
+    if full.any():  # more candidates than room (clusters): add the eigenvalue roots too
+        extra = np.full((p.shape[0], p.shape[1] - 1), np.nan)
+        extra[full] = real_roots_unit_interval(p[full])
+        out = np.sort(np.concatenate([out, extra], axis=1), axis=1)
+    used = int((~np.isnan(out)).sum(axis=1).max(initial=0))
+    return out[:, : max(used, p.shape[1] - 1, 1)]
 
 
 def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
@@ -300,9 +333,11 @@ def _merge(intervals: np.ndarray, span: float) -> np.ndarray:
     return np.column_stack([starts, ends[last]])
 
 
-def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid) -> np.ndarray:
+def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid=None) -> np.ndarray:
+    """The measure at ``s`` (M, C) where ``valid`` (default: everywhere), checked finite."""
     with np.errstate(invalid="ignore", divide="ignore"):
-        values = kind.measure(tables, np.where(valid, s, 0.0))
+        values = kind.measure(tables, s if valid is None else np.where(valid, s, 0.0))
+    valid = np.ones(s.shape, bool) if valid is None else valid
     if not np.all(np.isfinite(values[valid])):
         i = np.argwhere(valid & ~np.isfinite(values))[0]
         t = float(tables.starts[i[0]] + s[i[0], i[1]] * tables.durations[i[0]])
@@ -344,15 +379,15 @@ REFINE_MIN_PIECES = 16
 
 
 def _end_values(kind, tables):
-    s = np.tile([0.0, 1.0], (tables.num_pieces, 1))
-    v = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
+    s = tables.ends
+    v = _measure_checked(kind, tables, s)
     return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
 
 
 def _violating(kind: LimitKind, tables: PieceTables) -> np.ndarray:
     """Pieces whose value at an end or the middle violates the limit, (M,) bool."""
     s = np.tile([0.0, 0.5, 1.0], (tables.num_pieces, 1))
-    values = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
+    values = _measure_checked(kind, tables, s)
     return np.asarray((_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1))
 
 

@@ -87,20 +87,24 @@ def poly_add_constant(a: np.ndarray, c: float) -> np.ndarray:
 
 
 def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Sum over the last axis of products: (M, n, 3) . (M, m, 3) -> (M, n + m - 1)."""
-    out = poly_mul(x[:, :, 0], y[:, :, 0])
-    for d in range(1, x.shape[2]):
-        out = _add(out, poly_mul(x[:, :, d], y[:, :, d]))
-    return out
+    """Sum over the last axis of products: (M, n, A) . (M, m, A) -> (M, n + m - 1)."""
+    return _sum_last(_products(x, y))
+
+
+def _products(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Component-wise products (M, n, A) * (M, m, A) -> (M, n + m - 1, A), one batched call."""
+    m, a = x.shape[0], x.shape[2]
+    flat = poly_mul(
+        np.moveaxis(x, 2, 1).reshape(m * a, x.shape[1]),
+        np.moveaxis(y, 2, 1).reshape(m * a, y.shape[1]),
+    )
+    return np.moveaxis(flat.reshape(m, a, x.shape[1] + y.shape[1] - 1), 1, 2)
 
 
 def _cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    comps = [
-        _add(poly_mul(x[:, :, 1], y[:, :, 2]), -poly_mul(x[:, :, 2], y[:, :, 1])),
-        _add(poly_mul(x[:, :, 2], y[:, :, 0]), -poly_mul(x[:, :, 0], y[:, :, 2])),
-        _add(poly_mul(x[:, :, 0], y[:, :, 1]), -poly_mul(x[:, :, 1], y[:, :, 0])),
-    ]
-    return np.stack(comps, axis=-1)
+    """Cross products of polynomial 3-vectors (M, n, 3) x (M, m, 3) -> (M, n + m - 1, 3)."""
+    first = _products(x[:, :, [1, 2, 0]], y[:, :, [2, 0, 1]])
+    return first - _products(x[:, :, [2, 0, 1]], y[:, :, [1, 2, 0]])
 
 
 _BERNSTEIN: dict[int, np.ndarray] = {}
@@ -251,13 +255,45 @@ class PieceTables:
 
         return self.cached(("range", k), build)
 
+    @property
+    def ends(self) -> np.ndarray:
+        """The points ``s = 0, 1`` of every piece, (M, 2), read-only; values there are cached."""
+
+        def build():
+            out = np.tile([0.0, 1.0], (self.num_pieces, 1))
+            out.flags.writeable = False
+            return out
+
+        return self.cached("ends", build)
+
+    def _at(self, key, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Values of the table ``c`` (named ``key``) at ``s`` (M, C), cached at :attr:`ends`.
+
+        At the ends the values are the constant term and Horner's sum at ``s = 1`` (the
+        same additions in the same order, so the same floats).
+        """
+        if s is not self._cache.get("ends"):
+            return _horner(c, s)
+
+        def build():
+            top = c[:, -1].copy()
+            for j in range(c.shape[1] - 2, -1, -1):
+                top += c[:, j]
+            return np.stack([c[:, 0], top], axis=1)
+
+        return self.cached(("at ends", key), build)
+
     def values(self, k: int, s: np.ndarray) -> np.ndarray:
         """Derivative ``k`` of the position axes at points ``s`` (M, C) -> (M, C, A)."""
-        return _horner(self.derivative(k), s)
+        return self._at(k, self.derivative(k), s)
 
     def thrust_values(self, s: np.ndarray) -> np.ndarray:
         """The thrust vector ``r'' + g e3`` at ``s`` (M, C) -> (M, C, 3), m/s^2."""
-        return _horner(self.product("thrust"), s)
+        return self._at("thrust", self.product("thrust"), s)
+
+    def yaw_values(self, s: np.ndarray) -> np.ndarray:
+        """The yaw rate ``psi'`` (in ``s``) at ``s`` (M, C) -> (M, C)."""
+        return self._at("yaw", self.yaw_rate(), s)
 
     def take(self, pieces: np.ndarray) -> PieceTables:
         """The tables of some pieces only (products kept)."""
@@ -525,7 +561,7 @@ class _YawRate(LimitKind):
     unit = "rad/s"
 
     def measure(self, tables, s):
-        return np.abs(_horner(tables.yaw_rate(), s))
+        return np.abs(tables.yaw_values(s))
 
     def critical(self, tables):
         return [poly_derivative(tables.yaw_rate())]
