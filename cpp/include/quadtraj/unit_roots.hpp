@@ -8,7 +8,8 @@
 // that the bracket keeps the root); any other is halved by de Casteljau's algorithm. An interval whose coefficients are all at the rounding level of
 // the polynomial (a cluster of roots, or a polynomial that is zero there up to rounding)
 // is not halved further: its midpoint is reported as a candidate, within half its width of
-// every root inside. Exact zeros at s = 0, at s = 1 and at a halving point are roots.
+// every root inside (placed at a sign change of the evaluated polynomial, when its ends
+// differ in sign). Exact zeros at s = 0, at s = 1 and at a halving point are roots.
 // So every sign change of p in [0, 1] is reported, and nothing is reported where the
 // coefficients prove p has one sign.
 #pragma once
@@ -47,10 +48,13 @@ public:
         bernstein(c, d, b);
         double top = 0.0;
         for (std::size_t k = 0; k <= d; ++k) top = std::max(top, std::fabs(b[k]));
-        noise_ = 64.0 * std::numeric_limits<double>::epsilon() * static_cast<double>(d) * std::max(scale, top);
         double total = 0.0;
         for (std::size_t j = 0; j <= d; ++j) total += std::fabs(c[j]);
-        eval_noise_ = 4.0 * std::numeric_limits<double>::epsilon() * static_cast<double>(d + 1) * total;
+        // rounding bounds: of the Bernstein coefficients (conversion, then one averaging per
+        // halving) and of Horner's scheme on [0, 1]
+        const double eps = std::numeric_limits<double>::epsilon();
+        noise_ = 2.0 * eps * (static_cast<double>(d + 1) * total + kMaxDepth * top);
+        eval_noise_ = 4.0 * eps * static_cast<double>(d + 1) * total;
         if (c[0] == 0.0) push(0.0);
         isolate(b, 0.0, 1.0, 0);
         if (b[d] == 0.0) push(1.0);
@@ -99,7 +103,7 @@ private:
         }
         if (changes == 0) return;
         if (small || depth >= kMaxDepth) {
-            push(a + 0.5 * w);
+            push(candidate(a, a + w));
             return;
         }
         if (changes == 1 && b[0] != 0.0 && b[d_] != 0.0 && refine(a, a + w)) return;
@@ -141,7 +145,7 @@ private:
             double fx = horner(x);
             if (std::fabs(fx) <= eval_noise_) {
                 if (hi - lo > kAccept) return false;
-                push(x);
+                push(bisect(lo, hi, flo));
                 return true;
             }
             if ((fx > 0.0) == (flo > 0.0)) {
@@ -159,6 +163,31 @@ private:
         if (hi - lo > kAccept) return false;
         push(std::fabs(flo) <= std::fabs(fhi) ? lo : hi);
         return true;
+    }
+
+    // Bisection on the signs of Horner's values in [lo, hi] (f(lo) of sign flo) to adjacent
+    // floats: a sign change of the evaluated polynomial, as close to the root as rounding
+    // lets anything get.
+    double bisect(double lo, double hi, double flo) const {
+        for (int it = 0; it < 80; ++it) {
+            double mid = 0.5 * (lo + hi);
+            if (!(mid > lo && mid < hi)) break;
+            double fm = horner(mid);
+            if (fm == 0.0) return mid;
+            if ((fm > 0.0) == (flo > 0.0))
+                lo = mid;
+            else
+                hi = mid;
+        }
+        return 0.5 * (lo + hi);
+    }
+
+    // The point reported for an interval that is not halved further: a sign change of the
+    // evaluated polynomial inside when its end values differ in sign, else the midpoint.
+    double candidate(double lo, double hi) const {
+        double flo = horner(lo), fhi = horner(hi);
+        if (flo != 0.0 && fhi != 0.0 && (flo > 0.0) != (fhi > 0.0)) return bisect(lo, hi, flo);
+        return 0.5 * (lo + hi);
     }
 
     const double* c_ = nullptr;
