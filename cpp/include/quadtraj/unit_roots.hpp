@@ -4,8 +4,9 @@
 // the number of sign changes V of its Bernstein coefficients on an interval bounds the
 // number of its roots inside (Descartes' rule, zeros skipped), with the same parity. An
 // interval with V = 0 holds no root; with V = 1 and end values of opposite signs it holds
-// exactly one, refined by the Illinois method (on values above Horner's rounding level, so
-// that the bracket keeps the root); any other is halved by de Casteljau's algorithm. An interval whose coefficients are all at the rounding level of
+// exactly one, refined by the Illinois method on the interval's own Bernstein form (on
+// values above its rounding level, so that the bracket keeps the root); any other is halved
+// by de Casteljau's algorithm. An interval whose coefficients are all at the rounding level of
 // the polynomial (a cluster of roots, or a polynomial that is zero there up to rounding)
 // is not halved further: its midpoint is reported as a candidate, within half its width of
 // every root inside (placed at a sign change of the evaluated polynomial, when its ends
@@ -40,21 +41,23 @@ public:
         double scale = 0.0;
         for (std::size_t j = 0; j <= d; ++j) scale = std::max(scale, std::fabs(c[j]));
         if (d == 0 || scale == 0.0) return 0;  // a non-zero constant, or zero: no isolated root
-        c_ = c;
         d_ = d;
-        work_.assign(static_cast<std::size_t>(2 * (kMaxDepth + 2)) * (d + 1), 0.0);
-        tmp_.assign(d + 1, 0.0);
+        const std::size_t need = static_cast<std::size_t>(2 * (kMaxDepth + 2)) * (d + 1);
+        if (work_.size() < need) work_.resize(need);
+        tmp_.resize(d + 1);
+        binom_.resize(d + 1);
+        binom_[0] = 1.0;
+        for (std::size_t k = 1; k <= d; ++k)
+            binom_[k] = binom_[k - 1] * static_cast<double>(d - k + 1) / static_cast<double>(k);
         double* b = work_.data();
-        bernstein(c, d, b);
+        bernstein(c, b);
         double top = 0.0;
         for (std::size_t k = 0; k <= d; ++k) top = std::max(top, std::fabs(b[k]));
         double total = 0.0;
         for (std::size_t j = 0; j <= d; ++j) total += std::fabs(c[j]);
-        // rounding bounds: of the Bernstein coefficients (conversion, then one averaging per
-        // halving) and of Horner's scheme on [0, 1]
+        // the rounding bound of the Bernstein coefficients: conversion, one averaging per halving
         const double eps = std::numeric_limits<double>::epsilon();
         noise_ = 2.0 * eps * (static_cast<double>(d + 1) * total + kMaxDepth * top);
-        eval_noise_ = 4.0 * eps * static_cast<double>(d + 1) * total;
         if (c[0] == 0.0) push(0.0);
         isolate(b, 0.0, 1.0, 0);
         if (b[d] == 0.0) push(1.0);
@@ -62,27 +65,38 @@ public:
     }
 
 private:
-    // Bernstein coefficients on [0, 1]: b_k = sum_{j <= k} C(k, j) / C(d, j) c_j.
-    static void bernstein(const double* c, std::size_t d, double* b) {
-        // ratio[j] = C(k, j) / C(d, j), updated from k to k + 1 by (k + 1) / (k + 1 - j)
-        std::vector<double> ratio(d + 1, 0.0);
+    // Bernstein coefficients on [0, 1]: b_k = sum_{j <= k} C(k, j) (c_j / C(d, j)), with
+    // C(k, j) from Pascal's triangle row by row.
+    void bernstein(const double* c, double* b) {
+        const std::size_t d = d_;
+        scaled_.resize(d + 1);
+        pascal_.assign(d + 1, 0.0);
+        for (std::size_t j = 0; j <= d; ++j) scaled_[j] = c[j] / binom_[j];
+        pascal_[0] = 1.0;
         for (std::size_t k = 0; k <= d; ++k) {
-            ratio[k] = 1.0;
-            for (std::size_t j = 0; j < k; ++j) ratio[j] *= static_cast<double>(k) / static_cast<double>(k - j);
             double sum = 0.0;
-            double inv = 1.0;  // 1 / C(d, j)
-            for (std::size_t j = 0; j <= k; ++j) {
-                sum += ratio[j] * inv * c[j];
-                inv *= static_cast<double>(j + 1) / static_cast<double>(d - j);
-            }
+            for (std::size_t j = 0; j <= k; ++j) sum += pascal_[j] * scaled_[j];
             b[k] = sum;
+            if (k < d)
+                for (std::size_t j = k + 1; j > 0; --j) pascal_[j] += pascal_[j - 1];
         }
     }
 
-    double horner(double s) const {
-        double v = c_[d_];
-        for (std::size_t j = d_; j-- > 0;) v = v * s + c_[j];
-        return v;
+    // p at u in [0, 1] of the interval whose Bernstein coefficients are b (the VS scheme:
+    // Horner's in u / (1 - u) or (1 - u) / u, error about (d + 1) eps max |b_k|).
+    double bern(const double* b, double u) const {
+        const std::size_t d = d_;
+        double v;
+        if (u <= 0.5) {
+            const double t = u / (1.0 - u);
+            v = b[d];
+            for (std::size_t k = d; k-- > 0;) v = v * t + b[k] * binom_[k];
+            return v * std::pow(1.0 - u, static_cast<double>(d));
+        }
+        const double t = (1.0 - u) / u;
+        v = b[0];
+        for (std::size_t k = 1; k <= d; ++k) v = v * t + b[k] * binom_[k];
+        return v * std::pow(u, static_cast<double>(d));
     }
 
     void push(double s) {
@@ -103,10 +117,10 @@ private:
         }
         if (changes == 0) return;
         if (small || depth >= kMaxDepth) {
-            push(candidate(a, a + w));
+            push(a + w * candidate(b));
             return;
         }
-        if (changes == 1 && b[0] != 0.0 && b[d_] != 0.0 && refine(a, a + w)) return;
+        if (changes == 1 && b[0] != 0.0 && b[d_] != 0.0 && refine(b, a, w)) return;
         // level L + 1 holds the two halves; their own halves go one level deeper
         double* left = work_.data() + static_cast<std::size_t>(2 * (depth + 1)) * (d_ + 1);
         double* right = left + (d_ + 1);
@@ -127,26 +141,48 @@ private:
         }
     }
 
-    // The one root in (lo, hi), where the Bernstein coefficients change sign once, by the
-    // Illinois method. Only values above the rounding level of Horner's scheme move the
-    // bracket, so the root stays inside it; a value at that level ends the search when the
-    // bracket is narrower than kAccept (the root is then within it), else false is
-    // returned and the caller halves the interval instead (as it does when the end values
-    // do not confirm the sign change).
-    bool refine(double lo, double hi) {
-        double flo = horner(lo), fhi = horner(hi);
-        if (std::fabs(flo) <= eval_noise_ || std::fabs(fhi) <= eval_noise_ || (flo > 0.0) == (fhi > 0.0))
+    // The one root inside the interval [a, a + w] (Bernstein coefficients b), where they
+    // change sign once, by the Illinois method in the local u in [0, 1]. Only values above
+    // the rounding level of the evaluation move the bracket, so the root stays inside it.
+    // At a value at that level the points kAccept / 2 to either side decide: a sign change
+    // between them holds the root (and the point, at the rounding level, is taken); the
+    // same sign on both puts it on one side (there is one root in all). Where they do not decide, or the end values are at the rounding level,
+    // false is returned and the caller halves.
+    bool refine(const double* b, double a, double w) {
+        double top = 0.0;
+        for (std::size_t k = 0; k <= d_; ++k) top = std::max(top, std::fabs(b[k]));
+        local_noise_ = 4.0 * std::numeric_limits<double>::epsilon() * static_cast<double>(d_ + 1) * top;
+        const double accept = kAccept / w;
+        double lo = 0.0, hi = 1.0, flo = b[0], fhi = b[d_];
+        if (std::fabs(flo) <= local_noise_ || std::fabs(fhi) <= local_noise_ || (flo > 0.0) == (fhi > 0.0))
             return false;
         int side = 0;
         for (int it = 0; it < 200; ++it) {
             double x = (lo * fhi - hi * flo) / (fhi - flo);
             if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
             if (!(x > lo && x < hi)) break;  // the bracket is two adjacent floats
-            double fx = horner(x);
-            if (std::fabs(fx) <= eval_noise_) {
-                if (hi - lo > kAccept) return false;
-                push(bisect(lo, hi, flo));
-                return true;
+            const double fx = bern(b, x);
+            if (std::fabs(fx) <= local_noise_) {  // x is at the rounding level: look beside it
+                if (hi - lo <= accept) {
+                    push(a + w * x);
+                    return true;
+                }
+                const double l = std::max(lo, x - 0.5 * accept), r = std::min(hi, x + 0.5 * accept);
+                const double fl = bern(b, l), fr = bern(b, r);
+                if (std::fabs(fl) <= local_noise_ || std::fabs(fr) <= local_noise_) return false;
+                if ((fl > 0.0) != (fr > 0.0)) {  // x is in the rounding zone of the root
+                    push(a + w * x);
+                    return true;
+                }
+                if ((fl > 0.0) == (flo > 0.0)) {  // one root in all: it lies beyond r
+                    lo = r;
+                    flo = fr;
+                } else {
+                    hi = l;
+                    fhi = fl;
+                }
+                side = 0;
+                continue;
             }
             if ((fx > 0.0) == (flo > 0.0)) {
                 lo = x;
@@ -160,19 +196,19 @@ private:
                 side = 1;
             }
         }
-        if (hi - lo > kAccept) return false;
-        push(std::fabs(flo) <= std::fabs(fhi) ? lo : hi);
+        if (hi - lo > accept) return false;
+        push(a + w * bisect(b, lo, hi, flo));
         return true;
     }
 
-    // Bisection on the signs of Horner's values in [lo, hi] (f(lo) of sign flo) to adjacent
-    // floats: a sign change of the evaluated polynomial, as close to the root as rounding
-    // lets anything get.
-    double bisect(double lo, double hi, double flo) const {
+    // Bisection on the signs of the values in [lo, hi] (local u; f(lo) of sign flo) to
+    // adjacent floats: a sign change of the evaluated polynomial, as close to the root as
+    // rounding lets anything get.
+    double bisect(const double* b, double lo, double hi, double flo) const {
         for (int it = 0; it < 80; ++it) {
-            double mid = 0.5 * (lo + hi);
+            const double mid = 0.5 * (lo + hi);
             if (!(mid > lo && mid < hi)) break;
-            double fm = horner(mid);
+            const double fm = bern(b, mid);
             if (fm == 0.0) return mid;
             if ((fm > 0.0) == (flo > 0.0))
                 lo = mid;
@@ -182,23 +218,24 @@ private:
         return 0.5 * (lo + hi);
     }
 
-    // The point reported for an interval that is not halved further: a sign change of the
-    // evaluated polynomial inside when its end values differ in sign, else the midpoint.
-    double candidate(double lo, double hi) const {
-        double flo = horner(lo), fhi = horner(hi);
-        if (flo != 0.0 && fhi != 0.0 && (flo > 0.0) != (fhi > 0.0)) return bisect(lo, hi, flo);
-        return 0.5 * (lo + hi);
+    // The local point reported for an interval that is not halved further: a sign change
+    // of the evaluated polynomial inside when its end values differ in sign, else 1/2.
+    double candidate(const double* b) const {
+        if (b[0] != 0.0 && b[d_] != 0.0 && (b[0] > 0.0) != (b[d_] > 0.0)) return bisect(b, 0.0, 1.0, b[0]);
+        return 0.5;
     }
 
-    const double* c_ = nullptr;
     std::size_t d_ = 0;
     double noise_ = 0.0;
-    double eval_noise_ = 0.0;
+    double local_noise_ = 0.0;
     double* out_ = nullptr;
     std::size_t cap_ = 0;
     std::size_t count_ = 0;
     std::vector<double> work_;
     std::vector<double> tmp_;
+    std::vector<double> binom_;  // C(d, k)
+    std::vector<double> scaled_;
+    std::vector<double> pascal_;
 };
 
 }  // namespace quadtraj::roots
