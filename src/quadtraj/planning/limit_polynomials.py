@@ -95,10 +95,10 @@ def _products(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Component-wise products (M, n, A) * (M, m, A) -> (M, n + m - 1, A), one batched call."""
     m, a = x.shape[0], x.shape[2]
     flat = poly_mul(
-        np.moveaxis(x, 2, 1).reshape(m * a, x.shape[1]),
-        np.moveaxis(y, 2, 1).reshape(m * a, y.shape[1]),
+        x.transpose(0, 2, 1).reshape(m * a, x.shape[1]),
+        y.transpose(0, 2, 1).reshape(m * a, y.shape[1]),
     )
-    return np.moveaxis(flat.reshape(m, a, x.shape[1] + y.shape[1] - 1), 1, 2)
+    return flat.reshape(m, a, x.shape[1] + y.shape[1] - 1).transpose(0, 2, 1)
 
 
 def _cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -176,13 +176,29 @@ class PieceTables:
     each piece; ``yaw`` (M, n) is the yaw rate (zero without a yaw axis).
     """
 
-    def __init__(self, starts, durations, tables: dict, gravity: float, span: float) -> None:
+    def __init__(
+        self, starts, durations, tables: dict, gravity: float, span: float, lazy=None
+    ) -> None:
         self.starts = starts
         self.durations = durations
         self.gravity = gravity
         self.span = span
         self.num_pieces = starts.size
         self._cache: dict = dict(tables)
+        # tables of cut pieces, built when first asked for: key -> (parent table, parts,
+        # indices of the pieces kept among the cut ones, or None for all)
+        self._lazy: dict = dict(lazy or {})
+
+    def _table(self, key) -> np.ndarray:
+        """Derivative table ``key`` (1, 2, 3 or "yaw"), cutting it now if it is lazy."""
+        if key not in self._cache:
+            parent, parts, index = self._lazy.pop(key)
+            if index is None:
+                self._cache[key] = _split(parent, parts)
+            else:
+                mats = split_matrices(parent.shape[1], parts)[index % parts]
+                self._cache[key] = np.einsum("mjk,mk...->mj...", mats, parent[index // parts])
+        return self._cache[key]
 
     @classmethod
     def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> PieceTables:
@@ -204,12 +220,13 @@ class PieceTables:
         axes = slice(0, min(3, dim))
         tables: dict[int | str, np.ndarray] = {}
         c = coef
+        powers = durations[:, None] ** np.arange(max(coef.shape[1] - 1, 1))
         for k in (1, 2, 3):
             if c.shape[1] > 1:  # d/dt of ascending local-time coefficients
                 c = c[:, 1:] * np.arange(1, c.shape[1], dtype=float)[None, :, None]
             else:
                 c = np.zeros_like(c)
-            scale = durations[:, None] ** np.arange(c.shape[1])
+            scale = powers[:, : c.shape[1]]
             tables[k] = c[:, :, axes] * scale[:, :, None]
             if k == 1:
                 tables["yaw"] = c[:, :, 3] * scale if dim >= 4 else np.zeros((durations.size, 1))
@@ -217,11 +234,11 @@ class PieceTables:
 
     def derivative(self, k: int) -> np.ndarray:
         """Derivative ``k`` (1, 2 or 3) of the position axes in ``s``, shape (M, n, A)."""
-        return self._cache[k]
+        return self._table(k)
 
     def yaw_rate(self) -> np.ndarray:
         """``psi'`` in ``s``, shape (M, n); zero when the trajectory has no yaw axis."""
-        return self._cache["yaw"]
+        return self._table("yaw")
 
     def product(self, name: str) -> np.ndarray:
         """``thrust`` (M, n, 3), ``P``, ``N`` (M, n) polynomials, built once."""
@@ -300,15 +317,20 @@ class PieceTables:
         tables = {
             k: tuple(x[pieces] for x in v) if isinstance(v, tuple) else v[pieces]
             for k, v in self._cache.items()
+            if k != "ends"
+        }
+        lazy = {
+            k: (parent, parts, pieces if index is None else index[pieces])
+            for k, (parent, parts, index) in self._lazy.items()
         }
         return PieceTables(
-            self.starts[pieces], self.durations[pieces], tables, self.gravity, self.span
+            self.starts[pieces], self.durations[pieces], tables, self.gravity, self.span, lazy
         )
 
     def scaled(self, factor: float) -> PieceTables:
         """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
-        tables: dict[int | str, np.ndarray] = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
-        tables["yaw"] = self._cache["yaw"] / factor
+        tables: dict[int | str, np.ndarray] = {k: self._table(k) / factor**k for k in (1, 2, 3)}
+        tables["yaw"] = self._table("yaw") / factor
         t0 = self.starts[0] if self.num_pieces else 0.0
         return PieceTables(
             t0 + (self.starts - t0) * factor,
@@ -321,7 +343,7 @@ class PieceTables:
     @classmethod
     def concatenate(cls, parts: list[PieceTables]) -> PieceTables:
         """The pieces of several tables of one trajectory (products rebuilt on demand)."""
-        tables = {k: np.concatenate([p._cache[k] for p in parts]) for k in (1, 2, 3, "yaw")}
+        tables = {k: np.concatenate([p._table(k) for p in parts]) for k in (1, 2, 3, "yaw")}
         return cls(
             np.concatenate([p.starts for p in parts]),
             np.concatenate([p.durations for p in parts]),
@@ -331,11 +353,12 @@ class PieceTables:
         )
 
     def split(self, parts: int) -> PieceTables:
-        """Every piece cut into ``parts`` equal sub-pieces (products rebuilt on demand)."""
-        tables = {k: _split(self._cache[k], parts) for k in (1, 2, 3, "yaw")}
+        """Every piece cut into ``parts`` equal sub-pieces (each table cut when first used,
+        products rebuilt on demand)."""
+        lazy = {k: (self._table(k), parts, None) for k in (1, 2, 3, "yaw")}
         dur = np.repeat(self.durations / parts, parts)
         starts = (self.starts[:, None] + self.durations[:, None] * np.arange(parts) / parts).ravel()
-        return PieceTables(starts, dur, tables, self.gravity, self.span)
+        return PieceTables(starts, dur, {}, self.gravity, self.span, lazy)
 
 
 # ---------------------------------------------------------------------- kinds
