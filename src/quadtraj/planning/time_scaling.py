@@ -15,8 +15,11 @@ straight line from ``g e3``, so
 the lower thrust bound and the body rate have no such guarantee. Above the closed-form
 ``k_h`` the smallest stretch is found on the exact margin ``f(k)`` of those limits (the
 exact check of :mod:`quadtraj.planning.limit_check` at each trial): doubling from ``k_h``
-until ``f >= 0``, then Brent's method on the last bracket to ``1e-13`` relative, and the
-returned factor is the first one above the root that the exact check accepts. For the
+until ``f >= 0``, then on the last bracket the root, to ``1e-13`` relative, of the margin
+at the worst points the exact checks have found (Brent's method on a few polynomial
+values), checked exactly and found again with the new worst points until the check holds
+(Brent's method on the exact margin if that does not settle); the returned factor is the
+first one above the root that the exact check accepts. For the
 monotone limits this is the smallest feasible stretch; for the others it is the
 smallest one within the bracket that doubling found.
 """
@@ -260,9 +263,31 @@ def scale_to_limits(
 
 
 def _solve(margin: _Margin, a: float, b: float) -> float:
-    """The root of the margin in ``[a, b]`` (margin(a) < 0 <= margin(b)), feasible side."""
+    """The root of the margin in ``[a, b]`` (margin(a) < 0 <= margin(b)), feasible side.
+
+    The margin is the smallest over the pieces' worst points, which move little with the
+    stretch. So the root is first found on the margin at the worst points seen so far
+    (:class:`_PointMargin`, a few polynomial values per trial), then checked exactly; a
+    check that fails adds its worst points and the root is found again (it can only move
+    up: the margin at fewer points is never below the exact one). Where that does not
+    settle, Brent's method on the exact margin decides.
+    """
     from scipy.optimize import brentq
 
+    points = _PointMargin(margin)
+    points.add(a)
+    lo = a
+    for _ in range(MAX_POINT_ROUNDS):
+        if not points.value(lo) < 0 <= points.value(b):
+            break  # not a bracket of the point margin (rounding): the exact one decides
+        k = brentq(points.value, lo, b, xtol=1e-14 * b, rtol=1e-13, maxiter=200)
+        for _ in range(8):
+            if margin(k) >= 0:
+                return k
+            if points.add(k):
+                break  # new worst points: solve again from k
+            k *= 1.0 + 1e-13  # rounding at the root: step past it
+        lo = k
     root = brentq(margin, a, b, xtol=1e-14 * b, rtol=1e-13, maxiter=200)
     k = root
     for _ in range(8):
@@ -270,3 +295,60 @@ def _solve(margin: _Margin, a: float, b: float) -> float:
             return k
         k *= 1.0 + 1e-13
     return b
+
+
+#: Rounds of (root on the worst points, exact check) before Brent's method on the exact margin.
+MAX_POINT_ROUNDS = 12
+
+
+class _PointMargin:
+    """The relative margin of the gravity-dependent limits at a set of (piece, s) points,
+    as a function of the stretch: a lower-cost model of :class:`_Margin` that is never
+    below it. The derivatives at the points are kept as constant polynomials, so a trial
+    stretch only rescales them and evaluates each quantity once per point."""
+
+    def __init__(self, margin: _Margin) -> None:
+        self.margin = margin
+        self.points: dict = {kind.name: [] for kind in margin.kinds}
+        self.values: dict = {}
+
+    def add(self, k: float) -> bool:
+        """Add the worst points of the exact check at ``k`` (made now if it was not the
+        last one); whether any was new."""
+        if self.margin.last != k:
+            self.margin(k)
+        tables, new = self.margin.tables, False
+        t0 = tables.starts[0]
+        for kind in self.margin.kinds:
+            check = self.margin.checks[kind.name]
+            pts = self.points[kind.name]
+            for t in (check.peak_time, check.trough_time):
+                if not np.isfinite(t):
+                    continue
+                local = t0 + (t - t0) / k  # the unstretched time
+                i = int(np.clip(np.searchsorted(tables.starts, local, "right") - 1, 0, None))
+                s = float(np.clip((local - tables.starts[i]) / tables.durations[i], 0.0, 1.0))
+                if (i, s) not in pts:
+                    pts.append((i, s))
+                    new = True
+            rows = np.array([i for i, _ in pts], dtype=int)
+            at = np.array([[s] for _, s in pts])
+            sub = tables.take(rows)
+            constants = {d: sub.values(d, at) for d in (1, 2, 3)}  # (P, 1, A): value at s
+            constants["yaw"] = sub.yaw_values(at)
+            self.values[kind.name] = PieceTables(
+                sub.starts, sub.durations, constants, tables.gravity, tables.span
+            )
+        return new
+
+    def value(self, k: float) -> float:
+        worst = math.inf
+        for kind in self.margin.kinds:
+            consts = self.values[kind.name].scaled(k)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                v = kind.measure(consts, np.zeros((consts.num_pieces, 1)))
+            m = float(np.min(kind.bound - v))
+            if kind.lower is not None:
+                m = min(m, float(np.min(v - kind.lower)))
+            worst = min(worst, m / kind.bound)
+        return worst
