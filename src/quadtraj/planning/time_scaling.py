@@ -334,7 +334,7 @@ class _PointMargin:
             rows = np.array([i for i, _ in pts], dtype=int)
             at = np.array([[s] for _, s in pts])
             sub = tables.take(rows)
-            constants = {d: sub.values(d, at) for d in (1, 2, 3)}  # (P, 1, A): value at s
+            constants: dict[int | str, np.ndarray] = {d: sub.values(d, at) for d in (1, 2, 3)}
             constants["yaw"] = sub.yaw_values(at)
             self.values[kind.name] = PieceTables(
                 sub.starts, sub.durations, constants, tables.gravity, tables.span
