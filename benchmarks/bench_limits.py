@@ -25,8 +25,9 @@ Rows:
    segment; for the course it stops at every node).
 
 The peers come from PyPI (``pip install ruckig toppra``); a missing one is reported and
-skipped. Times are medians of ``--repeat`` runs; BLAS is pinned to one thread. This is
-a script, not a test: it prints tables and never asserts on a time.
+skipped. Times are medians of ``--repeat`` runs, wall clock and (``ours cpu``) the
+process's CPU time, which other jobs on a shared machine inflate less; BLAS is pinned to
+one thread. This is a script, not a test: it prints tables and never asserts on a time.
 """
 
 from __future__ import annotations
@@ -67,12 +68,19 @@ ALL = CRAZYFLIE_2_LIMITS.replace(
 )
 
 
+#: Median CPU seconds of this process in the last :func:`_median` call (less sensitive than
+#: the wall clock to other jobs on a shared machine).
+_LAST_CPU = [float("nan")]
+
+
 def _median(fn, repeat: int) -> tuple[float, object]:
-    out, times = None, []
+    out, times, cpu = None, [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    _LAST_CPU[0] = float(np.median(cpu))
     return float(np.median(times)), out
 
 
@@ -122,6 +130,7 @@ def bench_check(repeat: int) -> list[dict]:
             {
                 "case": f"check_limits, 1000 pieces, 10 limits, {label}",
                 "ours_ms": 1e3 * t_ours,
+                "ours_cpu_ms": 1e3 * _LAST_CPU[0],
                 "peer": "10^5-point sampling + flatness map",
                 "peer_ms": 1e3 * t_samp,
                 "note": "exact - sampled peak: "
@@ -207,6 +216,7 @@ def bench_scale(repeat: int) -> list[dict]:
             {
                 "case": f"scale_to_limits, 100 pieces, {label}",
                 "ours_ms": 1e3 * t,
+                "ours_cpu_ms": 1e3 * _LAST_CPU[0],
                 "note": f"factor {res.factor:.9g} ({res.binding}), {res.evaluations} margin checks",
             }
         )
@@ -244,6 +254,7 @@ def bench_min_time(repeat: int) -> list[dict]:
         {
             "case": "min-time allocation, paper course, Crazyflie limits",
             "ours_ms": 1e3 * t,
+            "ours_cpu_ms": 1e3 * _LAST_CPU[0],
             "note": f"total {res.total_time:.4f} s (uniform stretch {res.uniform_time:.4f} s), "
             f"active {list(res.active)}, KKT {res.kkt_residual:.1e}",
         }
@@ -252,6 +263,7 @@ def bench_min_time(repeat: int) -> list[dict]:
     row = {
         "case": "min-time allocation, paper course, |v_i| <= 1, |a_i| <= 5",
         "ours_ms": 1e3 * t,
+        "ours_cpu_ms": 1e3 * _LAST_CPU[0],
         "ours_s": res.total_time,
         "uniform_s": res.uniform_time,
     }
@@ -285,16 +297,24 @@ def bench_corridors(repeat: int) -> list[dict]:
     t, res = _median(
         lambda: plan_in_corridors(pts, times, corridors=boxes, velocity_box=[3.0] * 3), repeat
     )
+    cpu = _LAST_CPU[0]
     t_free, _ = _median(lambda: plan(pts, times), repeat)
     return [
         {
             "case": "corridor QP, 100 pieces, 3-D boxes + velocity box (clarabel)",
             "ours_ms": 1e3 * t,
+            "ours_cpu_ms": 1e3 * cpu,
             "peer": "unconstrained plan",
             "peer_ms": 1e3 * t_free,
-            "note": f"{len(res.active)} active groups, {res.iterations} iterations, KKT {res.kkt_residual:.1e}",
+            "note": f"{len(res.active)} active groups, {res.iterations} iterations"
+            f"{_rounds(res)}, KKT {res.kkt_residual:.1e}",
         }
     ]
+
+
+def _rounds(res) -> str:
+    rounds = getattr(res, "rounds", None)  # absent before constraint generation
+    return "" if rounds is None else f" in {rounds} rounds"
 
 
 def _ruckig_time(p0, p1, vbox, abox, jbox) -> float:
@@ -365,11 +385,12 @@ def main() -> None:
     rows = bench_check(args.repeat) + bench_rotors(args.repeat) + bench_scale(args.repeat)
     rows += bench_min_time(args.repeat)
     rows += bench_corridors(args.repeat) + bench_ruckig()
-    print(f"{'case':<64} {'ours':>10} {'peer':>10}  peer / note")
+    print(f"{'case':<64} {'ours':>10} {'ours cpu':>10} {'peer':>10}  peer / note")
     for r in rows:
         ours = (
             f"{r['ours_ms']:.1f} ms" if "ours_ms" in r else f"{r.get('ours_s', float('nan')):.4f} s"
         )
+        cpu = f"{r['ours_cpu_ms']:.1f} ms" if "ours_cpu_ms" in r else ""
         peer = (
             f"{r['peer_ms']:.1f} ms"
             if "peer_ms" in r
@@ -377,7 +398,9 @@ def main() -> None:
             if "peer_s" in r
             else ""
         )
-        print(f"{r['case']:<64} {ours:>10} {peer:>10}  {r.get('peer', '')} {r.get('note', '')}")
+        print(
+            f"{r['case']:<64} {ours:>10} {cpu:>10} {peer:>10}  {r.get('peer', '')} {r.get('note', '')}"
+        )
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
