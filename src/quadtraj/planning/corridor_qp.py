@@ -216,17 +216,17 @@ class RowBlocks:
 
         ``cp`` (P, 2r) maps Hermite data to control points, ``factors`` (F, 2, r) is the
         Hermite scaling of each face's piece (times any derivative scale); face f belongs
-        to the constraint group ``names[codes[f]]``. Exact zeros are dropped later (by
-        the sparse product in :func:`reduce`).
+        to the constraint group ``names[codes[f]]``.
         """
         r, npts = self.order, cp.shape[0]
         f, d = np.nonzero(faces)  # only the axes a face involves (one for a box's faces)
         vals = faces[f, d][:, None, None, None] * cp.reshape(npts, 2, r) * factors[f][:, None]
         cols = _piece_columns(pieces[f], r)[np.arange(f.size), d]  # (K, 2, r)
         ids = (self.count + f[:, None] * npts + np.arange(npts))[:, :, None, None]
-        self.rows.append(np.broadcast_to(ids, vals.shape).ravel())
-        self.cols.append(np.broadcast_to(cols[:, None], vals.shape).ravel())
-        self.vals.append(vals.ravel())
+        keep = vals != 0.0  # a third: control points that depend on one end's data only
+        self.rows.append(np.broadcast_to(ids, vals.shape)[keep])
+        self.cols.append(np.broadcast_to(cols[:, None], vals.shape)[keep])
+        self.vals.append(vals[keep])
         self.rhs.append(np.repeat(rhs, npts))
         self.group.append(np.repeat(len(self.names) + np.asarray(codes), npts))
         self.names.extend(names)

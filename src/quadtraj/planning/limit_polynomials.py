@@ -553,8 +553,12 @@ class _BodyRate(LimitKind):
     def measure(self, tables, s):
         t = tables.thrust_values(s)
         j = tables.values(3, s)
+        # |t x j| by components (numpy's cross moves axes around on every call)
+        cx = t[..., 1] * j[..., 2] - t[..., 2] * j[..., 1]
+        cy = t[..., 2] * j[..., 0] - t[..., 0] * j[..., 2]
+        cz = t[..., 0] * j[..., 1] - t[..., 1] * j[..., 0]
         with np.errstate(divide="ignore", invalid="ignore"):
-            rate = _norm_last(np.cross(t, j)) / _sum_last(t * t)
+            rate = np.sqrt(cx * cx + cy * cy + cz * cz) / _sum_last(t * t)
         return np.where(_thrust_vanishes(t, tables.gravity), np.nan, rate)
 
     def critical(self, tables):
