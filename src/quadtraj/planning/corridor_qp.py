@@ -21,6 +21,8 @@ solves it with the rows violated at the unconstrained optimum, the rows the solu
 violates are added and it is solved again, until no row is violated. The last solution
 is optimal for the subset and feasible for every row, hence optimal for the whole
 problem, which its KKT residual (the multipliers of the rows left out are zero) checks.
+clarabel runs without iterative refinement of its linear solves (its termination tests
+do not change); a solve that ends other than "Solved" is repeated with it.
 A subset without solution proves the whole problem has none.
 """
 
@@ -362,13 +364,15 @@ def _import_clarabel():
     return clarabel
 
 
-def _clarabel(qp: ReducedQP, rows: np.ndarray, base: np.ndarray):
-    """clarabel on the rows ``rows``, in the step ``y - base``."""
+def _clarabel(qp: ReducedQP, rows: np.ndarray, base: np.ndarray, refine: bool):
+    """clarabel on the rows ``rows``, in the step ``y - base``, with or without iterative
+    refinement of its linear solves (its termination tests are the same either way)."""
     clarabel = _import_clarabel()
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
     settings.tol_feas = 1e-10
+    settings.iterative_refinement_enable = refine
     a = qp.A[rows]
     cones = [clarabel.NonnegativeConeT(rows.size)] if rows.size else []
     solver = clarabel.DefaultSolver(
@@ -397,9 +401,13 @@ def solve(qp: ReducedQP, allowed: np.ndarray | None = None) -> QPSolution:
     for round_ in range(1, MAX_ROUNDS + 2):
         if round_ > MAX_ROUNDS:
             rows = np.flatnonzero(allowed)
-        sol = _clarabel(qp, rows, base)
+        sol = _clarabel(qp, rows, base, refine=False)
         iterations += int(sol.iterations)
         status = str(sol.status).split(".")[-1]
+        if status != "Solved":  # anything else is decided with refined linear solves
+            sol = _clarabel(qp, rows, base, refine=True)
+            iterations += int(sol.iterations)
+            status = str(sol.status).split(".")[-1]
         y = base + np.array(sol.x)
         z = np.zeros(qp.b.size)
         z[rows] = np.array(sol.z)
