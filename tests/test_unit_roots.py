@@ -7,7 +7,7 @@ import pytest
 from numpy.polynomial import polynomial as P
 
 from quadtraj import NumericalError
-from quadtraj.planning.limit_check import unit_roots
+from quadtraj.planning.limit_roots import unit_roots
 
 
 @pytest.mark.parametrize("degree", [1, 2, 3, 5, 7, 11, 17, 27])

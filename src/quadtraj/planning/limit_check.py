@@ -6,15 +6,15 @@ its bound only at roots of a *crossing* polynomial
 (:mod:`quadtraj.planning.limit_polynomials` lists both for each check). Speed,
 acceleration and jerk (norms and boxes), thrust, tilt, roll/pitch body rate and yaw
 rate are all polynomial or algebraic in the trajectory's polynomials, so every check is
-exact up to the accuracy of polynomial roots (companion-matrix eigenvalues in
-normalised time, then two Newton steps on the crossing roots); the peaks are values of
-the quantity itself at the candidate times, so a root error ``e`` changes a peak by
-``O(e^2)`` only. The per-rotor thrust (``Limits.rotor_thrust``) is the exception: the yaw
+exact up to the accuracy of polynomial roots (Bernstein subdivision in normalised
+time, :mod:`quadtraj.planning.limit_roots`, then two Newton steps on the crossing
+roots); the peaks are values of the quantity itself at the candidate times, so a root
+error ``e`` changes a peak by ``O(e^2)`` only. The per-rotor thrust (``Limits.rotor_thrust``) is the exception: the yaw
 enters it through its sine and cosine, and it is checked by a certified branch and bound
 instead (:mod:`quadtraj.planning.limit_rotors`).
 
 Polynomials whose Bernstein coefficients on ``[0, 1]`` all share one sign have no root
-there and skip the eigenvalue solve; pieces are ruled out by cheap per-axis bounds first,
+there and skip the root finder; pieces are ruled out by cheap per-axis bounds first,
 then by the products' Bernstein bounds.
 
 A bound counts as violated where the quantity exceeds it by more than
@@ -31,11 +31,11 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..errors import InvalidInputError, NumericalError
+from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ..roots import real_roots_unit_interval
 from ..vehicle.params import VehicleParams
-from .limit_polynomials import KINDS, LimitKind, PieceTables, bernstein_matrix
+from .limit_polynomials import KINDS, LimitKind, PieceTables
+from .limit_roots import roots_on_pieces as _roots
 from .limits import Limits
 
 __all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
@@ -170,65 +170,6 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
             f"the {sorted(needs_3d)} limits need x, y, z axes; the trajectory has {traj.dimension}"
         )
     return limits, g
-
-
-#: Bernstein coefficients all of one sign and at least this fraction of the largest in
-#: size: the polynomial has no root in [0, 1] (nor within rounding of it), so its
-#: eigenvalues are not computed.
-ROOT_FREE_MARGIN = 1e-9
-
-
-def _roots(p: np.ndarray) -> np.ndarray:
-    """Real roots in [0, 1] of the rows that may have one, NaN-padded, shape (M, C).
-
-    A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
-    :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
-    so it has no root there: its row stays NaN. The others go to :func:`unit_roots`.
-    """
-    n = p.shape[1]
-    if n < 2 or p.shape[0] == 0:
-        return np.full((p.shape[0], max(n - 1, 1)), np.nan)
-    b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
-    margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
-    free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
-    rows = np.nonzero(~free)[0]
-    if rows.size == 0:
-        return np.full((p.shape[0], n - 1), np.nan)
-    found = unit_roots(p[rows])
-    out = np.full((p.shape[0], found.shape[1]), np.nan)
-    out[rows] = found
-    return out
-
-
-def unit_roots(p: np.ndarray) -> np.ndarray:
-    """Every real root in [0, 1] of the polynomials ``p`` (M, n), ascending coefficients.
-
-    Bernstein subdivision in the compiled core (``cpp/include/quadtraj/unit_roots.hpp``):
-    intervals are halved until the sign changes of the Bernstein coefficients prove one
-    root (then refined to full precision) or none; an interval where the polynomial is
-    zero up to rounding gives its midpoint as a candidate. Every odd number of sign changes
-    on an interval is found, so no crossing and no extremum is missed (two roots closer
-    than rounding can resolve, where ``p`` stays below its rounding level, may be reported
-    as one or none: the quantity is flat there to that level).
-
-    Returns
-    -------
-    ndarray, shape (M, C)
-        Ascending, NaN-padded, ``C >= n - 1``.
-    """
-    from .. import _core
-
-    if not np.all(np.isfinite(p)):
-        raise NumericalError("a limit polynomial has a non-finite coefficient")
-    width = 2 * p.shape[1]
-    out = _core.unit_interval_roots(np.ascontiguousarray(p, dtype=float), width)
-    full = ~np.isnan(out[:, -1])
-    if full.any():  # more candidates than room (clusters): add the eigenvalue roots too
-        extra = np.full((p.shape[0], p.shape[1] - 1), np.nan)
-        extra[full] = real_roots_unit_interval(p[full])
-        out = np.sort(np.concatenate([out, extra], axis=1), axis=1)
-    used = int((~np.isnan(out)).sum(axis=1).max(initial=0))
-    return out[:, : max(used, p.shape[1] - 1, 1)]
 
 
 def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:

@@ -1,0 +1,76 @@
+"""Real roots on [0, 1] of the limit polynomials, skipping those that provably have none.
+
+The exact checks of :mod:`quadtraj.planning.limit_check` need every real root in
+``[0, 1]`` of many polynomials in normalised time: the critical polynomials (extrema)
+and the crossing polynomials (ends of violation intervals). A polynomial whose
+Bernstein coefficients share one sign has none; the others go to the compiled Bernstein
+subdivision of ``cpp/include/quadtraj/unit_roots.hpp``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import NumericalError
+from ..roots import real_roots_unit_interval
+from .limit_polynomials import bernstein_matrix
+
+__all__: list[str] = []  # nothing here is user API (the names stay importable)
+
+#: Bernstein coefficients all of one sign and at least this fraction of the largest in
+#: size: the polynomial has no root in [0, 1] (nor within rounding of it), so its
+#: roots are not searched for.
+ROOT_FREE_MARGIN = 1e-9
+
+
+def roots_on_pieces(p: np.ndarray) -> np.ndarray:
+    """Real roots in [0, 1] of the rows that may have one, NaN-padded, shape (M, C).
+
+    A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
+    :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
+    so it has no root there: its row stays NaN. The others go to :func:`unit_roots`.
+    """
+    n = p.shape[1]
+    if n < 2 or p.shape[0] == 0:
+        return np.full((p.shape[0], max(n - 1, 1)), np.nan)
+    b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
+    margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
+    free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
+    rows = np.nonzero(~free)[0]
+    if rows.size == 0:
+        return np.full((p.shape[0], n - 1), np.nan)
+    found = unit_roots(p[rows])
+    out = np.full((p.shape[0], found.shape[1]), np.nan)
+    out[rows] = found
+    return out
+
+
+def unit_roots(p: np.ndarray) -> np.ndarray:
+    """Every real root in [0, 1] of the polynomials ``p`` (M, n), ascending coefficients.
+
+    Bernstein subdivision in the compiled core (``cpp/include/quadtraj/unit_roots.hpp``):
+    intervals are halved until the sign changes of the Bernstein coefficients prove one
+    root (then refined to full precision) or none; an interval where the polynomial is
+    zero up to rounding gives its midpoint as a candidate. Every odd number of sign changes
+    on an interval is found, so no crossing and no extremum is missed (two roots closer
+    than rounding can resolve, where ``p`` stays below its rounding level, may be reported
+    as one or none: the quantity is flat there to that level).
+
+    Returns
+    -------
+    ndarray, shape (M, C)
+        Ascending, NaN-padded, ``C >= n - 1``.
+    """
+    from .. import _core
+
+    if not np.all(np.isfinite(p)):
+        raise NumericalError("a limit polynomial has a non-finite coefficient")
+    width = 2 * p.shape[1]
+    out = _core.unit_interval_roots(np.ascontiguousarray(p, dtype=float), width)
+    full = ~np.isnan(out[:, -1])
+    if full.any():  # more candidates than room (clusters): add the eigenvalue roots too
+        extra = np.full((p.shape[0], p.shape[1] - 1), np.nan)
+        extra[full] = real_roots_unit_interval(p[full])
+        out = np.sort(np.concatenate([out, extra], axis=1), axis=1)
+    used = int((~np.isnan(out)).sum(axis=1).max(initial=0))
+    return out[:, : max(used, p.shape[1] - 1, 1)]
