@@ -312,62 +312,28 @@ def _pieces_to_solve(kind, tables, high: float, low: float, peak_only: bool) -> 
     return index[need]
 
 
-#: Rounds of cutting the remaining pieces in SPLIT_PARTS before solving for roots.
-REFINE_ROUNDS = 2
-SPLIT_PARTS = 4
-#: Fewer remaining pieces than this are solved without further cutting.
-REFINE_MIN_PIECES = 16
-
-
 def _end_values(kind, tables):
     s = tables.ends
     v = _measure_checked(kind, tables, s)
     return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
 
 
-def _violating(kind: LimitKind, tables: PieceTables) -> np.ndarray:
-    """Pieces whose value at an end or the middle violates the limit, (M,) bool."""
-    s = np.tile([0.0, 0.5, 1.0], (tables.num_pieces, 1))
-    values = _measure_checked(kind, tables, s)
-    return np.asarray((_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1))
-
-
 def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
-    """The sub-pieces left to solve, and every (value, time) evaluated on the way.
+    """The pieces left to solve, and the (value, time) pairs evaluated on the way.
 
-    With violation intervals wanted, a piece already seen to violate is solved whole:
-    cutting it would only multiply the crossing roots to find.
+    Pieces are not cut to tighten the bounds first: with the compiled root finder,
+    solving a piece whole costs less than cutting it.
     """
     values, times = _end_values(kind, tables)
-    seen_v, seen_t = [values], [times]
     sub = tables.take(_pieces_to_solve(kind, tables, values.max(), values.min(), peak_only))
-    whole = []
-    for _ in range(REFINE_ROUNDS):
-        if not peak_only and sub.num_pieces:
-            bad = _violating(kind, sub)
-            if bad.any():
-                whole.append(sub.take(np.nonzero(bad)[0]))
-                sub = sub.take(np.nonzero(~bad)[0])
-        if sub.num_pieces < REFINE_MIN_PIECES:
-            break
-        sub = sub.split(SPLIT_PARTS)
-        values, times = _end_values(kind, sub)
-        seen_v.append(values)
-        seen_t.append(times)
-        high = max(float(v.max()) for v in seen_v)
-        low = min(float(v.min()) for v in seen_v)
-        sub = sub.take(_pieces_to_solve(kind, sub, high, low, peak_only))
-    if whole:
-        sub = PieceTables.concatenate([*whole, sub])
-    return sub, seen_v, seen_t
+    return sub, [values], [times]
 
 
 def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -> LimitCheck:
     """Check one limit on prepared tables (see :func:`check_limits`).
 
-    Pieces that provably hold neither the peak nor a violation (Bernstein bounds, after
-    up to :data:`REFINE_ROUNDS` rounds of cutting) are skipped; the rest are solved
-    exactly. With ``intervals=False`` only the peak, trough and margin are exact: a
+    Pieces that provably hold neither the peak nor a violation (Bernstein bounds) are
+    skipped; the rest are solved exactly. With ``intervals=False`` only the peak, trough and margin are exact: a
     violation is marked by one degenerate interval at the worst point.
     """
     sub, seen_v, seen_t = _prune(kind, tables, not intervals)

@@ -161,13 +161,6 @@ def split_matrices(n: int, parts: int) -> np.ndarray:
     return _SPLIT[key]
 
 
-def _split(c: np.ndarray, parts: int) -> np.ndarray:
-    """Re-expand (M, n, ...) piece polynomials on ``parts`` equal sub-pieces each."""
-    mats = split_matrices(c.shape[1], parts)
-    out = np.einsum("pjk,mk...->mpj...", mats, c)
-    return out.reshape(c.shape[0] * parts, *c.shape[1:])
-
-
 class PieceTables:
     """Normalised-time tables of a trajectory's derivatives, with lazily built products.
 
@@ -176,29 +169,13 @@ class PieceTables:
     each piece; ``yaw`` (M, n) is the yaw rate (zero without a yaw axis).
     """
 
-    def __init__(
-        self, starts, durations, tables: dict, gravity: float, span: float, lazy=None
-    ) -> None:
+    def __init__(self, starts, durations, tables: dict, gravity: float, span: float) -> None:
         self.starts = starts
         self.durations = durations
         self.gravity = gravity
         self.span = span
         self.num_pieces = starts.size
         self._cache: dict = dict(tables)
-        # tables of cut pieces, built when first asked for: key -> (parent table, parts,
-        # indices of the pieces kept among the cut ones, or None for all)
-        self._lazy: dict = dict(lazy or {})
-
-    def _table(self, key) -> np.ndarray:
-        """Derivative table ``key`` (1, 2, 3 or "yaw"), cutting it now if it is lazy."""
-        if key not in self._cache:
-            parent, parts, index = self._lazy.pop(key)
-            if index is None:
-                self._cache[key] = _split(parent, parts)
-            else:
-                mats = split_matrices(parent.shape[1], parts)[index % parts]
-                self._cache[key] = np.einsum("mjk,mk...->mj...", mats, parent[index // parts])
-        return self._cache[key]
 
     @classmethod
     def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> PieceTables:
@@ -234,11 +211,11 @@ class PieceTables:
 
     def derivative(self, k: int) -> np.ndarray:
         """Derivative ``k`` (1, 2 or 3) of the position axes in ``s``, shape (M, n, A)."""
-        return self._table(k)
+        return self._cache[k]
 
     def yaw_rate(self) -> np.ndarray:
         """``psi'`` in ``s``, shape (M, n); zero when the trajectory has no yaw axis."""
-        return self._table("yaw")
+        return self._cache["yaw"]
 
     def product(self, name: str) -> np.ndarray:
         """``thrust`` (M, n, 3), ``P``, ``N`` (M, n) polynomials, built once."""
@@ -319,18 +296,14 @@ class PieceTables:
             for k, v in self._cache.items()
             if k != "ends"
         }
-        lazy = {
-            k: (parent, parts, pieces if index is None else index[pieces])
-            for k, (parent, parts, index) in self._lazy.items()
-        }
         return PieceTables(
-            self.starts[pieces], self.durations[pieces], tables, self.gravity, self.span, lazy
+            self.starts[pieces], self.durations[pieces], tables, self.gravity, self.span
         )
 
     def scaled(self, factor: float) -> PieceTables:
         """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
-        tables: dict[int | str, np.ndarray] = {k: self._table(k) / factor**k for k in (1, 2, 3)}
-        tables["yaw"] = self._table("yaw") / factor
+        tables: dict[int | str, np.ndarray] = {k: self._cache[k] / factor**k for k in (1, 2, 3)}
+        tables["yaw"] = self._cache["yaw"] / factor
         t0 = self.starts[0] if self.num_pieces else 0.0
         return PieceTables(
             t0 + (self.starts - t0) * factor,
@@ -339,26 +312,6 @@ class PieceTables:
             self.gravity,
             self.span * factor,
         )
-
-    @classmethod
-    def concatenate(cls, parts: list[PieceTables]) -> PieceTables:
-        """The pieces of several tables of one trajectory (products rebuilt on demand)."""
-        tables = {k: np.concatenate([p._table(k) for p in parts]) for k in (1, 2, 3, "yaw")}
-        return cls(
-            np.concatenate([p.starts for p in parts]),
-            np.concatenate([p.durations for p in parts]),
-            tables,
-            parts[0].gravity,
-            parts[0].span,
-        )
-
-    def split(self, parts: int) -> PieceTables:
-        """Every piece cut into ``parts`` equal sub-pieces (each table cut when first used,
-        products rebuilt on demand)."""
-        lazy = {k: (self._table(k), parts, None) for k in (1, 2, 3, "yaw")}
-        dur = np.repeat(self.durations / parts, parts)
-        starts = (self.starts[:, None] + self.durations[:, None] * np.arange(parts) / parts).ravel()
-        return PieceTables(starts, dur, {}, self.gravity, self.span, lazy)
 
 
 # ---------------------------------------------------------------------- kinds
