@@ -6,15 +6,15 @@ its bound only at roots of a *crossing* polynomial
 (:mod:`quadtraj.planning.limit_polynomials` lists both for each check). Speed,
 acceleration and jerk (norms and boxes), thrust, tilt, roll/pitch body rate and yaw
 rate are all polynomial or algebraic in the trajectory's polynomials, so every check is
-exact up to the accuracy of polynomial roots (companion-matrix eigenvalues in
-normalised time, then two Newton steps on the crossing roots); the peaks are values of
-the quantity itself at the candidate times, so a root error ``e`` changes a peak by
-``O(e^2)`` only. The per-rotor thrust (``Limits.rotor_thrust``) is the exception: the yaw
+exact up to the accuracy of polynomial roots (Bernstein subdivision in normalised
+time, :mod:`quadtraj.planning.limit_roots`, then two Newton steps on the crossing
+roots); the peaks are values of the quantity itself at the candidate times, so a root
+error ``e`` changes a peak by ``O(e^2)`` only. The per-rotor thrust (``Limits.rotor_thrust``) is the exception: the yaw
 enters it through its sine and cosine, and it is checked by a certified branch and bound
 instead (:mod:`quadtraj.planning.limit_rotors`).
 
 Polynomials whose Bernstein coefficients on ``[0, 1]`` all share one sign have no root
-there and skip the eigenvalue solve; pieces are ruled out by cheap per-axis bounds first,
+there and skip the root finder; pieces are ruled out by cheap per-axis bounds first,
 then by the products' Bernstein bounds.
 
 A bound counts as violated where the quantity exceeds it by more than
@@ -33,9 +33,9 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ..roots import real_roots_unit_interval
 from ..vehicle.params import VehicleParams
-from .limit_polynomials import KINDS, LimitKind, PieceTables, bernstein_matrix
+from .limit_polynomials import KINDS, LimitKind, PieceTables
+from .limit_roots import roots_on_pieces as _roots
 from .limits import Limits
 
 __all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
@@ -172,32 +172,6 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
     return limits, g
 
 
-#: Bernstein coefficients all of one sign and at least this fraction of the largest in
-#: size: the polynomial has no root in [0, 1] (nor within rounding of it), so its
-#: eigenvalues are not computed.
-ROOT_FREE_MARGIN = 1e-9
-
-
-def _roots(p: np.ndarray) -> np.ndarray:
-    """:func:`real_roots_unit_interval` of the rows that may have a root in [0, 1].
-
-    A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
-    :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
-    so it has no root there: its row stays NaN without an eigenvalue solve.
-    """
-    n = p.shape[1]
-    out = np.full((p.shape[0], max(n - 1, 1)), np.nan)
-    if n < 2 or p.shape[0] == 0:
-        return out
-    b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
-    margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
-    free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
-    rows = np.nonzero(~free)[0]
-    if rows.size:
-        out[rows] = real_roots_unit_interval(p[rows])
-    return out
-
-
 def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
     """``s`` in {0, 1, roots of each polynomial in [0, 1]}, NaN-padded, shape (M, C)."""
     cols = [np.zeros((m, 1)), np.ones((m, 1))]
@@ -300,9 +274,11 @@ def _merge(intervals: np.ndarray, span: float) -> np.ndarray:
     return np.column_stack([starts, ends[last]])
 
 
-def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid) -> np.ndarray:
+def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid=None) -> np.ndarray:
+    """The measure at ``s`` (M, C) where ``valid`` (default: everywhere), checked finite."""
     with np.errstate(invalid="ignore", divide="ignore"):
-        values = kind.measure(tables, np.where(valid, s, 0.0))
+        values = kind.measure(tables, s if valid is None else np.where(valid, s, 0.0))
+    valid = np.ones(s.shape, bool) if valid is None else valid
     if not np.all(np.isfinite(values[valid])):
         i = np.argwhere(valid & ~np.isfinite(values))[0]
         t = float(tables.starts[i[0]] + s[i[0], i[1]] * tables.durations[i[0]])
@@ -336,62 +312,28 @@ def _pieces_to_solve(kind, tables, high: float, low: float, peak_only: bool) -> 
     return index[need]
 
 
-#: Rounds of cutting the remaining pieces in SPLIT_PARTS before solving for roots.
-REFINE_ROUNDS = 2
-SPLIT_PARTS = 4
-#: Fewer remaining pieces than this are solved without further cutting.
-REFINE_MIN_PIECES = 16
-
-
 def _end_values(kind, tables):
-    s = np.tile([0.0, 1.0], (tables.num_pieces, 1))
-    v = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
+    s = tables.ends
+    v = _measure_checked(kind, tables, s)
     return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
 
 
-def _violating(kind: LimitKind, tables: PieceTables) -> np.ndarray:
-    """Pieces whose value at an end or the middle violates the limit, (M,) bool."""
-    s = np.tile([0.0, 0.5, 1.0], (tables.num_pieces, 1))
-    values = _measure_checked(kind, tables, s, np.ones(s.shape, bool))
-    return np.asarray((_excess(kind, values) > RELATIVE_TOLERANCE * kind.bound).any(axis=1))
-
-
 def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
-    """The sub-pieces left to solve, and every (value, time) evaluated on the way.
+    """The pieces left to solve, and the (value, time) pairs evaluated on the way.
 
-    With violation intervals wanted, a piece already seen to violate is solved whole:
-    cutting it would only multiply the crossing roots to find.
+    Pieces are not cut to tighten the bounds first: with the compiled root finder,
+    solving a piece whole costs less than cutting it.
     """
     values, times = _end_values(kind, tables)
-    seen_v, seen_t = [values], [times]
     sub = tables.take(_pieces_to_solve(kind, tables, values.max(), values.min(), peak_only))
-    whole = []
-    for _ in range(REFINE_ROUNDS):
-        if not peak_only and sub.num_pieces:
-            bad = _violating(kind, sub)
-            if bad.any():
-                whole.append(sub.take(np.nonzero(bad)[0]))
-                sub = sub.take(np.nonzero(~bad)[0])
-        if sub.num_pieces < REFINE_MIN_PIECES:
-            break
-        sub = sub.split(SPLIT_PARTS)
-        values, times = _end_values(kind, sub)
-        seen_v.append(values)
-        seen_t.append(times)
-        high = max(float(v.max()) for v in seen_v)
-        low = min(float(v.min()) for v in seen_v)
-        sub = sub.take(_pieces_to_solve(kind, sub, high, low, peak_only))
-    if whole:
-        sub = PieceTables.concatenate([*whole, sub])
-    return sub, seen_v, seen_t
+    return sub, [values], [times]
 
 
 def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -> LimitCheck:
     """Check one limit on prepared tables (see :func:`check_limits`).
 
-    Pieces that provably hold neither the peak nor a violation (Bernstein bounds, after
-    up to :data:`REFINE_ROUNDS` rounds of cutting) are skipped; the rest are solved
-    exactly. With ``intervals=False`` only the peak, trough and margin are exact: a
+    Pieces that provably hold neither the peak nor a violation (Bernstein bounds) are
+    skipped; the rest are solved exactly. With ``intervals=False`` only the peak, trough and margin are exact: a
     violation is marked by one degenerate interval at the worst point.
     """
     sub, seen_v, seen_t = _prune(kind, tables, not intervals)

@@ -87,20 +87,24 @@ def poly_add_constant(a: np.ndarray, c: float) -> np.ndarray:
 
 
 def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Sum over the last axis of products: (M, n, 3) . (M, m, 3) -> (M, n + m - 1)."""
-    out = poly_mul(x[:, :, 0], y[:, :, 0])
-    for d in range(1, x.shape[2]):
-        out = _add(out, poly_mul(x[:, :, d], y[:, :, d]))
-    return out
+    """Sum over the last axis of products: (M, n, A) . (M, m, A) -> (M, n + m - 1)."""
+    return _sum_last(_products(x, y))
+
+
+def _products(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Component-wise products (M, n, A) * (M, m, A) -> (M, n + m - 1, A), one batched call."""
+    m, a = x.shape[0], x.shape[2]
+    flat = poly_mul(
+        x.transpose(0, 2, 1).reshape(m * a, x.shape[1]),
+        y.transpose(0, 2, 1).reshape(m * a, y.shape[1]),
+    )
+    return flat.reshape(m, a, x.shape[1] + y.shape[1] - 1).transpose(0, 2, 1)
 
 
 def _cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    comps = [
-        _add(poly_mul(x[:, :, 1], y[:, :, 2]), -poly_mul(x[:, :, 2], y[:, :, 1])),
-        _add(poly_mul(x[:, :, 2], y[:, :, 0]), -poly_mul(x[:, :, 0], y[:, :, 2])),
-        _add(poly_mul(x[:, :, 0], y[:, :, 1]), -poly_mul(x[:, :, 1], y[:, :, 0])),
-    ]
-    return np.stack(comps, axis=-1)
+    """Cross products of polynomial 3-vectors (M, n, 3) x (M, m, 3) -> (M, n + m - 1, 3)."""
+    first = _products(x[:, :, [1, 2, 0]], y[:, :, [2, 0, 1]])
+    return first - _products(x[:, :, [2, 0, 1]], y[:, :, [1, 2, 0]])
 
 
 _BERNSTEIN: dict[int, np.ndarray] = {}
@@ -157,13 +161,6 @@ def split_matrices(n: int, parts: int) -> np.ndarray:
     return _SPLIT[key]
 
 
-def _split(c: np.ndarray, parts: int) -> np.ndarray:
-    """Re-expand (M, n, ...) piece polynomials on ``parts`` equal sub-pieces each."""
-    mats = split_matrices(c.shape[1], parts)
-    out = np.einsum("pjk,mk...->mpj...", mats, c)
-    return out.reshape(c.shape[0] * parts, *c.shape[1:])
-
-
 class PieceTables:
     """Normalised-time tables of a trajectory's derivatives, with lazily built products.
 
@@ -200,12 +197,13 @@ class PieceTables:
         axes = slice(0, min(3, dim))
         tables: dict[int | str, np.ndarray] = {}
         c = coef
+        powers = durations[:, None] ** np.arange(max(coef.shape[1] - 1, 1))
         for k in (1, 2, 3):
             if c.shape[1] > 1:  # d/dt of ascending local-time coefficients
                 c = c[:, 1:] * np.arange(1, c.shape[1], dtype=float)[None, :, None]
             else:
                 c = np.zeros_like(c)
-            scale = durations[:, None] ** np.arange(c.shape[1])
+            scale = powers[:, : c.shape[1]]
             tables[k] = c[:, :, axes] * scale[:, :, None]
             if k == 1:
                 tables["yaw"] = c[:, :, 3] * scale if dim >= 4 else np.zeros((durations.size, 1))
@@ -251,19 +249,52 @@ class PieceTables:
 
         return self.cached(("range", k), build)
 
+    @property
+    def ends(self) -> np.ndarray:
+        """The points ``s = 0, 1`` of every piece, (M, 2), read-only; values there are cached."""
+
+        def build():
+            out = np.tile([0.0, 1.0], (self.num_pieces, 1))
+            out.flags.writeable = False
+            return out
+
+        return self.cached("ends", build)
+
+    def _at(self, key, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Values of the table ``c`` (named ``key``) at ``s`` (M, C), cached at :attr:`ends`.
+
+        At the ends the values are the constant term and Horner's sum at ``s = 1`` (the
+        same additions in the same order, so the same floats).
+        """
+        if s is not self._cache.get("ends"):
+            return _horner(c, s)
+
+        def build():
+            top = c[:, -1].copy()
+            for j in range(c.shape[1] - 2, -1, -1):
+                top += c[:, j]
+            return np.stack([c[:, 0], top], axis=1)
+
+        return self.cached(("at ends", key), build)
+
     def values(self, k: int, s: np.ndarray) -> np.ndarray:
         """Derivative ``k`` of the position axes at points ``s`` (M, C) -> (M, C, A)."""
-        return _horner(self.derivative(k), s)
+        return self._at(k, self.derivative(k), s)
 
     def thrust_values(self, s: np.ndarray) -> np.ndarray:
         """The thrust vector ``r'' + g e3`` at ``s`` (M, C) -> (M, C, 3), m/s^2."""
-        return _horner(self.product("thrust"), s)
+        return self._at("thrust", self.product("thrust"), s)
+
+    def yaw_values(self, s: np.ndarray) -> np.ndarray:
+        """The yaw rate ``psi'`` (in ``s``) at ``s`` (M, C) -> (M, C)."""
+        return self._at("yaw", self.yaw_rate(), s)
 
     def take(self, pieces: np.ndarray) -> PieceTables:
         """The tables of some pieces only (products kept)."""
         tables = {
             k: tuple(x[pieces] for x in v) if isinstance(v, tuple) else v[pieces]
             for k, v in self._cache.items()
+            if k != "ends"
         }
         return PieceTables(
             self.starts[pieces], self.durations[pieces], tables, self.gravity, self.span
@@ -281,25 +312,6 @@ class PieceTables:
             self.gravity,
             self.span * factor,
         )
-
-    @classmethod
-    def concatenate(cls, parts: list[PieceTables]) -> PieceTables:
-        """The pieces of several tables of one trajectory (products rebuilt on demand)."""
-        tables = {k: np.concatenate([p._cache[k] for p in parts]) for k in (1, 2, 3, "yaw")}
-        return cls(
-            np.concatenate([p.starts for p in parts]),
-            np.concatenate([p.durations for p in parts]),
-            tables,
-            parts[0].gravity,
-            parts[0].span,
-        )
-
-    def split(self, parts: int) -> PieceTables:
-        """Every piece cut into ``parts`` equal sub-pieces (products rebuilt on demand)."""
-        tables = {k: _split(self._cache[k], parts) for k in (1, 2, 3, "yaw")}
-        dur = np.repeat(self.durations / parts, parts)
-        starts = (self.starts[:, None] + self.durations[:, None] * np.arange(parts) / parts).ravel()
-        return PieceTables(starts, dur, tables, self.gravity, self.span)
 
 
 # ---------------------------------------------------------------------- kinds
@@ -494,8 +506,12 @@ class _BodyRate(LimitKind):
     def measure(self, tables, s):
         t = tables.thrust_values(s)
         j = tables.values(3, s)
+        # |t x j| by components (numpy's cross moves axes around on every call)
+        cx = t[..., 1] * j[..., 2] - t[..., 2] * j[..., 1]
+        cy = t[..., 2] * j[..., 0] - t[..., 0] * j[..., 2]
+        cz = t[..., 0] * j[..., 1] - t[..., 1] * j[..., 0]
         with np.errstate(divide="ignore", invalid="ignore"):
-            rate = _norm_last(np.cross(t, j)) / _sum_last(t * t)
+            rate = np.sqrt(cx * cx + cy * cy + cz * cz) / _sum_last(t * t)
         return np.where(_thrust_vanishes(t, tables.gravity), np.nan, rate)
 
     def critical(self, tables):
@@ -525,7 +541,7 @@ class _YawRate(LimitKind):
     unit = "rad/s"
 
     def measure(self, tables, s):
-        return np.abs(_horner(tables.yaw_rate(), s))
+        return np.abs(tables.yaw_values(s))
 
     def critical(self, tables):
         return [poly_derivative(tables.yaw_rate())]
