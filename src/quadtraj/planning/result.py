@@ -45,7 +45,9 @@ class PlanResult:
     node_derivatives: np.ndarray
 
 
-def new_plan_result(trajectory, order, cost, cost_per_axis, residual, node_derivatives) -> PlanResult:
+def new_plan_result(
+    trajectory, order, cost, cost_per_axis, residual, node_derivatives
+) -> PlanResult:
     """A PlanResult from values the solver made (positional, unchecked): the frozen
     dataclass's fields set in one step, without its per-field ``__setattr__`` (measured:
     about a fifth of the interpreter's work in a paper-size ``plan``)."""
