@@ -1,15 +1,19 @@
 """Editor round trip: from an edit to the new curve in the scene, server side, by size.
 
-For each number of waypoints, one waypoint is moved ``--repeat`` times and three
+For each number of waypoints, one waypoint is moved ``--repeat`` times and these
 stages are timed (medians, ms):
 
-* ``plan``: :class:`quadtraj.editor.EditorState` alone (validate the edited mission,
-  plan minimum snap, plan minimum jerk beside it, sample both, check the hoops);
-* ``plan+scene``: the same through a running viser server with no page open (the
-  scene and panel messages built and queued, then flushed);
-* ``plan+scene, 1 page``: with one websocket client connected, which receives every
-  message (a plain client from the ``websockets`` package, viser's own dependency,
-  that reads and discards; no browser).
+* ``plan``: :class:`quadtraj.editor.EditorState` alone, the first step of a version
+  (validate the edited mission, plan minimum snap, plan minimum jerk beside it, sample
+  both), which is all the page needs to draw the new curve;
+* ``+checks``: the whole edit in the state (the plan, then the hoop crossings and
+  margins and the limits check);
+* ``curve out``: through a running viser server, from the edit's arrival (queued as a
+  page's edit is) to the flush of the new curve and panel, with no page open;
+* ``curve out, 1 page`` and ``checks out, 1 page``: the same with one websocket client
+  connected, which receives every message (a plain client from the ``websockets``
+  package, viser's own dependency, that reads and discards; no browser), to the flush
+  of the curve and to the later flush of the checks.
 
 The time to the new curve on a page in Chromium is measured by
 ``tests/test_editor_browser.py::test_round_trip_20_waypoints`` (printed with ``-s``).
@@ -41,14 +45,17 @@ def mission(n: int, seed: int = 0):
     )
 
 
-def time_state(n: int, repeat: int) -> float:
+def time_state(n: int, repeat: int) -> tuple[float, float]:
     st = EditorState(mission(n))
-    out = []
+    out, plan = [], []
     for k in range(repeat):
         start = time.perf_counter()
-        st.set_waypoint(n // 2, position=st.mission.positions[n // 2] + [0, 0, 0.01 * (k + 1)])
+        snap = st.set_waypoint(
+            n // 2, position=st.mission.positions[n // 2] + [0, 0, 0.01 * (k + 1)]
+        )
         out.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(out))
+        plan.append(snap.plan_seconds)
+    return 1e3 * float(np.median(plan)), 1e3 * float(np.median(out))
 
 
 def _listen(url: str, stop: threading.Event) -> threading.Thread:
@@ -78,7 +85,7 @@ def _viser_version() -> str:
     return viser.__version__
 
 
-def time_server(n: int, repeat: int, client: bool) -> float:
+def time_server(n: int, repeat: int, client: bool) -> tuple[float, float]:
     from quadtraj.editor.server import Editor
 
     ed = Editor(EditorState(mission(n)), save_path=None, port=0)
@@ -89,8 +96,9 @@ def time_server(n: int, repeat: int, client: bool) -> float:
             time.sleep(1.0)
         for k in range(repeat):
             p = ed.state.mission.positions[n // 2] + [0, 0, 0.01 * (k + 1)]
-            ed._run(None, lambda p=p: ed.state.set_waypoint(n // 2, position=p))
-        return float(np.median(ed.round_trips_ms))
+            ed.arrive("set_waypoint", None, index=n // 2, position=p)
+            assert ed.wait_idle(60)
+        return float(np.median(ed.round_trips_ms)), float(np.median(ed.check_trips_ms))
     finally:
         stop.set()
         ed.stop()
@@ -103,14 +111,17 @@ def main() -> None:
     args = ap.parse_args()
     print(f"median of {args.repeat} edits, ms (target < 50 ms at 20 waypoints)")
     print(
-        f"{'waypoints':>9}  {'plan':>8}  {'plan+scene':>10}  {'plan+scene, 1 page':>18}"
-        f"  {'scene share':>11}"
+        f"{'waypoints':>9}  {'plan':>7}  {'+checks':>7}  {'curve out':>9}"
+        f"  {'curve out, 1 page':>17}  {'checks out, 1 page':>18}  {'curve/checks':>12}"
     )
     for n in args.sizes:
-        a = time_state(n, args.repeat)
-        b = time_server(n, args.repeat, client=False)
-        c = time_server(n, args.repeat, client=True)
-        print(f"{n:>9}  {a:>8.2f}  {b:>10.2f}  {c:>18.2f}  {(c - a) / c:>10.0%}")
+        plan, whole = time_state(n, args.repeat)
+        curve, _ = time_server(n, args.repeat, client=False)
+        curve1, checks1 = time_server(n, args.repeat, client=True)
+        print(
+            f"{n:>9}  {plan:>7.2f}  {whole:>7.2f}  {curve:>9.2f}  {curve1:>17.2f}"
+            f"  {checks1:>18.2f}  {curve1 / checks1:>12.2f}"
+        )
 
 
 if __name__ == "__main__":

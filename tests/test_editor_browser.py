@@ -8,6 +8,7 @@ re-planned trajectory is checked against :func:`quadtraj.plan` on the edited way
 
 from __future__ import annotations
 
+import itertools
 import os
 import shutil
 import signal
@@ -60,7 +61,7 @@ def editor(tmp_path):
     ed.stop()
 
 
-def _open(browser, url, view=VIEW):
+def _open(browser, url, view=VIEW, init: str | None = None):
     """A page on the editor, with the 3-D canvas hidden until :func:`_show_scene`.
 
     The scene renders in software here (SwiftShader), a frame taking up to seconds on a
@@ -74,6 +75,8 @@ def _open(browser, url, view=VIEW):
         "s.textContent = 'canvas { display: none !important; }';"
         "document.head.appendChild(s); });"
     )
+    if init is not None:
+        page.add_init_script(init)
     page.goto(url)
     _wait_text(page, "version 0", timeout=120_000)
     return page
@@ -122,15 +125,6 @@ def _type(field, value) -> None:
     field.press("Enter")
 
 
-def _wait_selected(editor, index: int, timeout: float = 60.0) -> None:
-    """Wait until the server has applied a waypoint selection (the callbacks of two quick
-    edits in different fields may run in either order)."""
-    end = time.monotonic() + timeout
-    while editor.selected_waypoint != index:
-        assert time.monotonic() < end, f"waypoint {index} was not selected within {timeout} s"
-        time.sleep(0.02)
-
-
 def _wait_value(field, value: float, timeout: float = 60.0) -> None:
     """Wait until an input shows ``value`` (to the panel's step of 1e-3)."""
     end = time.monotonic() + timeout
@@ -157,7 +151,7 @@ def test_panel_edit_replans_saves_and_draws(browser, editor, tmp_path):
     p = editor.panel
     _type(_inputs(page, p.time)[0], 0.0)  # the time it has: no new version
     x = _inputs(page, p.index)[0]
-    _type(x, 1)
+    _type(x, 1)  # the next edit, not waited for, is made for waypoint 1
     pos = _inputs(page, p.position)
     _type(pos[2], 0.4)  # z of waypoint 1
     _wait_version(page, 1)
@@ -201,28 +195,137 @@ def _check_screenshot(page, tmp_path) -> None:
     assert (d.min(axis=-1) < 25).sum() > 50, "no pixels of the speed-coloured path"
 
 
+def _input_index(page, handle, k: int = 0) -> int:
+    """Index in ``document.querySelectorAll('input')`` of a panel element's ``k``-th input."""
+    i = page.evaluate(
+        "id => [...document.querySelectorAll('input')].findIndex(e => e.id === id)",
+        handle._impl.uuid,
+    )
+    assert i >= 0, "panel element not on the page"
+    return i + k
+
+
+# Types into an input as a user would (the native value setter, an input event, Enter),
+# then waits until the page has handed the change to its websocket (viser's page sends
+# the panel's changes through one sender that keeps only the latest of those made while
+# it waits 50 ms after each send, so waiting for a page's own send keeps every edit);
+# nothing waits for the server.
+_WATCH_SENDS = """window.__sent = [];
+const W = window.Worker;
+window.Worker = class extends W { postMessage(data, ...rest) {
+  if (data && data.type === 'send' && data.message.type === 'GuiUpdateMessage')
+    window.__sent.push([performance.now(), data.message.uuid]);
+  return super.postMessage(data, ...rest); } };"""
+_DISPATCH = """async ([i, value, uuid]) => {
+    const el = document.querySelectorAll('input')[i];
+    const set = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
+    el.focus();
+    const t0 = performance.now();
+    set.call(el, value);
+    el.dispatchEvent(new Event('input', {bubbles: true}));
+    el.dispatchEvent(new KeyboardEvent('keydown', {key: 'Enter', bubbles: true}));
+    while (!window.__sent.some(([t, u]) => t >= t0 && u === uuid)) {
+        if (performance.now() - t0 > 20000) throw new Error(`the page did not send ${value}:`
+            + ` the input holds ${el.value}, sent since: ${JSON.stringify(
+                window.__sent.filter(([t]) => t >= t0))}, focused: ${document.activeElement === el}`);
+        await new Promise(r => setTimeout(r, 5));
+    } }"""
+
+
+def _dispatch(page, i: int, value: str, handle) -> None:
+    page.evaluate(_DISPATCH, [i, value, handle._impl.uuid])
+
+
+def _replay(mission, outcomes):
+    """The final state of applying the server's applied edits, in its order, to
+    ``mission`` in a new state; checks that each is refused or accepted as it was."""
+    from quadtraj.editor.state import EditorState
+
+    st = EditorState(mission)
+    for out in outcomes:
+        name, args = out.edit.name, dict(out.edit.args)
+        if name.startswith("select_"):
+            continue  # selections change no state; the edits carry their index
+        assert name == "set_waypoint", name
+        try:
+            st.set_waypoint(args.pop("index"), **args)
+            refused = False
+        except quadtraj.QuadtrajError:
+            refused = True
+        assert refused == (out.status == "refused"), (out, refused)
+        assert st.snapshot.version == out.version, out
+    return st
+
+
 def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_path):
-    a, b = _open(browser, editor.url), _open(browser, editor.url)
+    a, b = (_open(browser, editor.url, init=_WATCH_SENDS) for _ in range(2))
     p = editor.panel
     before = editor.state.snapshot
-    _type(_inputs(a, p.index)[0], 2)
-    _wait_selected(editor, 2)  # the time edit reads the selection when it runs
-    _type(_inputs(a, p.time)[0], 0.5)  # before node 1's time: out of order
+    index, time_ = _input_index(a, p.index), _input_index(a, p.time)
+    # select waypoint 2 and give it a time before node 1's, without waiting in between:
+    # the time edit is made for waypoint 2, whichever thread runs what when
+    _dispatch(a, index, "2", p.index)
+    _dispatch(a, time_, "0.5", p.time)
     _wait_text(a, "refused:")
     assert "strictly increasing" in a.inner_text("body")
+    assert editor.wait_idle(60)
+    refused = editor.queue.log[-1]
+    assert refused.status == "refused" and refused.edit.args == {"time": 0.5, "index": 2}
     assert editor.state.snapshot.version == before.version
     assert editor.state.mission == before.mission
-    # two pages edit in turn: each edit applies to the shared state, and both pages see it
-    _type(_inputs(b, p.index)[0], 1)
-    _wait_selected(editor, 1)
-    for version, (page, z) in enumerate(((a, 0.3), (b, 0.35)), start=1):
-        _type(_inputs(page, p.position)[2], z)
-        _wait_version(a, version)
-        _wait_version(b, version)
-        assert editor.state.snapshot.version == version
-        assert editor.state.mission.waypoints[1][2] == pytest.approx(z)
+    # two pages edit at once, interleaved, neither waiting for its edits to apply (each
+    # value differs from any the field can hold then: viser sends only changes)
+    pos = _input_index(a, p.position)
+    plans = {
+        a: [(index, "1"), (pos + 2, "0.31"), (pos, "1.23"), (index, "3"), (pos + 2, "0.17")],
+        b: [(index, "0"), (pos + 1, "2.57"), (pos + 2, "0.93"), (index, "2"), (pos + 1, "1.41")],
+    }
+    start = len(editor.queue.log)
+    for k in range(5):  # a, b, a, b, ...: each page's edit as soon as its page may send it
+        for page, plan in plans.items():
+            i, text = plan[k]
+            _dispatch(page, i, text, p.index if i == index else p.position)
+    _wait_log(editor, start + sum(len(plan) for plan in plans.values()))
+    log = list(editor.queue.log)[start:]
+    ran = [out for out in log if out.status != "superseded"]
+    # one at a time, in arrival order; every arrival accounted for once
+    assert [out.edit.seq for out in ran] == sorted(out.edit.seq for out in ran)
+    assert sorted(out.edit.seq for out in log) == list(range(log[0].edit.seq, log[-1].edit.seq + 1))
+    # each page's edits arrived in the order it made them, with the values it typed
+    arrivals = [out.edit for out in sorted(log, key=lambda o: o.edit.seq)]
+    ids = {a: refused.edit.client_id}
+    ids[b] = next(e.client_id for e in arrivals if e.client_id != ids[a])
+    for page, plan in plans.items():
+        mine = [e for e in arrivals if e.client_id == ids[page]]
+        assert len(mine) == len(plan)
+        for (i, text), edit in zip(plan, mine, strict=True):
+            if i == index:
+                assert (edit.name, edit.args) == ("select_wp", {"index": int(text)})
+            else:
+                assert edit.name == "set_waypoint"
+                assert edit.args["position"][i - pos] == pytest.approx(float(text))
+    clients = [e.client_id for e in arrivals]
+    print(
+        "LOG",
+        [
+            (o.edit.seq, o.edit.client_id, o.edit.name, o.edit.args, o.status, o.version)
+            for o in log
+        ],
+    )
+    assert sum(x != y for x, y in itertools.pairwise(clients)) >= 3, clients  # interleaved
+    # the final state is that of applying the edits in the server's order
+    replayed = _replay(
+        before.mission, [out for out in editor.queue.log if out.status != "superseded"]
+    )
+    assert replayed.mission == editor.state.mission
+    np.testing.assert_allclose(replayed.snapshot.times, editor.state.snapshot.times, atol=1e-9)
+    # both pages show it
+    final = editor.state.snapshot
+    shown = final.mission.positions[editor.selected_waypoint]
     for page in (a, b):
-        _wait_value(_inputs(page, p.position)[2], 0.35)
+        _wait_version(page, final.version)
+        for k in range(3):
+            _wait_value(_inputs(page, p.position)[k], float(shown[k]))
     # an export name with ../ stays in the mission's folder
     name = _inputs(a, p.export_name)[0]
     name.fill("../../escape", force=True)
@@ -235,60 +338,127 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     b.close()
 
 
+def _wait_log(editor, count: int, timeout: float = 60.0) -> None:
+    """Wait until ``count`` edits are in the server's log and none is pending."""
+    end = time.monotonic() + timeout
+    while len(editor.queue.log) < count or not editor.wait_idle(0):
+        assert time.monotonic() < end, (
+            f"{len(editor.queue.log)} of {count} edits arrived: "
+            + "; ".join(f"{o.edit.name} {o.edit.args} {o.status}" for o in editor.queue.log)
+        )
+        time.sleep(0.02)
+
+
 _SET_INPUT = """([i, value]) => {
     const el = document.querySelectorAll('input')[i];
     const set = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
     el.focus();
-    window.t0 = performance.now();
+    const t0 = performance.now();
     set.call(el, value);
     el.dispatchEvent(new Event('input', {bubbles: true}));
-    el.dispatchEvent(new KeyboardEvent('keydown', {key: 'Enter', bubbles: true})); }"""
+    el.dispatchEvent(new KeyboardEvent('keydown', {key: 'Enter', bubbles: true}));
+    return t0; }"""
+
+# On the page's clock (ms): when each batch of server messages that updates the main
+# path reaches the page (from viser's websocket worker, before the page applies it)...
+_WATCH_BATCHES = """window.__rt = {batches: [], renders: [], status: {}, frames: []};
+const W = window.Worker;
+window.Worker = class extends W { constructor(...a) { super(...a);
+  this.addEventListener('message', e => {
+    const m = e.data && e.data.messages;
+    if (m && m.some(x => x.name === '/path/main')) window.__rt.batches.push(performance.now());
+  }); } };"""
+# ...when the status line shows each version (the panel's commit), the end of every frame,
+# and of every frame that draws a new geometry of the main path (the 5 px line), with its
+# segments.
+_WATCH_PAGE = """() => {
+  new MutationObserver(() => {
+    const m = document.body.innerText.match(/version (\\d+) /);
+    if (m && !(m[1] in window.__rt.status)) window.__rt.status[m[1]] = performance.now(); })
+  .observe(document.body, {subtree: true, childList: true, characterData: true});
+  const scene = window.__viserMutable.scene;
+  let last = null;
+  scene.onAfterRender = () => {
+    window.__rt.frames.push(performance.now());
+    let geo = null;
+    scene.traverse(o => { if (o.type === 'LineSegments2' && o.material.linewidth === 5)
+      geo = o.geometry; });
+    if (geo !== null && geo !== last) {
+      last = geo;
+      window.__rt.renders.push([performance.now(),
+        Array.from(geo.attributes.instanceStart.data.array)]);
+    }
+  }; }"""
+
+
+def _drawn_at(page, t0: float, curve, timeout: float = 60.0) -> float:
+    """Page time (ms) of the first frame after ``t0`` that drew ``curve``'s positions
+    (S, 3) as the main path (to float32 precision)."""
+    want = np.stack([curve[:-1], curve[1:]], axis=1).reshape(-1)
+    end = time.monotonic() + timeout
+    seen = 0
+    while True:
+        renders = page.evaluate("k => window.__rt.renders.slice(k)", seen)
+        for t, points in renders:
+            if t > t0 and len(points) == len(want) and np.allclose(points, want, atol=1e-4):
+                return t
+        seen += len(renders)
+        assert time.monotonic() < end, "the new curve was not drawn"
+        time.sleep(0.05)
 
 
 def test_round_trip_20_waypoints(browser, tmp_path, capsys):
-    """Edit -> new curve on the page, 20 waypoints, measured in the browser (printed)."""
+    """Edit -> new curve drawn on the page, 20 waypoints, measured in the browser (printed).
+
+    On the page's clock, from the input event that carries the new value (set in the page,
+    as typing does, without the driver's own round trips) to the end of the first frame
+    whose main path is the server's new curve, with the canvas drawn (in software here).
+    """
     rng = np.random.default_rng(3)
     w = np.cumsum(rng.uniform(-1, 1, size=(20, 3)), axis=0)
     mission = quadtraj.io.mission_file.mission_from_dict(
         {"waypoints": w.tolist(), "times": np.arange(20.0).tolist()}
     )
     ed = quadtraj.edit(mission, output=tmp_path / "m.yaml", port=0, open_browser=False, block=False)
+    planned = {}
+    ed.state.on_change(lambda snap: planned.setdefault(snap.version, snap.curve.position))
     try:
-        page = _open(browser, ed.url)
-        # on the page's clock, from the input event that carries the new value (set in the
-        # page, as typing does, without the driver's own round trips) to the status line
-        # showing the new version, which comes in the same flushed batch as the new curve
-        page.evaluate("""() => { window.seen = {}; new MutationObserver(() => {
-            const m = document.body.innerText.match(/version (\\d+) /);
-            if (m && !(m[1] in window.seen)) window.seen[m[1]] = performance.now(); })
-            .observe(document.body, {subtree: true, childList: true, characterData: true}); }""")
-        index = (
-            page.evaluate(
-                "id => [...document.querySelectorAll('input')].findIndex(e => e.id === id)",
-                ed.panel.position._impl.uuid,
-            )
-            + 2
-        )  # z
-        trips = {"canvas hidden": [], "canvas drawn": []}
-        for k in range(1, 11):
-            if k == 6:
-                _show_scene(page)  # the same with the scene rendered (in software) too
-            page.evaluate(_SET_INPUT, [index, f"{0.1 * k:.1f}"])
-            page.wait_for_function("v => v in window.seen", arg=str(k), polling=20)
-            trips["canvas hidden" if k < 6 else "canvas drawn"].append(
-                page.evaluate("v => window.seen[v] - window.t0", str(k))
-            )
-        assert ed.state.mission.waypoints[0][2] == pytest.approx(1.0)
+        page = browser.new_page(viewport=VIEW)
+        page.set_default_timeout(120_000)
+        page.add_init_script(_WATCH_BATCHES)
+        page.goto(ed.url)
+        _wait_text(page, "version 0", timeout=120_000)
+        page.wait_for_function("() => window.__viserMutable?.scene", polling=50)
+        page.evaluate(_WATCH_PAGE)
+        page.wait_for_timeout(2000)  # the first frames
+        index = _input_index(page, ed.panel.position, 2)  # z of waypoint 0
+        rows = []
+        for k in range(1, 25):
+            t0 = page.evaluate(_SET_INPUT, [index, f"{0.05 * k:.2f}"])
+            _wait_version(page, k)
+            drawn = _drawn_at(page, t0, planned[k])
+            rt = page.evaluate("() => window.__rt")
+            batch = min(t for t in rt["batches"] if t > t0)
+            rows.append((batch - t0, rt["status"][str(k)] - t0, drawn - t0))
+            page.wait_for_timeout(300)  # the frames of this edit settle
+        assert ed.state.mission.waypoints[0][2] == pytest.approx(1.2)
         snap = ed.state.snapshot
         ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
         np.testing.assert_allclose(
             snap.curve.trajectory.coefficients, ref.trajectory.coefficients, rtol=1e-9, atol=1e-9
         )
+        gaps = np.diff(page.evaluate("() => window.__rt.frames"))
+        gaps = gaps[gaps < 1000]  # within the runs of frames viser draws after a change
+        med = np.median(np.array(rows), axis=0)
         with capsys.disabled():
             print(
-                "\neditor round trip, 20 waypoints, medians: "
-                + ", ".join(f"page ({k}) {np.median(v):.1f} ms" for k, v in trips.items())
-                + f", server plan+scene {np.median(ed.round_trips_ms):.1f} ms"
+                f"\neditor round trip, 20 waypoints, medians of {len(rows)} edits "
+                f"(load average {os.getloadavg()[0]:.1f}): input -> curve drawn "
+                f"{med[2]:.1f} ms (curve's message at the page {med[0]:.1f} ms, status "
+                f"shown {med[1]:.1f} ms); server: arrival -> curve sent "
+                f"{np.median(ed.round_trips_ms):.1f} ms, -> checks sent "
+                f"{np.median(ed.check_trips_ms):.1f} ms; frames {np.median(gaps):.0f} ms "
+                f"apart (median of {len(gaps)})"
             )
         page.close()
     finally:
@@ -321,6 +491,14 @@ def test_mouse_drag_moves_a_waypoint(browser, tmp_path):
         page.wait_for_timeout(2000)  # the page reports its camera
         (client,) = ed.server.get_clients().values()
         start = np.array(ed.state.mission.positions[1])
+        # a click on waypoint 1's sphere selects it, and its handle appears there
+        page.mouse.click(*_screen_point(client.camera, start))
+        end = time.monotonic() + 60
+        while ed.selected_waypoint != 1 or not ed.wait_idle(0):
+            assert time.monotonic() < end, "a click on the node did not select it"
+            time.sleep(0.05)
+        assert ed._wp_handle.name == "/waypoints/1"
+        page.wait_for_timeout(2000)  # the handle drawn there
         # grab the handle's vertical arrow and pull it up by half a metre
         grab = _screen_point(client.camera, start + np.array([0, 0, 0.18]))
         drop = _screen_point(client.camera, start + np.array([0, 0, 0.68]))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import shutil
 from pathlib import Path
 from types import SimpleNamespace
@@ -36,14 +37,17 @@ def editor(tmp_path):
     ed.stop()
 
 
-def _drag(handle, client, position, wxyz=(1.0, 0.0, 0.0, 0.0)):
+def _drag(editor, handle, client, position, wxyz=(1.0, 0.0, 0.0, 0.0)):
+    """What viser does with a pose from the page: await the handle's callbacks; then wait
+    for the editor to apply the queued edit."""
     event = SimpleNamespace(
         client=client,
         phase="update",
         target=SimpleNamespace(position=np.asarray(position, float), wxyz=np.asarray(wxyz, float)),
     )
     for cb in handle._impl_aux.update_cb:
-        cb(event)
+        asyncio.run(cb(event))
+    assert editor.wait_idle(60)
 
 
 def test_binds_localhost_and_a_free_port(editor):
@@ -53,7 +57,12 @@ def test_binds_localhost_and_a_free_port(editor):
 
 def test_dragging_a_handle_replans(editor):
     c = Client()
-    _drag(editor._wp_handles[2], c, [1.8, 2.4, 0.9])
+    assert editor._wp_handle.name == "/waypoints/0"  # the selected waypoint's handle
+    editor.arrive("select_wp", c, select=("wp", 2), index=2)
+    assert editor.wait_idle(60)
+    assert editor._wp_handle.name == "/waypoints/2"
+    np.testing.assert_allclose(editor._wp_handle.position, editor.state.mission.positions[2])
+    _drag(editor, editor._wp_handle, c, [1.8, 2.4, 0.9])
     snap = editor.state.snapshot
     assert snap.version == 1 and snap.mission.waypoints[2] == (1.8, 2.4, 0.9)
     ref = quadtraj.plan(snap.mission.waypoint_array, snap.times, "snap")
@@ -62,18 +71,21 @@ def test_dragging_a_handle_replans(editor):
     )
     assert editor.panel.position.value == pytest.approx((1.8, 2.4, 0.9))
     normal = np.array([0.0, 1.0, 0.0])
-    _drag(editor._hoop_handles[0], c, [1.0, 1.2, 0.0], wxyz_from_z_axis(normal))
+    _drag(editor, editor._hoop_handle, c, [1.0, 1.2, 0.0], wxyz_from_z_axis(normal))
     hoop = editor.state.mission.hoops[0]
     np.testing.assert_allclose(hoop.center, [1.0, 1.2, 0.0])
     np.testing.assert_allclose(hoop.normal, normal, atol=1e-12)
     assert len(editor.round_trips_ms) == 2 and not c.notes
+    assert editor.selected_waypoint == 2
 
 
 def test_a_refused_edit_is_shown_and_the_panel_restored(editor):
     c = Client()
     before = editor.state.snapshot
-    editor._wp = 2
-    assert not editor._run(c, lambda: editor.state.set_waypoint(2, time=-1.0))
+    editor.arrive("select_wp", c, select=("wp", 2), index=2)
+    editor.arrive("set_waypoint", c, index=editor.arrival_selection("wp"), time=-1.0)
+    assert editor.wait_idle(60)
+    assert editor.queue.log[-1].status == "refused"
     assert editor.state.snapshot is before
     assert "strictly increasing" in c.notes[0][1]
     assert "refused:" in editor.panel.error.content
@@ -113,7 +125,8 @@ def test_autosave_writes_every_accepted_edit(tmp_path):
         assert load_mission(tmp_path / "nodes.yaml") == ed.state.mission
         assert not ed.state.dirty
         before = (tmp_path / "nodes.yaml").read_bytes()
-        assert not ed._run(Client(), lambda: ed.state.set_waypoint(2, time=0.1))  # refused
+        ed.arrive("set_waypoint", Client(), index=2, time=0.1)  # refused
+        assert ed.wait_idle(60) and ed.queue.log[-1].status == "refused"
         assert (tmp_path / "nodes.yaml").read_bytes() == before
     finally:
         ed.stop()

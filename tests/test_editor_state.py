@@ -158,7 +158,7 @@ def test_hoops_move_resize_and_their_margins(nodes):
 def test_edits_from_threads_apply_one_at_a_time(nodes):
     st = EditorState(nodes)
     seen = []
-    st.on_change(lambda s: seen.append(s.version))
+    st.on_change(lambda s: seen.append((s.version, s.checked)))
     go = threading.Barrier(4)
 
     def work(k):
@@ -170,7 +170,7 @@ def test_edits_from_threads_apply_one_at_a_time(nodes):
         t.start()
     for t in threads:
         t.join()
-    assert seen == [1, 2, 3, 4]
+    assert seen == [(v, checked) for v in (1, 2, 3, 4) for checked in (False, True)]
     np.testing.assert_allclose(st.mission.positions, [[k + 5, k, k] for k in range(4)])
     _same_plan(st.snapshot)
 

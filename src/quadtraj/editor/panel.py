@@ -40,6 +40,7 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         )
         p.show_other = gui.add_checkbox("also show the other", True)
         p.speed_legend = gui.add_markdown("")
+        p.limits = gui.add_markdown("")
     with gui.add_folder("Timing"):
         p.timing = gui.add_markdown("")
         t = snap.mission.timing
@@ -98,7 +99,11 @@ def waypoint_table(snap: Snapshot) -> str:
 
 
 def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> None:
-    """Set every element from ``snap``, with waypoint ``wp`` and hoop ``hoop`` selected."""
+    """Set the elements from ``snap``, with waypoint ``wp`` and hoop ``hoop`` selected
+    (all but the checks' results: :func:`refresh_checks`).
+
+    viser sends only the elements whose value changed.
+    """
     m = snap.mission
     p.index.max = len(m.waypoints) - 1
     p.index.value = wp
@@ -117,11 +122,6 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
             else ""
         )
     )
-    p.speed_legend.content += (
-        "  \nlimits: not checked (this quadtraj has no limits check)"
-        if snap.limits is None
-        else f"  \nlimits: {snap.limits.note} (magenta on the path)"
-    )
     p.timing.content = (
         f"timing: **{snap.timing}**, node times " + ", ".join(f"{t:.3f}" for t in snap.times) + " s"
     )
@@ -132,6 +132,15 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
         p.hoop_center.value = tuple(float(v) for v in h.center)
         p.hoop_normal.value = tuple(float(v) for v in h.normal)
         p.hoop_radius.value = float(h.radius)
+
+
+def refresh_checks(p: SimpleNamespace, snap: Snapshot) -> None:
+    """Set the limits line and the hoop margins from a checked ``snap``."""
+    p.limits.content = (
+        "limits: not checked (this quadtraj has no limits check)"
+        if snap.limits is None
+        else f"limits: {snap.limits.note} (magenta on the path)"
+    )
     if snap.hoop_check is not None:
         p.hoop_margins.content = "  \n".join(
             f"hoop {j}: {'passed' if ps.passed else '**missed**'}, margin {ps.best_margin if ps.crossing is None else ps.crossing.margin:.3f} m"

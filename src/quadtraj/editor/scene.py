@@ -10,11 +10,12 @@ missed, with their margin written at the crossing point.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from .state import Curve, Snapshot
+from .state import Snapshot
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
@@ -25,6 +26,10 @@ SPEED_COLORS = np.array(
 _OTHER_COLOR = (150, 150, 150)
 _LIMIT_COLOR = (230, 0, 230)
 _FLIGHT_COLOR = (255, 140, 0)
+_GRID_COLOR = (200, 200, 200)
+_NODE_COLOR, _SELECTED_COLOR = (255, 255, 255), (255, 80, 200)
+_PASSED, _MISSED, _UNCHECKED = (40, 200, 60), (230, 40, 40), (160, 160, 160)
+_TUBE = 0.025  # ring tube radius, m
 
 
 def speed_colors(speed: np.ndarray, peak: float | None = None) -> np.ndarray:
@@ -78,6 +83,12 @@ def _segments(points: np.ndarray) -> np.ndarray:
 class SceneDrawer:
     """Keeps the viser scene in step with the editor's snapshots.
 
+    Every drawing is made once and then changed in place (its points, colours, pose or
+    text), so an edit sends a few small update messages instead of new scene nodes. A
+    version is drawn in two steps, like the state makes it: :meth:`draw_plan` (the
+    curves, the nodes, the hoops where they now are) and :meth:`draw_checks` (limit
+    marks, hoop colours and margins).
+
     Parameters
     ----------
     scene : viser SceneApi
@@ -87,107 +98,125 @@ class SceneDrawer:
     def __init__(self, scene) -> None:
         self.scene = scene
         self._handles: dict = {}
+        self._radius: dict[int, float] = {}
+        self._spheres: list = []
+        #: ``on_node_click(i)`` makes the click callback of waypoint ``i``'s sphere.
+        self.on_node_click: Callable | None = None
         self._vehicle: Any = None  # a viser frame handle, made on first use
         scene.set_up_direction("+z")
-        scene.add_grid("/grid", width=10.0, height=10.0, cell_size=0.5, plane="xy")
+        scene.configure_default_lights(True, cast_shadow=False)  # shadow passes cost frames
+        self._grid()
 
-    def _put(self, name: str, handle) -> None:
-        self._handles[name] = handle
-
-    def _drop(self, name: str) -> None:
-        handle = self._handles.pop(name, None)
-        if handle is not None:
-            handle.remove()
-
-    def draw(self, snap: Snapshot, selected_waypoint: int = 0) -> None:
-        """Draw the path(s), limit marks, node spheres and hoops of ``snap``."""
-        self._path(snap.curve, snap)
-        if snap.other is not None:
-            self._put(
-                "/path/other",
-                self.scene.add_line_segments(
-                    "/path/other",
-                    _segments(snap.other.position),
-                    _OTHER_COLOR,
-                    thickness=2.0,
-                    thickness_units="screen",
-                ),
-            )
-        else:
-            self._drop("/path/other")
-        self._nodes(snap, selected_waypoint)
-        self._hoops(snap)
-
-    def _path(self, curve: Curve, snap: Snapshot) -> None:
-        colors = speed_colors(curve.speed)
+    def _grid(self, half: float = 5.0, cell: float = 0.5) -> None:
+        """A floor grid of thin lines in the xy-plane, m (cheaper to render than viser's
+        shaded grid, which costs most of a frame in a software-rendered page)."""
+        g = np.arange(-half, half + cell / 2, cell)
+        ends = np.full_like(g, half)
+        xs = np.stack([np.stack([g, -ends, 0 * g], -1), np.stack([g, ends, 0 * g], -1)], 1)
+        ys = xs[:, :, [1, 0, 2]]
         self.scene.add_line_segments(
-            "/path/main",
-            _segments(curve.position),
-            _segments(colors),
-            thickness=5.0,
+            "/grid",
+            np.concatenate([xs, ys]).astype(np.float32),
+            _GRID_COLOR,
+            thickness=1.0,
             thickness_units="screen",
         )
-        marks = snap.limits
+
+    def _line(self, name: str, segments: np.ndarray, colors, thickness: float) -> None:
+        """Line segments (K, 2, 3) under ``name``: made once, then updated in place."""
+        handle = self._handles.get(name)
+        if handle is None:
+            self._handles[name] = self.scene.add_line_segments(
+                name, segments, colors, thickness=thickness, thickness_units="screen"
+            )
+            return
+        handle.points = segments
+        handle.colors = np.broadcast_to(np.asarray(colors, np.uint8), segments.shape)
+        handle.visible = True
+
+    def _hide(self, name: str) -> None:
+        handle = self._handles.get(name)
+        if handle is not None:
+            handle.visible = False
+
+    def draw_plan(self, snap: Snapshot, selected_waypoint: int = 0) -> None:
+        """Draw the path(s), node points and hoop rings of ``snap``."""
+        curve = snap.curve
+        self._line(
+            "/path/main",
+            _segments(curve.position),
+            _segments(speed_colors(curve.speed)),
+            5.0,
+        )
+        if snap.other is not None:
+            self._line("/path/other", _segments(snap.other.position), _OTHER_COLOR, 2.0)
+        else:
+            self._hide("/path/other")
+        self._nodes(snap, selected_waypoint)
+        self._rings(snap)
+
+    def draw_checks(self, snap: Snapshot) -> None:
+        """Draw the limit marks, hoop colours and margin labels of a checked ``snap``."""
+        curve, marks = snap.curve, snap.limits
         bad = marks.violated_at(curve.time) if marks is not None else np.zeros(0, bool)
         both = bad[:-1] & bad[1:] if bad.size else bad
         if both.any():
-            self._put(
-                "/path/limits",
-                self.scene.add_line_segments(
-                    "/path/limits",
-                    _segments(curve.position)[both],
-                    _LIMIT_COLOR,
-                    thickness=9.0,
-                    thickness_units="screen",
-                ),
-            )
+            self._line("/path/limits", _segments(curve.position)[both], _LIMIT_COLOR, 9.0)
         else:
-            self._drop("/path/limits")
-
-    def _nodes(self, snap: Snapshot, selected: int) -> None:
-        w = snap.mission.positions
-        colors = np.tile(np.array([[255, 255, 255]], np.uint8), (len(w), 1))
-        if 0 <= selected < len(w):
-            colors[selected] = (255, 80, 200)
-        self.scene.add_point_cloud(
-            "/nodes", w.astype(np.float32), colors, point_size=0.08, point_shape="circle"
-        )
-
-    def _hoops(self, snap: Snapshot) -> None:
+            self._hide("/path/limits")
         check = snap.hoop_check
         for j, hoop in enumerate(snap.hoops):
             passed = check is not None and check.passages[j].passed
-            color = (40, 200, 60) if passed else (230, 40, 40)
-            verts, faces = torus(hoop.radius, 0.025)
-            self._put(
-                f"/hoops/{j}/ring",
-                self.scene.add_mesh_simple(
-                    f"/hoops/{j}/ring",
-                    verts,
-                    faces,
-                    color=color,
-                    wxyz=wxyz_from_z_axis(hoop.normal),
-                    position=hoop.center,
-                ),
-            )
+            self._handles[f"/hoops/{j}/ring"].color = _PASSED if passed else _MISSED
             margin = check.margins[j] if check is not None else np.nan
             crossing = None if check is None else check.passages[j].crossing
             p = hoop.center if crossing is None else crossing.point  # passed: it has a crossing
-            self._put(
-                f"/hoops/{j}/margin",
-                self.scene.add_label(
-                    f"/hoops/{j}/margin",
-                    f"hoop {j}: margin {margin:.3f} m",
-                    position=np.asarray(p, dtype=float),
-                ),
-            )
+            text = f"hoop {j}: margin {margin:.3f} m"
+            label = self._handles.get(f"/hoops/{j}/margin")
+            if label is None:
+                label = self.scene.add_label(f"/hoops/{j}/margin", text)
+                self._handles[f"/hoops/{j}/margin"] = label
+            label.text = text
+            label.position = np.asarray(p, dtype=float)
 
-    def clear_hoops(self, count: int) -> None:
-        """Remove the drawings of hoops ``count`` and beyond (after a deletion)."""
-        for name in list(self._handles):
-            parts = name.strip("/").split("/")
-            if parts[0] == "hoops" and int(parts[1]) >= count:
-                self._drop(name)
+    def _nodes(self, snap: Snapshot, selected: int) -> None:
+        """A small sphere per waypoint (the selected one magenta); a click selects it."""
+        w = snap.mission.positions
+        while len(self._spheres) > len(w):
+            self._spheres.pop().remove()
+        for i in range(len(self._spheres), len(w)):
+            sphere = self.scene.add_icosphere(
+                f"/nodes/{i}", 0.05, _NODE_COLOR, subdivisions=1, cast_shadow=False
+            )
+            if self.on_node_click is not None:
+                sphere.on_click(self.on_node_click(i))
+            self._spheres.append(sphere)
+        for i, sphere in enumerate(self._spheres):
+            sphere.position = w[i]
+            sphere.color = _SELECTED_COLOR if i == selected else _NODE_COLOR
+
+    def _rings(self, snap: Snapshot) -> None:
+        """Hoop rings where the hoops now are (coloured by the last check until checked)."""
+        for j in [j for j in self._radius if j >= len(snap.hoops)]:  # deleted hoops
+            for part in ("ring", "margin"):
+                handle = self._handles.pop(f"/hoops/{j}/{part}", None)
+                if handle is not None:
+                    handle.remove()
+            del self._radius[j]
+        for j, hoop in enumerate(snap.hoops):
+            name = f"/hoops/{j}/ring"
+            ring = self._handles.get(name)
+            if ring is None:
+                verts, faces = torus(hoop.radius, _TUBE)
+                ring = self.scene.add_mesh_simple(
+                    name, verts, faces, color=_UNCHECKED, cast_shadow=False
+                )
+                self._handles[name] = ring
+            elif self._radius[j] != hoop.radius:
+                ring.vertices = torus(hoop.radius, _TUBE)[0]
+            self._radius[j] = hoop.radius
+            ring.wxyz = wxyz_from_z_axis(hoop.normal)
+            ring.position = np.asarray(hoop.center, dtype=float)
 
     def flight(self, position: np.ndarray) -> None:
         """The flown path (S, 3), m."""

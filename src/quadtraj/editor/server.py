@@ -1,27 +1,32 @@
 """The editor's server: a viser scene and panel wired to an :class:`EditorState`.
 
-Every page open on the server shares one state, one scene and one panel; edits from
-any page go through the state's lock and apply one at a time. A drag sends many
-poses: only the latest pending one per handle is planned (the others are superseded).
-A refused edit shows its message on the page and puts the panel back to the current
-values. Nothing coming from the page names a file: the mission is saved to the path
+Every page open on the server shares one state, one scene and one panel. What a page
+sends becomes an edit as it arrives (:mod:`.inputs`), carrying what it needs; one worker
+thread applies the edits one at a time in arrival order (:mod:`.edit_queue`), so every
+page sees the same states. A run of consecutive moves of one handle is planned once, at
+its latest pose. Each version is drawn as soon as it is planned, and its checks (hoop
+margins, limits) follow in a second, later message. A refused edit shows its message
+on the page and puts the panel back to the current values. Nothing coming from the page names a file: the mission is saved to the path
 the server was started with and exports go into that file's folder under a sanitised
 name (:mod:`.files`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidInputError, QuadtrajError
-from . import files
+from . import files, inputs
+from .edit_queue import Edit, EditQueue, Outcome
 from .flight import Flight, fly
-from .panel import build_panel, refresh_panel
+from .panel import build_panel, refresh_checks, refresh_panel
 from .scene import SceneDrawer, wxyz_from_z_axis, z_axis_from_wxyz
 from .state import EditorState, Snapshot
 
@@ -63,15 +68,15 @@ class Editor:
         self.state = state
         self.autosave = bool(autosave) and save_path is not None
         self.save_path = None if save_path is None else Path(save_path).resolve()
-        self.round_trips_ms: list[float] = []
+        self.round_trips_ms: list[float] = []  # arrival of an edit -> its curve flushed, ms
+        self.check_trips_ms: list[float] = []  # arrival of an edit -> its checks flushed, ms
         self._wp = 0
         self._hoop = 0
+        self._arrival = {"wp": (0, 0), "hoop": (0, 0)}  # (index, arrival number)
+        self._arrival_lock = threading.Lock()
         self._flight: Flight | None = None
         self._play_stop = threading.Event()
-        self._pending: dict = {}
-        self._pending_lock = threading.Lock()
-        self._draining = False
-        self._edit_started: float | None = None
+        self._edit: Edit | None = None  # the edit being applied
         self.server = viser.ViserServer(
             host=host, port=port, label="quadtraj editor", verbose=False
         )
@@ -82,11 +87,14 @@ class Editor:
         stem = self.save_path.stem if self.save_path else "trajectory"
         self.panel = build_panel(self.server.gui, snap, stem)
         self.panel.autosave.value = self.autosave
-        self._wp_handles: list = []
-        self._hoop_handles: list = []
-        self._wire_panel()
+        self._wp_handle: Any = None  # viser transform controls, made by _sync_handles
+        self._hoop_handle: Any = None
+        self.drawer.on_node_click = inputs.node_clicked(self)
+        inputs.wire_panel(self)
         state.on_change(self._redraw)
+        self._redraw(dataclasses.replace(snap, checked=False))
         self._redraw(snap)
+        self.queue = EditQueue(self._apply)
 
     # ------------------------------------------------------------ lifecycle
     @property
@@ -124,260 +132,234 @@ class Editor:
         cam.position = aim + size * (0.9 * side + np.array([0.0, 0.0, 0.6]))
 
     def stop(self) -> None:
-        """Stop playback and the server."""
+        """Stop playback, the edits not yet applied, and the server."""
         self._play_stop.set()
+        self.queue.stop()
         self.server.stop()
 
     # ------------------------------------------------------------ edits
-    def _run(self, client, edit) -> bool:
-        """Run ``edit()``; on a refusal show the message and restore the panel."""
-        self._edit_started = time.perf_counter()
+    def arrive(self, name: str, client, coalesce=None, /, *, select=None, **args) -> Edit:
+        """Queue the edit ``name(**args)`` behind all that arrived before (any thread).
+
+        ``select=(kind, index)`` also makes ``index`` the selected waypoint (``"wp"``) or
+        hoop (``"hoop"``) for the edits that arrive after it. Returns the queued edit.
+        """
+        if coalesce is not None:  # only a run of one page's own edits of one thing
+            coalesce = (getattr(client, "client_id", None), coalesce)
+        with self._arrival_lock:
+            edit = self.queue.put(Edit(name, args, client, coalesce))
+            if select is not None:
+                self._arrival[select[0]] = (int(select[1]), edit.seq)
+        return edit
+
+    def arrival_selection(self, kind: str) -> int:
+        """The waypoint (``"wp"``) or hoop (``"hoop"``) selected as of the last arrival."""
+        with self._arrival_lock:
+            return self._arrival[kind][0]
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        """Wait until every edit that arrived has been applied; False on timeout."""
+        return self.queue.wait_idle(timeout)
+
+    def _apply(self, edit: Edit) -> Outcome:
+        """Apply one edit (on the worker thread); a refusal is shown, not raised."""
+        before = self.state.snapshot.version
+        selected = (self._wp, self._hoop)
+        self._edit = edit
         try:
-            edit()
-            self._edit_started = None  # an edit that changed nothing drew nothing
-            self.panel.error.content = ""
-            return True
+            getattr(self, "_do_" + edit.name)(**edit.args)
         except QuadtrajError as exc:
             message = " ".join(str(exc).split())
-            logger.info("edit refused: %s", message)
-            self.panel.error.content = f"**refused:** {message}"
-            if client is not None:
-                client.add_notification(
-                    "edit refused", message, color="red", auto_close_seconds=8.0
-                )
+            self._wp, self._hoop = selected
+            self._refused(edit.client, message)
+            return Outcome(edit, "refused", self.state.snapshot.version, message)
+        finally:
+            self._edit = None
+            with self._arrival_lock:  # the worker's selection, unless a newer one arrived
+                for kind, index in (("wp", self._wp), ("hoop", self._hoop)):
+                    if self._arrival[kind][1] <= edit.seq:
+                        self._arrival[kind] = (index, edit.seq)
+        version = self.state.snapshot.version
+        if version == before and (self._wp, self._hoop) != selected:
             with self.state.lock:
-                self._refresh(self.state.snapshot)
+                self._redraw(self.state.snapshot)  # a new selection: the same version
+        if self.panel.error.content:
+            self.panel.error.content = ""
             self.server.flush()
-            return False
+        return Outcome(edit, "applied" if version != before else "unchanged", version)
 
-    def _submit(self, key, client, edit) -> None:
-        """Run ``edit`` soon; a newer edit under the same ``key`` supersedes a pending one."""
-        with self._pending_lock:
-            self._pending[key] = (client, edit)
-            if self._draining:
-                return
-            self._draining = True
-        while True:
-            with self._pending_lock:
-                if not self._pending:
-                    self._draining = False
-                    return
-                key = next(iter(self._pending))
-                client, edit = self._pending.pop(key)
-            self._run(client, edit)
+    def _refused(self, client, message: str) -> None:
+        logger.info("edit refused: %s", message)
+        self.panel.error.content = f"**refused:** {message}"
+        if client is not None:
+            client.add_notification("edit refused", message, color="red", auto_close_seconds=8.0)
+        with self.state.lock:
+            self._refresh(self.state.snapshot)
+        self.server.flush()
+
+    def _check_index(self, kind: str, index: int) -> int:
+        n = len(self.state.mission.waypoints if kind == "wp" else self.state.mission.hoops)
+        if n == 0:
+            raise InvalidInputError("the mission has no hoops; add one first")
+        if not 0 <= index < n:
+            what = "waypoint" if kind == "wp" else "hoop"
+            raise InvalidInputError(f"`{what} index` must be in [0, {n - 1}]; got {index!r}")
+        return index
+
+    def _do_select_wp(self, index: int) -> None:
+        self._wp = self._check_index("wp", index)
+
+    def _do_select_hoop(self, index: int) -> None:
+        self._hoop = self._check_index("hoop", index)
+
+    def _do_set_waypoint(self, index: int, **change) -> None:
+        self._wp = self._check_index("wp", index)
+        self.state.set_waypoint(index, **change)
+
+    def _do_set_hoop(self, index: int, **change) -> None:
+        self._hoop = self._check_index("hoop", index)
+        self.state.set_hoop(index, **change)
+
+    def _do_set_order(self, order: str) -> None:
+        self.state.set_order(order)
+
+    def _do_show_other(self, on: bool) -> None:
+        if bool(on) != self.state.show_other:
+            self.state.show_other = bool(on)
+            self.state.replan()
+
+    def _do_autosave(self, on: bool) -> None:
+        self.autosave = bool(on) and self.save_path is not None
+        self.panel.autosave.value = self.autosave
+
+    def _do_allocate(self, **bounds) -> None:
+        self.state.allocate(**bounds)
+
+    def _do_fix_times(self) -> None:
+        self.state.fix_times()
+
+    def _do_waypoint_action(self, action: str, index: int) -> None:
+        st, i = self.state, self._check_index("wp", index)
+        if action == "insert after":
+            self._wp = i + 1  # drawn so by the edit's redraw
+            st.insert_waypoint(i)
+        elif action == "delete":
+            self._wp = i
+            st.delete_waypoint(i)
+        elif action in ("up", "down"):
+            j = i - 1 if action == "up" else i + 1
+            if not 0 <= j < len(st.mission.waypoints):
+                raise InvalidInputError(
+                    f"waypoint {i} cannot move {action}: it is already "
+                    f"{'first' if action == 'up' else 'last'}"
+                )
+            self._wp = j
+            st.move_waypoint(i, j)
+
+    def _do_hoop_action(self, action: str, hoop: int, waypoint: int) -> None:
+        st = self.state
+        if action == "add":
+            self._hoop = len(st.mission.hoops)
+            st.add_hoop(st.mission.positions[self._check_index("wp", waypoint)])
+        elif action == "delete":
+            if not st.mission.hoops:
+                raise InvalidInputError("the mission has no hoops to delete")
+            st.delete_hoop(self._check_index("hoop", hoop))
+
+    def _do_save(self) -> None:
+        self.save()
+
+    def _do_export(self, name: str, label: str) -> None:
+        self.export(name, label)
+
+    def _do_fly(self, controller: str) -> None:
+        self.fly(controller)
+
+    def _do_play(self) -> None:
+        self.play()
+
+    def _do_show_vehicle(self, t: float) -> None:
+        if self._flight is not None:
+            self._show_vehicle(t)
 
     # ------------------------------------------------------------ drawing
     def _redraw(self, snap: Snapshot) -> None:
-        """Draw ``snap`` (called under the state's lock after every accepted edit)."""
+        """Draw ``snap`` (called under the state's lock, twice for every new version).
+
+        A planned version: the curves, nodes, hoops, handles and panel, flushed at once
+        (this is when the edit's new curve leaves for the pages). A checked one: the limit
+        marks, hoop colours and margins.
+        """
         self._wp = min(self._wp, len(snap.mission.waypoints) - 1)
         self._hoop = min(self._hoop, max(len(snap.hoops) - 1, 0))
+        if not snap.checked:
+            with self.server.atomic():
+                self.drawer.draw_plan(snap, self._wp)
+                self._sync_handles(snap)
+                self._refresh(snap)
+            self.server.flush()
+            if self._edit is not None:
+                self.round_trips_ms.append(1e3 * (time.perf_counter() - self._edit.arrived))
+            return
         with self.server.atomic():
-            self.drawer.clear_hoops(len(snap.hoops))
-            self.drawer.draw(snap, self._wp)
+            self.drawer.draw_plan(snap, self._wp)  # the selection may have changed
             self._sync_handles(snap)
+            self.drawer.draw_checks(snap)
             self._refresh(snap)
         self.server.flush()
-        if self._edit_started is not None:
-            self.round_trips_ms.append(1e3 * (time.perf_counter() - self._edit_started))
-            self._edit_started = None
+        if self._edit is not None:
+            self.check_trips_ms.append(1e3 * (time.perf_counter() - self._edit.arrived))
         if self.autosave and snap.version != self.state.saved_version:
             self.save()
 
     def _refresh(self, snap: Snapshot) -> None:
         refresh_panel(self.panel, snap, self._wp, self._hoop)
+        if snap.checked:
+            refresh_checks(self.panel, snap)
         trip = f" · edit→scene {self.round_trips_ms[-1]:.1f} ms" if self.round_trips_ms else ""
+        checks = f" · checks {1e3 * snap.check_seconds:.1f} ms" if snap.checked else ""
         saved = "unsaved changes" if self.state.dirty else "saved"
         self.panel.status.content = (
             f"**version {snap.version}** · minimum {snap.curve.name} · "
-            f"plan {1e3 * snap.plan_seconds:.1f} ms{trip} · {saved}"
+            f"plan {1e3 * snap.plan_seconds:.1f} ms{trip}{checks} · {saved}"
         )
         where = self.save_path or "no file (start with `quadtraj edit FILE`)"
         self.panel.file.content = f"mission file: `{where}`"
 
     def _sync_handles(self, snap: Snapshot) -> None:
-        scene = self.server.scene
-        w = snap.mission.positions
-        if len(self._wp_handles) != len(w):
-            for h in self._wp_handles:
+        """A drag handle on the selected waypoint and one on the selected hoop.
+
+        Only the selected ones carry a handle (each handle costs the page a large part of
+        a frame when it renders in software); a click on a node selects it. A handle is
+        named by its waypoint or hoop, so a drag always moves the one it was shown on.
+        """
+        scene, i = self.server.scene, self._wp
+        h = self._wp_handle
+        if h is None or h.name != f"/waypoints/{i}":
+            if h is not None:
                 h.remove()
-            self._wp_handles = []
-            for i in range(len(w)):
-                h = scene.add_transform_controls(
-                    f"/waypoints/{i}", scale=0.3, disable_rotations=True, position=w[i]
-                )
-                h.on_update(self._waypoint_dragged(i))
-                self._wp_handles.append(h)
-        for h, p in zip(self._wp_handles, w, strict=True):
-            if not np.allclose(h.position, p, rtol=0, atol=1e-9):
-                h.position = p
-        if len(self._hoop_handles) != len(snap.hoops):
-            for h in self._hoop_handles:
-                h.remove()
-            self._hoop_handles = []
-            for j in range(len(snap.hoops)):
+            h = scene.add_transform_controls(
+                f"/waypoints/{i}",
+                scale=0.3,
+                disable_rotations=True,
+                position=snap.mission.positions[i],
+            )
+            h.on_update(inputs.waypoint_dragged(self, i))
+            self._wp_handle = h
+        _move([h], snap.mission.positions[i : i + 1])
+        j, h = self._hoop, self._hoop_handle
+        if h is not None and (not snap.hoops or h.name != f"/hoop_handles/{j}"):
+            h.remove()
+            h = self._hoop_handle = None
+        if snap.hoops:
+            hoop = snap.hoops[j]
+            if h is None:
                 h = scene.add_transform_controls(f"/hoop_handles/{j}", scale=0.4)
-                h.on_update(self._hoop_dragged(j))
-                self._hoop_handles.append(h)
-        for h, hoop in zip(self._hoop_handles, snap.hoops, strict=True):
-            if not np.allclose(h.position, hoop.center, rtol=0, atol=1e-9):
-                h.position = hoop.center
+                h.on_update(inputs.hoop_dragged(self, j))
+                self._hoop_handle = h
+            _move([h], [hoop.center])
             if not np.allclose(z_axis_from_wxyz(h.wxyz), hoop.normal, rtol=0, atol=1e-9):
                 h.wxyz = wxyz_from_z_axis(hoop.normal)
-
-    # ------------------------------------------------------------ scene handles
-    def _waypoint_dragged(self, i: int):
-        def cb(event) -> None:
-            if event.client is None:
-                return
-            pos = np.array(event.target.position, dtype=float)
-            self._wp = i
-            self._submit(("wp", i), event.client, lambda: self.state.set_waypoint(i, position=pos))
-
-        return cb
-
-    def _hoop_dragged(self, j: int):
-        def cb(event) -> None:
-            if event.client is None:
-                return
-            center = np.array(event.target.position, dtype=float)
-            normal = z_axis_from_wxyz(event.target.wxyz)
-            self._hoop = j
-            self._submit(
-                ("hoop", j),
-                event.client,
-                lambda: self.state.set_hoop(j, center=center, normal=normal),
-            )
-
-        return cb
-
-    # ------------------------------------------------------------ panel
-    def _wire_panel(self) -> None:
-        p, st = self.panel, self.state
-
-        def on(handle, make_edit, *, key=None):
-            @handle.on_update
-            def _(event) -> None:
-                if event.client is None:  # our own refresh
-                    return
-                edit = make_edit(event.target.value)
-                if key is None:
-                    self._run(event.client, edit)
-                else:
-                    self._submit(key, event.client, edit)
-
-        def select_wp(v):
-            def edit():
-                n = len(st.mission.waypoints)
-                if not 0 <= int(v) < n:
-                    raise InvalidInputError(f"`index` must be in [0, {n - 1}]; got {v!r}")
-                self._wp = int(v)
-                with st.lock:
-                    self._redraw(st.snapshot)
-
-            return edit
-
-        on(p.index, select_wp)
-        on(p.position, lambda v: lambda: st.set_waypoint(self._wp, position=v), key="pos")
-        on(p.yaw, lambda v: lambda: st.set_waypoint(self._wp, yaw=v), key="yaw")
-        on(p.time, lambda v: lambda: st.set_waypoint(self._wp, time=v), key="time")
-        on(p.order, lambda v: lambda: st.set_order(v))
-
-        def show_other(v):
-            def edit():
-                st.show_other = bool(v)
-                st.replan()
-
-            return edit
-
-        on(p.show_other, show_other)
-        on(p.hoop_center, lambda v: lambda: st.set_hoop(self._hoop, center=v), key="hc")
-        on(p.hoop_normal, lambda v: lambda: st.set_hoop(self._hoop, normal=v), key="hn")
-        on(p.hoop_radius, lambda v: lambda: st.set_hoop(self._hoop, radius=v), key="hr")
-
-        def select_hoop(v):
-            def edit():
-                if not st.mission.hoops:
-                    raise InvalidInputError("the mission has no hoops; add one first")
-                self._hoop = min(max(int(v), 0), len(st.mission.hoops) - 1)
-                with st.lock:
-                    self._redraw(st.snapshot)
-
-            return edit
-
-        on(p.hoop_index, select_hoop)
-        self._wire_buttons()
-
-    def _wire_buttons(self) -> None:
-        p, st = self.panel, self.state
-        p.waypoint_actions.on_click(
-            lambda e: self._run(e.client, self._waypoint_action(e.target.value))
-        )
-        p.hoop_actions.on_click(lambda e: self._run(e.client, self._hoop_action(e.target.value)))
-        p.allocate.on_click(
-            lambda e: self._run(
-                e.client,
-                lambda: st.allocate(
-                    k_tau=p.k_tau.value,
-                    min_duration=p.min_duration.value,
-                    max_duration=p.max_duration.value,
-                    tf=p.tf.value or None,
-                ),
-            )
-        )
-        p.fix_times.on_click(lambda e: self._run(e.client, st.fix_times))
-        p.save.on_click(lambda e: self._run(e.client, self.save))
-
-        @p.autosave.on_update
-        def _(event) -> None:
-            if event.client is not None:
-                self.autosave = bool(event.target.value) and self.save_path is not None
-                p.autosave.value = self.autosave
-
-        p.export.on_click(
-            lambda e: self._run(e.client, lambda: self.export(p.export_name.value, e.target.value))
-        )
-        p.fly.on_click(lambda e: self._run(e.client, lambda: self.fly(p.controller.value)))
-        p.play.on_click(lambda e: self._run(e.client, self.play))
-
-        @p.flight_time.on_update
-        def _(event) -> None:
-            if event.client is not None and self._flight is not None:
-                self._show_vehicle(float(event.target.value))
-
-    def _waypoint_action(self, action: str):
-        st, i = self.state, self._wp
-
-        def edit():
-            if action == "insert after":
-                st.insert_waypoint(i)
-                self._wp = i + 1
-            elif action == "delete":
-                st.delete_waypoint(i)
-            elif action in ("up", "down"):
-                j = i - 1 if action == "up" else i + 1
-                if not 0 <= j < len(st.mission.waypoints):
-                    raise InvalidInputError(
-                        f"waypoint {i} cannot move {action}: it is already "
-                        f"{'first' if action == 'up' else 'last'}"
-                    )
-                self._wp = j
-                st.move_waypoint(i, j)
-
-        return edit
-
-    def _hoop_action(self, action: str):
-        st = self.state
-
-        def edit():
-            if action == "add":
-                st.add_hoop(st.mission.positions[self._wp])
-                self._hoop = len(st.mission.hoops) - 1
-            elif action == "delete":
-                if not st.mission.hoops:
-                    raise InvalidInputError("the mission has no hoops to delete")
-                st.delete_hoop(self._hoop)
-
-        return edit
 
     # ------------------------------------------------------------ file and flight
     def save(self) -> Path:
@@ -448,3 +430,13 @@ class Editor:
                 stop.wait(1.0 / _PLAYBACK_FPS)
 
         threading.Thread(target=run, name="quadtraj-editor-playback", daemon=True).start()
+
+
+def _move(handles: list, positions) -> None:
+    """Set the handles' positions (m) where they differ (compared all at once)."""
+    if not handles:
+        return
+    now = np.array([h.position for h in handles], dtype=float)
+    want = np.asarray(positions, dtype=float)
+    for k in np.flatnonzero(np.abs(now - want).max(axis=1) > 1e-9):
+        handles[k].position = want[k]

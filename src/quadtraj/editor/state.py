@@ -8,6 +8,11 @@ then replaces the current one; a refused edit (an invalid value, a failed plan) 
 with the library's message and changes nothing. A lock makes edits from several pages
 apply one at a time.
 
+A new version is made in two steps, and the listeners hear of both: first the plan and
+its samples (what the page needs to draw the new curve, the quick part), then
+the same version with the checks (hoop crossings and margins, limits), which take most
+of the time. So the curve can be on screen before the checks are done.
+
 No viser here: this is what the server draws, and what the tests drive directly.
 """
 
@@ -99,10 +104,15 @@ class Snapshot:
     hoops : tuple of Hoop
         The hoops with their normals resolved.
     hoop_check : HoopCheck or None
+        None also while :attr:`checked` is False.
     limits : LimitMarks or None
-        Violations from the limits checker, when one is installed.
+        Violations from the limits checker, when one is installed (and checked).
     plan_seconds : float
-        Wall time of planning, sampling and checking this version, s.
+        Wall time of planning and sampling this version, s.
+    checked : bool
+        Whether the checks (hoops, limits) have run for this version.
+    check_seconds : float
+        Wall time of the checks, s (0 until checked).
     """
 
     version: int
@@ -115,6 +125,8 @@ class Snapshot:
     hoop_check: HoopCheck | None
     limits: LimitMarks | None
     plan_seconds: float
+    checked: bool = False
+    check_seconds: float = 0.0
 
 
 class EditorState:
@@ -144,7 +156,7 @@ class EditorState:
         self.show_other = bool(show_other)
         self._limits = limits_checker if limits_checker is not None else find_limits_checker()
         self.saved_version = 0
-        self._snapshot = self._plan(edits.validated(mission), 0, None)
+        self._snapshot = self._check(self._plan(edits.validated(mission), 0, None))
 
     # ------------------------------------------------------------ reading
     @property
@@ -162,7 +174,8 @@ class EditorState:
         return self._snapshot.version != self.saved_version
 
     def on_change(self, listener: Callable[[Snapshot], None]) -> None:
-        """Call ``listener(snapshot)`` after every accepted edit (under the edit lock)."""
+        """Call ``listener(snapshot)`` twice for every accepted edit (under the edit lock):
+        once planned (``snapshot.checked`` False), once checked."""
         self._listeners.append(listener)
 
     @property
@@ -192,8 +205,6 @@ class EditorState:
             )
         else:
             hoops = tuple(mission_hoops(mission, traj))
-        check = check_hoops(traj, hoops) if hoops else None
-        limits = self._limits(traj, mission) if self._limits is not None else None
         return Snapshot(
             version,
             mission,
@@ -202,9 +213,23 @@ class EditorState:
             curve,
             other,
             hoops,
-            check,
-            limits,
+            None,
+            None,
             time.perf_counter() - start,
+        )
+
+    def _check(self, snap: Snapshot) -> Snapshot:
+        """``snap`` with its hoop check and limit marks."""
+        start = time.perf_counter()
+        traj = snap.curve.trajectory
+        check = check_hoops(traj, snap.hoops) if snap.hoops else None
+        limits = self._limits(traj, snap.mission) if self._limits is not None else None
+        return dataclasses.replace(
+            snap,
+            hoop_check=check,
+            limits=limits,
+            checked=True,
+            check_seconds=time.perf_counter() - start,
         )
 
     def _allocate(self, mission: Mission, previous: Snapshot | None):
@@ -254,13 +279,15 @@ class EditorState:
             mission = edit(old.mission)
             if mission == old.mission:
                 return old
-            return self._commit(self._plan(mission, old.version + 1, old))
+            planned = self._commit(self._plan(mission, old.version + 1, old))
+            return self._commit(self._check(planned))
 
     def replan(self) -> Snapshot:
         """Plan the current mission again as a new version (after :attr:`show_other` changes)."""
         with self._lock:
             old = self._snapshot
-            return self._commit(self._plan(old.mission, old.version + 1, old))
+            planned = self._commit(self._plan(old.mission, old.version + 1, old))
+            return self._commit(self._check(planned))
 
     def _commit(self, new: Snapshot) -> Snapshot:
         with self._lock:
