@@ -125,7 +125,7 @@ def _type(field, value) -> None:
     field.press("Enter")
 
 
-def _wait_value(field, value: float, timeout: float = 60.0) -> None:
+def _wait_value(field, value: float, timeout: float = 60.0, who: str = "the page") -> None:
     """Wait until an input shows ``value`` (to the panel's step of 1e-3)."""
     end = time.monotonic() + timeout
     while True:
@@ -134,7 +134,9 @@ def _wait_value(field, value: float, timeout: float = 60.0) -> None:
                 return
         except ValueError:
             pass  # an empty or partial field
-        assert time.monotonic() < end, f"the field did not show {value} within {timeout} s"
+        assert time.monotonic() < end, (
+            f"{who}: the field did not show {value} within {timeout} s: {field.input_value()!r}"
+        )
         time.sleep(0.02)
 
 
@@ -219,21 +221,26 @@ window.Worker = class extends W { postMessage(data, ...rest) {
 _DISPATCH = """async ([i, value, uuid]) => {
     const el = document.querySelectorAll('input')[i];
     const set = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
-    el.focus();
-    const t0 = performance.now();
-    set.call(el, value);
-    el.dispatchEvent(new Event('input', {bubbles: true}));
-    el.dispatchEvent(new KeyboardEvent('keydown', {key: 'Enter', bubbles: true}));
-    while (!window.__sent.some(([t, u]) => t >= t0 && u === uuid)) {
-        if (performance.now() - t0 > 20000) throw new Error(`the page did not send ${value}:`
-            + ` the input holds ${el.value}, sent since: ${JSON.stringify(
-                window.__sent.filter(([t]) => t >= t0))}, focused: ${document.activeElement === el}`);
-        await new Promise(r => setTimeout(r, 5));
-    } }"""
+    for (let attempt = 1; attempt <= 3; attempt++) {
+        el.focus();
+        const t0 = performance.now();
+        set.call(el, value);
+        el.dispatchEvent(new Event('input', {bubbles: true}));
+        el.dispatchEvent(new KeyboardEvent('keydown', {key: 'Enter', bubbles: true}));
+        while (performance.now() - t0 < 5000) {
+            if (window.__sent.some(([t, u]) => t >= t0 && u === uuid)) return attempt;
+            await new Promise(r => setTimeout(r, 5));
+        }
+    }
+    throw new Error(`the page did not send ${value}: the input holds ${el.value}`); }"""
 
 
-def _dispatch(page, i: int, value: str, handle) -> None:
-    page.evaluate(_DISPATCH, [i, value, handle._impl.uuid])
+def _dispatch(page, i: int, value: str, handle) -> int:
+    """Type ``value`` into the page's ``i``-th input (of ``handle``); returns the number of
+    tries. Under load, viser's number input now and then sends nothing for a value typed
+    into it while the server is updating the panel (the field then shows the server's
+    value, as if the typing came first): the value is then typed again, up to 3 times."""
+    return page.evaluate(_DISPATCH, [i, value, handle._impl.uuid])
 
 
 def _replay(mission, outcomes):
@@ -264,8 +271,7 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     index, time_ = _input_index(a, p.index), _input_index(a, p.time)
     # select waypoint 2 and give it a time before node 1's, without waiting in between:
     # the time edit is made for waypoint 2, whichever thread runs what when
-    _dispatch(a, index, "2", p.index)
-    _dispatch(a, time_, "0.5", p.time)
+    tries = [_dispatch(a, index, "2", p.index), _dispatch(a, time_, "0.5", p.time)]
     _wait_text(a, "refused:")
     assert "strictly increasing" in a.inner_text("body")
     assert editor.wait_idle(60)
@@ -284,7 +290,7 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     for k in range(5):  # a, b, a, b, ...: each page's edit as soon as its page may send it
         for page, plan in plans.items():
             i, text = plan[k]
-            _dispatch(page, i, text, p.index if i == index else p.position)
+            tries.append(_dispatch(page, i, text, p.index if i == index else p.position))
     _wait_log(editor, start + sum(len(plan) for plan in plans.values()))
     log = list(editor.queue.log)[start:]
     ran = [out for out in log if out.status != "superseded"]
@@ -306,11 +312,7 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
                 assert edit.args["position"][i - pos] == pytest.approx(float(text))
     clients = [e.client_id for e in arrivals]
     print(
-        "LOG",
-        [
-            (o.edit.seq, o.edit.client_id, o.edit.name, o.edit.args, o.status, o.version)
-            for o in log
-        ],
+        "tries", tries, "log", [(o.edit.seq, o.edit.client_id, o.edit.args, o.status) for o in log]
     )
     assert sum(x != y for x, y in itertools.pairwise(clients)) >= 3, clients  # interleaved
     # the final state is that of applying the edits in the server's order
@@ -322,10 +324,12 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     # both pages show it
     final = editor.state.snapshot
     shown = final.mission.positions[editor.selected_waypoint]
-    for page in (a, b):
+    print("server", editor.selected_waypoint, p.index.value, p.position.value, shown)
+    for who, page in (("a", a), ("b", b)):
         _wait_version(page, final.version)
+        page.evaluate("document.activeElement?.blur()")  # the typing is done
         for k in range(3):
-            _wait_value(_inputs(page, p.position)[k], float(shown[k]))
+            _wait_value(_inputs(page, p.position)[k], float(shown[k]), who=f"page {who}")
     # an export name with ../ stays in the mission's folder
     name = _inputs(a, p.export_name)[0]
     name.fill("../../escape", force=True)

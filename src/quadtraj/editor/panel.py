@@ -149,3 +149,21 @@ def refresh_checks(p: SimpleNamespace, snap: Snapshot) -> None:
         )
     else:
         p.hoop_margins.content = "no hoops"
+
+
+def resend_inputs(p: SimpleNamespace) -> None:
+    """Send the inputs' values to every page again, even those the server thinks unchanged.
+
+    A page's own edit makes the server's copy of a field equal to what the page typed, so
+    viser sends nothing back; but an update the server sent before that edit arrived can
+    still reach the page after the typing and leave it showing the older value. Setting
+    a different value and then the value again (inside one ``server.atomic()`` block, so
+    only the last reaches the pages) sends each field's value to every page.
+    """
+    for h in (p.index, p.position, p.yaw, p.time, p.hoop_index, p.hoop_center, p.hoop_normal):
+        value = h.value
+        h.value = tuple(v + 1.0 for v in value) if isinstance(value, tuple) else value + 1
+        h.value = value
+    radius = p.hoop_radius.value
+    p.hoop_radius.value = radius + 1.0
+    p.hoop_radius.value = radius

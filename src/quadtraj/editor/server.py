@@ -26,7 +26,7 @@ from ..errors import InvalidInputError, QuadtrajError
 from . import files, inputs
 from .edit_queue import Edit, EditQueue, Outcome
 from .flight import Flight, fly
-from .panel import build_panel, refresh_checks, refresh_panel
+from .panel import build_panel, refresh_checks, refresh_panel, resend_inputs
 from .scene import SceneDrawer, wxyz_from_z_axis, z_axis_from_wxyz
 from .state import EditorState, Snapshot
 
@@ -193,8 +193,9 @@ class Editor:
         self.panel.error.content = f"**refused:** {message}"
         if client is not None:
             client.add_notification("edit refused", message, color="red", auto_close_seconds=8.0)
-        with self.state.lock:
+        with self.state.lock, self.server.atomic():
             self._refresh(self.state.snapshot)
+            resend_inputs(self.panel)
         self.server.flush()
 
     def _check_index(self, kind: str, index: int) -> int:
@@ -297,6 +298,8 @@ class Editor:
                 self.drawer.draw_plan(snap, self._wp)
                 self._sync_handles(snap)
                 self._refresh(snap)
+                if self._edit is not None and self._edit.client is not None:
+                    resend_inputs(self.panel)  # the page that typed may hold an older value
             self.server.flush()
             if self._edit is not None:
                 self.round_trips_ms.append(1e3 * (time.perf_counter() - self._edit.arrived))
