@@ -271,7 +271,8 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     index, time_ = _input_index(a, p.index), _input_index(a, p.time)
     # select waypoint 2 and give it a time before node 1's, without waiting in between:
     # the time edit is made for waypoint 2, whichever thread runs what when
-    tries = [_dispatch(a, index, "2", p.index), _dispatch(a, time_, "0.5", p.time)]
+    _dispatch(a, index, "2", p.index)
+    _dispatch(a, time_, "0.5", p.time)
     _wait_text(a, "refused:")
     assert "strictly increasing" in a.inner_text("body")
     assert editor.wait_idle(60)
@@ -290,7 +291,7 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     for k in range(5):  # a, b, a, b, ...: each page's edit as soon as its page may send it
         for page, plan in plans.items():
             i, text = plan[k]
-            tries.append(_dispatch(page, i, text, p.index if i == index else p.position))
+            _dispatch(page, i, text, p.index if i == index else p.position)
     _wait_log(editor, start + sum(len(plan) for plan in plans.values()))
     log = list(editor.queue.log)[start:]
     ran = [out for out in log if out.status != "superseded"]
@@ -311,9 +312,6 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
                 assert edit.name == "set_waypoint"
                 assert edit.args["position"][i - pos] == pytest.approx(float(text))
     clients = [e.client_id for e in arrivals]
-    print(
-        "tries", tries, "log", [(o.edit.seq, o.edit.client_id, o.edit.args, o.status) for o in log]
-    )
     assert sum(x != y for x, y in itertools.pairwise(clients)) >= 3, clients  # interleaved
     # the final state is that of applying the edits in the server's order
     replayed = _replay(
@@ -324,7 +322,6 @@ def test_refused_edit_changes_nothing_and_two_pages_share(browser, editor, tmp_p
     # both pages show it
     final = editor.state.snapshot
     shown = final.mission.positions[editor.selected_waypoint]
-    print("server", editor.selected_waypoint, p.index.value, p.position.value, shown)
     for who, page in (("a", a), ("b", b)):
         _wait_version(page, final.version)
         page.evaluate("document.activeElement?.blur()")  # the typing is done
