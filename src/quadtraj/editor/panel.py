@@ -40,6 +40,7 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         )
         p.show_other = gui.add_checkbox("also show the other", True)
         p.speed_legend = gui.add_markdown("")
+        p.limits = gui.add_markdown("")
     with gui.add_folder("Timing"):
         p.timing = gui.add_markdown("")
         t = snap.mission.timing
@@ -98,7 +99,11 @@ def waypoint_table(snap: Snapshot) -> str:
 
 
 def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> None:
-    """Set every element from ``snap``, with waypoint ``wp`` and hoop ``hoop`` selected."""
+    """Set the elements from ``snap``, with waypoint ``wp`` and hoop ``hoop`` selected
+    (all but the checks' results: :func:`refresh_checks`).
+
+    viser sends only the elements whose value changed.
+    """
     m = snap.mission
     p.index.max = len(m.waypoints) - 1
     p.index.value = wp
@@ -117,11 +122,6 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
             else ""
         )
     )
-    p.speed_legend.content += (
-        "  \nlimits: not checked (this quadtraj has no limits check)"
-        if snap.limits is None
-        else f"  \nlimits: {snap.limits.note} (magenta on the path)"
-    )
     p.timing.content = (
         f"timing: **{snap.timing}**, node times " + ", ".join(f"{t:.3f}" for t in snap.times) + " s"
     )
@@ -132,6 +132,15 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
         p.hoop_center.value = tuple(float(v) for v in h.center)
         p.hoop_normal.value = tuple(float(v) for v in h.normal)
         p.hoop_radius.value = float(h.radius)
+
+
+def refresh_checks(p: SimpleNamespace, snap: Snapshot) -> None:
+    """Set the limits line and the hoop margins from a checked ``snap``."""
+    p.limits.content = (
+        "limits: not checked (this quadtraj has no limits check)"
+        if snap.limits is None
+        else f"limits: {snap.limits.note} (magenta on the path)"
+    )
     if snap.hoop_check is not None:
         p.hoop_margins.content = "  \n".join(
             f"hoop {j}: {'passed' if ps.passed else '**missed**'}, margin {ps.best_margin if ps.crossing is None else ps.crossing.margin:.3f} m"
@@ -140,3 +149,21 @@ def refresh_panel(p: SimpleNamespace, snap: Snapshot, wp: int, hoop: int) -> Non
         )
     else:
         p.hoop_margins.content = "no hoops"
+
+
+def resend_inputs(p: SimpleNamespace) -> None:
+    """Send the inputs' values to every page again, even those the server thinks unchanged.
+
+    A page's own edit makes the server's copy of a field equal to what the page typed, so
+    viser sends nothing back; but an update the server sent before that edit arrived can
+    still reach the page after the typing and leave it showing the older value. Setting
+    a different value and then the value again (inside one ``server.atomic()`` block, so
+    only the last reaches the pages) sends each field's value to every page.
+    """
+    for h in (p.index, p.position, p.yaw, p.time, p.hoop_index, p.hoop_center, p.hoop_normal):
+        value = h.value
+        h.value = tuple(v + 1.0 for v in value) if isinstance(value, tuple) else value + 1
+        h.value = value
+    radius = p.hoop_radius.value
+    p.hoop_radius.value = radius + 1.0
+    p.hoop_radius.value = radius
