@@ -177,3 +177,18 @@ def test_shared_times_batch_matches_one_by_one():
             batch.coefficients[b], one.trajectory.coefficients, rtol=0, atol=1e-13
         )
         np.testing.assert_array_equal(batch.node_derivatives[b, 2, 1], values[b])
+
+
+def test_the_output_finiteness_check_is_exact():
+    # one summing pass decides, the entry-wise test confirms a non-finite sum: finite
+    # entries whose sum overflows are finite, a NaN or an infinity anywhere is not
+    from quadtraj.planning.solver import _all_finite
+
+    big = np.full((4, 3), 1e308)
+    assert _all_finite(big)
+    for bad in (np.nan, np.inf, -np.inf):
+        x = np.ones((5, 2, 3))
+        x[3, 1, 2] = bad
+        assert not _all_finite(x)
+    x = np.array([np.inf, -np.inf])  # sums to NaN
+    assert not _all_finite(x)

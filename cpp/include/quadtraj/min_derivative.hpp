@@ -117,6 +117,9 @@ inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutp
 // node derivatives (B, n, r, D), residual (B,). Returns false, with the outputs
 // unspecified, when the node system does not take these problems (order, duration
 // ratio, a residual above kNodeAccept): the caller then solves them one by one.
+// output values per chunk of a shared-times batch
+constexpr std::size_t kSharedChunkValues = 32768;
+
 struct SharedTimesBatch {
     int order;
     std::size_t nodes, problems;
@@ -128,7 +131,30 @@ struct SharedTimesBatch {
     double *coefficients, *cost, *node_derivatives, *residual;
 };
 
+inline bool solve_shared_times_chunk(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch);
+
+// In chunks of about kSharedChunkValues output values, so that the buffers stay small and
+// are reused (measured: fresh buffers of a whole 10^4-problem batch cost more in page
+// faults than the solve).
 inline bool solve_shared_times(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch) {
+    const std::size_t D = static_cast<std::size_t>(b.dim), r = static_cast<std::size_t>(b.order);
+    const std::size_t per = b.nodes * 2 * r * D;  // about a problem's outputs
+    const std::size_t chunk = std::max<std::size_t>(1, kSharedChunkValues / std::max<std::size_t>(per, 1));
+    for (std::size_t lo = 0; lo < b.problems; lo += chunk) {
+        SharedTimesBatch part = b;
+        part.problems = std::min(chunk, b.problems - lo);
+        part.waypoints = b.waypoints + lo * b.nodes * D;
+        part.values = b.values + lo * b.nodes * (r - 1) * D;
+        part.coefficients = b.coefficients + lo * (b.nodes - 1) * 2 * r * D;
+        part.cost = b.cost + lo * D;
+        part.node_derivatives = b.node_derivatives + lo * b.nodes * r * D;
+        part.residual = b.residual + lo;
+        if (!solve_shared_times_chunk(part, ws, scratch)) return false;
+    }
+    return true;
+}
+
+inline bool solve_shared_times_chunk(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch) {
     const int r = b.order, m = r - 1, K = 2 * r, D = b.dim;
     const std::size_t n = b.nodes, M = n - 1, B = b.problems, W = B * static_cast<std::size_t>(D);
     if (r < 2 || r > 4 || W > static_cast<std::size_t>(std::numeric_limits<int>::max())) return false;

@@ -147,7 +147,8 @@ class MinimumDerivativeProblem:
         W, batched = _parse_waypoints(waypoints)
         B, n, D = W.shape
         T = _parse_times(times, B, n, batched)
-        _check_durations(T[:, 1:] - T[:, :-1], r)
+        shared = T.strides[0] == 0  # one row of times for the whole batch: check it once
+        _check_durations(T[:1, 1:] - T[:1, :-1] if shared else T[:, 1:] - T[:, :-1], r)
         builder = _Constraints(r, B, n, D, batched)
         builder.apply(0, start, "start", True)
         builder.apply(n - 1, end, "end", True)

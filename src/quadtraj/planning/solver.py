@@ -119,7 +119,7 @@ def _check(problem, coef, cost_axes, residual, nodes, times) -> None:
         ("per-axis cost", cost_axes),
         ("node derivatives", nodes),
     ):
-        if not np.isfinite(value).all():
+        if not _all_finite(value):
             raise scale_error(times, problem.solver_arrays().waypoints, what)
     worst = float(residual.max())
     if not worst <= RESIDUAL_TOLERANCE:
@@ -129,3 +129,13 @@ def _check(problem, coef, cost_axes, residual, nodes, times) -> None:
             f"{RESIDUAL_TOLERANCE:g} (order {problem.order}, {problem.num_segments} pieces, "
             f"durations {float(dur.min()):.3g}..{float(dur.max()):.3g} s)"
         )
+
+
+def _all_finite(value: np.ndarray) -> bool:
+    """Whether every entry is finite: one summing pass (a NaN or an infinity makes the
+    sum non-finite), the entry-wise test only when the sum is not finite (finite entries
+    near the float64 limit can overflow the sum)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        if np.isfinite(np.add.reduce(value, axis=None)):
+            return True
+    return bool(np.isfinite(value).all())
