@@ -312,13 +312,7 @@ void write_outputs(const MinDerivativeInput& in, const double* x, MinDerivativeO
                 cp[j * D + d] = a[j] * scale;
                 scale *= inv;
             }
-            double c = 0.0;
-            for (int j = R; j < K; ++j) {
-                double row = 0.0;
-                for (int l = R; l < K; ++l) row += tab.q0[j][l] * a[l];
-                c += a[j] * row;
-            }
-            out.cost[d] += w * c;
+            out.cost[d] += w * upper_cost<R>(tab.q0, a);
             // derivatives 0 .. r-1 at the start of the piece
             scale = 1.0;
             for (int k = 0; k < R; ++k) {

@@ -439,13 +439,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
                 cp[j * D + d] = c[j] * scale;
                 scale *= invT;
             }
-            double cost = 0.0;
-            for (int j = R; j < K; ++j) {
-                double row = 0.0;
-                for (int l = R; l < K; ++l) row += tab.q0[j][l] * c[l];
-                cost += c[j] * row;
-            }
-            out.cost[d] += cost;
+            out.cost[d] += upper_cost<R>(tab.q0, c);
             // the optimality conditions at node p (this piece's start) ...
             double big = std::fabs(dy), jump = 0.0;
             if (p > 0) big = std::max(big, std::fabs(step[d]));
