@@ -118,21 +118,18 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
     {
         nb::gil_scoped_release release;
         std::vector<quadtraj::MinDerivativeWorkspace> workspaces(thread_count(B, threads));
-        // problems that share their times: one factorisation for each thread's share
+        // problems that share their times: one factorisation for all of them
         bool shared = B > 1 && how == quadtraj::Formulation::automatic;
         for (std::size_t b = 1; shared && b < B; ++b) shared = std::equal(t, t + n, t + b * n);
         std::vector<char> done(B, 0);
-        if (shared) {
-            const std::size_t T = thread_count(B, threads);
-            std::vector<std::array<quadtraj::Buffer<double>, 6>> scratch(T);
-            for_each_problem(T, threads, [&](std::size_t w_index) {
-                const std::size_t lo = w_index * B / T, hi = (w_index + 1) * B / T;
-                quadtraj::SharedTimesBatch batch{order,        n,        hi - lo,  D,
-                                                 t,            w + lo * n * D,     f,
-                                                 v + lo * n * m * D,     coef + lo * M * K * D,
-                                                 cost + lo * D, nodes + lo * n * order * D, res + lo};
-                if (quadtraj::solve_shared_times(batch, workspaces[w_index], scratch[w_index].data()))
-                    for (std::size_t b = lo; b < hi; ++b) done[b] = 1;
+        quadtraj::NodeWorkspace factor;
+        const quadtraj::MinDerivativeInput common{order, n, D, t, nullptr, f, nullptr};
+        if (shared && quadtraj::factor_shared_times(common, factor)) {
+            for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
+                quadtraj::MinDerivativeInput in{order, n, D, t, w + b * n * D, f, v + b * n * m * D};
+                quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
+                done[b] = quadtraj::solve_with_factor(in, out, workspaces[w_index], factor);
+                res[b] = out.residual;
             });
         }
         for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {

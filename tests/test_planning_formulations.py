@@ -152,31 +152,32 @@ def test_residual_of_the_node_system_catches_a_wrong_solution():
 
 
 def test_shared_times_batch_matches_one_by_one():
-    # many problems on the same node times: one factorisation for all (node system);
-    # every problem's coefficients, cost and node derivatives match its own solve
+    # many problems on the same node times: the node system's matrix factored once for
+    # all, each problem solved with that factor by the arithmetic of its own solve, so
+    # every output equals its own solve's bit for bit
     rng = np.random.default_rng(1)
     times = np.array([0.0, 1.0, 3.0, 5.0, 6.5])
     waypoints = rng.normal(size=(300, 5, 3))
     batch = plan_batch(waypoints, times)
     for b in (0, 17, 299):
         one = plan(waypoints[b], times)
-        np.testing.assert_allclose(
-            batch.coefficients[b], one.trajectory.coefficients, rtol=0, atol=1e-13
-        )
-        np.testing.assert_allclose(batch.cost_per_axis[b], one.cost_per_axis, rtol=1e-13)
-        np.testing.assert_allclose(
-            batch.node_derivatives[b], one.node_derivatives, rtol=0, atol=1e-13
-        )
-        assert batch.residual[b] <= 1e-10
+        np.testing.assert_array_equal(batch.coefficients[b], one.trajectory.coefficients)
+        np.testing.assert_array_equal(batch.cost_per_axis[b], one.cost_per_axis)
+        np.testing.assert_array_equal(batch.node_derivatives[b], one.node_derivatives)
+        assert batch.residual[b] == one.residual <= 1e-10
     # and with fixed interior derivatives, per problem values
     values = rng.normal(size=(300, 3))
     batch = plan_batch(waypoints, times, derivatives={2: {1: values}})
     for b in (0, 150):
         one = plan(waypoints[b], times, derivatives={2: {1: values[b]}})
-        np.testing.assert_allclose(
-            batch.coefficients[b], one.trajectory.coefficients, rtol=0, atol=1e-13
-        )
+        np.testing.assert_array_equal(batch.coefficients[b], one.trajectory.coefficients)
         np.testing.assert_array_equal(batch.node_derivatives[b, 2, 1], values[b])
+    # a problem whose own solve leaves the node system (duration ratio 5 > 3 for snap)
+    # is solved on its own in a batch too
+    uneven = np.array([0.0, 1.0, 6.0, 7.0, 8.0])
+    batch = plan_batch(waypoints[:5], uneven)
+    one = plan(waypoints[3], uneven)
+    np.testing.assert_array_equal(batch.coefficients[3], one.trajectory.coefficients)
 
 
 def test_the_output_finiteness_check_is_exact():

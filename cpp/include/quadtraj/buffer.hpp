@@ -26,6 +26,9 @@ public:
         }
         return data_.get();
     }
+    // the cells as they are (for a buffer another step filled; shallow const: the cells of
+    // a const buffer are not written through it by convention)
+    T* data() const { return data_.get(); }
 
 private:
     std::unique_ptr<T[]> data_;

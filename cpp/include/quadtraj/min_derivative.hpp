@@ -111,91 +111,52 @@ inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutp
     }
 }
 
-// B problems that share their times and fixed mask, solved as one problem with B D axes
-// (one factorisation of the node system for all of them). Arrays as in the batch binding:
-// waypoints (B, n, D), values (B, n, r-1, D), coefficients (B, M, 2r, D), cost (B, D),
-// node derivatives (B, n, r, D), residual (B,). Returns false, with the outputs
-// unspecified, when the node system does not take these problems (order, duration
-// ratio, a residual above kNodeAccept): the caller then solves them one by one.
-// output values per chunk of a shared-times batch
-constexpr std::size_t kSharedChunkValues = 32768;
+// Problems that share their times and fixed mask share the node system's matrix: it is
+// factored once (factor_shared_times), then each problem is solved with that factor
+// (solve_with_factor), with the same arithmetic as a solve of its own.
 
-struct SharedTimesBatch {
-    int order;
-    std::size_t nodes, problems;
-    int dim;
-    const double* times;
-    const double* waypoints;
-    const std::uint8_t* fixed;
-    const double* values;
-    double *coefficients, *cost, *node_derivatives, *residual;
-};
-
-inline bool solve_shared_times_chunk(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch);
-
-// In chunks of about kSharedChunkValues output values, so that the buffers stay small and
-// are reused (measured: fresh buffers of a whole 10^4-problem batch cost more in page
-// faults than the solve).
-inline bool solve_shared_times(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch) {
-    const std::size_t D = static_cast<std::size_t>(b.dim), r = static_cast<std::size_t>(b.order);
-    const std::size_t per = b.nodes * 2 * r * D;  // about a problem's outputs
-    const std::size_t chunk = std::max<std::size_t>(1, kSharedChunkValues / std::max<std::size_t>(per, 1));
-    for (std::size_t lo = 0; lo < b.problems; lo += chunk) {
-        SharedTimesBatch part = b;
-        part.problems = std::min(chunk, b.problems - lo);
-        part.waypoints = b.waypoints + lo * b.nodes * D;
-        part.values = b.values + lo * b.nodes * (r - 1) * D;
-        part.coefficients = b.coefficients + lo * (b.nodes - 1) * 2 * r * D;
-        part.cost = b.cost + lo * D;
-        part.node_derivatives = b.node_derivatives + lo * b.nodes * r * D;
-        part.residual = b.residual + lo;
-        if (!solve_shared_times_chunk(part, ws, scratch)) return false;
+// Factor the node system of the times and fixed mask of `in` (its waypoints and values
+// are not read) into `factor`; false when the node system does not take these times
+// (order, duration ratio, a non-positive pivot).
+inline bool factor_shared_times(const MinDerivativeInput& in, NodeWorkspace& factor) {
+    if (in.order < 2 || in.order > 4 || !(detail::max_adjacent_ratio(in) <= detail::node_ratio_limit(in.order)))
+        return false;
+    try {
+        switch (in.order) {
+            case 2: detail::factor_nodes<2>(in, factor); break;
+            case 3: detail::factor_nodes<3>(in, factor); break;
+            default: detail::factor_nodes<4>(in, factor); break;
+        }
+    } catch (const SingularSystem&) {
+        return false;
     }
     return true;
 }
 
-inline bool solve_shared_times_chunk(const SharedTimesBatch& b, MinDerivativeWorkspace& ws, Buffer<double>* scratch) {
-    const int r = b.order, m = r - 1, K = 2 * r, D = b.dim;
-    const std::size_t n = b.nodes, M = n - 1, B = b.problems, W = B * static_cast<std::size_t>(D);
-    if (r < 2 || r > 4 || W > static_cast<std::size_t>(std::numeric_limits<int>::max())) return false;
-    MinDerivativeInput probe{r, n, D, b.times, nullptr, nullptr, nullptr};
-    if (!(detail::max_adjacent_ratio(probe) <= detail::node_ratio_limit(r))) return false;
-    // the axes of all problems side by side: (n, B D), (n, m, B D), ...
-    const std::size_t sizes[] = {n * W, n * m * W, M * K * W, W, n * r * W, W};
-    double* buf[6];
-    for (int i = 0; i < 6; ++i) buf[i] = scratch[i].grown(sizes[i]);
-    auto gather = [&](const double* from, double* to, std::size_t rows) {  // (B, rows, D) -> (rows, B D)
-        for (std::size_t p = 0; p < B; ++p)
-            for (std::size_t i = 0; i < rows; ++i)
-                for (int d = 0; d < D; ++d) to[i * W + p * D + d] = from[(p * rows + i) * D + d];
-    };
-    auto scatter = [&](const double* from, double* to, std::size_t rows) {  // the reverse
-        for (std::size_t p = 0; p < B; ++p)
-            for (std::size_t i = 0; i < rows; ++i)
-                for (int d = 0; d < D; ++d) to[(p * rows + i) * D + d] = from[i * W + p * D + d];
-    };
-    gather(b.waypoints, buf[0], n);
-    if (b.fixed) gather(b.values, buf[1], n * m);
-    MinDerivativeInput in{r, n, static_cast<int>(W), b.times, buf[0], b.fixed, buf[1]};
-    MinDerivativeOutput out{buf[2], buf[3], buf[4], 0.0, buf[5]};
-    double worst = 0.0;
-    switch (r) {
-        case 2: worst = detail::solve_nodes<2, 0>(in, out, ws.nodes); break;
-        case 3: worst = detail::solve_nodes<3, 0>(in, out, ws.nodes); break;
-        default: worst = detail::solve_nodes<4, 0>(in, out, ws.nodes); break;
+namespace detail {
+template <int R>
+double solve_factored(const MinDerivativeInput& in, MinDerivativeOutput& out, NodeWorkspace& ws,
+                      const NodeWorkspace& factor) {
+    switch (in.dim) {
+        case 1: return solve_nodes<R, 1>(in, out, ws, &factor);
+        case 3: return solve_nodes<R, 3>(in, out, ws, &factor);
+        case 4: return solve_nodes<R, 4>(in, out, ws, &factor);
+        default: return solve_nodes<R, 0>(in, out, ws, &factor);
     }
-    if (!(worst <= detail::kNodeAccept)) return false;
-    scatter(buf[2], b.coefficients, M * K);
-    scatter(buf[4], b.node_derivatives, n * r);
-    for (std::size_t p = 0; p < B; ++p) {
-        double res = 0.0;
-        for (int d = 0; d < D; ++d) {
-            b.cost[p * D + d] = buf[3][p * D + d];
-            res = std::max(res, buf[5][p * D + d]);
-        }
-        b.residual[p] = res;
+}
+}  // namespace detail
+
+// One problem on the times of `factor` (factor_shared_times of the same times and mask,
+// read only: threads may share it); false when its residual is above kNodeAccept, and
+// the problem is then to be solved on its own.
+inline bool solve_with_factor(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDerivativeWorkspace& ws,
+                              const NodeWorkspace& factor) {
+    switch (in.order) {
+        case 2: out.residual = detail::solve_factored<2>(in, out, ws.nodes, factor); break;
+        case 3: out.residual = detail::solve_factored<3>(in, out, ws.nodes, factor); break;
+        default: out.residual = detail::solve_factored<4>(in, out, ws.nodes, factor); break;
     }
-    return true;
+    return out.residual <= detail::kNodeAccept;
 }
 
 inline void solve_min_derivative(const MinDerivativeInput& in, MinDerivativeOutput& out,

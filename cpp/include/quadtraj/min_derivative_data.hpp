@@ -34,6 +34,8 @@ struct MinDerivativeOutput {
 // The buffers of a solve in the node derivatives.
 struct NodeWorkspace {
     Buffer<double> factor, coupling, x, dx, scratch;
+    Buffer<std::uint8_t> nonzero;  // per node: the start point x is not zero there
+    Buffer<double> pieces, units;  // of a factor shared by problems: per-piece and per-node scales
 };
 
 namespace detail {

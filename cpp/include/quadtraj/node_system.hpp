@@ -117,25 +117,62 @@ class NodeSystem {
     static constexpr const HermiteTables<R>& tab = hermite_tables<R>;
 
 public:
-    NodeSystem(const MinDerivativeInput& in, NodeWorkspace& ws)
-        : in_(in), n_(in.nodes), M_(in.nodes - 1), D_(DD > 0 ? DD : in.dim) {
+    // The system of one problem. With `factored`, the matrix is not factored again: its
+    // factor is read from `factored` (made by factor_matrix() of a system on the same times and
+    // fixed mask, which several threads may then share read-only); `ws` holds the rest.
+    NodeSystem(const MinDerivativeInput& in, NodeWorkspace& ws, const NodeWorkspace* factored = nullptr)
+        : in_(in), n_(in.nodes), M_(in.nodes - 1), D_(DD > 0 ? DD : in.dim), factored_(factored != nullptr) {
         const std::size_t unknowns = n_ * m * static_cast<std::size_t>(dim());
-        L_ = ws.factor.grown(n_ * mm);
-        W_ = ws.coupling.grown(M_ * mm);
+        if (factored) {
+            L_ = factored->factor.data();
+            W_ = factored->coupling.data();
+            pieces_ = factored->pieces.data();
+            units_ = factored->units.data();
+        } else {
+            L_ = ws.factor.grown(n_ * mm);
+            W_ = ws.coupling.grown(M_ * mm);
+        }
         x_ = ws.x.grown(unknowns);
+        nonzero_ = ws.nonzero.grown(n_);
         dx_ = ws.dx.grown(unknowns);
         r_ = ws.scratch.grown(2 * m * static_cast<std::size_t>(dim()));
     }
 
-    // Factor the system and solve it; x starts at the fixed values (zero elsewhere).
+    // Factor the matrix alone (no right side) into ws, with the scales of every piece and
+    // node, for systems made with `factored` = ws.
+    void factor_matrix(NodeWorkspace& ws) {
+        double A[mm], Aa[mm], Ab[mm], B[mm];
+        for (int j = 0; j < mm; ++j) A[j] = 0.0;
+        double* stored = ws.pieces.grown(M_ * kPieceValues);
+        double* units = ws.units.grown(n_ * m);
+        for (std::size_t i = 0; i < n_; ++i) node_units(i, units + i * m);
+        for (std::size_t p = 0; p < M_; ++p) {
+            const Piece f = piece(p);
+            store(f, stored + p * kPieceValues);
+            blocks(f, Aa, Ab, B);
+            factor_piece(p, A, Aa, Ab, B);
+        }
+        mask(A, M_, M_);
+        factor(M_, A, L_ + M_ * mm);
+    }
+
+    // Solve; x starts at the fixed values (zero elsewhere).
     void solve() {
         const int D = dim();
         for (std::size_t i = 0; i < n_; ++i) {
+            double* x = x_ + i * m * D;
+            nonzero_[i] = 0;
+            if (!fixed_any(i)) {
+                for (int j = 0; j < m * D; ++j) x[j] = 0.0;
+                continue;
+            }
             double u[m];
-            node_units(i, u);
+            units_at(i, u);
             for (int k = 0; k < m; ++k)
-                for (int d = 0; d < D; ++d)
-                    x_[(i * m + k) * D + d] = fixed(i, k + 1) ? value(i, k + 1, d) / u[k] : 0.0;
+                for (int d = 0; d < D; ++d) {
+                    x[k * D + d] = fixed(i, k + 1) ? value(i, k + 1, d) / u[k] : 0.0;
+                    if (x[k * D + d] != 0.0) nonzero_[i] = 1;
+                }
         }
         sweep();
         for (std::size_t j = 0; j < n_ * m * D; ++j) x_[j] += dx_[j];
@@ -148,6 +185,32 @@ private:
         double T, wT;          // duration, T^(1/2 - r)
         double ea[m], eb[m];   // (s / T)^(r - 1/2 - k) at both ends, k = 1 .. m
     };
+    static constexpr int kPieceValues = 2 + 2 * m;
+    static void store(const Piece& f, double* to) {
+        to[0] = f.T;
+        to[1] = f.wT;
+        for (int k = 0; k < m; ++k) {
+            to[2 + k] = f.ea[k];
+            to[2 + m + k] = f.eb[k];
+        }
+    }
+    // piece p's scales: stored with a shared factor, else computed
+    Piece piece_at(std::size_t p) const {
+        if (!pieces_) return piece(p);
+        const double* from = pieces_ + p * kPieceValues;
+        Piece f;
+        f.T = from[0];
+        f.wT = from[1];
+        for (int k = 0; k < m; ++k) {
+            f.ea[k] = from[2 + k];
+            f.eb[k] = from[2 + m + k];
+        }
+        return f;
+    }
+    void units_at(std::size_t i, double* u) const {
+        if (!units_) return node_units(i, u);
+        for (int k = 0; k < m; ++k) u[k] = units_[i * m + k];
+    }
 
     int dim() const { return DD > 0 ? DD : D_; }
     double dur(std::size_t p) const { return in_.times[p + 1] - in_.times[p]; }
@@ -200,17 +263,20 @@ private:
                 B[k * m + l] = f.ea[k] * f.eb[l] * tab.gram[k + 1][R + l + 1];
             }
     }
+    // whether the start point x is zero at nodes p and p + 1 (then the blocks do not
+    // enter the right side)
+    bool start_zero(std::size_t p) const { return !nonzero_[p] && !nonzero_[p + 1]; }
 
     // ra (m, D) += the residual rows of node a from piece p, rb (m, D) = those of node b,
-    // at the start point x (the fixed values, zero elsewhere)
+    // at the start point x (the fixed values, zero elsewhere); the blocks only when x is
+    // not zero there
     void piece_residual(std::size_t p, const Piece& f, const double* Aa, const double* Ab, const double* B,
                         double* ra, double* rb) const {
         const int D = dim();
         const double* xa = x_ + p * m * D;
         const double* xb = xa + m * D;
         const double* w = in_.waypoints + p * D;
-        // x is zero but at fixed derivatives (the residual is taken at the start point)
-        const bool with_x = fixed_any(p) || fixed_any(p + 1);
+        const bool with_x = Aa != nullptr;
         for (int k = 0; k < m; ++k) {
             const double ga = f.ea[k] * f.wT * tab.gram[k + 1][0];
             const double gb = f.eb[k] * f.wT * tab.gram[R + k + 1][0];
@@ -303,8 +369,49 @@ private:
         }
     }
 
-    // Factor A and solve dx = A^-1 (b - A x); the residual is formed piece by piece and
-    // eliminated as soon as a node's rows are complete.
+    // The matrix step of piece p: with A the Schur complement of node p so far (its own
+    // blocks added here), the factor L_p and the coupling W_p = L_p^-1 B; A becomes node
+    // p + 1's part from this piece, Ab - W^T W.
+    void factor_piece(std::size_t p, double* A, const double* Aa, double* Ab, double* B) const {
+        double* L = L_ + p * mm;
+        double* W = W_ + p * mm;
+        for (int j = 0; j < mm; ++j) A[j] += Aa[j];
+        mask(A, p, p);
+        factor(p, A, L);
+        mask(B, p, p + 1);
+        for (int j = 0; j < mm; ++j) W[j] = B[j];
+        forward<m>(L, W, m);
+        mask(Ab, p + 1, p + 1);
+        for (int k = 0; k < m; ++k)
+            for (int l = 0; l < m; ++l) {
+                double v = Ab[k * m + l];
+                for (int q = 0; q < m; ++q) v -= W[q * m + k] * W[q * m + l];
+                A[k * m + l] = v;
+            }
+    }
+    // The right-side step of piece p once node p's rows are complete in rcur: dx_p =
+    // L_p^-1 rcur, and node p + 1's rows get -W_p^T dx_p.
+    void forward_piece(std::size_t p, const double* rcur, double* rnext) const {
+        const int D = dim();
+        const double* L = L_ + p * mm;
+        const double* W = W_ + p * mm;
+        double* y = dx_ + p * m * D;
+        for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
+        forward<DD>(L, y, D);
+        for (int k = 0; k < m; ++k)
+            for (int q = 0; q < m; ++q) {
+                const double w = W[q * m + k];
+                for (int d = 0; d < D; ++d) rnext[k * D + d] -= w * y[q * D + d];
+            }
+        if (fixed_any(p + 1))
+            for (int k = 0; k < m; ++k)
+                if (fixed(p + 1, k + 1))
+                    for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
+    }
+
+    // Solve dx = A^-1 (b - A x): the residual is formed piece by piece and eliminated as
+    // soon as a node's rows are complete; the matrix is factored in the same pass unless
+    // its factor was given.
     void sweep() {
         const int D = dim();
         double A[mm], Aa[mm], Ab[mm], B[mm];
@@ -313,42 +420,19 @@ private:
         for (int j = 0; j < m * D; ++j) rcur[j] = 0.0;
         for (int j = 0; j < mm; ++j) A[j] = 0.0;
         for (std::size_t p = 0; p < M_; ++p) {
-            const Piece f = piece(p);
-            blocks(f, Aa, Ab, B);
-            piece_residual(p, f, Aa, Ab, B, rcur, rnext);
-            double* L = L_ + p * mm;
-            double* W = W_ + p * mm;
-            for (int j = 0; j < mm; ++j) A[j] += Aa[j];
-            mask(A, p, p);
-            factor(p, A, L);
-            mask(B, p, p + 1);
-            for (int j = 0; j < mm; ++j) W[j] = B[j];
-            forward<m>(L, W, m);
-            mask(Ab, p + 1, p + 1);
-            for (int k = 0; k < m; ++k)
-                for (int l = 0; l < m; ++l) {
-                    double v = Ab[k * m + l];
-                    for (int q = 0; q < m; ++q) v -= W[q * m + k] * W[q * m + l];
-                    A[k * m + l] = v;
-                }
-            double* y = dx_ + p * m * D;
-            for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
-            forward<DD>(L, y, D);
-            // rnext -= W^T y
-            for (int k = 0; k < m; ++k)
-                for (int q = 0; q < m; ++q) {
-                    const double w = W[q * m + k];
-                    for (int d = 0; d < D; ++d) rnext[k * D + d] -= w * y[q * D + d];
-                }
-            if (fixed_any(p + 1))
-                for (int k = 0; k < m; ++k)
-                    if (fixed(p + 1, k + 1))
-                        for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
+            const Piece f = piece_at(p);
+            const bool zero = start_zero(p);
+            if (!factored_ || !zero) blocks(f, Aa, Ab, B);
+            piece_residual(p, f, zero ? nullptr : Aa, Ab, B, rcur, rnext);
+            if (!factored_) factor_piece(p, A, Aa, Ab, B);
+            forward_piece(p, rcur, rnext);
             std::swap(rcur, rnext);
         }
         double* L = L_ + M_ * mm;
-        mask(A, M_, M_);
-        factor(M_, A, L);
+        if (!factored_) {
+            mask(A, M_, M_);
+            factor(M_, A, L);
+        }
         double* y = dx_ + M_ * m * D;
         for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
         forward<DD>(L, y, D);
@@ -369,7 +453,11 @@ private:
     const MinDerivativeInput& in_;
     std::size_t n_, M_;
     const int D_;
+    const bool factored_;  // L_ and W_ were given (read only)
     double *L_, *W_, *x_, *dx_, *r_;
+    std::uint8_t* nonzero_;
+    const double* pieces_ = nullptr;  // with a shared factor: its piece and node scales
+    const double* units_ = nullptr;
 };
 
 // Local-time coefficients, the cost and the node derivatives from the solution; returns
@@ -385,7 +473,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
         for (int d = 0; d < D; ++d) out.residual_axes[d] = 0.0;
     for (std::size_t i = 0; i < n_; ++i) {
         double u[m];
-        node_units(i, u);
+        units_at(i, u);
         double* nd = out.node_derivatives + i * R * D;
         for (int d = 0; d < D; ++d) nd[d] = in_.waypoints[i * D + d];
         const bool any = fixed_any(i);
@@ -401,7 +489,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
     double* step = r_ + m * D;  // (D,): its waypoint step (r_ holds 2 m D >= m D + D)
     double worst = 0.0;
     for (std::size_t p = 0; p < M_; ++p) {
-        const Piece f = piece(p);
+        const Piece f = piece_at(p);
         const double* xa = x_ + p * m * D;
         const double* xb = xa + m * D;
         const double* nd = out.node_derivatives + p * R * D;
@@ -482,10 +570,18 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
 // Solve in the node derivatives; returns the relative optimality residual of the result
 // (NaN: not finite).
 template <int R, int DD>
-double solve_nodes(const MinDerivativeInput& in, MinDerivativeOutput& out, NodeWorkspace& ws) {
-    NodeSystem<R, DD> system(in, ws);
+double solve_nodes(const MinDerivativeInput& in, MinDerivativeOutput& out, NodeWorkspace& ws,
+                   const NodeWorkspace* factored = nullptr) {
+    NodeSystem<R, DD> system(in, ws, factored);
     system.solve();
     return system.write(out);
+}
+
+// Factor the node system of `in` (its times and fixed mask; waypoints and values unused)
+// into ws, for solve_nodes(..., factored = &ws) of every problem on those times.
+template <int R>
+void factor_nodes(const MinDerivativeInput& in, NodeWorkspace& ws) {
+    NodeSystem<R, 0>(in, ws).factor_matrix(ws);
 }
 
 }  // namespace detail
