@@ -97,10 +97,12 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
     const std::size_t B = waypoints.shape(0), n = waypoints.shape(1);
     const int D = static_cast<int>(waypoints.shape(2));
     const int m = order - 1, K = 2 * order;
-    if (order < 1 || n < 2 || times.shape(0) != B || times.shape(1) != n || fixed.shape(0) != n ||
-        fixed.shape(1) != static_cast<std::size_t>(m) || values.shape(0) != B || values.shape(1) != n ||
+    const std::size_t TB = times.shape(0), VB = values.shape(0);  // B, or 1: shared by all
+    if (order < 1 || n < 2 || (TB != B && TB != 1) || times.shape(1) != n || fixed.shape(0) != n ||
+        fixed.shape(1) != static_cast<std::size_t>(m) || (VB != B && VB != 1) || values.shape(1) != n ||
         values.shape(2) != static_cast<std::size_t>(m) || values.shape(3) != static_cast<std::size_t>(D))
         throw std::invalid_argument("solve_min_derivative: inconsistent array shapes");
+    const std::size_t t_step = TB == 1 ? 0 : n, v_step = VB == 1 ? 0 : n * static_cast<std::size_t>(m * D);
     if (formulation < 0 || formulation > 2) throw std::invalid_argument("solve_min_derivative: formulation 0, 1 or 2");
     const auto how = static_cast<quadtraj::Formulation>(formulation);
     const std::size_t M = n - 1;
@@ -120,13 +122,13 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
         std::vector<quadtraj::MinDerivativeWorkspace> workspaces(thread_count(B, threads));
         // problems that share their times: one factorisation for all of them
         bool shared = B > 1 && how == quadtraj::Formulation::automatic;
-        for (std::size_t b = 1; shared && b < B; ++b) shared = std::equal(t, t + n, t + b * n);
+        for (std::size_t b = 1; shared && TB > 1 && b < B; ++b) shared = std::equal(t, t + n, t + b * n);
         std::vector<char> done(B, 0);
         quadtraj::NodeWorkspace factor;
         const quadtraj::MinDerivativeInput common{order, n, D, t, nullptr, f, nullptr};
         if (shared && quadtraj::factor_shared_times(common, factor)) {
             for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
-                quadtraj::MinDerivativeInput in{order, n, D, t, w + b * n * D, f, v + b * n * m * D};
+                quadtraj::MinDerivativeInput in{order, n, D, t, w + b * n * D, f, v + b * v_step};
                 quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
                 done[b] = quadtraj::solve_with_factor(in, out, workspaces[w_index], factor);
                 res[b] = out.residual;
@@ -138,7 +140,7 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
                 for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];
                 return;
             }
-            quadtraj::MinDerivativeInput in{order, n, D, t + b * n, w + b * n * D, f, v + b * n * m * D};
+            quadtraj::MinDerivativeInput in{order, n, D, t + b * t_step, w + b * n * D, f, v + b * v_step};
             quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
             try {
                 quadtraj::solve_min_derivative(in, out, workspaces[w_index], how);
@@ -670,8 +672,8 @@ NB_MODULE(_core, m) {
         });
     m.def("solve_min_derivative", &solve_min_derivative, "order"_a, "times"_a, "waypoints"_a, "fixed"_a,
           "values"_a, "threads"_a = 1, "formulation"_a = 0,
-          "Solve B minimum-derivative problems: times (B, n), waypoints (B, n, D), fixed (n, r-1) "
-          "uint8, values (B, n, r-1, D); formulation 0 chooses, 1 the node system, 2 the "
+          "Solve B minimum-derivative problems: times (B, n) or (1, n) shared, waypoints (B, n, D), "
+          "fixed (n, r-1) uint8, values (B, n, r-1, D) or (1, n, r-1, D) shared; formulation 0 chooses, 1 the node system, 2 the "
           "continuity system. Returns coefficients (B, M, 2r, D), cost (B, D), "
           "residual (B,), node derivatives (B, n, r, D).");
     m.def("plan_one", &plan_one, "order"_a, "times"_a, "waypoints"_a, "start_free"_a, "end_free"_a,

@@ -52,10 +52,12 @@ MAX_DURATION_RATIO = {1: np.inf, 2: 1e5, 3: 1e5, 4: 1e4, 5: 1e3, 6: 100.0, 7: 10
 class SolverArrays(NamedTuple):
     """The problem as the compiled solver takes it: C-contiguous arrays."""
 
-    times: np.ndarray  # (B, n) float64, seconds
+    times: np.ndarray  # (B, n) float64, seconds; (1, n): the same for every problem
     waypoints: np.ndarray  # (B, n, D) float64
     fixed: np.ndarray  # (n, r-1) uint8: derivative k fixed at node i
-    values: np.ndarray  # (B, n, r-1, D) float64: the fixed values (zero where free)
+    values: (
+        np.ndarray
+    )  # (B, n, r-1, D) float64: the fixed values (zero where free); (1, ...): shared
 
 
 #: The names of the minimised derivative accepted by ``order`` (an integer 1 .. 8 also).
@@ -158,12 +160,16 @@ class MinimumDerivativeProblem:
         self._batched = batched
         # own copies: the problem is immutable and must not freeze or follow the caller's
         self._waypoints = np.array(W, dtype=float, copy=True, order="C")
-        self._times = np.array(T, dtype=float, copy=True, order="C")
+        # one row of times (and of fixed values) for the whole batch is kept once, the
+        # (B, ...) arrays being read-only views of it
+        self._shared_times = np.array(T[:1] if shared else T, dtype=float, copy=True, order="C")
+        self._times = np.broadcast_to(self._shared_times, (B, n)) if shared else self._shared_times
         self._fixed = builder.fixed
-        self._values = builder.values
+        self._shared_values = builder.values
+        self._values = np.broadcast_to(self._shared_values, (B, n, r - 1, D))
         self._arrays: SolverArrays | None = None
         self._check_unique()
-        for arr in (self._waypoints, self._times, self._fixed, self._values):
+        for arr in (self._waypoints, self._shared_times, self._fixed, self._shared_values):
             arr.flags.writeable = False
 
     def _check_unique(self) -> None:
@@ -333,7 +339,7 @@ class MinimumDerivativeProblem:
         """A copy at node times ``T`` (B, n), increasing; checks the durations ``dur``."""
         _check_durations(dur, self._order)
         other = self._copy()
-        other._times = readonly(T)
+        other._times = other._shared_times = readonly(T)
         other._check_unique()
         return other
 
@@ -355,7 +361,10 @@ class MinimumDerivativeProblem:
         arrays = self._arrays
         if arrays is None:
             arrays = SolverArrays(
-                self._times, self._waypoints, readonly(self._fixed.astype(np.uint8)), self._values
+                self._shared_times,
+                self._waypoints,
+                readonly(self._fixed.astype(np.uint8)),
+                self._shared_values,
             )
             self._arrays = arrays
         return arrays
@@ -459,7 +468,8 @@ class _Constraints:
     def __init__(self, r: int, B: int, n: int, D: int, batched: bool) -> None:
         self.r, self.B, self.D, self.batched = r, B, D, batched
         self.fixed = np.zeros((n, r - 1), dtype=bool)
-        self.values = np.zeros((B, n, r - 1, D))
+        # one row of zeros for all problems until a value is given
+        self.values = np.zeros((1, n, r - 1, D))
         self.given: dict[int, str] = {}
 
     def apply(self, node: int, spec, label: str, default_fixed: bool) -> None:
@@ -517,4 +527,6 @@ class _Constraints:
             want = f"({D},)" + (f" or ({B}, {D})" if self.batched else "")
             raise InvalidInputError(f"`{label}[{k}]` must have shape {want}; got {v.shape}")
         self.fixed[node, k - 1] = True
+        if v.ndim == 2 and self.values.shape[0] != B:  # per-problem values
+            self.values = np.repeat(self.values, B, axis=0)
         self.values[:, node, k - 1, :] = v

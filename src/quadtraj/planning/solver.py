@@ -84,7 +84,7 @@ def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
             f"`problem` must be a MinimumDerivativeProblem; got {type(problem).__name__}"
         )
     data = problem.solver_arrays()
-    B = data.times.shape[0]
+    B = data.waypoints.shape[0]
     threads = 2 if B >= _THREADED_BATCH else 1
     coef, cost_axes, cost, residual, nodes = _core.solve_min_derivative(
         problem.order, data.times, data.waypoints, data.fixed, data.values, threads
