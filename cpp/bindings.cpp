@@ -22,6 +22,7 @@
 #include "quadtraj/flight.hpp"
 #include "quadtraj/flight_lockstep.hpp"
 #include "quadtraj/min_derivative.hpp"
+#include "quadtraj/limit_products.hpp"
 #include "quadtraj/unit_roots.hpp"
 
 namespace nb = nanobind;
@@ -654,6 +655,41 @@ Out<2> unit_interval_roots(In<2> c, std::size_t width) {
     }
     return out;
 }
+// Row-wise polynomial products of the limit checks (quadtraj/limit_products.hpp).
+Out<2> poly_products(In<2> a, In<2> b) {
+    const std::size_t M = a.shape(0), na = a.shape(1), nb = b.shape(1);
+    if (b.shape(0) != M || na == 0 || nb == 0) throw std::invalid_argument("`a` and `b` need (M, n) shapes, n >= 1");
+    double* data = nullptr;
+    Out<2> out = new_array<2>({M, na + nb - 1}, data);
+    const double *pa = a.data(), *pb = b.data();
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < M; ++i) quadtraj::limits::multiply(pa + i * na, na, pb + i * nb, nb, data + i * (na + nb - 1));
+    return out;
+}
+
+Out<2> poly_dots(In<3> x, In<3> y) {
+    const std::size_t M = x.shape(0), n = x.shape(1), m = y.shape(1), A = x.shape(2);
+    if (y.shape(0) != M || y.shape(2) != A || n == 0 || m == 0)
+        throw std::invalid_argument("`x` and `y` need (M, n, A) shapes, n >= 1");
+    double* data = nullptr;
+    Out<2> out = new_array<2>({M, n + m - 1}, data);
+    const double *px = x.data(), *py = y.data();
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < M; ++i) quadtraj::limits::dot(px + i * n * A, n, py + i * m * A, m, A, data + i * (n + m - 1));
+    return out;
+}
+
+Out<3> poly_crosses(In<3> x, In<3> y) {
+    const std::size_t M = x.shape(0), n = x.shape(1), m = y.shape(1);
+    if (y.shape(0) != M || x.shape(2) != 3 || y.shape(2) != 3 || n == 0 || m == 0)
+        throw std::invalid_argument("`x` and `y` need (M, n, 3) shapes, n >= 1");
+    double* data = nullptr;
+    Out<3> out = new_array<3>({M, n + m - 1, 3}, data);
+    const double *px = x.data(), *py = y.data();
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < M; ++i) quadtraj::limits::cross(px + i * n * 3, n, py + i * m * 3, m, data + i * (n + m - 1) * 3);
+    return out;
+}
 // ==== end limits ==========================================================================
 }  // namespace
 
@@ -704,5 +740,11 @@ NB_MODULE(_core, m) {
     m.def("unit_interval_roots", &unit_interval_roots, "c"_a, "width"_a,
           "Real roots in [0, 1] of the polynomials c (N, m + 1) (ascending) by Bernstein "
           "subdivision: (N, width), ascending, NaN-padded.");
+    m.def("poly_products", &poly_products, "a"_a, "b"_a,
+          "Row-wise products of polynomials a (M, na) and b (M, nb), ascending: (M, na + nb - 1).");
+    m.def("poly_dots", &poly_dots, "x"_a, "y"_a,
+          "Row-wise sums over the last axis of products of polynomial vectors x (M, n, A), y (M, m, A): (M, n + m - 1).");
+    m.def("poly_crosses", &poly_crosses, "x"_a, "y"_a,
+          "Row-wise cross products of polynomial 3-vectors x (M, n, 3), y (M, m, 3): (M, n + m - 1, 3).");
     // ==== end limits ====
 }

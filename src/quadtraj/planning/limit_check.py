@@ -34,8 +34,10 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle.params import VehicleParams
-from .limit_polynomials import KINDS, LimitKind, PieceTables
+from .limit_algebra import poly_derivative
+from .limit_polynomials import KINDS, LimitKind
 from .limit_roots import roots_on_pieces as _roots
+from .limit_tables import PieceTables
 from .limits import Limits
 
 __all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
@@ -181,8 +183,6 @@ def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
 
 def _polish(poly: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Two Newton steps on the roots ``s`` (M, C) of ``poly`` (M, n), kept in [0, 1]."""
-    from .limit_polynomials import poly_derivative
-
     dpoly = poly_derivative(poly)
     out = s.copy()
     for _ in range(2):

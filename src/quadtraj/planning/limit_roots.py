@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import NumericalError
 from ..roots import real_roots_unit_interval
-from .limit_polynomials import bernstein_matrix
+from .limit_algebra import bernstein_matrix
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 

@@ -35,8 +35,8 @@ from ..polynomial import PiecewisePolynomial
 from ..vehicle import algebra as al
 from ..vehicle.flatness import flat_core
 from ..vehicle.params import VehicleParams
+from .limit_algebra import bernstein_matrix, split_matrices
 from .limit_intervals import INTERVAL, Interval
-from .limit_polynomials import bernstein_matrix, split_matrices
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 

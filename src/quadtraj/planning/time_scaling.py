@@ -44,7 +44,7 @@ from .limit_check import (
     resolve_limits,
     run_check,
 )
-from .limit_polynomials import PieceTables
+from .limit_tables import PieceTables
 from .limits import Limits
 
 __all__ = ["ScaledTrajectory", "scale_to_limits"]
