@@ -690,6 +690,45 @@ Out<3> poly_crosses(In<3> x, In<3> y) {
     for (std::size_t i = 0; i < M; ++i) quadtraj::limits::cross(px + i * n * 3, n, py + i * m * 3, m, data + i * (n + m - 1) * 3);
     return out;
 }
+Out<3> poly_values(In<3> c, In<2> s) {
+    const std::size_t M = c.shape(0), n = c.shape(1), A = c.shape(2), C = s.shape(1);
+    if (s.shape(0) != M || n == 0) throw std::invalid_argument("`c` (M, n, A) and `s` (M, C) need the same M, n >= 1");
+    double* data = nullptr;
+    Out<3> out = new_array<3>({M, C, A}, data);
+    const double *pc = c.data(), *ps = s.data();
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < M; ++i) quadtraj::limits::values(pc + i * n * A, n, A, ps + i * C, C, data + i * C * A);
+    return out;
+}
+
+// The derivatives 1, 2, 3 of the axes 0 .. A-1 (A = min(D, 3)) and derivative 1 of axis 3
+// (the yaw, when D >= 4) in normalised time, from local-time coefficients (M, n, D).
+nb::tuple piece_tables(In<3> coef, In<1> durations) {
+    const std::size_t M = coef.shape(0), n = coef.shape(1), D = coef.shape(2);
+    if (durations.shape(0) != M || n == 0 || D == 0)
+        throw std::invalid_argument("`coef` (M, n, D) and `durations` (M,) need the same M");
+    const std::size_t A = std::min<std::size_t>(D, 3);
+    const double *pc = coef.data(), *pt = durations.data();
+    nb::list out;
+    for (std::size_t k = 1; k <= 3; ++k) {
+        const std::size_t w = n > k ? n - k : 1;
+        double* data = nullptr;
+        Out<3> table = new_array<3>({M, w, A}, data);
+        std::fill(data, data + M * w * A, 0.0);
+        for (std::size_t i = 0; i < M; ++i)
+            for (std::size_t d = 0; d < A; ++d)
+                quadtraj::limits::scaled_derivative(pc + i * n * D, n, D, d, k, pt[i], data + i * w * A + d, A);
+        out.append(table);
+    }
+    const std::size_t w = (D >= 4 && n > 1) ? n - 1 : 1;
+    double* data = nullptr;
+    Out<2> yaw = new_array<2>({M, w}, data);
+    std::fill(data, data + M * w, 0.0);
+    if (D >= 4)
+        for (std::size_t i = 0; i < M; ++i) quadtraj::limits::scaled_derivative(pc + i * n * D, n, D, 3, 1, pt[i], data + i * w, 1);
+    out.append(yaw);
+    return nb::tuple(out);
+}
 // ==== end limits ==========================================================================
 }  // namespace
 
@@ -746,5 +785,9 @@ NB_MODULE(_core, m) {
           "Row-wise sums over the last axis of products of polynomial vectors x (M, n, A), y (M, m, A): (M, n + m - 1).");
     m.def("poly_crosses", &poly_crosses, "x"_a, "y"_a,
           "Row-wise cross products of polynomial 3-vectors x (M, n, 3), y (M, m, 3): (M, n + m - 1, 3).");
+    m.def("poly_values", &poly_values, "c"_a, "s"_a,
+          "Values (M, C, A) of the polynomial A-vectors c (M, n, A) at the points s (M, C) of each row.");
+    m.def("piece_tables", &piece_tables, "coef"_a, "durations"_a,
+          "Derivatives 1, 2, 3 of the axes 0..2 (M, n - k, 3) and the yaw rate (M, n - 1) in normalised time.");
     // ==== end limits ====
 }

@@ -1,11 +1,12 @@
-// Products of many short polynomials, row by row (no Python here).
+// Arithmetic of many short polynomials, row by row (no Python here).
 //
 // The exact limit checks build, on every piece of a trajectory, polynomials such as the
 // squared norm |t|^2 of the thrust vector or |t x j|^2 (t: thrust, j: jerk), from the
-// pieces' derivative polynomials in normalised time. Each is a handful of products of
-// polynomials of degree 3 to 20; done row by row here, a product costs its multiply-adds
-// and nothing else. Coefficients are ascending; a row of an (M, n, A) array holds n
-// coefficients of A components, component fastest.
+// pieces' derivative polynomials in normalised time, and evaluate them at candidate points.
+// Each is a handful of products or Horner sums of polynomials of degree 3 to 30; done row by
+// row here, an operation costs its multiply-adds and nothing else. Coefficients are
+// ascending; a row of an (M, n, A) array holds n coefficients of A components, component
+// fastest.
 #pragma once
 
 #include <cstddef>
@@ -45,6 +46,34 @@ inline void cross(const double* x, std::size_t n, const double* y, std::size_t m
             o[1] += a[2] * b[0] - a[0] * b[2];
             o[2] += a[0] * b[1] - a[1] * b[0];
         }
+    }
+}
+
+// Values at the C points s[0 .. C) of a polynomial A-vector c (n coefficients, as in dot):
+// out[p * A + d], by Horner's rule (at s = 1 the same additions as summing the coefficients
+// from the top down).
+inline void values(const double* c, std::size_t n, std::size_t A, const double* s, std::size_t C, double* out) {
+    for (std::size_t p = 0; p < C; ++p) {
+        const double x = s[p];
+        double* o = out + p * A;
+        for (std::size_t d = 0; d < A; ++d) o[d] = c[(n - 1) * A + d];
+        for (std::size_t j = n - 1; j-- > 0;)
+            for (std::size_t d = 0; d < A; ++d) o[d] = o[d] * x + c[j * A + d];
+    }
+}
+
+// Derivative k (k >= 1) in normalised time s = tau / T of one piece's axis: from the
+// ascending local-time coefficients a[i * D + axis] (i < n), out[j * stride] =
+// a_(j+k) (j+1) ... (j+k) T^j for j < n - k (the falling factorial built up one factor at a
+// time, as repeated differentiation does).
+inline void scaled_derivative(const double* a, std::size_t n, std::size_t D, std::size_t axis, std::size_t k,
+                              double T, double* out, std::size_t stride) {
+    double power = 1.0;
+    for (std::size_t j = 0; j + k < n; ++j) {
+        double v = a[(j + k) * D + axis];
+        for (std::size_t q = 1; q <= k; ++q) v *= static_cast<double>(j + q);
+        out[j * stride] = v * power;
+        power *= T;
     }
 }
 

@@ -91,14 +91,16 @@ def bernstein_matrix(n: int) -> np.ndarray:
 
 
 def poly_values(c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Values of (M, n, ...) polynomials at (M, C) points -> (M, C, ...) (Horner's rule)."""
-    extra = (None,) * (c.ndim - 2)
-    ss = s[(..., *extra)]
-    out = np.broadcast_to(c[:, None, -1], (c.shape[0], s.shape[1], *c.shape[2:])).copy()
-    for j in range(c.shape[1] - 2, -1, -1):
-        out *= ss
-        out += c[:, None, j]
-    return out
+    """Values of (M, n) or (M, n, A) polynomials at (M, C) points -> (M, C) or (M, C, A).
+
+    Horner's rule in the compiled core; at ``s = 1`` the same additions as summing the
+    coefficients from the highest down.
+    """
+    from .. import _core
+
+    if c.ndim == 2:
+        return _core.poly_values(_contiguous(c[:, :, None]), _contiguous(s))[:, :, 0]
+    return _core.poly_values(_contiguous(c), _contiguous(s))
 
 
 def sum_last(x: np.ndarray) -> np.ndarray:

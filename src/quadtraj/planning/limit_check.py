@@ -26,7 +26,6 @@ the one-sided limits count too (the supremum).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
@@ -36,6 +35,7 @@ from ..polynomial import PiecewisePolynomial
 from ..vehicle.params import VehicleParams
 from .limit_algebra import poly_derivative
 from .limit_polynomials import KINDS, LimitKind
+from .limit_report import LimitCheck, LimitsReport
 from .limit_roots import roots_on_pieces as _roots
 from .limit_tables import PieceTables
 from .limits import Limits
@@ -44,83 +44,8 @@ __all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
 
 #: Excess over a bound, relative to it, below which a bound still counts as met.
 RELATIVE_TOLERANCE = 1e-12
-
-
-@dataclass(frozen=True)
-class LimitCheck:
-    """One limit checked over the whole trajectory.
-
-    Attributes
-    ----------
-    name : str
-        One of :data:`quadtraj.planning.limits.LIMIT_NAMES`.
-    unit : str
-        Unit of ``peak``, ``limit`` and ``margin`` ("" for the boxes, whose value is the
-        largest ratio ``|r_d^(k)| / box_d``, limit 1).
-    limit : float
-        The upper bound.
-    peak, peak_time : float
-        Largest value over the trajectory and when (s).
-    margin : float
-        ``limit - peak``; for the thrust the smaller of that and ``trough - lower_limit``.
-        Negative when violated.
-    violations : ndarray, shape (K, 2)
-        Start and end times (s) of the maximal intervals where the bound is violated.
-    lower_limit, trough, trough_time : float
-        Thrust and rotor thrust only: the lower bound, the smallest value and when; NaN
-        otherwise.
-    peak_bound : float
-        Rotor thrust only (a certified, not exact, check: see
-        :mod:`quadtraj.planning.limit_rotors`): an upper bound on the true largest value;
-        NaN for the exact checks, whose ``peak`` is the true largest value.
-    """
-
-    name: str
-    unit: str
-    limit: float
-    peak: float
-    peak_time: float
-    margin: float
-    violations: np.ndarray
-    lower_limit: float = float("nan")
-    trough: float = float("nan")
-    trough_time: float = float("nan")
-    peak_bound: float = float("nan")
-
-    @property
-    def ok(self) -> bool:
-        """Whether the bound holds for all time."""
-        return self.violations.shape[0] == 0
-
-
-@dataclass(frozen=True)
-class LimitsReport:
-    """The result of :func:`check_limits`.
-
-    Attributes
-    ----------
-    checks : mapping of str to LimitCheck
-        One per limit given, by name, in :data:`~quadtraj.planning.limits.LIMIT_NAMES`
-        order.
-    ok : bool
-        Every limit holds for all time.
-    """
-
-    checks: MappingProxyType
-    ok: bool
-
-    def __getitem__(self, name: str) -> LimitCheck:
-        try:
-            return self.checks[name]
-        except KeyError:
-            raise InvalidInputError(
-                f"no limit named {name!r} was checked; checked: {list(self.checks)}"
-            ) from None
-
-    @property
-    def violated(self) -> tuple[str, ...]:
-        """Names of the violated limits."""
-        return tuple(n for n, c in self.checks.items() if not c.ok)
+# LimitCheck and LimitsReport live in limit_report (the rotor check builds them too) and
+# are part of this module's API
 
 
 def limit_kinds(limits: Limits, names=None) -> list[LimitKind]:
@@ -288,59 +213,102 @@ def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid=
     return values
 
 
-def _pieces_to_solve(kind, tables, high: float, low: float, peak_only: bool) -> np.ndarray:
-    """Pieces that may hold the peak (trough) or a violation, by Bernstein bounds.
+#: When more pieces than this pass the cheap per-axis bounds, the few with the largest
+#: (smallest) bounds are solved first: their exact extremes raise (lower) the bar that the
+#: others' bounds must pass to be solved at all.
+SEED_THRESHOLD = 24
+#: Pieces solved first in that case, on each side.
+SEED_PIECES = 4
 
-    A piece whose bound on the measure lies below both ``high`` (the largest value seen
-    so far) and the limit can neither hold the peak nor violate the limit. With
-    ``peak_only`` only the peak (and trough) matter.
-    """
+
+def _thresholds(kind: LimitKind, high: float, low: float, peak_only: bool):
+    """``(top, bottom)``: a piece whose bounds on the measure lie within them holds neither
+    a value above ``high`` (below ``low``) nor a violation (with ``peak_only``, only the
+    former matters); ``bottom`` is None for a one-sided limit."""
     tol = RELATIVE_TOLERANCE * kind.bound
     top = high if peak_only else min(high, kind.bound + tol)
-    bottom = None if kind.lower is None else (low if peak_only else max(low, kind.lower - tol))
-    index = np.arange(tables.num_pieces)
-    crude = kind.crude_bounds(tables)
-    if crude is not None:  # first the cheap per-axis bounds, then the products on the rest
-        need = crude[0] > top
-        if bottom is not None:
-            need |= crude[1] < bottom
-        index = index[need]
-        tables = tables.take(index)
-    need = kind.upper_bound(tables) > top
+    if kind.lower is None:
+        return top, None
+    return top, (low if peak_only else max(low, kind.lower - tol))
+
+
+def _outside(bounds, top: float, bottom) -> np.ndarray:
+    """Pieces (bool, (M,)) whose ``(upper, lower)`` bounds leave ``[bottom, top]``."""
+    need = bounds[0] > top
     if bottom is not None:
-        need |= kind.lower_bound(tables) < bottom
-    return index[need]
+        need |= bounds[1] < bottom
+    return need
 
 
-def _end_values(kind, tables):
-    s = tables.ends
-    v = _measure_checked(kind, tables, s)
-    return v.ravel(), (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
+def _seeds(crude, need: np.ndarray, two_sided: bool) -> np.ndarray:
+    """The pieces among ``need`` with the :data:`SEED_PIECES` largest crude upper bounds
+    (and smallest lower bounds, for a two-sided limit)."""
+    index = np.flatnonzero(need)
+    k = min(SEED_PIECES, index.size - 1)
+    picks = [index[np.argpartition(-crude[0][index], k)[:k]]]
+    if two_sided:
+        picks.append(index[np.argpartition(crude[1][index], k)[:k]])
+    return np.unique(np.concatenate(picks))
+
+
+def solve_pieces(kind: LimitKind, tables: PieceTables):
+    """The measure at every candidate point of every piece (ends and critical roots).
+
+    Returns ``(s, valid, values, times)``, each (M, C): the normalised times (NaN-padded),
+    where they are defined, the measure there and the times (s).
+    """
+    s = _candidates(kind.critical(tables), tables.num_pieces)
+    valid = ~np.isnan(s)
+    values = _measure_checked(kind, tables, s, valid)
+    times = tables.starts[:, None] + np.where(valid, s, 0.0) * tables.durations[:, None]
+    return s, valid, values, times
 
 
 def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
-    """The pieces left to solve, and the (value, time) pairs evaluated on the way.
+    """The pieces left to solve, and the (value, time) arrays evaluated on the way.
 
-    Pieces are not cut to tighten the bounds first: with the compiled root finder,
-    solving a piece whole costs less than cutting it.
+    A piece whose bound on the measure lies below both the largest value seen so far and
+    the limit can neither hold the peak nor violate the limit (likewise for the trough of
+    a two-sided limit): first the cheap per-axis bounds, then, on the pieces they leave,
+    the products' Bernstein bounds. When many pieces are left after the first, those with
+    the largest bounds are solved first (see :data:`SEED_THRESHOLD`). Pieces are not cut to
+    tighten the bounds: with the compiled root finder, solving a piece whole costs less.
     """
-    values, times = _end_values(kind, tables)
-    sub = tables.take(_pieces_to_solve(kind, tables, values.max(), values.min(), peak_only))
-    return sub, [values], [times]
+    s = tables.ends
+    values = _measure_checked(kind, tables, s)
+    seen_v = [values.ravel()]
+    seen_t = [(tables.starts[:, None] + s * tables.durations[:, None]).ravel()]
+    high, low = float(seen_v[0].max()), float(seen_v[0].min())
+    index = np.arange(tables.num_pieces)
+    crude = kind.crude_bounds(tables)
+    if crude is not None:
+        need = _outside(crude, *_thresholds(kind, high, low, peak_only))
+        if need.sum() > SEED_THRESHOLD:
+            _, valid, v, t = solve_pieces(
+                kind, tables.take(_seeds(crude, need, kind.lower is not None))
+            )
+            seen_v.append(v[valid])
+            seen_t.append(t[valid])
+            high, low = max(high, float(v[valid].max())), min(low, float(v[valid].min()))
+            need = _outside(crude, *_thresholds(kind, high, low, peak_only))
+        index = index[need]
+    sub = tables.take(index)
+    top, bottom = _thresholds(kind, high, low, peak_only)
+    lower = kind.lower_bound(sub) if bottom is not None else None
+    need = _outside((kind.upper_bound(sub), lower), top, bottom)
+    return sub.take(np.flatnonzero(need)), seen_v, seen_t
 
 
 def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -> LimitCheck:
     """Check one limit on prepared tables (see :func:`check_limits`).
 
     Pieces that provably hold neither the peak nor a violation (Bernstein bounds) are
-    skipped; the rest are solved exactly. With ``intervals=False`` only the peak, trough and margin are exact: a
-    violation is marked by one degenerate interval at the worst point.
+    skipped; the rest are solved exactly. With ``intervals=False`` only the peak, trough
+    and margin are exact: a violation is marked by one degenerate interval at the worst
+    point.
     """
     sub, seen_v, seen_t = _prune(kind, tables, not intervals)
-    s = _candidates(kind.critical(sub), sub.num_pieces)
-    valid = ~np.isnan(s)
-    values = _measure_checked(kind, sub, s, valid)
-    times = sub.starts[:, None] + np.where(valid, s, 0.0) * sub.durations[:, None]
+    s, valid, values, times = solve_pieces(kind, sub)
     all_v = np.concatenate([*seen_v, values[valid]])
     all_t = np.concatenate([*seen_t, times[valid]])
     i_hi = int(np.argmax(all_v))
@@ -376,9 +344,7 @@ def segment_extremes(kind: LimitKind, tables: PieceTables, *, where: bool = Fals
 
     With ``where=True`` also the normalised times ``s`` (M,) each of both.
     """
-    s = _candidates(kind.critical(tables), tables.num_pieces)
-    valid = ~np.isnan(s)
-    values = _measure_checked(kind, tables, s, valid)
+    s, valid, values, _ = solve_pieces(kind, tables)
     top, low = np.where(valid, values, -np.inf), np.where(valid, values, np.inf)
     i_hi, i_lo = np.argmax(top, axis=1), np.argmin(low, axis=1)
     rows = np.arange(tables.num_pieces)

@@ -3,8 +3,8 @@
 The exact checks of :mod:`quadtraj.planning.limit_check` need every real root in
 ``[0, 1]`` of many polynomials in normalised time: the critical polynomials (extrema)
 and the crossing polynomials (ends of violation intervals). A polynomial whose
-Bernstein coefficients share one sign has none; the others go to the compiled Bernstein
-subdivision of ``cpp/include/quadtraj/unit_roots.hpp``.
+Bernstein coefficients share one sign has none (the compiled Bernstein subdivision of
+``cpp/include/quadtraj/unit_roots.hpp`` tests that first).
 """
 
 from __future__ import annotations
@@ -13,36 +13,22 @@ import numpy as np
 
 from ..errors import NumericalError
 from ..roots import real_roots_unit_interval
-from .limit_algebra import bernstein_matrix
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
-#: Bernstein coefficients all of one sign and at least this fraction of the largest in
-#: size: the polynomial has no root in [0, 1] (nor within rounding of it), so its
-#: roots are not searched for.
-ROOT_FREE_MARGIN = 1e-9
-
 
 def roots_on_pieces(p: np.ndarray) -> np.ndarray:
-    """Real roots in [0, 1] of the rows that may have one, NaN-padded, shape (M, C).
+    """Real roots in [0, 1] of ``M`` polynomials (M, n), NaN-padded, shape (M, C).
 
-    A polynomial whose Bernstein coefficients on [0, 1] share one sign (with the margin
-    :data:`ROOT_FREE_MARGIN`) is a positive combination of non-negative basis functions,
-    so it has no root there: its row stays NaN. The others go to :func:`unit_roots`.
+    One call to :func:`unit_roots`, whose first test on each row is the signs of its
+    Bernstein coefficients on [0, 1]: a row whose coefficients share one sign is a
+    positive combination of non-negative basis functions, has no root there, and costs
+    that conversion only.
     """
     n = p.shape[1]
     if n < 2 or p.shape[0] == 0:
         return np.full((p.shape[0], max(n - 1, 1)), np.nan)
-    b = bernstein_matrix(n) @ p.T  # (n, M): reduced along its long rows (fast)
-    margin = ROOT_FREE_MARGIN * np.abs(b).max(axis=0)
-    free = (b.min(axis=0) > margin) | (b.max(axis=0) < -margin)
-    rows = np.nonzero(~free)[0]
-    if rows.size == 0:
-        return np.full((p.shape[0], n - 1), np.nan)
-    found = unit_roots(p[rows])
-    out = np.full((p.shape[0], found.shape[1]), np.nan)
-    out[rows] = found
-    return out
+    return unit_roots(p)
 
 
 def unit_roots(p: np.ndarray) -> np.ndarray:

@@ -37,6 +37,7 @@ from ..vehicle.flatness import flat_core
 from ..vehicle.params import VehicleParams
 from .limit_algebra import bernstein_matrix, split_matrices
 from .limit_intervals import INTERVAL, Interval
+from .limit_report import LimitCheck
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
@@ -270,8 +271,6 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams):
         on the largest, ``limit``/``lower_limit`` the rotor range, and the violation
         intervals (see the module notes).
     """
-    from .limit_check import LimitCheck
-
     search = _Search(traj, vehicle)
     coef = _tables(traj, vehicle.gravity)
     m = coef.shape[0]

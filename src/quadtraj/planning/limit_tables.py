@@ -65,20 +65,12 @@ class PieceTables:
         cls, coef: np.ndarray, starts, durations, gravity: float, span: float
     ) -> PieceTables:
         """Tables of pieces given by ascending local-time coefficients (M, n, D)."""
-        dim = coef.shape[2]
-        axes = slice(0, min(3, dim))
-        tables: dict[int | str, np.ndarray] = {}
-        c = coef
-        powers = durations[:, None] ** np.arange(max(coef.shape[1] - 1, 1))
-        for k in (1, 2, 3):
-            if c.shape[1] > 1:  # d/dt of ascending local-time coefficients
-                c = c[:, 1:] * np.arange(1, c.shape[1], dtype=float)[None, :, None]
-            else:
-                c = np.zeros_like(c)
-            scale = powers[:, : c.shape[1]]
-            tables[k] = c[:, :, axes] * scale[:, :, None]
-            if k == 1:
-                tables["yaw"] = c[:, :, 3] * scale if dim >= 4 else np.zeros((durations.size, 1))
+        from .. import _core
+
+        d1, d2, d3, yaw = _core.piece_tables(
+            np.ascontiguousarray(coef, dtype=float), np.ascontiguousarray(durations, dtype=float)
+        )
+        tables: dict[int | str, np.ndarray] = {1: d1, 2: d2, 3: d3, "yaw": yaw}
         return cls(starts, durations, tables, gravity, span)
 
     def derivative(self, k: int) -> np.ndarray:
