@@ -203,22 +203,16 @@ def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid=
     """The measure at ``s`` (M, C) where ``valid`` (default: everywhere), checked finite."""
     with np.errstate(invalid="ignore", divide="ignore"):
         values = kind.measure(tables, s if valid is None else np.where(valid, s, 0.0))
-    valid = np.ones(s.shape, bool) if valid is None else valid
-    if not np.all(np.isfinite(values[valid])):
-        i = np.argwhere(valid & ~np.isfinite(values))[0]
+    finite = np.isfinite(values)
+    if valid is not None:
+        finite |= ~valid
+    if not finite.all():
+        i = np.argwhere(~finite)[0]
         t = float(tables.starts[i[0]] + s[i[0], i[1]] * tables.durations[i[0]])
         raise InvalidInputError(
             f"the `{kind.name}` limit is undefined at t={t!r} s: the thrust r'' + g e3 vanishes there"
         )
     return values
-
-
-#: When more pieces than this pass the cheap per-axis bounds, the few with the largest
-#: (smallest) bounds are solved first: their exact extremes raise (lower) the bar that the
-#: others' bounds must pass to be solved at all.
-SEED_THRESHOLD = 24
-#: Pieces solved first in that case, on each side.
-SEED_PIECES = 4
 
 
 def _thresholds(kind: LimitKind, high: float, low: float, peak_only: bool):
@@ -240,17 +234,6 @@ def _outside(bounds, top: float, bottom) -> np.ndarray:
     return need
 
 
-def _seeds(crude, need: np.ndarray, two_sided: bool) -> np.ndarray:
-    """The pieces among ``need`` with the :data:`SEED_PIECES` largest crude upper bounds
-    (and smallest lower bounds, for a two-sided limit)."""
-    index = np.flatnonzero(need)
-    k = min(SEED_PIECES, index.size - 1)
-    picks = [index[np.argpartition(-crude[0][index], k)[:k]]]
-    if two_sided:
-        picks.append(index[np.argpartition(crude[1][index], k)[:k]])
-    return np.unique(np.concatenate(picks))
-
-
 def solve_pieces(kind: LimitKind, tables: PieceTables):
     """The measure at every candidate point of every piece (ends and critical roots).
 
@@ -270,9 +253,9 @@ def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
     A piece whose bound on the measure lies below both the largest value seen so far and
     the limit can neither hold the peak nor violate the limit (likewise for the trough of
     a two-sided limit): first the cheap per-axis bounds, then, on the pieces they leave,
-    the products' Bernstein bounds. When many pieces are left after the first, those with
-    the largest bounds are solved first (see :data:`SEED_THRESHOLD`). Pieces are not cut to
-    tighten the bounds: with the compiled root finder, solving a piece whole costs less.
+    the products' Bernstein bounds. Pieces are not cut to tighten the bounds, nor are the
+    pieces with the largest bounds solved first to raise the bar (measured: neither pays
+    with the compiled root finder).
     """
     s = tables.ends
     values = _measure_checked(kind, tables, s)
@@ -282,16 +265,7 @@ def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
     index = np.arange(tables.num_pieces)
     crude = kind.crude_bounds(tables)
     if crude is not None:
-        need = _outside(crude, *_thresholds(kind, high, low, peak_only))
-        if need.sum() > SEED_THRESHOLD:
-            _, valid, v, t = solve_pieces(
-                kind, tables.take(_seeds(crude, need, kind.lower is not None))
-            )
-            seen_v.append(v[valid])
-            seen_t.append(t[valid])
-            high, low = max(high, float(v[valid].max())), min(low, float(v[valid].min()))
-            need = _outside(crude, *_thresholds(kind, high, low, peak_only))
-        index = index[need]
+        index = index[_outside(crude, *_thresholds(kind, high, low, peak_only))]
     sub = tables.take(index)
     top, bottom = _thresholds(kind, high, low, peak_only)
     lower = kind.lower_bound(sub) if bottom is not None else None
