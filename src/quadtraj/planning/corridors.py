@@ -348,12 +348,7 @@ def plan_in_corridors(
     ImportError
         clarabel is missing (with the install hint).
     """
-    w = as_float_array("waypoints", waypoints, shape=(None, 3))
-    t = as_float_array("times", times, shape=(w.shape[0],))
-    if w.shape[0] < 2:
-        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
-    require_increasing("times", t)
-    r = parse_order(order)
+    w, t, r = _checked_path(waypoints, times, order)
     dur = np.diff(t)
     faces = _check_corridors(corridors, dur.size, w, set(hoop_nodes or ()))
     vbox, abox = _box("velocity_box", velocity_box), _box("acceleration_box", acceleration_box)
@@ -365,7 +360,21 @@ def plan_in_corridors(
         if spec not in ("rest", "free"):
             raise InvalidInputError(f"`{where}` must be 'rest' or 'free' here; got {spec!r}")
     nodes = node_map(w, dur, r, start, end, hoops)
-    qp = reduce(nodes, dur, _rows(nodes, faces, vbox, abox, dur, parts, hoops))
+    return _solved(reduce(nodes, dur, _rows(nodes, faces, vbox, abox, dur, parts, hoops)), t)
+
+
+def _checked_path(waypoints, times, order) -> tuple[np.ndarray, np.ndarray, int]:
+    """Waypoints (n, 3), strictly increasing times (n,) and the order, checked."""
+    w = as_float_array("waypoints", waypoints, shape=(None, 3))
+    t = as_float_array("times", times, shape=(w.shape[0],))
+    if w.shape[0] < 2:
+        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
+    require_increasing("times", t)
+    return w, t, parse_order(order)
+
+
+def _solved(qp: ReducedQP, t: np.ndarray) -> CorridorPlan:
+    """The corridor QP solved, checked (status, KKT residual, finite) and named."""
     sol = solve(qp)
     if sol.status in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
         culprit = _name_infeasible(qp)
@@ -373,7 +382,7 @@ def plan_in_corridors(
     if sol.status not in ("Solved", "AlmostSolved"):
         raise NumericalError(f"the corridor QP ended with status {sol.status}")
     residual = kkt_residual(qp, sol.y, sol.z)
-    coef = coefficients(qp, sol.y, dur)
+    coef = coefficients(qp, sol.y, np.diff(t))
     if not np.all(np.isfinite(coef)) or residual > KKT_LIMIT:
         raise NumericalError(
             f"the corridor QP's KKT residual is {residual:.3g} (status {sol.status})"
@@ -382,10 +391,5 @@ def plan_in_corridors(
     tight = (slack <= 1e-7 * qp.scale) & (sol.z > 1e-9 * max(1.0, sol.z.max(initial=0.0)))
     active = tuple(dict.fromkeys(qp.names[g] for g in qp.group[tight]))
     return CorridorPlan(
-        PiecewisePolynomial(t, coef),
-        cost(qp, sol.y),
-        active,
-        residual,
-        sol.iterations,
-        sol.rounds,
+        PiecewisePolynomial(t, coef), cost(qp, sol.y), active, residual, sol.iterations, sol.rounds
     )

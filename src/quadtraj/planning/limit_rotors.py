@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle import algebra as al
 from ..vehicle.flatness import flat_core
@@ -253,7 +253,7 @@ def _union(intervals: np.ndarray, span: float) -> np.ndarray:
     return np.column_stack([intervals[new, 0], ends[last]])
 
 
-def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams):
+def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams) -> LimitCheck:
     """Certified check of every rotor's force against ``[rotor_force_min, rotor_force_max]``.
 
     Parameters
@@ -274,32 +274,37 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams):
     search = _Search(traj, vehicle)
     coef = _tables(traj, vehicle.gravity)
     m = coef.shape[0]
-    boxes = _Boxes(np.arange(m), np.zeros(m), np.ones(m), coef)
-    search.see(boxes, 1.0)
-    boxes = _Boxes(
-        np.repeat(np.arange(m), START_PARTS),
-        np.tile(np.arange(START_PARTS) / START_PARTS, m),
-        np.full(m * START_PARTS, 1.0 / START_PARTS),
-        np.einsum("pjk,mkc->mpjc", split_matrices(coef.shape[1], START_PARTS), coef).reshape(
-            -1, *coef.shape[1:]
-        ),
-    )
+    search.see(_Boxes(np.arange(m), np.zeros(m), np.ones(m), coef), 1.0)
+    boxes = _start_boxes(coef)
     search.see(boxes, 0.0)  # afterwards every box starts at a point already seen
     while boxes.piece.size:
         search.see(boxes, 0.5)
-        last = boxes.width[0] <= MIN_WIDTH
-        keep = search.step(boxes, last)
+        keep = search.step(boxes, boxes.width[0] <= MIN_WIDTH)
         if 2 * int(keep.sum()) > MAX_BOXES:
-            from ..errors import NumericalError
-
             raise NumericalError(
                 f"the rotor-thrust check needs more than {MAX_BOXES} sub-intervals at width "
                 f"{boxes.width[0]:.3g} of a piece: the enclosures do not converge"
             )
         boxes = boxes.take(keep).halves()
     search.polish(coef)
-    s = search
-    found = _union(np.concatenate(s.bad) if s.bad else np.zeros((0, 2)), traj.duration)
+    return _result(search, traj.duration)
+
+
+def _start_boxes(coef: np.ndarray) -> _Boxes:
+    """Every piece cut into :data:`START_PARTS` equal sub-intervals."""
+    m = coef.shape[0]
+    parts = np.einsum("pjk,mkc->mpjc", split_matrices(coef.shape[1], START_PARTS), coef)
+    return _Boxes(
+        np.repeat(np.arange(m), START_PARTS),
+        np.tile(np.arange(START_PARTS) / START_PARTS, m),
+        np.full(m * START_PARTS, 1.0 / START_PARTS),
+        parts.reshape(-1, *coef.shape[1:]),
+    )
+
+
+def _result(s: _Search, span: float) -> LimitCheck:
+    """The finished search as the ``rotor_thrust`` check."""
+    found = _union(np.concatenate(s.bad) if s.bad else np.zeros((0, 2)), span)
     found.flags.writeable = False
     margin = min(s.fmax - s.peak, s.trough - s.fmin)
     return LimitCheck(

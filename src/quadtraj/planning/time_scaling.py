@@ -221,19 +221,7 @@ def scale_to_limits(
     >>> round(scale_to_limits(line, Limits(max_speed=0.5)).factor, 12)
     4.0
     """
-    limits, g = resolve_limits(traj, limits, vehicle)
-    if limits.rotor_thrust:
-        raise InvalidInputError(
-            "`limits.rotor_thrust`: scale_to_limits does not search on the per-rotor thrust; "
-            "scale to the other limits, then check the result with check_limits(..., vehicle)"
-        )
-    if not limits.names:
-        raise InvalidInputError("`limits` bounds nothing: give at least one limit")
-    if limits.thrust_range is not None and not limits.thrust_range[0] < g < limits.thrust_range[1]:
-        raise InfeasibleError(
-            f"`thrust_range`={list(limits.thrust_range)} m/s^2 does not contain g={g!r}: "
-            "no time stretch meets it"
-        )
+    limits, g = _scalable_limits(traj, limits, vehicle)
     tables = PieceTables.from_trajectory(traj, g)
     k_h, binding, homogeneous = _homogeneous(tables, limits)
     margin = _Margin(tables, limits)
@@ -247,19 +235,45 @@ def scale_to_limits(
         raise InvalidInputError(
             "the limits bound no derivative of this trajectory: no stretch is needed"
         )
-    scaled = traj.scale_time(k)
     report = margin.report_at(k, homogeneous, traj.start_time, limits.names)
-    if report is None:  # a limit not known to hold at k: the full check decides
+    k, scaled, report = _first_accepted(traj, limits, k, report)
+    return ScaledTrajectory(k, scaled, report, binding, margin.count)
+
+
+def _scalable_limits(traj, limits, vehicle) -> tuple[Limits, float]:
+    """The checked limits and gravity, refusing what no uniform stretch can search on."""
+    limits, g = resolve_limits(traj, limits, vehicle)
+    if limits.rotor_thrust:
+        raise InvalidInputError(
+            "`limits.rotor_thrust`: scale_to_limits does not search on the per-rotor thrust; "
+            "scale to the other limits, then check the result with check_limits(..., vehicle)"
+        )
+    if not limits.names:
+        raise InvalidInputError("`limits` bounds nothing: give at least one limit")
+    if limits.thrust_range is not None and not limits.thrust_range[0] < g < limits.thrust_range[1]:
+        raise InfeasibleError(
+            f"`thrust_range`={list(limits.thrust_range)} m/s^2 does not contain g={g!r}: "
+            "no time stretch meets it"
+        )
+    return limits, g
+
+
+def _first_accepted(traj, limits, k: float, report: LimitsReport | None):
+    """``(k, traj.scale_time(k), report)`` at the first factor from ``k`` on (in steps of
+    1e-12, for rounding) that the exact check accepts; ``report`` is the search's own,
+    or None when the full check of the stretched trajectory must decide."""
+    scaled = traj.scale_time(k)
+    if report is None:
         report = check_limits(scaled, limits)
-    for _ in range(8):  # rounding: step to the first factor the exact check accepts
+    for _ in range(8):
         if report.ok:
-            break
+            return k, scaled, report
         k *= 1.0 + 1e-12
         scaled = traj.scale_time(k)
         report = check_limits(scaled, limits)
     if not report.ok:
         raise InfeasibleError(f"no stretch near {k!r} meets the limits {list(report.violated)}")
-    return ScaledTrajectory(k, scaled, report, binding, margin.count)
+    return k, scaled, report
 
 
 def _solve(margin: _Margin, a: float, b: float) -> float:
