@@ -100,9 +100,16 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
 
 
 def _candidates(polys: list[np.ndarray], m: int) -> np.ndarray:
-    """``s`` in {0, 1, roots of each polynomial in [0, 1]}, NaN-padded, shape (M, C)."""
+    """``s`` in {0, 1, roots of each polynomial in [0, 1]}, NaN-padded, shape (M, C).
+
+    Polynomials of one length (a box's axes) go to the root finder in one stack.
+    """
     cols = [np.zeros((m, 1)), np.ones((m, 1))]
-    cols += [_roots(p) for p in polys]
+    if len(polys) > 1 and len({p.shape[1] for p in polys}) == 1:
+        found = _roots(np.concatenate(polys))
+        cols += [found[i * m : (i + 1) * m] for i in range(len(polys))]
+    else:
+        cols += [_roots(p) for p in polys]
     return np.concatenate(cols, axis=1)
 
 

@@ -155,11 +155,10 @@ class _Box(LimitKind):
 
     def upper_bound(self, tables):
         k, box = self.param
-        x = tables.derivative(k)
-        out = np.zeros(tables.num_pieces)
-        for d in range(x.shape[2]):
-            lo, hi = bernstein_range(x[:, :, d])
-            out = np.maximum(out, np.maximum(-lo, hi) / box[d])
+        lo, hi = tables.ranges(k)  # per axis, (M, A)
+        out = np.maximum(-lo[:, 0], hi[:, 0]) / box[0]
+        for d in range(1, lo.shape[1]):
+            out = np.maximum(out, np.maximum(-lo[:, d], hi[:, d]) / box[d])
         return out
 
     def crossing(self, tables):
