@@ -9,15 +9,9 @@ so ``coefficients`` has shape ``(M, degree + 1, D)`` in **ascending** powers, th
 of the Crazyflie CSV and ROS ``PolynomialSegment`` formats. (scipy's ``PPoly`` stores
 descending powers; :meth:`PiecewisePolynomial.to_ppoly` converts.)
 
-Edge semantics
---------------
-* Piece ``i`` covers the half-open interval ``[t_i, t_{i+1})``; the last piece also
-  covers its right end ``t_M``. At a break the piece on the right is evaluated.
-* Outside ``[t_0, t_M]`` the policy ``outside`` decides, set per object and overridable
-  per call: ``"raise"`` (the default) raises :class:`~quadtraj.errors.InvalidInputError`;
-  ``"hold"`` holds the end state (position at ``t_0`` before, at ``t_M`` after, every
-  derivative zero), as the Crazyflie firmware does when a trajectory finishes;
-  ``"extrapolate"`` continues the first and last polynomials. Nothing is clipped silently.
+Evaluation follows the edge semantics of :mod:`quadtraj.polynomial_evaluation`:
+segment ``i`` covers ``[t_i, t_{i+1})``, the last one closed, and the policy ``outside``
+(``"raise"``, ``"hold"`` or ``"extrapolate"``) decides what happens outside ``[t_0, t_M]``.
 
 Objects are immutable values: every time operation returns a new object, the arrays
 they expose are read-only, attributes cannot be set, and two trajectories are equal
@@ -29,15 +23,12 @@ that merges breaks, coefficients that overflow) raises instead of returning it.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
 
 import numpy as np
 
-from . import _core
 from . import polynomial_analysis as analysis
 from . import polynomial_transforms as transforms
 from ._checks import (
-    MAX_ARRAY_SIZE,
     as_float,
     as_float_array,
     check_piecewise_invariants,
@@ -48,14 +39,11 @@ from ._checks import (
     require_positive,
     require_representable_breaks,
 )
-from .errors import InvalidInputError, NumericalError
+from .errors import InvalidInputError
 from .polynomial_analysis import Extrema, NormMaximum
+from .polynomial_evaluation import Outside, check_derivative, check_outside, evaluate
 
 __all__ = ["Extrema", "NormMaximum", "Outside", "PiecewisePolynomial"]
-
-_OUTSIDE_POLICIES = ("raise", "hold", "extrapolate")
-Outside = Literal["raise", "hold", "extrapolate"]
-"""The policies for evaluation outside the time range (see the module notes)."""
 
 
 class PiecewisePolynomial:
@@ -100,7 +88,7 @@ class PiecewisePolynomial:
             )
         if c.shape[1] < 1 or c.shape[2] < 1:
             raise InvalidInputError(f"`coefficients` has an empty axis; shape {c.shape}")
-        self._init(b.copy(), c.copy(), _check_outside(outside))
+        self._init(b.copy(), c.copy(), check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
         setter = object.__setattr__
@@ -278,31 +266,10 @@ class PiecewisePolynomial:
         -------
         ndarray, shape ``np.shape(t) + (D,)``
         """
-        k = _check_derivative(derivative)
-        policy = self._outside if outside is None else _check_outside(outside)
-        if type(t) is np.ndarray and t.dtype == np.float64 and t.size <= MAX_ARRAY_SIZE:
-            tt = t  # checked in the compiled loop: a NaN or inf shows as a time outside
-        else:
-            tt = as_float_array("t", t)
-        flat = np.ascontiguousarray(tt).reshape(-1)
+        k = check_derivative(derivative)
+        policy = self._outside if outside is None else check_outside(outside)
         breaks, coef = self._contiguous
-        hold = policy == "hold"
-        out, first_outside, first_bad_time, first_nonfinite = _core.evaluate(
-            breaks, coef, flat, k, hold
-        )
-        if first_bad_time >= 0:
-            as_float_array("t", tt)  # raises, naming the entry
-        if first_outside >= 0 and policy == "raise":
-            bad = float(flat[first_outside])
-            raise InvalidInputError(
-                f"`t`={bad!r} is outside the trajectory's time range [{float(breaks[0])!r}, "
-                f"{float(breaks[-1])!r}]; pass outside='hold' or 'extrapolate' to evaluate there"
-            )
-        if first_nonfinite >= 0:
-            raise NumericalError(
-                f"derivative {k} of the trajectory overflows float64 at t={float(flat[first_nonfinite])!r}"
-            )
-        return out.reshape(*tt.shape, self.dimension)
+        return evaluate(breaks, coef, t, k, policy)
 
     @property
     def _contiguous(self) -> tuple[np.ndarray, np.ndarray]:
@@ -324,14 +291,14 @@ class PiecewisePolynomial:
 
     def derivative(self, k: int = 1) -> PiecewisePolynomial:
         """The ``k``-th derivative as a new PiecewisePolynomial (degree drops by ``k``)."""
-        k = _check_derivative(k)
+        k = check_derivative(k)
         table = self._derivative_table(k).copy()
         return PiecewisePolynomial._trusted(self._breaks, table, self._outside)
 
     def with_outside(self, outside: Outside) -> PiecewisePolynomial:
         """The same trajectory with another policy outside its time range."""
         return PiecewisePolynomial._trusted(
-            self._breaks, self._coefficients, _check_outside(outside)
+            self._breaks, self._coefficients, check_outside(outside)
         )
 
     def select(self, axes) -> PiecewisePolynomial:
@@ -356,7 +323,7 @@ class PiecewisePolynomial:
     # ------------------------------------------------------------------ cost
     def segment_costs(self, order: int) -> np.ndarray:
         """Exact ``integral (x^(order))**2 dt`` per piece and axis, shape (M, D)."""
-        k = _check_derivative(order, name="order")
+        k = check_derivative(order, name="order")
         return analysis.segment_costs(self._normalized_table(k), self.durations, k)
 
     def cost(self, order: int) -> float:
@@ -389,7 +356,7 @@ class PiecewisePolynomial:
         per_piece : bool
             If true, the extremes of every piece: arrays of shape (M, D) instead of (D,).
         """
-        k = _check_derivative(derivative)
+        k = check_derivative(derivative)
         following = self._normalized_table(k + 1)
         tables = (self._normalized_table(k), following)
         return analysis.extrema(k, *tables, self._breaks, self.durations, per_piece=per_piece)
@@ -404,7 +371,7 @@ class PiecewisePolynomial:
         axes : index, slice or list, optional
             The axes that enter the norm (default all; ``slice(0, 3)`` for x, y, z).
         """
-        k = _check_derivative(derivative)
+        k = check_derivative(derivative)
         traj = self if axes is None else self.select(axes)
         tables = (traj._normalized_table(k), traj._normalized_table(k + 1))
         return analysis.max_norm(k, *tables, traj._breaks, traj.durations)
@@ -495,17 +462,3 @@ class PiecewisePolynomial:
         """
         x, c = transforms.from_ppoly_arrays(ppoly)
         return cls(x, c, outside=outside)
-
-
-def _check_outside(outside: str) -> str:
-    if not isinstance(outside, str) or outside not in _OUTSIDE_POLICIES:
-        raise InvalidInputError(
-            f"`outside` must be one of {_OUTSIDE_POLICIES}; got {describe(outside)}"
-        )
-    return outside
-
-
-def _check_derivative(k, name: str = "derivative") -> int:
-    if isinstance(k, bool | np.bool_) or not isinstance(k, int | np.integer) or k < 0:
-        raise InvalidInputError(f"`{name}` must be a non-negative integer; got {describe(k)}")
-    return int(k)
