@@ -24,6 +24,7 @@ from .mission_spec import (
     VehicleSpec,
     freeze,
 )
+from .mission_values import ValueParser, join_path
 
 __all__ = ["SEED_LIMIT", "Parser", "derivative_order", "order_value"]
 
@@ -34,101 +35,29 @@ SEED_LIMIT = 2**63 - 1
 _ORDERS = {w: parse_order(w) for w in ("jerk", "snap")}
 _NAMED_DERIVATIVES = {w: parse_order(w) for w in ("velocity", "acceleration", "jerk", "snap")}
 _ROW_KEYS = ("position", "yaw", "time", "derivatives", *_NAMED_DERIVATIVES)
+_TIMING_KEYS = (
+    "mode",
+    "times",
+    "speed",
+    "t0",
+    "tf",
+    "bounds",
+    "min_duration",
+    "max_duration",
+    "k_tau",
+)
 
 
-def _join(path: str, key) -> str:
-    if isinstance(key, int):
-        return f"{path}[{key}]"
-    return f"{path}.{key}" if path else str(key)
+class Parser(ValueParser):
+    """Checks one mission's values, naming ``source`` and the key path on failure.
 
-
-class Parser:
-    """Checks one mission's values, naming ``source`` and the key path on failure."""
-
-    def __init__(self, source: str, error: type[Exception]) -> None:
-        self.source = source
-        self.error = error
-
-    def fail(self, path: str, message: str):
-        raise self.error(
-            f"{self.source}: {path}: {message}" if path else f"{self.source}: {message}"
-        )
-
-    # ------------------------------------------------------------ primitives
-    def mapping(self, value, path, *, required=(), allowed=None) -> dict:
-        if not isinstance(value, Mapping):
-            self.fail(path, f"expected a mapping, got {type(value).__name__}: {value!r}")
-        keys = [str(k) for k in value]
-        if allowed is not None:
-            unknown = [k for k in keys if k not in allowed]
-            if unknown:
-                self.fail(
-                    _join(path, unknown[0]), f"unknown key; expected one of {', '.join(allowed)}"
-                )
-        for k in required:
-            if k not in keys:
-                self.fail(_join(path, k), "missing")
-        return {str(k): v for k, v in value.items()}
-
-    def number(self, value, path, *, positive=False, nonnegative=False) -> float:
-        if isinstance(value, np.generic):
-            value = value.item()
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(path, f"expected a number, got {value!r}")
-        v = float(value)
-        if not np.isfinite(v):
-            self.fail(path, f"expected a finite number, got {value!r}")
-        if positive and v <= 0:
-            self.fail(path, f"expected a positive number, got {value!r}")
-        if nonnegative and v < 0:
-            self.fail(path, f"expected a number >= 0, got {value!r}")
-        return v
-
-    def vector(self, value, path, length=None, *, what="numbers") -> tuple[float, ...]:
-        if isinstance(value, np.ndarray):
-            value = value.tolist()
-        if not isinstance(value, list | tuple):
-            self.fail(path, f"expected a list of {what}, got {value!r}")
-        if length is not None and len(value) != length:
-            self.fail(path, f"expected {length} {what}, got {len(value)}")
-        return tuple(self.number(v, _join(path, i)) for i, v in enumerate(value))
-
-    def integer(self, value, path, *, low=None, high=None) -> int:
-        if isinstance(value, str) and value.strip().lstrip("-").isdigit():
-            value = int(value)  # JSON keys are strings
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(path, f"expected an integer, got {value!r}")
-        if (low is not None and value < low) or (high is not None and value > high):
-            self.fail(path, f"expected an integer in [{low}, {high}], got {value}")
-        return value
-
-    def text(self, value, path) -> str | None:
-        if value is not None and not isinstance(value, str):
-            self.fail(path, f"expected text, got {value!r}")
-        return value
-
-    def choice(self, value, path, options) -> str:
-        if value not in options:
-            self.fail(path, f"expected one of {', '.join(options)}, got {value!r}")
-        return value
-
-    def _nested_numbers(self, value, path):
-        if isinstance(value, list | tuple):
-            return tuple(self._nested_numbers(v, _join(path, i)) for i, v in enumerate(value))
-        return self.number(value, path)
-
-    def named_values(self, value, path, *, allow_text=False) -> dict:
-        """A mapping of identifier -> number or (nested) list of numbers."""
-        out = {}
-        for key, v in self.mapping(value, path).items():
-            where = _join(path, key)
-            if not key.isidentifier():
-                self.fail(where, "expected a name made of letters, digits and _")
-            if allow_text and isinstance(v, bool | str):
-                out[key] = v
-            else:
-                out[key] = self._nested_numbers(v, where)
-        return out
+    Parameters
+    ----------
+    source : str
+        The mission's name (its file), first in every message.
+    error : type
+        The exception class raised, called with the one-line message.
+    """
 
     # ------------------------------------------------------------ waypoints
     def _row(self, value, path):
@@ -138,15 +67,15 @@ class Parser:
                 self.fail(path, f"expected 3 or 4 numbers, got {len(value)}")
             return list(self.vector(value, path)), None, {}
         row = self.mapping(value, path, required=("position",), allowed=_ROW_KEYS)
-        coords = list(self.vector(row["position"], _join(path, "position"), 3))
+        coords = list(self.vector(row["position"], join_path(path, "position"), 3))
         if "yaw" in row:
-            coords.append(self.number(row["yaw"], _join(path, "yaw")))
-        time = self.number(row["time"], _join(path, "time")) if "time" in row else None
+            coords.append(self.number(row["yaw"], join_path(path, "yaw")))
+        time = self.number(row["time"], join_path(path, "time")) if "time" in row else None
         raw = {k: row[k] for k in _NAMED_DERIVATIVES if k in row}
         if "derivatives" in row:
-            for k, v in self.mapping(row["derivatives"], _join(path, "derivatives")).items():
+            for k, v in self.mapping(row["derivatives"], join_path(path, "derivatives")).items():
                 if k in raw:
-                    self.fail(_join(path, f"derivatives.{k}"), "given twice")
+                    self.fail(join_path(path, f"derivatives.{k}"), "given twice")
                 raw[k] = v
         return coords, time, raw
 
@@ -214,7 +143,7 @@ class Parser:
         out: dict[int, object] = {}
         what = "numbers (one per axis" + (", yaw included)" if dim == 4 else ")")
         for key, vec in self.mapping(value, path).items():
-            where = _join(path, key)
+            where = join_path(path, key)
             k = derivative_order(self, key, where, order)
             if k in out:
                 self.fail(where, f"derivative {k} given twice")
@@ -240,40 +169,10 @@ class Parser:
 
     # ------------------------------------------------------------ sections
     def timing(self, value, times, row_times, rows):
-
+        """The ``timing`` section (or a mode name) with the node times given elsewhere."""
         n = len(rows)
-        if isinstance(value, str):
-            value = {"mode": value}
-        spec = (
-            {}
-            if value is None
-            else self.mapping(
-                value,
-                "timing",
-                allowed=(
-                    "mode",
-                    "times",
-                    "speed",
-                    "t0",
-                    "tf",
-                    "bounds",
-                    "min_duration",
-                    "max_duration",
-                    "k_tau",
-                ),
-            )
-        )
-        sources = [
-            (name, t)
-            for name, t in (
-                ("times", times),
-                ("waypoints[*].time", row_times),
-                ("timing.times", spec.get("times")),
-            )
-            if t is not None
-        ]
-        if len(sources) > 1:
-            self.fail(sources[1][0], f"node times given twice (also in {sources[0][0]})")
+        spec = self._timing_keys(value)
+        sources = self._node_time_sources(spec, times, row_times)
         mode = spec.get("mode", "fixed" if sources else None)
         if mode is None:
             self.fail(
@@ -283,30 +182,56 @@ class Parser:
             )
         mode = self.choice(mode, "timing.mode", ("fixed", "heuristic", "optimize"))
         if mode == "fixed":
-            if not sources:
-                self.fail("timing.times", "missing (mode is fixed)")
-            extra = [k for k in spec if k not in ("mode", "times")]
-            if extra:
-                self.fail(f"timing.{extra[0]}", "not used by mode fixed")
-            t = self.vector(sources[0][1], sources[0][0], n, what="times (one per waypoint)")
-            steps = np.diff(t)
-            if np.any(steps <= 0):
-                i = int(np.argmax(steps <= 0)) + 1
-                self.fail(
-                    f"{sources[0][0]}[{i}]",
-                    f"times must be strictly increasing; {t[i]!r} <= {t[i - 1]!r}",
-                )
-            return TimingSpec("fixed", times=t, t0=t[0])
+            return self._fixed_times(spec, sources, n)
         if sources:
             self.fail(sources[0][0], f"node times are not used by timing mode {mode!r}")
         t0 = self.number(spec.get("t0", 0.0), "timing.t0")
         if mode == "heuristic":
-            extra = [k for k in spec if k not in ("mode", "speed", "t0")]
-            if extra:
-                self.fail(f"timing.{extra[0]}", "not used by mode heuristic")
+            self._only_keys(spec, ("mode", "speed", "t0"), "heuristic")
             speed = self.number(spec.get("speed", 1.0), "timing.speed", positive=True)
             return TimingSpec("heuristic", speed=speed, t0=t0)
         return self._optimize(spec, n, t0)
+
+    def _timing_keys(self, value) -> dict:
+        """The ``timing`` mapping (a mode name alone stands for ``{mode: name}``)."""
+        if isinstance(value, str):
+            value = {"mode": value}
+        if value is None:
+            return {}
+        return self.mapping(value, "timing", allowed=_TIMING_KEYS)
+
+    def _node_time_sources(self, spec, times, row_times) -> list:
+        """The places that give node times, as ``(key path, times)``: at most one."""
+        candidates = (
+            ("times", times),
+            ("waypoints[*].time", row_times),
+            ("timing.times", spec.get("times")),
+        )
+        sources = [(name, t) for name, t in candidates if t is not None]
+        if len(sources) > 1:
+            self.fail(sources[1][0], f"node times given twice (also in {sources[0][0]})")
+        return sources
+
+    def _only_keys(self, spec, used, mode: str) -> None:
+        """Fail on the first key of ``spec`` that timing ``mode`` does not use."""
+        extra = [k for k in spec if k not in used]
+        if extra:
+            self.fail(f"timing.{extra[0]}", f"not used by mode {mode}")
+
+    def _fixed_times(self, spec, sources, n: int) -> TimingSpec:
+        """Timing mode fixed: the one source's ``n`` strictly increasing node times."""
+        if not sources:
+            self.fail("timing.times", "missing (mode is fixed)")
+        self._only_keys(spec, ("mode", "times"), "fixed")
+        where, given = sources[0]
+        t = self.vector(given, where, n, what="times (one per waypoint)")
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            i = int(np.argmax(steps <= 0)) + 1
+            self.fail(
+                f"{where}[{i}]", f"times must be strictly increasing; {t[i]!r} <= {t[i - 1]!r}"
+            )
+        return TimingSpec("fixed", times=t, t0=t[0])
 
     def _per_segment(self, value, path, m):
         if isinstance(value, list):
