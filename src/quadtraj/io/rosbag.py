@@ -152,65 +152,94 @@ def write_rosbag(
     """
     _, Writer, ts = _rosbags()
     traj = check_trajectory(trajectory)
-    out = Path(path)
-    if out.exists():
-        raise InvalidInputError(f"rosbag2 output {str(out)!r} exists; rosbag2 writes a new folder")
-    out = check_output_path(out, "rosbag2 output")
+    out = _new_bag_path(path)
     stamp = require_nonnegative("stamp", stamp)
     if stamp + traj.duration >= _MAX_STAMP_S:
         raise InvalidInputError(
             f"`stamp` + the trajectory's duration must be below {_MAX_STAMP_S} s (ROS 2's "
             f"int32 seconds); got {describe(stamp)} + {describe(traj.duration)}"
         )
-    t, (pos, vel, acc), (yaw, yaw_rate, yaw_acc) = _samples(traj, rate_hz, yaw_if_missing)
-    M = ts.types
-
-    def header(s):
-        return M["std_msgs/msg/Header"](
-            stamp=M["builtin_interfaces/msg/Time"](*_ns(s)),
-            frame_id=frame_id,
-        )
-
-    vec = lambda v: M["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))  # noqa: E731
-
-    def quat(a):
-        return M["geometry_msgs/msg/Quaternion"](
-            x=0.0,
-            y=0.0,
-            z=float(np.sin(a / 2)),
-            w=float(np.cos(a / 2)),
-        )
-
-    poses = [
-        M["geometry_msgs/msg/PoseStamped"](
-            header=header(stamp + tk - t[0]),
-            pose=M["geometry_msgs/msg/Pose"](
-                position=M["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                orientation=quat(a),
-            ),
-        )
-        for tk, p, a in zip(t, pos, yaw, strict=True)
-    ]
-    points = [
-        M["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
-            transforms=[M["geometry_msgs/msg/Transform"](translation=vec(p), rotation=quat(a))],
-            velocities=[M["geometry_msgs/msg/Twist"](linear=vec(v), angular=vec([0, 0, w]))],
-            accelerations=[M["geometry_msgs/msg/Twist"](linear=vec(c), angular=vec([0, 0, e]))],
-            time_from_start=M["builtin_interfaces/msg/Duration"](*_ns(tk - t[0])),
-        )
-        for tk, p, v, c, a, w, e in zip(t, pos, vel, acc, yaw, yaw_rate, yaw_acc, strict=True)
-    ]
+    t, derivatives, yaws = _samples(traj, rate_hz, yaw_if_missing)
+    msg = _Messages(ts.types, frame_id)
     messages = (
-        (f"{topic_prefix}/path", _PATH, M[_PATH](header=header(stamp), poses=poses)),
+        (f"{topic_prefix}/path", _PATH, msg.path(stamp, t, derivatives[0], yaws[0])),
         (
             f"{topic_prefix}/trajectory",
             _TRAJ,
-            M[_TRAJ](header=header(stamp), joint_names=[joint_name], points=points),
+            msg.joint_trajectory(stamp, joint_name, t, derivatives, yaws),
         ),
-        (f"{topic_prefix}/polynomial", _POLY, _polynomial_message(traj, M, header(stamp))),
+        (
+            f"{topic_prefix}/polynomial",
+            _POLY,
+            _polynomial_message(traj, ts.types, msg.header(stamp)),
+        ),
     )
     _write_bag(out, messages, round(stamp * 1e9), Writer, ts)
     return out
+
+
+def _new_bag_path(path) -> Path:
+    """``path`` as a Path, checked: it must not exist (rosbag2 writes a new folder)."""
+    out = Path(path)
+    if out.exists():
+        raise InvalidInputError(f"rosbag2 output {str(out)!r} exists; rosbag2 writes a new folder")
+    return check_output_path(out, "rosbag2 output")
+
+
+class _Messages:
+    """Builds the ROS 2 messages of the bag from rosbags' type store ``types``."""
+
+    def __init__(self, types, frame_id: str) -> None:
+        self.types, self.frame_id = types, frame_id
+
+    def header(self, s: float):
+        """A header stamped ``s`` seconds, in the bag's frame."""
+        M = self.types
+        return M["std_msgs/msg/Header"](
+            stamp=M["builtin_interfaces/msg/Time"](*_ns(s)), frame_id=self.frame_id
+        )
+
+    def vector(self, v):
+        """A ``Vector3`` of the first three entries of ``v``."""
+        return self.types["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+    def yaw_quaternion(self, a: float):
+        """The rotation by the yaw ``a`` (rad) about z, as a ``Quaternion``."""
+        return self.types["geometry_msgs/msg/Quaternion"](
+            x=0.0, y=0.0, z=float(np.sin(a / 2)), w=float(np.cos(a / 2))
+        )
+
+    def path(self, stamp: float, t, pos, yaw):
+        """The ``nav_msgs/Path`` of the sampled poses, stamped from ``stamp`` on."""
+        M = self.types
+        poses = [
+            M["geometry_msgs/msg/PoseStamped"](
+                header=self.header(stamp + tk - t[0]),
+                pose=M["geometry_msgs/msg/Pose"](
+                    position=M["geometry_msgs/msg/Point"](
+                        x=float(p[0]), y=float(p[1]), z=float(p[2])
+                    ),
+                    orientation=self.yaw_quaternion(a),
+                ),
+            )
+            for tk, p, a in zip(t, pos, yaw, strict=True)
+        ]
+        return M[_PATH](header=self.header(stamp), poses=poses)
+
+    def joint_trajectory(self, stamp: float, joint_name: str, t, derivatives, yaws):
+        """The ``MultiDOFJointTrajectory`` of positions, velocities and accelerations."""
+        M = self.types
+        vec, quat = self.vector, self.yaw_quaternion
+        points = [
+            M["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
+                transforms=[M["geometry_msgs/msg/Transform"](translation=vec(p), rotation=quat(a))],
+                velocities=[M["geometry_msgs/msg/Twist"](linear=vec(v), angular=vec([0, 0, w]))],
+                accelerations=[M["geometry_msgs/msg/Twist"](linear=vec(c), angular=vec([0, 0, e]))],
+                time_from_start=M["builtin_interfaces/msg/Duration"](*_ns(tk - t[0])),
+            )
+            for tk, p, v, c, a, w, e in zip(t, *derivatives, *yaws, strict=True)
+        ]
+        return M[_TRAJ](header=self.header(stamp), joint_names=[joint_name], points=points)
 
 
 _MAX_STAMP_S = 2**31 - 1

@@ -73,48 +73,14 @@ def plot_course(
         The axes (``ax.figure`` is the figure).
     """
     plt = pyplot()
-
-    trajs = [trajectories] if isinstance(trajectories, PiecewisePolynomial) else list(trajectories)
-    if not trajs or not all(isinstance(t, PiecewisePolynomial) for t in trajs):
-        raise InvalidInputError("`trajectories` must be PiecewisePolynomial objects")
-    if labels is not None and len(labels) != len(trajs):
-        raise InvalidInputError(
-            f"`labels` must have one entry per trajectory ({len(trajs)}); got {len(labels)}"
-        )
+    trajs = _checked_trajectories(trajectories, labels)
     if ax is None:
         fig = plt.figure(figsize=(6.5, 5.5))
         ax = fig.add_subplot(projection="3d")
-    extent = []
-    for k, traj in enumerate(trajs):
-        t = np.linspace(traj.start_time, traj.end_time, samples)
-        p = traj(t)[:, :3]
-        extent.append(p)
-        ax.plot(p[:, 0], p[:, 1], p[:, 2], label=None if labels is None else labels[k])
-        if waypoints is not None and k < len(waypoints):
-            w = np.asarray(waypoints[k], dtype=float)[:, :3]
-            ax.scatter(
-                w[:, 0],
-                w[:, 1],
-                w[:, 2],
-                s=18,
-                marker="o",
-                color=f"C{k}",
-                label="nodes" + ("" if labels is None else f" ({labels[k].split()[0]})"),
-            )
-    for j, hoop in enumerate(hoops):
-        rim = hoop_circle(hoop)
-        extent.append(rim)
-        ax.plot(
-            rim[:, 0],
-            rim[:, 1],
-            rim[:, 2],
-            color="k",
-            linewidth=2.0,
-            label="hoops" if j == 0 else None,
-        )
-        ax.scatter(*hoop.center, color="k", marker="+", s=30)
-        top = hoop.center + np.array([0.0, 0.0, 1.15 * hoop.radius])  # above the ring
-        ax.text(*top, f"hoop {j + 1}", fontsize=8, ha="center")
+    extent = [
+        _draw_trajectory(ax, traj, k, labels, waypoints, samples) for k, traj in enumerate(trajs)
+    ]
+    extent += [_draw_hoop(ax, hoop, j) for j, hoop in enumerate(hoops)]
     set_equal_3d(ax, np.vstack(extent))
     if view is None and hoops:
         view = course_view(hoops)
@@ -128,3 +94,51 @@ def plot_course(
     if labels is not None or hoops or waypoints is not None:
         ax.legend(loc="upper left", fontsize=8)
     return ax
+
+
+def _checked_trajectories(trajectories, labels) -> list[PiecewisePolynomial]:
+    """The trajectories as a list, with one label each when labels are given."""
+    trajs = [trajectories] if isinstance(trajectories, PiecewisePolynomial) else list(trajectories)
+    if not trajs or not all(isinstance(t, PiecewisePolynomial) for t in trajs):
+        raise InvalidInputError("`trajectories` must be PiecewisePolynomial objects")
+    if labels is not None and len(labels) != len(trajs):
+        raise InvalidInputError(
+            f"`labels` must have one entry per trajectory ({len(trajs)}); got {len(labels)}"
+        )
+    return trajs
+
+
+def _draw_trajectory(ax, traj, k: int, labels, waypoints, samples: int) -> np.ndarray:
+    """Trajectory ``k`` as a line, with its nodes if given; returns the drawn points."""
+    t = np.linspace(traj.start_time, traj.end_time, samples)
+    p = traj(t)[:, :3]
+    ax.plot(p[:, 0], p[:, 1], p[:, 2], label=None if labels is None else labels[k])
+    if waypoints is not None and k < len(waypoints):
+        w = np.asarray(waypoints[k], dtype=float)[:, :3]
+        ax.scatter(
+            w[:, 0],
+            w[:, 1],
+            w[:, 2],
+            s=18,
+            marker="o",
+            color=f"C{k}",
+            label="nodes" + ("" if labels is None else f" ({labels[k].split()[0]})"),
+        )
+    return p
+
+
+def _draw_hoop(ax, hoop: Hoop, j: int) -> np.ndarray:
+    """Hoop ``j`` as a black ring with its centre and name; returns the rim's points."""
+    rim = hoop_circle(hoop)
+    ax.plot(
+        rim[:, 0],
+        rim[:, 1],
+        rim[:, 2],
+        color="k",
+        linewidth=2.0,
+        label="hoops" if j == 0 else None,
+    )
+    ax.scatter(*hoop.center, color="k", marker="+", s=30)
+    top = hoop.center + np.array([0.0, 0.0, 1.15 * hoop.radius])  # above the ring
+    ax.text(*top, f"hoop {j + 1}", fontsize=8, ha="center")
+    return rim
