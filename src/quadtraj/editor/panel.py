@@ -23,6 +23,18 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
     p = SimpleNamespace()
     p.status = gui.add_markdown("")
     p.error = gui.add_markdown("")
+    _waypoint_folder(gui, p, snap)
+    _table_folder(gui, p)
+    _planning_folder(gui, p, snap)
+    _timing_folder(gui, p, snap)
+    _hoops_folder(gui, p, snap)
+    _fly_folder(gui, p)
+    _file_folder(gui, p, export_stem)
+    return p
+
+
+def _waypoint_folder(gui, p, snap: Snapshot) -> None:
+    """The selected waypoint: index, position, yaw, node time and its actions."""
     with gui.add_folder("Waypoint"):
         n = len(snap.mission.waypoints)
         p.index = gui.add_number("index", 0, min=0, max=n - 1, step=1)
@@ -30,8 +42,16 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.yaw = gui.add_number("yaw (rad)", 0.0, step=0.001, disabled=not snap.mission.has_yaw)
         p.time = gui.add_number("node time (s)", 0.0, step=0.001)
         p.waypoint_actions = gui.add_button_group("", ("insert after", "delete", "up", "down"))
+
+
+def _table_folder(gui, p) -> None:
+    """The table of every waypoint (collapsed at first)."""
     with gui.add_folder("Waypoints", expand_by_default=False):
         p.table = gui.add_markdown("")
+
+
+def _planning_folder(gui, p, snap: Snapshot) -> None:
+    """The minimised order and the legends of speed and limits."""
     with gui.add_folder("Planning"):
         p.order = gui.add_dropdown(
             "minimise",
@@ -41,6 +61,10 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.show_other = gui.add_checkbox("also show the other", True)
         p.speed_legend = gui.add_markdown("")
         p.limits = gui.add_markdown("")
+
+
+def _timing_folder(gui, p, snap: Snapshot) -> None:
+    """The time-allocation settings and buttons, from the mission's timing."""
     with gui.add_folder("Timing"):
         p.timing = gui.add_markdown("")
         t = snap.mission.timing
@@ -54,6 +78,10 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.tf = gui.add_number("end time tf (s, 0 = free)", t.tf or 0.0, min=0.0, step=0.01)
         p.allocate = gui.add_button("allocate times")
         p.fix_times = gui.add_button("fix these times")
+
+
+def _hoops_folder(gui, p, snap: Snapshot) -> None:
+    """The selected hoop: index, centre, normal, radius, actions and margins."""
     with gui.add_folder("Hoops"):
         p.hoop_index = gui.add_number(
             "hoop", 0, min=0, max=max(len(snap.mission.hoops) - 1, 0), step=1
@@ -63,6 +91,10 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.hoop_radius = gui.add_number("radius (m)", 0.5, min=0.001, step=0.01)
         p.hoop_actions = gui.add_button_group("", ("add", "delete"))
         p.hoop_margins = gui.add_markdown("")
+
+
+def _fly_folder(gui, p) -> None:
+    """The controller, the fly and play buttons and the tracking-error plot."""
     with gui.add_folder("Fly"):
         p.controller = gui.add_dropdown("controller", CONTROLLERS)
         p.fly = gui.add_button("fly")
@@ -76,6 +108,10 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
             aspect=2.0,
             scales={"x": {"time": False}},
         )
+
+
+def _file_folder(gui, p, export_stem: str) -> None:
+    """Saving the mission and the exports."""
     with gui.add_folder("File"):
         p.file = gui.add_markdown("")
         p.save = gui.add_button("save mission")
@@ -83,7 +119,6 @@ def build_panel(gui, snap: Snapshot, export_stem: str) -> SimpleNamespace:
         p.export_name = gui.add_text("export name", export_stem)
         p.export = gui.add_button_group("export", tuple(EXPORTS))
         p.written = gui.add_markdown("")
-    return p
 
 
 def waypoint_table(snap: Snapshot) -> str:

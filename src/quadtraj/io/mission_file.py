@@ -65,7 +65,7 @@ from ..errors import InvalidInputError
 from ..planning.problem import parse_order
 from .files import atomic_write, load_json, load_yaml, read_text
 from .mission_parse import Parser, order_value
-from .mission_spec import Mission, MissionError, freeze, thaw
+from .mission_spec import HoopSpec, Mission, MissionError, SimulationSpec, TimingSpec, freeze, thaw
 
 __all__ = [
     "dump_mission",
@@ -235,7 +235,38 @@ def _drop_none(d: dict) -> dict:
 
 def mission_to_dict(mission: Mission) -> dict:
     """The canonical plain structure of a mission (what :func:`dump_mission` writes)."""
-    t = mission.timing
+    out: dict = _drop_none({"version": 1, "name": mission.name, "description": mission.description})
+    out["waypoints"] = [list(r) for r in mission.waypoints]
+    out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
+    out["timing"] = _timing_dict(mission.timing)
+    out["yaw_policy"] = mission.yaw_policy
+    for key in ("start", "end"):
+        v = getattr(mission, key)
+        out[key] = v if isinstance(v, str) else _derivative_dict(v)
+    if mission.derivatives:
+        out["derivatives"] = {n: _derivative_dict(d) for n, d in mission.derivatives.items()}
+    if mission.hoops:
+        out["hoops"] = [_hoop_dict(h) for h in mission.hoops]
+    if mission.vehicle is not None:
+        out["vehicle"] = _drop_none(
+            {
+                "preset": mission.vehicle.preset,
+                "radius": mission.vehicle.radius,
+                **thaw(mission.vehicle.params),
+            }
+        )
+    if mission.controller is not None:
+        c = mission.controller
+        out["controller"] = {"type": c.type, "gains": thaw(c.gains), "options": thaw(c.options)}
+    if mission.simulation is not None:
+        out["simulation"] = _simulation_dict(mission.simulation)
+    if mission.limits is not None:
+        out["limits"] = _drop_none({"preset": mission.limits.preset, **thaw(mission.limits.params)})
+    return out
+
+
+def _timing_dict(t: TimingSpec) -> dict:
+    """The ``timing`` section (``t0`` left out in mode fixed: the times hold it)."""
     timing = _drop_none(
         {
             "mode": t.mode,
@@ -250,54 +281,33 @@ def mission_to_dict(mission: Mission) -> dict:
     )
     if t.mode == "fixed":
         timing.pop("t0")
-    out: dict = _drop_none({"version": 1, "name": mission.name, "description": mission.description})
-    out["waypoints"] = [list(r) for r in mission.waypoints]
-    out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
-    out["timing"] = timing
-    out["yaw_policy"] = mission.yaw_policy
-    for key in ("start", "end"):
-        v = getattr(mission, key)
-        out[key] = v if isinstance(v, str) else _derivative_dict(v)
-    if mission.derivatives:
-        out["derivatives"] = {n: _derivative_dict(d) for n, d in mission.derivatives.items()}
-    if mission.hoops:
-        out["hoops"] = [
-            _drop_none(
-                {
-                    "name": h.name,
-                    "center": list(h.center),
-                    "radius": h.radius,
-                    "normal": h.normal and list(h.normal),
-                }
-            )
-            for h in mission.hoops
-        ]
-    if mission.vehicle is not None:
-        out["vehicle"] = _drop_none(
-            {
-                "preset": mission.vehicle.preset,
-                "radius": mission.vehicle.radius,
-                **thaw(mission.vehicle.params),
-            }
-        )
-    if mission.controller is not None:
-        c = mission.controller
-        out["controller"] = {"type": c.type, "gains": thaw(c.gains), "options": thaw(c.options)}
-    if mission.simulation is not None:
-        s = mission.simulation
-        out["simulation"] = _drop_none(
-            {
-                "control_rate_hz": s.control_rate_hz,
-                "integrator_step": s.integrator_step,
-                "duration": s.duration,
-                "after_end": s.after_end,
-                "seed": s.seed,
-                "initial_offset": s.initial_offset and list(s.initial_offset),
-            }
-        )
-    if mission.limits is not None:
-        out["limits"] = _drop_none({"preset": mission.limits.preset, **thaw(mission.limits.params)})
-    return out
+    return timing
+
+
+def _hoop_dict(h: HoopSpec) -> dict:
+    """One entry of the ``hoops`` list."""
+    return _drop_none(
+        {
+            "name": h.name,
+            "center": list(h.center),
+            "radius": h.radius,
+            "normal": h.normal and list(h.normal),
+        }
+    )
+
+
+def _simulation_dict(s: SimulationSpec) -> dict:
+    """The ``simulation`` section."""
+    return _drop_none(
+        {
+            "control_rate_hz": s.control_rate_hz,
+            "integrator_step": s.integrator_step,
+            "duration": s.duration,
+            "after_end": s.after_end,
+            "seed": s.seed,
+            "initial_offset": s.initial_offset and list(s.initial_offset),
+        }
+    )
 
 
 def dump_mission(mission: Mission, path=None, *, fmt: str | None = None) -> str:
