@@ -44,7 +44,7 @@ def check_outside(outside: str) -> str:
 
 
 def check_derivative(k, name: str = "derivative") -> int:
-    """``k`` as an int if it is a non-negative integer, else an InvalidInputError naming ``name``."""
+    """``k`` as an int when a non-negative integer; else an error naming ``name``."""
     if isinstance(k, bool | np.bool_) or not isinstance(k, int | np.integer) or k < 0:
         raise InvalidInputError(f"`{name}` must be a non-negative integer; got {describe(k)}")
     return int(k)

@@ -12,46 +12,67 @@ from .output import Output, file_backend, vec
 
 
 def cmd_compare(args, out: Output) -> int:
-    from ..experiments.comparison import compare_orders
-
     if args.figure is not None:
         check_figure_path(args.figure)
     loaded = load_any_trajectory(Path(args.mission), args)
     if loaded.mission is not None:
-        mission, planned = loaded.mission, loaded.planned
-        assert planned is not None  # a loaded mission is always planned
-        times, name = planned.times, mission.name
-        result = compare_orders(
-            planned.waypoints,
-            times,
-            start=thaw(mission.start),
-            end=thaw(mission.end),
-            derivatives=thaw(mission.derivatives) or None,
-            axis_names=("x", "y", "z", "yaw")[: mission.dimension],
-        )
-        note = []
-    else:  # a trajectory file: its breaks as nodes, its ends' velocity and acceleration
-        traj = loaded.trajectory
-        if traj.dimension not in (3, 4):
-            raise InvalidInputError(
-                f"compare needs 3 or 4 axes; {args.mission} has {traj.dimension}"
-            )
-        times, name = traj.breaks, Path(args.mission).stem
-        ends = [{k: traj(t, k).tolist() for k in (1, 2)} for t in (times[0], times[-1])]
-        result = compare_orders(
-            traj(times),
-            times,
-            start=ends[0],
-            end=ends[1],
-            axis_names=("x", "y", "z", "yaw")[: traj.dimension],
-        )
-        note = [
-            f"{args.mission} ({loaded.kind}): compared through its {times.size} breaks, "
-            "with its velocity and acceleration at both ends"
-        ]
+        result, times, name, note = _compare_mission(loaded)
+    else:
+        result, times, name, note = _compare_trajectory(loaded, args.mission)
     summary = result.summary()
     summary["input_kind"] = loaded.kind
-    lines = [*note, f"node times {vec(times, 5)} s"]
+    lines = [*note, f"node times {vec(times, 5)} s", *_order_lines(summary)]
+    if args.figure is not None:
+        save_comparison_figure(result, args.figure, name)
+        summary["figure"] = str(args.figure)
+        lines.append(f"wrote {args.figure}")
+    out.emit(summary, lines)
+    return 0
+
+
+def _compare_mission(loaded):
+    """Both orders through a mission's waypoints, at its node times and end conditions."""
+    from ..experiments.comparison import compare_orders
+
+    mission, planned = loaded.mission, loaded.planned
+    assert planned is not None  # a loaded mission is always planned
+    result = compare_orders(
+        planned.waypoints,
+        planned.times,
+        start=thaw(mission.start),
+        end=thaw(mission.end),
+        derivatives=thaw(mission.derivatives) or None,
+        axis_names=("x", "y", "z", "yaw")[: mission.dimension],
+    )
+    return result, planned.times, mission.name, []
+
+
+def _compare_trajectory(loaded, source):
+    """Both orders through a trajectory file's breaks, with its ends' velocity and acceleration."""
+    from ..experiments.comparison import compare_orders
+
+    traj = loaded.trajectory
+    if traj.dimension not in (3, 4):
+        raise InvalidInputError(f"compare needs 3 or 4 axes; {source} has {traj.dimension}")
+    times = traj.breaks
+    ends = [{k: traj(t, k).tolist() for k in (1, 2)} for t in (times[0], times[-1])]
+    result = compare_orders(
+        traj(times),
+        times,
+        start=ends[0],
+        end=ends[1],
+        axis_names=("x", "y", "z", "yaw")[: traj.dimension],
+    )
+    note = [
+        f"{source} ({loaded.kind}): compared through its {times.size} breaks, "
+        "with its velocity and acceleration at both ends"
+    ]
+    return result, times, Path(source).stem, note
+
+
+def _order_lines(summary: dict) -> list[str]:
+    """Cost, peaks and overshoots of each order, then the axes where snap overshoots more."""
+    lines = []
     for order in ("jerk", "snap"):
         s = summary[order]
         pk = s["peaks"]
@@ -70,12 +91,7 @@ def cmd_compare(args, out: Output) -> int:
         f"minimum snap overshoots more on: {', '.join(more) or 'no axis'} "
         f"(overshoots up to {tol} per axis, 1e-9 of the node spacing, count as 0)"
     )
-    if args.figure is not None:
-        save_comparison_figure(result, args.figure, name)
-        summary["figure"] = str(args.figure)
-        lines.append(f"wrote {args.figure}")
-    out.emit(summary, lines)
-    return 0
+    return lines
 
 
 def save_comparison_figure(result, path, title) -> None:

@@ -14,44 +14,13 @@ from .output import Output
 
 def cmd_export(args, out: Output) -> int:
     fmt = export_format(args.format, args.output)
-    if fmt.name == "rosbag2" and Path(args.output).exists():
-        raise InvalidInputError(
-            f"-o/--output: {args.output!r} exists; a rosbag2 bag is written as a new folder"
-        )
-    check_output_path(args.output, "-o/--output", inputs=[args.traj])
-    if args.split and fmt.name not in UPLOAD_FORMATS:
-        raise InvalidInputError(
-            f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
-            f"the Crazyflie's memory; got --format {fmt.name}"
-        )
+    _check_export_flags(args, fmt.name)
     flag = limits_flag(args.limits)
     loaded = load_any_trajectory(Path(args.traj))
     traj, kind = loaded.trajectory, loaded.kind
     guard = guard_export(loaded, flag, fmt.name, args.allow_violations)
-    given = {
-        "rate_hz": args.rate,
-        "frame": args.frame,
-        "yaw_if_missing": args.yaw,
-        "capacity": args.capacity,
-    }
-    options = {k: v for k, v in given.items() if v is not None}
-    if fmt.name == "setpoints-csv":
-        options.setdefault("rate_hz", 100.0)
-    output = Path(args.output)
-    if args.split:
-        from ..io.crazyflie import split_uploads
-
-        parts = split_uploads(traj, UPLOAD_FORMATS[fmt.name])
-        files = [
-            check_output_path(
-                output.with_name(f"{output.stem}_{k}{output.suffix}"),
-                "-o/--output",
-                inputs=[args.traj],
-            )
-            for k in range(1, len(parts) + 1)
-        ]
-    else:
-        parts, files = [traj], [output]
+    options = _export_options(args, fmt.name)
+    parts, files = _parts_and_files(args, traj, fmt.name)
     for part, path in zip(parts, files, strict=True):
         export_trajectory(part, path, fmt.name, **options)
     size = sum(output_size(f) for f in files)
@@ -77,3 +46,50 @@ def cmd_export(args, out: Output) -> int:
         ],
     )
     return 0
+
+
+def _check_export_flags(args, name: str) -> None:
+    """Refuse an existing bag folder, an unwritable output and --split of a non-upload format."""
+    if name == "rosbag2" and Path(args.output).exists():
+        raise InvalidInputError(
+            f"-o/--output: {args.output!r} exists; a rosbag2 bag is written as a new folder"
+        )
+    check_output_path(args.output, "-o/--output", inputs=[args.traj])
+    if args.split and name not in UPLOAD_FORMATS:
+        raise InvalidInputError(
+            f"--split: only the upload formats ({', '.join(UPLOAD_FORMATS)}) are bounded by "
+            f"the Crazyflie's memory; got --format {name}"
+        )
+
+
+def _export_options(args, name: str) -> dict:
+    """The format's options from the flags given (setpoints at 100 Hz unless --rate)."""
+    given = {
+        "rate_hz": args.rate,
+        "frame": args.frame,
+        "yaw_if_missing": args.yaw,
+        "capacity": args.capacity,
+    }
+    options = {k: v for k, v in given.items() if v is not None}
+    if name == "setpoints-csv":
+        options.setdefault("rate_hz", 100.0)
+    return options
+
+
+def _parts_and_files(args, traj, name: str) -> tuple[list, list[Path]]:
+    """The trajectory and its output file, or with --split its uploads, ``OUT_1``, ``OUT_2``, ..."""
+    output = Path(args.output)
+    if not args.split:
+        return [traj], [output]
+    from ..io.crazyflie import split_uploads
+
+    parts = split_uploads(traj, UPLOAD_FORMATS[name])
+    files = [
+        check_output_path(
+            output.with_name(f"{output.stem}_{k}{output.suffix}"),
+            "-o/--output",
+            inputs=[args.traj],
+        )
+        for k in range(1, len(parts) + 1)
+    ]
+    return parts, files
