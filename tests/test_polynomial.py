@@ -219,11 +219,11 @@ def test_invalid_evaluation():
         traj([1.0, np.nan])
 
 
-def test_per_piece_extrema_match_dense_sampling():
+def test_per_segment_extrema_match_dense_sampling():
     rng = np.random.default_rng(8)
     times = np.array([0.0, 1.0, 2.5, 3.0])
     traj = plan(rng.normal(size=(4, 2)), times, "snap").trajectory
-    ext = traj.extrema(1, per_piece=True)
+    ext = traj.extrema(1, per_segment=True)
     assert ext.maximum.shape == (3, 2)
     for i in range(3):
         ts = np.linspace(times[i], times[i + 1], 20_001)

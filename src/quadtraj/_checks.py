@@ -11,6 +11,8 @@ Counts the user controls (samples, steps) are bounded by :func:`require_count`.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .errors import InvalidInputError, NumericalError
@@ -315,3 +317,39 @@ def check_piecewise_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> 
             f"a computed trajectory's coefficients overflow float64 "
             f"(piece {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
         )
+
+
+def renamed_keyword(where: str, old: str, new: str, old_value, new_value, new_default=None):
+    """The value of a keyword argument renamed from ``old`` to ``new``.
+
+    Parameters
+    ----------
+    where : str
+        The function, for the messages (``"dump_mission"``).
+    old, new : str
+        The deprecated and the current keyword.
+    old_value : object
+        What was passed as ``old``; ``None`` when it was not passed.
+    new_value : object
+        What was passed as ``new``.
+    new_default : object, optional
+        ``new``'s default: passing both keywords is an error unless ``new`` kept it.
+
+    Returns
+    -------
+    object
+        ``new_value``, or ``old_value`` (with a :class:`DeprecationWarning`) when the
+        old keyword was passed.
+    """
+    if old_value is None:
+        return new_value
+    if new_value is not new_default and new_value != new_default:
+        raise InvalidInputError(
+            f"{where}: got both `{new}` and `{old}` (its deprecated name); pass `{new}` only"
+        )
+    warnings.warn(
+        f"{where}: the keyword `{old}` is deprecated; pass `{new}`",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return old_value

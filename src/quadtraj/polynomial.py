@@ -34,6 +34,7 @@ from ._checks import (
     check_piecewise_invariants,
     describe,
     readonly,
+    renamed_keyword,
     require_finite_values,
     require_increasing,
     require_positive,
@@ -341,7 +342,9 @@ class PiecewisePolynomial:
             out = d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
         return require_finite_values(out, f"derivative {k} in normalised time")
 
-    def extrema(self, derivative: int = 0, *, per_piece: bool = False) -> Extrema:
+    def extrema(
+        self, derivative: int = 0, *, per_segment: bool = False, per_piece: bool | None = None
+    ) -> Extrema:
         """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
 
         Candidates are both ends of every piece and the real roots of the next
@@ -353,13 +356,18 @@ class PiecewisePolynomial:
         ----------
         derivative : int
             0 position, 1 velocity, ...
-        per_piece : bool
-            If true, the extremes of every piece: arrays of shape (M, D) instead of (D,).
+        per_segment : bool
+            If true, the extremes of every segment: arrays of shape (M, D) instead of (D,).
+        per_piece : bool, optional
+            The deprecated name of ``per_segment`` (it warns).
         """
+        per_segment = renamed_keyword(
+            "extrema", "per_piece", "per_segment", per_piece, per_segment, False
+        )
         k = check_derivative(derivative)
         following = self._normalized_table(k + 1)
         tables = (self._normalized_table(k), following)
-        return analysis.extrema(k, *tables, self._breaks, self.durations, per_piece=per_piece)
+        return analysis.extrema(k, *tables, self._breaks, self.durations, per_segment=per_segment)
 
     def max_norm(self, derivative: int = 0, axes=None) -> NormMaximum:
         """Exact maximum over time of the Euclidean norm of a derivative.

@@ -111,7 +111,7 @@ def extrema(
     breaks: np.ndarray,
     durations: np.ndarray,
     *,
-    per_piece: bool,
+    per_segment: bool,
 ) -> Extrema:
     """Per-axis extrema of derivative ``k`` from its normalised table and the next one's.
 
@@ -123,7 +123,7 @@ def extrema(
         Derivatives ``k`` and ``k + 1`` in normalised time.
     breaks, durations : ndarray, shape (M + 1,) and (M,)
         Break times and piece durations, s.
-    per_piece : bool
+    per_segment : bool
         The extremes of every piece, (M, D), instead of the whole range, (D,).
 
     Returns
@@ -135,7 +135,7 @@ def extrema(
     times, vals, pad = local_candidates(breaks, durations, table, rows)
     lo = np.where(pad[:, None], np.inf, vals)
     hi = np.where(pad[:, None], -np.inf, vals)
-    if per_piece:
+    if per_segment:
         C = times.size // M
         lo, hi, times = lo.reshape(M, C, D), hi.reshape(M, C, D), times.reshape(M, C)
         i_min, i_max = np.argmin(lo, axis=1), np.argmax(hi, axis=1)

@@ -40,12 +40,12 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 @given(
     values=st.lists(finite, min_size=12, max_size=12),
     step=st.floats(1e-9, 1e6),
-    fmt=st.sampled_from(["json", "yaml"]),
+    format=st.sampled_from(["json", "yaml"]),
 )
-def test_round_trip_is_bit_exact(values, step, fmt):
+def test_round_trip_is_bit_exact(values, step, format):
     c = np.array(values).reshape(2, 3, 2)
     traj = PiecewisePolynomial([-1.0, -1.0 + step, -1.0 + 3 * step], c, outside="hold")
-    doc = loads_trajectory(dumps_trajectory(traj, fmt=fmt))
+    doc = loads_trajectory(dumps_trajectory(traj, format=format))
     back = doc.trajectory
     assert back.coefficients.tobytes() == traj.coefficients.tobytes()
     assert back.breaks.tobytes() == traj.breaks.tobytes()

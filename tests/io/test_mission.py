@@ -325,6 +325,6 @@ def test_dump_is_canonical_and_complete():
         "radius": 0.5,
         "normal": [0.843, 0.39, -0.371],
     }
-    assert mission_from_dict(json.loads(dump_mission(m, fmt="json"))) == m
-    with pytest.raises(InvalidInputError, match="`fmt` must be 'yaml' or 'json'"):
-        dump_mission(m, fmt="toml")
+    assert mission_from_dict(json.loads(dump_mission(m, format="json"))) == m
+    with pytest.raises(InvalidInputError, match="`format` must be 'yaml' or 'json'"):
+        dump_mission(m, format="toml")

@@ -57,7 +57,7 @@ def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
 def save_mission(mission: Mission, path) -> Path:
     """Write ``mission`` (YAML, or JSON for a ``.json`` path) to ``path`` atomically."""
     path = Path(path)
-    text = dump_mission(mission, fmt="json" if path.suffix.lower() == ".json" else "yaml")
+    text = dump_mission(mission, format="json" if path.suffix.lower() == ".json" else "yaml")
     atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return path
 

@@ -132,7 +132,7 @@ def overshoot_tolerance(waypoints) -> np.ndarray:
 def _summarise(
     order: int, traj: PiecewisePolynomial, waypoints: np.ndarray, cost_axes, position_axes
 ) -> OrderSummary:
-    ext = traj.extrema(0, per_piece=True)
+    ext = traj.extrema(0, per_segment=True)
     lo = np.minimum(waypoints[:-1], waypoints[1:])
     hi = np.maximum(waypoints[:-1], waypoints[1:])
     overshoot = np.maximum(0.0, np.maximum(ext.maximum - hi, lo - ext.minimum))

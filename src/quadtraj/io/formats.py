@@ -129,7 +129,7 @@ FORMATS = MappingProxyType(
                 "json",
                 ".json",
                 "quadtraj trajectory JSON (lossless)",
-                partial(trajectory_json.write_trajectory, fmt="json"),
+                partial(trajectory_json.write_trajectory, format="json"),
                 ("axes", "metadata"),
                 trajectory_json.read_trajectory,
             ),

@@ -61,6 +61,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .._checks import renamed_keyword
 from ..errors import InvalidInputError
 from ..planning.problem import parse_order
 from .files import atomic_write, load_json, load_yaml, read_text
@@ -310,18 +311,22 @@ def _simulation_dict(s: SimulationSpec) -> dict:
     )
 
 
-def dump_mission(mission: Mission, path=None, *, fmt: str | None = None) -> str:
+def dump_mission(
+    mission: Mission, path=None, *, format: str | None = None, fmt: str | None = None
+) -> str:
     """The mission as YAML (default) or JSON text, written to ``path`` when given.
 
-    The format follows ``fmt`` or the suffix of ``path`` (``.json`` gives JSON).
-    Reading the text back gives an equal :class:`Mission`.
+    The format follows ``format`` or the suffix of ``path`` (``.json`` gives JSON).
+    Reading the text back gives an equal :class:`Mission`. ``fmt`` is the deprecated
+    name of ``format`` (it warns).
     """
-    if fmt is None:
-        fmt = "json" if path is not None and Path(path).suffix.lower() == ".json" else "yaml"
-    if fmt not in ("yaml", "json"):
-        raise InvalidInputError(f"`fmt` must be 'yaml' or 'json'; got {fmt!r}")
+    format = renamed_keyword("dump_mission", "fmt", "format", fmt, format)
+    if format is None:
+        format = "json" if path is not None and Path(path).suffix.lower() == ".json" else "yaml"
+    if format not in ("yaml", "json"):
+        raise InvalidInputError(f"`format` must be 'yaml' or 'json'; got {format!r}")
     data = mission_to_dict(mission)
-    if fmt == "json":
+    if format == "json":
         text = json.dumps(data, indent=1) + "\n"
     else:
         text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .._checks import renamed_keyword
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import atomic_write, check_trajectory, load_json, load_yaml, read_text
@@ -193,12 +194,12 @@ def trajectory_from_dict(data: object, *, source: str = "<dict>") -> TrajectoryD
     return TrajectoryDocument(traj, tuple(axes), metadata)
 
 
-def _fmt_for(path, fmt: str | None) -> str:
-    if fmt is None:
-        fmt = "yaml" if Path(path).suffix.lower() in (".yaml", ".yml") else "json"
-    if fmt not in ("json", "yaml"):
-        raise InvalidInputError(f"`fmt` must be 'json' or 'yaml'; got {fmt!r}")
-    return fmt
+def _format_for(path, format: str | None) -> str:
+    if format is None:
+        format = "yaml" if Path(path).suffix.lower() in (".yaml", ".yml") else "json"
+    if format not in ("json", "yaml"):
+        raise InvalidInputError(f"`format` must be 'json' or 'yaml'; got {format!r}")
+    return format
 
 
 def dumps_trajectory(
@@ -206,11 +207,13 @@ def dumps_trajectory(
     *,
     axes=None,
     metadata: Mapping | None = None,
-    fmt: str = "json",
+    format: str = "json",
+    fmt: str | None = None,
 ) -> str:
-    """The file's text, JSON (default) or YAML."""
+    """The file's text, JSON (default) or YAML (``fmt``: the deprecated name of ``format``)."""
+    format = renamed_keyword("dumps_trajectory", "fmt", "format", fmt, format, "json")
     data = trajectory_to_dict(trajectory, axes=axes, metadata=metadata)
-    if _fmt_for("", fmt) == "yaml":
+    if _format_for("", format) == "yaml":
         return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
     return json.dumps(data, indent=1) + "\n"
 
@@ -221,6 +224,7 @@ def write_trajectory(
     *,
     axes=None,
     metadata: Mapping | None = None,
+    format: str | None = None,
     fmt: str | None = None,
 ) -> None:
     """Write the trajectory file; YAML for a ``.yaml``/``.yml`` suffix, else JSON.
@@ -233,10 +237,15 @@ def write_trajectory(
         Axis names (default ``x, y, z[, yaw]`` for 3 or 4 axes).
     metadata : mapping, optional
         Plain values stored beside the trajectory.
-    fmt : {"json", "yaml"}, optional
+    format : {"json", "yaml"}, optional
         Overrides the choice by suffix.
+    fmt : {"json", "yaml"}, optional
+        The deprecated name of ``format`` (it warns).
     """
-    text = dumps_trajectory(trajectory, axes=axes, metadata=metadata, fmt=_fmt_for(path, fmt))
+    format = renamed_keyword("write_trajectory", "fmt", "format", fmt, format)
+    text = dumps_trajectory(
+        trajectory, axes=axes, metadata=metadata, format=_format_for(path, format)
+    )
     atomic_write(path, text)
 
 

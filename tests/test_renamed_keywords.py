@@ -1,0 +1,57 @@
+"""Keywords renamed to the glossary's words still work under their old names, and warn.
+
+Each old keyword gives the same result as the new one, with a DeprecationWarning that
+names both; passing both is an error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from quadtraj import InvalidInputError, PiecewisePolynomial, load_mission
+from quadtraj.io.mission_file import dump_mission
+from quadtraj.io.trajectory_json import dumps_trajectory, write_trajectory
+
+
+@pytest.fixture
+def traj():
+    rng = np.random.default_rng(4)
+    return PiecewisePolynomial([0.0, 1.0, 2.5], rng.normal(size=(2, 4, 3)))
+
+
+def test_extrema_per_piece_is_per_segment(traj):
+    new = traj.extrema(1, per_segment=True)
+    with pytest.warns(DeprecationWarning, match="`per_piece` is deprecated; pass `per_segment`"):
+        old = traj.extrema(1, per_piece=True)
+    assert new.maximum.shape == (2, 3)
+    np.testing.assert_array_equal(old.maximum, new.maximum)
+    np.testing.assert_array_equal(old.argmin, new.argmin)
+    with pytest.raises(InvalidInputError, match="got both `per_segment` and `per_piece`"):
+        traj.extrema(1, per_segment=True, per_piece=False)
+
+
+def test_dumps_trajectory_fmt_is_format(traj):
+    new = dumps_trajectory(traj, format="yaml")
+    with pytest.warns(DeprecationWarning, match="`fmt` is deprecated; pass `format`"):
+        old = dumps_trajectory(traj, fmt="yaml")
+    assert old == new and not new.lstrip().startswith("{")
+    with pytest.raises(InvalidInputError, match="got both `format` and `fmt`"):
+        dumps_trajectory(traj, format="yaml", fmt="json")
+
+
+def test_write_trajectory_fmt_is_format(traj, tmp_path):
+    write_trajectory(traj, tmp_path / "new.txt", format="yaml")
+    with pytest.warns(DeprecationWarning, match="write_trajectory: the keyword `fmt`"):
+        write_trajectory(traj, tmp_path / "old.txt", fmt="yaml")
+    assert (tmp_path / "old.txt").read_text() == (tmp_path / "new.txt").read_text()
+
+
+def test_dump_mission_fmt_is_format(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text("waypoints: [[0, 0, 1], [1, 0, 1]]\ntimes: [0, 2]\n")
+    mission = load_mission(path)
+    new = dump_mission(mission, format="json")
+    with pytest.warns(DeprecationWarning, match="dump_mission: the keyword `fmt`"):
+        old = dump_mission(mission, fmt="json")
+    assert old == new and new.startswith("{")
