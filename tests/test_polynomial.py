@@ -141,7 +141,7 @@ def test_time_operation_errors():
     with pytest.raises(InvalidInputError, match="t_start < t_end"):
         traj.slice(traj.end_time, traj.start_time)
     other = random_traj(t0=traj.end_time + 1.0)
-    with pytest.raises(InvalidInputError, match=r"`pieces\[1\]` starts at .* shift it first"):
+    with pytest.raises(InvalidInputError, match=r"`trajectories\[1\]` starts at .* shift it first"):
         PiecewisePolynomial.concatenate([traj, other])
     with pytest.raises(InvalidInputError, match="share one dimension"):
         PiecewisePolynomial.concatenate([traj, random_traj(D=3, t0=traj.end_time)])
@@ -201,7 +201,7 @@ def test_immutability_and_copies():
             r"strictly increasing; breaks\[2\]=1.0 <= breaks\[1\]=1.0",
         ),
         ([0.0, np.nan], np.ones((1, 2, 1)), r"`breaks` must be finite; breaks\[1\]=nan"),
-        ([0.0, 1.0], np.ones((2, 2, 1)), "one row per piece"),
+        ([0.0, 1.0], np.ones((2, 2, 1)), "one row per segment"),
         ([0.0, 1.0], np.ones((1, 2)), "3 dimension"),
         ([0.0, 1.0], np.full((1, 2, 1), np.inf), r"coefficients\[0, 0, 0\]=inf"),
     ],

@@ -55,3 +55,13 @@ def test_dump_mission_fmt_is_format(tmp_path):
     with pytest.warns(DeprecationWarning, match="dump_mission: the keyword `fmt`"):
         old = dump_mission(mission, fmt="json")
     assert old == new and new.startswith("{")
+
+
+def test_concatenate_pieces_is_trajectories(traj):
+    later = traj.shift(traj.duration)
+    new = PiecewisePolynomial.concatenate([traj, later])
+    with pytest.warns(DeprecationWarning, match="`pieces` is deprecated; pass `trajectories`"):
+        old = PiecewisePolynomial.concatenate(pieces=[traj, later])
+    assert old == new and new.num_segments == 4
+    with pytest.raises(InvalidInputError, match="`trajectories` is missing"):
+        PiecewisePolynomial.concatenate()

@@ -284,7 +284,7 @@ def require_representable_breaks(breaks: np.ndarray, where: str) -> None:
     if not steps.min() > 0:
         i = int(np.argmax(~(steps > 0)))
         raise InvalidInputError(
-            f"{where}: piece {i} collapses to zero length in float64 "
+            f"{where}: segment {i} collapses to zero length in float64 "
             f"(breaks {float(breaks[i])!r} and {float(breaks[i + 1])!r})"
         )
 
@@ -315,7 +315,7 @@ def check_piecewise_invariants(breaks: np.ndarray, coefficients: np.ndarray) -> 
         i, j, d = (int(v) for v in np.argwhere(~np.isfinite(coefficients))[0])
         raise NotRepresentableError(
             f"a computed trajectory's coefficients overflow float64 "
-            f"(piece {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
+            f"(segment {i}, power {j}, axis {d}: {float(coefficients[i, j, d])!r})"
         )
 
 

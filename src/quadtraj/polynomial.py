@@ -1,7 +1,7 @@
 """PiecewisePolynomial: the one trajectory value type of quadtraj.
 
-A trajectory is ``M`` polynomial pieces over the breaks ``t_0 < t_1 < ... < t_M``
-(seconds). Piece ``i`` is written in its *local* time ``tau = t - t_i``::
+A trajectory is ``M`` polynomial segments over the breaks ``t_0 < t_1 < ... < t_M``
+(seconds). Segment ``i`` is written in its *local* time ``tau = t - t_i``::
 
     x(t) = sum_j coefficients[i, j, :] * tau**j        for t in [t_i, t_{i+1})
 
@@ -55,7 +55,7 @@ class PiecewisePolynomial:
     breaks : array_like, shape (M + 1,)
         Strictly increasing break times, seconds.
     coefficients : array_like, shape (M, degree + 1, D)
-        ``coefficients[i, j, d]`` multiplies ``(t - breaks[i])**j`` on piece ``i`` of
+        ``coefficients[i, j, d]`` multiplies ``(t - breaks[i])**j`` on segment ``i`` of
         axis ``d``.
     outside : {"raise", "hold", "extrapolate"}, optional
         What evaluation outside ``[breaks[0], breaks[-1]]`` does; see the module notes.
@@ -84,8 +84,8 @@ class PiecewisePolynomial:
         c = as_float_array("coefficients", coefficients, ndim=3)
         if c.shape[0] != b.size - 1:
             raise InvalidInputError(
-                f"`coefficients` must have one row per piece: shape[0]={c.shape[0]} but "
-                f"`breaks` has {b.size} entries ({b.size - 1} pieces)"
+                f"`coefficients` must have one row per segment: shape[0]={c.shape[0]} but "
+                f"`breaks` has {b.size} entries ({b.size - 1} segments)"
             )
         if c.shape[1] < 1 or c.shape[2] < 1:
             raise InvalidInputError(f"`coefficients` has an empty axis; shape {c.shape}")
@@ -195,7 +195,7 @@ class PiecewisePolynomial:
 
     @property
     def durations(self) -> np.ndarray:
-        """Piece durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
+        """Segment durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
         durations = self._durations
         if durations is None:  # computed on first use
             durations = readonly(np.diff(self._breaks))
@@ -204,12 +204,12 @@ class PiecewisePolynomial:
 
     @property
     def num_segments(self) -> int:
-        """Number of pieces M."""
+        """Number of segments M."""
         return self._coefficients.shape[0]
 
     @property
     def degree(self) -> int:
-        """Polynomial degree of the pieces (the stored one; leading terms may be zero)."""
+        """Polynomial degree of the segments (the stored one; leading terms may be zero)."""
         return self._coefficients.shape[1] - 1
 
     @property
@@ -239,14 +239,14 @@ class PiecewisePolynomial:
 
     def __repr__(self) -> str:
         return (
-            f"PiecewisePolynomial(pieces={self.num_segments}, degree={self.degree}, "
+            f"PiecewisePolynomial(segments={self.num_segments}, degree={self.degree}, "
             f"dimension={self.dimension}, t=[{self.start_time:g}, {self.end_time:g}], "
             f"outside={self._outside!r})"
         )
 
     # ------------------------------------------------------------------ evaluation
     def segment_index(self, t) -> np.ndarray:
-        """Index of the piece that evaluates each time (right piece at a break)."""
+        """Index of the segment that evaluates each time (right segment at a break)."""
         t = as_float_array("t", t)
         idx = np.searchsorted(self._breaks, t, side="right") - 1
         return np.clip(idx, 0, self.num_segments - 1)
@@ -323,7 +323,7 @@ class PiecewisePolynomial:
 
     # ------------------------------------------------------------------ cost
     def segment_costs(self, order: int) -> np.ndarray:
-        """Exact ``integral (x^(order))**2 dt`` per piece and axis, shape (M, D)."""
+        """Exact ``integral (x^(order))**2 dt`` per segment and axis, shape (M, D)."""
         k = check_derivative(order, name="order")
         return analysis.segment_costs(self._normalized_table(k), self.durations, k)
 
@@ -347,9 +347,9 @@ class PiecewisePolynomial:
     ) -> Extrema:
         """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
 
-        Candidates are both ends of every piece and the real roots of the next
+        Candidates are both ends of every segment and the real roots of the next
         derivative (companion-matrix eigenvalues in normalised time), each evaluated with
-        its own piece. For a discontinuous trajectory the bound includes one-sided limits
+        its own segment. For a discontinuous trajectory the bound includes one-sided limits
         at the breaks (the supremum, not necessarily attained).
 
         Parameters
@@ -418,7 +418,7 @@ class PiecewisePolynomial:
     def slice(self, t_start: float, t_end: float) -> PiecewisePolynomial:
         """The part of the trajectory on ``[t_start, t_end]`` as a new object.
 
-        Pieces cut by ``t_start`` are re-expanded about the new start (exact up to
+        Segments cut by ``t_start`` are re-expanded about the new start (exact up to
         rounding); ``t_start < t_end`` must both lie in ``[start_time, end_time]``.
         """
         a = as_float("t_start", t_start)
@@ -434,19 +434,42 @@ class PiecewisePolynomial:
 
     @staticmethod
     def concatenate(
-        pieces: Sequence[PiecewisePolynomial], *, tolerance: float = 1e-9
+        trajectories: Sequence[PiecewisePolynomial] | None = None,
+        *,
+        tolerance: float = 1e-9,
+        pieces: Sequence[PiecewisePolynomial] | None = None,
     ) -> PiecewisePolynomial:
         """Join trajectories end to start into one.
 
         Each trajectory must start where the previous one ends (within ``tolerance``
         seconds; use :meth:`shift` first otherwise) and all must have the same dimension.
         Within the tolerance a later trajectory starts exactly where the previous one ends,
-        so its first piece lasts longer or shorter by the gap.
+        so its first segment lasts longer or shorter by the gap.
         Lower degrees are zero-padded. Continuity of the values is not required and is
         not enforced. The policy outside the range is the first one's.
+
+        Parameters
+        ----------
+        trajectories : sequence of PiecewisePolynomial
+            The trajectories, in time order.
+        tolerance : float, optional
+            Largest gap or overlap between consecutive trajectories, seconds.
+        pieces : sequence of PiecewisePolynomial, optional
+            The deprecated name of ``trajectories`` (it warns).
+
+        Returns
+        -------
+        PiecewisePolynomial
         """
-        breaks, coef = transforms.joined_arrays(pieces, tolerance, PiecewisePolynomial)
-        return PiecewisePolynomial._trusted(readonly(breaks), readonly(coef), pieces[0].outside)
+        trajectories = renamed_keyword(
+            "concatenate", "pieces", "trajectories", pieces, trajectories
+        )
+        if trajectories is None:
+            raise InvalidInputError("`trajectories` is missing: pass the trajectories to join")
+        breaks, coef = transforms.joined_arrays(trajectories, tolerance, PiecewisePolynomial)
+        return PiecewisePolynomial._trusted(
+            readonly(breaks), readonly(coef), trajectories[0].outside
+        )
 
     # ------------------------------------------------------------------ scipy interop
     def to_ppoly(self, axis: int | None = None):

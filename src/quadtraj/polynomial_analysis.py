@@ -2,11 +2,11 @@
 
 The computations behind :meth:`PiecewisePolynomial.extrema
 <quadtraj.polynomial.PiecewisePolynomial.extrema>`, ``max_norm`` and ``segment_costs``,
-on the arrays of one trajectory in *normalised* time: piece ``i`` of derivative ``k``
+on the arrays of one trajectory in *normalised* time: segment ``i`` of derivative ``k``
 as a polynomial in ``s = tau / T_i`` on ``[0, 1]``, coefficients (M, K + 1 - k, D) in
 ascending powers (the values are unchanged by the change of variable). Candidates for
-an extremum are both ends of every piece and the real roots in ``[0, 1]`` of the next
-derivative (or of ``d/ds ||y||**2 / 2`` for a norm), each evaluated with its own piece,
+an extremum are both ends of every segment and the real roots in ``[0, 1]`` of the next
+derivative (or of ``d/ds ||y||**2 / 2`` for a norm), each evaluated with its own segment,
 so at a break both one-sided limits count.
 """
 
@@ -31,7 +31,7 @@ class Extrema:
     derivative : int
         Which derivative (0 position, 1 velocity, ...).
     minimum, maximum : ndarray, shape (D,) or (M, D)
-        Smallest and largest value on ``[t_0, t_M]`` (or on each piece), per axis
+        Smallest and largest value on ``[t_0, t_M]`` (or on each segment), per axis
         (units of the trajectory divided by seconds**derivative).
     argmin, argmax : ndarray, shape (D,) or (M, D)
         Times (s) at which they occur.
@@ -71,23 +71,23 @@ class NormMaximum:
 def local_candidates(
     breaks: np.ndarray, durations: np.ndarray, table: np.ndarray, roots_of: np.ndarray
 ):
-    """Per piece: s in {0, 1, roots in [0, 1] of ``roots_of``} and ``table``'s values there.
+    """Per segment: s in {0, 1, roots in [0, 1] of ``roots_of``} and ``table``'s values there.
 
     Parameters
     ----------
     breaks : ndarray, shape (M + 1,)
         Break times, s.
     durations : ndarray, shape (M,)
-        Piece durations, s.
+        Segment durations, s.
     table : ndarray, shape (M, n, D)
         The polynomial evaluated, in normalised time.
     roots_of : ndarray, shape (R, m)
-        Rows of polynomials (R a multiple of M, piece-major) whose roots are candidates.
+        Rows of polynomials (R a multiple of M, segment-major) whose roots are candidates.
 
     Returns
     -------
     times : ndarray, shape (M * C,)
-        Candidate times, s (padding rows at the piece start).
+        Candidate times, s (padding rows at the segment start).
     values : ndarray, shape (M * C, D)
         ``table`` at those times.
     pad : ndarray of bool, shape (M * C,)
@@ -122,9 +122,9 @@ def extrema(
     table, next_table : ndarray, shape (M, n, D) and (M, n - 1, D)
         Derivatives ``k`` and ``k + 1`` in normalised time.
     breaks, durations : ndarray, shape (M + 1,) and (M,)
-        Break times and piece durations, s.
+        Break times and segment durations, s.
     per_segment : bool
-        The extremes of every piece, (M, D), instead of the whole range, (D,).
+        The extremes of every segment, (M, D), instead of the whole range, (D,).
 
     Returns
     -------
@@ -176,7 +176,7 @@ def max_norm(
 
 
 def segment_costs(table: np.ndarray, durations: np.ndarray, k: int) -> np.ndarray:
-    """``integral (x^(k))**2 dt`` per piece and axis, (M, D), from derivative ``k``'s
+    """``integral (x^(k))**2 dt`` per segment and axis, (M, D), from derivative ``k``'s
     normalised table (M, n, D) and the durations (M,), s."""
     n = table.shape[1]
     hilbert = 1.0 / (np.arange(n)[:, None] + np.arange(n)[None, :] + 1.0)

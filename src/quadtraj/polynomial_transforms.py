@@ -65,56 +65,56 @@ def scaled_arrays(breaks: np.ndarray, coef: np.ndarray, f: float):
         return new_b, coef * scale[None, :, None]
 
 
-def joined_arrays(pieces, tolerance, kind: type) -> tuple[np.ndarray, np.ndarray]:
-    """Breaks (N + 1,) and coefficients (N, degree + 1, D) of ``pieces`` joined end to start.
+def joined_arrays(trajectories, tolerance, kind: type) -> tuple[np.ndarray, np.ndarray]:
+    """Breaks (N + 1,) and coefficients (N, degree + 1, D) of ``trajectories`` joined end to start.
 
     Parameters
     ----------
-    pieces : sequence of PiecewisePolynomial
+    trajectories : sequence of PiecewisePolynomial
         Each starting where the previous one ends, within ``tolerance`` seconds; one
         dimension for all. Lower degrees are zero-padded.
     tolerance : float
-        Largest gap or overlap between consecutive pieces, s.
+        Largest gap or overlap between consecutive trajectories, s.
     kind : type
-        The class of the pieces (:class:`~quadtraj.polynomial.PiecewisePolynomial`).
+        The class of the trajectories (:class:`~quadtraj.polynomial.PiecewisePolynomial`).
 
     Returns
     -------
     breaks, coefficients : ndarray
-        Fresh arrays; a later piece's breaks after its first are kept, so its first
+        Fresh arrays; a later trajectory's breaks after its first are kept, so its first
         segment lasts longer or shorter by the gap.
     """
     tolerance = require_nonnegative("tolerance", tolerance)
-    if isinstance(pieces, kind) or not isinstance(pieces, Sequence):
+    if isinstance(trajectories, kind) or not isinstance(trajectories, Sequence):
         raise InvalidInputError(
-            f"`pieces` must be a sequence of PiecewisePolynomial; got {type(pieces).__name__}"
+            f"`trajectories` must be a sequence of PiecewisePolynomial; got {type(trajectories).__name__}"
         )
-    pieces = list(pieces)
-    if not pieces:
-        raise InvalidInputError("`pieces` must hold at least one PiecewisePolynomial; got []")
-    for i, p in enumerate(pieces):
+    trajectories = list(trajectories)
+    if not trajectories:
+        raise InvalidInputError("`trajectories` must hold at least one PiecewisePolynomial; got []")
+    for i, p in enumerate(trajectories):
         if not isinstance(p, kind):
             raise InvalidInputError(
-                f"`pieces[{i}]` must be a PiecewisePolynomial; got {type(p).__name__}"
+                f"`trajectories[{i}]` must be a PiecewisePolynomial; got {type(p).__name__}"
             )
-    dims = {p.dimension for p in pieces}
+    dims = {p.dimension for p in trajectories}
     if len(dims) > 1:
         raise InvalidInputError(
-            f"`pieces` must share one dimension; got {[p.dimension for p in pieces]}"
+            f"`trajectories` must share one dimension; got {[p.dimension for p in trajectories]}"
         )
-    for i in range(1, len(pieces)):
-        gap = pieces[i].start_time - pieces[i - 1].end_time
+    for i in range(1, len(trajectories)):
+        gap = trajectories[i].start_time - trajectories[i - 1].end_time
         if abs(gap) > tolerance:
             raise InvalidInputError(
-                f"`pieces[{i}]` starts at {pieces[i].start_time!r} but pieces[{i - 1}] ends at "
-                f"{pieces[i - 1].end_time!r}; shift it first"
+                f"`trajectories[{i}]` starts at {trajectories[i].start_time!r} but trajectories[{i - 1}] ends at "
+                f"{trajectories[i - 1].end_time!r}; shift it first"
             )
-    degree = max(p.degree for p in pieces)
+    degree = max(p.degree for p in trajectories)
     D = dims.pop()
     coef = np.concatenate(
-        [np.pad(p.coefficients, ((0, 0), (0, degree - p.degree), (0, 0))) for p in pieces]
+        [np.pad(p.coefficients, ((0, 0), (0, degree - p.degree), (0, 0))) for p in trajectories]
     )
-    breaks = np.concatenate([pieces[0].breaks] + [p.breaks[1:] for p in pieces[1:]])
+    breaks = np.concatenate([trajectories[0].breaks] + [p.breaks[1:] for p in trajectories[1:]])
     require_increasing("breaks", breaks)
     return breaks, coef.reshape(-1, degree + 1, D)
 

@@ -442,7 +442,7 @@ def test_warnings_are_one_line(capsys, tmp_path):
     )
     assert code == 0 and "->" in out
     assert err.strip().splitlines() == [err.strip()] and err.startswith("quadtraj: warning:")
-    assert "40 pieces" in err and (tmp_path / "cf.bin").stat().st_size == n * 132
+    assert "40 segments" in err and (tmp_path / "cf.bin").stat().st_size == n * 132
     code, _, err = run(capsys, "export", mission, "--format", "poly4d", "-o", tmp_path / "cf2.bin")
     assert code == 2 and "--capacity warn" in err and "capacity='warn'" not in err
     # a CSV is not an upload: any number of pieces, no warning

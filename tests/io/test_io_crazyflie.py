@@ -158,7 +158,7 @@ def test_csv_holds_any_number_of_pieces_and_only_uploads_are_bounded(tmp_path):
         warnings.simplefilter("error")
         text = format_crazyflie_csv(traj)
     assert len(text.splitlines()) == n + 1
-    with pytest.raises(InvalidInputError, match="32 pieces; a stock Crazyflie holds 31"):
+    with pytest.raises(InvalidInputError, match="32 segments; a stock Crazyflie holds 31"):
         encode_poly4d(traj)
     with pytest.raises(InvalidInputError, match="capacity"):
         encode_poly4d(traj, capacity="maybe")
@@ -209,7 +209,7 @@ def test_reader_errors_name_the_line():
         parse_crazyflie_csv(CSV_HEADER + "\n" + "-" + good + "\n")
     with pytest.raises(InvalidInputError, match="line 1: expected the header"):
         parse_crazyflie_csv("Duration,x0\n" + good)
-    with pytest.raises(InvalidInputError, match="no pieces"):
+    with pytest.raises(InvalidInputError, match="no segments"):
         parse_crazyflie_csv(CSV_HEADER + "\n")
     with pytest.raises(InvalidInputError, match="not found"):
         read_crazyflie_csv("/nonexistent/file.csv")

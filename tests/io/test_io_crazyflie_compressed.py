@@ -97,7 +97,7 @@ def test_limits_and_bad_bytes():
     with pytest.raises(InvalidInputError, match="beyond the int16 range"):
         encode_compressed(far)
     short = PiecewisePolynomial([0.0, 1e-4, 1.0], np.zeros((2, 1, 4)))
-    with pytest.raises(InvalidInputError, match=r"piece 0 lasts 0\.0001 s"):
+    with pytest.raises(InvalidInputError, match=r"segment 0 lasts 0\.0001 s"):
         encode_compressed(short)
     jump = PiecewisePolynomial([0.0, 1.0, 2.0], [[[0, 0, 0, 0]], [[1, 0, 0, 0]]])
     with pytest.raises(InvalidInputError, match=r"jumps by 1\.0 at break 1"):

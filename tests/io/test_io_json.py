@@ -85,7 +85,7 @@ def test_bad_files_are_refused_with_the_reason():
     d = trajectory_to_dict(course())
     with pytest.raises(InvalidInputError, match="version: this quadtraj reads version 1; got 2"):
         trajectory_from_dict({**d, "version": 2}, source="t.json")
-    with pytest.raises(InvalidInputError, match=r"expected shape \(pieces, 7, 4\) from degree 6"):
+    with pytest.raises(InvalidInputError, match=r"expected shape \(segments, 7, 4\) from degree 6"):
         trajectory_from_dict({**d, "degree": 6})
     with pytest.raises(InvalidInputError, match="format: expected 'quadtraj-trajectory'"):
         trajectory_from_dict({**d, "format": "other"})

@@ -183,7 +183,7 @@ def _add_export(sub, kw: dict[str, Any]) -> None:
     s.add_argument(
         "--split",
         action="store_true",
-        help="poly4d (31 pieces per upload), crazyflie-compressed (69): write "
+        help="poly4d (31 segments per upload), crazyflie-compressed (69): write "
         "uploads OUT_1.bin, OUT_2.bin, ...",
     )
     _limits_flag(

@@ -81,7 +81,7 @@ def _order_lines(summary: dict) -> list[str]:
             f"|a| {pk['acceleration']['value']:.4g}, |j| {pk['jerk']['value']:.4g}, "
             f"|s| {pk['snap']['value']:.4g}",
             *(
-                f"  overshoot {axis:<4} per piece {vec(v)}"
+                f"  overshoot {axis:<4} per segment {vec(v)}"
                 for axis, v in s["overshoot_per_piece"].items()
             ),
         ]

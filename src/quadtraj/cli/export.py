@@ -40,7 +40,7 @@ def cmd_export(args, out: Output) -> int:
     out.emit(
         summary,
         [
-            f"{args.traj} ({kind}, {traj.num_segments} pieces, {traj.duration:.4f} s)"
+            f"{args.traj} ({kind}, {traj.num_segments} segments, {traj.duration:.4f} s)"
             f" -> {where} ({fmt.name}, {size} bytes)",
             guard_line(guard),
         ],

@@ -97,7 +97,7 @@ def export_format(fmt_name: str | None, output: str):
 
 
 UPLOAD_FORMATS = {"poly4d": MAX_PIECES, "crazyflie-compressed": MAX_COMPRESSED_PIECES}
-"""Formats bounded by the Crazyflie's memory, and the pieces per upload of ``--split``."""
+"""Formats bounded by the Crazyflie's memory, and the segments per upload of ``--split``."""
 
 
 def output_size(path: Path) -> int:

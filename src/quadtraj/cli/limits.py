@@ -202,7 +202,7 @@ def cmd_check(args, out) -> int:
     }
     traj = loaded.trajectory
     lines = [
-        f"{args.input} ({loaded.kind}, {traj.num_segments} pieces, {traj.duration:.4f} s), "
+        f"{args.input} ({loaded.kind}, {traj.num_segments} segments, {traj.duration:.4f} s), "
         f"limits from {source}",
         *limits_lines(summary["limits"], table=True),
     ]

@@ -57,7 +57,9 @@ def trajectory_summary(
 
 
 def summary_lines(s: dict) -> list[str]:
-    lines = [f"duration      {s['duration_s']:.4f} s ({s['pieces']} pieces, degree {s['degree']})"]
+    lines = [
+        f"duration      {s['duration_s']:.4f} s ({s['pieces']} segments, degree {s['degree']})"
+    ]
     if "cost" in s:
         lines += [
             f"node times    {vec(s['node_times_s'], 5)} s ({s['timing']})",

@@ -59,7 +59,7 @@ def cmd_simulate(args, out: Output) -> int:
     params, ctl, options, hoops = flight_setup(args, loaded)
     out.progress(
         f"[1/3] {'planned the mission' if loaded.mission else 'read'} "
-        f"{args.mission} ({loaded.trajectory.num_segments} pieces)"
+        f"{args.mission} ({loaded.trajectory.num_segments} segments)"
     )
     reference = PolynomialReference(loaded.trajectory)
     out.progress(f"[2/3] flying it with the {ctl.name} controller ({params.name}) ...")
@@ -108,7 +108,7 @@ def cmd_monte_carlo(args, out: Output) -> int:
     params, ctl, options, _ = flight_setup(args, loaded)
     out.progress(
         f"[1/2] {'planned the mission' if loaded.mission else 'read'} "
-        f"{args.mission} ({loaded.trajectory.num_segments} pieces)"
+        f"{args.mission} ({loaded.trajectory.num_segments} segments)"
     )
     out.progress(
         f"[2/2] flying {args.monte_carlo} perturbed flights with the {ctl.name} "

@@ -3,16 +3,16 @@
 The paper plans its nodes (Eqs. 9-11) with both orders and observes that "the minimum
 snap trajectory always overshoots more than the minimum jerk trajectory after a given
 node point" (Figs. 2-6). :func:`compare_orders` measures that claim exactly: for every
-piece and axis the *overshoot* is how far the trajectory leaves the interval spanned by
-the piece's two end nodes,
+segment and axis the *overshoot* is how far the trajectory leaves the interval spanned by
+the segment's two end nodes,
 
     overshoot_i = max(0, max_t x(t) - max(w_i, w_{i+1}), min(w_i, w_{i+1}) - min_t x(t)),
 
-computed from the exact extrema of each piece (polynomial roots, not sampling), together
+computed from the exact extrema of each segment (polynomial roots, not sampling), together
 with the peak speed, acceleration, jerk and snap (exact maxima of the Euclidean norm over
 the position axes) and the cost of each order.
 
-Rounding leaves excursions of about 1e-16 times the node values where a piece only
+Rounding leaves excursions of about 1e-16 times the node values where a segment only
 touches its end nodes. An overshoot counts only when it exceeds
 :data:`OVERSHOOT_RTOL` times the axis's *node spacing* (its largest node-to-node step;
 for an axis whose nodes are all equal, the largest step of any axis); smaller ones are
@@ -55,7 +55,7 @@ class OrderSummary:
     cost_per_axis : ndarray, shape (D,)
         ``integral (x_d^(r))**2 dt`` per axis (the paper's ``p^T Q p``).
     overshoot : ndarray, shape (M, D)
-        Excursion beyond each piece's node interval, per axis (units of the nodes).
+        Excursion beyond each segment's node interval, per axis (units of the nodes).
     peaks : dict
         Exact maxima of the norm over the position axes: ``speed``, ``acceleration``,
         ``jerk``, ``snap`` (units / s**k), each ``(value, time)``.

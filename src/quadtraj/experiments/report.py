@@ -129,7 +129,7 @@ def _comparison_tables(r: dict) -> list[str]:
             )
     lines = [
         "Costs are each order's own integral (jerk squared, snap squared) and the "
-        "overshoot is the largest over the pieces, in the nodes' units:",
+        "overshoot is the largest over the segments, in the nodes' units:",
         "",
     ]
     lines += _table(header, rows)
@@ -155,7 +155,7 @@ def _comparison_section(r: dict) -> list[str]:
         "## A. Minimum jerk against minimum snap (Sec. VI-A, Figs. 2-6)",
         "",
         f'The paper: "{PAPER["overshoot"]}". We plan both orders through the same nodes '
-        "(rest to rest) and measure the overshoot exactly: how far each piece leaves the "
+        "(rest to rest) and measure the overshoot exactly: how far each segment leaves the "
         "interval between its two end nodes, from the roots of the derivative (no sampling).",
         "",
     ]

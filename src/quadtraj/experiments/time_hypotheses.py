@@ -36,7 +36,7 @@ def global_time_energy(times, waypoints, order: int = 4) -> float:
     """Minimum-derivative energy by a dense KKT solve in absolute-time monomials.
 
     An independent implementation in the style of the paper's quadprog set-up (one
-    coefficient vector per piece in powers of the absolute time ``t``, rest to rest,
+    coefficient vector per segment in powers of the absolute time ``t``, rest to rest,
     continuity up to ``2r - 2``), used as the fmincon-like baseline's objective. Its
     conditioning grows like ``t_f**(4r - 2)``; fine for the paper's 6 s course.
     """

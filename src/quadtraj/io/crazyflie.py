@@ -4,44 +4,48 @@ Crazyflie CSV
 -------------
 The layout of the uav_trajectories tools (W. Hönig, github.com/whoenig/uav_trajectories,
 ``genTrajectory`` and ``scripts/uav_trajectory.py``), which cflib's examples and
-Crazyswarm load. One header line, then one row per piece with 33 columns::
+Crazyswarm load. One header line, then one row per segment with 33 columns::
 
     Duration,x^0,...,x^7,y^0,...,y^7,z^0,...,z^7,yaw^0,...,yaw^7
 
-``Duration`` is the piece's length in seconds; each axis has 8 coefficients in
-**ascending** powers of the piece's local time (the order of
+``Duration`` is the segment's length in seconds; each axis has 8 coefficients in
+**ascending** powers of the segment's local time (the order of
 :class:`~quadtraj.PiecewisePolynomial`), x, y, z in metres and yaw in radians.
 Polynomials of degree below 7 are zero-padded; degree above 7 is an error (stored
 coefficients above degree 7 that are exactly zero are dropped, which loses nothing). Numbers are
 written with Python's ``repr``, the shortest text that reads back to the same float64:
 the ``%.6f`` of the uav_trajectories Python script rounds ``x^7`` to 1e-6, which on a
-7 s piece moves the end point by up to ``0.5e-6 * 7**7`` = 0.4 m (0.35 m measured on a
-10 m rest-to-rest piece); its C++ genTrajectory prints 6 significant digits.
+7 s segment moves the end point by up to ``0.5e-6 * 7**7`` = 0.4 m (0.35 m measured on a
+10 m rest-to-rest segment); its C++ genTrajectory prints 6 significant digits.
 
 poly4d bytes
 ------------
 What cflib's ``TrajectoryMemory.write_data`` uploads (``Poly4D.pack`` in
 ``cflib/crazyflie/mem/trajectory_memory.py``; ``struct poly4d`` in the firmware's
-``pptraj.h``): per piece the little-endian float32 values ``x[8], y[8], z[8], yaw[8]``
+``pptraj.h``): per segment the little-endian float32 values ``x[8], y[8], z[8], yaw[8]``
 and then ``duration``, 33 * 4 = 132 bytes. The stock firmware reserves 4096 bytes of
 trajectory memory (``TRAJECTORY_MEMORY_SIZE`` in ``crtp_commander_high_level.c``),
-room for 31 pieces.
+room for 31 segments.
 
 Both formats hold exactly four axes. A trajectory with 3 axes (x, y, z) is written
 with the constant yaw ``yaw_if_missing`` (0 rad by default; ``None`` makes it an
 error); other dimensions are errors.
 
 Only the upload is bounded: poly4d bytes longer than a stock Crazyflie's memory (31
-pieces) raise, warn or are only logged according to ``capacity``, and
-:func:`split_uploads` cuts a long trajectory into uploads of at most 31 pieces. A CSV
-is a file on the ground station and holds any number of pieces (crazyswarm2's own
+segments) raise, warn or are only logged according to ``capacity``, and
+:func:`split_uploads` cuts a long trajectory into uploads of at most 31 segments. A CSV
+is a file on the ground station and holds any number of segments (crazyswarm2's own
 ``traj0.csv`` has 32).
 
-A one-piece trajectory is written to CSV as two pieces, its halves, that describe the
+A one-segment trajectory is written to CSV as two segments, its halves, that describe the
 same polynomial (the second re-expanded about the midpoint; the values agree to
 rounding, below 1e-13 relative). The crazyswarm and crazyswarm2 loaders read the file
 with ``numpy.loadtxt`` without ``ndmin=2``, which turns a single row into a 1-D array
 and makes them fail; every two-waypoint mission would produce such a file.
+
+The firmware calls a segment a *piece* (``struct poly4d`` is one piece of a
+``piecewise_traj``); the names taken from it keep its word: :data:`MAX_PIECES`,
+:data:`POLY4D_PIECE_BYTES` and the ``max_pieces`` of :func:`split_uploads`.
 """
 
 from __future__ import annotations
@@ -80,13 +84,13 @@ __all__ = [
 ]
 
 MAX_DEGREE = 7
-"""Highest polynomial degree a Crazyflie piece holds (8 coefficients per axis)."""
+"""Highest polynomial degree a Crazyflie segment holds (8 coefficients per axis)."""
 TRAJECTORY_MEMORY_BYTES = 4096
 """Trajectory memory of the stock Crazyflie firmware, bytes."""
 POLY4D_PIECE_BYTES = 4 * (4 * (MAX_DEGREE + 1) + 1)
-"""Bytes of one poly4d piece: 32 float32 coefficients and a float32 duration (132)."""
+"""Bytes of one poly4d segment: 32 float32 coefficients and a float32 duration (132)."""
 MAX_PIECES = TRAJECTORY_MEMORY_BYTES // POLY4D_PIECE_BYTES
-"""Pieces that fit the stock trajectory memory (31)."""
+"""Segments that fit the stock trajectory memory (31)."""
 
 _AXES = ("x", "y", "z", "yaw")
 _COLUMNS = ["Duration"] + [f"{a}^{j}" for a in _AXES for j in range(MAX_DEGREE + 1)]
@@ -117,15 +121,15 @@ def _padded_axes(
     out[:, :width, :] = coef[:, :width, :]
     if capacity is not None and traj.num_segments > MAX_PIECES:
         over_capacity(
-            f"{fmt}: `trajectory` has {traj.num_segments} pieces; a stock Crazyflie holds "
-            f"{MAX_PIECES} ({TRAJECTORY_MEMORY_BYTES} bytes / {POLY4D_PIECE_BYTES} per piece)",
+            f"{fmt}: `trajectory` has {traj.num_segments} segments; a stock Crazyflie holds "
+            f"{MAX_PIECES} ({TRAJECTORY_MEMORY_BYTES} bytes / {POLY4D_PIECE_BYTES} per segment)",
             capacity,
         )
     return out
 
 
 def _two_halves(traj: PiecewisePolynomial) -> PiecewisePolynomial:
-    """A one-piece trajectory as its two halves (same polynomial); others unchanged."""
+    """A one-segment trajectory as its two halves (same polynomial); others unchanged."""
     if traj.num_segments != 1:
         return traj
     mid = 0.5 * (traj.start_time + traj.end_time)
@@ -144,14 +148,14 @@ def crazyflie_rows(
     ----------
     trajectory : PiecewisePolynomial
         3 axes (x, y, z; m) or 4 (x, y, z, yaw; m and rad), degree at most 7; any
-        number of pieces. One piece is written as its two halves (see the module notes).
+        number of segments. One segment is written as its two halves (see the module notes).
     yaw_if_missing : float or None, optional
         Constant yaw (rad) written for a 3-axis trajectory; ``None`` makes that an error.
 
     Returns
     -------
     ndarray, shape (max(M, 2), 33)
-        ``[duration, x^0..x^7, y^0..y^7, z^0..z^7, yaw^0..yaw^7]`` per piece.
+        ``[duration, x^0..x^7, y^0..y^7, z^0..z^7, yaw^0..yaw^7]`` per segment.
     """
     check_trajectory(trajectory)
     traj = _two_halves(trajectory)
@@ -188,18 +192,18 @@ def write_crazyflie_csv(
 def split_uploads(
     trajectory: PiecewisePolynomial, max_pieces: int = MAX_PIECES
 ) -> list[PiecewisePolynomial]:
-    """Consecutive parts of at most ``max_pieces`` pieces each, to upload one at a time.
+    """Consecutive parts of at most ``max_pieces`` segments each, to upload one at a time.
 
     Parameters
     ----------
     trajectory : PiecewisePolynomial
     max_pieces : int, optional
-        Pieces per part (default 31, a stock Crazyflie's memory), 1 .. 10**6.
+        Segments per part (default 31, a stock Crazyflie's memory), 1 .. 10**6.
 
     Returns
     -------
     list of PiecewisePolynomial
-        ``ceil(M / max_pieces)`` parts; part ``k`` holds pieces ``k * max_pieces ..``
+        ``ceil(M / max_pieces)`` parts; part ``k`` holds segments ``k * max_pieces ..``
         with their own breaks, so each starts where the previous one ends.
     """
     traj = check_trajectory(trajectory)
@@ -283,7 +287,7 @@ def parse_crazyflie_csv(
             continue
         rows.append(_parse_row(line, lineno, source))
     if not rows:
-        raise InvalidInputError(f"{source}: no pieces (the file has no data rows)")
+        raise InvalidInputError(f"{source}: no segments (the file has no data rows)")
     return _from_rows(np.array(rows), start_time, outside)
 
 
@@ -311,12 +315,12 @@ def encode_poly4d(
     yaw_if_missing : float or None, optional
         Constant yaw (rad) for a 3-axis trajectory; ``None`` makes that an error.
     capacity : {"raise", "warn", "ignore"}, optional
-        What happens when the bytes exceed the stock 4096-byte memory (31 pieces).
+        What happens when the bytes exceed the stock 4096-byte memory (31 segments).
 
     Returns
     -------
     bytes
-        ``132 * M`` bytes: per piece little-endian float32 ``x[8], y[8], z[8], yaw[8],
+        ``132 * M`` bytes: per segment little-endian float32 ``x[8], y[8], z[8], yaw[8],
         duration``. Values are rounded to float32 (relative error <= 6e-8); a value
         beyond the float32 range is an error.
     """
@@ -327,7 +331,7 @@ def encode_poly4d(
     if np.any(too_big):
         i, j = (int(v) for v in np.argwhere(too_big)[0])
         raise InvalidInputError(
-            f"poly4d stores float32: piece {i} value {float(table[i, j])!r} exceeds {_FLOAT32_MAX:.3e}"
+            f"poly4d stores float32: segment {i} value {float(table[i, j])!r} exceeds {_FLOAT32_MAX:.3e}"
         )
     return table.astype("<f4").tobytes()
 
@@ -351,11 +355,11 @@ def decode_poly4d(
         table = np.frombuffer(buf, dtype="<f4").astype(float).reshape(-1, _NCOL)
     if not np.all(np.isfinite(table)):
         i = int(np.argwhere(~np.isfinite(table))[0, 0])
-        raise InvalidInputError(f"poly4d piece {i} holds a non-finite value")
+        raise InvalidInputError(f"poly4d segment {i} holds a non-finite value")
     if np.any(table[:, -1] <= 0.0):
         i = int(np.argmax(table[:, -1] <= 0.0))
         raise InvalidInputError(
-            f"poly4d piece {i} has a non-positive duration {float(table[i, -1])!r}"
+            f"poly4d segment {i} has a non-positive duration {float(table[i, -1])!r}"
         )
     rows = np.column_stack([table[:, -1], table[:, :-1]])
     return _from_rows(rows, start_time, outside)

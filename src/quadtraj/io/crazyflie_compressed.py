@@ -6,22 +6,25 @@ control points instead of coefficients, after CollMot Robotics); what cflib uplo
 
 * a start: ``int16 x, y, z`` in millimetres and ``int16 yaw`` in tenths of a degree
   (8 bytes);
-* per piece: ``uint8`` element types (2 bits per axis, x in the lowest bits),
+* per segment: ``uint8`` element types (2 bits per axis, x in the lowest bits),
   ``uint16`` duration in milliseconds, then per axis x, y, z, yaw its control points
   as ``int16`` (mm or 0.1 degree). An axis's type is 0 (constant: no points), 1
   (linear: the end point), 2 (cubic Bezier: 3 points) or 3 (7th-degree Bezier: 7
-  points); each piece starts at the previous piece's end point.
+  points); each segment starts at the previous segment's end point.
 
-Each piece of a trajectory becomes Bezier control points of its own degree (0, 1,
+Each segment of a trajectory becomes Bezier control points of its own degree (0, 1,
 at most 3, else 7) in normalised time ``s = (t - t_i) / T_i``. Quantisation: control
 points are rounded to the nearest millimetre and tenth of a degree (errors up to
 0.5 mm and 0.05 degree; a Bezier curve lies within its control points' error), and
 the breaks to the nearest millisecond (durations from the rounded breaks, so the error
-does not accumulate). The stock 4096-byte memory holds about 69 pieces of type 3.
-Values beyond the int16 range (+-32.767 m, +-3276.7 degrees) or pieces that round to
+does not accumulate). The stock 4096-byte memory holds about 69 segments of type 3.
+Values beyond the int16 range (+-32.767 m, +-3276.7 degrees) or segments that round to
 0 ms or beyond 32.767 s are errors (the firmware's notes call the duration signed,
 cflib packs it unsigned: 32767 ms suits both). The trajectory must be continuous in position and
 yaw (the format cannot jump).
+
+The firmware calls a segment a *piece*; the names taken from it keep its word
+(:class:`CompressedPiece`, :func:`compressed_pieces`, :data:`MAX_COMPRESSED_PIECES`).
 """
 
 from __future__ import annotations
@@ -58,12 +61,12 @@ _POINTS = {0: 0, 1: 1, 2: 3, 3: 7}  # element type -> control points after the s
 _SCALE = (1000.0, 1000.0, 1000.0, 10.0)  # mm per m (x, y, z); 0.1 deg per deg (yaw)
 _INT16 = 32767
 MAX_COMPRESSED_PIECES = (TRAJECTORY_MEMORY_BYTES - 8) // (3 + 2 * 7 * 4)
-"""Pieces of 7th degree on every axis (59 bytes) that fit the stock memory after the start (69)."""
+"""Segments of 7th degree on every axis (59 bytes) that fit the stock memory after the start (69)."""
 
 
 @dataclass(frozen=True)
 class CompressedPiece:
-    """One piece as stored: element types, duration (ms) and integer control points.
+    """One segment as stored: element types, duration (ms) and integer control points.
 
     ``points[a]`` holds axis ``a``'s control points after the start (mm for x, y, z;
     0.1 degree for yaw), ``len(points[a])`` 0, 1, 3 or 7.
@@ -115,7 +118,7 @@ def _durations_ms(traj: PiecewisePolynomial) -> list[int]:
     if bad.size:
         i = int(bad[0])
         raise InvalidInputError(
-            f"compressed trajectory: piece {i} lasts {float(traj.durations[i])!r} s; the format "
+            f"compressed trajectory: segment {i} lasts {float(traj.durations[i])!r} s; the format "
             "stores whole milliseconds from 1 to 32767"
         )
     return steps.tolist()
@@ -124,7 +127,7 @@ def _durations_ms(traj: PiecewisePolynomial) -> list[int]:
 def compressed_pieces(
     trajectory: PiecewisePolynomial, *, yaw_if_missing: float | None = 0.0
 ) -> tuple[tuple[int, int, int, int], list[CompressedPiece]]:
-    """The start (mm, mm, mm, 0.1 degree) and the pieces as the format stores them.
+    """The start (mm, mm, mm, 0.1 degree) and the segments as the format stores them.
 
     See the module notes for the quantisation; 3 axes get the constant yaw
     ``yaw_if_missing`` (rad).
@@ -150,10 +153,10 @@ def compressed_pieces(
         i, a = (int(v) for v in np.argwhere(jumps == jumps.max())[0])
         raise InvalidInputError(
             f"compressed trajectory: `trajectory` jumps by {float(jumps[i, a])!r} at break "
-            f"{i + 1} (axis {a}); the format's pieces start where the previous one ends"
+            f"{i + 1} (axis {a}); the format's segments start where the previous one ends"
         )
     start = tuple(_quantised([coef[0, 0, a]], a, "start")[0] for a in range(4))
-    pieces = []
+    segments = []
     for i, ms in enumerate(_durations_ms(traj)):
         types, points = [], []
         for a in range(4):
@@ -161,9 +164,9 @@ def compressed_pieces(
             degree = {0: 0, 1: 1, 2: 3, 3: 7}[kind]
             b = _bezier_points(coef[i, :, a], float(T[i]), degree)[1:]
             types.append(kind)
-            points.append(_quantised(b, a, f"piece {i}"))
-        pieces.append(CompressedPiece(tuple(types), int(ms), tuple(points)))  # type: ignore[arg-type]  # 4 axes
-    return start, pieces  # type: ignore[return-value]  # 4 axes
+            points.append(_quantised(b, a, f"segment {i}"))
+        segments.append(CompressedPiece(tuple(types), int(ms), tuple(points)))  # type: ignore[arg-type]  # 4 axes
+    return start, segments  # type: ignore[return-value]  # 4 axes
 
 
 def encode_compressed(
@@ -177,9 +180,9 @@ def encode_compressed(
     ``capacity`` ({"raise", "warn", "ignore"}) acts when the bytes exceed the stock
     4096-byte trajectory memory.
     """
-    start, pieces = compressed_pieces(trajectory, yaw_if_missing=yaw_if_missing)
+    start, segments = compressed_pieces(trajectory, yaw_if_missing=yaw_if_missing)
     data = bytearray(struct.pack("<hhhh", *start))
-    for p in pieces:
+    for p in segments:
         bits = sum(t << (2 * a) for a, t in enumerate(p.types))
         data += struct.pack("<BH", bits, p.duration_ms)
         for pts in p.points:
@@ -188,7 +191,7 @@ def encode_compressed(
         raise InvalidInputError(f"`capacity` must be one of {CAPACITY_POLICIES}; got {capacity!r}")
     if len(data) > TRAJECTORY_MEMORY_BYTES:
         over_capacity(
-            f"compressed trajectory: {len(pieces)} pieces take {len(data)} bytes; a stock "
+            f"compressed trajectory: {len(segments)} segments take {len(data)} bytes; a stock "
             f"Crazyflie holds {TRAJECTORY_MEMORY_BYTES}",
             capacity,
         )
@@ -216,7 +219,9 @@ def decode_compressed(
         raise InvalidInputError(f"compressed `data` must be bytes; got {type(data).__name__}")
     buf = bytes(data)
     if len(buf) < 8 + 3:
-        raise InvalidInputError(f"compressed data needs a start and a piece; got {len(buf)} bytes")
+        raise InvalidInputError(
+            f"compressed data needs a start and a segment; got {len(buf)} bytes"
+        )
     unit = np.array([1e-3, 1e-3, 1e-3, math.pi / 1800.0])
     prev = np.array(struct.unpack_from("<hhhh", buf, 0), dtype=float) * unit
     pos = 8
@@ -224,11 +229,11 @@ def decode_compressed(
     coefs: list[np.ndarray] = []
     while pos < len(buf):
         if len(buf) - pos < 3:
-            raise InvalidInputError(f"compressed data: truncated piece header at byte {pos}")
+            raise InvalidInputError(f"compressed data: truncated segment header at byte {pos}")
         bits, ms = struct.unpack_from("<BH", buf, pos)
         pos += 3
         if ms == 0:
-            raise InvalidInputError(f"compressed data: piece {len(durations)} lasts 0 ms")
+            raise InvalidInputError(f"compressed data: segment {len(durations)} lasts 0 ms")
         T = ms / 1000.0
         c = np.zeros((MAX_DEGREE + 1, 4))
         for a in range(4):

@@ -70,7 +70,7 @@ _MAX_NS = 2**63 - 1
 
 
 def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
-    """Piece durations in integer nanoseconds, rounded from the breaks."""
+    """Segment durations in integer nanoseconds, rounded from the breaks."""
     b = trajectory.breaks
     span = float(b[-1] - b[0])
     if not span * _NS < _MAX_NS:
@@ -83,7 +83,7 @@ def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
     if min(durations) < 1:
         i = int(np.argmin(durations))
         raise InvalidInputError(
-            f"piece {i} of `trajectory` lasts {float(trajectory.durations[i])!r} s, under the 1 ns "
+            f"segment {i} of `trajectory` lasts {float(trajectory.durations[i])!r} s, under the 1 ns "
             "resolution of the format"
         )
     return durations
@@ -92,7 +92,7 @@ def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
 def _from_ns(
     durations_ns: list[int], coefficients: list[np.ndarray], start_time: float, outside: Outside
 ) -> PiecewisePolynomial:
-    """Trajectory from per-piece ns durations and (N_i, D) coefficient arrays (padded)."""
+    """Trajectory from per-segment ns durations and (N_i, D) coefficient arrays (padded)."""
     width = max(c.shape[0] for c in coefficients)
     coef = np.zeros((len(coefficients), width, coefficients[0].shape[1]))
     for i, c in enumerate(coefficients):

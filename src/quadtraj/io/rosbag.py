@@ -15,7 +15,7 @@ writes one rosbag2 folder (sqlite3 storage, CDR) with two messages, both stamped
   (m/s^2; angular z the yaw acceleration), ``time_from_start = t - t_0``.
 
 * ``<prefix>/polynomial``, ``mav_planning_msgs/msg/PolynomialTrajectory4D``: the
-  polynomial itself, one ``PolynomialSegment4D`` per piece (coefficients ascending,
+  polynomial itself, one ``PolynomialSegment4D`` per segment (coefficients ascending,
   ``segment_time`` in whole nanoseconds; the layout of :mod:`quadtraj.io.mav`'s
   ``ros-json``). ``rosbags`` does not ship this type; it is registered from its
   definition (:data:`MAV_PLANNING_MSGS`), which a reader needs too.

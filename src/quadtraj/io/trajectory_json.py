@@ -14,7 +14,7 @@ What ``quadtraj plan MISSION -o OUT.json`` writes and every other command reads:
       "metadata": {...}
     }
 
-``coefficients[i][j][d]`` multiplies ``(t - breaks[i])**j`` on piece ``i`` of axis ``d``,
+``coefficients[i][j][d]`` multiplies ``(t - breaks[i])**j`` on segment ``i`` of axis ``d``,
 exactly as :attr:`PiecewisePolynomial.coefficients` (ascending powers). Breaks in
 seconds; x, y, z in metres (ENU) and yaw in radians by convention, named by ``axes``.
 Numbers are written repr-exact (JSON and PyYAML both print the shortest text that
@@ -178,7 +178,7 @@ def trajectory_from_dict(data: object, *, source: str = "<dict>") -> TrajectoryD
         raise InvalidInputError(f"{source}: breaks/coefficients must be numbers: {exc}") from exc
     if coef.ndim != 3 or coef.shape[1:] != (degree + 1, dim):
         raise InvalidInputError(
-            f"{source}: coefficients: expected shape (pieces, {degree + 1}, {dim}) from degree "
+            f"{source}: coefficients: expected shape (segments, {degree + 1}, {dim}) from degree "
             f"{degree} and dimension {dim}; got {coef.shape}"
         )
     axes = d.get("axes", list(default_axes(dim)))

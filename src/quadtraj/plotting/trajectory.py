@@ -44,7 +44,7 @@ def _style(label: str) -> dict:
 def plot_axis_comparison(
     result, axis: int = 0, ax=None, *, unit: str = "m", name: str | None = None
 ):
-    """One axis of several trajectories against time, with the nodes and piece breaks.
+    """One axis of several trajectories against time, with the nodes and segment breaks.
 
     Parameters
     ----------
@@ -79,7 +79,7 @@ def plot_axis_comparison(
 def plot_derivatives(
     traj: PiecewisePolynomial, axis: int = 0, axes=None, *, orders=(0, 1, 2, 3, 4), unit: str = "m"
 ):
-    """One axis and its derivatives against time, stacked, with piece breaks.
+    """One axis and its derivatives against time, stacked, with segment breaks.
 
     ``orders`` are the derivatives drawn (one Axes each, or the given ``axes``), and
     ``unit`` the axis's unit ("m" for a position, "rad" for yaw): derivative ``k`` is
