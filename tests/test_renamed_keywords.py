@@ -65,3 +65,43 @@ def test_concatenate_pieces_is_trajectories(traj):
     assert old == new and new.num_segments == 4
     with pytest.raises(InvalidInputError, match="`trajectories` is missing"):
         PiecewisePolynomial.concatenate()
+
+
+def _mission_text(simulation: str) -> str:
+    return f"waypoints: [[0, 0, 1], [1, 0, 1]]\ntimes: [0, 2]\nsimulation: {simulation}\n"
+
+
+@pytest.mark.parametrize(
+    "old, new, value",
+    [("integrator_step", "integration_step", 0.001), ("after_end", "outside", "hold")],
+)
+def test_old_simulation_keys_are_read_under_the_new_names(tmp_path, old, new, value):
+    (tmp_path / "new.yaml").write_text(_mission_text(f"{{{new}: {value}}}"))
+    (tmp_path / "old.yaml").write_text(_mission_text(f"{{{old}: {value}}}"))
+    with pytest.warns(
+        DeprecationWarning, match=f"simulation.{old} is deprecated; write simulation.{new}"
+    ):
+        old_mission = load_mission(tmp_path / "old.yaml")
+    new_mission = load_mission(tmp_path / "new.yaml")
+    assert old_mission.simulation == new_mission.simulation
+    assert getattr(new_mission.simulation, new) == value
+    with pytest.warns(DeprecationWarning, match=f"SimulationSpec.{old} is deprecated"):
+        assert getattr(new_mission.simulation, old) == value
+    # written back under the new name only
+    assert f"{new}: {value}" in dump_mission(old_mission) and old not in dump_mission(old_mission)
+
+
+def test_an_old_simulation_key_names_itself_in_errors_and_cannot_be_doubled(tmp_path):
+    (tmp_path / "bad.yaml").write_text(_mission_text("{after_end: loop}"))
+    with (
+        pytest.warns(DeprecationWarning),
+        pytest.raises(
+            InvalidInputError, match=r"simulation\.after_end: expected one of hold, raise"
+        ),
+    ):
+        load_mission(tmp_path / "bad.yaml")
+    (tmp_path / "both.yaml").write_text(_mission_text("{after_end: hold, outside: hold}"))
+    with pytest.raises(
+        InvalidInputError, match=r"simulation\.after_end: given with simulation\.outside"
+    ):
+        load_mission(tmp_path / "both.yaml")

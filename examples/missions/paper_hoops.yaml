@@ -35,4 +35,4 @@ controller:
     kd_attitude: [0.5, 0.5, 0.5]
     kp_attitude: [75.0, 100.0, 20.0]
 simulation:
-  after_end: hold
+  outside: hold

@@ -327,8 +327,8 @@ def mission_simulation_options(mission: Mission, reference, params: VehicleParam
     out: dict[str, Any] = {
         "duration": s.duration,
         "control_rate": s.control_rate_hz,
-        "integration_step": s.integrator_step,
-        "after_end": s.after_end,
+        "integration_step": s.integration_step,
+        "after_end": s.outside,  # the simulator's name of the outside policy
     }
     if s.initial_offset is not None:  # the flat state at the start, shifted
         flat = reference.sample(np.array([reference.start_time]))

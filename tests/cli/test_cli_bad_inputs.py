@@ -164,17 +164,17 @@ CASES = {
         lambda d: [
             "simulate",
             "-q",
-            mission(d, simulation={"duration": 1e12, "after_end": "hold"}),
+            mission(d, simulation={"duration": 1e12, "outside": "hold"}),
         ],
         r"simulation.duration asks for 5e\+14",
     ),
     "integrator step 1e-300": (
-        lambda d: ["simulate", "-q", mission(d, simulation={"integrator_step": 1e-300})],
-        "simulation.integrator_step asks for",
+        lambda d: ["simulate", "-q", mission(d, simulation={"integration_step": 1e-300})],
+        "simulation.integration_step asks for",
     ),
     "duration past the end": (
         lambda d: ["simulate", "-q", mission(d, simulation={"duration": 4})],
-        "set simulation.after_end: hold in the mission",
+        "set simulation.outside: hold in the mission",
     ),
     "unknown controller gain": (
         lambda d: ["simulate", "-q", mission(d, controller={"type": "pd", "gains": {"kp": 1}})],

@@ -101,7 +101,7 @@ def test_without_a_seed_one_is_drawn_and_reported(capsys):
 
 def _seeded_mission(tmp_path, seed) -> Path:
     text = MISSION.read_text().replace(
-        "simulation:\n  after_end: hold", f"simulation:\n  after_end: hold\n  seed: {seed}"
+        "simulation:\n  outside: hold", f"simulation:\n  outside: hold\n  seed: {seed}"
     )
     assert f"seed: {seed}" in text
     path = tmp_path / "seeded.yaml"
@@ -201,7 +201,7 @@ def test_bad_monte_carlo_flags_are_one_line_errors(capsys, argv, message):
 
 def test_an_initial_offset_in_the_mission_is_refused_not_dropped(capsys, tmp_path):
     text = MISSION.read_text(encoding="utf-8").replace(
-        "after_end: hold", "after_end: hold\n  initial_offset: [0.1, 0, 0]"
+        "outside: hold", "outside: hold\n  initial_offset: [0.1, 0, 0]"
     )
     mission = tmp_path / "offset.yaml"
     mission.write_text(text, encoding="utf-8")

@@ -215,7 +215,7 @@ def test_the_error_of_the_issue():
         (base(vehicle={"preset": "paper", "mass": "heavy"}), r"vehicle\.mass: expected a number"),
         (base(vehicle={"mass-kg": 1.0}), r"vehicle\.mass-kg: expected a name"),
         (base(simulation={"duration": 0}), r"simulation\.duration: expected a positive number"),
-        (base(simulation={"after_end": "loop"}), r"simulation\.after_end: expected one of hold"),
+        (base(simulation={"outside": "loop"}), r"simulation\.outside: expected one of hold"),
         (base(simulation={"rate": 100}), r"simulation\.rate: unknown key"),
         (base(version=2), r"version: this quadtraj reads mission version 1"),
     ],

@@ -26,7 +26,7 @@ A mission is YAML (or the same structure in JSON)::
     controller:                # pd | geometric, or with gains and options
       type: pd
       gains: {kp_position: [4.5, 4.5, 4.5], ...}
-    simulation: {control_rate_hz: 500, duration: 6, after_end: hold}
+    simulation: {control_rate_hz: 500, duration: 6, outside: hold}
     limits:                    # a preset name (paper | crazyflie), or
       preset: crazyflie        #   a preset and/or bounds (SI units, see quadtraj.Limits):
       max_speed: 2.0           #   max_speed, max_acceleration, max_jerk, velocity_box,
@@ -302,9 +302,9 @@ def _simulation_dict(s: SimulationSpec) -> dict:
     return _drop_none(
         {
             "control_rate_hz": s.control_rate_hz,
-            "integrator_step": s.integrator_step,
+            "integration_step": s.integration_step,
             "duration": s.duration,
-            "after_end": s.after_end,
+            "outside": s.outside,
             "seed": s.seed,
             "initial_offset": s.initial_offset and list(s.initial_offset),
         }

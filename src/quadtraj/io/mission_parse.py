@@ -8,6 +8,7 @@ files); every method raises the given error class with
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from types import MappingProxyType
 
@@ -35,6 +36,17 @@ SEED_LIMIT = 2**63 - 1
 _ORDERS = {w: parse_order(w) for w in ("jerk", "snap")}
 _NAMED_DERIVATIVES = {w: parse_order(w) for w in ("velocity", "acceleration", "jerk", "snap")}
 _ROW_KEYS = ("position", "yaw", "time", "derivatives", *_NAMED_DERIVATIVES)
+# The old names of two simulation keys, read with a DeprecationWarning: (old, new).
+_RENAMED_SIMULATION_KEYS = (("integrator_step", "integration_step"), ("after_end", "outside"))
+_SIMULATION_KEYS = (
+    "control_rate_hz",
+    "integration_step",
+    "duration",
+    "outside",
+    "initial_offset",
+    "seed",
+    *(old for old, _ in _RENAMED_SIMULATION_KEYS),
+)
 _TIMING_KEYS = (
     "mode",
     "times",
@@ -357,35 +369,35 @@ class Parser(ValueParser):
         )
 
     def simulation(self, value):
-
+        """The ``simulation`` section; the deprecated keys are read under their new names."""
         if value is None:
             return None
-        d = self.mapping(
-            value,
-            "simulation",
-            allowed=(
-                "control_rate_hz",
-                "integrator_step",
-                "duration",
-                "after_end",
-                "initial_offset",
-                "seed",
-            ),
-        )
+        d = self.mapping(value, "simulation", allowed=_SIMULATION_KEYS)
+        path = {k: f"simulation.{k}" for k in _SIMULATION_KEYS}  # the key as written
+        for old, new in _RENAMED_SIMULATION_KEYS:
+            if old in d:
+                if new in d:
+                    self.fail(f"simulation.{old}", f"given with simulation.{new} (its new name)")
+                warnings.warn(
+                    f"{self.source}: simulation.{old} is deprecated; write simulation.{new}",
+                    DeprecationWarning,
+                    stacklevel=2,
+                )
+                d[new], path[new] = d.pop(old), path[old]
 
         def pos(key):
             v = d.get(key)
-            return None if v is None else self.number(v, f"simulation.{key}", positive=True)
+            return None if v is None else self.number(v, path[key], positive=True)
 
         offset = d.get("initial_offset")
         seed = d.get("seed")
         return SimulationSpec(
             control_rate_hz=pos("control_rate_hz"),
-            integrator_step=pos("integrator_step"),
+            integration_step=pos("integration_step"),
             duration=pos("duration"),
-            after_end=None
-            if d.get("after_end") is None
-            else self.choice(d["after_end"], "simulation.after_end", ("hold", "raise")),
+            outside=None
+            if d.get("outside") is None
+            else self.choice(d["outside"], path["outside"], ("hold", "raise")),
             initial_offset=None
             if offset is None
             else self.vector(offset, "simulation.initial_offset", 3),

@@ -8,6 +8,7 @@ mappings are read-only (:func:`freeze`); :func:`thaw` gives plain dicts and list
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -162,12 +163,14 @@ class SimulationSpec:
     ----------
     control_rate_hz : float or None
         Controller update rate, Hz.
-    integrator_step : float or None
-        Integration step, seconds.
+    integration_step : float or None
+        Integration step, seconds (the mission key ``integration_step``; the older key
+        ``integrator_step`` is deprecated).
     duration : float or None
         Simulated time, seconds (default: the trajectory's duration).
-    after_end : {"hold", "raise"} or None
-        What the reference does after its end.
+    outside : {"hold", "raise"} or None
+        What the reference does after its end (the mission key ``outside``; the older
+        key ``after_end`` is deprecated); the simulator's ``after_end``.
     initial_offset : tuple of 3 float or None
         Initial position error, m (ENU).
     seed : int or None
@@ -176,11 +179,31 @@ class SimulationSpec:
     """
 
     control_rate_hz: float | None = None
-    integrator_step: float | None = None
+    integration_step: float | None = None
     duration: float | None = None
-    after_end: str | None = None
+    outside: str | None = None
     initial_offset: tuple[float, float, float] | None = None
     seed: int | None = None
+
+    @property
+    def integrator_step(self) -> float | None:
+        """Deprecated name of :attr:`integration_step` (it warns)."""
+        _renamed_attribute("integrator_step", "integration_step")
+        return self.integration_step
+
+    @property
+    def after_end(self) -> str | None:
+        """Deprecated name of :attr:`outside` (it warns)."""
+        _renamed_attribute("after_end", "outside")
+        return self.outside
+
+
+def _renamed_attribute(old: str, new: str) -> None:
+    warnings.warn(
+        f"SimulationSpec.{old} is deprecated; read SimulationSpec.{new}",
+        DeprecationWarning,
+        stacklevel=3,
+    )
 
 
 @dataclass(frozen=True)
