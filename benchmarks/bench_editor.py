@@ -16,7 +16,7 @@ stages are timed (medians, ms):
   of the curve and to the later flush of the checks.
 
 The time to the new curve on a page in Chromium is measured by
-``tests/test_editor_browser.py::test_round_trip_20_waypoints`` (printed with ``-s``).
+``tests/editor/test_editor_browser.py::test_round_trip_20_waypoints`` (printed with ``-s``).
 
     python benchmarks/bench_editor.py [--repeat 30] [--sizes 5 20 50]
 """

@@ -32,7 +32,7 @@ from quadtraj.io.formats import read_as  # noqa: E402
 from quadtraj.io.mission_file import load_mission  # noqa: E402
 
 CHROMIUM = Path("/usr/bin/chromium")
-MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "examples" / "missions"
 VIEW = {"width": 640, "height": 480}  # small: the scene renders in software
 SHOT_VIEW = {"width": 1000, "height": 700}
 SCREENSHOT = os.environ.get("QUADTRAJ_EDITOR_SCREENSHOT")  # where to keep the picture

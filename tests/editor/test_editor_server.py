@@ -16,7 +16,7 @@ import quadtraj
 from quadtraj.editor.scene import wxyz_from_z_axis
 from quadtraj.io.mission_file import load_mission
 
-MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "examples" / "missions"
 
 
 class Client:

@@ -20,7 +20,7 @@ from quadtraj.io.formats import read_as
 from quadtraj.io.mission_file import load_mission, mission_from_dict
 from quadtraj.io.mission_spec import MissionError
 
-MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+MISSIONS = Path(__file__).resolve().parents[2] / "examples" / "missions"
 
 
 @pytest.fixture
