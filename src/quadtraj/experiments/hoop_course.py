@@ -59,7 +59,7 @@ TOTAL_DURATION = 6.0
 DURATION_BOUNDS = (1.0, 3.0)
 """Bounds ``(min, max)`` on every segment's duration, seconds."""
 TIME_WEIGHT = 1.0
-"""The weight ``K_tau`` of the total time in the objective, 1/s of energy units."""
+"""The weight ``K_tau`` of the total time in ``energy + K_tau * t_f``, energy per second."""
 
 
 def paper_hoops(radius: float = HOOP_RADIUS) -> tuple[Hoop, ...]:
