@@ -47,14 +47,7 @@ def cmd_simulate(args, out: Output) -> int:
     check_flags(args)
     if args.monte_carlo is not None:
         return cmd_monte_carlo(args, out)
-    if args.gif and args.out is None:
-        raise InvalidInputError("--gif needs --out DIR to write the animation into")
-    if args.log is not None:
-        from ..io.flight_log import write_flight_log
-
-        check_output_path(args.log, "--log", inputs=[args.mission])
-        if Path(args.log).suffix.lower() not in (".csv", ".npz"):
-            raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
+    _check_output_flags(args)
     loaded = load_any_trajectory(Path(args.mission), args)
     params, ctl, options, hoops = flight_setup(args, loaded)
     out.progress(
@@ -81,14 +74,35 @@ def cmd_simulate(args, out: Output) -> int:
     }
     files = []
     if args.log is not None:
+        from ..io.flight_log import write_flight_log
+
         files.append(str(write_flight_log(sim, args.log)))
     if args.out is not None:
         out.progress("[3/3] writing figures" + (" and the animation" if args.gif else "") + " ...")
         files += flight_files(sim, attitude, Path(args.out), args.gif, hoops)
     if files:
         summary["files"] = files
-    lines = [
-        f"{ctl.name} on {params.name}: {sim.status} after {summary['flown_s']:.3f} s",
+    lines = _flight_lines(ctl.name, params.name, sim, summary)
+    lines += [f"wrote {f}" for f in files]
+    out.emit(summary, lines)
+    return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
+
+
+def _check_output_flags(args) -> None:
+    """Refuse --gif without --out, and a --log path that cannot be written or is not .csv/.npz."""
+    if args.gif and args.out is None:
+        raise InvalidInputError("--gif needs --out DIR to write the animation into")
+    if args.log is not None:
+        check_output_path(args.log, "--log", inputs=[args.mission])
+        if Path(args.log).suffix.lower() not in (".csv", ".npz"):
+            raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
+
+
+def _flight_lines(controller: str, vehicle: str, sim, summary: dict) -> list[str]:
+    """The flight's status, position and yaw errors, tilt and saturation, one per line."""
+    m = sim.metrics
+    return [
+        f"{controller} on {vehicle}: {sim.status} after {summary['flown_s']:.3f} s",
         f"max error [x, y, z] {vec(m.max_error_m)} m at {vec(m.max_error_time_s)} s",
         f"rms error [x, y, z] {vec(m.rms_error_m)} m",
         f"yaw error   max {summary['max_yaw_error_rad']:.4g} rad, rms "
@@ -96,9 +110,6 @@ def cmd_simulate(args, out: Output) -> int:
         f"at {summary['max_tilt_time_s']:.3f} s",
         f"saturated control periods {sim.saturation_count}",
     ]
-    lines += [f"wrote {f}" for f in files]
-    out.emit(summary, lines)
-    return EXIT_OK if sim.status == "completed" else EXIT_CHECK_FAILED
 
 
 def cmd_monte_carlo(args, out: Output) -> int:
