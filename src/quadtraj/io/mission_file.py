@@ -81,46 +81,51 @@ _DERIVATIVE_NAMES = {parse_order(w): w for w in ("velocity", "acceleration", "je
 
 
 # ---------------------------------------------------------------------- building
+# The top-level keys of a mission file.
+_TOP_KEYS = (
+    "version",
+    "name",
+    "description",
+    "waypoints",
+    "times",
+    "order",
+    "start",
+    "end",
+    "derivatives",
+    "timing",
+    "hoops",
+    "vehicle",
+    "controller",
+    "simulation",
+    "limits",
+    "yaw_policy",
+)
+
+
+def _node_derivatives(p: Parser, value, row_derivs: dict, n: int, dim: int, order: int) -> dict:
+    """The ``derivatives`` section merged with those given on the waypoints (never both)."""
+    derivs = p.node_derivatives(value, n, dim, order)
+    for node, ks in row_derivs.items():
+        for k in ks:
+            if k in derivs.get(node, {}):
+                p.fail(f"derivatives.{node}", f"derivative {k} also given in waypoints[{node}]")
+        derivs.setdefault(node, {}).update(ks)
+    return derivs
+
+
 def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     """Validate a mission's plain structure (parsed YAML or JSON) into a :class:`Mission`.
 
     Errors are :class:`MissionError` with ``source`` and the key path in the message.
     """
     p = Parser(source, MissionError)
-    root = p.mapping(
-        data,
-        "",
-        required=("waypoints",),
-        allowed=(
-            "version",
-            "name",
-            "description",
-            "waypoints",
-            "times",
-            "order",
-            "start",
-            "end",
-            "derivatives",
-            "timing",
-            "hoops",
-            "vehicle",
-            "controller",
-            "simulation",
-            "limits",
-            "yaw_policy",
-        ),
-    )
+    root = p.mapping(data, "", required=("waypoints",), allowed=_TOP_KEYS)
     if root.get("version", 1) != 1:
         p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
     order = order_value(p, root.get("order", "snap"))
     rows, row_times, row_derivs = p.waypoints(root["waypoints"], order)
     n, dim = len(rows), len(rows[0])
-    derivs = p.node_derivatives(root.get("derivatives"), n, dim, order)
-    for node, ks in row_derivs.items():
-        for k in ks:
-            if k in derivs.get(node, {}):
-                p.fail(f"derivatives.{node}", f"derivative {k} also given in waypoints[{node}]")
-        derivs.setdefault(node, {}).update(ks)
+    derivs = _node_derivatives(p, root.get("derivatives"), row_derivs, n, dim, order)
     timing = p.timing(root.get("timing"), root.get("times"), row_times, rows)
     return Mission(
         waypoints=tuple(tuple(r) for r in rows),
