@@ -237,7 +237,7 @@ def _flight_rows(flights: list[dict]) -> list[list[str]]:
 
 
 def _flight_section(r: dict) -> list[str]:
-    pd, tilt, geo, z = r["helix_pd"], r["helix_pd_tilt"], r["helix_geometric"], r["z_error_budget"]
+    pd, tilt, geo = r["helix_pd"], r["helix_pd_tilt"], r["helix_geometric"]
     flat = r["helix_pd_flat_start"]
     helix = r["helix"]
     share = [100 * e / helix["radius_m"] for e in pd["max_error_m"][:2]]
@@ -257,6 +257,25 @@ def _flight_section(r: dict) -> list[str]:
         *_figure("fig09_position.png"),
         *_figure("fig10_velocity.png"),
         *_table(header, _flight_rows([pd, tilt, geo])),
+        *_z_error_paragraphs(r),
+        *_figure("fig11_z_error.png"),
+        f'x and y: the paper says "{PAPER["xy_tracking"]}". Ours are off by at most '
+        f"{_f(pd['max_error_m'][0])} m and {_f(pd['max_error_m'][1])} m, {_f(share[0], 2)} % "
+        f"and {_f(share[1], 2)} % of the {_f(helix['radius_m'])} m radius: indistinguishable "
+        "at the scale of Fig. 9, not exact in numbers. The PD controller asks for zero roll "
+        "and pitch rates and uses the hover-linearised attitude map of Eq. (7); the "
+        f"tilt-compensated variant keeps x and y errors of {_vec(tilt['max_error_m'][:2])} m, "
+        "while the geometric controller with flatness feed-forward tracks the same helix "
+        f"to {_f(max(geo['max_error_m']))} m: the residual comes from the PD controller's "
+        "attitude loop, not from the simulator or the reference.",
+        "",
+    ]
+
+
+def _z_error_paragraphs(r: dict) -> list[str]:
+    """The PD flight's z error against the paper's, why it is there and why ours is larger."""
+    pd, tilt, z, helix = r["helix_pd"], r["helix_pd_tilt"], r["z_error_budget"], r["helix"]
+    return [
         f'The paper: "{PAPER["z_error"]}". Ours: {_f(pd["z_error_window_max_m"])} m at most '
         f"and {_f(pd['z_error_window_mean_m'])} m on average between 5 and 9 s, the vehicle "
         "below the reference. **Agree** on where it appears and that gains do not remove "
@@ -281,17 +300,6 @@ def _flight_section(r: dict) -> list[str]:
         f"size or duration (we fly radius {_f(helix['radius_m'])} m, "
         f'{_f(helix["height_m"])} m climb, {_f(helix["duration_s"])} s); its "about 0.1m" '
         "reads like a value taken off its Fig. 9, and it gives no other number to check.",
-        "",
-        *_figure("fig11_z_error.png"),
-        f'x and y: the paper says "{PAPER["xy_tracking"]}". Ours are off by at most '
-        f"{_f(pd['max_error_m'][0])} m and {_f(pd['max_error_m'][1])} m, {_f(share[0], 2)} % "
-        f"and {_f(share[1], 2)} % of the {_f(helix['radius_m'])} m radius: indistinguishable "
-        "at the scale of Fig. 9, not exact in numbers. The PD controller asks for zero roll "
-        "and pitch rates and uses the hover-linearised attitude map of Eq. (7); the "
-        f"tilt-compensated variant keeps x and y errors of {_vec(tilt['max_error_m'][:2])} m, "
-        "while the geometric controller with flatness feed-forward tracks the same helix "
-        f"to {_f(max(geo['max_error_m']))} m: the residual comes from the PD controller's "
-        "attitude loop, not from the simulator or the reference.",
         "",
     ]
 
