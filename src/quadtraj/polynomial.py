@@ -1,7 +1,7 @@
 """PiecewisePolynomial: the one trajectory value type of quadtraj.
 
-A trajectory is ``M`` polynomial pieces over the breaks ``t_0 < t_1 < ... < t_M``
-(seconds). Piece ``i`` is written in its *local* time ``tau = t - t_i``::
+A trajectory is ``M`` polynomial segments over the breaks ``t_0 < t_1 < ... < t_M``
+(seconds). Segment ``i`` is written in its *local* time ``tau = t - t_i``::
 
     x(t) = sum_j coefficients[i, j, :] * tau**j        for t in [t_i, t_{i+1})
 
@@ -9,15 +9,9 @@ so ``coefficients`` has shape ``(M, degree + 1, D)`` in **ascending** powers, th
 of the Crazyflie CSV and ROS ``PolynomialSegment`` formats. (scipy's ``PPoly`` stores
 descending powers; :meth:`PiecewisePolynomial.to_ppoly` converts.)
 
-Edge semantics
---------------
-* Piece ``i`` covers the half-open interval ``[t_i, t_{i+1})``; the last piece also
-  covers its right end ``t_M``. At a break the piece on the right is evaluated.
-* Outside ``[t_0, t_M]`` the policy ``outside`` decides, set per object and overridable
-  per call: ``"raise"`` (the default) raises :class:`~quadtraj.errors.InvalidInputError`;
-  ``"hold"`` holds the end state (position at ``t_0`` before, at ``t_M`` after, every
-  derivative zero), as the Crazyflie firmware does when a trajectory finishes;
-  ``"extrapolate"`` continues the first and last polynomials. Nothing is clipped silently.
+Evaluation follows the edge semantics of :mod:`quadtraj.polynomial_evaluation`:
+segment ``i`` covers ``[t_i, t_{i+1})``, the last one closed, and the policy ``outside``
+(``"raise"``, ``"hold"`` or ``"extrapolate"``) decides what happens outside ``[t_0, t_M]``.
 
 Objects are immutable values: every time operation returns a new object, the arrays
 they expose are read-only, attributes cannot be set, and two trajectories are equal
@@ -29,33 +23,28 @@ that merges breaks, coefficients that overflow) raises instead of returning it.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
 
 import numpy as np
 
-from . import _core
 from . import polynomial_analysis as analysis
 from . import polynomial_transforms as transforms
 from ._checks import (
-    MAX_ARRAY_SIZE,
     as_float,
     as_float_array,
     check_piecewise_invariants,
     describe,
     readonly,
+    renamed_keyword,
     require_finite_values,
     require_increasing,
     require_positive,
     require_representable_breaks,
 )
-from .errors import InvalidInputError, NumericalError
+from .errors import InvalidInputError
 from .polynomial_analysis import Extrema, NormMaximum
+from .polynomial_evaluation import Outside, check_derivative, check_outside, evaluate
 
 __all__ = ["Extrema", "NormMaximum", "Outside", "PiecewisePolynomial"]
-
-_OUTSIDE_POLICIES = ("raise", "hold", "extrapolate")
-Outside = Literal["raise", "hold", "extrapolate"]
-"""The policies for evaluation outside the time range (see the module notes)."""
 
 
 class PiecewisePolynomial:
@@ -66,7 +55,7 @@ class PiecewisePolynomial:
     breaks : array_like, shape (M + 1,)
         Strictly increasing break times, seconds.
     coefficients : array_like, shape (M, degree + 1, D)
-        ``coefficients[i, j, d]`` multiplies ``(t - breaks[i])**j`` on piece ``i`` of
+        ``coefficients[i, j, d]`` multiplies ``(t - breaks[i])**j`` on segment ``i`` of
         axis ``d``.
     outside : {"raise", "hold", "extrapolate"}, optional
         What evaluation outside ``[breaks[0], breaks[-1]]`` does; see the module notes.
@@ -95,12 +84,12 @@ class PiecewisePolynomial:
         c = as_float_array("coefficients", coefficients, ndim=3)
         if c.shape[0] != b.size - 1:
             raise InvalidInputError(
-                f"`coefficients` must have one row per piece: shape[0]={c.shape[0]} but "
-                f"`breaks` has {b.size} entries ({b.size - 1} pieces)"
+                f"`coefficients` must have one row per segment: shape[0]={c.shape[0]} but "
+                f"`breaks` has {b.size} entries ({b.size - 1} segments)"
             )
         if c.shape[1] < 1 or c.shape[2] < 1:
             raise InvalidInputError(f"`coefficients` has an empty axis; shape {c.shape}")
-        self._init(b.copy(), c.copy(), _check_outside(outside))
+        self._init(b.copy(), c.copy(), check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
         setter = object.__setattr__
@@ -206,7 +195,7 @@ class PiecewisePolynomial:
 
     @property
     def durations(self) -> np.ndarray:
-        """Piece durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
+        """Segment durations ``diff(breaks)``, shape (M,), seconds (read-only)."""
         durations = self._durations
         if durations is None:  # computed on first use
             durations = readonly(np.diff(self._breaks))
@@ -215,12 +204,12 @@ class PiecewisePolynomial:
 
     @property
     def num_segments(self) -> int:
-        """Number of pieces M."""
+        """Number of segments M."""
         return self._coefficients.shape[0]
 
     @property
     def degree(self) -> int:
-        """Polynomial degree of the pieces (the stored one; leading terms may be zero)."""
+        """Polynomial degree of the segments (the stored one; leading terms may be zero)."""
         return self._coefficients.shape[1] - 1
 
     @property
@@ -250,14 +239,14 @@ class PiecewisePolynomial:
 
     def __repr__(self) -> str:
         return (
-            f"PiecewisePolynomial(pieces={self.num_segments}, degree={self.degree}, "
+            f"PiecewisePolynomial(segments={self.num_segments}, degree={self.degree}, "
             f"dimension={self.dimension}, t=[{self.start_time:g}, {self.end_time:g}], "
             f"outside={self._outside!r})"
         )
 
     # ------------------------------------------------------------------ evaluation
     def segment_index(self, t) -> np.ndarray:
-        """Index of the piece that evaluates each time (right piece at a break)."""
+        """Index of the segment that evaluates each time (right segment at a break)."""
         t = as_float_array("t", t)
         idx = np.searchsorted(self._breaks, t, side="right") - 1
         return np.clip(idx, 0, self.num_segments - 1)
@@ -278,31 +267,10 @@ class PiecewisePolynomial:
         -------
         ndarray, shape ``np.shape(t) + (D,)``
         """
-        k = _check_derivative(derivative)
-        policy = self._outside if outside is None else _check_outside(outside)
-        if type(t) is np.ndarray and t.dtype == np.float64 and t.size <= MAX_ARRAY_SIZE:
-            tt = t  # checked in the compiled loop: a NaN or inf shows as a time outside
-        else:
-            tt = as_float_array("t", t)
-        flat = np.ascontiguousarray(tt).reshape(-1)
+        k = check_derivative(derivative)
+        policy = self._outside if outside is None else check_outside(outside)
         breaks, coef = self._contiguous
-        hold = policy == "hold"
-        out, first_outside, first_bad_time, first_nonfinite = _core.evaluate(
-            breaks, coef, flat, k, hold
-        )
-        if first_bad_time >= 0:
-            as_float_array("t", tt)  # raises, naming the entry
-        if first_outside >= 0 and policy == "raise":
-            bad = float(flat[first_outside])
-            raise InvalidInputError(
-                f"`t`={bad!r} is outside the trajectory's time range [{float(breaks[0])!r}, "
-                f"{float(breaks[-1])!r}]; pass outside='hold' or 'extrapolate' to evaluate there"
-            )
-        if first_nonfinite >= 0:
-            raise NumericalError(
-                f"derivative {k} of the trajectory overflows float64 at t={float(flat[first_nonfinite])!r}"
-            )
-        return out.reshape(*tt.shape, self.dimension)
+        return evaluate(breaks, coef, t, k, policy)
 
     @property
     def _contiguous(self) -> tuple[np.ndarray, np.ndarray]:
@@ -324,14 +292,14 @@ class PiecewisePolynomial:
 
     def derivative(self, k: int = 1) -> PiecewisePolynomial:
         """The ``k``-th derivative as a new PiecewisePolynomial (degree drops by ``k``)."""
-        k = _check_derivative(k)
+        k = check_derivative(k)
         table = self._derivative_table(k).copy()
         return PiecewisePolynomial._trusted(self._breaks, table, self._outside)
 
     def with_outside(self, outside: Outside) -> PiecewisePolynomial:
         """The same trajectory with another policy outside its time range."""
         return PiecewisePolynomial._trusted(
-            self._breaks, self._coefficients, _check_outside(outside)
+            self._breaks, self._coefficients, check_outside(outside)
         )
 
     def select(self, axes) -> PiecewisePolynomial:
@@ -355,8 +323,8 @@ class PiecewisePolynomial:
 
     # ------------------------------------------------------------------ cost
     def segment_costs(self, order: int) -> np.ndarray:
-        """Exact ``integral (x^(order))**2 dt`` per piece and axis, shape (M, D)."""
-        k = _check_derivative(order, name="order")
+        """Exact ``integral (x^(order))**2 dt`` per segment and axis, shape (M, D)."""
+        k = check_derivative(order, name="order")
         return analysis.segment_costs(self._normalized_table(k), self.durations, k)
 
     def cost(self, order: int) -> float:
@@ -374,25 +342,32 @@ class PiecewisePolynomial:
             out = d * (self.durations[:, None] ** np.arange(d.shape[1]))[:, :, None]
         return require_finite_values(out, f"derivative {k} in normalised time")
 
-    def extrema(self, derivative: int = 0, *, per_piece: bool = False) -> Extrema:
+    def extrema(
+        self, derivative: int = 0, *, per_segment: bool = False, per_piece: bool | None = None
+    ) -> Extrema:
         """Exact per-axis minimum and maximum of a derivative on ``[t_0, t_M]``.
 
-        Candidates are both ends of every piece and the real roots of the next
+        Candidates are both ends of every segment and the real roots of the next
         derivative (companion-matrix eigenvalues in normalised time), each evaluated with
-        its own piece. For a discontinuous trajectory the bound includes one-sided limits
+        its own segment. For a discontinuous trajectory the bound includes one-sided limits
         at the breaks (the supremum, not necessarily attained).
 
         Parameters
         ----------
         derivative : int
             0 position, 1 velocity, ...
-        per_piece : bool
-            If true, the extremes of every piece: arrays of shape (M, D) instead of (D,).
+        per_segment : bool
+            If true, the extremes of every segment: arrays of shape (M, D) instead of (D,).
+        per_piece : bool, optional
+            The deprecated name of ``per_segment`` (it warns).
         """
-        k = _check_derivative(derivative)
+        per_segment = renamed_keyword(
+            "extrema", "per_piece", "per_segment", per_piece, per_segment, False
+        )
+        k = check_derivative(derivative)
         following = self._normalized_table(k + 1)
         tables = (self._normalized_table(k), following)
-        return analysis.extrema(k, *tables, self._breaks, self.durations, per_piece=per_piece)
+        return analysis.extrema(k, *tables, self._breaks, self.durations, per_segment=per_segment)
 
     def max_norm(self, derivative: int = 0, axes=None) -> NormMaximum:
         """Exact maximum over time of the Euclidean norm of a derivative.
@@ -404,7 +379,7 @@ class PiecewisePolynomial:
         axes : index, slice or list, optional
             The axes that enter the norm (default all; ``slice(0, 3)`` for x, y, z).
         """
-        k = _check_derivative(derivative)
+        k = check_derivative(derivative)
         traj = self if axes is None else self.select(axes)
         tables = (traj._normalized_table(k), traj._normalized_table(k + 1))
         return analysis.max_norm(k, *tables, traj._breaks, traj.durations)
@@ -443,7 +418,7 @@ class PiecewisePolynomial:
     def slice(self, t_start: float, t_end: float) -> PiecewisePolynomial:
         """The part of the trajectory on ``[t_start, t_end]`` as a new object.
 
-        Pieces cut by ``t_start`` are re-expanded about the new start (exact up to
+        Segments cut by ``t_start`` are re-expanded about the new start (exact up to
         rounding); ``t_start < t_end`` must both lie in ``[start_time, end_time]``.
         """
         a = as_float("t_start", t_start)
@@ -459,19 +434,42 @@ class PiecewisePolynomial:
 
     @staticmethod
     def concatenate(
-        pieces: Sequence[PiecewisePolynomial], *, tolerance: float = 1e-9
+        trajectories: Sequence[PiecewisePolynomial] | None = None,
+        *,
+        tolerance: float = 1e-9,
+        pieces: Sequence[PiecewisePolynomial] | None = None,
     ) -> PiecewisePolynomial:
         """Join trajectories end to start into one.
 
         Each trajectory must start where the previous one ends (within ``tolerance``
         seconds; use :meth:`shift` first otherwise) and all must have the same dimension.
         Within the tolerance a later trajectory starts exactly where the previous one ends,
-        so its first piece lasts longer or shorter by the gap.
+        so its first segment lasts longer or shorter by the gap.
         Lower degrees are zero-padded. Continuity of the values is not required and is
         not enforced. The policy outside the range is the first one's.
+
+        Parameters
+        ----------
+        trajectories : sequence of PiecewisePolynomial
+            The trajectories, in time order.
+        tolerance : float, optional
+            Largest gap or overlap between consecutive trajectories, seconds.
+        pieces : sequence of PiecewisePolynomial, optional
+            The deprecated name of ``trajectories`` (it warns).
+
+        Returns
+        -------
+        PiecewisePolynomial
         """
-        breaks, coef = transforms.joined_arrays(pieces, tolerance, PiecewisePolynomial)
-        return PiecewisePolynomial._trusted(readonly(breaks), readonly(coef), pieces[0].outside)
+        trajectories = renamed_keyword(
+            "concatenate", "pieces", "trajectories", pieces, trajectories
+        )
+        if trajectories is None:
+            raise InvalidInputError("`trajectories` is missing: pass the trajectories to join")
+        breaks, coef = transforms.joined_arrays(trajectories, tolerance, PiecewisePolynomial)
+        return PiecewisePolynomial._trusted(
+            readonly(breaks), readonly(coef), trajectories[0].outside
+        )
 
     # ------------------------------------------------------------------ scipy interop
     def to_ppoly(self, axis: int | None = None):
@@ -495,17 +493,3 @@ class PiecewisePolynomial:
         """
         x, c = transforms.from_ppoly_arrays(ppoly)
         return cls(x, c, outside=outside)
-
-
-def _check_outside(outside: str) -> str:
-    if not isinstance(outside, str) or outside not in _OUTSIDE_POLICIES:
-        raise InvalidInputError(
-            f"`outside` must be one of {_OUTSIDE_POLICIES}; got {describe(outside)}"
-        )
-    return outside
-
-
-def _check_derivative(k, name: str = "derivative") -> int:
-    if isinstance(k, bool | np.bool_) or not isinstance(k, int | np.integer) or k < 0:
-        raise InvalidInputError(f"`{name}` must be a non-negative integer; got {describe(k)}")
-    return int(k)

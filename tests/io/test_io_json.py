@@ -40,12 +40,12 @@ finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 @given(
     values=st.lists(finite, min_size=12, max_size=12),
     step=st.floats(1e-9, 1e6),
-    fmt=st.sampled_from(["json", "yaml"]),
+    format=st.sampled_from(["json", "yaml"]),
 )
-def test_round_trip_is_bit_exact(values, step, fmt):
+def test_round_trip_is_bit_exact(values, step, format):
     c = np.array(values).reshape(2, 3, 2)
     traj = PiecewisePolynomial([-1.0, -1.0 + step, -1.0 + 3 * step], c, outside="hold")
-    doc = loads_trajectory(dumps_trajectory(traj, fmt=fmt))
+    doc = loads_trajectory(dumps_trajectory(traj, format=format))
     back = doc.trajectory
     assert back.coefficients.tobytes() == traj.coefficients.tobytes()
     assert back.breaks.tobytes() == traj.breaks.tobytes()
@@ -85,7 +85,7 @@ def test_bad_files_are_refused_with_the_reason():
     d = trajectory_to_dict(course())
     with pytest.raises(InvalidInputError, match="version: this quadtraj reads version 1; got 2"):
         trajectory_from_dict({**d, "version": 2}, source="t.json")
-    with pytest.raises(InvalidInputError, match=r"expected shape \(pieces, 7, 4\) from degree 6"):
+    with pytest.raises(InvalidInputError, match=r"expected shape \(segments, 7, 4\) from degree 6"):
         trajectory_from_dict({**d, "degree": 6})
     with pytest.raises(InvalidInputError, match="format: expected 'quadtraj-trajectory'"):
         trajectory_from_dict({**d, "format": "other"})

@@ -215,7 +215,7 @@ def test_the_error_of_the_issue():
         (base(vehicle={"preset": "paper", "mass": "heavy"}), r"vehicle\.mass: expected a number"),
         (base(vehicle={"mass-kg": 1.0}), r"vehicle\.mass-kg: expected a name"),
         (base(simulation={"duration": 0}), r"simulation\.duration: expected a positive number"),
-        (base(simulation={"after_end": "loop"}), r"simulation\.after_end: expected one of hold"),
+        (base(simulation={"outside": "loop"}), r"simulation\.outside: expected one of hold"),
         (base(simulation={"rate": 100}), r"simulation\.rate: unknown key"),
         (base(version=2), r"version: this quadtraj reads mission version 1"),
     ],
@@ -325,6 +325,6 @@ def test_dump_is_canonical_and_complete():
         "radius": 0.5,
         "normal": [0.843, 0.39, -0.371],
     }
-    assert mission_from_dict(json.loads(dump_mission(m, fmt="json"))) == m
-    with pytest.raises(InvalidInputError, match="`fmt` must be 'yaml' or 'json'"):
-        dump_mission(m, fmt="toml")
+    assert mission_from_dict(json.loads(dump_mission(m, format="json"))) == m
+    with pytest.raises(InvalidInputError, match="`format` must be 'yaml' or 'json'"):
+        dump_mission(m, format="toml")

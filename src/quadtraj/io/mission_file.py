@@ -26,7 +26,7 @@ A mission is YAML (or the same structure in JSON)::
     controller:                # pd | geometric, or with gains and options
       type: pd
       gains: {kp_position: [4.5, 4.5, 4.5], ...}
-    simulation: {control_rate_hz: 500, duration: 6, after_end: hold}
+    simulation: {control_rate_hz: 500, duration: 6, outside: hold}
     limits:                    # a preset name (paper | crazyflie), or
       preset: crazyflie        #   a preset and/or bounds (SI units, see quadtraj.Limits):
       max_speed: 2.0           #   max_speed, max_acceleration, max_jerk, velocity_box,
@@ -61,11 +61,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .._checks import renamed_keyword
 from ..errors import InvalidInputError
 from ..planning.problem import parse_order
 from .files import atomic_write, load_json, load_yaml, read_text
 from .mission_parse import Parser, order_value
-from .mission_spec import Mission, MissionError, freeze, thaw
+from .mission_spec import HoopSpec, Mission, MissionError, SimulationSpec, TimingSpec, freeze, thaw
 
 __all__ = [
     "dump_mission",
@@ -80,46 +81,51 @@ _DERIVATIVE_NAMES = {parse_order(w): w for w in ("velocity", "acceleration", "je
 
 
 # ---------------------------------------------------------------------- building
+# The top-level keys of a mission file.
+_TOP_KEYS = (
+    "version",
+    "name",
+    "description",
+    "waypoints",
+    "times",
+    "order",
+    "start",
+    "end",
+    "derivatives",
+    "timing",
+    "hoops",
+    "vehicle",
+    "controller",
+    "simulation",
+    "limits",
+    "yaw_policy",
+)
+
+
+def _node_derivatives(p: Parser, value, row_derivs: dict, n: int, dim: int, order: int) -> dict:
+    """The ``derivatives`` section merged with those given on the waypoints (never both)."""
+    derivs = p.node_derivatives(value, n, dim, order)
+    for node, ks in row_derivs.items():
+        for k in ks:
+            if k in derivs.get(node, {}):
+                p.fail(f"derivatives.{node}", f"derivative {k} also given in waypoints[{node}]")
+        derivs.setdefault(node, {}).update(ks)
+    return derivs
+
+
 def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     """Validate a mission's plain structure (parsed YAML or JSON) into a :class:`Mission`.
 
     Errors are :class:`MissionError` with ``source`` and the key path in the message.
     """
     p = Parser(source, MissionError)
-    root = p.mapping(
-        data,
-        "",
-        required=("waypoints",),
-        allowed=(
-            "version",
-            "name",
-            "description",
-            "waypoints",
-            "times",
-            "order",
-            "start",
-            "end",
-            "derivatives",
-            "timing",
-            "hoops",
-            "vehicle",
-            "controller",
-            "simulation",
-            "limits",
-            "yaw_policy",
-        ),
-    )
+    root = p.mapping(data, "", required=("waypoints",), allowed=_TOP_KEYS)
     if root.get("version", 1) != 1:
         p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
     order = order_value(p, root.get("order", "snap"))
     rows, row_times, row_derivs = p.waypoints(root["waypoints"], order)
     n, dim = len(rows), len(rows[0])
-    derivs = p.node_derivatives(root.get("derivatives"), n, dim, order)
-    for node, ks in row_derivs.items():
-        for k in ks:
-            if k in derivs.get(node, {}):
-                p.fail(f"derivatives.{node}", f"derivative {k} also given in waypoints[{node}]")
-        derivs.setdefault(node, {}).update(ks)
+    derivs = _node_derivatives(p, root.get("derivatives"), row_derivs, n, dim, order)
     timing = p.timing(root.get("timing"), root.get("times"), row_times, rows)
     return Mission(
         waypoints=tuple(tuple(r) for r in rows),
@@ -235,7 +241,38 @@ def _drop_none(d: dict) -> dict:
 
 def mission_to_dict(mission: Mission) -> dict:
     """The canonical plain structure of a mission (what :func:`dump_mission` writes)."""
-    t = mission.timing
+    out: dict = _drop_none({"version": 1, "name": mission.name, "description": mission.description})
+    out["waypoints"] = [list(r) for r in mission.waypoints]
+    out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
+    out["timing"] = _timing_dict(mission.timing)
+    out["yaw_policy"] = mission.yaw_policy
+    for key in ("start", "end"):
+        v = getattr(mission, key)
+        out[key] = v if isinstance(v, str) else _derivative_dict(v)
+    if mission.derivatives:
+        out["derivatives"] = {n: _derivative_dict(d) for n, d in mission.derivatives.items()}
+    if mission.hoops:
+        out["hoops"] = [_hoop_dict(h) for h in mission.hoops]
+    if mission.vehicle is not None:
+        out["vehicle"] = _drop_none(
+            {
+                "preset": mission.vehicle.preset,
+                "radius": mission.vehicle.radius,
+                **thaw(mission.vehicle.params),
+            }
+        )
+    if mission.controller is not None:
+        c = mission.controller
+        out["controller"] = {"type": c.type, "gains": thaw(c.gains), "options": thaw(c.options)}
+    if mission.simulation is not None:
+        out["simulation"] = _simulation_dict(mission.simulation)
+    if mission.limits is not None:
+        out["limits"] = _drop_none({"preset": mission.limits.preset, **thaw(mission.limits.params)})
+    return out
+
+
+def _timing_dict(t: TimingSpec) -> dict:
+    """The ``timing`` section (``t0`` left out in mode fixed: the times hold it)."""
     timing = _drop_none(
         {
             "mode": t.mode,
@@ -250,68 +287,51 @@ def mission_to_dict(mission: Mission) -> dict:
     )
     if t.mode == "fixed":
         timing.pop("t0")
-    out: dict = _drop_none({"version": 1, "name": mission.name, "description": mission.description})
-    out["waypoints"] = [list(r) for r in mission.waypoints]
-    out["order"] = mission.order_name if mission.order in (3, 4) else mission.order
-    out["timing"] = timing
-    out["yaw_policy"] = mission.yaw_policy
-    for key in ("start", "end"):
-        v = getattr(mission, key)
-        out[key] = v if isinstance(v, str) else _derivative_dict(v)
-    if mission.derivatives:
-        out["derivatives"] = {n: _derivative_dict(d) for n, d in mission.derivatives.items()}
-    if mission.hoops:
-        out["hoops"] = [
-            _drop_none(
-                {
-                    "name": h.name,
-                    "center": list(h.center),
-                    "radius": h.radius,
-                    "normal": h.normal and list(h.normal),
-                }
-            )
-            for h in mission.hoops
-        ]
-    if mission.vehicle is not None:
-        out["vehicle"] = _drop_none(
-            {
-                "preset": mission.vehicle.preset,
-                "radius": mission.vehicle.radius,
-                **thaw(mission.vehicle.params),
-            }
-        )
-    if mission.controller is not None:
-        c = mission.controller
-        out["controller"] = {"type": c.type, "gains": thaw(c.gains), "options": thaw(c.options)}
-    if mission.simulation is not None:
-        s = mission.simulation
-        out["simulation"] = _drop_none(
-            {
-                "control_rate_hz": s.control_rate_hz,
-                "integrator_step": s.integrator_step,
-                "duration": s.duration,
-                "after_end": s.after_end,
-                "seed": s.seed,
-                "initial_offset": s.initial_offset and list(s.initial_offset),
-            }
-        )
-    if mission.limits is not None:
-        out["limits"] = _drop_none({"preset": mission.limits.preset, **thaw(mission.limits.params)})
-    return out
+    return timing
 
 
-def dump_mission(mission: Mission, path=None, *, fmt: str | None = None) -> str:
+def _hoop_dict(h: HoopSpec) -> dict:
+    """One entry of the ``hoops`` list."""
+    return _drop_none(
+        {
+            "name": h.name,
+            "center": list(h.center),
+            "radius": h.radius,
+            "normal": h.normal and list(h.normal),
+        }
+    )
+
+
+def _simulation_dict(s: SimulationSpec) -> dict:
+    """The ``simulation`` section."""
+    return _drop_none(
+        {
+            "control_rate_hz": s.control_rate_hz,
+            "integration_step": s.integration_step,
+            "duration": s.duration,
+            "outside": s.outside,
+            "seed": s.seed,
+            "initial_offset": s.initial_offset and list(s.initial_offset),
+        }
+    )
+
+
+def dump_mission(
+    mission: Mission, path=None, *, format: str | None = None, fmt: str | None = None
+) -> str:
     """The mission as YAML (default) or JSON text, written to ``path`` when given.
 
-    The format follows ``fmt`` or the suffix of ``path`` (``.json`` gives JSON).
-    Reading the text back gives an equal :class:`Mission`.
+    The format follows ``format`` or the suffix of ``path`` (``.json`` gives JSON).
+    Reading the text back gives an equal :class:`Mission`. ``fmt`` is the deprecated
+    name of ``format`` (it warns).
     """
-    if fmt is None:
-        fmt = "json" if path is not None and Path(path).suffix.lower() == ".json" else "yaml"
-    if fmt not in ("yaml", "json"):
-        raise InvalidInputError(f"`fmt` must be 'yaml' or 'json'; got {fmt!r}")
+    format = renamed_keyword("dump_mission", "fmt", "format", fmt, format)
+    if format is None:
+        format = "json" if path is not None and Path(path).suffix.lower() == ".json" else "yaml"
+    if format not in ("yaml", "json"):
+        raise InvalidInputError(f"`format` must be 'yaml' or 'json'; got {format!r}")
     data = mission_to_dict(mission)
-    if fmt == "json":
+    if format == "json":
         text = json.dumps(data, indent=1) + "\n"
     else:
         text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
