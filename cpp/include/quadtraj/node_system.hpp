@@ -414,7 +414,7 @@ private:
     // its factor was given.
     void sweep() {
         const int D = dim();
-        double A[mm], Aa[mm], Ab[mm], B[mm];
+        double A[mm] = {}, Aa[mm] = {}, Ab[mm] = {}, B[mm] = {};  // blocks unused with a given factor
         double* rcur = r_;
         double* rnext = r_ + m * D;
         for (int j = 0; j < m * D; ++j) rcur[j] = 0.0;
