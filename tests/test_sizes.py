@@ -28,16 +28,14 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "quadtraj"
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 60
 
-# Modules over the limit, by path below src/quadtraj, with their size when listed. All are
-# in planning/, whose modules are being rewritten by the planning work.
+# Modules over the limit, by path below src/quadtraj, with their size when listed (still
+# to be split).
 ALLOWED_MODULES: dict[str, int] = {
     "planning/allocation_solver.py": 524,
-    "planning/limit_polynomials.py": 574,
-    "planning/problem.py": 520,
 }
 
-# Functions over the limit, as "path:qualname", with their code lines when listed. All are
-# in planning/ and sim/.
+# Functions over the limit, as "path:qualname", with their code lines when listed (still
+# to be split).
 ALLOWED_FUNCTIONS: dict[str, int] = {
     "planning/allocation.py:allocate_times": 63,
     "planning/gates.py:plan_through_hoops": 75,
