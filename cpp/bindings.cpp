@@ -18,6 +18,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "quadtraj/allocation.hpp"
 #include "quadtraj/evaluate.hpp"
 #include "quadtraj/flight.hpp"
 #include "quadtraj/flight_lockstep.hpp"
@@ -256,6 +257,61 @@ Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {
     return out_a;
 }
 
+
+// ==== time allocation ===================================================================
+// One allocation (allocation.hpp) of a problem validated in Python: waypoints (n, D),
+// fixed (n, r-1) uint8, values (n, r-1, D), table (2r, 2r) of duration_gradient, bounds
+// lo, hi and the start t0 (M,); kind 0 none, 1 equal, 2 upper. Returns (durations (M,),
+// stop code, iterations, evaluations, Hessians, KKT residual).
+nb::tuple allocate_durations(int order, In<2> waypoints, Mask fixed, In<3> values, In<2> table, double start_time,
+                             double weight, In<1> lo, In<1> hi, In<1> t0, int kind, double total, double ratio_limit,
+                             double solve_tolerance, double target, int max_iterations, int band) {
+    const std::size_t n = waypoints.shape(0), M = n - 1;
+    const int D = static_cast<int>(waypoints.shape(1)), m = order - 1;
+    if (order < 1 || order > 8 || n < 2 || fixed.shape(0) != n || fixed.shape(1) != static_cast<std::size_t>(m) ||
+        values.shape(0) != n || values.shape(1) != static_cast<std::size_t>(m) ||
+        values.shape(2) != static_cast<std::size_t>(D) || table.shape(0) != static_cast<std::size_t>(2 * order) ||
+        table.shape(1) != static_cast<std::size_t>(2 * order) || lo.shape(0) != M || hi.shape(0) != M ||
+        t0.shape(0) != M || kind < 0 || kind > 2 || max_iterations < 0 || band < 1)
+        throw std::invalid_argument("allocate_durations: inconsistent arguments");
+    quadtraj::AllocationProblem p;
+    p.solve = quadtraj::MinDerivativeInput{order, n, D, nullptr, waypoints.data(), fixed.data(), values.data()};
+    p.table = table.data();
+    p.start_time = start_time;
+    p.weight = weight;
+    p.segments = M;
+    p.lo = lo.data();
+    p.hi = hi.data();
+    p.kind = static_cast<quadtraj::TotalKind>(kind);
+    p.total = total;
+    p.ratio_limit = ratio_limit;
+    p.solve_tolerance = solve_tolerance;
+    p.target = target;
+    p.max_iterations = max_iterations;
+    p.band = band;
+    double* t;
+    auto t_a = new_array<1>({M}, t);
+    std::copy(t0.data(), t0.data() + M, t);
+    quadtraj::AllocationOutcome out;
+    {
+        nb::gil_scoped_release release;
+        out = quadtraj::allocate_durations(p, t);
+    }
+    return nb::make_tuple(t_a, static_cast<int>(out.stop), out.iterations, out.evaluations, out.hessians,
+                          out.residual);
+}
+
+// clip(a shape, lo, hi) with the common factor a that makes the sum `total`.
+Out<1> fit_total(In<1> shape, In<1> lo, In<1> hi, double total) {
+    const std::size_t M = shape.shape(0);
+    if (lo.shape(0) != M || hi.shape(0) != M) throw std::invalid_argument("fit_total: inconsistent array shapes");
+    double* x;
+    auto x_a = new_array<1>({M}, x);
+    std::copy(shape.data(), shape.data() + M, x);
+    quadtraj::alloc::fit_total(x, lo.data(), hi.data(), M, total);
+    return x_a;
+}
+// ==== end time allocation ===============================================================
 
 // ==== flight (closed-loop simulation) ====================================================
 // Flat arrays from quadtraj.sim._native: vehicle (69,) = [mass, g, J (9), J^-1 (9),
@@ -684,6 +740,14 @@ NB_MODULE(_core, m) {
           "Values (N, D) of derivative k at the times t (N,) of a piecewise polynomial.");
     m.def("duration_gradient", &duration_gradient, "durations"_a, "coefficients"_a, "table"_a,
           "dE/dT (M,) of the optimal cost at fixed node derivatives.");
+    // ==== time allocation ====
+    m.def("allocate_durations", &allocate_durations, "order"_a, "waypoints"_a, "fixed"_a, "values"_a, "table"_a,
+          "start_time"_a, "weight"_a, "lo"_a, "hi"_a, "t0"_a, "kind"_a, "total"_a, "ratio_limit"_a,
+          "solve_tolerance"_a, "target"_a, "max_iterations"_a, "band"_a,
+          "Optimal segment durations by projected Newton steps (GIL released).");
+    m.def("fit_total", &fit_total, "shape"_a, "lo"_a, "hi"_a, "total"_a,
+          "clip(a shape, lo, hi) with the factor a that makes the sum `total`.");
+    // ==== end time allocation ====
     // ==== flight ====
     m.def("fly", &fly, "x0"_a, "vehicle"_a, "controller"_a, "gains"_a, "settings"_a, "ref_kind"_a, "rows"_a, "helix"_a,
           "breaks"_a, "coefficients"_a, "yaw"_a, "One closed-loop flight of a built-in controller with its histories.");

@@ -261,3 +261,86 @@ def test_zero_time_weight_with_an_upper_total_fills_it():
     assert res.status == "converged"
     assert res.objective == pytest.approx(res.energy)
     assert not res.durations.flags.writeable
+
+
+def test_fit_total_meets_the_sum_with_one_common_factor():
+    from scipy.optimize import brentq
+
+    from quadtraj.planning.allocation_solver import fit_total
+
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        m = int(rng.integers(1, 40))
+        shape = rng.uniform(0.1, 3.0, m)
+        lo = rng.uniform(0.05, 0.5, m)
+        hi = lo + rng.uniform(0.1, 4.0, m)
+        total = float(rng.uniform(lo.sum(), hi.sum()))
+        out = fit_total(shape, lo, hi, total)
+        assert out.sum() == pytest.approx(total, rel=1e-14)
+
+        # the reference: the factor by a root finder on the clipped sum
+        def excess(a, shape=shape, lo=lo, hi=hi, total=total):
+            return np.clip(a * shape, lo, hi).sum() - total
+
+        a = brentq(excess, 1e-6, 1e6, xtol=1e-14)
+        np.testing.assert_allclose(out, np.clip(a * shape, lo, hi), rtol=1e-10)
+    np.testing.assert_array_equal(fit_total(np.ones(3), np.ones(3), np.full(3, 2.0), 9.0), 2.0)
+    np.testing.assert_array_equal(fit_total(np.ones(3), np.ones(3), np.full(3, 2.0), 1.0), 1.0)
+
+
+def _slsqp_reference(w, weight, lo, hi, total=None, kind="none", order="snap"):
+    """scipy's SLSQP on the exact objective and gradient from several starts: the best."""
+    m = w.shape[0] - 1
+    rng = np.random.default_rng(1)
+
+    def fun(t):
+        res = plan(w, np.r_[0.0, np.cumsum(t)], order)
+        return res.cost + weight * t.sum(), duration_gradient(res) + weight
+
+    cons = []
+    if kind != "none":
+        cons = [
+            {
+                "type": "eq" if kind == "equal" else "ineq",
+                "fun": lambda t: total - t.sum(),
+                "jac": lambda t: -np.ones_like(t),
+            }
+        ]
+    best = np.inf
+    for _ in range(3):
+        x0 = np.clip(rng.uniform(0.5, 2.0, m), lo, hi)
+        if kind != "none":
+            x0 = x0 * min(1.0, total / x0.sum()) if kind == "upper" else x0 * total / x0.sum()
+        res = minimize(
+            fun,
+            x0,
+            jac=True,
+            method="SLSQP",
+            bounds=[(lo, hi)] * m,
+            constraints=cons,
+            options={"ftol": 1e-14, "maxiter": 500},
+        )
+        if (
+            kind == "none"
+            or abs(res.x.sum() - total) < 1e-9
+            or (kind == "upper" and res.x.sum() <= total)
+        ):
+            best = min(best, res.fun)
+    return best
+
+
+@pytest.mark.parametrize(
+    ("m", "total", "kind"),
+    [(4, None, "none"), (12, None, "none"), (12, 14.0, "equal"), (15, 12.0, "upper")],
+)
+def test_newton_reaches_the_slsqp_optimum(m, total, kind):
+    # 12 and 15 segments take the banded Hessian (more than 2 b + 1 = 9 segments)
+    rng = np.random.default_rng(m)
+    w = np.cumsum(rng.normal(size=(m + 1, 3)), axis=0)
+    kw = {"total_duration": total} if kind == "equal" else {"max_total_duration": total}
+    res = allocate_times(w, "snap", 1.0, 0.3, 4.0, **(kw if total else {}))
+    assert res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
+    ref = _slsqp_reference(w, 1.0, 0.3, 4.0, total, kind)
+    assert res.objective <= ref * (1 + 1e-9)  # SLSQP finds no better point
+    if kind != "upper":
+        _check_kkt_by_finite_differences(res, w, 0.3, 4.0, 1.0, total=total)

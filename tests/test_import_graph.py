@@ -105,7 +105,6 @@ def _reachable(graph: dict[str, set[str]], start: str) -> set[str]:
 # Deferred imports inside functions that still loop, in planning/ (to be untangled there);
 # this list may only shrink: a loop that goes must leave it, a new one fails.
 KNOWN_TANGLES = {
-    frozenset({"quadtraj.planning.allocation", "quadtraj.planning.min_time"}),
     frozenset({"quadtraj.planning.limit_check", "quadtraj.planning.limit_rotors"}),
 }
 

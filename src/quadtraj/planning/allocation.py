@@ -13,12 +13,11 @@ Method
 ------
 The exact gradient ``dE/dT`` comes from the envelope theorem in O(M)
 (:func:`quadtraj.planning.sensitivity.duration_gradient`). The durations are optimised
-in log coordinates, by SLSQP on courses of up to five segments and by L-BFGS-B on
-longer ones (one augmented-Lagrangian round for a fixed total), and then polished by
-projected Newton steps with a banded finite-difference Hessian; see
+by projected Newton steps with a finite-difference Hessian of that gradient (dense on
+short courses, banded on long ones), in one call of the compiled core; see
 :mod:`quadtraj.planning.allocation_solver`. The returned KKT residual is computed
-independently of the optimiser from the exact gradient (:func:`kkt_residual`), and the
-total is met exactly.
+independently of the optimiser from the exact gradient of a validated solve
+(:func:`kkt_residual`), and a fixed total is met exactly.
 """
 
 from __future__ import annotations
@@ -30,25 +29,30 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_float_array, describe, readonly, require_positive_int
-from ..errors import InfeasibleError, InvalidInputError
+from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
+    Bounds,
     ConvergenceStatus,
-    Energy,
-    fit_total,
+    Course,
+    OptimiserRun,
+    duration_bounds,
     kkt_residual,
-    optimise,
+    total_constraint,
 )
-from .initial_guess import segment_lengths
-from .problem import MAX_DURATION, MIN_DURATION
+from .initial_guess import starting_durations
+from .min_time import allocate_times_under_limits
 from .result import PlanResult
+from .sensitivity import duration_gradient
 
-__all__ = ["KKT_TOLERANCE", "AllocationResult", "allocate_times", "kkt_residual"]
+__all__ = ["KKT_TOLERANCE", "MAX_ITERATIONS", "AllocationResult", "allocate_times", "kkt_residual"]
 
 logger = logging.getLogger(__name__)
 
 #: Relative KKT residual below which :func:`allocate_times` reports "converged".
 KKT_TOLERANCE = 1e-6
+#: Default limit on the Newton steps of :func:`allocate_times`.
+MAX_ITERATIONS = 100
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ class AllocationResult:
     kkt_residual : float
         Relative first-order optimality residual (see :func:`kkt_residual`).
     iterations : int
-        Iterations of the first stage (SLSQP or L-BFGS-B) plus Newton polish steps.
+        Newton steps of the optimiser.
     evaluations : int
         Trajectory solves (cost and gradient evaluations).
     status : str
@@ -93,138 +97,6 @@ class AllocationResult:
     status: ConvergenceStatus
     message: str
     plan: PlanResult
-
-
-def duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.ndarray]:
-    """Per-segment bounds (M,), validated; defaults are the planner's supported range."""
-
-    def resolve(name: str, value, default: float) -> np.ndarray:
-        if value is None:
-            return np.full(m, default)
-        arr = as_float_array(name, value, ndim=(0, 1))
-        if arr.ndim == 1 and arr.shape != (m,):
-            raise InvalidInputError(
-                f"`{name}` must be a number or have shape ({m},); got {arr.shape}"
-            )
-        arr = np.broadcast_to(arr, (m,)).astype(float)
-        if np.any(arr <= 0):
-            i = int(np.argmax(arr <= 0))
-            raise InvalidInputError(f"`{name}` must be positive; {name}[{i}]={float(arr[i])!r} s")
-        bad = (arr < MIN_DURATION) | (arr > MAX_DURATION)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise InvalidInputError(
-                f"`{name}[{i}]`={float(arr[i])!r} s is outside the planner's supported range "
-                f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
-            )
-        return arr
-
-    lo = resolve("min_duration", min_duration, MIN_DURATION)
-    hi = resolve("max_duration", max_duration, MAX_DURATION)
-    if np.any(lo > hi):
-        i = int(np.argmax(lo > hi))
-        raise InvalidInputError(
-            f"`min_duration` exceeds `max_duration` for segment {i}: {float(lo[i])!r} s > {float(hi[i])!r} s"
-        )
-    return lo, hi
-
-
-def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float | None, str]:
-    """The validated total and its kind ("none", "equal" or "upper"), as gates use it too."""
-    if total_duration is not None and max_total_duration is not None:
-        raise InvalidInputError(
-            "give at most one of `total_duration` and `max_total_duration`; got "
-            f"{total_duration!r} and {max_total_duration!r}"
-        )
-    if total_duration is None and max_total_duration is None:
-        return None, "none"
-    name = "total_duration" if total_duration is not None else "max_total_duration"
-    value = total_duration if total_duration is not None else max_total_duration
-    s = float(as_float_array(name, value, ndim=0))
-    if s <= 0:
-        raise InvalidInputError(f"`{name}` must be positive; got {describe(value)} s")
-    if lo.sum() > s * (1.0 + 1e-12):
-        raise InfeasibleError(
-            f"the sum of the minimum durations, {float(lo.sum())!r} s, exceeds `{name}`={s!r} s"
-        )
-    if total_duration is not None and hi.sum() < s * (1.0 - 1e-12):
-        raise InfeasibleError(
-            f"the sum of the maximum durations, {float(hi.sum())!r} s, is below `total_duration`={s!r} s"
-        )
-    return s, "equal" if total_duration is not None else "upper"
-
-
-_INITIAL_NAMES = ("nfabian", "trapezoid", "constant_speed")
-
-
-def limit_ratio(shape: np.ndarray, limit: float) -> np.ndarray:
-    """Raise short durations so adjacent ones differ by at most ``sqrt(limit)``.
-
-    Keeps a heuristic starting point well inside the planner's accepted ratio; the
-    optimiser is then free to move up to the limit itself.
-    """
-    step = np.sqrt(limit)
-    out = shape.copy()
-    for i in range(1, out.size):
-        out[i] = max(out[i], out[i - 1] / step)
-    for i in range(out.size - 2, -1, -1):
-        out[i] = max(out[i], out[i + 1] / step)
-    return out
-
-
-def _initial_durations(initial, waypoints, lo, hi, total, kind, energy, weight) -> np.ndarray:
-    """The starting durations: a user array as given, or a named heuristic rescaled."""
-    from . import initial_guess
-
-    m = lo.size
-    if initial is not None and not isinstance(initial, str):
-        t0 = as_float_array("initial", initial, shape=(m,))
-        if np.any(t0 < lo) or np.any(t0 > hi):
-            i = int(np.argmax((t0 < lo) | (t0 > hi)))
-            raise InvalidInputError(
-                f"`initial[{i}]`={float(t0[i])!r} s lies outside its bounds [{float(lo[i])!r}, {float(hi[i])!r}] s"
-            )
-        if not energy.admissible(t0):
-            ratio = np.maximum(t0[1:] / t0[:-1], t0[:-1] / t0[1:])
-            i = int(np.argmax(ratio))
-            raise InvalidInputError(
-                f"`initial`: adjacent durations initial[{i}]={float(t0[i])!r} s and "
-                f"initial[{i + 1}]={float(t0[i + 1])!r} s differ by more than the planner's "
-                f"limit factor {energy.ratio_limit:g} for order {energy.order}"
-            )
-        return t0
-    name = "nfabian" if initial is None else initial
-    if name not in _INITIAL_NAMES:
-        raise InvalidInputError(
-            f"`initial` must be durations of shape ({m},) or one of {_INITIAL_NAMES}; "
-            f"got {describe(initial)}"
-        )
-    # lengths in the position axes only: a heading column (radians) is not a distance
-    d = segment_lengths(np.asarray(waypoints, dtype=float)[:, :3])
-    floor = 1e-3 * d.max() if d.max() > 0 else 1.0
-    pts = np.concatenate([[0.0], np.cumsum(np.maximum(d, floor))])[:, None]
-    if name == "nfabian":
-        shape = initial_guess.nfabian_durations(pts, 1.0, 1.0)
-    elif name == "trapezoid":
-        shape = initial_guess.trapezoidal_durations(pts, 1.0, 1.0)
-    else:
-        shape = initial_guess.constant_speed_durations(pts, 1.0)
-    shape = limit_ratio(shape, energy.ratio_limit)
-    if kind == "equal":
-        return fit_total(shape, lo, hi, total)
-    # the scale minimising a**(1-2r) E + w a S when E is homogeneous (zero fixed derivatives)
-    t0 = fit_total(shape, lo, hi, float(np.clip(shape.sum(), lo.sum(), hi.sum())))
-    _, e0, _ = energy(t0)
-    if weight > 0 and e0 > 0:
-        r = energy.order
-        scale = ((2 * r - 1) * e0 / (weight * t0.sum())) ** (1.0 / (2 * r))
-        target = float(np.clip(scale * t0.sum(), lo.sum(), hi.sum()))
-        if kind == "upper":
-            target = min(target, total)
-        t0 = fit_total(shape, lo, hi, target)
-    elif kind == "upper":
-        t0 = fit_total(shape, lo, hi, min(total, t0.sum()))
-    return t0
 
 
 def allocate_times(
@@ -280,8 +152,8 @@ def allocate_times(
     tol : float, optional
         KKT residual below which the result is "converged". Default 1e-6.
     max_iterations : int, optional
-        Iteration limit of the first stage's SLSQP or of each L-BFGS-B round, a positive
-        integer (default ``max(200, 5 (n - 1))``).
+        Limit on the optimiser's Newton steps, a positive integer (default
+        :data:`MAX_ITERATIONS`).
     limits : quadtraj.Limits, optional
         Bounds every segment must meet for all time. The problem is then solved by
         :func:`quadtraj.planning.min_time.allocate_times_under_limits` (``time_weight=None``
@@ -323,68 +195,57 @@ def allocate_times(
             waypoints,
             order,
             time_weight,
-            min_duration,
-            max_duration,
-            total_duration,
-            max_total_duration,
+            (min_duration, max_duration, total_duration, max_total_duration),
             initial,
-            start,
-            end,
-            derivatives,
+            {"start": start, "end": end, "derivatives": derivatives},
             start_time,
             tol,
             max_iterations,
             limits,
         )
+    w, weight, bounds = _validated_problem(
+        waypoints, time_weight, min_duration, max_duration, total_duration, max_total_duration
+    )
+    tol = float(as_float_array("tol", tol, ndim=0))
+    if not tol > 0:
+        raise InvalidInputError(f"`tol` must be positive; got {describe(tol)}")
+    t_start = float(as_float_array("start_time", start_time, ndim=0))
+    course = Course(w, order, start, end, derivatives, t_start)
+    t0 = starting_durations(initial, bounds, course, weight)
+    maxiter = (
+        MAX_ITERATIONS
+        if max_iterations is None
+        else require_positive_int("max_iterations", max_iterations)
+    )
+    t, run = course.optimise(weight, bounds, t0, tol=tol, maxiter=maxiter)
+    return _finish(course, weight, t, bounds, run, tol)
+
+
+def _validated_problem(
+    waypoints, time_weight, min_duration, max_duration, total_duration, max_total_duration
+) -> tuple[np.ndarray, float, Bounds]:
+    """The waypoints (n, D), the time weight and the bounds, checked."""
     w = as_float_array("waypoints", waypoints, ndim=2)
     if w.shape[0] < 2:
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
     weight = float(as_float_array("time_weight", time_weight, ndim=0))
     if weight < 0:
         raise InvalidInputError(f"`time_weight` must be >= 0; got {describe(time_weight)}")
-    m = w.shape[0] - 1
-    lo, hi = duration_bounds(m, min_duration, max_duration)
+    lo, hi = duration_bounds(w.shape[0] - 1, min_duration, max_duration)
     total, kind = total_constraint(lo, hi, total_duration, max_total_duration)
     if weight == 0 and kind == "none" and max_duration is None:
         raise InvalidInputError(
             "`time_weight`=0 with no total and no `max_duration` has no minimiser: "
             "the energy decreases as the durations grow"
         )
-    tol = float(as_float_array("tol", tol, ndim=0))
-    if not tol > 0:
-        raise InvalidInputError(f"`tol` must be positive; got {describe(tol)}")
-    t_start = float(as_float_array("start_time", start_time, ndim=0))
-    energy = Energy(w, order, start, end, derivatives, t_start)
-    t0 = _initial_durations(initial, w, lo, hi, total, kind, energy, weight)
-    maxiter = (
-        max(200, 5 * m)
-        if max_iterations is None
-        else require_positive_int("max_iterations", max_iterations)
-    )
-    t, run = optimise(energy, weight, lo, hi, t0, total, kind, tol=tol, maxiter=maxiter)
-    return _finish(energy, weight, t, lo, hi, total, kind, run, tol)
+    return w, weight, Bounds(lo, hi, total, kind)
 
 
 def _under_limits(
-    waypoints,
-    order,
-    weight,
-    lo,
-    hi,
-    total,
-    max_total,
-    initial,
-    start,
-    end,
-    derivatives,
-    start_time,
-    tol,
-    max_iterations,
-    limits,
+    waypoints, order, weight, totals, initial, conditions, start_time, tol, max_iterations, limits
 ):
     """``allocate_times(..., limits=...)``: the limited problem of :mod:`.min_time`."""
-    from .min_time import allocate_times_under_limits
-
+    lo, hi, total, max_total = totals
     if total is not None or max_total is not None:
         raise InvalidInputError(
             "`limits` cannot be combined with `total_duration` or `max_total_duration`; got "
@@ -402,20 +263,23 @@ def _under_limits(
         min_duration=lo,
         max_duration=hi,
         initial=None if isinstance(initial, str) else initial,
-        start=start,
-        end=end,
-        derivatives=derivatives,
         start_time=start_time,
         tol=tol,
         max_iterations=100
         if max_iterations is None
         else require_positive_int("max_iterations", max_iterations),
+        **conditions,
     )
 
 
-def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResult:
-    result, e, de = energy(t)
-    residual, _ = kkt_residual(de, weight, t, lo, hi, total, kind)
+def _finish(
+    course: Course, weight: float, t: np.ndarray, bounds: Bounds, run: OptimiserRun, tol: float
+) -> AllocationResult:
+    """The result at ``t``: a validated solve, its KKT residual and status."""
+    result = course.plan(t)
+    residual, _ = kkt_residual(
+        duration_gradient(result), weight, t, bounds.lo, bounds.hi, bounds.total, bounds.kind
+    )
     status: ConvergenceStatus = "converged" if residual <= tol else "not_converged"
     if status != "converged":
         logger.warning(
@@ -426,14 +290,14 @@ def _finish(energy, weight, t, lo, hi, total, kind, run, tol) -> AllocationResul
             run.message,
         )
     return AllocationResult(
-        times=readonly(energy.times(t)),
+        times=readonly(course.times(t)),
         durations=readonly(np.array(t, dtype=float)),
         trajectory=result.trajectory,
-        energy=float(e),
-        objective=float(e + weight * t.sum()),
+        energy=float(result.cost),
+        objective=float(result.cost + weight * t.sum()),
         kkt_residual=float(residual),
         iterations=run.iterations,
-        evaluations=energy.count,
+        evaluations=run.evaluations + course.count,
         status=status,
         message=run.message,
         plan=result,

@@ -1,26 +1,37 @@
-"""The numerical core of time allocation: the objective, SLSQP or L-BFGS-B, and a Newton polish.
+"""The numerical core of time allocation: its constraints, the KKT residual and the optimiser.
 
-Stage 1 on short courses (up to ``SQP_MAX_SEGMENTS``) is scipy's SLSQP in log
-durations with the exact gradient, the bounds and the total entering natively. On
-longer ones it minimises ``E(T) + w sum T`` in logarithmic coordinates ``u = log T`` with
-scipy's L-BFGS-B (the cost behaves like ``T**(1-2r)``, so steps in ``u`` are better
-scaled; every iterate stays inside the box). A fixed total adds one round of a
-bound-constrained augmented Lagrangian on ``sum T / S - 1`` (Nocedal and Wright,
-*Numerical Optimization*, 2nd ed., Sec. 17.4).
+The optimiser runs in the compiled core (``cpp/include/quadtraj/allocation.hpp``), one call
+per allocation with the GIL released: a projected (active-set) Newton method in the
+durations, at every course length.
 
-Stage 2 polishes with projected Newton steps on the segments whose bounds are not
-active, the total (when fixed or active) entering as a bordered equality. The Hessian
-is approximated by coloured forward differences of the exact gradient (Curtis, Powell
-and Reid, 1974): ``2b + 1`` solves give every entry within ``b`` of the diagonal;
-the entries of the true, dense Hessian decay fast away from the diagonal. A step is
-accepted when it lowers the KKT residual, which the L-BFGS-B line search cannot drive
-below about 1e-5 on long courses because it works with function values.
+- Each evaluation solves the minimum-derivative problem (the planner's compiled solve, one
+  reused workspace, no re-validation: the problem is validated once here) and takes the
+  exact gradient ``dE/dT`` by the envelope theorem
+  (:func:`quadtraj.planning.sensitivity.duration_gradient`).
+- The Hessian is approximated by coloured forward differences of that gradient (Curtis,
+  Powell and Reid, 1974): columns ``2b + 1`` apart share one perturbation, so ``2b + 1``
+  solves give every entry within ``b = HESSIAN_BAND`` of the diagonal; on courses of up
+  to ``2b + 1`` segments every column is perturbed alone and the Hessian is dense. The
+  true Hessian is dense, but its entries decay fast away from the diagonal. It is
+  symmetrised, scaled to a unit diagonal and shifted when not positive definite.
+- Segments on a bound whose multiplier pushes outwards stay there; the others take the
+  Newton step, bordered by ``sum d = 0`` when the total is fixed (or its upper bound is
+  active with a positive multiplier).
+- The step is searched along the projection arc (the box, then a common factor of the free
+  durations for the total) from the full step down by halves, accepted on sufficient
+  decrease of the objective, or, where the objective changes only at rounding level, when
+  the KKT residual decreases. The Hessian is kept for the next step while a full step cuts
+  the KKT residual at least fivefold.
+
+The loop stops when the KKT residual (:func:`kkt_residual`) drops to a tenth of the
+tolerance, when no step along the arc is accepted, or at the iteration limit. The
+result's residual is then computed again here from a validated solve.
 
 The planner refuses adjacent durations whose ratio exceeds its accuracy limit
 (``MAX_DURATION_RATIO``, 1e4 for minimum snap). That limit is not modelled as a
-constraint: a trial point beyond it is refused (a large objective makes the line search
-step back; the polish halves its step), so a course whose optimum lies beyond the
-limit ends "not_converged" near it, with a logged warning, rather than with an error.
+constraint: a trial point beyond it is refused (the search halves its step), and so is a
+trial point whose solve fails its checks; a course whose optimum lies beyond the limit
+ends "not_converged" near it, with a logged warning, rather than with an error.
 """
 
 from __future__ import annotations
@@ -31,20 +42,42 @@ from typing import Literal, cast
 
 import numpy as np
 
-from .problem import MAX_DURATION_RATIO, MinimumDerivativeProblem, parse_order
+from .. import _core
+from .._checks import as_float_array, describe
+from ..errors import InfeasibleError, InvalidInputError, NumericalError
+from .hermite import duration_table
+from .problem import (
+    MAX_DURATION,
+    MAX_DURATION_RATIO,
+    MIN_DURATION,
+    MinimumDerivativeProblem,
+    parse_order,
+)
 from .result import PlanResult
-from .sensitivity import duration_gradient
-from .solver import solve
+from .solver import RESIDUAL_TOLERANCE, solve
 
 __all__ = ["ConvergenceStatus"]
 
 ConvergenceStatus = Literal["converged", "not_converged"]
 """The status of an optimised result: its KKT residual met the tolerance, or not."""
 
-#: Augmented-Lagrangian rounds before the Newton polish takes over a fixed total.
-AL_ROUNDS = 1
-#: Projected-gradient tolerance of the L-BFGS-B stage (scaled objective, log durations).
-COARSE_GTOL = 1e-4
+#: Half-bandwidth of the finite-difference Hessian (dense up to ``2 HESSIAN_BAND + 1``
+#: segments).
+HESSIAN_BAND = 6
+
+#: Scaled objective returned by the Python optimisers (limits, hoops) for a trial point
+#: the planner would refuse: a large value makes their line search step back.
+REFUSED = 1e10
+
+_TOTAL_KINDS = {"none": 0, "equal": 1, "upper": 2}
+_STOPS = (
+    "the KKT residual met the target",
+    "no step along the search arc lowered the objective",
+    "a difference step would cross the planner's duration-ratio limit",
+    "iteration limit reached",
+    "every segment is held by an active bound",
+    "the solve at the starting durations failed its checks",
+)
 
 
 def kkt_residual(
@@ -136,389 +169,195 @@ def within_ratio_limit(durations: np.ndarray, limit: float) -> bool:
     return bool(ratio.max() <= limit * (1.0 - 1e-12))
 
 
-class _RatioLimit(Exception):
-    """A finite-difference point fell outside the planner's duration-ratio limit."""
+def fit_total(shape: np.ndarray, lo, hi, total: float) -> np.ndarray:
+    """``clip(a * shape, lo, hi)`` with the scale ``a`` that makes the sum ``total``.
+
+    All bounds (or all upper bounds) when even they miss ``total``; computed in the
+    compiled core (bisection on ``log a``, then ``a`` solved exactly on the clipped set).
+    """
+    f = np.ascontiguousarray
+    return _core.fit_total(f(shape, dtype=float), f(lo, dtype=float), f(hi, dtype=float), total)
 
 
-#: Scaled objective returned for a trial point the planner would refuse (see the notes).
-REFUSED = 1e10
+def duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.ndarray]:
+    """Per-segment bounds (M,), validated; defaults are the planner's supported range."""
+
+    def resolve(name: str, value, default: float) -> np.ndarray:
+        if value is None:
+            return np.full(m, default)
+        arr = as_float_array(name, value, ndim=(0, 1))
+        if arr.ndim == 1 and arr.shape != (m,):
+            raise InvalidInputError(
+                f"`{name}` must be a number or have shape ({m},); got {arr.shape}"
+            )
+        arr = np.broadcast_to(arr, (m,)).astype(float)
+        if np.any(arr <= 0):
+            i = int(np.argmax(arr <= 0))
+            raise InvalidInputError(f"`{name}` must be positive; {name}[{i}]={float(arr[i])!r} s")
+        bad = (arr < MIN_DURATION) | (arr > MAX_DURATION)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InvalidInputError(
+                f"`{name}[{i}]`={float(arr[i])!r} s is outside the planner's supported range "
+                f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
+            )
+        return arr
+
+    lo = resolve("min_duration", min_duration, MIN_DURATION)
+    hi = resolve("max_duration", max_duration, MAX_DURATION)
+    if np.any(lo > hi):
+        i = int(np.argmax(lo > hi))
+        raise InvalidInputError(
+            f"`min_duration` exceeds `max_duration` for segment {i}: {float(lo[i])!r} s > {float(hi[i])!r} s"
+        )
+    return lo, hi
 
 
-class Energy:
-    """``E`` and ``dE/dT`` at given durations, with a one-entry cache and a solve count."""
+def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float | None, str]:
+    """The validated total and its kind ("none", "equal" or "upper"), as gates use it too."""
+    if total_duration is not None and max_total_duration is not None:
+        raise InvalidInputError(
+            "give at most one of `total_duration` and `max_total_duration`; got "
+            f"{total_duration!r} and {max_total_duration!r}"
+        )
+    if total_duration is None and max_total_duration is None:
+        return None, "none"
+    name = "total_duration" if total_duration is not None else "max_total_duration"
+    value = total_duration if total_duration is not None else max_total_duration
+    s = float(as_float_array(name, value, ndim=0))
+    if s <= 0:
+        raise InvalidInputError(f"`{name}` must be positive; got {describe(value)} s")
+    if lo.sum() > s * (1.0 + 1e-12):
+        raise InfeasibleError(
+            f"the sum of the minimum durations, {float(lo.sum())!r} s, exceeds `{name}`={s!r} s"
+        )
+    if total_duration is not None and hi.sum() < s * (1.0 - 1e-12):
+        raise InfeasibleError(
+            f"the sum of the maximum durations, {float(hi.sum())!r} s, is below `total_duration`={s!r} s"
+        )
+    return s, "equal" if total_duration is not None else "upper"
+
+
+@dataclass(frozen=True)
+class OptimiserRun:
+    """What one optimisation did.
+
+    Attributes
+    ----------
+    iterations : int
+        Newton steps taken.
+    evaluations : int
+        Trajectory solves in the compiled loop.
+    hessians : int
+        Finite-difference Hessians formed.
+    message : str
+        Why the loop stopped.
+    """
+
+    iterations: int
+    evaluations: int
+    hessians: int
+    message: str
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The constraints of one allocation, validated.
+
+    Attributes
+    ----------
+    lo, hi : ndarray, shape (M,)
+        Per-segment bounds, s.
+    total : float or None
+        The total's value, s.
+    kind : {"none", "equal", "upper"}
+        The kind of total constraint.
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    total: float | None
+    kind: str
+
+
+class Course:
+    """The minimum-derivative problem of one allocation, validated once and re-timed.
+
+    Parameters
+    ----------
+    waypoints : ndarray, shape (n, D)
+        The waypoints (validated float array).
+    order, start, end, derivatives
+        As in :func:`quadtraj.plan`.
+    start_time : float
+        Time of the first node, s.
+    """
 
     def __init__(self, waypoints, order, start, end, derivatives, start_time: float) -> None:
-        self.args = (waypoints, order)
+        self.waypoints = waypoints
+        self.order_arg = order
         self.order = parse_order(order)
-        self.kwargs = {"start": start, "end": end, "derivatives": derivatives}
+        self.conditions = {"start": start, "end": end, "derivatives": derivatives}
         self.start_time = start_time
-        self.count = 0
-        self._key: bytes | None = None
-        self._value: tuple[PlanResult, float, np.ndarray] | None = None
-        self.best: tuple[float, np.ndarray] | None = None  # lowest E + w sum T seen
-
         self.ratio_limit = duration_ratio_limit(self.order)
-        self._problem: MinimumDerivativeProblem | None = None  # validated once, re-timed
+        self.count = 0  # validated solves made here
+        self._problem: MinimumDerivativeProblem | None = None
 
     def times(self, durations: np.ndarray) -> np.ndarray:
+        """Node times (n,) of these durations, s."""
         return self.start_time + np.concatenate([[0.0], np.cumsum(durations)])
-
-    def record(self, objective: float, durations: np.ndarray) -> None:
-        """Remember the best objective seen, the fallback when an optimiser ends refused."""
-        if self.best is None or objective < self.best[0]:
-            self.best = (float(objective), np.array(durations, dtype=float))
-
-    def fallback(self, durations: np.ndarray) -> np.ndarray:
-        """``durations`` if the planner accepts them, else the best point seen."""
-        if self.admissible(durations) or self.best is None:
-            return durations
-        return self.best[1].copy()
 
     def admissible(self, durations: np.ndarray) -> bool:
         """Whether the planner accepts these durations (its adjacent-ratio limit)."""
         return within_ratio_limit(durations, self.ratio_limit)
 
-    def __call__(self, durations: np.ndarray) -> tuple[PlanResult, float, np.ndarray]:
-        key = np.asarray(durations, dtype=float).tobytes()
-        if key != self._key:
-            if self._problem is None:
-                times = self.times(durations)
-                self._problem = MinimumDerivativeProblem(
-                    self.args[0], times, self.args[1], **self.kwargs
-                )
-                problem = self._problem
-            else:
-                problem = self._problem.with_durations(durations)
-            result = cast(PlanResult, solve(problem))  # a single problem, never a batch
-            self.count += 1
-            self._value = (result, result.cost, duration_gradient(result))
-            self._key = key
-        assert self._value is not None  # set above on the first call
-        return self._value
-
-
-def fit_total(shape: np.ndarray, lo, hi, total: float) -> np.ndarray:
-    """``clip(a * shape, lo, hi)`` with the scale ``a`` that makes the sum ``total``."""
-    from scipy.optimize import brentq
-
-    def excess(log_a: float) -> float:
-        return float(np.clip(np.exp(log_a) * shape, lo, hi).sum()) - total
-
-    a_lo = float(np.log(np.min(lo / shape))) - 1.0
-    a_hi = float(np.log(np.max(hi / shape))) + 1.0
-    if excess(a_lo) >= 0:
-        return lo.copy()
-    if excess(a_hi) <= 0:
-        return hi.copy()
-    log_a = brentq(excess, a_lo, a_hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-    return np.clip(np.exp(log_a) * shape, lo, hi)
-
-
-@dataclass
-class OptimiserRun:
-    """Mutable bookkeeping of one optimisation."""
-
-    iterations: int = 0
-    message: str = ""
-
-
-@dataclass(frozen=True)
-class Search:
-    """What the stages of one optimisation share: the objective, its bounds and scales.
-
-    Attributes
-    ----------
-    energy : Energy
-        ``E`` and ``dE/dT`` at given durations.
-    weight : float
-        The time weight ``w`` of ``E + w sum T``.
-    lo, hi : ndarray, shape (M,)
-        Bounds on the durations, s.
-    fscale : float
-        The objective's scale (its value at the start), for the optimisers' tolerances.
-    gtol : float
-        L-BFGS-B's projected-gradient tolerance.
-    maxiter : int
-        Iteration cap per optimiser run.
-    """
-
-    energy: Energy
-    weight: float
-    lo: np.ndarray
-    hi: np.ndarray
-    fscale: float
-    gtol: float
-    maxiter: int
-
-
-@dataclass(frozen=True)
-class Penalty:
-    """The augmented-Lagrangian term ``lam c + rho c**2 / 2`` of ``c = sum T / total - 1``."""
-
-    total: float
-    lam: float
-    rho: float
-
-
-def box_minimise(search: Search, t0: np.ndarray, run, penalty: Penalty | None = None):
-    """L-BFGS-B in ``u = log T`` on the (augmented) objective divided by ``fscale``."""
-    from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
-
-    energy, weight, lo, hi, fscale = (
-        search.energy,
-        search.weight,
-        search.lo,
-        search.hi,
-        search.fscale,
-    )
-    total, lam, rho = (
-        (None, 0.0, 0.0) if penalty is None else (penalty.total, penalty.lam, penalty.rho)
-    )
-
-    def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
-        t = np.clip(np.exp(u), lo, hi)
-        if not energy.admissible(t):
-            return REFUSED, np.zeros_like(u)
-        _, e, de = energy(t)
-        if total is None or abs(t.sum() - total) <= 1e-9 * total:
-            energy.record(e + weight * t.sum(), t)
-        f = (e + weight * t.sum()) / fscale
-        g = t * (de + weight) / fscale
-        if total is not None:
-            c = t.sum() / total - 1.0
-            f += lam * c + 0.5 * rho * c * c
-            g = g + (lam + rho * c) * t / total
-        return f, g
-
-    res = minimize(
-        fun,
-        np.log(t0),
-        jac=True,
-        method="L-BFGS-B",
-        bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-        options={"maxiter": search.maxiter, "maxcor": 30, "ftol": 1e-15, "gtol": search.gtol},
-    )
-    run.iterations += int(getattr(res, "nit", 0))  # absent when every bound is fixed
-    run.message = str(res.message)
-    return energy.fallback(np.clip(np.exp(res.x), lo, hi))
-
-
-def fixed_total(search: Search, t0: np.ndarray, total: float, run) -> np.ndarray:
-    """Bound-constrained augmented Lagrangian for ``sum T = total`` (N&W Alg. 17.4)."""
-    lo, hi = search.lo, search.hi
-    lam, rho, c_prev = 0.0, 100.0, np.inf
-    t = fit_total(t0, lo, hi, total)
-    for _ in range(AL_ROUNDS):
-        t = box_minimise(search, t, run, Penalty(total, lam, rho))
-        c = t.sum() / total - 1.0
-        if abs(c) <= 1e-6:
-            break
-        if abs(c) > 0.25 * c_prev:
-            rho *= 10.0
-        else:
-            lam += rho * c
-        c_prev = abs(c)
-    return fit_total(t, lo, hi, total)
-
-
-#: Half-bandwidth of the finite-difference Hessian used by the Newton polish.
-HESSIAN_BAND = 8
-
-
-def _banded_hessian(energy, t, free, lo, hi, band: int) -> np.ndarray:
-    """Banded approximation of ``d2E/dT2`` by coloured forward differences of the gradient.
-
-    Segments ``band * 2 + 1`` apart share one perturbation (Curtis, Powell and Reid,
-    1974), so ``2 band + 1`` solves give every entry within ``band`` of the diagonal.
-    The true Hessian is dense but its entries decay quickly away from the diagonal.
-    Returns the lower band in LAPACK storage, shape (band + 1, M), symmetrised.
-    """
-    m = t.size
-    _, _, g0 = energy(t)
-    step = 1e-6 * t
-    step = np.where(t + step > hi, -step, step)
-    width = 2 * band + 1
-    full = np.zeros((band + 1, m))  # full[k, j] ~ H[j + k, j]
-    upper = np.zeros((band + 1, m))  # upper[k, j] ~ H[j, j + k]
-    idx = np.arange(m)
-    for colour in range(min(width, m)):
-        cols = idx[(idx % width == colour) & free]
-        if cols.size == 0:
-            continue
-        tp = t.copy()
-        tp[cols] += step[cols]
-        if not energy.admissible(tp):
-            tp[cols] -= 2.0 * step[cols]
-            step[cols] = -step[cols]
-        if not energy.admissible(tp):
-            raise _RatioLimit
-        _, _, g1 = energy(tp)
-        dg = g1 - g0
-        for k in range(band + 1):
-            rows = cols + k
-            ok = rows < m
-            full[k, cols[ok]] = dg[rows[ok]] / step[cols[ok]]
-            rows = cols - k
-            ok = rows >= 0
-            upper[k, rows[ok]] = dg[rows[ok]] / step[cols[ok]]
-    return 0.5 * (full + upper)
-
-
-def _newton_step(hband, grad, free, equality: bool, slack: float) -> tuple[np.ndarray, float]:
-    """Newton step on the free durations, bordered by ``sum d = slack`` if ``equality``."""
-    from scipy.linalg import LinAlgError, solveh_banded
-
-    f = np.nonzero(free)[0]
-    # the reduced Hessian on the free segments: entries k apart in the reduced order
-    # are the original ones f[a + k] - f[a] apart, dropped beyond the computed band
-    rows = min(hband.shape[0], f.size)
-    sub = np.zeros((rows, f.size))
-    for k in range(rows):
-        dist = f[k:] - f[: f.size - k]
-        ok = dist < hband.shape[0]
-        sub[k, : f.size - k] = np.where(
-            ok, hband[np.minimum(dist, hband.shape[0] - 1), f[: f.size - k]], 0.0
-        )
-    rhs = np.stack([grad[f], np.ones(f.size)], axis=1)
-    shift = 0.0
-    diag = np.abs(sub[0]).max(initial=1.0)
-    for _ in range(12):
-        try:
-            ab = sub.copy()
-            ab[0] += shift
-            x = solveh_banded(ab, rhs, lower=True)
-            break
-        except (LinAlgError, ValueError):
-            shift = max(shift * 10.0, 1e-8 * diag)
-    else:
-        raise LinAlgError("the banded Hessian could not be made positive definite")
-    nu = 0.0
-    if equality:
-        nu = (-slack - x[:, 0].sum()) / x[:, 1].sum()
-    d = np.zeros(grad.size)
-    d[f] = -(x[:, 0] + nu * x[:, 1])
-    return d, nu
-
-
-def polish(energy, weight, t, lo, hi, total, kind, run, tol, max_steps: int = 30):
-    """Projected Newton steps with a banded Hessian until the KKT residual meets ``tol``."""
-    equality = kind == "equal" or (kind == "upper" and t.sum() >= total * (1.0 - 1e-9))
-    best_t = t
-    _, _, de = energy(t)
-    best, nu = kkt_residual(de, weight, t, lo, hi, total, "equal" if equality else "none")
-    for _ in range(max_steps):
-        if best <= 0.1 * tol:
-            break
-        g = de + weight
-        at_lo = (t <= lo * (1 + 1e-9)) & (g + nu > 0)
-        at_hi = (t >= hi * (1 - 1e-9)) & (g + nu < 0)
-        free = ~(at_lo | at_hi)
-        if not free.any():
-            break
-        try:
-            hband = _banded_hessian(energy, t, free, lo, hi, HESSIAN_BAND)
-        except _RatioLimit:
-            run.message = "Newton polish stopped at the planner's duration-ratio limit"
-            break
-        slack = (total - t.sum()) if equality else 0.0
-        d, _ = _newton_step(hband, g, free, equality, slack)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            room = np.where(d > 0, (hi - t) / d, np.where(d < 0, (lo - t) / d, np.inf))
-        alpha = min(1.0, float(room.min()))
-        improved = False
-        for _ in range(8):
-            trial = np.clip(t + alpha * d, lo, hi)
-            if not energy.admissible(trial):
-                alpha *= 0.5
-                continue
-            _, _, de_trial = energy(trial)
-            res, nu_trial = kkt_residual(
-                de_trial, weight, trial, lo, hi, total, "equal" if equality else "none"
+    def plan(self, durations: np.ndarray) -> PlanResult:
+        """The validated, checked solve at these durations (the first one parses the problem)."""
+        if self._problem is None:
+            self._problem = MinimumDerivativeProblem(
+                self.waypoints, self.times(durations), self.order_arg, **self.conditions
             )
-            if res < best:
-                t, de, best, nu, improved = trial, de_trial, res, nu_trial, True
-                break
-            alpha *= 0.5
-        run.iterations += 1
-        if not improved:
-            break
-        best_t = t
-    if equality:
-        best_t = fit_total(best_t, lo, hi, total)
-    return best_t
+            problem = self._problem
+        else:
+            problem = self._problem.with_durations(durations)
+        self.count += 1
+        return cast(PlanResult, solve(problem))  # a single problem, never a batch
 
+    def optimise(
+        self, weight: float, bounds: Bounds, t0: np.ndarray, *, tol: float, maxiter: int
+    ) -> tuple[np.ndarray, OptimiserRun]:
+        """The compiled Newton loop from ``t0`` (admissible, in the box, on a fixed total).
 
-def sqp_minimise(search: Search, t0: np.ndarray, total: float, kind: str, run):
-    """SLSQP in ``u = log T`` with the exact gradient, for short courses.
-
-    Its dense quadratic subproblems cost O(M^3) per iteration, so it is used up to
-    :data:`SQP_MAX_SEGMENTS` segments; the bounds and the total enter natively.
-    """
-    from scipy.optimize import minimize
-
-    energy, weight, lo, hi, fscale = (
-        search.energy,
-        search.weight,
-        search.lo,
-        search.hi,
-        search.fscale,
-    )
-
-    def fun(u: np.ndarray) -> tuple[float, np.ndarray]:
-        t = np.clip(np.exp(u), lo, hi)
-        if not energy.admissible(t):
-            return REFUSED, np.zeros_like(u)
-        _, e, de = energy(t)
-        if kind == "none" or abs(t.sum() - total) <= 1e-9 * total or t.sum() < total:
-            energy.record(e + weight * t.sum(), t)
-        return (e + weight * t.sum()) / fscale, t * (de + weight) / fscale
-
-    cons = []
-    if kind != "none":
-        cons = [
-            {
-                "type": "eq" if kind == "equal" else "ineq",
-                "fun": lambda u: 1.0 - np.exp(u).sum() / total,
-                "jac": lambda u: -np.exp(u) / total,
-            }
-        ]
-    res = minimize(
-        fun,
-        np.log(t0),
-        jac=True,
-        method="SLSQP",
-        bounds=list(zip(np.log(lo), np.log(hi), strict=True)),
-        constraints=cons,
-        options={"maxiter": search.maxiter, "ftol": 1e-10},
-    )
-    run.iterations += int(getattr(res, "nit", 0))
-    run.message = str(res.message)
-    t = np.clip(np.exp(res.x), lo, hi)
-    t = fit_total(t, lo, hi, total) if kind == "equal" else t
-    return energy.fallback(t)
-
-
-#: Longest course (segments) whose first stage is SLSQP rather than L-BFGS-B: measured
-#: on random courses, SLSQP needs fewer solves up to about 5 segments, more beyond.
-SQP_MAX_SEGMENTS = 5
-
-
-def optimise(energy, weight, lo, hi, t0, total, kind, *, tol, maxiter):
-    """Both stages from ``t0``; returns the durations and the run's bookkeeping."""
-    _, e0, _ = energy(t0)
-    if kind == "none" or t0.sum() <= total * (1.0 + 1e-9):
-        energy.record(e0 + weight * t0.sum(), t0)
-    fscale = max(e0 + weight * t0.sum(), np.finfo(float).tiny)
-    gtol = COARSE_GTOL / max(1.0, t0.size)
-    run = OptimiserRun()
-    search = Search(energy, weight, lo, hi, fscale, gtol, maxiter)
-    if t0.size <= SQP_MAX_SEGMENTS:
-        t = sqp_minimise(search, t0, total, kind, run)
-    elif kind == "equal":
-        t = fixed_total(search, t0, total, run)
-    else:
-        t = box_minimise(search, t0, run)
-        if kind == "upper" and t.sum() > total:
-            t = fixed_total(search, t, total, run)
-    t = energy.fallback(t)
-    return polish(energy, weight, t, lo, hi, total, kind, run, tol), run
+        Returns the durations (M,), s, and the run's bookkeeping; raises
+        :class:`~quadtraj.errors.NumericalError` when the solve at ``t0`` fails its checks.
+        """
+        if self._problem is None:
+            self._problem = MinimumDerivativeProblem(
+                self.waypoints, self.times(t0), self.order_arg, **self.conditions
+            )
+        data = self._problem.solver_arrays()
+        t, stop, iterations, evaluations, hessians, _ = _core.allocate_durations(
+            self.order,
+            data.waypoints[0],
+            data.fixed,
+            data.values[0],
+            duration_table(self.order),
+            self.start_time,
+            weight,
+            np.ascontiguousarray(bounds.lo, dtype=float),
+            np.ascontiguousarray(bounds.hi, dtype=float),
+            np.ascontiguousarray(t0, dtype=float),
+            _TOTAL_KINDS[bounds.kind],
+            0.0 if bounds.total is None else float(bounds.total),
+            self.ratio_limit,
+            RESIDUAL_TOLERANCE,
+            0.1 * tol,
+            maxiter,
+            HESSIAN_BAND,
+        )
+        if stop == 5:
+            self.plan(t0)  # raises the planner's own error when it fails here too
+            raise NumericalError(
+                "allocate_times: the solve at the starting durations failed its checks"
+            )
+        return t, OptimiserRun(iterations, evaluations, hessians, _STOPS[stop])

@@ -33,8 +33,15 @@ import numpy as np
 from .._checks import as_float_array, describe, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from .allocation import AllocationResult, allocate_times, duration_bounds, total_constraint
-from .allocation_solver import REFUSED, ConvergenceStatus, duration_ratio_limit, within_ratio_limit
+from .allocation import AllocationResult, allocate_times
+from .allocation_solver import (
+    REFUSED,
+    ConvergenceStatus,
+    duration_bounds,
+    duration_ratio_limit,
+    total_constraint,
+    within_ratio_limit,
+)
 from .hoops import MAX_COORDINATE, Hoop, HoopCheck, check_hoops
 from .plan import plan
 from .problem import MinimumDerivativeProblem, parse_order
@@ -278,8 +285,6 @@ def plan_through_hoops(
         can be crossed with the margin), bounds that cannot meet the total, or a result
         that fails the exact passage check.
     """
-    from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
-
     ends, hoops = _course(start, goal, hoops)
     maxiter = require_positive_int("max_iterations", max_iterations)
     vr, mg, rho = _clearances(hoops, vehicle_radius, margin)
@@ -302,21 +307,42 @@ def plan_through_hoops(
     conditions = {"start": start_derivatives, "end": goal_derivatives}
     scale = max(first.objective, np.finfo(float).tiny)
     objective = _JointObjective(ends, hoops, order, conditions, float(time_weight), scale)
-    res = minimize(
-        objective,
-        np.concatenate([first.durations, np.zeros(2 * len(hoops))]),
-        jac=True,
-        method="SLSQP",
-        bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
-        constraints=_constraints(m, rho, total, kind),
-        options={"maxiter": maxiter, "ftol": 1e-14},
-    )
-    z = res.x if objective.admissible(res.x) or objective.best is None else objective.best[1]
+    z, res = _joint_solve(objective, first, (lo, hi), rho, (total, kind), maxiter)
     q = _onto_discs(z[m:], rho)
     waypoints = objective.waypoints(q)
     final = allocate(waypoints, initial=np.clip(z[:m], lo, hi))
     residual = max(final.kkt_residual, _disc_residual(objective, final.plan, q, rho))
-    check = _verify(final.trajectory, hoops, vr, mg)
+    return _gate_plan(
+        final, waypoints, _verify(final.trajectory, hoops, vr, mg), residual, tol, res
+    )
+
+
+def _joint_solve(objective: _JointObjective, first: AllocationResult, box, rho, totals, maxiter):
+    """SLSQP over the durations and crossing points from the hoop centres.
+
+    Returns the point ``[T, q]`` (the best admissible one seen when SLSQP ends on a refused
+    point) and scipy's result.
+    """
+    from scipy.optimize import minimize  # imported here: scipy.optimize is slow to import
+
+    lo, hi = box
+    res = minimize(
+        objective,
+        np.concatenate([first.durations, np.zeros(2 * rho.size)]),
+        jac=True,
+        method="SLSQP",
+        bounds=[*zip(lo, hi, strict=True)] + [(-r, r) for r in np.repeat(rho, 2)],
+        constraints=_constraints(objective.m, rho, *totals),
+        options={"maxiter": maxiter, "ftol": 1e-14},
+    )
+    z = res.x if objective.admissible(res.x) or objective.best is None else objective.best[1]
+    return z, res
+
+
+def _gate_plan(
+    final: AllocationResult, waypoints, check: HoopCheck, residual, tol, res
+) -> GatePlan:
+    """The GatePlan of the final allocation, with its status (a warning when not converged)."""
     status: ConvergenceStatus = "converged" if residual <= tol else "not_converged"
     if status != "converged":
         logger.warning(

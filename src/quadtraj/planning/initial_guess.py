@@ -18,6 +18,11 @@ polynomial will have and are meant as starting points for
   exponentially with the cruise time, with the tuning constant 6.5 found there by
   experiment. The multiplier is ``1 + c * (v_max / a_max) * exp(-2 d / v_max)``.
 
+:func:`starting_durations` turns one of them (or the user's durations) into the start of
+:func:`~quadtraj.planning.allocation.allocate_times`: within the planner's duration-ratio
+limit (:func:`limit_ratio`), inside the bounds and rescaled to the optimum of the time
+trade-off (or to a fixed total).
+
 Zero-length segments (a waypoint repeated to hover) have no distance-based duration;
 each function raises unless ``min_duration`` gives them a floor, and never changes a
 duration silently otherwise.
@@ -29,6 +34,7 @@ import numpy as np
 
 from .._checks import as_float_array, describe, require_positive, scaled_norm
 from ..errors import InvalidInputError
+from .allocation_solver import Bounds, Course, fit_total
 
 __all__ = [
     "NFABIAN_CONSTANT",
@@ -202,3 +208,109 @@ def nfabian_durations(
         cruise = d / v
         t = 2.0 * cruise * (1.0 + c * (v / a) * np.exp(-2.0 * cruise))
     return _floored(t, d, min_duration, "v_max` and `a_max")
+
+
+def limit_ratio(shape: np.ndarray, limit: float) -> np.ndarray:
+    """Raise short durations so adjacent ones differ by at most ``sqrt(limit)``.
+
+    Keeps a heuristic starting point well inside the planner's accepted ratio; the
+    optimiser is then free to move up to the limit itself.
+    """
+    step = np.sqrt(limit)
+    out = shape.copy()
+    for i in range(1, out.size):
+        out[i] = max(out[i], out[i - 1] / step)
+    for i in range(out.size - 2, -1, -1):
+        out[i] = max(out[i], out[i + 1] / step)
+    return out
+
+
+_INITIAL_NAMES = ("nfabian", "trapezoid", "constant_speed")
+
+
+def _given_durations(initial, bounds: Bounds, course: Course) -> np.ndarray:
+    """The user's starting durations (M,), s, checked against the bounds and the ratio."""
+    lo, hi = bounds.lo, bounds.hi
+    t0 = as_float_array("initial", initial, shape=lo.shape)
+    if np.any(t0 < lo) or np.any(t0 > hi):
+        i = int(np.argmax((t0 < lo) | (t0 > hi)))
+        raise InvalidInputError(
+            f"`initial[{i}]`={float(t0[i])!r} s lies outside its bounds [{float(lo[i])!r}, {float(hi[i])!r}] s"
+        )
+    if not course.admissible(t0):
+        ratio = np.maximum(t0[1:] / t0[:-1], t0[:-1] / t0[1:])
+        i = int(np.argmax(ratio))
+        raise InvalidInputError(
+            f"`initial`: adjacent durations initial[{i}]={float(t0[i])!r} s and "
+            f"initial[{i + 1}]={float(t0[i + 1])!r} s differ by more than the planner's "
+            f"limit factor {course.ratio_limit:g} for order {course.order}"
+        )
+    return t0
+
+
+def _heuristic_shape(name: str, waypoints: np.ndarray, ratio_limit: float) -> np.ndarray:
+    """The named heuristic's durations (M,) at unit speed and acceleration, ratio-limited."""
+    # lengths in the position axes only: a heading column (radians) is not a distance
+    d = segment_lengths(np.asarray(waypoints, dtype=float)[:, :3])
+    floor = 1e-3 * d.max() if d.max() > 0 else 1.0
+    pts = np.concatenate([[0.0], np.cumsum(np.maximum(d, floor))])[:, None]
+    if name == "nfabian":
+        shape = nfabian_durations(pts, 1.0, 1.0)
+    elif name == "trapezoid":
+        shape = trapezoidal_durations(pts, 1.0, 1.0)
+    else:
+        shape = constant_speed_durations(pts, 1.0)
+    return limit_ratio(shape, ratio_limit)
+
+
+def _scaled_to_trade_off(shape, bounds: Bounds, course: Course, weight: float) -> np.ndarray:
+    """The shape scaled to the time trade-off's optimum (exact when E is homogeneous)."""
+    lo, hi, total = bounds.lo, bounds.hi, bounds.total
+    t0 = fit_total(shape, lo, hi, float(np.clip(shape.sum(), lo.sum(), hi.sum())))
+    e0 = course.plan(t0).cost
+    if weight > 0 and e0 > 0:
+        # the scale minimising a**(1-2r) E + w a S when E is homogeneous (zero fixed derivatives)
+        r = course.order
+        scale = ((2 * r - 1) * e0 / (weight * t0.sum())) ** (1.0 / (2 * r))
+        target = float(np.clip(scale * t0.sum(), lo.sum(), hi.sum()))
+        if bounds.kind == "upper":
+            target = min(target, total)
+        t0 = fit_total(shape, lo, hi, target)
+    elif bounds.kind == "upper":
+        t0 = fit_total(shape, lo, hi, min(total, t0.sum()))
+    return t0
+
+
+def starting_durations(initial, bounds: Bounds, course: Course, weight: float) -> np.ndarray:
+    """The start of an allocation: the user's durations as given, or a heuristic rescaled.
+
+    Parameters
+    ----------
+    initial : array_like of shape (M,), str or None
+        Durations, s, or a name in ``("nfabian", "trapezoid", "constant_speed")`` (None:
+        "nfabian").
+    bounds : Bounds
+        The allocation's validated bounds and total.
+    course : Course
+        The allocation's problem (its waypoints, order and duration-ratio limit).
+    weight : float
+        The time weight ``K_tau``.
+
+    Returns
+    -------
+    ndarray, shape (M,)
+        Durations, s, inside the bounds, within the planner's ratio limit and on a fixed
+        total.
+    """
+    if initial is not None and not isinstance(initial, str):
+        return _given_durations(initial, bounds, course)
+    name = "nfabian" if initial is None else initial
+    if name not in _INITIAL_NAMES:
+        raise InvalidInputError(
+            f"`initial` must be durations of shape {bounds.lo.shape} or one of {_INITIAL_NAMES}; "
+            f"got {describe(initial)}"
+        )
+    shape = _heuristic_shape(name, course.waypoints, course.ratio_limit)
+    if bounds.kind == "equal":
+        return fit_total(shape, bounds.lo, bounds.hi, bounds.total)
+    return _scaled_to_trade_off(shape, bounds, course, weight)

@@ -40,7 +40,16 @@ import numpy as np
 from .._checks import as_float_array, readonly
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from .allocation_solver import REFUSED, ConvergenceStatus, duration_ratio_limit, within_ratio_limit
+from .allocation_solver import (
+    REFUSED,
+    Bounds,
+    ConvergenceStatus,
+    Course,
+    duration_bounds,
+    duration_ratio_limit,
+    within_ratio_limit,
+)
+from .initial_guess import limit_ratio, nfabian_durations, starting_durations
 from .limit_check import LimitsReport, check_limits, limit_kinds, segment_extremes
 from .limit_polynomials import PieceTables
 from .limits import Limits
@@ -228,15 +237,10 @@ def _start(waypoints, limits, order, kwargs, initial, lo, hi, start_time, weight
     energy, else the nfabian heuristic) is stretched uniformly to the limits; with an
     energy objective a feasible shape is not sped up.
     """
-    from .allocation import allocate_times, limit_ratio
-    from .initial_guess import nfabian_durations
-
     m = waypoints.shape[0] - 1
     if initial is None and weight is not None:
-        shape = np.array(
-            allocate_times(
-                waypoints, order, weight, lo, hi, start_time=start_time, **kwargs
-            ).durations
+        shape = _energy_time_optimum(
+            waypoints, order, kwargs, weight, Bounds(lo, hi, None, "none"), start_time
         )
     elif initial is None:  # kept within the planner's ratio limit, as allocate_times does
         shape = limit_ratio(
@@ -253,6 +257,17 @@ def _start(waypoints, limits, order, kwargs, initial, lo, hi, start_time, weight
     if weight is not None:
         factor = max(factor, 1.0)
     return np.clip(shape * factor, lo, hi), uniform
+
+
+def _energy_time_optimum(waypoints, order, kwargs, weight, bounds, start_time) -> np.ndarray:
+    """The durations (M,) minimising ``E + weight sum T`` in the bounds, without limits."""
+    course = Course(waypoints, order, start_time=start_time, **kwargs)
+    t0 = starting_durations(None, bounds, course, weight)
+    t, run = course.optimise(weight, bounds, t0, tol=1e-6, maxiter=100)
+    logger.debug(
+        "allocate_times_under_limits: start from the energy-time optimum (%s)", run.message
+    )
+    return t
 
 
 def allocate_times_under_limits(
@@ -303,8 +318,6 @@ def allocate_times_under_limits(
         for comparison. See the module notes for the method.
     """
     from scipy.optimize import minimize
-
-    from .allocation import duration_bounds
 
     w = as_float_array("waypoints", waypoints, ndim=2)
     if w.shape[0] < 2:
