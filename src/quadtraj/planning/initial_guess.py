@@ -265,7 +265,8 @@ def _heuristic_shape(name: str, waypoints: np.ndarray, ratio_limit: float) -> np
 
 def _scaled_to_trade_off(shape, bounds: Bounds, course: Course, weight: float) -> np.ndarray:
     """The shape scaled to the time trade-off's optimum (exact when E is homogeneous)."""
-    lo, hi, total = bounds.lo, bounds.hi, bounds.total
+    lo, hi = bounds.lo, bounds.hi
+    total = np.inf if bounds.total is None else bounds.total
     t0 = fit_total(shape, lo, hi, float(np.clip(shape.sum(), lo.sum(), hi.sum())))
     e0 = course.plan(t0).cost
     if weight > 0 and e0 > 0:
@@ -311,6 +312,6 @@ def starting_durations(initial, bounds: Bounds, course: Course, weight: float) -
             f"got {describe(initial)}"
         )
     shape = _heuristic_shape(name, course.waypoints, course.ratio_limit)
-    if bounds.kind == "equal":
+    if bounds.kind == "equal" and bounds.total is not None:
         return fit_total(shape, bounds.lo, bounds.hi, bounds.total)
     return _scaled_to_trade_off(shape, bounds, course, weight)
