@@ -2,24 +2,30 @@
 // optimal minimum-derivative cost at those durations, subject to lo <= T <= hi and
 // optionally sum T = S ("equal") or sum T <= S ("upper").
 //
-// One method at every size: a projected (active-set) Newton method in the durations.
+// One method at every size: a projected (active-set) Newton method in u = log T (the cost
+// behaves like T^(1-2r), so steps in u are better scaled).
 // - The gradient is exact: dE/dT by the envelope theorem (duration_gradient, evaluate.hpp)
 //   after one solve (solve_min_derivative, min_derivative.hpp) in one reused workspace.
+// - With no fixed total, a secant search on the common time scale comes first, started at
+//   the optimum of the homogeneous model E ~ a^(1-2r): a few solves.
 // - The Hessian is approximated by coloured forward differences of that gradient (Curtis,
 //   Powell and Reid, 1974): columns 2b + 1 apart share one perturbation, so 2b + 1 solves
 //   give every entry within b of the diagonal; when M <= 2b + 1 every column is perturbed
-//   alone and the Hessian is dense. The true Hessian is dense but its entries decay fast
-//   away from the diagonal. It is symmetrised, scaled to a unit diagonal (Jacobi) and, when
-//   not positive definite, shifted by a multiple of the identity until it is.
+//   alone and the Hessian is dense. The true Hessian is dense, its entries decaying by
+//   about half per step away from the diagonal: b = `band` near the optimum, 1 while the
+//   KKT residual is above kFarResidual. It is symmetrised, takes the curvature of the total
+//   in u (its multiplier times T_i on the diagonal), is scaled to a unit diagonal (Jacobi)
+//   and, when not positive definite, shifted by a multiple of the identity until it is.
 // - Segments on a bound whose multiplier pushes outwards stay there; on the others the
-//   step solves the Newton system, bordered by sum d = 0 when the total is fixed (or its
-//   upper bound active with a positive multiplier).
-// - The step is searched along the projection arc P(T + alpha d), P the clip to the box and,
-//   for the total, a common factor of the free durations (fit_total), from alpha = 1 down
-//   by halves: accepted on sufficient decrease of the objective (Armijo), or, where the
-//   objective changes only at rounding level, when the KKT residual decreases.
-// - The Hessian is kept for the next step while a full step shrinks the KKT residual at
-//   least fivefold and the active set stays the same (fewer solves near the optimum).
+//   step solves the Newton system, bordered by the linearised total sum T_i d_i = 0 when it
+//   is fixed (or its upper bound active with a positive multiplier).
+// - The step is searched along the projection arc P(T exp(alpha d)), P the clip to the box
+//   and, for the total, a common factor of the free durations still inside it (fit_total),
+//   from alpha = 1 down by halves: accepted on sufficient decrease of the objective
+//   (Armijo), or, where the objective changes only at rounding level, when the KKT
+//   residual decreases.
+// - The Hessian is kept for the next step while a full step at least halves the KKT
+//   residual and the active set and band stay the same (fewer solves near the optimum).
 // - Durations whose adjacent ratio exceeds the planner's limit are refused (the search
 //   halves its step), and so are points whose solve fails its checks (non-finite, a
 //   singular system, a residual above the planner's tolerance).

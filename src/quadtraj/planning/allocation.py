@@ -180,9 +180,10 @@ def allocate_times(
     Notes
     -----
     The planner accepts adjacent durations whose ratio is at most its accuracy limit
-    (30 for minimum snap); the optimiser does not cross that limit, so a course whose
-    optimum lies beyond it (a very short segment next to a very long one) ends
-    "not_converged" next to the limit. Minimum jerk allows ratios up to 300.
+    (``MAX_DURATION_RATIO`` of :mod:`quadtraj.planning.problem`: 1e4 for minimum snap,
+    1e5 for minimum jerk, 10 for orders 7 and 8); the optimiser does not cross that
+    limit, so a course whose optimum lies beyond it (a very short segment next to a very
+    long one) ends "not_converged" next to the limit.
 
     Examples
     --------

@@ -1,27 +1,35 @@
 """The numerical core of time allocation: its constraints, the KKT residual and the optimiser.
 
 The optimiser runs in the compiled core (``cpp/include/quadtraj/allocation.hpp``), one call
-per allocation with the GIL released: a projected (active-set) Newton method in the
-durations, at every course length.
+per allocation with the GIL released: a projected (active-set) Newton method in the log
+durations ``u = log T`` (the cost behaves like ``T**(1-2r)``, so steps in ``u`` are better
+scaled), the same at every course length.
 
 - Each evaluation solves the minimum-derivative problem (the planner's compiled solve, one
   reused workspace, no re-validation: the problem is validated once here) and takes the
   exact gradient ``dE/dT`` by the envelope theorem
   (:func:`quadtraj.planning.sensitivity.duration_gradient`).
+- With no fixed total, a secant search on the common time scale comes first, started at
+  the optimum of the homogeneous model ``E ~ a**(1-2r)`` (exact rest to rest): a few
+  solves that bring a poor start to the right scale.
 - The Hessian is approximated by coloured forward differences of that gradient (Curtis,
   Powell and Reid, 1974): columns ``2b + 1`` apart share one perturbation, so ``2b + 1``
-  solves give every entry within ``b = HESSIAN_BAND`` of the diagonal; on courses of up
-  to ``2b + 1`` segments every column is perturbed alone and the Hessian is dense. The
-  true Hessian is dense, but its entries decay fast away from the diagonal. It is
-  symmetrised, scaled to a unit diagonal and shifted when not positive definite.
+  solves give every entry within ``b`` of the diagonal; on courses of up to ``2b + 1``
+  segments every column is perturbed alone and the Hessian is dense. The true Hessian is
+  dense, its entries decaying by about half per step away from the diagonal (measured at
+  minimum snap): ``b = HESSIAN_BAND`` near the optimum, and a tridiagonal one (3 solves)
+  while the KKT residual is above 0.3. It is symmetrised, takes the curvature of the
+  total in ``u`` (its multiplier on the diagonal), is scaled to a unit diagonal and is
+  shifted when not positive definite.
 - Segments on a bound whose multiplier pushes outwards stay there; the others take the
-  Newton step, bordered by ``sum d = 0`` when the total is fixed (or its upper bound is
+  Newton step, bordered by the linearised total when it is fixed (or its upper bound is
   active with a positive multiplier).
 - The step is searched along the projection arc (the box, then a common factor of the free
   durations for the total) from the full step down by halves, accepted on sufficient
   decrease of the objective, or, where the objective changes only at rounding level, when
-  the KKT residual decreases. The Hessian is kept for the next step while a full step cuts
-  the KKT residual at least fivefold.
+  the KKT residual decreases. The Hessian is kept for the next step while a full step at
+  least halves the KKT residual (or, with the tridiagonal one, lowers the objective by a
+  percent).
 
 The loop stops when the KKT residual (:func:`kkt_residual`) drops to a tenth of the
 tolerance, when no step along the arc is accepted, or at the iteration limit. The
@@ -61,8 +69,9 @@ __all__ = ["ConvergenceStatus"]
 ConvergenceStatus = Literal["converged", "not_converged"]
 """The status of an optimised result: its KKT residual met the tolerance, or not."""
 
-#: Half-bandwidth of the finite-difference Hessian (dense up to ``2 HESSIAN_BAND + 1``
-#: segments).
+#: Half-bandwidth of the finite-difference Hessian near the optimum (dense up to
+#: ``2 HESSIAN_BAND + 1`` segments). Measured (solves at 10 / 100 / 1000 random-walk
+#: segments): b = 3: 43 / 258 / 616, 4: 38 / 126 / 311, 6: 39 / 88 / 116, 8: 39 / 95 / 120.
 HESSIAN_BAND = 6
 
 #: Scaled objective returned by the Python optimisers (limits, hoops) for a trial point
