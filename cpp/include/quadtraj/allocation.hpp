@@ -26,6 +26,9 @@
 //   residual decreases.
 // - The Hessian is kept for the next step while a full step at least halves the KKT
 //   residual and the active set and band stay the same (fewer solves near the optimum).
+// - Each solve inside the loop may take the node system up to a larger duration ratio than
+//   the dispatcher (AllocationEnergy::inner_node_ratio, checked by its residual); the
+//   returned durations are solved again, validated, by the caller.
 // - Durations whose adjacent ratio exceeds the planner's limit are refused (the search
 //   halves its step), and so are points whose solve fails its checks (non-finite, a
 //   singular system, a residual above the planner's tolerance).
@@ -237,12 +240,7 @@ public:
         in.times = times_.data();
         MinDerivativeOutput out{coef_.data(), cost_.data(), nodes_.data(), 0.0};
         ++count;
-        try {
-            solve_min_derivative(in, out, ws_);
-        } catch (const SingularSystem&) {
-            return false;
-        }
-        if (!(out.residual <= p_.solve_tolerance)) return false;
+        if (!solve_inner(in, out)) return false;
         double e = 0.0;
         for (int d = 0; d < p_.solve.dim; ++d) e += cost_[static_cast<std::size_t>(d)];
         // the durations as the planner sees them (differences of the node times)
@@ -259,6 +257,29 @@ public:
     int count = 0;
 
 private:
+    // Inside the loop the node system is tried further than the dispatcher takes it
+    // (kInnerNodeRatio), kept when its own residual is below 1e-10 (at snap it is about 13
+    // times faster than the continuity system at 1000 pieces); the returned durations are
+    // solved again by the validated path.
+    static double inner_node_ratio(int r) { return r == 2 ? 1e6 : (r == 3 ? 100.0 : (r == 4 ? 10.0 : 0.0)); }
+
+    bool solve_inner(const MinDerivativeInput& in, MinDerivativeOutput& out) {
+        const double q = detail::max_adjacent_ratio(in);
+        if (q <= inner_node_ratio(in.order) && q > detail::node_ratio_limit(in.order)) {
+            try {
+                solve_min_derivative(in, out, ws_, Formulation::nodes);
+                if (out.residual <= detail::kNodeAccept) return true;
+            } catch (const SingularSystem&) {
+            }
+        }
+        try {
+            solve_min_derivative(in, out, ws_);
+        } catch (const SingularSystem&) {
+            return false;
+        }
+        return out.residual <= p_.solve_tolerance;
+    }
+
     const AllocationProblem& p_;
     MinDerivativeWorkspace ws_;
     std::vector<double> times_, coef_, cost_, nodes_, dur_;
