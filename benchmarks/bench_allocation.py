@@ -30,6 +30,12 @@ its objective shows it). Every point's KKT residual is our own
 a shared machine costs more in spin-up than it gives.
 
 This is a script, not a test: it prints a table and never asserts on a time.
+
+Measured (load average 3.7 on 2 shared cores, one run,
+``python benchmarks/bench_allocation.py --sizes 10 100 1000 --repeat 5 --baseline-budget 2``),
+medians, ours / SLSQP-FD: paper course 0.78 / 4.9 ms (14 / 24 solves), M=10 1.25 / 144 ms
+(39 / 781), M=100 13.3 / 2002 ms (88 / 6672, the baseline stopped at its budget), M=1000
+160 / 2471 ms (110 / 2003, stopped); every one of ours converged (KKT <= 5.3e-8).
 """
 
 from __future__ import annotations

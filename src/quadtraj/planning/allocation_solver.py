@@ -194,6 +194,8 @@ def duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.
     def resolve(name: str, value, default: float) -> np.ndarray:
         if value is None:
             return np.full(m, default)
+        if type(value) is float and MIN_DURATION <= value <= MAX_DURATION:  # the common case
+            return np.full(m, value)
         arr = as_float_array(name, value, ndim=(0, 1))
         if arr.ndim == 1 and arr.shape != (m,):
             raise InvalidInputError(
