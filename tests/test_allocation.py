@@ -344,3 +344,28 @@ def test_newton_reaches_the_slsqp_optimum(m, total, kind):
     assert res.objective <= ref * (1 + 1e-9)  # SLSQP finds no better point
     if kind != "upper":
         _check_kkt_by_finite_differences(res, w, 0.3, 4.0, 1.0, total=total)
+
+
+def _course_with_many_active_constraints():
+    rng = np.random.default_rng(3)
+    for m in (2, 5, 20, 60):  # the draws of a scan over course lengths; the last course
+        w = np.cumsum(rng.normal(size=(m + 1, 3)), axis=0)
+        rng.normal(size=m + 1)
+    return w
+
+
+@pytest.mark.parametrize(
+    ("axes", "kwargs"),
+    [
+        (slice(None), {"order": 5, "max_total_duration": 90.0}),
+        (slice(0, 1), {"total_duration": 72.0, "min_duration": 0.5, "max_duration": 2.0}),
+    ],
+)
+def test_long_course_held_by_its_total_and_bounds_converges(axes, kwargs):
+    # 60 segments whose optimum sits on the total (and, in 1-D, on 21 bounds): steps with a
+    # tridiagonal Hessian crawl there, and the optimiser must leave them in time
+    w = _course_with_many_active_constraints()[:, axes]
+    res = allocate_times(w, time_weight=1.0, **kwargs)
+    assert res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
+    total = kwargs.get("total_duration", kwargs.get("max_total_duration"))
+    assert res.durations.sum() == pytest.approx(total, rel=1e-12)

@@ -32,6 +32,7 @@ from .._checks import as_float_array, describe, readonly, require_positive_int
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
+    MAX_ITERATIONS,
     Bounds,
     ConvergenceStatus,
     Course,
@@ -51,8 +52,6 @@ logger = logging.getLogger(__name__)
 
 #: Relative KKT residual below which :func:`allocate_times` reports "converged".
 KKT_TOLERANCE = 1e-6
-#: Default limit on the Newton steps of :func:`allocate_times`.
-MAX_ITERATIONS = 100
 
 
 @dataclass(frozen=True)

@@ -74,6 +74,10 @@ ConvergenceStatus = Literal["converged", "not_converged"]
 #: segments): b = 3: 43 / 258 / 616, 4: 38 / 126 / 311, 6: 39 / 88 / 116, 8: 39 / 95 / 120.
 HESSIAN_BAND = 6
 
+#: Default limit on the Newton steps of an allocation (long courses held by many bounds or
+#: by their total can need more than 100: measured 116 and 131 at 60 segments).
+MAX_ITERATIONS = 300
+
 #: Scaled objective returned by the Python optimisers (limits, hoops) for a trial point
 #: the planner would refuse: a large value makes their line search step back.
 REFUSED = 1e10

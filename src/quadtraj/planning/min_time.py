@@ -41,6 +41,7 @@ from .._checks import as_float_array, readonly
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
+    MAX_ITERATIONS,
     REFUSED,
     Bounds,
     ConvergenceStatus,
@@ -263,7 +264,7 @@ def _energy_time_optimum(waypoints, order, kwargs, weight, bounds, start_time) -
     """The durations (M,) minimising ``E + weight sum T`` in the bounds, without limits."""
     course = Course(waypoints, order, start_time=start_time, **kwargs)
     t0 = starting_durations(None, bounds, course, weight)
-    t, run = course.optimise(weight, bounds, t0, tol=1e-6, maxiter=100)
+    t, run = course.optimise(weight, bounds, t0, tol=1e-6, maxiter=MAX_ITERATIONS)
     logger.debug(
         "allocate_times_under_limits: start from the energy-time optimum (%s)", run.message
     )
