@@ -102,11 +102,8 @@ def _reachable(graph: dict[str, set[str]], start: str) -> set[str]:
     return seen
 
 
-# Deferred imports inside functions that still loop, in planning/ (to be untangled there);
-# this list may only shrink: a loop that goes must leave it, a new one fails.
-KNOWN_TANGLES = {
-    frozenset({"quadtraj.planning.allocation", "quadtraj.planning.min_time"}),
-}
+# Deferred imports inside functions that still loop (none left); a new one fails.
+KNOWN_TANGLES: set[frozenset[str]] = set()
 
 
 def test_the_package_has_no_import_cycle():
