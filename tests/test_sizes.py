@@ -30,16 +30,12 @@ MAX_FUNCTION_LINES = 60
 
 # Modules over the limit, by path below src/quadtraj, with their size when listed (still
 # to be split).
-ALLOWED_MODULES: dict[str, int] = {
-    "planning/allocation_solver.py": 524,
-}
+ALLOWED_MODULES: dict[str, int] = {}
 
 # Functions over the limit, as "path:qualname", with their code lines when listed (still
 # to be split).
 ALLOWED_FUNCTIONS: dict[str, int] = {
-    "planning/allocation.py:allocate_times": 63,
-    "planning/gates.py:plan_through_hoops": 75,
-    "planning/min_time.py:allocate_times_under_limits": 62,
+    "planning/min_time.py:allocate_times_under_limits": 61,
     "sim/_setup.py:flight_settings": 63,
     "sim/batch.py:simulate_batch": 90,
     "sim/monte_carlo.py:monte_carlo": 67,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <stdexcept>
 #include <vector>
 
 namespace quadtraj {
@@ -113,22 +114,21 @@ inline EvaluationFlags evaluate_piecewise(const double* breaks, std::size_t M, c
     return detail::evaluate_value_or_derivative<false>(breaks, M, coef, K, D, t, N, k, hold, out);
 }
 
-// dE/dT_i of the optimal cost E = sum_i T_i^(1-2r) a_i^T Q0 a_i (a: normalised coefficients)
-// at fixed node derivatives 0 .. r-1 (the envelope theorem): with N = V^-1 diag(k) V the
-// change of normalised coefficients under a change of T at fixed Hermite data,
-// dE/dT = T^(-2r) [(1 - 2r) a^T Q0 a + 2 a^T Q0 N a], summed over the axes.
-inline void duration_gradient(const double* durations, std::size_t M, const double* coef, int r,
-                              int D, const double* N, double* out) {
-    const int K = 2 * r;
-    std::vector<double> q0(static_cast<std::size_t>(K) * K, 0.0), a(static_cast<std::size_t>(K));
-    auto falling = [](int j, int k) {
+namespace detail {
+
+// duration_gradient for order R (the loops' bounds known at compile time)
+template <int R>
+void duration_gradient_fixed(const double* durations, std::size_t M, const double* coef, int D, const double* N,
+                             double* out) {
+    constexpr int K = 2 * R;
+    double q0[K][K] = {}, a[K], na[K];
+    auto fall = [](int j, int k) {
         double f = 1.0;
         for (int i = 0; i < k; ++i) f *= static_cast<double>(j - i);
         return f;
     };
-    for (int j = r; j < K; ++j)
-        for (int l = r; l < K; ++l) q0[j * K + l] = falling(j, r) * falling(l, r) / (j + l - 2 * r + 1);
-    std::vector<double> na(static_cast<std::size_t>(K));
+    for (int j = R; j < K; ++j)
+        for (int l = R; l < K; ++l) q0[j][l] = fall(j, R) * fall(l, R) / (j + l - 2 * R + 1);
     for (std::size_t p = 0; p < M; ++p) {
         const double T = durations[p];
         double g = 0.0;
@@ -138,24 +138,46 @@ inline void duration_gradient(const double* durations, std::size_t M, const doub
                 a[j] = coef[(p * K + j) * D + d] * s;
                 s *= T;
             }
-            for (int j = 0; j < K; ++j) {
-                double v = 0.0;
-                for (int l = 0; l < K; ++l) v += N[j * K + l] * a[l];
-                na[j] = v;
-            }
-            double aqa = 0.0, aqn = 0.0;
-            for (int j = r; j < K; ++j) {
-                double qa = 0.0, qn = 0.0;
-                for (int l = r; l < K; ++l) {
-                    qa += q0[j * K + l] * a[l];
-                    qn += q0[j * K + l] * na[l];
+            // the sums run over l in order for every j, the j side by side (independent
+            // chains for the processor; the same rounding as one j after the other)
+            for (int j = 0; j < K; ++j) na[j] = 0.0;
+            for (int l = 0; l < K; ++l)
+                for (int j = 0; j < K; ++j) na[j] += N[j * K + l] * a[l];
+            double qa[K] = {}, qn[K] = {};
+            for (int l = R; l < K; ++l)
+                for (int j = R; j < K; ++j) {
+                    qa[j] += q0[j][l] * a[l];
+                    qn[j] += q0[j][l] * na[l];
                 }
-                aqa += a[j] * qa;
-                aqn += a[j] * qn;
+            double aqa = 0.0, aqn = 0.0;
+            for (int j = R; j < K; ++j) {
+                aqa += a[j] * qa[j];
+                aqn += a[j] * qn[j];
             }
-            g += (1 - 2 * r) * aqa + 2.0 * aqn;
+            g += (1 - 2 * R) * aqa + 2.0 * aqn;
         }
-        out[p] = g * std::pow(T, -2 * r);
+        out[p] = g * std::pow(T, -2 * R);
+    }
+}
+
+}  // namespace detail
+
+// dE/dT_i of the optimal cost E = sum_i T_i^(1-2r) a_i^T Q0 a_i (a: normalised coefficients)
+// at fixed node derivatives 0 .. r-1 (the envelope theorem): with N = V^-1 diag(k) V the
+// change of normalised coefficients under a change of T at fixed Hermite data,
+// dE/dT = T^(-2r) [(1 - 2r) a^T Q0 a + 2 a^T Q0 N a], summed over the axes. r = 1 .. 8.
+inline void duration_gradient(const double* durations, std::size_t M, const double* coef, int r,
+                              int D, const double* N, double* out) {
+    switch (r) {
+        case 1: return detail::duration_gradient_fixed<1>(durations, M, coef, D, N, out);
+        case 2: return detail::duration_gradient_fixed<2>(durations, M, coef, D, N, out);
+        case 3: return detail::duration_gradient_fixed<3>(durations, M, coef, D, N, out);
+        case 4: return detail::duration_gradient_fixed<4>(durations, M, coef, D, N, out);
+        case 5: return detail::duration_gradient_fixed<5>(durations, M, coef, D, N, out);
+        case 6: return detail::duration_gradient_fixed<6>(durations, M, coef, D, N, out);
+        case 7: return detail::duration_gradient_fixed<7>(durations, M, coef, D, N, out);
+        case 8: return detail::duration_gradient_fixed<8>(durations, M, coef, D, N, out);
+        default: throw std::invalid_argument("duration_gradient: order must be 1 .. 8");
     }
 }
 
