@@ -276,20 +276,10 @@ class _InPython:
 def _core_call(helix: HelixReference, ctl, params, sampled: bool, flights: int = 1):
     """The compiled flight alone (``flights`` of them from the same start, in one call):
     returns a function giving the max |error| per axis of the first."""
-    plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
+    plan = flight_settings(helix, control_rate=RATE)
     x0 = simulate(ctl, helix, params, duration=1 / RATE).state[0]
     gains = _native.native_gains(ctl)
-    if sampled:
-        spec = (
-            0,
-            np.ascontiguousarray(plan.ref_rows),
-            np.zeros(4),
-            np.zeros(2),
-            np.zeros((1, 1, 3)),
-            0.0,
-        )
-    else:
-        spec = _native.reference_spec(helix, plan)
+    spec = _native.sampled_spec(plan) if sampled else _native.reference_spec(helix, plan)
     X0 = np.repeat(x0[None, :], flights, axis=0)
 
     def run():
@@ -303,7 +293,7 @@ def _python_dynamics_loop(helix: HelixReference):
     """The PD controller in the Python loop with the dynamics in Python too: the loop as
     it was before the native step (the same controller calls and records)."""
     params = PAPER_VEHICLE
-    plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
+    plan = flight_settings(helix, control_rate=RATE)
     veh, act, c = vehicle_constants(params), actuator_constants(params), dynamics_constants(params)
     rows = plan.ref_rows.tolist()
     refs = [ControlReference.from_flat(r) for r in rows]

@@ -272,11 +272,14 @@ namespace fl = quadtraj::flight;
 template <class T, std::size_t N>
 using OutT = nb::ndarray<nb::numpy, T, nb::ndim<N>>;
 
+// A new array of `shape`, zero-filled unless `zeroed` is false (then every entry must be
+// written before Python reads it, or the array be sliced to the written part).
 template <class T, std::size_t N>
-OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data) {
+OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data, bool zeroed = true) {
     std::size_t size = 1;
     for (auto s : shape) size *= s;
-    data = new T[std::max<std::size_t>(size, 1)]();
+    const std::size_t n = std::max<std::size_t>(size, 1);
+    data = zeroed ? new T[n]() : new T[n];
     nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
     return OutT<T, N>(data, shape, owner);
 }
@@ -407,7 +410,8 @@ fl::Reference flight_reference(int kind, In<2> rows, In<1> helix, In<1> breaks, 
 }
 
 // One flight with its histories: (status, steps, saturation count, state, command, wrench,
-// forces, saturated); the arrays are sized for the full flight (trim to `steps`).
+// forces, saturated, metrics (9,) = rms, max, max time per axis); the history arrays are sized
+// for the full flight and written up to `steps` only (trim them to it).
 nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows, In<1> helix,
                  In<1> breaks, In<3> coef, double yaw) {
     if (x0.shape(0) != fl::kState) throw std::invalid_argument("fly: x0 must have 13 entries");
@@ -417,17 +421,22 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
     const std::size_t n = st.steps;
     fl::Record rec;
-    auto state = new_array_of<double, 2>({n + 1, 13}, rec.state);
-    auto command = new_array_of<double, 2>({n, 4}, rec.command);
-    auto wrench = new_array_of<double, 2>({n, 4}, rec.wrench);
-    auto forces = new_array_of<double, 2>({n, 4}, rec.forces);
-    auto saturated = new_array_of<std::uint8_t, 1>({n}, rec.saturated);
+    auto state = new_array_of<double, 2>({n + 1, 13}, rec.state, false);
+    auto command = new_array_of<double, 2>({n, 4}, rec.command, false);
+    auto wrench = new_array_of<double, 2>({n, 4}, rec.wrench, false);
+    auto forces = new_array_of<double, 2>({n, 4}, rec.forces, false);
+    auto saturated = new_array_of<bool, 1>({n}, rec.saturated, false);
+    double* met;
+    auto metrics = new_array_of<double, 1>({9}, met);
     fl::Outcome o;
     {
         nb::gil_scoped_release release;
         o = fl::fly(x0.data(), ref, c, k, st, rec);
     }
-    return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated);
+    std::copy(o.rms_error, o.rms_error + 3, met);
+    std::copy(o.max_error, o.max_error + 3, met + 3);
+    std::copy(o.max_error_time, o.max_error_time + 3, met + 6);
+    return nb::make_tuple(o.status, o.steps, o.saturation_count, state, command, wrench, forces, saturated, metrics);
 }
 
 // N flights from the initial states X0 (N, 13) with one vehicle (1, 69) or one each (N, 69)

@@ -168,7 +168,7 @@ def test_native_helix_and_polynomial_rows_match_python_sampling():
 
 
 def test_flight_on_the_native_helix_matches_the_sampled_rows():
-    plan = flight_settings(HELIX, None, 500.0, None, "raise", None, 100.0, 200.0)
+    plan = flight_settings(HELIX, control_rate=500.0)
     x0 = simulate(PDController(), HELIX, P, duration=0.002).state[0]
     gains = _native.native_gains(PDController())
     spec = _native.reference_spec(HELIX, plan)
@@ -240,7 +240,7 @@ def test_lockstep_grouping_changes_no_result(ctl):
     X[2, 0] += 0.5
     X[2, 3] += 3.0  # ends early, inside a group
     kw = {"control_rate": 100.0, "duration": 1.5, "max_position_error": 0.55}
-    plan = flight_settings(HELIX, 1.5, 100.0, None, "raise", None, 0.55, 200.0)
+    plan = flight_settings(HELIX, duration=1.5, control_rate=100.0, max_position_error=0.55)
     gains = _native.native_gains(ctl)
     spec = _native.reference_spec(HELIX, plan)
     runs = {}

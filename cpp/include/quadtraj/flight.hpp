@@ -368,7 +368,7 @@ struct Record {
     double* command = nullptr;
     double* wrench = nullptr;
     double* forces = nullptr;
-    std::uint8_t* saturated = nullptr;
+    bool* saturated = nullptr;
     double* error = nullptr;
 };
 
@@ -468,7 +468,7 @@ struct Lane {
         if (rec.command) std::copy(cmd, cmd + 4, rec.command + 4 * i);
         if (rec.wrench) std::copy(w, w + 4, rec.wrench + 4 * i);
         if (rec.forces) std::copy(f, f + 4, rec.forces + 4 * i);
-        if (rec.saturated) rec.saturated[i] = sat ? 1 : 0;
+        if (rec.saturated) rec.saturated[i] = sat;
         if (rec.state && (i + 1) % rec.stride == 0)
             std::copy(x, x + kState, rec.state + kState * ((i + 1) / rec.stride));
         out.saturation_count += sat ? 1 : 0;

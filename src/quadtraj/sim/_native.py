@@ -9,9 +9,12 @@ the same order as the Python loop, so the states agree bit for bit (checked in t
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .. import _core
+from .._checks import readonly
 from ..control.geometric import GeometricController
 from ..control.pd import PDController
 from ..polynomial import PiecewisePolynomial
@@ -57,8 +60,22 @@ def native_gains(controller) -> tuple[int, np.ndarray] | None:
 
 def vehicle_array(params: VehicleParams, model: VehicleParams | None = None) -> np.ndarray:
     """The vehicle as a (69,) array (see cpp/bindings.cpp): ``params`` flown, the controller
-    given ``model``'s mass and inertia (default: those of ``params``)."""
-    model = params if model is None else model
+    given ``model``'s mass and inertia (default: those of ``params``). Read-only: the array
+    of a vehicle alone is computed once (VehicleParams is immutable)."""
+    if model is None or model is params:
+        arr = _VEHICLE_ARRAYS.get(params)
+        if arr is None:
+            arr = readonly(_vehicle_array(params, params))
+            _VEHICLE_ARRAYS[params] = arr
+        return arr
+    return readonly(_vehicle_array(params, model))
+
+
+#: The (69,) array of each vehicle flown with its own model.
+_VEHICLE_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _vehicle_array(params: VehicleParams, model: VehicleParams) -> np.ndarray:
     mixer, alloc = np.zeros((4, 4)), np.zeros((4, 4))
     mixer[:, : params.mixer.shape[1]] = params.mixer
     alloc[: params.allocation.shape[0]] = params.allocation
@@ -77,23 +94,6 @@ def vehicle_array(params: VehicleParams, model: VehicleParams | None = None) -> 
     )
 
 
-def settings_array(plan: FlightSettings) -> np.ndarray:
-    """The flight settings as an (8,) array."""
-    ground = plan.ground_height
-    return np.array(
-        [
-            plan.time[0],
-            plan.period,
-            plan.substeps,
-            plan.time.size - 1,
-            plan.max_position_error,
-            plan.max_body_rate,
-            float(ground is not None),
-            0.0 if ground is None else ground,
-        ]
-    )
-
-
 def reference_spec(reference, plan: FlightSettings) -> tuple:
     """Arguments ``(kind, rows, helix, breaks, coefficients, yaw)`` of the compiled loop.
 
@@ -102,14 +102,6 @@ def reference_spec(reference, plan: FlightSettings) -> tuple:
     sampled in ``plan`` are passed.
     """
     t_end = plan.time[-1]
-    sampled = (
-        0,
-        np.ascontiguousarray(plan.ref_rows),
-        _EMPTY_HELIX,
-        _EMPTY_BREAKS,
-        _EMPTY_COEF,
-        0.0,
-    )
     if isinstance(reference, HelixReference) and t_end <= reference.duration:
         h = np.array([reference.radius, reference.height, reference.duration, reference.turns])
         return (1, _EMPTY_ROWS, h, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
@@ -129,7 +121,7 @@ def reference_spec(reference, plan: FlightSettings) -> tuple:
             np.ascontiguousarray(tr.coefficients),
             float(reference.yaw),
         )
-    return sampled
+    return sampled_spec(plan)
 
 
 def fly(
@@ -140,16 +132,23 @@ def fly(
     ref: tuple,
     model: VehicleParams | None = None,
 ):
-    """One compiled flight: (status code, steps, state, command, wrench, forces, saturated);
-    the controller is given ``model`` (default ``params``)."""
-    code, n, _, state, cmd, wrench, forces, sat = _core.fly(
+    """One compiled flight: (status code, steps, state, command, wrench, forces, saturated,
+    metrics (9,): rms, max and max time per axis); the controller is given ``model``
+    (default ``params``)."""
+    code, n, _, state, cmd, wrench, forces, sat, metrics = _core.fly(
         np.ascontiguousarray(x0, dtype=float),
         vehicle_array(params, model),
         *gains,
-        settings_array(plan),
+        plan.array,
         *ref,
     )
-    return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n].astype(bool)
+    return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n], metrics
+
+
+def sampled_spec(plan: FlightSettings) -> tuple:
+    """Arguments ``(kind, rows, helix, breaks, coefficients, yaw)`` of the compiled loop on
+    the rows sampled in ``plan``."""
+    return (0, plan.ref_rows, _EMPTY_HELIX, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
 
 
 def vehicle_arrays(params, model: VehicleParams | None = None) -> np.ndarray:
@@ -169,7 +168,7 @@ def scaled_vehicle_arrays(
     (the same numbers as ``params.replace(mass=..., inertia=..., rotor_gains=...)``); the
     controller keeps the model of ``params`` itself (it does not know the perturbation)."""
     n = len(mass_scale)
-    V = np.repeat(vehicle_array(params)[None, :], n, axis=0)
+    V = np.repeat(vehicle_array(params)[None, :], n, axis=0)  # a writable copy
     V[:, 0] = params.mass * np.asarray(mass_scale)
     J = params.inertia[None, :, :] * np.asarray(inertia_scale)[:, None, None]
     V[:, 2:11] = J.reshape(n, 9)
@@ -203,7 +202,7 @@ def fly_batch(
         vehicles,
         kind,
         np.ascontiguousarray(np.atleast_2d(g), dtype=float),
-        settings_array(plan),
+        plan.array,
         *ref,
         histories,
         threads,

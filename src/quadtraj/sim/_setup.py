@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+import collections
 import math
-from dataclasses import dataclass
+import threading
+import weakref
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_float_array, describe, require_count, require_positive
+from .._checks import as_float_array, describe, readonly, require_count, require_positive
 from ..control.base import Controller
+from ..control.geometric import GeometricController
+from ..control.pd import PDController
 from ..errors import InvalidInputError
-from ..references import as_reference
-from ..vehicle.flatness import FlatOutputs
+from ..polynomial import PiecewisePolynomial
+from ..references import HelixReference, PolynomialReference, as_reference
+from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
 
 #: Most control periods one flight may ask for (about 33 minutes at 500 Hz).
@@ -53,7 +59,11 @@ class TrackingMetrics:
 
 @dataclass(frozen=True)
 class FlightSettings:
-    """Validated settings shared by the single and batch simulators."""
+    """Validated settings shared by the single and batch simulators.
+
+    Its arrays are read-only, and so are those of ``desired`` when the value is kept to
+    be handed out again (see :func:`flight_settings`).
+    """
 
     time: np.ndarray
     desired: FlatOutputs
@@ -64,6 +74,30 @@ class FlightSettings:
     ground_height: float | None
     max_position_error: float
     max_body_rate: float
+    #: ``[t0, period, substeps, steps, max_position_error, max_body_rate, has_ground,
+    #: ground_height]``, the compiled loop's settings array, shape (8,).
+    array: np.ndarray = field(repr=False, compare=False, default_factory=lambda: np.zeros(8))
+    #: The reference's flat state at its start per vehicle flown, shape (13,) each
+    #: (filled by :func:`start_state`).
+    start_states: weakref.WeakKeyDictionary = field(
+        repr=False, compare=False, default_factory=weakref.WeakKeyDictionary
+    )
+
+
+#: The keywords of the simulators that set the time grid and the flight envelope, with
+#: their defaults (as documented in :func:`~quadtraj.sim.simulate`).
+FLIGHT_OPTIONS = {
+    "duration": None,
+    "control_rate": 500.0,
+    "integration_step": None,
+    "after_end": "raise",
+    "ground_height": None,
+    "max_position_error": 100.0,
+    "max_body_rate": 200.0,
+}
+#: Most bytes of reference samples kept for flights flown again (a 12 s flight at
+#: 500 Hz keeps about 1.7 MB).
+MAX_REUSED_BYTES = 64 * 2**20
 
 
 def _hold_after(flat: FlatOutputs, t: np.ndarray) -> FlatOutputs:
@@ -109,18 +143,74 @@ def _reference_range(ref) -> tuple[float, float]:
     return t0, t_end
 
 
-def flight_settings(
-    reference,
-    duration,
-    control_rate,
-    integration_step,
-    after_end,
-    ground_height,
-    max_position_error,
-    max_body_rate,
-) -> FlightSettings:
-    """Validate the simulator's keywords and sample the reference at the control instants."""
-    ref = as_reference(reference)
+def flight_settings(reference, **options) -> FlightSettings:
+    """Validate the simulator's keywords and sample the reference at the control instants.
+
+    ``options`` are keywords of :data:`FLIGHT_OPTIONS` (missing ones take their
+    defaults). The settings of a :class:`~quadtraj.references.HelixReference` or a
+    polynomial reference are kept (up to :data:`MAX_REUSED_BYTES` of samples, the least
+    recently used dropped first) and handed out again when the same reference, by value,
+    is flown with the same options: its samples are a function of those alone.
+    """
+    unknown = set(options) - set(FLIGHT_OPTIONS)
+    if unknown:
+        raise TypeError(f"flight_settings() got an unexpected keyword {sorted(unknown)[0]!r}")
+    values = tuple(options.get(k, d) for k, d in FLIGHT_OPTIONS.items())
+    key = _reuse_key(reference, values)
+    if key is not None:
+        with _REUSED_LOCK:
+            plan = _REUSED.get(key)
+            if plan is not None:
+                _REUSED.move_to_end(key)
+                return plan
+    plan = _new_settings(as_reference(reference), *values)
+    if key is not None:
+        _keep(key, plan)
+    return plan
+
+
+def _reuse_key(reference, values: tuple):
+    """What the samples of ``reference`` depend on, with the options; None when unknown
+    (a reference of another class, or an option value that does not hash)."""
+    if type(reference) is HelixReference:
+        ref_key: tuple = ("helix", reference.radius, reference.height, reference.duration)
+        ref_key += (reference.turns,)
+    elif type(reference) is PiecewisePolynomial:
+        ref_key = ("polynomial", reference, None)
+    elif type(reference) is PolynomialReference:
+        ref_key = ("polynomial", reference.trajectory, reference.yaw)
+    else:
+        return None
+    key = (ref_key, tuple((type(v), v) for v in values))
+    try:
+        hash(key)
+    except TypeError:
+        return None
+    return key
+
+
+_REUSED: collections.OrderedDict = collections.OrderedDict()
+_REUSED_LOCK = threading.Lock()
+
+
+def _keep(key, plan: FlightSettings) -> None:
+    """Keep ``plan`` under ``key``, dropping the least recently used beyond the budget."""
+    size = plan.ref_rows.nbytes * 2
+    if size > MAX_REUSED_BYTES:
+        return
+    for f in _FLAT_FIELDS:  # the samples are shared from now on
+        readonly(getattr(plan.desired, f))
+    with _REUSED_LOCK:
+        _REUSED[key] = plan
+        total = sum(p.ref_rows.nbytes * 2 for p in _REUSED.values())
+        while total > MAX_REUSED_BYTES:
+            _, old = _REUSED.popitem(last=False)
+            total -= old.ref_rows.nbytes * 2
+
+
+def _time_grid(ref, duration, control_rate, integration_step) -> tuple:
+    """``(t0, t_end, period, substeps, n)``: the reference's range, the control period
+    (s), integration steps per period and control periods, validated and bounded."""
     t0, t_end = _reference_range(ref)
     dur = t_end - t0 if duration is None else require_positive("duration", duration)
     period = 1.0 / require_positive("control_rate", control_rate)
@@ -148,9 +238,13 @@ def flight_settings(
     else:
         n = _count("duration", dur, period)
     require_count("integration_step", n * substeps, MAX_INTEGRATION_STEPS, "integration steps")
+    return t0, t_end, period, substeps, n
+
+
+def _sample(ref, t: np.ndarray, t_end: float, after_end) -> FlatOutputs:
+    """The reference at the control instants ``t``, held after its end if allowed."""
     if not isinstance(after_end, str) or after_end not in ("raise", "hold"):
         raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {describe(after_end)}")
-    t = t0 + period * np.arange(n + 1)
     inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))
     if not np.all(inside) and after_end == "raise":
         raise InvalidInputError(
@@ -158,21 +252,55 @@ def flight_settings(
             "pass after_end='hold' to hold the final position, or a shorter `duration`"
         )
     desired = ref.sample(t[inside])
-    if not np.all(inside):
-        desired = _hold_after(desired, t)
+    return desired if np.all(inside) else _hold_after(desired, t)
+
+
+def _new_settings(
+    ref,
+    duration,
+    control_rate,
+    integration_step,
+    after_end,
+    ground_height,
+    max_position_error,
+    max_body_rate,
+) -> FlightSettings:
+    """:func:`flight_settings` computed (the options in :data:`FLIGHT_OPTIONS` order)."""
+    t0, t_end, period, substeps, n = _time_grid(ref, duration, control_rate, integration_step)
+    t = t0 + period * np.arange(n + 1)
+    desired = _sample(ref, t, t_end, after_end)
     if ground_height is not None:
         ground_height = float(as_float_array("ground_height", ground_height, ndim=0))
+    max_err = require_positive("max_position_error", max_position_error)
+    max_rate = require_positive("max_body_rate", max_body_rate)
+    ground = 0.0 if ground_height is None else ground_height
+    array = [t[0], period, substeps, n, max_err, max_rate, float(ground_height is not None), ground]
     return FlightSettings(
-        t,
+        readonly(t),
         desired,
-        desired.stacked(),
+        readonly(desired.stacked()),
         substeps,
         period / substeps,
         period,
         ground_height,
-        require_positive("max_position_error", max_position_error),
-        require_positive("max_body_rate", max_body_rate),
+        max_err,
+        max_rate,
+        readonly(np.array(array, dtype=float)),
     )
+
+
+_FLAT_FIELDS = tuple(FlatOutputs.__dataclass_fields__)
+
+
+def start_state(plan: FlightSettings, params: VehicleParams) -> np.ndarray:
+    """The flat state (13,) of the reference at its first control instant, flying ``params``
+    (read-only; computed once per vehicle and settings)."""
+    x0 = plan.start_states.get(params)
+    if x0 is None:
+        first = FlatOutputs(*(getattr(plan.desired, f)[:1] for f in _FLAT_FIELDS))
+        x0 = readonly(flat_to_state(first, params).state[0].copy())
+        plan.start_states[params] = x0
+    return x0
 
 
 def call_controller(controller, command, state, row, vehicle, xp, step: int, time: float):
@@ -199,11 +327,16 @@ def native_step(step, state, command, controller, k: int):
 
 def check_controller(controller) -> None:
     """Raise unless ``controller`` follows the :class:`~quadtraj.control.base.Controller` protocol."""
+    if type(controller) in _BUILT_IN:  # the protocol check costs ~10 us
+        return
     if not isinstance(controller, Controller):
         raise InvalidInputError(
             "`controller` must have a `name` and a `command(state, reference, vehicle, xp)` "
             f"method; got {type(controller).__name__}"
         )
+
+
+_BUILT_IN = (PDController, GeometricController)
 
 
 def check_params(params, name: str = "params") -> None:

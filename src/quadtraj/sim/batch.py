@@ -23,7 +23,7 @@ from ..vehicle import algebra as al
 from ..vehicle.dynamics import STATE_SIZE
 from ..vehicle.flatness import FlatOutputs, flat_to_state
 from ..vehicle.params import VehicleParams
-from ._native import flight_model, fly_batch, native_gains, vehicle_arrays
+from ._native import flight_model, fly_batch, native_gains, sampled_spec, vehicle_arrays
 from ._setup import (
     STATUSES,
     FlightSettings,
@@ -280,26 +280,48 @@ max_position_error, max_body_rate
     -------
     BatchSimulationResult
     """
-    X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE)).copy()
+    X0 = _initial_states(initial_states)
     N = X0.shape[0]
-    if N == 0:
-        raise InvalidInputError("`initial_states` must hold at least one state; got shape (0, 13)")
-    require_count("initial_states", N, MAX_VEHICLES, "vehicles")
-    X0 = unit_quaternion_states(X0)
     gains = batch_gains(controller, N)
     plist = _vehicle_list(params, N)
     if controller_params is not None:
         check_params(controller_params, "controller_params")
     plan = flight_settings(
         reference,
-        duration,
-        control_rate,
-        integration_step,
-        after_end,
-        ground_height,
-        max_position_error,
-        max_body_rate,
+        duration=duration,
+        control_rate=control_rate,
+        integration_step=integration_step,
+        after_end=after_end,
+        ground_height=ground_height,
+        max_position_error=max_position_error,
+        max_body_rate=max_body_rate,
     )
+    stride = _check_storage(histories, stride, plan, N)
+    if gains is not None:
+        vehicles = vehicle_arrays(plist, controller_params)
+        return _batch_native(gains, vehicles, plan, X0, histories, stride, _threads(threads, N))
+    if not histories:
+        raise InvalidInputError(
+            "`histories`=False needs a built-in controller (PDController, GeometricController); "
+            f"got {type(controller).__name__}"
+        )
+    believed = plist if controller_params is None else controller_params
+    return _batch_python(controller, plist, plan, X0, stride, believed)
+
+
+def _initial_states(initial_states) -> np.ndarray:
+    """``initial_states`` as a checked (N, 13) array, 1 <= N <= MAX_VEHICLES, with unit
+    quaternions."""
+    X0 = as_float_array("initial_states", initial_states, shape=(None, STATE_SIZE))
+    N = X0.shape[0]
+    if N == 0:
+        raise InvalidInputError("`initial_states` must hold at least one state; got shape (0, 13)")
+    require_count("initial_states", N, MAX_VEHICLES, "vehicles")
+    return unit_quaternion_states(X0)
+
+
+def _check_storage(histories, stride, plan: FlightSettings, N: int) -> int:
+    """``histories`` and ``stride`` checked, and the stored states bounded; the stride."""
     if not isinstance(histories, bool):
         raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
     stride = require_positive_int("stride", stride)
@@ -315,23 +337,17 @@ max_position_error, max_body_rate
             MAX_STORED_STATES,
             "stored states (vehicles times kept control instants)",
         )
-    if gains is not None:
-        vehicles = vehicle_arrays(plist, controller_params)
-        return _batch_native(gains, vehicles, plan, X0, histories, stride, _threads(threads, N))
-    if not histories:
-        raise InvalidInputError(
-            "`histories`=False needs a built-in controller (PDController, GeometricController); "
-            f"got {type(controller).__name__}"
-        )
+    return stride
+
+
+def _batch_python(controller, plist: list, plan: FlightSettings, X0, stride: int, believed):
+    """The batch of a user-defined controller: the Python loop on (N,) arrays, the controller
+    given the vehicle(s) ``believed``, then the metrics of each flight."""
+    N = X0.shape[0]
     model = flight_model(plist, plan)
     out, sat_count, code, end_step = _loop_batch(
-        controller,
-        plan,
-        X0,
-        model,
-        vehicle_constants(plist if controller_params is None else controller_params),
+        controller, plan, X0, model, vehicle_constants(believed)
     )
-    statuses = np.array(STATUSES)[code]
     state = np.ascontiguousarray(out.transpose(1, 0, 2))
     rms, mx, mxt = np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3))
     for i in range(N):
@@ -339,52 +355,30 @@ max_position_error, max_body_rate
         err = plan.desired.position[:k] - state[i, :k, :3]
         m = TrackingMetrics.from_errors(plan.time[:k], err)
         rms[i], mx[i], mxt[i] = m.rms_error_m, m.max_error_m, m.max_error_time_s
-    final = state[np.arange(N), end_step].copy()
     return BatchSimulationResult(
         plan.time[::stride],
         state[:, ::stride].copy(),
         _every(plan.desired, stride),
         sat_count,
-        statuses,
+        np.array(STATUSES)[code],
         plan.time[end_step],
         rms,
         mx,
         mxt,
-        final,
+        state[np.arange(N), end_step].copy(),
     )
 
 
 def native_batch(
-    gains,
-    vehicles: np.ndarray,
-    reference,
-    X0: np.ndarray,
-    *,
-    threads=None,
-    duration=None,
-    control_rate: float = 500.0,
-    integration_step=None,
-    after_end: str = "raise",
-    ground_height=None,
-    max_position_error: float = 100.0,
-    max_body_rate: float = 200.0,
-) -> BatchSimulationResult:
+    gains, vehicles: np.ndarray, reference, X0: np.ndarray, *, threads=None, **options
+):
     """Metrics-only native flights of prepared arrays (for :func:`~quadtraj.monte_carlo`).
 
     ``gains`` as from :func:`batch_gains`, ``vehicles`` (1, 69) or (N, 69) (see
-    :mod:`._native`), ``X0`` (N, 13) with unit quaternions; the keywords as in
-    :func:`simulate_batch`.
+    :mod:`._native`), ``X0`` (N, 13) with unit quaternions; ``options`` the keywords of
+    :data:`~._setup.FLIGHT_OPTIONS`. Returns a :class:`BatchSimulationResult`.
     """
-    plan = flight_settings(
-        reference,
-        duration,
-        control_rate,
-        integration_step,
-        after_end,
-        ground_height,
-        max_position_error,
-        max_body_rate,
-    )
+    plan = flight_settings(reference, **options)
     return _batch_native(gains, vehicles, plan, X0, False, 1, _threads(threads, X0.shape[0]))
 
 
@@ -412,16 +406,15 @@ def _batch_native(
     gains, params, plan: FlightSettings, X0, histories: bool, stride: int, threads: int
 ):
     """The compiled batch on the rows sampled in ``plan``."""
-    rows = (
-        0,
-        np.ascontiguousarray(plan.ref_rows),
-        np.zeros(4),
-        np.zeros(2),
-        np.zeros((1, 1, 3)),
-        0.0,
-    )
     code, steps, sat, final, met, state = fly_batch(
-        gains, params, plan, X0, rows, histories=histories, stride=stride, threads=threads
+        gains,
+        params,
+        plan,
+        X0,
+        sampled_spec(plan),
+        histories=histories,
+        stride=stride,
+        threads=threads,
     )
     return BatchSimulationResult(
         plan.time[::stride],

@@ -10,7 +10,6 @@ where the chunks ran.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import inspect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +17,7 @@ import numpy as np
 from .._checks import describe, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._chunks import chunk_vehicles, make_chunks, run_chunks
-from ._setup import check_controller, check_params, flight_settings
+from ._setup import FLIGHT_OPTIONS, check_controller, check_params, flight_settings
 from .batch import (
     MAX_VEHICLES,
     perturbed_initial_states,
@@ -277,30 +276,15 @@ def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple
     return min(size, n), int(paths)
 
 
-#: The keywords of :func:`~quadtraj.sim.simulate_batch` a study passes on.
-_SIMULATE_OPTIONS = (
-    "duration",
-    "control_rate",
-    "integration_step",
-    "after_end",
-    "ground_height",
-    "max_position_error",
-    "max_body_rate",
-)
-
-
 def _check_simulate_options(reference, options: dict) -> None:
     """Refuse unknown or bad simulation keywords here, before any chunk is sent anywhere."""
-    unknown = sorted(set(options) - set(_SIMULATE_OPTIONS))
+    unknown = sorted(set(options) - set(FLIGHT_OPTIONS))
     if unknown:
         raise InvalidInputError(
             f"monte_carlo got an unknown keyword {unknown[0]!r}; the simulation keywords are "
-            f"{', '.join(_SIMULATE_OPTIONS)}"
+            f"{', '.join(FLIGHT_OPTIONS)}"
         )
-    defaults = inspect.signature(simulate_batch).parameters
-    flight_settings(
-        reference, **{k: options.get(k, defaults[k].default) for k in _SIMULATE_OPTIONS}
-    )
+    flight_settings(reference, **options)
 
 
 def _check_perturb(perturb) -> dict:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,10 +13,10 @@ from ..control.base import Controller, ControlReference, ControlState, vehicle_c
 from ..errors import InvalidInputError
 from ..vehicle import algebra as al
 from ..vehicle.dynamics import STATE_SIZE
-from ..vehicle.flatness import FlatOutputs, flat_to_state
+from ..vehicle.flatness import FlatOutputs
 from ..vehicle.params import VehicleParams
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
-from ._native import STATUS_REASONS, flight_model, native_gains
+from ._native import STATUS_REASONS, flight_model, native_gains, sampled_spec
 from ._native import fly as fly_native
 from ._setup import (
     ZERO_QUATERNION,
@@ -26,6 +27,7 @@ from ._setup import (
     check_params,
     flight_settings,
     native_step,
+    start_state,
 )
 
 __all__ = ["SimulationResult", "simulate"]
@@ -130,19 +132,36 @@ class SimulationResult:
         return int(np.count_nonzero(self.saturated))
 
 
-def _start_state(initial_state, desired: FlatOutputs, params: VehicleParams) -> np.ndarray:
-    if initial_state is not None:
-        x0 = as_float_array("initial_state", initial_state, shape=(STATE_SIZE,)).copy()
-        n = float(scaled_norm(x0[6:10]))
-        if n == 0:
-            raise InvalidInputError("`initial_state` has a zero quaternion (entries 6:10)")
-        x0[6:10] /= n
-        return x0
-    return flat_to_state(_head(desired, 1), params).state[0]
+class _Flight(NamedTuple):
+    """What one flight produced, before it becomes a :class:`SimulationResult`."""
+
+    state: np.ndarray
+    command: np.ndarray
+    wrench: np.ndarray
+    rotor_forces: np.ndarray
+    saturated: np.ndarray
+    status: str
+    message: str
+    metrics: TrackingMetrics
+
+
+def _start_state(initial_state, plan: FlightSettings, params: VehicleParams) -> np.ndarray:
+    """``initial_state`` checked, its quaternion made unit; default the flat state at the
+    reference's start."""
+    if initial_state is None:
+        return start_state(plan, params)
+    x0 = as_float_array("initial_state", initial_state, shape=(STATE_SIZE,)).copy()
+    n = float(scaled_norm(x0[6:10]))
+    if n == 0:
+        raise InvalidInputError("`initial_state` has a zero quaternion (entries 6:10)")
+    x0[6:10] /= n
+    return x0
 
 
 def _head(flat: FlatOutputs, n: int) -> FlatOutputs:
-    """The first ``n`` samples of ``flat``."""
+    """The first ``n`` samples of ``flat`` (``flat`` itself when it has ``n``)."""
+    if flat.time.size == n:
+        return flat
     return FlatOutputs(*(getattr(flat, f)[:n] for f in FlatOutputs.__dataclass_fields__))
 
 
@@ -210,6 +229,8 @@ def simulate(
     Returns
     -------
     SimulationResult
+        Its ``time`` and ``desired`` arrays are read-only (shared by the flights of the
+        same reference and settings).
 
     Raises
     ------
@@ -223,58 +244,52 @@ def simulate(
     check_params(model, "controller_params")
     plan = flight_settings(
         reference,
-        duration,
-        control_rate,
-        integration_step,
-        after_end,
-        ground_height,
-        max_position_error,
-        max_body_rate,
+        duration=duration,
+        control_rate=control_rate,
+        integration_step=integration_step,
+        after_end=after_end,
+        ground_height=ground_height,
+        max_position_error=max_position_error,
+        max_body_rate=max_body_rate,
     )
-    x0 = _start_state(initial_state, plan.desired, params)
+    x0 = _start_state(initial_state, plan, params)
     gains = native_gains(controller)
     if gains is not None:
-        state, cmds, wrenches, forces, sats, status, message = _fly_native(
-            gains, params, plan, x0, model
-        )
+        flight = _fly_native(gains, params, plan, x0, model)
     else:
-        state, cmds, wrenches, forces, sats, status, message = _fly_python(
-            controller, params, plan, x0, model
-        )
-    n = cmds.shape[0]
-    time = plan.time[: n + 1]
-    desired = _head(plan.desired, n + 1)
-    metrics = TrackingMetrics.from_errors(time, desired.position - state[:, :3])
-    logger.debug("flight %s/%s: %s after %d steps", controller.name, params.name, status, n)
+        flight = _fly_python(controller, params, plan, x0, model)
+    return _result(flight, plan, controller.name, params.name)
+
+
+def _result(flight: _Flight, plan: FlightSettings, controller: str, vehicle: str):
+    """The :class:`SimulationResult` of ``flight``."""
+    n = flight.command.shape[0]
+    logger.debug("flight %s/%s: %s after %d steps", controller, vehicle, flight.status, n)
     return SimulationResult(
-        time,
-        state,
-        desired,
-        cmds,
-        wrenches,
-        forces,
-        sats,
-        status,
-        message,
-        metrics,
-        controller.name,
-        params.name,
+        plan.time[: n + 1],
+        flight.state,
+        _head(plan.desired, n + 1),
+        flight.command,
+        flight.wrench,
+        flight.rotor_forces,
+        flight.saturated,
+        flight.status,
+        flight.message,
+        flight.metrics,
+        controller,
+        vehicle,
         plan.period,
         plan.step,
     )
 
 
-def _fly_native(gains, params, plan: FlightSettings, x0, model: VehicleParams):
-    """The compiled loop on the rows sampled in ``plan`` (the same arithmetic as the Python loop)."""
-    rows = (
-        0,
-        np.ascontiguousarray(plan.ref_rows),
-        np.zeros(4),
-        np.zeros(2),
-        np.zeros((1, 1, 3)),
-        0.0,
+def _fly_native(gains, params, plan: FlightSettings, x0, model: VehicleParams) -> _Flight:
+    """The compiled loop on the rows sampled in ``plan`` (the same arithmetic as the Python
+    loop); the metrics are the loop's own (the same operations as
+    :meth:`TrackingMetrics.from_errors`)."""
+    code, n, state, cmds, wrenches, forces, sats, met = fly_native(
+        gains, params, plan, x0, sampled_spec(plan), model
     )
-    code, n, state, cmds, wrenches, forces, sats = fly_native(gains, params, plan, x0, rows, model)
     if code == 0:
         status, message = "completed", "reached the end of the requested duration"
     else:
@@ -285,24 +300,28 @@ def _fly_native(gains, params, plan: FlightSettings, x0, model: VehicleParams):
             ground_height=plan.ground_height,
         )
         message = f"{reason} at t={plan.time[n + 1]:.6g} s"
-    return state, cmds, wrenches, forces, sats, status, message
+    metrics = TrackingMetrics(met[0:3], met[3:6], met[6:9])
+    return _Flight(state, cmds, wrenches, forces, sats, status, message, metrics)
 
 
-def _fly_python(controller, params, plan: FlightSettings, x0, model: VehicleParams):
+def _fly_python(controller, params, plan: FlightSettings, x0, model: VehicleParams) -> _Flight:
     """The Python loop, its histories as arrays."""
     states, cmds, wrenches, forces, sats, status, message = _loop_single(
         controller, params, plan, x0, model
     )
     n = len(cmds)
     as4 = lambda rows: np.array(rows, dtype=float).reshape(n, 4)  # noqa: E731
-    return (
-        np.array(states),
+    state = np.array(states)
+    error = plan.desired.position[: n + 1] - state[:, :3]
+    return _Flight(
+        state,
         as4(cmds),
         as4(wrenches),
         as4(forces),
         np.array(sats, dtype=bool),
         status,
         message,
+        TrackingMetrics.from_errors(plan.time[: n + 1], error),
     )
 
 
