@@ -18,7 +18,12 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   RotorPyTrajectory`. The adapter's own cost (6001 ``update`` calls) is timed apart and
   printed; the ratio in the table is computed both with and without it.
 - quadtraj: ``simulate`` with the geometric controller on the Crazyflie 2.x preset (the
-  comparable case), and with the paper's PD controller on the paper's vehicle.
+  comparable case), and with the paper's PD controller on the paper's vehicle. ``simulate``
+  keeps the settings and reference samples of a helix or polynomial reference for the next
+  flight of the same reference and options (as every repeat here is);
+  ``reference sampled again`` is the PD flight as a reference's first flight (the kept
+  settings forgotten before each call: the helix sampled in NumPy, the start state
+  computed).
 - quadtraj batch: ``simulate_batch`` flying 100 helix flights at once (initial
   positions scattered with 5 cm standard deviation, seed 2024).
 - native vs Python loop: the built-in PD controller flies in the compiled core; the same
@@ -66,7 +71,7 @@ from quadtraj.control.pd import PDController
 from quadtraj.interop import RotorPyTrajectory
 from quadtraj.references import HelixReference
 from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
-from quadtraj.sim._setup import flight_settings
+from quadtraj.sim._setup import clear_reused_settings, flight_settings
 from quadtraj.vehicle import algebra as al
 from quadtraj.vehicle.dynamics import (
     actuate_components,
@@ -186,6 +191,11 @@ def main() -> None:
         lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE),
         args.repeat,
     )
+    add(
+        "quadtraj PD (paper), reference sampled again",
+        lambda: _first_flight(helix),
+        args.repeat,
+    )
     for label, ctl, veh, sampled, n in (
         ("PD, core call (rows)", PDController(), PAPER_VEHICLE, True, 1),
         ("PD, core call (helix in core)", PDController(), PAPER_VEHICLE, False, 1),
@@ -271,6 +281,13 @@ class _InPython:
 
     def command(self, state, reference, vehicle, xp):
         return self.inner.command(state, reference, vehicle, xp)
+
+
+def _first_flight(helix: HelixReference):
+    """``simulate`` as on a reference's first flight: the kept settings forgotten first, so
+    that the reference is sampled and the start state computed again."""
+    clear_reused_settings()
+    return simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE)
 
 
 def _core_call(helix: HelixReference, ctl, params, sampled: bool, flights: int = 1):

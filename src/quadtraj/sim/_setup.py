@@ -208,6 +208,12 @@ def _keep(key, plan: FlightSettings) -> None:
             total -= old.ref_rows.nbytes * 2
 
 
+def clear_reused_settings() -> None:
+    """Forget every kept :func:`flight_settings` value (the next flight samples again)."""
+    with _REUSED_LOCK:
+        _REUSED.clear()
+
+
 def _time_grid(ref, duration, control_rate, integration_step) -> tuple:
     """``(t0, t_end, period, substeps, n)``: the reference's range, the control period
     (s), integration steps per period and control periods, validated and bounded."""

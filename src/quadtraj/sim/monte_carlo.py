@@ -212,17 +212,9 @@ def monte_carlo(
         seed=rng,
         **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS},
     )
-    scales = []
-    for key in _VEHICLE_PERTURBATIONS:
-        std = require_nonnegative(key, perturb.get(key, 0.0))
-        shape = (n, 4) if key == "rotor_gain_std" else n
-        scales.append(np.exp(rng.normal(0.0, std, shape)) if std > 0 else np.ones(shape))
-    mass, inertia, rotor = scales
-    rotor = rotor * params.rotor_gains
-    scaled = any(perturb.get(k, 0.0) for k in _VEHICLE_PERTURBATIONS)
+    mass, inertia, rotor, drawn = _draw_vehicles(rng, perturb, params, n)
     if threads is None and executor is not None:
         threads = 1
-    drawn = (mass, inertia, rotor) if scaled else None
     chunks = make_chunks(
         chunk_size,
         unit_quaternion_states(X0),  # flown as simulate_batch flies X0
@@ -248,6 +240,21 @@ def monte_carlo(
         rotor,
         **kept,
     )
+
+
+def _draw_vehicles(rng: np.random.Generator, perturb: dict, params, n: int) -> tuple:
+    """``(mass_scale (n,), inertia_scale (n,), rotor_gains (n, 4), drawn)``: the vehicle
+    perturbations drawn from ``rng`` (ones where a std is 0; nothing is drawn for it), and
+    ``drawn`` the three arrays when any vehicle perturbation is asked for, else None."""
+    scales = []
+    for key in _VEHICLE_PERTURBATIONS:
+        std = require_nonnegative(key, perturb.get(key, 0.0))
+        shape = (n, 4) if key == "rotor_gain_std" else n
+        scales.append(np.exp(rng.normal(0.0, std, shape)) if std > 0 else np.ones(shape))
+    mass, inertia, rotor = scales
+    rotor = rotor * params.rotor_gains
+    scaled = any(perturb.get(k, 0.0) for k in _VEHICLE_PERTURBATIONS)
+    return mass, inertia, rotor, ((mass, inertia, rotor) if scaled else None)
 
 
 def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple[int, int]:
