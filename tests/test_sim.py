@@ -12,7 +12,8 @@ from quadtraj.control.pd import PDController, PDGains
 from quadtraj.errors import InvalidInputError
 from quadtraj.polynomial import PiecewisePolynomial
 from quadtraj.references import HelixReference
-from quadtraj.sim import perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim import TrackingMetrics, perturbed_initial_states, simulate, simulate_batch
+from quadtraj.sim._setup import clear_reused_settings, flight_settings
 from quadtraj.vehicle.dynamics import actuate, hover_state, state_derivative
 from quadtraj.vehicle.params import PAPER_VEHICLE
 
@@ -222,3 +223,68 @@ def test_bad_perturbation_arguments_raise(kwargs, match):
     args = {"params": P, "n": 3, **kwargs}
     with pytest.raises(InvalidInputError, match=match):
         perturbed_initial_states(HELIX, args.pop("params"), args.pop("n"), **args)
+
+
+# ---- settings kept for flights flown again ---------------------------------------------
+
+
+def test_settings_are_reused_by_value_and_sampled_again_for_another_reference():
+    clear_reused_settings()
+    a = flight_settings(HelixReference(), control_rate=500.0)
+    assert flight_settings(HelixReference(), control_rate=500.0) is a  # same values
+    assert flight_settings(HELIX, control_rate=250.0) is not a
+    changed = HelixReference()
+    changed.radius = 4.0  # a mutated reference is a different key
+    b = flight_settings(changed, control_rate=500.0)
+    assert b is not a and np.allclose(b.desired.position[0], [4.0, 0.0, 0.0])
+    fresh = HelixReference().sample(a.time)
+    for name in ("position", "velocity", "acceleration", "jerk", "snap", "yaw"):
+        assert np.array_equal(getattr(a.desired, name), getattr(fresh, name)), name
+        assert not getattr(a.desired, name).flags.writeable
+    assert np.array_equal(a.ref_rows, fresh.stacked()) and not a.ref_rows.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        simulate(PDController(), HELIX, P).desired.position[0, 0] = 1.0
+
+
+def test_a_reused_flight_equals_a_first_flight():
+    runs = []
+    for _ in range(2):
+        clear_reused_settings()
+        first = simulate(PDController(), HELIX, P)
+        runs.append((first, simulate(PDController(), HELIX, P)))
+    for first, again in runs:
+        for name in ("time", "state", "command", "wrench", "rotor_forces", "saturated"):
+            assert np.array_equal(getattr(first, name), getattr(again, name)), name
+    assert np.array_equal(runs[0][0].state, runs[1][1].state)
+
+
+def test_a_user_defined_reference_is_sampled_on_every_flight():
+    calls = []
+
+    @dataclass
+    class Counted:
+        start_time: float = 0.0
+        end_time: float = 1.0
+
+        def sample(self, t):
+            calls.append(len(t))
+            return HELIX.sample(t)
+
+    ref = Counted()
+    simulate(PDController(), ref, P, control_rate=100.0)
+    simulate(PDController(), ref, P, control_rate=100.0)
+    assert calls == [101, 101]
+
+
+@pytest.mark.parametrize("controller", [PDController(), GeometricController()], ids=str)
+def test_native_metrics_equal_the_metrics_of_the_errors(controller):
+    res = simulate(controller, HELIX, P, duration=6.0)
+    want = TrackingMetrics.from_errors(res.time, res.position_error)
+    for name in ("rms_error_m", "max_error_m", "max_error_time_s"):
+        assert np.array_equal(getattr(res.metrics, name), getattr(want, name)), name
+    # an early end: the metrics cover the valid part of the flight only
+    short = simulate(controller, HELIX, P, max_position_error=1e-4)
+    assert short.status == "diverged"
+    want = TrackingMetrics.from_errors(short.time, short.position_error)
+    assert np.array_equal(short.metrics.rms_error_m, want.rms_error_m)
+    assert np.array_equal(short.metrics.max_error_time_s, want.max_error_time_s)
