@@ -283,8 +283,10 @@ def test_native_metrics_equal_the_metrics_of_the_errors(controller):
     for name in ("rms_error_m", "max_error_m", "max_error_time_s"):
         assert np.array_equal(getattr(res.metrics, name), getattr(want, name)), name
     # an early end: the metrics cover the valid part of the flight only
-    short = simulate(controller, HELIX, P, max_position_error=1e-4)
-    assert short.status == "diverged"
+    x0 = res.state[0].copy()
+    x0[5] = -1.0  # falling at 1 m/s
+    short = simulate(controller, HELIX, P, initial_state=x0, ground_height=-0.01)
+    assert short.status == "crashed" and 0 < short.command.shape[0] < 100
     want = TrackingMetrics.from_errors(short.time, short.position_error)
     assert np.array_equal(short.metrics.rms_error_m, want.rms_error_m)
     assert np.array_equal(short.metrics.max_error_time_s, want.max_error_time_s)
