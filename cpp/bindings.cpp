@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <exception>
 #include <limits>
+#include <mutex>
+#include <new>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -272,14 +274,12 @@ namespace fl = quadtraj::flight;
 template <class T, std::size_t N>
 using OutT = nb::ndarray<nb::numpy, T, nb::ndim<N>>;
 
-// A new array of `shape`, zero-filled unless `zeroed` is false (then every entry must be
-// written before Python reads it, or the array be sliced to the written part).
 template <class T, std::size_t N>
-OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data, bool zeroed = true) {
+OutT<T, N> new_array_of(std::initializer_list<std::size_t> shape, T*& data) {
     std::size_t size = 1;
     for (auto s : shape) size *= s;
     const std::size_t n = std::max<std::size_t>(size, 1);
-    data = zeroed ? new T[n]() : new T[n];
+    data = new T[n]();
     nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
     return OutT<T, N>(data, shape, owner);
 }
@@ -409,9 +409,65 @@ fl::Reference flight_reference(int kind, In<2> rows, In<1> helix, In<1> breaks, 
     return ref;
 }
 
+// Memory blocks for the histories of single flights, recycled. A flight's arrays are freed when
+// Python drops them; a fresh block for the next flight would be paid in page faults (1.2 MB for
+// the 12 s helix at 500 Hz, up to 300 faults, measured at 0.1 to 0.8 ms a flight on a shared
+// machine), so up to kKept blocks (kKeptBytes in all) are kept for reuse. A block starts with a
+// 64-byte header holding its capacity. Never destroyed: arrays may outlive static destructors.
+class HistoryBlocks {
+public:
+    static HistoryBlocks& instance() {
+        static HistoryBlocks* blocks = new HistoryBlocks;
+        return *blocks;
+    }
+
+    // A block of at least `bytes` (a kept one of at most twice that, else a new one).
+    char* take(std::size_t bytes) {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            for (std::size_t i = 0; i < kept_.size(); ++i) {
+                const std::size_t cap = capacity(kept_[i]);
+                if (cap >= bytes && cap <= 2 * bytes) {
+                    char* b = kept_[i];
+                    kept_.erase(kept_.begin() + static_cast<std::ptrdiff_t>(i));
+                    kept_bytes_ -= cap;
+                    return b + kHeader;
+                }
+            }
+        }
+        char* b = static_cast<char*>(::operator new(bytes + kHeader, std::align_val_t(kHeader)));
+        *reinterpret_cast<std::size_t*>(b) = bytes;
+        return b + kHeader;
+    }
+
+    // Give back a block from take() (kept, or freed beyond the limits).
+    void give(char* data) {
+        char* b = data - kHeader;
+        const std::size_t cap = capacity(b);
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (kept_.size() < kKept && kept_bytes_ + cap <= kKeptBytes) {
+                kept_.push_back(b);
+                kept_bytes_ += cap;
+                return;
+            }
+        }
+        ::operator delete(b, std::align_val_t(kHeader));
+    }
+
+private:
+    static constexpr std::size_t kHeader = 64, kKept = 8, kKeptBytes = std::size_t(64) << 20;
+    static std::size_t capacity(const char* b) { return *reinterpret_cast<const std::size_t*>(b); }
+
+    std::mutex mutex_;
+    std::vector<char*> kept_;
+    std::size_t kept_bytes_ = 0;
+};
+
 // One flight with its histories: (status, steps, saturation count, state, command, wrench,
 // forces, saturated, metrics (9,) = rms, max, max time per axis); the history arrays are sized
-// for the full flight and written up to `steps` only (trim them to it).
+// for the full flight and written up to `steps` only (trim them to it: the rest of a recycled
+// block holds an earlier flight's numbers).
 nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settings, int ref_kind, In<2> rows, In<1> helix,
                  In<1> breaks, In<3> coef, double yaw) {
     if (x0.shape(0) != fl::kState) throw std::invalid_argument("fly: x0 must have 13 entries");
@@ -420,12 +476,19 @@ nb::tuple fly(In<1> x0, In<1> vehicle, int controller, In<1> gains, In<1> settin
     const fl::Settings st = flight_settings(settings);
     const fl::Reference ref = flight_reference(ref_kind, rows, helix, breaks, coef, yaw, st);
     const std::size_t n = st.steps;
+    // the histories in one recycled block, owned by one capsule shared by the five arrays
+    const std::size_t doubles = 13 * (n + 1) + 12 * n;
+    char* block = HistoryBlocks::instance().take(sizeof(double) * doubles + n);
+    nb::capsule owner(block, [](void* p) noexcept { HistoryBlocks::instance().give(static_cast<char*>(p)); });
     fl::Record rec;
-    auto state = new_array_of<double, 2>({n + 1, 13}, rec.state, false);
-    auto command = new_array_of<double, 2>({n, 4}, rec.command, false);
-    auto wrench = new_array_of<double, 2>({n, 4}, rec.wrench, false);
-    auto forces = new_array_of<double, 2>({n, 4}, rec.forces, false);
-    auto saturated = new_array_of<bool, 1>({n}, rec.saturated, false);
+    rec.state = reinterpret_cast<double*>(block);
+    rec.command = rec.state + 13 * (n + 1);
+    rec.wrench = rec.command + 4 * n;
+    rec.forces = rec.wrench + 4 * n;
+    rec.saturated = reinterpret_cast<bool*>(rec.forces + 4 * n);
+    OutT<double, 2> state(rec.state, {n + 1, 13}, owner), command(rec.command, {n, 4}, owner),
+        wrench(rec.wrench, {n, 4}, owner), forces(rec.forces, {n, 4}, owner);
+    OutT<bool, 1> saturated(rec.saturated, {n}, owner);
     double* met;
     auto metrics = new_array_of<double, 1>({9}, met);
     fl::Outcome o;
