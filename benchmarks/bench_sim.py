@@ -46,8 +46,9 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   printed with the CPU / wall ratio (about 2 when both cores work for it alone; lower on
   a machine shared with other work).
 
-Times are medians over repeats, wall clock, garbage collector off while timing; the CPU
-column is the process CPU time per flight (all threads), which a loaded machine disturbs
+Times are medians over repeats, wall clock, garbage collector off while timing; the min
+column is the shortest repeat (what a flight costs when the machine lets it run), the CPU
+column the process CPU time per flight (all threads), which a loaded machine disturbs
 less than the wall clock. This is a script, not a test: it prints a table and never
 asserts on a time.
 """
@@ -87,6 +88,7 @@ SEED = 2024
 
 
 _CPU = {}  # case name -> median process CPU time, s
+_MIN = {}  # case name -> shortest wall time, s
 
 
 def _timed(fn, repeat: int, name: str | None = None):
@@ -105,6 +107,7 @@ def _timed(fn, repeat: int, name: str | None = None):
             gc.enable()
     if name is not None:
         _CPU[name] = statistics.median(cpus)
+        _MIN[name] = min(times)
     return statistics.median(times), out
 
 
@@ -351,7 +354,8 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
         ),
     }
     head = (
-        f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'CPU ms/fl':>10} {'RotorPy/ours':>13} "
+        f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'min ms/fl':>10} {'CPU ms/fl':>10} "
+        f"{'RotorPy/ours':>13} "
         f"{'Python/ours':>12} {'max |e| x, y, z (m)':>30}"
     )
     print(head)
@@ -363,7 +367,8 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
         vs_py = f"{base / p:12.1f}" if base is not None else f"{'-':>12}"
         errs = ", ".join(f"{e:.2e}" for e in err)
         print(
-            f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
+            f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _MIN[name] / n:10.3f} "
+            f"{1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
             f"{errs:>30}"
         )
     for name, t, n, _ in rows:

@@ -107,11 +107,22 @@ def test_controllers_track_a_slow_helix_within_bounds(controller, bound_m):
         ({"kd_attitude": np.ones((3, 1))}, "kd_attitude"),
         ({"kp_attitude": [1.0, -1.0, 1.0]}, "non-negative"),
         ({"kd_position": [np.nan] * 3}, "finite"),
+        ({"kp_attitude": (1.0, -1.0, 1.0)}, "non-negative"),  # tuples of floats too
+        ({"kd_position": (np.inf, 1.0, 1.0)}, "finite"),
+        ({"kd_position": (1.0, True, 1.0)}, "kd_position"),
+        ({"kp_position": -2.0}, "non-negative"),
     ],
 )
 def test_bad_pd_gains_raise(kwargs, match):
     with pytest.raises(InvalidInputError, match=match):
         PDGains(**kwargs)
+
+
+def test_gains_are_the_same_whatever_their_spelling():
+    want = PDGains(kp_position=np.array([1.0, 2.0, 3.0]), kd_position=np.float64(0.5))
+    got = PDGains(kp_position=(1.0, 2.0, 3.0), kd_position=0.5)
+    assert got == want and all(type(v) is float for v in got.kp_position + got.kd_position)
+    assert GeometricController(k_rate=3.0).k_rate == GeometricController(k_rate=[3, 3, 3]).k_rate
 
 
 def test_bad_geometric_gains_and_arguments_raise():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._checks import as_float_array
@@ -28,6 +30,9 @@ def axis_gains(name: str, value) -> tuple[float, float, float]:
     InvalidInputError
         If ``value`` is not finite, not a scalar or shape (3,), or negative.
     """
+    fast = _plain(value)
+    if fast is not None:
+        return fast
     arr = as_float_array(name, value, ndim=(0, 1))
     if arr.ndim == 0:
         arr = np.full(3, float(arr))
@@ -36,3 +41,16 @@ def axis_gains(name: str, value) -> tuple[float, float, float]:
     if np.any(arr < 0):
         raise InvalidInputError(f"`{name}` must be non-negative; got {arr.tolist()}")
     return tuple(arr.tolist())
+
+
+def _plain(value) -> tuple[float, float, float] | None:
+    """``value`` per axis when it is a float or a tuple of three floats, finite and >= 0
+    (the common case, e.g. the defaults, checked without NumPy); else None (the full check
+    decides)."""
+    if type(value) is float:
+        value = (value, value, value)
+    elif type(value) is not tuple or len(value) != 3:
+        return None
+    if all(type(v) is float and math.isfinite(v) and v >= 0.0 for v in value):
+        return value
+    return None
