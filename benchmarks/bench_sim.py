@@ -18,7 +18,12 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   RotorPyTrajectory`. The adapter's own cost (6001 ``update`` calls) is timed apart and
   printed; the ratio in the table is computed both with and without it.
 - quadtraj: ``simulate`` with the geometric controller on the Crazyflie 2.x preset (the
-  comparable case), and with the paper's PD controller on the paper's vehicle.
+  comparable case), and with the paper's PD controller on the paper's vehicle. ``simulate``
+  keeps the settings and reference samples of a helix or polynomial reference for the next
+  flight of the same reference and options (as every repeat here is);
+  ``reference sampled again`` is the PD flight as a reference's first flight (the kept
+  settings forgotten before each call: the helix sampled in NumPy, the start state
+  computed).
 - quadtraj batch: ``simulate_batch`` flying 100 helix flights at once (initial
   positions scattered with 5 cm standard deviation, seed 2024).
 - native vs Python loop: the built-in PD controller flies in the compiled core; the same
@@ -41,8 +46,9 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   printed with the CPU / wall ratio (about 2 when both cores work for it alone; lower on
   a machine shared with other work).
 
-Times are medians over repeats, wall clock, garbage collector off while timing; the CPU
-column is the process CPU time per flight (all threads), which a loaded machine disturbs
+Times are medians over repeats, wall clock, garbage collector off while timing; the min
+column is the shortest repeat (what a flight costs when the machine lets it run), the CPU
+column the process CPU time per flight (all threads), which a loaded machine disturbs
 less than the wall clock. This is a script, not a test: it prints a table and never
 asserts on a time.
 """
@@ -66,7 +72,7 @@ from quadtraj.control.pd import PDController
 from quadtraj.interop import RotorPyTrajectory
 from quadtraj.references import HelixReference
 from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
-from quadtraj.sim._setup import flight_settings
+from quadtraj.sim._setup import clear_reused_settings, flight_settings
 from quadtraj.vehicle import algebra as al
 from quadtraj.vehicle.dynamics import (
     actuate_components,
@@ -82,6 +88,7 @@ SEED = 2024
 
 
 _CPU = {}  # case name -> median process CPU time, s
+_MIN = {}  # case name -> shortest wall time, s
 
 
 def _timed(fn, repeat: int, name: str | None = None):
@@ -100,6 +107,7 @@ def _timed(fn, repeat: int, name: str | None = None):
             gc.enable()
     if name is not None:
         _CPU[name] = statistics.median(cpus)
+        _MIN[name] = min(times)
     return statistics.median(times), out
 
 
@@ -184,6 +192,11 @@ def main() -> None:
     add(
         "quadtraj PD (paper), paper vehicle",
         lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE),
+        args.repeat,
+    )
+    add(
+        "quadtraj PD (paper), reference sampled again",
+        lambda: _first_flight(helix),
         args.repeat,
     )
     for label, ctl, veh, sampled, n in (
@@ -273,23 +286,20 @@ class _InPython:
         return self.inner.command(state, reference, vehicle, xp)
 
 
+def _first_flight(helix: HelixReference):
+    """``simulate`` as on a reference's first flight: the kept settings forgotten first, so
+    that the reference is sampled and the start state computed again."""
+    clear_reused_settings()
+    return simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE)
+
+
 def _core_call(helix: HelixReference, ctl, params, sampled: bool, flights: int = 1):
     """The compiled flight alone (``flights`` of them from the same start, in one call):
     returns a function giving the max |error| per axis of the first."""
-    plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
+    plan = flight_settings(helix, control_rate=RATE)
     x0 = simulate(ctl, helix, params, duration=1 / RATE).state[0]
     gains = _native.native_gains(ctl)
-    if sampled:
-        spec = (
-            0,
-            np.ascontiguousarray(plan.ref_rows),
-            np.zeros(4),
-            np.zeros(2),
-            np.zeros((1, 1, 3)),
-            0.0,
-        )
-    else:
-        spec = _native.reference_spec(helix, plan)
+    spec = _native.sampled_spec(plan) if sampled else _native.reference_spec(helix, plan)
     X0 = np.repeat(x0[None, :], flights, axis=0)
 
     def run():
@@ -303,7 +313,7 @@ def _python_dynamics_loop(helix: HelixReference):
     """The PD controller in the Python loop with the dynamics in Python too: the loop as
     it was before the native step (the same controller calls and records)."""
     params = PAPER_VEHICLE
-    plan = flight_settings(helix, None, RATE, None, "raise", None, 100.0, 200.0)
+    plan = flight_settings(helix, control_rate=RATE)
     veh, act, c = vehicle_constants(params), actuator_constants(params), dynamics_constants(params)
     rows = plan.ref_rows.tolist()
     refs = [ControlReference.from_flat(r) for r in rows]
@@ -344,7 +354,8 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
         ),
     }
     head = (
-        f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'CPU ms/fl':>10} {'RotorPy/ours':>13} "
+        f"{'case':<44} {'median s':>9} {'ms/flight':>10} {'min ms/fl':>10} {'CPU ms/fl':>10} "
+        f"{'RotorPy/ours':>13} "
         f"{'Python/ours':>12} {'max |e| x, y, z (m)':>30}"
     )
     print(head)
@@ -356,7 +367,8 @@ def _print(rows, have_peer: bool, reason, adapter_s: float, args) -> None:
         vs_py = f"{base / p:12.1f}" if base is not None else f"{'-':>12}"
         errs = ", ".join(f"{e:.2e}" for e in err)
         print(
-            f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
+            f"{name:<44} {t:9.4f} {1e3 * p:10.3f} {1e3 * _MIN[name] / n:10.3f} "
+            f"{1e3 * _CPU[name] / n:10.3f} {ratio} {vs_py} "
             f"{errs:>30}"
         )
     for name, t, n, _ in rows:

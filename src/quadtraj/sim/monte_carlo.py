@@ -10,7 +10,6 @@ where the chunks ran.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import inspect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +17,7 @@ import numpy as np
 from .._checks import describe, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._chunks import chunk_vehicles, make_chunks, run_chunks
-from ._setup import check_controller, check_params, flight_settings
+from ._setup import FLIGHT_OPTIONS, check_controller, check_params, flight_settings
 from .batch import (
     MAX_VEHICLES,
     perturbed_initial_states,
@@ -213,17 +212,9 @@ def monte_carlo(
         seed=rng,
         **{k: v for k, v in perturb.items() if k in _STATE_PERTURBATIONS},
     )
-    scales = []
-    for key in _VEHICLE_PERTURBATIONS:
-        std = require_nonnegative(key, perturb.get(key, 0.0))
-        shape = (n, 4) if key == "rotor_gain_std" else n
-        scales.append(np.exp(rng.normal(0.0, std, shape)) if std > 0 else np.ones(shape))
-    mass, inertia, rotor = scales
-    rotor = rotor * params.rotor_gains
-    scaled = any(perturb.get(k, 0.0) for k in _VEHICLE_PERTURBATIONS)
+    mass, inertia, rotor, drawn = _draw_vehicles(rng, perturb, params, n)
     if threads is None and executor is not None:
         threads = 1
-    drawn = (mass, inertia, rotor) if scaled else None
     chunks = make_chunks(
         chunk_size,
         unit_quaternion_states(X0),  # flown as simulate_batch flies X0
@@ -249,6 +240,21 @@ def monte_carlo(
         rotor,
         **kept,
     )
+
+
+def _draw_vehicles(rng: np.random.Generator, perturb: dict, params, n: int) -> tuple:
+    """``(mass_scale (n,), inertia_scale (n,), rotor_gains (n, 4), drawn)``: the vehicle
+    perturbations drawn from ``rng`` (ones where a std is 0; nothing is drawn for it), and
+    ``drawn`` the three arrays when any vehicle perturbation is asked for, else None."""
+    scales = []
+    for key in _VEHICLE_PERTURBATIONS:
+        std = require_nonnegative(key, perturb.get(key, 0.0))
+        shape = (n, 4) if key == "rotor_gain_std" else n
+        scales.append(np.exp(rng.normal(0.0, std, shape)) if std > 0 else np.ones(shape))
+    mass, inertia, rotor = scales
+    rotor = rotor * params.rotor_gains
+    scaled = any(perturb.get(k, 0.0) for k in _VEHICLE_PERTURBATIONS)
+    return mass, inertia, rotor, ((mass, inertia, rotor) if scaled else None)
 
 
 def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple[int, int]:
@@ -277,30 +283,15 @@ def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple
     return min(size, n), int(paths)
 
 
-#: The keywords of :func:`~quadtraj.sim.simulate_batch` a study passes on.
-_SIMULATE_OPTIONS = (
-    "duration",
-    "control_rate",
-    "integration_step",
-    "after_end",
-    "ground_height",
-    "max_position_error",
-    "max_body_rate",
-)
-
-
 def _check_simulate_options(reference, options: dict) -> None:
     """Refuse unknown or bad simulation keywords here, before any chunk is sent anywhere."""
-    unknown = sorted(set(options) - set(_SIMULATE_OPTIONS))
+    unknown = sorted(set(options) - set(FLIGHT_OPTIONS))
     if unknown:
         raise InvalidInputError(
             f"monte_carlo got an unknown keyword {unknown[0]!r}; the simulation keywords are "
-            f"{', '.join(_SIMULATE_OPTIONS)}"
+            f"{', '.join(FLIGHT_OPTIONS)}"
         )
-    defaults = inspect.signature(simulate_batch).parameters
-    flight_settings(
-        reference, **{k: options.get(k, defaults[k].default) for k in _SIMULATE_OPTIONS}
-    )
+    flight_settings(reference, **options)
 
 
 def _check_perturb(perturb) -> dict:
