@@ -36,9 +36,6 @@ ALLOWED_MODULES: dict[str, int] = {}
 # to be split).
 ALLOWED_FUNCTIONS: dict[str, int] = {
     "planning/min_time.py:allocate_times_under_limits": 61,
-    "sim/_setup.py:flight_settings": 63,
-    "sim/batch.py:simulate_batch": 90,
-    "sim/monte_carlo.py:monte_carlo": 67,
 }
 
 _NOT_CODE = {
