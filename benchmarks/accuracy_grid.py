@@ -1,11 +1,11 @@
 """Print the planner's accuracy table of the README: worst relative error of the
-normalised coefficients against the 120-digit reference of ``tests/reference_qp.py``.
+normalised coefficients against the 120-digit reference of ``tests/planning/reference_qp.py``.
 
 Usage::
 
     python benchmarks/accuracy_grid.py
 
-Patterns as in ``tests/test_planning_accuracy.py``: short pieces between long ones, long
+Patterns as in ``tests/planning/test_planning_accuracy.py``: short pieces between long ones, long
 between short and graded durations, each just inside the ratio; a ratio above the order's
 limit (``MAX_DURATION_RATIO``) is printed as refused. Takes a few minutes (mpmath).
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "planning"))
 
 from quadtraj.planning.problem import MAX_DURATION_RATIO
 from test_planning_accuracy import patterns, relative_error

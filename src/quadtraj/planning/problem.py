@@ -45,7 +45,7 @@ MAX_DURATION = 1e6
 #: Largest supported ratio of two adjacent piece durations, per order r: where the
 #: estimated error of the refined solve stays below 1e-11 on two-piece, alternating and
 #: graded duration patterns with rest or free ends, and the coefficients agree with a
-#: 120-digit reference (``tests/test_planning_accuracy.py``). One step further (10x) the
+#: 120-digit reference (``tests/planning/test_planning_accuracy.py``). One step further (10x) the
 #: error reaches 1e-7 .. 1e-1 for r >= 4, so the solve refuses there.
 MAX_DURATION_RATIO = {1: np.inf, 2: 1e5, 3: 1e5, 4: 1e4, 5: 1e3, 6: 100.0, 7: 10.0, 8: 10.0}
 

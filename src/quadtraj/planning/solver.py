@@ -27,7 +27,7 @@ Two formulations of the same optimality conditions, in C++
 
 The node system takes ``r = 2 .. 4`` while every adjacent-duration ratio is below the one
 where its error, measured against a 50-digit reference, stays at the continuity system's
-level (``r = 2``: any; ``3``: 20; ``4``: 3; ``tests/test_planning_formulations.py``), and
+level (``r = 2``: any; ``3``: 20; ``4``: 3; ``tests/planning/test_planning_formulations.py``), and
 its result is kept when its residual is below 1e-10; every other problem goes to the
 continuity system. Both are O(M) in time and memory, with no dense M x M anywhere; a batch
 is split over threads with the GIL released, each thread reusing one workspace.
@@ -36,9 +36,9 @@ is split over threads with the GIL released, each thread reusing one workspace.
 interior constraints) to one compiled call that validates as the problem type does and
 solves; it declines anything else, which then goes through
 :class:`~quadtraj.planning.problem.MinimumDerivativeProblem` and :func:`solve` with the same
-numbers (``tests/test_plan_fast_path.py``).
+numbers (``tests/planning/test_plan_fast_path.py``).
 
-Measured against a 100-digit reference (``tests/test_planning_accuracy.py``), the relative
+Measured against a 100-digit reference (``tests/planning/test_planning_accuracy.py``), the relative
 error of the normalised coefficients stays below 1e-12 for adjacent-duration ratios up to
 the limits of :data:`~quadtraj.planning.problem.MAX_DURATION_RATIO`, beyond which the
 problem is refused.

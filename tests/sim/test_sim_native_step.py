@@ -1,5 +1,5 @@
 """Rotor gains, per-flight gains, the native step under Python controllers, and the
-controller records, against the NumPy reference model of tests/reference_flight.py."""
+controller records, against the NumPy reference model of tests/sim/reference_flight.py."""
 
 import warnings
 from dataclasses import dataclass
