@@ -19,8 +19,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "planning"))
 
-from quadtraj.planning.problem import MAX_DURATION_RATIO
 from test_planning_accuracy import patterns, relative_error
+
+from quadtraj.planning.problem import MAX_DURATION_RATIO
 
 RATIOS = (10, 100, 1e3, 1e4, 1e5)
 

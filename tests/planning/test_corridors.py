@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from reference_qp import cost_matrix, derivative_row
 from scipy.interpolate import BPoly, PPoly
 
 from quadtraj import Box, InfeasibleError, InvalidInputError, Polytope, plan, plan_in_corridors
-from reference_qp import cost_matrix, derivative_row
 
 pytest.importorskip("clarabel", reason="corridor planning needs the qp extra (clarabel)")
 

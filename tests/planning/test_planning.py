@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from reference_qp import solve_clarabel, solve_kkt, solve_mpmath
 
 from quadtraj import InvalidInputError, MinimumDerivativeProblem, plan, plan_batch
 from quadtraj.planning.problem import MAX_DURATION, MAX_DURATION_RATIO, MIN_DURATION
-from reference_qp import solve_clarabel, solve_kkt, solve_mpmath
 
 
 def rest_fixed(n, r):

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from reference_qp import solve_conditions_mpmath
 
 from quadtraj import NumericalError, plan
 from quadtraj.planning.problem import MAX_DURATION, MAX_DURATION_RATIO, MIN_DURATION
-from reference_qp import solve_conditions_mpmath
 
 
 def patterns(q: float) -> dict[str, list[float]]:

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from reference_qp import solve_conditions_mpmath
 
 from quadtraj import _core, plan, plan_batch
-from reference_qp import solve_conditions_mpmath
 
 NODE_RATIO = {2: 1e6, 3: 20.0, 4: 3.0}  # min_derivative.hpp, node_ratio_limit
 

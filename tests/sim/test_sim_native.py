@@ -4,6 +4,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from reference_flight import model as _model
+from reference_flight import rk4 as _rk4
 
 from quadtraj import _core
 from quadtraj.control.geometric import GeometricController
@@ -15,8 +17,6 @@ from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulat
 from quadtraj.sim._setup import flight_settings
 from quadtraj.vehicle.dynamics import hover_state
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
-from reference_flight import model as _model
-from reference_flight import rk4 as _rk4
 
 P = PAPER_VEHICLE
 HELIX = HelixReference()

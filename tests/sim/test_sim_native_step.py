@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from reference_flight import control_period
 
 from quadtraj import _core
 from quadtraj.control.base import ControlReference, ControlState, evaluate_controller
@@ -15,7 +16,6 @@ from quadtraj.errors import InvalidInputError
 from quadtraj.references import HelixReference
 from quadtraj.sim import _native, monte_carlo, perturbed_initial_states, simulate, simulate_batch
 from quadtraj.vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE
-from reference_flight import control_period
 
 P = PAPER_VEHICLE
 HELIX = HelixReference()
