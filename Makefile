@@ -38,7 +38,12 @@ test: $(VENV)/.test-installed
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/ruff format --check src tests benchmarks examples
 	$(BIN)/mypy --config-file pyproject.toml
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --ignore=$(BROWSER_TESTS)
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q $(BROWSER_TESTS)
+
+# the browser tests run on their own, after the others: the page renders in software, and
+# beside the rest of the suite on two cores its frames came too late for their timeouts
+BROWSER_TESTS = tests/editor/test_editor_browser.py
 
 # the fuzz suite with many random (not derandomised) examples per property; minutes to hours
 FUZZ_EXAMPLES ?= 5000
