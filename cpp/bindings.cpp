@@ -139,11 +139,7 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
             });
         }
         for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
-            if (done[b]) {
-                total[b] = 0.0;
-                for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];
-                return;
-            }
+            if (done[b]) return;
             quadtraj::MinDerivativeInput in{order, n, D, t + b * t_step, w + b * n * D, f, v + b * v_step};
             quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
             try {
@@ -153,9 +149,11 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
                                                " is singular in floating point (a zero pivot)");
             }
             res[b] = out.residual;
-            total[b] = 0.0;
-            for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];  // as plan_one sums
         });
+        for (std::size_t b = 0; b < B; ++b) {  // summed as plan_one sums
+            total[b] = 0.0;
+            for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];
+        }
     }
     return nb::make_tuple(coef_a, cost_a, total_a, res_a, nodes_a);
 }

@@ -56,9 +56,7 @@ class SolverArrays(NamedTuple):
     times: np.ndarray  # (B, n) float64, seconds; (1, n): the same for every problem
     waypoints: np.ndarray  # (B, n, D) float64
     fixed: np.ndarray  # (n, r-1) uint8: derivative k fixed at node i
-    values: (
-        np.ndarray
-    )  # (B, n, r-1, D) float64: the fixed values (zero where free); (1, ...): shared
+    values: np.ndarray  # (B, n, r-1, D) float64, zero where free; (1, ...): shared
 
 
 #: The names of the minimised derivative accepted by ``order`` (an integer 1 .. 8 also).
@@ -161,16 +159,16 @@ class MinimumDerivativeProblem:
         self._batched = batched
         # own copies: the problem is immutable and must not freeze or follow the caller's
         self._waypoints = np.array(W, dtype=float, copy=True, order="C")
-        # one row of times (and of fixed values) for the whole batch is kept once, the
-        # (B, ...) arrays being read-only views of it
-        self._shared_times = np.array(T[:1] if shared else T, dtype=float, copy=True, order="C")
-        self._times = np.broadcast_to(self._shared_times, (B, n)) if shared else self._shared_times
+        # the rows as given: one row of times (and of fixed values) for a whole batch is
+        # kept once, the (B, ...) arrays being read-only views of it
+        self._time_rows = np.array(T[:1] if shared else T, dtype=float, copy=True, order="C")
+        self._times = np.broadcast_to(self._time_rows, (B, n)) if shared else self._time_rows
         self._fixed = builder.fixed
-        self._shared_values = builder.values
-        self._values = np.broadcast_to(self._shared_values, (B, n, r - 1, D))
+        self._value_rows = builder.values
+        self._values = np.broadcast_to(self._value_rows, (B, n, r - 1, D))
         self._arrays: SolverArrays | None = None
         self._check_unique()
-        for arr in (self._waypoints, self._shared_times, self._fixed, self._shared_values):
+        for arr in (self._waypoints, self._time_rows, self._fixed, self._value_rows):
             arr.flags.writeable = False
 
     def _check_unique(self) -> None:
@@ -340,7 +338,7 @@ class MinimumDerivativeProblem:
         """A copy at node times ``T`` (B, n), increasing; checks the durations ``dur``."""
         _check_durations(dur, self._order)
         other = self._copy()
-        other._times = other._shared_times = readonly(T)
+        other._times = other._time_rows = readonly(T)
         other._check_unique()
         return other
 
@@ -362,10 +360,10 @@ class MinimumDerivativeProblem:
         arrays = self._arrays
         if arrays is None:
             arrays = SolverArrays(
-                self._shared_times,
+                self._time_rows,
                 self._waypoints,
                 readonly(self._fixed.astype(np.uint8)),
-                self._shared_values,
+                self._value_rows,
             )
             self._arrays = arrays
         return arrays
