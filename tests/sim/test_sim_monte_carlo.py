@@ -294,13 +294,17 @@ def test_dask_cluster_with_a_killed_worker_loses_no_flight():
         stories = {
             key: [(s[1], s[2]) for s in cluster.scheduler.story(key)] for key in killed["keys"]
         }
-        lost = {
-            key: m.index(("processing", "released"))
+        # A chunk on the killed worker was lost either mid-run (processing -> released) or
+        # after it finished, with its result held only there (memory -> released before the
+        # client gathered it). Either way dask must have run it again: it entered
+        # "processing" more than once, and its last run ended in memory.
+        runs = {
+            key: [i for i, (_, finish) in enumerate(m) if finish == "processing"]
             for key, m in stories.items()
-            if ("processing", "released") in m
         }
-        assert lost, stories  # the kill took at least one chunk down with it ...
-        for key, at in lost.items():  # ... and dask ran it again, to completion
+        rerun = {key: at[-1] for key, at in runs.items() if len(at) >= 2}
+        assert rerun, stories  # the kill took at least one chunk down with it ...
+        for key, at in rerun.items():  # ... and dask ran it again, to completion
             assert ("processing", "memory") in stories[key][at:], stories[key]
     _assert_same_study(local, dask)
 
