@@ -17,7 +17,8 @@ execute_process(
 find_package(nanobind CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
-nanobind_add_module(_core NB_STATIC cpp/bindings.cpp)
+nanobind_add_module(_core NB_STATIC
+  cpp/bindings/module.cpp cpp/bindings/planning.cpp cpp/bindings/flight.cpp cpp/bindings/limits.cpp)
 target_include_directories(_core PRIVATE cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

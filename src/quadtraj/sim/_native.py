@@ -59,7 +59,7 @@ def native_gains(controller) -> tuple[int, np.ndarray] | None:
 
 
 def vehicle_array(params: VehicleParams, model: VehicleParams | None = None) -> np.ndarray:
-    """The vehicle as a (69,) array (see cpp/bindings.cpp): ``params`` flown, the controller
+    """The vehicle as a (69,) array (see cpp/bindings/flight.cpp): ``params`` flown, the controller
     given ``model``'s mass and inertia (default: those of ``params``). Read-only: the array
     of a vehicle alone is computed once (VehicleParams is immutable)."""
     if model is None or model is params:

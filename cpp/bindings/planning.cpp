@@ -1,0 +1,270 @@
+// The planning functions of the compiled core: the minimum-derivative solve (batched and
+// the one-problem fast path), evaluation, the duration gradient and time allocation.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/tuple.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <type_traits>
+#include <vector>
+
+#include "quadtraj/allocation.hpp"
+#include "quadtraj/evaluate.hpp"
+#include "quadtraj/min_derivative.hpp"
+
+#include "common.hpp"
+
+namespace quadtraj::bind {
+using namespace nb::literals;
+
+namespace {
+
+nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fixed, In<4> values,
+                               int threads, int formulation) {
+    const std::size_t B = waypoints.shape(0), n = waypoints.shape(1);
+    const int D = static_cast<int>(waypoints.shape(2));
+    const int m = order - 1, K = 2 * order;
+    const std::size_t TB = times.shape(0), VB = values.shape(0);  // B, or 1: shared by all
+    if (order < 1 || n < 2 || (TB != B && TB != 1) || times.shape(1) != n || fixed.shape(0) != n ||
+        fixed.shape(1) != static_cast<std::size_t>(m) || (VB != B && VB != 1) || values.shape(1) != n ||
+        values.shape(2) != static_cast<std::size_t>(m) || values.shape(3) != static_cast<std::size_t>(D))
+        throw std::invalid_argument("solve_min_derivative: inconsistent array shapes");
+    const std::size_t t_step = TB == 1 ? 0 : n, v_step = VB == 1 ? 0 : n * static_cast<std::size_t>(m * D);
+    if (formulation < 0 || formulation > 2) throw std::invalid_argument("solve_min_derivative: formulation 0, 1 or 2");
+    const auto how = static_cast<quadtraj::Formulation>(formulation);
+    const std::size_t M = n - 1;
+    double *coef, *cost, *res, *nodes;
+    auto coef_a = new_array<4>({B, M, static_cast<std::size_t>(K), static_cast<std::size_t>(D)}, coef);
+    auto cost_a = new_array<2>({B, static_cast<std::size_t>(D)}, cost);
+    auto res_a = new_array<1>({B}, res);
+    double* total;
+    auto total_a = new_array<1>({B}, total);
+    auto nodes_a = new_array<4>({B, n, static_cast<std::size_t>(order), static_cast<std::size_t>(D)}, nodes);
+    const double* t = times.data();
+    const double* w = waypoints.data();
+    const std::uint8_t* f = fixed.data();
+    const double* v = values.data();
+    {
+        nb::gil_scoped_release release;
+        std::vector<quadtraj::MinDerivativeWorkspace> workspaces(thread_count(B, threads));
+        // problems that share their times: one factorisation for all of them
+        bool shared = B > 1 && how == quadtraj::Formulation::automatic;
+        for (std::size_t b = 1; shared && TB > 1 && b < B; ++b) shared = std::equal(t, t + n, t + b * n);
+        std::vector<char> done(B, 0);
+        quadtraj::NodeWorkspace factor;
+        const quadtraj::MinDerivativeInput common{order, n, D, t, nullptr, f, nullptr};
+        if (shared && quadtraj::factor_shared_times(common, factor)) {
+            for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
+                quadtraj::MinDerivativeInput in{order, n, D, t, w + b * n * D, f, v + b * v_step};
+                quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
+                done[b] = quadtraj::solve_with_factor(in, out, workspaces[w_index], factor);
+                res[b] = out.residual;
+            });
+        }
+        for_each_problem(B, threads, [&](std::size_t b, std::size_t w_index) {
+            if (done[b]) return;
+            quadtraj::MinDerivativeInput in{order, n, D, t + b * t_step, w + b * n * D, f, v + b * v_step};
+            quadtraj::MinDerivativeOutput out{coef + b * M * K * D, cost + b * D, nodes + b * n * order * D, 0.0};
+            try {
+                quadtraj::solve_min_derivative(in, out, workspaces[w_index], how);
+            } catch (const quadtraj::SingularSystem&) {
+                throw quadtraj::SingularSystem("the optimality system of problem " + std::to_string(b) +
+                                               " is singular in floating point (a zero pivot)");
+            }
+            res[b] = out.residual;
+        });
+        for (std::size_t b = 0; b < B; ++b) {  // summed as plan_one sums
+            total[b] = 0.0;
+            for (int d = 0; d < D; ++d) total[b] += cost[b * D + d];
+        }
+    }
+    return nb::make_tuple(coef_a, cost_a, total_a, res_a, nodes_a);
+}
+
+
+// The fast path of quadtraj.plan for its common form: one problem, rest or free ends,
+// no interior constraints. It accepts exactly what the validated path accepts (finite
+// values, strictly increasing times, durations in [min_duration, max_duration], adjacent
+// ratios up to max_ratio, n >= r so that the optimum is unique) and returns None for
+// anything else, and for a solve that fails its checks (non-finite outputs, residual
+// above `tolerance`, a singular system): the caller then takes the validated path, which
+// names the problem. Otherwise (breaks, coefficients, cost per axis, the cost, residual,
+// node derivatives), the arrays read-only.
+nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bool end_free,
+                    double min_duration, double max_duration, double max_ratio, double tolerance) {
+    const std::size_t n = waypoints.shape(0);
+    const int D = static_cast<int>(waypoints.shape(1));
+    if (order < 1 || order > 8 || n < 2 || n < static_cast<std::size_t>(order) || D < 1 || times.shape(0) != n)
+        return nb::none();
+    const double* t = times.data();
+    const double* w = waypoints.data();
+    for (std::size_t i = 0; i < n * static_cast<std::size_t>(D); ++i)
+        if (!std::isfinite(w[i])) return nb::none();
+    double previous = 0.0;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+        const double d = t[i + 1] - t[i];  // NaN and inf fail these comparisons
+        if (!(d >= min_duration && d <= max_duration) || !std::isfinite(t[i]) || !std::isfinite(t[i + 1]))
+            return nb::none();
+        if (i > 0 && !(std::max(d / previous, previous / d) <= max_ratio)) return nb::none();
+        previous = d;
+    }
+    const std::size_t M = n - 1, K = 2 * static_cast<std::size_t>(order);
+    double *breaks, *coef, *cost, *nodes;
+    auto breaks_a = new_frozen<1>({n}, breaks);
+    auto coef_a = new_frozen<3>({M, K, static_cast<std::size_t>(D)}, coef);
+    auto cost_a = new_frozen<1>({static_cast<std::size_t>(D)}, cost);
+    auto nodes_a = new_frozen<3>({n, static_cast<std::size_t>(order), static_cast<std::size_t>(D)}, nodes);
+    std::copy(t, t + n, breaks);
+    quadtraj::MinDerivativeInput in{order, n, D, t, w, nullptr, nullptr, !start_free, !end_free};
+    quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
+    {
+        nb::gil_scoped_release release;
+        try {
+            if (n <= 64) {  // small problems reuse this thread's buffers (no allocation)
+                thread_local quadtraj::MinDerivativeWorkspace small;
+                quadtraj::solve_min_derivative(in, out, small);
+            } else {
+                quadtraj::solve_min_derivative(in, out);
+            }
+        } catch (const quadtraj::SingularSystem&) {
+            out.residual = std::numeric_limits<double>::quiet_NaN();
+        }
+    }
+    if (!(out.residual <= tolerance)) return nb::none();
+    auto finite = [](const double* a, std::size_t size) {
+        for (std::size_t i = 0; i < size; ++i)
+            if (!std::isfinite(a[i])) return false;
+        return true;
+    };
+    if (!finite(coef, M * K * D) || !finite(cost, D) || !finite(nodes, n * order * D)) return nb::none();
+    double total = 0.0;
+    for (int d = 0; d < D; ++d) total += cost[d];
+    return nb::make_tuple(breaks_a, coef_a, cost_a, total, out.residual, nodes_a);
+}
+
+// (values (N, D), index of the first time outside the range, of the first time that is
+// not finite, of the first sample with a non-finite value; -1 for none)
+nb::tuple evaluate(In<1> breaks, In<3> coef, In<1> t, int derivative, bool hold) {
+    const std::size_t M = coef.shape(0), N = t.shape(0);
+    const int K = static_cast<int>(coef.shape(1)), D = static_cast<int>(coef.shape(2));
+    if (breaks.shape(0) != M + 1 || M < 1 || derivative < 0 || K > 64)
+        throw std::invalid_argument("evaluate: inconsistent array shapes");
+    double* out;
+    auto out_a = new_array<2>({N, static_cast<std::size_t>(D)}, out);
+    quadtraj::EvaluationFlags flags;
+    {
+        nb::gil_scoped_release release;
+        flags = quadtraj::evaluate_piecewise(breaks.data(), M, coef.data(), K, D, t.data(), N, derivative, hold, out);
+    }
+    return nb::make_tuple(out_a, static_cast<long long>(flags.first_outside),
+                          static_cast<long long>(flags.first_bad_time),
+                          static_cast<long long>(flags.first_nonfinite));
+}
+
+Out<1> duration_gradient(In<1> durations, In<3> coef, In<2> table) {
+    const std::size_t M = coef.shape(0);
+    const int K = static_cast<int>(coef.shape(1)), D = static_cast<int>(coef.shape(2));
+    if (durations.shape(0) != M || K % 2 != 0 || table.shape(0) != static_cast<std::size_t>(K) ||
+        table.shape(1) != static_cast<std::size_t>(K))
+        throw std::invalid_argument("duration_gradient: inconsistent array shapes");
+    double* out;
+    auto out_a = new_array<1>({M}, out);
+    {
+        nb::gil_scoped_release release;
+        quadtraj::duration_gradient(durations.data(), M, coef.data(), K / 2, D, table.data(), out);
+    }
+    return out_a;
+}
+
+
+// ==== time allocation ===================================================================
+// One allocation (allocation.hpp) of a problem validated in Python: waypoints (n, D),
+// fixed (n, r-1) uint8, values (n, r-1, D), table (2r, 2r) of duration_gradient, bounds
+// lo, hi and the start t0 (M,); kind 0 none, 1 equal, 2 upper. Returns (durations (M,),
+// stop code, iterations, evaluations, Hessians, KKT residual).
+nb::tuple allocate_durations(int order, In<2> waypoints, Mask fixed, In<3> values, In<2> table, double start_time,
+                             double weight, In<1> lo, In<1> hi, In<1> t0, int kind, double total, double ratio_limit,
+                             double solve_tolerance, double target, int max_iterations, int band) {
+    const std::size_t n = waypoints.shape(0), M = n - 1;
+    const int D = static_cast<int>(waypoints.shape(1)), m = order - 1;
+    if (order < 1 || order > 8 || n < 2 || fixed.shape(0) != n || fixed.shape(1) != static_cast<std::size_t>(m) ||
+        values.shape(0) != n || values.shape(1) != static_cast<std::size_t>(m) ||
+        values.shape(2) != static_cast<std::size_t>(D) || table.shape(0) != static_cast<std::size_t>(2 * order) ||
+        table.shape(1) != static_cast<std::size_t>(2 * order) || lo.shape(0) != M || hi.shape(0) != M ||
+        t0.shape(0) != M || kind < 0 || kind > 2 || max_iterations < 0 || band < 1)
+        throw std::invalid_argument("allocate_durations: inconsistent arguments");
+    quadtraj::AllocationProblem p;
+    p.solve = quadtraj::MinDerivativeInput{order, n, D, nullptr, waypoints.data(), fixed.data(), values.data()};
+    p.table = table.data();
+    p.start_time = start_time;
+    p.weight = weight;
+    p.segments = M;
+    p.lo = lo.data();
+    p.hi = hi.data();
+    p.kind = static_cast<quadtraj::TotalKind>(kind);
+    p.total = total;
+    p.ratio_limit = ratio_limit;
+    p.solve_tolerance = solve_tolerance;
+    p.target = target;
+    p.max_iterations = max_iterations;
+    p.band = band;
+    double* t;
+    auto t_a = new_array<1>({M}, t);
+    std::copy(t0.data(), t0.data() + M, t);
+    quadtraj::AllocationOutcome out;
+    {
+        nb::gil_scoped_release release;
+        out = quadtraj::allocate_durations(p, t);
+    }
+    return nb::make_tuple(t_a, static_cast<int>(out.stop), out.iterations, out.evaluations, out.hessians,
+                          out.residual);
+}
+
+// clip(a shape, lo, hi) with the common factor a that makes the sum `total`.
+Out<1> fit_total(In<1> shape, In<1> lo, In<1> hi, double total) {
+    const std::size_t M = shape.shape(0);
+    if (lo.shape(0) != M || hi.shape(0) != M) throw std::invalid_argument("fit_total: inconsistent array shapes");
+    double* x;
+    auto x_a = new_array<1>({M}, x);
+    std::copy(shape.data(), shape.data() + M, x);
+    quadtraj::alloc::fit_total(x, lo.data(), hi.data(), M, total);
+    return x_a;
+}
+// ==== end time allocation ===============================================================
+
+}  // namespace
+
+void bind_planning(nb::module_& m) {
+    m.def("solve_min_derivative", &solve_min_derivative, "order"_a, "times"_a, "waypoints"_a, "fixed"_a,
+          "values"_a, "threads"_a = 1, "formulation"_a = 0,
+          "Solve B minimum-derivative problems: times (B, n) or (1, n) shared, waypoints (B, n, D), "
+          "fixed (n, r-1) uint8, values (B, n, r-1, D) or (1, n, r-1, D) shared; formulation 0 chooses, 1 the node system, 2 the "
+          "continuity system. Returns coefficients (B, M, 2r, D), cost (B, D), "
+          "residual (B,), node derivatives (B, n, r, D).");
+    m.def("plan_one", &plan_one, "order"_a, "times"_a, "waypoints"_a, "start_free"_a, "end_free"_a,
+          "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a,
+          "The fast path of one rest/free-ended problem: None when it declines.");
+    m.def("evaluate", &evaluate, "breaks"_a, "coefficients"_a, "t"_a, "derivative"_a = 0, "hold"_a = false,
+          "Values (N, D) of derivative k at the times t (N,) of a piecewise polynomial.");
+    m.def("duration_gradient", &duration_gradient, "durations"_a, "coefficients"_a, "table"_a,
+          "dE/dT (M,) of the optimal cost at fixed node derivatives.");
+    m.def("allocate_durations", &allocate_durations, "order"_a, "waypoints"_a, "fixed"_a, "values"_a, "table"_a,
+          "start_time"_a, "weight"_a, "lo"_a, "hi"_a, "t0"_a, "kind"_a, "total"_a, "ratio_limit"_a,
+          "solve_tolerance"_a, "target"_a, "max_iterations"_a, "band"_a,
+          "Optimal segment durations by projected Newton steps (GIL released).");
+    m.def("fit_total", &fit_total, "shape"_a, "lo"_a, "hi"_a, "total"_a,
+          "clip(a shape, lo, hi) with the factor a that makes the sum `total`.");
+}
+
+}  // namespace quadtraj::bind
