@@ -15,11 +15,20 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
+# NumPy's C API makes plan_one's result arrays (cpp/bindings/numpy_arrays.hpp)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE quadtraj_numpy_include
+  RESULT_VARIABLE quadtraj_numpy_found)
+if(NOT quadtraj_numpy_found EQUAL 0)
+  message(FATAL_ERROR "NumPy's headers are needed to build quadtraj._core (pip install numpy)")
+endif()
 find_package(Threads REQUIRED)
 
 nanobind_add_module(_core NB_STATIC
   cpp/bindings/module.cpp cpp/bindings/planning.cpp cpp/bindings/flight.cpp cpp/bindings/limits.cpp)
 target_include_directories(_core PRIVATE cpp/include)
+target_include_directories(_core SYSTEM PRIVATE "${quadtraj_numpy_include}")
 target_link_libraries(_core PRIVATE Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(_core PRIVATE -O3 -Wall -Wextra -Wpedantic)

@@ -24,11 +24,8 @@ using Mask = nb::ndarray<const std::uint8_t, nb::ndim<2>, nb::c_contig, nb::devi
 
 template <std::size_t N>
 using Out = nb::ndarray<nb::numpy, double, nb::ndim<N>>;
-template <std::size_t N>
-using Frozen = nb::ndarray<nb::numpy, const double, nb::ndim<N>>;  // read-only in NumPy
 
-// A new NumPy array of `shape` owning `data` (allocated here, filled by the caller):
-// Array = Out<N> (writeable) or Frozen<N> (read-only).
+// A new NumPy array of `shape` owning `data` (allocated here, filled by the caller).
 template <class Array>
 Array make_array(std::initializer_list<std::size_t> shape, double*& data) {
     std::size_t size = 1;
@@ -79,11 +76,6 @@ void for_each_problem(std::size_t B, int threads, Body&& body) {
     for (auto& t : pool) t.join();
     for (auto& e : errors)
         if (e) std::rethrow_exception(e);
-}
-
-template <std::size_t N>
-Frozen<N> new_frozen(std::initializer_list<std::size_t> shape, double*& data) {
-    return make_array<Frozen<N>>(shape, data);
 }
 
 template <class T, std::size_t N>

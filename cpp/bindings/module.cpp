@@ -7,11 +7,14 @@
 #include <exception>
 
 #include "common.hpp"
+#define QUADTRAJ_IMPORT_NUMPY
+#include "numpy_arrays.hpp"
 #include "quadtraj/buffer.hpp"  // quadtraj::SingularSystem
 
 namespace nb = nanobind;
 
 NB_MODULE(_core, m) {
+    if (_import_array() < 0) throw nb::python_error();  // NumPy's C API (numpy_arrays.hpp)
     static PyObject* numerical_error = [] {
         nb::object cls = nb::module_::import_("quadtraj.errors").attr("NumericalError");
         return cls.release().ptr();

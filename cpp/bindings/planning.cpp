@@ -24,6 +24,7 @@
 #include "quadtraj/min_derivative.hpp"
 
 #include "common.hpp"
+#include "numpy_arrays.hpp"
 
 namespace quadtraj::bind {
 using namespace nb::literals;
@@ -120,11 +121,13 @@ nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bo
         previous = d;
     }
     const std::size_t M = n - 1, K = 2 * static_cast<std::size_t>(order);
-    double *breaks, *coef, *cost, *nodes;
-    auto breaks_a = new_frozen<1>({n}, breaks);
-    auto coef_a = new_frozen<3>({M, K, static_cast<std::size_t>(D)}, coef);
-    auto cost_a = new_frozen<1>({static_cast<std::size_t>(D)}, cost);
-    auto nodes_a = new_frozen<3>({n, static_cast<std::size_t>(order), static_cast<std::size_t>(D)}, nodes);
+    const std::size_t Du = static_cast<std::size_t>(D), r = static_cast<std::size_t>(order);
+    const std::size_t at_coef = n, at_cost = at_coef + M * K * Du, at_nodes = at_cost + Du;
+    const Block block(at_nodes + n * r * Du);  // the four result arrays in one allocation
+    double* breaks = block.data();
+    double* coef = breaks + at_coef;
+    double* cost = breaks + at_cost;
+    double* nodes = breaks + at_nodes;
     std::copy(t, t + n, breaks);
     quadtraj::MinDerivativeInput in{order, n, D, t, w, nullptr, nullptr, !start_free, !end_free};
     quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
@@ -150,7 +153,8 @@ nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bo
     if (!finite(coef, M * K * D) || !finite(cost, D) || !finite(nodes, n * order * D)) return nb::none();
     double total = 0.0;
     for (int d = 0; d < D; ++d) total += cost[d];
-    return nb::make_tuple(breaks_a, coef_a, cost_a, total, out.residual, nodes_a);
+    return nb::make_tuple(block.frozen(0, {n}), block.frozen(at_coef, {M, K, Du}), block.frozen(at_cost, {Du}), total,
+                          out.residual, block.frozen(at_nodes, {n, r, Du}));
 }
 
 // (values (N, D), index of the first time outside the range, of the first time that is
