@@ -511,8 +511,8 @@ def test_messages_show_plain_floats():
     assert len(one_line(e)) < 200
 
 
-def test_hoop_course_overflow_blames_the_start():
-    with pytest.raises(InvalidInputError, match="`start` has a coordinate of 1e\\+308 m"):
+def test_hoop_course_overflow_blames_the_first_waypoint():
+    with pytest.raises(InvalidInputError, match="`first` has a coordinate of 1e\\+308 m"):
         quadtraj.plan_through_hoops([0, 0, 1e308], [0, 0, 1], [Hoop([1, 0, 0], [1, 0, 0], 0.5)])
 
 

@@ -67,6 +67,61 @@ def test_concatenate_pieces_is_trajectories(traj):
         PiecewisePolynomial.concatenate()
 
 
+def test_rotorpy_after_end_and_before_start_set_one_end_each():
+    from quadtraj.interop import RotorPyTrajectory
+    from quadtraj.references import HelixReference
+
+    with pytest.warns(DeprecationWarning, match="the keyword `after_end` is deprecated"):
+        after = RotorPyTrajectory(HelixReference(), after_end="raise")
+    with pytest.warns(DeprecationWarning, match="the keyword `before_start` is deprecated"):
+        before = RotorPyTrajectory(HelixReference(), before_start="raise")
+    assert after.outside == ("hold", "raise") and before.outside == ("raise", "hold")
+    first = HelixReference().sample([HelixReference().start_time]).position[0]
+    np.testing.assert_array_equal(after.update(-1.0)["x"], first)  # holds before the start
+    np.testing.assert_allclose(
+        before.update(20.0)["x"], [5.0, 0.0, 2.5], atol=1e-12
+    )  # and after the end
+    with pytest.raises(InvalidInputError, match="after the trajectory ends"):
+        after.update(12.5)
+    with pytest.raises(InvalidInputError, match="before the trajectory starts"):
+        before.update(-0.1)
+    with pytest.raises(InvalidInputError, match="got both `outside` and `after_end`"):
+        RotorPyTrajectory(HelixReference(), outside="raise", after_end="hold")
+    with pytest.warns(DeprecationWarning), pytest.raises(InvalidInputError, match="`after_end`"):
+        RotorPyTrajectory(HelixReference(), after_end="clip")
+
+
+def test_plan_through_hoops_start_and_goal_derivatives_are_start_and_end():
+    from quadtraj import Hoop, plan_through_hoops
+
+    hoops = [Hoop([1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5)]
+    args = ([0.0, 0.0, 0.0], [2.0, 0.0, 0.0], hoops)
+    end = {1: [0.5, 0.0, 0.0]}
+    new = plan_through_hoops(*args, start="free", end=end)
+    with pytest.warns(DeprecationWarning, match="`goal_derivatives` is deprecated; pass `end`"):
+        old = plan_through_hoops(*args, start="free", goal_derivatives=end)
+    assert old.trajectory == new.trajectory
+    np.testing.assert_allclose(new.trajectory(new.times[-1], derivative=1), [0.5, 0.0, 0.0])
+    with pytest.warns(DeprecationWarning, match="`start_derivatives` is deprecated"):
+        plan_through_hoops(*args, start_derivatives="free", end=end)
+    with pytest.raises(InvalidInputError, match="got both `start` and `start_derivatives`"):
+        plan_through_hoops(*args, start="free", start_derivatives="rest")
+
+
+def test_limit_profiles_samples_per_piece_is_samples_per_segment(traj):
+    from quadtraj import Limits
+    from quadtraj.planning.limit_check import limit_profiles
+
+    limits = Limits(max_speed=1.0)
+    new = limit_profiles(traj, limits, samples_per_segment=7)
+    with pytest.warns(DeprecationWarning, match="`samples_per_piece` is deprecated"):
+        old = limit_profiles(traj, limits, samples_per_piece=7)
+    assert new["speed"][0].shape == (2 * 7,)
+    np.testing.assert_array_equal(old["speed"][1], new["speed"][1])
+    with pytest.raises(InvalidInputError, match="got both `samples_per_segment`"):
+        limit_profiles(traj, limits, samples_per_segment=5, samples_per_piece=7)
+
+
 def _mission_text(simulation: str) -> str:
     return f"waypoints: [[0, 0, 1], [1, 0, 1]]\ntimes: [0, 2]\nsimulation: {simulation}\n"
 

@@ -34,19 +34,18 @@ def test_after_the_end_holds_or_raises():
     assert np.allclose(final["x"], [5.0, 0.0, 2.5]) and np.all(final["x_dot"] == 0)
     final["x"][0] = 99.0  # the caller's copy only
     assert adapter.update(20.0)["x"][0] == pytest.approx(5.0)
-    strict = RotorPyTrajectory(HelixReference(), after_end="raise")
+    strict = RotorPyTrajectory(HelixReference(), outside="raise")
+    assert strict.outside == "raise" and adapter.outside == "hold"
     with pytest.raises(InvalidInputError, match="after the trajectory ends"):
         strict.update(12.5)
     with pytest.raises(InvalidInputError, match="before the trajectory starts"):
-        RotorPyTrajectory(HelixReference(), before_start="raise").update(-0.1)
+        strict.update(-0.1)
     with pytest.raises(InvalidInputError, match="`t` must be a time in seconds; got nan"):
         adapter.update(np.nan)
     with pytest.raises(InvalidInputError, match="`t` must be a time in seconds; got 'now'"):
         adapter.update("now")
-    with pytest.raises(InvalidInputError, match="after_end"):
-        RotorPyTrajectory(HelixReference(), after_end="clip")
-    with pytest.raises(InvalidInputError, match="before_start"):
-        RotorPyTrajectory(HelixReference(), before_start="clip")
+    with pytest.raises(InvalidInputError, match="`outside` must be 'hold' or 'raise'; got 'clip'"):
+        RotorPyTrajectory(HelixReference(), outside="clip")
 
 
 def test_before_the_start_holds_the_first_state():

@@ -103,15 +103,15 @@ def test_bounds_that_cannot_meet_the_total_raise():
         ({"hoops": []}, "non-empty sequence of Hoop"),
         ({"hoops": [[1.0, 1.0, 0.0]]}, "non-empty sequence of Hoop"),
         ({"margin": -0.1}, "must be >= 0"),
-        ({"start": [0.0, 0.0]}, r"`start` must have shape"),
+        ({"first": [0.0, 0.0]}, r"`first` must have shape"),
         ({"hoops": iter(HOOPS)}, "non-empty sequence of Hoop"),
         ({"max_iterations": 0}, "`max_iterations` must be a positive integer"),
     ],
 )
 def test_bad_input_raises(kwargs, match):
-    args = {"start": START, "goal": GOAL, "hoops": HOOPS, **kwargs}
+    args = {"first": START, "last": GOAL, "hoops": HOOPS, **kwargs}
     with pytest.raises(InvalidInputError, match=match):
-        plan_through_hoops(args.pop("start"), args.pop("goal"), args.pop("hoops"), **args)
+        plan_through_hoops(args.pop("first"), args.pop("last"), args.pop("hoops"), **args)
 
 
 @pytest.mark.parametrize("start", ["rest", {1: [0.5, 0.0, 0.0]}])

@@ -1,4 +1,4 @@
-"""The batched polynomial algebra and the piece tables of the limit checks, against NumPy."""
+"""The batched polynomial algebra and the segment tables of the limit checks, against NumPy."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from quadtraj.planning.limit_algebra import (
     poly_mul,
     poly_values,
 )
-from quadtraj.planning.limit_tables import PieceTables
+from quadtraj.planning.limit_tables import SegmentTables
 
 
 def _rng():
@@ -67,12 +67,12 @@ def test_bernstein_range_encloses_dense_values():
 
 
 @pytest.mark.parametrize("degree, dim", [(7, 4), (5, 3), (2, 3), (0, 2)])
-def test_piece_tables_are_the_derivatives_in_normalised_time(degree, dim):
+def test_segment_tables_are_the_derivatives_in_normalised_time(degree, dim):
     rng = _rng()
     m = 5
     breaks = np.cumsum(np.r_[0.0, rng.uniform(0.3, 2.0, m)])
     traj = PiecewisePolynomial(breaks, rng.normal(size=(m, degree + 1, dim)))
-    tables = PieceTables.from_trajectory(traj, 9.81)
+    tables = SegmentTables.from_trajectory(traj, 9.81)
     s = rng.uniform(0, 1, (m, 7))
     t = breaks[:-1, None] + s * np.diff(breaks)[:, None]
     axes = min(3, dim)

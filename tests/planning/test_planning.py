@@ -300,8 +300,8 @@ def test_orders_by_name_and_number():
         ({"derivatives": {0: {1: [0.0, 0.0]}}}, "is an end node; give its constraints in `start`"),
         ({"derivatives": {5: {1: [0.0, 0.0]}}}, "out of range for 3 waypoints"),
         ({"derivatives": {1: {1: "fast"}}}, "must be a value or 'free'"),
-        ({"times": [0.0, 1e-7, 1.0]}, r"piece 0 lasts 1e-07 s, outside the supported range"),
-        ({"times": [0.0, 2e6, 3e6]}, r"piece 0 lasts 2e\+06 s, outside the supported range"),
+        ({"times": [0.0, 1e-7, 1.0]}, r"segment 0 lasts 1e-07 s, outside the supported range"),
+        ({"times": [0.0, 2e6, 3e6]}, r"segment 0 lasts 2e\+06 s, outside the supported range"),
         (
             {"times": [0.0, 1.0, 20001.0]},
             "for order 4 adjacent durations may differ by a factor of at most 10000",

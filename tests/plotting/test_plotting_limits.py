@@ -40,7 +40,7 @@ def test_profiles_stay_below_the_exact_peaks():
     traj = _traj()
     limits = CRAZYFLIE_2_LIMITS.replace(max_speed=2.0)
     report = check_limits(traj, limits)
-    for name, (t, v) in limit_profiles(traj, limits, samples_per_piece=500).items():
+    for name, (t, v) in limit_profiles(traj, limits, samples_per_segment=500).items():
         assert t.shape == v.shape == (3 * 500,)
         assert v.max() <= report[name].peak * (1 + 1e-12)
         assert v.max() == pytest.approx(report[name].peak, rel=1e-4)

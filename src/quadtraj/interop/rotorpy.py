@@ -7,14 +7,15 @@ aerodynamics for education and research", 2023) asks its trajectory object for
 :class:`RotorPyTrajectory` provides exactly that for any quadtraj reference or
 :class:`~quadtraj.polynomial.PiecewisePolynomial`. RotorPy itself is not imported.
 
-RotorPy's default termination rule asks for ``update(numpy.inf)`` to learn the
-final hover state, so the adapter holds the end state after the trajectory's end by
-default (``after_end="hold"``: final position and yaw, every derivative zero, as the
-Crazyflie firmware does); pass ``after_end="raise"`` to forbid it. Before the
-trajectory's start the adapter holds the first state (first position and yaw, every
-derivative zero), as RotorPy's own trajectories do before their first waypoint time, so
-RotorPy's simulator, which starts its clock at 0, flies a trajectory that starts
-later; ``before_start="raise"`` forbids it.
+Outside the trajectory's time range the adapter follows its outside policy,
+``outside="hold"`` by default. After the end it holds the final state (final position
+and yaw, every derivative zero, as the Crazyflie firmware does): RotorPy's default
+termination rule asks for ``update(numpy.inf)`` to learn the final hover state. Before
+the start it holds the first state (first position and yaw, every derivative zero), as
+RotorPy's own trajectories do before their first waypoint time, so RotorPy's simulator,
+which starts its clock at 0, flies a trajectory that starts later. ``outside="raise"``
+forbids both. The deprecated keywords ``after_end=`` and ``before_start=`` still set the
+policy of one end each, with a :class:`DeprecationWarning`.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import math
 
 import numpy as np
 
+from .._checks import renamed_keyword
 from ..errors import InvalidInputError
 from ..references import as_reference
 
@@ -38,22 +40,38 @@ class RotorPyTrajectory:
     ----------
     reference : Reference or PiecewisePolynomial
         What to fly (3 axes, or 4 with yaw).
-    after_end : {"hold", "raise"}, optional
-        Behaviour for ``t`` after the end (see the module notes).
-    before_start : {"hold", "raise"}, optional
-        Behaviour for ``t`` before the start: hold the first position and yaw with
-        every derivative zero (default), or raise.
+    outside : {"hold", "raise"}, optional
+        The outside policy: for ``t`` before the start or after the end, hold the first
+        or the final position and yaw with every derivative zero (default), or raise
+        (see the module notes).
+    after_end, before_start : {"hold", "raise"}, optional
+        Deprecated (they warn): the policy after the end, or before the start, only.
     """
 
-    def __init__(self, reference, *, after_end: str = "hold", before_start: str = "hold") -> None:
-        for name, value in (("after_end", after_end), ("before_start", before_start)):
+    def __init__(
+        self,
+        reference,
+        *,
+        outside: str = "hold",
+        after_end: str | None = None,
+        before_start: str | None = None,
+    ) -> None:
+        where = "RotorPyTrajectory"
+        after = renamed_keyword(where, "after_end", "outside", after_end, outside, "hold")
+        before = renamed_keyword(where, "before_start", "outside", before_start, outside, "hold")
+        for name, value in (("outside", outside), ("after_end", after), ("before_start", before)):
             if value not in ("hold", "raise"):
                 raise InvalidInputError(f"`{name}` must be 'hold' or 'raise'; got {value!r}")
         self.reference = as_reference(reference)
-        self.after_end = after_end
-        self.before_start = before_start
+        self._before, self._after = before, after
         self._final = self._held(self.reference.end_time)
         self._first = self._held(self.reference.start_time)
+
+    @property
+    def outside(self) -> str | tuple[str, str]:
+        """The outside policy, "hold" or "raise"; ``(before start, after end)`` when the
+        deprecated per-end keywords made them differ."""
+        return self._after if self._before == self._after else (self._before, self._after)
 
     def _held(self, t: float) -> dict:
         """The state at ``t`` with every derivative zero."""
@@ -82,18 +100,17 @@ class RotorPyTrajectory:
         if math.isnan(t):
             raise InvalidInputError(f"`t` must be a time in seconds; got {t!r}")
         if t < start:
-            if self.before_start == "raise":
+            if self._before == "raise":
                 raise InvalidInputError(
-                    f"`t`={t!r} is before the trajectory starts at {start!r}; use "
-                    "before_start='hold'"
+                    f"`t`={t!r} is before the trajectory starts at {start!r}; use outside='hold'"
                 )
             return {
                 k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._first.items()
             }
         if t > end:
-            if self.after_end == "raise":
+            if self._after == "raise":
                 raise InvalidInputError(
-                    f"`t`={t!r} is after the trajectory ends at {end!r}; use after_end='hold'"
+                    f"`t`={t!r} is after the trajectory ends at {end!r}; use outside='hold'"
                 )
             return {
                 k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._final.items()

@@ -9,7 +9,7 @@ hoop's :attr:`~quadtraj.planning.hoops.Hoop.basis`), and solves
     s.t.        |q_j| <= rho_j = radius_j - vehicle_radius - margin,
                 lo <= T <= hi,  and optionally sum(T) = S or sum(T) <= S,
 
-where ``E`` is the minimum-derivative cost through ``start, c_j + B_j^T q_j, goal``.
+where ``E`` is the minimum-derivative cost through ``first, c_j + B_j^T q_j, last``.
 The exact gradients with respect to ``T`` and ``q`` come from the envelope theorem
 (:mod:`quadtraj.planning.sensitivity`), and the problem is solved jointly by scipy's
 SLSQP (sized for courses of up to a few dozen hoops), starting from the hoop centres
@@ -30,7 +30,7 @@ from typing import cast
 
 import numpy as np
 
-from .._checks import as_float_array, describe, require_positive_int
+from .._checks import as_float_array, describe, renamed_keyword, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation import AllocationResult, allocate_times
@@ -104,8 +104,8 @@ class GatePlan:
 
 
 def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
-    """Refuse positions beyond MAX_COORDINATE, naming the start, goal or hoop."""
-    named = [("start", ends[0]), ("goal", ends[1])]
+    """Refuse positions beyond MAX_COORDINATE, naming the first, last or hoop."""
+    named = [("first", ends[0]), ("last", ends[1])]
     named += [(f"hoops[{j}].center", h.center) for j, h in enumerate(hoops)]
     for name, point in named:
         big = float(np.abs(point).max())
@@ -116,10 +116,10 @@ def _check_course(ends: np.ndarray, hoops: tuple[Hoop, ...]) -> None:
             )
 
 
-def _course(start, goal, hoops) -> tuple[np.ndarray, tuple[Hoop, ...]]:
+def _course(first, last, hoops) -> tuple[np.ndarray, tuple[Hoop, ...]]:
     """The checked ends (2, 3), m, and hoops of a course."""
     ends = np.stack(
-        [as_float_array(n, v, shape=(3,)) for n, v in (("start", start), ("goal", goal))]
+        [as_float_array(n, v, shape=(3,)) for n, v in (("first", first), ("last", last))]
     )
     if not isinstance(hoops, Sequence) or not hoops or not all(isinstance(h, Hoop) for h in hoops):
         raise InvalidInputError(
@@ -227,8 +227,8 @@ def _disc_residual(objective: _JointObjective, plan_result, q: np.ndarray, rho) 
 
 
 def plan_through_hoops(
-    start,
-    goal,
+    first,
+    last,
     hoops: Sequence[Hoop],
     *,
     order="snap",
@@ -239,17 +239,20 @@ def plan_through_hoops(
     max_duration=None,
     total_duration: float | None = None,
     max_total_duration: float | None = None,
-    start_derivatives="rest",
-    goal_derivatives="rest",
+    start="rest",
+    end="rest",
     tol: float = 1e-6,
     max_iterations: int = 200,
+    start_derivatives=None,
+    goal_derivatives=None,
 ) -> GatePlan:
     """Plan through hoops with the crossing points and the durations optimised.
 
     Parameters
     ----------
-    start, goal : array_like, shape (3,)
-        First and last position, metres (world frame ENU).
+    first, last : array_like, shape (3,)
+        The first and the last waypoint (where the flight starts and ends), metres
+        (world frame ENU).
     hoops : sequence of Hoop
         The course, in flying order (at least one).
     order : {"jerk", "snap"} or int, optional
@@ -263,13 +266,15 @@ def plan_through_hoops(
     min_duration, max_duration, total_duration, max_total_duration
         Bounds on the ``H + 1`` segment durations and their sum, seconds, as in
         :func:`~quadtraj.planning.allocation.allocate_times`.
-    start_derivatives, goal_derivatives : "rest", "free" or mapping, optional
-        Derivative conditions at the start and the goal, as ``start``/``end`` of
+    start, end : "rest", "free" or mapping, optional
+        The end conditions at the first and the last waypoint, as ``start``/``end`` of
         :func:`quadtraj.plan`. Default rest to rest.
     tol : float, optional
         KKT tolerance for the "converged" status.
     max_iterations : int, optional
         SLSQP iteration limit.
+    start_derivatives, goal_derivatives : optional
+        The deprecated names of ``start`` and ``end`` (they warn).
 
     Returns
     -------
@@ -285,7 +290,13 @@ def plan_through_hoops(
         can be crossed with the margin), bounds that cannot meet the total, or a result
         that fails the exact passage check.
     """
-    ends, hoops = _course(start, goal, hoops)
+    start = renamed_keyword(
+        "plan_through_hoops", "start_derivatives", "start", start_derivatives, start, "rest"
+    )
+    end = renamed_keyword(
+        "plan_through_hoops", "goal_derivatives", "end", goal_derivatives, end, "rest"
+    )
+    ends, hoops = _course(first, last, hoops)
     maxiter = require_positive_int("max_iterations", max_iterations)
     vr, mg, rho = _clearances(hoops, vehicle_radius, margin)
     m = len(hoops) + 1
@@ -299,12 +310,12 @@ def plan_through_hoops(
         max_duration=max_duration,
         total_duration=total_duration,
         max_total_duration=max_total_duration,
-        start=start_derivatives,
-        end=goal_derivatives,
+        start=start,
+        end=end,
         tol=tol,
     )
     first = allocate(np.vstack([ends[0], [h.center for h in hoops], ends[1]]))
-    conditions = {"start": start_derivatives, "end": goal_derivatives}
+    conditions = {"start": start, "end": end}
     scale = max(first.objective, np.finfo(float).tiny)
     objective = _JointObjective(ends, hoops, order, conditions, float(time_weight), scale)
     z, res = _joint_solve(objective, first, (lo, hi), rho, (total, kind), maxiter)

@@ -1,6 +1,6 @@
 """Constant matrices of the minimum-derivative problem in normalised time.
 
-A piece of order ``r`` (degree ``2r - 1``) on ``[0, T]`` is written in normalised time
+A segment of order ``r`` (degree ``2r - 1``) on ``[0, T]`` is written in normalised time
 ``s = tau / T`` as ``y(s) = sum_j c_j s**j``. Its Hermite data are the scaled end
 derivatives ``h = [T**k x^(k)(0) for k < r] + [T**k x^(k)(T) for k < r]``, and
 

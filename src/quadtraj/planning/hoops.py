@@ -2,8 +2,8 @@
 
 A :class:`Hoop` is a disc: a centre, a unit normal and a radius (metres, world frame
 ENU). A trajectory *crosses* the hoop's plane where ``n . (x(t) - c)`` changes sign; on
-every piece that function is a polynomial, so the crossing times are its real roots in
-the piece (companion-matrix eigenvalues in normalised time, via
+every segment that function is a polynomial, so the crossing times are its real roots in
+the segment (companion-matrix eigenvalues in normalised time, via
 :func:`quadtraj.roots.real_roots_unit_interval`), not a sampled approximation.
 At a crossing the *offset* is the distance from the centre within the plane and the
 *margin* is ``radius - offset - vehicle_radius`` (metres): the clearance left between
@@ -39,7 +39,7 @@ __all__ = [
 
 
 #: Largest hoop coordinate or radius (and start or goal coordinate of a course), metres:
-#: far beyond any flight (the planner's pieces last at most 1e6 s), small enough that
+#: far beyond any flight (the planner's segments last at most 1e6 s), small enough that
 #: squares and products of positions stay finite.
 MAX_COORDINATE = 1e9
 
@@ -182,7 +182,7 @@ def plane_crossings(
     tuple of HoopCrossing
         In time order. A crossing is a root of ``n . (x(t) - c)`` strictly inside the
         time range where the sign changes; touching the plane without passing it, or
-        lying in it at the very start or end, is not a crossing. A piece lying wholly
+        lying in it at the very start or end, is not a crossing. A segment lying wholly
         in the plane has no isolated crossing and contributes none.
     """
     if not isinstance(hoop, Hoop):
@@ -204,7 +204,7 @@ def plane_crossings(
         )
     roots = real_roots_unit_interval(normalised)
     times = (traj.breaks[:-1, None] + roots * T[:, None]).ravel()
-    # a root at a break may fall a rounding error outside both pieces' [0, 1]: breaks
+    # a root at a break may fall a rounding error outside both segments' [0, 1]: breaks
     # that lie in the plane are candidates too (the sign test below decides)
     at_breaks = hoop.signed_distance(traj(traj.breaks))
     near = np.abs(at_breaks) <= 1e-10 * max(1.0, float(np.abs(at_breaks).max()))

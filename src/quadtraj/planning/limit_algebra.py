@@ -1,6 +1,6 @@
-"""Batched algebra of short polynomials: many pieces at once, ascending coefficients.
+"""Batched algebra of short polynomials: many segments at once, ascending coefficients.
 
-The exact limit checks work on one polynomial (or polynomial 3-vector) per piece of a
+The exact limit checks work on one polynomial (or polynomial 3-vector) per segment of a
 trajectory, in normalised time ``s in [0, 1]``. This module holds the operations they
 need on stacks of them: products, sums over components and cross products (in the
 compiled core, ``cpp/include/quadtraj/limit_products.hpp``, row by row), derivatives,

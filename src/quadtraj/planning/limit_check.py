@@ -1,7 +1,7 @@
 """Exact checks of a trajectory against :class:`~quadtraj.Limits`, over continuous time.
 
-Nothing is sampled. For every limited quantity the peak over a piece is attained at an
-end of the piece or at a real root of a *critical* polynomial, and the quantity equals
+Nothing is sampled. For every limited quantity the peak over a segment is attained at an
+end of the segment or at a real root of a *critical* polynomial, and the quantity equals
 its bound only at roots of a *crossing* polynomial
 (:mod:`quadtraj.planning.limit_polynomials` lists both for each check). Speed,
 acceleration and jerk (norms and boxes), thrust, tilt, roll/pitch body rate and yaw
@@ -14,13 +14,13 @@ enters it through its sine and cosine, and it is checked by a certified branch a
 instead (:mod:`quadtraj.planning.limit_rotors`).
 
 Polynomials whose Bernstein coefficients on ``[0, 1]`` all share one sign have no root
-there and skip the root finder; pieces are ruled out by cheap per-axis bounds first,
+there and skip the root finder; segments are ruled out by cheap per-axis bounds first,
 then by the products' Bernstein bounds.
 
 A bound counts as violated where the quantity exceeds it by more than
 :data:`RELATIVE_TOLERANCE` times the bound (rounding); the violation intervals are the
 maximal time intervals between consecutive crossing roots on which it does. At a break
-each piece's own polynomial is used, so for a trajectory whose derivative jumps there
+each segment's own polynomial is used, so for a trajectory whose derivative jumps there
 the one-sided limits count too (the supremum).
 """
 
@@ -36,8 +36,8 @@ from ..vehicle.params import VehicleParams
 from .limit_algebra import poly_derivative
 from .limit_polynomials import KINDS, LimitKind
 from .limit_report import LimitCheck, LimitsReport
-from .limit_roots import roots_on_pieces as _roots
-from .limit_tables import PieceTables
+from .limit_roots import roots_on_segments as _roots
+from .limit_tables import SegmentTables
 from .limits import Limits
 
 __all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
@@ -145,25 +145,25 @@ def _excess(kind: LimitKind, values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> np.ndarray:
-    """Violation intervals (times, shape (K, 2), sorted) on the given pieces.
+def _segment_intervals(kind, tables, segments, s_crit, v_crit) -> np.ndarray:
+    """Violation intervals (times, shape (K, 2), sorted) on the given segments.
 
     Between consecutive crossing roots the excess keeps its sign, so a sub-interval
     violates when its midpoint exceeds the bound; it is kept when its largest excess (the
     midpoint or a critical point inside) is above the rounding tolerance.
     """
-    sub = tables.take(pieces)
+    sub = tables.take(segments)
     roots = []
     for p in kind.crossing(sub):
         raw = _roots(p)
         roots.append(np.where(np.isnan(raw), np.nan, _polish(p, np.nan_to_num(raw, nan=0.5))))
-    r = len(pieces)
+    r = len(segments)
     bounds = np.concatenate([np.zeros((r, 1)), np.ones((r, 1)), *roots], axis=1)
     bounds = np.sort(np.where(np.isnan(bounds), 1.0, bounds), axis=1)
     mids = 0.5 * (bounds[:, :-1] + bounds[:, 1:])
     worst = _excess(kind, kind.measure(sub, mids))
-    sc = np.where(np.isnan(s_crit[pieces]), -1.0, s_crit[pieces])
-    ex_c = np.where(np.isnan(s_crit[pieces]), -np.inf, _excess(kind, v_crit[pieces]))
+    sc = np.where(np.isnan(s_crit[segments]), -1.0, s_crit[segments])
+    ex_c = np.where(np.isnan(s_crit[segments]), -np.inf, _excess(kind, v_crit[segments]))
     # the sub-interval of each critical point: bounds[k] <= s <= bounds[k + 1]
     k = np.clip((bounds[:, None, :] <= sc[:, :, None]).sum(axis=2) - 1, 0, bounds.shape[1] - 2)
     rows = np.broadcast_to(np.arange(r)[:, None], k.shape)
@@ -178,10 +178,10 @@ def _piece_intervals(kind, tables, pieces, s_crit, v_crit) -> np.ndarray:
 
 
 def _cover_worst(found: np.ndarray, worst: np.ndarray, span: float) -> np.ndarray:
-    """Add a degenerate interval at each piece's worst point that no interval contains.
+    """Add a degenerate interval at each segment's worst point that no interval contains.
 
     A safety net for crossing roots too close to resolve (a violation by little more than
-    the tolerance): every violating piece then has its worst point reported.
+    the tolerance): every violating segment then has its worst point reported.
     """
     eps = 1e-12 * span
     inside = (
@@ -206,7 +206,9 @@ def _merge(intervals: np.ndarray, span: float) -> np.ndarray:
     return np.column_stack([starts, ends[last]])
 
 
-def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid=None) -> np.ndarray:
+def _measure_checked(
+    kind: LimitKind, tables: SegmentTables, s: np.ndarray, valid=None
+) -> np.ndarray:
     """The measure at ``s`` (M, C) where ``valid`` (default: everywhere), checked finite."""
     with np.errstate(invalid="ignore", divide="ignore"):
         values = kind.measure(tables, s if valid is None else np.where(valid, s, 0.0))
@@ -223,7 +225,7 @@ def _measure_checked(kind: LimitKind, tables: PieceTables, s: np.ndarray, valid=
 
 
 def _thresholds(kind: LimitKind, high: float, low: float, peak_only: bool):
-    """``(top, bottom)``: a piece whose bounds on the measure lie within them holds neither
+    """``(top, bottom)``: a segment whose bounds on the measure lie within them holds neither
     a value above ``high`` (below ``low``) nor a violation (with ``peak_only``, only the
     former matters); ``bottom`` is None for a one-sided limit."""
     tol = RELATIVE_TOLERANCE * kind.bound
@@ -234,34 +236,34 @@ def _thresholds(kind: LimitKind, high: float, low: float, peak_only: bool):
 
 
 def _outside(bounds, top: float, bottom) -> np.ndarray:
-    """Pieces (bool, (M,)) whose ``(upper, lower)`` bounds leave ``[bottom, top]``."""
+    """Segments (bool, (M,)) whose ``(upper, lower)`` bounds leave ``[bottom, top]``."""
     need = bounds[0] > top
     if bottom is not None:
         need |= bounds[1] < bottom
     return need
 
 
-def solve_pieces(kind: LimitKind, tables: PieceTables):
-    """The measure at every candidate point of every piece (ends and critical roots).
+def solve_segments(kind: LimitKind, tables: SegmentTables):
+    """The measure at every candidate point of every segment (ends and critical roots).
 
     Returns ``(s, valid, values, times)``, each (M, C): the normalised times (NaN-padded),
     where they are defined, the measure there and the times (s).
     """
-    s = _candidates(kind.critical(tables), tables.num_pieces)
+    s = _candidates(kind.critical(tables), tables.num_segments)
     valid = ~np.isnan(s)
     values = _measure_checked(kind, tables, s, valid)
     times = tables.starts[:, None] + np.where(valid, s, 0.0) * tables.durations[:, None]
     return s, valid, values, times
 
 
-def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
-    """The pieces left to solve, and the (value, time) arrays evaluated on the way.
+def _prune(kind: LimitKind, tables: SegmentTables, peak_only: bool):
+    """The segments left to solve, and the (value, time) arrays evaluated on the way.
 
-    A piece whose bound on the measure lies below both the largest value seen so far and
+    A segment whose bound on the measure lies below both the largest value seen so far and
     the limit can neither hold the peak nor violate the limit (likewise for the trough of
-    a two-sided limit): first the cheap per-axis bounds, then, on the pieces they leave,
-    the products' Bernstein bounds. Pieces are not cut to tighten the bounds, nor are the
-    pieces with the largest bounds solved first to raise the bar (measured: neither pays
+    a two-sided limit): first the cheap per-axis bounds, then, on the segments they leave,
+    the products' Bernstein bounds. Segments are not cut to tighten the bounds, nor are the
+    segments with the largest bounds solved first to raise the bar (measured: neither pays
     with the compiled root finder).
     """
     s = tables.ends
@@ -269,7 +271,7 @@ def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
     seen_v = [values.ravel()]
     seen_t = [(tables.starts[:, None] + s * tables.durations[:, None]).ravel()]
     high, low = float(seen_v[0].max()), float(seen_v[0].min())
-    index = np.arange(tables.num_pieces)
+    index = np.arange(tables.num_segments)
     crude = kind.crude_bounds(tables)
     if crude is not None:
         index = index[_outside(crude, *_thresholds(kind, high, low, peak_only))]
@@ -280,16 +282,16 @@ def _prune(kind: LimitKind, tables: PieceTables, peak_only: bool):
     return sub.take(np.flatnonzero(need)), seen_v, seen_t
 
 
-def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -> LimitCheck:
+def run_check(kind: LimitKind, tables: SegmentTables, *, intervals: bool = True) -> LimitCheck:
     """Check one limit on prepared tables (see :func:`check_limits`).
 
-    Pieces that provably hold neither the peak nor a violation (Bernstein bounds) are
+    Segments that provably hold neither the peak nor a violation (Bernstein bounds) are
     skipped; the rest are solved exactly. With ``intervals=False`` only the peak, trough
     and margin are exact: a violation is marked by one degenerate interval at the worst
     point.
     """
     sub, seen_v, seen_t = _prune(kind, tables, not intervals)
-    s, valid, values, times = solve_pieces(kind, sub)
+    s, valid, values, times = solve_segments(kind, sub)
     all_v = np.concatenate([*seen_v, values[valid]])
     all_t = np.concatenate([*seen_t, times[valid]])
     i_hi = int(np.argmax(all_v))
@@ -309,7 +311,7 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
     bad = np.nonzero(excess.max(axis=1, initial=-np.inf) > tol)[0]
     found = np.zeros((0, 2))
     if bad.size and intervals:
-        found = _merge(_piece_intervals(kind, sub, bad, s, values), tables.span)
+        found = _merge(_segment_intervals(kind, sub, bad, s, values), tables.span)
         found = _cover_worst(found, times[bad, np.argmax(excess[bad], axis=1)], tables.span)
     if -margin > tol and found.shape[0] == 0:  # unresolved, or not asked for: the worst point
         t = peak_time if kind.bound - peak <= margin else extra["trough_time"]
@@ -320,35 +322,64 @@ def run_check(kind: LimitKind, tables: PieceTables, *, intervals: bool = True) -
     )
 
 
-def segment_extremes(kind: LimitKind, tables: PieceTables, *, where: bool = False):
-    """Exact largest and smallest value of one limited quantity on every piece, (M,) each.
+def segment_extremes(kind: LimitKind, tables: SegmentTables, *, where: bool = False):
+    """Exact largest and smallest value of one limited quantity on every segment, (M,) each.
 
     With ``where=True`` also the normalised times ``s`` (M,) each of both.
     """
-    s, valid, values, _ = solve_pieces(kind, tables)
+    s, valid, values, _ = solve_segments(kind, tables)
     top, low = np.where(valid, values, -np.inf), np.where(valid, values, np.inf)
     i_hi, i_lo = np.argmax(top, axis=1), np.argmin(low, axis=1)
-    rows = np.arange(tables.num_pieces)
+    rows = np.arange(tables.num_segments)
     out = (top[rows, i_hi], low[rows, i_lo])
     return (*out, s[rows, i_hi], s[rows, i_lo]) if where else out
 
 
 def limit_profiles(
-    traj: PiecewisePolynomial, limits: Limits | None, vehicle=None, *, samples_per_piece: int = 64
+    traj: PiecewisePolynomial,
+    limits: Limits | None,
+    vehicle=None,
+    *,
+    samples_per_segment: int = 64,
+    samples_per_piece: int | None = None,
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Each limited quantity sampled on every piece, for display (not for checking).
+    """Each limited quantity sampled on every segment, for display (not for checking).
 
-    Returns ``{name: (times, values)}`` with ``samples_per_piece`` points per piece
-    (1 .. 4096), both ends included, in the units of :class:`LimitCheck`.
+    Parameters
+    ----------
+    traj : PiecewisePolynomial
+        The trajectory, as for :func:`check_limits`.
+    limits : Limits or None
+        The bounds, as for :func:`check_limits`.
+    vehicle : VehicleParams, optional
+        As for :func:`check_limits`.
+    samples_per_segment : int, optional
+        Points per segment (1 .. 4096), both ends included. Default 64.
+    samples_per_piece : int, optional
+        The deprecated name of ``samples_per_segment`` (it warns).
+
+    Returns
+    -------
+    dict
+        ``{name: (times, values)}``, times in seconds and values in the units of
+        :class:`LimitCheck`.
     """
-    from .._checks import require_positive_int
+    from .._checks import renamed_keyword, require_positive_int
 
+    samples_per_segment = renamed_keyword(
+        "limit_profiles",
+        "samples_per_piece",
+        "samples_per_segment",
+        samples_per_piece,
+        samples_per_segment,
+        64,
+    )
     limits, g = resolve_limits(traj, limits, vehicle)
-    k = require_positive_int("samples_per_piece", samples_per_piece)
+    k = require_positive_int("samples_per_segment", samples_per_segment)
     if k > 4096:
-        raise InvalidInputError(f"`samples_per_piece` must be at most 4096; got {k}")
-    tables = PieceTables.from_trajectory(traj, g)
-    s = np.tile(np.linspace(0.0, 1.0, max(k, 2)), (tables.num_pieces, 1))
+        raise InvalidInputError(f"`samples_per_segment` must be at most 4096; got {k}")
+    tables = SegmentTables.from_trajectory(traj, g)
+    s = np.tile(np.linspace(0.0, 1.0, max(k, 2)), (tables.num_segments, 1))
     t = (tables.starts[:, None] + s * tables.durations[:, None]).ravel()
     out = {}
     for kind in limit_kinds(limits):
@@ -398,7 +429,7 @@ def check_limits(
     (False, 2.0)
     """
     limits, g = resolve_limits(traj, limits, vehicle)
-    tables = PieceTables.from_trajectory(traj, g)
+    tables = SegmentTables.from_trajectory(traj, g)
     checks = {kind.name: run_check(kind, tables) for kind in limit_kinds(limits)}
     if limits.rotor_thrust:
         from .limit_rotors import check_rotor_thrust

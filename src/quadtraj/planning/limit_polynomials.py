@@ -1,12 +1,12 @@
-"""The polynomials behind the exact limit checks, per piece in normalised time.
+"""The polynomials behind the exact limit checks, per segment in normalised time.
 
-On piece ``i`` of duration ``T_i`` every derivative of the trajectory is a polynomial in
+On segment ``i`` of duration ``T_i`` every derivative of the trajectory is a polynomial in
 ``s = (t - t_i) / T_i in [0, 1]`` (values unchanged). Each limited quantity ``m(t)`` is
 either a norm of such polynomials or an algebraic function of them, and two families of
 polynomials locate everything a check needs:
 
 * *critical* polynomials, whose real roots in ``[0, 1]`` together with ``s = 0, 1``
-  contain every local extremum of ``m`` on the piece (the exact peak is the largest
+  contain every local extremum of ``m`` on the segment (the exact peak is the largest
   value there);
 * *crossing* polynomials, whose roots contain every point where ``m`` equals its
   bound (the ends of the violation intervals).
@@ -49,7 +49,7 @@ from .limit_algebra import (
     poly_mul,
     sum_last,
 )
-from .limit_tables import PieceTables
+from .limit_tables import SegmentTables
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
@@ -68,29 +68,29 @@ class LimitKind:
         self.lower = lower
         self.param = param
 
-    def measure(self, tables: PieceTables, s: np.ndarray) -> np.ndarray:  # pragma: no cover
+    def measure(self, tables: SegmentTables, s: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
 
-    def critical(self, tables: PieceTables) -> list[np.ndarray]:  # pragma: no cover
+    def critical(self, tables: SegmentTables) -> list[np.ndarray]:  # pragma: no cover
         raise NotImplementedError
 
-    def upper_bound(self, tables: PieceTables) -> np.ndarray:  # pragma: no cover
-        """A bound (M,) on the measure over each piece, cheap and conservative."""
+    def upper_bound(self, tables: SegmentTables) -> np.ndarray:  # pragma: no cover
+        """A bound (M,) on the measure over each segment, cheap and conservative."""
         raise NotImplementedError
 
-    def lower_bound(self, tables: PieceTables) -> np.ndarray:
-        """A lower bound (M,) on the measure over each piece (two-sided limits)."""
-        return np.zeros(tables.num_pieces)
+    def lower_bound(self, tables: SegmentTables) -> np.ndarray:
+        """A lower bound (M,) on the measure over each segment (two-sided limits)."""
+        return np.zeros(tables.num_segments)
 
-    def crude_bounds(self, tables: PieceTables):
+    def crude_bounds(self, tables: SegmentTables):
         """Cheaper, looser ``(upper, lower)`` bounds (M,) from per-axis ranges, or None.
 
         Applied before :meth:`upper_bound` so that the products it needs are built only
-        on the pieces the crude bounds cannot rule out.
+        on the segments the crude bounds cannot rule out.
         """
         return None
 
-    def crossing(self, tables: PieceTables) -> list[np.ndarray]:  # pragma: no cover
+    def crossing(self, tables: SegmentTables) -> list[np.ndarray]:  # pragma: no cover
         raise NotImplementedError
 
 

@@ -17,7 +17,7 @@ from ..roots import real_roots_unit_interval
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
-def roots_on_pieces(p: np.ndarray) -> np.ndarray:
+def roots_on_segments(p: np.ndarray) -> np.ndarray:
     """Real roots in [0, 1] of ``M`` polynomials (M, n), NaN-padded, shape (M, C).
 
     One call to :func:`unit_roots`, whose first test on each row is the signs of its

@@ -4,9 +4,9 @@ The rotor forces follow from the flatness map (:mod:`quadtraj.vehicle.flatness`)
 collective thrust ``m |r'' + g e3|`` and the body moments ``M = J w' + w x J w`` (body
 rates ``w`` from the jerk and yaw rate, angular acceleration ``w'`` from the snap and
 yaw acceleration) give ``f = mixer @ [T, M_x, M_y(, M_z)]`` through the vehicle's
-allocation. Unlike the other checks these forces are not algebraic in the piece
+allocation. Unlike the other checks these forces are not algebraic in the segment
 polynomials alone (the yaw enters through ``cos psi`` and ``sin psi``), so the check is
-*certified*, not exact: a branch and bound over sub-intervals of each piece.
+*certified*, not exact: a branch and bound over sub-intervals of each segment.
 
 * On a sub-interval every input (thrust vector, jerk, snap, yaw and its two
   derivatives) is enclosed by the range of its Bernstein coefficients, and the same
@@ -15,13 +15,13 @@ polynomials alone (the yaw enters through ``cos psi`` and ``sin psi``), so the c
 * A sub-interval whose enclosure lies inside ``[f_min, f_max]`` (within the tolerance)
   and below the largest force found so far (above the smallest) by less than
   :data:`PEAK_GAP` is done; one whose enclosure lies wholly outside is a violation;
-  the others are halved, down to :data:`MIN_WIDTH` of the piece, where the forces at the
+  the others are halved, down to :data:`MIN_WIDTH` of the segment, where the forces at the
   sub-interval's ends and middle decide.
 
 The result's ``peak`` and ``trough`` are forces at points (so never above the true
 extremes); ``peak_bound`` is a certified upper bound on the true largest force (and the
 true smallest is above the trough minus the same gap). Violation intervals are unions of
-sub-intervals, exact to :data:`MIN_WIDTH` of a piece at their ends: every instant where
+sub-intervals, exact to :data:`MIN_WIDTH` of a segment at their ends: every instant where
 a rotor force leaves its range by more than :data:`ROTOR_TOLERANCE` of ``f_max`` lies in
 one of them (up to the sub-intervals decided at the smallest width).
 """
@@ -46,9 +46,9 @@ ROTOR_TOLERANCE = 1e-9
 #: The certified bounds on the largest and smallest force lie within this times ``f_max``
 #: of the reported peak and trough.
 PEAK_GAP = 1e-5
-#: Smallest sub-interval, as a fraction of its piece (2**-32).
+#: Smallest sub-interval, as a fraction of its segment (2**-32).
 MIN_WIDTH = 2.0**-32
-#: Sub-intervals each piece starts with.
+#: Sub-intervals each segment starts with.
 START_PARTS = 4
 #: Sub-intervals held at once, at most (a bound on the memory of one round).
 MAX_BOXES = 200_000
@@ -135,13 +135,13 @@ def _points(coef: np.ndarray, u: float) -> np.ndarray:
 
 
 class _Boxes:
-    """Sub-intervals ``[s0, s0 + w]`` of pieces, with their inputs' polynomials in local ``u``."""
+    """Sub-intervals ``[s0, s0 + w]`` of segments, with their inputs' polynomials in local ``u``."""
 
-    def __init__(self, piece, s0, width, coef) -> None:
-        self.piece, self.s0, self.width, self.coef = piece, s0, width, coef
+    def __init__(self, segment, s0, width, coef) -> None:
+        self.segment, self.s0, self.width, self.coef = segment, s0, width, coef
 
     def take(self, keep: np.ndarray) -> _Boxes:
-        return _Boxes(self.piece[keep], self.s0[keep], self.width[keep], self.coef[keep])
+        return _Boxes(self.segment[keep], self.s0[keep], self.width[keep], self.coef[keep])
 
     def halves(self) -> _Boxes:
         mats = split_matrices(self.coef.shape[1], 2)
@@ -149,10 +149,10 @@ class _Boxes:
         coef = coef.reshape(-1, *self.coef.shape[1:])
         w = np.repeat(self.width / 2, 2)
         s0 = (self.s0[:, None] + self.width[:, None] * np.array([0.0, 0.5])).ravel()
-        return _Boxes(np.repeat(self.piece, 2), s0, w, coef)
+        return _Boxes(np.repeat(self.segment, 2), s0, w, coef)
 
     def times(self, starts, durations, u) -> np.ndarray:
-        return starts[self.piece] + (self.s0 + u * self.width) * durations[self.piece]
+        return starts[self.segment] + (self.s0 + u * self.width) * durations[self.segment]
 
 
 class _Search:
@@ -180,30 +180,34 @@ class _Search:
                 "points along the heading there"
             )
         hi, lo = _max4(f), _min4(f)
-        if boxes.piece.size:
+        if boxes.segment.size:
             i, j = int(np.argmax(hi)), int(np.argmin(lo))
             t = boxes.times(self.starts, self.durations, u)
             if hi[i] > self.peak:
                 self.peak, self.peak_time = float(hi[i]), float(t[i])
-                self.peak_box = (boxes.piece[i], boxes.s0[i] + u * boxes.width[i], boxes.width[i])
+                self.peak_box = (boxes.segment[i], boxes.s0[i] + u * boxes.width[i], boxes.width[i])
             if lo[j] < self.trough:
                 self.trough, self.trough_time = float(lo[j]), float(t[j])
-                self.trough_box = (boxes.piece[j], boxes.s0[j] + u * boxes.width[j], boxes.width[j])
+                self.trough_box = (
+                    boxes.segment[j],
+                    boxes.s0[j] + u * boxes.width[j],
+                    boxes.width[j],
+                )
         return f
 
     def polish(self, coef: np.ndarray) -> None:
         """Zoom in on the largest and smallest force found: grids of 33 points, 10 times."""
-        for sign, (piece, s, w) in ((1.0, self.peak_box), (-1.0, self.trough_box)):
+        for sign, (segment, s, w) in ((1.0, self.peak_box), (-1.0, self.trough_box)):
             for _ in range(10):
                 grid = np.clip(s + w * np.linspace(-1.0, 1.0, 33), 0.0, 1.0)
-                x = (grid[:, None] ** np.arange(coef.shape[1])) @ coef[piece]
+                x = (grid[:, None] ** np.arange(coef.shape[1])) @ coef[segment]
                 f = rotor_force_values(x, self.vehicle)
                 v = _max4(f) if sign > 0 else _min4(f)
                 if not np.all(np.isfinite(v)):
                     break
                 k = int(np.argmax(sign * v))
                 s, w = grid[k], w / 8
-                t = float(self.starts[piece] + s * self.durations[piece])
+                t = float(self.starts[segment] + s * self.durations[segment])
                 if sign > 0 and v[k] > self.peak:
                     self.peak, self.peak_time = float(v[k]), t
                 elif sign < 0 and v[k] < self.trough:
@@ -277,13 +281,13 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams) -> Lim
     search.see(_Boxes(np.arange(m), np.zeros(m), np.ones(m), coef), 1.0)
     boxes = _start_boxes(coef)
     search.see(boxes, 0.0)  # afterwards every box starts at a point already seen
-    while boxes.piece.size:
+    while boxes.segment.size:
         search.see(boxes, 0.5)
         keep = search.step(boxes, boxes.width[0] <= MIN_WIDTH)
         if 2 * int(keep.sum()) > MAX_BOXES:
             raise NumericalError(
                 f"the rotor-thrust check needs more than {MAX_BOXES} sub-intervals at width "
-                f"{boxes.width[0]:.3g} of a piece: the enclosures do not converge"
+                f"{boxes.width[0]:.3g} of a segment: the enclosures do not converge"
             )
         boxes = boxes.take(keep).halves()
     search.polish(coef)
@@ -291,7 +295,7 @@ def check_rotor_thrust(traj: PiecewisePolynomial, vehicle: VehicleParams) -> Lim
 
 
 def _start_boxes(coef: np.ndarray) -> _Boxes:
-    """Every piece cut into :data:`START_PARTS` equal sub-intervals."""
+    """Every segment cut into :data:`START_PARTS` equal sub-intervals."""
     m = coef.shape[0]
     parts = np.einsum("pjk,mkc->mpjc", split_matrices(coef.shape[1], START_PARTS), coef)
     return _Boxes(

@@ -1,7 +1,7 @@
-"""Normalised-time tables of a trajectory's pieces, with the products the checks share.
+"""Normalised-time tables of a trajectory's segments, with the products the checks share.
 
-On piece ``i`` of duration ``T_i`` every derivative of the trajectory is a polynomial in
-``s = (t - t_i) / T_i in [0, 1]`` (values unchanged). :class:`PieceTables` holds the
+On segment ``i`` of duration ``T_i`` every derivative of the trajectory is a polynomial in
+``s = (t - t_i) / T_i in [0, 1]`` (values unchanged). :class:`SegmentTables` holds the
 first three derivatives of the position axes and the yaw rate in that form, and builds
 on demand (once) the thrust vector ``r'' + g e3`` and the squared norms the limit checks
 (:mod:`quadtraj.planning.limit_polynomials`) need.
@@ -17,12 +17,12 @@ from .limit_algebra import bernstein_range, poly_cross, poly_dot, poly_values
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
 
-class PieceTables:
+class SegmentTables:
     """Normalised-time tables of a trajectory's derivatives, with lazily built products.
 
     Build with :meth:`from_trajectory`. ``tables[k]`` (k = 1, 2, 3) has shape
     (M, n, A): derivative k of the A <= 3 position axes as polynomials in ``s`` on
-    each piece; ``yaw`` (M, n) is the yaw rate (zero without a yaw axis).
+    each segment; ``yaw`` (M, n) is the yaw rate (zero without a yaw axis).
     """
 
     def __init__(self, starts, durations, tables: dict, gravity: float, span: float) -> None:
@@ -30,9 +30,9 @@ class PieceTables:
         self.durations = durations
         self.gravity = gravity
         self.span = span
-        self.num_pieces = starts.size
+        self.num_segments = starts.size
         self._cache: dict = dict(tables)
-        self._parent: PieceTables | None = None  # set by take(): values sliced on demand
+        self._parent: SegmentTables | None = None  # set by take(): values sliced on demand
         self._rows: np.ndarray | None = None
 
     def _peek(self, key):
@@ -50,7 +50,7 @@ class PieceTables:
         return value
 
     @classmethod
-    def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> PieceTables:
+    def from_trajectory(cls, trajectory: PiecewisePolynomial, gravity: float) -> SegmentTables:
         """Tables of a trajectory: axes 0..2 are x, y, z (m), axis 3 (if any) the yaw (rad)."""
         return cls.from_coefficients(
             trajectory.coefficients,
@@ -63,8 +63,8 @@ class PieceTables:
     @classmethod
     def from_coefficients(
         cls, coef: np.ndarray, starts, durations, gravity: float, span: float
-    ) -> PieceTables:
-        """Tables of pieces given by ascending local-time coefficients (M, n, D)."""
+    ) -> SegmentTables:
+        """Tables of segments given by ascending local-time coefficients (M, n, D)."""
         from .. import _core
 
         d1, d2, d3, yaw = _core.piece_tables(
@@ -117,10 +117,10 @@ class PieceTables:
 
     @property
     def ends(self) -> np.ndarray:
-        """The points ``s = 0, 1`` of every piece, (M, 2), read-only; values there are cached."""
+        """The points ``s = 0, 1`` of every segment, (M, 2), read-only; values there are cached."""
 
         def build():
-            out = np.tile([0.0, 1.0], (self.num_pieces, 1))
+            out = np.tile([0.0, 1.0], (self.num_segments, 1))
             out.flags.writeable = False
             return out
 
@@ -155,19 +155,21 @@ class PieceTables:
         """The yaw rate ``psi'`` (in ``s``) at ``s`` (M, C) -> (M, C)."""
         return self._at("yaw", self.yaw_rate(), s)
 
-    def take(self, pieces: np.ndarray) -> PieceTables:
-        """The tables of some pieces only: what these tables hold (products included) is
+    def take(self, segments: np.ndarray) -> SegmentTables:
+        """The tables of some segments only: what these tables hold (products included) is
         sliced from them when first asked for."""
-        out = PieceTables(self.starts[pieces], self.durations[pieces], {}, self.gravity, self.span)
-        out._parent, out._rows = self, pieces
+        out = SegmentTables(
+            self.starts[segments], self.durations[segments], {}, self.gravity, self.span
+        )
+        out._parent, out._rows = self, segments
         return out
 
-    def scaled(self, factor: float) -> PieceTables:
+    def scaled(self, factor: float) -> SegmentTables:
         """The tables of the trajectory flown ``factor`` times slower (derivative k / factor**k)."""
         tables: dict[int | str, np.ndarray] = {k: self.derivative(k) / factor**k for k in (1, 2, 3)}
         tables["yaw"] = self.yaw_rate() / factor
-        t0 = self.starts[0] if self.num_pieces else 0.0
-        return PieceTables(
+        t0 = self.starts[0] if self.num_segments else 0.0
+        return SegmentTables(
             t0 + (self.starts - t0) * factor,
             self.durations * factor,
             tables,

@@ -15,7 +15,7 @@ SLSQP (a sequential quadratic programme with the inequality constraints handled
 natively). The objective's gradient is exact (``dE/dT`` from
 :func:`quadtraj.planning.sensitivity.duration_gradient`). The constraint Jacobian uses
 the envelope theorem: each extreme is found once per point (roots of its critical
-polynomial) and, where the quantity's derivative along the piece vanishes, moves to
+polynomial) and, where the quantity's derivative along the segment vanishes, moves to
 first order with the durations as the quantity at that fixed normalised time does; that
 is differenced over one batch of plans (every duration stretched by ``exp(1e-7)``),
 because the planner exposes no derivative of the trajectory itself. The start is ``initial``, the unconstrained
@@ -52,7 +52,7 @@ from .allocation_solver import (
 )
 from .initial_guess import limit_ratio, nfabian_durations, starting_durations
 from .limit_check import LimitsReport, check_limits, limit_kinds, segment_extremes
-from .limit_polynomials import PieceTables
+from .limit_polynomials import SegmentTables
 from .limits import Limits
 from .plan import plan
 from .problem import parse_order
@@ -158,7 +158,7 @@ class _Problem:
                 return None, np.full(len(self.labels), -1.0)
             result = plan(self.waypoints, self.times(t), self.order, **self.kwargs)
             self.count += 1
-            tables = PieceTables.from_trajectory(result.trajectory, self.gravity)
+            tables = SegmentTables.from_trajectory(result.trajectory, self.gravity)
             cons, where = [], []
             for kind in self.kinds:
                 hi, lo, s_hi, s_lo = segment_extremes(kind, tables, where=True)
@@ -174,7 +174,7 @@ class _Problem:
         """The constraints of a batch of plans (B, M, n, D) at fixed points, (B, C)."""
         b, m = coef.shape[:2]
         starts = np.zeros(b * m)
-        tables = PieceTables.from_coefficients(
+        tables = SegmentTables.from_coefficients(
             coef.reshape(b * m, *coef.shape[2:]), starts, dur.ravel(), self.gravity, 1.0
         )
         out = []
@@ -206,7 +206,7 @@ class _Problem:
         """``dc/du``, shape (constraints, M), by the envelope theorem.
 
         Each constraint is an extreme of a limited quantity on a segment, attained at a
-        piece end or an interior critical point, where its derivative along the piece
+        segment end or an interior critical point, where its derivative along the segment
         vanishes: to first order it moves with the durations as the quantity *at that
         fixed normalised time* does. So the extremes are found once, at ``t``, and the
         derivative is the forward difference of the quantity at those points over one

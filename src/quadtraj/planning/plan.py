@@ -46,7 +46,7 @@ def plan(
     times : array_like, shape (n,)
         Strictly increasing node times, seconds (the paper's ``[0, 1, 3, 5]``).
     order : {"jerk", "snap"} or int, optional
-        Minimised derivative r: "jerk" (3, quintic pieces), "snap" (4, septic pieces,
+        Minimised derivative r: "jerk" (3, quintic segments), "snap" (4, septic segments,
         the default) or an integer 1..8 (degree 2r - 1).
     start, end : "rest", "free" or mapping, optional
         End conditions; see :class:`MinimumDerivativeProblem`. Default rest to rest.

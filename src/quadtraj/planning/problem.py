@@ -6,7 +6,7 @@ The problem (the paper's Sections II-III, Fig. 1): through ``n`` waypoints at no
     J = sum_d integral_{t_0}^{t_{n-1}} (x_d^(r)(t))**2 dt
 
 subject to the waypoints, continuity, and derivative constraints at the nodes.
-``r = 3`` is minimum jerk (quintic pieces), ``r = 4`` minimum snap (septic pieces).
+``r = 3`` is minimum jerk (quintic segments), ``r = 4`` minimum snap (septic segments).
 
 Derivative constraints are given per node for the orders ``1 .. r-1``: each is either
 *fixed* to a value or *free*. At a free interior node the optimum is C^(2r-2); at a free
@@ -38,12 +38,12 @@ __all__ = [
 
 #: Largest supported order r (degree 2r - 1 = 15).
 MAX_ORDER = 8
-#: Shortest and longest supported piece, seconds. The solve is invariant to a common
+#: Shortest and longest supported segment, seconds. The solve is invariant to a common
 #: time scale; the bounds keep every power T**k (k <= 2r - 1) of a duration in float range.
 MIN_DURATION = 1e-6
 MAX_DURATION = 1e6
-#: Largest supported ratio of two adjacent piece durations, per order r: where the
-#: estimated error of the refined solve stays below 1e-11 on two-piece, alternating and
+#: Largest supported ratio of two adjacent segment durations, per order r: where the
+#: estimated error of the refined solve stays below 1e-11 on two-segment, alternating and
 #: graded duration patterns with rest or free ends, and the coefficients agree with a
 #: 120-digit reference (``tests/planning/test_planning_accuracy.py``). One step further (10x) the
 #: error reaches 1e-7 .. 1e-1 for r >= 4, so the solve refuses there.
@@ -130,7 +130,7 @@ class MinimumDerivativeProblem:
     InvalidInputError
         Fewer than 2 waypoints, non-increasing times, NaN or inf, mismatched shapes, an
         unsupported order, a derivative order outside ``1 .. r-1``, a node given twice,
-        piece durations outside the supported range, or constraints that leave the
+        segment durations outside the supported range, or constraints that leave the
         optimum non-unique.
     """
 
@@ -203,7 +203,7 @@ class MinimumDerivativeProblem:
 
     @property
     def degree(self) -> int:
-        """Polynomial degree of the pieces, 2r - 1."""
+        """Polynomial degree of the segments, 2r - 1."""
         return 2 * self._order - 1
 
     @property
@@ -416,7 +416,7 @@ def _check_durations(dur: np.ndarray, r: int) -> None:
     if lo < MIN_DURATION or hi > MAX_DURATION:
         bad = np.unravel_index(np.argmin(dur) if lo < MIN_DURATION else np.argmax(dur), dur.shape)
         raise InvalidInputError(
-            f"`times`: piece {bad[-1]} lasts {float(dur[bad]):.6g} s, outside the supported range "
+            f"`times`: segment {bad[-1]} lasts {float(dur[bad]):.6g} s, outside the supported range "
             f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
         )
     limit = MAX_DURATION_RATIO[r]
@@ -426,7 +426,7 @@ def _check_durations(dur: np.ndarray, r: int) -> None:
             bad = np.unravel_index(np.argmax(ratio), ratio.shape)
             i = bad[-1]
             raise InvalidInputError(
-                f"`times`: pieces {i} and {i + 1} last {float(dur[bad[0], i]):.6g} s and "
+                f"`times`: segments {i} and {i + 1} last {float(dur[bad[0], i]):.6g} s and "
                 f"{float(dur[bad[0], i + 1]):.6g} s; for order {r} adjacent durations may differ "
                 f"by a factor of at most {limit:g} before the solve loses accuracy"
             )

@@ -1,17 +1,17 @@
 """Sensitivities of the minimum-derivative cost to the durations and the waypoints.
 
-The planner parametrises piece ``i`` by its Hermite data: the physical derivatives
+The planner parametrises segment ``i`` by its Hermite data: the physical derivatives
 ``0 .. r-1`` at its two nodes (``PlanResult.node_derivatives``). In these variables the
 waypoints, continuity and fixed derivatives do not depend on the durations, so by the
 envelope theorem the derivative of the optimal cost ``E`` with respect to any problem
 parameter is the partial derivative of the cost at fixed optimal node derivatives.
-For the duration of piece ``i`` (cost ``T**(1-2r) h^T G h``, ``h_k = T**k d_k``,
+For the duration of segment ``i`` (cost ``T**(1-2r) h^T G h``, ``h_k = T**k d_k``,
 ``G`` the Hermite Gram matrix of :mod:`quadtraj.planning.hermite`):
 
     dE/dT_i = T_i**(-2r) * sum_d [(1 - 2r) h^T G h + 2 (K h)^T G h],   K = diag(k),
 
-and for the waypoint ``w_j`` (slot 0 of the pieces starting at ``j`` and slot ``r`` of
-the piece ending there) ``dE/dw_j = 2 T**(1-2r) (G h)[slot]`` summed over both pieces.
+and for the waypoint ``w_j`` (slot 0 of the segments starting at ``j`` and slot ``r`` of
+the segment ending there) ``dE/dw_j = 2 T**(1-2r) (G h)[slot]`` summed over both segments.
 Each costs O(M r^2) after one solve.
 """
 
@@ -49,7 +49,7 @@ def duration_gradient(result: PlanResult) -> np.ndarray:
     ndarray, shape (M,)
         ``dE/dT_i`` in units**2 / s**(2r), holding the waypoints and the fixed
         derivatives constant. See the module notes for the formula; computed in the
-        compiled core from the normalised coefficients ``a`` of each piece as
+        compiled core from the normalised coefficients ``a`` of each segment as
         ``T**(-2r) [(1 - 2r) a^T Q0 a + 2 a^T Q0 N a]`` with ``N`` of
         :func:`~quadtraj.planning.hermite.duration_table`.
     """

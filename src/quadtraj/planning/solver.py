@@ -6,20 +6,20 @@ Two formulations of the same optimality conditions, in C++
 (``cpp/include/quadtraj/min_derivative.hpp``):
 
 - **The node system.** The unknowns are the free derivatives ``1 .. r-1`` at the nodes,
-  each piece fixed by its Hermite data; the optimum solves a symmetric positive definite
+  each segment fixed by its Hermite data; the optimum solves a symmetric positive definite
   block-tridiagonal system with ``(r-1) x (r-1)`` blocks, the same matrix for every axis
   (and for every problem of a batch that shares the node times), scaled by the shorter
-  piece at each node and factored by block Cholesky. Few operations, but its condition
+  segment at each node and factored by block Cholesky. Few operations, but its condition
   grows with the order and with the ratio of adjacent durations (the polynomials of
-  degree < r that vanish at both ends of a piece cost nothing, so only the neighbours
+  degree < r that vanish at both ends of a segment cost nothing, so only the neighbours
   hold those directions).
-- **The continuity system.** Each piece ``p`` is written in its normalised time
+- **The continuity system.** Each segment ``p`` is written in its normalised time
   ``s = tau / T_p`` with coefficients ``a_p0 .. a_p,2r-1``; the conditions are the
-  waypoints at both ends of every piece, continuity of derivatives ``1 .. 2r-2`` at
+  waypoints at both ends of every segment, continuity of derivatives ``1 .. 2r-2`` at
   interior nodes (a fixed derivative ``k`` there gives its value on both sides instead,
   and derivative ``2r-1-k`` may jump) and, at an end, each derivative ``k = 1 .. r-1``
   given, or free with the natural condition ``x^(2r-1-k) = 0``. Rows of derivative ``k``
-  are scaled by ``h**k``, ``h`` the shorter piece. Ordered by piece the system is banded
+  are scaled by ``h**k``, ``h`` the shorter segment. Ordered by segment the system is banded
   (``r`` entries left of the diagonal, ``r - 1`` right of it), solved by a streaming
   banded LU with partial pivoting for all axes at once and refined (residuals in double,
   corrections with the same factors, at most three passes). Accurate at every order and
@@ -126,7 +126,7 @@ def _check(problem, coef, cost_axes, residual, nodes, times) -> None:
         dur = np.diff(times, axis=-1)
         raise NumericalError(
             f"the minimum-derivative solve lost accuracy: relative residual {worst:.3g} > "
-            f"{RESIDUAL_TOLERANCE:g} (order {problem.order}, {problem.num_segments} pieces, "
+            f"{RESIDUAL_TOLERANCE:g} (order {problem.order}, {problem.num_segments} segments, "
             f"durations {float(dur.min()):.3g}..{float(dur.max()):.3g} s)"
         )
 

@@ -44,7 +44,7 @@ from .limit_check import (
     resolve_limits,
     run_check,
 )
-from .limit_tables import PieceTables
+from .limit_tables import SegmentTables
 from .limits import Limits
 
 __all__ = ["ScaledTrajectory", "scale_to_limits"]
@@ -93,7 +93,7 @@ class ScaledTrajectory:
     evaluations: int
 
 
-def _homogeneous(tables: PieceTables, limits: Limits) -> tuple[float, str, dict]:
+def _homogeneous(tables: SegmentTables, limits: Limits) -> tuple[float, str, dict]:
     """The closed-form smallest stretch of the homogeneous limits, which one sets it, and
     their checks of the unstretched trajectory."""
     best, name, checks = 0.0, "", {}
@@ -129,7 +129,7 @@ _NO_INTERVALS.flags.writeable = False
 class _Margin:
     """The smallest relative margin of the gravity-dependent limits at a stretch."""
 
-    def __init__(self, tables: PieceTables, limits: Limits) -> None:
+    def __init__(self, tables: SegmentTables, limits: Limits) -> None:
         self.tables = tables
         self.kinds = limit_kinds(limits, [n for n in limits.names if n in _GRAVITY_LIMITS])
         self.count = 0
@@ -222,7 +222,7 @@ def scale_to_limits(
     4.0
     """
     limits, g = _scalable_limits(traj, limits, vehicle)
-    tables = PieceTables.from_trajectory(traj, g)
+    tables = SegmentTables.from_trajectory(traj, g)
     k_h, binding, homogeneous = _homogeneous(tables, limits)
     margin = _Margin(tables, limits)
     k = k_h
@@ -279,7 +279,7 @@ def _first_accepted(traj, limits, k: float, report: LimitsReport | None):
 def _solve(margin: _Margin, a: float, b: float) -> float:
     """The root of the margin in ``[a, b]`` (margin(a) < 0 <= margin(b)), feasible side.
 
-    The margin is the smallest over the pieces' worst points, which move little with the
+    The margin is the smallest over the segments' worst points, which move little with the
     stretch. So the root is first found on the margin at the worst points seen so far
     (:class:`_PointMargin`, a few polynomial values per trial), then checked exactly; a
     check that fails adds its worst points and the root is found again (it can only move
@@ -316,7 +316,7 @@ MAX_POINT_ROUNDS = 12
 
 
 class _PointMargin:
-    """The relative margin of the gravity-dependent limits at a set of (piece, s) points,
+    """The relative margin of the gravity-dependent limits at a set of (segment, s) points,
     as a function of the stretch: a lower-cost model of :class:`_Margin` that is never
     below it. The derivatives at the points are kept as constant polynomials, so a trial
     stretch only rescales them and evaluates each quantity once per point."""
@@ -350,7 +350,7 @@ class _PointMargin:
             sub = tables.take(rows)
             constants: dict[int | str, np.ndarray] = {d: sub.values(d, at) for d in (1, 2, 3)}
             constants["yaw"] = sub.yaw_values(at)
-            self.values[kind.name] = PieceTables(
+            self.values[kind.name] = SegmentTables(
                 sub.starts, sub.durations, constants, tables.gravity, tables.span
             )
         return new
@@ -360,7 +360,7 @@ class _PointMargin:
         for kind in self.margin.kinds:
             consts = self.values[kind.name].scaled(k)
             with np.errstate(invalid="ignore", divide="ignore"):
-                v = kind.measure(consts, np.zeros((consts.num_pieces, 1)))
+                v = kind.measure(consts, np.zeros((consts.num_segments, 1)))
             m = float(np.min(kind.bound - v))
             if kind.lower is not None:
                 m = min(m, float(np.min(v - kind.lower)))
