@@ -53,7 +53,7 @@ from quadtraj import (
     plan,
     scale_to_limits,
 )
-from quadtraj.experiments.time_allocation import PAPER_WAYPOINTS
+from quadtraj.experiments.hoop_course import PAPER_WAYPOINTS
 from quadtraj.vehicle.flatness import FlatOutputs, flat_to_state
 
 SEED = 20261215

@@ -88,35 +88,74 @@ sphinx_gallery_conf = {
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
-def _write_api_page() -> None:
-    """docs/api.rst: an autosummary of ``quadtraj.__all__``, grouped by kind."""
+#: The public subpackages, each with its own ``__all__`` (what users call beyond the top).
+SUBPACKAGES = (
+    "planning",
+    "io",
+    "vehicle",
+    "control",
+    "sim",
+    "plotting",
+    "experiments",
+    "interop",
+    "editor",
+    "cli",
+)
+
+
+def _kind(obj) -> str:
     import inspect
 
+    if inspect.isclass(obj) and issubclass(obj, Exception):
+        return "Errors"
+    if inspect.isclass(obj):
+        return "Classes"
+    return "Functions" if callable(obj) else "Presets"
+
+
+def _autosummary(module: str, names, title_char: str) -> list[str]:
+    """Autosummary blocks of ``names`` of ``module``, grouped by kind."""
+    import importlib
+
+    mod = importlib.import_module(module)
     groups: dict[str, list[str]] = {"Functions": [], "Classes": [], "Errors": [], "Presets": []}
-    for name in quadtraj.__all__:
-        obj = getattr(quadtraj, name)
-        if inspect.isclass(obj) and issubclass(obj, Exception):
-            groups["Errors"].append(name)
-        elif inspect.isclass(obj):
-            groups["Classes"].append(name)
-        elif callable(obj):
-            groups["Functions"].append(name)
-        else:
-            groups["Presets"].append(name)
+    for name in names:
+        groups[_kind(getattr(mod, name))].append(name)
+    lines = [f".. currentmodule:: {module}", ""]
+    for title, found in groups.items():
+        if not found:
+            continue
+        lines += [title, title_char * len(title), "", ".. autosummary::"]
+        lines += ["   :toctree: generated/", ""]
+        lines += [f"   {n}" for n in sorted(found, key=str.lower)] + [""]
+    return lines
+
+
+def _write_api_page() -> None:
+    """docs/api.rst: autosummaries of ``quadtraj.__all__`` and of each subpackage's rest."""
+    import importlib
+
     lines = [
         "API reference",
         "=============",
         "",
-        "Everything below is importable from the top-level package (``quadtraj.__all__``);",
-        "the words are those of the :doc:`glossary`. Units are SI, frames world ENU and",
-        "body FLU, quaternions ``xyzw``.",
+        "What users call: everything importable from the top-level package",
+        "(``quadtraj.__all__``), then what each subpackage adds (its ``__all__``). The words",
+        "are those of the :doc:`glossary`. Units are SI, frames world ENU and body FLU,",
+        "quaternions ``xyzw``.",
         "",
-        ".. currentmodule:: quadtraj",
+        "The top level",
+        "-------------",
         "",
     ]
-    for title, names in groups.items():
-        lines += [title, "-" * len(title), "", ".. autosummary::", "   :toctree: generated/", ""]
-        lines += [f"   {n}" for n in sorted(names, key=str.lower)] + [""]
+    lines += _autosummary("quadtraj", quadtraj.__all__, "~")
+    top = set(quadtraj.__all__)
+    for sub in SUBPACKAGES:
+        module = f"quadtraj.{sub}"
+        rest = [n for n in importlib.import_module(module).__all__ if n not in top]
+        if rest:
+            title = f"``{module}``"
+            lines += [title, "-" * len(title), "", *_autosummary(module, rest, "~")]
     text = "\n".join(lines)
     page = HERE / "api.rst"
     if not page.exists() or page.read_text() != text:

@@ -1,9 +1,14 @@
-"""Every name in every ``__all__`` of quadtraj exists and is documented.
+"""Every name in every ``__all__`` of quadtraj exists and is documented, and is public.
 
 ``__all__`` lists what users call; each entry must resolve, and carry documentation:
 a function or class its own docstring (not the one ``dataclass`` or ``NamedTuple``
 generates from the signature), a constant or type alias a ``#:`` comment above its
 assignment, a string right below it, or a mention in its module's docstring.
+
+What users call is the top-level ``quadtraj.__all__`` and each subpackage's
+``__all__``: a module's ``__all__`` lists only names its package (or the top level)
+exports, and a private module's (``_common``, ``_native``, ...) lists none. Helpers that
+other modules import stay importable, documented, out of ``__all__``.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ import ast
 import importlib
 import inspect
 import re
+import warnings
 from pathlib import Path
 
 import pytest
@@ -110,6 +116,66 @@ def _undocumented(module: str) -> list[str]:
         if not ok:
             bad.append(name)
     return bad
+
+
+# Names still listed by modules of other rooms that their package does not export (to
+# drop from the module's ``__all__``, or to add to the package's); an entry that is no
+# longer needed warns.
+PENDING_PUBLIC: dict[str, set[str]] = {
+    "quadtraj.sim.attitude": {"AttitudeHistory", "attitude_history"},
+    "quadtraj.sim.batch": {"MAX_STORED_STATES", "MAX_VEHICLES"},
+    "quadtraj.sim.monte_carlo": {
+        "DEFAULT_CHUNK_SIZE",
+        "MAX_FLIGHTS",
+        "MAX_PATHS",
+        "PERTURBATION_KEYS",
+    },
+}
+
+
+def _not_exported(module: str) -> list[str]:
+    """The names of ``module.__all__`` that neither its package nor the top exports."""
+    mod = importlib.import_module(module)
+    if _source_path(module).name == "__init__.py":
+        return []  # a package's own list is what it exports
+    package = module.rpartition(".")[0]
+    public = set(importlib.import_module("quadtraj").__all__)
+    public |= set(getattr(importlib.import_module(package), "__all__", ()))
+    if any(part.startswith("_") for part in module.split(".")):
+        public = set()
+    return sorted(set(mod.__all__) - public)
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_a_module_lists_only_what_its_package_exports(module):
+    extra = set(_not_exported(module))
+    pending = PENDING_PUBLIC.get(module, set())
+    if pending - extra:
+        warnings.warn(
+            f"{module}: PENDING_PUBLIC lists {sorted(pending - extra)}, now fine", stacklevel=2
+        )
+    assert not extra - pending, (
+        f"{module}.__all__ lists {sorted(extra - pending)}, which its package does not "
+        "export: add them to the package's __all__ (public) or drop them from the module's"
+    )
+
+
+def test_the_public_check_flags_a_helper(monkeypatch):
+    """The oracle on throwaway modules: a helper listed beside a public name is found,
+    and a private module may list nothing."""
+    import sys
+    import types
+
+    package = types.ModuleType("quadtraj.planning")
+    package.__all__ = ["plan"]
+    module = types.ModuleType("quadtraj.planning.fake")
+    module.__all__ = ["plan", "helper", "Hoop"]  # Hoop: exported by the top level
+    private = types.ModuleType("quadtraj.planning._fake")
+    private.__all__ = ["plan"]
+    for mod in (package, module, private):
+        monkeypatch.setitem(sys.modules, mod.__name__, mod)
+    assert _not_exported("quadtraj.planning.fake") == ["helper"]
+    assert _not_exported("quadtraj.planning._fake") == ["plan"]
 
 
 def test_the_modules_are_found():

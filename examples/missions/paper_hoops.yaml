@@ -3,7 +3,7 @@
 # The paper reports the node times [0, 1.9557, 3.0000, 5.9999] from fmincon.
 # It gives neither the hoops' radius nor their orientation: 0.5 m, and normals along
 # the paper's trajectory's direction of travel at the hoop centres (as in
-# quadtraj.experiments.time_allocation.HOOP_NORMALS), are our choice, as is the
+# quadtraj.experiments.hoop_course.HOOP_NORMALS), are our choice, as is the
 # vehicle radius of 0.1 m that every hoop margin subtracts (as in the report).
 version: 1
 name: paper_hoops

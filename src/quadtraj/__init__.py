@@ -7,6 +7,7 @@ from .control import Controller, GeometricController, PDController, PDGains
 from .editor import edit
 from .errors import InfeasibleError, InvalidInputError, NumericalError, QuadtrajError
 from .io import MissionError, export_trajectory, load_mission, read_trajectory, write_trajectory
+from .missions import PlannedMission, plan_mission
 from .planning import (
     CRAZYFLIE_2_LIMITS,
     PAPER_VEHICLE_LIMITS,
@@ -88,6 +89,7 @@ __all__ = [
     "PDGains",
     "PiecewisePolynomial",
     "PlanResult",
+    "PlannedMission",
     "PolynomialReference",
     "Polytope",
     "QuadtrajError",
@@ -108,6 +110,7 @@ __all__ = [
     "plan",
     "plan_batch",
     "plan_in_corridors",
+    "plan_mission",
     "plan_through_hoops",
     "read_trajectory",
     "scale_to_limits",

@@ -42,21 +42,7 @@ from .planning.yaw import long_yaw_steps, unwrap_yaw
 from .polynomial import PiecewisePolynomial
 from .vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
 
-__all__ = [
-    "DEFAULT_TIME_WEIGHT",
-    "VEHICLE_PRESETS",
-    "PlannedMission",
-    "check_mission",
-    "limits_from_spec",
-    "mission_controller",
-    "mission_hoops",
-    "mission_limits",
-    "mission_simulation_options",
-    "mission_vehicle",
-    "mission_vehicle_radius",
-    "mission_waypoints",
-    "plan_mission",
-]
+__all__ = ["PlannedMission", "plan_mission"]
 
 VEHICLE_PRESETS = {"paper": PAPER_VEHICLE, "crazyflie": CRAZYFLIE_2, "crazyflie2": CRAZYFLIE_2}
 """Mission ``vehicle`` names and the parameters they stand for."""
@@ -69,8 +55,21 @@ DEFAULT_TIME_WEIGHT = 1.0
 class PlannedMission:
     """A mission's trajectory and how it was timed.
 
-    ``waypoints`` (n, D) are the ones planned through: the mission's, yaw column under
-    its yaw policy.
+    Attributes
+    ----------
+    trajectory : PiecewisePolynomial
+        The planned trajectory (x, y, z in metres, world ENU, and yaw in radians when
+        the mission has a yaw column).
+    times : ndarray, shape (n,)
+        The node times, seconds.
+    cost : float
+        The minimum-derivative cost of the trajectory.
+    residual : float
+        The solve's residual (see :class:`~quadtraj.PlanResult`).
+    timing : str
+        How the times were chosen: "fixed", "heuristic at ... m/s" or "optimized (status)".
+    waypoints : ndarray, shape (n, D)
+        The waypoints planned through: the mission's, the yaw column under its yaw policy.
     """
 
     trajectory: PiecewisePolynomial
@@ -107,7 +106,25 @@ def mission_waypoints(mission: Mission) -> np.ndarray:
 
 
 def plan_mission(mission: Mission) -> PlannedMission:
-    """Plan a mission by its timing (fixed, heuristic or optimize), under its yaw policy."""
+    """Plan a mission by its timing (fixed, heuristic or optimize), under its yaw policy.
+
+    Parameters
+    ----------
+    mission : Mission
+        A mission, as :func:`~quadtraj.load_mission` returns it.
+
+    Returns
+    -------
+    PlannedMission
+        The trajectory, its node times, cost and residual, and how it was timed.
+
+    Raises
+    ------
+    InvalidInputError
+        A mission the planner refuses (for example durations out of range).
+    InfeasibleError
+        Timing bounds that cannot be met.
+    """
     if mission.has_yaw:
         rows = tuple(tuple(r) for r in mission_waypoints(mission).tolist())
         mission = dataclasses.replace(mission, waypoints=rows, yaw_policy="as_given")

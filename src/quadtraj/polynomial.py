@@ -44,7 +44,7 @@ from .errors import InvalidInputError
 from .polynomial_analysis import Extrema, NormMaximum
 from .polynomial_evaluation import Outside, check_derivative, check_outside, evaluate
 
-__all__ = ["Extrema", "NormMaximum", "Outside", "PiecewisePolynomial"]
+__all__ = ["Extrema", "NormMaximum", "PiecewisePolynomial"]
 
 
 class PiecewisePolynomial:

@@ -20,7 +20,7 @@ from .planning.problem import MAX_DURATION, MIN_DURATION
 from .polynomial import PiecewisePolynomial
 from .vehicle.flatness import FlatOutputs
 
-__all__ = ["HelixReference", "PolynomialReference", "Reference", "as_reference"]
+__all__ = ["HelixReference", "PolynomialReference", "Reference"]
 
 #: Largest helix radius and height, m, and number of turns: far beyond any flight,
 #: small enough that every derivative up to snap stays finite at the shortest duration.

@@ -100,7 +100,7 @@ def test_figure_labels_follow_the_arguments(cases):
 def test_rounding_level_overshoots_count_as_none():
     """On the hoop course x and y only touch their nodes: excursions of 1e-14 are none."""
     from quadtraj.experiments.comparison import OVERSHOOT_RTOL
-    from quadtraj.experiments.time_allocation import PAPER_WAYPOINTS
+    from quadtraj.experiments.hoop_course import PAPER_WAYPOINTS
 
     times = np.array([0.0, 2.3898, 3.3898, 6.0])
     result = compare_orders(PAPER_WAYPOINTS, times)

@@ -7,15 +7,15 @@ import json
 import numpy as np
 import pytest
 
-from quadtraj.experiments.time_allocation import (
+from quadtraj.experiments.hoop_course import (
     GATE_MARGIN,
     HOOP_NORMALS,
     PAPER_NODE_TIMES,
     PAPER_WAYPOINTS,
     derive_hoop_normals,
-    global_time_energy,
-    time_allocation,
 )
+from quadtraj.experiments.time_allocation import time_allocation
+from quadtraj.experiments.time_hypotheses import global_time_energy
 from quadtraj.planning.hoops import check_hoops
 from quadtraj.planning.plan import plan
 

@@ -16,7 +16,7 @@ from quadtraj import (
     plan,
     scale_to_limits,
 )
-from quadtraj.experiments.time_allocation import PAPER_WAYPOINTS
+from quadtraj.experiments.hoop_course import PAPER_WAYPOINTS
 
 
 @pytest.mark.parametrize(

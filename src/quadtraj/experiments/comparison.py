@@ -29,13 +29,7 @@ from ..planning import plan
 from ..planning.problem import parse_order
 from ..polynomial import PiecewisePolynomial
 
-__all__ = [
-    "OVERSHOOT_RTOL",
-    "ComparisonResult",
-    "OrderSummary",
-    "compare_orders",
-    "paper_comparison_cases",
-]
+__all__ = ["ComparisonResult", "OrderSummary", "compare_orders", "paper_comparison_cases"]
 
 OVERSHOOT_RTOL = 1e-9
 """Overshoots at or below this fraction of an axis's node spacing count as none."""

@@ -21,21 +21,7 @@ from scipy.optimize import minimize_scalar
 from ..planning.hoops import Hoop
 from ..planning.plan import plan
 
-__all__ = [
-    "DURATION_BOUNDS",
-    "GATE_MARGIN",
-    "HOOP_NORMALS",
-    "HOOP_RADIUS",
-    "PAPER_HOOP_CENTERS",
-    "PAPER_NODE_TIMES",
-    "PAPER_WAYPOINTS",
-    "TIME_WEIGHT",
-    "TOTAL_DURATION",
-    "VEHICLE_RADIUS",
-    "derive_hoop_normals",
-    "paper_durations",
-    "paper_hoops",
-]
+__all__: list[str] = []
 
 PAPER_WAYPOINTS = np.array(
     [[0.0426, -0.0743, -0.5], [1.3905, 1.2813, 0.25], [1.7822, 2.3309, 0.75], [3.4758, 3.4679, 0.0]]

@@ -13,7 +13,7 @@ import numpy as np
 from ..vehicle.params import PAPER_VEHICLE
 from .paper import FIGURES, PAPER
 
-__all__ = ["render_report"]
+__all__: list[str] = []
 
 
 def _f(value, digits: int = 3) -> str:

@@ -33,9 +33,10 @@ from ..references import HelixReference
 from ..vehicle.params import PAPER_VEHICLE
 from .comparison import ComparisonResult, compare_orders, paper_comparison_cases
 from .flight import fly_trajectory, helix_geometric, helix_pd
+from .hoop_course import PAPER_NODE_TIMES, PAPER_WAYPOINTS
 from .paper import FIGURES, PAPER
 from .report import render_report
-from .time_allocation import PAPER_NODE_TIMES, PAPER_WAYPOINTS, time_allocation
+from .time_allocation import time_allocation
 
 __all__ = ["FIGURES", "PAPER", "reproduce"]
 

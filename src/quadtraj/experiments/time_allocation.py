@@ -33,34 +33,17 @@ from ..planning.plan import plan
 from .hoop_course import (
     DURATION_BOUNDS,
     GATE_MARGIN,
-    HOOP_NORMALS,
     HOOP_RADIUS,
-    PAPER_HOOP_CENTERS,
     PAPER_NODE_TIMES,
     PAPER_WAYPOINTS,
     TIME_WEIGHT,
     TOTAL_DURATION,
     VEHICLE_RADIUS,
-    derive_hoop_normals,
     paper_hoops,
 )
-from .time_hypotheses import Hypothesis, global_time_energy, hypotheses, paper_times_kkt
+from .time_hypotheses import Hypothesis, hypotheses, paper_times_kkt
 
-__all__ = [
-    "GATE_MARGIN",
-    "HOOP_NORMALS",
-    "HOOP_RADIUS",
-    "PAPER_HOOP_CENTERS",
-    "PAPER_NODE_TIMES",
-    "PAPER_WAYPOINTS",
-    "VEHICLE_RADIUS",
-    "Hypothesis",
-    "TimeAllocationResult",
-    "derive_hoop_normals",
-    "global_time_energy",
-    "paper_hoops",
-    "time_allocation",
-]
+__all__ = ["TimeAllocationResult", "time_allocation"]
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from .hoop_course import (
     paper_durations,
 )
 
-__all__ = ["Hypothesis", "global_time_energy", "hypotheses", "paper_times_kkt"]
+__all__: list[str] = []
 
 
 def global_time_energy(times, waypoints, order: int = 4) -> float:

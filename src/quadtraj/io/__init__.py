@@ -1,6 +1,12 @@
 """File formats: missions, trajectories and what quadrotors fly."""
 
-from .crazyflie import decode_poly4d, encode_poly4d, read_crazyflie_csv, write_crazyflie_csv
+from .crazyflie import (
+    decode_poly4d,
+    encode_poly4d,
+    read_crazyflie_csv,
+    split_uploads,
+    write_crazyflie_csv,
+)
 from .formats import FORMATS, export_trajectory, get_format, read_as
 from .mission_file import dump_mission, load_mission, mission_from_dict
 from .mission_spec import Mission, MissionError
@@ -24,6 +30,7 @@ __all__ = [
     "read_setpoints_csv",
     "read_trajectory",
     "sample_setpoints",
+    "split_uploads",
     "write_crazyflie_csv",
     "write_setpoints_csv",
     "write_trajectory",

@@ -1,8 +1,7 @@
 """Helpers shared by the trajectory file formats (private to :mod:`quadtraj.io`).
 
 Checks of the trajectory a writer is given, number formatting, device capacity
-policies. The safe reading and writing of files is :mod:`quadtraj.io.files`, whose
-names are re-exported here for the formats' convenience.
+policies. The safe reading and writing of files is :mod:`quadtraj.io.files`.
 """
 
 from __future__ import annotations
@@ -15,44 +14,8 @@ import numpy as np
 from .._checks import as_float_array, describe
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from .files import (
-    MAX_DEPTH,
-    MAX_FILE_BYTES,
-    MAX_NODES,
-    atomic_path,
-    atomic_write,
-    check_output_path,
-    check_structure,
-    describe_key,
-    load_json,
-    load_yaml,
-    read_bytes,
-    read_text,
-)
 
-__all__ = [
-    "CAPACITY_POLICIES",
-    "MAX_DEPTH",
-    "MAX_FILE_BYTES",
-    "MAX_NODES",
-    "as_number",
-    "atomic_path",
-    "atomic_write",
-    "check_output_path",
-    "check_structure",
-    "check_trajectory",
-    "constant_yaw",
-    "describe_key",
-    "exact_number",
-    "flight_axes",
-    "load_json",
-    "load_yaml",
-    "number_list",
-    "over_capacity",
-    "read_bytes",
-    "read_text",
-    "yaml_number",
-]
+__all__: list[str] = []
 
 logger = logging.getLogger(__name__)
 

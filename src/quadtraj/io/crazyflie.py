@@ -55,32 +55,15 @@ import numpy as np
 from .._checks import as_float_array, require_positive_int
 from ..errors import InvalidInputError
 from ..polynomial import Outside, PiecewisePolynomial
-from ._common import (
-    atomic_write,
-    check_trajectory,
-    exact_number,
-    flight_axes,
-    over_capacity,
-    read_bytes,
-    read_text,
-)
+from ._common import check_trajectory, exact_number, flight_axes, over_capacity
+from .files import atomic_write, read_bytes, read_text
 
 __all__ = [
-    "CSV_HEADER",
-    "MAX_DEGREE",
-    "MAX_PIECES",
-    "POLY4D_PIECE_BYTES",
-    "TRAJECTORY_MEMORY_BYTES",
-    "crazyflie_rows",
     "decode_poly4d",
     "encode_poly4d",
-    "format_crazyflie_csv",
-    "parse_crazyflie_csv",
     "read_crazyflie_csv",
-    "read_poly4d",
     "split_uploads",
     "write_crazyflie_csv",
-    "write_poly4d",
 ]
 
 MAX_DEGREE = 7

@@ -37,25 +37,11 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..polynomial import Outside, PiecewisePolynomial
-from ._common import (
-    CAPACITY_POLICIES,
-    atomic_write,
-    check_trajectory,
-    flight_axes,
-    over_capacity,
-    read_bytes,
-)
+from ._common import CAPACITY_POLICIES, check_trajectory, flight_axes, over_capacity
 from .crazyflie import MAX_DEGREE, TRAJECTORY_MEMORY_BYTES
+from .files import atomic_write, read_bytes
 
-__all__ = [
-    "MAX_COMPRESSED_PIECES",
-    "CompressedPiece",
-    "compressed_pieces",
-    "decode_compressed",
-    "encode_compressed",
-    "read_compressed",
-    "write_compressed",
-]
+__all__: list[str] = []
 
 _POINTS = {0: 0, 1: 1, 2: 3, 3: 7}  # element type -> control points after the start
 _SCALE = (1000.0, 1000.0, 1000.0, 10.0)  # mm per m (x, y, z); 0.1 deg per deg (yaw)

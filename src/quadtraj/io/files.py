@@ -29,20 +29,7 @@ import yaml
 
 from ..errors import InvalidInputError
 
-__all__ = [
-    "MAX_DEPTH",
-    "MAX_FILE_BYTES",
-    "MAX_NODES",
-    "atomic_path",
-    "atomic_write",
-    "check_output_path",
-    "check_structure",
-    "describe_key",
-    "load_json",
-    "load_yaml",
-    "read_bytes",
-    "read_text",
-]
+__all__: list[str] = []
 
 #: Largest file the readers accept, bytes.
 MAX_FILE_BYTES = 64 * 1024 * 1024

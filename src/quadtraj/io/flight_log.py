@@ -27,9 +27,10 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
-from ._common import atomic_path, atomic_write, exact_number, read_bytes, read_text
+from ._common import exact_number
+from .files import atomic_path, atomic_write, read_bytes, read_text
 
-__all__ = ["flight_log_columns", "flight_log_table", "read_flight_log", "write_flight_log"]
+__all__: list[str] = []
 
 _GROUPS = (
     (("t",), "s"),

@@ -33,16 +33,7 @@ from ..polynomial import PiecewisePolynomial
 from . import crazyflie, crazyflie_compressed, mav, rosbag, setpoints, trajectory_json
 from .files import load_json, load_yaml, read_text
 
-__all__ = [
-    "FORMATS",
-    "TrajectoryFormat",
-    "detect_format",
-    "export_trajectory",
-    "formats_for_suffix",
-    "get_format",
-    "load_document",
-    "read_as",
-]
+__all__ = ["FORMATS", "export_trajectory", "get_format", "read_as"]
 
 
 @dataclass(frozen=True)

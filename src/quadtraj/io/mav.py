@@ -42,27 +42,10 @@ import numpy as np
 from .._checks import as_float_array, describe
 from ..errors import InvalidInputError
 from ..polynomial import Outside, PiecewisePolynomial
-from ._common import (
-    as_number,
-    atomic_write,
-    check_trajectory,
-    load_json,
-    load_yaml,
-    number_list,
-    read_text,
-    yaml_number,
-)
+from ._common import as_number, check_trajectory, number_list, yaml_number
+from .files import atomic_write, load_json, load_yaml, read_text
 
-__all__ = [
-    "format_mav_yaml",
-    "parse_mav_yaml",
-    "read_mav_yaml",
-    "read_ros_json",
-    "ros_dict_to_trajectory",
-    "trajectory_to_ros_dict",
-    "write_mav_yaml",
-    "write_ros_json",
-]
+__all__: list[str] = []
 
 _NS = 1_000_000_000
 #: Longest duration the integer nanosecond fields hold (int64, as ROS stores them).

@@ -68,13 +68,7 @@ from .files import atomic_write, load_json, load_yaml, read_text
 from .mission_parse import Parser, order_value
 from .mission_spec import HoopSpec, Mission, MissionError, SimulationSpec, TimingSpec, freeze, thaw
 
-__all__ = [
-    "dump_mission",
-    "load_mission",
-    "mission_from_dict",
-    "mission_from_waypoint_csv",
-    "mission_to_dict",
-]
+__all__ = ["dump_mission", "load_mission", "mission_from_dict"]
 
 #: The derivatives a written mission names in words (numbers from the one order table).
 _DERIVATIVE_NAMES = {parse_order(w): w for w in ("velocity", "acceleration", "jerk", "snap")}

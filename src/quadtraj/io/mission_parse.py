@@ -27,7 +27,7 @@ from .mission_spec import (
 )
 from .mission_values import ValueParser, join_path
 
-__all__ = ["SEED_LIMIT", "Parser", "derivative_order", "order_value"]
+__all__: list[str] = []
 
 #: Largest ``simulation.seed`` (and ``--seed``): a non-negative 64-bit signed integer.
 SEED_LIMIT = 2**63 - 1

@@ -18,20 +18,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..planning.problem import parse_order
 
-__all__ = [
-    "LIMIT_KEYS",
-    "ORDER_WORDS",
-    "ControllerSpec",
-    "HoopSpec",
-    "LimitsSpec",
-    "Mission",
-    "MissionError",
-    "SimulationSpec",
-    "TimingSpec",
-    "VehicleSpec",
-    "freeze",
-    "thaw",
-]
+__all__ = ["Mission", "MissionError"]
 
 
 def freeze(value):

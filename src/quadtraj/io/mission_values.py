@@ -11,7 +11,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["ValueParser", "join_path"]
+__all__: list[str] = []
 
 
 def join_path(path: str, key) -> str:

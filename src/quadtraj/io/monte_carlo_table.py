@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
-from ._common import atomic_write, exact_number, read_text
+from ._common import exact_number
+from .files import atomic_write, read_text
 
-__all__ = ["monte_carlo_columns", "read_monte_carlo_table", "write_monte_carlo_table"]
+__all__: list[str] = []
 
 _NUMERIC = (
     (("max_ex", "max_ey", "max_ez"), "m"),

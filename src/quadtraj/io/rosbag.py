@@ -39,15 +39,10 @@ import numpy as np
 from .._checks import describe, require_nonnegative, require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import check_output_path, check_trajectory, constant_yaw
+from ._common import check_trajectory, constant_yaw
+from .files import check_output_path
 
-__all__ = [
-    "MAV_PLANNING_MSGS",
-    "RosbagTrajectory",
-    "read_rosbag",
-    "read_rosbag_polynomial",
-    "write_rosbag",
-]
+__all__: list[str] = []
 
 _PATH, _TRAJ = "nav_msgs/msg/Path", "trajectory_msgs/msg/MultiDOFJointTrajectory"
 _POLY, _SEG = (

@@ -41,23 +41,10 @@ from .._checks import require_count, require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle.flatness import flat_core
-from ._common import atomic_write, check_trajectory, constant_yaw, exact_number, read_text
+from ._common import check_trajectory, constant_yaw, exact_number
+from .files import atomic_write, read_text
 
-__all__ = [
-    "FRAMES",
-    "MAX_SETPOINTS",
-    "Setpoints",
-    "enu_to_ned_vectors",
-    "enu_to_ned_yaw",
-    "format_setpoints_csv",
-    "parse_setpoints_csv",
-    "px4_heading",
-    "read_setpoints_csv",
-    "sample_setpoints",
-    "sample_times",
-    "setpoints_header",
-    "write_setpoints_csv",
-]
+__all__ = ["Setpoints", "read_setpoints_csv", "sample_setpoints", "write_setpoints_csv"]
 
 #: The world frames setpoints can be written in: east-north-up (quadtraj's own) or
 #: north-east-down.

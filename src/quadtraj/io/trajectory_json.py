@@ -36,21 +36,10 @@ import yaml
 from .._checks import renamed_keyword
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
-from ._common import atomic_write, check_trajectory, load_json, load_yaml, read_text
+from ._common import check_trajectory
+from .files import atomic_write, load_json, load_yaml, read_text
 
-__all__ = [
-    "FORMAT_NAME",
-    "FORMAT_VERSION",
-    "TrajectoryDocument",
-    "default_axes",
-    "dumps_trajectory",
-    "loads_trajectory",
-    "read_trajectory",
-    "read_trajectory_document",
-    "trajectory_from_dict",
-    "trajectory_to_dict",
-    "write_trajectory",
-]
+__all__ = ["read_trajectory", "write_trajectory"]
 
 #: The ``format`` and ``version`` fields that identify a trajectory JSON document.
 FORMAT_NAME = "quadtraj-trajectory"

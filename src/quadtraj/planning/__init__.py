@@ -11,7 +11,7 @@ from .min_time import LimitedAllocationResult, allocate_times_under_limits
 from .plan import plan, plan_batch
 from .problem import MinimumDerivativeProblem, parse_order
 from .result import BatchPlanResult, PlanResult
-from .sensitivity import duration_gradient
+from .sensitivity import duration_gradient, waypoint_gradient
 from .solver import solve
 from .time_scaling import ScaledTrajectory, scale_to_limits
 from .yaw import YAW_POLICIES, long_yaw_steps, unwrap_yaw
@@ -56,4 +56,5 @@ __all__ = [
     "solve",
     "trapezoidal_durations",
     "unwrap_yaw",
+    "waypoint_gradient",
 ]

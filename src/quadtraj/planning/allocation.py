@@ -46,7 +46,7 @@ from .min_time import allocate_times_under_limits
 from .result import PlanResult
 from .sensitivity import duration_gradient
 
-__all__ = ["KKT_TOLERANCE", "MAX_ITERATIONS", "AllocationResult", "allocate_times", "kkt_residual"]
+__all__ = ["AllocationResult", "allocate_times"]
 
 logger = logging.getLogger(__name__)
 

@@ -64,7 +64,7 @@ from .problem import (
 from .result import PlanResult
 from .solver import RESIDUAL_TOLERANCE, solve
 
-__all__ = ["ConvergenceStatus"]
+__all__: list[str] = []
 
 ConvergenceStatus = Literal["converged", "not_converged"]
 """The status of an optimised result: its KKT residual met the tolerance, or not."""

@@ -27,15 +27,7 @@ from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from ..roots import real_roots_unit_interval
 
-__all__ = [
-    "MAX_COORDINATE",
-    "Hoop",
-    "HoopCheck",
-    "HoopCrossing",
-    "HoopPassage",
-    "check_hoops",
-    "plane_crossings",
-]
+__all__ = ["Hoop", "HoopCheck", "HoopCrossing", "HoopPassage", "check_hoops", "plane_crossings"]
 
 
 #: Largest hoop coordinate or radius (and start or goal coordinate of a course), metres:

@@ -36,12 +36,7 @@ from .._checks import as_float_array, describe, require_positive, scaled_norm
 from ..errors import InvalidInputError
 from .allocation_solver import Bounds, Course, fit_total
 
-__all__ = [
-    "NFABIAN_CONSTANT",
-    "constant_speed_durations",
-    "nfabian_durations",
-    "trapezoidal_durations",
-]
+__all__ = ["constant_speed_durations", "nfabian_durations", "trapezoidal_durations"]
 
 #: The tuning constant of mav_trajectory_generation's Nfabian estimate.
 NFABIAN_CONSTANT = 6.5

@@ -40,7 +40,7 @@ from .limit_roots import roots_on_segments as _roots
 from .limit_tables import SegmentTables
 from .limits import Limits
 
-__all__ = ["RELATIVE_TOLERANCE", "LimitCheck", "LimitsReport", "check_limits"]
+__all__ = ["LimitCheck", "LimitsReport", "check_limits"]
 
 #: Excess over a bound, relative to it, below which a bound still counts as met.
 RELATIVE_TOLERANCE = 1e-12

@@ -41,7 +41,7 @@ from .._checks import as_float_array, require_positive
 from ..errors import InvalidInputError
 from ..vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
 
-__all__ = ["CRAZYFLIE_2_LIMITS", "LIMIT_NAMES", "LIMIT_PRESETS", "PAPER_VEHICLE_LIMITS", "Limits"]
+__all__ = ["CRAZYFLIE_2_LIMITS", "LIMIT_PRESETS", "PAPER_VEHICLE_LIMITS", "Limits"]
 
 #: The names of the checks, in report order (a box check is named after its quantity).
 LIMIT_NAMES = (

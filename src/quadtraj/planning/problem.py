@@ -26,15 +26,7 @@ from .._checks import as_float_array, describe, readonly, require_increasing
 from ..errors import InvalidInputError
 from .fixed_derivatives import FixedDerivatives, interior_constraints
 
-__all__ = [
-    "MAX_DURATION",
-    "MAX_DURATION_RATIO",
-    "MAX_ORDER",
-    "MIN_DURATION",
-    "MinimumDerivativeProblem",
-    "SolverArrays",
-    "parse_order",
-]
+__all__ = ["MinimumDerivativeProblem", "parse_order"]
 
 #: Largest supported order r (degree 2r - 1 = 15).
 MAX_ORDER = 8

@@ -62,7 +62,7 @@ from ..polynomial import PiecewisePolynomial
 from .problem import MinimumDerivativeProblem
 from .result import BatchPlanResult, PlanResult, scale_error
 
-__all__ = ["RESIDUAL_TOLERANCE", "solve"]
+__all__ = ["solve"]
 
 #: Largest accepted relative residual of the computed trajectory (see the module notes).
 RESIDUAL_TOLERANCE = 1e-9

@@ -20,13 +20,7 @@ from ..io.files import atomic_path
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 
-__all__ = [
-    "animate_flight",
-    "plot_attitude",
-    "plot_flight_3d",
-    "plot_position_error",
-    "plot_tracking",
-]
+__all__ = ["animate_flight", "plot_flight_3d", "plot_position_error", "plot_tracking"]
 
 _AXES = ("x", "y", "z")
 

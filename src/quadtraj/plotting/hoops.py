@@ -15,7 +15,7 @@ from ..planning.hoops import Hoop
 from ..polynomial import PiecewisePolynomial
 from ._common import pyplot, set_equal_3d
 
-__all__ = ["course_view", "hoop_circle", "plot_course"]
+__all__ = ["hoop_circle", "plot_course"]
 
 
 def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
