@@ -315,9 +315,23 @@ def dump_mission(
 ) -> str:
     """The mission as YAML (default) or JSON text, written to ``path`` when given.
 
-    The format follows ``format`` or the suffix of ``path`` (``.json`` gives JSON).
-    Reading the text back gives an equal :class:`Mission`. ``fmt`` is the deprecated
-    name of ``format`` (it warns).
+    Reading the text back gives an equal :class:`Mission`.
+
+    Parameters
+    ----------
+    mission : Mission
+        The mission to write.
+    path : path, optional
+        Where to write it (atomically); the text is returned either way.
+    format : {"yaml", "json"}, optional
+        The format; default from the suffix of ``path`` (``.json`` gives JSON), else YAML.
+    fmt : {"yaml", "json"}, optional
+        The deprecated name of ``format`` (it warns).
+
+    Returns
+    -------
+    str
+        The mission's text.
     """
     format = renamed_keyword("dump_mission", "fmt", "format", fmt, format)
     if format is None:
