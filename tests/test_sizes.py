@@ -34,9 +34,7 @@ ALLOWED_MODULES: dict[str, int] = {}
 
 # Functions over the limit, as "path:qualname", with their code lines when listed (still
 # to be split).
-ALLOWED_FUNCTIONS: dict[str, int] = {
-    "planning/min_time.py:allocate_times_under_limits": 61,
-}
+ALLOWED_FUNCTIONS: dict[str, int] = {}
 
 _NOT_CODE = {
     tokenize.COMMENT,

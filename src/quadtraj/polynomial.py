@@ -74,7 +74,7 @@ class PiecewisePolynomial:
     _coefficients: np.ndarray
     _dcache: dict
     _durations: np.ndarray
-    _outside: str
+    _outside: Outside
 
     def __init__(self, breaks, coefficients, *, outside: Outside = "raise") -> None:
         b = as_float_array("breaks", breaks, ndim=1)
@@ -108,7 +108,7 @@ class PiecewisePolynomial:
         cls,
         breaks: np.ndarray,
         coefficients: np.ndarray,
-        outside: str = "raise",
+        outside: Outside = "raise",
         *,
         verify: bool = False,
     ) -> PiecewisePolynomial:
@@ -144,7 +144,7 @@ class PiecewisePolynomial:
 
     @classmethod
     def _trusted(
-        cls, breaks: np.ndarray, coefficients: np.ndarray, outside: str = "raise"
+        cls, breaks: np.ndarray, coefficients: np.ndarray, outside: Outside = "raise"
     ) -> PiecewisePolynomial:
         """``construct_fast(..., verify=True)``; kept under this name for existing pickles."""
         return cls.construct_fast(breaks, coefficients, outside, verify=True)
@@ -233,7 +233,7 @@ class PiecewisePolynomial:
         return float(self._breaks[-1] - self._breaks[0])
 
     @property
-    def outside(self) -> str:
+    def outside(self) -> Outside:
         """The policy outside ``[start_time, end_time]``."""
         return self._outside
 

@@ -17,7 +17,7 @@ into errors that name the offending value.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 
@@ -34,13 +34,13 @@ Outside = Literal["raise", "hold", "extrapolate"]
 """The policies for evaluation outside the time range (see the module notes)."""
 
 
-def check_outside(outside: str) -> str:
+def check_outside(outside: str) -> Outside:
     """``outside`` if it is one of :data:`OUTSIDE_POLICIES`, else an InvalidInputError."""
     if not isinstance(outside, str) or outside not in OUTSIDE_POLICIES:
         raise InvalidInputError(
             f"`outside` must be one of {OUTSIDE_POLICIES}; got {describe(outside)}"
         )
-    return outside
+    return cast(Outside, outside)
 
 
 def check_derivative(k, name: str = "derivative") -> int:

@@ -239,7 +239,18 @@ def _yaw_policy_flag(parser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    """Run the command line; return the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code (0 on success; the codes are listed in ``quadtraj --help``).
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -71,7 +71,21 @@ class OrderSummary:
 
 @dataclass(frozen=True)
 class ComparisonResult:
-    """Minimum jerk and minimum snap through the same nodes."""
+    """Minimum jerk and minimum snap through the same nodes.
+
+    Attributes
+    ----------
+    waypoints : ndarray, shape (n, D)
+        The nodes (x, y, z in metres, and the heading in radians when given).
+    times : ndarray, shape (n,)
+        The node times, seconds.
+    jerk, snap : OrderSummary
+        Each order's trajectory, costs, overshoots and peaks.
+    axis_names : tuple of str
+        The names of the D axes in the summary.
+    tolerance : ndarray, shape (D,)
+        Per axis, the overshoot below which none is counted (see the module notes).
+    """
 
     waypoints: np.ndarray
     times: np.ndarray
@@ -165,7 +179,11 @@ def compare_orders(
     axis_names : tuple of str, optional
         Names for the summary (default x, y, z, heading, then a4, a5...).
 
-    Overshoots at or below :func:`overshoot_tolerance` are reported as 0.
+    Returns
+    -------
+    ComparisonResult
+        Both trajectories and their numbers. Overshoots at or below
+        :func:`overshoot_tolerance` are reported as 0.
     """
     w = np.asarray(waypoints, dtype=float)
     results = {

@@ -28,7 +28,7 @@ millimetres in the tracking errors (the y error most).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Self
+from typing import Literal, Self
 
 import numpy as np
 
@@ -151,6 +151,8 @@ class HelixPDResult(FlightResult):
 
     Attributes
     ----------
+    name, simulation, max_error_m, rms_error_m, max_error_time_s, saturation_count, status
+        As in :class:`FlightResult`.
     tilt_compensation : bool
         Whether the thrust was divided by ``cos(phi) cos(theta)``.
     z_error_window_s : tuple of 2 floats
@@ -244,7 +246,7 @@ def helix_pd(
     params: VehicleParams = PAPER_VEHICLE,
     control_rate: float = 500.0,
     reference: HelixReference | None = None,
-    start: str = "rest",
+    start: Literal["rest", "flat"] = "rest",
 ) -> HelixPDResult:
     """The paper's PD controller on the course helix (Section VI-C, Figs. 8-10).
 
@@ -295,11 +297,27 @@ def helix_geometric(
     params: VehicleParams = PAPER_VEHICLE,
     control_rate: float = 500.0,
     reference: HelixReference | None = None,
-    start: str = "rest",
+    start: Literal["rest", "flat"] = "rest",
 ) -> FlightResult:
     """The geometric SE(3) controller with flatness feed-forward on the course helix.
 
-    ``start`` as in :func:`helix_pd`.
+    Parameters
+    ----------
+    controller : GeometricController, optional
+        The controller (default its default gains).
+    params : VehicleParams, optional
+        The vehicle (default the paper's).
+    control_rate : float, optional
+        Controller updates per second, Hz.
+    reference : HelixReference, optional
+        The helix (default the course's).
+    start : {"rest", "flat"}, optional
+        As in :func:`helix_pd`.
+
+    Returns
+    -------
+    FlightResult
+        The flight and its tracking numbers.
     """
     ctl = controller or GeometricController()
     ref = reference or HelixReference()
@@ -341,9 +359,27 @@ def fly_trajectory(
     label: str = "trajectory",
 ) -> TrajectoryFlights:
     """Fly the paper's PD controller (with and without tilt compensation) and the
-    geometric controller on ``trajectory`` (3 axes, or 4 with yaw), starting on it.
+    geometric controller on ``trajectory``, starting on it.
 
     The flight ends at the last control instant at or before the trajectory's end.
+
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+        What to fly: x, y, z (m, world ENU), and the yaw (rad) as a fourth axis.
+    yaw : float or PiecewisePolynomial, optional
+        The yaw of a 3-axis trajectory, as in :class:`~quadtraj.PolynomialReference`.
+    params : VehicleParams, optional
+        The vehicle (default the paper's).
+    control_rate : float, optional
+        Controller updates per second, Hz.
+    label : str, optional
+        Names the trajectory in the flights' names.
+
+    Returns
+    -------
+    TrajectoryFlights
+        One flight per controller.
     """
     ref = PolynomialReference(trajectory, yaw=yaw)
     out = {}

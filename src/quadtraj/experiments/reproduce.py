@@ -22,6 +22,7 @@ import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -139,7 +140,11 @@ def _flight_figures(pd, pd_tilt, out: Path, files: list[str]) -> None:
     )
     _save(fig, out, "fig08_helix_3d.png", files)
     lo, hi = PAPER["z_error_window_s"]
-    for name, quantity in (("fig09_position.png", "position"), ("fig10_velocity.png", "velocity")):
+    figures: tuple[tuple[str, Literal["position", "velocity"]], ...] = (
+        ("fig09_position.png", "position"),
+        ("fig10_velocity.png", "velocity"),
+    )
+    for name, quantity in figures:
         fig, axes = plot_tracking(pd, quantity)
         for a in axes:
             a.axvspan(

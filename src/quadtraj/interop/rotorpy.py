@@ -21,6 +21,7 @@ policy of one end each, with a :class:`DeprecationWarning`.
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 
@@ -52,9 +53,9 @@ class RotorPyTrajectory:
         self,
         reference,
         *,
-        outside: str = "hold",
-        after_end: str | None = None,
-        before_start: str | None = None,
+        outside: Literal["hold", "raise"] = "hold",
+        after_end: Literal["hold", "raise"] | None = None,
+        before_start: Literal["hold", "raise"] | None = None,
     ) -> None:
         where = "RotorPyTrajectory"
         after = renamed_keyword(where, "after_end", "outside", after_end, outside, "hold")

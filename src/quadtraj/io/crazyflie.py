@@ -167,6 +167,15 @@ def write_crazyflie_csv(
     """Write the Crazyflie CSV of ``trajectory`` to ``path``; see :func:`crazyflie_rows`.
 
     The trajectory's start time is not stored (the format holds durations only).
+
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+        3 axes (x, y, z in m) or 4 (and yaw in rad), degree at most 7.
+    path : path
+        The file, written atomically.
+    yaw_if_missing : float or None, optional
+        Constant yaw (rad) written for a 3-axis trajectory; ``None`` makes that an error.
     """
     text = format_crazyflie_csv(trajectory, yaw_if_missing=yaw_if_missing)
     atomic_write(path, text)
@@ -277,7 +286,22 @@ def parse_crazyflie_csv(
 def read_crazyflie_csv(
     path, *, start_time: float = 0.0, outside: Outside = "raise"
 ) -> PiecewisePolynomial:
-    """Read a Crazyflie CSV file; see :func:`parse_crazyflie_csv`."""
+    """Read a Crazyflie CSV file; see :func:`parse_crazyflie_csv`.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    start_time : float, optional
+        Time of the first break, seconds (the format stores durations only).
+    outside : {"raise", "hold", "extrapolate"}, optional
+        Policy of the returned trajectory outside its range ("hold" is the firmware's).
+
+    Returns
+    -------
+    PiecewisePolynomial
+        4 axes (x, y, z in m, yaw in rad), degree 7.
+    """
     text = read_text(path, "Crazyflie CSV")
     return parse_crazyflie_csv(text, start_time=start_time, outside=outside, source=str(path))
 
@@ -326,6 +350,19 @@ def decode_poly4d(
 
     The float32 values become float64 exactly; breaks are ``start_time`` plus the
     cumulative sums of the durations (in float64).
+
+    Parameters
+    ----------
+    data : bytes
+        Whole 132-byte records, one per segment.
+    start_time : float, optional
+        Time of the first break, seconds (the format stores durations only).
+    outside : {"raise", "hold", "extrapolate"}, optional
+        Policy of the returned trajectory outside its range ("hold" is the firmware's).
+
+    Returns
+    -------
+    PiecewisePolynomial
     """
     if not isinstance(data, bytes | bytearray | memoryview):
         raise InvalidInputError(f"poly4d `data` must be bytes; got {type(data).__name__}")

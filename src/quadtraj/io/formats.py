@@ -148,7 +148,17 @@ FORMATS = MappingProxyType(
 
 
 def get_format(name: str) -> TrajectoryFormat:
-    """The registered format called ``name``, or an error listing the known ones."""
+    """The registered format called ``name``, or an error listing the known ones.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`FORMATS`.
+
+    Returns
+    -------
+    TrajectoryFormat
+    """
     try:
         return FORMATS[name]
     except (KeyError, TypeError):
@@ -183,7 +193,19 @@ def export_trajectory(trajectory: PiecewisePolynomial, path, format: str, **opti
 
 
 def read_as(path, format: str) -> PiecewisePolynomial:
-    """Read a trajectory file written in the registered ``format``."""
+    """Read a trajectory file written in the registered ``format``.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    format : str
+        A key of :data:`FORMATS` whose files hold polynomials.
+
+    Returns
+    -------
+    PiecewisePolynomial
+    """
     fmt = get_format(format)
     if fmt.read is None:
         raise InvalidInputError(

@@ -110,7 +110,21 @@ def _node_derivatives(p: Parser, value, row_derivs: dict, n: int, dim: int, orde
 def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     """Validate a mission's plain structure (parsed YAML or JSON) into a :class:`Mission`.
 
-    Errors are :class:`MissionError` with ``source`` and the key path in the message.
+    Parameters
+    ----------
+    data : mapping
+        The mission's keys and values, as a YAML or JSON parser returns them.
+    source : str, optional
+        Names the mission in error messages (a file name).
+
+    Returns
+    -------
+    Mission
+
+    Raises
+    ------
+    MissionError
+        With ``source`` and the key path in the message.
     """
     p = Parser(source, MissionError)
     root = p.mapping(data, "", required=("waypoints",), allowed=_TOP_KEYS)

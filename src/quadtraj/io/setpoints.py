@@ -34,6 +34,7 @@ ENU yaw is written as the trajectory holds it (not wrapped).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -48,7 +49,9 @@ __all__ = ["Setpoints", "read_setpoints_csv", "sample_setpoints", "write_setpoin
 
 #: The world frames setpoints can be written in: east-north-up (quadtraj's own) or
 #: north-east-down.
-FRAMES = ("ENU", "NED")
+#: The type of a ``frame`` argument: one of :data:`FRAMES`.
+Frame = Literal["ENU", "NED"]
+FRAMES: tuple[Frame, ...] = ("ENU", "NED")
 GRAVITY = 9.81
 """m/s^2, for the thrust direction of the NED heading (as :class:`quadtraj.VehicleParams`)."""
 _AXIS_NAMES = {"ENU": ("x_east", "y_north", "z_up"), "NED": ("x_north", "y_east", "z_down")}
@@ -76,7 +79,7 @@ class Setpoints:
     acceleration: np.ndarray
     yaw: np.ndarray
     yaw_rate: np.ndarray
-    frame: str
+    frame: Frame
 
     def table(self) -> np.ndarray:
         """All columns side by side, shape (N, 12), in the CSV's order."""
@@ -155,7 +158,7 @@ def px4_heading(acceleration, jerk, yaw, yaw_rate, *, gravity: float = GRAVITY, 
     return (heading + np.pi) % (2 * np.pi) - np.pi, rate
 
 
-def _check_frame(frame: str) -> str:
+def _check_frame(frame: str) -> Frame:
     if frame not in FRAMES:
         raise InvalidInputError(f"`frame` must be one of {FRAMES}; got {frame!r}")
     return frame
@@ -191,7 +194,7 @@ def sample_setpoints(
     trajectory: PiecewisePolynomial,
     rate_hz: float,
     *,
-    frame: str = "ENU",
+    frame: Frame = "ENU",
     yaw_if_missing: float | None = 0.0,
     include_end: bool = True,
 ) -> Setpoints:
@@ -238,7 +241,7 @@ def sample_setpoints(
     return Setpoints(t, pos, vel, acc, np.asarray(yaw), np.asarray(yaw_rate), frame)
 
 
-def setpoints_header(frame: str = "ENU") -> str:
+def setpoints_header(frame: Frame = "ENU") -> str:
     """The CSV header line for ``frame``: names with frame and unit, e.g. ``x_east[m]``."""
     ax = _AXIS_NAMES[_check_frame(frame)]
     f = frame.lower()
@@ -262,13 +265,25 @@ def write_setpoints_csv(
     path,
     *,
     rate_hz: float = 100.0,
-    frame: str = "ENU",
+    frame: Frame = "ENU",
     yaw_if_missing: float | None = 0.0,
     include_end: bool = True,
 ) -> Setpoints:
     """Sample ``trajectory`` (see :func:`sample_setpoints`) and write the CSV to ``path``.
 
-    Returns the written :class:`Setpoints`.
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+        3 axes (x, y, z in m, ENU) or 4 (and yaw in rad).
+    path : path
+        The file, written atomically.
+    rate_hz, frame, yaw_if_missing, include_end
+        As in :func:`sample_setpoints`.
+
+    Returns
+    -------
+    Setpoints
+        The written samples.
     """
     sp = sample_setpoints(
         trajectory, rate_hz, frame=frame, yaw_if_missing=yaw_if_missing, include_end=include_end
@@ -314,5 +329,15 @@ def parse_setpoints_csv(text: str, *, source: str = "<text>") -> Setpoints:
 
 
 def read_setpoints_csv(path) -> Setpoints:
-    """Read a setpoints CSV file; see :func:`parse_setpoints_csv`."""
+    """Read a setpoints CSV file; see :func:`parse_setpoints_csv`.
+
+    Parameters
+    ----------
+    path : path
+        The file, as :func:`write_setpoints_csv` writes it.
+
+    Returns
+    -------
+    Setpoints
+    """
     return parse_setpoints_csv(read_text(path, "setpoints CSV"), source=str(path))

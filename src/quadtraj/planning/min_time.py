@@ -320,22 +320,7 @@ def allocate_times_under_limits(
     """
     from scipy.optimize import minimize
 
-    w = as_float_array("waypoints", waypoints, ndim=2)
-    if w.shape[0] < 2:
-        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
-    if not isinstance(limits, Limits) or not limits.names:
-        raise InvalidInputError(
-            f"`limits` must be a Limits with at least one bound; got {limits!r}"
-        )
-    if limits.rotor_thrust:
-        raise InvalidInputError(
-            "`limits.rotor_thrust`: the allocation does not constrain the per-rotor thrust; "
-            "check its result with check_limits(..., vehicle)"
-        )
-    if time_weight is not None:
-        time_weight = float(as_float_array("time_weight", time_weight, ndim=0))
-        if time_weight < 0:
-            raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
+    w, time_weight = _checked_arguments(waypoints, limits, time_weight)
     m = w.shape[0] - 1
     lo, hi = duration_bounds(m, min_duration, max_duration)
     kwargs = {"start": start, "end": end, "derivatives": derivatives}
@@ -366,6 +351,28 @@ def allocate_times_under_limits(
     )
     t = np.clip(np.exp(res.x), lo, hi)
     return _finish(prob, t, lo, hi, uniform, res, tol, limits)
+
+
+def _checked_arguments(waypoints, limits, time_weight) -> tuple[np.ndarray, float | None]:
+    """The waypoints (n, D) and the time weight, checked, and the limits refused when
+    the allocation cannot meet them."""
+    w = as_float_array("waypoints", waypoints, ndim=2)
+    if w.shape[0] < 2:
+        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
+    if not isinstance(limits, Limits) or not limits.names:
+        raise InvalidInputError(
+            f"`limits` must be a Limits with at least one bound; got {limits!r}"
+        )
+    if limits.rotor_thrust:
+        raise InvalidInputError(
+            "`limits.rotor_thrust`: the allocation does not constrain the per-rotor thrust; "
+            "check its result with check_limits(..., vehicle)"
+        )
+    if time_weight is not None:
+        time_weight = float(as_float_array("time_weight", time_weight, ndim=0))
+        if time_weight < 0:
+            raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
+    return w, time_weight
 
 
 def _limit_constraints(prob: _Problem) -> dict:

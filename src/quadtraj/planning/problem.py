@@ -78,7 +78,17 @@ def order_number(order) -> int | None:
 
 
 def parse_order(order) -> int:
-    """The derivative order r from a name ("jerk", "snap", ...) or an integer."""
+    """The derivative order r from a name ("jerk", "snap", ...) or an integer.
+
+    Parameters
+    ----------
+    order : str or int
+        A name of an order (case and surrounding spaces ignored) or an integer 1..8.
+
+    Returns
+    -------
+    int
+    """
     if isinstance(order, str):
         key = order.strip().lower()
         if key not in _ORDER_NAMES:

@@ -61,6 +61,11 @@ def duration_gradient(result: PlanResult) -> np.ndarray:
 def waypoint_gradient(result: PlanResult) -> np.ndarray:
     """Exact gradient of the optimal cost with respect to the waypoints.
 
+    Parameters
+    ----------
+    result : PlanResult
+        A solved plan.
+
     Returns
     -------
     ndarray, shape (n, D)

@@ -75,9 +75,21 @@ _THREADED_BATCH = 256
 def solve(problem: MinimumDerivativeProblem) -> PlanResult | BatchPlanResult:
     """Solve a :class:`MinimumDerivativeProblem` exactly.
 
-    Returns a :class:`PlanResult` for a single problem and a :class:`BatchPlanResult`
-    for a batch. Raises :class:`~quadtraj.errors.NumericalError` when the computed
-    trajectory fails its residual check or is not finite.
+    Parameters
+    ----------
+    problem : MinimumDerivativeProblem
+        A validated problem, single or batched.
+
+    Returns
+    -------
+    PlanResult or BatchPlanResult
+        A :class:`PlanResult` for a single problem and a :class:`BatchPlanResult` for a
+        batch.
+
+    Raises
+    ------
+    NumericalError
+        When the computed trajectory fails its residual check or is not finite.
     """
     if not isinstance(problem, MinimumDerivativeProblem):
         raise InvalidInputError(

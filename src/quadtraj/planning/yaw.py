@@ -54,6 +54,16 @@ def unwrap_yaw(yaw) -> np.ndarray:
 
 
 def long_yaw_steps(yaw) -> np.ndarray:
-    """Indices ``i`` whose step ``yaw[i+1] - yaw[i]`` exceeds ``pi`` in magnitude, rad."""
+    """Indices ``i`` whose step ``yaw[i+1] - yaw[i]`` exceeds ``pi`` in magnitude, rad.
+
+    Parameters
+    ----------
+    yaw : array_like, shape (n,)
+        Waypoint yaws, radians.
+
+    Returns
+    -------
+    ndarray of int
+    """
     y = _yaw_vector(yaw, "yaw")
     return np.flatnonzero(np.abs(np.diff(y)) > np.pi * (1 + 1e-12))

@@ -11,6 +11,7 @@ figure and axes, and never shows a window. matplotlib is imported on first use;
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -105,7 +106,7 @@ def _three_axes(axes, title: str):
     return axes[0].figure, axes
 
 
-def plot_tracking(result, quantity: str = "position", axes=None):
+def plot_tracking(result, quantity: Literal["position", "velocity"] = "position", axes=None):
     """Desired and flown position or velocity per axis against time (Figs. 9, 10).
 
     Parameters

@@ -19,7 +19,19 @@ __all__ = ["hoop_circle", "plot_course"]
 
 
 def hoop_circle(hoop: Hoop, points: int = 100) -> np.ndarray:
-    """Points on a hoop's rim, shape (points, 3), metres."""
+    """Points on a hoop's rim, shape (points, 3), metres.
+
+    Parameters
+    ----------
+    hoop : Hoop
+        The hoop.
+    points : int, optional
+        How many points, the first and the last equal (a closed ring).
+
+    Returns
+    -------
+    ndarray, shape (points, 3)
+    """
     angle = np.linspace(0.0, 2.0 * np.pi, points)
     ring = np.stack([np.cos(angle), np.sin(angle)], axis=1) * hoop.radius
     return hoop.center + ring @ hoop.basis

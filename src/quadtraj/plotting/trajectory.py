@@ -81,9 +81,23 @@ def plot_derivatives(
 ):
     """One axis and its derivatives against time, stacked, with segment breaks.
 
-    ``orders`` are the derivatives drawn (one Axes each, or the given ``axes``), and
-    ``unit`` the axis's unit ("m" for a position, "rad" for yaw): derivative ``k`` is
-    labelled in ``unit/s^k``.
+    Parameters
+    ----------
+    traj : PiecewisePolynomial
+        The trajectory.
+    axis : int, optional
+        Which axis to draw.
+    axes : sequence of matplotlib Axes, optional
+        One per derivative in ``orders`` (default a new figure).
+    orders : sequence of int, optional
+        The derivatives drawn, one Axes each.
+    unit : str, optional
+        The axis's unit ("m" for a position, "rad" for yaw): derivative ``k`` is
+        labelled in ``unit/s^k``.
+
+    Returns
+    -------
+    (Figure, ndarray of Axes)
     """
     plt = pyplot()
     if not isinstance(traj, PiecewisePolynomial):
@@ -112,7 +126,20 @@ def plot_derivatives(
 def plot_paths_3d(result, ax=None, *, waypoints=None, unit: str = "m"):
     """Several 3-D paths (first three axes) with equal scales and the nodes.
 
-    ``unit`` labels the axes (default metres).
+    Parameters
+    ----------
+    result : ComparisonResult or mapping of label -> PiecewisePolynomial
+        The paths.
+    ax : matplotlib 3-D Axes, optional
+        Where to draw (default a new figure).
+    waypoints : array_like, shape (n, >= 3), optional
+        The nodes drawn (default the first path's values at its breaks).
+    unit : str, optional
+        Labels the axes (default metres).
+
+    Returns
+    -------
+    (Figure, Axes)
     """
     plt = pyplot()
     trajs = _trajectories(result)

@@ -51,7 +51,23 @@ STATE_SIZE = 13
 def make_state(
     position, velocity=(0.0, 0.0, 0.0), quat_xyzw=(0.0, 0.0, 0.0, 1.0), body_rates=(0.0, 0.0, 0.0)
 ) -> np.ndarray:
-    """Assemble a state vector, shape (13,), normalising the quaternion."""
+    """Assemble a state vector, shape (13,), normalising the quaternion.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        Metres, world ENU.
+    velocity : array_like, shape (3,), optional
+        Metres per second, world ENU.
+    quat_xyzw : array_like, shape (4,), optional
+        Body-to-world attitude (default level, yaw 0).
+    body_rates : array_like, shape (3,), optional
+        Radians per second, body FLU.
+
+    Returns
+    -------
+    ndarray, shape (13,)
+    """
     p = as_float_array("position", position, shape=(3,))
     v = as_float_array("velocity", velocity, shape=(3,))
     q = as_float_array("quat_xyzw", quat_xyzw, shape=(4,))
@@ -63,7 +79,19 @@ def make_state(
 
 
 def hover_state(position=(0.0, 0.0, 0.0), yaw: float = 0.0) -> np.ndarray:
-    """A state at rest at ``position`` (m) with level attitude and ``yaw`` (rad)."""
+    """A state at rest at ``position`` (m) with level attitude and ``yaw`` (rad).
+
+    Parameters
+    ----------
+    position : array_like, shape (3,), optional
+        Metres, world ENU (default the origin).
+    yaw : float, optional
+        Radians, counter-clockwise.
+
+    Returns
+    -------
+    ndarray, shape (13,)
+    """
     return make_state(position, quat_xyzw=(0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)))
 
 

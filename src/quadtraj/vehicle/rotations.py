@@ -65,6 +65,16 @@ def rotation_to_quat(R) -> np.ndarray:
     """Unit quaternions ``xyzw`` (with ``w >= 0``) of rotation matrices ``(..., 3, 3)``.
 
     Uses the largest-diagonal branch for accuracy (Shepperd's method).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``quat_xyzw``.
     """
     R = as_float_array("R", R)
     if R.shape[-2:] != (3, 3):
@@ -104,7 +114,17 @@ def _shepperd_branch(r: np.ndarray, branch: int) -> np.ndarray:
 
 
 def rotation_from_euler_zxy(phi, theta, psi) -> np.ndarray:
-    """``Rz(psi) Rx(phi) Ry(theta)`` for broadcastable angle arrays (rad); shape (..., 3, 3)."""
+    """``Rz(psi) Rx(phi) Ry(theta)`` for broadcastable angle arrays (rad); shape (..., 3, 3).
+
+    Parameters
+    ----------
+    phi, theta, psi : array_like
+        Roll, pitch and yaw, radians, broadcastable together.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     phi, theta, psi = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (phi, theta, psi)))
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
@@ -126,6 +146,15 @@ def euler_zxy_from_rotation(R) -> np.ndarray:
     """ZXY Euler angles ``[phi, theta, psi]`` (rad) of rotations ``(..., 3, 3)``; shape (..., 3).
 
     ``phi`` lies in ``[-pi/2, pi/2]``; the representation is singular at ``|phi| = pi/2``.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices, body to world.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
     """
     R = np.asarray(R, dtype=float)
     phi = np.arcsin(np.clip(R[..., 2, 1], -1.0, 1.0))
