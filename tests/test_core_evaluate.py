@@ -23,9 +23,9 @@ def test_evaluation_matches_ppoly_for_every_derivative(order):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9 * (1 + np.abs(want).max()))
 
 
-def test_right_piece_at_a_break_and_outside_policies():
-    # two lines with a jump at t = 1: the right piece evaluates the break, the last piece
-    # its closed end; hold gives the end value and zero rates, extrapolate the end pieces
+def test_right_segment_at_a_break_and_outside_policies():
+    # two lines with a jump at t = 1: the right segment evaluates the break, the last segment
+    # its closed end; hold gives the end value and zero rates, extrapolate the end segments
     coef = np.array([[[0.0], [1.0]], [[5.0], [-2.0]]])  # x = tau, then x = 5 - 2 tau
     traj = PiecewisePolynomial([0.0, 1.0, 3.0], coef)
     assert traj(1.0)[0] == 5.0 and traj(3.0)[0] == 1.0

@@ -20,7 +20,7 @@ def random_traj(seed=0, M=3, degree=5, D=2, t0=0.5):
 
 
 def direct_eval(traj, t, k=0):
-    """Evaluate with numpy's polyval on the right piece: an independent path."""
+    """Evaluate with numpy's polyval on the right segment: an independent path."""
     b = traj.breaks
     i = min(np.searchsorted(b, t, side="right") - 1, traj.num_segments - 1)
     out = []
@@ -42,7 +42,7 @@ def test_evaluation_matches_polyval_and_shapes():
     assert traj([]).shape == (0, 2)
 
 
-def test_break_uses_right_piece_and_last_point_is_closed():
+def test_break_uses_right_segment_and_last_point_is_closed():
     coef = np.zeros((2, 1, 1))
     coef[0, 0, 0] = 1.0
     coef[1, 0, 0] = 2.0

@@ -13,12 +13,12 @@ from quadtraj.planning.plan import plan
 from quadtraj.polynomial import PiecewisePolynomial
 
 
-def _poly(pieces, breaks) -> PiecewisePolynomial:
-    """Pieces given as lists of ascending coefficients per axis: [[x...], [y...], [z...]]."""
-    width = max(len(c) for piece in pieces for c in piece)
-    coef = np.zeros((len(pieces), width, 3))
-    for i, piece in enumerate(pieces):
-        for d, c in enumerate(piece):
+def _poly(segments, breaks) -> PiecewisePolynomial:
+    """Segments given as lists of ascending coefficients per axis: [[x...], [y...], [z...]]."""
+    width = max(len(c) for segment in segments for c in segment)
+    coef = np.zeros((len(segments), width, 3))
+    for i, segment in enumerate(segments):
+        for d, c in enumerate(segment):
             coef[i, : len(c), d] = c
     return PiecewisePolynomial(breaks, coef)
 

@@ -81,7 +81,7 @@ def test_segment_tables_are_the_derivatives_in_normalised_time(degree, dim):
         np.testing.assert_allclose(tables.values(k, s), expected, rtol=1e-11, atol=1e-11)
     yaw = traj(t.ravel(), derivative=1)[:, 3].reshape(m, 7) if dim >= 4 else np.zeros((m, 7))
     np.testing.assert_allclose(tables.yaw_values(s), yaw, rtol=1e-11, atol=1e-11)
-    # a table taken on some pieces holds those pieces' rows (products included)
+    # a table taken on some segments holds those segments' rows (products included)
     sub = tables.take(np.array([3, 1]))
     np.testing.assert_array_equal(sub.derivative(2), tables.derivative(2)[[3, 1]])
     if dim >= 3:

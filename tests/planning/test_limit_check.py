@@ -127,11 +127,11 @@ def test_thrust_trough_matches_sampling():
     assert check.margin == pytest.approx(min(100.0 - check.peak, check.trough - 1.0))
 
 
-def _from_velocity(breaks, vel_pieces) -> PiecewisePolynomial:
-    """x-axis position whose velocity on piece i has ascending local coefficients vel_pieces[i]."""
-    width = max(len(v) for v in vel_pieces) + 1
-    coef = np.zeros((len(vel_pieces), width, 3))
-    for i, v in enumerate(vel_pieces):
+def _from_velocity(breaks, vel_segments) -> PiecewisePolynomial:
+    """x-axis position whose velocity on segment i has ascending local coefficients vel_segments[i]."""
+    width = max(len(v) for v in vel_segments) + 1
+    coef = np.zeros((len(vel_segments), width, 3))
+    for i, v in enumerate(vel_segments):
         coef[i, 1 : len(v) + 1, 0] = np.asarray(v) / np.arange(1, len(v) + 1)
     return PiecewisePolynomial(breaks, coef)
 

@@ -50,10 +50,13 @@ def test_known_roots_are_found_to_full_precision():
 
 
 def test_a_root_at_the_end_below_rounding_does_not_hide_an_inner_one():
-    # d/ds |v|^2 of a piece ending at rest: a root at s = 1 that evaluates to -1.3e-13
-    c = [6.587716179613, -53.34672014178749, -123.94096566773969, 292.9628086215724,
-         485.8268386179292, -562.0717453918176, -1033.5326327042505, 732.8299538992097,
-         961.2591483149315, -419.5241322604727, -603.9746849948244, 316.9244155276365]  # fmt: skip
+    # d/ds |v|^2 of a segment ending at rest: a root at s = 1 that evaluates to -1.3e-13
+    c = (
+        "6.587716179613 -53.34672014178749 -123.94096566773969 292.9628086215724 "
+        "485.8268386179292 -562.0717453918176 -1033.5326327042505 732.8299538992097 "
+        "961.2591483149315 -419.5241322604727 -603.9746849948244 316.9244155276365"
+    )
+    c = [float(v) for v in c.split()]
     r = unit_roots(np.array([c]))[0]
     assert np.any(np.abs(r - 0.10514168) < 1e-7), r
 
