@@ -38,7 +38,7 @@ from quadtraj import (
     simulate,
 )
 from quadtraj.control.pd import PDController, PDGains
-from quadtraj.io import _common
+from quadtraj.io import files as io_files
 from quadtraj.io.crazyflie import decode_poly4d, parse_crazyflie_csv
 from quadtraj.io.formats import FORMATS, export_trajectory
 from quadtraj.io.mav import parse_mav_yaml, ros_dict_to_trajectory
@@ -667,10 +667,10 @@ yaml_texts = st.one_of(
 @fuzz(160)
 @given(yaml_texts)
 def test_fuzz_yaml_and_json_readers(text):
-    for loader in (_common.load_yaml, _common.load_json):
+    for loader in (io_files.load_yaml, io_files.load_json):
         data = outcome(loader, text, "doc")
         if data is not None:
-            outcome(_common.check_structure, data, "doc")
+            outcome(io_files.check_structure, data, "doc")
             outcome(mission_from_dict, data)
             outcome(trajectory_from_dict, data)
             outcome(ros_dict_to_trajectory, data)

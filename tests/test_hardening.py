@@ -35,7 +35,7 @@ from quadtraj import (
 )
 from quadtraj._checks import scaled_norm
 from quadtraj.control.pd import PDController, PDGains
-from quadtraj.io import _common
+from quadtraj.io import files as io_files
 from quadtraj.io.mission_file import mission_from_dict, mission_from_waypoint_csv
 from quadtraj.io.mission_spec import MissionError
 from quadtraj.io.setpoints import parse_setpoints_csv, sample_setpoints, setpoints_header
@@ -196,12 +196,12 @@ def test_reference_time_ranges_must_be_finite(pd, start, end, label):
 # ---------------------------------------------------------------------- 5. readers
 def test_deep_nesting_is_refused_with_the_limit():
     deep = "[" * 100_000 + "]" * 100_000
-    with pytest.raises(InvalidInputError, match=f"deeper than {_common.MAX_DEPTH}"):
-        _common.load_json(deep, "d.json")
-    with pytest.raises(InvalidInputError, match=f"deeper than {_common.MAX_DEPTH}"):
-        _common.load_yaml(deep, "d.yaml")
-    ok = "[" * _common.MAX_DEPTH + "]" * _common.MAX_DEPTH
-    assert _common.load_json(ok) is not None and _common.load_yaml(ok) is not None
+    with pytest.raises(InvalidInputError, match=f"deeper than {io_files.MAX_DEPTH}"):
+        io_files.load_json(deep, "d.json")
+    with pytest.raises(InvalidInputError, match=f"deeper than {io_files.MAX_DEPTH}"):
+        io_files.load_yaml(deep, "d.yaml")
+    ok = "[" * io_files.MAX_DEPTH + "]" * io_files.MAX_DEPTH
+    assert io_files.load_json(ok) is not None and io_files.load_yaml(ok) is not None
 
 
 def alias_bomb(levels: int = 9, width: int = 9) -> str:
@@ -212,8 +212,8 @@ def alias_bomb(levels: int = 9, width: int = 9) -> str:
 
 
 def test_alias_bombs_are_refused_before_they_are_walked(tmp_path):
-    with pytest.raises(InvalidInputError, match=f"more than {_common.MAX_NODES} values"):
-        _common.load_yaml(alias_bomb())
+    with pytest.raises(InvalidInputError, match=f"more than {io_files.MAX_NODES} values"):
+        io_files.load_yaml(alias_bomb())
     mission = tmp_path / "bomb.yaml"
     mission.write_text(
         "waypoints: [[0, 0, 0], [1, 0, 0]]\ntimes: [0, 1]\nvehicle:\n"
@@ -221,7 +221,7 @@ def test_alias_bombs_are_refused_before_they_are_walked(tmp_path):
     )
     with pytest.raises(MissionError, match="more than"):
         load_mission(mission)
-    small = _common.load_yaml(alias_bomb(levels=3, width=3))
+    small = io_files.load_yaml(alias_bomb(levels=3, width=3))
     assert small["a2"] == [[list(range(1, 10))] * 3] * 3
 
 
@@ -232,7 +232,7 @@ def test_fifos_and_devices_are_refused_without_blocking(tmp_path):
         load_mission(fifo)
     if os.path.exists("/dev/zero"):
         with pytest.raises(InvalidInputError, match="not a regular file"):
-            _common.read_bytes("/dev/zero", "poly4d")
+            io_files.read_bytes("/dev/zero", "poly4d")
     with pytest.raises(InvalidInputError, match="is a directory"):
         load_mission(tmp_path)
 
@@ -240,17 +240,17 @@ def test_fifos_and_devices_are_refused_without_blocking(tmp_path):
 def test_file_size_is_bounded(tmp_path):
     big = tmp_path / "big.yaml"
     with open(big, "wb") as f:
-        f.truncate(_common.MAX_FILE_BYTES + 1)  # sparse: no disk used
-    with pytest.raises(InvalidInputError, match=f"at most {_common.MAX_FILE_BYTES} are read"):
+        f.truncate(io_files.MAX_FILE_BYTES + 1)  # sparse: no disk used
+    with pytest.raises(InvalidInputError, match=f"at most {io_files.MAX_FILE_BYTES} are read"):
         load_mission(big)
 
 
 def test_duplicate_keys_are_refused(tmp_path):
     with pytest.raises(InvalidInputError, match="duplicate key 'a'"):
-        _common.load_json('{"a": 1, "a": 2}')
+        io_files.load_json('{"a": 1, "a": 2}')
     with pytest.raises(InvalidInputError, match="line 2: duplicate key 'a'"):
-        _common.load_yaml("a: 1\na: 2\n")
-    merged = _common.load_yaml("base: &b {x: 1, y: 2}\nd:\n  <<: *b\n  y: 3\n")
+        io_files.load_yaml("a: 1\na: 2\n")
+    merged = io_files.load_yaml("base: &b {x: 1, y: 2}\nd:\n  <<: *b\n  y: 3\n")
     assert merged["d"] == {"x": 1, "y": 3}  # a merge key may be overridden
     m = tmp_path / "m.json"
     m.write_text('{"waypoints": [[0, 0, 0], [1, 0, 0]], "times": [0, 1], "times": [0, 2]}')
@@ -260,7 +260,7 @@ def test_duplicate_keys_are_refused(tmp_path):
 
 def test_yaml_errors_are_one_line_without_marks():
     with pytest.raises(InvalidInputError) as e:
-        _common.load_yaml("a: [1, 2\nb: 3\n", "m.yaml")
+        io_files.load_yaml("a: [1, 2\nb: 3\n", "m.yaml")
     assert re.fullmatch(r"m\.yaml: not valid YAML: line \d+, column \d+: .*", one_line(e))
 
 
@@ -317,7 +317,7 @@ def test_output_paths_that_are_folders_or_the_input_are_refused(tmp_path, line):
     src = tmp_path / "a.json"
     src.write_text("{}")
     with pytest.raises(InvalidInputError, match="is the input file"):
-        _common.check_output_path(tmp_path / "." / "a.json", inputs=[src])
+        io_files.check_output_path(tmp_path / "." / "a.json", inputs=[src])
 
 
 def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, line):
@@ -327,7 +327,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, line):
     class Boom(Exception):
         pass
 
-    with pytest.raises(Boom), _common.atomic_path(out) as tmp:
+    with pytest.raises(Boom), io_files.atomic_path(out) as tmp:
         tmp.write_text("partial")
         raise Boom
     assert out.read_text() == "OLD\n" and sorted(os.listdir(tmp_path)) == ["t.json"]
