@@ -21,15 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("viser", reason="the editor extra (viser) is not installed")
-sync_api = pytest.importorskip(
-    "playwright.sync_api", reason="playwright is not installed (pip install playwright)"
-)
-
-import quadtraj  # noqa: E402
-from quadtraj.editor.scene import speed_colors  # noqa: E402
-from quadtraj.io.formats import read_as  # noqa: E402
-from quadtraj.io.mission_file import load_mission  # noqa: E402
+import quadtraj
+from quadtraj.editor.scene import speed_colors
+from quadtraj.io.formats import read_as
+from quadtraj.io.mission_file import load_mission
 
 CHROMIUM = Path("/usr/bin/chromium")
 MISSIONS = Path(__file__).resolve().parents[2] / "examples" / "missions"
@@ -40,6 +35,12 @@ SCREENSHOT = os.environ.get("QUADTRAJ_EDITOR_SCREENSHOT")  # where to keep the p
 
 @pytest.fixture(scope="module")
 def browser():
+    # skipped here, not at import: a module skipped whole collects no test, and pytest run
+    # on this file alone (as `make test` does) then exits with 5 instead of 0
+    pytest.importorskip("viser", reason="the editor extra (viser) is not installed")
+    sync_api = pytest.importorskip(
+        "playwright.sync_api", reason="playwright is not installed (pip install playwright)"
+    )
     if not CHROMIUM.exists():
         pytest.skip("no /usr/bin/chromium (apt-get install chromium)")
     pw = sync_api.sync_playwright().start()
