@@ -29,13 +29,7 @@ from ..planning import plan
 from ..planning.problem import parse_order
 from ..polynomial import PiecewisePolynomial
 
-__all__ = [
-    "OVERSHOOT_RTOL",
-    "ComparisonResult",
-    "OrderSummary",
-    "compare_orders",
-    "paper_comparison_cases",
-]
+__all__ = ["ComparisonResult", "OrderSummary", "compare_orders", "paper_comparison_cases"]
 
 OVERSHOOT_RTOL = 1e-9
 """Overshoots at or below this fraction of an axis's node spacing count as none."""
@@ -77,7 +71,21 @@ class OrderSummary:
 
 @dataclass(frozen=True)
 class ComparisonResult:
-    """Minimum jerk and minimum snap through the same nodes."""
+    """Minimum jerk and minimum snap through the same nodes.
+
+    Attributes
+    ----------
+    waypoints : ndarray, shape (n, D)
+        The nodes (x, y, z in metres, and the heading in radians when given).
+    times : ndarray, shape (n,)
+        The node times, seconds.
+    jerk, snap : OrderSummary
+        Each order's trajectory, costs, overshoots and peaks.
+    axis_names : tuple of str
+        The names of the D axes in the summary.
+    tolerance : ndarray, shape (D,)
+        Per axis, the overshoot below which none is counted (see the module notes).
+    """
 
     waypoints: np.ndarray
     times: np.ndarray
@@ -171,7 +179,11 @@ def compare_orders(
     axis_names : tuple of str, optional
         Names for the summary (default x, y, z, heading, then a4, a5...).
 
-    Overshoots at or below :func:`overshoot_tolerance` are reported as 0.
+    Returns
+    -------
+    ComparisonResult
+        Both trajectories and their numbers. Overshoots at or below
+        :func:`overshoot_tolerance` are reported as 0.
     """
     w = np.asarray(waypoints, dtype=float)
     results = {

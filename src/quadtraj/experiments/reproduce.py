@@ -22,6 +22,7 @@ import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -33,9 +34,10 @@ from ..references import HelixReference
 from ..vehicle.params import PAPER_VEHICLE
 from .comparison import ComparisonResult, compare_orders, paper_comparison_cases
 from .flight import fly_trajectory, helix_geometric, helix_pd
+from .hoop_course import PAPER_NODE_TIMES, PAPER_WAYPOINTS
 from .paper import FIGURES, PAPER
 from .report import render_report
-from .time_allocation import PAPER_NODE_TIMES, PAPER_WAYPOINTS, time_allocation
+from .time_allocation import time_allocation
 
 __all__ = ["FIGURES", "PAPER", "reproduce"]
 
@@ -138,7 +140,11 @@ def _flight_figures(pd, pd_tilt, out: Path, files: list[str]) -> None:
     )
     _save(fig, out, "fig08_helix_3d.png", files)
     lo, hi = PAPER["z_error_window_s"]
-    for name, quantity in (("fig09_position.png", "position"), ("fig10_velocity.png", "velocity")):
+    figures: tuple[tuple[str, Literal["position", "velocity"]], ...] = (
+        ("fig09_position.png", "position"),
+        ("fig10_velocity.png", "velocity"),
+    )
+    for name, quantity in figures:
         fig, axes = plot_tracking(pd, quantity)
         for a in axes:
             a.axvspan(

@@ -55,32 +55,15 @@ import numpy as np
 from .._checks import as_float_array, require_positive_int
 from ..errors import InvalidInputError
 from ..polynomial import Outside, PiecewisePolynomial
-from ._common import (
-    atomic_write,
-    check_trajectory,
-    exact_number,
-    flight_axes,
-    over_capacity,
-    read_bytes,
-    read_text,
-)
+from ._common import check_trajectory, exact_number, flight_axes, over_capacity
+from .files import atomic_write, read_bytes, read_text
 
 __all__ = [
-    "CSV_HEADER",
-    "MAX_DEGREE",
-    "MAX_PIECES",
-    "POLY4D_PIECE_BYTES",
-    "TRAJECTORY_MEMORY_BYTES",
-    "crazyflie_rows",
     "decode_poly4d",
     "encode_poly4d",
-    "format_crazyflie_csv",
-    "parse_crazyflie_csv",
     "read_crazyflie_csv",
-    "read_poly4d",
     "split_uploads",
     "write_crazyflie_csv",
-    "write_poly4d",
 ]
 
 MAX_DEGREE = 7
@@ -184,6 +167,15 @@ def write_crazyflie_csv(
     """Write the Crazyflie CSV of ``trajectory`` to ``path``; see :func:`crazyflie_rows`.
 
     The trajectory's start time is not stored (the format holds durations only).
+
+    Parameters
+    ----------
+    trajectory : PiecewisePolynomial
+        3 axes (x, y, z in m) or 4 (and yaw in rad), degree at most 7.
+    path : path
+        The file, written atomically.
+    yaw_if_missing : float or None, optional
+        Constant yaw (rad) written for a 3-axis trajectory; ``None`` makes that an error.
     """
     text = format_crazyflie_csv(trajectory, yaw_if_missing=yaw_if_missing)
     atomic_write(path, text)
@@ -294,7 +286,22 @@ def parse_crazyflie_csv(
 def read_crazyflie_csv(
     path, *, start_time: float = 0.0, outside: Outside = "raise"
 ) -> PiecewisePolynomial:
-    """Read a Crazyflie CSV file; see :func:`parse_crazyflie_csv`."""
+    """Read a Crazyflie CSV file; see :func:`parse_crazyflie_csv`.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    start_time : float, optional
+        Time of the first break, seconds (the format stores durations only).
+    outside : {"raise", "hold", "extrapolate"}, optional
+        Policy of the returned trajectory outside its range ("hold" is the firmware's).
+
+    Returns
+    -------
+    PiecewisePolynomial
+        4 axes (x, y, z in m, yaw in rad), degree 7.
+    """
     text = read_text(path, "Crazyflie CSV")
     return parse_crazyflie_csv(text, start_time=start_time, outside=outside, source=str(path))
 
@@ -343,6 +350,19 @@ def decode_poly4d(
 
     The float32 values become float64 exactly; breaks are ``start_time`` plus the
     cumulative sums of the durations (in float64).
+
+    Parameters
+    ----------
+    data : bytes
+        Whole 132-byte records, one per segment.
+    start_time : float, optional
+        Time of the first break, seconds (the format stores durations only).
+    outside : {"raise", "hold", "extrapolate"}, optional
+        Policy of the returned trajectory outside its range ("hold" is the firmware's).
+
+    Returns
+    -------
+    PiecewisePolynomial
     """
     if not isinstance(data, bytes | bytearray | memoryview):
         raise InvalidInputError(f"poly4d `data` must be bytes; got {type(data).__name__}")

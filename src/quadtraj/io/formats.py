@@ -33,16 +33,7 @@ from ..polynomial import PiecewisePolynomial
 from . import crazyflie, crazyflie_compressed, mav, rosbag, setpoints, trajectory_json
 from .files import load_json, load_yaml, read_text
 
-__all__ = [
-    "FORMATS",
-    "TrajectoryFormat",
-    "detect_format",
-    "export_trajectory",
-    "formats_for_suffix",
-    "get_format",
-    "load_document",
-    "read_as",
-]
+__all__ = ["FORMATS", "export_trajectory", "get_format", "read_as"]
 
 
 @dataclass(frozen=True)
@@ -157,7 +148,17 @@ FORMATS = MappingProxyType(
 
 
 def get_format(name: str) -> TrajectoryFormat:
-    """The registered format called ``name``, or an error listing the known ones."""
+    """The registered format called ``name``, or an error listing the known ones.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`FORMATS`.
+
+    Returns
+    -------
+    TrajectoryFormat
+    """
     try:
         return FORMATS[name]
     except (KeyError, TypeError):
@@ -192,7 +193,19 @@ def export_trajectory(trajectory: PiecewisePolynomial, path, format: str, **opti
 
 
 def read_as(path, format: str) -> PiecewisePolynomial:
-    """Read a trajectory file written in the registered ``format``."""
+    """Read a trajectory file written in the registered ``format``.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    format : str
+        A key of :data:`FORMATS` whose files hold polynomials.
+
+    Returns
+    -------
+    PiecewisePolynomial
+    """
     fmt = get_format(format)
     if fmt.read is None:
         raise InvalidInputError(

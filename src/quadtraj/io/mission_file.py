@@ -68,13 +68,7 @@ from .files import atomic_write, load_json, load_yaml, read_text
 from .mission_parse import Parser, order_value
 from .mission_spec import HoopSpec, Mission, MissionError, SimulationSpec, TimingSpec, freeze, thaw
 
-__all__ = [
-    "dump_mission",
-    "load_mission",
-    "mission_from_dict",
-    "mission_from_waypoint_csv",
-    "mission_to_dict",
-]
+__all__ = ["dump_mission", "load_mission", "mission_from_dict"]
 
 #: The derivatives a written mission names in words (numbers from the one order table).
 _DERIVATIVE_NAMES = {parse_order(w): w for w in ("velocity", "acceleration", "jerk", "snap")}
@@ -116,7 +110,21 @@ def _node_derivatives(p: Parser, value, row_derivs: dict, n: int, dim: int, orde
 def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     """Validate a mission's plain structure (parsed YAML or JSON) into a :class:`Mission`.
 
-    Errors are :class:`MissionError` with ``source`` and the key path in the message.
+    Parameters
+    ----------
+    data : mapping
+        The mission's keys and values, as a YAML or JSON parser returns them.
+    source : str, optional
+        Names the mission in error messages (a file name).
+
+    Returns
+    -------
+    Mission
+
+    Raises
+    ------
+    MissionError
+        With ``source`` and the key path in the message.
     """
     p = Parser(source, MissionError)
     root = p.mapping(data, "", required=("waypoints",), allowed=_TOP_KEYS)
@@ -321,9 +329,23 @@ def dump_mission(
 ) -> str:
     """The mission as YAML (default) or JSON text, written to ``path`` when given.
 
-    The format follows ``format`` or the suffix of ``path`` (``.json`` gives JSON).
-    Reading the text back gives an equal :class:`Mission`. ``fmt`` is the deprecated
-    name of ``format`` (it warns).
+    Reading the text back gives an equal :class:`Mission`.
+
+    Parameters
+    ----------
+    mission : Mission
+        The mission to write.
+    path : path, optional
+        Where to write it (atomically); the text is returned either way.
+    format : {"yaml", "json"}, optional
+        The format; default from the suffix of ``path`` (``.json`` gives JSON), else YAML.
+    fmt : {"yaml", "json"}, optional
+        The deprecated name of ``format`` (it warns).
+
+    Returns
+    -------
+    str
+        The mission's text.
     """
     format = renamed_keyword("dump_mission", "fmt", "format", fmt, format)
     if format is None:

@@ -15,7 +15,7 @@ SLSQP (a sequential quadratic programme with the inequality constraints handled
 natively). The objective's gradient is exact (``dE/dT`` from
 :func:`quadtraj.planning.sensitivity.duration_gradient`). The constraint Jacobian uses
 the envelope theorem: each extreme is found once per point (roots of its critical
-polynomial) and, where the quantity's derivative along the piece vanishes, moves to
+polynomial) and, where the quantity's derivative along the segment vanishes, moves to
 first order with the durations as the quantity at that fixed normalised time does; that
 is differenced over one batch of plans (every duration stretched by ``exp(1e-7)``),
 because the planner exposes no derivative of the trajectory itself. The start is ``initial``, the unconstrained
@@ -52,7 +52,7 @@ from .allocation_solver import (
 )
 from .initial_guess import limit_ratio, nfabian_durations, starting_durations
 from .limit_check import LimitsReport, check_limits, limit_kinds, segment_extremes
-from .limit_polynomials import PieceTables
+from .limit_polynomials import SegmentTables
 from .limits import Limits
 from .plan import plan
 from .problem import parse_order
@@ -158,7 +158,7 @@ class _Problem:
                 return None, np.full(len(self.labels), -1.0)
             result = plan(self.waypoints, self.times(t), self.order, **self.kwargs)
             self.count += 1
-            tables = PieceTables.from_trajectory(result.trajectory, self.gravity)
+            tables = SegmentTables.from_trajectory(result.trajectory, self.gravity)
             cons, where = [], []
             for kind in self.kinds:
                 hi, lo, s_hi, s_lo = segment_extremes(kind, tables, where=True)
@@ -174,7 +174,7 @@ class _Problem:
         """The constraints of a batch of plans (B, M, n, D) at fixed points, (B, C)."""
         b, m = coef.shape[:2]
         starts = np.zeros(b * m)
-        tables = PieceTables.from_coefficients(
+        tables = SegmentTables.from_coefficients(
             coef.reshape(b * m, *coef.shape[2:]), starts, dur.ravel(), self.gravity, 1.0
         )
         out = []
@@ -206,7 +206,7 @@ class _Problem:
         """``dc/du``, shape (constraints, M), by the envelope theorem.
 
         Each constraint is an extreme of a limited quantity on a segment, attained at a
-        piece end or an interior critical point, where its derivative along the piece
+        segment end or an interior critical point, where its derivative along the segment
         vanishes: to first order it moves with the durations as the quantity *at that
         fixed normalised time* does. So the extremes are found once, at ``t``, and the
         derivative is the forward difference of the quantity at those points over one
@@ -320,22 +320,7 @@ def allocate_times_under_limits(
     """
     from scipy.optimize import minimize
 
-    w = as_float_array("waypoints", waypoints, ndim=2)
-    if w.shape[0] < 2:
-        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
-    if not isinstance(limits, Limits) or not limits.names:
-        raise InvalidInputError(
-            f"`limits` must be a Limits with at least one bound; got {limits!r}"
-        )
-    if limits.rotor_thrust:
-        raise InvalidInputError(
-            "`limits.rotor_thrust`: the allocation does not constrain the per-rotor thrust; "
-            "check its result with check_limits(..., vehicle)"
-        )
-    if time_weight is not None:
-        time_weight = float(as_float_array("time_weight", time_weight, ndim=0))
-        if time_weight < 0:
-            raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
+    w, time_weight = _checked_arguments(waypoints, limits, time_weight)
     m = w.shape[0] - 1
     lo, hi = duration_bounds(m, min_duration, max_duration)
     kwargs = {"start": start, "end": end, "derivatives": derivatives}
@@ -366,6 +351,28 @@ def allocate_times_under_limits(
     )
     t = np.clip(np.exp(res.x), lo, hi)
     return _finish(prob, t, lo, hi, uniform, res, tol, limits)
+
+
+def _checked_arguments(waypoints, limits, time_weight) -> tuple[np.ndarray, float | None]:
+    """The waypoints (n, D) and the time weight, checked, and the limits refused when
+    the allocation cannot meet them."""
+    w = as_float_array("waypoints", waypoints, ndim=2)
+    if w.shape[0] < 2:
+        raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
+    if not isinstance(limits, Limits) or not limits.names:
+        raise InvalidInputError(
+            f"`limits` must be a Limits with at least one bound; got {limits!r}"
+        )
+    if limits.rotor_thrust:
+        raise InvalidInputError(
+            "`limits.rotor_thrust`: the allocation does not constrain the per-rotor thrust; "
+            "check its result with check_limits(..., vehicle)"
+        )
+    if time_weight is not None:
+        time_weight = float(as_float_array("time_weight", time_weight, ndim=0))
+        if time_weight < 0:
+            raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
+    return w, time_weight
 
 
 def _limit_constraints(prob: _Problem) -> dict:

@@ -11,6 +11,7 @@ figure and axes, and never shows a window. matplotlib is imported on first use;
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -20,13 +21,7 @@ from ..io.files import atomic_path
 from ..vehicle.rotations import quat_to_rotation
 from ._common import pyplot, set_equal_3d
 
-__all__ = [
-    "animate_flight",
-    "plot_attitude",
-    "plot_flight_3d",
-    "plot_position_error",
-    "plot_tracking",
-]
+__all__ = ["animate_flight", "plot_flight_3d", "plot_position_error", "plot_tracking"]
 
 _AXES = ("x", "y", "z")
 
@@ -111,7 +106,7 @@ def _three_axes(axes, title: str):
     return axes[0].figure, axes
 
 
-def plot_tracking(result, quantity: str = "position", axes=None):
+def plot_tracking(result, quantity: Literal["position", "velocity"] = "position", axes=None):
     """Desired and flown position or velocity per axis against time (Figs. 9, 10).
 
     Parameters
