@@ -163,9 +163,21 @@ def _generic(corridors, order: int = 4) -> float:
     return float(cost(x))
 
 
-def test_optimal_cost_matches_a_generic_solver():
+def test_optimal_cost_matches_a_generic_solver(monkeypatch):
+    from quadtraj.planning import corridor_qp
+
+    kept = []
+    eliminate = corridor_qp.eliminate
+
+    def counted(P, used):
+        kept.append((int(used.sum()), used.size))
+        return eliminate(P, used)
+
+    monkeypatch.setattr(corridor_qp, "eliminate", counted)
     res = plan_in_corridors(W, T, corridors=CORRIDORS, subdivisions=1)
     assert res.cost == pytest.approx(_generic(CORRIDORS), rel=1e-6)
+    # the solve went through the elimination: clarabel saw only the unknowns its rows touch
+    assert kept and all(k < n for k, n in kept)
 
 
 def test_infeasible_problems_name_the_constraint():
@@ -207,3 +219,19 @@ def test_a_hoop_node_crosses_within_radius_minus_margin():
         plan_in_corridors(W, T, hoop_nodes={0: hoop})
     with pytest.raises(InvalidInputError, match="margin"):
         plan_in_corridors(W, T, hoop_nodes={1: (hoop, 0.4)})
+
+
+def test_free_ends_without_a_unique_minimiser():
+    """Free end derivatives through three nodes: a cubic per axis costs nothing, so P is
+    singular; the solve starts from zero instead and still meets every constraint."""
+    w = np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 0.2], [2.0, 0.4, 0.0]])
+    t = [0.0, 1.0, 2.2]
+    res = plan_in_corridors(w, t, start="free", end="free")
+    assert abs(res.cost) < 1e-8 and res.kkt_residual < 1e-8
+    np.testing.assert_allclose(res.trajectory(t), w, atol=1e-9)
+    capped = plan_in_corridors(w, t, start="free", end="free", velocity_box=[1.0, 1.0, 1.0])
+    samples = np.linspace(0.0, 2.2, SAMPLES)
+    assert np.abs(capped.trajectory(samples, 1)).max() <= 1.0 + 1e-9
+    np.testing.assert_allclose(capped.trajectory(t), w, atol=1e-9)
+    assert capped.cost > 0.0 and "velocity_box[0]" in capped.active
+    assert capped.kkt_residual < 1e-5

@@ -1,22 +1,22 @@
 """Hard linear constraints for all time: safe-flight corridors and derivative boxes.
 
 A minimum-derivative trajectory through fixed waypoints at fixed times is planned as one
-sparse quadratic programme over every piece's polynomial coefficients, solved by
+sparse quadratic programme over every segment's polynomial coefficients, solved by
 clarabel (an interior-point conic solver; optional extra ``quadtraj[qp]``):
 
 * cost: ``sum_i integral (x_i^(r))^2 dt``, exactly (Hilbert-type matrices);
-* equalities: the waypoints at both ends of every piece, continuity of the derivatives
+* equalities: the waypoints at both ends of every segment, continuity of the derivatives
   ``1 .. r - 1`` at interior nodes (at the optimum without active inequalities the
   trajectory is ``C^(2r-2)`` and equals :func:`quadtraj.plan`'s), and the end conditions;
-* inequalities: on each piece the position lies in its corridor (an axis-aligned
+* inequalities: on each segment the position lies in its corridor (an axis-aligned
   :class:`Box` or a convex :class:`Polytope` ``A x <= b``), velocity and acceleration
   lie in per-axis boxes, and a node assigned to a hoop crosses its plane within
   ``radius - margin`` of the centre.
 
-Each inequality is imposed on the Bernstein (Bezier) control points of the piece in
+Each inequality is imposed on the Bernstein (Bezier) control points of the segment in
 normalised time ``s in [0, 1]`` (of each of ``subdivisions`` equal sub-intervals): a
 polynomial lies in the convex hull of its control points, so the constraint then holds
-for every ``t`` of the piece, not only at samples.
+for every ``t`` of the segment, not only at samples.
 It is solved in the nodes' free derivatives, with the equalities built in, by
 constraint generation (:mod:`quadtraj.planning.corridor_qp`): the same optimum.
 The convex-hull condition is sufficient, not necessary: a trajectory that stays inside
@@ -36,17 +36,8 @@ import numpy as np
 from .._checks import as_float_array, readonly, require_increasing, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
-from .corridor_qp import (
-    ReducedQP,
-    RowBlocks,
-    coefficients,
-    control_point_rows,
-    cost,
-    kkt_residual,
-    node_map,
-    reduce,
-    solve,
-)
+from .corridor_qp import ReducedQP, coefficients, cost, kkt_residual, node_map, reduce, solve
+from .corridor_rows import RowBlocks, control_point_rows
 from .problem import parse_order
 
 __all__ = ["Box", "CorridorPlan", "Polytope", "plan_in_corridors"]
@@ -153,16 +144,16 @@ def _rows(nodes, faces, vbox, abox, dur: np.ndarray, parts: int, hoops: dict) ->
     ``faces`` are the corridors' faces from :func:`_check_corridors` (or None).
     """
     r, m = nodes.order, dur.size
-    blocks = RowBlocks(r, [], [], [], [], [], [])
+    blocks = RowBlocks(r)
     if faces is not None:
-        normals, rhs, pieces = faces
-        placed, codes = np.unique(pieces, return_inverse=True)
+        normals, rhs, segments = faces
+        placed, codes = np.unique(segments, return_inverse=True)
         blocks.add_faces(
             control_point_rows(r, 0, parts),
             normals,
             rhs,
-            pieces,
-            nodes.factors[pieces],
+            segments,
+            nodes.factors[segments],
             [f"corridor[{i}]" for i in placed],
             codes,
         )
@@ -170,15 +161,15 @@ def _rows(nodes, faces, vbox, abox, dur: np.ndarray, parts: int, hoops: dict) ->
     for k, box, name in ((1, vbox, "velocity_box"), (2, abox, "acceleration_box")):
         if box is None or k > 2 * r - 1:  # a derivative of degree < 0 is zero: nothing to bound
             continue
-        pieces = np.repeat(np.arange(m), 6)
+        segments = np.repeat(np.arange(m), 6)
         blocks.add_faces(
             control_point_rows(r, k, parts),
             np.tile(signs, (m, 1)),
             np.tile(np.r_[box, box], m),
-            pieces,
-            nodes.factors[pieces] / dur[pieces, None, None] ** k,
+            segments,
+            nodes.factors[segments] / dur[segments, None, None] ** k,
             [f"{name}[{i}]" for i in range(m)],
-            pieces,
+            segments,
         )
     for node, (hoop, margin) in sorted(hoops.items()):  # inside the inscribed polygon
         e1, e2 = hoop.basis
@@ -233,9 +224,7 @@ def _check_corridors(corridors, m: int, w: np.ndarray, free: set):
     placed = [i for i, c in enumerate(corridors) if c is not None]
     if not placed:
         return None
-    spaces = [corridors[i].halfspaces() for i in placed]
-    faces, rhs = np.concatenate([a for a, _ in spaces]), np.concatenate([b for _, b in spaces])
-    segment = np.repeat(placed, [a.shape[0] for a, _ in spaces])
+    faces, rhs, segment = _halfspaces([corridors[i] for i in placed], placed)
     fixed = np.ones(m + 1, bool)
     fixed[list(free)] = False
     for node in sorted({int(n) for e in (0, 1) for n in _outside(faces, rhs, segment, w, e)}):
@@ -250,6 +239,18 @@ def _check_corridors(corridors, m: int, w: np.ndarray, free: set):
                         "cannot start or end there"
                     )
     return faces, rhs, segment
+
+
+def _halfspaces(regions: list, placed: list[int]):
+    """Every face ``(normals (F, 3), offsets (F,), segment (F,))`` of the regions; boxes
+    stacked in one pass (their six faces each)."""
+    if all(isinstance(c, Box) for c in regions):
+        upper, lower = np.array([c.upper for c in regions]), np.array([c.lower for c in regions])
+        rhs = np.hstack([upper, -lower]).ravel()  # per box: upper bounds, then -lower
+        return np.tile(_BOX_NORMALS, (len(regions), 1)), rhs, np.repeat(placed, 6)
+    spaces = [c.halfspaces() for c in regions]
+    faces, rhs = np.concatenate([a for a, _ in spaces]), np.concatenate([b for _, b in spaces])
+    return faces, rhs, np.repeat(placed, [a.shape[0] for a, _ in spaces])
 
 
 def _outside(faces, rhs, segment, w, end: int) -> np.ndarray:
@@ -319,7 +320,7 @@ def plan_in_corridors(
     times : array_like, shape (n,)
         Strictly increasing node times, s.
     order : {"jerk", "snap"} or int, optional
-        The minimised derivative r (pieces of degree 2r - 1).
+        The minimised derivative r (segments of degree 2r - 1).
     corridors : sequence of Box, Polytope or None, optional
         One per segment: the region its positions must stay in (None: unconstrained).
     velocity_box, acceleration_box : array_like of 3 floats, optional
@@ -327,7 +328,7 @@ def plan_in_corridors(
     start, end : {"rest", "free"}, optional
         End conditions (derivatives 1 .. r-1 zero, or free).
     subdivisions : int, optional
-        Each piece's control points are taken on this many equal sub-intervals (1 .. 16,
+        Each segment's control points are taken on this many equal sub-intervals (1 .. 16,
         default 2): more sub-intervals bring the convex hull closer to the curve (less
         conservative) at the price of more constraint rows.
     hoop_nodes : mapping of int to Hoop or (Hoop, margin), optional
@@ -381,14 +382,13 @@ def _solved(qp: ReducedQP, t: np.ndarray) -> CorridorPlan:
         raise InfeasibleError(f"no trajectory meets the constraints: {culprit} cannot be met")
     if sol.status not in ("Solved", "AlmostSolved"):
         raise NumericalError(f"the corridor QP ended with status {sol.status}")
-    residual = kkt_residual(qp, sol.y, sol.z)
+    residual = kkt_residual(qp, sol.y, sol.z, sol.slack, sol.atz)
     coef = coefficients(qp, sol.y, np.diff(t))
     if not np.all(np.isfinite(coef)) or residual > KKT_LIMIT:
         raise NumericalError(
             f"the corridor QP's KKT residual is {residual:.3g} (status {sol.status})"
         )
-    slack = qp.b - qp.A @ sol.y
-    tight = (slack <= 1e-7 * qp.scale) & (sol.z > 1e-9 * max(1.0, sol.z.max(initial=0.0)))
+    tight = (sol.slack <= 1e-7 * qp.scale) & (sol.z > 1e-9 * max(1.0, sol.z.max(initial=0.0)))
     active = tuple(dict.fromkeys(qp.names[g] for g in qp.group[tight]))
     return CorridorPlan(
         PiecewisePolynomial(t, coef), cost(qp, sol.y), active, residual, sol.iterations, sol.rounds
