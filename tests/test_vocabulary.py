@@ -50,11 +50,8 @@ PENDING_KEYWORDS = {
     "quadtraj.simulate": {"after_end"},
     "quadtraj.simulate_batch": {"after_end"},
 }
-PENDING_DOCSTRINGS = {"quadtraj.plan_in_corridors"}  # "piece" in prose -> segment
-PENDING_FILES = {
-    "planning/corridors.py",  # "piece" in prose and messages -> segment
-    "planning/corridor_qp.py",
-}
+PENDING_DOCSTRINGS: set[str] = set()  # names whose docstrings still use a deprecated word
+PENDING_FILES: set[str] = set()  # src/ files (relative) whose strings still say "piece"
 
 
 def _public_objects():

@@ -1,7 +1,7 @@
-// Read-only NumPy arrays made through NumPy's C API, for the one call where the cost of
-// making its result arrays is most of the call (plan_one: a paper-size plan is about
+// NumPy arrays read and made through NumPy's C API, for the one call where taking its
+// arrays and making its results is most of the call (plan_one: a paper-size plan is about
 // 10 us). nanobind's export goes through the buffer protocol and costs about 3,000
-// instructions an array; PyArray_New with a base object costs a few hundred.
+// instructions an array, its import about 1,000; the C API costs a few hundred.
 //
 // Several arrays share one allocation (a Block), owned by a capsule that each array holds
 // as its base: the memory lives while any of them does.
@@ -24,6 +24,17 @@
 namespace quadtraj::bind {
 
 namespace nb = nanobind;
+
+// The data of `object` when it is an aligned C-contiguous float64 NumPy array of `ndim`
+// dimensions (read only), else nullptr.
+inline const double* float64_data(nb::handle object, int ndim) {
+    if (!PyArray_Check(object.ptr())) return nullptr;
+    auto* a = reinterpret_cast<PyArrayObject*>(object.ptr());
+    if (PyArray_NDIM(a) != ndim || PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISCARRAY_RO(a) ||
+        PyArray_ISBYTESWAPPED(a))
+        return nullptr;
+    return static_cast<const double*>(PyArray_DATA(a));
+}
 
 // `size` doubles in one allocation, owned by a capsule.
 class Block {

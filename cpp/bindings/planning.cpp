@@ -102,14 +102,19 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
 // above `tolerance`, a singular system): the caller then takes the validated path, which
 // names the problem. Otherwise (breaks, coefficients, cost per axis, the cost, residual,
 // node derivatives), the arrays read-only.
-nb::object plan_one(int order, In<1> times, In<2> waypoints, bool start_free, bool end_free,
+// The arrays are read through NumPy's C API (cheaper than nanobind's import on a call this
+// short): anything but aligned C-contiguous float64 arrays of 1 and 2 dimensions is declined.
+nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool start_free, bool end_free,
                     double min_duration, double max_duration, double max_ratio, double tolerance) {
-    const std::size_t n = waypoints.shape(0);
-    const int D = static_cast<int>(waypoints.shape(1));
-    if (order < 1 || order > 8 || n < 2 || n < static_cast<std::size_t>(order) || D < 1 || times.shape(0) != n)
+    const double* t = float64_data(times, 1);
+    const double* w = float64_data(waypoints, 2);
+    if (!t || !w) return nb::none();
+    const npy_intp* shape = PyArray_DIMS(reinterpret_cast<PyArrayObject*>(waypoints.ptr()));
+    const std::size_t n = static_cast<std::size_t>(shape[0]);
+    const int D = static_cast<int>(shape[1]);
+    if (order < 1 || order > 8 || n < 2 || n < static_cast<std::size_t>(order) || D < 1 ||
+        PyArray_DIMS(reinterpret_cast<PyArrayObject*>(times.ptr()))[0] != shape[0])
         return nb::none();
-    const double* t = times.data();
-    const double* w = waypoints.data();
     for (std::size_t i = 0; i < n * static_cast<std::size_t>(D); ++i)
         if (!std::isfinite(w[i])) return nb::none();
     double previous = 0.0;

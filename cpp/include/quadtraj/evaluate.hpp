@@ -121,7 +121,7 @@ template <int R>
 void duration_gradient_fixed(const double* durations, std::size_t M, const double* coef, int D, const double* N,
                              double* out) {
     constexpr int K = 2 * R;
-    double q0[K][K] = {}, a[K], na[K];
+    double q0[K][K] = {}, a[K], na[K] = {};
     auto fall = [](int j, int k) {
         double f = 1.0;
         for (int i = 0; i < k; ++i) f *= static_cast<double>(j - i);
@@ -140,9 +140,10 @@ void duration_gradient_fixed(const double* durations, std::size_t M, const doubl
             }
             // the sums run over l in order for every j, the j side by side (independent
             // chains for the processor; the same rounding as one j after the other)
-            for (int j = 0; j < K; ++j) na[j] = 0.0;
+            // only rows R .. K-1 of N a enter a^T Q0 N a (Q0 is zero below R)
+            for (int j = R; j < K; ++j) na[j] = 0.0;
             for (int l = 0; l < K; ++l)
-                for (int j = 0; j < K; ++j) na[j] += N[j * K + l] * a[l];
+                for (int j = R; j < K; ++j) na[j] += N[j * K + l] * a[l];
             double qa[K] = {}, qn[K] = {};
             for (int l = R; l < K; ++l)
                 for (int j = R; j < K; ++j) {
