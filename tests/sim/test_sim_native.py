@@ -90,6 +90,23 @@ def test_paper_helix_is_reproduced_bit_for_bit():
     assert np.allclose(res.max_error_m, [0.178, 0.091, 0.271], atol=5e-4)
 
 
+def test_yaw_error_taken_as_is_inside_pi_flies_as_through_atan2(monkeypatch):
+    """The yaw error inside [-pi, pi] is used as is; through atan2(sin, cos) (the earlier
+    form, in the Python loop) the paper's helix flight agrees to 1e-12."""
+    new = simulate(PDController(), HELIX, P)
+    monkeypatch.setattr(
+        "quadtraj.control.pd._wrap_angle", lambda a, xp: xp.atan2(xp.sin(a), xp.cos(a))
+    )
+    old = simulate(_InPython(PDController()), HELIX, P)
+    assert new.status == old.status == "completed"
+    for name in ("state", "command", "wrench", "rotor_forces"):
+        a, b = getattr(new, name), getattr(old, name)
+        assert np.max(np.abs(a - b)) <= 1e-12 * max(1.0, np.max(np.abs(b))), name
+    for name in ("rms_error_m", "max_error_m"):
+        assert np.allclose(getattr(new, name), getattr(old, name), rtol=1e-12, atol=0), name
+    assert not np.array_equal(new.state, old.state)  # the two forms do differ in the last bits
+
+
 def _yawing_polynomial():
     """Four axes (x, y, z, yaw), two cubic pieces."""
     rng = np.random.default_rng(5)

@@ -178,6 +178,13 @@ private:
     double cos_ = 1.0, sin_ = 0.0;
 };
 
+// The angle a taken into [-pi, pi]: a itself when it is inside (exact), else
+// atan2(sin a, cos a) (quadtraj.control.pd wraps the same way).
+inline double wrap_angle(double a) {
+    if (a >= -kPi && a <= kPi) return a;
+    return std::atan2(std::sin(a), std::cos(a));
+}
+
 // The paper's near-hover PD controller (its equations 5-8): commanded [thrust, M_x, M_y, M_z];
 // trig holds cos and sin of the reference yaw r[15].
 inline void pd_command(const double* s, const double* r, const Vehicle& c, const PDGains& k,
@@ -194,7 +201,7 @@ inline void pd_command(const double* s, const double* r, const Vehicle& c, const
     const double theta = std::atan2(-R[6], R[8]);
     const double psi = std::atan2(-R[1], R[4]);
     const double d_psi = psi_t - psi;
-    const double e_psi = std::atan2(std::sin(d_psi), std::cos(d_psi));
+    const double e_psi = wrap_angle(d_psi);
     double u1 = c.model_mass * (g + a[2]);
     if (k.tilt_compensation) u1 = u1 / clip(R[8], 0.2, 1.0);
     const double u2[3] = {k.kp_att[0] * (phi_d - phi) + k.kd_att[0] * (0.0 - s[10]),

@@ -20,8 +20,9 @@ course) and in Michael et al. 2010: the desired rates are ``p_d = q_d = 0`` and
 ``r_d = psi_T'``; and ``u2`` is an angular acceleration, so the moment is
 ``M = J u2``. (Read as a moment in N m, the gains of equation (13) would ask
 the 0.18 kg vehicle for 100 N m per radian of pitch error, while its rotors give at
-most 0.086 m x 0.88 N = 0.076 N m.) The yaw error ``psi_d - psi`` is taken modulo ``2 pi`` into
-``(-pi, pi]``.
+most 0.086 m x 0.88 N = 0.076 N m.) The yaw error ``psi_d - psi`` is taken into ``[-pi, pi]``:
+itself when it is inside (exact, and no trigonometry on the way), else modulo ``2 pi``
+through ``atan2(sin, cos)``.
 
 ``tilt_compensation=True`` is *not* in the paper: it divides ``u1`` by
 ``cos(phi) cos(theta)``, the vertical component of the body z axis, so that the
@@ -32,13 +33,27 @@ helix this removes the z error the paper reports (see
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..errors import InvalidInputError
 from ..vehicle import algebra as al
 from ._gains import axis_gains
 
 __all__ = ["PDController", "PDGains"]
+
+
+def _wrap_angle(a, xp):
+    """The angle ``a`` (rad, a float or an array) taken into ``[-pi, pi]``: ``a`` itself
+    where it is inside (exact), else ``atan2(sin a, cos a)`` (as the compiled loop)."""
+    if isinstance(a, float):
+        return a if -math.pi <= a <= math.pi else xp.atan2(xp.sin(a), xp.cos(a))
+    inside = (a >= -math.pi) & (a <= math.pi)
+    if np.all(inside):
+        return a
+    return np.where(inside, a, xp.atan2(xp.sin(a), xp.cos(a)))
 
 
 @dataclass(frozen=True)
@@ -105,7 +120,7 @@ class PDController:
         theta = xp.atan2(-R[6], R[8])
         psi = xp.atan2(-R[1], R[4])
         d_psi = psi_t - psi
-        e_psi = xp.atan2(xp.sin(d_psi), xp.cos(d_psi))
+        e_psi = _wrap_angle(d_psi, xp)
         u1 = vehicle.mass * (g + a[2])
         if self.tilt_compensation:
             u1 = u1 / xp.clip(R[8], 0.2, 1.0)
