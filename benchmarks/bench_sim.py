@@ -46,6 +46,8 @@ in both simulators), the flight starting at rest at (5, 0, 0).
   printed with the CPU / wall ratio (about 2 when both cores work for it alone; lower on
   a machine shared with other work).
 
+The ``simulate`` rows and the core calls are timed over ten times ``--repeat`` flights (the
+``simulate`` rows after one flight that samples the reference), the rest over ``--repeat``.
 Times are medians over repeats, wall clock, garbage collector off while timing; the min
 column is the shortest repeat (what a flight costs when the machine lets it run), the CPU
 column the process CPU time per flight (all threads), which a loaded machine disturbs
@@ -184,16 +186,13 @@ def main() -> None:
 
     if run_rp is not None:
         add("RotorPy SE3Control, Crazyflie", run_rp, args.peer_repeat, err=_rotorpy_error)
-    add(
-        "quadtraj geometric, Crazyflie 2.x",
-        lambda: simulate(GeometricController(), helix, CRAZYFLIE_2, control_rate=RATE),
-        args.repeat,
-    )
-    add(
-        "quadtraj PD (paper), paper vehicle",
-        lambda: simulate(PDController(), helix, PAPER_VEHICLE, control_rate=RATE),
-        args.repeat,
-    )
+    for label, make, veh in (
+        ("geometric, Crazyflie 2.x", GeometricController, CRAZYFLIE_2),
+        ("PD (paper), paper vehicle", PDController, PAPER_VEHICLE),
+    ):
+        flight = lambda make=make, veh=veh: simulate(make(), helix, veh, control_rate=RATE)  # noqa: E731
+        flight()  # the reference's first flight samples it (the row after these two)
+        add(f"quadtraj {label}", flight, args.repeat * 10)
     add(
         "quadtraj PD (paper), reference sampled again",
         lambda: _first_flight(helix),
