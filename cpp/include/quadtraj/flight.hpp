@@ -13,6 +13,10 @@
 #include <cstring>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "quadtraj/flight_reference.hpp"
 
 namespace quadtraj::flight {
@@ -333,6 +337,28 @@ struct Controller {
     }
 };
 
+// n doubles from src into the history dst with non-temporal stores where the processor has
+// them (SSE2: every x86-64): a flight's histories (1.2 MB for the 12 s helix) are written once
+// and read after the flight, so they bypass the caches instead of evicting what the loop reads.
+// The values are copied exactly; history_fence() orders them before the flight's result.
+inline void history_copy(const double* src, std::size_t n, double* dst) {
+#if defined(__SSE2__) && defined(__x86_64__)
+    for (std::size_t i = 0; i < n; ++i) {
+        long long b;
+        std::memcpy(&b, src + i, sizeof b);
+        _mm_stream_si64(reinterpret_cast<long long*>(dst + i), b);
+    }
+#else
+    std::copy(src, src + n, dst);
+#endif
+}
+
+inline void history_fence() {
+#if defined(__SSE2__) && defined(__x86_64__)
+    _mm_sfence();
+#endif
+}
+
 // ---- one flight -----------------------------------------------------------------------
 
 // How a flight ended; the codes are shared with quadtraj.sim.
@@ -413,13 +439,14 @@ struct Lane {
     Outcome out;
     double X[2][kState] = {}, cmd[4] = {}, f[4] = {}, w[4] = {}, sum2[3] = {0.0, 0.0, 0.0};
     std::size_t max_index[3] = {0, 0, 0};  // control instants of the largest errors
+    std::size_t until_kept = 1, kept = 0;  // periods to the next kept state, states kept after the first
     YawTrig trig;
     int cur = 0;  // X[cur] is the state, X[1 - cur] the target of the period's integration
     bool sat = false, alive = true;
 
     Lane() = default;
     Lane(const Vehicle& vehicle, const Controller& controller, const Settings& settings, const Record& record)
-        : c(vehicle), k(controller), st(settings), rec(record) {}
+        : c(vehicle), k(controller), st(settings), rec(record), until_kept(record.stride) {}
 
     double* s() { return X[cur]; }
     double* next() { return X[1 - cur]; }
@@ -472,12 +499,14 @@ struct Lane {
             alive = false;
             return false;
         }
-        if (rec.command) std::copy(cmd, cmd + 4, rec.command + 4 * i);
-        if (rec.wrench) std::copy(w, w + 4, rec.wrench + 4 * i);
-        if (rec.forces) std::copy(f, f + 4, rec.forces + 4 * i);
+        if (rec.command) history_copy(cmd, 4, rec.command + 4 * i);
+        if (rec.wrench) history_copy(w, 4, rec.wrench + 4 * i);
+        if (rec.forces) history_copy(f, 4, rec.forces + 4 * i);
         if (rec.saturated) rec.saturated[i] = sat;
-        if (rec.state && (i + 1) % rec.stride == 0)
-            std::copy(x, x + kState, rec.state + kState * ((i + 1) / rec.stride));
+        if (rec.state && --until_kept == 0) {  // every stride-th instant, counted (no division)
+            until_kept = rec.stride;
+            history_copy(x, kState, rec.state + kState * ++kept);
+        }
         out.saturation_count += sat ? 1 : 0;
         cur = 1 - cur;
         out.steps = i + 1;
@@ -486,6 +515,7 @@ struct Lane {
     }
 
     Outcome result() {
+        history_fence();
         std::copy(X[cur], X[cur] + kState, out.final_state);
         for (int d = 0; d < 3; ++d) {
             out.rms_error[d] = std::sqrt(sum2[d] / static_cast<double>(out.steps + 1));
