@@ -27,7 +27,7 @@ CHECKS = {"PR01", "PR02", "GL08"}
 
 # Other rooms' public callables whose docstrings still miss a section (an entry that is
 # no longer needed warns).
-PENDING = {"quadtraj.control.vehicle_constants"}
+PENDING: set[str] = set()  # public names whose docstrings are not complete yet
 
 
 SUBPACKAGES = sorted(

@@ -414,7 +414,7 @@ def short_reference():
     st.one_of(st.sampled_from(["raise", "hold"]), scalars),
     st.one_of(st.none(), arrays((13,))),
 )
-def test_fuzz_simulate(short_reference, duration, rate, step, after_end, x0):
+def test_fuzz_simulate(short_reference, duration, rate, step, outside, x0):
     res = outcome(
         simulate,
         PDController(PDGains()),
@@ -423,7 +423,7 @@ def test_fuzz_simulate(short_reference, duration, rate, step, after_end, x0):
         duration=duration,
         control_rate=rate,
         integration_step=step,
-        after_end=after_end,
+        outside=outside,
         initial_state=x0,
     )
     if res is not None:

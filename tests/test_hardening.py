@@ -155,7 +155,7 @@ def pd():
             {"control_rate": 1e12},
             r"`control_rate` asks for 1e\+12 control periods; at most 1000000",
         ),
-        ({"duration": 1e12, "after_end": "hold"}, r"`duration` asks for 5e\+14 .*at most 1000000"),
+        ({"duration": 1e12, "outside": "hold"}, r"`duration` asks for 5e\+14 .*at most 1000000"),
     ],
 )
 def test_simulation_counts_are_bounded(pd, hover_line, kwargs, pattern):

@@ -121,16 +121,7 @@ def _undocumented(module: str) -> list[str]:
 # Names still listed by modules of other rooms that their package does not export (to
 # drop from the module's ``__all__``, or to add to the package's); an entry that is no
 # longer needed warns.
-PENDING_PUBLIC: dict[str, set[str]] = {
-    "quadtraj.sim.attitude": {"AttitudeHistory", "attitude_history"},
-    "quadtraj.sim.batch": {"MAX_STORED_STATES", "MAX_VEHICLES"},
-    "quadtraj.sim.monte_carlo": {
-        "DEFAULT_CHUNK_SIZE",
-        "MAX_FLIGHTS",
-        "MAX_PATHS",
-        "PERTURBATION_KEYS",
-    },
-}
+PENDING_PUBLIC: dict[str, set[str]] = {}
 
 
 def _not_exported(module: str) -> list[str]:

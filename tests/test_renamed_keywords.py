@@ -160,3 +160,29 @@ def test_an_old_simulation_key_names_itself_in_errors_and_cannot_be_doubled(tmp_
         InvalidInputError, match=r"simulation\.after_end: given with simulation\.outside"
     ):
         load_mission(tmp_path / "both.yaml")
+
+
+def test_the_simulators_after_end_is_outside():
+    from quadtraj import monte_carlo, simulate, simulate_batch
+    from quadtraj.control.pd import PDController
+    from quadtraj.references import HelixReference
+    from quadtraj.vehicle.params import PAPER_VEHICLE
+
+    ref, params, ctl = HelixReference(duration=1.0), PAPER_VEHICLE, PDController()
+    kw = {"duration": 1.2, "control_rate": 100.0}
+    new = simulate(ctl, ref, params, outside="hold", **kw)
+    with pytest.warns(DeprecationWarning, match="`after_end` is deprecated; pass `outside`"):
+        old = simulate(ctl, ref, params, after_end="hold", **kw)
+    np.testing.assert_array_equal(old.state, new.state)
+    with pytest.raises(InvalidInputError, match="got both `outside` and `after_end`"):
+        simulate(ctl, ref, params, outside="hold", after_end="raise", **kw)
+    x0 = np.repeat(new.state[:1], 2, axis=0)
+    new_b = simulate_batch(ctl, ref, params, x0, outside="hold", **kw)
+    with pytest.warns(DeprecationWarning, match="`after_end` is deprecated; pass `outside`"):
+        old_b = simulate_batch(ctl, ref, params, x0, after_end="hold", **kw)
+    np.testing.assert_array_equal(old_b.state, new_b.state)
+    new_m = monte_carlo(ref, ctl, params, 3, seed=1, outside="hold", **kw)
+    with pytest.warns(DeprecationWarning, match="`after_end` is deprecated; pass `outside`"):
+        old_m = monte_carlo(ref, ctl, params, 3, seed=1, after_end="hold", **kw)
+    np.testing.assert_array_equal(old_m.final_state, new_m.final_state)
+    np.testing.assert_array_equal(old_m.max_error_m, new_m.max_error_m)

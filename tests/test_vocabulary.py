@@ -44,12 +44,7 @@ FIRMWARE_CONTEXT = re.compile(r"firmware|cflib|Crazyflie|crazyflie|poly4d")
 
 # Other rooms' names and files that still use a deprecated synonym, with the glossary's
 # word they should take; an entry that is no longer needed warns.
-PENDING_KEYWORDS = {
-    "quadtraj.sim.simulate": {"after_end"},  # -> outside
-    "quadtraj.sim.simulate_batch": {"after_end"},
-    "quadtraj.simulate": {"after_end"},
-    "quadtraj.simulate_batch": {"after_end"},
-}
+PENDING_KEYWORDS: dict[str, set[str]] = {}  # public name -> deprecated keywords still used
 PENDING_DOCSTRINGS: set[str] = set()  # names whose docstrings still use a deprecated word
 PENDING_FILES: set[str] = set()  # src/ files (relative) whose strings still say "piece"
 

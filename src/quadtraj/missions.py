@@ -345,7 +345,7 @@ def mission_simulation_options(mission: Mission, reference, params: VehicleParam
         "duration": s.duration,
         "control_rate": s.control_rate_hz,
         "integration_step": s.integration_step,
-        "after_end": s.outside,  # the simulator's name of the outside policy
+        "outside": s.outside,
     }
     if s.initial_offset is not None:  # the flat state at the start, shifted
         flat = reference.sample(np.array([reference.start_time]))

@@ -96,8 +96,8 @@ def test_closed_loop_integration_converges_at_fourth_order():
     assert np.all((orders > 3.5) & (orders < 4.5)), orders
 
 
-def test_after_end_hold_holds_the_final_position():
-    res = simulate(GeometricController(), HELIX, P, duration=14.0, after_end="hold")
+def test_outside_hold_holds_the_final_position():
+    res = simulate(GeometricController(), HELIX, P, duration=14.0, outside="hold")
     late = res.time > 12.0
     assert np.allclose(res.desired.position[late], [5.0, 0.0, 2.5], atol=1e-12)
     assert np.all(res.desired.velocity[late] == 0.0)
@@ -172,12 +172,12 @@ def test_perturbed_states_are_seeded():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"duration": 13.0}, "after_end='hold'"),
+        ({"duration": 13.0}, "outside='hold'"),
         ({"integration_step": 0.003}, "larger than the control period"),
         ({"integration_step": 0.0015}, "divide evenly"),
         ({"duration": 1.0001}, "divide evenly"),
         ({"control_rate": 0.0}, "control_rate"),
-        ({"after_end": "clip"}, "after_end"),
+        ({"outside": "clip"}, "outside"),
         ({"initial_state": np.zeros(12)}, "initial_state"),
         ({"initial_state": np.zeros(13)}, "zero quaternion"),
         ({"max_body_rate": -1.0}, "max_body_rate"),

@@ -317,7 +317,7 @@ def test_bad_simulation_keywords_and_seeds_raise_before_any_chunk_is_sent():
     for kw, match in (
         ({"duraton": 1.0}, "unknown keyword 'duraton'"),
         ({"duration": -1.0}, "`duration`"),
-        ({"duration": 20.0}, "after_end"),
+        ({"duration": 20.0}, "outside"),
         ({"control_rate": 0}, "`control_rate`"),
     ):
         with pytest.raises(InvalidInputError, match=match):

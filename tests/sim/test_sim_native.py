@@ -122,7 +122,7 @@ def _yawing_polynomial():
             PDController(PDGains(kp_position=2.0)),
             HELIX,
             P,
-            {"duration": 14.0, "after_end": "hold", "control_rate": 100.0},
+            {"duration": 14.0, "outside": "hold", "control_rate": 100.0},
         ),
         (GeometricController(), HELIX, CRAZYFLIE_2, {}),
         (GeometricController(), _yawing_polynomial(), P, {"integration_step": 0.001}),

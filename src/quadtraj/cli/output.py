@@ -53,7 +53,7 @@ def vec(values, digits: int = 4) -> str:
 _CLI_WORDS = (
     ("pass capacity='warn' to write it anyway", "pass --capacity warn to write it anyway"),
     (
-        "pass after_end='hold' to hold the final position, or a shorter `duration`",
+        "pass outside='hold' to hold the final position, or a shorter `duration`",
         "set simulation.outside: hold in the mission, or a shorter simulation.duration",
     ),
     ("`min_duration`", "timing.min_duration (or timing.bounds)"),

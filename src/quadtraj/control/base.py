@@ -177,7 +177,24 @@ class VehicleConstants:
 
 
 def vehicle_constants(params) -> VehicleConstants:
-    """Constants of one vehicle (floats) or of a sequence of vehicles ((N,) arrays)."""
+    """Constants of one vehicle (floats) or of a sequence of vehicles ((N,) arrays).
+
+    Parameters
+    ----------
+    params : VehicleParams or sequence of VehicleParams
+        The vehicle, or the N vehicles of a batch.
+
+    Returns
+    -------
+    VehicleConstants
+        Mass (kg), gravity (m/s^2) and the inertia's nine entries (kg m^2, row-major):
+        floats for one vehicle, (N,) arrays for a sequence.
+
+    Raises
+    ------
+    InvalidInputError
+        ``params`` is neither a VehicleParams nor a non-empty sequence of them.
+    """
     if isinstance(params, VehicleParams):
         return VehicleConstants(params.mass, params.gravity, tuple(params.inertia.ravel().tolist()))
     plist = list(params) if isinstance(params, Sequence) else []

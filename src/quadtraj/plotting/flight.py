@@ -173,8 +173,8 @@ def plot_attitude(history, axes=None):
 
     Parameters
     ----------
-    history : quadtraj.sim.attitude.AttitudeHistory
-        From :func:`quadtraj.sim.attitude.attitude_history`.
+    history : quadtraj.sim.AttitudeHistory
+        From :func:`quadtraj.sim.attitude_history`.
     axes : sequence of 3 Axes, optional
 
     Returns

@@ -22,15 +22,18 @@ and keeps only the metrics.
 """
 
 from ._setup import TrackingMetrics
+from .attitude import AttitudeHistory, attitude_history
 from .batch import BatchSimulationResult, perturbed_initial_states, simulate_batch
 from .monte_carlo import MonteCarloResult, monte_carlo
 from .single import SimulationResult, simulate
 
 __all__ = [
+    "AttitudeHistory",
     "BatchSimulationResult",
     "MonteCarloResult",
     "SimulationResult",
     "TrackingMetrics",
+    "attitude_history",
     "monte_carlo",
     "perturbed_initial_states",
     "simulate",

@@ -94,14 +94,14 @@ def _vehicle_array(params: VehicleParams, model: VehicleParams) -> np.ndarray:
     )
 
 
-def reference_spec(reference, plan: FlightSettings) -> tuple:
+def reference_spec(reference, settings: FlightSettings) -> tuple:
     """Arguments ``(kind, rows, helix, breaks, coefficients, yaw)`` of the compiled loop.
 
     The helix and polynomial references are evaluated in the core when the flight
     stays inside their time range; otherwise (and for other references) the rows
-    sampled in ``plan`` are passed.
+    sampled in ``settings`` are passed.
     """
-    t_end = plan.time[-1]
+    t_end = settings.time[-1]
     if isinstance(reference, HelixReference) and t_end <= reference.duration:
         h = np.array([reference.radius, reference.height, reference.duration, reference.turns])
         return (1, _EMPTY_ROWS, h, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
@@ -121,13 +121,13 @@ def reference_spec(reference, plan: FlightSettings) -> tuple:
             np.ascontiguousarray(tr.coefficients),
             float(reference.yaw),
         )
-    return sampled_spec(plan)
+    return sampled_spec(settings)
 
 
 def fly(
     gains: tuple,
     params: VehicleParams,
-    plan: FlightSettings,
+    settings: FlightSettings,
     x0: np.ndarray,
     ref: tuple,
     model: VehicleParams | None = None,
@@ -139,16 +139,16 @@ def fly(
         np.ascontiguousarray(x0, dtype=float),
         vehicle_array(params, model),
         *gains,
-        plan.array,
+        settings.array,
         *ref,
     )
     return code, n, state[: n + 1], cmd[:n], wrench[:n], forces[:n], sat[:n], metrics
 
 
-def sampled_spec(plan: FlightSettings) -> tuple:
+def sampled_spec(settings: FlightSettings) -> tuple:
     """Arguments ``(kind, rows, helix, breaks, coefficients, yaw)`` of the compiled loop on
-    the rows sampled in ``plan``."""
-    return (0, plan.ref_rows, _EMPTY_HELIX, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
+    the rows sampled in ``settings``."""
+    return (0, settings.ref_rows, _EMPTY_HELIX, _EMPTY_BREAKS, _EMPTY_COEF, 0.0)
 
 
 def vehicle_arrays(params, model: VehicleParams | None = None) -> np.ndarray:
@@ -177,14 +177,23 @@ def scaled_vehicle_arrays(
     return V
 
 
-def flight_model(params, plan: FlightSettings):
+def flight_model(params, settings: FlightSettings):
     """The native dynamics of one control period for the Python loops (``step``, ``step_batch``)."""
     vehicles = params if isinstance(params, np.ndarray) else vehicle_arrays(params)
-    return _core.FlightModel(vehicles, plan.step, plan.substeps)
+    return _core.FlightModel(vehicles, settings.step, settings.substeps)
 
 
 def fly_batch(
-    gains, params, plan, X0, ref, *, histories: bool, threads: int, stride: int = 1, lanes: int = 0
+    gains,
+    params,
+    settings,
+    X0,
+    ref,
+    *,
+    histories: bool,
+    threads: int,
+    stride: int = 1,
+    lanes: int = 0,
 ):
     """N compiled flights: (codes, steps, saturation counts, final states, metrics (N, 9), states).
 
@@ -202,7 +211,7 @@ def fly_batch(
         vehicles,
         kind,
         np.ascontiguousarray(np.atleast_2d(g), dtype=float),
-        plan.array,
+        settings.array,
         *ref,
         histories,
         threads,

@@ -90,7 +90,7 @@ FLIGHT_OPTIONS = {
     "duration": None,
     "control_rate": 500.0,
     "integration_step": None,
-    "after_end": "raise",
+    "outside": "raise",
     "ground_height": None,
     "max_position_error": 100.0,
     "max_body_rate": 200.0,
@@ -159,14 +159,14 @@ def flight_settings(reference, **options) -> FlightSettings:
     key = _reuse_key(reference, values)
     if key is not None:
         with _REUSED_LOCK:
-            plan = _REUSED.get(key)
-            if plan is not None:
+            settings = _REUSED.get(key)
+            if settings is not None:
                 _REUSED.move_to_end(key)
-                return plan
-    plan = _new_settings(as_reference(reference), *values)
+                return settings
+    settings = _new_settings(as_reference(reference), *values)
     if key is not None:
-        _keep(key, plan)
-    return plan
+        _keep(key, settings)
+    return settings
 
 
 def _reuse_key(reference, values: tuple):
@@ -193,15 +193,15 @@ _REUSED: collections.OrderedDict = collections.OrderedDict()
 _REUSED_LOCK = threading.Lock()
 
 
-def _keep(key, plan: FlightSettings) -> None:
-    """Keep ``plan`` under ``key``, dropping the least recently used beyond the budget."""
-    size = plan.ref_rows.nbytes * 2
+def _keep(key, settings: FlightSettings) -> None:
+    """Keep ``settings`` under ``key``, dropping the least recently used beyond the budget."""
+    size = settings.ref_rows.nbytes * 2
     if size > MAX_REUSED_BYTES:
         return
     for f in _FLAT_FIELDS:  # the samples are shared from now on
-        readonly(getattr(plan.desired, f))
+        readonly(getattr(settings.desired, f))
     with _REUSED_LOCK:
-        _REUSED[key] = plan
+        _REUSED[key] = settings
         total = sum(p.ref_rows.nbytes * 2 for p in _REUSED.values())
         while total > MAX_REUSED_BYTES:
             _, old = _REUSED.popitem(last=False)
@@ -247,15 +247,15 @@ def _time_grid(ref, duration, control_rate, integration_step) -> tuple:
     return t0, t_end, period, substeps, n
 
 
-def _sample(ref, t: np.ndarray, t_end: float, after_end) -> FlatOutputs:
+def _sample(ref, t: np.ndarray, t_end: float, outside) -> FlatOutputs:
     """The reference at the control instants ``t``, held after its end if allowed."""
-    if not isinstance(after_end, str) or after_end not in ("raise", "hold"):
-        raise InvalidInputError(f"`after_end` must be 'raise' or 'hold'; got {describe(after_end)}")
+    if not isinstance(outside, str) or outside not in ("raise", "hold"):
+        raise InvalidInputError(f"`outside` must be 'raise' or 'hold'; got {describe(outside)}")
     inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))
-    if not np.all(inside) and after_end == "raise":
+    if not np.all(inside) and outside == "raise":
         raise InvalidInputError(
             f"the simulation ends at {float(t[-1])!r} s, after the reference ends at {t_end!r} s; "
-            "pass after_end='hold' to hold the final position, or a shorter `duration`"
+            "pass outside='hold' to hold the final position, or a shorter `duration`"
         )
     desired = ref.sample(t[inside])
     return desired if np.all(inside) else _hold_after(desired, t)
@@ -266,7 +266,7 @@ def _new_settings(
     duration,
     control_rate,
     integration_step,
-    after_end,
+    outside,
     ground_height,
     max_position_error,
     max_body_rate,
@@ -274,7 +274,7 @@ def _new_settings(
     """:func:`flight_settings` computed (the options in :data:`FLIGHT_OPTIONS` order)."""
     t0, t_end, period, substeps, n = _time_grid(ref, duration, control_rate, integration_step)
     t = t0 + period * np.arange(n + 1)
-    desired = _sample(ref, t, t_end, after_end)
+    desired = _sample(ref, t, t_end, outside)
     if ground_height is not None:
         ground_height = float(as_float_array("ground_height", ground_height, ndim=0))
     max_err = require_positive("max_position_error", max_position_error)
@@ -298,14 +298,14 @@ def _new_settings(
 _FLAT_FIELDS = tuple(FlatOutputs.__dataclass_fields__)
 
 
-def start_state(plan: FlightSettings, params: VehicleParams) -> np.ndarray:
+def start_state(settings: FlightSettings, params: VehicleParams) -> np.ndarray:
     """The flat state (13,) of the reference at its first control instant, flying ``params``
     (read-only; computed once per vehicle and settings)."""
-    x0 = plan.start_states.get(params)
+    x0 = settings.start_states.get(params)
     if x0 is None:
-        first = FlatOutputs(*(getattr(plan.desired, f)[:1] for f in _FLAT_FIELDS))
+        first = FlatOutputs(*(getattr(settings.desired, f)[:1] for f in _FLAT_FIELDS))
         x0 = readonly(flat_to_state(first, params).state[0].copy())
-        plan.start_states[params] = x0
+        settings.start_states[params] = x0
     return x0
 
 

@@ -56,7 +56,18 @@ class AttitudeHistory:
 def attitude_history(sim, params: VehicleParams) -> AttitudeHistory:
     """The attitude history of a :class:`~quadtraj.sim.SimulationResult`.
 
-    ``params`` (the flown vehicle) sets the gravity of the reference attitude.
+    Parameters
+    ----------
+    sim : SimulationResult
+        A flight from :func:`~quadtraj.simulate`.
+    params : VehicleParams
+        The flown vehicle; it sets the gravity of the reference attitude.
+
+    Returns
+    -------
+    AttitudeHistory
+        The flown and reference ZXY Euler angles, the yaw error and the tilt (rad) at the
+        flight's control instants.
     """
     R = quat_to_rotation(sim.quat_xyzw)
     flown = euler_zxy_from_rotation(R)

@@ -5,12 +5,14 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from .._checks import (
     as_float_array,
     describe,
+    renamed_keyword,
     require_count,
     require_nonnegative,
     require_positive_int,
@@ -36,8 +38,6 @@ from ._setup import (
 )
 
 __all__ = [
-    "MAX_STORED_STATES",
-    "MAX_VEHICLES",
     "BatchSimulationResult",
     "perturbed_initial_states",
     "simulate_batch",
@@ -211,7 +211,7 @@ def batch_gains(controller, n: int):
     return None if gains is None else (gains[0], gains[1][None, :])
 
 
-def _batch_verdict(s, r, plan: FlightSettings):
+def _batch_verdict(s, r, settings: FlightSettings):
     """Per-vehicle status codes after a step: 0 fine, 1 diverged, 2 crashed."""
     finite = np.ones(s[0].shape, dtype=bool)
     for v in s:
@@ -219,10 +219,12 @@ def _batch_verdict(s, r, plan: FlightSettings):
     err2 = (s[0] - r[0]) ** 2 + (s[1] - r[1]) ** 2 + (s[2] - r[2]) ** 2
     rate2 = s[10] ** 2 + s[11] ** 2 + s[12] ** 2
     code = np.where(
-        ~finite | (err2 > plan.max_position_error**2) | (rate2 > plan.max_body_rate**2), 1, 0
+        ~finite | (err2 > settings.max_position_error**2) | (rate2 > settings.max_body_rate**2),
+        1,
+        0,
     )
-    if plan.ground_height is not None:
-        code = np.where((code == 0) & (s[2] < plan.ground_height), 2, code)
+    if settings.ground_height is not None:
+        code = np.where((code == 0) & (s[2] < settings.ground_height), 2, code)
     return code
 
 
@@ -235,7 +237,7 @@ def simulate_batch(
     duration=None,
     control_rate: float = 500.0,
     integration_step=None,
-    after_end: str = "raise",
+    outside: Literal["raise", "hold"] = "raise",
     ground_height=None,
     max_position_error: float = 100.0,
     max_body_rate: float = 200.0,
@@ -243,6 +245,7 @@ def simulate_batch(
     stride: int = 1,
     threads=None,
     controller_params: VehicleParams | None = None,
+    after_end: Literal["raise", "hold"] | None = None,
 ) -> BatchSimulationResult:
     """Fly ``N`` vehicles at once (vectorised over vehicles), e.g. for Monte-Carlo runs.
 
@@ -258,7 +261,7 @@ def simulate_batch(
         One vehicle for all, or one per vehicle (mass, inertia, limits may differ).
     initial_states : array_like, shape (N, 13)
         See :func:`perturbed_initial_states` for seeded random scatter.
-    duration, control_rate, integration_step, after_end, ground_height, \
+    duration, control_rate, integration_step, outside, ground_height, \
 max_position_error, max_body_rate
         As in :func:`simulate`.
     histories : bool, optional
@@ -275,6 +278,8 @@ max_position_error, max_body_rate
         The vehicle every flight's controller is given (its model: mass, gravity, inertia)
         when it differs from the vehicles flown (perturbed copies of it in a robustness
         study, :func:`~quadtraj.monte_carlo`); default: each flight's own ``params``.
+    after_end : {"raise", "hold"}, optional
+        Deprecated alias of ``outside`` (warns).
 
     Returns
     -------
@@ -286,27 +291,29 @@ max_position_error, max_body_rate
     plist = _vehicle_list(params, N)
     if controller_params is not None:
         check_params(controller_params, "controller_params")
-    plan = flight_settings(
+    settings = flight_settings(
         reference,
         duration=duration,
         control_rate=control_rate,
         integration_step=integration_step,
-        after_end=after_end,
+        outside=renamed_keyword(
+            "simulate_batch", "after_end", "outside", after_end, outside, "raise"
+        ),
         ground_height=ground_height,
         max_position_error=max_position_error,
         max_body_rate=max_body_rate,
     )
-    stride = _check_storage(histories, stride, plan, N)
+    stride = _check_storage(histories, stride, settings, N)
     if gains is not None:
         vehicles = vehicle_arrays(plist, controller_params)
-        return _batch_native(gains, vehicles, plan, X0, histories, stride, _threads(threads, N))
+        return _batch_native(gains, vehicles, settings, X0, histories, stride, _threads(threads, N))
     if not histories:
         raise InvalidInputError(
             "`histories`=False needs a built-in controller (PDController, GeometricController); "
             f"got {type(controller).__name__}"
         )
     believed = plist if controller_params is None else controller_params
-    return _batch_python(controller, plist, plan, X0, stride, believed)
+    return _batch_python(controller, plist, settings, X0, stride, believed)
 
 
 def _initial_states(initial_states) -> np.ndarray:
@@ -320,48 +327,48 @@ def _initial_states(initial_states) -> np.ndarray:
     return unit_quaternion_states(X0)
 
 
-def _check_storage(histories, stride, plan: FlightSettings, N: int) -> int:
+def _check_storage(histories, stride, settings: FlightSettings, N: int) -> int:
     """``histories`` and ``stride`` checked, and the stored states bounded; the stride."""
     if not isinstance(histories, bool):
         raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
     stride = require_positive_int("stride", stride)
-    if stride > plan.time.size - 1:
+    if stride > settings.time.size - 1:
         raise InvalidInputError(
-            f"`stride` must be at most the number of control periods {plan.time.size - 1}; "
+            f"`stride` must be at most the number of control periods {settings.time.size - 1}; "
             f"got {stride}"
         )
     if histories:  # metrics only keeps no history, so only the vehicle count is bounded
         require_count(
             "initial_states",
-            N * (plan.time.size // stride + 1),
+            N * (settings.time.size // stride + 1),
             MAX_STORED_STATES,
             "stored states (vehicles times kept control instants)",
         )
     return stride
 
 
-def _batch_python(controller, plist: list, plan: FlightSettings, X0, stride: int, believed):
+def _batch_python(controller, plist: list, settings: FlightSettings, X0, stride: int, believed):
     """The batch of a user-defined controller: the Python loop on (N,) arrays, the controller
     given the vehicle(s) ``believed``, then the metrics of each flight."""
     N = X0.shape[0]
-    model = flight_model(plist, plan)
+    model = flight_model(plist, settings)
     out, sat_count, code, end_step = _loop_batch(
-        controller, plan, X0, model, vehicle_constants(believed)
+        controller, settings, X0, model, vehicle_constants(believed)
     )
     state = np.ascontiguousarray(out.transpose(1, 0, 2))
     rms, mx, mxt = np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3))
     for i in range(N):
         k = end_step[i] + 1
-        err = plan.desired.position[:k] - state[i, :k, :3]
-        m = TrackingMetrics.from_errors(plan.time[:k], err)
+        err = settings.desired.position[:k] - state[i, :k, :3]
+        m = TrackingMetrics.from_errors(settings.time[:k], err)
         rms[i], mx[i], mxt[i] = m.rms_error_m, m.max_error_m, m.max_error_time_s
     return BatchSimulationResult(
-        plan.time[::stride],
+        settings.time[::stride],
         state[:, ::stride].copy(),
-        _every(plan.desired, stride),
+        _every(settings.desired, stride),
         sat_count,
         np.array(STATUSES)[code],
-        plan.time[end_step],
+        settings.time[end_step],
         rms,
         mx,
         mxt,
@@ -378,8 +385,8 @@ def native_batch(
     :mod:`._native`), ``X0`` (N, 13) with unit quaternions; ``options`` the keywords of
     :data:`~._setup.FLIGHT_OPTIONS`. Returns a :class:`BatchSimulationResult`.
     """
-    plan = flight_settings(reference, **options)
-    return _batch_native(gains, vehicles, plan, X0, False, 1, _threads(threads, X0.shape[0]))
+    settings = flight_settings(reference, **options)
+    return _batch_native(gains, vehicles, settings, X0, False, 1, _threads(threads, X0.shape[0]))
 
 
 def _every(flat: FlatOutputs, stride: int) -> FlatOutputs:
@@ -403,26 +410,26 @@ _NATIVE_STATUS = np.array(["completed", "diverged", "diverged", "diverged", "cra
 
 
 def _batch_native(
-    gains, params, plan: FlightSettings, X0, histories: bool, stride: int, threads: int
+    gains, params, settings: FlightSettings, X0, histories: bool, stride: int, threads: int
 ):
-    """The compiled batch on the rows sampled in ``plan``."""
+    """The compiled batch on the rows sampled in ``settings``."""
     code, steps, sat, final, met, state = fly_batch(
         gains,
         params,
-        plan,
+        settings,
         X0,
-        sampled_spec(plan),
+        sampled_spec(settings),
         histories=histories,
         stride=stride,
         threads=threads,
     )
     return BatchSimulationResult(
-        plan.time[::stride],
+        settings.time[::stride],
         state,
-        _every(plan.desired, stride),
+        _every(settings.desired, stride),
         sat,
         _NATIVE_STATUS[code],
-        plan.time[steps],
+        settings.time[steps],
         met[:, 0:3],
         met[:, 3:6],
         met[:, 6:9],
@@ -445,12 +452,12 @@ def _commands(cmd, n: int, controller, k: int) -> np.ndarray:
         ) from None
 
 
-def _loop_batch(controller, plan: FlightSettings, X0, model, veh):
+def _loop_batch(controller, settings: FlightSettings, X0, model, veh):
     """The inner loop: the controller on arrays of shape (N,), the dynamics native; failed
     vehicles are frozen. Returns the states (K + 1, N, 13) and the per-vehicle outcomes."""
     xp, command = al.ARRAY, controller.command
-    N, K = X0.shape[0], plan.time.size - 1
-    rows = plan.ref_rows.tolist()  # floats broadcast against the (N,) state arrays
+    N, K = X0.shape[0], settings.time.size - 1
+    rows = settings.ref_rows.tolist()  # floats broadcast against the (N,) state arrays
     refs = [ControlReference.from_flat(r) for r in rows]
     out = np.empty((K + 1, N, STATE_SIZE))
     out[0] = X0
@@ -462,11 +469,11 @@ def _loop_batch(controller, plan: FlightSettings, X0, model, veh):
     with np.errstate(all="ignore"):
         for k in range(K):
             state = ControlState.from_flat(S.T)
-            cmd = call_controller(controller, command, state, refs[k], veh, xp, k, plan.time[k])
+            cmd = call_controller(controller, command, state, refs[k], veh, xp, k, settings.time[k])
             C = _commands(cmd, N, controller, k)
             new, _, _, sat, step_code = native_step(model.step_batch, S, C, controller, k)
             sat_count += sat.astype(bool) & alive
-            verdict = np.where(step_code != 0, 1, _batch_verdict(new.T, rows[k + 1], plan))
+            verdict = np.where(step_code != 0, 1, _batch_verdict(new.T, rows[k + 1], settings))
             failed = alive & (verdict > 0)
             if failed.any():
                 code[failed], end_step[failed] = verdict[failed], k

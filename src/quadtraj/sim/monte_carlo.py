@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import describe, require_nonnegative, require_positive_int
+from .._checks import describe, renamed_keyword, require_nonnegative, require_positive_int
 from ..errors import InvalidInputError
 from ._chunks import chunk_vehicles, make_chunks, run_chunks
 from ._setup import FLIGHT_OPTIONS, check_controller, check_params, flight_settings
@@ -27,10 +27,6 @@ from .batch import (
 )
 
 __all__ = [
-    "DEFAULT_CHUNK_SIZE",
-    "MAX_FLIGHTS",
-    "MAX_PATHS",
-    "PERTURBATION_KEYS",
     "MonteCarloResult",
     "monte_carlo",
 ]
@@ -188,7 +184,7 @@ def monte_carlo(
     progress : callable, optional
         Called as ``progress(flights_done, n)`` after each chunk.
     **simulate_options
-        ``duration``, ``control_rate``, ``integration_step``, ``after_end``,
+        ``duration``, ``control_rate``, ``integration_step``, ``outside``,
         ``ground_height``, ``max_position_error``, ``max_body_rate`` as in
         :func:`~quadtraj.sim.simulate`.
 
@@ -203,6 +199,15 @@ def monte_carlo(
     perturb = _check_perturb(perturb)
     check_params(params)
     check_controller(controller)
+    if "after_end" in simulate_options:  # the deprecated name of ``outside``
+        simulate_options["outside"] = renamed_keyword(
+            "monte_carlo",
+            "after_end",
+            "outside",
+            simulate_options.pop("after_end"),
+            simulate_options.get("outside", "raise"),
+            "raise",
+        )
     _check_simulate_options(reference, simulate_options)
     rng = random_generator(seed)
     X0 = perturbed_initial_states(

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
-from .._checks import as_float_array, scaled_norm
+from .._checks import as_float_array, renamed_keyword, scaled_norm
 from ..control.base import Controller, ControlReference, ControlState, vehicle_constants
 from ..errors import InvalidInputError
 from ..vehicle import algebra as al
@@ -145,11 +145,11 @@ class _Flight(NamedTuple):
     metrics: TrackingMetrics
 
 
-def _start_state(initial_state, plan: FlightSettings, params: VehicleParams) -> np.ndarray:
+def _start_state(initial_state, settings: FlightSettings, params: VehicleParams) -> np.ndarray:
     """``initial_state`` checked, its quaternion made unit; default the flat state at the
     reference's start."""
     if initial_state is None:
-        return start_state(plan, params)
+        return start_state(settings, params)
     x0 = as_float_array("initial_state", initial_state, shape=(STATE_SIZE,)).copy()
     n = float(scaled_norm(x0[6:10]))
     if n == 0:
@@ -165,17 +165,20 @@ def _head(flat: FlatOutputs, n: int) -> FlatOutputs:
     return FlatOutputs(*(getattr(flat, f)[:n] for f in FlatOutputs.__dataclass_fields__))
 
 
-def _verdict(s, r, plan: FlightSettings, xp):
+def _verdict(s, r, settings: FlightSettings, xp):
     """Whether the state is valid; else ("diverged"|"crashed", reason)."""
     if not all(xp.isfinite(v) for v in s):
         return "diverged", "the state is not finite"
     ex, ey, ez = s[0] - r[0], s[1] - r[1], s[2] - r[2]
-    if ex * ex + ey * ey + ez * ez > plan.max_position_error**2:
-        return "diverged", f"position error exceeds max_position_error={plan.max_position_error} m"
-    if s[10] * s[10] + s[11] * s[11] + s[12] * s[12] > plan.max_body_rate**2:
-        return "diverged", f"body rate exceeds max_body_rate={plan.max_body_rate} rad/s"
-    if plan.ground_height is not None and s[2] < plan.ground_height:
-        return "crashed", f"altitude below ground_height={plan.ground_height} m"
+    if ex * ex + ey * ey + ez * ez > settings.max_position_error**2:
+        return (
+            "diverged",
+            f"position error exceeds max_position_error={settings.max_position_error} m",
+        )
+    if s[10] * s[10] + s[11] * s[11] + s[12] * s[12] > settings.max_body_rate**2:
+        return "diverged", f"body rate exceeds max_body_rate={settings.max_body_rate} rad/s"
+    if settings.ground_height is not None and s[2] < settings.ground_height:
+        return "crashed", f"altitude below ground_height={settings.ground_height} m"
     return None
 
 
@@ -188,11 +191,12 @@ def simulate(
     control_rate: float = 500.0,
     integration_step=None,
     initial_state=None,
-    after_end: str = "raise",
+    outside: Literal["raise", "hold"] = "raise",
     ground_height=None,
     max_position_error: float = 100.0,
     max_body_rate: float = 200.0,
     controller_params: VehicleParams | None = None,
+    after_end: Literal["raise", "hold"] | None = None,
 ) -> SimulationResult:
     """Fly one vehicle along a reference with a fixed-rate controller.
 
@@ -212,7 +216,7 @@ def simulate(
         RK4 step, s; at most the control period and dividing it (default: equal).
     initial_state : array_like, shape (13,), optional
         Default: the flat state of the reference at its start (on the trajectory).
-    after_end : {"raise", "hold"}, optional
+    outside : {"raise", "hold"}, optional
         What a ``duration`` beyond the reference's end means: an error (default) or
         holding the final position with zero derivatives.
     ground_height : float, optional
@@ -225,6 +229,8 @@ def simulate(
         The vehicle the controller is given (its model: mass, gravity, inertia), when it
         differs from the one flown, ``params`` (a perturbed copy in a robustness study);
         default ``params``.
+    after_end : {"raise", "hold"}, optional
+        Deprecated alias of ``outside`` (warns).
 
     Returns
     -------
@@ -242,33 +248,33 @@ def simulate(
     check_params(params)
     model = params if controller_params is None else controller_params
     check_params(model, "controller_params")
-    plan = flight_settings(
+    settings = flight_settings(
         reference,
         duration=duration,
         control_rate=control_rate,
         integration_step=integration_step,
-        after_end=after_end,
+        outside=renamed_keyword("simulate", "after_end", "outside", after_end, outside, "raise"),
         ground_height=ground_height,
         max_position_error=max_position_error,
         max_body_rate=max_body_rate,
     )
-    x0 = _start_state(initial_state, plan, params)
+    x0 = _start_state(initial_state, settings, params)
     gains = native_gains(controller)
     if gains is not None:
-        flight = _fly_native(gains, params, plan, x0, model)
+        flight = _fly_native(gains, params, settings, x0, model)
     else:
-        flight = _fly_python(controller, params, plan, x0, model)
-    return _result(flight, plan, controller.name, params.name)
+        flight = _fly_python(controller, params, settings, x0, model)
+    return _result(flight, settings, controller.name, params.name)
 
 
-def _result(flight: _Flight, plan: FlightSettings, controller: str, vehicle: str):
+def _result(flight: _Flight, settings: FlightSettings, controller: str, vehicle: str):
     """The :class:`SimulationResult` of ``flight``."""
     n = flight.command.shape[0]
     logger.debug("flight %s/%s: %s after %d steps", controller, vehicle, flight.status, n)
     return SimulationResult(
-        plan.time[: n + 1],
+        settings.time[: n + 1],
         flight.state,
-        _head(plan.desired, n + 1),
+        _head(settings.desired, n + 1),
         flight.command,
         flight.wrench,
         flight.rotor_forces,
@@ -278,41 +284,41 @@ def _result(flight: _Flight, plan: FlightSettings, controller: str, vehicle: str
         flight.metrics,
         controller,
         vehicle,
-        plan.period,
-        plan.step,
+        settings.period,
+        settings.step,
     )
 
 
-def _fly_native(gains, params, plan: FlightSettings, x0, model: VehicleParams) -> _Flight:
-    """The compiled loop on the rows sampled in ``plan`` (the same arithmetic as the Python
+def _fly_native(gains, params, settings: FlightSettings, x0, model: VehicleParams) -> _Flight:
+    """The compiled loop on the rows sampled in ``settings`` (the same arithmetic as the Python
     loop); the metrics are the loop's own (the same operations as
     :meth:`TrackingMetrics.from_errors`)."""
     code, n, state, cmds, wrenches, forces, sats, met = fly_native(
-        gains, params, plan, x0, sampled_spec(plan), model
+        gains, params, settings, x0, sampled_spec(settings), model
     )
     if code == 0:
         status, message = "completed", "reached the end of the requested duration"
     else:
         status, reason = STATUS_REASONS[code]
         reason = reason.format(
-            max_position_error=plan.max_position_error,
-            max_body_rate=plan.max_body_rate,
-            ground_height=plan.ground_height,
+            max_position_error=settings.max_position_error,
+            max_body_rate=settings.max_body_rate,
+            ground_height=settings.ground_height,
         )
-        message = f"{reason} at t={plan.time[n + 1]:.6g} s"
+        message = f"{reason} at t={settings.time[n + 1]:.6g} s"
     metrics = TrackingMetrics(met[0:3], met[3:6], met[6:9])
     return _Flight(state, cmds, wrenches, forces, sats, status, message, metrics)
 
 
-def _fly_python(controller, params, plan: FlightSettings, x0, model: VehicleParams) -> _Flight:
+def _fly_python(controller, params, settings: FlightSettings, x0, model: VehicleParams) -> _Flight:
     """The Python loop, its histories as arrays."""
     states, cmds, wrenches, forces, sats, status, message = _loop_single(
-        controller, params, plan, x0, model
+        controller, params, settings, x0, model
     )
     n = len(cmds)
     as4 = lambda rows: np.array(rows, dtype=float).reshape(n, 4)  # noqa: E731
     state = np.array(states)
-    error = plan.desired.position[: n + 1] - state[:, :3]
+    error = settings.desired.position[: n + 1] - state[:, :3]
     return _Flight(
         state,
         as4(cmds),
@@ -321,28 +327,28 @@ def _fly_python(controller, params, plan: FlightSettings, x0, model: VehiclePara
         np.array(sats, dtype=bool),
         status,
         message,
-        TrackingMetrics.from_errors(plan.time[: n + 1], error),
+        TrackingMetrics.from_errors(settings.time[: n + 1], error),
     )
 
 
-def _loop_single(controller, params, plan: FlightSettings, x0, believed: VehicleParams):
+def _loop_single(controller, params, settings: FlightSettings, x0, believed: VehicleParams):
     """The inner loop: the controller in Python (given the vehicle ``believed``), the
     dynamics of each period native."""
     veh, xp, command = vehicle_constants(believed), al.SCALAR, controller.command
-    model = flight_model(params, plan)
-    rows = plan.ref_rows.tolist()
+    model = flight_model(params, settings)
+    rows = settings.ref_rows.tolist()
     refs = [ControlReference.from_flat(r) for r in rows]
     s = x0.tolist()
     states, cmds, wrenches, forces, sats = [s], [], [], [], []
     status, message = "completed", "reached the end of the requested duration"
     for k in range(len(rows) - 1):
         state = ControlState.from_flat(s)
-        cmd = call_controller(controller, command, state, refs[k], veh, xp, k, plan.time[k])
+        cmd = call_controller(controller, command, state, refs[k], veh, xp, k, settings.time[k])
         nxt, f, w, sat, code = native_step(model.step, s, cmd, controller, k)
-        bad = ZERO_QUATERNION if code else _verdict(nxt, rows[k + 1], plan, xp)
+        bad = ZERO_QUATERNION if code else _verdict(nxt, rows[k + 1], settings, xp)
         if bad is not None:
             status, reason = bad
-            message = f"{reason} at t={plan.time[k + 1]:.6g} s"
+            message = f"{reason} at t={settings.time[k + 1]:.6g} s"
             break
         s = nxt
         states.append(s)
