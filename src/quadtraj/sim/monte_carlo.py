@@ -199,15 +199,7 @@ def monte_carlo(
     perturb = _check_perturb(perturb)
     check_params(params)
     check_controller(controller)
-    if "after_end" in simulate_options:  # the deprecated name of ``outside``
-        simulate_options["outside"] = renamed_keyword(
-            "monte_carlo",
-            "after_end",
-            "outside",
-            simulate_options.pop("after_end"),
-            simulate_options.get("outside", "raise"),
-            "raise",
-        )
+    simulate_options = _current_names(simulate_options)
     _check_simulate_options(reference, simulate_options)
     rng = random_generator(seed)
     X0 = perturbed_initial_states(
@@ -286,6 +278,17 @@ def _check_study_options(executor, chunk_size, paths, progress, n: int) -> tuple
     if paths > n:
         raise InvalidInputError(f"`paths` must be at most `n`={n}; got {paths}")
     return min(size, n), int(paths)
+
+
+def _current_names(options: dict) -> dict:
+    """The simulation keywords with ``after_end`` (deprecated, warns) as ``outside``."""
+    if "after_end" not in options:
+        return options
+    options = dict(options)
+    old = options.pop("after_end")
+    new = options.get("outside", "raise")
+    options["outside"] = renamed_keyword("monte_carlo", "after_end", "outside", old, new, "raise")
+    return options
 
 
 def _check_simulate_options(reference, options: dict) -> None:
