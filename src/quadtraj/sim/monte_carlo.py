@@ -10,6 +10,7 @@ where the chunks ran.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -287,7 +288,13 @@ def _current_names(options: dict) -> dict:
     options = dict(options)
     old = options.pop("after_end")
     new = options.get("outside", "raise")
-    options["outside"] = renamed_keyword("monte_carlo", "after_end", "outside", old, new, "raise")
+    with warnings.catch_warnings(record=True) as caught:  # warned again at the caller
+        warnings.simplefilter("always")
+        options["outside"] = renamed_keyword(
+            "monte_carlo", "after_end", "outside", old, new, "raise"
+        )
+    for w in caught:
+        warnings.warn(w.message, w.category, stacklevel=3)
     return options
 
 
