@@ -6,19 +6,19 @@ Usage::
 
 Rows:
 
-1. ``check_limits`` on a 1000-piece minimum-snap trajectory (random 3-D walk with yaw),
+1. ``check_limits`` on a 1000-segment minimum-snap trajectory (random 3-D walk with yaw),
    all ten limits, next to the sampled check a user would write instead (10^5 points,
    the flatness map for tilt, thrust and body rate), which can miss narrow peaks; and
-   the certified per-rotor thrust check (100 and 1000 pieces, Crazyflie) next to
+   the certified per-rotor thrust check (100 and 1000 segments, Crazyflie) next to
    sampling the rotor forces.
-2. ``scale_to_limits`` on 100 pieces with the Crazyflie limits (gravity-dependent root
+2. ``scale_to_limits`` on 100 segments with the Crazyflie limits (gravity-dependent root
    find) and with speed/acceleration only (closed form).
 3. Minimum-time allocation (``allocate_times_under_limits``) on the paper's hoop course
    with the Crazyflie limits, and with per-axis velocity and acceleration boxes, next to
    toppra's time-optimal re-timing of the same geometric path under the same boxes
    (``toppra`` 0.6, TOPP-RA with a cubic spline through 400 arc-length samples of our
    path), and to a uniform stretch.
-4. A corridor QP: 100 pieces of a random 3-D walk, each in the bounding box of its end
+4. A corridor QP: 100 segments of a random 3-D walk, each in the bounding box of its end
    points grown by 5 cm, with a velocity box (clarabel), next to the unconstrained plan.
 5. Rest-to-rest per-axis limited motion (velocity, acceleration, jerk boxes) next to
    ruckig 0.x's time-optimal jerk-limited profile (its community version handles one
@@ -123,12 +123,12 @@ def bench_check(repeat: int) -> list[dict]:
     report = check_limits(traj, ALL)
     # the same ten limits set 10% above this trajectory's peaks: all met (the common case)
     loose = ALL.replace(**{f: _loosened(ALL, report, f) for f in _FIELDS})
-    for label, limits in (("violated on many pieces", ALL), ("all met", loose)):
+    for label, limits in (("violated on many segments", ALL), ("all met", loose)):
         t_ours, report = _median(lambda limits=limits: check_limits(traj, limits), repeat)
         gaps = {k: report[k].peak - sampled[k] for k in sampled}
         rows.append(
             {
-                "case": f"check_limits, 1000 pieces, 10 limits, {label}",
+                "case": f"check_limits, 1000 segments, 10 limits, {label}",
                 "ours_ms": 1e3 * t_ours,
                 "ours_cpu_ms": 1e3 * _LAST_CPU[0],
                 "peer": "10^5-point sampling + flatness map",
@@ -193,7 +193,7 @@ def bench_rotors(repeat: int) -> list[dict]:
         t_samp, peak_s = _median(sampled, max(1, repeat // 3))
         rows.append(
             {
-                "case": f"check_limits rotor_thrust (certified), {m} pieces, Crazyflie",
+                "case": f"check_limits rotor_thrust (certified), {m} segments, Crazyflie",
                 "ours_ms": 1e3 * t_ours,
                 "peer": "10^5-point sampling of the rotor forces",
                 "peer_ms": 1e3 * t_samp,
@@ -214,7 +214,7 @@ def bench_scale(repeat: int) -> list[dict]:
         t, res = _median(lambda limits=limits: scale_to_limits(traj, limits), repeat)
         rows.append(
             {
-                "case": f"scale_to_limits, 100 pieces, {label}",
+                "case": f"scale_to_limits, 100 segments, {label}",
                 "ours_ms": 1e3 * t,
                 "ours_cpu_ms": 1e3 * _LAST_CPU[0],
                 "note": f"factor {res.factor:.9g} ({res.binding}), {res.evaluations} margin checks",
@@ -301,7 +301,7 @@ def bench_corridors(repeat: int) -> list[dict]:
     t_free, _ = _median(lambda: plan(pts, times), repeat)
     return [
         {
-            "case": "corridor QP, 100 pieces, 3-D boxes + velocity box (clarabel)",
+            "case": "corridor QP, 100 segments, 3-D boxes + velocity box (clarabel)",
             "ours_ms": 1e3 * t,
             "ours_cpu_ms": 1e3 * cpu,
             "peer": "unconstrained plan",
