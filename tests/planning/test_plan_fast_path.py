@@ -63,6 +63,25 @@ def test_fast_path_equals_the_validated_solve_bit_for_bit(r, ends):
             assert not arr.flags.writeable
 
 
+def test_arrays_the_fast_path_cannot_read_go_the_validated_way_to_the_same_plan():
+    rng = np.random.default_rng(11)
+    times, waypoints = random_problem(rng, 4, 7, 3)
+    want = plan(waypoints, times, "snap")
+    strided_times = np.repeat(times, 2)[::2]
+    swapped = waypoints.astype(">f8")
+    for t, w in (
+        (times, np.asfortranarray(waypoints)),
+        (strided_times, waypoints),
+        (times, swapped),
+    ):
+        assert fast(4, t, w) is None  # not an aligned C-contiguous native float64 array
+        got = plan(w, t, "snap")
+        assert np.array_equal(got.trajectory.coefficients, want.trajectory.coefficients)
+        assert got.cost == want.cost
+    assert fast(4, times.astype(np.float32), waypoints) is None
+    assert fast(4, times, waypoints[None]) is None  # 3-D waypoints: declined
+
+
 def test_fast_path_results_do_not_follow_the_callers_arrays():
     times, waypoints = np.array([0.0, 1.0, 3.0]), np.array([[0.0], [1.0], [0.0]])
     result = plan(waypoints, times, "snap")
