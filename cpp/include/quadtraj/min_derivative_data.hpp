@@ -46,12 +46,13 @@ constexpr double falling(int j, int k) {  // j! / (j - k)!
     return out;
 }
 
-// c^T Q0 c over the upper coefficients c[R .. 2R-1] (the lower ones do not enter the cost)
-template <int R>
-inline double upper_cost(const double (&q0)[2 * R][2 * R], const double* c) {
-    double cost = 0.0;
+// c^T Q0 c over the upper coefficients c[R .. 2R-1] (the lower ones do not enter the cost);
+// V is double, or two axes at a time (lanes.hpp)
+template <int R, class V = double>
+inline V upper_cost(const double (&q0)[2 * R][2 * R], const V* c) {
+    V cost{};
     for (int j = R; j < 2 * R; ++j) {
-        double row = 0.0;
+        V row{};
         for (int l = R; l < 2 * R; ++l) row += q0[j][l] * c[l];
         cost += c[j] * row;
     }

@@ -35,6 +35,7 @@
 #include <stdexcept>
 
 #include "buffer.hpp"
+#include "lanes.hpp"
 #include "min_derivative_data.hpp"
 
 namespace quadtraj {
@@ -148,7 +149,7 @@ public:
         for (std::size_t i = 0; i < n_; ++i) node_units(i, units + i * m);
         for (std::size_t p = 0; p < M_; ++p) {
             const Piece f = piece(p);
-            store(f, stored + p * kPieceValues);
+            store_piece(f, stored + p * kPieceValues);
             blocks(f, Aa, Ab, B);
             factor_piece(p, A, Aa, Ab, B);
         }
@@ -186,7 +187,7 @@ private:
         double ea[m], eb[m];   // (s / T)^(r - 1/2 - k) at both ends, k = 1 .. m
     };
     static constexpr int kPieceValues = 2 + 2 * m;
-    static void store(const Piece& f, double* to) {
+    static void store_piece(const Piece& f, double* to) {
         to[0] = f.T;
         to[1] = f.wT;
         for (int k = 0; k < m; ++k) {
@@ -276,26 +277,26 @@ private:
         const double* xa = x_ + p * m * D;
         const double* xb = xa + m * D;
         const double* w = in_.waypoints + p * D;
-        const bool with_x = Aa != nullptr;
+        double ga[m], gb[m];
         for (int k = 0; k < m; ++k) {
-            const double ga = f.ea[k] * f.wT * tab.gram[k + 1][0];
-            const double gb = f.eb[k] * f.wT * tab.gram[R + k + 1][0];
-            double* oa = ra + k * D;
-            double* ob = rb + k * D;
-            for (int d = 0; d < D; ++d) {
-                const double delta = w[d] - w[D + d];
-                oa[d] -= ga * delta;
-                ob[d] = -gb * delta;
-            }
-            if (!with_x) continue;
-            for (int l = 0; l < m; ++l) {
-                const double aa = Aa[k * m + l], bb = B[k * m + l], ab = Ab[k * m + l], ba = B[l * m + k];
-                for (int d = 0; d < D; ++d) {
-                    oa[d] -= aa * xa[l * D + d] + bb * xb[l * D + d];
-                    ob[d] -= ba * xa[l * D + d] + ab * xb[l * D + d];
-                }
-            }
+            ga[k] = f.ea[k] * f.wT * tab.gram[k + 1][0];
+            gb[k] = f.eb[k] * f.wT * tab.gram[R + k + 1][0];
         }
+        for_lanes(D, [&](auto v, int d) {
+            const auto delta = load(w + d, v) - load(w + D + d, v);
+            for (int k = 0; k < m; ++k) {
+                auto oa = load(ra + k * D + d, v) - ga[k] * delta;
+                auto ob = -gb[k] * delta;
+                if (Aa)
+                    for (int l = 0; l < m; ++l) {
+                        const auto xl = load(xa + l * D + d, v), yl = load(xb + l * D + d, v);
+                        oa -= Aa[k * m + l] * xl + B[k * m + l] * yl;
+                        ob -= B[l * m + k] * xl + Ab[k * m + l] * yl;
+                    }
+                store(ra + k * D + d, oa);
+                store(rb + k * D + d, ob);
+            }
+        });
         if (!fixed_any(p)) return;
         for (int k = 0; k < m; ++k)
             if (fixed(p, k + 1))
@@ -339,33 +340,33 @@ private:
             }
         }
     }
-    // y (m, N) <- L^-1 y
-    template <int NN>
-    static void forward(const double* L, double* y, int Nrt) {
-        const int N = NN > 0 ? NN : Nrt;
+    // y (m, m) <- L^-1 y
+    static void forward(const double* L, double* y) {
         for (int j = 0; j < m; ++j) {
-            double* yj = y + j * N;
+            double* yj = y + j * m;
             for (int q = 0; q < j; ++q) {
                 const double l = L[j * m + q];
-                const double* yq = y + q * N;
-                for (int c = 0; c < N; ++c) yj[c] -= l * yq[c];
+                const double* yq = y + q * m;
+                for (int c = 0; c < m; ++c) yj[c] -= l * yq[c];
             }
             const double inv = L[j * m + j];
-            for (int c = 0; c < N; ++c) yj[c] *= inv;
+            for (int c = 0; c < m; ++c) yj[c] *= inv;
         }
     }
-    // y (m, D) <- L^-T y
-    void backward(const double* L, double* y) const {
-        const int D = dim();
+    // y (m lanes of one or two axes) <- L^-1 y
+    template <class V>
+    static void forward_lanes(const double* L, V* y) {
+        for (int j = 0; j < m; ++j) {
+            for (int q = 0; q < j; ++q) y[j] -= L[j * m + q] * y[q];
+            y[j] *= L[j * m + j];
+        }
+    }
+    // y <- L^-T y
+    template <class V>
+    static void backward_lanes(const double* L, V* y) {
         for (int j = m; j-- > 0;) {
-            double* yj = y + j * D;
-            for (int q = j + 1; q < m; ++q) {
-                const double l = L[q * m + j];
-                const double* yq = y + q * D;
-                for (int d = 0; d < D; ++d) yj[d] -= l * yq[d];
-            }
-            const double inv = L[j * m + j];
-            for (int d = 0; d < D; ++d) yj[d] *= inv;
+            for (int q = j + 1; q < m; ++q) y[j] -= L[q * m + j] * y[q];
+            y[j] *= L[j * m + j];
         }
     }
 
@@ -380,7 +381,7 @@ private:
         factor(p, A, L);
         mask(B, p, p + 1);
         for (int j = 0; j < mm; ++j) W[j] = B[j];
-        forward<m>(L, W, m);
+        forward(L, W);
         mask(Ab, p + 1, p + 1);
         for (int k = 0; k < m; ++k)
             for (int l = 0; l < m; ++l) {
@@ -396,17 +397,40 @@ private:
         const double* L = L_ + p * mm;
         const double* W = W_ + p * mm;
         double* y = dx_ + p * m * D;
-        for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
-        forward<DD>(L, y, D);
-        for (int k = 0; k < m; ++k)
-            for (int q = 0; q < m; ++q) {
-                const double w = W[q * m + k];
-                for (int d = 0; d < D; ++d) rnext[k * D + d] -= w * y[q * D + d];
+        for_lanes(D, [&](auto v, int d) {
+            decltype(v) yl[m];
+            for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
+            forward_lanes(L, yl);
+            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
+            for (int k = 0; k < m; ++k) {
+                auto next = load(rnext + k * D + d, v);
+                for (int q = 0; q < m; ++q) next -= W[q * m + k] * yl[q];
+                store(rnext + k * D + d, next);
             }
+        });
         if (fixed_any(p + 1))
             for (int k = 0; k < m; ++k)
                 if (fixed(p + 1, k + 1))
                     for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
+    }
+    // dx_p from dx_(p+1) and y_p = L_p^-1 (...) of the forward pass: L_p^-T (y_p - W_p dx_(p+1))
+    void backward_piece(std::size_t p) const {
+        const int D = dim();
+        const double* L = L_ + p * mm;
+        const double* W = W_ + p * mm;
+        double* y = dx_ + p * m * D;
+        const double* next = y + m * D;
+        for_lanes(D, [&](auto v, int d) {
+            decltype(v) yl[m], nl[m];
+            for (int j = 0; j < m; ++j) {
+                yl[j] = load(y + j * D + d, v);
+                nl[j] = load(next + j * D + d, v);
+            }
+            for (int k = 0; k < m; ++k)
+                for (int l = 0; l < m; ++l) yl[k] -= W[k * m + l] * nl[l];
+            backward_lanes(L, yl);
+            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
+        });
     }
 
     // Solve dx = A^-1 (b - A x): the residual is formed piece by piece and eliminated as
@@ -434,20 +458,14 @@ private:
             factor(M_, A, L);
         }
         double* y = dx_ + M_ * m * D;
-        for (int j = 0; j < m * D; ++j) y[j] = rcur[j];
-        forward<DD>(L, y, D);
-        backward(L, y);
-        for (std::size_t p = M_; p-- > 0;) {
-            double* yp = dx_ + p * m * D;
-            const double* next = yp + m * D;
-            const double* W = W_ + p * mm;
-            for (int k = 0; k < m; ++k)
-                for (int l = 0; l < m; ++l) {
-                    const double w = W[k * m + l];
-                    for (int d = 0; d < D; ++d) yp[k * D + d] -= w * next[l * D + d];
-                }
-            backward(L_ + p * mm, yp);
-        }
+        for_lanes(D, [&](auto v, int d) {
+            decltype(v) yl[m];
+            for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
+            forward_lanes(L, yl);
+            backward_lanes(L, yl);
+            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
+        });
+        for (std::size_t p = M_; p-- > 0;) backward_piece(p);
     }
 
     const MinDerivativeInput& in_;
@@ -506,50 +524,54 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
         }
         bool free_here[R];  // the optimality conditions that hold at node p
         for (int j = 1; j < R; ++j) free_here[j] = !fixed(p, j);
-        for (int d = 0; d < D; ++d) {
-            double h[K];  // normalised Hermite data times T^(1/2 - r); h[0], h[R] unused
+        double scale[K];  // normalised coefficient j to local time, j >= R
+        scale[R] = unscale;
+        for (int j = 0; j < R; ++j) scale[R] *= invT;
+        for (int j = R + 1; j < K; ++j) scale[j] = scale[j - 1] * invT;
+        const double* w = in_.waypoints + p * D;
+        for_lanes(D, [&](auto v, int d) {
+            using V = decltype(v);
+            V h[K];  // normalised Hermite data times T^(1/2 - r); h[0], h[R] unused
             for (int k = 0; k < m; ++k) {
-                h[k + 1] = xa[k * D + d] * f.ea[k];
-                h[R + k + 1] = xb[k * D + d] * f.eb[k];
+                h[k + 1] = load(xa + k * D + d, v) * f.ea[k];
+                h[R + k + 1] = load(xb + k * D + d, v) * f.eb[k];
             }
-            const double dy = in_.waypoints[(p + 1) * D + d] - in_.waypoints[p * D + d];
-            const double delta = dy * f.wT;
-            double c[K];  // normalised upper coefficients times T^(1/2 - r)
+            const V dy = load(w + D + d, v) - load(w + d, v);
+            const V delta = dy * f.wT;
+            V c[K];  // normalised upper coefficients times T^(1/2 - r)
             for (int i = 0; i < R; ++i) {
-                double v = tab.upper[i][R] * delta;
-                for (int k = 1; k < R; ++k) v += tab.upper[i][k] * h[k] + tab.upper[i][R + k] * h[R + k];
-                c[R + i] = v;
+                V e = tab.upper[i][R] * delta;
+                for (int k = 1; k < R; ++k) e += tab.upper[i][k] * h[k] + tab.upper[i][R + k] * h[R + k];
+                c[R + i] = e;
             }
-            for (int j = 0; j < R; ++j) cp[j * D + d] = nd[j * D + d] * tab.inv_factorial[j];
-            double scale = unscale;
-            for (int j = 0; j < R; ++j) scale *= invT;
-            for (int j = R; j < K; ++j) {
-                cp[j * D + d] = c[j] * scale;
-                scale *= invT;
-            }
-            out.cost[d] += upper_cost<R>(tab.q0, c);
+            for (int j = 0; j < R; ++j) store(cp + j * D + d, load(nd + j * D + d, v) * tab.inv_factorial[j]);
+            for (int j = R; j < K; ++j) store(cp + j * D + d, c[j] * scale[j]);
+            store(out.cost + d, load(out.cost + d, v) + upper_cost<R>(tab.q0, c));
             // the optimality conditions at node p (this piece's start) ...
-            double big = std::fabs(dy), jump = 0.0;
-            if (p > 0) big = std::max(big, std::fabs(step[d]));
+            V big = magnitude(dy), jump{};
+            if (p > 0) big = larger(big, magnitude(load(step + d, v)));
             for (int j = 1; j < R; ++j) {
                 if (!free_here[j]) continue;
                 const int k = K - 1 - j;
-                const double right = tab.fall[k][k] * c[k] * sa[k];
-                const double other = p > 0 ? left[(k - R) * D + d] : 0.0;
-                big = std::max(big, std::max(std::fabs(right), std::fabs(other)));
-                jump = std::max(jump, std::fabs(right - other));
+                const V right = tab.fall[k][k] * c[k] * sa[k];
+                const V other = p > 0 ? load(left + (k - R) * D + d, v) : V{};
+                big = larger(big, larger(magnitude(right), magnitude(other)));
+                jump = larger(jump, magnitude(right - other));
             }
-            const double e = jump / (big + std::numeric_limits<double>::min());
-            if (!(e <= worst)) worst = e;  // NaN wins
-            if (out.residual_axes && !(e <= out.residual_axes[d])) out.residual_axes[d] = e;
+            const V e = jump / (big + std::numeric_limits<double>::min());
+            for (int i = 0; i < width(v); ++i) {
+                const double ei = lane(e, i);
+                if (!(ei <= worst)) worst = ei;  // NaN wins
+                if (out.residual_axes && !(ei <= out.residual_axes[d + i])) out.residual_axes[d + i] = ei;
+            }
             // ... and this piece's end in the scale of node p + 1, for the next piece
             for (int k = R; k < K - 1; ++k) {
-                double v = 0.0;
-                for (int j = k; j < K; ++j) v += tab.fall[k][j] * c[j];
-                left[(k - R) * D + d] = v * sb[k];
+                V end{};
+                for (int j = k; j < K; ++j) end += tab.fall[k][j] * c[j];
+                store(left + (k - R) * D + d, end * sb[k]);
             }
-            step[d] = dy;
-        }
+            store(step + d, dy);
+        });
     }
     // the natural conditions at a free last node
     for (int d = 0; d < D; ++d) {
