@@ -369,3 +369,47 @@ def test_long_course_held_by_its_total_and_bounds_converges(axes, kwargs):
     assert res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
     total = kwargs.get("total_duration", kwargs.get("max_total_duration"))
     assert res.durations.sum() == pytest.approx(total, rel=1e-12)
+
+
+def _random_walk_pressed_on_its_total(seed):
+    """A 1-D random walk of 20-69 segments whose optimum lies on its total (a scan's case)."""
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(20, 70))
+    w = np.cumsum(rng.normal(size=(m + 1, 1)), axis=0)
+    if seed % 2 == 0:
+        kwargs = {"total_duration": 1.2 * m, "min_duration": 0.5, "max_duration": 2.0}
+    else:
+        kwargs = {"max_total_duration": 1.0 * m, "min_duration": 0.3, "max_duration": 3.0}
+    return w, kwargs
+
+
+@pytest.mark.parametrize("seed", [0, 1, 35])
+def test_random_walk_pressed_on_its_total_converges(seed):
+    # Outliers of dE/dT on bounds next to free segments: the projected step used to leave
+    # them clipped (seeds 0, 1: "no step lowered the objective") or crawl with a
+    # tridiagonal Hessian (seed 35, 300 iterations at residual 1)
+    w, kwargs = _random_walk_pressed_on_its_total(seed)
+    lo, hi = kwargs["min_duration"], kwargs["max_duration"]
+    total = kwargs.get("total_duration", kwargs.get("max_total_duration"))
+    res = allocate_times(w, time_weight=1.0, **kwargs)
+    assert res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
+    t = res.durations
+    assert np.all(t >= lo) and np.all(t <= hi)
+    assert t.sum() == pytest.approx(total, rel=1e-12)  # on the total in all three
+    _check_kkt_by_finite_differences(res, w, lo, hi, 1.0, total=total)
+    if seed == 1:  # SLSQP on the exact gradient finds no better point
+        ref = _slsqp_reference(w, 1.0, lo, hi, total, "upper")
+        assert res.objective <= ref * (1 + 1e-9)
+
+
+def test_nearly_flat_energy_along_the_last_free_segment_converges():
+    # 37 of 38 segments end on their upper bound; along the free one the energy is nearly
+    # flat, its Newton step huge, and the search used to halve it 40 times without leaving
+    # the lower bound ("no step lowered the objective" after 2 iterations)
+    rng = np.random.default_rng(6)
+    m = int(rng.integers(5, 80))
+    w = np.cumsum(rng.normal(size=(m + 1, 3)), axis=0)
+    res = allocate_times(w, time_weight=1.0, min_duration=0.5, max_duration=1.5)
+    assert m == 38 and res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
+    assert np.count_nonzero(res.durations >= 1.5 * (1 - 1e-9)) >= 30
+    _check_kkt_by_finite_differences(res, w, 0.5, 1.5, 1.0)

@@ -13,15 +13,20 @@
 //   give every entry within b of the diagonal; when M <= 2b + 1 every column is perturbed
 //   alone and the Hessian is dense. The true Hessian is dense, its entries decaying by
 //   about half per step away from the diagonal: b = `band` near the optimum, 1 while the
-//   KKT residual is above kFarResidual. It is symmetrised, takes the curvature of the total
-//   in u (its multiplier times T_i on the diagonal), is scaled to a unit diagonal (Jacobi)
-//   and, when not positive definite, shifted by a multiple of the identity until it is.
+//   KKT residual is above kFarResidual and the tridiagonal steps have not stalled
+//   (kFarStalls in a row on the total without halving the residual). It is symmetrised, takes the
+//   curvature of the total in u (its multiplier times T_i on the diagonal), is scaled to a
+//   unit diagonal (Jacobi) and, when not positive definite, shifted by a multiple of the
+//   identity until it is.
 // - Segments on a bound whose multiplier pushes outwards stay there; on the others the
 //   step solves the Newton system, bordered by the linearised total sum T_i d_i = 0 when it
-//   is fixed (or its upper bound active with a positive multiplier).
+//   is fixed or its upper bound reached (released when the border's multiplier is
+//   negative). A segment on a bound whose step points outward is held as well and the step
+//   solved again without it (Bertsekas, 1982).
 // - The step is searched along the projection arc P(T exp(alpha d)), P the clip to the box
 //   and, for the total, a common factor of the free durations still inside it (fit_total),
-//   from alpha = 1 down by halves: accepted on sufficient decrease of the objective
+//   from alpha = 1 (less where a duration would change by more than exp(kMaxLogStep))
+//   down by halves: accepted on sufficient decrease of the objective
 //   (Armijo), or, where the objective changes only at rounding level, when the KKT
 //   residual decreases.
 // - The Hessian is kept for the next step while a full step at least halves the KKT
@@ -201,8 +206,10 @@ public:
                 out.stop = AllocationStop::all_fixed;
                 break;
             }
-            // far from the optimum a tridiagonal Hessian (3 solves) steers as well
-            const std::size_t want = res > kFarResidual ? 1 : band_;
+            // far from the optimum a tridiagonal Hessian (3 solves) steers as well, until
+            // it stalls (kFarStalls steps in a row on the total without halving the residual:
+            // seen on courses pressed against their total); from then on the full band
+            const std::size_t want = res > kFarResidual && narrow_ ? 1 : band_;
             if (!have_factor || free_ != free_prev_ || want != used_band) {
                 set_band(want);
                 if (!difference_hessian(t)) {
@@ -213,8 +220,11 @@ public:
                 ++out.hessians;
                 free_prev_ = free_;
                 used_band = want;
+            } else if (held_) {  // the kept factor was of fewer segments: all of free_ again
+                factorise(t, equality ? nu : 0.0);
             }
             newton_step(t, equality);
+            held_ = hold_outward_steps(t, equality, nu);
             ++out.iterations;
             double f_new = f, res_new = res, nu_new = nu, alpha = 0.0;
             if (!search(t, f, res, f_new, res_new, nu_new, alpha)) {
@@ -226,6 +236,10 @@ public:
                 continue;
             }
             const double ratio = res_new / res;
+            if (used_band == 1 && band_ > 1) {  // kFarStalls narrow steps on the total in a row
+                stalls_ = equality && ratio > 0.5 ? stalls_ + 1 : 0;
+                if (stalls_ >= kFarStalls) narrow_ = false;
+            }
             std::copy(trial_.begin(), trial_.end(), t);
             g_.swap(gt_);
             f = f_new;
@@ -243,6 +257,8 @@ public:
 
 private:
     static constexpr double kFarResidual = 0.3;
+    static constexpr int kFarStalls = 6;
+    static constexpr double kMaxLogStep = 3.0;
 
     void set_band(std::size_t want) {
         dense_ = M_ <= 2 * want + 1;
@@ -294,12 +310,13 @@ private:
     }
 
     // Segments on a bound with an outward multiplier stay fixed; returns whether the total
-    // enters as an equality.
+    // enters the step: always when it is fixed, and when its upper bound is reached (the
+    // step then keeps it only while its multiplier is positive, see newton_step).
     bool choose_active_set(const double* t, double nu) {
         double sum = 0.0;
         for (std::size_t i = 0; i < M_; ++i) sum += t[i];
         const bool equality = p_.kind == TotalKind::equal ||
-                              (p_.kind == TotalKind::upper && sum >= p_.total * (1.0 - 1e-9) && nu > 0.0);
+                              (p_.kind == TotalKind::upper && sum >= p_.total * (1.0 - 1e-9));
         const double v = equality ? nu : 0.0;
         for (std::size_t i = 0; i < M_; ++i) {
             const bool at_lo = t[i] <= p_.lo[i] * (1.0 + 1e-9) && g_[i] + v > 0.0;
@@ -381,7 +398,9 @@ private:
     }
 
     // d (in u) = S s, s the Newton step in the scaled variables, bordered by the
-    // linearised total sum t_i d_i = 0 when `equality`.
+    // linearised total sum t_i d_i = 0 when `equality`. On a reached upper bound of the
+    // total the border stays only while its multiplier mu is positive (mu < 0: the step
+    // without it shortens the course to first order, and the bound is released).
     void newton_step(const double* t, bool equality) {
         for (std::size_t i = 0; i < M_; ++i) {
             x1_[i] = free_[i] ? -t[i] * g_[i] * scale_[i] : 0.0;
@@ -398,9 +417,42 @@ private:
                     bx2 += t[i] * scale_[i] * x2_[i];
                 }
             mu = bx2 != 0.0 ? bx1 / bx2 : 0.0;
+            if (p_.kind == TotalKind::upper && mu < 0.0) equality = false;
         }
         for (std::size_t i = 0; i < M_; ++i)
             d_[i] = free_[i] ? scale_[i] * (x1_[i] - (equality ? mu * x2_[i] : 0.0)) : 0.0;
+    }
+
+    // A free segment on a bound that the step would take outside it is held there as well,
+    // and the step is solved again without it, until no such segment is left (Bertsekas,
+    // 1982): without this the projection clips it and the fitted total can turn the arc
+    // away from descent. Returns whether any was held (free_ then has fewer segments).
+    bool hold_outward_steps(const double* t, bool equality, double nu) {
+        bool held = false;
+        for (std::size_t round = 0; round < M_; ++round) {
+            bool changed = false;
+            std::size_t left = 0;
+            for (std::size_t i = 0; i < M_; ++i) {
+                if (!free_[i]) continue;
+                const bool out_lo = t[i] <= p_.lo[i] * (1.0 + 1e-9) && d_[i] < 0.0;
+                const bool out_hi = t[i] >= p_.hi[i] * (1.0 - 1e-9) && d_[i] > 0.0;
+                if (out_lo || out_hi) {
+                    free_[i] = 0;
+                    changed = true;
+                } else {
+                    ++left;
+                }
+            }
+            if (!changed) break;
+            held = true;
+            if (left == 0) {  // nothing left to move: no step
+                std::fill(d_.begin(), d_.end(), 0.0);
+                break;
+            }
+            factorise(t, equality ? nu : 0.0);
+            newton_step(t, equality);
+        }
+        return held;
     }
 
     // trial_ = P(t exp(alpha d)): the box, then the total (a common factor of the free ones)
@@ -432,7 +484,12 @@ private:
 
     bool search(const double* t, double f, double res, double& f_new, double& res_new, double& nu_new,
                 double& alpha_out) {
-        double alpha = 1.0;
+        // no segment's duration changes by more than a factor exp(kMaxLogStep) in one step: where
+        // the energy is nearly flat along a segment its Newton step is huge, and halving from
+        // the full step would not reach the model's region within the search's 40 halvings
+        double longest = 0.0;
+        for (std::size_t i = 0; i < M_; ++i) longest = std::max(longest, std::abs(d_[i]));
+        double alpha = longest > kMaxLogStep ? kMaxLogStep / longest : 1.0;
         for (int k = 0; k < 40; ++k, alpha *= 0.5) {
             project(t, alpha);
             double moved = 0.0, slope = 0.0;
@@ -465,6 +522,9 @@ private:
     bool dense_ = true;
     std::size_t b_ = 0;
     bool fresh_ = false;
+    int stalls_ = 0;      // narrow steps in a row that did not halve the residual
+    bool narrow_ = true;  // the tridiagonal Hessian has not stalled
+    bool held_ = false;  // the last factor left out segments held by hold_outward_steps
     std::vector<double> g_, gt_, g1_, trial_, probe_, d_, x1_, x2_, step_, scale_, raw_, factor_;
     std::vector<std::uint8_t> free_, free_prev_, fit_;
 };

@@ -18,14 +18,20 @@ scaled), the same at every course length.
   segments every column is perturbed alone and the Hessian is dense. The true Hessian is
   dense, its entries decaying by about half per step away from the diagonal (measured at
   minimum snap): ``b = HESSIAN_BAND`` near the optimum, and a tridiagonal one (3 solves)
-  while the KKT residual is above 0.3. It is symmetrised, takes the curvature of the
-  total in ``u`` (its multiplier on the diagonal), is scaled to a unit diagonal and is
-  shifted when not positive definite.
+  while the KKT residual is above 0.3, until six of its steps on the total in a row fail
+  to halve the residual (on courses pressed against their total it crawls). It is symmetrised, takes
+  the curvature of the total in ``u`` (its multiplier on the diagonal), is scaled to a
+  unit diagonal and is shifted when not positive definite.
 - Segments on a bound whose multiplier pushes outwards stay there; the others take the
-  Newton step, bordered by the linearised total when it is fixed (or its upper bound is
-  active with a positive multiplier).
+  Newton step, bordered by the linearised total when it is fixed or when its upper bound
+  is reached (released when the border's multiplier is negative). A segment on a bound
+  whose Newton step points out of the box is held there too, and the step is solved again
+  without it (Bertsekas, 1982): clipped by the projection instead, such a step can turn
+  the arc away from descent.
 - The step is searched along the projection arc (the box, then a common factor of the free
-  durations for the total) from the full step down by halves, accepted on sufficient
+  durations for the total) from the full step (shortened so that no duration changes by
+  more than a factor ``e**3``: where the energy is nearly flat along a segment its Newton
+  step is huge) down by halves, accepted on sufficient
   decrease of the objective, or, where the objective changes only at rounding level, when
   the KKT residual decreases. The Hessian is kept for the next step while a full step at
   least halves the KKT residual (or, with the tridiagonal one, lowers the objective by a
