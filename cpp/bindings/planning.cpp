@@ -21,6 +21,7 @@
 
 #include "quadtraj/allocation.hpp"
 #include "quadtraj/evaluate.hpp"
+#include "quadtraj/finite.hpp"
 #include "quadtraj/min_derivative.hpp"
 
 #include "common.hpp"
@@ -115,8 +116,7 @@ nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool star
     if (order < 1 || order > 8 || n < 2 || n < static_cast<std::size_t>(order) || D < 1 ||
         PyArray_DIMS(reinterpret_cast<PyArrayObject*>(times.ptr()))[0] != shape[0])
         return nb::none();
-    for (std::size_t i = 0; i < n * static_cast<std::size_t>(D); ++i)
-        if (!std::isfinite(w[i])) return nb::none();
+    if (!quadtraj::all_finite(w, n * static_cast<std::size_t>(D))) return nb::none();
     double previous = 0.0;
     for (std::size_t i = 0; i + 1 < n; ++i) {
         const double d = t[i + 1] - t[i];  // NaN and inf fail these comparisons
@@ -150,12 +150,8 @@ nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool star
         }
     }
     if (!(out.residual <= tolerance)) return nb::none();
-    auto finite = [](const double* a, std::size_t size) {
-        for (std::size_t i = 0; i < size; ++i)
-            if (!std::isfinite(a[i])) return false;
-        return true;
-    };
-    if (!finite(coef, M * K * D) || !finite(cost, D) || !finite(nodes, n * order * D)) return nb::none();
+    // coefficients, cost and node derivatives lie in one block, back to back
+    if (!quadtraj::all_finite(coef, at_nodes + n * r * Du - at_coef)) return nb::none();
     double total = 0.0;
     for (int d = 0; d < D; ++d) total += cost[d];
     return nb::make_tuple(block.frozen(0, {n}), block.frozen(at_coef, {M, K, Du}), block.frozen(at_cost, {Du}), total,

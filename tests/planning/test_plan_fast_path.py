@@ -151,3 +151,29 @@ def test_residual_check_of_the_fast_path_declines_an_inaccurate_solve():
     assert tight is None
     with pytest.raises(InvalidInputError, match="factor of at most"):
         plan(waypoints, times, 8)
+
+
+@pytest.mark.parametrize(
+    ("value", "taken"),
+    [
+        (np.nan, False),
+        (-np.nan, False),
+        (np.inf, False),
+        (-np.inf, False),
+        (-0.0, True),
+        (5e-324, True),  # the smallest subnormal
+        (-1e150, True),  # large, and its cost (squared) still finite
+    ],
+)
+def test_fast_path_finiteness_check_at_the_edges_of_float64(value, taken):
+    # the compiled check reads the exponent bits; numpy's isfinite is the reference
+    times = np.array([0.0, 1.0, 3.0, 5.0])
+    waypoints = np.array([[0.0, 1.0], [2.0, 0.0], [3.0, -1.0], [1.0, 0.0]])
+    waypoints[2, 1] = value
+    out = fast(4, times, waypoints)
+    assert (out is not None) == taken == bool(np.isfinite(waypoints).all())
+    if taken:
+        coef = out[1]
+        assert np.isfinite(coef).all() and np.array_equal(
+            coef, plan(waypoints, times).trajectory.coefficients
+        )
