@@ -3,7 +3,7 @@
 //
 // Two formulations of one problem (node_system.hpp, continuity_system.hpp):
 // - in the node derivatives, a symmetric positive definite block-tridiagonal system with
-//   (r-1) x (r-1) blocks shared by all axes, factored by block Cholesky: few operations,
+//   (r-1) x (r-1) blocks shared by all axes, factored by block LDL^T: few operations,
 //   but its condition grows with the order (about 3, 60 and 2.5e4 at equal durations for
 //   r = 2, 3, 4, 1e15 at r = 8) and with the ratio of adjacent durations (~ q^(r-1));
 // - in the normalised coefficients, the continuity conditions solved by banded LU with

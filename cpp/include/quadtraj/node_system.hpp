@@ -13,7 +13,8 @@
 // are x_ik = y^(k)_i / (s_i^(r-1-k) sqrt(s_i)). Then piece p contributes
 // G_kl (s_a / T)^(r-1/2-k) (s_b / T)^(r-1/2-l) to the system: every entry is at most the
 // size of the constant G, the shorter piece at each node contributing G itself. The
-// system is factored by block Cholesky without pivoting in O(M r^3) time. Its condition
+// system is factored by block LDL^T without pivoting in O(M r^3) time (no square roots:
+// the pivots' divisions alone lie on the chain from node to node). Its condition
 // is still that of the Hermite parametrisation: G restricted to the derivatives of one
 // piece is singular (the polynomials of degree < r that vanish at both ends cost
 // nothing), so those directions are held only by the neighbours, and the condition grows
@@ -323,58 +324,59 @@ private:
                     for (int k = 0; k < m; ++k) A[k * m + l] = 0.0;
     }
 
-    // Cholesky factor of A (m x m, the fixed rows' diagonals set to one) into L, whose
-    // diagonal holds the reciprocals of the factor's diagonal.
+    // LDL^T factor of A (m x m, the fixed rows' diagonals set to one) into L: the unit lower
+    // factor below the diagonal, the reciprocals of the pivots D on it.
     void factor(std::size_t i, double* A, double* L) const {
         if (fixed_any(i))
             for (int k = 0; k < m; ++k)
                 if (fixed(i, k + 1)) A[k * m + k] = 1.0;
+        double pivot[m];
         for (int j = 0; j < m; ++j) {
             double d = A[j * m + j];
-            for (int q = 0; q < j; ++q) d -= L[j * m + q] * L[j * m + q];
+            for (int q = 0; q < j; ++q) d -= L[j * m + q] * L[j * m + q] * pivot[q];
             if (!(d > 0.0) || !std::isfinite(d)) throw SingularSystem("non-positive or non-finite pivot");
-            const double root = std::sqrt(d), inv = 1.0 / root;
+            const double inv = 1.0 / d;
+            pivot[j] = d;
             L[j * m + j] = inv;
             for (int i2 = j + 1; i2 < m; ++i2) {
                 double v = A[i2 * m + j];
-                for (int q = 0; q < j; ++q) v -= L[i2 * m + q] * L[j * m + q];
+                for (int q = 0; q < j; ++q) v -= L[i2 * m + q] * L[j * m + q] * pivot[q];
                 L[i2 * m + j] = v * inv;
             }
         }
     }
-    // y (m, m) <- L^-1 y
+    // y (m, m) <- L^-1 y, L the unit lower factor
     static void forward(const double* L, double* y) {
-        for (int j = 0; j < m; ++j) {
+        for (int j = 1; j < m; ++j) {
             double* yj = y + j * m;
             for (int q = 0; q < j; ++q) {
                 const double l = L[j * m + q];
                 const double* yq = y + q * m;
                 for (int c = 0; c < m; ++c) yj[c] -= l * yq[c];
             }
-            const double inv = L[j * m + j];
-            for (int c = 0; c < m; ++c) yj[c] *= inv;
         }
     }
-    // y (m lanes of one or two axes) <- L^-1 y
+    // y (m lanes of one or two axes) <- L^-1 y, L the unit lower factor
     template <class V>
     static void forward_lanes(const double* L, V* y) {
-        for (int j = 0; j < m; ++j) {
+        for (int j = 1; j < m; ++j)
             for (int q = 0; q < j; ++q) y[j] -= L[j * m + q] * y[q];
-            y[j] *= L[j * m + j];
-        }
+    }
+    // y <- D^-1 y
+    template <class V>
+    static void pivots_lanes(const double* L, V* y) {
+        for (int j = 0; j < m; ++j) y[j] *= L[j * m + j];
     }
     // y <- L^-T y
     template <class V>
     static void backward_lanes(const double* L, V* y) {
-        for (int j = m; j-- > 0;) {
+        for (int j = m - 1; j-- > 0;)
             for (int q = j + 1; q < m; ++q) y[j] -= L[q * m + j] * y[q];
-            y[j] *= L[j * m + j];
-        }
     }
 
     // The matrix step of piece p: with A the Schur complement of node p so far (its own
-    // blocks added here), the factor L_p and the coupling W_p = L_p^-1 B; A becomes node
-    // p + 1's part from this piece, Ab - W^T W.
+    // blocks added here), the factor L_p D_p L_p^T and the coupling W_p = D_p^-1 L_p^-1 B;
+    // A becomes node p + 1's part from this piece, Ab - B^T A^-1 B = Ab - (L_p^-1 B)^T W_p.
     void factor_piece(std::size_t p, double* A, const double* Aa, double* Ab, double* B) const {
         double* L = L_ + p * mm;
         double* W = W_ + p * mm;
@@ -382,18 +384,19 @@ private:
         mask(A, p, p);
         factor(p, A, L);
         mask(B, p, p + 1);
-        for (int j = 0; j < mm; ++j) W[j] = B[j];
-        forward(L, W);
+        forward(L, B);  // L^-1 B
+        for (int q = 0; q < m; ++q)
+            for (int c = 0; c < m; ++c) W[q * m + c] = B[q * m + c] * L[q * m + q];
         mask(Ab, p + 1, p + 1);
         for (int k = 0; k < m; ++k)
             for (int l = 0; l < m; ++l) {
                 double v = Ab[k * m + l];
-                for (int q = 0; q < m; ++q) v -= W[q * m + k] * W[q * m + l];
+                for (int q = 0; q < m; ++q) v -= B[q * m + k] * W[q * m + l];
                 A[k * m + l] = v;
             }
     }
-    // The right-side step of piece p once node p's rows are complete in rcur: dx_p =
-    // L_p^-1 rcur, and node p + 1's rows get -W_p^T dx_p.
+    // The right-side step of piece p once node p's rows are complete in rcur: z = L_p^-1
+    // rcur, node p + 1's rows get -W_p^T z (= -B^T A_p^-1 rcur), and dx_p keeps D_p^-1 z.
     void forward_piece(std::size_t p, const double* rcur, double* rnext) const {
         const int D = dim();
         const double* L = L_ + p * mm;
@@ -403,19 +406,21 @@ private:
             decltype(v) yl[m];
             for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
             forward_lanes(L, yl);
-            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
             for (int k = 0; k < m; ++k) {
                 auto next = load(rnext + k * D + d, v);
                 for (int q = 0; q < m; ++q) next -= W[q * m + k] * yl[q];
                 store(rnext + k * D + d, next);
             }
+            pivots_lanes(L, yl);
+            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
         });
         if (fixed_any(p + 1))
             for (int k = 0; k < m; ++k)
                 if (fixed(p + 1, k + 1))
                     for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
     }
-    // dx_p from dx_(p+1) and y_p = L_p^-1 (...) of the forward pass: L_p^-T (y_p - W_p dx_(p+1))
+    // dx_p from dx_(p+1) and y_p = D_p^-1 L_p^-1 (...) of the forward pass:
+    // L_p^-T (y_p - W_p dx_(p+1))
     void backward_piece(std::size_t p) const {
         const int D = dim();
         const double* L = L_ + p * mm;
@@ -471,6 +476,7 @@ private:
             decltype(v) yl[m];
             for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
             forward_lanes(L, yl);
+            pivots_lanes(L, yl);
             backward_lanes(L, yl);
             for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
         });

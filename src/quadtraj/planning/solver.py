@@ -9,7 +9,7 @@ Two formulations of the same optimality conditions, in C++
   each segment fixed by its Hermite data; the optimum solves a symmetric positive definite
   block-tridiagonal system with ``(r-1) x (r-1)`` blocks, the same matrix for every axis
   (and for every problem of a batch that shares the node times), scaled by the shorter
-  segment at each node and factored by block Cholesky. Few operations, but its condition
+  segment at each node and factored by block LDL^T. Few operations, but its condition
   grows with the order and with the ratio of adjacent durations (the polynomials of
   degree < r that vanish at both ends of a segment cost nothing, so only the neighbours
   hold those directions).
