@@ -92,16 +92,16 @@ class PiecewisePolynomial:
         self._init(b.copy(), c.copy(), check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
-        setter = object.__setattr__
-        setter(self, "_breaks", breaks if not breaks.flags.writeable else readonly(breaks))
-        setter(
-            self,
-            "_coefficients",
-            coefficients if not coefficients.flags.writeable else readonly(coefficients),
+        # the slots' own setters (past the immutable __setattr__); by name through
+        # object.__setattr__, construct_fast took 1.5 us instead of 0.7 (a paper-size plan 5.6)
+        set_breaks, set_coefficients, set_outside, set_dcache, set_durations = _SLOT_SETTERS
+        set_breaks(self, breaks if not breaks.flags.writeable else readonly(breaks))
+        set_coefficients(
+            self, coefficients if not coefficients.flags.writeable else readonly(coefficients)
         )
-        setter(self, "_outside", outside)
-        setter(self, "_dcache", {})
-        setter(self, "_durations", None)
+        set_outside(self, outside)
+        set_dcache(self, {})
+        set_durations(self, None)
 
     @classmethod
     def construct_fast(
@@ -138,7 +138,7 @@ class PiecewisePolynomial:
         """
         if verify:
             check_piecewise_invariants(breaks, coefficients)
-        obj = cls.__new__(cls)
+        obj = object.__new__(cls)
         obj._init(breaks, coefficients, outside)
         return obj
 
@@ -493,3 +493,9 @@ class PiecewisePolynomial:
         """
         x, c = transforms.from_ppoly_arrays(ppoly)
         return cls(x, c, outside=outside)
+
+
+_SLOT_SETTERS = tuple(
+    getattr(PiecewisePolynomial, name).__set__
+    for name in ("_breaks", "_coefficients", "_outside", "_dcache", "_durations")
+)
