@@ -92,8 +92,7 @@ class PiecewisePolynomial:
         self._init(b.copy(), c.copy(), check_outside(outside))
 
     def _init(self, breaks: np.ndarray, coefficients: np.ndarray, outside: str) -> None:
-        # the slots' own setters (past the immutable __setattr__); by name through
-        # object.__setattr__, construct_fast took 1.5 us instead of 0.7 (a paper-size plan 5.6)
+        # the slots' own setters: construct_fast 0.7 us, 1.5 by name via object.__setattr__
         set_breaks, set_coefficients, set_outside, set_dcache, set_durations = _SLOT_SETTERS
         set_breaks(self, breaks if not breaks.flags.writeable else readonly(breaks))
         set_coefficients(
