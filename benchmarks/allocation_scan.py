@@ -46,6 +46,8 @@ def free_course(seed: int):
 
 
 def scan(name: str, course, count: int) -> None:
+    if count == 0:
+        return
     failed: list[tuple[int, float]] = []
     seconds = []
     for seed in range(count):
