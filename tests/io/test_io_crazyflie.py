@@ -299,3 +299,13 @@ def test_poly4d_limits_and_bad_bytes():
     huge = PiecewisePolynomial([0.0, 1.0], np.full((1, 2, 4), 1e39))
     with pytest.raises(InvalidInputError, match="float32"):
         encode_poly4d(huge)
+
+
+def test_one_segment_whose_halves_overflow_is_refused_by_name():
+    # one segment is written as its two halves: re-expanding the second about a midpoint
+    # near 1e300 s overflows float64
+    traj = PiecewisePolynomial([-1e300, 0.0], np.ones((1, 3, 3)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InvalidInputError, match=r"second half cannot be: .*overflow float64"):
+            crazyflie_rows(traj)

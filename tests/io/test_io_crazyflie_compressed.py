@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -108,3 +109,21 @@ def test_limits_and_bad_bytes():
         decode_compressed(encode_compressed(course())[:-1])
     with pytest.raises(InvalidInputError, match="must be bytes"):
         decode_compressed("abc")
+
+
+@pytest.mark.parametrize(
+    ("breaks", "coefficients", "match"),
+    [
+        # durations beyond float64 milliseconds, and beyond int64 ones
+        ([0.0, 1.7976931348623157e308], np.zeros((1, 1, 3)), "lasts .* whole milliseconds"),
+        ([0.0, 9.223372036854776e15], np.zeros((1, 1, 3)), "lasts .* whole milliseconds"),
+        # a polynomial whose value at its end overflows float64
+        ([0.0, 30.0], np.array([[[0.0] * 3, [0.0] * 3, [1e306, 0.0, 0.0]]]), "not finite"),
+    ],
+)
+def test_overflowing_segments_are_refused_by_name(breaks, coefficients, match):
+    traj = PiecewisePolynomial(breaks, coefficients)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and no numpy warning escapes
+        with pytest.raises(InvalidInputError, match=match):
+            compressed_pieces(traj)

@@ -95,8 +95,13 @@ def test_bad_files_are_refused_with_the_reason():
         trajectory_from_dict({**d, "breaks": [0, 2, 1, 3]}, source="t.json")
     with pytest.raises(InvalidInputError, match="`axes` must name 4 axes"):
         trajectory_to_dict(course(), axes=["x"])
+    for bad in (0.0, "xyzw", ["x", "y", "z", 3], None.__class__):
+        with pytest.raises(InvalidInputError, match="`axes` must be a list of 4 axis names"):
+            trajectory_to_dict(course(), axes=bad)
     with pytest.raises(InvalidInputError, match="plain values"):
         trajectory_to_dict(course(), metadata={"f": object()})
+    with pytest.raises(InvalidInputError, match=r"`metadata` must be a mapping or None; got 1\.0"):
+        trajectory_to_dict(course(), metadata=1.0)
     with pytest.raises(InvalidInputError, match=r"`metadata\.cost\[1\]` must be finite .*nan"):
         trajectory_to_dict(course(), metadata={"cost": [1.0, np.float64("nan")]})
     with pytest.raises(InvalidInputError, match="neither JSON nor YAML"):

@@ -53,7 +53,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import as_float_array, require_positive_int
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, NumericalError
 from ..polynomial import Outside, PiecewisePolynomial
 from ._common import check_trajectory, exact_number, flight_axes, over_capacity
 from .files import atomic_write, read_bytes, read_text
@@ -116,7 +116,14 @@ def _two_halves(traj: PiecewisePolynomial) -> PiecewisePolynomial:
     if traj.num_segments != 1:
         return traj
     mid = 0.5 * (traj.start_time + traj.end_time)
-    halves = [traj.slice(traj.start_time, mid), traj.slice(mid, traj.end_time)]
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):  # slice checks its coefficients
+            halves = [traj.slice(traj.start_time, mid), traj.slice(mid, traj.end_time)]
+    except NumericalError as exc:
+        raise InvalidInputError(
+            f"Crazyflie CSV: the one segment ({float(traj.durations[0])!r} s) is written as "
+            f"two halves, and its second half cannot be: {exc}"
+        ) from exc
     return PiecewisePolynomial.concatenate(halves)
 
 

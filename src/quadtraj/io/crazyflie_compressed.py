@@ -87,7 +87,13 @@ def _axis_type(c: np.ndarray) -> int:
 
 def _quantised(values, axis: int, where: str) -> tuple[int, ...]:
     scale = _SCALE[axis] * (180.0 / math.pi if axis == 3 else 1.0)
-    out = tuple(round(float(v) * scale) for v in values)
+    scaled = [float(v) * scale for v in values]
+    if not all(math.isfinite(v) for v in scaled):
+        raise InvalidInputError(
+            f"compressed trajectory: {where} {'xyz'[axis] if axis < 3 else 'yaw'} value is "
+            "not finite in float64 (the segment's polynomial overflows on its duration)"
+        )
+    out = tuple(round(v) for v in scaled)
     if any(abs(k) > _INT16 for k in out):
         unit = "0.1 degree" if axis == 3 else "mm"
         raise InvalidInputError(
@@ -98,16 +104,16 @@ def _quantised(values, axis: int, where: str) -> tuple[int, ...]:
 
 
 def _durations_ms(traj: PiecewisePolynomial) -> list[int]:
-    ms = np.round((traj.breaks - traj.breaks[0]) * 1000.0).astype(np.int64)
-    steps = np.diff(ms)
-    bad = np.flatnonzero((steps < 1) | (steps > _INT16))
+    with np.errstate(over="ignore", invalid="ignore"):  # inf and nan fail the range below
+        steps = np.diff(np.round((traj.breaks - traj.breaks[0]) * 1000.0))  # whole ms, floats
+    bad = np.flatnonzero(~((steps >= 1) & (steps <= _INT16)))
     if bad.size:
         i = int(bad[0])
         raise InvalidInputError(
             f"compressed trajectory: segment {i} lasts {float(traj.durations[i])!r} s; the format "
             "stores whole milliseconds from 1 to 32767"
         )
-    return steps.tolist()
+    return steps.astype(np.int64).tolist()
 
 
 def compressed_pieces(
@@ -127,12 +133,20 @@ def compressed_pieces(
         )
     coef = coef[:, : MAX_DEGREE + 1]
     T = traj.durations
-    ends = np.array(
-        [
-            [np.polynomial.polynomial.polyval(T[i], coef[i, :, a]) for a in range(4)]
-            for i in range(traj.num_segments)
-        ]
-    )
+    durations_ms = _durations_ms(traj)  # before the values: a long segment overflows them
+    with np.errstate(over="ignore", invalid="ignore"):  # checked below
+        ends = np.array(
+            [
+                [np.polynomial.polynomial.polyval(T[i], coef[i, :, a]) for a in range(4)]
+                for i in range(traj.num_segments)
+            ]
+        )
+    if not np.all(np.isfinite(ends)):
+        i = int(np.flatnonzero(~np.all(np.isfinite(ends), axis=1))[0])
+        raise InvalidInputError(
+            f"compressed trajectory: segment {i}'s end value is not finite in float64 "
+            "(its polynomial overflows on its duration)"
+        )
     jumps = np.abs(coef[1:, 0, :] - ends[:-1])
     scale = np.maximum(1.0, np.abs(ends).max())
     if jumps.size and jumps.max() > 1e-6 * scale:
@@ -143,12 +157,13 @@ def compressed_pieces(
         )
     start = tuple(_quantised([coef[0, 0, a]], a, "start")[0] for a in range(4))
     segments = []
-    for i, ms in enumerate(_durations_ms(traj)):
+    for i, ms in enumerate(durations_ms):
         types, points = [], []
         for a in range(4):
             kind = _axis_type(coef[i, :, a])
             degree = {0: 0, 1: 1, 2: 3, 3: 7}[kind]
-            b = _bezier_points(coef[i, :, a], float(T[i]), degree)[1:]
+            with np.errstate(over="ignore", invalid="ignore"):  # _quantised names a non-finite
+                b = _bezier_points(coef[i, :, a], float(T[i]), degree)[1:]
             types.append(kind)
             points.append(_quantised(b, a, f"segment {i}"))
         segments.append(CompressedPiece(tuple(types), int(ms), tuple(points)))  # type: ignore[arg-type]  # 4 axes

@@ -38,7 +38,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._checks import require_count, require_positive
+from .._checks import describe, require_count, require_positive
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle.flatness import flat_core
@@ -160,7 +160,7 @@ def px4_heading(acceleration, jerk, yaw, yaw_rate, *, gravity: float = GRAVITY, 
 
 def _check_frame(frame: str) -> Frame:
     if frame not in FRAMES:
-        raise InvalidInputError(f"`frame` must be one of {FRAMES}; got {frame!r}")
+        raise InvalidInputError(f"`frame` must be one of {FRAMES}; got {describe(frame)}")
     return frame
 
 

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .._checks import renamed_keyword
+from .._checks import describe, renamed_keyword
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ._common import check_trajectory
@@ -112,7 +112,15 @@ def trajectory_to_dict(
 ) -> dict:
     """The file's structure as a dictionary of plain values (see the module notes)."""
     traj = check_trajectory(trajectory)
-    names = default_axes(traj.dimension) if axes is None else tuple(str(a) for a in axes)
+    if axes is not None and (
+        not isinstance(axes, list | tuple) or not all(isinstance(a, str) for a in axes)
+    ):
+        raise InvalidInputError(
+            f"`axes` must be a list of {traj.dimension} axis names (strings); got {describe(axes)}"
+        )
+    if metadata is not None and not isinstance(metadata, Mapping):
+        raise InvalidInputError(f"`metadata` must be a mapping or None; got {describe(metadata)}")
+    names = default_axes(traj.dimension) if axes is None else tuple(axes)
     if len(names) != traj.dimension:
         raise InvalidInputError(
             f"`axes` must name {traj.dimension} axes; got {len(names)}: {list(names)}"
