@@ -39,6 +39,8 @@ def describe(value: object, limit: int = 80) -> str:
     """
     if isinstance(value, np.generic):
         value = value.item()
+    if isinstance(value, list | tuple) and len(value) <= 8:  # numpy scalars inside, too
+        value = type(value)(v.item() if isinstance(v, np.generic) else v for v in value)
     if isinstance(value, np.ndarray):
         if value.size > 8:
             return f"array of shape {value.shape}"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -141,3 +142,29 @@ def test_scale_report_is_the_check_of_the_stretched_trajectory(limits):
         assert r.margin == pytest.approx(c.margin, rel=1e-9, abs=1e-12 * c.limit)
         assert r.violations.shape == (0, 2)
         assert r.peak_time == pytest.approx(c.peak_time, abs=1e-9 * res.trajectory.duration)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"max_speed": 1e77}, r"`max_speed` must lie in \[1e-12, 1e\+12\]; got 1e\+77"),
+        ({"max_acceleration": 1e-300}, r"`max_acceleration` must lie in \[1e-12, 1e\+12\]"),
+        ({"velocity_box": [1.0, 1.0, 1e13]}, r"`velocity_box` must hold 3 numbers in \[1e-12"),
+        ({"thrust_range": (0.0, 1e20)}, r"0 <= low < high <= 1e\+12"),
+        ({"max_speed": [np.float64(0.002), 0.0]}, r"positive number; got \[0\.002, 0\.0\]$"),
+    ],
+)
+def test_bounds_outside_the_representable_range_are_refused(kwargs, match):
+    # squares, products and ratios of such bounds overflowed float64 inside the checks
+    with pytest.raises(InvalidInputError, match=match):
+        Limits(**kwargs)
+    Limits(max_speed=1e12, max_acceleration=1e-12)  # the range's ends are accepted
+
+
+def test_a_trajectory_too_large_for_the_checks_is_refused_by_name():
+    # speed of about 1e200 m/s: its square overflows float64
+    traj = PiecewisePolynomial([0.0, 1.0], np.array([[[0.0] * 3, [1e200, 0.0, 0.0]]]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InvalidInputError, match="derivative 1 reaches about 1e"):
+            check_limits(traj, Limits(max_speed=1.0))

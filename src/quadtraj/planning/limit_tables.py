@@ -11,8 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .limit_algebra import bernstein_range, poly_cross, poly_dot, poly_values
+
+#: The largest derivative magnitude (SI units) the limit checks take: its squares and the
+#: products of the body-rate formula stay inside float64.
+MAX_DERIVATIVE = 1e50
 
 __all__: list[str] = []  # nothing here is user API (the names stay importable)
 
@@ -70,6 +75,15 @@ class SegmentTables:
         d1, d2, d3, yaw = _core.piece_tables(
             np.ascontiguousarray(coef, dtype=float), np.ascontiguousarray(durations, dtype=float)
         )
+        for k, d in ((1, d1), (2, d2), (3, d3)):
+            # sum |c_j| bounds the value on s in [0, 1]; the checks square and multiply them
+            with np.errstate(over="ignore", invalid="ignore"):
+                largest = float(np.abs(d).sum(axis=1).max()) if d.size else 0.0
+            if not largest <= MAX_DERIVATIVE:
+                raise InvalidInputError(
+                    f"`trajectory` derivative {k} reaches about {largest:.3g} (SI units); the "
+                    f"limit checks need it below {MAX_DERIVATIVE:g} to stay inside float64"
+                )
         tables: dict[int | str, np.ndarray] = {1: d1, 2: d2, 3: d3, "yaw": yaw}
         return cls(starts, durations, tables, gravity, span)
 

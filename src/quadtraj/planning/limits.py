@@ -60,6 +60,17 @@ LIMIT_NAMES = (
 
 _SCALARS = ("max_speed", "max_acceleration", "max_jerk", "max_body_rate", "max_yaw_rate")
 _BOXES = ("velocity_box", "acceleration_box", "jerk_box")
+#: The accepted range of a bound (SI units): far beyond any vehicle either way, and narrow
+#: enough that the checks' squares, products and ratios of bounds stay inside float64.
+MIN_BOUND, MAX_BOUND = 1e-12, 1e12
+
+
+def _bound_in_range(key: str, value: float) -> float:
+    if not MIN_BOUND <= value <= MAX_BOUND:
+        raise InvalidInputError(
+            f"`{key}` must lie in [{MIN_BOUND:g}, {MAX_BOUND:g}]; got {value!r}"
+        )
+    return value
 
 
 @dataclass(frozen=True)
@@ -69,7 +80,8 @@ class Limits:
     Parameters
     ----------
     max_speed, max_acceleration, max_jerk : float, optional
-        Norm bounds, m/s, m/s^2, m/s^3 (> 0).
+        Norm bounds, m/s, m/s^2, m/s^3, in [1e-12, 1e12] (``MIN_BOUND``, ``MAX_BOUND``)
+        as every bound.
     velocity_box, acceleration_box, jerk_box : array_like of 3 floats, optional
         Per-axis bounds on x, y, z, same units (> 0).
     max_tilt : float, optional
@@ -119,14 +131,15 @@ class Limits:
         put = object.__setattr__
         for key in _SCALARS:
             if getattr(self, key) is not None:
-                put(self, key, require_positive(key, getattr(self, key)))
+                put(self, key, _bound_in_range(key, require_positive(key, getattr(self, key))))
         for key in _BOXES:
             value = getattr(self, key)
             if value is not None:
                 box = as_float_array(key, value, shape=(3,))
-                if np.any(box <= 0):
+                if np.any(box < MIN_BOUND) or np.any(box > MAX_BOUND):
                     raise InvalidInputError(
-                        f"`{key}` must hold 3 positive numbers; got {box.tolist()}"
+                        f"`{key}` must hold 3 numbers in [{MIN_BOUND:g}, {MAX_BOUND:g}]; "
+                        f"got {box.tolist()}"
                     )
                 put(self, key, tuple(float(b) for b in box))
         if self.max_tilt is not None:
@@ -140,9 +153,10 @@ class Limits:
             lo, hi = (
                 float(v) for v in as_float_array("thrust_range", self.thrust_range, shape=(2,))
             )
-            if not 0.0 <= lo < hi:
+            if not 0.0 <= lo < hi <= MAX_BOUND:
                 raise InvalidInputError(
-                    f"`thrust_range` must be (low, high) with 0 <= low < high m/s^2; got {[lo, hi]}"
+                    f"`thrust_range` must be (low, high) with 0 <= low < high <= {MAX_BOUND:g} "
+                    f"m/s^2; got {[lo, hi]}"
                 )
             put(self, "thrust_range", (lo, hi))
         if not isinstance(self.rotor_thrust, bool | np.bool_):
