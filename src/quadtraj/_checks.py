@@ -207,7 +207,7 @@ def require_nonnegative(name: str, value: float) -> float:
     v = as_float(name, value)
     if v < 0:
         raise InvalidInputError(f"`{name}` must be >= 0; got {describe(value)}")
-    return v
+    return v + 0.0  # -0.0 as 0.0 (numpy's samplers refuse a negative zero scale)
 
 
 def require_positive_int(name: str, value: object, limit: int | None = None) -> int:
@@ -256,8 +256,8 @@ def unit_vector(name: str, value: object, length: int | None = None) -> np.ndarr
     n = float(scaled_norm(v))
     if not n > 0:
         raise InvalidInputError(f"`{name}` must be a non-zero vector; got {describe(v)}")
-    m = float(np.abs(v).max())
-    return (v / m) / (n / m)
+    w = v / float(np.abs(v).max())  # largest component 1: its norm is exact, even for
+    return w / float(np.linalg.norm(w))  # subnormal inputs whose scaled norm rounds
 
 
 def readonly(arr: np.ndarray) -> np.ndarray:

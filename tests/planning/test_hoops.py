@@ -187,3 +187,14 @@ def test_crossing_exactly_at_a_node_is_found_once(seed):
     assert len(near) == 1
     assert near[0].time == pytest.approx(2.0, abs=1e-9)
     assert near[0].offset == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    "normal", [[0.0, 5e-324, 5e-324], [1e-310, 0.0, 3e-310], [1e300, 1e300, 0.0], [0, 0, 2]]
+)
+def test_the_normal_is_a_unit_vector_at_any_scale(normal):
+    # a subnormal normal's scaled norm used to round (5e-324 * sqrt(2) = 5e-324): |n| = 1.41
+    n = Hoop([0.0, 0.0, 0.0], normal, 1.0).normal
+    assert np.linalg.norm(n) == pytest.approx(1.0, rel=1e-15)
+    direction = np.asarray(normal, dtype=float) / np.abs(normal).max()
+    np.testing.assert_allclose(n, direction / np.linalg.norm(direction), rtol=1e-15)

@@ -290,3 +290,12 @@ def test_native_metrics_equal_the_metrics_of_the_errors(controller):
     want = TrackingMetrics.from_errors(short.time, short.position_error)
     assert np.array_equal(short.metrics.rms_error_m, want.rms_error_m)
     assert np.array_equal(short.metrics.max_error_time_s, want.max_error_time_s)
+
+
+def test_initial_perturbations_take_a_negative_zero_and_refuse_huge_spreads():
+    X = perturbed_initial_states(HELIX, P, 2, position_std=-0.0, seed=0)
+    assert np.array_equal(X, perturbed_initial_states(HELIX, P, 2, seed=0))  # -0.0 is 0.0
+    with pytest.raises(
+        InvalidInputError, match=r"`attitude_std` must be at most 1e\+06; got 1e\+300"
+    ):
+        perturbed_initial_states(HELIX, P, 2, attitude_std=1e300, seed=0)

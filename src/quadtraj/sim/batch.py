@@ -45,6 +45,8 @@ __all__ = [
 
 #: Most vehicles in one batch (their states are stored at every control instant).
 MAX_VEHICLES = 100_000
+#: The largest standard deviation of an initial perturbation (m, m/s, rad).
+MAX_STD = 1e6
 #: Most states one batch stores (vehicles times control instants; 1 GB of float64).
 MAX_STORED_STATES = 10_000_000
 
@@ -128,9 +130,9 @@ def perturbed_initial_states(
     n : int
         Number of states.
     position_std, velocity_std : float, optional
-        Standard deviation per axis of the offsets, m and m/s.
+        Standard deviation per axis of the offsets, m and m/s (at most ``MAX_STD`` = 1e6).
     attitude_std : float, optional
-        Standard deviation of a random rotation vector per axis, rad.
+        Standard deviation of a random rotation vector per axis, rad (at most 1e6).
     seed : int or numpy.random.Generator, optional
         The only source of randomness.
 
@@ -148,6 +150,9 @@ def perturbed_initial_states(
             ("attitude_std", attitude_std),
         )
     ]
+    for k, v in zip(("position_std", "velocity_std", "attitude_std"), std, strict=True):
+        if v > MAX_STD:
+            raise InvalidInputError(f"`{k}` must be at most {MAX_STD:g}; got {v!r}")
     rng = random_generator(seed)
     ref = as_reference(reference)
     base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
