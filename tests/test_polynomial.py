@@ -261,3 +261,12 @@ def test_select_and_from_ppoly_errors():
         traj.select(slice(3, 3))
     with pytest.raises(InvalidInputError, match=r"`ppoly` must be a scipy\.interpolate\.PPoly"):
         PiecewisePolynomial.from_ppoly([1, 2, 3])
+
+
+@pytest.mark.parametrize("k", [8, 9, 2**31, 2**63, np.int64(2**62)])
+def test_derivatives_above_the_degree_are_zero_at_any_order(k):
+    # the compiled loop takes a C int; orders beyond it used to fail with a TypeError
+    traj = PiecewisePolynomial([0.0, 1.0, 2.0], np.ones((2, 8, 2)))  # degree 7
+    out = traj([0.0, 0.5, 2.0], derivative=k)
+    assert out.shape == (3, 2) and np.array_equal(out, np.zeros((3, 2)))
+    assert not np.array_equal(traj([0.5], derivative=7), np.zeros((1, 2)))  # degree 7 itself

@@ -75,8 +75,10 @@ def evaluate(breaks: np.ndarray, coefficients: np.ndarray, t, k: int, policy: st
     else:
         tt = as_float_array("t", t)
     flat = np.ascontiguousarray(tt).reshape(-1)
+    # a derivative above the degree is zero, as is the one just above it (the compiled
+    # loop takes a C int: 2**31 and beyond would not reach it)
     out, first_outside, first_bad_time, first_nonfinite = _core.evaluate(
-        breaks, coefficients, flat, k, policy == "hold"
+        breaks, coefficients, flat, min(k, coefficients.shape[1]), policy == "hold"
     )
     if first_bad_time >= 0:
         as_float_array("t", tt)  # raises, naming the entry
