@@ -39,8 +39,8 @@ def describe(value: object, limit: int = 80) -> str:
     """
     if isinstance(value, np.generic):
         value = value.item()
-    if isinstance(value, list | tuple) and len(value) <= 8:  # numpy scalars inside, too
-        value = type(value)(v.item() if isinstance(v, np.generic) else v for v in value)
+    if isinstance(value, list | tuple):  # numpy scalars inside, too
+        value = _plain_items(value, depth=0)
     if isinstance(value, np.ndarray):
         if value.size > 8:
             return f"array of shape {value.shape}"
@@ -52,6 +52,15 @@ def describe(value: object, limit: int = 80) -> str:
             text = f"<{type(value).__name__}>"
     text = " ".join(text.split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _plain_items(value, depth: int):
+    """Nested lists and tuples (their first 8 items, 3 levels) with numpy scalars as numbers."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if not isinstance(value, list | tuple) or depth >= 3 or len(value) > 8:
+        return value
+    return type(value)(_plain_items(v, depth + 1) for v in value)
 
 
 def _element_problem(value: object, depth: int = 0) -> str | None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize
@@ -10,7 +12,7 @@ from quadtraj.errors import InfeasibleError, InvalidInputError
 from quadtraj.planning.allocation import KKT_TOLERANCE, allocate_times, kkt_residual
 from quadtraj.planning.allocation_solver import duration_ratio_limit
 from quadtraj.planning.plan import plan
-from quadtraj.planning.problem import MIN_DURATION
+from quadtraj.planning.problem import MAX_DURATION, MIN_DURATION
 from quadtraj.planning.sensitivity import duration_gradient, waypoint_gradient
 
 PAPER_NODES = np.array(
@@ -413,3 +415,14 @@ def test_nearly_flat_energy_along_the_last_free_segment_converges():
     assert m == 38 and res.status == "converged" and res.kkt_residual <= KKT_TOLERANCE
     assert np.count_nonzero(res.durations >= 1.5 * (1 - 1e-9)) >= 30
     _check_kkt_by_finite_differences(res, w, 0.5, 1.5, 1.0)
+
+
+def test_extreme_time_weights_start_without_overflow():
+    # the start's time scale used to be formed as a product that overflows float64
+    w = np.array([[0.0], [1.0], [2.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tiny = allocate_times(w, time_weight=2.2250738585072014e-308)
+    # energy ~ T**-7 (snap) against time ~ 1e-308 T: the optimum is at the largest durations
+    assert tiny.status == "converged"
+    np.testing.assert_array_equal(tiny.durations, MAX_DURATION)

@@ -152,6 +152,7 @@ def test_scale_report_is_the_check_of_the_stretched_trajectory(limits):
         ({"velocity_box": [1.0, 1.0, 1e13]}, r"`velocity_box` must hold 3 numbers in \[1e-12"),
         ({"thrust_range": (0.0, 1e20)}, r"0 <= low < high <= 1e\+12"),
         ({"max_speed": [np.float64(0.002), 0.0]}, r"positive number; got \[0\.002, 0\.0\]$"),
+        ({"max_speed": [[np.float64(0.002)], (np.int64(3),)]}, r"got \[\[0\.002\], \(3,\)\]$"),
     ],
 )
 def test_bounds_outside_the_representable_range_are_refused(kwargs, match):

@@ -30,6 +30,8 @@ duration silently otherwise.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._checks import as_float_array, describe, require_positive, scaled_norm
@@ -267,8 +269,11 @@ def _scaled_to_trade_off(shape, bounds: Bounds, course: Course, weight: float) -
     if weight > 0 and e0 > 0:
         # the scale minimising a**(1-2r) E + w a S when E is homogeneous (zero fixed derivatives)
         r = course.order
-        scale = ((2 * r - 1) * e0 / (weight * t0.sum())) ** (1.0 / (2 * r))
-        target = float(np.clip(scale * t0.sum(), lo.sum(), hi.sum()))
+        # in logarithms: weights and energies near the ends of float64 overflow the product
+        log_total = (math.log(2 * r - 1) + math.log(e0) - math.log(weight)) / (2 * r) + (
+            1.0 - 1.0 / (2 * r)
+        ) * math.log(t0.sum())
+        target = math.exp(min(max(log_total, math.log(lo.sum())), math.log(hi.sum())))
         if bounds.kind == "upper":
             target = min(target, total)
         t0 = fit_total(shape, lo, hi, target)
