@@ -55,7 +55,7 @@ def describe(value: object, limit: int = 80) -> str:
 
 
 def _plain_items(value, depth: int):
-    """Nested lists and tuples (their first 8 items, 3 levels) with numpy scalars as numbers."""
+    """Lists and tuples of up to 8 items, 3 levels deep, with numpy scalars as numbers."""
     if isinstance(value, np.generic):
         return value.item()
     if not isinstance(value, list | tuple) or depth >= 3 or len(value) > 8:

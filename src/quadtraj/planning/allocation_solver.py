@@ -19,9 +19,9 @@ scaled), the same at every course length.
   dense, its entries decaying by about half per step away from the diagonal (measured at
   minimum snap): ``b = HESSIAN_BAND`` near the optimum, and a tridiagonal one (3 solves)
   while the KKT residual is above 0.3, until six of its steps on the total in a row fail
-  to halve the residual (on courses pressed against their total it crawls). It is symmetrised, takes
-  the curvature of the total in ``u`` (its multiplier on the diagonal), is scaled to a
-  unit diagonal and is shifted when not positive definite.
+  to halve the residual (on courses pressed against their total it crawls). It is
+  symmetrised, takes the curvature of the total in ``u`` (its multiplier on the diagonal),
+  is scaled to a unit diagonal and is shifted when not positive definite.
 - Segments on a bound whose multiplier pushes outwards stay there; the others take the
   Newton step, bordered by the linearised total when it is fixed or when its upper bound
   is reached (released when the border's multiplier is negative). A segment on a bound
