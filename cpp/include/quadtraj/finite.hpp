@@ -1,8 +1,7 @@
 // Whether every value of an array is finite, in a loop the compiler vectorises (SSE2
 // included): the OR over the values of (biased exponent + 1) has bit 11 set only when some
-// exponent is all ones (an infinity or a NaN). std::isfinite with an early exit runs one
-// value at a time, about 0.4 ns a value; this check is several times cheaper on the
-// 10^4-10^7 coefficients of a large plan.
+// exponent is all ones (an infinity or a NaN). std::isfinite with an early exit ran one
+// value at a time: about 8% of a 1000-segment plan's time (perf), for its 4 * 10^4 values.
 #pragma once
 
 #include <cstddef>
