@@ -262,11 +262,11 @@ def scaled_norm(v: np.ndarray, axis: int = -1, keepdims: bool = False) -> np.nda
 def unit_vector(name: str, value: object, length: int | None = None) -> np.ndarray:
     """``value`` divided by its (scaled) norm, or raise naming ``name`` if it is zero."""
     v = as_float_array(name, value, shape=None if length is None else (length,), ndim=1)
-    n = float(scaled_norm(v))
-    if not n > 0:
+    largest = float(np.abs(v).max()) if v.size else 0.0
+    if not largest > 0:
         raise InvalidInputError(f"`{name}` must be a non-zero vector; got {describe(v)}")
-    w = v / float(np.abs(v).max())  # largest component 1: its norm is exact, even for
-    return w / float(np.linalg.norm(w))  # subnormal inputs whose scaled norm rounds
+    w = v / largest  # largest component 1: its norm neither overflows nor rounds away,
+    return w / float(np.linalg.norm(w))  # even for subnormal inputs
 
 
 def readonly(arr: np.ndarray) -> np.ndarray:
