@@ -105,6 +105,8 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
 // node derivatives), the arrays read-only.
 // The arrays are read through NumPy's C API (cheaper than nanobind's import on a call this
 // short): anything but aligned C-contiguous float64 arrays of 1 and 2 dimensions is declined.
+constexpr std::size_t kKeptWorkspaceBytes = std::size_t{32} << 20;  // about 80,000 segments in 3-D
+
 nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool start_free, bool end_free,
                     double min_duration, double max_duration, double max_ratio, double tolerance) {
     const double* t = float64_data(times, 1);
@@ -138,16 +140,16 @@ nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool star
     quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
     {
         nb::gil_scoped_release release;
+        // This thread's buffers are reused from call to call: freeing and allocating them
+        // afresh costs a page fault per 4 KiB touched (about 2 us each on a virtual machine,
+        // more than the solve). Buffers grown beyond kKeptWorkspaceBytes are released.
+        thread_local quadtraj::MinDerivativeWorkspace kept;
         try {
-            if (n <= 64) {  // small problems reuse this thread's buffers (no allocation)
-                thread_local quadtraj::MinDerivativeWorkspace small;
-                quadtraj::solve_min_derivative(in, out, small);
-            } else {
-                quadtraj::solve_min_derivative(in, out);
-            }
+            quadtraj::solve_min_derivative(in, out, kept);
         } catch (const quadtraj::SingularSystem&) {
             out.residual = std::numeric_limits<double>::quiet_NaN();
         }
+        if (kept.bytes() > kKeptWorkspaceBytes) kept = quadtraj::MinDerivativeWorkspace{};
     }
     if (!(out.residual <= tolerance)) return nb::none();
     // coefficients, cost and node derivatives lie in one block, back to back

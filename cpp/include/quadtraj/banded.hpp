@@ -33,6 +33,10 @@ struct RowView {
 struct BandedWorkspace {
     Buffer<double> window, window_rhs, upper, x, lower, work, correction;
     Buffer<std::uint8_t> pivot;
+    std::size_t bytes() const {
+        return window.bytes() + window_rhs.bytes() + upper.bytes() + x.bytes() + lower.bytes() + work.bytes() +
+               correction.bytes() + pivot.bytes();
+    }
 };
 
 // DD > 0 fixes the number of right-hand sides at compile time (0: given at run time).

@@ -29,6 +29,7 @@ public:
     // the cells as they are (for a buffer another step filled; shallow const: the cells of
     // a const buffer are not written through it by convention)
     T* data() const { return data_.get(); }
+    std::size_t bytes() const { return size_ * sizeof(T); }  // the capacity held
 
 private:
     std::unique_ptr<T[]> data_;

@@ -34,6 +34,7 @@ enum class Formulation { automatic = 0, nodes = 1, continuity = 2 };
 struct MinDerivativeWorkspace {
     NodeWorkspace nodes;
     BandedWorkspace banded;
+    std::size_t bytes() const { return nodes.bytes() + banded.bytes(); }
 };
 
 namespace detail {

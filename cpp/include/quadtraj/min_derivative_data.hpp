@@ -36,6 +36,10 @@ struct NodeWorkspace {
     Buffer<double> factor, coupling, x, dx, scratch;
     Buffer<std::uint8_t> nonzero;  // per node: the start point x is not zero there
     Buffer<double> pieces, units;  // of a factor shared by problems: per-piece and per-node scales
+    std::size_t bytes() const {
+        return factor.bytes() + coupling.bytes() + x.bytes() + dx.bytes() + scratch.bytes() + nonzero.bytes() +
+               pieces.bytes() + units.bytes();
+    }
 };
 
 namespace detail {
