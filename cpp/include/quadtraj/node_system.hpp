@@ -10,11 +10,14 @@
 // the same matrix for every axis.
 //
 // Scaling. With s_i = min(T_{i-1}, T_i), the shorter of the pieces at node i, the unknowns
-// are x_ik = y^(k)_i / (s_i^(r-1-k) sqrt(s_i)). Then piece p contributes
-// G_kl (s_a / T)^(r-1/2-k) (s_b / T)^(r-1/2-l) to the system: every entry is at most the
-// size of the constant G, the shorter piece at each node contributing G itself. The
-// system is factored by block LDL^T without pivoting in O(M r^3) time (no square roots:
-// the pivots' divisions alone lie on the chain from node to node). Its condition
+// are x_ik = y^(k)_i / s_i^(r-1-k). Then piece p contributes
+// G_kl (s_a / T)^(r-1-k) (s_b / T)^(r-1-l) / T to the system: every entry of node i's
+// rows is at most the size of G / s_i, the shorter piece contributing G / s_i itself.
+// (A factor sqrt(s_i) more in the unknowns would make every entry at most G; LDL^T is
+// unchanged by such a diagonal scaling up to rounding, so the integer powers keep the
+// range without a square root per piece and node.) The system is factored by block
+// LDL^T without pivoting in O(M r^3) time (no square roots: the pivots' divisions alone
+// lie on the chain from node to node). Its condition
 // is still that of the Hermite parametrisation: G restricted to the derivatives of one
 // piece is singular (the polynomials of degree < r that vanish at both ends cost
 // nothing), so those directions are held only by the neighbours, and the condition grows
@@ -186,16 +189,18 @@ public:
 
 private:
     struct Piece {
-        double T, wT;          // duration, T^(1/2 - r)
-        double ea[m], eb[m];   // (s / T)^(r - 1/2 - k) at both ends, k = 1 .. m
+        double invT;           // 1 / T, T the duration
+        double wT, unscale;    // T^(1 - r) and T^(r - 1)
+        double ea[m], eb[m];   // (s / T)^(r - 1 - k) at both ends, k = 1 .. m
     };
-    static constexpr int kPieceValues = 2 + 2 * m;
+    static constexpr int kPieceValues = 3 + 2 * m;
     static void store_piece(const Piece& f, double* to) {
-        to[0] = f.T;
+        to[0] = f.invT;
         to[1] = f.wT;
+        to[2] = f.unscale;
         for (int k = 0; k < m; ++k) {
-            to[2 + k] = f.ea[k];
-            to[2 + m + k] = f.eb[k];
+            to[3 + k] = f.ea[k];
+            to[3 + m + k] = f.eb[k];
         }
     }
     // piece p's scales: stored with a shared factor, else computed
@@ -203,11 +208,12 @@ private:
         if (!pieces_) return piece(p);
         const double* from = pieces_ + p * kPieceValues;
         Piece f;
-        f.T = from[0];
+        f.invT = from[0];
         f.wT = from[1];
+        f.unscale = from[2];
         for (int k = 0; k < m; ++k) {
-            f.ea[k] = from[2 + k];
-            f.eb[k] = from[2 + m + k];
+            f.ea[k] = from[3 + k];
+            f.eb[k] = from[3 + m + k];
         }
         return f;
     }
@@ -234,7 +240,7 @@ private:
     // y^(k) = x_k u[k - 1] at node i
     void node_units(std::size_t i, double* u) const {
         const double s = node_scale(i);
-        double f = std::sqrt(s);
+        double f = 1.0;
         for (int k = m; k >= 1; --k) {
             u[k - 1] = f;
             f *= s;
@@ -242,13 +248,16 @@ private:
     }
     Piece piece(std::size_t p) const {
         Piece f;
-        f.T = dur(p);
-        const double rt = std::sqrt(f.T);
-        double tp = rt;
-        for (int k = 1; k < R; ++k) tp *= f.T;
-        f.wT = 1.0 / tp;
-        const double ra = node_scale(p) / f.T, rb = node_scale(p + 1) / f.T;
-        double ga = std::sqrt(ra), gb = std::sqrt(rb);
+        const double T = dur(p);
+        f.invT = 1.0 / T;
+        f.wT = 1.0;
+        f.unscale = 1.0;
+        for (int k = 1; k < R; ++k) {
+            f.wT *= f.invT;
+            f.unscale *= T;
+        }
+        const double ra = node_scale(p) * f.invT, rb = node_scale(p + 1) * f.invT;
+        double ga = 1.0, gb = 1.0;
         for (int k = m; k >= 1; --k) {
             f.ea[k - 1] = ga;
             f.eb[k - 1] = gb;
@@ -258,15 +267,19 @@ private:
         return f;
     }
 
-    // The blocks of piece p: node a with itself, node b with itself, a with b.
+    // The blocks of piece p: node a with itself and node b with itself (symmetric: their
+    // lower triangles alone are made and read), a with b.
     void blocks(const Piece& f, double* Aa, double* Ab, double* B) const {
-        for (int k = 0; k < m; ++k)
-            for (int l = 0; l < m; ++l) {
-                Aa[k * m + l] = f.ea[k] * f.ea[l] * tab.gram[k + 1][l + 1];
-                Ab[k * m + l] = f.eb[k] * f.eb[l] * tab.gram[R + k + 1][R + l + 1];
-                B[k * m + l] = f.ea[k] * f.eb[l] * tab.gram[k + 1][R + l + 1];
+        for (int k = 0; k < m; ++k) {
+            const double ak = f.ea[k] * f.invT, bk = f.eb[k] * f.invT;
+            for (int l = 0; l <= k; ++l) {
+                Aa[k * m + l] = ak * f.ea[l] * tab.gram[k + 1][l + 1];
+                Ab[k * m + l] = bk * f.eb[l] * tab.gram[R + k + 1][R + l + 1];
             }
+            for (int l = 0; l < m; ++l) B[k * m + l] = ak * f.eb[l] * tab.gram[k + 1][R + l + 1];
+        }
     }
+    static double lower(const double* S, int k, int l) { return k >= l ? S[k * m + l] : S[l * m + k]; }
     // whether the start point x is zero at nodes p and p + 1 (then the blocks do not
     // enter the right side)
     bool start_zero(std::size_t p) const { return !nonzero_[p] && !nonzero_[p + 1]; }
@@ -281,9 +294,10 @@ private:
         const double* xb = xa + m * D;
         const double* w = in_.waypoints + p * D;
         double ga[m], gb[m];
+        const double wp = f.wT * f.invT;  // T^-r: the positions' weight
         for (int k = 0; k < m; ++k) {
-            ga[k] = f.ea[k] * f.wT * tab.gram[k + 1][0];
-            gb[k] = f.eb[k] * f.wT * tab.gram[R + k + 1][0];
+            ga[k] = f.ea[k] * wp * tab.gram[k + 1][0];
+            gb[k] = f.eb[k] * wp * tab.gram[R + k + 1][0];
         }
         for_lanes(D, [&](auto v, int d) {
             const auto delta = load(w + d, v) - load(w + D + d, v);
@@ -293,8 +307,8 @@ private:
                 if (Aa)
                     for (int l = 0; l < m; ++l) {
                         const auto xl = load(xa + l * D + d, v), yl = load(xb + l * D + d, v);
-                        oa -= Aa[k * m + l] * xl + B[k * m + l] * yl;
-                        ob -= B[l * m + k] * xl + Ab[k * m + l] * yl;
+                        oa -= lower(Aa, k, l) * xl + B[k * m + l] * yl;
+                        ob -= B[l * m + k] * xl + lower(Ab, k, l) * yl;
                     }
                 store(ra + k * D + d, oa);
                 store(rb + k * D + d, ob);
@@ -312,8 +326,10 @@ private:
         return false;
     }
     // zero the rows and columns of node i's fixed derivatives in a block: rows of node
-    // `row`, columns of node `col`
+    // `row`, columns of node `col` (nothing unless Masked: no fixed derivative there)
+    template <bool Masked = true>
     void mask(double* A, std::size_t row, std::size_t col) const {
+        if constexpr (!Masked) return;
         if (fixed_any(row))
             for (int k = 0; k < m; ++k)
                 if (fixed(row, k + 1))
@@ -324,26 +340,31 @@ private:
                     for (int k = 0; k < m; ++k) A[k * m + l] = 0.0;
     }
 
-    // LDL^T factor of A (m x m, the fixed rows' diagonals set to one) into L: the unit lower
-    // factor below the diagonal, the reciprocals of the pivots D on it.
+    // LDL^T factor of A (m x m, its lower triangle; the fixed rows' diagonals set to one)
+    // into L: the unit lower factor below the diagonal, the reciprocals of the pivots D on
+    // it. The factor is made in registers and stored once (a store read back at once stalls).
+    template <bool Masked = true>
     void factor(std::size_t i, double* A, double* L) const {
-        if (fixed_any(i))
-            for (int k = 0; k < m; ++k)
-                if (fixed(i, k + 1)) A[k * m + k] = 1.0;
-        double pivot[m];
+        if constexpr (Masked)
+            if (fixed_any(i))
+                for (int k = 0; k < m; ++k)
+                    if (fixed(i, k + 1)) A[k * m + k] = 1.0;
+        double pivot[m], l[mm];
         for (int j = 0; j < m; ++j) {
             double d = A[j * m + j];
-            for (int q = 0; q < j; ++q) d -= L[j * m + q] * L[j * m + q] * pivot[q];
+            for (int q = 0; q < j; ++q) d -= l[j * m + q] * l[j * m + q] * pivot[q];
             if (!(d > 0.0) || !std::isfinite(d)) throw SingularSystem("non-positive or non-finite pivot");
             const double inv = 1.0 / d;
             pivot[j] = d;
-            L[j * m + j] = inv;
+            l[j * m + j] = inv;
             for (int i2 = j + 1; i2 < m; ++i2) {
                 double v = A[i2 * m + j];
-                for (int q = 0; q < j; ++q) v -= L[i2 * m + q] * L[j * m + q] * pivot[q];
-                L[i2 * m + j] = v * inv;
+                for (int q = 0; q < j; ++q) v -= l[i2 * m + q] * l[j * m + q] * pivot[q];
+                l[i2 * m + j] = v * inv;
             }
         }
+        for (int j = 0; j < m; ++j)
+            for (int q = 0; q <= j; ++q) L[j * m + q] = l[j * m + q];
     }
     // y (m, m) <- L^-1 y, L the unit lower factor
     static void forward(const double* L, double* y) {
@@ -377,19 +398,21 @@ private:
     // The matrix step of piece p: with A the Schur complement of node p so far (its own
     // blocks added here), the factor L_p D_p L_p^T and the coupling W_p = D_p^-1 L_p^-1 B;
     // A becomes node p + 1's part from this piece, Ab - B^T A^-1 B = Ab - (L_p^-1 B)^T W_p.
+    template <bool Masked = true>
     void factor_piece(std::size_t p, double* A, const double* Aa, double* Ab, double* B) const {
         double* L = L_ + p * mm;
         double* W = W_ + p * mm;
-        for (int j = 0; j < mm; ++j) A[j] += Aa[j];
-        mask(A, p, p);
-        factor(p, A, L);
-        mask(B, p, p + 1);
+        for (int k = 0; k < m; ++k)
+            for (int l = 0; l <= k; ++l) A[k * m + l] += Aa[k * m + l];
+        mask<Masked>(A, p, p);
+        factor<Masked>(p, A, L);
+        mask<Masked>(B, p, p + 1);
         forward(L, B);  // L^-1 B
         for (int q = 0; q < m; ++q)
             for (int c = 0; c < m; ++c) W[q * m + c] = B[q * m + c] * L[q * m + q];
-        mask(Ab, p + 1, p + 1);
+        mask<Masked>(Ab, p + 1, p + 1);
         for (int k = 0; k < m; ++k)
-            for (int l = 0; l < m; ++l) {
+            for (int l = 0; l <= k; ++l) {  // symmetric: the lower triangle
                 double v = Ab[k * m + l];
                 for (int q = 0; q < m; ++q) v -= B[q * m + k] * W[q * m + l];
                 A[k * m + l] = v;
@@ -397,6 +420,7 @@ private:
     }
     // The right-side step of piece p once node p's rows are complete in rcur: z = L_p^-1
     // rcur, node p + 1's rows get -W_p^T z (= -B^T A_p^-1 rcur), and dx_p keeps D_p^-1 z.
+    template <bool Masked = true>
     void forward_piece(std::size_t p, const double* rcur, double* rnext) const {
         const int D = dim();
         const double* L = L_ + p * mm;
@@ -414,7 +438,7 @@ private:
             pivots_lanes(L, yl);
             for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
         });
-        if (fixed_any(p + 1))
+        if (Masked && fixed_any(p + 1))
             for (int k = 0; k < m; ++k)
                 if (fixed(p + 1, k + 1))
                     for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
@@ -459,8 +483,13 @@ private:
             const bool zero = start_zero(p);
             if (!factored_ || !zero) blocks(f, Aa, Ab, B);
             piece_residual(p, f, zero ? nullptr : Aa, Ab, B, rcur, rnext);
-            if (!factored_) factor_piece(p, A, Aa, Ab, B);
-            forward_piece(p, rcur, rnext);
+            if (fixed_any(p) || fixed_any(p + 1)) {
+                if (!factored_) factor_piece<true>(p, A, Aa, Ab, B);
+                forward_piece<true>(p, rcur, rnext);
+            } else {  // the common interior piece: nothing to mask
+                if (!factored_) factor_piece<false>(p, A, Aa, Ab, B);
+                forward_piece<false>(p, rcur, rnext);
+            }
             std::swap(rcur, rnext);
         }
         double* L = L_ + M_ * mm;
@@ -529,7 +558,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
         const double* xb = xa + m * D;
         const double* nd = out.node_derivatives + p * R * D;
         double* cp = out.coefficients + p * K * D;
-        const double invT = 1.0 / f.T, unscale = 1.0 / f.wT;  // T^(r - 1/2)
+        const double invT = f.invT, unscale = f.unscale;  // T^(r - 1)
         double sa[K], sb[K];  // s^k (T^-k) at both nodes: local derivative k to node scale
         {
             const double ra = node_scale(p) * invT, rb = node_scale(p + 1) * invT;
@@ -548,14 +577,14 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
         const double* w = in_.waypoints + p * D;
         for_lanes(D, [&](auto v, int d) {
             using V = decltype(v);
-            V h[K];  // normalised Hermite data times T^(1/2 - r); h[0], h[R] unused
+            V h[K];  // normalised Hermite data times T^(1 - r); h[0], h[R] unused
             for (int k = 0; k < m; ++k) {
                 h[k + 1] = load(xa + k * D + d, v) * f.ea[k];
                 h[R + k + 1] = load(xb + k * D + d, v) * f.eb[k];
             }
             const V dy = load(w + D + d, v) - load(w + d, v);
             const V delta = dy * f.wT;
-            V c[K];  // normalised upper coefficients times T^(1/2 - r)
+            V c[K];  // normalised upper coefficients times T^(1 - r)
             for (int i = 0; i < R; ++i) {
                 V e = tab.upper[i][R] * delta;
                 for (int k = 1; k < R; ++k) e += tab.upper[i][k] * h[k] + tab.upper[i][R + k] * h[R + k];
@@ -563,7 +592,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
             }
             for (int j = 0; j < R; ++j) store(cp + j * D + d, load(nd + j * D + d, v) * tab.inv_factorial[j]);
             for (int j = R; j < K; ++j) store(cp + j * D + d, c[j] * scale[j]);
-            store(out.cost + d, load(out.cost + d, v) + upper_cost<R>(tab.q0, c));
+            store(out.cost + d, load(out.cost + d, v) + upper_cost<R>(tab.q0, c) * invT);
             // the optimality conditions at node p (this piece's start) ...
             V big = magnitude(dy), jump{};
             if (p > 0) big = larger(big, magnitude(load(step + d, v)));
