@@ -3,6 +3,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
 
 #include <algorithm>
 #include <array>
@@ -98,33 +99,45 @@ nb::tuple solve_min_derivative(int order, In<2> times, In<3> waypoints, Mask fix
 // The fast path of quadtraj.plan for its common form: one problem, rest or free ends,
 // no interior constraints. It accepts exactly what the validated path accepts (finite
 // values, strictly increasing times, durations in [min_duration, max_duration], adjacent
-// ratios up to max_ratio, n >= r so that the optimum is unique) and returns None for
+// ratios up to max_ratio, n >= r so that the optimum is unique) and declines (false) for
 // anything else, and for a solve that fails its checks (non-finite outputs, residual
 // above `tolerance`, a singular system): the caller then takes the validated path, which
-// names the problem. Otherwise (breaks, coefficients, cost per axis, the cost, residual,
-// node derivatives), the arrays read-only.
-// The arrays are read through NumPy's C API (cheaper than nanobind's import on a call this
-// short): anything but aligned C-contiguous float64 arrays of 1 and 2 dimensions is declined.
+// names the problem. The arrays are read through NumPy's C API (cheaper than nanobind's
+// import on a call this short): anything but aligned C-contiguous float64 arrays of 1 and
+// 2 dimensions is declined.
+struct FastLimits {
+    double min_duration, max_duration, max_ratio, tolerance;
+};
+struct FastResult {  // the arrays read-only, sharing one block
+    nb::object breaks, coefficients, cost_per_axis, node_derivatives;
+    double cost = 0.0, residual = 0.0;
+};
+
 constexpr std::size_t kKeptWorkspaceBytes = std::size_t{32} << 20;  // about 80,000 segments in 3-D
 
-nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool start_free, bool end_free,
-                    double min_duration, double max_duration, double max_ratio, double tolerance) {
+bool solve_fast(int order, nb::handle times, nb::handle waypoints, bool start_free, bool end_free,
+                const FastLimits& lim, FastResult& result) {
     const double* t = float64_data(times, 1);
     const double* w = float64_data(waypoints, 2);
-    if (!t || !w) return nb::none();
+    if (!t || !w) return false;
     const npy_intp* shape = PyArray_DIMS(reinterpret_cast<PyArrayObject*>(waypoints.ptr()));
     const std::size_t n = static_cast<std::size_t>(shape[0]);
     const int D = static_cast<int>(shape[1]);
     if (order < 1 || order > 8 || n < 2 || n < static_cast<std::size_t>(order) || D < 1 ||
         PyArray_DIMS(reinterpret_cast<PyArrayObject*>(times.ptr()))[0] != shape[0])
-        return nb::none();
-    if (!quadtraj::all_finite(w, n * static_cast<std::size_t>(D))) return nb::none();
+        return false;
+    if (!quadtraj::all_finite(w, n * static_cast<std::size_t>(D))) return false;
+    // a ratio well inside the limit passes by two products; within 4 ulps of it, the two
+    // quotients decide exactly as the validated path does
+    const double inside = lim.max_ratio * (1.0 - 4.0 * std::numeric_limits<double>::epsilon());
     double previous = 0.0;
     for (std::size_t i = 0; i + 1 < n; ++i) {
         const double d = t[i + 1] - t[i];  // NaN and inf fail these comparisons
-        if (!(d >= min_duration && d <= max_duration) || !std::isfinite(t[i]) || !std::isfinite(t[i + 1]))
-            return nb::none();
-        if (i > 0 && !(std::max(d / previous, previous / d) <= max_ratio)) return nb::none();
+        if (!(d >= lim.min_duration && d <= lim.max_duration) || !std::isfinite(t[i]) || !std::isfinite(t[i + 1]))
+            return false;
+        if (i > 0 && !(d <= inside * previous && previous <= inside * d) &&
+            !(std::max(d / previous, previous / d) <= lim.max_ratio))
+            return false;
         previous = d;
     }
     const std::size_t M = n - 1, K = 2 * static_cast<std::size_t>(order);
@@ -151,13 +164,145 @@ nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool star
         }
         if (kept.bytes() > kKeptWorkspaceBytes) kept = quadtraj::MinDerivativeWorkspace{};
     }
-    if (!(out.residual <= tolerance)) return nb::none();
+    if (!(out.residual <= lim.tolerance)) return false;
     // coefficients, cost and node derivatives lie in one block, back to back
-    if (!quadtraj::all_finite(coef, at_nodes + n * r * Du - at_coef)) return nb::none();
-    double total = 0.0;
-    for (int d = 0; d < D; ++d) total += cost[d];
-    return nb::make_tuple(block.frozen(0, {n}), block.frozen(at_coef, {M, K, Du}), block.frozen(at_cost, {Du}), total,
-                          out.residual, block.frozen(at_nodes, {n, r, Du}));
+    if (!quadtraj::all_finite(coef, at_nodes + n * r * Du - at_coef)) return false;
+    result.cost = 0.0;
+    for (int d = 0; d < D; ++d) result.cost += cost[d];
+    result.residual = out.residual;
+    result.breaks = block.frozen(0, {n});
+    result.coefficients = block.frozen(at_coef, {M, K, Du});
+    result.cost_per_axis = block.frozen(at_cost, {Du});
+    result.node_derivatives = block.frozen(at_nodes, {n, r, Du});
+    return true;
+}
+
+// (breaks, coefficients, cost per axis, the cost, residual, node derivatives), or None
+// where solve_fast declines.
+nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool start_free, bool end_free,
+                    double min_duration, double max_duration, double max_ratio, double tolerance) {
+    FastResult f;
+    if (!solve_fast(order, times, waypoints, start_free, end_free,
+                    FastLimits{min_duration, max_duration, max_ratio, tolerance}, f))
+        return nb::none();
+    return nb::make_tuple(f.breaks, f.coefficients, f.cost_per_axis, f.cost, f.residual, f.node_derivatives);
+}
+
+// ---- plan's results made here -------------------------------------------------------
+// A paper-size plan solves in well under a microsecond; making its PiecewisePolynomial
+// and PlanResult in Python took longer than the solve. plan_result makes them here, as
+// PiecewisePolynomial.construct_fast and new_plan_result do: the instance made by the
+// class's own __new__, its slots set through their member descriptors, the result's
+// fields written into its __dict__. The classes and limits are registered once by
+// quadtraj.planning.plan (register_plan_result); the objects are kept for the life of the
+// process (never released: they outlive the module's teardown).
+struct PlanTypes {
+    PyObject* trajectory = nullptr;  // PiecewisePolynomial
+    PyObject* result = nullptr;      // PlanResult
+    PyObject* slots[5] = {};         // _breaks, _coefficients, _outside, _dcache, _durations
+    PyObject* fields[6] = {};        // trajectory, order, cost, cost_per_axis, residual, node_derivatives
+    PyObject* order_names = nullptr;  // {"jerk": 3, ...}
+    PyObject* outside = nullptr;      // "raise"
+    PyObject* empty = nullptr;        // ()
+    double min_duration = 0.0, max_duration = 0.0, tolerance = 0.0, max_ratio[9] = {};
+    std::size_t max_size = 0;
+};
+PlanTypes plan_types;
+
+void register_plan_result(nb::handle trajectory_type, nb::handle result_type, nb::dict order_names,
+                          double min_duration, double max_duration, std::vector<double> max_ratio, double tolerance,
+                          std::size_t max_size) {
+    if (!PyType_Check(trajectory_type.ptr()) || !PyType_Check(result_type.ptr()) || max_ratio.size() != 8)
+        throw std::invalid_argument("register_plan_result: two classes and 8 ratio limits");
+    PlanTypes t;
+    t.trajectory = trajectory_type.inc_ref().ptr();
+    t.result = result_type.inc_ref().ptr();
+    const char* slot_names[5] = {"_breaks", "_coefficients", "_outside", "_dcache", "_durations"};
+    for (int i = 0; i < 5; ++i) {
+        nb::object d = trajectory_type.attr(slot_names[i]);
+        if (!PyObject_TypeCheck(d.ptr(), &PyMemberDescr_Type))
+            throw std::invalid_argument(std::string("register_plan_result: not a slot: ") + slot_names[i]);
+        t.slots[i] = d.release().ptr();
+    }
+    const char* field_names[6] = {"trajectory", "order", "cost", "cost_per_axis", "residual", "node_derivatives"};
+    for (int i = 0; i < 6; ++i) t.fields[i] = PyUnicode_InternFromString(field_names[i]);
+    t.order_names = order_names.inc_ref().ptr();
+    t.outside = PyUnicode_InternFromString("raise");
+    t.empty = PyTuple_New(0);
+    t.min_duration = min_duration;
+    t.max_duration = max_duration;
+    t.tolerance = tolerance;
+    for (int r = 1; r <= 8; ++r) t.max_ratio[r] = max_ratio[static_cast<std::size_t>(r - 1)];
+    t.max_size = max_size;
+    plan_types = t;
+}
+
+// cls.__new__(cls), as object.__new__ does for a class without its own
+nb::object new_instance(PyObject* cls) {
+    auto* type = reinterpret_cast<PyTypeObject*>(cls);
+    PyObject* obj = type->tp_new(type, plan_types.empty, nullptr);
+    if (!obj) throw nb::python_error();
+    return nb::steal(obj);
+}
+void set_slot(PyObject* descriptor, nb::handle obj, PyObject* value) {
+    if (Py_TYPE(descriptor)->tp_descr_set(descriptor, obj.ptr(), value) < 0) throw nb::python_error();
+}
+
+// order as plan takes it (an int 1 .. 8 or a name), or 0 for anything else
+int fast_order(nb::handle order) {
+    if (PyLong_CheckExact(order.ptr())) {
+        const long r = PyLong_AsLong(order.ptr());
+        if (r == -1 && PyErr_Occurred()) {
+            PyErr_Clear();
+            return 0;
+        }
+        return r >= 1 && r <= 8 ? static_cast<int>(r) : 0;
+    }
+    if (!PyUnicode_CheckExact(order.ptr())) return 0;
+    PyObject* r = PyDict_GetItemWithError(plan_types.order_names, order.ptr());  // borrowed
+    if (!r) {
+        PyErr_Clear();
+        return 0;
+    }
+    return PyLong_CheckExact(r) ? static_cast<int>(PyLong_AsLong(r)) : 0;
+}
+// 0 rest, 1 free, -1 anything else
+int fast_end(nb::handle end) {
+    if (!PyUnicode_CheckExact(end.ptr())) return -1;
+    if (PyUnicode_CompareWithASCIIString(end.ptr(), "rest") == 0) return 0;
+    if (PyUnicode_CompareWithASCIIString(end.ptr(), "free") == 0) return 1;
+    return -1;
+}
+
+// plan(waypoints, times, order, start=start, end=end) of its common form as a finished
+// PlanResult, or None: then the validated path solves it or names the problem. The
+// arguments are plan's own, unconverted; only exact ndarrays are taken.
+nb::object plan_result(nb::handle order, nb::handle times, nb::handle waypoints, nb::handle start, nb::handle end) {
+    const PlanTypes& pt = plan_types;
+    if (!pt.result) throw std::runtime_error("plan_result: register_plan_result was not called");
+    const int r = fast_order(order), s = fast_end(start), e = fast_end(end);
+    if (r == 0 || s < 0 || e < 0 || !PyArray_CheckExact(times.ptr()) || !PyArray_CheckExact(waypoints.ptr()) ||
+        static_cast<std::size_t>(PyArray_SIZE(reinterpret_cast<PyArrayObject*>(waypoints.ptr()))) > pt.max_size)
+        return nb::none();
+    FastResult f;
+    if (!solve_fast(r, times, waypoints, s == 1, e == 1,
+                    FastLimits{pt.min_duration, pt.max_duration, pt.max_ratio[r], pt.tolerance}, f))
+        return nb::none();
+    nb::object trajectory = new_instance(pt.trajectory);
+    nb::dict dcache;
+    set_slot(pt.slots[0], trajectory, f.breaks.ptr());
+    set_slot(pt.slots[1], trajectory, f.coefficients.ptr());
+    set_slot(pt.slots[2], trajectory, pt.outside);
+    set_slot(pt.slots[3], trajectory, dcache.ptr());
+    set_slot(pt.slots[4], trajectory, Py_None);
+    nb::object result = new_instance(pt.result);
+    nb::object fields = nb::steal(PyObject_GenericGetDict(result.ptr(), nullptr));
+    if (!fields.is_valid()) throw nb::python_error();
+    nb::object values[6] = {trajectory, nb::int_(r), nb::float_(f.cost), f.cost_per_axis, nb::float_(f.residual),
+                            f.node_derivatives};
+    for (int i = 0; i < 6; ++i)
+        if (PyDict_SetItem(fields.ptr(), pt.fields[i], values[i].ptr()) < 0) throw nb::python_error();
+    return result;
 }
 
 // (values (N, D), index of the first time outside the range, of the first time that is
@@ -262,6 +407,12 @@ void bind_planning(nb::module_& m) {
     m.def("plan_one", &plan_one, "order"_a, "times"_a, "waypoints"_a, "start_free"_a, "end_free"_a,
           "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a,
           "The fast path of one rest/free-ended problem: None when it declines.");
+    m.def("register_plan_result", &register_plan_result, "trajectory_type"_a, "result_type"_a, "order_names"_a,
+          "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a, "max_size"_a,
+          "The classes and limits of plan_result (once, at import).");
+    m.def("plan_result", &plan_result, "order"_a.none(), "times"_a.none(), "waypoints"_a.none(), "start"_a.none(),
+          "end"_a.none(),
+          "plan's common form as a finished PlanResult, or None when it declines.");
     m.def("evaluate", &evaluate, "breaks"_a, "coefficients"_a, "t"_a, "derivative"_a = 0, "hold"_a = false,
           "Values (N, D) of derivative k at the times t (N,) of a piecewise polynomial.");
     m.def("duration_gradient", &duration_gradient, "durations"_a, "coefficients"_a, "table"_a,

@@ -3,10 +3,14 @@
 
 from __future__ import annotations
 
+import pickle
+import re
+
 import numpy as np
 import pytest
 
 from quadtraj import InvalidInputError, _core, plan
+from quadtraj._checks import MAX_ARRAY_SIZE
 from quadtraj.planning.problem import (
     MAX_DURATION,
     MAX_DURATION_RATIO,
@@ -177,3 +181,84 @@ def test_fast_path_finiteness_check_at_the_edges_of_float64(value, taken):
         assert np.isfinite(coef).all() and np.array_equal(
             coef, plan(waypoints, times).trajectory.coefficients
         )
+
+
+def test_plan_result_is_the_validated_result_object_for_object():
+    rng = np.random.default_rng(5)
+    times, waypoints = random_problem(rng, 4, 6, 3)
+    got = _core.plan_result("snap", times, waypoints, "rest", "free")
+    assert got is not None
+    want = solve(MinimumDerivativeProblem(waypoints, times, 4, start="rest", end="free"))
+    assert type(got) is type(want) and type(got.trajectory) is type(want.trajectory)
+    assert got.trajectory == want.trajectory  # breaks, coefficients, outside
+    for field in ("order", "cost", "residual"):
+        assert getattr(got, field) == getattr(want, field)
+    assert np.array_equal(got.cost_per_axis, want.cost_per_axis)
+    assert np.array_equal(got.node_derivatives, want.node_derivatives)
+    assert hash(got.trajectory) == hash(want.trajectory)
+    assert got.trajectory.outside == want.trajectory.outside == "raise"
+    t = np.linspace(times[0], times[-1], 7)
+    assert np.array_equal(got.trajectory(t, derivative=2), want.trajectory(t, derivative=2))
+    assert type(got.order) is int and type(got.cost) is float and type(got.residual) is float
+    with pytest.raises(AttributeError):
+        got.cost = 0.0  # frozen, as the dataclass
+    with pytest.raises(AttributeError):
+        got.trajectory._breaks = times
+    again = pickle.loads(pickle.dumps(got))
+    assert again.trajectory == got.trajectory and again.cost == got.cost
+
+
+class _Subclass(np.ndarray):
+    pass
+
+
+@pytest.mark.parametrize(
+    ("order", "start", "end", "wrap"),
+    [
+        (np.int64(4), "rest", "rest", None),  # numpy integer order
+        (True, "rest", "rest", None),  # a bool is not an order here
+        (4.0, "rest", "rest", None),
+        (9, "rest", "rest", None),
+        (0, "rest", "rest", None),
+        (2**80, "rest", "rest", None),
+        ("Snap", "rest", "rest", None),  # the validated path reads case and spaces
+        (" snap ", "rest", "rest", None),
+        ("snap", "Rest", "rest", None),
+        ("snap", "rest", None, None),
+        ("snap", {1: [0.0, 0.0]}, "rest", None),
+        ("snap", "rest", "rest", "subclass"),
+        ("snap", "rest", "rest", "list"),
+    ],
+)
+def test_plan_result_declines_what_it_does_not_read_and_plan_decides(order, start, end, wrap):
+    times = np.array([0.0, 1.0, 2.5, 4.0])
+    waypoints = np.array([[0.0, 1.0], [1.0, 0.0], [3.0, 2.0], [1.0, 1.0]])
+    if wrap == "subclass":
+        waypoints = waypoints.view(_Subclass)
+    elif wrap == "list":
+        waypoints = waypoints.tolist()
+    assert _core.plan_result(order, times, waypoints, start, end) is None
+    try:
+        want = plan(np.asarray(waypoints), times, order, start=start, end=end)
+    except InvalidInputError as exc:
+        with pytest.raises(InvalidInputError, match=re.escape(str(exc))):
+            plan(waypoints, times, order, start=start, end=end)
+    else:
+        got = plan(waypoints, times, order, start=start, end=end)
+        assert np.array_equal(got.trajectory.coefficients, want.trajectory.coefficients)
+
+
+def test_plan_result_applies_the_registered_limits():
+    # the same problem just inside and just outside the snap ratio limit and the size bound
+    limit = MAX_DURATION_RATIO[4]
+    waypoints = np.arange(8.0).reshape(4, 2)
+    inside = np.cumsum([0.0, 1.0, 1.001 / limit, 1.0])
+    assert _core.plan_result("snap", inside, waypoints, "rest", "rest") is not None
+    outside = np.cumsum([0.0, 1.0, 0.999 / limit, 1.0])
+    assert _core.plan_result("snap", outside, waypoints, "rest", "rest") is None
+    with pytest.raises(InvalidInputError, match="factor of at most"):
+        plan(waypoints, outside)
+    big = np.zeros((MAX_ARRAY_SIZE // 2 + 1, 2))
+    assert (
+        _core.plan_result("snap", np.arange(big.shape[0], dtype=float), big, "rest", "rest") is None
+    )

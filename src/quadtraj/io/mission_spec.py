@@ -41,7 +41,7 @@ def thaw(value):
 
 _EMPTY: MappingProxyType = MappingProxyType({})
 #: The orders a mission names in words when written (jerk, snap); their numbers come from
-#: the one order table, :func:`quadtraj.planning.problem.order_number`.
+#: the one order table, :func:`quadtraj.planning.problem.parse_order`.
 ORDER_WORDS: dict[int, str] = {parse_order(w): w for w in ("jerk", "snap")}
 
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import cast
 
-import numpy as np
-
 from .. import _core
 from .._checks import MAX_ARRAY_SIZE, as_float_array
 from ..errors import InvalidInputError
@@ -15,12 +13,12 @@ from .problem import (
     MAX_DURATION,
     MAX_DURATION_RATIO,
     MIN_DURATION,
+    ORDER_NAMES,
     EndCondition,
     MinimumDerivativeProblem,
     Order,
-    order_number,
 )
-from .result import BatchPlanResult, PlanResult, new_plan_result
+from .result import BatchPlanResult, PlanResult
 from .solver import RESIDUAL_TOLERANCE, solve
 
 __all__ = ["plan", "plan_batch"]
@@ -86,9 +84,10 @@ def plan(
     >>> quadtraj.plan([0, 2, 3, 1], [0, 1, 3, 5]).trajectory.dimension
     1
     """
-    fast = _plan_fast(waypoints, times, order, start, end, derivatives)
-    if fast is not None:
-        return fast
+    if derivatives is None:  # the common form, solved and returned by one compiled call
+        fast = _core.plan_result(order, times, waypoints, start, end)
+        if fast is not None:
+            return fast
     waypoints = _one_axis_as_column(waypoints)
     problem = MinimumDerivativeProblem(
         waypoints, times, order, start=start, end=end, derivatives=derivatives
@@ -101,49 +100,22 @@ def plan(
     return cast(PlanResult, solve(problem))  # not batched (checked above)
 
 
-_ENDS = {"rest": False, "free": True}  # end condition -> every derivative free
-
-
-def _plan_fast(waypoints, times, order, start, end, derivatives) -> PlanResult | None:
-    """The common form of ``plan`` (float64 arrays, rest or free ends, nothing else) in
-    one compiled call, or None: then the validated path solves it or names the problem.
-
-    The compiled call declines (None) whatever the validated path would refuse or check
-    further, so both paths accept the same problems and return the same numbers.
-    """
-    r = order_number(order)
-    if (
-        r is None
-        or derivatives is not None
-        or type(waypoints) is not np.ndarray
-        or type(times) is not np.ndarray
-        or type(start) is not str
-        or type(end) is not str
-        or start not in _ENDS
-        or end not in _ENDS
-        or waypoints.dtype != np.float64
-        or times.dtype != np.float64
-        or waypoints.ndim != 2
-        or times.ndim != 1
-        or waypoints.size > MAX_ARRAY_SIZE
-    ):
-        return None
-    out = _core.plan_one(
-        r,
-        times,
-        waypoints,
-        _ENDS[start],
-        _ENDS[end],
-        MIN_DURATION,
-        MAX_DURATION,
-        MAX_DURATION_RATIO[r],
-        RESIDUAL_TOLERANCE,
-    )
-    if out is None:
-        return None
-    breaks, coef, cost_axes, cost, residual, nodes = out
-    trajectory = PiecewisePolynomial.construct_fast(breaks, coef)
-    return new_plan_result(trajectory, r, cost, cost_axes, residual, nodes)
+# plan's compiled fast path (cpp/bindings/planning.cpp, plan_result) takes float64 arrays
+# with rest or free ends and nothing else, and declines (None) whatever the validated path
+# would refuse or check further, so both paths accept the same problems and return the
+# same numbers. It makes the PiecewisePolynomial itself as construct_fast does, and the
+# PlanResult with its fields written into the instance's __dict__ (a frozen dataclass's
+# __init__ sets them one by one through object.__setattr__), from these classes and limits.
+_core.register_plan_result(
+    PiecewisePolynomial,
+    PlanResult,
+    dict(ORDER_NAMES),
+    MIN_DURATION,
+    MAX_DURATION,
+    [MAX_DURATION_RATIO[r] for r in range(1, 9)],
+    RESIDUAL_TOLERANCE,
+    MAX_ARRAY_SIZE,
+)
 
 
 def _one_axis_as_column(waypoints):

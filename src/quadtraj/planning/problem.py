@@ -58,7 +58,7 @@ Order = OrderName | int
 #: ``start`` and ``end`` of the planning functions: every derivative zero, or free.
 EndCondition = Literal["rest", "free"]
 
-_ORDER_NAMES = {
+ORDER_NAMES = {
     "velocity": 1,
     "acceleration": 2,
     "jerk": 3,
@@ -66,15 +66,6 @@ _ORDER_NAMES = {
     "crackle": 5,
     "pop": 6,
 }
-
-
-def order_number(order) -> int | None:
-    """The order r of a valid ``order`` argument, or None (cheap; no message)."""
-    if type(order) is str:
-        return _ORDER_NAMES.get(order)
-    if type(order) is int and 1 <= order <= MAX_ORDER:
-        return order
-    return None
 
 
 def parse_order(order) -> int:
@@ -91,12 +82,12 @@ def parse_order(order) -> int:
     """
     if isinstance(order, str):
         key = order.strip().lower()
-        if key not in _ORDER_NAMES:
+        if key not in ORDER_NAMES:
             raise InvalidInputError(
-                f"`order` must be one of {sorted(_ORDER_NAMES, key=_ORDER_NAMES.get)} "  # type: ignore[arg-type]
+                f"`order` must be one of {sorted(ORDER_NAMES, key=ORDER_NAMES.get)} "  # type: ignore[arg-type]
                 f"or an integer 1..{MAX_ORDER}; got {describe(order)}"
             )
-        return _ORDER_NAMES[key]
+        return ORDER_NAMES[key]
     if isinstance(order, bool) or not isinstance(order, int | np.integer):
         raise InvalidInputError(f"`order` must be a name or an integer; got {describe(order)}")
     if not 1 <= order <= MAX_ORDER:

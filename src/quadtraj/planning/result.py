@@ -45,24 +45,6 @@ class PlanResult:
     node_derivatives: np.ndarray
 
 
-def new_plan_result(
-    trajectory, order, cost, cost_per_axis, residual, node_derivatives
-) -> PlanResult:
-    """A PlanResult from values the solver made (positional, unchecked): the frozen
-    dataclass's fields set in one step, without its per-field ``__setattr__`` (measured:
-    about a fifth of the interpreter's work in a paper-size ``plan``)."""
-    result = object.__new__(PlanResult)
-    result.__dict__.update(
-        trajectory=trajectory,
-        order=order,
-        cost=cost,
-        cost_per_axis=cost_per_axis,
-        residual=residual,
-        node_derivatives=node_derivatives,
-    )
-    return result
-
-
 @dataclass(frozen=True)
 class BatchPlanResult:
     """Many planned trajectories of one size, as arrays.
