@@ -37,6 +37,13 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   if(QUADTRAJ_WERROR)
     target_compile_options(_core PRIVATE -Werror)
   endif()
+  # GCC's vectoriser turns the solvers' small fixed-size loops into half-vector code whose
+  # 16-byte loads read values just stored as 8-byte halves (a stalled store forwarding on the
+  # chain from node to node); the solvers' paired lanes are explicit (lanes.hpp). Measured:
+  # a 1000-segment plan 7% faster without it.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(cpp/bindings/planning.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-vectorize")
+  endif()
   if(QUADTRAJ_NATIVE)
     target_compile_options(_core PRIVATE -march=native)
   endif()
