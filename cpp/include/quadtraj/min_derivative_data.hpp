@@ -55,12 +55,12 @@ constexpr double falling(int j, int k) {  // j! / (j - k)!
 template <int R, class V = double>
 inline V upper_cost(const double (&q0)[2 * R][2 * R], const V* c) {
     V cost{};
-    for (int j = R; j < 2 * R; ++j) {
-        V row{};
-        for (int l = R; l < 2 * R; ++l) row += q0[j][l] * c[l];
+    for (int j = R; j < 2 * R; ++j) {  // Q0 symmetric: the diagonal, and twice the lower triangle
+        V row = 0.5 * q0[j][j] * c[j];
+        for (int l = R; l < j; ++l) row += q0[j][l] * c[l];
         cost += c[j] * row;
     }
-    return cost;
+    return 2.0 * cost;
 }
 
 }  // namespace detail

@@ -163,16 +163,15 @@ public:
         factor(M_, A, L_ + M_ * mm);
     }
 
-    // Solve; x starts at the fixed values (zero elsewhere).
+    // Solve; x starts at the fixed values (zero elsewhere). Where every fixed value is zero
+    // (rest ends), the solution is the step itself (the fixed rows' steps are zero).
     void solve() {
         const int D = dim();
+        bool any = false;
         for (std::size_t i = 0; i < n_; ++i) {
-            double* x = x_ + i * m * D;
             nonzero_[i] = 0;
-            if (!fixed_any(i)) {
-                for (int j = 0; j < m * D; ++j) x[j] = 0.0;
-                continue;
-            }
+            if (!fixed_any(i)) continue;
+            double* x = x_ + i * m * D;
             double u[m];
             units_at(i, u);
             for (int k = 0; k < m; ++k)
@@ -180,7 +179,16 @@ public:
                     x[k * D + d] = fixed(i, k + 1) ? value(i, k + 1, d) / u[k] : 0.0;
                     if (x[k * D + d] != 0.0) nonzero_[i] = 1;
                 }
+            any = any || nonzero_[i];
         }
+        if (!any) {
+            sweep();
+            x_ = dx_;
+            return;
+        }
+        for (std::size_t i = 0; i < n_; ++i)
+            if (!fixed_any(i))
+                for (int j = 0; j < m * D; ++j) x_[i * m * D + j] = 0.0;
         sweep();
         for (std::size_t j = 0; j < n_ * m * D; ++j) x_[j] += dx_[j];
     }
