@@ -31,7 +31,7 @@ target_include_directories(_core PRIVATE cpp/include)
 target_include_directories(_core SYSTEM PRIVATE "${quadtraj_numpy_include}")
 target_link_libraries(_core PRIVATE Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(_core PRIVATE -O3 -Wall -Wextra -Wpedantic)
+  target_compile_options(_core PRIVATE -O3 -Wall -Wextra -Wpedantic -Wno-psabi)
   # no fused multiply-adds: the flight loop reproduces the Python arithmetic bit for bit
   target_compile_options(_core PRIVATE -ffp-contract=off)
   if(QUADTRAJ_WERROR)

@@ -407,6 +407,21 @@ void bind_planning(nb::module_& m) {
     m.def("plan_one", &plan_one, "order"_a, "times"_a, "waypoints"_a, "start_free"_a, "end_free"_a,
           "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a,
           "The fast path of one rest/free-ended problem: None when it declines.");
+    m.def(
+        "set_wide_nodes",
+        [](bool on) {
+            bool& enabled = quadtraj::detail::wide_nodes_enabled();
+            const bool before = enabled;
+#ifdef QUADTRAJ_WIDE_NODES
+            enabled = on && __builtin_cpu_supports("avx2");
+#else
+            (void)on;
+#endif
+            return before;
+        },
+        "on"_a,
+        "Whether the node system may take 3-4 axes per AVX vector (where the processor has AVX2); "
+        "returns the previous setting. For tests and benchmarks: both give the same bits.");
     m.def("register_plan_result", &register_plan_result, "trajectory_type"_a, "result_type"_a, "order_names"_a,
           "min_duration"_a, "max_duration"_a, "max_ratio"_a, "tolerance"_a, "max_size"_a,
           "The classes and limits of plan_result (once, at import).");

@@ -262,3 +262,28 @@ def test_plan_result_applies_the_registered_limits():
     assert (
         _core.plan_result("snap", np.arange(big.shape[0], dtype=float), big, "rest", "rest") is None
     )
+
+
+@pytest.mark.parametrize("r", [2, 3, 4])
+@pytest.mark.parametrize("D", [3, 4])
+def test_wide_node_lanes_give_the_same_bits_as_pairs(r, D):
+    # the node system takes three or four axes per AVX vector where the processor has AVX2;
+    # its lanes round as the pairs and single axes do
+    rng = np.random.default_rng(10 * r + D)
+    cases = []
+    for n in (max(r, 2), 6, 40):
+        times, waypoints = random_problem(rng, r, n, D)
+        cases.append((times, waypoints, "rest", "free", None))
+    times, waypoints = random_problem(rng, r, 7, D)
+    cases.append((times, waypoints, {1: rng.normal(size=D)}, "rest", {3: {1: rng.normal(size=D)}}))
+    before = _core.set_wide_nodes(False)
+    try:
+        narrow = [plan(w, t, r, start=s, end=e, derivatives=f) for t, w, s, e, f in cases]
+        _core.set_wide_nodes(True)
+        wide = [plan(w, t, r, start=s, end=e, derivatives=f) for t, w, s, e, f in cases]
+    finally:
+        _core.set_wide_nodes(before)
+    for a, b in zip(narrow, wide):
+        assert np.array_equal(a.trajectory.coefficients, b.trajectory.coefficients)
+        assert np.array_equal(a.node_derivatives, b.node_derivatives)
+        assert a.cost == b.cost and a.residual == b.residual

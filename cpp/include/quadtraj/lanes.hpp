@@ -32,6 +32,66 @@ inline Pair magnitude(Pair v) {
 inline Pair larger(Pair a, Pair b) { return a < b ? b : a; }  // std::max lane by lane
 constexpr int width(Pair) { return 2; }
 inline double lane(Pair v, int i) { return v[i]; }
+
+// Three or four axes in one 32-byte vector, for code compiled for AVX (node_system_wide.hpp
+// dispatches to it at run time); elsewhere the compiler splits each operation into two
+// SSE2 ones. Loads and stores touch the first N lanes alone, and each lane rounds as the
+// scalar operation does, so the results are the same bits as pairs and single axes.
+typedef double Quad __attribute__((vector_size(32)));
+typedef long long QuadBits __attribute__((vector_size(32)));
+template <int N>
+struct Wide {
+    static_assert(N == 3 || N == 4, "three or four lanes");
+    Quad v;
+};
+template <int N>
+inline Wide<N> load(const double* p, Wide<N>) {
+    if constexpr (N == 4) {
+        Quad v;
+        std::memcpy(&v, p, sizeof v);
+        return {v};
+    } else {
+        return {Quad{p[0], p[1], p[2], 0.0}};
+    }
+}
+template <int N>
+inline void store(double* p, Wide<N> w) {
+    if constexpr (N == 4) {
+        std::memcpy(p, &w.v, sizeof w.v);
+    } else {
+        p[0] = w.v[0];
+        p[1] = w.v[1];
+        p[2] = w.v[2];
+    }
+}
+template <int N>
+inline Wide<N> magnitude(Wide<N> w) {
+    constexpr long long keep = 0x7fffffffffffffffLL;
+    return {reinterpret_cast<Quad>(reinterpret_cast<QuadBits>(w.v) & QuadBits{keep, keep, keep, keep})};
+}
+template <int N>
+inline Wide<N> larger(Wide<N> a, Wide<N> b) {
+    return {a.v < b.v ? b.v : a.v};
+}
+template <int N>
+constexpr int width(Wide<N>) {
+    return N;
+}
+template <int N>
+inline double lane(Wide<N> w, int i) {
+    return w.v[i];
+}
+template <int N> inline Wide<N> operator+(Wide<N> a, Wide<N> b) { return {a.v + b.v}; }
+template <int N> inline Wide<N> operator-(Wide<N> a, Wide<N> b) { return {a.v - b.v}; }
+template <int N> inline Wide<N> operator*(Wide<N> a, Wide<N> b) { return {a.v * b.v}; }
+template <int N> inline Wide<N> operator/(Wide<N> a, Wide<N> b) { return {a.v / b.v}; }
+template <int N> inline Wide<N> operator-(Wide<N> a) { return {-a.v}; }
+template <int N> inline Wide<N> operator*(double s, Wide<N> a) { return {s * a.v}; }
+template <int N> inline Wide<N> operator*(Wide<N> a, double s) { return {a.v * s}; }
+template <int N> inline Wide<N> operator+(Wide<N> a, double s) { return {a.v + s}; }
+template <int N> inline Wide<N>& operator+=(Wide<N>& a, Wide<N> b) { return a = a + b; }
+template <int N> inline Wide<N>& operator-=(Wide<N>& a, Wide<N> b) { return a = a - b; }
+template <int N> inline Wide<N>& operator*=(Wide<N>& a, double s) { return a = a * s; }
 #endif
 
 inline double load(const double* p, double) { return *p; }
@@ -41,11 +101,16 @@ inline double larger(double a, double b) { return std::max(a, b); }
 constexpr int width(double) { return 1; }
 inline double lane(double v, int) { return v; }
 
-// f(V{}, d) for the axes d .. d + width(V) - 1 of D axes: pairs, then a single one.
-template <class F>
+// f(V{}, d) for the axes d .. d + width(V) - 1 of D axes: pairs, then a single one; with
+// WideLanes, fours first and three at once.
+template <bool WideLanes = false, class F>
 inline void for_lanes(int D, F&& f) {
     int d = 0;
 #ifdef QUADTRAJ_PAIRED_LANES
+    if constexpr (WideLanes) {
+        for (; d + 4 <= D; d += 4) f(Wide<4>{}, d);
+        if (D - d == 3) return f(Wide<3>{}, d);
+    }
     for (; d + 2 <= D; d += 2) f(Pair{}, d);
 #endif
     for (; d < D; ++d) f(0.0, d);

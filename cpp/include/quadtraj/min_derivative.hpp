@@ -24,6 +24,7 @@
 #include "continuity_system.hpp"
 #include "min_derivative_data.hpp"
 #include "node_system.hpp"
+#include "node_system_wide.hpp"
 
 namespace quadtraj {
 
@@ -68,7 +69,7 @@ void solve_fixed(const MinDerivativeInput& in, MinDerivativeOutput& out, MinDeri
             (how == Formulation::automatic && max_adjacent_ratio(in) <= node_ratio_limit(R))) {
             double change = std::numeric_limits<double>::quiet_NaN();
             try {
-                change = solve_nodes<R, DD>(in, out, ws.nodes);
+                change = solve_nodes_dispatch<R, DD>(in, out, ws.nodes);
             } catch (const SingularSystem&) {
                 if (how == Formulation::nodes) throw;
             }

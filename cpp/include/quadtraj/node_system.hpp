@@ -115,8 +115,9 @@ constexpr HermiteTables<R> make_hermite_tables() {
 template <int R>
 inline constexpr HermiteTables<R> hermite_tables = make_hermite_tables<R>();
 
-// The system of one problem of order R >= 2 with DD axes (0: given at run time).
-template <int R, int DD>
+// The system of one problem of order R >= 2 with DD axes (0: given at run time); with
+// WideLanes, its per-axis arithmetic takes three or four axes at a time (lanes.hpp).
+template <int R, int DD, bool WideLanes = false>
 class NodeSystem {
     static constexpr int m = R - 1, K = 2 * R, mm = m * m;
     static constexpr const HermiteTables<R>& tab = hermite_tables<R>;
@@ -307,7 +308,7 @@ private:
             ga[k] = f.ea[k] * wp * tab.gram[k + 1][0];
             gb[k] = f.eb[k] * wp * tab.gram[R + k + 1][0];
         }
-        for_lanes(D, [&](auto v, int d) {
+        for_lanes<WideLanes>(D, [&](auto v, int d) {
             const auto delta = load(w + d, v) - load(w + D + d, v);
             for (int k = 0; k < m; ++k) {
                 auto oa = load(ra + k * D + d, v) - ga[k] * delta;
@@ -434,8 +435,8 @@ private:
         const double* L = L_ + p * mm;
         const double* W = W_ + p * mm;
         double* y = dx_ + p * m * D;
-        for_lanes(D, [&](auto v, int d) {
-            decltype(v) yl[m];
+        for_lanes<WideLanes>(D, [&](auto v, int d) {
+            decltype(v) yl[m] = {};
             for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
             forward_lanes(L, yl);
             for (int k = 0; k < m; ++k) {
@@ -459,8 +460,8 @@ private:
         const double* W = W_ + p * mm;
         double* y = dx_ + p * m * D;
         const double* next = y + m * D;
-        for_lanes(D, [&](auto v, int d) {
-            decltype(v) yl[m], nl[m];
+        for_lanes<WideLanes>(D, [&](auto v, int d) {
+            decltype(v) yl[m] = {}, nl[m] = {};  // (initialised: GCC cannot see the loads fill them)
             for (int j = 0; j < m; ++j) {
                 yl[j] = load(y + j * D + d, v);
                 nl[j] = load(next + j * D + d, v);
@@ -509,8 +510,8 @@ private:
             units_ = own_units_;
         }
         double* y = dx_ + M_ * m * D;
-        for_lanes(D, [&](auto v, int d) {
-            decltype(v) yl[m];
+        for_lanes<WideLanes>(D, [&](auto v, int d) {
+            decltype(v) yl[m] = {};
             for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
             forward_lanes(L, yl);
             pivots_lanes(L, yl);
@@ -537,8 +538,8 @@ private:
 // free derivative j, continuity of derivative 2r-1-j (at an end: that derivative zero);
 // each violation is measured in the node's scale, s^k |jump of y^(k)|, relative to the
 // largest of those derivatives and the waypoint steps of the two pieces.
-template <int R, int DD>
-double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
+template <int R, int DD, bool WideLanes>
+double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
     const int D = dim();
     for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
     if (out.residual_axes)
@@ -583,7 +584,7 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
         for (int j = 0; j < R; ++j) scale[R] *= invT;
         for (int j = R + 1; j < K; ++j) scale[j] = scale[j - 1] * invT;
         const double* w = in_.waypoints + p * D;
-        for_lanes(D, [&](auto v, int d) {
+        for_lanes<WideLanes>(D, [&](auto v, int d) {
             using V = decltype(v);
             V h[K];  // normalised Hermite data times T^(1 - r); h[0], h[R] unused
             for (int k = 0; k < m; ++k) {
@@ -645,10 +646,10 @@ double NodeSystem<R, DD>::write(MinDerivativeOutput& out) const {
 
 // Solve in the node derivatives; returns the relative optimality residual of the result
 // (NaN: not finite).
-template <int R, int DD>
+template <int R, int DD, bool WideLanes = false>
 double solve_nodes(const MinDerivativeInput& in, MinDerivativeOutput& out, NodeWorkspace& ws,
                    const NodeWorkspace* factored = nullptr) {
-    NodeSystem<R, DD> system(in, ws, factored);
+    NodeSystem<R, DD, WideLanes> system(in, ws, factored);
     system.solve();
     return system.write(out);
 }

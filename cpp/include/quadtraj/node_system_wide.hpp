@@ -1,0 +1,45 @@
+// The node system with three or four axes per vector, compiled for AVX and chosen at run
+// time where the processor has it (the default build stays portable x86-64: SSE2).
+//
+// Each entry point is a function compiled for the "avx2" target with every call inside it
+// inlined (flatten), so the whole solve is AVX code while the rest of the module is not;
+// a processor without AVX2 never reaches it. The lanes round as scalar operations do
+// (no fused multiply-adds: -ffp-contract=off, and the target does not include FMA), so
+// both paths return the same bits (tests/planning/test_plan_fast_path.py).
+#pragma once
+
+#include "node_system.hpp"
+
+namespace quadtraj::detail {
+
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+#define QUADTRAJ_WIDE_NODES 1
+template <int R, int DD>
+__attribute__((target("avx2"), flatten)) double solve_nodes_wide(const MinDerivativeInput& in,
+                                                                   MinDerivativeOutput& out, NodeWorkspace& ws) {
+    return solve_nodes<R, DD, true>(in, out, ws);
+}
+#endif
+
+// Whether solve_nodes_wide runs here: the processor has AVX2, and it has not been turned off
+// (set_wide_nodes, for tests and benchmarks).
+inline bool& wide_nodes_enabled() {
+#ifdef QUADTRAJ_WIDE_NODES
+    static bool enabled = __builtin_cpu_supports("avx2");
+#else
+    static bool enabled = false;
+#endif
+    return enabled;
+}
+
+// solve_nodes<R, DD> of one problem, wide where that pays (three or four axes) and runs.
+template <int R, int DD>
+double solve_nodes_dispatch(const MinDerivativeInput& in, MinDerivativeOutput& out, NodeWorkspace& ws) {
+#ifdef QUADTRAJ_WIDE_NODES
+    if constexpr (DD == 3 || DD == 4)
+        if (wide_nodes_enabled()) return solve_nodes_wide<R, DD>(in, out, ws);
+#endif
+    return solve_nodes<R, DD>(in, out, ws);
+}
+
+}  // namespace quadtraj::detail
