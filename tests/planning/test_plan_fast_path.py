@@ -283,7 +283,7 @@ def test_wide_node_lanes_give_the_same_bits_as_pairs(r, D):
         wide = [plan(w, t, r, start=s, end=e, derivatives=f) for t, w, s, e, f in cases]
     finally:
         _core.set_wide_nodes(before)
-    for a, b in zip(narrow, wide):
+    for a, b in zip(narrow, wide, strict=True):
         assert np.array_equal(a.trajectory.coefficients, b.trajectory.coefficients)
         assert np.array_equal(a.node_derivatives, b.node_derivatives)
         assert a.cost == b.cost and a.residual == b.residual
