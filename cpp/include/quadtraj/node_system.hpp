@@ -137,8 +137,6 @@ public:
         } else {
             L_ = ws.factor.grown(n_ * mm);
             W_ = ws.coupling.grown(M_ * mm);
-            own_pieces_ = ws.pieces.grown(M_ * kPieceValues);
-            own_units_ = ws.units.grown(n_ * m);
         }
         x_ = ws.x.grown(unknowns);
         nonzero_ = ws.nonzero.grown(n_);
@@ -485,10 +483,6 @@ private:
         for (int j = 0; j < mm; ++j) A[j] = 0.0;
         for (std::size_t p = 0; p < M_; ++p) {
             const Piece f = piece_at(p);
-            if (!factored_) {  // kept for write(): its square roots and divisions once
-                store_piece(f, own_pieces_ + p * kPieceValues);
-                node_units(p, own_units_ + p * m);
-            }
             const bool zero = start_zero(p);
             if (!factored_ || !zero) blocks(f, Aa, Ab, B);
             piece_residual(p, f, zero ? nullptr : Aa, Ab, B, rcur, rnext);
@@ -505,9 +499,6 @@ private:
         if (!factored_) {
             mask(A, M_, M_);
             factor(M_, A, L);
-            node_units(M_, own_units_ + M_ * m);
-            pieces_ = own_pieces_;
-            units_ = own_units_;
         }
         double* y = dx_ + M_ * m * D;
         for_lanes<WideLanes>(D, [&](auto v, int d) {
@@ -527,10 +518,11 @@ private:
     const bool factored_;  // L_ and W_ were given (read only)
     double *L_, *W_, *x_, *dx_, *r_;
     std::uint8_t* nonzero_;
-    const double* pieces_ = nullptr;  // piece and node scales: of a shared factor, or this
-    const double* units_ = nullptr;   // system's own once its sweep has made them
-    double* own_pieces_ = nullptr;
-    double* own_units_ = nullptr;
+    // piece and node scales stored with a shared factor; a system of its own computes them
+    // where they are used (a division and a few products: cheaper than the memory that
+    // storing them for write() took, 96 bytes per segment)
+    const double* pieces_ = nullptr;
+    const double* units_ = nullptr;
 };
 
 // Local-time coefficients, the cost and the node derivatives from the solution; returns
