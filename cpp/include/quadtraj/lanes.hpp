@@ -64,6 +64,17 @@ inline void store(double* p, Wide<N> w) {
         p[2] = w.v[2];
     }
 }
+// loads and stores of rows padded to four lanes (the solvers' own buffers): all four
+template <int N>
+inline Wide<N> load_padded(const double* p, Wide<N>) {
+    Quad v;
+    std::memcpy(&v, p, sizeof v);
+    return {v};
+}
+template <int N>
+inline void store_padded(double* p, Wide<N> w) {
+    std::memcpy(p, &w.v, sizeof w.v);
+}
 template <int N>
 inline Wide<N> magnitude(Wide<N> w) {
     constexpr long long keep = 0x7fffffffffffffffLL;
@@ -94,7 +105,13 @@ template <int N> inline Wide<N>& operator-=(Wide<N>& a, Wide<N> b) { return a = 
 template <int N> inline Wide<N>& operator*=(Wide<N>& a, double s) { return a = a * s; }
 #endif
 
+#ifdef QUADTRAJ_PAIRED_LANES
+inline Pair load_padded(const double* p, Pair v) { return load(p, v); }
+inline void store_padded(double* p, Pair v) { store(p, v); }
+#endif
 inline double load(const double* p, double) { return *p; }
+inline double load_padded(const double* p, double) { return *p; }
+inline void store_padded(double* p, double v) { *p = v; }
 inline void store(double* p, double v) { *p = v; }
 inline double magnitude(double v) { return std::fabs(v); }
 inline double larger(double a, double b) { return std::max(a, b); }

@@ -128,7 +128,7 @@ public:
     // fixed mask, which several threads may then share read-only); `ws` holds the rest.
     NodeSystem(const MinDerivativeInput& in, NodeWorkspace& ws, const NodeWorkspace* factored = nullptr)
         : in_(in), n_(in.nodes), M_(in.nodes - 1), D_(DD > 0 ? DD : in.dim), factored_(factored != nullptr) {
-        const std::size_t unknowns = n_ * m * static_cast<std::size_t>(dim());
+        const std::size_t unknowns = n_ * m * static_cast<std::size_t>(stride());
         if (factored) {
             L_ = factored->factor.data();
             W_ = factored->coupling.data();
@@ -141,7 +141,7 @@ public:
         x_ = ws.x.grown(unknowns);
         nonzero_ = ws.nonzero.grown(n_);
         dx_ = ws.dx.grown(unknowns);
-        r_ = ws.scratch.grown(2 * m * static_cast<std::size_t>(dim()));
+        r_ = ws.scratch.grown(2 * m * static_cast<std::size_t>(stride()));
     }
 
     // Factor the matrix alone (no right side) into ws, with the scales of every piece and
@@ -165,18 +165,18 @@ public:
     // Solve; x starts at the fixed values (zero elsewhere). Where every fixed value is zero
     // (rest ends), the solution is the step itself (the fixed rows' steps are zero).
     void solve() {
-        const int D = dim();
+        const int D = dim(), S = stride();
         bool any = false;
         for (std::size_t i = 0; i < n_; ++i) {
             nonzero_[i] = 0;
             if (!fixed_any(i)) continue;
-            double* x = x_ + i * m * D;
+            double* x = x_ + i * m * S;
             double u[m];
             units_at(i, u);
             for (int k = 0; k < m; ++k)
-                for (int d = 0; d < D; ++d) {
-                    x[k * D + d] = fixed(i, k + 1) ? value(i, k + 1, d) / u[k] : 0.0;
-                    if (x[k * D + d] != 0.0) nonzero_[i] = 1;
+                for (int d = 0; d < S; ++d) {
+                    x[k * S + d] = d < D && fixed(i, k + 1) ? value(i, k + 1, d) / u[k] : 0.0;
+                    if (x[k * S + d] != 0.0) nonzero_[i] = 1;
                 }
             any = any || nonzero_[i];
         }
@@ -187,9 +187,9 @@ public:
         }
         for (std::size_t i = 0; i < n_; ++i)
             if (!fixed_any(i))
-                for (int j = 0; j < m * D; ++j) x_[i * m * D + j] = 0.0;
+                for (int j = 0; j < m * S; ++j) x_[i * m * S + j] = 0.0;
         sweep();
-        for (std::size_t j = 0; j < n_ * m * D; ++j) x_[j] += dx_[j];
+        for (std::size_t j = 0; j < n_ * m * S; ++j) x_[j] += dx_[j];
     }
 
     double write(MinDerivativeOutput& out) const;
@@ -230,6 +230,8 @@ private:
     }
 
     int dim() const { return DD > 0 ? DD : D_; }
+    // the row length of this system's own buffers (x, dx, r): wide lanes pad three axes to four
+    int stride() const { return WideLanes && dim() == 3 ? 4 : dim(); }
     double dur(std::size_t p) const { return in_.times[p + 1] - in_.times[p]; }
     double node_scale(std::size_t i) const {
         if (i == 0) return dur(0);
@@ -296,9 +298,9 @@ private:
     // not zero there
     void piece_residual(std::size_t p, const Piece& f, const double* Aa, const double* Ab, const double* B,
                         double* ra, double* rb) const {
-        const int D = dim();
-        const double* xa = x_ + p * m * D;
-        const double* xb = xa + m * D;
+        const int D = dim(), S = stride();
+        const double* xa = x_ + p * m * S;
+        const double* xb = xa + m * S;
         const double* w = in_.waypoints + p * D;
         double ga[m], gb[m];
         const double wp = f.wT * f.invT;  // T^-r: the positions' weight
@@ -309,22 +311,22 @@ private:
         for_lanes<WideLanes>(D, [&](auto v, int d) {
             const auto delta = load(w + d, v) - load(w + D + d, v);
             for (int k = 0; k < m; ++k) {
-                auto oa = load(ra + k * D + d, v) - ga[k] * delta;
+                auto oa = load_padded(ra + k * S + d, v) - ga[k] * delta;
                 auto ob = -gb[k] * delta;
                 if (Aa)
                     for (int l = 0; l < m; ++l) {
-                        const auto xl = load(xa + l * D + d, v), yl = load(xb + l * D + d, v);
+                        const auto xl = load_padded(xa + l * S + d, v), yl = load_padded(xb + l * S + d, v);
                         oa -= lower(Aa, k, l) * xl + B[k * m + l] * yl;
                         ob -= B[l * m + k] * xl + lower(Ab, k, l) * yl;
                     }
-                store(ra + k * D + d, oa);
-                store(rb + k * D + d, ob);
+                store_padded(ra + k * S + d, oa);
+                store_padded(rb + k * S + d, ob);
             }
         });
         if (!fixed_any(p)) return;
         for (int k = 0; k < m; ++k)
             if (fixed(p, k + 1))
-                for (int d = 0; d < D; ++d) ra[k * D + d] = 0.0;
+                for (int d = 0; d < S; ++d) ra[k * S + d] = 0.0;
     }
     bool fixed_any(std::size_t i) const {
         if (!in_.fixed) return (i == 0 && in_.start_rest) || (i == M_ && in_.end_rest);
@@ -429,45 +431,45 @@ private:
     // rcur, node p + 1's rows get -W_p^T z (= -B^T A_p^-1 rcur), and dx_p keeps D_p^-1 z.
     template <bool Masked = true>
     void forward_piece(std::size_t p, const double* rcur, double* rnext) const {
-        const int D = dim();
+        const int D = dim(), S = stride();
         const double* L = L_ + p * mm;
         const double* W = W_ + p * mm;
-        double* y = dx_ + p * m * D;
+        double* y = dx_ + p * m * S;
         for_lanes<WideLanes>(D, [&](auto v, int d) {
             decltype(v) yl[m] = {};
-            for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
+            for (int j = 0; j < m; ++j) yl[j] = load_padded(rcur + j * S + d, v);
             forward_lanes(L, yl);
             for (int k = 0; k < m; ++k) {
-                auto next = load(rnext + k * D + d, v);
+                auto next = load_padded(rnext + k * S + d, v);
                 for (int q = 0; q < m; ++q) next -= W[q * m + k] * yl[q];
-                store(rnext + k * D + d, next);
+                store_padded(rnext + k * S + d, next);
             }
             pivots_lanes(L, yl);
-            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
+            for (int j = 0; j < m; ++j) store_padded(y + j * S + d, yl[j]);
         });
         if (Masked && fixed_any(p + 1))
             for (int k = 0; k < m; ++k)
                 if (fixed(p + 1, k + 1))
-                    for (int d = 0; d < D; ++d) rnext[k * D + d] = 0.0;
+                    for (int d = 0; d < S; ++d) rnext[k * S + d] = 0.0;
     }
     // dx_p from dx_(p+1) and y_p = D_p^-1 L_p^-1 (...) of the forward pass:
     // L_p^-T (y_p - W_p dx_(p+1))
     void backward_piece(std::size_t p) const {
-        const int D = dim();
+        const int D = dim(), S = stride();
         const double* L = L_ + p * mm;
         const double* W = W_ + p * mm;
-        double* y = dx_ + p * m * D;
-        const double* next = y + m * D;
+        double* y = dx_ + p * m * S;
+        const double* next = y + m * S;
         for_lanes<WideLanes>(D, [&](auto v, int d) {
             decltype(v) yl[m] = {}, nl[m] = {};  // (initialised: GCC cannot see the loads fill them)
             for (int j = 0; j < m; ++j) {
-                yl[j] = load(y + j * D + d, v);
-                nl[j] = load(next + j * D + d, v);
+                yl[j] = load_padded(y + j * S + d, v);
+                nl[j] = load_padded(next + j * S + d, v);
             }
             for (int k = 0; k < m; ++k)
                 for (int l = 0; l < m; ++l) yl[k] -= W[k * m + l] * nl[l];
             backward_lanes(L, yl);
-            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
+            for (int j = 0; j < m; ++j) store_padded(y + j * S + d, yl[j]);
         });
     }
 
@@ -475,11 +477,11 @@ private:
     // soon as a node's rows are complete; the matrix is factored in the same pass unless
     // its factor was given.
     void sweep() {
-        const int D = dim();
+        const int D = dim(), S = stride();
         double A[mm] = {}, Aa[mm] = {}, Ab[mm] = {}, B[mm] = {};  // blocks unused with a given factor
         double* rcur = r_;
-        double* rnext = r_ + m * D;
-        for (int j = 0; j < m * D; ++j) rcur[j] = 0.0;
+        double* rnext = r_ + m * S;
+        for (int j = 0; j < 2 * m * S; ++j) r_[j] = 0.0;
         for (int j = 0; j < mm; ++j) A[j] = 0.0;
         for (std::size_t p = 0; p < M_; ++p) {
             const Piece f = piece_at(p);
@@ -500,14 +502,14 @@ private:
             mask(A, M_, M_);
             factor(M_, A, L);
         }
-        double* y = dx_ + M_ * m * D;
+        double* y = dx_ + M_ * m * S;
         for_lanes<WideLanes>(D, [&](auto v, int d) {
             decltype(v) yl[m] = {};
-            for (int j = 0; j < m; ++j) yl[j] = load(rcur + j * D + d, v);
+            for (int j = 0; j < m; ++j) yl[j] = load_padded(rcur + j * S + d, v);
             forward_lanes(L, yl);
             pivots_lanes(L, yl);
             backward_lanes(L, yl);
-            for (int j = 0; j < m; ++j) store(y + j * D + d, yl[j]);
+            for (int j = 0; j < m; ++j) store_padded(y + j * S + d, yl[j]);
         });
         for (std::size_t p = M_; p-- > 0;) backward_piece(p);
     }
@@ -532,7 +534,7 @@ private:
 // largest of those derivatives and the waypoint steps of the two pieces.
 template <int R, int DD, bool WideLanes>
 double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
-    const int D = dim();
+    const int D = dim(), S = stride();
     for (int d = 0; d < D; ++d) out.cost[d] = 0.0;
     if (out.residual_axes)
         for (int d = 0; d < D; ++d) out.residual_axes[d] = 0.0;
@@ -543,20 +545,20 @@ double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
         for (int d = 0; d < D; ++d) nd[d] = in_.waypoints[i * D + d];
         const bool any = fixed_any(i);
         for (int k = 1; k < R; ++k) {
-            const double* x = x_ + (i * m + k - 1) * D;
+            const double* x = x_ + (i * m + k - 1) * S;
             if (any && fixed(i, k))
                 for (int d = 0; d < D; ++d) nd[k * D + d] = value(i, k, d);
             else
                 for (int d = 0; d < D; ++d) nd[k * D + d] = x[d] * u[k - 1];
         }
     }
-    double* left = r_;  // (m, D): derivatives r .. 2r-2 at the end of the previous piece
-    double* step = r_ + m * D;  // (D,): its waypoint step (r_ holds 2 m D >= m D + D)
+    double* left = r_;  // (m, S): derivatives r .. 2r-2 at the end of the previous piece
+    double* step = r_ + m * S;  // (S,): its waypoint step (r_ holds 2 m S >= m S + S)
     double worst = 0.0;
     for (std::size_t p = 0; p < M_; ++p) {
         const Piece f = piece_at(p);
-        const double* xa = x_ + p * m * D;
-        const double* xb = xa + m * D;
+        const double* xa = x_ + p * m * S;
+        const double* xb = xa + m * S;
         const double* nd = out.node_derivatives + p * R * D;
         double* cp = out.coefficients + p * K * D;
         const double invT = f.invT, unscale = f.unscale;  // T^(r - 1)
@@ -580,8 +582,8 @@ double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
             using V = decltype(v);
             V h[K];  // normalised Hermite data times T^(1 - r); h[0], h[R] unused
             for (int k = 0; k < m; ++k) {
-                h[k + 1] = load(xa + k * D + d, v) * f.ea[k];
-                h[R + k + 1] = load(xb + k * D + d, v) * f.eb[k];
+                h[k + 1] = load_padded(xa + k * S + d, v) * f.ea[k];
+                h[R + k + 1] = load_padded(xb + k * S + d, v) * f.eb[k];
             }
             const V dy = load(w + D + d, v) - load(w + d, v);
             const V delta = dy * f.wT;
@@ -596,12 +598,12 @@ double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
             store(out.cost + d, load(out.cost + d, v) + upper_cost<R>(tab.q0, c) * invT);
             // the optimality conditions at node p (this piece's start) ...
             V big = magnitude(dy), jump{};
-            if (p > 0) big = larger(big, magnitude(load(step + d, v)));
+            if (p > 0) big = larger(big, magnitude(load_padded(step + d, v)));
             for (int j = 1; j < R; ++j) {
                 if (!free_here[j]) continue;
                 const int k = K - 1 - j;
                 const V right = tab.fall[k][k] * c[k] * sa[k];
-                const V other = p > 0 ? load(left + (k - R) * D + d, v) : V{};
+                const V other = p > 0 ? load_padded(left + (k - R) * S + d, v) : V{};
                 big = larger(big, larger(magnitude(right), magnitude(other)));
                 jump = larger(jump, magnitude(right - other));
             }
@@ -615,9 +617,9 @@ double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
             for (int k = R; k < K - 1; ++k) {
                 V end{};
                 for (int j = k; j < K; ++j) end += tab.fall[k][j] * c[j];
-                store(left + (k - R) * D + d, end * sb[k]);
+                store_padded(left + (k - R) * S + d, end * sb[k]);
             }
-            store(step + d, dy);
+            store_padded(step + d, dy);
         });
     }
     // the natural conditions at a free last node
@@ -625,7 +627,7 @@ double NodeSystem<R, DD, WideLanes>::write(MinDerivativeOutput& out) const {
         double big = std::fabs(step[d]), jump = 0.0;
         for (int j = 1; j < R; ++j) {
             if (fixed(M_, j)) continue;
-            const double v = std::fabs(left[(K - 1 - j - R) * D + d]);
+            const double v = std::fabs(left[(K - 1 - j - R) * S + d]);
             big = std::max(big, v);
             jump = std::max(jump, v);
         }
