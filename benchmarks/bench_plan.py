@@ -62,6 +62,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _peers import PEERS, ours_batch, version_of  # noqa: E402
+from quadtraj import plan  # noqa: E402
 
 DEFAULT_SIZES = (10, 100, 1_000, 10_000, 100_000, 1_000_000)
 PAPER_TIMES = np.array([0.0, 1.0, 3.0, 5.0])
@@ -338,6 +339,35 @@ def run_batch(peers, repeat, budget, memory) -> dict:
     return out
 
 
+def run_lanes(repeat, budget) -> dict:
+    """``plan`` with and without the AVX2 node lanes (what a processor without AVX2 runs),
+    round robin in one run: {case: (wide seconds, portable seconds)}; empty where the
+    processor has no AVX2."""
+    from quadtraj import _core
+
+    if not _core.set_wide_nodes(True):
+        return {}
+    out = {}
+    try:
+        for case, segments in (("paper", 3), ("walk", 1000)):
+            arg = make_case(case, segments)
+
+            def wide(a):
+                _core.set_wide_nodes(True)
+                return plan(*a)
+
+            def portable(a):
+                _core.set_wide_nodes(False)
+                return plan(*a)
+
+            got = measure_group({"wide": (wide, arg), "portable": (portable, arg)}, repeat, budget)
+            key = "paper" if case == "paper" else segments
+            out[key] = (got["wide"]["median"], got["portable"]["median"])
+    finally:
+        _core.set_wide_nodes(True)
+    return out
+
+
 # ---------------------------------------------------------------------------- print
 def fmt_time(seconds: float | None) -> str:
     if seconds is None or not np.isfinite(seconds):
@@ -548,8 +578,17 @@ def main(argv=None) -> None:
     print("## Progress")
     records = run_sizes(peers, args.sizes, args.repeat, args.budget, not args.no_memory)
     batch = run_batch(peers, args.repeat, args.budget, not args.no_memory)
+    lanes = run_lanes(args.repeat, args.budget)
     print()
     print_tables(peers, records, batch, command.strip())
+    if lanes:
+        print("\n## The node system's lanes: AVX2 (chosen at run time) and portable SSE2\n")
+        for key, (wide, portable) in lanes.items():
+            label = "paper case" if key == "paper" else f"{key:,} segments"
+            print(
+                f"- {label}: {fmt_time(wide)} with AVX2 lanes, {fmt_time(portable)} portable"
+                f" (ratio {portable / wide:.3g}; the same bits)"
+            )
 
 
 if __name__ == "__main__":
