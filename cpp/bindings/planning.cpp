@@ -14,6 +14,7 @@
 #include <limits>
 #include <mutex>
 #include <new>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -152,7 +153,8 @@ bool solve_fast(int order, nb::handle times, nb::handle waypoints, bool start_fr
     quadtraj::MinDerivativeInput in{order, n, D, t, w, nullptr, nullptr, !start_free, !end_free};
     quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
     {
-        nb::gil_scoped_release release;
+        std::optional<nb::gil_scoped_release> release;  // not for a few segments: it costs more than their solve
+        if (n > 64) release.emplace();
         // This thread's buffers are reused from call to call: freeing and allocating them
         // afresh costs a page fault per 4 KiB touched (about 2 us each on a virtual machine,
         // more than the solve). Buffers grown beyond kKeptWorkspaceBytes are released.
@@ -190,10 +192,10 @@ nb::object plan_one(int order, nb::handle times, nb::handle waypoints, bool star
 
 // ---- plan's results made here -------------------------------------------------------
 // A paper-size plan solves in well under a microsecond; making its PiecewisePolynomial
-// and PlanResult in Python took longer than the solve. plan_result makes them here, as
-// PiecewisePolynomial.construct_fast and new_plan_result do: the instance made by the
-// class's own __new__, its slots set through their member descriptors, the result's
-// fields written into its __dict__. The classes and limits are registered once by
+// and PlanResult in Python took longer than the solve. plan_result makes them here: the
+// instances made by their classes' own __new__, the trajectory's slots set through their
+// member descriptors (as PiecewisePolynomial.construct_fast does), the result's fields
+// written into its __dict__ (a frozen dataclass's __init__ sets them one by one). The classes and limits are registered once by
 // quadtraj.planning.plan (register_plan_result); the objects are kept for the life of the
 // process (never released: they outlive the module's teardown).
 struct PlanTypes {

@@ -142,3 +142,15 @@ def test_ros_dict_accepts_ros2_names_and_rejects_bad_segments():
         ros_dict_to_trajectory(msg, source="r.json")
     with pytest.raises(InvalidInputError, match="3 or 4 axes; got 5"):
         trajectory_to_ros_dict(wild())
+
+
+@pytest.mark.parametrize("stamp", [2.0**32, 1e300, 10**400, -1.0, float("inf")])
+def test_ros_stamp_outside_ros_time_is_refused_by_name(stamp):
+    with pytest.raises(InvalidInputError, match="`stamp`"):
+        trajectory_to_ros_dict(course(), stamp=stamp)
+
+
+def test_ros_stamp_just_below_the_uint32_seconds_is_written():
+    stamp = 2.0**32 - 1.0
+    msg = trajectory_to_ros_dict(course(), stamp=stamp)
+    assert msg["segments"][0]["header"]["stamp"] == {"secs": 2**32 - 1, "nsecs": 0}

@@ -191,3 +191,15 @@ def test_zxy_euler_round_trip_and_convention():
     assert np.allclose(euler_zxy_from_rotation(R), ang, atol=1e-12)
     expected = Rotation.from_euler("ZXY", ang[:, [2, 0, 1]]).as_matrix()  # intrinsic z, x, y
     assert np.allclose(R, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("big", [1.8e308, 1e7, np.inf])
+def test_inertia_entries_beyond_the_bound_are_refused_without_a_numpy_warning(big):
+    import warnings
+
+    J = np.diag([1e-5, 1e-5, 2e-5])
+    J[0, 2] = J[2, 0] = big
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InvalidInputError, match="`inertia`"):
+            CRAZYFLIE_2.replace(inertia=J)

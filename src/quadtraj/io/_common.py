@@ -103,7 +103,12 @@ def as_number(value: object, where: str) -> float:
     if isinstance(value, bool):
         raise InvalidInputError(f"{where}: expected a number, got {describe(value)}")
     if isinstance(value, int | float | np.integer | np.floating):
-        out = float(value)
+        try:
+            out = float(value)
+        except OverflowError as exc:  # an int beyond float64
+            raise InvalidInputError(
+                f"{where}: expected a finite number, got {describe(value)}"
+            ) from exc
     elif isinstance(value, str):
         try:
             out = float(value)

@@ -161,6 +161,9 @@ def read_mav_yaml(
 
 
 # ---------------------------------------------------------------------- ROS JSON
+_MAX_STAMP = 2.0**32  # ROS 1 time: the seconds are a uint32
+
+
 def _ros_time(seconds_ns: int) -> dict:
     return {"secs": seconds_ns // _NS, "nsecs": seconds_ns % _NS}
 
@@ -188,8 +191,10 @@ def trajectory_to_ros_dict(
             f"axes; got {traj.dimension}"
         )
     st = as_number(stamp, "`stamp`")
-    if st < 0:
-        raise InvalidInputError(f"`stamp` must be >= 0 (ROS time); got {stamp!r}")
+    if not 0 <= st < _MAX_STAMP:
+        raise InvalidInputError(
+            f"`stamp` must be in [0, 2**32) s (ROS time, whole seconds in uint32); got {st:g}"
+        )
     header = {"seq": int(seq), "stamp": _ros_time(round(st * _NS)), "frame_id": str(frame_id)}
     segments = []
     for i, ns in enumerate(_duration_ns(traj)):

@@ -152,8 +152,18 @@ class VehicleParams:
         return dataclasses.replace(self, **changes)
 
 
+#: Largest magnitude of an inertia entry, kg m^2 (a Crazyflie's is about 1.4e-5, a
+#: 1.5 kg frame's about 0.03): beyond it the symmetry and definiteness checks overflow.
+MAX_INERTIA = 1e6
+
+
 def _check_inertia(value) -> np.ndarray:
     J = as_float_array("inertia", value, shape=(3, 3))
+    if not np.all(np.abs(J) <= MAX_INERTIA):
+        raise InvalidInputError(
+            f"`inertia` entries must be finite and at most {MAX_INERTIA:g} kg m^2 in "
+            f"magnitude; got {J.tolist()}"
+        )
     if not np.allclose(J, J.T, rtol=1e-9, atol=1e-15):
         raise InvalidInputError(f"`inertia` must be symmetric; got {J.tolist()}")
     eig = np.linalg.eigvalsh(0.5 * (J + J.T))
