@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import quadtraj
@@ -191,11 +191,14 @@ def check_plan(result, waypoints, times, order) -> None:
     assert result.residual <= 1e-9 and result.cost >= -1e-9 * max(1.0, abs(result.cost))
     # the solver's cost against the exact integral of the returned coefficients
     r = quadtraj.planning.problem.parse_order(order)
-    assert math.isclose(traj.cost(r), result.cost, rel_tol=1e-6, abs_tol=1e-9 * scale**2)
+    # in units of scale**2, which overflows for waypoints near 1e300 (float ** raises there)
+    exact, solved = traj.cost(r) / scale / scale, result.cost / scale / scale
+    assert math.isclose(exact, solved, rel_tol=1e-6, abs_tol=1e-9)
 
 
 @fuzz(200)
 @given(problems(), orders, ends, ends)
+@example((np.array([[1e300], [1e300]]), np.array([0.0, 1.0])), "jerk", "rest", "rest")
 def test_fuzz_plan(problem, order, start, end):
     wp, times = problem
     res = outcome(plan, wp, times, order, start=start, end=end)
