@@ -5,7 +5,9 @@
 // inlined (flatten), so the whole solve is AVX code while the rest of the module is not;
 // a processor without AVX2 never reaches it. The lanes round as scalar operations do
 // (no fused multiply-adds: -ffp-contract=off, and the target does not include FMA), so
-// both paths return the same bits (tests/planning/test_plan_fast_path.py).
+// both paths return the same bits (tests/planning/test_plan_fast_path.py). Solves with a
+// shared factor (plan_batch on common times) keep the portable lanes: their batch is
+// already below its target, and a third copy of the solver would lengthen the build.
 #pragma once
 
 #include "node_system.hpp"
