@@ -522,3 +522,24 @@ def test_limit_check_polish_emits_no_overflow_warning():
     t = np.linspace(0.0, 2.0, 20001)
     dense = float(np.sqrt((traj(t, 1)[:, :3] ** 2).sum(axis=1)).max())
     assert report["speed"].peak == pytest.approx(dense, rel=1e-6) and report.ok == (dense <= 1.0)
+
+
+def _limits_tilt():
+    from quadtraj.planning.limits import Limits
+
+    Limits(max_tilt=np.float64(4.0))
+
+
+def _rotorpy_time():
+    from quadtraj.interop.rotorpy import RotorPyTrajectory
+
+    waypoints = np.repeat(np.array([[0.0], [1.0], [0.0]]), 3, axis=1)
+    traj = quadtraj.plan(waypoints, [0.0, 1.0, 2.0]).trajectory
+    RotorPyTrajectory(traj, outside="raise").update(np.float64(-5.0))
+
+
+@pytest.mark.parametrize("call", [_limits_tilt, _rotorpy_time])
+def test_messages_print_numpy_scalars_as_numbers(call):
+    with pytest.raises(quadtraj.InvalidInputError) as info:
+        call()
+    assert "np." not in str(info.value) and "float64" not in str(info.value)

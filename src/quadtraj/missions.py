@@ -241,7 +241,7 @@ def limits_from_spec(spec, where: str, error: type[Exception] = MissionError) ->
     """The :class:`Limits` of a parsed ``limits`` block; ``where`` prefixes error messages."""
     if spec.preset is not None and spec.preset not in LIMIT_PRESETS:
         raise error(
-            f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {spec.preset!r}"
+            f"{where}.preset: expected one of {', '.join(LIMIT_PRESETS)}, got {describe(spec.preset)}"
         )
     base = LIMIT_PRESETS[spec.preset] if spec.preset is not None else Limits(name="mission")
     if not spec.params:

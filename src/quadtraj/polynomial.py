@@ -149,10 +149,10 @@ class PiecewisePolynomial:
         return cls.construct_fast(breaks, coefficients, outside, verify=True)
 
     def __setattr__(self, name: str, value: object) -> None:
-        raise AttributeError(f"PiecewisePolynomial is immutable; cannot set {name!r}")
+        raise AttributeError(f"PiecewisePolynomial is immutable; cannot set {describe(name)}")
 
     def __delattr__(self, name: str) -> None:
-        raise AttributeError(f"PiecewisePolynomial is immutable; cannot delete {name!r}")
+        raise AttributeError(f"PiecewisePolynomial is immutable; cannot delete {describe(name)}")
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, PiecewisePolynomial):
@@ -240,7 +240,7 @@ class PiecewisePolynomial:
         return (
             f"PiecewisePolynomial(segments={self.num_segments}, degree={self.degree}, "
             f"dimension={self.dimension}, t=[{self.start_time:g}, {self.end_time:g}], "
-            f"outside={self._outside!r})"
+            f"outside={describe(self._outside)})"
         )
 
     # ------------------------------------------------------------------ evaluation
@@ -393,7 +393,7 @@ class PiecewisePolynomial:
         dt = as_float("dt", dt)
         with np.errstate(over="ignore"):
             new_b = self._breaks + dt
-        require_representable_breaks(new_b, f"shift(dt={dt!r})")
+        require_representable_breaks(new_b, f"shift(dt={describe(dt)})")
         return PiecewisePolynomial._trusted(readonly(new_b), self._coefficients, self._outside)
 
     def scale_time(self, factor: float) -> PiecewisePolynomial:
@@ -405,11 +405,11 @@ class PiecewisePolynomial:
         f = require_positive("factor", factor)
         b = self._breaks
         new_b, coef = transforms.scaled_arrays(b, self._coefficients, f)
-        where = f"scale_time(factor={f!r})"
+        where = f"scale_time(factor={describe(f)})"
         require_representable_breaks(new_b, where)
         if not np.isfinite(coef).all():
             raise InvalidInputError(
-                f"`factor`={f!r}: {where} makes coefficients overflow float64 (the k-th "
+                f"`factor`={describe(f)}: {where} makes coefficients overflow float64 (the k-th "
                 "derivative is divided by factor**k)"
             )
         return PiecewisePolynomial._trusted(readonly(new_b), readonly(coef), self._outside)
@@ -425,8 +425,8 @@ class PiecewisePolynomial:
         b = self._breaks
         if not b[0] <= a < z <= b[-1]:
             raise InvalidInputError(
-                f"`slice` needs start_time <= t_start < t_end <= end_time; got t_start={a!r}, "
-                f"t_end={z!r} for [{float(b[0])!r}, {float(b[-1])!r}]"
+                f"`slice` needs start_time <= t_start < t_end <= end_time; got t_start={describe(a)}, "
+                f"t_end={describe(z)} for [{describe(float(b[0]))}, {describe(float(b[-1]))}]"
             )
         new_b, coef = transforms.sliced_arrays(b, self._coefficients, a, z)
         return PiecewisePolynomial._trusted(readonly(new_b), readonly(coef), self._outside)

@@ -85,11 +85,11 @@ def evaluate(breaks: np.ndarray, coefficients: np.ndarray, t, k: int, policy: st
     if first_outside >= 0 and policy == "raise":
         bad = float(flat[first_outside])
         raise InvalidInputError(
-            f"`t`={bad!r} is outside the trajectory's time range [{float(breaks[0])!r}, "
-            f"{float(breaks[-1])!r}]; pass outside='hold' or 'extrapolate' to evaluate there"
+            f"`t`={describe(bad)} is outside the trajectory's time range [{describe(float(breaks[0]))}, "
+            f"{describe(float(breaks[-1]))}]; pass outside='hold' or 'extrapolate' to evaluate there"
         )
     if first_nonfinite >= 0:
         raise NumericalError(
-            f"derivative {k} of the trajectory overflows float64 at t={float(flat[first_nonfinite])!r}"
+            f"derivative {k} of the trajectory overflows float64 at t={describe(float(flat[first_nonfinite]))}"
         )
     return out.reshape(*tt.shape, coefficients.shape[2])

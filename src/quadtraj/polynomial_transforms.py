@@ -106,8 +106,8 @@ def joined_arrays(trajectories, tolerance, kind: type) -> tuple[np.ndarray, np.n
         gap = trajectories[i].start_time - trajectories[i - 1].end_time
         if abs(gap) > tolerance:
             raise InvalidInputError(
-                f"`trajectories[{i}]` starts at {trajectories[i].start_time!r} but trajectories[{i - 1}] ends at "
-                f"{trajectories[i - 1].end_time!r}; shift it first"
+                f"`trajectories[{i}]` starts at {describe(trajectories[i].start_time)} but trajectories[{i - 1}] ends at "
+                f"{describe(trajectories[i - 1].end_time)}; shift it first"
             )
     degree = max(p.degree for p in trajectories)
     D = dims.pop()

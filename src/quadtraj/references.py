@@ -51,7 +51,7 @@ def _check_times(t, start: float, end: float) -> np.ndarray:
     bad = (t < start - tol) | (t > end + tol)
     if np.any(bad):
         raise InvalidInputError(
-            f"`t`={float(t[bad][0])!r} is outside the reference's time range [{start!r}, {end!r}]"
+            f"`t`={describe(float(t[bad][0]))} is outside the reference's time range [{describe(start)}, {describe(end)}]"
         )
     return np.clip(t, start, end)
 

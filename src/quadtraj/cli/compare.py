@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.files import atomic_path, check_output_path
 from ..io.mission_spec import thaw
@@ -118,6 +119,6 @@ def check_figure_path(path) -> None:
     suffix = Path(path).suffix[1:].lower()
     if suffix not in kinds:
         raise InvalidInputError(
-            f"--figure {str(path)!r}: unknown figure type {suffix!r}; expected one of "
+            f"--figure {str(path)!r}: unknown figure type {describe(suffix)}; expected one of "
             f"{', '.join(sorted(kinds))}"
         )

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.crazyflie import MAX_PIECES
 from ..io.crazyflie_compressed import MAX_COMPRESSED_PIECES
@@ -78,7 +79,7 @@ def export_format(fmt_name: str | None, output: str):
         matches = formats_for_suffix(suffix)
         if len(matches) != 1:
             raise InvalidInputError(
-                f"--format: not given, and the suffix {suffix or '(none)'!r} of -o "
+                f"--format: not given, and the suffix {describe(suffix or '(none)')} of -o "
                 f"{output!r} "
                 + (
                     f"fits {' and '.join(matches)}; choose one"
@@ -90,8 +91,8 @@ def export_format(fmt_name: str | None, output: str):
     fmt = FORMATS[fmt_name]
     if suffix != fmt.suffix:
         raise InvalidInputError(
-            f"-o/--output: {output!r} does not end in {fmt.suffix!r}, the suffix of format "
-            f"{fmt.name!r}; rename the output or choose another --format"
+            f"-o/--output: {output!r} does not end in {describe(fmt.suffix)}, the suffix of format "
+            f"{describe(fmt.name)}; rename the output or choose another --format"
         )
     return fmt
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError, QuadtrajError
 from ..io.files import read_text
 from ..io.mission_parse import Parser
@@ -59,10 +60,10 @@ def limits_flag(value: str | None) -> Limits | None:
     path = Path(value)
     if not path.is_file():
         raise InvalidInputError(
-            f"--limits: {value!r} is neither a preset ({', '.join(LIMIT_PRESETS)}) nor a file"
+            f"--limits: {describe(value)} is neither a preset ({', '.join(LIMIT_PRESETS)}) nor a file"
         )
     if path.suffix.lower() not in (".yaml", ".yml", ".json"):
-        raise InvalidInputError(f"--limits: {value!r} must be a .yaml, .yml or .json file")
+        raise InvalidInputError(f"--limits: {describe(value)} must be a .yaml, .yml or .json file")
     data = parse_document(read_text(path, "limits"), path)
     if isinstance(data, dict) and "limits" in data:
         data = data["limits"]

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.files import atomic_path, check_output_path
 from ..io.mission_parse import SEED_LIMIT
@@ -56,14 +57,16 @@ def parse_perturb(items) -> dict[str, float]:
         if not sep or key not in PERTURBATION_KEYS:
             raise InvalidInputError(
                 f"--perturb: expected KEY=VALUE with KEY one of {', '.join(PERTURBATION_KEYS)}; "
-                f"got {item!r}"
+                f"got {describe(item)}"
             )
         try:
             value = float(text)
         except ValueError:
-            raise InvalidInputError(f"--perturb {key}: not a number: {text!r}") from None
+            raise InvalidInputError(f"--perturb {key}: not a number: {describe(text)}") from None
         if not (math.isfinite(value) and value >= 0):
-            raise InvalidInputError(f"--perturb {key}: must be a finite number >= 0; got {text!r}")
+            raise InvalidInputError(
+                f"--perturb {key}: must be a finite number >= 0; got {describe(text)}"
+            )
         if key in out:
             raise InvalidInputError(f"--perturb: {key} is given twice")
         out[key] = value

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.files import check_output_path
 from ..io.trajectory_json import write_trajectory
@@ -87,7 +88,7 @@ def cmd_plan(args, out: Output) -> int:
     suffix = Path(args.output).suffix.lower()
     if suffix not in _PLAN_SUFFIXES:
         raise InvalidInputError(
-            f"-o/--output: {args.output!r} has suffix {suffix or '(none)'!r}; plan writes a "
+            f"-o/--output: {args.output!r} has suffix {describe(suffix or '(none)')}; plan writes a "
             f"quadtraj trajectory file ({', '.join(_PLAN_SUFFIXES)}); for a flight format use "
             f"`quadtraj export {args.mission} --format FORMAT -o {args.output}`"
         )

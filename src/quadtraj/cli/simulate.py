@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.files import atomic_path, check_output_path
 from ..missions import (
@@ -95,7 +96,7 @@ def _check_output_flags(args) -> None:
     if args.log is not None:
         check_output_path(args.log, "--log", inputs=[args.mission])
         if Path(args.log).suffix.lower() not in (".csv", ".npz"):
-            raise InvalidInputError(f"--log: {args.log!r} must end in .csv or .npz")
+            raise InvalidInputError(f"--log: {describe(args.log)} must end in .csv or .npz")
 
 
 def _flight_lines(controller: str, vehicle: str, sim, summary: dict) -> list[str]:

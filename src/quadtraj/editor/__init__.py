@@ -17,6 +17,7 @@ import logging
 import time
 from pathlib import Path
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.mission_file import load_mission, mission_from_dict
 from ..io.mission_spec import Mission
@@ -58,7 +59,9 @@ def editor_mission(mission=None, output=None) -> tuple[Mission, Path | None]:
     """
     save = None if output is None else Path(output)
     if save is not None and save.suffix.lower() not in (".yaml", ".yml", ".json"):
-        raise InvalidInputError(f"--output must end in .yaml, .yml or .json; got {str(save)!r}")
+        raise InvalidInputError(
+            f"--output must end in .yaml, .yml or .json; got {describe(str(save))}"
+        )
     if isinstance(mission, Mission):
         return mission, save
     if mission is None:
@@ -116,7 +119,7 @@ def edit(
     from .server import Editor
 
     if not isinstance(port, int) or isinstance(port, bool) or not 0 <= port <= 65535:
-        raise InvalidInputError(f"`port` must be an integer in [0, 65535]; got {port!r}")
+        raise InvalidInputError(f"`port` must be an integer in [0, 65535]; got {describe(port)}")
     start, save = editor_mission(mission, output)
     if host not in _LOCAL_HOSTS:
         logger.warning(

@@ -16,6 +16,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.formats import get_format
 from ..io.mission_file import dump_mission
@@ -74,19 +75,21 @@ def export_path(folder, name: str, suffix: str) -> Path:
     base = re.split(r"[\\/]", str(name))[-1]
     base = re.sub(r"[^A-Za-z0-9._-]", "_", base).lstrip(".")[:_MAX_NAME]
     if not base.strip("._-"):
-        raise InvalidInputError(f"export name must contain a letter or digit; got {name!r}")
+        raise InvalidInputError(f"export name must contain a letter or digit; got {describe(name)}")
     if not base.lower().endswith(suffix):
         base += suffix
     target = (folder / base).resolve()
     if target.parent != folder:
-        raise InvalidInputError(f"export name must stay in {folder}; got {name!r}")
+        raise InvalidInputError(f"export name must stay in {folder}; got {describe(name)}")
     return target
 
 
 def export(trajectory: PiecewisePolynomial, folder, name: str, label: str) -> Path:
     """Write ``trajectory`` as the export ``label`` (a key of :data:`EXPORTS`) in ``folder``."""
     if label not in EXPORTS:
-        raise InvalidInputError(f"export must be one of {', '.join(EXPORTS)}; got {label!r}")
+        raise InvalidInputError(
+            f"export must be one of {', '.join(EXPORTS)}; got {describe(label)}"
+        )
     fmt_name, options = EXPORTS[label]
     fmt = get_format(fmt_name)
     target = export_path(folder, name, fmt.suffix)

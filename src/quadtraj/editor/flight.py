@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 
+from .._checks import describe
 from ..missions import mission_controller, mission_simulation_options, mission_vehicle
 from ..references import PolynomialReference
 from ..sim.single import SimulationResult, simulate
@@ -74,7 +75,9 @@ def fly(snapshot: Snapshot, controller: str = "pd") -> Flight:
     from ..errors import InvalidInputError
 
     if controller not in CONTROLLERS:
-        raise InvalidInputError(f"`controller` must be one of {CONTROLLERS}; got {controller!r}")
+        raise InvalidInputError(
+            f"`controller` must be one of {CONTROLLERS}; got {describe(controller)}"
+        )
     mission = snapshot.mission
     params = mission_vehicle(mission)
     ctl = mission_controller(mission, controller)

@@ -18,6 +18,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..io.mission_file import mission_from_dict, mission_to_dict
 from ..io.mission_spec import Mission, MissionError, TimingSpec
@@ -37,9 +38,9 @@ def validated(mission: Mission) -> Mission:
 
 def _index(name: str, i, n: int) -> int:
     if n == 0:
-        raise InvalidInputError(f"`{name}`: the mission has none; got {name} {i!r}")
+        raise InvalidInputError(f"`{name}`: the mission has none; got {name} {describe(i)}")
     if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < n:
-        raise InvalidInputError(f"`{name}` must be an integer in [0, {n - 1}]; got {i!r}")
+        raise InvalidInputError(f"`{name}` must be an integer in [0, {n - 1}]; got {describe(i)}")
     return int(i)
 
 
@@ -63,12 +64,12 @@ def set_waypoint(
     if position is not None:
         p = np.asarray(position, dtype=float).reshape(-1)
         if p.shape != (3,):
-            raise InvalidInputError(f"`position` must be 3 numbers (m); got {position!r}")
+            raise InvalidInputError(f"`position` must be 3 numbers (m); got {describe(position)}")
         row[:3] = p.tolist()
     if yaw is not None:
         if not mission.has_yaw:
             raise InvalidInputError(
-                f"`yaw`: the mission's waypoints have no yaw axis; got yaw={yaw!r}"
+                f"`yaw`: the mission's waypoints have no yaw axis; got yaw={describe(yaw)}"
             )
         row[3] = float(yaw)
     rows = list(mission.waypoints)
@@ -88,7 +89,7 @@ def _times_in_use(mission: Mission, current_times) -> tuple[float, ...]:
     if current_times is None or len(current_times) != len(mission.waypoints):
         raise InvalidInputError(
             f"`current_times` must give the {len(mission.waypoints)} node times in use "
-            f"when the timing is {mission.timing.mode!r}"
+            f"when the timing is {describe(mission.timing.mode)}"
         )
     return tuple(float(t) for t in current_times)
 

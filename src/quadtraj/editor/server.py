@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError, QuadtrajError
 from . import files, inputs
 from .edit_queue import Edit, EditQueue, Outcome
@@ -204,7 +205,9 @@ class Editor:
             raise InvalidInputError("the mission has no hoops; add one first")
         if not 0 <= index < n:
             what = "waypoint" if kind == "wp" else "hoop"
-            raise InvalidInputError(f"`{what} index` must be in [0, {n - 1}]; got {index!r}")
+            raise InvalidInputError(
+                f"`{what} index` must be in [0, {n - 1}]; got {describe(index)}"
+            )
         return index
 
     def _do_select_wp(self, index: int) -> None:

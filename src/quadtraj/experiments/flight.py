@@ -32,6 +32,7 @@ from typing import Literal, Self
 
 import numpy as np
 
+from .._checks import describe
 from ..control.geometric import GeometricController
 from ..control.pd import PDController, PDGains
 from ..errors import InvalidInputError
@@ -235,7 +236,7 @@ def rest_state(reference) -> np.ndarray:
 
 def _initial_state(start: str, reference):
     if start not in STARTS:
-        raise InvalidInputError(f"`start` must be one of {STARTS}; got {start!r}")
+        raise InvalidInputError(f"`start` must be one of {STARTS}; got {describe(start)}")
     return rest_state(reference) if start == "rest" else None  # None: the flat state
 
 

@@ -25,7 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-from .._checks import renamed_keyword
+from .._checks import describe, renamed_keyword
 from ..errors import InvalidInputError
 from ..references import as_reference
 
@@ -62,7 +62,9 @@ class RotorPyTrajectory:
         before = renamed_keyword(where, "before_start", "outside", before_start, outside, "hold")
         for name, value in (("outside", outside), ("after_end", after), ("before_start", before)):
             if value not in ("hold", "raise"):
-                raise InvalidInputError(f"`{name}` must be 'hold' or 'raise'; got {value!r}")
+                raise InvalidInputError(
+                    f"`{name}` must be 'hold' or 'raise'; got {describe(value)}"
+                )
         self.reference = as_reference(reference)
         self._before, self._after = before, after
         self._final = self._held(self.reference.end_time)
@@ -96,14 +98,14 @@ class RotorPyTrajectory:
         try:
             t = float(t)
         except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"`t` must be a time in seconds; got {t!r}") from exc
+            raise InvalidInputError(f"`t` must be a time in seconds; got {describe(t)}") from exc
         start, end = self.reference.start_time, self.reference.end_time
         if math.isnan(t):
-            raise InvalidInputError(f"`t` must be a time in seconds; got {t!r}")
+            raise InvalidInputError(f"`t` must be a time in seconds; got {describe(t)}")
         if t < start:
             if self._before == "raise":
                 raise InvalidInputError(
-                    f"`t`={t!r} is before the trajectory starts at {start!r}; use outside='hold'"
+                    f"`t`={describe(t)} is before the trajectory starts at {describe(start)}; use outside='hold'"
                 )
             return {
                 k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._first.items()
@@ -111,7 +113,7 @@ class RotorPyTrajectory:
         if t > end:
             if self._after == "raise":
                 raise InvalidInputError(
-                    f"`t`={t!r} is after the trajectory ends at {end!r}; use outside='hold'"
+                    f"`t`={describe(t)} is after the trajectory ends at {describe(end)}; use outside='hold'"
                 )
             return {
                 k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._final.items()

@@ -1,5 +1,6 @@
 """File formats: missions, trajectories and what quadrotors fly."""
 
+from .._checks import describe
 from .crazyflie import (
     decode_poly4d,
     encode_poly4d,
@@ -50,4 +51,4 @@ def __getattr__(name: str):
             stacklevel=2,
         )
         return RotorPyTrajectory
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    raise AttributeError(f"module {describe(__name__)} has no attribute {describe(name)}")

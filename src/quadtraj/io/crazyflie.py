@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive_int
+from .._checks import as_float_array, describe, require_positive_int
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import Outside, PiecewisePolynomial
 from ._common import check_trajectory, exact_number, flight_axes, over_capacity
@@ -121,7 +121,7 @@ def _two_halves(traj: PiecewisePolynomial) -> PiecewisePolynomial:
             halves = [traj.slice(traj.start_time, mid), traj.slice(mid, traj.end_time)]
     except NumericalError as exc:
         raise InvalidInputError(
-            f"Crazyflie CSV: the one segment ({float(traj.durations[0])!r} s) is written as "
+            f"Crazyflie CSV: the one segment ({describe(float(traj.durations[0]))} s) is written as "
             f"two halves, and its second half cannot be: {exc}"
         ) from exc
     return PiecewisePolynomial.concatenate(halves)
@@ -223,7 +223,7 @@ def _check_header(line: str, source: str) -> None:
     names = [c.strip() for c in line.lstrip("#").strip().rstrip(",").split(",")]
     if [n.lower() for n in names] != [c.lower() for c in _COLUMNS]:
         raise InvalidInputError(
-            f"{source}: line 1: expected the header {CSV_HEADER!r}; got {line.strip()!r}"
+            f"{source}: line 1: expected the header {describe(CSV_HEADER)}; got {describe(line.strip())}"
         )
 
 
@@ -345,7 +345,7 @@ def encode_poly4d(
     if np.any(too_big):
         i, j = (int(v) for v in np.argwhere(too_big)[0])
         raise InvalidInputError(
-            f"poly4d stores float32: segment {i} value {float(table[i, j])!r} exceeds {_FLOAT32_MAX:.3e}"
+            f"poly4d stores float32: segment {i} value {describe(float(table[i, j]))} exceeds {_FLOAT32_MAX:.3e}"
         )
     return table.astype("<f4").tobytes()
 
@@ -386,7 +386,7 @@ def decode_poly4d(
     if np.any(table[:, -1] <= 0.0):
         i = int(np.argmax(table[:, -1] <= 0.0))
         raise InvalidInputError(
-            f"poly4d segment {i} has a non-positive duration {float(table[i, -1])!r}"
+            f"poly4d segment {i} has a non-positive duration {describe(float(table[i, -1]))}"
         )
     rows = np.column_stack([table[:, -1], table[:, :-1]])
     return _from_rows(rows, start_time, outside)

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..polynomial import Outside, PiecewisePolynomial
 from ._common import CAPACITY_POLICIES, check_trajectory, flight_axes, over_capacity
@@ -110,7 +111,7 @@ def _durations_ms(traj: PiecewisePolynomial) -> list[int]:
     if bad.size:
         i = int(bad[0])
         raise InvalidInputError(
-            f"compressed trajectory: segment {i} lasts {float(traj.durations[i])!r} s; the format "
+            f"compressed trajectory: segment {i} lasts {describe(float(traj.durations[i]))} s; the format "
             "stores whole milliseconds from 1 to 32767"
         )
     return steps.astype(np.int64).tolist()
@@ -152,7 +153,7 @@ def compressed_pieces(
     if jumps.size and jumps.max() > 1e-6 * scale:
         i, a = (int(v) for v in np.argwhere(jumps == jumps.max())[0])
         raise InvalidInputError(
-            f"compressed trajectory: `trajectory` jumps by {float(jumps[i, a])!r} at break "
+            f"compressed trajectory: `trajectory` jumps by {describe(float(jumps[i, a]))} at break "
             f"{i + 1} (axis {a}); the format's segments start where the previous one ends"
         )
     start = tuple(_quantised([coef[0, 0, a]], a, "start")[0] for a in range(4))
@@ -189,7 +190,9 @@ def encode_compressed(
         for pts in p.points:
             data += struct.pack(f"<{len(pts)}h", *pts)
     if capacity not in CAPACITY_POLICIES:
-        raise InvalidInputError(f"`capacity` must be one of {CAPACITY_POLICIES}; got {capacity!r}")
+        raise InvalidInputError(
+            f"`capacity` must be one of {CAPACITY_POLICIES}; got {describe(capacity)}"
+        )
     if len(data) > TRAJECTORY_MEMORY_BYTES:
         over_capacity(
             f"compressed trajectory: {len(segments)} segments take {len(data)} bytes; a stock "

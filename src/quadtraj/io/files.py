@@ -27,6 +27,7 @@ from pathlib import Path
 
 import yaml
 
+from .._checks import describe
 from ..errors import InvalidInputError
 
 __all__: list[str] = []
@@ -100,10 +101,10 @@ def check_output_path(path, what: str = "output", inputs=()) -> Path:
     p = _as_path(path, what)
     text = os.fspath(path)
     if not text or text.endswith(("/", os.sep)) or p.is_dir():
-        raise InvalidInputError(f"the {what} path {text!r} names a folder, not a file")
+        raise InvalidInputError(f"the {what} path {describe(text)} names a folder, not a file")
     if not p.parent.is_dir():
         raise InvalidInputError(
-            f"the {what} path {text!r}: No such file or directory: {str(p.parent)!r}"
+            f"the {what} path {describe(text)}: No such file or directory: {describe(str(p.parent))}"
         )
     for source in inputs:
         s = Path(source)
@@ -112,7 +113,7 @@ def check_output_path(path, what: str = "output", inputs=()) -> Path:
             same = same or (p.exists() and os.path.samefile(p, s))
         if same:
             raise InvalidInputError(
-                f"the {what} path {text!r} is the input file; write to another file"
+                f"the {what} path {describe(text)} is the input file; write to another file"
             )
     return p
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..vehicle.rotations import euler_zxy_from_rotation, quat_to_rotation
 from ._common import exact_number
@@ -95,7 +96,7 @@ def _suffix(path) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in _SUFFIXES:
         raise InvalidInputError(
-            f"flight log {str(path)!r}: the suffix must be .csv or .npz; got {suffix or '(none)'!r}"
+            f"flight log {str(path)!r}: the suffix must be .csv or .npz; got {describe(suffix or '(none)')}"
         )
     return suffix
 
@@ -143,7 +144,9 @@ def read_flight_log(path) -> dict[str, np.ndarray]:
     lines = read_text(path, "flight log").splitlines()
     expected = ",".join(f"{n}[{u}]" for n, u in cols)
     if not lines or lines[0] != expected:
-        raise InvalidInputError(f"{path}: line 1: expected the flight-log header {expected!r}")
+        raise InvalidInputError(
+            f"{path}: line 1: expected the flight-log header {describe(expected)}"
+        )
     try:
         table = np.array([[float(c) for c in ln.split(",")] for ln in lines[1:] if ln], ndmin=2)
     except ValueError as exc:

@@ -28,6 +28,7 @@ from functools import partial
 from pathlib import Path
 from types import MappingProxyType
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from . import crazyflie, crazyflie_compressed, mav, rosbag, setpoints, trajectory_json
@@ -163,7 +164,7 @@ def get_format(name: str) -> TrajectoryFormat:
         return FORMATS[name]
     except (KeyError, TypeError):
         raise InvalidInputError(
-            f"`format` must be one of {', '.join(FORMATS)}; got {name!r}"
+            f"`format` must be one of {', '.join(FORMATS)}; got {describe(name)}"
         ) from None
 
 
@@ -187,7 +188,7 @@ def export_trajectory(trajectory: PiecewisePolynomial, path, format: str, **opti
     unknown = sorted(set(options) - set(fmt.options))
     if unknown:
         raise InvalidInputError(
-            f"format {fmt.name!r} takes the options {list(fmt.options)}; got {unknown}"
+            f"format {describe(fmt.name)} takes the options {list(fmt.options)}; got {unknown}"
         )
     fmt.write(trajectory, path, **options)
 
@@ -209,7 +210,7 @@ def read_as(path, format: str) -> PiecewisePolynomial:
     fmt = get_format(format)
     if fmt.read is None:
         raise InvalidInputError(
-            f"format {fmt.name!r} holds samples, not polynomials; it cannot be read back "
+            f"format {describe(fmt.name)} holds samples, not polynomials; it cannot be read back "
             "into a trajectory"
         )
     return fmt.read(path)
@@ -282,7 +283,7 @@ def detect_format(path) -> str | None:
         return binary[suffix]
     if suffix not in _TEXT_SUFFIXES:
         raise InvalidInputError(
-            f"{path}: unknown file type {suffix!r}; expected .json, .yaml, .yml, .csv, .bin "
+            f"{path}: unknown file type {describe(suffix)}; expected .json, .yaml, .yml, .csv, .bin "
             "or .cbin"
         )
     text = read_text(path, "trajectory")

@@ -66,7 +66,7 @@ def _duration_ns(trajectory: PiecewisePolynomial) -> list[int]:
     if min(durations) < 1:
         i = int(np.argmin(durations))
         raise InvalidInputError(
-            f"segment {i} of `trajectory` lasts {float(trajectory.durations[i])!r} s, under the 1 ns "
+            f"segment {i} of `trajectory` lasts {describe(float(trajectory.durations[i]))} s, under the 1 ns "
             "resolution of the format"
         )
     return durations
@@ -208,12 +208,12 @@ def trajectory_to_ros_dict(
 
 def _ros_duration_ns(value: object, where: str) -> int:
     if not isinstance(value, dict):
-        raise InvalidInputError(f"{where}: expected {{secs, nsecs}}, got {value!r}")
+        raise InvalidInputError(f"{where}: expected {{secs, nsecs}}, got {describe(value)}")
     secs = value.get("secs", value.get("sec"))
     nsecs = value.get("nsecs", value.get("nanosec"))
     for key, v in (("secs", secs), ("nsecs", nsecs)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise InvalidInputError(f"{where}.{key}: expected an integer >= 0, got {v!r}")
+            raise InvalidInputError(f"{where}.{key}: expected an integer >= 0, got {describe(v)}")
     total = secs * _NS + nsecs  # type: ignore[operator]  # both checked to be ints above
     if total > _MAX_NS:
         raise InvalidInputError(f"{where}: the segment time exceeds {_MAX_NS} ns")
@@ -230,7 +230,9 @@ def _ros_segment(seg: object, where: str) -> tuple[int, np.ndarray]:
         raise InvalidInputError(f"{where}: missing {', '.join(missing)}")
     n = seg["num_coeffs"]
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise InvalidInputError(f"{where}.num_coeffs: expected a positive integer, got {n!r}")
+        raise InvalidInputError(
+            f"{where}.num_coeffs: expected a positive integer, got {describe(n)}"
+        )
     ns = _ros_duration_ns(seg["segment_time"], f"{where}.segment_time")
     axes = [number_list(seg[k], f"{where}.{k}", n) for k in ("x", "y", "z")]
     yaw = seg.get("yaw", [])

@@ -61,7 +61,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .._checks import renamed_keyword
+from .._checks import describe, renamed_keyword
 from ..errors import InvalidInputError
 from ..planning.problem import parse_order
 from .files import atomic_write, load_json, load_yaml, read_text
@@ -129,7 +129,7 @@ def mission_from_dict(data: object, *, source: str = "<mission>") -> Mission:
     p = Parser(source, MissionError)
     root = p.mapping(data, "", required=("waypoints",), allowed=_TOP_KEYS)
     if root.get("version", 1) != 1:
-        p.fail("version", f"this quadtraj reads mission version 1; got {root['version']!r}")
+        p.fail("version", f"this quadtraj reads mission version 1; got {describe(root['version'])}")
     order = order_value(p, root.get("order", "snap"))
     rows, row_times, row_derivs = p.waypoints(root["waypoints"], order)
     n, dim = len(rows), len(rows[0])
@@ -351,7 +351,7 @@ def dump_mission(
     if format is None:
         format = "json" if path is not None and Path(path).suffix.lower() == ".json" else "yaml"
     if format not in ("yaml", "json"):
-        raise InvalidInputError(f"`format` must be 'yaml' or 'json'; got {format!r}")
+        raise InvalidInputError(f"`format` must be 'yaml' or 'json'; got {describe(format)}")
     data = mission_to_dict(mission)
     if format == "json":
         text = json.dumps(data, indent=1) + "\n"

@@ -14,6 +14,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._checks import describe
 from ..planning.problem import MAX_ORDER, parse_order
 from .mission_spec import (
     LIMIT_KEYS,
@@ -113,7 +114,7 @@ class Parser(ValueParser):
             rows, times, raws = self._columns(value), None, []
         else:
             if not isinstance(value, list):
-                self.fail("waypoints", f"expected a list of waypoints, got {value!r}")
+                self.fail("waypoints", f"expected a list of waypoints, got {describe(value)}")
             parsed = [self._row(v, f"waypoints[{i}]") for i, v in enumerate(value)]
             rows = [p[0] for p in parsed]
             times = [p[1] for p in parsed]
@@ -196,7 +197,7 @@ class Parser(ValueParser):
         if mode == "fixed":
             return self._fixed_times(spec, sources, n)
         if sources:
-            self.fail(sources[0][0], f"node times are not used by timing mode {mode!r}")
+            self.fail(sources[0][0], f"node times are not used by timing mode {describe(mode)}")
         t0 = self.number(spec.get("t0", 0.0), "timing.t0")
         if mode == "heuristic":
             self._only_keys(spec, ("mode", "speed", "t0"), "heuristic")
@@ -241,7 +242,8 @@ class Parser(ValueParser):
         if np.any(steps <= 0):
             i = int(np.argmax(steps <= 0)) + 1
             self.fail(
-                f"{where}[{i}]", f"times must be strictly increasing; {t[i]!r} <= {t[i - 1]!r}"
+                f"{where}[{i}]",
+                f"times must be strictly increasing; {describe(t[i])} <= {describe(t[i - 1])}",
             )
         return TimingSpec("fixed", times=t, t0=t[0])
 
@@ -268,24 +270,29 @@ class Parser(ValueParser):
                 hi = self._per_segment(spec["max_duration"], "timing.max_duration", m)
         where = "timing.bounds" if "bounds" in spec else "timing.min_duration"
         if lo is not None and min(lo) <= 0:
-            self.fail(where, f"segment durations must be positive; got minimum {min(lo)!r}")
+            self.fail(where, f"segment durations must be positive; got minimum {describe(min(lo))}")
         if lo is not None and hi is not None:
             for i, (a, b) in enumerate(zip(lo, hi, strict=True)):
                 if a > b:
-                    self.fail(where, f"segment {i}: minimum {a!r} s exceeds maximum {b!r} s")
+                    self.fail(
+                        where,
+                        f"segment {i}: minimum {describe(a)} s exceeds maximum {describe(b)} s",
+                    )
         tf = None
         if spec.get("tf") is not None:
             tf = self.number(spec["tf"], "timing.tf")
             total = tf - t0
             if total <= 0:
-                self.fail("timing.tf", f"must exceed t0={t0!r}; got {tf!r}")
+                self.fail("timing.tf", f"must exceed t0={describe(t0)}; got {describe(tf)}")
             if lo is not None and sum(lo) > total * (1 + 1e-12):
                 self.fail(
-                    where, f"the minima add up to {sum(lo)!r} s, more than tf - t0 = {total!r} s"
+                    where,
+                    f"the minima add up to {describe(sum(lo))} s, more than tf - t0 = {describe(total)} s",
                 )
             if hi is not None and sum(hi) < total * (1 - 1e-12):
                 self.fail(
-                    where, f"the maxima add up to {sum(hi)!r} s, less than tf - t0 = {total!r} s"
+                    where,
+                    f"the maxima add up to {describe(sum(hi))} s, less than tf - t0 = {describe(total)} s",
                 )
         k_tau = self.number(spec.get("k_tau", 1.0), "timing.k_tau", nonnegative=True)
         return TimingSpec("optimize", t0=t0, tf=tf, min_duration=lo, max_duration=hi, k_tau=k_tau)
@@ -295,7 +302,7 @@ class Parser(ValueParser):
         if value is None:
             return ()
         if not isinstance(value, list):
-            self.fail("hoops", f"expected a list of hoops, got {value!r}")
+            self.fail("hoops", f"expected a list of hoops, got {describe(value)}")
         out = []
         for i, h in enumerate(value):
             path = f"hoops[{i}]"
@@ -347,7 +354,7 @@ class Parser(ValueParser):
         params = self.named_values(d, "limits")
         if rotors is not None:
             if not isinstance(rotors, bool):
-                self.fail("limits.rotor_thrust", f"expected true or false, got {rotors!r}")
+                self.fail("limits.rotor_thrust", f"expected true or false, got {describe(rotors)}")
             params["rotor_thrust"] = rotors
         return LimitsSpec(preset=preset, params=freeze(params))
 
@@ -411,7 +418,7 @@ def order_value(parser: Parser, value) -> int:
     """The minimised derivative from ``jerk``/``snap``/an integer 1..MAX_ORDER (8)."""
     if isinstance(value, str):
         return _ORDERS.get(value) or parser.fail(
-            "order", f"expected jerk, snap or an integer 1..{MAX_ORDER}, got {value!r}"
+            "order", f"expected jerk, snap or an integer 1..{MAX_ORDER}, got {describe(value)}"
         )
     return parser.integer(value, "order", low=1, high=MAX_ORDER)
 

@@ -15,6 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..planning.problem import parse_order
 
@@ -271,7 +272,7 @@ class Mission:
         if self.timing.mode != "fixed":
             raise MissionError(
                 f"{self.source or '<mission>'}: timing: the mission's times come from the "
-                f"{self.timing.mode!r} timing; allocate them before planning"
+                f"{describe(self.timing.mode)} timing; allocate them before planning"
             )
         return {
             "waypoints": self.waypoint_array,
@@ -296,7 +297,7 @@ class Mission:
         t = self.timing
         if t.mode != "optimize":
             raise MissionError(
-                f"{self.source or '<mission>'}: timing: mode is {t.mode!r}, not 'optimize'"
+                f"{self.source or '<mission>'}: timing: mode is {describe(t.mode)}, not 'optimize'"
             )
         return {
             "waypoints": self.waypoint_array,

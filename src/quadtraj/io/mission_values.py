@@ -11,6 +11,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .._checks import describe
+
 __all__: list[str] = []
 
 
@@ -45,7 +47,7 @@ class ValueParser:
     # ------------------------------------------------------------ primitives
     def mapping(self, value, path, *, required=(), allowed=None) -> dict:
         if not isinstance(value, Mapping):
-            self.fail(path, f"expected a mapping, got {type(value).__name__}: {value!r}")
+            self.fail(path, f"expected a mapping, got {type(value).__name__}: {describe(value)}")
         keys = [str(k) for k in value]
         if allowed is not None:
             unknown = [k for k in keys if k not in allowed]
@@ -63,21 +65,21 @@ class ValueParser:
         if isinstance(value, np.generic):
             value = value.item()
         if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(path, f"expected a number, got {value!r}")
+            self.fail(path, f"expected a number, got {describe(value)}")
         v = float(value)
         if not np.isfinite(v):
-            self.fail(path, f"expected a finite number, got {value!r}")
+            self.fail(path, f"expected a finite number, got {describe(value)}")
         if positive and v <= 0:
-            self.fail(path, f"expected a positive number, got {value!r}")
+            self.fail(path, f"expected a positive number, got {describe(value)}")
         if nonnegative and v < 0:
-            self.fail(path, f"expected a number >= 0, got {value!r}")
+            self.fail(path, f"expected a number >= 0, got {describe(value)}")
         return v
 
     def vector(self, value, path, length=None, *, what="numbers") -> tuple[float, ...]:
         if isinstance(value, np.ndarray):
             value = value.tolist()
         if not isinstance(value, list | tuple):
-            self.fail(path, f"expected a list of {what}, got {value!r}")
+            self.fail(path, f"expected a list of {what}, got {describe(value)}")
         if length is not None and len(value) != length:
             self.fail(path, f"expected {length} {what}, got {len(value)}")
         return tuple(self.number(v, join_path(path, i)) for i, v in enumerate(value))
@@ -86,19 +88,19 @@ class ValueParser:
         if isinstance(value, str) and value.strip().lstrip("-").isdigit():
             value = int(value)  # JSON keys are strings
         if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(path, f"expected an integer, got {value!r}")
+            self.fail(path, f"expected an integer, got {describe(value)}")
         if (low is not None and value < low) or (high is not None and value > high):
             self.fail(path, f"expected an integer in [{low}, {high}], got {value}")
         return value
 
     def text(self, value, path) -> str | None:
         if value is not None and not isinstance(value, str):
-            self.fail(path, f"expected text, got {value!r}")
+            self.fail(path, f"expected text, got {describe(value)}")
         return value
 
     def choice(self, value, path, options) -> str:
         if value not in options:
-            self.fail(path, f"expected one of {', '.join(options)}, got {value!r}")
+            self.fail(path, f"expected one of {', '.join(options)}, got {describe(value)}")
         return value
 
     def _nested_numbers(self, value, path):

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ._common import exact_number
 from .files import atomic_write, read_text
@@ -93,7 +94,7 @@ def read_monte_carlo_table(path) -> dict[str, np.ndarray]:
     lines = [ln for ln in read_text(path, "Monte-Carlo table").splitlines() if ln]
     if not lines or lines[0] != _header():
         raise InvalidInputError(
-            f"{path}: line 1: expected the Monte-Carlo table header {_header()!r}"
+            f"{path}: line 1: expected the Monte-Carlo table header {describe(_header())}"
         )
     cols = monte_carlo_columns()
     cells = [ln.split(",") for ln in lines[1:]]

@@ -146,7 +146,7 @@ def px4_heading(acceleration, jerk, yaw, yaw_rate, *, gravity: float = GRAVITY, 
         bad = level < 1e-18
     if np.any(bad):
         i = int(np.argmax(bad))
-        when = f"time {float(time[i])!r} s" if time is not None else f"sample {i}"
+        when = f"time {describe(float(time[i]))} s" if time is not None else f"sample {i}"
         raise InvalidInputError(
             f"PX4 heading undefined at {when}: the thrust vanishes or the body x axis is "
             f"vertical (acceleration {a[i].tolist()} m/s^2)"
@@ -301,7 +301,7 @@ def parse_setpoints_csv(text: str, *, source: str = "<text>") -> Setpoints:
     if frame is None:
         raise InvalidInputError(
             f"{source}: line 1: expected the ENU or NED setpoints header, e.g. "
-            f"{setpoints_header('ENU')!r}; got {lines[0]!r}"
+            f"{describe(setpoints_header('ENU'))}; got {describe(lines[0])}"
         )
     rows = []
     for i, line in enumerate(lines[1:], start=2):
@@ -323,7 +323,7 @@ def parse_setpoints_csv(text: str, *, source: str = "<text>") -> Setpoints:
         i = int(np.argmax(steps <= 0))
         raise InvalidInputError(
             f"{source}: row {i + 3}: times must be strictly increasing; "
-            f"{float(a[i + 1, 0])!r} <= {float(a[i, 0])!r}"
+            f"{describe(float(a[i + 1, 0]))} <= {describe(float(a[i, 0]))}"
         )
     return Setpoints(a[:, 0], a[:, 1:4], a[:, 4:7], a[:, 7:10], a[:, 10], a[:, 11], frame)
 

@@ -93,7 +93,7 @@ def _plain(value: object, where: str) -> object:
         return _plain(value.item(), where)
     if isinstance(value, float) and not np.isfinite(value):
         raise InvalidInputError(
-            f"`{where}` must be finite (JSON has no NaN or infinity); got {value!r}"
+            f"`{where}` must be finite (JSON has no NaN or infinity); got {describe(value)}"
         )
     if isinstance(value, Mapping):
         return {str(k): _plain(v, f"{where}.{k}") for k, v in value.items()}
@@ -141,7 +141,9 @@ def trajectory_to_dict(
 def _require_int(data: dict, key: str, source: str) -> int:
     v = data.get(key)
     if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-        raise InvalidInputError(f"{source}: {key}: expected a non-negative integer, got {v!r}")
+        raise InvalidInputError(
+            f"{source}: {key}: expected a non-negative integer, got {describe(v)}"
+        )
     return v
 
 
@@ -150,7 +152,7 @@ def _check_header(data: object, source: str) -> dict:
         raise InvalidInputError(f"{source}: expected a mapping, got {type(data).__name__}")
     if data.get("format") != FORMAT_NAME:
         raise InvalidInputError(
-            f"{source}: format: expected {FORMAT_NAME!r}, got {data.get('format')!r}"
+            f"{source}: format: expected {describe(FORMAT_NAME)}, got {describe(data.get('format'))}"
         )
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
@@ -180,10 +182,10 @@ def trajectory_from_dict(data: object, *, source: str = "<dict>") -> TrajectoryD
         )
     axes = d.get("axes", list(default_axes(dim)))
     if not isinstance(axes, list) or len(axes) != dim or not all(isinstance(a, str) for a in axes):
-        raise InvalidInputError(f"{source}: axes: expected {dim} names, got {axes!r}")
+        raise InvalidInputError(f"{source}: axes: expected {dim} names, got {describe(axes)}")
     metadata = d.get("metadata", {}) or {}
     if not isinstance(metadata, dict):
-        raise InvalidInputError(f"{source}: metadata: expected a mapping, got {metadata!r}")
+        raise InvalidInputError(f"{source}: metadata: expected a mapping, got {describe(metadata)}")
     try:
         traj = PiecewisePolynomial(breaks, coef, outside=d.get("outside", "raise"))
     except InvalidInputError as exc:
@@ -195,7 +197,7 @@ def _format_for(path, format: str | None) -> str:
     if format is None:
         format = "yaml" if Path(path).suffix.lower() in (".yaml", ".yml") else "json"
     if format not in ("json", "yaml"):
-        raise InvalidInputError(f"`format` must be 'json' or 'yaml'; got {format!r}")
+        raise InvalidInputError(f"`format` must be 'json' or 'yaml'; got {describe(format)}")
     return format
 
 

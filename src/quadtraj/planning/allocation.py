@@ -249,11 +249,11 @@ def _under_limits(
     if total is not None or max_total is not None:
         raise InvalidInputError(
             "`limits` cannot be combined with `total_duration` or `max_total_duration`; got "
-            f"{total!r} and {max_total!r}"
+            f"{describe(total)} and {describe(max_total)}"
         )
     if isinstance(initial, str) and initial != "nfabian":
         raise InvalidInputError(
-            f"with `limits`, `initial` must be durations or 'nfabian'; got {initial!r}"
+            f"with `limits`, `initial` must be durations or 'nfabian'; got {describe(initial)}"
         )
     return allocate_times_under_limits(
         waypoints,

@@ -214,12 +214,14 @@ def duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.
         arr = np.broadcast_to(arr, (m,)).astype(float)
         if np.any(arr <= 0):
             i = int(np.argmax(arr <= 0))
-            raise InvalidInputError(f"`{name}` must be positive; {name}[{i}]={float(arr[i])!r} s")
+            raise InvalidInputError(
+                f"`{name}` must be positive; {name}[{i}]={describe(float(arr[i]))} s"
+            )
         bad = (arr < MIN_DURATION) | (arr > MAX_DURATION)
         if np.any(bad):
             i = int(np.argmax(bad))
             raise InvalidInputError(
-                f"`{name}[{i}]`={float(arr[i])!r} s is outside the planner's supported range "
+                f"`{name}[{i}]`={describe(float(arr[i]))} s is outside the planner's supported range "
                 f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
             )
         return arr
@@ -229,7 +231,7 @@ def duration_bounds(m: int, min_duration, max_duration) -> tuple[np.ndarray, np.
     if np.any(lo > hi):
         i = int(np.argmax(lo > hi))
         raise InvalidInputError(
-            f"`min_duration` exceeds `max_duration` for segment {i}: {float(lo[i])!r} s > {float(hi[i])!r} s"
+            f"`min_duration` exceeds `max_duration` for segment {i}: {describe(float(lo[i]))} s > {describe(float(hi[i]))} s"
         )
     return lo, hi
 
@@ -239,7 +241,7 @@ def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float 
     if total_duration is not None and max_total_duration is not None:
         raise InvalidInputError(
             "give at most one of `total_duration` and `max_total_duration`; got "
-            f"{total_duration!r} and {max_total_duration!r}"
+            f"{describe(total_duration)} and {describe(max_total_duration)}"
         )
     if total_duration is None and max_total_duration is None:
         return None, "none"
@@ -250,11 +252,11 @@ def total_constraint(lo, hi, total_duration, max_total_duration) -> tuple[float 
         raise InvalidInputError(f"`{name}` must be positive; got {describe(value)} s")
     if lo.sum() > s * (1.0 + 1e-12):
         raise InfeasibleError(
-            f"the sum of the minimum durations, {float(lo.sum())!r} s, exceeds `{name}`={s!r} s"
+            f"the sum of the minimum durations, {describe(float(lo.sum()))} s, exceeds `{name}`={describe(s)} s"
         )
     if total_duration is not None and hi.sum() < s * (1.0 - 1e-12):
         raise InfeasibleError(
-            f"the sum of the maximum durations, {float(hi.sum())!r} s, is below `total_duration`={s!r} s"
+            f"the sum of the maximum durations, {describe(float(hi.sum()))} s, is below `total_duration`={describe(s)} s"
         )
     return s, "equal" if total_duration is not None else "upper"
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, readonly, require_increasing, require_positive_int
+from .._checks import as_float_array, describe, readonly, require_increasing, require_positive_int
 from ..errors import InfeasibleError, InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from .corridor_qp import ReducedQP, coefficients, cost, kkt_residual, node_map, reduce, solve
@@ -189,17 +189,17 @@ def _check_hoop_nodes(hoop_nodes, n: int) -> dict:
     for node, spec in dict(hoop_nodes).items():
         if isinstance(node, bool) or not isinstance(node, int | np.integer) or not 0 < node < n - 1:
             raise InvalidInputError(
-                f"`hoop_nodes` keys must be interior node indices 1 .. {n - 2}; got {node!r}"
+                f"`hoop_nodes` keys must be interior node indices 1 .. {n - 2}; got {describe(node)}"
             )
         hoop, margin = spec if isinstance(spec, tuple) else (spec, 0.0)
         if not isinstance(hoop, Hoop):
             raise InvalidInputError(
-                f"`hoop_nodes[{node}]` must be a Hoop or (Hoop, margin); got {spec!r}"
+                f"`hoop_nodes[{node}]` must be a Hoop or (Hoop, margin); got {describe(spec)}"
             )
         margin = float(as_float_array(f"hoop_nodes[{node}] margin", margin, ndim=0))
         if not 0 <= margin < hoop.radius:
             raise InvalidInputError(
-                f"`hoop_nodes[{node}]` margin must lie in [0, radius={hoop.radius!r}); got {margin!r}"
+                f"`hoop_nodes[{node}]` margin must lie in [0, radius={describe(hoop.radius)}); got {describe(margin)}"
             )
         out[int(node)] = (hoop, margin)
     return out
@@ -355,11 +355,13 @@ def plan_in_corridors(
     vbox, abox = _box("velocity_box", velocity_box), _box("acceleration_box", acceleration_box)
     parts = require_positive_int("subdivisions", subdivisions)
     if parts > 16:
-        raise InvalidInputError(f"`subdivisions` must be at most 16; got {subdivisions!r}")
+        raise InvalidInputError(f"`subdivisions` must be at most 16; got {describe(subdivisions)}")
     hoops = _check_hoop_nodes(hoop_nodes, w.shape[0])
     for where, spec in (("start", start), ("end", end)):
         if spec not in ("rest", "free"):
-            raise InvalidInputError(f"`{where}` must be 'rest' or 'free' here; got {spec!r}")
+            raise InvalidInputError(
+                f"`{where}` must be 'rest' or 'free' here; got {describe(spec)}"
+            )
     nodes = node_map(w, dur, r, start, end, hoops)
     return _solved(reduce(nodes, dur, _rows(nodes, faces, vbox, abox, dur, parts, hoops)), t)
 

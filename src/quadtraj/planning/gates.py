@@ -136,7 +136,7 @@ def _clearances(hoops, vehicle_radius, margin) -> tuple[float, float, np.ndarray
     mg = float(as_float_array("margin", margin, ndim=0))
     if vr < 0 or mg < 0:
         raise InvalidInputError(
-            f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {mg!r} m"
+            f"`vehicle_radius` and `margin` must be >= 0; got {describe(vr)}, {describe(mg)} m"
         )
     return vr, mg, _usable_radii(hoops, vr, mg)
 
@@ -146,8 +146,8 @@ def _usable_radii(hoops: tuple[Hoop, ...], vehicle_radius: float, margin: float)
     if np.any(rho <= 0):
         j = int(np.argmin(rho))
         raise InfeasibleError(
-            f"hoop {j} cannot be passed: its radius {hoops[j].radius!r} m does not exceed "
-            f"vehicle_radius + margin = {vehicle_radius + margin!r} m"
+            f"hoop {j} cannot be passed: its radius {describe(hoops[j].radius)} m does not exceed "
+            f"vehicle_radius + margin = {describe(vehicle_radius + margin)} m"
         )
     return rho
 
@@ -382,7 +382,7 @@ def _verify(trajectory, hoops, vehicle_radius: float, margin: float) -> HoopChec
         j = int(np.argmin(check.margins))
         raise InfeasibleError(
             f"the optimised trajectory misses hoop {j}: margin "
-            f"{float(check.margins[j])!r} m < {margin!r} m"
+            f"{describe(float(check.margins[j]))} m < {describe(margin)} m"
         )
     return check
 

@@ -92,7 +92,7 @@ def _floored(durations: np.ndarray, lengths: np.ndarray, min_duration, rates: st
     if np.any(out <= 0):
         i = int(np.argmax(out <= 0))
         raise InvalidInputError(
-            f"`waypoints`: segment {i} has length {float(lengths[i])!r} m, so its duration would be "
+            f"`waypoints`: segment {i} has length {describe(float(lengths[i]))} m, so its duration would be "
             "0 s; remove the repeated waypoint or pass `min_duration` > 0"
         )
     return out
@@ -232,14 +232,14 @@ def _given_durations(initial, bounds: Bounds, course: Course) -> np.ndarray:
     if np.any(t0 < lo) or np.any(t0 > hi):
         i = int(np.argmax((t0 < lo) | (t0 > hi)))
         raise InvalidInputError(
-            f"`initial[{i}]`={float(t0[i])!r} s lies outside its bounds [{float(lo[i])!r}, {float(hi[i])!r}] s"
+            f"`initial[{i}]`={describe(float(t0[i]))} s lies outside its bounds [{describe(float(lo[i]))}, {describe(float(hi[i]))}] s"
         )
     if not course.admissible(t0):
         ratio = np.maximum(t0[1:] / t0[:-1], t0[:-1] / t0[1:])
         i = int(np.argmax(ratio))
         raise InvalidInputError(
-            f"`initial`: adjacent durations initial[{i}]={float(t0[i])!r} s and "
-            f"initial[{i + 1}]={float(t0[i + 1])!r} s differ by more than the planner's "
+            f"`initial`: adjacent durations initial[{i}]={describe(float(t0[i]))} s and "
+            f"initial[{i + 1}]={describe(float(t0[i + 1]))} s differ by more than the planner's "
             f"limit factor {course.ratio_limit:g} for order {course.order}"
         )
     return t0

@@ -30,6 +30,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle.params import VehicleParams
@@ -83,7 +84,7 @@ def resolve_limits(traj, limits, vehicle) -> tuple[Limits, float]:
     if vehicle is not None:
         if abs(vehicle.gravity - g) > 1e-12 * g:
             raise InvalidInputError(
-                f"`limits.gravity`={g!r} differs from `vehicle.gravity`={vehicle.gravity!r}"
+                f"`limits.gravity`={describe(g)} differs from `vehicle.gravity`={describe(vehicle.gravity)}"
             )
         if limits.thrust_range is None:
             limits = limits.replace(thrust_range=Limits.from_vehicle(vehicle).thrust_range)
@@ -219,7 +220,7 @@ def _measure_checked(
         i = np.argwhere(~finite)[0]
         t = float(tables.starts[i[0]] + s[i[0], i[1]] * tables.durations[i[0]])
         raise InvalidInputError(
-            f"the `{kind.name}` limit is undefined at t={t!r} s: the thrust r'' + g e3 vanishes there"
+            f"the `{kind.name}` limit is undefined at t={describe(t)} s: the thrust r'' + g e3 vanishes there"
         )
     return values
 

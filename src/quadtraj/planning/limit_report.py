@@ -11,6 +11,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError
 
 __all__ = ["LimitCheck", "LimitsReport"]
@@ -84,7 +85,7 @@ class LimitsReport:
             return self.checks[name]
         except KeyError:
             raise InvalidInputError(
-                f"no limit named {name!r} was checked; checked: {list(self.checks)}"
+                f"no limit named {describe(name)} was checked; checked: {list(self.checks)}"
             ) from None
 
     @property

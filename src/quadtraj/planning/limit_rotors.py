@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InvalidInputError, NumericalError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle import algebra as al
@@ -176,7 +177,7 @@ class _Search:
             i = int(np.argwhere(~np.isfinite(f))[0, 0])
             at = float(boxes.times(self.starts, self.durations, u)[i])
             raise InvalidInputError(
-                f"the rotor forces are undefined at t={at!r} s: the thrust r'' + g e3 vanishes or "
+                f"the rotor forces are undefined at t={describe(at)} s: the thrust r'' + g e3 vanishes or "
                 "points along the heading there"
             )
         hi, lo = _max4(f), _min4(f)

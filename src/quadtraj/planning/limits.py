@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, require_positive
+from .._checks import as_float_array, describe, require_positive
 from ..errors import InvalidInputError
 from ..vehicle.params import CRAZYFLIE_2, PAPER_VEHICLE, VehicleParams
 
@@ -68,7 +68,7 @@ MIN_BOUND, MAX_BOUND = 1e-12, 1e12
 def _bound_in_range(key: str, value: float) -> float:
     if not MIN_BOUND <= value <= MAX_BOUND:
         raise InvalidInputError(
-            f"`{key}` must lie in [{MIN_BOUND:g}, {MAX_BOUND:g}]; got {value!r}"
+            f"`{key}` must lie in [{MIN_BOUND:g}, {MAX_BOUND:g}]; got {describe(value)}"
         )
     return value
 
@@ -146,7 +146,7 @@ class Limits:
             tilt = require_positive("max_tilt", self.max_tilt)
             if tilt > math.pi:
                 raise InvalidInputError(
-                    f"`max_tilt` must lie in (0, pi] rad; got {self.max_tilt!r}"
+                    f"`max_tilt` must lie in (0, pi] rad; got {describe(self.max_tilt)}"
                 )
             put(self, "max_tilt", tilt)
         if self.thrust_range is not None:
@@ -161,7 +161,7 @@ class Limits:
             put(self, "thrust_range", (lo, hi))
         if not isinstance(self.rotor_thrust, bool | np.bool_):
             raise InvalidInputError(
-                f"`rotor_thrust` must be True or False; got {self.rotor_thrust!r}"
+                f"`rotor_thrust` must be True or False; got {describe(self.rotor_thrust)}"
             )
         put(self, "rotor_thrust", bool(self.rotor_thrust))
         put(self, "gravity", require_positive("gravity", self.gravity))

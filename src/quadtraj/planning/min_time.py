@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, readonly
+from .._checks import as_float_array, describe, readonly
 from ..errors import InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from .allocation_solver import (
@@ -361,7 +361,7 @@ def _checked_arguments(waypoints, limits, time_weight) -> tuple[np.ndarray, floa
         raise InvalidInputError(f"`waypoints` must hold at least 2 points; got {w.shape[0]}")
     if not isinstance(limits, Limits) or not limits.names:
         raise InvalidInputError(
-            f"`limits` must be a Limits with at least one bound; got {limits!r}"
+            f"`limits` must be a Limits with at least one bound; got {describe(limits)}"
         )
     if limits.rotor_thrust:
         raise InvalidInputError(
@@ -371,7 +371,7 @@ def _checked_arguments(waypoints, limits, time_weight) -> tuple[np.ndarray, floa
     if time_weight is not None:
         time_weight = float(as_float_array("time_weight", time_weight, ndim=0))
         if time_weight < 0:
-            raise InvalidInputError(f"`time_weight` must be >= 0; got {time_weight!r}")
+            raise InvalidInputError(f"`time_weight` must be >= 0; got {describe(time_weight)}")
     return w, time_weight
 
 

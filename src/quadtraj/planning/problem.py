@@ -294,7 +294,9 @@ class MinimumDerivativeProblem:
         if not dur.min() > 0:
             b, i = np.unravel_index(np.argmin(dur), dur.shape)
             where = f"durations[{i}]" if d.ndim == 1 else f"durations[{b}, {i}]"
-            raise InvalidInputError(f"`durations` must be positive; {where}={float(dur[b, i])!r}")
+            raise InvalidInputError(
+                f"`durations` must be positive; {where}={describe(float(dur[b, i]))}"
+            )
         dur = np.broadcast_to(dur, (self.batch_size, self.num_segments))
         T = np.empty(self._times.shape)
         T[:, 0] = self._times[:, 0]

@@ -32,6 +32,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .._checks import describe
 from ..errors import InfeasibleError, InvalidInputError
 from ..polynomial import PiecewisePolynomial
 from ..vehicle.params import VehicleParams
@@ -252,7 +253,7 @@ def _scalable_limits(traj, limits, vehicle) -> tuple[Limits, float]:
         raise InvalidInputError("`limits` bounds nothing: give at least one limit")
     if limits.thrust_range is not None and not limits.thrust_range[0] < g < limits.thrust_range[1]:
         raise InfeasibleError(
-            f"`thrust_range`={list(limits.thrust_range)} m/s^2 does not contain g={g!r}: "
+            f"`thrust_range`={list(limits.thrust_range)} m/s^2 does not contain g={describe(g)}: "
             "no time stretch meets it"
         )
     return limits, g
@@ -272,7 +273,9 @@ def _first_accepted(traj, limits, k: float, report: LimitsReport | None):
         scaled = traj.scale_time(k)
         report = check_limits(scaled, limits)
     if not report.ok:
-        raise InfeasibleError(f"no stretch near {k!r} meets the limits {list(report.violated)}")
+        raise InfeasibleError(
+            f"no stretch near {describe(k)} meets the limits {list(report.violated)}"
+        )
     return k, scaled, report
 
 

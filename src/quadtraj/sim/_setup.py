@@ -119,7 +119,7 @@ def _count(name: str, whole: float, part: float) -> int:
     n = round(ratio)
     if n < 1 or abs(ratio - n) > 1e-6 * max(1.0, ratio):
         raise InvalidInputError(
-            f"`{name}` must divide evenly: {whole!r} / {part!r} = {ratio!r} is not a positive "
+            f"`{name}` must divide evenly: {describe(whole)} / {describe(part)} = {describe(ratio)} is not a positive "
             "integer"
         )
     return n
@@ -138,7 +138,7 @@ def _reference_range(ref) -> tuple[float, float]:
             raise InvalidInputError(f"`reference.{label}` must be finite; got {describe(value)}")
     if not t_end > t0:
         raise InvalidInputError(
-            f"`reference.end_time`={t_end!r} must be after `reference.start_time`={t0!r}"
+            f"`reference.end_time`={describe(t_end)} must be after `reference.start_time`={describe(t0)}"
         )
     return t0, t_end
 
@@ -154,7 +154,9 @@ def flight_settings(reference, **options) -> FlightSettings:
     """
     unknown = set(options) - set(FLIGHT_OPTIONS)
     if unknown:
-        raise TypeError(f"flight_settings() got an unexpected keyword {sorted(unknown)[0]!r}")
+        raise TypeError(
+            f"flight_settings() got an unexpected keyword {describe(sorted(unknown)[0])}"
+        )
     values = tuple(options.get(k, d) for k, d in FLIGHT_OPTIONS.items())
     key = _reuse_key(reference, values)
     if key is not None:
@@ -227,7 +229,7 @@ def _time_grid(ref, duration, control_rate, integration_step) -> tuple:
     )
     if h > period * (1.0 + 1e-9):
         raise InvalidInputError(
-            f"`integration_step`={h!r} s is larger than the control period {period!r} s "
+            f"`integration_step`={describe(h)} s is larger than the control period {describe(period)} s "
             f"(control_rate={describe(control_rate)} Hz); the input is held over a control period"
         )
     require_count(
@@ -254,7 +256,7 @@ def _sample(ref, t: np.ndarray, t_end: float, outside) -> FlatOutputs:
     inside = t <= t_end + 1e-9 * max(1.0, abs(t_end))
     if not np.all(inside) and outside == "raise":
         raise InvalidInputError(
-            f"the simulation ends at {float(t[-1])!r} s, after the reference ends at {t_end!r} s; "
+            f"the simulation ends at {describe(float(t[-1]))} s, after the reference ends at {describe(t_end)} s; "
             "pass outside='hold' to hold the final position, or a shorter `duration`"
         )
     desired = ref.sample(t[inside])
@@ -315,7 +317,7 @@ def call_controller(controller, command, state, row, vehicle, xp, step: int, tim
         return command(state, row, vehicle, xp)
     except Exception as exc:
         exc.add_note(
-            f"raised by controller {controller.name!r} at control step {step}, t={time:.6g} s"
+            f"raised by controller {describe(controller.name)} at control step {step}, t={time:.6g} s"
         )
         raise
 
@@ -326,7 +328,7 @@ def native_step(step, state, command, controller, k: int):
         return step(state, command)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(
-            f"controller {controller.name!r} must return 4 numbers (thrust, M_x, M_y, M_z); "
+            f"controller {describe(controller.name)} must return 4 numbers (thrust, M_x, M_y, M_z); "
             f"at control step {k} it returned {describe(command)} ({exc})"
         ) from None
 

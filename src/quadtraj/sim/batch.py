@@ -152,7 +152,7 @@ def perturbed_initial_states(
     ]
     for k, v in zip(("position_std", "velocity_std", "attitude_std"), std, strict=True):
         if v > MAX_STD:
-            raise InvalidInputError(f"`{k}` must be at most {MAX_STD:g}; got {v!r}")
+            raise InvalidInputError(f"`{k}` must be at most {MAX_STD:g}; got {describe(v)}")
     rng = random_generator(seed)
     ref = as_reference(reference)
     base = flat_to_state(ref.sample([ref.start_time]), params).state[0]
@@ -335,7 +335,7 @@ def _initial_states(initial_states) -> np.ndarray:
 def _check_storage(histories, stride, settings: FlightSettings, N: int) -> int:
     """``histories`` and ``stride`` checked, and the stored states bounded; the stride."""
     if not isinstance(histories, bool):
-        raise InvalidInputError(f"`histories` must be True or False; got {histories!r}")
+        raise InvalidInputError(f"`histories` must be True or False; got {describe(histories)}")
     stride = require_positive_int("stride", stride)
     if stride > settings.time.size - 1:
         raise InvalidInputError(
@@ -406,7 +406,7 @@ def _threads(threads, n: int) -> int:
         return max(1, min(os.cpu_count() or 1, n))
     t = require_positive_int("threads", threads)
     if t > 1024:
-        raise InvalidInputError(f"`threads` must be at most 1024; got {threads!r}")
+        raise InvalidInputError(f"`threads` must be at most 1024; got {describe(threads)}")
     return t
 
 
@@ -452,7 +452,7 @@ def _commands(cmd, n: int, controller, k: int) -> np.ndarray:
         )
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(
-            f"controller {controller.name!r} must return 4 components (thrust, M_x, M_y, M_z), "
+            f"controller {describe(controller.name)} must return 4 components (thrust, M_x, M_y, M_z), "
             f"floats or arrays of shape ({n},); at control step {k}: {exc}"
         ) from None
 

@@ -115,7 +115,9 @@ class MonteCarloResult:
         """
         qq = np.asarray(q, dtype=float)
         if qq.ndim != 1 or qq.size == 0 or np.any(~np.isfinite(qq)) or np.any((qq < 0) | (qq > 1)):
-            raise InvalidInputError(f"`q` must be a non-empty list of numbers in [0, 1]; got {q!r}")
+            raise InvalidInputError(
+                f"`q` must be a non-empty list of numbers in [0, 1]; got {describe(q)}"
+            )
         ok = self.status == "completed"
         out = {}
         for name in ("rms_error_m", "max_error_m"):
@@ -303,7 +305,7 @@ def _check_simulate_options(reference, options: dict) -> None:
     unknown = sorted(set(options) - set(FLIGHT_OPTIONS))
     if unknown:
         raise InvalidInputError(
-            f"monte_carlo got an unknown keyword {unknown[0]!r}; the simulation keywords are "
+            f"monte_carlo got an unknown keyword {describe(unknown[0])}; the simulation keywords are "
             f"{', '.join(FLIGHT_OPTIONS)}"
         )
     flight_settings(reference, **options)
@@ -316,7 +318,7 @@ def _check_perturb(perturb) -> dict:
     unknown = sorted(set(perturb) - set(PERTURBATION_KEYS), key=str)
     if unknown:
         raise InvalidInputError(
-            f"`perturb` has unknown key {unknown[0]!r}; the keys are {', '.join(PERTURBATION_KEYS)}"
+            f"`perturb` has unknown key {describe(unknown[0])}; the keys are {', '.join(PERTURBATION_KEYS)}"
         )
     return perturb
 

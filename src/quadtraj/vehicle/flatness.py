@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array
+from .._checks import as_float_array, describe
 from ..errors import InvalidInputError
 from . import algebra as al
 from .params import VehicleParams
@@ -175,7 +175,7 @@ def flat_to_state(flat: FlatOutputs, params: VehicleParams) -> FlatState:
     if np.any(tn < 1e-9 * g):
         i = int(np.argmax(tn < 1e-9 * g))
         raise InvalidInputError(
-            f"the thrust vanishes at time[{i}]={float(flat.time[i])!r}: acceleration "
+            f"the thrust vanishes at time[{i}]={describe(float(flat.time[i]))}: acceleration "
             f"{a[i].tolist()} equals -g e3, so the attitude is undefined"
         )
     # z_B x x_C vanishes when the thrust is horizontal along the heading: y_B undefined
@@ -186,8 +186,8 @@ def flat_to_state(flat: FlatOutputs, params: VehicleParams) -> FlatState:
     if np.any(side < 1e-9 * tn):
         i = int(np.argmax(side < 1e-9 * tn))
         raise InvalidInputError(
-            f"the thrust points along the heading at time[{i}]={float(flat.time[i])!r} (acceleration "
-            f"{a[i].tolist()}, yaw {float(flat.yaw[i])!r} rad): pitched 90 degrees, the attitude is "
+            f"the thrust points along the heading at time[{i}]={describe(float(flat.time[i]))} (acceleration "
+            f"{a[i].tolist()}, yaw {describe(float(flat.yaw[i]))} rad): pitched 90 degrees, the attitude is "
             "undefined"
         )
     (xb, yb, zb), c, w, alpha = flat_core(

@@ -101,7 +101,7 @@ class VehicleParams:
         fmin = float(as_float_array("rotor_force_min", self.rotor_force_min, ndim=0))
         if not np.isfinite(fmin) or fmin < 0 or fmin >= fmax:
             raise InvalidInputError(
-                f"`rotor_force_min` must be finite, >= 0 and < rotor_force_max={fmax!r}; "
+                f"`rotor_force_min` must be finite, >= 0 and < rotor_force_max={describe(fmax)}; "
                 f"got {describe(self.rotor_force_min)}"
             )
         put(self, "rotor_force_max", fmax)
@@ -169,7 +169,7 @@ def _check_inertia(value) -> np.ndarray:
     eig = np.linalg.eigvalsh(0.5 * (J + J.T))
     if eig[0] <= 0:
         raise InvalidInputError(
-            f"`inertia` must be positive definite; its smallest eigenvalue is {float(eig[0])!r}"
+            f"`inertia` must be positive definite; its smallest eigenvalue is {describe(float(eig[0]))}"
         )
     return J
 
