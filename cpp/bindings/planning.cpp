@@ -150,11 +150,13 @@ bool solve_fast(int order, nb::handle times, nb::handle waypoints, bool start_fr
     double* cost = breaks + at_cost;
     double* nodes = breaks + at_nodes;
     std::copy(t, t + n, breaks);
-    quadtraj::MinDerivativeInput in{order, n, D, t, w, nullptr, nullptr, !start_free, !end_free};
+    // the solve reads the checked copy of the times (the caller's array may change while the
+    // GIL is released)
+    quadtraj::MinDerivativeInput in{order, n, D, breaks, w, nullptr, nullptr, !start_free, !end_free};
     quadtraj::MinDerivativeOutput out{coef, cost, nodes, 0.0};
     {
-        std::optional<nb::gil_scoped_release> release;  // not for a few segments: it costs more than their solve
-        if (n > 64) release.emplace();
+        std::optional<nb::gil_scoped_release> release;  // not for small problems: it costs more than their solve
+        if (n * Du > 256) release.emplace();
         // This thread's buffers are reused from call to call: freeing and allocating them
         // afresh costs a page fault per 4 KiB touched (about 2 us each on a virtual machine,
         // more than the solve). Buffers grown beyond kKeptWorkspaceBytes are released.
@@ -227,10 +229,10 @@ void register_plan_result(nb::handle trajectory_type, nb::handle result_type, nb
         t.slots[i] = d.release().ptr();
     }
     const char* field_names[6] = {"trajectory", "order", "cost", "cost_per_axis", "residual", "node_derivatives"};
-    for (int i = 0; i < 6; ++i) t.fields[i] = PyUnicode_InternFromString(field_names[i]);
+    for (int i = 0; i < 6; ++i)
+        if (!(t.fields[i] = PyUnicode_InternFromString(field_names[i]))) throw nb::python_error();
     t.order_names = order_names.inc_ref().ptr();
-    t.outside = PyUnicode_InternFromString("raise");
-    t.empty = PyTuple_New(0);
+    if (!(t.outside = PyUnicode_InternFromString("raise")) || !(t.empty = PyTuple_New(0))) throw nb::python_error();
     t.min_duration = min_duration;
     t.max_duration = max_duration;
     t.tolerance = tolerance;
@@ -266,7 +268,13 @@ int fast_order(nb::handle order) {
         PyErr_Clear();
         return 0;
     }
-    return PyLong_CheckExact(r) ? static_cast<int>(PyLong_AsLong(r)) : 0;
+    if (!PyLong_CheckExact(r)) return 0;
+    const long value = PyLong_AsLong(r);
+    if (value == -1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        return 0;
+    }
+    return value >= 1 && value <= 8 ? static_cast<int>(value) : 0;
 }
 // 0 rest, 1 free, -1 anything else
 int fast_end(nb::handle end) {
@@ -291,7 +299,8 @@ nb::object plan_result(nb::handle order, nb::handle times, nb::handle waypoints,
                     FastLimits{pt.min_duration, pt.max_duration, pt.max_ratio[r], pt.tolerance}, f))
         return nb::none();
     nb::object trajectory = new_instance(pt.trajectory);
-    nb::dict dcache;
+    nb::object dcache = nb::steal(PyDict_New());
+    if (!dcache.is_valid()) throw nb::python_error();
     set_slot(pt.slots[0], trajectory, f.breaks.ptr());
     set_slot(pt.slots[1], trajectory, f.coefficients.ptr());
     set_slot(pt.slots[2], trajectory, pt.outside);

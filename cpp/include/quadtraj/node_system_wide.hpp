@@ -14,7 +14,10 @@
 
 namespace quadtraj::detail {
 
-#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+// GCC only: it inlines the whole solve into the AVX2 function (checked: no 32-byte value
+// crosses into code built for the baseline); Clang was not checked, so it builds the
+// portable lanes alone.
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(__clang__)
 #define QUADTRAJ_WIDE_NODES 1
 template <int R, int DD>
 __attribute__((target("avx2"), flatten)) double solve_nodes_wide(const MinDerivativeInput& in,
