@@ -420,16 +420,7 @@ void bind_planning(nb::module_& m) {
           "The fast path of one rest/free-ended problem: None when it declines.");
     m.def(
         "set_wide_nodes",
-        [](bool on) {
-            bool& enabled = quadtraj::detail::wide_nodes_enabled();
-            const bool before = enabled;
-#ifdef QUADTRAJ_WIDE_NODES
-            enabled = on && __builtin_cpu_supports("avx2");
-#else
-            (void)on;
-#endif
-            return before;
-        },
+        [](bool on) { return quadtraj::detail::set_wide_nodes(on); },
         "on"_a,
         "Whether the node system may take 3-4 axes per AVX vector (where the processor has AVX2); "
         "returns the previous setting. For tests and benchmarks: both give the same bits.");

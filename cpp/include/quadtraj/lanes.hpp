@@ -96,7 +96,6 @@ template <int N> inline Wide<N> operator+(Wide<N> a, Wide<N> b) { return {a.v + 
 template <int N> inline Wide<N> operator-(Wide<N> a, Wide<N> b) { return {a.v - b.v}; }
 template <int N> inline Wide<N> operator*(Wide<N> a, Wide<N> b) { return {a.v * b.v}; }
 template <int N> inline Wide<N> operator/(Wide<N> a, Wide<N> b) { return {a.v / b.v}; }
-template <int N> inline Wide<N> operator-(Wide<N> a) { return {-a.v}; }
 template <int N> inline Wide<N> operator*(double s, Wide<N> a) { return {s * a.v}; }
 template <int N> inline Wide<N> operator*(Wide<N> a, double s) { return {a.v * s}; }
 template <int N> inline Wide<N> operator+(Wide<N> a, double s) { return {a.v + s}; }

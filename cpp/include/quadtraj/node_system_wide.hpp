@@ -10,6 +10,8 @@
 // already below its target, and a third copy of the solver would lengthen the build.
 #pragma once
 
+#include <atomic>
+
 #include "node_system.hpp"
 
 namespace quadtraj::detail {
@@ -26,15 +28,24 @@ __attribute__((target("avx2"), flatten)) double solve_nodes_wide(const MinDeriva
 }
 #endif
 
-// Whether solve_nodes_wide runs here: the processor has AVX2, and it has not been turned off
-// (set_wide_nodes, for tests and benchmarks).
-inline bool& wide_nodes_enabled() {
+// Whether the processor has AVX2 (and this build the wide lanes).
+inline bool wide_nodes_supported() {
 #ifdef QUADTRAJ_WIDE_NODES
-    static bool enabled = __builtin_cpu_supports("avx2");
+    return __builtin_cpu_supports("avx2");
 #else
-    static bool enabled = false;
+    return false;
 #endif
-    return enabled;
+}
+inline std::atomic<bool>& wide_nodes_switch() {
+    static std::atomic<bool> on{wide_nodes_supported()};
+    return on;
+}
+// Whether solve_nodes_wide runs: supported, and not turned off by set_wide_nodes.
+inline bool wide_nodes_enabled() { return wide_nodes_switch().load(std::memory_order_relaxed); }
+// Turn the wide lanes on (where supported) or off, for tests and benchmarks (both give the
+// same bits); returns the previous setting.
+inline bool set_wide_nodes(bool on) {
+    return wide_nodes_switch().exchange(on && wide_nodes_supported(), std::memory_order_relaxed);
 }
 
 // solve_nodes<R, DD> of one problem, wide where that pays (three or four axes) and runs.
